@@ -1,0 +1,8 @@
+# Executables and wiring only: argument parsing, configuration, files, sockets, signals.
+add_library(staff_cli_common STATIC common/Args.cpp common/CsvWriter.cpp common/Json.cpp)
+target_include_directories(staff_cli_common PUBLIC ${PROJECT_SOURCE_DIR}/services)
+target_link_libraries(staff_cli_common PUBLIC staff::core PRIVATE staff_warnings)
+
+add_executable(staff staff/main.cpp staff/DecodeCommand.cpp staff/TelemetryOptions.cpp)
+target_include_directories(staff PRIVATE ${PROJECT_SOURCE_DIR}/services)
+target_link_libraries(staff PRIVATE staff_cli_common staff::telemetry staff_warnings)

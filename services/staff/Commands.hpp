@@ -1,0 +1,8 @@
+// The staff subcommands (git style: `staff <command> ...`). Each returns the process exit status.
+#pragma once
+
+namespace staff::cli {
+
+int decodeCommand(int argc, char** argv);
+
+}  // namespace staff::cli

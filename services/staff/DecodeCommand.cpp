@@ -1,0 +1,122 @@
+// staff decode FILE: raw packet file -> CSV of vector samples on stdout, JSON summary on stderr.
+#include <cstdio>
+#include <fstream>
+#include <variant>
+
+#include "common/Args.hpp"
+#include "common/CsvWriter.hpp"
+#include "common/Json.hpp"
+#include "staff/Commands.hpp"
+#include "staff/TelemetryOptions.hpp"
+#include "telemetry/RawFileReader.hpp"
+#include "telemetry/TelemetryFrontEnd.hpp"
+
+namespace staff::cli {
+namespace {
+
+constexpr const char* kHelp = R"(usage: staff decode FILE [--apid APID=SC:KIND ...] [--reorder-window N]
+
+Decodes a raw packet file (ICD 1: concatenated CCSDS packets) and writes one CSV row per vector
+sample on stdout:
+  apid,seq_count,sc,rate,compression,segment,tt2000_ns,x_count,y_count,z_count,flags
+rate and compression are the ICD codes (rate 0 = NBR, 1 = HBR; compression 0, 1, 2); segment
+numbers start at 1 per APID; flags is the decimal quality bit set (docs/icd.md). A JSON summary
+line goes to stderr. Exit status 0 when the file was read, even with rejected packets.
+
+  --apid APID=SC:KIND   map an APID (decimal or 0x hex) to spacecraft 1-4 and kind
+                        science|sun_pulse|attitude; repeatable; replaces the default map
+                        (APID = 0x100 * SC + kind code)
+  --reorder-window N    science packets held for re-ordering (default 8)
+)";
+
+}  // namespace
+
+int decodeCommand(int argc, char** argv) {
+  Args args(argc, argv, 2, {"help"}, {"apid", "reorder-window"});
+  if (args.flag("help")) {
+    std::fputs(kHelp, stdout);
+    return 0;
+  }
+  if (args.positionals().size() != 1) throw UsageError("give exactly one FILE");
+  const std::string path = args.positionals()[0];
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    std::fprintf(stderr, "staff decode: cannot open %s\n", path.c_str());
+    return 1;
+  }
+  telemetry::TelemetryFrontEnd frontEnd(apidMapFromArgs(args), trackerConfigFromArgs(args));
+  telemetry::RawFileReader reader(in);
+  CsvWriter csv(stdout);
+  csv.raw("apid,seq_count,sc,rate,compression,segment,tt2000_ns,x_count,y_count,z_count,flags\n");
+  std::vector<telemetry::FrontEndItem> items;
+  auto emit = [&](const std::vector<telemetry::FrontEndItem>& released) {
+    for (const auto& item : released) {
+      const auto* t = std::get_if<telemetry::TrackedScience>(&item);
+      if (!t) continue;
+      const auto& p = t->packet;
+      const core::SampleClock clock(p.t0, core::sampleRateHz(p.rate));
+      for (int k = 0; k < p.n; ++k) {
+        csv.field(static_cast<unsigned>(p.header.apid))
+            .field(static_cast<unsigned>(p.header.sequenceCount))
+            .field(static_cast<unsigned>(p.spacecraft))
+            .field(static_cast<unsigned>(p.rate))
+            .field(static_cast<unsigned>(p.compression))
+            .field(static_cast<std::uint64_t>(t->segment))
+            .field(clock.timeNs(k))
+            .field(static_cast<unsigned>(p.counts[0][k]))
+            .field(static_cast<unsigned>(p.counts[1][k]))
+            .field(static_cast<unsigned>(p.counts[2][k]))
+            .field(static_cast<std::uint64_t>(p.flags[k]));
+        csv.endRow();
+      }
+    }
+  };
+  std::span<const std::uint8_t> packet;
+  std::uint64_t offset = 0;
+  while (reader.next(packet, offset)) {
+    items.clear();
+    frontEnd.push(packet, items);
+    emit(items);
+  }
+  items.clear();
+  frontEnd.flush(items);
+  emit(items);
+  const bool outputOk = csv.flush();
+
+  const auto& c = frontEnd.counters();
+  const auto& rs = reader.stats();
+  JsonObject rejected;
+  for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
+    rejected.add(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)), c.rejected[r]);
+  JsonObject accepted;
+  accepted.add("science", c.accepted[0]).add("sun_pulse", c.accepted[1]).add("attitude", c.accepted[2]);
+  JsonObject summary;
+  summary.add("file", path)
+      .add("bytes", rs.bytesRead)
+      .add("packets", c.packets)
+      .add("accepted", accepted)
+      .add("rejected", rejected)
+      .add("rejected_total", c.rejectedTotal())
+      .add("duplicates", c.rejected[static_cast<std::size_t>(telemetry::RejectReason::kDuplicate)])
+      .add("reordered", c.reordered)
+      .add("segments", c.segments)
+      .add("gaps", c.gaps)
+      .add("missing_samples", c.missingSamples)
+      .add("samples", c.samples)
+      .add("skipped_bytes", rs.skippedBytes)
+      .add("resyncs", rs.resyncs)
+      .add("truncated_tail_bytes", rs.truncatedTailBytes)
+      .add("nonzero_padding", c.nonzeroPadding);
+  std::fprintf(stderr, "%s\n", summary.str().c_str());
+  if (reader.inputError()) {
+    std::fprintf(stderr, "staff decode: read error on %s\n", path.c_str());
+    return 1;
+  }
+  if (!outputOk) {
+    std::fprintf(stderr, "staff decode: could not write the CSV output\n");
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace staff::cli

@@ -1,0 +1,39 @@
+// Shared telemetry command-line options.
+#include "staff/TelemetryOptions.hpp"
+
+#include <cstdlib>
+
+namespace staff::cli {
+
+telemetry::ApidMap apidMapFromArgs(const Args& args) {
+  const auto specs = args.all("apid");
+  if (specs.empty()) return telemetry::ApidMap::defaults();
+  telemetry::ApidMap map;
+  for (const std::string& s : specs) {
+    const auto eq = s.find('=');
+    const auto colon = s.find(':', eq == std::string::npos ? 0 : eq);
+    if (eq == std::string::npos || colon == std::string::npos)
+      throw UsageError("--apid wants APID=SC:KIND, e.g. 0x101=1:science, got '" + s + "'");
+    char* end = nullptr;
+    const long apid = std::strtol(s.substr(0, eq).c_str(), &end, 0);
+    const long sc = std::strtol(s.substr(eq + 1, colon - eq - 1).c_str(), nullptr, 10);
+    const std::string kind = s.substr(colon + 1);
+    telemetry::PacketKind k;
+    if (kind == "science") k = telemetry::PacketKind::kScience;
+    else if (kind == "sun_pulse") k = telemetry::PacketKind::kSunPulse;
+    else if (kind == "attitude") k = telemetry::PacketKind::kAttitude;
+    else throw UsageError("--apid kind must be science, sun_pulse or attitude, got '" + kind + "'");
+    if (apid < 0 || apid > 2047) throw UsageError("--apid APID must be 0..2047, got '" + s + "'");
+    map.set(static_cast<std::uint16_t>(apid), telemetry::ApidEntry{static_cast<std::uint8_t>(sc), k});
+  }
+  return map;
+}
+
+telemetry::TrackerConfig trackerConfigFromArgs(const Args& args) {
+  telemetry::TrackerConfig t;
+  t.reorderWindowPackets = static_cast<int>(args.number("reorder-window", t.reorderWindowPackets));
+  t.validate();
+  return t;
+}
+
+}  // namespace staff::cli

@@ -1,0 +1,55 @@
+// staff: command-line tool with git-style subcommands.
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+
+#include "common/Args.hpp"
+#include "core/Error.hpp"
+#include "staff/Commands.hpp"
+
+namespace {
+
+struct Command {
+  const char* name;
+  int (*run)(int, char**);
+  const char* summary;
+};
+
+constexpr Command kCommands[] = {
+    {"decode", staff::cli::decodeCommand, "decode a raw packet file to CSV (one row per vector sample)"},
+};
+
+void usage(std::FILE* out) {
+  std::fprintf(out, "usage: staff <command> [options]\n\ncommands:\n");
+  for (const auto& c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary);
+  std::fprintf(out, "\n`staff <command> --help` describes a command.\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
+    usage(argc < 2 ? stderr : stdout);
+    return argc < 2 ? 2 : 0;
+  }
+  for (const auto& c : kCommands) {
+    if (std::strcmp(argv[1], c.name) == 0) {
+      try {
+        return c.run(argc, argv);
+      } catch (const staff::cli::UsageError& e) {
+        std::fprintf(stderr, "staff %s: %s (see staff %s --help)\n", c.name, e.what(), c.name);
+        return 2;
+      } catch (const staff::core::ConfigError& e) {
+        std::fprintf(stderr, "staff %s: configuration error: %s\n", c.name, e.what());
+        return 2;
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "staff %s: %s\n", c.name, e.what());
+        return 1;
+      }
+    }
+  }
+  std::fprintf(stderr, "staff: unknown command '%s'\n", argv[1]);
+  usage(stderr);
+  return 2;
+}

@@ -1,0 +1,3 @@
+# Per-stage libraries, layered downward only (see docs/architecture.md).
+add_subdirectory(core)
+add_subdirectory(telemetry)

@@ -1,0 +1,65 @@
+// Time: TT2000 nanoseconds (the project's sample time), CCSDS CUC time codes, UTC text, sample clocks.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace staff::core {
+
+// Nanoseconds of TT since J2000.0 (2000-01-01T12:00:00 TT), as in CDF TT2000.
+using Tt2000Ns = std::int64_t;
+
+inline constexpr std::int64_t kNsPerSecond = 1'000'000'000;
+// TAI time elapsed from 1958-01-01T00:00:00 TAI to J2000.0 TT: 1325419167.816 s (ICD 3, issue 2).
+inline constexpr std::int64_t kTaiSince1958AtTt2000EpochNs = 1'325'419'167'816'000'000;
+
+// CCSDS unsegmented time code, 4 octets coarse (TAI seconds since 1958) + 2 octets fine (2^-16 s).
+struct CucTime {
+  std::uint32_t coarse = 0;
+  std::uint16_t fine = 0;
+  friend bool operator==(const CucTime&, const CucTime&) = default;
+};
+
+// CUC to TT2000: the fine field is converted to the nearest nanosecond (ties away from zero).
+Tt2000Ns cucToTt2000(CucTime cuc);
+// TT2000 to the nearest CUC value; nullopt when the time is outside the CUC range (1958 to 2094).
+std::optional<CucTime> tt2000ToCuc(Tt2000Ns t);
+
+// Terrestrial Time as a two-part Julian date, for ERFA (jd1 + jd2, jd1 = 2451545.0).
+struct JulianDateTt {
+  double jd1 = 2451545.0;
+  double jd2 = 0.0;
+};
+JulianDateTt tt2000ToJulianDateTt(Tt2000Ns t);
+
+// UTC text "YYYY-MM-DDThh:mm:ss[.fffffffff][Z]" to TT2000, leap seconds from ERFA (eraDat).
+// Years 1972 to 2100 only (integral TAI-UTC); nullopt for text that is not such a time.
+std::optional<Tt2000Ns> parseUtcIso(std::string_view text);
+// TT2000 to UTC text with `decimals` (0..9) fractional digits and a trailing 'Z'.
+std::string formatUtcIso(Tt2000Ns t, int decimals = 9);
+
+// The time of sample k of a uniformly sampled run that starts at t0 with an integral rate in Hz.
+// Times are exact rationals (t0 + k * 1e9 / rate ns); accessors round only at the end.
+class SampleClock {
+ public:
+  SampleClock() = default;
+  SampleClock(Tt2000Ns t0, std::int64_t rateHz);
+
+  Tt2000Ns t0() const { return t0_; }
+  std::int64_t rateHz() const { return rateHz_; }
+  double periodS() const { return 1.0 / static_cast<double>(rateHz_); }
+  // Nearest nanosecond of sample k (k may be negative).
+  Tt2000Ns timeNs(std::int64_t k) const;
+  // Seconds from `ref` to sample k. Exact up to the rounding of the (small) result to double.
+  double secondsFrom(Tt2000Ns ref, std::int64_t k) const;
+  // Sample index whose time is nearest to t.
+  std::int64_t nearestIndex(Tt2000Ns t) const;
+
+ private:
+  Tt2000Ns t0_ = 0;          // time of sample 0
+  std::int64_t rateHz_ = 1;  // samples per second, > 0
+};
+
+}  // namespace staff::core

@@ -1,0 +1,51 @@
+// Packet decoder: bytes of one CCSDS packet to a science, sun-pulse or attitude packet (ICD 2-8).
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include "telemetry/ApidMap.hpp"
+#include "telemetry/Packets.hpp"
+
+namespace staff::telemetry {
+
+// Outcome of decoding one packet: which kind it was, or why it was rejected.
+struct DecodeStatus {
+  bool ok = false;
+  PacketKind kind = PacketKind::kScience;     // valid when ok
+  RejectReason reason = RejectReason::kCrc;   // valid when !ok
+  bool nonzeroPadding = false;                // ok, but a half-used last octet had non-zero pad bits
+};
+
+// Parses the primary header from the first 6 octets (caller guarantees them).
+PrimaryHeader parsePrimaryHeader(const std::uint8_t* p);
+// The fixed fields of ICD 2 hold: version 0, type 0, secondary header 1, sequence flags 3.
+bool primaryHeaderFixedFieldsValid(const PrimaryHeader& h);
+
+// Decodes the component blocks of a science packet. `blocks` holds exactly the three blocks.
+// Returns kDecodedRange when a count leaves 0..65535, else ok. Exposed for the benchmark.
+DecodeStatus decodeScienceBlocks(std::span<const std::uint8_t> blocks, Compression c, int shift, int n,
+                                 SciencePacket& out);
+
+// Stateless apart from its reusable output storage; one decoder per thread.
+class PacketDecoder {
+ public:
+  explicit PacketDecoder(ApidMap map);
+
+  // Decodes exactly one packet. Never throws and never reads outside `bytes`. On success the
+  // matching accessor below holds the packet until the next call.
+  DecodeStatus decode(std::span<const std::uint8_t> bytes);
+
+  const SciencePacket& science() const { return science_; }
+  const SunPulsePacket& sunPulse() const { return sunPulse_; }
+  const AttitudePacket& attitude() const { return attitude_; }
+  const ApidMap& apidMap() const { return map_; }
+
+ private:
+  ApidMap map_;               // APID -> spacecraft and kind
+  SciencePacket science_;     // last decoded science packet (vectors keep their capacity)
+  SunPulsePacket sunPulse_;   // last decoded sun pulse
+  AttitudePacket attitude_;   // last decoded attitude
+};
+
+}  // namespace staff::telemetry

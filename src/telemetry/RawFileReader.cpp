@@ -1,0 +1,147 @@
+// Raw packet file reader and writer.
+#include "telemetry/RawFileReader.hpp"
+
+#include <cstdio>
+#include <cstring>
+
+#include "telemetry/Crc16.hpp"
+#include "telemetry/PacketDecoder.hpp"
+#include "telemetry/Packets.hpp"
+
+namespace staff::telemetry {
+namespace {
+constexpr std::size_t kChunk = 64 * 1024;
+constexpr int kConfirmDepth = 3;  // damaged packets in a row that can still be told from garbage
+constexpr std::size_t kWindow = (kConfirmDepth + 1) * kMaxPacketSize + kChunk;
+}  // namespace
+
+RawFileReader::RawFileReader(std::istream& in) : in_(in), buf_(kWindow + kChunk) {}
+
+std::size_t RawFileReader::ensure(std::size_t n) {
+  if (available() >= n || eof_) return available();
+  if (begin_ > 0) {  // compact
+    std::memmove(buf_.data(), buf_.data() + begin_, available());
+    end_ -= begin_;
+    begin_ = 0;
+  }
+  while (available() < n && !eof_) {
+    const std::size_t room = buf_.size() - end_;
+    if (room == 0) break;  // cannot happen: requests never exceed the window
+    in_.read(reinterpret_cast<char*>(buf_.data() + end_), static_cast<std::streamsize>(std::min(room, kChunk)));
+    const auto got = static_cast<std::size_t>(in_.gcount());
+    end_ += got;
+    stats_.bytesRead += got;
+    if (!in_) {
+      eof_ = true;
+      inputError_ = in_.bad();
+    }
+  }
+  return available();
+}
+
+std::size_t RawFileReader::plausibleLength(std::size_t at) {
+  if (ensure(at + kPrimaryHeaderSize) < at + kPrimaryHeaderSize) return 0;
+  const PrimaryHeader h = parsePrimaryHeader(buf_.data() + begin_ + at);
+  if (!primaryHeaderFixedFieldsValid(h)) return 0;
+  const std::size_t len = h.totalLength();
+  return len >= kMinPacketSize ? len : 0;
+}
+
+bool RawFileReader::crcOk(std::size_t at, std::size_t len) const {
+  const std::uint8_t* p = buf_.data() + begin_ + at;
+  return crc16CcittFalse(std::span<const std::uint8_t>(p, len - kCrcSize)) == readBe16(p + len - kCrcSize);
+}
+
+bool RawFileReader::confirmed(std::size_t at, int depth) {
+  const std::size_t len = plausibleLength(at);
+  if (len == 0 || ensure(at + len) < at + len) return false;
+  if (crcOk(at, len)) return true;
+  if (depth == 0) return false;
+  const std::size_t after = at + len;
+  if (ensure(after + 1) == after) return true;  // the damaged packet ends the input
+  return confirmed(after, depth - 1);
+}
+
+void RawFileReader::skip(std::size_t n) {
+  if (!skipping_) {
+    skipping_ = true;
+    ++stats_.resyncs;
+  }
+  stats_.skippedBytes += n;
+  begin_ += n;
+  offset_ += n;
+}
+
+bool RawFileReader::next(std::span<const std::uint8_t>& packet, std::uint64_t& offset) {
+  for (;;) {
+    const std::size_t have = ensure(kPrimaryHeaderSize);
+    if (have == 0) return false;
+    if (have < kPrimaryHeaderSize) {  // a cut header at the end
+      stats_.truncatedTailBytes += have;
+      skip(have);
+      return false;
+    }
+    const std::size_t len = plausibleLength(0);
+    if (len == 0) {
+      skip(1);
+      continue;
+    }
+    if (ensure(len) < len) {
+      // Not enough input left for this packet: it is cut short, unless a real packet starts later.
+      const std::size_t rest = available();
+      bool laterPacket = false;
+      for (std::size_t at = 1; at + kMinPacketSize <= rest && !laterPacket; ++at) {
+        const std::size_t l2 = plausibleLength(at);
+        laterPacket = l2 != 0 && at + l2 <= rest && crcOk(at, l2);
+      }
+      if (!laterPacket) {
+        stats_.truncatedTailBytes += rest;
+        skip(rest);
+        return false;
+      }
+      skip(1);
+      continue;
+    }
+    bool take = crcOk(0, len);
+    if (!take) {
+      const std::size_t after = len;
+      take = ensure(after + 1) == after || confirmed(after, kConfirmDepth - 1);
+    }
+    if (!take) {
+      skip(1);
+      continue;
+    }
+    skipping_ = false;
+    packet = std::span<const std::uint8_t>(buf_.data() + begin_, len);
+    offset = offset_;
+    begin_ += len;
+    offset_ += len;
+    ++stats_.packets;
+    return true;
+  }
+}
+
+struct RawFileWriter::File {
+  std::FILE* f = nullptr;
+};
+
+RawFileWriter::RawFileWriter(const std::string& path, bool append) : file_(std::make_unique<File>()) {
+  file_->f = std::fopen(path.c_str(), append ? "ab" : "wb");
+}
+
+RawFileWriter::~RawFileWriter() {
+  if (file_->f) std::fclose(file_->f);
+}
+
+bool RawFileWriter::ok() const { return file_->f != nullptr && std::ferror(file_->f) == 0; }
+
+bool RawFileWriter::write(std::span<const std::uint8_t> packet) {
+  if (!file_->f) return false;
+  const std::size_t n = std::fwrite(packet.data(), 1, packet.size(), file_->f);
+  bytes_ += n;
+  return n == packet.size();
+}
+
+bool RawFileWriter::flush() { return file_->f && std::fflush(file_->f) == 0; }
+
+}  // namespace staff::telemetry

@@ -1,0 +1,80 @@
+// Streaming reader of raw packet files (ICD 1: packets concatenated), constant memory, with
+// resynchronisation over garbage and a truncated tail.
+#pragma once
+
+#include <cstdint>
+#include <istream>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace staff::telemetry {
+
+struct RawReadStats {
+  std::uint64_t bytesRead = 0;       // octets taken from the input
+  std::uint64_t packets = 0;         // candidate packets returned (including CRC failures)
+  std::uint64_t skippedBytes = 0;    // octets that belonged to no packet (garbage, cut packets)
+  std::uint64_t resyncs = 0;         // times the reader lost and regained packet alignment
+  std::uint64_t truncatedTailBytes = 0;  // octets of an incomplete packet at the end of the input
+};
+
+// Returns one candidate packet at a time. A candidate is a span whose primary header has the fixed
+// ICD 2 values and a plausible length and either (a) whose CRC checks, or (b) whose CRC fails but
+// which is followed by the end of input or by another candidate: then it is a damaged packet and the
+// decoder rejects it for its CRC. Anything else is garbage: the reader advances one octet at a time
+// until a header whose length and CRC check, counting the octets skipped.
+// Memory: a buffer of four maximal packets plus one read chunk. Not thread-safe.
+class RawFileReader {
+ public:
+  explicit RawFileReader(std::istream& in);
+
+  // The next candidate, valid until the next call; false at the end of the input.
+  bool next(std::span<const std::uint8_t>& packet, std::uint64_t& offset);
+  const RawReadStats& stats() const { return stats_; }
+  // True when the input stream failed (not at end of file).
+  bool inputError() const { return inputError_; }
+
+ private:
+  std::size_t available() const { return end_ - begin_; }
+  // Makes at least `n` octets available if the input has them; returns what is available.
+  std::size_t ensure(std::size_t n);
+  // Length of a plausible packet starting at buffer offset `at` (0 when not plausible).
+  std::size_t plausibleLength(std::size_t at);
+  bool crcOk(std::size_t at, std::size_t len) const;
+  // A packet starting at `at` is confirmed by a CRC, by the end of input after it, or (up to
+  // `depth` more) by a confirmed packet after it.
+  bool confirmed(std::size_t at, int depth);
+  void skip(std::size_t n);
+
+  std::istream& in_;
+  std::vector<std::uint8_t> buf_;   // [begin_, end_) holds unread input
+  std::size_t begin_ = 0;
+  std::size_t end_ = 0;
+  std::uint64_t offset_ = 0;        // input offset of buf_[begin_]
+  bool eof_ = false;
+  bool inputError_ = false;
+  bool skipping_ = false;           // inside a run of skipped octets
+  RawReadStats stats_;
+};
+
+// Appends packets to a raw packet file.
+class RawFileWriter {
+ public:
+  explicit RawFileWriter(const std::string& path, bool append = false);
+  ~RawFileWriter();
+  RawFileWriter(const RawFileWriter&) = delete;
+  RawFileWriter& operator=(const RawFileWriter&) = delete;
+
+  bool ok() const;
+  bool write(std::span<const std::uint8_t> packet);
+  bool flush();
+  std::uint64_t bytesWritten() const { return bytes_; }
+
+ private:
+  struct File;
+  std::unique_ptr<File> file_;  // the open output file
+  std::uint64_t bytes_ = 0;     // octets written so far
+};
+
+}  // namespace staff::telemetry

@@ -1,0 +1,11 @@
+# Tests mirror the sources: tests/<stage>/<Type>_test.cpp. Fixed seeds everywhere.
+include(GoogleTest)
+function(staff_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main staff_warnings)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+endfunction()
+add_subdirectory(core)
+add_subdirectory(telemetry)

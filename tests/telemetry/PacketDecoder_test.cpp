@@ -1,0 +1,246 @@
+// Tests of telemetry/PacketDecoder against hand-checked golden packets (ICD 2-7) and one test per
+// rejection reason (ICD 8).
+#include "telemetry/PacketDecoder.hpp"
+
+#include <gtest/gtest.h>
+
+#include "telemetry/Crc16.hpp"
+#include "telemetry/Golden.hpp"
+#include "telemetry/PacketEncoder.hpp"
+
+namespace staff::telemetry {
+namespace {
+
+using namespace core;
+
+// Recomputes the CRC after a test has edited a packet, so that only the edited field is wrong.
+std::vector<std::uint8_t> withCrc(std::vector<std::uint8_t> p) {
+  const auto crc = crc16CcittFalse(std::span<const std::uint8_t>(p.data(), p.size() - 2));
+  p[p.size() - 2] = static_cast<std::uint8_t>(crc >> 8);
+  p[p.size() - 1] = static_cast<std::uint8_t>(crc);
+  return p;
+}
+
+TEST(Crc16, CheckValue) {  // ICD 7
+  const std::string s = "123456789";
+  EXPECT_EQ(crc16CcittFalse(std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size())), 0x29B1);
+  EXPECT_EQ(crc16CcittFalse({}), 0xFFFF);
+}
+
+TEST(PacketDecoder, GoldenDelta12) {  // ICD 2, 3, 4 compression 0
+  const auto& b = golden::kGoldenDelta12;
+  const PrimaryHeader h = parsePrimaryHeader(b.data());
+  EXPECT_EQ(h.version, 0);
+  EXPECT_EQ(h.type, 0);
+  EXPECT_TRUE(h.secondaryHeader);
+  EXPECT_EQ(h.apid, 0x101);
+  EXPECT_EQ(h.sequenceFlags, 3);
+  EXPECT_EQ(h.sequenceCount, 5);
+  EXPECT_EQ(h.dataLength, 35);  // 6 + 7 + 3 * 7 + 2 octets, minus 1
+  EXPECT_EQ(h.totalLength(), b.size());
+
+  PacketDecoder d(ApidMap::defaults());
+  const DecodeStatus st = d.decode(b);
+  ASSERT_TRUE(st.ok) << rejectReasonName(st.reason);
+  EXPECT_EQ(st.kind, PacketKind::kScience);
+  EXPECT_FALSE(st.nonzeroPadding);
+  const SciencePacket& p = d.science();
+  EXPECT_EQ(p.cuc.coarse, 0x4F0A1B2Cu);
+  EXPECT_EQ(p.cuc.fine, 0x8000);
+  // 0x4F0A1B2C = 1326062380 s + 0.5 s - 1325419167.816 s = 643212.684 s
+  EXPECT_EQ(p.t0, 643212684000000);
+  EXPECT_EQ(p.spacecraft, 1);
+  EXPECT_EQ(p.rate, BitRate::kNbr);
+  EXPECT_EQ(p.compression, Compression::kDelta12);
+  EXPECT_EQ(p.shift, 0);
+  EXPECT_EQ(p.n, 4);
+  EXPECT_EQ(p.counts[0], (std::vector<std::uint16_t>{32768, 32769, 32768, 34815}));
+  EXPECT_EQ(p.counts[1], (std::vector<std::uint16_t>{4096, 4096, 4101, 2053}));
+  EXPECT_EQ(p.counts[2], (std::vector<std::uint16_t>{65535, 65534, 65532, 65529}));
+  // z[0] = 65535 saturated; sample 3: x delta +2047 and y delta -2048 are slew-limited.
+  EXPECT_EQ(p.flags, (std::vector<QualityFlags>{kAdcSaturated | kAdcSaturatedZ, 0, 0,
+                                                kSlewLimited | kSlewLimitedX | kSlewLimitedY}));
+}
+
+TEST(PacketDecoder, GoldenCoarseDelta) {  // ICD 4 compression 1, q = 2
+  PacketDecoder d(ApidMap::defaults());
+  const DecodeStatus st = d.decode(golden::kGoldenCoarse);
+  ASSERT_TRUE(st.ok) << rejectReasonName(st.reason);
+  const SciencePacket& p = d.science();
+  EXPECT_EQ(p.header.apid, 0x201);
+  EXPECT_EQ(p.header.sequenceCount, 16383);
+  EXPECT_EQ(p.t0, 184'000'000);  // 1325419168 s TAI = TT2000 0.184 s
+  EXPECT_EQ(p.spacecraft, 2);
+  EXPECT_EQ(p.rate, BitRate::kHbr);
+  EXPECT_EQ(p.compression, Compression::kCoarseDelta12);
+  EXPECT_EQ(p.shift, 2);
+  EXPECT_EQ(p.n, 3);
+  EXPECT_EQ(p.counts[0], (std::vector<std::uint16_t>{1000, 1012, 996}));    // +3*4, -4*4
+  EXPECT_EQ(p.counts[1], (std::vector<std::uint16_t>{2000, 2000, 2000}));
+  EXPECT_EQ(p.counts[2], (std::vector<std::uint16_t>{3000, 11188, 2996}));  // +2047*4, -2048*4
+  EXPECT_EQ(p.flags, (std::vector<QualityFlags>{0, kSlewLimited | kSlewLimitedZ, kSlewLimited | kSlewLimitedZ}));
+}
+
+TEST(PacketDecoder, GoldenRaw) {  // ICD 4 compression 2
+  PacketDecoder d(ApidMap::defaults());
+  const DecodeStatus st = d.decode(golden::kGoldenRaw);
+  ASSERT_TRUE(st.ok) << rejectReasonName(st.reason);
+  const SciencePacket& p = d.science();
+  EXPECT_EQ(p.header.apid, 0x401);
+  EXPECT_EQ(p.spacecraft, 4);
+  EXPECT_EQ(p.compression, Compression::kRaw16);
+  EXPECT_EQ(p.t0, 1'184'000'000 + 15259);  // fine = 1 tick = 15258.79 ns
+  EXPECT_EQ(p.counts[0], (std::vector<std::uint16_t>{0x0000, 0x1234}));
+  EXPECT_EQ(p.counts[1], (std::vector<std::uint16_t>{0xFFFF, 0x8000}));
+  EXPECT_EQ(p.counts[2], (std::vector<std::uint16_t>{0x0001, 0xFFFE}));
+  EXPECT_EQ(p.flags, (std::vector<QualityFlags>{kAdcSaturated | kAdcSaturatedX | kAdcSaturatedY, 0}));
+}
+
+TEST(PacketDecoder, GoldenSunPulseAndAttitude) {  // ICD 5, 6
+  PacketDecoder d(ApidMap::defaults());
+  DecodeStatus st = d.decode(golden::kGoldenSunPulse);
+  ASSERT_TRUE(st.ok);
+  EXPECT_EQ(st.kind, PacketKind::kSunPulse);
+  EXPECT_EQ(d.sunPulse().header.sequenceCount, 77);
+  EXPECT_EQ(d.sunPulse().time, 2'434'000'000);  // 1325419170.25 s TAI
+  EXPECT_EQ(d.sunPulse().spacecraft, 1);
+  EXPECT_EQ(d.sunPulse().spinPeriodUs, 4'000'000u);
+  st = d.decode(golden::kGoldenAttitude);
+  ASSERT_TRUE(st.ok);
+  EXPECT_EQ(st.kind, PacketKind::kAttitude);
+  EXPECT_EQ(d.attitude().time, 3'184'000'000);
+  EXPECT_EQ(d.attitude().raDeg, 123.5);
+  EXPECT_EQ(d.attitude().decDeg, -45.25);
+}
+
+TEST(PacketDecoder, EncoderReproducesGoldenBytes) {
+  // The C++ encoder and the independent Python generator agree octet for octet.
+  const std::vector<std::uint16_t> x{32768, 32769, 32768, 34815}, y{4096, 4096, 4101, 2053},
+      z{65535, 65534, 65532, 65529};
+  ScienceHeader h;
+  h.apid = 0x101;
+  h.sequenceCount = 5;
+  h.t0 = 643212684000000;
+  h.spacecraft = 1;
+  EXPECT_EQ(encodeSciencePacket(h, {x, y, z}), golden::kGoldenDelta12);
+  EXPECT_EQ(encodeSunPulsePacket(0x102, 77, 2'434'000'000, 1, 4'000'000), golden::kGoldenSunPulse);
+  EXPECT_EQ(encodeAttitudePacket(0x103, 9, 3'184'000'000, 1, 123.5, -45.25), golden::kGoldenAttitude);
+}
+
+// ---- One test per rejection reason (ICD 8) ----
+
+RejectReason rejectionOf(const std::vector<std::uint8_t>& bytes, ApidMap map = ApidMap::defaults()) {
+  PacketDecoder d(std::move(map));
+  const DecodeStatus st = d.decode(bytes);
+  EXPECT_FALSE(st.ok);
+  return st.reason;
+}
+
+TEST(PacketDecoderRejects, Crc) {
+  auto p = golden::kGoldenDelta12;
+  p[20] ^= 0x01;
+  EXPECT_EQ(rejectionOf(p), RejectReason::kCrc);
+}
+
+TEST(PacketDecoderRejects, Length) {
+  auto p = golden::kGoldenDelta12;
+  EXPECT_EQ(rejectionOf(std::vector<std::uint8_t>(p.begin(), p.begin() + 5)), RejectReason::kLength);
+  p.push_back(0);  // one octet more than the length field says
+  EXPECT_EQ(rejectionOf(p), RejectReason::kLength);
+  // A sun pulse whose length field and CRC are consistent but which is one octet too long.
+  auto s = golden::kGoldenSunPulse;
+  s.insert(s.end() - 2, 0x00);
+  s[5] = static_cast<std::uint8_t>(s[5] + 1);
+  EXPECT_EQ(rejectionOf(withCrc(s)), RejectReason::kLength);
+}
+
+TEST(PacketDecoderRejects, Header) {
+  auto p = golden::kGoldenDelta12;
+  p[0] |= 0x20;  // version 1
+  EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kHeader);
+  p = golden::kGoldenDelta12;
+  p[2] &= 0x7F;  // sequence flags 1 (first segment)
+  EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kHeader);
+}
+
+TEST(PacketDecoderRejects, Kind) {
+  auto p = golden::kGoldenDelta12;
+  p[12] = 0x07;  // unknown kind
+  EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kKind);
+  p[12] = 0x02;  // a known kind, but the APID carries science
+  EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kKind);
+}
+
+TEST(PacketDecoderRejects, Spacecraft) {
+  auto p = golden::kGoldenDelta12;
+  p[13] = 5;
+  EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kSpacecraft);
+  p[13] = 2;  // a valid spacecraft, but APID 0x101 belongs to SC1
+  EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kSpacecraft);
+}
+
+TEST(PacketDecoderRejects, Apid) {
+  ApidMap onlySc4;
+  onlySc4.set(0x401, {4, PacketKind::kScience});
+  EXPECT_EQ(rejectionOf(golden::kGoldenDelta12, onlySc4), RejectReason::kApid);
+}
+
+TEST(PacketDecoderRejects, CountRange) {
+  auto p = golden::kGoldenRaw;
+  p[17] = 0;  // n = 0
+  p[18] = 0;
+  EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kCountRange);
+  p[17] = 0x10;  // n = 4097
+  p[18] = 0x01;
+  EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kCountRange);
+}
+
+TEST(PacketDecoderRejects, BlockLength) {
+  auto p = golden::kGoldenRaw;
+  p[18] = 3;  // n = 3 but the blocks hold 2 samples each
+  EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kBlockLength);
+}
+
+TEST(PacketDecoderRejects, DecodedRange) {
+  // x = 65535 followed by a delta of +1 leaves the count range.
+  const std::vector<std::uint16_t> x{65535, 65535}, y{1, 1}, z{1, 1};
+  ScienceHeader h;
+  h.apid = 0x101;
+  auto p = encodeSciencePacket(h, {x, y, z});
+  // x block: 2 octets of first word, then the 12-bit delta 0x000 -> 0x001.
+  p[19 + 2] = 0x00;
+  p[19 + 3] = 0x10;
+  EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kDecodedRange);
+}
+
+TEST(PacketDecoderRejects, Field) {
+  auto p = golden::kGoldenDelta12;
+  p[14] = 2;  // rate 2
+  EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kField);
+  p = golden::kGoldenDelta12;
+  p[15] = 3;  // compression 3
+  EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kField);
+  p = golden::kGoldenDelta12;
+  p[16] = 1;  // shift given for compression 0
+  EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kField);
+  p = golden::kGoldenCoarse;
+  p[16] = 5;  // shift 5
+  EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kField);
+  auto a = golden::kGoldenAttitude;
+  a[22] = 0x7F;  // declination
+  a[23] = 0xF0;  // (0x7FF0A0... is not a number)
+  EXPECT_EQ(rejectionOf(withCrc(a)), RejectReason::kField);
+}
+
+TEST(PacketDecoder, NonZeroPaddingIsAcceptedAndReported) {
+  auto p = golden::kGoldenDelta12;
+  p[25] = 0xF1;  // x block's last octet: pad nibble 0001
+  PacketDecoder d(ApidMap::defaults());
+  const DecodeStatus st = d.decode(withCrc(p));
+  ASSERT_TRUE(st.ok);
+  EXPECT_TRUE(st.nonzeroPadding);
+  EXPECT_EQ(d.science().counts[0][3], 34815);
+}
+
+}  // namespace
+}  // namespace staff::telemetry

@@ -1,0 +1,162 @@
+// Tests of telemetry/RawFileReader (ICD 1): plain concatenation, garbage between packets, damaged
+// packets, a truncated tail; and the writer.
+#include "telemetry/RawFileReader.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "telemetry/PacketEncoder.hpp"
+
+namespace staff::telemetry {
+namespace {
+
+std::vector<std::vector<std::uint8_t>> somePackets(int count, int n = 100) {
+  std::vector<std::vector<std::uint8_t>> out;
+  std::vector<std::uint16_t> x(n), y(n), z(n);
+  for (int i = 0; i < count; ++i) {
+    for (int k = 0; k < n; ++k) {
+      x[k] = static_cast<std::uint16_t>(30000 + 10 * k + i);
+      y[k] = static_cast<std::uint16_t>(20000 - 3 * k);
+      z[k] = static_cast<std::uint16_t>(40000 + (k % 7));
+    }
+    ScienceHeader h;
+    h.apid = 0x101;
+    h.sequenceCount = static_cast<std::uint16_t>(i);
+    h.t0 = i * 4'000'000'000LL;
+    out.push_back(encodeSciencePacket(h, {x, y, z}));
+    if (i % 3 == 0) out.push_back(encodeSunPulsePacket(0x102, static_cast<std::uint16_t>(i), h.t0 + 5, 1, 4'000'000));
+  }
+  return out;
+}
+
+struct ReadBack {
+  std::vector<std::vector<std::uint8_t>> packets;
+  std::vector<std::uint64_t> offsets;
+  RawReadStats stats;
+};
+
+ReadBack readAll(const std::string& bytes) {
+  std::istringstream in(bytes);
+  RawFileReader r(in);
+  ReadBack rb;
+  std::span<const std::uint8_t> p;
+  std::uint64_t off = 0;
+  while (r.next(p, off)) {
+    rb.packets.emplace_back(p.begin(), p.end());
+    rb.offsets.push_back(off);
+  }
+  rb.stats = r.stats();
+  return rb;
+}
+
+std::string concat(const std::vector<std::vector<std::uint8_t>>& ps) {
+  std::string s;
+  for (const auto& p : ps) s.append(p.begin(), p.end());
+  return s;
+}
+
+TEST(RawFileReader, PlainConcatenation) {
+  const auto ps = somePackets(50);
+  const ReadBack rb = readAll(concat(ps));
+  EXPECT_EQ(rb.packets, ps);
+  EXPECT_EQ(rb.stats.skippedBytes, 0u);
+  EXPECT_EQ(rb.stats.resyncs, 0u);
+  EXPECT_EQ(rb.offsets[1], ps[0].size());
+}
+
+TEST(RawFileReader, GarbageBetweenPacketsIsSkippedAndCounted) {
+  const auto ps = somePackets(30);
+  std::mt19937 rng(7);
+  std::string s;
+  std::uint64_t garbage = 0;
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    s.append(ps[i].begin(), ps[i].end());
+    if (i % 4 == 1) {
+      const int len = 1 + static_cast<int>(rng() % 300);
+      for (int k = 0; k < len; ++k) s.push_back(static_cast<char>(rng()));
+      garbage += static_cast<std::uint64_t>(len);
+    }
+  }
+  const ReadBack rb = readAll(s);
+  EXPECT_EQ(rb.packets, ps);
+  EXPECT_EQ(rb.stats.skippedBytes, garbage);
+  EXPECT_GE(rb.stats.resyncs, 1u);
+}
+
+TEST(RawFileReader, DamagedPacketIsReturnedForTheDecoderToReject) {
+  auto ps = somePackets(10);
+  ps[3][40] ^= 0x55;  // payload damage: the header is intact, the CRC fails
+  ps[4][30] ^= 0x01;  // and the next one too
+  const ReadBack rb = readAll(concat(ps));
+  EXPECT_EQ(rb.packets, ps);
+  EXPECT_EQ(rb.stats.skippedBytes, 0u);
+}
+
+TEST(RawFileReader, DamagedLastPacketIsReturned) {
+  auto ps = somePackets(3);
+  ps.back()[20] ^= 0x10;
+  const ReadBack rb = readAll(concat(ps));
+  EXPECT_EQ(rb.packets, ps);
+}
+
+TEST(RawFileReader, TruncatedTail) {
+  const auto ps = somePackets(5);
+  std::string s = concat(ps);
+  const std::size_t cut = 17;
+  s.resize(s.size() - cut);
+  const ReadBack rb = readAll(s);
+  ASSERT_EQ(rb.packets.size(), ps.size() - 1);
+  EXPECT_EQ(rb.stats.truncatedTailBytes, ps.back().size() - cut);
+  EXPECT_EQ(rb.stats.skippedBytes, ps.back().size() - cut);
+}
+
+TEST(RawFileReader, TruncatedPacketMidStreamIsSkipped) {
+  auto ps = somePackets(6);
+  std::string s;
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    if (i == 2) s.append(ps[i].begin(), ps[i].begin() + 50);  // cut short, followed by packet 3
+    else s.append(ps[i].begin(), ps[i].end());
+  }
+  const ReadBack rb = readAll(s);
+  auto expected = ps;
+  expected.erase(expected.begin() + 2);
+  EXPECT_EQ(rb.packets, expected);
+  EXPECT_EQ(rb.stats.skippedBytes, 50u);
+}
+
+TEST(RawFileReader, EmptyAndTinyInputs) {
+  EXPECT_TRUE(readAll("").packets.empty());
+  const ReadBack rb = readAll("\x08\x01");
+  EXPECT_TRUE(rb.packets.empty());
+  EXPECT_EQ(rb.stats.truncatedTailBytes, 2u);
+}
+
+TEST(RawFileReader, LargePacketsAcrossChunkBoundaries) {
+  const auto ps = somePackets(40, 4096);  // ~18 KiB each: many chunk boundaries inside packets
+  const ReadBack rb = readAll(concat(ps));
+  EXPECT_EQ(rb.packets, ps);
+}
+
+TEST(RawFileWriter, WritesWhatTheReaderReads) {
+  const auto ps = somePackets(8);
+  const std::string path = ::testing::TempDir() + "/writer_test.dwp";
+  {
+    RawFileWriter w(path);
+    ASSERT_TRUE(w.ok());
+    for (const auto& p : ps) ASSERT_TRUE(w.write(p));
+    ASSERT_TRUE(w.flush());
+  }
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_EQ(readAll(ss.str()).packets, ps);
+  std::remove(path.c_str());
+  EXPECT_FALSE(RawFileWriter("/nonexistent-dir/x.dwp").ok());
+}
+
+}  // namespace
+}  // namespace staff::telemetry
