@@ -1,0 +1,30 @@
+// Calibration setup.
+#include "calibration/Calibration.hpp"
+
+#include <cmath>
+
+namespace staff::calibration {
+
+Calibration::Calibration(const CalibrationParams& params, double fs, std::array<TransferFunction, 3> tfs)
+    : tfs_(std::move(tfs)) {
+  kernels_ = designKernels(params, fs, {&tfs_[0], &tfs_[1], &tfs_[2]});
+}
+
+std::complex<double> Calibration::alpha(int component, double f) const {
+  return effectiveAlpha(tfs_[component], params(), f);
+}
+
+std::array<std::complex<double>, 3> Calibration::spinTone(const WindowFit& fit, double periodS) const {
+  std::array<std::complex<double>, 3> out;
+  for (int c = 0; c < 3; ++c) {
+    if (!fit.spinFitted) {
+      out[c] = {kUnknown, kUnknown};
+      continue;
+    }
+    const std::complex<double> volts(fit.theta[c](1), -fit.theta[c](2));
+    out[c] = volts / alpha(c, 1.0 / periodS);
+  }
+  return out;
+}
+
+}  // namespace staff::calibration

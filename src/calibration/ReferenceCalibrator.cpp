@@ -1,0 +1,95 @@
+// Reference calibrator: the paper's method, one FFT per window and component.
+#include "calibration/ReferenceCalibrator.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "calibration/Fft.hpp"
+#include "calibration/WindowFit.hpp"
+
+namespace staff::calibration {
+
+ReferenceCalibrator::ReferenceCalibrator(const Calibration& calibration) : cal_(calibration) {}
+
+std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalInputSample> seg) const {
+  const CalibrationParams& p = cal_.params();
+  const KernelSet& ks = cal_.kernels();
+  const int n = p.nkern;
+  const auto len = static_cast<std::int64_t>(seg.size());
+  std::vector<CalOutputSample> out;
+  out.reserve(seg.size());
+  RealFft fft(n);
+  AlignedBuffer<double> buf(static_cast<std::size_t>(n));
+  AlignedBuffer<std::complex<double>> spec(static_cast<std::size_t>(n / 2 + 1));
+  std::vector<double> x(static_cast<std::size_t>(n)), cs(static_cast<std::size_t>(n)),
+      sn(static_cast<std::size_t>(n));
+  std::vector<char> inSeg(static_cast<std::size_t>(n)), valid(static_cast<std::size_t>(n));
+
+  for (std::int64_t k = 0; k * p.nshift < len; ++k) {
+    const std::int64_t s = cal_.windowStart(k);
+    bool flaggedInWindow = false;
+    WindowSums sums;
+    for (int j = 0; j < n; ++j) {
+      const std::int64_t i = s + j;
+      inSeg[j] = i >= 0 && i < len;
+      valid[j] = 0;
+      cs[j] = sn[j] = 0.0;
+      if (!inSeg[j]) continue;
+      const CalInputSample& in = seg[static_cast<std::size_t>(i)];
+      const bool bad = (in.flags & core::kBadInputMask) != 0;
+      flaggedInWindow |= bad;
+      const bool hasPhase = std::isfinite(in.fitPhaseRad);
+      if (hasPhase) {
+        cs[j] = std::cos(in.fitPhaseRad);
+        sn[j] = std::sin(in.fitPhaseRad);
+      }
+      if (bad) continue;
+      valid[j] = 1;
+      const double u = p.fitWeights == FitWeights::kWindow ? ks.window[j] : 1.0;
+      const Eigen::Vector3d b(1.0, cs[j], sn[j]);
+      sums.gram += u * b * b.transpose();
+      for (int c = 0; c < 3; ++c) sums.moments[c] += u * in.volts[c] * b;
+      ++sums.validCount;
+      if (hasPhase) ++sums.phaseCount;
+    }
+    const std::int64_t centre = std::clamp<std::int64_t>(s + n / 2, 0, len - 1);
+    const double period = seg[static_cast<std::size_t>(centre)].spinPeriodS;
+    const WindowFit fit = solveWindowFit(sums, p.fit, period, cal_.sampleRateHz());
+    const auto tone = cal_.spinTone(fit, period);
+
+    std::array<std::vector<double>, 3> kept;
+    for (int c = 0; c < 3; ++c) {
+      for (int j = 0; j < n; ++j) {
+        const std::int64_t i = s + j;
+        double r = 0.0;
+        if (inSeg[j]) {
+          const Eigen::Vector3d b(1.0, cs[j], sn[j]);
+          r = seg[static_cast<std::size_t>(i)].volts[c] - fit.theta[c].dot(b);
+        }
+        buf[j] = ks.window[j] * r;
+      }
+      fft.forward(buf.data(), spec.data());
+      const auto& h = ks.components[c].inverseResponse;
+      for (int b = 0; b <= n / 2; ++b) spec[b] *= h[b];
+      fft.inverse(spec.data(), buf.data());
+      kept[c].resize(static_cast<std::size_t>(p.nshift));
+      for (int q = 0; q < p.nshift; ++q) kept[c][q] = buf[p.firstKept() + q] / n;
+    }
+    const bool edge = s < 0 || s + n > len;
+    for (int q = 0; q < p.nshift; ++q) {
+      const std::int64_t i = k * p.nshift + q;
+      if (i >= len) break;
+      CalOutputSample o;
+      o.index = i;
+      for (int c = 0; c < 3; ++c) o.bNt[c] = kept[c][q];
+      o.toneNt = tone;
+      o.fitPhaseRad = seg[static_cast<std::size_t>(i)].fitPhaseRad;
+      o.flags = seg[static_cast<std::size_t>(i)].flags | fit.flags | (edge ? core::kEdge : 0u) |
+                (flaggedInWindow ? core::kFlaggedInWindow : 0u);
+      out.push_back(o);
+    }
+  }
+  return out;
+}
+
+}  // namespace staff::calibration

@@ -1,0 +1,517 @@
+// Streaming sliding-kernel deconvolver.
+#include "calibration/StreamingDeconvolver.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <mutex>
+
+#include "core/Error.hpp"
+
+namespace staff::calibration {
+
+using cd = std::complex<double>;
+
+// Sums and correlations of one window k. a[c * D + q] = sum g_c^(q) v_c; p[(c * D + q) * 3 + b] =
+// sum g_c^(q) inseg b_b.
+struct StreamingDeconvolver::WindowValues {
+  WindowSums sums;
+  std::vector<double> a;
+  std::vector<double> p;
+};
+
+// Overlap-save machinery for blocks of `windows` consecutive windows.
+struct StreamingDeconvolver::FftEngine {
+  int m = 0;        // FFT size
+  int md = 0;       // m / Nshift: size of the folded inverse
+  int d = 1;        // Nshift (decimation of the correlation lags)
+  int windows = 0;  // windows per block
+  RealFft full;
+  RealFft folded;
+  std::vector<AlignedBuffer<cd>> gSpec;  // conj FFT of g_c^(q), zero padded to m, index c * D + q
+  AlignedBuffer<cd> wSpec;               // conj FFT of w
+  std::vector<double> gSum;              // sum_j g_c^(q)_j (correlation with a constant 1)
+  double wSum = 0.0;                     // sum_j w_j
+  AlignedBuffer<double> time;            // one sequence in the time domain, m
+  std::vector<AlignedBuffer<cd>> seq;    // spectra of the block's sequences
+  AlignedBuffer<cd> fold;                // folded product spectrum, md/2 + 1
+  AlignedBuffer<double> out;             // folded inverse, md
+
+  FftEngine(int mIn, int dIn, FftEffort effort)
+      : m(mIn), md(mIn / dIn), d(dIn), full(mIn, effort), folded(mIn / dIn, effort),
+        wSpec(static_cast<std::size_t>(mIn / 2 + 1)), time(static_cast<std::size_t>(mIn)),
+        fold(static_cast<std::size_t>(mIn / dIn / 2 + 1)), out(static_cast<std::size_t>(mIn / dIn)) {}
+
+  void kernelSpectrum(const std::vector<double>& k, AlignedBuffer<cd>& spec) {
+    std::fill(time.data(), time.data() + m, 0.0);
+    std::copy(k.begin(), k.end(), time.data());
+    spec = AlignedBuffer<cd>(static_cast<std::size_t>(m / 2 + 1));
+    full.forward(time.data(), spec.data());
+    for (int i = 0; i <= m / 2; ++i) spec[i] = std::conj(spec[i]);
+  }
+
+  // out[t] = sum_j K_j X[t d + j] for t < count, from X's spectrum and K's conjugate spectrum.
+  void correlate(const AlignedBuffer<cd>& x, const AlignedBuffer<cd>& k, int count, double* dst,
+                 std::size_t stride) {
+    const int half = m / 2;
+    if (d == 1) {
+      for (int n = 0; n <= half; ++n) fold[n] = x[n] * k[n];
+    } else {
+      for (int n = 0; n <= md / 2; ++n) {
+        cd z = 0.0;
+        for (int l = 0; l < d; ++l) {
+          const int idx = n + l * md;
+          z += idx <= half ? x[idx] * k[idx] : std::conj(x[m - idx] * k[m - idx]);
+        }
+        fold[n] = z;
+      }
+    }
+    folded.inverse(fold.data(), out.data());
+    const double scale = 1.0 / m;
+    for (int t = 0; t < count; ++t) dst[static_cast<std::size_t>(t) * stride] = out[t] * scale;
+  }
+};
+
+namespace {
+
+struct ThresholdKey {
+  int n, m, d, nb;
+  bool window;
+  bool operator<(const ThresholdKey& o) const {
+    return std::tie(n, m, d, nb, window) < std::tie(o.n, o.m, o.d, o.nb, o.window);
+  }
+};
+
+}  // namespace
+
+StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> calibration,
+                                           const DeconvolverOptions& options)
+    : calibration_(std::move(calibration)), options_(options) {
+  STAFF_ASSERT(calibration_ != nullptr, "a calibration");
+  const CalibrationParams& p = calibration_->params();
+  nb_ = p.fit == FitModel::kSpinTone ? 3 : (p.fit == FitModel::kMean ? 1 : 0);
+  const int n = p.nkern, d = p.nshift;
+  if (options_.method != DeconvolverMethod::kDirect) {
+    STAFF_ASSERT(options_.fftSizeFactor >= 2 && options_.fftSizeFactor <= 16, "fftSizeFactor 2..16");
+    // m = d * 2^k >= factor * n, so the folded inverse has a power-of-two size.
+    int md = 1;
+    while (static_cast<std::int64_t>(md) * d < static_cast<std::int64_t>(options_.fftSizeFactor) * n) md *= 2;
+    fft_ = std::make_unique<FftEngine>(md * d, d, options_.effort);
+    fft_->windows = std::min((fft_->m - n) / d + 1, fft_->md);
+    blockWindows_ = fft_->windows;
+    const KernelSet& ks = calibration_->kernels();
+    fft_->gSpec.resize(static_cast<std::size_t>(3 * d));
+    fft_->gSum.assign(static_cast<std::size_t>(3 * d), 0.0);
+    for (int c = 0; c < 3; ++c) {
+      for (int q = 0; q < d; ++q) {
+        const auto& g = ks.components[c].kernels[q];
+        fft_->kernelSpectrum(g, fft_->gSpec[c * d + q]);
+        for (double v : g) fft_->gSum[c * d + q] += v;
+      }
+    }
+    fft_->kernelSpectrum(ks.window, fft_->wSpec);
+    for (double v : ks.window) fft_->wSum += v;
+    fft_->seq.reserve(21);
+    for (int i = 0; i < 21; ++i) fft_->seq.emplace_back(static_cast<std::size_t>(fft_->m / 2 + 1));
+  } else {
+    blockWindows_ = std::max(1, n / d);
+  }
+  values_ = std::make_unique<std::vector<WindowValues>>(static_cast<std::size_t>(std::max(blockWindows_, 1)));
+  for (auto& wv : *values_) {
+    wv.a.assign(static_cast<std::size_t>(3 * d), 0.0);
+    wv.p.assign(static_cast<std::size_t>(3 * d * 3), 0.0);
+  }
+  if (options_.method == DeconvolverMethod::kAuto) {
+    directThreshold_ = options_.directThreshold > 0 ? options_.directThreshold : measureThreshold();
+  }
+  reset();
+}
+
+StreamingDeconvolver::~StreamingDeconvolver() = default;
+
+int StreamingDeconvolver::measureThreshold() {
+  // Crossover from a cost model of measured primitives: one FFT of size m against one dot product
+  // of length Nkern. Cached per shape (construction happens at every configuration load).
+  static std::mutex mu;
+  static std::map<ThresholdKey, int> cache;
+  const CalibrationParams& p = calibration_->params();
+  const ThresholdKey key{p.nkern, fft_->m, p.nshift, nb_, p.fitWeights == FitWeights::kWindow};
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    if (auto it = cache.find(key); it != cache.end()) return it->second;
+  }
+  using clock = std::chrono::steady_clock;
+  std::vector<double> a(static_cast<std::size_t>(p.nkern), 1.0), b(static_cast<std::size_t>(p.nkern), 0.5);
+  volatile double sink = 0.0;
+  auto t0 = clock::now();
+  const int dots = 200;
+  for (int r = 0; r < dots; ++r) {
+    double s = 0.0;
+    for (int j = 0; j < p.nkern; ++j) s += a[j] * b[j + 0] * (1.0 + 1e-9 * r);
+    sink = sink + s;
+  }
+  const double tDot = std::chrono::duration<double>(clock::now() - t0).count() / dots;
+  std::fill(fft_->time.data(), fft_->time.data() + fft_->m, 1.0);
+  t0 = clock::now();
+  const int ffts = 8;
+  for (int r = 0; r < ffts; ++r) fft_->full.forward(fft_->time.data(), fft_->seq[0].data());
+  const double tFft = std::chrono::duration<double>(clock::now() - t0).count() / ffts;
+  const int d = p.nshift;
+  const bool windowWeights = p.fitWeights == FitWeights::kWindow;
+  const double dotsPerWindow = 3.0 * d * (1 + nb_) + (windowWeights ? 3.0 * nb_ + nb_ * (nb_ + 1) / 2.0 : 0.0);
+  const double seqs = 3 + nb_ + (windowWeights ? 3.0 * nb_ + nb_ * (nb_ + 1) / 2.0 : 0.0);
+  const double inverses = 3.0 * (1 + nb_) + (windowWeights ? (3.0 * nb_ + nb_ * (nb_ + 1) / 2.0) / d : 0.0);
+  const double blockCost = (seqs + inverses) * tFft * 1.3;  // 1.3: products, folds and fills
+  const int threshold = std::max(1, static_cast<int>(std::ceil(blockCost / (dotsPerWindow * tDot))));
+  std::lock_guard<std::mutex> lock(mu);
+  cache[key] = threshold;
+  return threshold;
+}
+
+void StreamingDeconvolver::reset() {
+  base_ = 0;
+  length_ = 0;
+  nextWindow_ = 0;
+  for (auto& v : volts_) v.clear();
+  cos_.clear();
+  sin_.clear();
+  valid_.clear();
+  period_.clear();
+  phase_.clear();
+  flags_.clear();
+  validPrefix_.assign(1, 0);
+  phasedPrefix_.assign(1, 0);
+  badPrefix_.assign(1, 0);
+  slideK_ = kNoSlide;
+}
+
+std::int64_t StreamingDeconvolver::countIn(const std::vector<std::int64_t>& prefix, std::int64_t a,
+                                           std::int64_t b) const {
+  a = std::clamp<std::int64_t>(a, 0, length_);
+  b = std::clamp<std::int64_t>(b, 0, length_);
+  if (b <= a) return 0;
+  STAFF_ASSERT(a >= base_, "history pruned too early");
+  return prefix[at(b)] - prefix[at(a)];
+}
+
+std::int64_t StreamingDeconvolver::completeWindows(bool final) const {
+  const CalibrationParams& p = calibration_->params();
+  if (final) return (length_ + p.nshift - 1) / p.nshift;
+  const std::int64_t num = length_ - p.nkern + p.firstKept();
+  return num < 0 ? 0 : num / p.nshift + 1;
+}
+
+DeconvolverStatus StreamingDeconvolver::process(std::span<const CalInputSample> in,
+                                                std::vector<CalOutputSample>& out) {
+  DeconvolverStatus st;
+  for (const CalInputSample& s : in) {
+    for (int c = 0; c < 3; ++c) volts_[c].push_back(s.volts[c]);
+    const bool hasPhase = std::isfinite(s.fitPhaseRad);
+    cos_.push_back(hasPhase ? std::cos(s.fitPhaseRad) : 0.0);
+    sin_.push_back(hasPhase ? std::sin(s.fitPhaseRad) : 0.0);
+    const bool bad = (s.flags & core::kBadInputMask) != 0;
+    valid_.push_back(bad ? 0.0 : 1.0);
+    period_.push_back(s.spinPeriodS);
+    phase_.push_back(s.fitPhaseRad);
+    flags_.push_back(s.flags);
+    validPrefix_.push_back(validPrefix_.back() + (bad ? 0 : 1));
+    phasedPrefix_.push_back(phasedPrefix_.back() + (!bad && hasPhase ? 1 : 0));
+    badPrefix_.push_back(badPrefix_.back() + (bad ? 1 : 0));
+  }
+  length_ += static_cast<std::int64_t>(in.size());
+  st.consumed = in.size();
+  run(false, out, st);
+  return st;
+}
+
+DeconvolverStatus StreamingDeconvolver::flush(std::vector<CalOutputSample>& out) {
+  DeconvolverStatus st;
+  run(true, out, st);
+  reset();
+  return st;
+}
+
+void StreamingDeconvolver::run(bool final, std::vector<CalOutputSample>& out, DeconvolverStatus& st) {
+  const std::size_t before = out.size();
+  const std::int64_t end = completeWindows(final);
+  auto& wvs = *values_;
+  while (nextWindow_ < end) {
+    const std::int64_t avail = end - nextWindow_;
+    const bool useFft = fft_ && (options_.method == DeconvolverMethod::kFft ||
+                                 (options_.method == DeconvolverMethod::kAuto && avail >= directThreshold_));
+    if (!final && options_.latency == DeconvolverLatency::kThroughput && fft_ && avail < blockWindows_) break;
+    if (useFft) {
+      const int count = static_cast<int>(std::min<std::int64_t>(avail, blockWindows_));
+      computeBlock(nextWindow_, count, wvs);
+      for (int w = 0; w < count; ++w) emit(nextWindow_ + w, wvs[w], final, out);
+      nextWindow_ += count;
+    } else {
+      computeDirect(nextWindow_, wvs[0]);
+      emit(nextWindow_, wvs[0], final, out);
+      ++nextWindow_;
+    }
+  }
+  st.produced += out.size() - before;
+  prune();
+}
+
+void StreamingDeconvolver::prune() {
+  // Keep from one window before the next window's start (the sliding sums subtract it).
+  const std::int64_t keep = std::max<std::int64_t>(0, calibration_->windowStart(nextWindow_) - calibration_->params().nshift);
+  const std::int64_t drop = keep - base_;
+  const std::int64_t threshold = std::max<std::int64_t>(65536, 2 * (fft_ ? fft_->m : calibration_->params().nkern));
+  if (drop < threshold) return;
+  auto cut = [drop](auto& v) { v.erase(v.begin(), v.begin() + drop); };
+  for (auto& v : volts_) cut(v);
+  cut(cos_);
+  cut(sin_);
+  cut(valid_);
+  cut(period_);
+  cut(phase_);
+  cut(flags_);
+  cut(validPrefix_);
+  cut(phasedPrefix_);
+  cut(badPrefix_);
+  base_ = keep;
+}
+
+void StreamingDeconvolver::computeDirect(std::int64_t k, WindowValues& wv) const {
+  const CalibrationParams& p = calibration_->params();
+  const KernelSet& ks = calibration_->kernels();
+  const int n = p.nkern, d = p.nshift;
+  const std::int64_t s = calibration_->windowStart(k);
+  const int j0 = static_cast<int>(std::max<std::int64_t>(0, -s));
+  const int j1 = static_cast<int>(std::min<std::int64_t>(n, length_ - s));
+  std::fill(wv.a.begin(), wv.a.end(), 0.0);
+  std::fill(wv.p.begin(), wv.p.end(), 0.0);
+  wv.sums = WindowSums{};
+  const bool windowWeights = p.fitWeights == FitWeights::kWindow;
+  for (int j = j0; j < j1; ++j) {
+    const std::size_t i = at(s + j);
+    const double cs = cos_[i], sn = sin_[i];
+    for (int c = 0; c < 3; ++c) {
+      const double v = volts_[c][i];
+      for (int q = 0; q < d; ++q) {
+        const double g = ks.components[c].kernels[q][j];
+        const int cq = c * d + q;
+        wv.a[cq] += g * v;
+        if (nb_ >= 1) wv.p[cq * 3] += g;
+        if (nb_ == 3) {
+          wv.p[cq * 3 + 1] += g * cs;
+          wv.p[cq * 3 + 2] += g * sn;
+        }
+      }
+    }
+    if (nb_ > 0 && valid_[i] != 0.0) {
+      const double u = windowWeights ? ks.window[j] : 1.0;
+      const Eigen::Vector3d b(1.0, cs, sn);
+      if (nb_ == 3) {
+        wv.sums.gram += u * b * b.transpose();
+        for (int c = 0; c < 3; ++c) wv.sums.moments[c] += (u * volts_[c][i]) * b;
+      } else {
+        wv.sums.gram(0, 0) += u;
+        for (int c = 0; c < 3; ++c) wv.sums.moments[c](0) += u * volts_[c][i];
+      }
+    }
+  }
+  wv.sums.validCount = countIn(validPrefix_, s, s + n);
+  wv.sums.phaseCount = countIn(phasedPrefix_, s, s + n);
+}
+
+void StreamingDeconvolver::uniformSums(std::int64_t k, WindowValues& wv) {
+  // Sliding sums of the uniform-weight fit, re-anchored (recomputed exactly) every Nkern/Nshift
+  // windows so that rounding never accumulates over long segments.
+  const CalibrationParams& p = calibration_->params();
+  const int n = p.nkern, d = p.nshift;
+  auto add = [&](std::int64_t i, double sign) {
+    if (i < 0 || i >= length_) return;
+    const std::size_t x = at(i);
+    if (valid_[x] == 0.0) return;
+    const Eigen::Vector3d b(1.0, cos_[x], sin_[x]);
+    if (nb_ == 3) {
+      slideGram_ += sign * (b * b.transpose());
+      for (int c = 0; c < 3; ++c) slideMoments_[c] += (sign * volts_[c][x]) * b;
+    } else {
+      slideGram_(0, 0) += sign;
+      for (int c = 0; c < 3; ++c) slideMoments_[c](0) += sign * volts_[c][x];
+    }
+  };
+  const std::int64_t s = calibration_->windowStart(k);
+  const std::int64_t reanchorEvery = std::max(1, n / d);
+  if (slideK_ != k - 1 || k - slideAnchor_ >= reanchorEvery) {
+    slideGram_.setZero();
+    for (auto& m : slideMoments_) m.setZero();
+    for (std::int64_t i = s; i < s + n; ++i) add(i, 1.0);
+    slideAnchor_ = k;
+  } else {
+    const std::int64_t sp = calibration_->windowStart(k - 1);
+    for (std::int64_t i = sp; i < s; ++i) add(i, -1.0);
+    for (std::int64_t i = sp + n; i < s + n; ++i) add(i, 1.0);
+  }
+  slideK_ = k;
+  wv.sums.gram = slideGram_;
+  wv.sums.moments = slideMoments_;
+  wv.sums.validCount = countIn(validPrefix_, s, s + n);
+  wv.sums.phaseCount = countIn(phasedPrefix_, s, s + n);
+}
+
+void StreamingDeconvolver::computeBlock(std::int64_t k0, int count, std::vector<WindowValues>& wvs) {
+  FftEngine& e = *fft_;
+  const CalibrationParams& p = calibration_->params();
+  const int n = p.nkern, d = p.nshift;
+  const std::int64_t sa = calibration_->windowStart(k0);
+  const std::int64_t span = static_cast<std::int64_t>(count - 1) * d + n;  // samples the block reads
+  const bool windowWeights = p.fitWeights == FitWeights::kWindow;
+  const bool fitSums = nb_ > 0 && windowWeights;
+  // Interior: every sample the block reads is in the segment, valid and phased. Then the masked
+  // sequences equal the plain ones and the correlations with a constant 1 are kernel sums.
+  const bool interior = sa >= 0 && sa + span <= length_ && countIn(badPrefix_, sa, sa + span) == 0 &&
+                        (nb_ < 3 || countIn(phasedPrefix_, sa, sa + span) == span);
+
+  // Fills e.time with f(i) for the block's samples (0 outside the segment and past the span) and
+  // transforms it into spectrum slot `slot`.
+  auto transform = [&](int slot, auto&& f) {
+    double* t = e.time.data();
+    const std::int64_t lo = std::max<std::int64_t>(sa, 0), hi = std::min<std::int64_t>(sa + span, length_);
+    std::fill(t, t + e.m, 0.0);
+    for (std::int64_t i = lo; i < hi; ++i) t[i - sa] = f(at(i));
+    e.full.forward(t, e.seq[static_cast<std::size_t>(slot)].data());
+  };
+  const std::size_t stride = 1;
+  std::vector<double> tmp(static_cast<std::size_t>(count));
+  auto corr = [&](int slot, const AlignedBuffer<cd>& kernel) {
+    e.correlate(e.seq[static_cast<std::size_t>(slot)], kernel, count, tmp.data(), stride);
+  };
+
+  for (int c = 0; c < 3; ++c) transform(c, [&](std::size_t i) { return volts_[c][i]; });
+  // Correlations with the g kernels: a (volts) and p (inseg * basis).
+  for (int c = 0; c < 3; ++c) {
+    for (int q = 0; q < d; ++q) {
+      const int cq = c * d + q;
+      corr(c, e.gSpec[cq]);
+      for (int w = 0; w < count; ++w) wvs[w].a[cq] = tmp[w];
+    }
+  }
+  if (nb_ > 0) {
+    // slots 3, 4, 5: inseg, inseg cos, inseg sin (general) or cos, sin (interior)
+    if (!interior) transform(3, [&](std::size_t) { return 1.0; });
+    if (nb_ == 3) {
+      transform(4, [&](std::size_t i) { return cos_[i]; });
+      transform(5, [&](std::size_t i) { return sin_[i]; });
+    }
+    for (int c = 0; c < 3; ++c) {
+      for (int q = 0; q < d; ++q) {
+        const int cq = c * d + q;
+        if (interior) {
+          for (int w = 0; w < count; ++w) wvs[w].p[cq * 3] = e.gSum[cq];
+        } else {
+          corr(3, e.gSpec[cq]);
+          for (int w = 0; w < count; ++w) wvs[w].p[cq * 3] = tmp[w];
+        }
+        if (nb_ == 3) {
+          corr(4, e.gSpec[cq]);
+          for (int w = 0; w < count; ++w) wvs[w].p[cq * 3 + 1] = tmp[w];
+          corr(5, e.gSpec[cq]);
+          for (int w = 0; w < count; ++w) wvs[w].p[cq * 3 + 2] = tmp[w];
+        }
+      }
+    }
+  }
+  if (fitSums) {
+    // Moments: slots 6 + 3 b + c hold valid * v_c * b_b (interior: slot c for b = 0).
+    for (int b = 0; b < nb_; ++b) {
+      for (int c = 0; c < 3; ++c) {
+        int slot = 6 + 3 * b + c;
+        if (interior && b == 0) {
+          slot = c;
+        } else if (b == 0) {
+          transform(slot, [&](std::size_t i) { return valid_[i] * volts_[c][i]; });
+        } else if (b == 1) {
+          transform(slot, [&](std::size_t i) { return valid_[i] * volts_[c][i] * cos_[i]; });
+        } else {
+          transform(slot, [&](std::size_t i) { return valid_[i] * volts_[c][i] * sin_[i]; });
+        }
+        corr(slot, e.wSpec);
+        for (int w = 0; w < count; ++w) wvs[w].sums.moments[c](b) = tmp[w];
+      }
+    }
+    // Gram: slots 15..20 = valid * {1, cos, sin, cc, cs, ss}.
+    struct Entry { int r, col, slot; };
+    const Entry entries[6] = {{0, 0, 15}, {0, 1, 16}, {0, 2, 17}, {1, 1, 18}, {1, 2, 19}, {2, 2, 20}};
+    for (const Entry& en : entries) {
+      if (en.r >= nb_ || en.col >= nb_) continue;
+      double constant = 0.0;
+      bool useConstant = false;
+      int slot = en.slot;
+      if (interior && en.slot == 15) {
+        constant = e.wSum;
+        useConstant = true;
+      } else if (interior && en.slot == 16) {
+        slot = 4;
+      } else if (interior && en.slot == 17) {
+        slot = 5;
+      } else {
+        transform(slot, [&](std::size_t i) {
+          const double bb[3] = {1.0, cos_[i], sin_[i]};
+          return valid_[i] * bb[en.r] * bb[en.col];
+        });
+      }
+      if (useConstant) {
+        for (int w = 0; w < count; ++w) wvs[w].sums.gram(en.r, en.col) = constant;
+      } else {
+        corr(slot, e.wSpec);
+        for (int w = 0; w < count; ++w) wvs[w].sums.gram(en.r, en.col) = tmp[w];
+      }
+    }
+    for (int w = 0; w < count; ++w) {
+      auto& g = wvs[w].sums.gram;
+      g(1, 0) = g(0, 1);
+      g(2, 0) = g(0, 2);
+      g(2, 1) = g(1, 2);
+      const std::int64_t s = calibration_->windowStart(k0 + w);
+      wvs[w].sums.validCount = countIn(validPrefix_, s, s + n);
+      wvs[w].sums.phaseCount = countIn(phasedPrefix_, s, s + n);
+    }
+  } else {
+    for (int w = 0; w < count; ++w) {
+      if (nb_ > 0) {
+        uniformSums(k0 + w, wvs[w]);
+      } else {
+        wvs[w].sums = WindowSums{};
+      }
+    }
+  }
+}
+
+void StreamingDeconvolver::emit(std::int64_t k, const WindowValues& wv, bool final,
+                                std::vector<CalOutputSample>& out) const {
+  (void)final;
+  const CalibrationParams& p = calibration_->params();
+  const int n = p.nkern, d = p.nshift;
+  const std::int64_t s = calibration_->windowStart(k);
+  const std::int64_t centre = std::clamp<std::int64_t>(s + n / 2, 0, length_ - 1);
+  const double period = period_[at(centre)];
+  const WindowFit fit = solveWindowFit(wv.sums, p.fit, period, calibration_->sampleRateHz());
+  const auto tone = calibration_->spinTone(fit, period);
+  const bool edge = s < 0 || s + n > length_;
+  const bool flagged = countIn(badPrefix_, s, s + n) > 0;
+  for (int q = 0; q < d; ++q) {
+    const std::int64_t i = k * d + q;
+    if (i >= length_) break;
+    CalOutputSample o;
+    o.index = i;
+    for (int c = 0; c < 3; ++c) {
+      const int cq = c * d + q;
+      double y = wv.a[cq];
+      for (int b = 0; b < nb_; ++b) y -= fit.theta[c](b) * wv.p[cq * 3 + b];
+      o.bNt[c] = y;
+    }
+    o.toneNt = tone;
+    o.fitPhaseRad = phase_[at(i)];
+    o.flags = flags_[at(i)] | fit.flags | (edge ? core::kEdge : 0u) | (flagged ? core::kFlaggedInWindow : 0u);
+    out.push_back(o);
+  }
+}
+
+}  // namespace staff::calibration

@@ -1,0 +1,121 @@
+// Streaming sliding-kernel deconvolver: the paper's continuous calibration (Sect. 6.4) computed as
+// FIR filters, equal to ReferenceCalibrator sample for sample (docs/calibration.md, "FIR
+// equivalence"), with the same edges, flags and spin-tone outputs.
+#pragma once
+
+#include <array>
+#include <complex>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "calibration/CalSample.hpp"
+#include "calibration/Calibration.hpp"
+#include "calibration/Fft.hpp"
+
+namespace staff::calibration {
+
+enum class DeconvolverMethod {
+  kAuto,    // direct dot products for a few windows, overlap-save FFT for more (measured crossover)
+  kDirect,  // always direct
+  kFft,     // always FFT blocks
+};
+enum class DeconvolverLatency {
+  kLow,         // every window is computed as soon as its last sample arrives (live streams)
+  kThroughput,  // windows wait for a full FFT block (replay, reprocessing); flush() drains
+};
+
+struct DeconvolverOptions {
+  DeconvolverMethod method = DeconvolverMethod::kAuto;
+  DeconvolverLatency latency = DeconvolverLatency::kLow;
+  int fftSizeFactor = 4;                 // FFT size ~ factor x Nkern (2, 4 or 8)
+  FftEffort effort = FftEffort::kMeasure;
+  int directThreshold = 0;               // kAuto crossover in windows; 0 = measure at construction
+};
+
+struct DeconvolverStatus {
+  std::size_t consumed = 0;  // input samples taken
+  std::size_t produced = 0;  // output samples appended
+};
+
+// Per output sample n (window k = n / Nshift, start s = k Nshift - c0, kept position c = n - s):
+//   y_i(n) = sum_j g_i^(c)_j v_i(s+j) - theta_i(k) . sum_j g_i^(c)_j inseg(s+j) b(s+j)
+//   theta_i(k) = G(k)^-1 q_i(k),  G(k) = sum_j u_j m(s+j) b b^T,  q_i(k) = sum_j u_j m(s+j) v_i b
+// Every sum is a correlation of a per-sample sequence with a fixed kernel (g^(c), w, or ones for
+// uniform weights), evaluated once per window: by direct dot products, or for many windows at once by
+// overlap-save FFT with the spectrum folded to evaluate only every Nshift-th lag. Uniform fit weights
+// use sliding sums instead, recomputed exactly every Nkern/Nshift windows so they never drift.
+// State: the last Nkern + one block of input samples (SoA ring of volts, cos/sin of the fit phase,
+// masks, periods, flags) and prefix counts of valid/phased/flagged samples.
+// Latency: Nkern - 1 - (Nkern/2 - Nshift/2) samples behind the newest input (plus one FFT block in
+// kThroughput). Not thread-safe; one per spacecraft stream. Output independent of chunking.
+class StreamingDeconvolver {
+ public:
+  explicit StreamingDeconvolver(std::shared_ptr<const Calibration> calibration,
+                                const DeconvolverOptions& options = {});
+  ~StreamingDeconvolver();
+  StreamingDeconvolver(const StreamingDeconvolver&) = delete;
+  StreamingDeconvolver& operator=(const StreamingDeconvolver&) = delete;
+
+  // Appends samples of the current segment and every output whose window is now complete.
+  DeconvolverStatus process(std::span<const CalInputSample> in, std::vector<CalOutputSample>& out);
+  // Ends the segment: outputs the remaining samples (edge windows, as the reference), then resets.
+  DeconvolverStatus flush(std::vector<CalOutputSample>& out);
+  // Forgets the current segment without output.
+  void reset();
+
+  // Samples received in this segment whose output has not been produced yet.
+  std::int64_t pending() const { return length_ - nextWindow_ * calibration_->params().nshift; }
+  std::int64_t samplesInSegment() const { return length_; }
+  const Calibration& calibration() const { return *calibration_; }
+  int directThreshold() const { return directThreshold_; }
+  int blockWindows() const { return blockWindows_; }
+
+ private:
+  struct WindowValues;  // sums and correlations of one window
+  struct FftEngine;     // plans, kernel spectra and scratch for overlap-save blocks
+
+  std::int64_t completeWindows(bool final) const;  // windows that can be computed now (exclusive end)
+  void computeDirect(std::int64_t k, WindowValues& wv) const;
+  void computeBlock(std::int64_t k0, int count, std::vector<WindowValues>& wvs);
+  void uniformSums(std::int64_t k, WindowValues& wv);
+  void emit(std::int64_t k, const WindowValues& wv, bool final, std::vector<CalOutputSample>& out) const;
+  void run(bool final, std::vector<CalOutputSample>& out, DeconvolverStatus& st);
+  void prune();
+  int measureThreshold();
+
+  // History accessors by segment index (0 outside [0, length_)).
+  std::size_t at(std::int64_t i) const { return static_cast<std::size_t>(i - base_); }
+  std::int64_t countIn(const std::vector<std::int64_t>& prefix, std::int64_t a, std::int64_t b) const;
+
+  std::shared_ptr<const Calibration> calibration_;
+  DeconvolverOptions options_;
+  int nb_ = 0;                 // fit basis size: 3 spin tone, 1 mean, 0 none
+  int directThreshold_ = 0;    // kAuto: FFT when at least this many windows are ready
+  int blockWindows_ = 0;       // windows per FFT block
+  std::unique_ptr<FftEngine> fft_;  // null when only the direct method is used
+
+  // History of the current segment, element 0 = segment index base_.
+  std::int64_t base_ = 0;
+  std::int64_t length_ = 0;                   // samples received in the segment
+  std::int64_t nextWindow_ = 0;               // first window not yet output
+  std::array<std::vector<double>, 3> volts_;  // per component, volts
+  std::vector<double> cos_, sin_;             // cos/sin of the fit phase, 0 where unknown
+  std::vector<double> valid_;                 // 1 if the sample enters the fit (not slew/saturated)
+  std::vector<double> period_;                // spin period, s (NaN unknown)
+  std::vector<double> phase_;                 // fit phase, rad (NaN unknown)
+  std::vector<core::QualityFlags> flags_;     // input flags
+  // Prefix counts over the segment (prefix[i - base_] = count over samples < i).
+  std::vector<std::int64_t> validPrefix_, phasedPrefix_, badPrefix_;
+  // Sliding sums of the uniform-weight fit: valid for window slideK_ (kNoSlide: none yet).
+  static constexpr std::int64_t kNoSlide = std::numeric_limits<std::int64_t>::min();
+  std::int64_t slideK_ = kNoSlide;
+  std::int64_t slideAnchor_ = 0;              // window at which the sums were last recomputed exactly
+  Eigen::Matrix3d slideGram_;
+  std::array<Eigen::Vector3d, 3> slideMoments_;
+  std::unique_ptr<std::vector<WindowValues>> values_;  // per-window scratch of one block, reused
+};
+
+}  // namespace staff::calibration

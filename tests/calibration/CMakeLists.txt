@@ -1,0 +1,3 @@
+staff_add_test(calibration_tests
+  SOURCES TransferFunction_test.cpp StreamingDeconvolver_test.cpp
+  DEPS staff::calibration LABELS calibration)

@@ -1,0 +1,217 @@
+// The streaming deconvolver equals the reference calibrator sample for sample (issue 3 acceptance):
+// both presets, Nshift 1, 2, 4, NBR and HBR, with segment edges, a spin-period change, samples
+// without a spin model and flagged samples; and its output does not depend on chunking.
+#include "calibration/StreamingDeconvolver.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "calibration/CalibrationFixture.hpp"
+#include "calibration/ReferenceCalibrator.hpp"
+
+namespace staff::calibration {
+namespace {
+
+using testing::makeCalibration;
+using testing::makeSignal;
+using testing::modelFor;
+using testing::SignalSpec;
+
+struct Case {
+  std::string preset;
+  core::BitRate rate;
+  int nshift;
+};
+
+std::string caseName(const ::testing::TestParamInfo<Case>& info) {
+  return info.param.preset + "_" + std::string(core::bitRateName(info.param.rate)) + "_nshift" +
+         std::to_string(info.param.nshift);
+}
+
+SignalSpec richSignal(core::BitRate rate, int nkern) {
+  SignalSpec s;
+  s.rate = rate;
+  const double fs = static_cast<double>(core::sampleRateHz(rate));
+  s.samples = 3 * nkern + 517;  // several full windows plus both edges
+  s.spinPeriodS = rate == core::BitRate::kNbr ? 4.0 : 2.3;
+  s.newPeriodS = s.spinPeriodS * 1.05;
+  s.periodChangeAt = s.samples / 2;
+  s.noPhaseSamples = static_cast<int>(0.3 * nkern);  // no spin model at first
+  s.waves = {{0, 0.13 * fs, 0.8, 0.1}, {1, 0.04 * fs, 1.5, 1.0}, {2, 0.31 * fs, 0.3, -0.4}};
+  s.noiseVolts = 2e-4;
+  for (int i = 0; i < 40; ++i) s.flagged.push_back(nkern + 37 * i);  // a burst of slew-limited samples
+  s.flagged.push_back(5);
+  s.flagged.push_back(s.samples - 3);
+  return s;
+}
+
+double rms(const std::vector<CalOutputSample>& v) {
+  double s = 0;
+  for (const auto& o : v)
+    for (double b : o.bNt) s += b * b;
+  return std::sqrt(s / (3.0 * static_cast<double>(v.size())));
+}
+
+// max |a - b| over every sample and component, and identical flags and indices.
+void expectEqual(const std::vector<CalOutputSample>& ref, const std::vector<CalOutputSample>& got, double tol,
+                 const std::string& what) {
+  ASSERT_EQ(ref.size(), got.size()) << what;
+  double worst = 0.0, worstTone = 0.0;
+  std::int64_t worstAt = -1;
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    ASSERT_EQ(ref[i].index, got[i].index) << what;
+    ASSERT_EQ(ref[i].flags, got[i].flags) << what << " at " << i << ": " << core::qualityFlagNames(ref[i].flags)
+                                          << " vs " << core::qualityFlagNames(got[i].flags);
+    for (int c = 0; c < 3; ++c) {
+      const double d = std::abs(ref[i].bNt[c] - got[i].bNt[c]);
+      if (d > worst) {
+        worst = d;
+        worstAt = ref[i].index;
+      }
+      const auto tr = ref[i].toneNt[c], tg = got[i].toneNt[c];
+      ASSERT_EQ(std::isnan(tr.real()), std::isnan(tg.real())) << what << " tone at " << i;
+      if (!std::isnan(tr.real())) worstTone = std::max(worstTone, std::abs(tr - tg) / std::max(1.0, std::abs(tr)));
+    }
+  }
+  EXPECT_LE(worst, tol) << what << ": worst at sample " << worstAt;
+  EXPECT_LE(worstTone, 1e-9) << what;
+}
+
+std::vector<CalOutputSample> runStreaming(StreamingDeconvolver& d, const std::vector<CalInputSample>& in,
+                                          std::size_t chunk) {
+  std::vector<CalOutputSample> out;
+  for (std::size_t i = 0; i < in.size(); i += chunk) {
+    const std::size_t n = std::min(chunk, in.size() - i);
+    d.process(std::span(in).subspan(i, n), out);
+  }
+  d.flush(out);
+  return out;
+}
+
+class Equivalence : public ::testing::TestWithParam<Case> {};
+
+TEST_P(Equivalence, StreamingEqualsReferenceEverySample) {
+  const Case c = GetParam();
+  CalibrationParams p = CalibrationParams::preset(c.preset, c.rate);
+  p.nshift = c.nshift;
+  const auto model = modelFor(c.rate);
+  const auto cal = makeCalibration(p, c.rate, model);
+  const auto in = makeSignal(richSignal(c.rate, p.nkern), model);
+  const auto ref = ReferenceCalibrator(*cal).calibrate(in);
+  ASSERT_EQ(ref.size(), in.size());
+  // issue 3: max |streaming - reference| <= 1e-9 RMS(reference), every sample, edges included.
+  const double tol = 1e-9 * rms(ref);
+  for (auto method : {DeconvolverMethod::kDirect, DeconvolverMethod::kFft, DeconvolverMethod::kAuto}) {
+    DeconvolverOptions o;
+    o.method = method;
+    StreamingDeconvolver d(cal, o);
+    expectEqual(ref, runStreaming(d, in, 1000), tol, "method " + std::to_string(static_cast<int>(method)));
+  }
+  DeconvolverOptions thr;
+  thr.latency = DeconvolverLatency::kThroughput;
+  StreamingDeconvolver d(cal, thr);
+  expectEqual(ref, runStreaming(d, in, 333), tol, "throughput");
+}
+
+INSTANTIATE_TEST_SUITE_P(Presets, Equivalence,
+                         ::testing::Values(Case{"caa", core::BitRate::kNbr, 1}, Case{"caa", core::BitRate::kNbr, 2},
+                                           Case{"caa", core::BitRate::kNbr, 4}, Case{"caa", core::BitRate::kHbr, 1},
+                                           Case{"caa", core::BitRate::kHbr, 2}, Case{"caa", core::BitRate::kHbr, 4},
+                                           Case{"themis", core::BitRate::kNbr, 1},
+                                           Case{"themis", core::BitRate::kNbr, 2},
+                                           Case{"themis", core::BitRate::kNbr, 4},
+                                           Case{"themis", core::BitRate::kHbr, 1},
+                                           Case{"themis", core::BitRate::kHbr, 2},
+                                           Case{"themis", core::BitRate::kHbr, 4}),
+                         caseName);
+
+TEST(StreamingDeconvolver, OutputDoesNotDependOnChunking) {
+  const auto model = modelFor(core::BitRate::kNbr);
+  const auto p = CalibrationParams::caa(core::BitRate::kNbr);
+  const auto cal = makeCalibration(p, core::BitRate::kNbr, model);
+  const auto in = makeSignal(richSignal(core::BitRate::kNbr, p.nkern), model);
+  StreamingDeconvolver whole(cal);
+  const auto ref = runStreaming(whole, in, in.size());
+  const double tol = 1e-12 * rms(ref);  // only the direct/FFT choice can differ: rounding
+  for (std::size_t chunk : {std::size_t{1}, std::size_t{7}, std::size_t{1000}}) {
+    StreamingDeconvolver d(cal);
+    expectEqual(ref, runStreaming(d, in, chunk), tol, "chunk " + std::to_string(chunk));
+  }
+}
+
+TEST(StreamingDeconvolver, UniformFitWeightsAndOtherWindows) {
+  const auto model = modelFor(core::BitRate::kNbr);
+  for (auto kind : {WindowKind::kTrapezoid, WindowKind::kRoundedTrapezoid, WindowKind::kHamming}) {
+    CalibrationParams p = CalibrationParams::caa(core::BitRate::kNbr);
+    p.nkern = 512;
+    p.fitWeights = FitWeights::kUniform;
+    p.window.kind = kind;
+    const auto cal = makeCalibration(p, core::BitRate::kNbr, model);
+    const auto in = makeSignal(richSignal(core::BitRate::kNbr, p.nkern), model);
+    const auto ref = ReferenceCalibrator(*cal).calibrate(in);
+    for (auto method : {DeconvolverMethod::kDirect, DeconvolverMethod::kFft}) {
+      DeconvolverOptions o;
+      o.method = method;
+      StreamingDeconvolver d(cal, o);
+      expectEqual(ref, runStreaming(d, in, 250), 1e-9 * rms(ref), std::string(windowKindName(kind)));
+    }
+  }
+}
+
+TEST(StreamingDeconvolver, ShortSegmentsAreOutputFlagged) {
+  const auto model = modelFor(core::BitRate::kNbr);
+  const auto p = CalibrationParams::caa(core::BitRate::kNbr);
+  const auto cal = makeCalibration(p, core::BitRate::kNbr, model);
+  for (int len : {1, 2, 3, 50}) {  // 50 samples = 2 s, shorter than the 4 s spin
+    SignalSpec s;
+    s.samples = len;
+    const auto in = makeSignal(s, model);
+    StreamingDeconvolver d(cal);
+    const auto out = runStreaming(d, in, 7);
+    const auto ref = ReferenceCalibrator(*cal).calibrate(in);
+    ASSERT_EQ(out.size(), static_cast<std::size_t>(len));
+    expectEqual(ref, out, 1e-9 * std::max(rms(ref), 1e-300), "short");
+    for (const auto& o : out) {
+      EXPECT_TRUE(o.flags & core::kEdge);
+      EXPECT_TRUE(o.flags & core::kNoSpinFit);
+      EXPECT_TRUE(std::isnan(o.toneNt[1].real()));
+    }
+  }
+}
+
+TEST(StreamingDeconvolver, SegmentsAreIndependentAfterFlush) {
+  const auto model = modelFor(core::BitRate::kNbr);
+  const auto p = CalibrationParams::caa(core::BitRate::kNbr);
+  const auto cal = makeCalibration(p, core::BitRate::kNbr, model);
+  SignalSpec a = richSignal(core::BitRate::kNbr, p.nkern);
+  SignalSpec b = a;
+  b.samples = 2500;
+  b.seed = 9;
+  b.bPerpNt = 120;
+  const auto inA = makeSignal(a, model), inB = makeSignal(b, model);
+  StreamingDeconvolver d(cal);
+  auto outA = runStreaming(d, inA, 400);
+  auto outB = runStreaming(d, inB, 400);
+  expectEqual(ReferenceCalibrator(*cal).calibrate(inA), outA, 1e-9 * rms(outA), "segment A");
+  expectEqual(ReferenceCalibrator(*cal).calibrate(inB), outB, 1e-9 * rms(outB), "segment B");
+  EXPECT_EQ(outB.front().index, 0);
+}
+
+TEST(StreamingDeconvolver, ResetMidStreamGivesIdenticalOutput) {
+  const auto model = modelFor(core::BitRate::kNbr);
+  const auto p = CalibrationParams::caa(core::BitRate::kNbr);
+  const auto cal = makeCalibration(p, core::BitRate::kNbr, model);
+  const auto in = makeSignal(richSignal(core::BitRate::kNbr, p.nkern), model);
+  StreamingDeconvolver d(cal);
+  std::vector<CalOutputSample> junk;
+  d.process(std::span(in).first(1500), junk);
+  d.reset();
+  const auto out = runStreaming(d, in, 600);
+  StreamingDeconvolver fresh(cal);
+  expectEqual(runStreaming(fresh, in, 600), out, 0.0, "reset");
+}
+
+}  // namespace
+}  // namespace staff::calibration
