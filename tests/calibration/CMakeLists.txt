@@ -1,3 +1,3 @@
 staff_add_test(calibration_tests
-  SOURCES TransferFunction_test.cpp StreamingDeconvolver_test.cpp
+  SOURCES TransferFunction_test.cpp StreamingDeconvolver_test.cpp ReferenceCalibrator_test.cpp
   DEPS staff::calibration LABELS calibration)

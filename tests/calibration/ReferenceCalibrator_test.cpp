@@ -1,0 +1,165 @@
+// Truth recovery (issue 3 acceptance): waves and DC fields passed through the analytic instrument
+// model as a continuous-time filter come back from the calibration within 0.5% / 0.5 deg (waves) and
+// 0.2% / 0.2 deg (spin-plane DC field).
+#include "calibration/ReferenceCalibrator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "calibration/CalibrationFixture.hpp"
+#include "calibration/StreamingDeconvolver.hpp"
+
+namespace staff::calibration {
+namespace {
+
+using testing::makeCalibration;
+using testing::makeSignal;
+using testing::modelFor;
+using testing::SignalSpec;
+using testing::Wave;
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+std::vector<CalOutputSample> calibrate(const std::shared_ptr<const Calibration>& cal,
+                                       const std::vector<CalInputSample>& in) {
+  StreamingDeconvolver d(cal);
+  std::vector<CalOutputSample> out;
+  d.process(in, out);
+  d.flush(out);
+  return out;
+}
+
+// Amplitude and phase of the sinusoid at f in component c over the outputs without EDGE.
+std::pair<double, double> sinusoid(const std::vector<CalOutputSample>& out, int c, double f, double fs) {
+  Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d b = Eigen::Vector2d::Zero();
+  for (const auto& o : out) {
+    if (o.flags & core::kEdge) continue;
+    const double w = 2 * std::numbers::pi * f * static_cast<double>(o.index) / fs;
+    const Eigen::Vector2d basis(std::cos(w), -std::sin(w));  // A cos(wt + p) = A cos p cos - A sin p sin
+    a += basis * basis.transpose();
+    b += basis * o.bNt[c];
+  }
+  const Eigen::Vector2d x = a.ldlt().solve(b);
+  return {std::hypot(x(0), x(1)), std::atan2(x(1), x(0))};
+}
+
+struct WaveError {
+  double amplitude;  // relative
+  double phaseDeg;
+};
+
+WaveError waveError(core::BitRate rate, double f, FitWeights weights, int component = 1) {
+  CalibrationParams p = CalibrationParams::caa(rate);
+  p.fitWeights = weights;
+  const auto model = modelFor(rate);
+  const auto cal = makeCalibration(p, rate, model);
+  SignalSpec s;
+  s.rate = rate;
+  s.samples = 8 * p.nkern;
+  s.spinPeriodS = rate == core::BitRate::kNbr ? 4.0 : 2.3;
+  s.bPerpNt = 100.0;
+  const double amp = 2.0, phase = 0.6;
+  s.waves = {{component, f, amp, phase}};
+  const auto out = calibrate(cal, makeSignal(s, model));
+  const auto [a, ph] = sinusoid(out, component, f, static_cast<double>(core::sampleRateHz(rate)));
+  double dph = std::remainder(ph - phase, 2 * std::numbers::pi) * kDeg;
+  return {a / amp - 1.0, dph};
+}
+
+TEST(TruthRecovery, WavesNbr) {
+  for (double f : {1.0, 3.0, 6.0}) {
+    for (int c = 0; c < 3; ++c) {
+      const WaveError e = waveError(core::BitRate::kNbr, f, FitWeights::kWindow, c);
+      EXPECT_LT(std::abs(e.amplitude), 0.005) << f << " Hz, component " << c;
+      EXPECT_LT(std::abs(e.phaseDeg), 0.5) << f << " Hz, component " << c;
+      std::printf("NBR %4.1f Hz comp %d: amplitude %+.5f%%, phase %+.5f deg\n", f, c, 100 * e.amplitude, e.phaseDeg);
+    }
+  }
+}
+
+TEST(TruthRecovery, WavesHbr) {
+  for (double f : {10.0, 50.0, 120.0}) {
+    const WaveError e = waveError(core::BitRate::kHbr, f, FitWeights::kWindow);
+    EXPECT_LT(std::abs(e.amplitude), 0.005) << f << " Hz";
+    EXPECT_LT(std::abs(e.phaseDeg), 0.5) << f << " Hz";
+    std::printf("HBR %5.1f Hz: amplitude %+.5f%%, phase %+.5f deg\n", f, 100 * e.amplitude, e.phaseDeg);
+  }
+}
+
+TEST(TruthRecovery, UniformFitWeightsLeakWavesIntoTheSpinFit) {
+  // The paper's literal (unweighted) fit, for the record in docs/calibration.md: the weighted fit is
+  // never worse, and better at the low frequencies where the leak is largest.
+  for (double f : {1.0, 2.0, 3.0}) {
+    const WaveError u = waveError(core::BitRate::kNbr, f, FitWeights::kUniform);
+    const WaveError w = waveError(core::BitRate::kNbr, f, FitWeights::kWindow);
+    std::printf("NBR %3.1f Hz amplitude error: uniform fit %+.4f%%, window-weighted fit %+.4f%%\n", f,
+                100 * u.amplitude, 100 * w.amplitude);
+    EXPECT_LE(std::abs(w.amplitude), std::abs(u.amplitude) + 1e-4);
+  }
+  for (double f : {10.0, 20.0}) {
+    const WaveError u = waveError(core::BitRate::kHbr, f, FitWeights::kUniform);
+    const WaveError w = waveError(core::BitRate::kHbr, f, FitWeights::kWindow);
+    std::printf("HBR %4.1f Hz amplitude error: uniform fit %+.4f%%, window-weighted fit %+.4f%%\n", f,
+                100 * u.amplitude, 100 * w.amplitude);
+    EXPECT_LE(std::abs(w.amplitude), std::abs(u.amplitude) + 1e-4);
+  }
+}
+
+TEST(TruthRecovery, SpinPlaneDcField) {
+  for (auto rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
+    const CalibrationParams p = CalibrationParams::caa(rate);
+    const auto model = modelFor(rate);
+    const auto cal = makeCalibration(p, rate, model);
+    for (double bPerp : {5.0, 50.0, 500.0}) {
+      for (double angle : {-2.5, 0.0, 1.2}) {
+        SignalSpec s;
+        s.rate = rate;
+        s.samples = 5 * p.nkern;
+        s.spinPeriodS = rate == core::BitRate::kNbr ? 4.0 : 2.3;
+        s.bPerpNt = bPerp;
+        s.bPerpAngleRad = angle;
+        s.waves = {{1, rate == core::BitRate::kNbr ? 2.0 : 20.0, 0.2 * bPerp, 0.0},
+                   {2, rate == core::BitRate::kNbr ? 1.3 : 7.0, 0.1 * bPerp, 1.0}};
+        const auto out = calibrate(cal, makeSignal(s, model));
+        double worstMag = 0, worstPhase = 0;
+        for (const auto& o : out) {
+          if (o.flags & (core::kEdge | core::kNoSpinFit)) continue;
+          // DSS x, y = SCS y, z; despin with psi = phi + 45 deg (ICD 9 defaults).
+          const auto dc = o.dcScsNt();
+          const double psi = o.fitPhaseRad + std::numbers::pi / 4;
+          const double bx = std::cos(psi) * dc[1] - std::sin(psi) * dc[2];
+          const double by = std::sin(psi) * dc[1] + std::cos(psi) * dc[2];
+          worstMag = std::max(worstMag, std::abs(std::hypot(bx, by) / bPerp - 1.0));
+          worstPhase = std::max(worstPhase, std::abs(std::remainder(std::atan2(by, bx) - angle, 2 * std::numbers::pi)) * kDeg);
+        }
+        EXPECT_LT(worstMag, 0.002) << core::bitRateName(rate) << " " << bPerp << " nT";
+        EXPECT_LT(worstPhase, 0.2) << core::bitRateName(rate) << " " << bPerp << " nT";
+        if (angle == 0.0)
+          std::printf("%s B_perp %5.1f nT: worst magnitude %.2e, worst phase %.2e deg\n",
+                      std::string(core::bitRateName(rate)).c_str(), bPerp, worstMag, worstPhase);
+      }
+    }
+  }
+}
+
+TEST(ReferenceCalibrator, EveryInputSampleHasAnOutput) {
+  const auto model = modelFor(core::BitRate::kNbr);
+  const auto cal = makeCalibration(CalibrationParams::caa(core::BitRate::kNbr), core::BitRate::kNbr, model);
+  SignalSpec s;
+  s.samples = 2049;
+  const auto out = ReferenceCalibrator(*cal).calibrate(makeSignal(s, model));
+  ASSERT_EQ(out.size(), 2049u);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    EXPECT_EQ(out[i].index, static_cast<std::int64_t>(i));
+    // EDGE exactly where the window leaves the segment: the first and last ~Nkern/2 samples.
+    const bool edge = (out[i].flags & core::kEdge) != 0;
+    const std::int64_t s0 = static_cast<std::int64_t>(i / 2) * 2 - cal->params().firstKept();
+    EXPECT_EQ(edge, s0 < 0 || s0 + 1024 > 2049) << i;
+  }
+}
+
+}  // namespace
+}  // namespace staff::calibration
