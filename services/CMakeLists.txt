@@ -3,6 +3,6 @@ add_library(staff_cli_common STATIC common/Args.cpp common/CsvWriter.cpp common/
 target_include_directories(staff_cli_common PUBLIC ${PROJECT_SOURCE_DIR}/services)
 target_link_libraries(staff_cli_common PUBLIC staff::core PRIVATE staff_warnings)
 
-add_executable(staff staff/main.cpp staff/DecodeCommand.cpp staff/TelemetryOptions.cpp)
+add_executable(staff staff/main.cpp staff/DecodeCommand.cpp staff/TelemetryOptions.cpp staff/TablesCommand.cpp)
 target_include_directories(staff PRIVATE ${PROJECT_SOURCE_DIR}/services)
-target_link_libraries(staff PRIVATE staff_cli_common staff::telemetry staff_warnings)
+target_link_libraries(staff PRIVATE staff_cli_common staff::telemetry staff::calibration staff_warnings)

@@ -18,6 +18,7 @@ struct Command {
 
 constexpr Command kCommands[] = {
     {"decode", staff::cli::decodeCommand, "decode a raw packet file to CSV (one row per vector sample)"},
+    {"tf-model", staff::cli::tfModelCommand, "write the analytic-model transfer-function tables"},
 };
 
 void usage(std::FILE* out) {

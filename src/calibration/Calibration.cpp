@@ -15,6 +15,12 @@ std::complex<double> Calibration::alpha(int component, double f) const {
 }
 
 std::array<std::complex<double>, 3> Calibration::spinTone(const WindowFit& fit, double periodS) const {
+  if (!fit.spinFitted) return spinTone(fit, {});
+  return spinTone(fit, {alpha(0, 1.0 / periodS), alpha(1, 1.0 / periodS), alpha(2, 1.0 / periodS)});
+}
+
+std::array<std::complex<double>, 3> Calibration::spinTone(const WindowFit& fit,
+                                                          const std::array<std::complex<double>, 3>& alphaAtSpin) {
   std::array<std::complex<double>, 3> out;
   for (int c = 0; c < 3; ++c) {
     if (!fit.spinFitted) {
@@ -22,7 +28,7 @@ std::array<std::complex<double>, 3> Calibration::spinTone(const WindowFit& fit, 
       continue;
     }
     const std::complex<double> volts(fit.theta[c](1), -fit.theta[c](2));
-    out[c] = volts / alpha(c, 1.0 / periodS);
+    out[c] = volts / alphaAtSpin[c];
   }
   return out;
 }

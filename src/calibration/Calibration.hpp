@@ -28,6 +28,9 @@ class Calibration {
   // b cos phi + c sin phi = Re((b - i c) e^{i phi}) divided by alpha at the spin frequency 1/T.
   // NaN when the spin tone was not fitted.
   std::array<std::complex<double>, 3> spinTone(const WindowFit& fit, double periodS) const;
+  // The same with alpha at the spin frequency already evaluated (alphaAtSpin[c] = alpha(c, 1/T)).
+  static std::array<std::complex<double>, 3> spinTone(const WindowFit& fit,
+                                                      const std::array<std::complex<double>, 3>& alphaAtSpin);
   // Delay of an output behind the newest input sample whose window it needs: Nkern - 1 - firstKept.
   int latencySamples() const { return params().nkern - 1 - params().firstKept(); }
   // Index of the window that keeps sample n, and the sample's position c in it.

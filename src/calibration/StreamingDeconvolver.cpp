@@ -485,7 +485,7 @@ void StreamingDeconvolver::computeBlock(std::int64_t k0, int count, std::vector<
 }
 
 void StreamingDeconvolver::emit(std::int64_t k, const WindowValues& wv, bool final,
-                                std::vector<CalOutputSample>& out) const {
+                                std::vector<CalOutputSample>& out) {
   (void)final;
   const CalibrationParams& p = calibration_->params();
   const int n = p.nkern, d = p.nshift;
@@ -493,7 +493,11 @@ void StreamingDeconvolver::emit(std::int64_t k, const WindowValues& wv, bool fin
   const std::int64_t centre = std::clamp<std::int64_t>(s + n / 2, 0, length_ - 1);
   const double period = period_[at(centre)];
   const WindowFit fit = solveWindowFit(wv.sums, p.fit, period, calibration_->sampleRateHz());
-  const auto tone = calibration_->spinTone(fit, period);
+  if (fit.spinFitted && !(period == alphaPeriod_)) {  // alpha at the spin frequency, per period value
+    for (int c = 0; c < 3; ++c) alphaAtSpin_[c] = calibration_->alpha(c, 1.0 / period);
+    alphaPeriod_ = period;
+  }
+  const auto tone = Calibration::spinTone(fit, alphaAtSpin_);
   const bool edge = s < 0 || s + n > length_;
   const bool flagged = countIn(badPrefix_, s, s + n) > 0;
   for (int q = 0; q < d; ++q) {

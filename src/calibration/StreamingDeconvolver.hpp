@@ -81,7 +81,7 @@ class StreamingDeconvolver {
   void computeDirect(std::int64_t k, WindowValues& wv) const;
   void computeBlock(std::int64_t k0, int count, std::vector<WindowValues>& wvs);
   void uniformSums(std::int64_t k, WindowValues& wv);
-  void emit(std::int64_t k, const WindowValues& wv, bool final, std::vector<CalOutputSample>& out) const;
+  void emit(std::int64_t k, const WindowValues& wv, bool final, std::vector<CalOutputSample>& out);
   void run(bool final, std::vector<CalOutputSample>& out, DeconvolverStatus& st);
   void prune();
   int measureThreshold();
@@ -116,6 +116,8 @@ class StreamingDeconvolver {
   Eigen::Matrix3d slideGram_;
   std::array<Eigen::Vector3d, 3> slideMoments_;
   std::unique_ptr<std::vector<WindowValues>> values_;  // per-window scratch of one block, reused
+  double alphaPeriod_ = kUnknown;                      // spin period alphaAtSpin_ was evaluated at
+  std::array<std::complex<double>, 3> alphaAtSpin_{};  // alpha(c, 1/alphaPeriod_) per component
 };
 
 }  // namespace staff::calibration

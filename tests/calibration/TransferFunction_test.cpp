@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "calibration/InstrumentModel.hpp"
+#include "calibration/TransferFunctionSet.hpp"
 #include "core/Error.hpp"
 
 namespace staff::calibration {
@@ -167,6 +168,51 @@ TEST(InstrumentModel, ShapeOfThePaper) {
       }
     }
     EXPECT_LT((hi - lo) / lo, 0.02) << f;
+  }
+}
+
+}  // namespace
+}  // namespace staff::calibration
+
+namespace staff::calibration {
+namespace {
+
+TEST(TransferFunctionSet, LoadsTheShippedModelTablesWithCorrections) {
+  TransferFunctionConfig cfg;
+  cfg.directory = std::string(STAFF_SOURCE_DIR) + "/config/transfer-functions";
+  const auto plain = TransferFunctionSet::load(cfg, {1, 2, 3, 4});
+  for (int sc = 1; sc <= 4; ++sc) {
+    for (auto rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
+      const auto& t = plain.get(sc, rate);
+      for (int axis = 0; axis < 3; ++axis) {
+        // The shipped tables are the model of their unit, within the table tolerance.
+        const auto p = InstrumentModelParams::unit(rate, sc, axis);
+        for (double f : {0.1, 1.0, 7.0, 100.0}) {
+          const cd m = instrumentResponse(p, f);
+          EXPECT_LT(std::abs(t[axis].evaluate(f) - m) / std::abs(m), 1e-3);
+        }
+        t[axis].requireCoverage(0.1, core::sampleRateHz(rate) / 2.0);
+      }
+    }
+  }
+  cfg.ftCorr = true;
+  cfg.sc1FromMean = true;
+  const auto corrected = TransferFunctionSet::load(cfg, {1, 2});
+  const double f = 10.0;
+  const cd c2 = corrected.get(2, core::BitRate::kNbr)[0].evaluate(f);
+  EXPECT_NEAR(std::abs(c2 - plain.get(2, core::BitRate::kNbr)[0].evaluate(f) * ftCorr(f)), 0.0, 1e-12 * std::abs(c2));
+  cd mean = 0;
+  for (int sc = 2; sc <= 4; ++sc) mean += plain.get(sc, core::BitRate::kNbr)[0].evaluate(f) * ftCorr(f);
+  mean /= 3.0;
+  EXPECT_NEAR(std::abs(corrected.get(1, core::BitRate::kNbr)[0].evaluate(f) - mean), 0.0, 1e-12 * std::abs(mean));
+  EXPECT_NE(plain.fingerprint(), corrected.fingerprint());
+  EXPECT_FALSE(corrected.has(3, core::BitRate::kNbr));
+  cfg.directory = "/nonexistent";
+  try {
+    TransferFunctionSet::load(cfg, {3});
+    FAIL();
+  } catch (const core::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("sc3_nbr_x.csv"), std::string::npos) << e.what();
   }
 }
 
