@@ -191,7 +191,7 @@ TEST(TransferFunctionSet, LoadsTheShippedModelTablesWithCorrections) {
           const cd m = instrumentResponse(p, f);
           EXPECT_LT(std::abs(t[axis].evaluate(f) - m) / std::abs(m), 1e-3);
         }
-        t[axis].requireCoverage(0.1, core::sampleRateHz(rate) / 2.0);
+        t[axis].requireCoverage(0.1, static_cast<double>(core::sampleRateHz(rate)) / 2.0);
       }
     }
   }
