@@ -197,16 +197,25 @@ TEST(TransferFunctionSet, LoadsTheShippedModelTablesWithCorrections) {
   }
   cfg.ftCorr = true;
   cfg.sc1FromMean = true;
-  const auto corrected = TransferFunctionSet::load(cfg, {1, 2});
-  const double f = 10.0;
-  const cd c2 = corrected.get(2, core::BitRate::kNbr)[0].evaluate(f);
-  EXPECT_NEAR(std::abs(c2 - plain.get(2, core::BitRate::kNbr)[0].evaluate(f) * ftCorr(f)), 0.0, 1e-12 * std::abs(c2));
-  cd mean = 0;
-  for (int sc = 2; sc <= 4; ++sc) mean += plain.get(sc, core::BitRate::kNbr)[0].evaluate(f) * ftCorr(f);
-  mean /= 3.0;
-  EXPECT_NEAR(std::abs(corrected.get(1, core::BitRate::kNbr)[0].evaluate(f) - mean), 0.0, 1e-12 * std::abs(mean));
+  const auto corrected = TransferFunctionSet::load(cfg, {1, 2, 3, 4});
+  // FT_CORR is applied at the nodes: at a node of the SC2 table the corrected value is the product.
+  const auto& sc2 = plain.get(2, core::BitRate::kNbr)[0];
+  for (std::size_t i = 0; i < sc2.nodes().size(); i += 37) {
+    const double f = sc2.nodes()[i].frequencyHz;
+    const cd c2 = corrected.get(2, core::BitRate::kNbr)[0].evaluate(f);
+    EXPECT_NEAR(std::abs(c2 - sc2.evaluate(f) * ftCorr(f)), 0.0, 1e-13 * std::abs(c2)) << f;
+  }
+  // SC1 is the complex mean of the corrected SC2-4 tables at its (union) nodes.
+  const auto& sc1 = corrected.get(1, core::BitRate::kNbr)[0];
+  for (std::size_t i = 0; i < sc1.nodes().size(); i += 41) {
+    const double f = sc1.nodes()[i].frequencyHz;
+    cd mean = 0;
+    for (int sc = 2; sc <= 4; ++sc) mean += corrected.get(sc, core::BitRate::kNbr)[0].evaluate(f);
+    mean /= 3.0;
+    EXPECT_NEAR(std::abs(sc1.evaluate(f) - mean), 0.0, 1e-13 * std::abs(mean)) << f;
+  }
   EXPECT_NE(plain.fingerprint(), corrected.fingerprint());
-  EXPECT_FALSE(corrected.has(3, core::BitRate::kNbr));
+  EXPECT_FALSE(TransferFunctionSet::load(cfg, {2}).has(3, core::BitRate::kNbr));
   cfg.directory = "/nonexistent";
   try {
     TransferFunctionSet::load(cfg, {3});
