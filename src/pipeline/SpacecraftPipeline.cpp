@@ -1,0 +1,223 @@
+// One spacecraft's calibration pipeline.
+#include "pipeline/SpacecraftPipeline.hpp"
+
+#include <cmath>
+
+#include "core/Error.hpp"
+#include "telemetry/Packets.hpp"
+
+namespace staff::pipeline {
+
+const char* eventKindName(EventKind k) {
+  switch (k) {
+    case EventKind::kSegmentStart: return "segment_start";
+    case EventKind::kSegmentEnd: return "segment_end";
+    case EventKind::kModeChange: return "mode_change";
+    case EventKind::kAttitudeUpdate: return "attitude_update";
+    case EventKind::kSunPulseRejected: return "sun_pulse_rejected";
+    case EventKind::kSpinModelStart: return "spin_model_start";
+  }
+  return "unknown";
+}
+
+void PipelineConfig::validate() const {
+  if (spacecraft < 1 || spacecraft > 4)
+    throw core::ConfigError("spacecraft.id", "must be 1..4", "give the spacecraft number");
+  chain.validate();
+  spin.validate();
+  attitude.validate();
+}
+
+namespace {
+
+const char* verdictName(frames::PulseVerdict v) {
+  switch (v) {
+    case frames::PulseVerdict::kAccepted: return "accepted";
+    case frames::PulseVerdict::kFlagged: return "disagrees_with_model";
+    case frames::PulseVerdict::kNewSegment: return "new_spin_segment";
+    case frames::PulseVerdict::kOutOfOrder: return "out_of_order";
+    case frames::PulseVerdict::kInvalid: return "invalid_period";
+  }
+  return "unknown";
+}
+
+}  // namespace
+
+SpacecraftPipeline::SpacecraftPipeline(const PipelineConfig& config, RateCalibrations calibrations)
+    : config_(config),
+      calibrations_(std::move(calibrations)),
+      chain_(config.chain),
+      spin_(config.spin, chain_.phi0Rad()),
+      attitude_(config.attitude) {
+  config_.validate();
+  STAFF_ASSERT(calibrations_.nbr && calibrations_.hbr, "calibrations for both rates");
+}
+
+calibration::StreamingDeconvolver& SpacecraftPipeline::deconvolver(core::BitRate r) {
+  auto& d = r == core::BitRate::kNbr ? nbr_ : hbr_;
+  if (!d) d = std::make_unique<calibration::StreamingDeconvolver>(calibrations_.get(r), config_.deconvolver);
+  return *d;
+}
+
+void SpacecraftPipeline::push(const telemetry::FrontEndItem& item, PipelineOutput& out) {
+  if (const auto* t = std::get_if<telemetry::TrackedScience>(&item)) {
+    onScience(*t, out);
+  } else if (const auto* p = std::get_if<telemetry::SunPulsePacket>(&item)) {
+    const auto verdict = spin_.addPulse(p->time, static_cast<double>(p->spinPeriodUs) * 1e-6);
+    if (verdict == frames::PulseVerdict::kAccepted && !spinModelStarted_) {
+      spinModelStarted_ = true;
+      PipelineEvent e;
+      e.kind = EventKind::kSpinModelStart;
+      e.time = p->time;
+      out.events.push_back(e);
+    } else if (verdict != frames::PulseVerdict::kAccepted) {
+      PipelineEvent e;
+      e.kind = EventKind::kSunPulseRejected;
+      e.time = p->time;
+      e.reason = verdictName(verdict);
+      out.events.push_back(e);
+    }
+  } else if (const auto* a = std::get_if<telemetry::AttitudePacket>(&item)) {
+    attitude_.add(a->time, a->raDeg, a->decDeg);
+    PipelineEvent e;
+    e.kind = EventKind::kAttitudeUpdate;
+    e.time = a->time;
+    e.raDeg = a->raDeg;
+    e.decDeg = a->decDeg;
+    out.events.push_back(e);
+  }
+}
+
+void SpacecraftPipeline::endSegment(PipelineOutput& out) {
+  if (!rate_) return;
+  cal_.clear();
+  deconvolver(*rate_).flush(cal_);
+  emit(cal_, out);
+  PipelineEvent e;
+  e.kind = EventKind::kSegmentEnd;
+  e.segment = segment_;
+  e.rate = *rate_;
+  e.samples = segmentSamples_;
+  e.firstSampleIndex = segmentFirstIndex_;
+  e.time = spans_.empty() ? 0 : spans_.back().clock.timeNs(spans_.back().n - 1);
+  out.events.push_back(e);
+  STAFF_ASSERT(samplesOut_ == samplesIn_, "a flushed segment leaves no sample behind");
+  spans_.clear();
+}
+
+void SpacecraftPipeline::onScience(const telemetry::TrackedScience& t, PipelineOutput& out) {
+  const telemetry::SciencePacket& p = t.packet;
+  if (t.start) {
+    const std::optional<core::BitRate> previous = rate_;
+    endSegment(out);
+    rate_ = p.rate;
+    segment_ = t.segment;
+    segmentFirstIndex_ = samplesIn_;
+    segmentSamples_ = 0;
+    PipelineEvent e;
+    e.kind = EventKind::kSegmentStart;
+    e.time = p.t0;
+    e.segment = t.segment;
+    e.rate = p.rate;
+    e.previousRate = previous.value_or(p.rate);
+    e.start = t.start;
+    e.firstSampleIndex = samplesIn_;
+    e.reason = telemetry::segmentStartReasonName(t.start->reason);
+    out.events.push_back(e);
+    if (previous && *previous != p.rate) {
+      PipelineEvent m = e;
+      m.kind = EventKind::kModeChange;
+      out.events.push_back(m);
+    }
+  }
+  STAFF_ASSERT(rate_ && *rate_ == p.rate, "a science packet inside a segment of its rate");
+  const core::SampleClock clock(p.t0, core::sampleRateHz(p.rate));
+  spans_.push_back(Span{t.firstIndexInSegment, p.n, clock, samplesIn_});
+  in_.resize(p.n);
+  for (int k = 0; k < p.n; ++k) {
+    calibration::CalInputSample& s = in_[k];
+    for (int c = 0; c < 3; ++c) s.volts[c] = telemetry::countsToVolts(p.counts[c][k]);
+    // The fit phase: the spin model as known now (any constant offset is absorbed by the fit).
+    const frames::SpinPhase ph = spin_.evaluate(clock, k);
+    s.fitPhaseRad = (ph.flags & core::kNoSpinModel) ? calibration::kUnknown : ph.phiRad;
+    s.spinPeriodS = (ph.flags & core::kNoSpinModel) ? calibration::kUnknown : ph.periodS;
+    s.flags = p.flags[k];
+  }
+  samplesIn_ += p.n;
+  segmentSamples_ += p.n;
+  cal_.clear();
+  deconvolver(p.rate).process(in_, cal_);
+  emit(cal_, out);
+}
+
+void SpacecraftPipeline::flush(PipelineOutput& out) {
+  endSegment(out);
+  rate_.reset();
+}
+
+void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& cal, PipelineOutput& out) {
+  const Eigen::Matrix3d scsToDss = chain_.scsToDss().matrix();
+  for (const calibration::CalOutputSample& o : cal) {
+    while (!spans_.empty() && o.index >= spans_.front().segmentIndex0 + spans_.front().n) spans_.pop_front();
+    STAFF_ASSERT(!spans_.empty() && o.index >= spans_.front().segmentIndex0, "an output of a known packet");
+    const Span& sp = spans_.front();
+    const std::int64_t k = o.index - sp.segmentIndex0;
+    CalibratedSample s;
+    s.sampleIndex = sp.sampleIndex0 + static_cast<std::uint64_t>(k);
+    s.time = sp.clock.timeNs(k);
+    s.rate = *rate_;
+    s.segment = segment_;
+    s.bScs = core::Vec3<core::frame::Scs>(o.bNt[0], o.bNt[1], o.bNt[2]);
+    s.bDss = chain_.scsToDss() * s.bScs;
+    s.flags = o.flags;
+    // Step 4: despin with the phase known now, Nkern/2 samples after the sample arrived.
+    const frames::SpinPhase ph = spin_.evaluate(sp.clock, k);
+    s.flags |= ph.flags;
+    const bool spinKnown = (ph.flags & core::kNoSpinModel) == 0;
+    const double nan = kNaN;
+    if (spinKnown) {
+      s.spinPhaseRad = ph.phiRad;
+      s.spinPeriodS = ph.periodS;
+      const auto dssToSr2 = chain_.dssToSr2(ph.phiRad);
+      s.bSr2 = dssToSr2 * s.bDss;
+      // Spin-plane DC field: the spin tone on DSS X and Y, despun (ICD 9, paper 9.3.1).
+      if (!std::isnan(o.toneNt[0].real())) {
+        const auto dc = o.dcScsNt();
+        Eigen::Vector3d dss = scsToDss * Eigen::Vector3d(dc[0], dc[1], dc[2]);
+        dss.z() = 0.0;
+        const auto sr2 = dssToSr2 * core::Vec3<core::frame::Dss>(dss);
+        s.dcSr2 = core::Vec3<core::frame::Sr2>(sr2.x(), sr2.y(), 0.0);
+      } else {
+        s.dcSr2 = core::Vec3<core::frame::Sr2>(nan, nan, nan);
+      }
+      // Step 6: GSE from the attitude (never invented before the first attitude).
+      if (const auto toGse = attitude_.sr2ToGse(s.time)) {
+        s.bGse = *toGse * s.bSr2;
+      } else {
+        s.flags |= core::kAttitudeMissing;
+        s.bGse = core::Vec3<core::frame::Gse>(nan, nan, nan);
+      }
+    } else {
+      s.bSr2 = core::Vec3<core::frame::Sr2>(nan, nan, nan);
+      s.dcSr2 = core::Vec3<core::frame::Sr2>(nan, nan, nan);
+      s.bGse = core::Vec3<core::frame::Gse>(nan, nan, nan);
+      if (!attitude_.sr2ToGse(s.time)) s.flags |= core::kAttitudeMissing;
+    }
+    // Misalignment (paper 5.5, docs/calibration.md): spin-tone amplitudes in DSS.
+    if (!std::isnan(o.toneNt[0].real())) {
+      Eigen::Vector3d re, im;
+      for (int c = 0; c < 3; ++c) {
+        re(c) = o.toneNt[c].real();
+        im(c) = o.toneNt[c].imag();
+      }
+      const Eigen::Vector3d ar = scsToDss * re, ai = scsToDss * im;
+      const double ax = std::hypot(ar.x(), ai.x()), ay = std::hypot(ar.y(), ai.y()), az = std::hypot(ar.z(), ai.z());
+      const double plane = std::sqrt(0.5 * (ax * ax + ay * ay));
+      s.thetaRad = plane > 0.0 ? std::asin(std::min(1.0, az / plane)) : nan;
+    }
+    out.samples.push_back(s);
+    ++samplesOut_;
+  }
+}
+
+}  // namespace staff::pipeline

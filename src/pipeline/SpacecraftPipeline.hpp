@@ -1,0 +1,95 @@
+// One spacecraft's calibration pipeline (composition only, no I/O): tracked telemetry in, calibrated
+// samples in SCS, DSS, SR2 and GSE, spin-plane DC field and events out.
+#pragma once
+
+#include <deque>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "calibration/Calibration.hpp"
+#include "calibration/StreamingDeconvolver.hpp"
+#include "frames/AttitudeHistory.hpp"
+#include "frames/FrameChain.hpp"
+#include "frames/SpinPhaseModel.hpp"
+#include "pipeline/PipelineTypes.hpp"
+#include "telemetry/TelemetryFrontEnd.hpp"
+
+namespace staff::pipeline {
+
+struct PipelineConfig {
+  int spacecraft = 1;
+  frames::FrameChainConfig chain;
+  frames::SpinPhaseModelConfig spin;
+  frames::AttitudeHistoryConfig attitude;
+  calibration::DeconvolverOptions deconvolver;
+
+  void validate() const;  // throws core::ConfigError
+};
+
+// The calibrations of one spacecraft at both rates (immutable, shareable between threads).
+struct RateCalibrations {
+  std::shared_ptr<const calibration::Calibration> nbr;
+  std::shared_ptr<const calibration::Calibration> hbr;
+  const std::shared_ptr<const calibration::Calibration>& get(core::BitRate r) const {
+    return r == core::BitRate::kNbr ? nbr : hbr;
+  }
+};
+
+// Data path per science sample: TM counts -> volts -> (fit phase from the spin model as known now)
+// -> streaming deconvolver -> at output time, the spin phase re-evaluated (the Nkern/2 delay lets the
+// next sun pulse arrive) -> SR2 = FrameChain.scsToSr2(phi) b_SCS, spin-plane DC field despun from the
+// window's spin tone, GSE from the attitude. A segment start (gap, sequence jump, rate change)
+// flushes the deconvolver, so the old segment's last samples come out with EDGE, then the new
+// segment starts with the other rate's calibration if the rate changed.
+// Order: samples come out in sampleIndex order, each exactly once. Latency: the deconvolver's.
+// Not thread-safe: one thread per spacecraft.
+class SpacecraftPipeline {
+ public:
+  SpacecraftPipeline(const PipelineConfig& config, RateCalibrations calibrations);
+
+  // One released front-end item of this spacecraft.
+  void push(const telemetry::FrontEndItem& item, PipelineOutput& out);
+  // End of input: the current segment's remaining samples.
+  void flush(PipelineOutput& out);
+
+  int spacecraft() const { return config_.spacecraft; }
+  std::uint64_t samplesIn() const { return samplesIn_; }
+  std::uint64_t samplesOut() const { return samplesOut_; }
+  std::optional<core::BitRate> currentRate() const { return rate_; }
+  const frames::SpinPhaseModel& spinModel() const { return spin_; }
+  const frames::FrameChain& chain() const { return chain_; }
+  // Samples taken in but not yet output (the deconvolver's delay).
+  std::uint64_t pending() const { return samplesIn_ - samplesOut_; }
+
+ private:
+  struct Span {  // consecutive samples of one packet, for time stamping the outputs
+    std::int64_t segmentIndex0 = 0;  // index in the segment of the first sample
+    int n = 0;
+    core::SampleClock clock;
+    std::uint64_t sampleIndex0 = 0;
+  };
+  void onScience(const telemetry::TrackedScience& t, PipelineOutput& out);
+  void endSegment(PipelineOutput& out);
+  void emit(const std::vector<calibration::CalOutputSample>& cal, PipelineOutput& out);
+  calibration::StreamingDeconvolver& deconvolver(core::BitRate r);
+
+  PipelineConfig config_;
+  RateCalibrations calibrations_;
+  frames::FrameChain chain_;
+  frames::SpinPhaseModel spin_;
+  frames::AttitudeHistory attitude_;
+  std::unique_ptr<calibration::StreamingDeconvolver> nbr_, hbr_;  // created on first use
+  std::optional<core::BitRate> rate_;      // rate of the current segment
+  std::uint32_t segment_ = 0;              // current segment number (0: none yet)
+  std::uint64_t segmentFirstIndex_ = 0;    // sampleIndex of the current segment's first sample
+  std::uint64_t segmentSamples_ = 0;       // samples taken in the current segment
+  std::uint64_t samplesIn_ = 0;            // samples taken since start
+  std::uint64_t samplesOut_ = 0;           // samples output since start
+  bool spinModelStarted_ = false;
+  std::deque<Span> spans_;                 // packets whose samples are not all output yet
+  std::vector<calibration::CalInputSample> in_;    // scratch
+  std::vector<calibration::CalOutputSample> cal_;  // scratch
+};
+
+}  // namespace staff::pipeline
