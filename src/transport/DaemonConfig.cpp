@@ -1,0 +1,412 @@
+// Daemon configuration loading.
+#include "transport/DaemonConfig.hpp"
+
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include "core/Error.hpp"
+
+namespace staff::transport {
+namespace {
+
+namespace pb = google::protobuf;
+using v1::StaffdConfig;
+
+struct Collector : pb::io::ErrorCollector {
+  std::string file;
+  std::vector<std::string> errors;
+  int firstLine = 0, firstColumn = 0;
+  void AddError(int line, pb::io::ColumnNumber column, const std::string& message) override {
+    if (errors.empty()) {
+      firstLine = line + 1;
+      firstColumn = column + 1;
+    }
+    errors.push_back(message);
+  }
+  void AddWarning(int, pb::io::ColumnNumber, const std::string&) override {}
+};
+
+// Where a (nested) field was written, for error messages.
+class Locator {
+ public:
+  Locator(std::string file, const pb::TextFormat::ParseInfoTree* tree) : file_(std::move(file)), tree_(tree) {}
+
+  // path: field names from the root, each with an index for repeated fields (-1 otherwise).
+  [[noreturn]] void fail(const std::vector<std::pair<std::string, int>>& path, const std::string& problem,
+                         const std::string& fix) const {
+    int line = 0, column = 0;
+    const pb::Descriptor* d = StaffdConfig::descriptor();
+    const pb::TextFormat::ParseInfoTree* t = tree_;
+    for (const auto& [name, index] : path) {
+      if (!d || !t) break;
+      const pb::FieldDescriptor* fd = d->FindFieldByName(name);
+      if (!fd) break;
+      const int i = fd->is_repeated() ? std::max(index, 0) : -1;
+      const auto loc = t->GetLocation(fd, i);
+      if (loc.line < 0) break;
+      line = loc.line + 1;
+      column = loc.column + 1;
+      if (fd->type() != pb::FieldDescriptor::TYPE_MESSAGE) break;
+      t = t->GetTreeForNested(fd, i);
+      d = fd->message_type();
+    }
+    throw ConfigFileError(file_, line, column, dotted(path) + ": " + problem, fix);
+  }
+
+  // Runs f; a core::ConfigError from a library validate() is re-thrown with the location of the
+  // section (or of its field when the library names one that exists in the section).
+  template <class F>
+  void within(std::vector<std::pair<std::string, int>> section, F&& f) const {
+    try {
+      f();
+    } catch (const core::ConfigError& e) {
+      const std::string field = e.field();
+      const std::string last = field.substr(field.rfind('.') == std::string::npos ? 0 : field.rfind('.') + 1);
+      auto path = section;
+      path.emplace_back(last, -1);
+      fail(path, e.problem() + " [" + field + "]", e.fix());
+    }
+  }
+
+  static std::string dotted(const std::vector<std::pair<std::string, int>>& path) {
+    std::string s;
+    for (const auto& [name, index] : path) {
+      if (!s.empty()) s += '.';
+      s += name;
+      if (index >= 0) s += "[" + std::to_string(index) + "]";
+    }
+    return s;
+  }
+
+ private:
+  std::string file_;
+  const pb::TextFormat::ParseInfoTree* tree_;
+};
+
+Eigen::Matrix3d matrixOf(const v1::Matrix3& m, const Eigen::Matrix3d& fallback, const Locator& loc,
+                         const std::vector<std::pair<std::string, int>>& path) {
+  if (m.m_size() == 0) return fallback;
+  if (m.m_size() != 9) loc.fail(path, "needs 9 values (row-major 3x3), got " + std::to_string(m.m_size()),
+                                "write m: [a, b, c, d, e, f, g, h, i]");
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 9; ++i) {
+    if (!std::isfinite(m.m(i))) loc.fail(path, "has a value that is not a finite number", "write finite numbers");
+    r(i / 3, i % 3) = m.m(i);
+  }
+  return r;
+}
+
+void setMatrix(v1::Matrix3* out, const Eigen::Matrix3d& m) {
+  out->clear_m();
+  for (int i = 0; i < 9; ++i) out->add_m(m(i / 3, i % 3));
+}
+
+void applyOverrides(const v1::CalibrationOverrides& o, calibration::CalibrationParams& p) {
+  using namespace calibration;
+  if (o.has_nkern()) p.nkern = o.nkern();
+  if (o.has_nshift()) p.nshift = o.nshift();
+  switch (o.window()) {
+    case v1::GAUSSIAN: p.window.kind = WindowKind::kGaussian; break;
+    case v1::TRAPEZOID: p.window.kind = WindowKind::kTrapezoid; break;
+    case v1::ROUNDED_TRAPEZOID: p.window.kind = WindowKind::kRoundedTrapezoid; break;
+    case v1::HANN: p.window.kind = WindowKind::kHann; break;
+    case v1::HAMMING: p.window.kind = WindowKind::kHamming; break;
+    default: break;
+  }
+  if (o.has_gaussian_sigma_fraction()) p.window.gaussianSigmaFraction = o.gaussian_sigma_fraction();
+  if (o.has_ramp_fraction()) p.window.rampFraction = o.ramp_fraction();
+  if (o.has_f_cut_hz()) p.fCutHz = o.f_cut_hz();
+  if (o.has_f_max_hz()) p.fMaxHz = o.f_max_hz();
+  switch (o.fit()) {
+    case v1::SPIN_TONE: p.fit = FitModel::kSpinTone; break;
+    case v1::MEAN: p.fit = FitModel::kMean; break;
+    case v1::NONE: p.fit = FitModel::kNone; break;
+    default: break;
+  }
+  if (o.fit_weights() == v1::WINDOW) p.fitWeights = FitWeights::kWindow;
+  if (o.fit_weights() == v1::UNIFORM) p.fitWeights = FitWeights::kUniform;
+  if (o.interpolation() == v1::LOG_GAIN_PHASE) p.interpolation = Interpolation::kLogGainPhase;
+  if (o.interpolation() == v1::LINEAR_COMPLEX) p.interpolation = Interpolation::kLinearComplex;
+  if (o.has_min_gain_v_per_nt()) p.minGainVPerNt = o.min_gain_v_per_nt();
+}
+
+void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverrides* o) {
+  using namespace calibration;
+  o->set_nkern(p.nkern);
+  o->set_nshift(p.nshift);
+  static const v1::WindowKind kinds[] = {v1::GAUSSIAN, v1::TRAPEZOID, v1::ROUNDED_TRAPEZOID, v1::HANN, v1::HAMMING};
+  o->set_window(kinds[static_cast<int>(p.window.kind)]);
+  o->set_gaussian_sigma_fraction(p.window.gaussianSigmaFraction);
+  o->set_ramp_fraction(p.window.rampFraction);
+  o->set_f_cut_hz(p.fCutHz);
+  o->set_f_max_hz(p.fMaxHz);
+  o->set_fit(p.fit == FitModel::kSpinTone ? v1::SPIN_TONE : p.fit == FitModel::kMean ? v1::MEAN : v1::NONE);
+  o->set_fit_weights(p.fitWeights == FitWeights::kWindow ? v1::WINDOW : v1::UNIFORM);
+  o->set_interpolation(p.interpolation == Interpolation::kLogGainPhase ? v1::LOG_GAIN_PHASE : v1::LINEAR_COMPLEX);
+  o->set_min_gain_v_per_nt(p.minGainVPerNt);
+}
+
+bool validEndpoint(const std::string& e) {
+  return e.rfind("tcp://", 0) == 0 || e.rfind("ipc://", 0) == 0 || e.rfind("inproc://", 0) == 0;
+}
+
+DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::string& baseDir,
+                   const pb::TextFormat::ParseInfoTree* tree, const std::string& presetOverride) {
+  const Locator loc(path, tree);
+  DaemonConfig c;
+  c.path = path;
+  StaffdConfig eff = in;
+
+  for (int i = 0; i < in.inputs_size(); ++i) {
+    const auto& pi = in.inputs(i);
+    InputSpec s;
+    s.endpoint = pi.endpoint();
+    if (!validEndpoint(s.endpoint))
+      loc.fail({{"inputs", i}, {"endpoint", -1}}, "'" + s.endpoint + "' is not a ZeroMQ endpoint",
+               "write tcp://HOST:PORT or ipc:///PATH");
+    s.kind = pi.kind() == v1::InputConfig::SUB ? InputSpec::Kind::kSub : InputSpec::Kind::kPull;
+    s.bind = s.kind == InputSpec::Kind::kPull;
+    if (pi.bind() && pi.connect())
+      loc.fail({{"inputs", i}, {"bind", -1}}, "bind and connect are both set", "keep one of them");
+    if (pi.bind()) s.bind = true;
+    if (pi.connect()) s.bind = false;
+    s.subscribe = pi.subscribe();
+    if (pi.max_message_bytes() != 0) s.maxMessageBytes = pi.max_message_bytes();
+    if (s.maxMessageBytes < 20 || s.maxMessageBytes > (1u << 24))
+      loc.fail({{"inputs", i}, {"max_message_bytes", -1}}, "must be 20..16777216",
+               "leave it out: the default 65542 is the largest ICD packet");
+    c.inputs.push_back(s);
+    auto* e = eff.mutable_inputs(i);
+    e->set_kind(s.kind == InputSpec::Kind::kSub ? v1::InputConfig::SUB : v1::InputConfig::PULL);
+    e->set_bind(s.bind);
+    e->set_connect(!s.bind);
+    e->set_max_message_bytes(s.maxMessageBytes);
+  }
+
+  if (in.apid_map_size() == 0) {
+    c.apidMap = telemetry::ApidMap::defaults();
+    for (const auto& [apid, entry] : c.apidMap.entries()) {
+      auto* a = eff.add_apid_map();
+      a->set_apid(apid);
+      a->set_spacecraft(entry.spacecraft);
+      a->set_kind(static_cast<v1::PacketKind>(static_cast<int>(entry.kind)));
+    }
+  } else {
+    for (int i = 0; i < in.apid_map_size(); ++i) {
+      const auto& a = in.apid_map(i);
+      if (a.kind() == v1::PACKET_KIND_UNSPECIFIED)
+        loc.fail({{"apid_map", i}, {"kind", -1}}, "kind is missing", "write kind: SCIENCE, SUN_PULSE or ATTITUDE");
+      loc.within({{"apid_map", i}}, [&] {
+        c.apidMap.set(static_cast<std::uint16_t>(std::min<std::uint32_t>(a.apid(), 65535)),
+                      telemetry::ApidEntry{static_cast<std::uint8_t>(std::min<std::uint32_t>(a.spacecraft(), 255)),
+                                           static_cast<telemetry::PacketKind>(a.kind())});
+      });
+    }
+  }
+
+  const auto& tr = in.tracker();
+  if (tr.has_reorder_window_packets()) c.tracker.reorderWindowPackets = tr.reorder_window_packets();
+  if (tr.has_time_tolerance_ns()) c.tracker.timeToleranceNs = tr.time_tolerance_ns();
+  if (tr.has_duplicate_history()) c.tracker.duplicateHistory = tr.duplicate_history();
+  if (tr.has_reorder_timeout_s()) c.reorderTimeoutS = tr.reorder_timeout_s();
+  loc.within({{"tracker", -1}}, [&] { c.tracker.validate(); });
+  if (!(c.reorderTimeoutS > 0.0 && c.reorderTimeoutS <= 600.0))
+    loc.fail({{"tracker", -1}, {"reorder_timeout_s", -1}}, "must be in (0, 600]", "use 2 (seconds)");
+  auto* et = eff.mutable_tracker();
+  et->set_reorder_window_packets(c.tracker.reorderWindowPackets);
+  et->set_time_tolerance_ns(c.tracker.timeToleranceNs);
+  et->set_duplicate_history(c.tracker.duplicateHistory);
+  et->set_reorder_timeout_s(c.reorderTimeoutS);
+
+  const auto& tf = in.transfer_functions();
+  std::string dir = tf.directory().empty() ? "transfer-functions" : tf.directory();
+  if (!std::filesystem::path(dir).is_absolute()) dir = (std::filesystem::path(baseDir) / dir).lexically_normal().string();
+  c.transferFunctions.directory = dir;
+  c.transferFunctions.ftCorr = tf.ft_corr();
+  c.transferFunctions.ftCorrMode = tf.ft_corr_mode() == v1::DIVIDE ? calibration::FtCorrMode::kDivide
+                                                                   : calibration::FtCorrMode::kMultiply;
+  c.transferFunctions.sc1FromMean = tf.sc1_from_mean();
+  c.transferFunctions.powerLineHz.assign(tf.power_line_hz().begin(), tf.power_line_hz().end());
+  if (tf.has_power_line_half_width_hz()) c.transferFunctions.powerLineHalfWidthHz = tf.power_line_half_width_hz();
+  loc.within({{"transfer_functions", -1}}, [&] { c.transferFunctions.validate(); });
+  if (!std::filesystem::is_directory(dir))
+    loc.fail({{"transfer_functions", -1}, {"directory", -1}}, "'" + dir + "' is not a directory",
+             "give the directory of the sc{N}_{nbr|hbr}_{x|y|z}.csv tables (relative to this file)");
+  auto* etf = eff.mutable_transfer_functions();
+  etf->set_directory(dir);
+  etf->set_ft_corr_mode(tf.ft_corr_mode() == v1::DIVIDE ? v1::DIVIDE : v1::MULTIPLY);
+  etf->set_power_line_half_width_hz(c.transferFunctions.powerLineHalfWidthHz);
+
+  const auto& cal = in.calibration();
+  c.preset = !presetOverride.empty() ? presetOverride : (cal.preset().empty() ? "caa" : cal.preset());
+  loc.within({{"calibration", -1}, {"preset", -1}}, [&] {
+    c.nbr = calibration::CalibrationParams::preset(c.preset, core::BitRate::kNbr);
+    c.hbr = calibration::CalibrationParams::preset(c.preset, core::BitRate::kHbr);
+  });
+  applyOverrides(cal.nbr(), c.nbr);
+  applyOverrides(cal.hbr(), c.hbr);
+  loc.within({{"calibration", -1}, {"nbr", -1}}, [&] { c.nbr.validate(25.0, "calibration.nbr"); });
+  loc.within({{"calibration", -1}, {"hbr", -1}}, [&] { c.hbr.validate(450.0, "calibration.hbr"); });
+  c.gseHighPassHz = cal.gse_high_pass_hz();
+  if (c.gseHighPassHz < 0.0 || c.gseHighPassHz >= 12.5)
+    loc.fail({{"calibration", -1}, {"gse_high_pass_hz", -1}}, "must be 0 (off) or in (0, 12.5)", "use 0.6 (paper 5.7) or 0");
+  auto* ec = eff.mutable_calibration();
+  ec->set_preset(c.preset);
+  fillOverrides(c.nbr, ec->mutable_nbr());
+  fillOverrides(c.hbr, ec->mutable_hbr());
+
+  eff.clear_spacecraft();
+  std::vector<v1::SpacecraftConfig> scs(in.spacecraft().begin(), in.spacecraft().end());
+  const bool defaultSpacecraft = scs.empty();
+  if (defaultSpacecraft) {
+    for (std::uint32_t id = 1; id <= 4; ++id) {
+      v1::SpacecraftConfig s;
+      s.set_id(id);
+      scs.push_back(s);
+    }
+  }
+  std::vector<int> seen;
+  for (std::size_t i = 0; i < scs.size(); ++i) {
+    const auto& s = scs[i];
+    const int idx = defaultSpacecraft ? -1 : static_cast<int>(i);
+    auto at = [&](const char* field) {
+      return std::vector<std::pair<std::string, int>>{{"spacecraft", idx}, {field, -1}};
+    };
+    if (s.id() < 1 || s.id() > 4) loc.fail(at("id"), "must be 1..4", "give the spacecraft number");
+    if (std::find(seen.begin(), seen.end(), static_cast<int>(s.id())) != seen.end())
+      loc.fail(at("id"), "spacecraft " + std::to_string(s.id()) + " is configured twice", "keep one entry per spacecraft");
+    seen.push_back(static_cast<int>(s.id()));
+    pipeline::PipelineConfig p;
+    p.spacecraft = static_cast<int>(s.id());
+    p.chain.scsToOss = matrixOf(s.scs_to_oss(), p.chain.scsToOss, loc, at("scs_to_oss"));
+    p.chain.ossToDss = matrixOf(s.oss_to_dss(), p.chain.ossToDss, loc, at("oss_to_dss"));
+    p.chain.dssToBbs = matrixOf(s.dss_to_bbs(), p.chain.dssToBbs, loc, at("dss_to_bbs"));
+    p.chain.bbsToSrs = matrixOf(s.bbs_to_srs(), p.chain.bbsToSrs, loc, at("bbs_to_srs"));
+    p.chain.phi0Rad = s.phi0_deg() * std::numbers::pi / 180.0;
+    if (s.has_pulse_tolerance_s()) p.spin.pulseToleranceS = s.pulse_tolerance_s();
+    loc.within({{"spacecraft", idx}}, [&] { p.validate(); });
+    c.spacecraft.push_back(p);
+    v1::SpacecraftConfig* e = eff.add_spacecraft();
+    e->set_id(s.id());
+    setMatrix(e->mutable_scs_to_oss(), p.chain.scsToOss);
+    setMatrix(e->mutable_oss_to_dss(), p.chain.ossToDss);
+    setMatrix(e->mutable_dss_to_bbs(), p.chain.dssToBbs);
+    setMatrix(e->mutable_bbs_to_srs(), p.chain.bbsToSrs);
+    e->set_phi0_deg(s.phi0_deg());
+    e->set_pulse_tolerance_s(p.spin.pulseToleranceS);
+  }
+
+  const auto& o = in.output();
+  if (!o.endpoint().empty()) c.output.endpoint = o.endpoint();
+  if (!validEndpoint(c.output.endpoint))
+    loc.fail({{"output", -1}, {"endpoint", -1}}, "'" + c.output.endpoint + "' is not a ZeroMQ endpoint",
+             "write tcp://127.0.0.1:5556 or ipc:///PATH");
+  if (o.has_block_seconds()) c.output.blockSeconds = o.block_seconds();
+  if (!(c.output.blockSeconds >= 0.02 && c.output.blockSeconds <= 10.0))
+    loc.fail({{"output", -1}, {"block_seconds", -1}}, "must be 0.02..10 (and messages stay below 64 KiB)",
+             "use 0.5 (the default)");
+  if (o.has_dc_cadence_s()) c.output.dcCadenceS = o.dc_cadence_s();
+  if (!(c.output.dcCadenceS >= 0.04 && c.output.dcCadenceS <= 3600.0))
+    loc.fail({{"output", -1}, {"dc_cadence_s", -1}}, "must be 0.04..3600", "use 1 (the default)");
+  if (o.has_spectra_interval_s()) c.output.spectraIntervalS = o.spectra_interval_s();
+  if (!(c.output.spectraIntervalS >= 0.5 && c.output.spectraIntervalS <= 3600.0))
+    loc.fail({{"output", -1}, {"spectra_interval_s", -1}}, "must be 0.5..3600", "use 4 (the default)");
+  if (o.has_spectra_nfft()) {
+    if (o.spectra_nfft() < 16 || o.spectra_nfft() > 65536)
+      loc.fail({{"output", -1}, {"spectra_nfft", -1}}, "must be 16..65536", "leave it out (256 NBR, 1024 HBR)");
+    c.output.spectraNfftNbr = c.output.spectraNfftHbr = o.spectra_nfft();
+  }
+  if (o.has_publish_gse()) c.output.publishGse = o.publish_gse();
+  if (o.has_send_high_water_mark()) c.output.sendHighWaterMark = o.send_high_water_mark();
+  if (c.output.sendHighWaterMark < 1)
+    loc.fail({{"output", -1}, {"send_high_water_mark", -1}}, "must be >= 1", "use 10000 (the default)");
+  if (o.has_status_interval_s()) c.output.statusIntervalS = o.status_interval_s();
+  if (!(c.output.statusIntervalS >= 0.05 && c.output.statusIntervalS <= 60))
+    loc.fail({{"output", -1}, {"status_interval_s", -1}}, "must be 0.05..60", "use 1 (the default)");
+  auto* eo = eff.mutable_output();
+  eo->set_endpoint(c.output.endpoint);
+  eo->set_block_seconds(c.output.blockSeconds);
+  eo->set_dc_cadence_s(c.output.dcCadenceS);
+  eo->set_spectra_interval_s(c.output.spectraIntervalS);
+  eo->set_publish_gse(c.output.publishGse);
+  eo->set_send_high_water_mark(c.output.sendHighWaterMark);
+  eo->set_status_interval_s(c.output.statusIntervalS);
+
+  c.metricsEnabled = !in.metrics().disabled();
+  if (!in.metrics().address().empty()) c.metricsAddress = in.metrics().address();
+  if (c.metricsAddress.find(':') == std::string::npos)
+    loc.fail({{"metrics", -1}, {"address", -1}}, "'" + c.metricsAddress + "' is not HOST:PORT", "use 127.0.0.1:9464");
+  eff.mutable_metrics()->set_address(c.metricsAddress);
+
+  switch (in.logging().level()) {
+    case v1::LoggingConfig::DEBUG: c.logLevel = LogLevel::kDebug; break;
+    case v1::LoggingConfig::WARNING: c.logLevel = LogLevel::kWarning; break;
+    case v1::LoggingConfig::ERROR: c.logLevel = LogLevel::kError; break;
+    default: c.logLevel = LogLevel::kInfo; break;
+  }
+  c.logJson = in.logging().json();
+  eff.mutable_logging()->set_level(in.logging().level() == v1::LoggingConfig::LEVEL_UNSPECIFIED
+                                       ? v1::LoggingConfig::INFO
+                                       : in.logging().level());
+  if (in.queues().has_packets_per_spacecraft()) c.queuePacketsPerSpacecraft = in.queues().packets_per_spacecraft();
+  if (c.queuePacketsPerSpacecraft < 16 || c.queuePacketsPerSpacecraft > 1'000'000)
+    loc.fail({{"queues", -1}, {"packets_per_spacecraft", -1}}, "must be 16..1000000", "use 4096 (the default)");
+  eff.mutable_queues()->set_packets_per_spacecraft(c.queuePacketsPerSpacecraft);
+
+  c.effective = eff;
+  return c;
+}
+
+}  // namespace
+
+ConfigFileError::ConfigFileError(std::string file, int line, int column, const std::string& problem,
+                                 const std::string& fix)
+    : std::runtime_error(file + (line > 0 ? ":" + std::to_string(line) + ":" + std::to_string(column) : "") + ": " +
+                         problem + " (fix: " + fix + ")"),
+      line_(line) {}
+
+std::vector<int> DaemonConfig::spacecraftIds() const {
+  std::vector<int> ids;
+  for (const auto& s : spacecraft) ids.push_back(s.spacecraft);
+  return ids;
+}
+
+DaemonConfig loadDaemonConfig(const std::string& path, const std::string& presetOverride) {
+  std::ifstream in(path);
+  if (!in) throw ConfigFileError(path, 0, 0, "cannot read the configuration file", "check the path given to --config");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  StaffdConfig proto;
+  pb::TextFormat::Parser parser;
+  Collector errors;
+  errors.file = path;
+  parser.RecordErrorsTo(&errors);
+  pb::TextFormat::ParseInfoTree tree;
+  parser.WriteLocationsTo(&tree);
+  if (!parser.ParseFromString(ss.str(), &proto)) {
+    const std::string msg = errors.errors.empty() ? "cannot parse" : errors.errors.front();
+    throw ConfigFileError(path, errors.firstLine, errors.firstColumn, msg,
+                          "see proto/staff/v1/config.proto for the fields and docs/operations.md for examples");
+  }
+  const std::string base = std::filesystem::path(path).parent_path().string();
+  return build(proto, path, base.empty() ? "." : base, &tree, presetOverride);
+}
+
+DaemonConfig defaultDaemonConfig(const std::string& baseDir) {
+  return build(StaffdConfig{}, "(defaults)", baseDir, nullptr, "");
+}
+
+std::string effectiveConfigText(const DaemonConfig& config) {
+  std::string out;
+  pb::TextFormat::Printer printer;
+  printer.PrintToString(config.effective, &out);
+  return out;
+}
+
+}  // namespace staff::transport
