@@ -42,6 +42,10 @@ if(STAFF_FUZZ)
   endif()
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # A fuzz build holds the libraries and the fuzz targets only (tests/fuzz): no gtest programs, no
+  # benchmarks, no services built with coverage instrumentation.
+  set(STAFF_TESTS OFF)
+  set(STAFF_BENCH OFF)
 endif()
 
 # All third-party packages are found here and nowhere else (Debian packages, see docs/dependencies.md).
@@ -60,6 +64,9 @@ endif()
 if(STAFF_BENCH)
   find_package(benchmark REQUIRED)
 endif()
+if(STAFF_FUZZ)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)  # writes the seed corpus
+endif()
 
 # staff_add_library(<stage> SOURCES ... DEPS ...): target staff_<stage>, alias staff::<stage>.
 function(staff_add_library stage)
@@ -71,8 +78,16 @@ function(staff_add_library stage)
 endfunction()
 
 add_subdirectory(src)
-add_subdirectory(services)
+if(NOT STAFF_FUZZ)
+  add_subdirectory(services)
+endif()
 if(STAFF_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(STAFF_BENCH)
+  add_subdirectory(tests/bench)
+endif()
+if(STAFF_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

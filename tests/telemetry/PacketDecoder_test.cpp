@@ -4,9 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "telemetry/Crc16.hpp"
 #include "telemetry/Golden.hpp"
 #include "telemetry/PacketEncoder.hpp"
+#include "telemetry/ReferenceDecoder.hpp"
 
 namespace staff::telemetry {
 namespace {
@@ -240,6 +243,74 @@ TEST(PacketDecoder, NonZeroPaddingIsAcceptedAndReported) {
   ASSERT_TRUE(st.ok);
   EXPECT_TRUE(st.nonzeroPadding);
   EXPECT_EQ(d.science().counts[0][3], 34815);
+}
+
+// ---- Fast paths against the slow references of tests/telemetry/ReferenceDecoder.hpp ----
+
+TEST(Crc16, TableDrivenEqualsBitwiseReference) {  // ICD 7
+  std::mt19937 rng(16);
+  std::vector<std::uint8_t> data(5000);
+  for (auto& b : data) b = static_cast<std::uint8_t>(rng());
+  for (std::size_t len : {0u, 1u, 2u, 7u, 8u, 9u, 63u, 64u, 1000u, 4999u, 5000u}) {
+    const std::span<const std::uint8_t> s(data.data(), len);
+    EXPECT_EQ(crc16CcittFalse(s), reference::crc16Bitwise(s)) << len;
+  }
+  // Continuing from a previous value equals one pass over the whole.
+  const std::span<const std::uint8_t> all(data);
+  EXPECT_EQ(crc16CcittFalse(all.subspan(1234), crc16CcittFalse(all.first(1234))), crc16CcittFalse(all));
+}
+
+// Random blocks (any bit pattern, so also out-of-range and non-zero padding cases) decode exactly as
+// the bitwise reference says, for every compression mode and odd and even n (ICD 4).
+TEST(PacketDecoder, BlocksEqualBitwiseReference) {
+  std::mt19937 rng(4);
+  SciencePacket out;
+  int decodedRange = 0, ok = 0, padding = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    const auto c = static_cast<Compression>(trial % 3);
+    const int q = c == Compression::kCoarseDelta12 ? 1 + trial % 4 : 0;
+    const int n = trial % 5 == 0 ? 1 + static_cast<int>(rng() % 4096) : 1 + static_cast<int>(rng() % 40);
+    std::vector<std::uint8_t> blocks(3 * blockSize(c, n));
+    // Small deltas most of the time so that many blocks stay in range; raw bytes otherwise.
+    const bool small = trial % 2 == 0;
+    for (auto& b : blocks) b = static_cast<std::uint8_t>(rng());
+    if (small && c != Compression::kRaw16) {
+      std::vector<std::uint8_t> enc;
+      for (int comp = 0; comp < 3; ++comp) {
+        std::vector<std::uint16_t> x(static_cast<std::size_t>(n));
+        std::int32_t v = 20000 + static_cast<std::int32_t>(rng() % 20000);
+        for (auto& s : x) {
+          v = std::clamp(v + static_cast<std::int32_t>(rng() % 9000) - 4500, 0, 65535);
+          s = static_cast<std::uint16_t>(v);
+        }
+        encodeDeltaBlock(x, q, enc, nullptr);
+      }
+      if (rng() % 4 == 0) enc.back() |= 0x0F;  // non-zero pad nibble when the last octet is half used
+      blocks = enc;
+    }
+    const reference::Blocks ref = reference::decodeBlocks(blocks, c, q, n);
+    ASSERT_TRUE(ref.blockLengthOk);
+    const DecodeStatus st = decodeScienceBlocks(blocks, c, q, n, out);
+    if (!ref.inRange) {
+      ASSERT_FALSE(st.ok) << trial;
+      EXPECT_EQ(st.reason, RejectReason::kDecodedRange) << trial;
+      ++decodedRange;
+      continue;
+    }
+    ASSERT_TRUE(st.ok) << trial << " " << rejectReasonName(st.reason);
+    ++ok;
+    padding += st.nonzeroPadding ? 1 : 0;
+    EXPECT_EQ(st.nonzeroPadding, ref.nonzeroPadding) << trial;
+    EXPECT_EQ(out.flags, ref.flags) << trial;
+    for (int comp = 0; comp < 3; ++comp) {
+      ASSERT_EQ(out.counts[comp].size(), static_cast<std::size_t>(n));
+      for (int k = 0; k < n; ++k) ASSERT_EQ(out.counts[comp][k], ref.counts[comp][k]) << trial << " " << k;
+    }
+  }
+  // The random cases reached each verdict (otherwise the test would prove little).
+  EXPECT_GT(ok, 100);
+  EXPECT_GT(decodedRange, 50);
+  EXPECT_GT(padding, 10);
 }
 
 }  // namespace

@@ -1,0 +1,3 @@
+# Google Benchmark programs (STAFF_BENCH). Timing lives here, never in the tests.
+add_executable(staff_bench_decode decode_bench.cpp)
+target_link_libraries(staff_bench_decode PRIVATE staff::telemetry benchmark::benchmark staff_warnings)
