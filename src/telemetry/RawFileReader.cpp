@@ -47,7 +47,8 @@ std::size_t RawFileReader::plausibleLength(std::size_t at) {
   return len >= kMinPacketSize ? len : 0;
 }
 
-bool RawFileReader::crcOk(std::size_t at, std::size_t len) const {
+bool RawFileReader::crcOk(std::size_t at, std::size_t len) {
+  ++stats_.crcChecks;
   const std::uint8_t* p = buf_.data() + begin_ + at;
   return crc16CcittFalse(std::span<const std::uint8_t>(p, len - kCrcSize)) == readBe16(p + len - kCrcSize);
 }
@@ -88,11 +89,14 @@ bool RawFileReader::next(std::span<const std::uint8_t>& packet, std::uint64_t& o
     }
     if (ensure(len) < len) {
       // Not enough input left for this packet: it is cut short, unless a real packet starts later.
+      // The input has ended, so a good packet found by an earlier scan of this tail still lies
+      // ahead while we have not reached it: scanning again would make the tail quadratic.
       const std::size_t rest = available();
-      bool laterPacket = false;
+      bool laterPacket = tailPacketAt_ > offset_;
       for (std::size_t at = 1; at + kMinPacketSize <= rest && !laterPacket; ++at) {
         const std::size_t l2 = plausibleLength(at);
         laterPacket = l2 != 0 && at + l2 <= rest && crcOk(at, l2);
+        if (laterPacket) tailPacketAt_ = offset_ + at;
       }
       if (!laterPacket) {
         stats_.truncatedTailBytes += rest;

@@ -17,6 +17,7 @@ struct RawReadStats {
   std::uint64_t skippedBytes = 0;    // octets that belonged to no packet (garbage, cut packets)
   std::uint64_t resyncs = 0;         // times the reader lost and regained packet alignment
   std::uint64_t truncatedTailBytes = 0;  // octets of an incomplete packet at the end of the input
+  std::uint64_t crcChecks = 0;       // CRCs computed to frame packets (the resynchronisation work)
 };
 
 // Returns one candidate packet at a time. A candidate is a span whose primary header has the fixed
@@ -41,7 +42,7 @@ class RawFileReader {
   std::size_t ensure(std::size_t n);
   // Length of a plausible packet starting at buffer offset `at` (0 when not plausible).
   std::size_t plausibleLength(std::size_t at);
-  bool crcOk(std::size_t at, std::size_t len) const;
+  bool crcOk(std::size_t at, std::size_t len);
   // A packet starting at `at` is confirmed by a CRC, by the end of input after it, or (up to
   // `depth` more) by a confirmed packet after it.
   bool confirmed(std::size_t at, int depth);
@@ -55,6 +56,8 @@ class RawFileReader {
   bool eof_ = false;
   bool inputError_ = false;
   bool skipping_ = false;           // inside a run of skipped octets
+  std::uint64_t tailPacketAt_ = 0;  // after the end of input: offset of the first good packet that a
+                                    // scan for one found in the tail (0: none found)
   RawReadStats stats_;
 };
 

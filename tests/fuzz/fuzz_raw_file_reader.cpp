@@ -54,6 +54,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   STAFF_ASSERT(s.truncatedTailBytes <= s.skippedBytes, "the truncated tail is part of the skipped");
   STAFF_ASSERT(s.packets == candidates, "packets counted once each");
   STAFF_ASSERT((s.skippedBytes == 0) == (s.resyncs == 0), "every skipped run is one resync");
+  // Framing work is linear: at most 4 CRCs where the reader stands (the packet and up to three
+  // confirming ones), plus one per octet of the end-of-input scans, which never overlap.
+  STAFF_ASSERT(s.crcChecks <= 5 * static_cast<std::uint64_t>(size) + 4, "framing work is linear");
   const FrontEndCounters& c = fe.counters();
   STAFF_ASSERT(c.packets == candidates, "every candidate reaches the front end");
   STAFF_ASSERT(c.accepted[0] + c.accepted[1] + c.accepted[2] + c.rejectedTotal() == c.packets,

@@ -158,5 +158,28 @@ TEST(RawFileWriter, WritesWhatTheReaderReads) {
   EXPECT_FALSE(RawFileWriter("/nonexistent-dir/x.dwp").ok());
 }
 
+// Regression (found by profiling fuzz_raw_file_reader): every header near the end of the input that
+// claimed more octets than remain rescanned the whole rest for a good packet, so a tail of such
+// headers before one good packet took quadratic time (48 KB: 21 s). The scan result is now kept.
+TEST(RawFileReader, CutHeadersInTheTailCostLinearWork) {
+  constexpr int kPairs = 2000;
+  auto header = [](std::size_t total) {  // fixed fields valid, no valid CRC behind it
+    const std::size_t field = total - kPrimaryHeaderSize - 1;
+    return std::string{0x09, 0x01, static_cast<char>(0xC0), 0x00, static_cast<char>(field >> 8),
+                       static_cast<char>(field & 0xFF)};
+  };
+  std::string s;
+  for (int i = 0; i < kPairs; ++i) s += header(65000) + header(1000);  // cut-looking, then bad CRC
+  const auto good = encodeSunPulsePacket(0x102, 1, 0, 1, 4'000'000);
+  s.append(good.begin(), good.end());
+  const ReadBack rb = readAll(s);
+  ASSERT_EQ(rb.packets.size(), 1u);
+  EXPECT_EQ(rb.packets[0], good);
+  EXPECT_EQ(rb.stats.skippedBytes, 12u * kPairs);
+  EXPECT_EQ(rb.stats.truncatedTailBytes, 0u);
+  // One CRC per fitting header where the reader stands, one per header of a single tail scan.
+  EXPECT_LE(rb.stats.crcChecks, 3u * kPairs);
+}
+
 }  // namespace
 }  // namespace staff::telemetry
