@@ -1,0 +1,222 @@
+#!/usr/bin/env bash
+# Developer and CI entry point for STAFF-SC on Debian 12: install what is missing, build, run the
+# demo, run every test. Idempotent: each subcommand can be run again at any time.
+#
+# usage: deploy/dev.sh deps    install the Debian packages that are missing (apt-get only then)
+#        deploy/dev.sh build   deps, configure and build build/ (RelWithDebInfo, -Werror, ccache)
+#        deploy/dev.sh demo    build, write a sample stream and decode it with `staff decode`
+#        deploy/dev.sh test    build, ctest, ASan+UBSan tests in build-asan/, libFuzzer in build-fuzz/
+#
+# Environment: STAFF_JOBS (parallel build jobs, default: the number of cores),
+#              STAFF_FUZZ_SECONDS (seconds per fuzz target, default 60, at least 1).
+set -euo pipefail
+
+# The Debian packages the project needs, in one place: docs/dependencies.md says why each is here.
+# Later issues add theirs to this list (and to that page).
+PACKAGES=(
+  build-essential cmake ninja-build ccache pkg-config
+  clang libclang-rt-14-dev
+  libeigen3-dev libfftw3-dev liberfa-dev
+  libzmq3-dev cppzmq-dev libprotobuf-dev protobuf-compiler prometheus-cpp-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  prometheus python3-zmq python3-protobuf python3-numpy python3-matplotlib
+)
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+SELF="$ROOT/deploy/dev.sh"
+JOBS="${STAFF_JOBS:-$(nproc)}"
+FUZZ_SECONDS="${STAFF_FUZZ_SECONDS:-60}"
+FUZZ_TARGETS=(fuzz_packet_decoder fuzz_raw_file_reader)
+
+say() { printf '\n== %s\n' "$*"; }
+die() {
+  printf 'dev.sh: %s\n' "$*" >&2
+  exit 1
+}
+
+# ---- deps ----------------------------------------------------------------------------------------
+
+missing_packages() {
+  local p status
+  for p in "${PACKAGES[@]}"; do
+    status="$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)"
+    [[ "$status" == "install ok installed" ]] || echo "$p"
+  done
+}
+
+cmd_deps() {
+  command -v dpkg-query >/dev/null || die "dpkg-query not found: this script installs Debian 12 packages"
+  local missing
+  mapfile -t missing < <(missing_packages)
+  if ((${#missing[@]} == 0)); then
+    echo "deps: all ${#PACKAGES[@]} Debian packages are installed"
+    return 0
+  fi
+  local sudo=()
+  if ((EUID != 0)); then
+    command -v sudo >/dev/null || die "not root and no sudo: install as root: apt-get install ${missing[*]}"
+    sudo=(sudo)
+  fi
+  say "installing ${#missing[@]} missing Debian packages: ${missing[*]}"
+  "${sudo[@]}" apt-get update
+  "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y "${missing[@]}"
+  mapfile -t missing < <(missing_packages)
+  ((${#missing[@]} == 0)) || die "still missing after apt-get install: ${missing[*]}"
+}
+
+# ---- build ---------------------------------------------------------------------------------------
+
+# configure DIR [cmake options...]: Ninja, RelWithDebInfo, ccache when present.
+configure() {
+  local dir="$1"
+  shift
+  local launcher=()
+  if command -v ccache >/dev/null; then
+    launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  fi
+  cmake -S "$ROOT" -B "$ROOT/$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "${launcher[@]}" "$@"
+}
+
+cmd_build() {
+  cmd_deps
+  say "configure and build build/"
+  configure build -DSTAFF_WERROR=ON
+  ninja -C "$ROOT/build" -j"$JOBS"
+}
+
+# ---- demo ----------------------------------------------------------------------------------------
+
+cmd_demo() {
+  cmd_build
+  local out="$ROOT/build/demo"
+  mkdir -p "$out"
+  say "sample stream"
+  "$ROOT/build/tests/data/staff_make_sample_stream" "$out/sample.dwp"
+  say "staff decode build/demo/sample.dwp (CSV to build/demo/decoded.csv, JSON summary below)"
+  "$ROOT/build/services/staff" decode "$out/sample.dwp" >"$out/decoded.csv" 2>"$out/summary.json"
+  cat "$out/summary.json"
+  say "summary"
+  python3 - "$out/summary.json" "$out/decoded.csv" <<'PY'
+import csv, json, sys
+s = json.load(open(sys.argv[1]))
+a, rej = s["accepted"], s["rejected"]
+rows = flagged = 0
+segments = {}  # (apid, segment) -> [rate, rows, first tt2000, last tt2000]
+with open(sys.argv[2], newline="") as f:
+    reader = csv.reader(f)
+    next(reader)
+    for r in reader:
+        rows += 1
+        flagged += int(r[10]) != 0
+        key, t = (int(r[0]), int(r[5])), int(r[6])
+        seg = segments.setdefault(key, [("NBR", "HBR")[int(r[3])], 0, t, t])
+        seg[1] += 1
+        seg[3] = t
+reasons = ", ".join(f"{k} {v}" for k, v in rej.items() if v) or "none"
+t_first = min(v[2] for v in segments.values()) if segments else 0
+print(f"decoded.csv: {rows} rows (one per vector sample) in build/demo/decoded.csv")
+print(f"packets:     {s['packets']} read, {a['science']} science + {a['sun_pulse']} sun pulse + "
+      f"{a['attitude']} attitude accepted, {s['rejected_total']} rejected ({reasons})")
+print(f"continuity:  {s['segments']} segments, {s['gaps']} gaps, {s['missing_samples']} missing samples, "
+      f"{s['reordered']} re-ordered, {s['duplicates']} duplicates")
+for (apid, seg), (rate, n, t0, t1) in sorted(segments.items()):
+    print(f"  APID 0x{apid:03X} segment {seg}: {rate}, {n} samples, "
+          f"t = {(t0 - t_first) / 1e9:.3f} .. {(t1 - t_first) / 1e9:.3f} s")
+print(f"quality:     {flagged} samples flagged (slew-limited or ADC saturated)")
+print(f"input:       {s['bytes']} octets, {s['skipped_bytes']} skipped, "
+      f"{s['truncated_tail_bytes']} in a truncated tail, {s['nonzero_padding']} packets with non-zero padding")
+PY
+}
+
+# ---- test ----------------------------------------------------------------------------------------
+
+# Stage: the normal build and the whole ctest suite.
+stage_ctest() {
+  ctest --test-dir "$ROOT/build" --output-on-failure --no-tests=error -j2
+}
+
+# Stage: the core and telemetry tests under AddressSanitizer + UndefinedBehaviorSanitizer.
+stage_asan() {
+  configure build-asan -DSTAFF_WERROR=ON -DSTAFF_SANITIZE=address,undefined -DSTAFF_BENCH=OFF
+  ninja -C "$ROOT/build-asan" -j"$JOBS" core_tests telemetry_tests
+  ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1 \
+    UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir "$ROOT/build-asan" -L '^(core|telemetry)$' --output-on-failure --no-tests=error -j2
+}
+
+# Stage: the libFuzzer targets (clang), one per core in parallel, FUZZ_SECONDS each.
+stage_fuzz() {
+  [[ "$FUZZ_SECONDS" =~ ^[1-9][0-9]*$ ]] || die "STAFF_FUZZ_SECONDS must be a positive integer"
+  configure build-fuzz -DSTAFF_FUZZ=ON -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++
+  ninja -C "$ROOT/build-fuzz" -j"$JOBS" staff_fuzz
+  local dir="$ROOT/build-fuzz" t
+  local -A max_len=([fuzz_packet_decoder]=25000 [fuzz_raw_file_reader]=65536)
+  local -a pids=()
+  trap 'kill "${pids[@]}" 2>/dev/null || true' INT TERM
+  for t in "${FUZZ_TARGETS[@]}"; do
+    mkdir -p "$dir/corpus/$t" "$dir/artifacts/$t"
+    echo "fuzz: $t for ${FUZZ_SECONDS} s (log: build-fuzz/$t.log)"
+    "$dir/tests/fuzz/$t" -max_total_time="$FUZZ_SECONDS" -timeout=30 -rss_limit_mb=2048 \
+      -max_len="${max_len[$t]}" -print_final_stats=1 -artifact_prefix="$dir/artifacts/$t/" \
+      "$dir/corpus/$t" "$dir/tests/fuzz/seeds/$t" >"$dir/$t.log" 2>&1 &
+    pids+=($!)
+  done
+  local failed=0 i rc
+  for i in "${!FUZZ_TARGETS[@]}"; do
+    t="${FUZZ_TARGETS[$i]}"
+    rc=0
+    wait "${pids[$i]}" || rc=$?
+    local runs cov
+    runs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$dir/$t.log" | tail -1)"
+    cov="$(grep -o 'cov: [0-9]* ft: [0-9]*' "$dir/$t.log" | tail -1 || true)"
+    if ((rc == 0)); then
+      echo "fuzz: $t: no finding, ${runs:-?} executions, ${cov:-no coverage line}"
+    else
+      failed=1
+      echo "fuzz: $t: FINDING (exit $rc); reproducer in build-fuzz/artifacts/$t/, log tail:"
+      tail -n 40 "$dir/$t.log"
+    fi
+  done
+  trap - INT TERM
+  return "$failed"
+}
+
+cmd_test() {
+  local start=$SECONDS
+  local -a names=("deps + build (build/)" "ctest, whole suite (build/)"
+    "ASan+UBSan core/telemetry tests (build-asan/)" "libFuzzer, 2 targets x ${FUZZ_SECONDS} s (build-fuzz/)")
+  local -a stages=(_build _ctest _asan _fuzz) results=()
+  local passed=0 failed=0 i t0
+  for i in "${!stages[@]}"; do
+    say "${names[$i]}"
+    t0=$SECONDS
+    # Each stage runs in its own process so that `set -e` holds inside it.
+    if "$SELF" "${stages[$i]}"; then
+      results+=("$(printf '  %-52s pass  %5d s' "${names[$i]}" $((SECONDS - t0)))")
+      passed=$((passed + 1))
+    else
+      results+=("$(printf '  %-52s FAIL  %5d s' "${names[$i]}" $((SECONDS - t0)))")
+      failed=$((failed + 1))
+    fi
+  done
+  say "summary"
+  printf '%s\n' "${results[@]}"
+  printf '  total elapsed (deps, builds, tests): %d s\n' $((SECONDS - start))
+  printf 'stages: %d passed, %d failed\n' "$passed" "$failed"
+  ((failed == 0))
+}
+
+case "${1:-}" in
+  deps) cmd_deps ;;
+  build) cmd_build ;;
+  demo) cmd_demo ;;
+  test) cmd_test ;;
+  _build) cmd_build ;;
+  _ctest) stage_ctest ;;
+  _asan) stage_asan ;;
+  _fuzz) stage_fuzz ;;
+  *)
+    sed -n '2,11p' "$SELF" | sed 's/^# \{0,1\}//'
+    [[ "${1:-}" == "-h" || "${1:-}" == "--help" || "${1:-}" == "help" ]]
+    ;;
+esac
