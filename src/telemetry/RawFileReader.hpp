@@ -56,8 +56,8 @@ class RawFileReader {
   bool eof_ = false;
   bool inputError_ = false;
   bool skipping_ = false;           // inside a run of skipped octets
-  std::uint64_t tailPacketAt_ = 0;  // after the end of input: offset of the first good packet that a
-                                    // scan for one found in the tail (0: none found)
+  std::uint64_t tailPacketAt_ = 0;  // after the end of input: offset of the first good packet that
+                                    // a scan for one found in the tail (0: none found)
   RawReadStats stats_;
 };
 

@@ -1,7 +1,8 @@
 // Decode throughput (Google Benchmark) in component samples per second: the full
-// PacketDecoder::decode path (header checks, CRC, decompression, flags) for each compression mode, at
-// the largest packet (4096 samples) and at a realistic HBR packet (450 samples, one second), plus the
-// CRC and the block decoder alone to show where the time goes. docs/performance.md has the figures.
+// PacketDecoder::decode path (header checks, CRC, decompression, flags) for each compression mode,
+// at the largest packet (4096 samples) and at a realistic HBR packet (450 samples, one second),
+// plus the CRC and the block decoder alone to show where the time goes. docs/performance.md has the
+// figures.
 #include <benchmark/benchmark.h>
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// Writes the demo's sample raw packet file (ICD 1) for spacecraft 1, and what decoding it must give.
+// Writes the demo's sample raw packet file (ICD 1) and what decoding it must give.
 //
 // usage: staff_make_sample_stream OUT.dwp [EXPECTED.json]
 //
@@ -6,13 +6,14 @@
 //   0-120 s   NBR, 100-sample packets (4 s), 12-bit deltas; the packet at 48 s is lost on the way
 //             (its sequence count is skipped): a gap of 100 samples;
 //   120-180 s HBR, 450-sample packets (1 s): 12-bit deltas, then coarse deltas (q = 1) from 150 s,
-//             then raw 16-bit words from 170 s; from 140.2 s to 140.7 s Bz steps up by 6000 counts, faster than
-//             12-bit deltas can follow: a few samples are flagged slew-limited;
+//             then raw 16-bit words from 170 s; from 140.2 s to 140.7 s Bz steps up by 6000 counts,
+//             faster than 12-bit deltas can follow: a few samples are flagged slew-limited;
 //   180-240 s NBR again.
 // Two rate changes, so four segments in all. One sun pulse per spin and an attitude packet every
 // minute, interleaved in time order. The signal is a spin-modulated field (counts around mid-scale)
 // with a 12 Hz wave at HBR and a little deterministic noise. EXPECTED.json holds the numbers the
-// `staff decode` summary must show, derived from the construction above (tests/data/CMakeLists.txt).
+// `staff decode` summary must show, derived from the construction above (checked by the
+// decode_sample_stream test, tests/data/check_sample_stream.cmake).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -76,8 +77,8 @@ int main(int argc, char** argv) {
     BitRate rate;
     int n;
   };
-  const Run runs[] = {{0, 120, BitRate::kNbr, 100}, {120, 180, BitRate::kHbr, 450},
-                      {180, 240, BitRate::kNbr, 100}};
+  const Run runs[] = {
+      {0, 120, BitRate::kNbr, 100}, {120, 180, BitRate::kHbr, 450}, {180, 240, BitRate::kNbr, 100}};
   for (const Run& run : runs) {
     const std::int64_t fs = core::sampleRateHz(run.rate);
     const int perPacketS = run.n / static_cast<int>(fs);
@@ -97,7 +98,8 @@ int main(int argc, char** argv) {
       for (int k = 0; k < run.n; ++k) {
         const double ts = t + static_cast<double>(k) / static_cast<double>(fs);
         const double phase = 2 * std::numbers::pi * ts / kSpinPeriodS;
-        const double wave = run.rate == BitRate::kHbr ? 300 * std::sin(2 * std::numbers::pi * 12 * ts) : 0;
+        const double wave =
+            run.rate == BitRate::kHbr ? 300 * std::sin(2 * std::numbers::pi * 12 * ts) : 0;
         const double step = ts >= 140.2 && ts < 140.7 ? 6000 : 0;
         x[0][k] = toCount(32768 + 8000 * std::cos(phase) + wave + noise.next());
         x[1][k] = toCount(32768 + 8000 * std::sin(phase) + noise.next());
@@ -125,16 +127,17 @@ int main(int argc, char** argv) {
   std::uint64_t sunPackets = 0;
   for (int spin = 0; spin < 60; ++spin) {
     const core::Tt2000Ns t = start + static_cast<std::int64_t>((spin * kSpinPeriodS + 0.3) * kNs);
-    packets.push_back({t, telemetry::encodeSunPulsePacket(kSunApid, static_cast<std::uint16_t>(spin), t,
-                                                         kSc, 4'000'000)});
+    packets.push_back({t, telemetry::encodeSunPulsePacket(
+                              kSunApid, static_cast<std::uint16_t>(spin), t, kSc, 4'000'000)});
     ++sunPackets;
   }
   // Attitude: the spin axis drifts by a few millidegrees a minute.
   std::uint64_t attitudePackets = 0;
   for (int m = 0; m < 4; ++m) {
     const core::Tt2000Ns t = start + m * 60 * kNs;
-    packets.push_back({t, telemetry::encodeAttitudePacket(kAttitudeApid, static_cast<std::uint16_t>(m), t,
-                                                         kSc, 123.4 + 0.002 * m, -62.1 - 0.001 * m)});
+    packets.push_back(
+        {t, telemetry::encodeAttitudePacket(kAttitudeApid, static_cast<std::uint16_t>(m), t, kSc,
+                                            123.4 + 0.002 * m, -62.1 - 0.001 * m)});
     ++attitudePackets;
   }
   std::stable_sort(packets.begin(), packets.end(),
@@ -146,11 +149,13 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cannot write %s\n", argv[1]);
     return 1;
   }
-  std::printf("wrote %s: %zu packets, %llu octets; SC1 2003-02-01T12:00:00Z + 240 s: NBR 0-120 s "
-              "(packet at 48 s lost), HBR 120-180 s (12-bit, coarse q=1, raw), NBR 180-240 s; "
-              "%llu sun pulses, %llu attitude packets\n",
-              argv[1], packets.size(), static_cast<unsigned long long>(out.bytesWritten()),
-              static_cast<unsigned long long>(sunPackets), static_cast<unsigned long long>(attitudePackets));
+  std::printf(
+      "wrote %s: %zu packets, %llu octets; SC1 2003-02-01T12:00:00Z + 240 s: NBR 0-120 s "
+      "(packet at 48 s lost), HBR 120-180 s (12-bit, coarse q=1, raw), NBR 180-240 s; "
+      "%llu sun pulses, %llu attitude packets\n",
+      argv[1], packets.size(), static_cast<unsigned long long>(out.bytesWritten()),
+      static_cast<unsigned long long>(sunPackets),
+      static_cast<unsigned long long>(attitudePackets));
 
   if (argc == 3) {
     std::FILE* f = std::fopen(argv[2], "w");
@@ -159,14 +164,17 @@ int main(int argc, char** argv) {
       return 1;
     }
     // Segments: the first, the sequence jump at the lost packet, two rate changes.
-    std::fprintf(f,
-                 "{\"bytes\":%llu,\"packets\":%zu,\"accepted\":{\"science\":%llu,\"sun_pulse\":%llu,"
-                 "\"attitude\":%llu},\"rejected_total\":0,\"segments\":4,\"gaps\":3,"
-                 "\"missing_samples\":%llu,\"samples\":%llu,\"skipped_bytes\":0,\"flagged_rows\":%llu}\n",
-                 static_cast<unsigned long long>(out.bytesWritten()), packets.size(),
-                 static_cast<unsigned long long>(sciencePackets), static_cast<unsigned long long>(sunPackets),
-                 static_cast<unsigned long long>(attitudePackets), static_cast<unsigned long long>(lostSamples),
-                 static_cast<unsigned long long>(samples), static_cast<unsigned long long>(flaggedRows));
+    std::fprintf(
+        f,
+        "{\"bytes\":%llu,\"packets\":%zu,\"accepted\":{\"science\":%llu,\"sun_pulse\":%llu,"
+        "\"attitude\":%llu},\"rejected_total\":0,\"segments\":4,\"gaps\":3,"
+        "\"missing_samples\":%llu,\"samples\":%llu,\"skipped_bytes\":0,\"flagged_rows\":%llu}\n",
+        static_cast<unsigned long long>(out.bytesWritten()), packets.size(),
+        static_cast<unsigned long long>(sciencePackets),
+        static_cast<unsigned long long>(sunPackets),
+        static_cast<unsigned long long>(attitudePackets),
+        static_cast<unsigned long long>(lostSamples), static_cast<unsigned long long>(samples),
+        static_cast<unsigned long long>(flaggedRows));
     std::fclose(f);
   }
   return 0;

@@ -26,8 +26,9 @@ void checkAgainstReference(PacketDecoder& decoder, std::span<const std::uint8_t>
                  "the stateless decoder never says duplicate or late");
   } else {
     STAFF_ASSERT(bytes.size() >= kMinPacketSize, "accepted packet has the minimum size");
-    STAFF_ASSERT(crc16CcittFalse(bytes.first(bytes.size() - 2)) == readBe16(&bytes[bytes.size() - 2]),
-                 "accepted packet has a good CRC");
+    STAFF_ASSERT(
+        crc16CcittFalse(bytes.first(bytes.size() - 2)) == readBe16(&bytes[bytes.size() - 2]),
+        "accepted packet has a good CRC");
   }
   const bool scienceBlocksReached =
       st.ok ? st.kind == PacketKind::kScience
@@ -37,14 +38,16 @@ void checkAgainstReference(PacketDecoder& decoder, std::span<const std::uint8_t>
   const auto c = static_cast<Compression>(d[9]);
   const int q = d[10];
   const int n = readBe16(d + 11);
-  const auto blocks = bytes.subspan(kPrimaryHeaderSize + 13, bytes.size() - kPrimaryHeaderSize - 13 - 2);
+  const auto blocks =
+      bytes.subspan(kPrimaryHeaderSize + 13, bytes.size() - kPrimaryHeaderSize - 13 - 2);
   const reference::Blocks ref = reference::decodeBlocks(blocks, c, q, n);
   if (!ref.blockLengthOk) {
     STAFF_ASSERT(!st.ok && st.reason == RejectReason::kBlockLength, "block length verdict agrees");
     return;
   }
   if (!ref.inRange) {
-    STAFF_ASSERT(!st.ok && st.reason == RejectReason::kDecodedRange, "decoded range verdict agrees");
+    STAFF_ASSERT(!st.ok && st.reason == RejectReason::kDecodedRange,
+                 "decoded range verdict agrees");
     return;
   }
   STAFF_ASSERT(st.ok, "the reference decodes what the decoder rejected");

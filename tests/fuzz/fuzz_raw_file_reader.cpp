@@ -24,8 +24,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::span<const std::uint8_t> packet;
   std::uint64_t offset = 0;
   std::uint64_t packetBytes = 0;
-  std::uint64_t gapBytes = 0;   // octets between candidates, and before the first
-  std::uint64_t position = 0;   // end of the previous candidate
+  std::uint64_t gapBytes = 0;  // octets between candidates, and before the first
+  std::uint64_t position = 0;  // end of the previous candidate
   std::uint64_t candidates = 0;
   while (reader.next(packet, offset)) {
     STAFF_ASSERT(offset >= position, "candidates come in file order without overlap");

@@ -257,11 +257,12 @@ TEST(Crc16, TableDrivenEqualsBitwiseReference) {  // ICD 7
   }
   // Continuing from a previous value equals one pass over the whole.
   const std::span<const std::uint8_t> all(data);
-  EXPECT_EQ(crc16CcittFalse(all.subspan(1234), crc16CcittFalse(all.first(1234))), crc16CcittFalse(all));
+  EXPECT_EQ(crc16CcittFalse(all.subspan(1234), crc16CcittFalse(all.first(1234))),
+            crc16CcittFalse(all));
 }
 
-// Random blocks (any bit pattern, so also out-of-range and non-zero padding cases) decode exactly as
-// the bitwise reference says, for every compression mode and odd and even n (ICD 4).
+// Random blocks (any bit pattern, so also out-of-range and non-zero padding cases) decode exactly
+// as the bitwise reference says, for every compression mode and odd and even n (ICD 4).
 TEST(PacketDecoder, BlocksEqualBitwiseReference) {
   std::mt19937 rng(4);
   SciencePacket out;
@@ -269,7 +270,8 @@ TEST(PacketDecoder, BlocksEqualBitwiseReference) {
   for (int trial = 0; trial < 600; ++trial) {
     const auto c = static_cast<Compression>(trial % 3);
     const int q = c == Compression::kCoarseDelta12 ? 1 + trial % 4 : 0;
-    const int n = trial % 5 == 0 ? 1 + static_cast<int>(rng() % 4096) : 1 + static_cast<int>(rng() % 40);
+    const int n =
+        trial % 5 == 0 ? 1 + static_cast<int>(rng() % 4096) : 1 + static_cast<int>(rng() % 40);
     std::vector<std::uint8_t> blocks(3 * blockSize(c, n));
     // Small deltas most of the time so that many blocks stay in range; raw bytes otherwise.
     const bool small = trial % 2 == 0;
@@ -285,7 +287,8 @@ TEST(PacketDecoder, BlocksEqualBitwiseReference) {
         }
         encodeDeltaBlock(x, q, enc, nullptr);
       }
-      if (rng() % 4 == 0) enc.back() |= 0x0F;  // non-zero pad nibble when the last octet is half used
+      if (rng() % 4 == 0)
+        enc.back() |= 0x0F;  // non-zero pad nibble when the last octet is half used
       blocks = enc;
     }
     const reference::Blocks ref = reference::decodeBlocks(blocks, c, q, n);
@@ -304,7 +307,8 @@ TEST(PacketDecoder, BlocksEqualBitwiseReference) {
     EXPECT_EQ(out.flags, ref.flags) << trial;
     for (int comp = 0; comp < 3; ++comp) {
       ASSERT_EQ(out.counts[comp].size(), static_cast<std::size_t>(n));
-      for (int k = 0; k < n; ++k) ASSERT_EQ(out.counts[comp][k], ref.counts[comp][k]) << trial << " " << k;
+      for (int k = 0; k < n; ++k)
+        ASSERT_EQ(out.counts[comp][k], ref.counts[comp][k]) << trial << " " << k;
     }
   }
   // The random cases reached each verdict (otherwise the test would prove little).

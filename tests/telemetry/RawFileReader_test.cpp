@@ -165,7 +165,11 @@ TEST(RawFileReader, CutHeadersInTheTailCostLinearWork) {
   constexpr int kPairs = 2000;
   auto header = [](std::size_t total) {  // fixed fields valid, no valid CRC behind it
     const std::size_t field = total - kPrimaryHeaderSize - 1;
-    return std::string{0x09, 0x01, static_cast<char>(0xC0), 0x00, static_cast<char>(field >> 8),
+    return std::string{0x09,
+                       0x01,
+                       static_cast<char>(0xC0),
+                       0x00,
+                       static_cast<char>(field >> 8),
                        static_cast<char>(field & 0xFF)};
   };
   std::string s;

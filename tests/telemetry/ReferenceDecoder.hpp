@@ -1,6 +1,6 @@
-// Slow, obviously correct reference for the fast paths of telemetry/PacketDecoder and Crc16: science
-// component blocks read bit by bit (ICD 4) and a bitwise CRC (ICD 7). Used by the unit tests and the
-// fuzzers to check the fast code against the ICD text.
+// Slow, obviously correct reference for the fast paths of telemetry/PacketDecoder and Crc16:
+// science component blocks read bit by bit (ICD 4) and a bitwise CRC (ICD 7). Used by the unit
+// tests and the fuzzers to check the fast code against the ICD text.
 #pragma once
 
 #include <array>
@@ -45,9 +45,9 @@ class BitReader {
 };
 
 struct Blocks {
-  bool blockLengthOk = false;    // the blocks fill the span exactly as n says
-  bool inRange = true;           // every decoded count within 0..65535
-  bool nonzeroPadding = false;   // a half-used last octet had non-zero pad bits
+  bool blockLengthOk = false;                       // the blocks fill the span exactly as n says
+  bool inRange = true;                              // every decoded count within 0..65535
+  bool nonzeroPadding = false;                      // a half-used last octet had non-zero pad bits
   std::array<std::vector<std::int64_t>, 3> counts;  // decoded counts (may leave the range)
   std::vector<core::QualityFlags> flags;            // per vector sample
 };
@@ -58,7 +58,7 @@ inline Blocks decodeBlocks(std::span<const std::uint8_t> blocks, Compression c, 
   // Block size from the ICD text: 16 bits per sample (raw), or a 16-bit word and n-1 12-bit deltas
   // rounded up to whole octets.
   const std::size_t bits = c == Compression::kRaw16 ? 16 * static_cast<std::size_t>(n)
-                                                     : 16 + 12 * static_cast<std::size_t>(n - 1);
+                                                    : 16 + 12 * static_cast<std::size_t>(n - 1);
   const std::size_t octets = (bits + 7) / 8;
   if (blocks.size() != 3 * octets) return out;
   out.blockLengthOk = true;
