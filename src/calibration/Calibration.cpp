@@ -15,7 +15,7 @@ std::complex<double> Calibration::alpha(int component, double f) const {
 }
 
 std::array<std::complex<double>, 3> Calibration::spinTone(const WindowFit& fit, double periodS) const {
-  if (!fit.spinFitted) return spinTone(fit, {});
+  if (!fit.spinFitted) return spinTone(fit, std::array<std::complex<double>, 3>{});
   return spinTone(fit, {alpha(0, 1.0 / periodS), alpha(1, 1.0 / periodS), alpha(2, 1.0 / periodS)});
 }
 
