@@ -1,3 +1,4 @@
 # Per-stage libraries, layered downward only (see docs/architecture.md).
 add_subdirectory(core)
 add_subdirectory(telemetry)
+add_subdirectory(frames)

@@ -1,0 +1,77 @@
+// AttitudeHistory: sorted, bounded store of spin-axis attitudes and their GSE view.
+#include "frames/AttitudeHistory.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/Error.hpp"
+#include "frames/GeiToGse.hpp"
+#include "frames/Sr2ToGse.hpp"
+
+namespace staff::frames {
+
+void AttitudeHistoryConfig::validate() const {
+  if (maxEntries < 1)
+    throw core::ConfigError("frames.attitude.max_entries", "must be at least 1",
+                            "give how many attitudes to keep, e.g. 1024");
+}
+
+core::Vec3<core::frame::GeiJ2000> unitVectorFromRaDec(double raDeg, double decDeg) {
+  constexpr double kDegToRad = std::numbers::pi / 180.0;
+  const double ra = raDeg * kDegToRad, dec = decDeg * kDegToRad;
+  return core::Vec3<core::frame::GeiJ2000>(std::cos(dec) * std::cos(ra),
+                                           std::cos(dec) * std::sin(ra), std::sin(dec));
+}
+
+AttitudeHistory::AttitudeHistory(const AttitudeHistoryConfig& config) : config_(config) {
+  config_.validate();
+}
+
+void AttitudeHistory::reset() {
+  entries_.clear();
+  invalid_ = 0;
+}
+
+AttitudeVerdict AttitudeHistory::add(core::Tt2000Ns validFrom, double raDeg, double decDeg) {
+  if (!std::isfinite(raDeg) || !std::isfinite(decDeg) || std::abs(decDeg) > 90.0) {
+    ++invalid_;
+    return AttitudeVerdict::kInvalid;
+  }
+  const Entry e{validFrom, unitVectorFromRaDec(raDeg, decDeg)};
+  auto it = std::lower_bound(entries_.begin(), entries_.end(), validFrom,
+                             [](const Entry& x, core::Tt2000Ns v) { return x.validFrom < v; });
+  if (it != entries_.end() && it->validFrom == validFrom) {
+    *it = e;
+  } else {
+    entries_.insert(it, e);
+  }
+  if (entries_.size() > config_.maxEntries) {
+    entries_.pop_front();
+  }
+  return AttitudeVerdict::kAccepted;
+}
+
+std::optional<core::Vec3<core::frame::GeiJ2000>> AttitudeHistory::spinAxisGeiJ2000(
+    core::Tt2000Ns t) const {
+  // The last entry valid from t or earlier.
+  auto it = std::upper_bound(entries_.begin(), entries_.end(), t,
+                             [](core::Tt2000Ns v, const Entry& x) { return v < x.validFrom; });
+  if (it == entries_.begin()) return std::nullopt;
+  return std::prev(it)->axis;
+}
+
+std::optional<core::Vec3<core::frame::Gse>> AttitudeHistory::spinAxisGse(core::Tt2000Ns t) const {
+  const auto axis = spinAxisGeiJ2000(t);
+  if (!axis) return std::nullopt;
+  return GeiToGse(t).geiJ2000ToGse() * *axis;
+}
+
+std::optional<core::Transform<core::frame::Gse, core::frame::Sr2>> AttitudeHistory::sr2ToGse(
+    core::Tt2000Ns t) const {
+  const auto axis = spinAxisGse(t);
+  if (!axis) return std::nullopt;
+  return frames::sr2ToGse(*axis);
+}
+
+}  // namespace staff::frames

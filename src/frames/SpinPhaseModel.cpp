@@ -1,0 +1,250 @@
+// SpinPhaseModel: sun-pulse judging, segment bookkeeping and phase evaluation (ICD 9, paper 5.6).
+#include "frames/SpinPhaseModel.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+
+#include "core/Error.hpp"
+
+namespace staff::frames {
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+constexpr double kNsToS = 1e-9;
+
+bool positiveFinite(double v) { return std::isfinite(v) && v > 0.0; }
+
+core::Tt2000Ns secondsToNs(double s) { return static_cast<core::Tt2000Ns>(std::llround(s * 1e9)); }
+
+// phi0 + 2 pi * turns, wrapped to [0, 2 pi). Only the fractional part of `turns` matters, and it
+// is taken before scaling so that many whole spins cost no precision.
+double phaseFromTurns(double phi0Rad, double turns) {
+  const double frac = turns - std::floor(turns);
+  double phi = std::fmod(phi0Rad + kTwoPi * frac, kTwoPi);
+  if (phi < 0.0) phi += kTwoPi;
+  if (phi >= kTwoPi) phi = 0.0;  // a tiny negative remainder plus 2 pi can round to 2 pi
+  return phi;
+}
+
+SpinPhase noModel() {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  return SpinPhase{nan, nan, core::kNoSpinModel};
+}
+
+}  // namespace
+
+void SpinPhaseModelConfig::validate() const {
+  const std::string p = "frames.spin_phase.";
+  if (!positiveFinite(minPeriodS) || !positiveFinite(maxPeriodS) || minPeriodS >= maxPeriodS)
+    throw core::ConfigError(p + "min_period_s", "must be positive and below max_period_s",
+                            "give the range of plausible reported spin periods, e.g. 0.5 and 60");
+  if (!positiveFinite(pulseToleranceS) || pulseToleranceS >= minPeriodS / 4.0)
+    throw core::ConfigError(p + "pulse_tolerance_s",
+                            "must be positive and below a quarter of min_period_s (so that the "
+                            "whole number of spins in a gap is unambiguous)",
+                            "give the sun-pulse timing jitter allowance, e.g. 0.001");
+  if (!std::isfinite(periodUncertaintyS) || periodUncertaintyS < 0.0)
+    throw core::ConfigError(p + "period_uncertainty_s", "must be finite and >= 0",
+                            "give the per-spin uncertainty of the reported period, e.g. 1e-6");
+  if (!std::isfinite(maxBridgeS) || maxBridgeS < maxPeriodS)
+    throw core::ConfigError(p + "max_bridge_s", "must be finite and at least max_period_s",
+                            "give the longest pulse gap to bridge, e.g. 600");
+  if (!std::isfinite(maxExtrapolationS) || maxExtrapolationS < 0.0)
+    throw core::ConfigError(p + "max_extrapolation_s", "must be finite and >= 0",
+                            "give how far to extrapolate past the pulses, e.g. 60");
+  if (!std::isfinite(suspectWindowTurns) || suspectWindowTurns < 0.0)
+    throw core::ConfigError(p + "suspect_window_turns", "must be finite and >= 0",
+                            "give the half-width of the suspect window in spins, e.g. 1");
+  if (reanchorAfterPulses < 2)
+    throw core::ConfigError(p + "reanchor_after_pulses", "must be at least 2",
+                            "give how many agreeing flagged pulses restart the model, e.g. 3");
+  if (maxPulses < 2)
+    throw core::ConfigError(p + "max_pulses", "must be at least 2",
+                            "give the accepted-pulse history length, e.g. 4096");
+  if (maxFlaggedPulses < 1)
+    throw core::ConfigError(p + "max_flagged_pulses", "must be at least 1",
+                            "give the flagged-pulse history length, e.g. 256");
+}
+
+SpinPhaseModel::SpinPhaseModel(const SpinPhaseModelConfig& config, double phi0Rad)
+    : config_(config), phi0Rad_(phi0Rad) {
+  config_.validate();
+  if (!std::isfinite(phi0Rad))
+    throw core::ConfigError("frames.phi0_rad", "is not finite",
+                            "give the azimuth of SRS X at the sun pulse in radians (default 0)");
+  candidates_.reserve(static_cast<std::size_t>(config_.reanchorAfterPulses));
+}
+
+void SpinPhaseModel::reset() {
+  pulses_.clear();
+  flagged_.clear();
+  candidates_.clear();
+  maxHalfWidthNs_ = 0;
+  latest_.reset();
+  pruned_ = false;
+  lastResidualS_ = 0.0;
+  counts_ = PulseCounts{};
+}
+
+SpinPhaseModel::Fit SpinPhaseModel::judge(const Pulse& a, core::Tt2000Ns tb, double periodB) const {
+  // Judged with the reported periods, not the measured ones: a genuine period change shows in
+  // the reported period and is accepted, while a bad pulse time does not fit round(g/T) spins.
+  const double gapS = static_cast<double>(tb - a.t) * kNsToS;
+  const double meanPeriodS = 0.5 * (a.reportedPeriodS + periodB);
+  Fit fit;
+  fit.turns = std::llround(gapS / meanPeriodS);
+  fit.residualS = gapS - static_cast<double>(fit.turns) * meanPeriodS;
+  const double tolS =
+      config_.pulseToleranceS + static_cast<double>(fit.turns) * config_.periodUncertaintyS;
+  fit.ok = fit.turns >= 1 && std::abs(fit.residualS) <= tolS;
+  return fit;
+}
+
+void SpinPhaseModel::push(const Pulse& p) {
+  pulses_.push_back(p);
+  if (pulses_.size() > config_.maxPulses) {
+    pulses_.pop_front();
+    pruned_ = true;
+  }
+}
+
+void SpinPhaseModel::startSegment(const std::vector<Pulse>& run) {
+  for (std::size_t i = 0; i < run.size(); ++i) {
+    Pulse p = run[i];
+    if (i == 0) p.turns = 0;
+    push(p);
+  }
+  candidates_.clear();
+  ++counts_.newSegments;
+}
+
+void SpinPhaseModel::flag(core::Tt2000Ns t) {
+  // The window is sized with the period the model has now (the flagged pulse's own reported
+  // period is not trusted).
+  const double periodS = periodEndingAt(pulses_.size() - 1);
+  const FlagWindow w{t, secondsToNs(config_.suspectWindowTurns * periodS)};
+  flagged_.push_back(w);
+  maxHalfWidthNs_ = std::max(maxHalfWidthNs_, w.halfWidthNs);
+  if (flagged_.size() > config_.maxFlaggedPulses) flagged_.pop_front();
+}
+
+PulseVerdict SpinPhaseModel::addPulse(core::Tt2000Ns t, double reportedPeriodS) {
+  if (!std::isfinite(reportedPeriodS) || reportedPeriodS < config_.minPeriodS ||
+      reportedPeriodS > config_.maxPeriodS) {
+    ++counts_.invalid;
+    return PulseVerdict::kInvalid;
+  }
+  if (latest_ && t <= *latest_) {
+    ++counts_.outOfOrder;
+    return PulseVerdict::kOutOfOrder;
+  }
+  latest_ = t;
+  const Pulse p{t, reportedPeriodS, 0};
+  if (pulses_.empty()) {
+    push(p);
+    ++counts_.accepted;
+    return PulseVerdict::kAccepted;
+  }
+  const Pulse& last = pulses_.back();
+  if (static_cast<double>(t - last.t) * kNsToS > config_.maxBridgeS) {
+    startSegment({p});
+    return PulseVerdict::kNewSegment;
+  }
+  const Fit fit = judge(last, t, reportedPeriodS);
+  lastResidualS_ = fit.residualS;
+  if (fit.ok) {
+    push(Pulse{t, reportedPeriodS, fit.turns});
+    candidates_.clear();
+    ++counts_.accepted;
+    return PulseVerdict::kAccepted;
+  }
+  flag(t);
+  // A run of flagged pulses that agree with each other means the model is what went wrong (an
+  // on-board time jump, say): after reanchorAfterPulses of them, they start a new segment.
+  Pulse candidate = p;
+  if (!candidates_.empty()) {
+    const Fit chain = judge(candidates_.back(), t, reportedPeriodS);
+    if (chain.ok) {
+      candidate.turns = chain.turns;
+    } else {
+      candidates_.clear();
+    }
+  }
+  candidates_.push_back(candidate);
+  if (candidates_.size() >= static_cast<std::size_t>(config_.reanchorAfterPulses)) {
+    const std::vector<Pulse> run = candidates_;
+    startSegment(run);
+    return PulseVerdict::kNewSegment;
+  }
+  ++counts_.flagged;
+  return PulseVerdict::kFlagged;
+}
+
+double SpinPhaseModel::periodEndingAt(std::size_t i) const {
+  const Pulse& p = pulses_[i];
+  if (i == 0 || p.turns == 0) return p.reportedPeriodS;
+  return static_cast<double>(p.t - pulses_[i - 1].t) * kNsToS / static_cast<double>(p.turns);
+}
+
+double SpinPhaseModel::periodStartingAt(std::size_t i) const {
+  if (i + 1 >= pulses_.size() || pulses_[i + 1].turns == 0) return pulses_[i].reportedPeriodS;
+  return periodEndingAt(i + 1);
+}
+
+bool SpinPhaseModel::suspect(core::Tt2000Ns t) const {
+  // Centres are in time order; only windows with centre within the widest half-width can hold t.
+  auto it = std::lower_bound(flagged_.begin(), flagged_.end(), t - maxHalfWidthNs_,
+                             [](const FlagWindow& w, core::Tt2000Ns v) { return w.center < v; });
+  for (; it != flagged_.end() && it->center <= t + maxHalfWidthNs_; ++it) {
+    if (t >= it->center - it->halfWidthNs && t <= it->center + it->halfWidthNs) return true;
+  }
+  return false;
+}
+
+template <class SecondsFrom>
+SpinPhase SpinPhaseModel::evaluateAt(core::Tt2000Ns t, const SecondsFrom& secondsFrom) const {
+  if (pulses_.empty()) return noModel();
+  // First pulse later than t: the interval [before, after) holds t.
+  const auto after = std::upper_bound(pulses_.begin(), pulses_.end(), t,
+                                      [](core::Tt2000Ns v, const Pulse& p) { return v < p.t; });
+  const bool hasBefore = after != pulses_.begin();
+  const bool hasAfter = after != pulses_.end();
+  SpinPhase out;
+  if (hasBefore && hasAfter && after->turns > 0) {
+    // Inside a bridged interval: exactly 2 pi * turns from one pulse to the next (ICD 9).
+    const Pulse& a = *(after - 1);
+    const double intervalS = static_cast<double>(after->t - a.t) * kNsToS;
+    const double turns = secondsFrom(a.t) / intervalS * static_cast<double>(after->turns);
+    out.phiRad = phaseFromTurns(phi0Rad_, turns);
+    out.periodS = intervalS / static_cast<double>(after->turns);
+  } else {
+    // Before the first pulse, after the last, or between segments: extrapolate from the nearest
+    // pulse with the measured period of the interval next to it.
+    if (!hasBefore && pruned_) return noModel();  // that history is no longer held
+    const std::size_t iAfter = static_cast<std::size_t>(after - pulses_.begin());
+    const double dtBefore = hasBefore ? secondsFrom((after - 1)->t) : 0.0;
+    const double dtAfter = hasAfter ? secondsFrom(after->t) : 0.0;  // <= 0
+    const bool useBefore = hasBefore && (!hasAfter || dtBefore <= -dtAfter);
+    const double dt = useBefore ? dtBefore : dtAfter;
+    if (std::abs(dt) > config_.maxExtrapolationS) return noModel();
+    out.periodS = useBefore ? periodEndingAt(iAfter - 1) : periodStartingAt(iAfter);
+    out.phiRad = phaseFromTurns(phi0Rad_, dt / out.periodS);
+    out.flags |= core::kSpinPhaseExtrapolated;
+  }
+  if (suspect(t)) out.flags |= core::kSpinPhaseSuspect;
+  return out;
+}
+
+SpinPhase SpinPhaseModel::evaluate(core::Tt2000Ns t) const {
+  return evaluateAt(t, [t](core::Tt2000Ns ref) { return static_cast<double>(t - ref) * kNsToS; });
+}
+
+SpinPhase SpinPhaseModel::evaluate(const core::SampleClock& clock, std::int64_t k) const {
+  return evaluateAt(clock.timeNs(k),
+                    [&clock, k](core::Tt2000Ns ref) { return clock.secondsFrom(ref, k); });
+}
+
+}  // namespace staff::frames

@@ -1,0 +1,136 @@
+// SpinPhaseModel: the ICD 9 spin phase phi(t) from sun pulses, built incrementally for streaming.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <vector>
+
+#include "core/QualityFlags.hpp"
+#include "core/Time.hpp"
+
+namespace staff::frames {
+
+// How sun pulses are judged and how long history is kept (docs/frames.md, "Spin phase model").
+struct SpinPhaseModelConfig {
+  // A pulse is accepted when its gap g from the last accepted pulse fits n whole spins:
+  // |g - n * (T_a + T_b)/2| <= pulseToleranceS + n * periodUncertaintyS, n = round(g / ((T_a + T_b)/2)) >= 1,
+  // with T_a, T_b the periods reported with the two pulses (ICD 5).
+  double pulseToleranceS = 1e-3;     // sun-sensor timing jitter allowance (0.09 deg at a 4 s spin)
+  double periodUncertaintyS = 1e-6;  // per-spin uncertainty of a reported period (ICD 5 resolution: 1 us)
+  double minPeriodS = 0.5;           // reported periods outside [min, max] are invalid input
+  double maxPeriodS = 60.0;
+  double maxBridgeS = 600.0;         // a longer gap is not bridged: the next pulse starts a new segment
+  double maxExtrapolationS = 60.0;   // farther than this from every accepted pulse: kNoSpinModel
+  double suspectWindowTurns = 1.0;   // samples within this many spins of a flagged pulse: kSpinPhaseSuspect
+  int reanchorAfterPulses = 3;       // that many consecutive flagged pulses agreeing with each other
+                                     // start a new segment (the model, not they, was wrong)
+  std::size_t maxPulses = 4096;      // accepted pulses kept (about 4.5 h at a 4 s spin)
+  std::size_t maxFlaggedPulses = 256;  // flagged-pulse windows kept
+
+  // Throws core::ConfigError naming the field ("frames.spin_phase.pulse_tolerance_s", ...).
+  void validate() const;
+};
+
+// What addPulse did with a pulse. Every pulse is counted under exactly one verdict.
+enum class PulseVerdict : std::uint8_t {
+  kAccepted,    // fits the model (or is the first pulse) and extends it
+  kFlagged,     // disagrees with the model beyond the tolerance: counted, not used
+  kNewSegment,  // starts a new segment: after a gap longer than maxBridgeS, or the last of
+                // reanchorAfterPulses consecutive flagged pulses that agree with each other
+  kOutOfOrder,  // not later than the latest pulse already given (duplicates included): dropped
+  kInvalid,     // reported period not finite or outside [minPeriodS, maxPeriodS]: dropped
+};
+
+struct PulseCounts {
+  std::uint64_t accepted = 0;
+  std::uint64_t flagged = 0;
+  std::uint64_t newSegments = 0;  // kNewSegment verdicts
+  std::uint64_t outOfOrder = 0;
+  std::uint64_t invalid = 0;
+};
+
+// The spin phase at one time (ICD 9).
+struct SpinPhase {
+  double phiRad = 0.0;   // azimuth in SR2 of SRS X, in [0, 2 pi); NaN when flags has kNoSpinModel
+  double periodS = 0.0;  // spin period used at this time; NaN when flags has kNoSpinModel
+  core::QualityFlags flags = 0;  // kSpinPhaseExtrapolated, kSpinPhaseSuspect, kNoSpinModel
+};
+
+// phi(t) = phi0 + 2 pi n (t - t_a) / (t_b - t_a) between accepted pulses a and b that are n spins
+// apart (n = 1, or round(gap/T) across missing pulses), so phi advances by exactly 2 pi n per
+// interval and is phi0 at every accepted pulse; outside the pulses, phi0 + 2 pi (t - t_p) / P with
+// P the measured period of the nearest interval, flagged kSpinPhaseExtrapolated.
+//
+// Stores: the accepted pulses (at most maxPulses, oldest dropped first), windows around the
+// latest flagged pulses (at most maxFlaggedPulses), and the current run of flagged pulses that
+// agree with each other (fewer than reanchorAfterPulses): memory is constant however long the
+// stream. Delay: none of its own; a sample is interpolated once the pulse after it has arrived,
+// extrapolated (and flagged) before. Not thread-safe: one instance per spacecraft.
+class SpinPhaseModel {
+ public:
+  // Validates the configuration (throws core::ConfigError). phi0Rad: FrameChain::phi0Rad().
+  SpinPhaseModel(const SpinPhaseModelConfig& config, double phi0Rad);
+
+  // One sun pulse (ICD 5): the time the sensor crossed the spin-axis/Sun plane, and the period
+  // reported with it in seconds. Pulses must come in time order.
+  PulseVerdict addPulse(core::Tt2000Ns t, double reportedPeriodS);
+
+  // The phase at time t (rounded to the nanosecond by the caller).
+  SpinPhase evaluate(core::Tt2000Ns t) const;
+  // The phase at sample k of a uniform clock, from the exact rational sample time: use this one
+  // for sample streams, so that no rounding of sample times to nanoseconds enters the phase.
+  SpinPhase evaluate(const core::SampleClock& clock, std::int64_t k) const;
+
+  // Forgets every pulse and count.
+  void reset();
+
+  const PulseCounts& counts() const { return counts_; }
+  // Retained history, for monitoring (bounded by the configuration).
+  std::size_t storedPulses() const { return pulses_.size(); }
+  std::size_t storedFlaggedWindows() const { return flagged_.size(); }
+  // Residual g - n T of the latest judged pulse, seconds (0 before any was judged).
+  double lastResidualS() const { return lastResidualS_; }
+
+ private:
+  struct Pulse {
+    core::Tt2000Ns t = 0;        // pulse time
+    double reportedPeriodS = 0;  // period reported with it
+    std::int64_t turns = 0;      // whole spins since the previous pulse; 0 = first of a segment
+  };
+  struct FlagWindow {
+    core::Tt2000Ns center = 0;  // flagged pulse time
+    core::Tt2000Ns halfWidthNs = 0;
+  };
+
+  struct Fit {
+    std::int64_t turns = 0;  // n = round(g / mean reported period)
+    double residualS = 0;    // g - n * mean reported period
+    bool ok = false;         // n >= 1 and |residual| within the tolerance
+  };
+  // How a pulse at tb with reported period periodB fits after pulse a (the acceptance rule).
+  Fit judge(const Pulse& a, core::Tt2000Ns tb, double periodB) const;
+  void push(const Pulse& p);
+  void startSegment(const std::vector<Pulse>& run);
+  void flag(core::Tt2000Ns t);
+  // Measured period of the interval ending at pulse i, or its reported period at a segment start.
+  double periodEndingAt(std::size_t i) const;
+  double periodStartingAt(std::size_t i) const;
+  template <class SecondsFrom>
+  SpinPhase evaluateAt(core::Tt2000Ns t, const SecondsFrom& secondsFrom) const;
+  bool suspect(core::Tt2000Ns t) const;
+
+  SpinPhaseModelConfig config_;      // validated settings
+  double phi0Rad_ = 0.0;             // ICD 9 phi0
+  std::deque<Pulse> pulses_;         // accepted pulses in time order, at most maxPulses
+  std::deque<FlagWindow> flagged_;   // flagged pulses in time order, at most maxFlaggedPulses
+  std::vector<Pulse> candidates_;    // consecutive flagged pulses agreeing with each other, turns set
+  core::Tt2000Ns maxHalfWidthNs_ = 0;  // widest window in flagged_ (search bound)
+  std::optional<core::Tt2000Ns> latest_;  // latest pulse time given (accepted or flagged)
+  bool pruned_ = false;              // pulses were dropped: no model before pulses_.front()
+  double lastResidualS_ = 0.0;       // see lastResidualS()
+  PulseCounts counts_;               // verdict counters
+};
+
+}  // namespace staff::frames
