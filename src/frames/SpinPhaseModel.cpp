@@ -72,6 +72,7 @@ void SpinPhaseModelConfig::validate() const {
 SpinPhaseModel::SpinPhaseModel(const SpinPhaseModelConfig& config, double phi0Rad)
     : config_(config), phi0Rad_(phi0Rad) {
   config_.validate();
+  maxExtrapolationNs_ = secondsToNs(config_.maxExtrapolationS);
   if (!std::isfinite(phi0Rad))
     throw core::ConfigError("frames.phi0_rad", "is not finite",
                             "give the azimuth of SRS X at the sun pulse in radians (default 0)");
@@ -91,14 +92,16 @@ void SpinPhaseModel::reset() {
 
 SpinPhaseModel::Fit SpinPhaseModel::judge(const Pulse& a, core::Tt2000Ns tb, double periodB) const {
   // Judged with the reported periods, not the measured ones: a genuine period change shows in
-  // the reported period and is accepted, while a bad pulse time does not fit round(g/T) spins.
+  // the reported periods and is accepted, while a bad pulse time does not fit round(g/T) spins.
+  // The spin may have changed anywhere in the gap (a ramp, or a step as in a manoeuvre), so n
+  // spins last between n * min(T_a, T_b) and n * max(T_a, T_b).
   const double gapS = static_cast<double>(tb - a.t) * kNsToS;
-  const double meanPeriodS = 0.5 * (a.reportedPeriodS + periodB);
+  const double lo = std::min(a.reportedPeriodS, periodB), hi = std::max(a.reportedPeriodS, periodB);
   Fit fit;
-  fit.turns = std::llround(gapS / meanPeriodS);
-  fit.residualS = gapS - static_cast<double>(fit.turns) * meanPeriodS;
-  const double tolS =
-      config_.pulseToleranceS + static_cast<double>(fit.turns) * config_.periodUncertaintyS;
+  fit.turns = std::llround(gapS / (0.5 * (lo + hi)));
+  const double n = static_cast<double>(fit.turns);
+  fit.residualS = gapS - std::clamp(gapS, n * lo, n * hi);
+  const double tolS = config_.pulseToleranceS + n * config_.periodUncertaintyS;
   fit.ok = fit.turns >= 1 && std::abs(fit.residualS) <= tolS;
   return fit;
 }
@@ -161,9 +164,9 @@ PulseVerdict SpinPhaseModel::addPulse(core::Tt2000Ns t, double reportedPeriodS) 
     ++counts_.accepted;
     return PulseVerdict::kAccepted;
   }
-  flag(t);
   // A run of flagged pulses that agree with each other means the model is what went wrong (an
-  // on-board time jump, say): after reanchorAfterPulses of them, they start a new segment.
+  // on-board time jump, say): after reanchorAfterPulses of them, they start a new segment. The
+  // earlier ones of the run stay counted as flagged and keep their suspect windows.
   Pulse candidate = p;
   if (!candidates_.empty()) {
     const Fit chain = judge(candidates_.back(), t, reportedPeriodS);
@@ -179,6 +182,7 @@ PulseVerdict SpinPhaseModel::addPulse(core::Tt2000Ns t, double reportedPeriodS) 
     startSegment(run);
     return PulseVerdict::kNewSegment;
   }
+  flag(t);
   ++counts_.flagged;
   return PulseVerdict::kFlagged;
 }
@@ -229,7 +233,8 @@ SpinPhase SpinPhaseModel::evaluateAt(core::Tt2000Ns t, const SecondsFrom& second
     const double dtAfter = hasAfter ? secondsFrom(after->t) : 0.0;  // <= 0
     const bool useBefore = hasBefore && (!hasAfter || dtBefore <= -dtAfter);
     const double dt = useBefore ? dtBefore : dtAfter;
-    if (std::abs(dt) > config_.maxExtrapolationS) return noModel();
+    const core::Tt2000Ns ref = useBefore ? (after - 1)->t : after->t;
+    if (std::abs(t - ref) > maxExtrapolationNs_) return noModel();
     out.periodS = useBefore ? periodEndingAt(iAfter - 1) : periodStartingAt(iAfter);
     out.phiRad = phaseFromTurns(phi0Rad_, dt / out.periodS);
     out.flags |= core::kSpinPhaseExtrapolated;

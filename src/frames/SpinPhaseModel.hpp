@@ -14,9 +14,9 @@ namespace staff::frames {
 
 // How sun pulses are judged and how long history is kept (docs/frames.md, "Spin phase model").
 struct SpinPhaseModelConfig {
-  // A pulse is accepted when its gap g from the last accepted pulse fits n whole spins:
-  // |g - n * (T_a + T_b)/2| <= pulseToleranceS + n * periodUncertaintyS, n = round(g / ((T_a + T_b)/2)) >= 1,
-  // with T_a, T_b the periods reported with the two pulses (ICD 5).
+  // A pulse b is accepted when its gap g from the last accepted pulse a fits n >= 1 whole spins,
+  // n = round(g / ((T_a + T_b) / 2)), T_a and T_b the periods reported with them (ICD 5): g lies
+  // in [n min(T_a, T_b), n max(T_a, T_b)] widened by pulseToleranceS + n * periodUncertaintyS.
   double pulseToleranceS = 1e-3;     // sun-sensor timing jitter allowance (0.09 deg at a 4 s spin)
   double periodUncertaintyS = 1e-6;  // per-spin uncertainty of a reported period (ICD 5 resolution: 1 us)
   double minPeriodS = 0.5;           // reported periods outside [min, max] are invalid input
@@ -90,7 +90,8 @@ class SpinPhaseModel {
   // Retained history, for monitoring (bounded by the configuration).
   std::size_t storedPulses() const { return pulses_.size(); }
   std::size_t storedFlaggedWindows() const { return flagged_.size(); }
-  // Residual g - n T of the latest judged pulse, seconds (0 before any was judged).
+  // Residual of the latest pulse judged against the model, seconds: how far its gap lay outside
+  // the n-spin range (0 before any was judged).
   double lastResidualS() const { return lastResidualS_; }
 
  private:
@@ -106,7 +107,7 @@ class SpinPhaseModel {
 
   struct Fit {
     std::int64_t turns = 0;  // n = round(g / mean reported period)
-    double residualS = 0;    // g - n * mean reported period
+    double residualS = 0;    // how far g lies outside [n min(T_a, T_b), n max(T_a, T_b)]
     bool ok = false;         // n >= 1 and |residual| within the tolerance
   };
   // How a pulse at tb with reported period periodB fits after pulse a (the acceptance rule).
@@ -123,6 +124,7 @@ class SpinPhaseModel {
 
   SpinPhaseModelConfig config_;      // validated settings
   double phi0Rad_ = 0.0;             // ICD 9 phi0
+  core::Tt2000Ns maxExtrapolationNs_ = 0;  // config_.maxExtrapolationS in nanoseconds
   std::deque<Pulse> pulses_;         // accepted pulses in time order, at most maxPulses
   std::deque<FlagWindow> flagged_;   // flagged pulses in time order, at most maxFlaggedPulses
   std::vector<Pulse> candidates_;    // consecutive flagged pulses agreeing with each other, turns set
