@@ -6,7 +6,6 @@
 #include <numbers>
 
 #include "core/Error.hpp"
-#include "frames/GeiToGse.hpp"
 #include "frames/Sr2ToGse.hpp"
 
 namespace staff::frames {
@@ -15,6 +14,9 @@ void AttitudeHistoryConfig::validate() const {
   if (maxEntries < 1)
     throw core::ConfigError("frames.attitude.max_entries", "must be at least 1",
                             "give how many attitudes to keep, e.g. 1024");
+  if (!std::isfinite(gseNodeSpacingS) || gseNodeSpacingS < 0.0 || gseNodeSpacingS > 3600.0)
+    throw core::ConfigError("frames.attitude.gse_node_spacing_s", "must be within 0..3600",
+                            "give the GEI -> GSE node spacing in seconds, e.g. 60 (0: exact)");
 }
 
 core::Vec3<core::frame::GeiJ2000> unitVectorFromRaDec(double raDeg, double decDeg) {
@@ -24,9 +26,18 @@ core::Vec3<core::frame::GeiJ2000> unitVectorFromRaDec(double raDeg, double decDe
                                            std::cos(dec) * std::sin(ra), std::sin(dec));
 }
 
-AttitudeHistory::AttitudeHistory(const AttitudeHistoryConfig& config) : config_(config) {
-  config_.validate();
+namespace {
+
+// Validates before the interpolator is built from the spacing.
+core::Tt2000Ns validatedSpacingNs(const AttitudeHistoryConfig& config) {
+  config.validate();
+  return std::llround(config.gseNodeSpacingS * 1e9);
 }
+
+}  // namespace
+
+AttitudeHistory::AttitudeHistory(const AttitudeHistoryConfig& config)
+    : config_(config), gse_(validatedSpacingNs(config)) {}
 
 void AttitudeHistory::reset() {
   entries_.clear();
@@ -64,7 +75,7 @@ std::optional<core::Vec3<core::frame::GeiJ2000>> AttitudeHistory::spinAxisGeiJ20
 std::optional<core::Vec3<core::frame::Gse>> AttitudeHistory::spinAxisGse(core::Tt2000Ns t) const {
   const auto axis = spinAxisGeiJ2000(t);
   if (!axis) return std::nullopt;
-  return GeiToGse(t).geiJ2000ToGse() * *axis;
+  return gse_.at(t) * *axis;
 }
 
 std::optional<core::Transform<core::frame::Gse, core::frame::Sr2>> AttitudeHistory::sr2ToGse(

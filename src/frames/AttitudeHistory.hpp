@@ -8,13 +8,16 @@
 
 #include "core/Time.hpp"
 #include "core/Vec3.hpp"
+#include "frames/GeiToGseInterpolator.hpp"
 
 namespace staff::frames {
 
 struct AttitudeHistoryConfig {
   std::size_t maxEntries = 1024;  // attitudes kept; the oldest are dropped first
+  double gseNodeSpacingS = 60.0;  // GEI -> GSE exact every this often, interpolated between
+                                  // (GeiToGseInterpolator; 0 = exact at every query), <= 3600
 
-  // Throws core::ConfigError naming the field ("frames.attitude.max_entries").
+  // Throws core::ConfigError naming the field ("frames.attitude.max_entries", ...).
   void validate() const;
 };
 
@@ -30,8 +33,8 @@ core::Vec3<core::frame::GeiJ2000> unitVectorFromRaDec(double raDeg, double decDe
 // (memory constant); each holds from its valid-from time until the next one. Before the first
 // attitude, or before the oldest one still held once older ones were dropped, nothing is known:
 // the queries return nullopt and the caller flags kAttitudeMissing. Attitudes may arrive in any
-// order. No delay of its own. Not thread-safe: one instance per spacecraft. Each GSE query
-// builds a GeiToGse for its time (about 10 us; docs/frames.md).
+// order. No delay of its own. Not thread-safe (the GSE queries update a cache of GEI -> GSE
+// nodes): one instance per spacecraft.
 class AttitudeHistory {
  public:
   explicit AttitudeHistory(const AttitudeHistoryConfig& config = {});
@@ -40,7 +43,7 @@ class AttitudeHistory {
 
   // The spin axis in force at t, GEI J2000; nullopt when none is known.
   std::optional<core::Vec3<core::frame::GeiJ2000>> spinAxisGeiJ2000(core::Tt2000Ns t) const;
-  // The same in GSE of date t (precession, GSE of date: GeiToGse).
+  // The same in GSE of date t (GeiToGse, through GeiToGseInterpolator).
   std::optional<core::Vec3<core::frame::Gse>> spinAxisGse(core::Tt2000Ns t) const;
   // SR2 -> GSE at t (ICD 9, Sr2ToGse); nullopt when the attitude is not known, or when the spin
   // axis lies within kMinSpinSunSine of the Earth-Sun line.
@@ -59,6 +62,7 @@ class AttitudeHistory {
 
   AttitudeHistoryConfig config_;  // validated settings
   std::deque<Entry> entries_;     // by validFrom, strictly increasing; at most maxEntries
+  mutable GeiToGseInterpolator gse_;  // GEI J2000 -> GSE, two cached nodes
   std::uint64_t invalid_ = 0;     // kInvalid verdicts
 };
 

@@ -1,7 +1,7 @@
 # staff_frames: rotation chain SCS -> ... -> SR2 -> GSE, spin phase from sun pulses, attitude,
 # GEI J2000 -> GSE (docs/frames.md). Numerics only, no I/O; depends on staff::core alone.
 staff_add_library(frames
-  SOURCES AttitudeHistory.cpp FrameChain.cpp FrameChainConfig.cpp GeiToGse.cpp SpinPhaseModel.cpp
-          Sr2ToGse.cpp
+  SOURCES AttitudeHistory.cpp FrameChain.cpp FrameChainConfig.cpp GeiToGse.cpp
+          GeiToGseInterpolator.cpp SpinPhaseModel.cpp Sr2ToGse.cpp
   PUBLIC_DEPS staff::core
   PRIVATE_DEPS PkgConfig::ERFA)

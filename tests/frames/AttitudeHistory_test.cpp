@@ -71,15 +71,19 @@ TEST(AttitudeHistory, InvalidAttitudesAreCountedAndDropped) {
 }
 
 TEST(AttitudeHistory, GseIsGeiToGseOfTheQueryTime) {
-  AttitudeHistory h;
-  h.add(0, 93.0, -66.0);
-  const core::Tt2000Ns t = 20LL * 365 * 86400 * kSecond;
-  const auto s = h.spinAxisGse(t);
-  ASSERT_TRUE(s.has_value());
-  EXPECT_EQ(s->v, (GeiToGse(t).geiJ2000ToGse() * unitVectorFromRaDec(93.0, -66.0)).v);
-  const auto m = h.sr2ToGse(t);
+  const core::Tt2000Ns t = 20LL * 365 * 86400 * kSecond + 17 * kSecond;
+  const auto truth = GeiToGse(t).geiJ2000ToGse() * unitVectorFromRaDec(93.0, -66.0);
+  AttitudeHistoryConfig exactConfig;
+  exactConfig.gseNodeSpacingS = 0.0;
+  AttitudeHistory exact(exactConfig), interpolated;
+  exact.add(0, 93.0, -66.0);
+  interpolated.add(0, 93.0, -66.0);
+  EXPECT_EQ(exact.spinAxisGse(t)->v, truth.v);
+  // Interpolated between 60 s nodes: within GeiToGseInterpolator's 1e-12 rad.
+  EXPECT_LE((interpolated.spinAxisGse(t)->v - truth.v).norm(), 1e-12);
+  const auto m = interpolated.sr2ToGse(t);
   ASSERT_TRUE(m.has_value());
-  EXPECT_EQ(m->matrix().col(2), s->v);
+  EXPECT_LE((m->matrix().col(2) - interpolated.spinAxisGse(t)->v).norm(), 2 * kEps);
 }
 
 TEST(AttitudeHistory, SpinAxisAtTheEclipticPoleOfDateGivesSr2EqualGse) {
@@ -118,7 +122,9 @@ TEST(AttitudeHistory, ClusterLikeAttitudeMakesIsr2CloseToGse) {
 }
 
 TEST(AttitudeHistory, MemoryIsBounded) {
-  AttitudeHistory h(AttitudeHistoryConfig{100});
+  AttitudeHistoryConfig c;
+  c.maxEntries = 100;
+  AttitudeHistory h(c);
   for (int i = 0; i < 10000; ++i) h.add(i * 60 * kSecond, 0.01 * i, -60.0);
   EXPECT_EQ(h.size(), 100u);
   // The newest are kept; times before the oldest kept have no attitude any more (not invented).
@@ -127,8 +133,15 @@ TEST(AttitudeHistory, MemoryIsBounded) {
   EXPECT_FALSE(h.spinAxisGeiJ2000(9900 * 60 * kSecond - 1).has_value());
 }
 
-TEST(AttitudeHistory, RejectsAnEmptyHistoryConfig) {
-  EXPECT_THROW(AttitudeHistory(AttitudeHistoryConfig{0}), core::ConfigError);
+TEST(AttitudeHistory, RejectsBadConfigs) {
+  AttitudeHistoryConfig c;
+  c.maxEntries = 0;
+  EXPECT_THROW(AttitudeHistory{c}, core::ConfigError);
+  c = AttitudeHistoryConfig{};
+  c.gseNodeSpacingS = -1.0;
+  EXPECT_THROW(AttitudeHistory{c}, core::ConfigError);
+  c.gseNodeSpacingS = 7200.0;
+  EXPECT_THROW(AttitudeHistory{c}, core::ConfigError);
 }
 
 }  // namespace
