@@ -6,3 +6,5 @@ target_link_libraries(staff_cli_common PUBLIC staff::core PRIVATE staff_warnings
 add_executable(staff staff/main.cpp staff/DecodeCommand.cpp staff/TelemetryOptions.cpp)
 target_include_directories(staff PRIVATE ${PROJECT_SOURCE_DIR}/services)
 target_link_libraries(staff PRIVATE staff_cli_common staff::telemetry staff_warnings)
+target_sources(staff PRIVATE staff/FramesCommand.cpp)
+target_link_libraries(staff PRIVATE staff::frames)

@@ -4,5 +4,6 @@
 namespace staff::cli {
 
 int decodeCommand(int argc, char** argv);
+int framesCommand(int argc, char** argv);
 
 }  // namespace staff::cli

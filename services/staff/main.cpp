@@ -18,6 +18,7 @@ struct Command {
 
 constexpr Command kCommands[] = {
     {"decode", staff::cli::decodeCommand, "decode a raw packet file to CSV (one row per vector sample)"},
+    {"frames", staff::cli::framesCommand, "frame matrices: GEI J2000 -> GSE, SR2 axes in GSE"},
 };
 
 void usage(std::FILE* out) {
