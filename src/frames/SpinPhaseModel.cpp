@@ -41,11 +41,11 @@ void SpinPhaseModelConfig::validate() const {
   if (!positiveFinite(minPeriodS) || !positiveFinite(maxPeriodS) || minPeriodS >= maxPeriodS)
     throw core::ConfigError(p + "min_period_s", "must be positive and below max_period_s",
                             "give the range of plausible reported spin periods, e.g. 0.5 and 60");
-  if (!positiveFinite(pulseToleranceS) || pulseToleranceS >= minPeriodS / 4.0)
-    throw core::ConfigError(p + "pulse_tolerance_s",
-                            "must be positive and below a quarter of min_period_s (so that the "
-                            "whole number of spins in a gap is unambiguous)",
-                            "give the sun-pulse timing jitter allowance, e.g. 0.001");
+  if (!positiveFinite(pulseToleranceRad) || pulseToleranceRad >= kTwoPi / 4.0)
+    throw core::ConfigError(p + "pulse_tolerance_rad",
+                            "must be positive and below a quarter spin (pi/2; so that the whole "
+                            "number of spins in a gap is unambiguous)",
+                            "give the sun-pulse disagreement allowance, e.g. 0.1 deg = 0.001745");
   if (!std::isfinite(periodUncertaintyS) || periodUncertaintyS < 0.0)
     throw core::ConfigError(p + "period_uncertainty_s", "must be finite and >= 0",
                             "give the per-spin uncertainty of the reported period, e.g. 1e-6");
@@ -101,7 +101,8 @@ SpinPhaseModel::Fit SpinPhaseModel::judge(const Pulse& a, core::Tt2000Ns tb, dou
   fit.turns = std::llround(gapS / (0.5 * (lo + hi)));
   const double n = static_cast<double>(fit.turns);
   fit.residualS = gapS - std::clamp(gapS, n * lo, n * hi);
-  const double tolS = config_.pulseToleranceS + n * config_.periodUncertaintyS;
+  const double tolS = config_.pulseToleranceRad / kTwoPi * (0.5 * (lo + hi)) +
+                      n * config_.periodUncertaintyS;
   fit.ok = fit.turns >= 1 && std::abs(fit.residualS) <= tolS;
   return fit;
 }

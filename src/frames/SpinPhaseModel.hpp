@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <numbers>
 #include <optional>
 #include <vector>
 
@@ -15,9 +16,11 @@ namespace staff::frames {
 // How sun pulses are judged and how long history is kept (docs/frames.md, "Spin phase model").
 struct SpinPhaseModelConfig {
   // A pulse b is accepted when its gap g from the last accepted pulse a fits n >= 1 whole spins,
-  // n = round(g / ((T_a + T_b) / 2)), T_a and T_b the periods reported with them (ICD 5): g lies
-  // in [n min(T_a, T_b), n max(T_a, T_b)] widened by pulseToleranceS + n * periodUncertaintyS.
-  double pulseToleranceS = 1e-3;     // sun-sensor timing jitter allowance (0.09 deg at a 4 s spin)
+  // n = round(g / T), T = (T_a + T_b) / 2, T_a and T_b the periods reported with them (ICD 5): g
+  // lies in [n min(T_a, T_b), n max(T_a, T_b)] widened by
+  // pulseToleranceRad / (2 pi) * T + n * periodUncertaintyS.
+  double pulseToleranceRad = std::numbers::pi / 1800.0;  // 0.1 deg of phase (1.1 ms at a 4 s
+                                                          // spin): the sun sensor's jitter
   double periodUncertaintyS = 1e-6;  // per-spin uncertainty of a reported period (ICD 5 resolution: 1 us)
   double minPeriodS = 0.5;           // reported periods outside [min, max] are invalid input
   double maxPeriodS = 60.0;
@@ -29,7 +32,7 @@ struct SpinPhaseModelConfig {
   std::size_t maxPulses = 4096;      // accepted pulses kept (about 4.5 h at a 4 s spin)
   std::size_t maxFlaggedPulses = 256;  // flagged-pulse windows kept
 
-  // Throws core::ConfigError naming the field ("frames.spin_phase.pulse_tolerance_s", ...).
+  // Throws core::ConfigError naming the field ("frames.spin_phase.pulse_tolerance_rad", ...).
   void validate() const;
 };
 

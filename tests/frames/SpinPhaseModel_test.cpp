@@ -163,7 +163,8 @@ Scenario makeScenario() {
   };
   // A spurious pulse 0.37 spin after spin 100.
   insertAt({at(s.spin.pulseTime(100) + 0.37 * 4.0), 4.0, true});
-  // Spin 200 time-tagged 5 ms late, spin 600 2 ms early (tolerance 1 ms).
+  // Spin 200 time-tagged 5 ms late, spin 600 2 ms early (tolerance 0.1 deg
+  // = 1.1 ms).
   insertAt({at(s.spin.pulseTime(200)) + 5'000'000, 4.0, true});
   insertAt({at(s.spin.pulseTime(600)) - 2'000'000, 4.02, true});
   return s;
@@ -310,7 +311,7 @@ TEST(SpinPhaseModel, ExtrapolationUsesTheLastMeasuredPeriodAndIsFlagged) {
   SpinPhaseModel m(c, 0.25);
   m.addPulse(at(0.0), 4.0);
   m.addPulse(at(4.0), 4.0);
-  m.addPulse(at(8.0005), 4.0);  // measured 4.0005 s (within the 1 ms tolerance), reported 4.0 s
+  m.addPulse(at(8.0005), 4.0);  // measured 4.0005 s (within the 1.1 ms tolerance), reported 4 s
   const core::Tt2000Ns last = at(8.0005);
   // After the last pulse: phi0 + 2 pi (t - t_last) / 4.0005.
   const SpinPhase after = m.evaluate(last + kSecond);
@@ -352,6 +353,18 @@ TEST(SpinPhaseModel, ALongGapStartsANewSegment) {
   EXPECT_EQ(m.evaluate(at(100.0)).flags, core::kSpinPhaseExtrapolated);  // near the new start
   EXPECT_NEAR(m.evaluate(at(99.0)).phiRad, kTwoPi * 3 / 4, 1e-12);
   EXPECT_EQ(m.evaluate(at(110.0)).flags, 0u);
+}
+
+TEST(SpinPhaseModel, ToleranceIsAPhaseAngle) {
+  // 0.1 deg of phase: 1.11 ms at a 4 s spin, 5.6 ms at a 20 s spin.
+  for (double period : {4.0, 20.0}) {
+    const double tolS = 0.1 / 360.0 * period;
+    SpinPhaseModel m({}, 0.0);
+    m.addPulse(at(0.0), period);
+    EXPECT_EQ(m.addPulse(at(period + 0.9 * tolS), period), PulseVerdict::kAccepted) << period;
+    EXPECT_EQ(m.addPulse(at(2 * period + 2.2 * tolS), period), PulseVerdict::kFlagged) << period;
+    EXPECT_NEAR(m.lastResidualS(), 1.3 * tolS, 1e-9);
+  }
 }
 
 TEST(SpinPhaseModel, BadInputIsCountedNotUsed) {
@@ -462,10 +475,10 @@ TEST(SpinPhaseModel, ConfigValidationNamesTheField) {
   const std::string p = "frames.spin_phase.";
   {
     SpinPhaseModelConfig c;
-    c.pulseToleranceS = 0.0;
-    EXPECT_EQ(rejectedField(c), p + "pulse_tolerance_s");
-    c.pulseToleranceS = c.minPeriodS / 2;
-    EXPECT_EQ(rejectedField(c), p + "pulse_tolerance_s");
+    c.pulseToleranceRad = 0.0;
+    EXPECT_EQ(rejectedField(c), p + "pulse_tolerance_rad");
+    c.pulseToleranceRad = 2.0;  // more than a quarter spin
+    EXPECT_EQ(rejectedField(c), p + "pulse_tolerance_rad");
   }
   {
     SpinPhaseModelConfig c;
