@@ -137,9 +137,11 @@ TEST(FrameChain, Isr2TwiceIsSr2) {
 }
 
 TEST(FrameChain, PaperPrintedSrsToSr2IsAnImproperRotation) {
-  // Paper 5.6 prints [[sin t, cos t, 0], [cos t, -sin t, 0], [0, 0, 1]]: determinant -1. It equals
-  // Rz(pi/2 - t) * diag(1, -1, 1), a reflection of SRS Y followed by a phase running backwards;
-  // the ICD's proper Rz(phi) is used instead (docs/frames.md).
+  // Paper 5.6 prints [[sin t, cos t, 0], [cos t, -sin t, 0], [0, 0, 1]]: determinant -1. It is the
+  // proper Rz(t) followed by an exchange of the output X and Y axes, and equally
+  // Rz(pi/2 - t) * diag(1, -1, 1); the ICD's proper Rz(phi) is used instead (docs/frames.md).
+  Eigen::Matrix3d swapXy;
+  swapXy << 0, 1, 0, 1, 0, 0, 0, 0, 1;
   for (double t : {0.0, 0.4, 2.5, -1.3}) {
     Eigen::Matrix3d paper;
     paper << std::sin(t), std::cos(t), 0, std::cos(t), -std::sin(t), 0, 0, 0, 1;
@@ -147,6 +149,7 @@ TEST(FrameChain, PaperPrintedSrsToSr2IsAnImproperRotation) {
     const Eigen::Matrix3d asProper =
         core::rotationZ(kPi / 2 - t) * Eigen::Vector3d(1, -1, 1).asDiagonal().toDenseMatrix();
     EXPECT_LE((paper - asProper).cwiseAbs().maxCoeff(), 4 * kEps);
+    EXPECT_EQ(paper, swapXy * FrameChain::srsToSr2(t).matrix());
     EXPECT_NEAR(FrameChain::srsToSr2(t).matrix().determinant(), 1.0, 4 * kEps);
   }
 }
