@@ -30,7 +30,8 @@ Numbers have 12 significant digits. Conventions: docs/frames.md (ICD 9).
 core::Tt2000Ns timeFromArgs(const Args& args) {
   const std::string text = args.require("time");
   const auto t = core::parseUtcIso(text);
-  if (!t) throw UsageError("--time needs UTC like 2004-08-12T11:00:00Z (1972-2100), got '" + text + "'");
+  if (!t)
+    throw UsageError("--time needs UTC like 2004-08-12T11:00:00Z (1972-2100), got '" + text + "'");
   return *t;
 }
 
@@ -57,7 +58,8 @@ int framesCommand(int argc, char** argv) {
     std::fputs(kHelp, stdout);
     return 0;
   }
-  if (!args.positionals().empty()) throw UsageError("unexpected argument '" + args.positionals()[0] + "'");
+  if (!args.positionals().empty())
+    throw UsageError("unexpected argument '" + args.positionals()[0] + "'");
   if (sub == "gei2gse") {
     const Eigen::Matrix3d m = frames::GeiToGse(timeFromArgs(args)).geiJ2000ToGse().matrix();
     for (int i = 0; i < 3; ++i) printRow(m(i, 0), m(i, 1), m(i, 2));
@@ -67,8 +69,7 @@ int framesCommand(int argc, char** argv) {
     const core::Tt2000Ns t = timeFromArgs(args);
     const double ra = numberFromArgs(args, "ra"), dec = numberFromArgs(args, "dec");
     if (!(dec >= -90.0 && dec <= 90.0)) throw UsageError("--dec must be within -90..90 degrees");
-    const auto spinGse =
-        frames::GeiToGse(t).geiJ2000ToGse() * frames::unitVectorFromRaDec(ra, dec);
+    const auto spinGse = frames::GeiToGse(t).geiJ2000ToGse() * frames::unitVectorFromRaDec(ra, dec);
     const auto m = frames::sr2ToGse(spinGse);
     if (!m) {
       std::fprintf(stderr,

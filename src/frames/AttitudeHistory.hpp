@@ -60,10 +60,10 @@ class AttitudeHistory {
     core::Vec3<core::frame::GeiJ2000> axis;  // unit spin axis
   };
 
-  AttitudeHistoryConfig config_;  // validated settings
-  std::deque<Entry> entries_;     // by validFrom, strictly increasing; at most maxEntries
+  AttitudeHistoryConfig config_;      // validated settings
+  std::deque<Entry> entries_;         // by validFrom, strictly increasing; at most maxEntries
   mutable GeiToGseInterpolator gse_;  // GEI J2000 -> GSE, two cached nodes
-  std::uint64_t invalid_ = 0;     // kInvalid verdicts
+  std::uint64_t invalid_ = 0;         // kInvalid verdicts
 };
 
 }  // namespace staff::frames

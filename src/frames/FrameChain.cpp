@@ -24,11 +24,10 @@ Eigen::Matrix3d nearestRotation(const Eigen::Matrix3d& m) {
 }
 
 std::optional<double> zRotationAngle(const Eigen::Matrix3d& m) {
-  const bool offBlockZero = std::abs(m(0, 2)) <= kZRotationTolerance &&
-                            std::abs(m(1, 2)) <= kZRotationTolerance &&
-                            std::abs(m(2, 0)) <= kZRotationTolerance &&
-                            std::abs(m(2, 1)) <= kZRotationTolerance &&
-                            std::abs(m(2, 2) - 1.0) <= kZRotationTolerance;
+  const bool offBlockZero =
+      std::abs(m(0, 2)) <= kZRotationTolerance && std::abs(m(1, 2)) <= kZRotationTolerance &&
+      std::abs(m(2, 0)) <= kZRotationTolerance && std::abs(m(2, 1)) <= kZRotationTolerance &&
+      std::abs(m(2, 2) - 1.0) <= kZRotationTolerance;
   if (!offBlockZero) return std::nullopt;
   return std::atan2(m(1, 0), m(0, 0));
 }

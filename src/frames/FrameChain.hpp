@@ -1,4 +1,5 @@
-// FrameChain: the rotation chain SCS -> OSS -> DSS -> BBS -> SRS -> SR2 -> ISR2 (paper Sect. 5.1-5.9, ICD 9).
+// FrameChain: the rotation chain SCS -> OSS -> DSS -> BBS -> SRS -> SR2 -> ISR2 (paper
+// Sect. 5.1-5.9, ICD 9).
 #pragma once
 
 #include <optional>

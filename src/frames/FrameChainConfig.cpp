@@ -16,7 +16,9 @@ std::string format(double v) {
   return buf;
 }
 
-bool allFinite(const Eigen::Matrix3d& m) { return m.allFinite(); }
+bool allFinite(const Eigen::Matrix3d& m) {
+  return m.allFinite();
+}
 
 void requireProperRotation(const Eigen::Matrix3d& m, const char* field, const char* fix) {
   if (!allFinite(m)) throw core::ConfigError(field, "has a non-finite element", fix);
@@ -57,8 +59,9 @@ Eigen::Matrix3d defaultBbsToSrs() {
 
 void FrameChainConfig::validate() const {
   if (!allFinite(scsToOss))
-    throw core::ConfigError("frames.scs_to_oss", "has a non-finite element",
-                            "give the sensor orthogonalisation matrix, or the identity (paper 5.2)");
+    throw core::ConfigError(
+        "frames.scs_to_oss", "has a non-finite element",
+        "give the sensor orthogonalisation matrix, or the identity (paper 5.2)");
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) {
       const double dev = std::abs(scsToOss(i, j) - (i == j ? 1.0 : 0.0));

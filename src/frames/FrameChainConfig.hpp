@@ -1,4 +1,4 @@
-// FrameChainConfig: the per-spacecraft matrices of paper Sect. 5.2-5.5 and the sun-pulse azimuth phi0.
+// FrameChainConfig: per-spacecraft matrices of paper Sect. 5.2-5.5 and the sun-pulse azimuth.
 #pragma once
 
 #include <Eigen/Dense>
@@ -20,11 +20,12 @@ Eigen::Matrix3d defaultBbsToSrs();
 // The defaults are the paper's: BBS_to_SRS * DSS_to_BBS = Rz(45 deg) exactly as printed
 // (Sect. 5.4 and 5.5 multiply to Sect. 5.9's Rz(alpha); docs/frames.md shows the product).
 struct FrameChainConfig {
-  Eigen::Matrix3d scsToOss = Eigen::Matrix3d::Identity();  // paper 5.2; may be non-orthogonal
-  Eigen::Matrix3d ossToDss = defaultOssToDss();            // paper 5.3; proper rotation
-  Eigen::Matrix3d dssToBbs = paperDssToBbs(kDefaultAlphaRad);     // paper 5.4; proper rotation
-  Eigen::Matrix3d bbsToSrs = defaultBbsToSrs();            // paper 5.5; proper rotation
-  double phi0Rad = 0.0;  // ICD 9: azimuth in SR2 of SRS X at the sun pulse (minus the sensor azimuth)
+  Eigen::Matrix3d scsToOss = Eigen::Matrix3d::Identity();      // paper 5.2; may be non-orthogonal
+  Eigen::Matrix3d ossToDss = defaultOssToDss();                // paper 5.3; proper rotation
+  Eigen::Matrix3d dssToBbs = paperDssToBbs(kDefaultAlphaRad);  // paper 5.4; proper rotation
+  Eigen::Matrix3d bbsToSrs = defaultBbsToSrs();                // paper 5.5; proper rotation
+  // ICD 9 phi0: azimuth in SR2 of SRS X at the sun pulse (minus the sensor's azimuth in SRS).
+  double phi0Rad = 0.0;
 
   // Throws core::ConfigError naming the field ("frames.oss_to_dss", ...) and the fix when a value
   // cannot be used: a matrix that must be a rotation is not orthonormal to 1e-9 or has det -1;

@@ -42,8 +42,8 @@ GeiToGse::GeiToGse(core::Tt2000Ns t) : t_(t) {
   Eigen::Vector3d toSun = -earthHelio / distanceAu;
   double velocityC[3];
   for (int i = 0; i < 3; ++i) velocityC[i] = pvh[1][i] / ERFA_DC;
-  const double v2 = velocityC[0] * velocityC[0] + velocityC[1] * velocityC[1] +
-                    velocityC[2] * velocityC[2];
+  const double v2 =
+      velocityC[0] * velocityC[0] + velocityC[1] * velocityC[1] + velocityC[2] * velocityC[2];
   double natural[3] = {toSun.x(), toSun.y(), toSun.z()};
   double apparent[3];
   eraAb(natural, velocityC, distanceAu, std::sqrt(1.0 - v2), apparent);

@@ -27,10 +27,10 @@ class GeiToGseInterpolator {
   core::Tt2000Ns nodeSpacingNs() const { return spacingNs_; }
 
  private:
-  core::Tt2000Ns spacingNs_ = 0;     // node spacing, >= 0
-  bool haveNodes_ = false;           // q0_, q1_ hold the nodes at node0_ and node0_ + spacingNs_
-  core::Tt2000Ns node0_ = 0;         // time of the first node in use
-  Eigen::Quaterniond q0_, q1_;       // GEI J2000 -> GSE at the two nodes, same hemisphere
+  core::Tt2000Ns spacingNs_ = 0;  // node spacing, >= 0
+  bool haveNodes_ = false;        // q0_, q1_ hold the nodes at node0_ and node0_ + spacingNs_
+  core::Tt2000Ns node0_ = 0;      // time of the first node in use
+  Eigen::Quaterniond q0_, q1_;    // GEI J2000 -> GSE at the two nodes, same hemisphere
 };
 
 }  // namespace staff::frames

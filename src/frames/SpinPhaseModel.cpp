@@ -15,9 +15,13 @@ namespace {
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 constexpr double kNsToS = 1e-9;
 
-bool positiveFinite(double v) { return std::isfinite(v) && v > 0.0; }
+bool positiveFinite(double v) {
+  return std::isfinite(v) && v > 0.0;
+}
 
-core::Tt2000Ns secondsToNs(double s) { return static_cast<core::Tt2000Ns>(std::llround(s * 1e9)); }
+core::Tt2000Ns secondsToNs(double s) {
+  return static_cast<core::Tt2000Ns>(std::llround(s * 1e9));
+}
 
 // phi0 + 2 pi * turns, wrapped to [0, 2 pi). Only the fractional part of `turns` matters, and it
 // is taken before scaling so that many whole spins cost no precision.
@@ -101,8 +105,8 @@ SpinPhaseModel::Fit SpinPhaseModel::judge(const Pulse& a, core::Tt2000Ns tb, dou
   fit.turns = std::llround(gapS / (0.5 * (lo + hi)));
   const double n = static_cast<double>(fit.turns);
   fit.residualS = gapS - std::clamp(gapS, n * lo, n * hi);
-  const double tolS = config_.pulseToleranceRad / kTwoPi * (0.5 * (lo + hi)) +
-                      n * config_.periodUncertaintyS;
+  const double tolS =
+      config_.pulseToleranceRad / kTwoPi * (0.5 * (lo + hi)) + n * config_.periodUncertaintyS;
   fit.ok = fit.turns >= 1 && std::abs(fit.residualS) <= tolS;
   return fit;
 }

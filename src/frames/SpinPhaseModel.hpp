@@ -19,18 +19,26 @@ struct SpinPhaseModelConfig {
   // n = round(g / T), T = (T_a + T_b) / 2, T_a and T_b the periods reported with them (ICD 5): g
   // lies in [n min(T_a, T_b), n max(T_a, T_b)] widened by
   // pulseToleranceRad / (2 pi) * T + n * periodUncertaintyS.
-  double pulseToleranceRad = std::numbers::pi / 1800.0;  // 0.1 deg of phase (1.1 ms at a 4 s
-                                                          // spin): the sun sensor's jitter
-  double periodUncertaintyS = 1e-6;  // per-spin uncertainty of a reported period (ICD 5 resolution: 1 us)
-  double minPeriodS = 0.5;           // reported periods outside [min, max] are invalid input
+
+  // Allowance for the sun sensor's timing jitter: 0.1 deg of phase (1.1 ms at a 4 s spin).
+  double pulseToleranceRad = std::numbers::pi / 1800.0;
+  // Per-spin uncertainty of a reported period (ICD 5 resolution: 1 us).
+  double periodUncertaintyS = 1e-6;
+  // Reported periods outside [minPeriodS, maxPeriodS] are invalid input.
+  double minPeriodS = 0.5;
   double maxPeriodS = 60.0;
-  double maxBridgeS = 600.0;         // a longer gap is not bridged: the next pulse starts a new segment
-  double maxExtrapolationS = 60.0;   // farther than this from every accepted pulse: kNoSpinModel
-  double suspectWindowTurns = 1.0;   // samples within this many spins of a flagged pulse: kSpinPhaseSuspect
-  int reanchorAfterPulses = 3;       // that many consecutive flagged pulses agreeing with each other
-                                     // start a new segment (the model, not they, was wrong)
-  std::size_t maxPulses = 4096;      // accepted pulses kept (about 4.5 h at a 4 s spin)
-  std::size_t maxFlaggedPulses = 256;  // flagged-pulse windows kept
+  // A longer gap is not bridged: the next pulse starts a new segment.
+  double maxBridgeS = 600.0;
+  // Farther than this from every accepted pulse: kNoSpinModel.
+  double maxExtrapolationS = 60.0;
+  // Samples within this many spins of a flagged pulse get kSpinPhaseSuspect.
+  double suspectWindowTurns = 1.0;
+  // That many consecutive flagged pulses agreeing with each other start a new segment (the
+  // model, not they, was wrong).
+  int reanchorAfterPulses = 3;
+  // Accepted pulses kept (about 4.5 h at a 4 s spin), flagged-pulse windows kept.
+  std::size_t maxPulses = 4096;
+  std::size_t maxFlaggedPulses = 256;
 
   // Throws core::ConfigError naming the field ("frames.spin_phase.pulse_tolerance_rad", ...).
   void validate() const;
@@ -125,17 +133,17 @@ class SpinPhaseModel {
   SpinPhase evaluateAt(core::Tt2000Ns t, const SecondsFrom& secondsFrom) const;
   bool suspect(core::Tt2000Ns t) const;
 
-  SpinPhaseModelConfig config_;      // validated settings
-  double phi0Rad_ = 0.0;             // ICD 9 phi0
+  SpinPhaseModelConfig config_;            // validated settings
+  double phi0Rad_ = 0.0;                   // ICD 9 phi0
   core::Tt2000Ns maxExtrapolationNs_ = 0;  // config_.maxExtrapolationS in nanoseconds
-  std::deque<Pulse> pulses_;         // accepted pulses in time order, at most maxPulses
-  std::deque<FlagWindow> flagged_;   // flagged pulses in time order, at most maxFlaggedPulses
-  std::vector<Pulse> candidates_;    // consecutive flagged pulses agreeing with each other, turns set
-  core::Tt2000Ns maxHalfWidthNs_ = 0;  // widest window in flagged_ (search bound)
+  std::deque<Pulse> pulses_;               // accepted pulses in time order, at most maxPulses
+  std::deque<FlagWindow> flagged_;         // flagged pulses in time order, at most maxFlaggedPulses
+  std::vector<Pulse> candidates_;  // consecutive flagged pulses agreeing with each other, turns set
+  core::Tt2000Ns maxHalfWidthNs_ = 0;     // widest window in flagged_ (search bound)
   std::optional<core::Tt2000Ns> latest_;  // latest pulse time given (accepted or flagged)
-  bool pruned_ = false;              // pulses were dropped: no model before pulses_.front()
-  double lastResidualS_ = 0.0;       // see lastResidualS()
-  PulseCounts counts_;               // verdict counters
+  bool pruned_ = false;                   // pulses were dropped: no model before pulses_.front()
+  double lastResidualS_ = 0.0;            // see lastResidualS()
+  PulseCounts counts_;                    // verdict counters
 };
 
 }  // namespace staff::frames

@@ -89,7 +89,8 @@ TEST(AttitudeHistory, GseIsGeiToGseOfTheQueryTime) {
 TEST(AttitudeHistory, SpinAxisAtTheEclipticPoleOfDateGivesSr2EqualGse) {
   // Pointing the spin axis at the ecliptic pole of date makes SR2 = GSE, and at the opposite pole
   // ISR2 = GSE (paper 5.8), to the rounding of the RA/Dec round trip.
-  for (const char* text : {"2001-02-01T00:00:00Z", "2015-08-01T12:00:00Z", "2029-11-30T06:00:00Z"}) {
+  for (const char* text :
+       {"2001-02-01T00:00:00Z", "2015-08-01T12:00:00Z", "2029-11-30T06:00:00Z"}) {
     const core::Tt2000Ns t = *core::parseUtcIso(text);
     const Eigen::Matrix3d gseToGei = GeiToGse(t).geiJ2000ToGse().matrix().transpose();
     AttitudeHistory north, south;

@@ -27,7 +27,9 @@ std::string rejectedField(const FrameChainConfig& c) {
   return "";
 }
 
-TEST(FrameChainConfig, DefaultsAreValid) { EXPECT_EQ(rejectedField(FrameChainConfig{}), ""); }
+TEST(FrameChainConfig, DefaultsAreValid) {
+  EXPECT_EQ(rejectedField(FrameChainConfig{}), "");
+}
 
 TEST(FrameChainConfig, PaperMatricesMultiplyToRz45) {
   // Paper 5.9 states [BBS_to_SRS][DSS_to_BBS] = Rz(alpha); the printed 5.4 and 5.5 matrices do
@@ -65,7 +67,8 @@ TEST(FrameChainConfig, AcceptsSmallSensorNonOrthogonality) {
 
 TEST(FrameChainConfig, AcceptsRotationsTypedToTenDigits) {
   FrameChainConfig c;
-  c.dssToBbs = ((c.dssToBbs * 1e10).array().round() / 1e10).matrix();  // 0.7071067812 for cos 45 deg
+  c.dssToBbs =
+      ((c.dssToBbs * 1e10).array().round() / 1e10).matrix();  // 0.7071067812 for cos 45 deg
   EXPECT_EQ(rejectedField(c), "");
 }
 

@@ -24,8 +24,9 @@ constexpr double kPi = std::numbers::pi;
 template <class To, class From>
 ::testing::AssertionResult properToUlps(const Transform<To, From>& t, double ulps = 16) {
   if (t.isProperRotation(ulps * kEps)) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << From::kName << " -> " << To::kName
-                                       << " is not a proper rotation:\n" << t.matrix();
+  return ::testing::AssertionFailure()
+         << From::kName << " -> " << To::kName << " is not a proper rotation:\n"
+         << t.matrix();
 }
 
 // A rotation by a small random angle about a random axis (for misalignments).

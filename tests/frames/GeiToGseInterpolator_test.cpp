@@ -52,8 +52,9 @@ TEST(GeiToGseInterpolator, MatchesGeiToGseWithinTheInterpolationBound) {
 TEST(GeiToGseInterpolator, ExactAtNodesAndWithZeroSpacing) {
   GeiToGseInterpolator fast;
   const core::Tt2000Ns node = 123456 * 60 * kSecond;
-  EXPECT_LE((fast.at(node).matrix() - GeiToGse(node).geiJ2000ToGse().matrix()).cwiseAbs().maxCoeff(),
-            4 * kEps);
+  EXPECT_LE(
+      (fast.at(node).matrix() - GeiToGse(node).geiJ2000ToGse().matrix()).cwiseAbs().maxCoeff(),
+      4 * kEps);
   GeiToGseInterpolator exact(0);
   const core::Tt2000Ns t = node + 17 * kSecond + 3;
   EXPECT_EQ(exact.at(t).matrix(), GeiToGse(t).geiJ2000ToGse().matrix());

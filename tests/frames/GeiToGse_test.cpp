@@ -93,9 +93,8 @@ double jdTt(core::Tt2000Ns t) {
 
 // Eight epochs from 2000 to 2030: solstices, equinoxes, perihelion, aphelion and leap-second days.
 constexpr const char* kEpochs[] = {
-    "2000-01-01T12:00:00Z", "2003-03-21T00:00:00Z", "2007-07-04T06:30:00Z",
-    "2012-06-30T23:59:59Z", "2016-12-21T10:44:00Z", "2020-09-22T13:31:00Z",
-    "2025-01-04T13:28:00Z", "2030-12-31T18:00:00Z",
+    "2000-01-01T12:00:00Z", "2003-03-21T00:00:00Z", "2007-07-04T06:30:00Z", "2012-06-30T23:59:59Z",
+    "2016-12-21T10:44:00Z", "2020-09-22T13:31:00Z", "2025-01-04T13:28:00Z", "2030-12-31T18:00:00Z",
 };
 
 // The accuracy the issue asks for; the Almanac low-precision Sun that Hapgood uses is itself
@@ -112,9 +111,10 @@ TEST(GeiToGse, AgreesWithHapgoodRouteAtEightEpochs) {
     const double precession = angleBetween(erfa.precession().matrix(), hap.precession);
     const double dLambda = std::remainder(erfa.sunLongitudeRad() - hap.sunLongitudeRad, 2 * kPi);
     const double dEps = erfa.obliquityRad() - hap.obliquityRad;
-    std::printf("  %s  GEI_J2000->GSE %.5f deg  (precession %.2e deg, sun longitude %+.5f deg, "
-                "obliquity %+.5f deg)\n",
-                text, total / kDeg, precession / kDeg, dLambda / kDeg, dEps / kDeg);
+    std::printf(
+        "  %s  GEI_J2000->GSE %.5f deg  (precession %.2e deg, sun longitude %+.5f deg, "
+        "obliquity %+.5f deg)\n",
+        text, total / kDeg, precession / kDeg, dLambda / kDeg, dEps / kDeg);
     RecordProperty(std::string("angle_deg_") + text, std::to_string(total / kDeg));
     EXPECT_LT(total, kRouteAgreementRad) << text;
     // IAU 2006 and IAU 1976 precession differ by well under an arcsecond over 30 years.
@@ -170,8 +170,8 @@ TEST(GeiToGse, XIncludesTheAnnualAberrationOfTheSun) {
     const double angle = std::acos(std::clamp(geometric.dot(apparent), -1.0, 1.0));
     EXPECT_GT(angle, 20.4955 * (1 - 0.0175) * kArcsec) << text;
     EXPECT_LT(angle, 20.4955 * (1 + 0.0175) * kArcsec) << text;
-    const double geometricLongitude =
-        std::atan2(g.modToGse().matrix().row(1).dot(geometric), g.modToGse().matrix().row(0).dot(geometric));
+    const double geometricLongitude = std::atan2(g.modToGse().matrix().row(1).dot(geometric),
+                                                 g.modToGse().matrix().row(0).dot(geometric));
     EXPECT_GT(geometricLongitude, 0.0) << text;  // the Sun (GSE X) lags the geometric direction
   }
 }
@@ -194,9 +194,9 @@ TEST(GeiToGse, SunLongitudeAdvancesAboutADegreePerDay) {
   const core::Tt2000Ns perihelion = utc("2025-01-04T13:28:00Z");
   const core::Tt2000Ns aphelion = utc("2025-07-03T19:55:00Z");
   auto rate = [day](core::Tt2000Ns t) {
-    return std::remainder(GeiToGse(t + day / 2).sunLongitudeRad() -
-                              GeiToGse(t - day / 2).sunLongitudeRad(),
-                          2 * kPi) /
+    return std::remainder(
+               GeiToGse(t + day / 2).sunLongitudeRad() - GeiToGse(t - day / 2).sunLongitudeRad(),
+               2 * kPi) /
            kDeg;
   };
   EXPECT_NEAR(rate(perihelion), 1.0194, 0.0005);

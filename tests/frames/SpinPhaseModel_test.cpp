@@ -25,12 +25,14 @@ constexpr core::Tt2000Ns kSecond = core::kNsPerSecond;
 // The bound on the model's phase error away from flagged pulses.
 constexpr double kPhaseAccuracyRad = 0.01 * kDeg;
 
-double angleDiff(double a, double b) { return std::remainder(a - b, kTwoPi); }
+double angleDiff(double a, double b) {
+  return std::remainder(a - b, kTwoPi);
+}
 
 // A known spin: period T0 until tA, then a linear ramp to T1 at tB, then T1 (times in seconds
 // from `base`). turns(t) = integral of dt / T(t) is closed-form, and so are the pulse times.
 struct TrueSpin {
-  double t0 = 4.0, t1 = 4.0;  // periods before and after the ramp, s
+  double t0 = 4.0, t1 = 4.0;    // periods before and after the ramp, s
   double tA = 1e30, tB = 1e30;  // ramp start and end, s (default: no ramp)
 
   double rate() const { return (t1 - t0) / (tB - tA); }  // dT/dt in the ramp
@@ -63,7 +65,9 @@ struct Pulse {
 
 const core::Tt2000Ns kBase = *core::parseUtcIso("2005-03-01T00:00:00Z");
 
-core::Tt2000Ns at(double seconds) { return kBase + std::llround(seconds * 1e9); }
+core::Tt2000Ns at(double seconds) {
+  return kBase + std::llround(seconds * 1e9);
+}
 
 // Pulses of `spin` for spins 0..count-1, with uniform timing jitter of +-jitterNs (fixed seed),
 // reported periods rounded to the microsecond as in ICD 5, and the listed spins left out.
@@ -91,7 +95,9 @@ SpinPhaseModel feed(const std::vector<Pulse>& pulses, const SpinPhaseModelConfig
 // Samples of a 25 Hz clock whose first sample is not on a nanosecond grid point of the pulses.
 const core::SampleClock kClock(kBase + 123'456'789, 25);
 
-double trueSecondsOf(std::int64_t k) { return kClock.secondsFrom(kBase, k); }
+double trueSecondsOf(std::int64_t k) {
+  return kClock.secondsFrom(kBase, k);
+}
 
 TEST(SpinPhaseModel, NoPulseMeansNoModel) {
   const SpinPhaseModel m({}, 0.0);
@@ -177,7 +183,8 @@ TEST(SpinPhaseModel, BadPulsesAreFlaggedAndEveryGoodOneAccepted) {
   for (const Pulse& p : s.stream) {
     const PulseVerdict v = m.addPulse(p.t, p.periodS);
     EXPECT_EQ(v, p.bad ? PulseVerdict::kFlagged : PulseVerdict::kAccepted)
-        << "pulse at " << static_cast<double>(p.t - kBase) * 1e-9 << " s, residual " << m.lastResidualS();
+        << "pulse at " << static_cast<double>(p.t - kBase) * 1e-9 << " s, residual "
+        << m.lastResidualS();
     bad += p.bad ? 1 : 0;
   }
   EXPECT_EQ(bad, 3);
@@ -243,10 +250,10 @@ TEST(SpinPhaseModel, PhaseErrorBelowHundredthOfADegreeAwayFromFlaggedPulses) {
     if (t > s.spin.pulseTime(39) && t < s.spin.pulseTime(45)) worstGap = std::max(worstGap, err);
     ++used;
   }
-  std::printf("  phase error: worst %.5f deg (ramp %.5f, 6-spin gap %.5f), bound %.5f deg, "
-              "%lld samples\n",
-              worst / kDeg, worstRamp / kDeg, worstGap / kDeg, bound / kDeg,
-              static_cast<long long>(used));
+  std::printf(
+      "  phase error: worst %.5f deg (ramp %.5f, 6-spin gap %.5f), bound %.5f deg, "
+      "%lld samples\n",
+      worst / kDeg, worstRamp / kDeg, worstGap / kDeg, bound / kDeg, static_cast<long long>(used));
   EXPECT_LT(worst, bound);
   EXPECT_LT(worst, kPhaseAccuracyRad);
   EXPECT_GT(used, 70000);
@@ -396,7 +403,8 @@ TEST(SpinPhaseModel, ExactSampleClockVariantKeepsLongRunsExact) {
   for (std::int64_t k = tenDays; k < tenDays + 900; ++k) {
     // Exact phase: ((t0 - tp) * 450 + k * 1e9) / (450 * 4e9) turns, as integers.
     __extension__ typedef __int128 i128;
-    const i128 num = static_cast<i128>(t0 - firstPulse) * 450 + static_cast<i128>(k) * 1'000'000'000;
+    const i128 num =
+        static_cast<i128>(t0 - firstPulse) * 450 + static_cast<i128>(k) * 1'000'000'000;
     const i128 den = static_cast<i128>(450) * 4'000'000'000;
     const double frac = static_cast<double>(((num % den) + den) % den) / static_cast<double>(den);
     const double truth = kTwoPi * frac;
@@ -440,7 +448,7 @@ TEST(SpinPhaseModel, CopyAndResetMidStreamGiveIdenticalOutput) {
   SpinPhaseModel b = a;  // copy mid-stream
   SpinPhaseModel c({}, 0.0);
   for (std::size_t i = 0; i < 20; ++i) c.addPulse(s.stream[i].t + 7, 4.1);  // some history...
-  c.reset();                                                                  // ...forgotten
+  c.reset();                                                                // ...forgotten
   for (std::size_t i = 0; i < half; ++i) c.addPulse(s.stream[i].t, s.stream[i].periodS);
   for (std::size_t i = half; i < s.stream.size(); ++i) {
     // Evaluating in between must not change anything either.

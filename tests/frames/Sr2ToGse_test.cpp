@@ -21,9 +21,13 @@ constexpr double kEps = std::numeric_limits<double>::epsilon();
 // Mixing frames does not compile: a map applies only to vectors of its source frame, and only
 // vectors of one frame add.
 template <class T, class V>
-concept Applies = requires(T t, V v) { t * v; };
+concept Applies = requires(T t, V v) {
+  t* v;
+};
 template <class A, class B>
-concept Adds = requires(A a, B b) { a + b; };
+concept Adds = requires(A a, B b) {
+  a + b;
+};
 static_assert(Applies<Transform<frame::Gse, frame::Sr2>, Vec3<frame::Sr2>>);
 static_assert(!Applies<Transform<frame::Gse, frame::Sr2>, Vec3<frame::Gse>>);
 static_assert(!Applies<Transform<frame::Gse, frame::Sr2>, Vec3<frame::Isr2>>);
