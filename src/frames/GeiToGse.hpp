@@ -13,7 +13,8 @@ namespace staff::frames {
 //     eraObl06), X the apparent geocentric Sun direction (Earth heliocentric position and velocity
 //     from eraEpv00, annual aberration by eraAb) projected onto the ecliptic, Y = Z x X.
 // Time: TT from TT2000; ERFA's TDB arguments are given TT (|TDB - TT| < 2 ms moves the Sun by
-// less than 3e-8 deg). eraEpv00 is valid 1900-2100. Immutable value; about 10 us to build.
+// less than 3e-8 deg). eraEpv00 is valid 1900-2100. Immutable value; about 25 us to build, so
+// streams go through GeiToGseInterpolator.
 class GeiToGse {
  public:
   explicit GeiToGse(core::Tt2000Ns t);

@@ -125,7 +125,7 @@ void SpinPhaseModel::startSegment(const std::vector<Pulse>& run) {
     if (i == 0) p.turns = 0;
     push(p);
   }
-  candidates_.clear();
+  candidates_.clear();  // after the loop: `run` may be candidates_ itself
   ++counts_.newSegments;
 }
 
@@ -183,8 +183,7 @@ PulseVerdict SpinPhaseModel::addPulse(core::Tt2000Ns t, double reportedPeriodS) 
   }
   candidates_.push_back(candidate);
   if (candidates_.size() >= static_cast<std::size_t>(config_.reanchorAfterPulses)) {
-    const std::vector<Pulse> run = candidates_;
-    startSegment(run);
+    startSegment(candidates_);
     return PulseVerdict::kNewSegment;
   }
   flag(t);

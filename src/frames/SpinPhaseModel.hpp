@@ -71,8 +71,11 @@ struct SpinPhase {
 
 // phi(t) = phi0 + 2 pi n (t - t_a) / (t_b - t_a) between accepted pulses a and b that are n spins
 // apart (n = 1, or round(gap/T) across missing pulses), so phi advances by exactly 2 pi n per
-// interval and is phi0 at every accepted pulse; outside the pulses, phi0 + 2 pi (t - t_p) / P with
-// P the measured period of the nearest interval, flagged kSpinPhaseExtrapolated.
+// interval and is phi0 at every accepted pulse. Elsewhere (after the last pulse, before the first,
+// between segments) phi0 + 2 pi (t - t_p) / P from the nearest accepted pulse p, P the measured
+// period of the interval next to p (the reported period for a segment of one pulse), flagged
+// kSpinPhaseExtrapolated, up to maxExtrapolationS; beyond, and before any pulse, kNoSpinModel.
+// Rules and their reasons: docs/frames.md, section 3.
 //
 // Stores: the accepted pulses (at most maxPulses, oldest dropped first), windows around the
 // latest flagged pulses (at most maxFlaggedPulses), and the current run of flagged pulses that
