@@ -1,4 +1,6 @@
 # Per-stage libraries, layered downward only (see docs/architecture.md).
 add_subdirectory(core)
 add_subdirectory(telemetry)
+add_subdirectory(frames)
 add_subdirectory(calibration)
+add_subdirectory(pipeline)

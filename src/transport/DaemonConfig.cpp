@@ -4,6 +4,7 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -289,7 +290,7 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
     p.chain.dssToBbs = matrixOf(s.dss_to_bbs(), p.chain.dssToBbs, loc, at("dss_to_bbs"));
     p.chain.bbsToSrs = matrixOf(s.bbs_to_srs(), p.chain.bbsToSrs, loc, at("bbs_to_srs"));
     p.chain.phi0Rad = s.phi0_deg() * std::numbers::pi / 180.0;
-    if (s.has_pulse_tolerance_s()) p.spin.pulseToleranceS = s.pulse_tolerance_s();
+    if (s.has_pulse_tolerance_deg()) p.spin.pulseToleranceRad = s.pulse_tolerance_deg() * std::numbers::pi / 180.0;
     loc.within({{"spacecraft", idx}}, [&] { p.validate(); });
     c.spacecraft.push_back(p);
     v1::SpacecraftConfig* e = eff.add_spacecraft();
@@ -299,7 +300,7 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
     setMatrix(e->mutable_dss_to_bbs(), p.chain.dssToBbs);
     setMatrix(e->mutable_bbs_to_srs(), p.chain.bbsToSrs);
     e->set_phi0_deg(s.phi0_deg());
-    e->set_pulse_tolerance_s(p.spin.pulseToleranceS);
+    e->set_pulse_tolerance_deg(p.spin.pulseToleranceRad * 180.0 / std::numbers::pi);
   }
 
   const auto& o = in.output();
