@@ -1,0 +1,1 @@
+staff_add_test(pipeline_tests SOURCES SpacecraftPipeline_test.cpp DEPS staff::pipeline LABELS pipeline)

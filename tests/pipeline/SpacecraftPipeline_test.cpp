@@ -1,0 +1,201 @@
+// Tests of pipeline/SpacecraftPipeline: every sample out exactly once, in order, across gaps and rate
+// switches; SR2, GSE and the spin-plane DC field recovered from a stream with a known field
+// (issue 4 end to end through the real pipeline: a 6 Hz wave known in GSE within 0.5% / 0.5 deg).
+#include "pipeline/SpacecraftPipeline.hpp"
+
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+#include "calibration/TransferFunctionSet.hpp"
+#include "frames/AttitudeHistory.hpp"
+#include "pipeline/AnalyticStream.hpp"
+
+namespace staff::pipeline {
+namespace {
+
+using testing::FieldTone;
+using testing::makeStream;
+using testing::StreamSpec;
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+RateCalibrations calibrationsFor(int sc, const std::string& preset = "caa") {
+  calibration::TransferFunctionConfig cfg;
+  cfg.directory = std::string(STAFF_SOURCE_DIR) + "/config/transfer-functions";
+  const auto set = calibration::TransferFunctionSet::load(cfg, {sc});
+  RateCalibrations r;
+  r.nbr = std::make_shared<const calibration::Calibration>(calibration::CalibrationParams::preset(preset, core::BitRate::kNbr),
+                                                           25.0, set.get(sc, core::BitRate::kNbr));
+  r.hbr = std::make_shared<const calibration::Calibration>(calibration::CalibrationParams::preset(preset, core::BitRate::kHbr),
+                                                           450.0, set.get(sc, core::BitRate::kHbr));
+  return r;
+}
+
+struct PipelineRun {
+  PipelineOutput out;
+  telemetry::FrontEndCounters counters;
+};
+
+PipelineRun runPipeline(const StreamSpec& spec, const PipelineConfig& pc, std::size_t* expectedSamples = nullptr) {
+  const frames::FrameChain chain(pc.chain);
+  const auto stream = makeStream(spec, chain);
+  if (expectedSamples) *expectedSamples = stream.samples;
+  telemetry::TelemetryFrontEnd fe(telemetry::ApidMap::defaults());
+  SpacecraftPipeline p(pc, calibrationsFor(pc.spacecraft));
+  PipelineRun run;
+  std::vector<telemetry::FrontEndItem> items;
+  for (const auto& bytes : stream.packets) {
+    items.clear();
+    fe.push(bytes, items);
+    for (const auto& it : items) p.push(it, run.out);
+  }
+  items.clear();
+  fe.flush(items);
+  for (const auto& it : items) p.push(it, run.out);
+  p.flush(run.out);
+  run.counters = fe.counters();
+  return run;
+}
+
+// Amplitude/phase of the sinusoid at f (time from t0) in values v over samples where ok.
+template <class Get>
+std::pair<double, double> fitSinusoid(const std::vector<CalibratedSample>& s, core::Tt2000Ns t0, double f, Get get) {
+  Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d b = Eigen::Vector2d::Zero();
+  for (const auto& x : s) {
+    const double v = get(x);
+    if (!std::isfinite(v) || (x.flags & (core::kEdge | core::kNoSpinFit))) continue;
+    const double w = 2 * std::numbers::pi * f * static_cast<double>(x.time - t0) * 1e-9;
+    const Eigen::Vector2d basis(std::cos(w), -std::sin(w));
+    a += basis * basis.transpose();
+    b += basis * v;
+  }
+  const Eigen::Vector2d c = a.ldlt().solve(b);
+  return {std::hypot(c(0), c(1)), std::atan2(c(1), c(0))};
+}
+
+TEST(SpacecraftPipeline, WaveKnownInGseIsRecoveredInGse) {
+  PipelineConfig pc;
+  pc.spacecraft = 2;
+  StreamSpec spec;
+  spec.spacecraft = 2;
+  spec.segments = {{core::BitRate::kNbr, 300.0, 0.0}};
+  // Attitude and GSE at mid-stream: the wave is given in GSE and rotated to SR2 by the truth route.
+  frames::AttitudeHistory truthAttitude;
+  truthAttitude.add(spec.t0, spec.raDeg, spec.decDeg);
+  const auto toGse = truthAttitude.sr2ToGse(spec.t0 + 150'000'000'000LL);
+  ASSERT_TRUE(toGse.has_value());
+  const Eigen::Matrix3d gseToSr2 = toGse->matrix().transpose();
+  const Eigen::Vector3cd waveGse(std::complex<double>(2.0, 0.0), std::complex<double>(0.0, 1.0), std::complex<double>(0.5, 0.5));  // 6 Hz, elliptical
+  const Eigen::Vector3d dcGse(30.0, -12.0, 8.0);
+  spec.tones = {{gseToSr2.cast<std::complex<double>>() * waveGse, 6.0},
+                {(gseToSr2 * dcGse).cast<std::complex<double>>(), 0.0}};
+  const PipelineRun run = runPipeline(spec, pc);
+  const auto& s = run.out.samples;
+  ASSERT_FALSE(s.empty());
+  for (int c = 0; c < 3; ++c) {
+    const auto [amp, ph] = fitSinusoid(s, spec.t0, 6.0, [c](const CalibratedSample& x) { return x.bGse.v(c); });
+    const double trueAmp = std::abs(waveGse(c)), truePh = std::arg(waveGse(c));
+    EXPECT_LT(std::abs(amp / trueAmp - 1.0), 0.005) << "GSE component " << c << " amplitude " << amp;
+    EXPECT_LT(std::abs(std::remainder(ph - truePh, 2 * std::numbers::pi)) * kDeg, 0.5) << "GSE component " << c;
+    std::printf("GSE %c 6 Hz: amplitude error %+.4f%%, phase error %+.4f deg\n", "XYZ"[c], 100 * (amp / trueAmp - 1),
+                std::remainder(ph - truePh, 2 * std::numbers::pi) * kDeg);
+  }
+  // The spin-plane DC field: SR2 (x, y) of the DC field.
+  const Eigen::Vector3d dcSr2 = gseToSr2 * dcGse;
+  const double bPerp = std::hypot(dcSr2.x(), dcSr2.y());
+  double worst = 0, worstPhase = 0;
+  for (const auto& x : s) {
+    if (x.flags & (core::kEdge | core::kNoSpinFit | core::kNoSpinModel)) continue;
+    worst = std::max(worst, std::abs(x.bPerpNt() / bPerp - 1.0));
+    worstPhase = std::max(worstPhase, std::abs(std::remainder(x.dcPhaseRad() - std::atan2(dcSr2.y(), dcSr2.x()), 2 * std::numbers::pi)));
+  }
+  EXPECT_LT(worst, 0.002);
+  EXPECT_LT(worstPhase * kDeg, 0.2);
+  std::printf("B_perp %.3f nT: worst error %.2e, phase %.2e deg\n", bPerp, worst, worstPhase * kDeg);
+}
+
+TEST(SpacecraftPipeline, EverySampleOnceAcrossGapsAndRateSwitches) {
+  PipelineConfig pc;
+  StreamSpec spec;
+  spec.segments = {{core::BitRate::kNbr, 100.0, 0.0}, {core::BitRate::kHbr, 40.0, 0.0}, {core::BitRate::kNbr, 60.0, 7.0}};
+  spec.dropScience = {50};  // a lost packet inside the first NBR segment
+  spec.tones = {{Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(-5, 0), std::complex<double>(0, 0)), 0.0}, {Eigen::Vector3cd(std::complex<double>(1, 0), std::complex<double>(0, 1), std::complex<double>(0, 0)), 2.0}};
+  std::size_t expected = 0;
+  const PipelineRun run = runPipeline(spec, pc, &expected);
+  const auto& s = run.out.samples;
+  ASSERT_EQ(s.size(), expected);
+  for (std::size_t i = 0; i < s.size(); ++i) ASSERT_EQ(s[i].sampleIndex, i);
+  // Segments: first, sequence jump (lost packet), rate change, rate change after a gap.
+  std::vector<const PipelineEvent*> starts, ends, modes;
+  for (const auto& e : run.out.events) {
+    if (e.kind == EventKind::kSegmentStart) starts.push_back(&e);
+    if (e.kind == EventKind::kSegmentEnd) ends.push_back(&e);
+    if (e.kind == EventKind::kModeChange) modes.push_back(&e);
+  }
+  ASSERT_EQ(starts.size(), 4u);
+  ASSERT_EQ(ends.size(), 4u);
+  EXPECT_EQ(modes.size(), 2u);
+  EXPECT_EQ(starts[1]->start->reason, telemetry::SegmentStartReason::kSequenceJump);
+  EXPECT_EQ(starts[1]->start->missingSamples, 25);
+  EXPECT_EQ(starts[2]->start->reason, telemetry::SegmentStartReason::kRateChange);
+  EXPECT_EQ(starts[3]->start->reason, telemetry::SegmentStartReason::kRateChange);
+  std::uint64_t total = 0;
+  for (const auto* e : ends) total += e->samples;
+  EXPECT_EQ(total, expected);
+  // The samples next to each segment boundary carry EDGE; rates follow the segments.
+  std::size_t edges = 0;
+  for (const auto& x : s) edges += (x.flags & core::kEdge) ? 1 : 0;
+  EXPECT_GT(edges, 4u * 500u);
+  EXPECT_EQ(s.front().rate, core::BitRate::kNbr);
+  EXPECT_EQ(s[starts[2]->firstSampleIndex].rate, core::BitRate::kHbr);
+  EXPECT_EQ(run.counters.missingSamples, 25u);
+}
+
+TEST(SpacecraftPipeline, GseIsNotInventedBeforeTheFirstAttitude) {
+  PipelineConfig pc;
+  StreamSpec spec;
+  spec.segments = {{core::BitRate::kNbr, 60.0, 0.0}};
+  spec.attitudeAtS = 30.0;
+  spec.tones = {{Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(0, 0), std::complex<double>(0, 0)), 0.0}};
+  const PipelineRun run = runPipeline(spec, pc);
+  std::size_t missing = 0, present = 0;
+  for (const auto& x : run.out.samples) {
+    const bool before = x.time < spec.t0 + 30'000'000'000LL;
+    EXPECT_EQ((x.flags & core::kAttitudeMissing) != 0, before) << x.sampleIndex;
+    if (before) {
+      EXPECT_TRUE(std::isnan(x.bGse.x()));
+      ++missing;
+    } else {
+      ++present;
+    }
+  }
+  EXPECT_EQ(missing, 750u);
+  EXPECT_EQ(present, 750u);
+}
+
+TEST(SpacecraftPipeline, SamplesBeforeTheFirstSunPulseHaveNoSr2) {
+  PipelineConfig pc;
+  StreamSpec spec;
+  spec.segments = {{core::BitRate::kNbr, 60.0, 0.0}};
+  spec.firstPulseS = 10.1;
+  spec.tones = {{Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(0, 0), std::complex<double>(0, 0)), 0.0}};
+  const PipelineRun run = runPipeline(spec, pc);
+  // The spin model extrapolates backwards from the first pulse once it is known (flagged), and the
+  // fit could not use a phase for samples that came before the pulse: NO_SPIN_FIT there.
+  std::size_t noFit = 0;
+  for (const auto& x : run.out.samples) {
+    if (x.flags & core::kNoSpinFit) ++noFit;
+    if (x.time < spec.t0 + 10'100'000'000LL) {
+      EXPECT_TRUE(x.flags & core::kSpinPhaseExtrapolated);
+    }
+  }
+  EXPECT_GT(noFit, 0u);
+  bool sawStart = false;
+  for (const auto& e : run.out.events) sawStart |= e.kind == EventKind::kSpinModelStart;
+  EXPECT_TRUE(sawStart);
+}
+
+}  // namespace
+}  // namespace staff::pipeline
