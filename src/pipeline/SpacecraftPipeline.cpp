@@ -63,20 +63,7 @@ void SpacecraftPipeline::push(const telemetry::FrontEndItem& item, PipelineOutpu
   if (const auto* t = std::get_if<telemetry::TrackedScience>(&item)) {
     onScience(*t, out);
   } else if (const auto* p = std::get_if<telemetry::SunPulsePacket>(&item)) {
-    const auto verdict = spin_.addPulse(p->time, static_cast<double>(p->spinPeriodUs) * 1e-6);
-    if (verdict == frames::PulseVerdict::kAccepted && !spinModelStarted_) {
-      spinModelStarted_ = true;
-      PipelineEvent e;
-      e.kind = EventKind::kSpinModelStart;
-      e.time = p->time;
-      out.events.push_back(e);
-    } else if (verdict != frames::PulseVerdict::kAccepted) {
-      PipelineEvent e;
-      e.kind = EventKind::kSunPulseRejected;
-      e.time = p->time;
-      e.reason = verdictName(verdict);
-      out.events.push_back(e);
-    }
+    addSunPulse(p->time, static_cast<double>(p->spinPeriodUs) * 1e-6, out);
   } else if (const auto* a = std::get_if<telemetry::AttitudePacket>(&item)) {
     attitude_.add(a->time, a->raDeg, a->decDeg);
     PipelineEvent e;
@@ -84,6 +71,23 @@ void SpacecraftPipeline::push(const telemetry::FrontEndItem& item, PipelineOutpu
     e.time = a->time;
     e.raDeg = a->raDeg;
     e.decDeg = a->decDeg;
+    out.events.push_back(e);
+  }
+}
+
+void SpacecraftPipeline::addSunPulse(core::Tt2000Ns t, double periodS, PipelineOutput& out) {
+  const auto verdict = spin_.addPulse(t, periodS);
+  if (verdict == frames::PulseVerdict::kAccepted && !spinModelStarted_) {
+    spinModelStarted_ = true;
+    PipelineEvent e;
+    e.kind = EventKind::kSpinModelStart;
+    e.time = t;
+    out.events.push_back(e);
+  } else if (verdict != frames::PulseVerdict::kAccepted) {
+    PipelineEvent e;
+    e.kind = EventKind::kSunPulseRejected;
+    e.time = t;
+    e.reason = verdictName(verdict);
     out.events.push_back(e);
   }
 }
@@ -105,48 +109,74 @@ void SpacecraftPipeline::endSegment(PipelineOutput& out) {
   spans_.clear();
 }
 
+void SpacecraftPipeline::beginSegment(core::BitRate rate, std::uint32_t segment,
+                                      const std::optional<telemetry::SegmentStart>& start, core::Tt2000Ns time,
+                                      PipelineOutput& out) {
+  const std::optional<core::BitRate> previous = rate_;
+  endSegment(out);
+  rate_ = rate;
+  segment_ = segment;
+  segmentFirstIndex_ = samplesIn_;
+  segmentSamples_ = 0;
+  PipelineEvent e;
+  e.kind = EventKind::kSegmentStart;
+  e.time = time;
+  e.segment = segment;
+  e.rate = rate;
+  e.previousRate = previous.value_or(rate);
+  e.start = start;
+  e.firstSampleIndex = samplesIn_;
+  e.reason = start ? telemetry::segmentStartReasonName(start->reason) : "volts_segment";
+  out.events.push_back(e);
+  if (previous && *previous != rate) {
+    PipelineEvent m = e;
+    m.kind = EventKind::kModeChange;
+    out.events.push_back(m);
+  }
+}
+
 void SpacecraftPipeline::onScience(const telemetry::TrackedScience& t, PipelineOutput& out) {
   const telemetry::SciencePacket& p = t.packet;
-  if (t.start) {
-    const std::optional<core::BitRate> previous = rate_;
-    endSegment(out);
-    rate_ = p.rate;
-    segment_ = t.segment;
-    segmentFirstIndex_ = samplesIn_;
-    segmentSamples_ = 0;
-    PipelineEvent e;
-    e.kind = EventKind::kSegmentStart;
-    e.time = p.t0;
-    e.segment = t.segment;
-    e.rate = p.rate;
-    e.previousRate = previous.value_or(p.rate);
-    e.start = t.start;
-    e.firstSampleIndex = samplesIn_;
-    e.reason = telemetry::segmentStartReasonName(t.start->reason);
-    out.events.push_back(e);
-    if (previous && *previous != p.rate) {
-      PipelineEvent m = e;
-      m.kind = EventKind::kModeChange;
-      out.events.push_back(m);
-    }
-  }
+  if (t.start) beginSegment(p.rate, t.segment, t.start, p.t0, out);
   STAFF_ASSERT(rate_ && *rate_ == p.rate, "a science packet inside a segment of its rate");
-  const core::SampleClock clock(p.t0, core::sampleRateHz(p.rate));
-  spans_.push_back(Span{t.firstIndexInSegment, p.n, clock, samplesIn_});
   in_.resize(p.n);
   for (int k = 0; k < p.n; ++k) {
+    for (int c = 0; c < 3; ++c) in_[k].volts[c] = telemetry::countsToVolts(p.counts[c][k]);
+    in_[k].flags = p.flags[k];
+  }
+  ingest(core::SampleClock(p.t0, core::sampleRateHz(p.rate)), t.firstIndexInSegment, out);
+}
+
+void SpacecraftPipeline::pushVolts(core::BitRate key, bool startSegment, const core::SampleClock& clock,
+                                   std::span<const std::array<double, 3>> volts,
+                                   std::span<const core::QualityFlags> flags, PipelineOutput& out) {
+  STAFF_ASSERT(volts.size() == flags.size(), "a flag per sample");
+  STAFF_ASSERT(static_cast<double>(clock.rateHz()) == calibrations_.get(key)->sampleRateHz(),
+               "the clock runs at the calibration's sample rate");
+  if (startSegment || !rate_ || *rate_ != key) beginSegment(key, segment_ + 1, std::nullopt, clock.t0(), out);
+  const std::int64_t first = static_cast<std::int64_t>(segmentSamples_);
+  in_.resize(volts.size());
+  for (std::size_t k = 0; k < volts.size(); ++k) {
+    in_[k].volts = volts[k];
+    in_[k].flags = flags[k];
+  }
+  ingest(clock, first, out);
+}
+
+void SpacecraftPipeline::ingest(const core::SampleClock& clock, std::int64_t firstIndexInSegment, PipelineOutput& out) {
+  const int n = static_cast<int>(in_.size());
+  spans_.push_back(Span{firstIndexInSegment, n, clock, samplesIn_});
+  for (int k = 0; k < n; ++k) {
     calibration::CalInputSample& s = in_[k];
-    for (int c = 0; c < 3; ++c) s.volts[c] = telemetry::countsToVolts(p.counts[c][k]);
     // The fit phase: the spin model as known now (any constant offset is absorbed by the fit).
     const frames::SpinPhase ph = spin_.evaluate(clock, k);
     s.fitPhaseRad = (ph.flags & core::kNoSpinModel) ? calibration::kUnknown : ph.phiRad;
     s.spinPeriodS = (ph.flags & core::kNoSpinModel) ? calibration::kUnknown : ph.periodS;
-    s.flags = p.flags[k];
   }
-  samplesIn_ += p.n;
-  segmentSamples_ += p.n;
+  samplesIn_ += static_cast<std::uint64_t>(n);
+  segmentSamples_ += static_cast<std::uint64_t>(n);
   cal_.clear();
-  deconvolver(p.rate).process(in_, cal_);
+  deconvolver(*rate_).process(in_, cal_);
   emit(cal_, out);
 }
 

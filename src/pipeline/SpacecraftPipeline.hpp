@@ -5,6 +5,7 @@
 #include <deque>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 
 #include "calibration/Calibration.hpp"
@@ -53,6 +54,15 @@ class SpacecraftPipeline {
   // End of input: the current segment's remaining samples.
   void flush(PipelineOutput& out);
 
+  // Samples already in volts (SCS), e.g. from `staff calibrate --volts-csv`: `startSegment` opens a
+  // new segment (flushing the current one). `key` selects the calibration (its sample rate must be
+  // the clock's).
+  void pushVolts(core::BitRate key, bool startSegment, const core::SampleClock& clock,
+                 std::span<const std::array<double, 3>> volts, std::span<const core::QualityFlags> flags,
+                 PipelineOutput& out);
+  // A sun pulse given directly (synthetic spin models); same handling as a sun-pulse packet.
+  void addSunPulse(core::Tt2000Ns t, double periodS, PipelineOutput& out);
+
   int spacecraft() const { return config_.spacecraft; }
   std::uint64_t samplesIn() const { return samplesIn_; }
   std::uint64_t samplesOut() const { return samplesOut_; }
@@ -70,6 +80,9 @@ class SpacecraftPipeline {
     std::uint64_t sampleIndex0 = 0;
   };
   void onScience(const telemetry::TrackedScience& t, PipelineOutput& out);
+  void beginSegment(core::BitRate rate, std::uint32_t segment, const std::optional<telemetry::SegmentStart>& start,
+                    core::Tt2000Ns time, PipelineOutput& out);
+  void ingest(const core::SampleClock& clock, std::int64_t firstIndexInSegment, PipelineOutput& out);
   void endSegment(PipelineOutput& out);
   void emit(const std::vector<calibration::CalOutputSample>& cal, PipelineOutput& out);
   calibration::StreamingDeconvolver& deconvolver(core::BitRate r);
