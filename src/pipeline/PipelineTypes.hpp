@@ -29,6 +29,7 @@ struct CalibratedSample {
   core::Vec3<core::frame::Sr2> bSr2;  // step 4: despun, without DC
   core::Vec3<core::frame::Sr2> dcSr2;  // spin-plane DC field (x, y; z = 0); add for step 5
   core::Vec3<core::frame::Gse> bGse;  // step 6 from step 4 (without DC)
+  core::Vec3<core::frame::Gse> dcGse;  // the spin-plane DC field rotated like bGse (add for GSE with DC)
   double spinPhaseRad = kNaN;         // despin phase phi (ICD 9)
   double spinPeriodS = kNaN;
   double thetaRad = kNaN;             // spin-axis misalignment estimate (paper 5.5)

@@ -223,14 +223,17 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
       // Step 6: GSE from the attitude (never invented before the first attitude).
       if (const auto toGse = attitude_.sr2ToGse(s.time)) {
         s.bGse = *toGse * s.bSr2;
+        s.dcGse = *toGse * s.dcSr2;
       } else {
         s.flags |= core::kAttitudeMissing;
         s.bGse = core::Vec3<core::frame::Gse>(nan, nan, nan);
+        s.dcGse = s.bGse;
       }
     } else {
       s.bSr2 = core::Vec3<core::frame::Sr2>(nan, nan, nan);
       s.dcSr2 = core::Vec3<core::frame::Sr2>(nan, nan, nan);
       s.bGse = core::Vec3<core::frame::Gse>(nan, nan, nan);
+      s.dcGse = s.bGse;
       if (!attitude_.sr2ToGse(s.time)) s.flags |= core::kAttitudeMissing;
     }
     // Misalignment (paper 5.5, docs/calibration.md): spin-tone amplitudes in DSS.
