@@ -2,3 +2,4 @@
 add_subdirectory(core)
 add_subdirectory(telemetry)
 add_subdirectory(calibration)
+add_subdirectory(transport)

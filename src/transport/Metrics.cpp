@@ -1,0 +1,216 @@
+// Prometheus metrics of staffd (issue 5) and their HTTP exposition.
+#include "transport/Metrics.hpp"
+
+#include <prometheus/counter.h>
+#include <prometheus/family.h>
+#include <prometheus/gauge.h>
+#include <prometheus/histogram.h>
+#include <prometheus/registry.h>
+#include <prometheus/text_serializer.h>
+
+#include "staff/v1/config.pb.h"
+#include "transport/HttpServer.hpp"
+#include "transport/Topics.hpp"
+
+#ifndef STAFF_VERSION
+#define STAFF_VERSION "unknown"
+#endif
+
+namespace staff::transport {
+namespace {
+
+constexpr telemetry::PacketKind kKinds[] = {telemetry::PacketKind::kScience,
+                                            telemetry::PacketKind::kSunPulse,
+                                            telemetry::PacketKind::kAttitude};
+constexpr std::string_view kPublishedFrames[] = {"sr2", "gse"};
+
+std::size_t kindIndex(telemetry::PacketKind k) { return static_cast<std::size_t>(k) - 1; }
+bool knownSc(int sc) { return sc >= 1 && sc <= Metrics::kMaxSpacecraft; }
+double asDouble(std::uint64_t n) { return static_cast<double>(n); }
+std::string scFrameKey(int sc, std::string_view frame) {
+  return std::to_string(sc) + "/" + std::string(frame);
+}
+
+}  // namespace
+
+MetricsConfig MetricsConfig::fromProto(const v1::MetricsConfig& proto) {
+  MetricsConfig c;
+  if (!proto.address().empty()) c.address = proto.address();
+  c.http = proto.disabled() ? HttpEndpoint::kNone : HttpEndpoint::kServe;
+  return c;
+}
+
+const std::vector<double>& Metrics::latencyBuckets() {
+  static const std::vector<double> buckets{1e-4, 2.5e-4, 5e-4, 1e-3, 2.5e-3, 5e-3, 1e-2, 2.5e-2,
+                                           5e-2, 0.1,    0.25,   0.5,  1.0,  2.5,    5.0,  10.0};
+  return buckets;
+}
+
+Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prometheus::Registry>()) {
+  auto& reg = *registry_;
+  received_ = &prometheus::BuildCounter()
+                   .Name("staff_packets_received_total")
+                   .Help("Packets accepted by the telemetry front end, by spacecraft and kind")
+                   .Register(reg);
+  rejected_ = &prometheus::BuildCounter()
+                   .Name("staff_packets_rejected_total")
+                   .Help("Packets rejected, by reason (ICD 8)")
+                   .Register(reg);
+  decoded_ = &prometheus::BuildCounter()
+                  .Name("staff_samples_decoded_total")
+                  .Help("Vector samples decoded from accepted science packets")
+                  .Register(reg);
+  published_ = &prometheus::BuildCounter()
+                    .Name("staff_samples_published_total")
+                    .Help("Calibrated vector samples published, by spacecraft and frame")
+                    .Register(reg);
+  segments_ = &prometheus::BuildCounter()
+                   .Name("staff_segments_total")
+                   .Help("Science segments started (start, gap, sequence jump, rate change)")
+                   .Register(reg);
+  missing_ = &prometheus::BuildCounter()
+                  .Name("staff_missing_samples_total")
+                  .Help("Vector samples missing in gaps of the science stream")
+                  .Register(reg);
+  dropped_ = &prometheus::BuildCounter()
+                  .Name("staff_publish_dropped_total")
+                  .Help("Messages missed by at least one subscriber or not sent, by topic")
+                  .Register(reg);
+  queueDepth_ = &prometheus::BuildGauge()
+                     .Name("staff_queue_depth")
+                     .Help("Packets waiting in the ingest to pipeline queue")
+                     .Register(reg);
+  latencyFamily_ = &prometheus::BuildHistogram()
+                        .Name("staff_processing_latency_seconds")
+                        .Help("Packet arrival to publication of its samples")
+                        .Register(reg);
+  spinPeriod_ = &prometheus::BuildGauge()
+                     .Name("staff_spin_period_seconds")
+                     .Help("Spin period from the sun pulses")
+                     .Register(reg);
+  bPerp_ = &prometheus::BuildGauge()
+                .Name("staff_dc_b_perp_nanotesla")
+                .Help("Spin-plane DC field magnitude B_perp")
+                .Register(reg);
+  lastPacket_ = &prometheus::BuildGauge()
+                     .Name("staff_last_packet_timestamp_seconds")
+                     .Help("Time of the last accepted packet (its CUC time), Unix seconds")
+                     .Register(reg);
+  buildInfo_ = &prometheus::BuildGauge()
+                    .Name("staff_build_info")
+                    .Help("Constant 1, labelled with the version and the calibration id in use")
+                    .Register(reg);
+
+  for (int sc = 1; sc <= kMaxSpacecraft; ++sc) {
+    const std::string s = std::to_string(sc);
+    for (auto k : kKinds)
+      receivedBySc_[sc][kindIndex(k)] =
+          &received_->Add({{"sc", s}, {"kind", std::string(telemetry::packetKindName(k))}});
+    decodedBySc_[sc] = &decoded_->Add({{"sc", s}});
+    segmentsBySc_[sc] = &segments_->Add({{"sc", s}});
+    missingBySc_[sc] = &missing_->Add({{"sc", s}});
+    queueDepthBySc_[sc] = &queueDepth_->Add({{"sc", s}});
+    for (auto f : kPublishedFrames) published(sc, f);
+  }
+  for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
+    rejectedByReason_[r] = &rejected_->Add(
+        {{"reason", std::string(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)))}});
+  for (const auto& topic : standardTopics(kMaxSpacecraft)) byTopic(topic);
+  latency_ = &latencyFamily_->Add({}, latencyBuckets());
+  version_ = config.version.empty() ? std::string(STAFF_VERSION) : config.version;
+  setCalibrationId(config.calibrationId);
+
+  if (config.http == HttpEndpoint::kServe) {
+    std::map<std::string, HttpHandler> routes;
+    routes["/metrics"] = [this] {
+      return HttpResponse{200, "text/plain; version=0.0.4; charset=utf-8", scrape()};
+    };
+    routes["/healthz"] = [] { return HttpResponse{200, "text/plain; charset=utf-8", "ok\n"}; };
+    routes["/readyz"] = [this] {
+      return ready() ? HttpResponse{200, "text/plain; charset=utf-8", "ready\n"}
+                     : HttpResponse{503, "text/plain; charset=utf-8", "not ready\n"};
+    };
+    http_ = std::make_unique<HttpServer>(config.address, std::move(routes));
+  }
+}
+
+Metrics::~Metrics() = default;  // the HTTP server stops first (declared last)
+
+prometheus::Counter& Metrics::bySc(CounterFamily& family, CounterCache& cache, int sc) {
+  if (!knownSc(sc)) return family.Add({{"sc", std::to_string(sc)}});
+  return *cache[static_cast<std::size_t>(sc)].load(std::memory_order_relaxed);
+}
+
+prometheus::Gauge& Metrics::bySc(GaugeFamily& family, GaugeCache& cache, int sc) {
+  if (!knownSc(sc)) return family.Add({{"sc", std::to_string(sc)}});
+  auto& slot = cache[static_cast<std::size_t>(sc)];
+  prometheus::Gauge* g = slot.load(std::memory_order_acquire);
+  if (!g) {
+    // Family::Add returns the existing series for equal labels, so two racing threads agree.
+    g = &family.Add({{"sc", std::to_string(sc)}});
+    slot.store(g, std::memory_order_release);
+  }
+  return *g;
+}
+
+prometheus::Counter& Metrics::byTopic(std::string_view topic) {
+  std::lock_guard lock(labelMutex_);
+  auto it = droppedByTopic_.find(topic);
+  if (it == droppedByTopic_.end())
+    it = droppedByTopic_.emplace(std::string(topic), &dropped_->Add({{"topic", std::string(topic)}})).first;
+  return *it->second;
+}
+
+prometheus::Counter& Metrics::published(int sc, std::string_view frame) {
+  const std::string key = scFrameKey(sc, frame);
+  std::lock_guard lock(labelMutex_);
+  auto it = publishedByScFrame_.find(key);
+  if (it == publishedByScFrame_.end())
+    it = publishedByScFrame_
+             .emplace(key, &published_->Add({{"sc", std::to_string(sc)}, {"frame", std::string(frame)}}))
+             .first;
+  return *it->second;
+}
+
+void Metrics::packetReceived(int sc, telemetry::PacketKind kind) {
+  if (!knownSc(sc)) {
+    received_->Add({{"sc", std::to_string(sc)}, {"kind", std::string(telemetry::packetKindName(kind))}})
+        .Increment();
+    return;
+  }
+  receivedBySc_[static_cast<std::size_t>(sc)][kindIndex(kind)].load(std::memory_order_relaxed)->Increment();
+}
+
+void Metrics::packetRejected(telemetry::RejectReason reason) {
+  rejectedByReason_[static_cast<std::size_t>(reason)]->Increment();
+}
+
+void Metrics::samplesDecoded(int sc, std::uint64_t n) { bySc(*decoded_, decodedBySc_, sc).Increment(asDouble(n)); }
+void Metrics::samplesPublished(int sc, std::string_view frame, std::uint64_t n) {
+  published(sc, frame).Increment(asDouble(n));
+}
+void Metrics::segmentStarted(int sc) { bySc(*segments_, segmentsBySc_, sc).Increment(); }
+void Metrics::missingSamples(int sc, std::uint64_t n) { bySc(*missing_, missingBySc_, sc).Increment(asDouble(n)); }
+void Metrics::publishDropped(std::string_view topic, std::uint64_t n) { byTopic(topic).Increment(asDouble(n)); }
+void Metrics::queueDepth(int sc, double depth) { bySc(*queueDepth_, queueDepthBySc_, sc).Set(depth); }
+void Metrics::processingLatency(double seconds) { latency_->Observe(seconds); }
+void Metrics::spinPeriod(int sc, double seconds) { bySc(*spinPeriod_, spinPeriodBySc_, sc).Set(seconds); }
+void Metrics::dcBPerp(int sc, double nanotesla) { bySc(*bPerp_, bPerpBySc_, sc).Set(nanotesla); }
+void Metrics::lastPacketTimestamp(int sc, double unixSeconds) {
+  bySc(*lastPacket_, lastPacketBySc_, sc).Set(unixSeconds);
+}
+
+void Metrics::setCalibrationId(const std::string& calibrationId) {
+  std::lock_guard lock(labelMutex_);
+  if (buildInfoSeries_) buildInfo_->Remove(buildInfoSeries_);
+  buildInfoSeries_ = &buildInfo_->Add({{"version", version_}, {"calibration_id", calibrationId}});
+  buildInfoSeries_->Set(1.0);
+}
+
+void Metrics::setReady(bool ready) { ready_.store(ready, std::memory_order_relaxed); }
+
+std::string Metrics::scrape() const { return prometheus::TextSerializer().Serialize(registry_->Collect()); }
+
+std::uint16_t Metrics::boundPort() const { return http_ ? http_->port() : 0; }
+
+}  // namespace staff::transport

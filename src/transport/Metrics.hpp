@@ -1,0 +1,143 @@
+// The daemon's Prometheus metrics (names fixed by issue 5) and the HTTP endpoints that expose them:
+// GET /metrics (text format 0.0.4), /healthz (liveness), /readyz (readiness).
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <string_view>
+
+#include "telemetry/Packets.hpp"
+
+namespace prometheus {
+class Registry;
+class Counter;
+class Gauge;
+class Histogram;
+template <typename T>
+class Family;
+}  // namespace prometheus
+
+namespace staff::v1 {
+class MetricsConfig;
+}
+
+namespace staff::transport {
+
+class HttpServer;
+
+enum class HttpEndpoint : std::uint8_t { kServe, kNone };
+
+struct MetricsConfig {
+  std::string address = "127.0.0.1:9464";  // host:port; port 0 = ephemeral (see boundPort())
+  HttpEndpoint http = HttpEndpoint::kServe; // kNone: registry only (tests, metrics.disabled)
+  std::string version;                      // staff_build_info{version}; empty: the build's version
+  std::string calibrationId;                // staff_build_info{calibration_id}
+
+  // From the Protobuf configuration (staffd.metrics); empty address means the default.
+  static MetricsConfig fromProto(const v1::MetricsConfig& proto);
+};
+
+// Stores a prometheus-cpp registry with every metric of issue 5, pointer caches to the time series
+// of spacecraft 1..4 (created at construction so a scrape shows zeros, not absences), a readiness
+// flag, and, unless disabled, an HttpServer. Series for other label values (a spacecraft outside
+// 1..4, a topic not known in advance) are created on first use.
+// Thread-safety: every method may be called from any thread concurrently. Counter and gauge updates
+// are lock-free atomics on the hot paths; string-labelled series (topics, frames) take a mutex.
+// The gauges spin period, B_perp and last packet time appear only once set (no value = unknown).
+class Metrics {
+ public:
+  static constexpr int kMaxSpacecraft = 4;
+
+  explicit Metrics(const MetricsConfig& config = {});
+  ~Metrics();
+  Metrics(const Metrics&) = delete;
+  Metrics& operator=(const Metrics&) = delete;
+
+  // staff_packets_received_total{sc,kind}: an accepted packet (kind science|sun_pulse|attitude).
+  void packetReceived(int sc, telemetry::PacketKind kind);
+  // staff_packets_rejected_total{reason}, reason as telemetry::rejectReasonName.
+  void packetRejected(telemetry::RejectReason reason);
+  // staff_samples_decoded_total{sc}
+  void samplesDecoded(int sc, std::uint64_t n);
+  // staff_samples_published_total{sc,frame}; frame is the topic's frame, "sr2" or "gse".
+  void samplesPublished(int sc, std::string_view frame, std::uint64_t n);
+  // staff_segments_total{sc}
+  void segmentStarted(int sc);
+  // staff_missing_samples_total{sc}
+  void missingSamples(int sc, std::uint64_t n);
+  // staff_publish_dropped_total{topic}: messages missed by at least one subscriber, or not sent.
+  void publishDropped(std::string_view topic, std::uint64_t n);
+  // staff_queue_depth{sc}: packets waiting in the ingest -> pipeline queue.
+  void queueDepth(int sc, double depth);
+  // staff_processing_latency_seconds: packet arrival to publication of its samples.
+  void processingLatency(double seconds);
+  // staff_spin_period_seconds{sc}
+  void spinPeriod(int sc, double seconds);
+  // staff_dc_b_perp_nanotesla{sc}
+  void dcBPerp(int sc, double nanotesla);
+  // staff_last_packet_timestamp_seconds{sc}: Unix time (UTC seconds) of the last packet's time.
+  void lastPacketTimestamp(int sc, double unixSeconds);
+  // staff_build_info{version,calibration_id} = 1; a new calibration id replaces the old series.
+  void setCalibrationId(const std::string& calibrationId);
+  // /readyz answers 200 once true, 503 while false (the start state).
+  void setReady(bool ready);
+  bool ready() const { return ready_.load(std::memory_order_relaxed); }
+
+  // The Prometheus text exposition of every metric (what GET /metrics returns).
+  std::string scrape() const;
+  // The HTTP port (the ephemeral one if the address said 0); 0 when HTTP is disabled.
+  std::uint16_t boundPort() const;
+  // For metrics beyond the fixed set (they appear in the same scrape).
+  prometheus::Registry& registry() { return *registry_; }
+
+  // Bucket upper bounds of staff_processing_latency_seconds: 0.1 ms to 10 s, 1-2.5-5 steps.
+  static const std::vector<double>& latencyBuckets();
+
+ private:
+  using CounterFamily = prometheus::Family<prometheus::Counter>;
+  using GaugeFamily = prometheus::Family<prometheus::Gauge>;
+  using CounterCache = std::array<std::atomic<prometheus::Counter*>, kMaxSpacecraft + 1>;
+  using GaugeCache = std::array<std::atomic<prometheus::Gauge*>, kMaxSpacecraft + 1>;
+
+  static prometheus::Counter& bySc(CounterFamily& family, CounterCache& cache, int sc);
+  static prometheus::Gauge& bySc(GaugeFamily& family, GaugeCache& cache, int sc);
+  prometheus::Counter& byTopic(std::string_view topic);
+  prometheus::Counter& published(int sc, std::string_view frame);
+
+  std::shared_ptr<prometheus::Registry> registry_;  // owns every family and series
+  CounterFamily* received_;                         // staff_packets_received_total
+  CounterFamily* rejected_;                         // staff_packets_rejected_total
+  CounterFamily* decoded_;                          // staff_samples_decoded_total
+  CounterFamily* published_;                        // staff_samples_published_total
+  CounterFamily* segments_;                         // staff_segments_total
+  CounterFamily* missing_;                          // staff_missing_samples_total
+  CounterFamily* dropped_;                          // staff_publish_dropped_total
+  GaugeFamily* queueDepth_;                         // staff_queue_depth
+  prometheus::Family<prometheus::Histogram>* latencyFamily_;  // staff_processing_latency_seconds
+  GaugeFamily* spinPeriod_;                         // staff_spin_period_seconds
+  GaugeFamily* bPerp_;                              // staff_dc_b_perp_nanotesla
+  GaugeFamily* lastPacket_;                         // staff_last_packet_timestamp_seconds
+  GaugeFamily* buildInfo_;                          // staff_build_info
+
+  std::array<std::array<std::atomic<prometheus::Counter*>, 3>, kMaxSpacecraft + 1> receivedBySc_;
+  std::array<prometheus::Counter*, telemetry::kRejectReasonCount> rejectedByReason_;  // fixed
+  CounterCache decodedBySc_, segmentsBySc_, missingBySc_;   // [sc], index 0 unused
+  GaugeCache queueDepthBySc_, spinPeriodBySc_, bPerpBySc_, lastPacketBySc_;
+  prometheus::Histogram* latency_;                          // the one latency histogram
+
+  mutable std::mutex labelMutex_;                           // guards the two maps and build info
+  std::map<std::string, prometheus::Counter*, std::less<>> droppedByTopic_;      // topic -> series
+  std::map<std::string, prometheus::Counter*, std::less<>> publishedByScFrame_;  // "sc/frame"
+  prometheus::Gauge* buildInfoSeries_ = nullptr;            // current staff_build_info series
+  std::string version_;                                     // its version label
+
+  std::atomic<bool> ready_{false};     // readiness for /readyz
+  std::unique_ptr<HttpServer> http_;   // null when HTTP is disabled
+};
+
+}  // namespace staff::transport

@@ -1,0 +1,26 @@
+// The input side of the daemon: something that yields one raw CCSDS packet at a time.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace staff::transport {
+
+// A source of raw packets (live ZeroMQ input or a paced file replay). Implementations say in their
+// own comment which methods are thread-safe; every one of them allows stop() from another thread.
+class PacketSource {
+ public:
+  virtual ~PacketSource() = default;
+
+  // Waits up to `timeoutMs` (negative: without limit) for the next packet and copies it into
+  // `packet` (reusing its capacity). False on timeout, after stop() and at the end of the input;
+  // done() tells the last two from a timeout.
+  virtual bool next(std::vector<std::uint8_t>& packet, int timeoutMs) = 0;
+  // Makes a waiting or later next() return false at once. Safe from any thread and from a signal
+  // handler.
+  virtual void stop() = 0;
+  // True once no packet will come any more: stopped, or (files) read to the end.
+  virtual bool done() const = 0;
+};
+
+}  // namespace staff::transport

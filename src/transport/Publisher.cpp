@@ -1,0 +1,312 @@
+// XPUB publisher with a bounded queue, counted slow-subscriber drops and late-joiner re-sends.
+#include "transport/Publisher.hpp"
+
+#include <google/protobuf/message_lite.h>
+#include <zmq.h>
+
+#include <atomic>
+#include <cmath>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include "core/Error.hpp"
+#include "staff/v1/config.pb.h"
+#include "transport/EventFd.hpp"
+#include "transport/Metrics.hpp"
+#include "transport/Topics.hpp"
+
+namespace staff::transport {
+namespace {
+
+struct Item {
+  std::string topic;
+  std::string payload;
+};
+
+void setInt(void* socket, int option, int value) {
+  if (zmq_setsockopt(socket, option, &value, sizeof value) != 0)
+    throw std::runtime_error(std::string("zmq_setsockopt: ") + zmq_strerror(zmq_errno()));
+}
+
+}  // namespace
+
+PublisherConfig PublisherConfig::defaults() {
+  PublisherConfig c;
+  c.retainedTopics = defaultRetainedTopics();
+  return c;
+}
+
+void PublisherConfig::validate() const {
+  if (endpoint.rfind("tcp://", 0) != 0 && endpoint.rfind("ipc://", 0) != 0 && endpoint.rfind("inproc://", 0) != 0)
+    throw core::ConfigError("output.endpoint", "'" + endpoint + "' is not a tcp:// or ipc:// endpoint",
+                            "write e.g. \"tcp://127.0.0.1:5556\" or \"ipc:///run/staff/out\"");
+  if (sendHighWaterMark < 0)
+    throw core::ConfigError("output.send_high_water_mark", "must be >= 0", "use 10000 (the default)");
+  if (queueCapacity == 0)
+    throw core::ConfigError("output.queue_messages", "must be positive", "use 10000 (the default)");
+  if (linger.count() < 0) throw core::ConfigError("output.linger_s", "must be >= 0", "use 2 (the default)");
+}
+
+PublisherConfig PublisherConfig::fromProto(const v1::OutputConfig& proto) {
+  PublisherConfig c = defaults();
+  if (!proto.endpoint().empty()) c.endpoint = proto.endpoint();
+  if (proto.has_send_high_water_mark()) c.sendHighWaterMark = proto.send_high_water_mark();
+  if (proto.has_queue_messages()) {
+    if (proto.queue_messages() <= 0)
+      throw core::ConfigError("output.queue_messages", "must be positive", "use 10000 (the default)");
+    c.queueCapacity = static_cast<std::size_t>(proto.queue_messages());
+  }
+  if (proto.has_linger_s()) {
+    if (!(proto.linger_s() >= 0.0) || !std::isfinite(proto.linger_s()))
+      throw core::ConfigError("output.linger_s", "must be a non-negative number of seconds", "use 2 (the default)");
+    c.linger = std::chrono::milliseconds(std::llround(proto.linger_s() * 1000.0));
+  }
+  c.validate();
+  return c;
+}
+
+TopicCounters PublisherStats::total() const {
+  TopicCounters t;
+  for (const auto& [topic, c] : byTopic) {
+    t.queued += c.queued;
+    t.sent += c.sent;
+    t.droppedQueueFull += c.droppedQueueFull;
+    t.droppedSubscriberFull += c.droppedSubscriberFull;
+    t.resent += c.resent;
+  }
+  return t;
+}
+
+struct Publisher::Impl {
+  PublisherConfig config;
+  Metrics* metrics = nullptr;
+  void* ctx = nullptr;                 // ZeroMQ context (terminated after the thread ends)
+  void* socket = nullptr;              // XPUB; used only by the sender thread once it runs
+  EventFd wake;                        // queue became non-empty, or close requested
+
+  mutable std::mutex queueMutex;       // guards queue and closing
+  std::vector<Item> queue;             // bounded by config.queueCapacity
+  bool closing = false;
+
+  mutable std::mutex statsMutex;       // guards stats
+  PublisherStats stats;
+
+  std::map<std::string, std::string> lastValue;  // retained topic -> last payload (sender thread only)
+  std::thread thread;
+
+  bool retained(const std::string& topic) const {
+    for (const auto& t : config.retainedTopics)
+      if (t == topic) return true;
+    return false;
+  }
+
+  void countDrop(const std::string& topic, bool queueFull) {
+    {
+      std::lock_guard lock(statsMutex);
+      auto& c = stats.byTopic[topic];
+      (queueFull ? c.droppedQueueFull : c.droppedSubscriberFull)++;
+    }
+    if (metrics) metrics->publishDropped(topic, 1);
+  }
+
+  // Sends [topic][payload] without blocking; false when a subscriber missed it (pipe full).
+  bool sendTwoFrames(const std::string& topic, const std::string& payload) {
+    int rc = zmq_send(socket, topic.data(), topic.size(), ZMQ_SNDMORE | ZMQ_DONTWAIT);
+    if (rc < 0 && zmq_errno() == EAGAIN) {
+      // NODROP=0 for this one message: delivered where there is room, dropped for full pipes.
+      setInt(socket, ZMQ_XPUB_NODROP, 0);
+      rc = zmq_send(socket, topic.data(), topic.size(), ZMQ_SNDMORE | ZMQ_DONTWAIT);
+      if (rc >= 0) rc = zmq_send(socket, payload.data(), payload.size(), ZMQ_DONTWAIT);
+      setInt(socket, ZMQ_XPUB_NODROP, 1);
+      if (rc < 0) throw std::runtime_error(std::string("zmq_send: ") + zmq_strerror(zmq_errno()));
+      return false;
+    }
+    if (rc < 0) throw std::runtime_error(std::string("zmq_send: ") + zmq_strerror(zmq_errno()));
+    rc = zmq_send(socket, payload.data(), payload.size(), ZMQ_DONTWAIT);
+    if (rc < 0 && zmq_errno() == EAGAIN) {
+      // Cannot happen while the pipes that took the first frame have room (the high-water mark
+      // counts whole messages); finish the message lossily rather than leave it half sent.
+      setInt(socket, ZMQ_XPUB_NODROP, 0);
+      rc = zmq_send(socket, payload.data(), payload.size(), ZMQ_DONTWAIT);
+      setInt(socket, ZMQ_XPUB_NODROP, 1);
+      if (rc < 0) throw std::runtime_error(std::string("zmq_send: ") + zmq_strerror(zmq_errno()));
+      return false;
+    }
+    if (rc < 0) throw std::runtime_error(std::string("zmq_send: ") + zmq_strerror(zmq_errno()));
+    return true;
+  }
+
+  void send(Item& item) {
+    const bool complete = sendTwoFrames(item.topic, item.payload);
+    {
+      std::lock_guard lock(statsMutex);
+      stats.byTopic[item.topic].sent++;
+    }
+    if (!complete) countDrop(item.topic, false);
+    if (retained(item.topic)) lastValue[item.topic] = std::move(item.payload);
+  }
+
+  void handleSubscriptions() {
+    zmq_msg_t msg;
+    zmq_msg_init(&msg);
+    while (zmq_msg_recv(&msg, socket, ZMQ_DONTWAIT) >= 0) {
+      const auto* data = static_cast<const char*>(zmq_msg_data(&msg));
+      const std::size_t size = zmq_msg_size(&msg);
+      if (size == 0) continue;
+      const std::string_view prefix(data + 1, size - 1);
+      if (data[0] == 0) {
+        std::lock_guard lock(statsMutex);
+        stats.unsubscriptions++;
+        continue;
+      }
+      {
+        std::lock_guard lock(statsMutex);
+        stats.subscriptions++;
+      }
+      for (const auto& [topic, payload] : lastValue) {
+        if (!std::string_view(topic).starts_with(prefix)) continue;
+        const bool complete = sendTwoFrames(topic, payload);
+        {
+          std::lock_guard lock(statsMutex);
+          stats.byTopic[topic].resent++;
+        }
+        if (!complete) countDrop(topic, false);
+      }
+    }
+    zmq_msg_close(&msg);
+  }
+
+  void run() {
+    std::vector<Item> batch;
+    zmq_pollitem_t items[2] = {{socket, 0, ZMQ_POLLIN, 0}, {nullptr, wake.fd(), ZMQ_POLLIN, 0}};
+    try {
+      for (;;) {
+        handleSubscriptions();
+        bool stop = false;
+        {
+          std::lock_guard lock(queueMutex);
+          batch.swap(queue);
+          stop = closing;
+        }
+        for (auto& item : batch) send(item);
+        const bool sentSome = !batch.empty();
+        batch.clear();
+        if (sentSome) continue;
+        if (stop) break;
+        if (zmq_poll(items, 2, -1) < 0 && zmq_errno() != EINTR) break;
+        if (items[1].revents & ZMQ_POLLIN) wake.drain();
+      }
+    } catch (const std::exception&) {
+      // A socket error ends the sender; what is still queued is counted as dropped below.
+    }
+    std::lock_guard lock(queueMutex);
+    closing = true;
+    for (const auto& item : queue) countDrop(item.topic, true);
+    queue.clear();
+    zmq_close(socket);
+    socket = nullptr;
+  }
+};
+
+Publisher::Publisher(const PublisherConfig& config, Metrics* metrics) : impl_(std::make_unique<Impl>()) {
+  config.validate();
+  auto& i = *impl_;
+  i.config = config;
+  i.metrics = metrics;
+  i.queue.reserve(std::min<std::size_t>(config.queueCapacity, 1024));
+  i.ctx = zmq_ctx_new();
+  i.socket = zmq_socket(i.ctx, ZMQ_XPUB);
+  if (!i.socket) {
+    zmq_ctx_term(i.ctx);
+    throw std::runtime_error(std::string("zmq_socket: ") + zmq_strerror(zmq_errno()));
+  }
+  try {
+    setInt(i.socket, ZMQ_SNDHWM, config.sendHighWaterMark);
+    setInt(i.socket, ZMQ_LINGER, static_cast<int>(config.linger.count()));
+    setInt(i.socket, ZMQ_XPUB_VERBOSE, 1);
+    setInt(i.socket, ZMQ_XPUB_NODROP, 1);
+    if (config.sendBufferBytes) setInt(i.socket, ZMQ_SNDBUF, *config.sendBufferBytes);
+    if (zmq_bind(i.socket, config.endpoint.c_str()) != 0)
+      throw std::runtime_error("cannot bind " + config.endpoint + ": " + zmq_strerror(zmq_errno()));
+    char last[1024];
+    std::size_t len = sizeof last;
+    if (zmq_getsockopt(i.socket, ZMQ_LAST_ENDPOINT, last, &len) == 0) endpoint_.assign(last);
+  } catch (...) {
+    zmq_close(i.socket);
+    zmq_ctx_term(i.ctx);
+    throw;
+  }
+  i.thread = std::thread([this] { impl_->run(); });
+}
+
+Publisher::~Publisher() { close(); }
+
+void Publisher::close() {
+  auto& i = *impl_;
+  if (!i.ctx) return;
+  {
+    std::lock_guard lock(i.queueMutex);
+    i.closing = true;
+  }
+  i.wake.signal();
+  if (i.thread.joinable()) i.thread.join();
+  zmq_ctx_term(i.ctx);  // waits at most the linger for output still queued in ZeroMQ
+  i.ctx = nullptr;
+}
+
+bool Publisher::publish(std::string topic, std::string payload) {
+  auto& i = *impl_;
+  bool wasEmpty = false;
+  bool accepted = false;
+  {
+    std::lock_guard lock(i.queueMutex);
+    if (!i.closing && i.queue.size() < i.config.queueCapacity) {
+      wasEmpty = i.queue.empty();
+      accepted = true;
+      {
+        std::lock_guard slock(i.statsMutex);
+        i.stats.byTopic[topic].queued++;
+      }
+      i.queue.push_back(Item{std::move(topic), std::move(payload)});
+    }
+  }
+  if (!accepted) {
+    i.countDrop(topic, true);
+    return false;
+  }
+  // The sender swaps out the whole queue each time it wakes: one wake per empty -> non-empty.
+  if (wasEmpty) i.wake.signal();
+  return true;
+}
+
+bool Publisher::publish(std::string topic, const google::protobuf::MessageLite& message) {
+  std::string payload;
+  message.SerializeToString(&payload);
+  return publish(std::move(topic), std::move(payload));
+}
+
+PublisherStats Publisher::stats() const {
+  PublisherStats s;
+  {
+    std::lock_guard lock(impl_->statsMutex);
+    s = impl_->stats;
+  }
+  s.queueDepth = queueDepth();
+  return s;
+}
+
+std::map<std::string, std::uint64_t> Publisher::droppedByTopic() const {
+  std::map<std::string, std::uint64_t> out;
+  std::lock_guard lock(impl_->statsMutex);
+  for (const auto& [topic, c] : impl_->stats.byTopic)
+    if (c.dropped() > 0) out[topic] = c.dropped();
+  return out;
+}
+
+std::size_t Publisher::queueDepth() const {
+  std::lock_guard lock(impl_->queueMutex);
+  return impl_->queue.size();
+}
+
+}  // namespace staff::transport

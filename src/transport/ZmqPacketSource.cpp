@@ -1,0 +1,182 @@
+// ZeroMQ PULL/SUB packet source with the ICD 1 last-frame rule.
+#include "transport/ZmqPacketSource.hpp"
+
+#include <zmq.hpp>
+
+#include <chrono>
+#include <cstring>
+#include <stdexcept>
+
+#include "core/Error.hpp"
+#include "staff/v1/config.pb.h"
+#include "transport/EventFd.hpp"
+
+namespace staff::transport {
+namespace {
+
+std::atomic<std::uint64_t> gMonitorId{0};  // makes each monitor's inproc endpoint unique
+
+bool supportedTransport(const std::string& e) { return e.rfind("tcp://", 0) == 0 || e.rfind("ipc://", 0) == 0; }
+
+}  // namespace
+
+void ZmqSourceConfig::validate(const std::string& field) const {
+  if (!supportedTransport(endpoint))
+    throw core::ConfigError(field + ".endpoint", "'" + endpoint + "' is not a tcp:// or ipc:// endpoint",
+                            "write e.g. \"tcp://127.0.0.1:5555\" or \"ipc:///run/staff/in\"");
+  if (maxMessageBytes == 0 || maxMessageBytes < -1)
+    throw core::ConfigError(field + ".max_message_bytes", "must be positive",
+                            "leave it unset for 65542 (the largest ICD packet)");
+  if (receiveHighWaterMark && *receiveHighWaterMark < 0)
+    throw core::ConfigError(field + ".receive_high_water_mark", "must be >= 0", "use 0 (no limit) or more");
+  if (kind == SocketKind::kPull && !subscribe.empty())
+    throw core::ConfigError(field + ".subscribe", "only a SUB input subscribes", "remove it or set kind: SUB");
+}
+
+ZmqSourceConfig ZmqSourceConfig::fromProto(const v1::InputConfig& proto, const std::string& field) {
+  ZmqSourceConfig c;
+  c.endpoint = proto.endpoint();
+  c.kind = proto.kind() == v1::InputConfig::SUB ? SocketKind::kSub : SocketKind::kPull;
+  if (proto.bind() && proto.connect())
+    throw core::ConfigError(field + ".bind", "bind and connect are both set", "set only one of them");
+  c.attach = proto.bind() ? Attach::kBind : proto.connect() ? Attach::kConnect : Attach::kDefault;
+  c.subscribe = proto.subscribe();
+  if (proto.max_message_bytes() != 0) c.maxMessageBytes = static_cast<std::int64_t>(proto.max_message_bytes());
+  if (proto.has_receive_high_water_mark()) c.receiveHighWaterMark = proto.receive_high_water_mark();
+  c.validate(field);
+  return c;
+}
+
+struct ZmqPacketSource::Impl {
+  zmq::context_t ctx{1};
+  zmq::socket_t socket;
+  zmq::socket_t monitor;          // PAIR receiving the socket's monitor events
+  EventFd stopFd;                 // raised by stop()
+  zmq::message_t frame;           // receive buffer, reused
+  std::atomic<std::uint64_t> messages{0}, packets{0}, multipart{0}, empty{0};
+  std::atomic<std::uint64_t> connections{0}, disconnects{0}, handshakeFailures{0};
+  std::atomic<bool> stopped{false};
+
+  void drainMonitor() {
+    zmq::message_t event, address;
+    while (monitor.recv(event, zmq::recv_flags::dontwait)) {
+      if (event.more()) (void)monitor.recv(address, zmq::recv_flags::none);
+      if (event.size() < 6) continue;
+      std::uint16_t id = 0;
+      std::memcpy(&id, event.data(), sizeof id);
+      switch (id) {
+        case ZMQ_EVENT_ACCEPTED:
+        case ZMQ_EVENT_CONNECTED: connections.fetch_add(1, std::memory_order_relaxed); break;
+        case ZMQ_EVENT_DISCONNECTED: disconnects.fetch_add(1, std::memory_order_relaxed); break;
+        case ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL:
+        case ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL:
+        case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH: handshakeFailures.fetch_add(1, std::memory_order_relaxed); break;
+        default: break;
+      }
+    }
+  }
+
+  // Receives one whole message if one is waiting; true when it yielded a packet.
+  bool receive(std::vector<std::uint8_t>& packet) {
+    if (!socket.recv(frame, zmq::recv_flags::dontwait)) return false;
+    int frames = 1;
+    while (frame.more()) {  // the remaining frames of a message are delivered together
+      (void)socket.recv(frame, zmq::recv_flags::none);
+      ++frames;
+    }
+    messages.fetch_add(1, std::memory_order_relaxed);
+    if (frames > 1) multipart.fetch_add(1, std::memory_order_relaxed);
+    if (frame.size() == 0) {
+      empty.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    }
+    const auto* p = static_cast<const std::uint8_t*>(frame.data());
+    packet.assign(p, p + frame.size());
+    packets.fetch_add(1, std::memory_order_relaxed);
+    return true;
+  }
+};
+
+ZmqPacketSource::ZmqPacketSource(const ZmqSourceConfig& config) : impl_(std::make_unique<Impl>()) {
+  config.validate();
+  auto& s = impl_->socket;
+  s = zmq::socket_t(impl_->ctx, config.kind == SocketKind::kSub ? zmq::socket_type::sub : zmq::socket_type::pull);
+  s.set(zmq::sockopt::linger, 0);
+  s.set(zmq::sockopt::maxmsgsize, config.maxMessageBytes);
+  if (config.receiveHighWaterMark) s.set(zmq::sockopt::rcvhwm, *config.receiveHighWaterMark);
+  if (config.kind == SocketKind::kSub) s.set(zmq::sockopt::subscribe, config.subscribe);
+
+  const std::string monitorEndpoint = "inproc://staff-source-monitor-" + std::to_string(gMonitorId++);
+  if (zmq_socket_monitor(s.handle(), monitorEndpoint.c_str(),
+                         ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_CONNECTED | ZMQ_EVENT_DISCONNECTED |
+                             ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                             ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) != 0)
+    throw std::runtime_error(std::string("zmq_socket_monitor: ") + zmq_strerror(zmq_errno()));
+  impl_->monitor = zmq::socket_t(impl_->ctx, zmq::socket_type::pair);
+  impl_->monitor.set(zmq::sockopt::linger, 0);
+  impl_->monitor.connect(monitorEndpoint);
+
+  const bool bind = config.binds();
+  try {
+    if (bind) s.bind(config.endpoint);
+    else s.connect(config.endpoint);
+  } catch (const zmq::error_t& e) {
+    throw std::runtime_error("cannot " + std::string(bind ? "bind " : "connect ") + config.endpoint + ": " + e.what());
+  }
+  endpoint_ = s.get(zmq::sockopt::last_endpoint);
+}
+
+ZmqPacketSource::~ZmqPacketSource() {
+  if (impl_) zmq_socket_monitor(impl_->socket.handle(), nullptr, 0);
+}
+
+bool ZmqPacketSource::next(std::vector<std::uint8_t>& packet, int timeoutMs) {
+  using Clock = std::chrono::steady_clock;
+  const auto deadline = Clock::now() + std::chrono::milliseconds(timeoutMs < 0 ? 0 : timeoutMs);
+  zmq_pollitem_t items[3] = {{impl_->socket.handle(), 0, ZMQ_POLLIN, 0},
+                             {impl_->monitor.handle(), 0, ZMQ_POLLIN, 0},
+                             {nullptr, impl_->stopFd.fd(), ZMQ_POLLIN, 0}};
+  for (;;) {
+    if (impl_->stopped.load(std::memory_order_relaxed)) return false;
+    // Messages already queued are taken before polling (poll on a ZeroMQ socket is edge-driven).
+    if (impl_->receive(packet)) return true;
+    long wait = -1;
+    if (timeoutMs >= 0) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+      wait = left.count() < 0 ? 0 : static_cast<long>(left.count());
+    }
+    const int n = zmq_poll(items, 3, wait);
+    if (n < 0 && zmq_errno() != EINTR) throw std::runtime_error(std::string("zmq_poll: ") + zmq_strerror(zmq_errno()));
+    if (items[2].revents & ZMQ_POLLIN) {
+      impl_->stopped.store(true, std::memory_order_relaxed);
+      return false;
+    }
+    if (items[1].revents & ZMQ_POLLIN) impl_->drainMonitor();
+    if ((items[0].revents & ZMQ_POLLIN) && impl_->receive(packet)) return true;
+    if (timeoutMs >= 0 && Clock::now() >= deadline) {
+      impl_->drainMonitor();
+      return impl_->receive(packet);
+    }
+  }
+}
+
+void ZmqPacketSource::stop() { impl_->stopFd.signal(); }
+
+bool ZmqPacketSource::done() const {
+  return impl_->stopped.load(std::memory_order_relaxed) || impl_->stopFd.isSignalled();
+}
+
+ZmqSourceStats ZmqPacketSource::stats() const {
+  const auto& i = *impl_;
+  ZmqSourceStats s;
+  s.messages = i.messages.load();
+  s.packets = i.packets.load();
+  s.multipartMessages = i.multipart.load();
+  s.emptyPackets = i.empty.load();
+  s.connections = i.connections.load();
+  s.disconnects = i.disconnects.load();
+  s.handshakeFailures = i.handshakeFailures.load();
+  return s;
+}
+
+}  // namespace staff::transport

@@ -1,0 +1,76 @@
+// Live packet input: a ZeroMQ PULL or SUB socket, one packet per message (ICD 1: a single frame or
+// the last frame of a multipart message).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "transport/PacketSource.hpp"
+
+namespace staff::v1 {
+class InputConfig;
+}
+
+namespace staff::transport {
+
+enum class SocketKind : std::uint8_t { kPull, kSub };
+enum class Attach : std::uint8_t { kDefault, kBind, kConnect };  // default: PULL binds, SUB connects
+
+struct ZmqSourceConfig {
+  std::string endpoint;                   // "tcp://host:port" or "ipc:///path"
+  SocketKind kind = SocketKind::kPull;
+  Attach attach = Attach::kDefault;
+  std::string subscribe;                  // SUB: topic prefix matched against the first frame
+  std::int64_t maxMessageBytes = 65542;   // ZMQ_MAXMSGSIZE (largest ICD packet); -1 = no limit
+  std::optional<int> receiveHighWaterMark;  // ZMQ_RCVHWM, messages; unset: ZeroMQ's 1000
+
+  bool binds() const {
+    return attach == Attach::kBind || (attach == Attach::kDefault && kind == SocketKind::kPull);
+  }
+  // Throws core::ConfigError naming `field` (e.g. "inputs[0]") and the fix.
+  void validate(const std::string& field = "input") const;
+  static ZmqSourceConfig fromProto(const v1::InputConfig& proto, const std::string& field);
+};
+
+// What the source saw. ZeroMQ itself drops an oversize frame (> ZMQ_MAXMSGSIZE) by disconnecting
+// the peer, without telling the receiver anything else: such a drop shows up only as a
+// disconnect here. A SUB socket's losses happen at the publisher and are not visible here at all
+// (the telemetry front end sees them as sequence-count gaps).
+struct ZmqSourceStats {
+  std::uint64_t messages = 0;          // ZeroMQ messages received
+  std::uint64_t packets = 0;           // packets returned by next()
+  std::uint64_t multipartMessages = 0; // messages of more than one frame (packet = last frame)
+  std::uint64_t emptyPackets = 0;      // messages whose last frame was empty: dropped
+  std::uint64_t connections = 0;       // peers accepted or connected (socket monitor)
+  std::uint64_t disconnects = 0;       // peers lost, including those cut for an oversize frame
+  std::uint64_t handshakeFailures = 0; // ZMTP handshakes that failed
+};
+
+// Stores its own ZeroMQ context, the bound or connected socket, a socket monitor and a stop
+// EventFd. next() must be called from one thread at a time; stop(), done() and stats() from any
+// thread. The socket is closed (linger 0) on destruction.
+class ZmqPacketSource final : public PacketSource {
+ public:
+  explicit ZmqPacketSource(const ZmqSourceConfig& config);  // binds or connects; throws on failure
+  ~ZmqPacketSource() override;
+  ZmqPacketSource(const ZmqPacketSource&) = delete;
+  ZmqPacketSource& operator=(const ZmqPacketSource&) = delete;
+
+  bool next(std::vector<std::uint8_t>& packet, int timeoutMs) override;
+  void stop() override;
+  bool done() const override;
+
+  ZmqSourceStats stats() const;
+  // The endpoint actually bound or connected (ZMQ_LAST_ENDPOINT: the port chosen for "tcp://...:*").
+  const std::string& endpoint() const { return endpoint_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;  // ZeroMQ context, sockets, counters
+  std::string endpoint_;        // resolved endpoint
+};
+
+}  // namespace staff::transport
