@@ -1,8 +1,10 @@
 # Executables and wiring only: argument parsing, configuration, files, sockets, signals.
-add_library(staff_cli_common STATIC common/Args.cpp common/CsvWriter.cpp common/Json.cpp)
+add_library(staff_cli_common STATIC common/Args.cpp common/CsvWriter.cpp common/Json.cpp common/SignalStop.cpp)
 target_include_directories(staff_cli_common PUBLIC ${PROJECT_SOURCE_DIR}/services)
 target_link_libraries(staff_cli_common PUBLIC staff::core PRIVATE staff_warnings)
 
-add_executable(staff staff/main.cpp staff/DecodeCommand.cpp staff/TelemetryOptions.cpp staff/TablesCommand.cpp)
+add_executable(staff staff/main.cpp staff/DecodeCommand.cpp staff/TelemetryOptions.cpp staff/TablesCommand.cpp
+  staff/ReplayCommand.cpp staff/RecordCommand.cpp staff/TapCommand.cpp)
 target_include_directories(staff PRIVATE ${PROJECT_SOURCE_DIR}/services)
-target_link_libraries(staff PRIVATE staff_cli_common staff::telemetry staff::calibration staff_warnings)
+target_link_libraries(staff PRIVATE staff_cli_common staff::telemetry staff::calibration staff_warnings
+  staff::transport PkgConfig::LIBZMQ)

@@ -5,5 +5,8 @@ namespace staff::cli {
 
 int decodeCommand(int argc, char** argv);
 int tfModelCommand(int argc, char** argv);
+int replayCommand(int argc, char** argv);
+int recordCommand(int argc, char** argv);
+int tapCommand(int argc, char** argv);
 
 }  // namespace staff::cli

@@ -19,6 +19,9 @@ struct Command {
 constexpr Command kCommands[] = {
     {"decode", staff::cli::decodeCommand, "decode a raw packet file to CSV (one row per vector sample)"},
     {"tf-model", staff::cli::tfModelCommand, "write the analytic-model transfer-function tables"},
+    {"replay", staff::cli::replayCommand, "push a raw packet file to a daemon at its recorded pace"},
+    {"record", staff::cli::recordCommand, "record raw packets from ZeroMQ to (rotating) files"},
+    {"tap", staff::cli::tapCommand, "print a daemon's published messages, report sequence gaps"},
 };
 
 void usage(std::FILE* out) {

@@ -1,0 +1,148 @@
+// staff replay FILE --to ENDPOINT: pushes a raw packet file to a daemon at its recorded pace times X.
+#include <zmq.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "common/Args.hpp"
+#include "common/Json.hpp"
+#include "common/SignalStop.hpp"
+#include "staff/Commands.hpp"
+#include "transport/FileReplaySource.hpp"
+
+namespace staff::cli {
+namespace {
+
+constexpr const char* kHelp = R"(usage: staff replay FILE --to ENDPOINT [--speed X|max] [--start T] [--stop T] [--loop]
+                    [--max-gap S] [--bind] [--linger S] [--quiet]
+
+Sends the packets of a raw packet file (ICD 1), one per ZeroMQ message, on a PUSH socket connected
+to ENDPOINT (a daemon's PULL input: tcp://host:port or ipc:///path), paced by the packets' own CUC
+times (science, sun pulse and attitude packets on one clock) at X times real time. Damaged packets
+are sent too (the daemon counts them); garbage between packets is not.
+
+  --to ENDPOINT   where to send (connect; with --bind, bind there instead)
+  --speed X|max   X times real time (default 1); max: as fast as the receiver takes them
+  --start T       only packets with time >= T; T is TT2000 ns or UTC (2025-10-01T12:00:00Z)
+  --stop T        only packets with time < T
+  --loop          start again at the end of the file (until SIGINT/SIGTERM)
+  --max-gap S     shorten silences in the recording longer than S seconds to S (default: keep)
+  --linger S      at the end, wait up to S seconds for unsent packets (default 10)
+  --quiet         no progress lines
+
+Progress (percent of the file, packets, packets/s) goes to stderr at most once a second, and a
+JSON summary line at the end. Exit status 0 when the file was sent (or SIGINT/SIGTERM stopped it).
+)";
+
+struct PushSocket {
+  void* ctx = zmq_ctx_new();
+  void* socket = zmq_socket(ctx, ZMQ_PUSH);
+  ~PushSocket() {
+    zmq_close(socket);
+    zmq_ctx_term(ctx);  // waits up to the linger for packets still queued
+  }
+};
+
+// Sends one packet, waiting for room (backpressure) but not past a stop request.
+bool sendPacket(void* socket, const std::vector<std::uint8_t>& packet) {
+  for (;;) {
+    if (zmq_send(socket, packet.data(), packet.size(), ZMQ_DONTWAIT) >= 0) return true;
+    if (zmq_errno() != EAGAIN && zmq_errno() != EINTR)
+      throw std::runtime_error(std::string("zmq_send: ") + zmq_strerror(zmq_errno()));
+    if (stopRequested()) return false;
+    zmq_pollitem_t item{socket, 0, ZMQ_POLLOUT, 0};
+    zmq_poll(&item, 1, 200);
+  }
+}
+
+}  // namespace
+
+int replayCommand(int argc, char** argv) {
+  Args args(argc, argv, 2, {"help", "loop", "bind", "quiet"},
+            {"to", "speed", "start", "stop", "max-gap", "linger"});
+  if (args.flag("help")) {
+    std::fputs(kHelp, stdout);
+    return 0;
+  }
+  if (args.positionals().size() != 1) throw UsageError("give exactly one FILE");
+  const std::string path = args.positionals()[0];
+  const std::string endpoint = args.require("to");
+  transport::ReplayOptions options;
+  if (auto s = args.option("speed")) options.speed = transport::parseReplaySpeed(*s);
+  if (auto s = args.option("start")) options.start = transport::parseTimeBound(*s, "--start");
+  if (auto s = args.option("stop")) options.stop = transport::parseTimeBound(*s, "--stop");
+  options.loop = args.flag("loop") ? transport::LoopMode::kLoop : transport::LoopMode::kOnce;
+  options.maxGapS = args.number("max-gap", 0.0);
+  const double lingerS = args.number("linger", 10.0);
+  if (!(lingerS >= 0.0) || !std::isfinite(lingerS)) throw UsageError("--linger needs seconds >= 0");
+  options.validate();
+
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  auto lastTime = t0;
+  std::uint64_t lastPackets = 0;
+  const bool quiet = args.flag("quiet");
+  auto onProgress = [&](const transport::ReplayProgress& p) {
+    if (quiet || p.finished) return;
+    const auto now = Clock::now();
+    const double dt = std::chrono::duration<double>(now - lastTime).count();
+    const double rate = dt > 0 ? static_cast<double>(p.packets - lastPackets) / dt : 0.0;
+    lastTime = now;
+    lastPackets = p.packets;
+    std::fprintf(stderr, "staff replay: %5.1f%% %llu packets %.1f packets/s%s\n", 100.0 * p.fraction(),
+                 static_cast<unsigned long long>(p.packets), rate,
+                 p.loops ? (" loop " + std::to_string(p.loops)).c_str() : "");
+  };
+  transport::FileReplaySource source(path, options, onProgress);
+
+  PushSocket push;
+  const int linger = static_cast<int>(std::llround(lingerS * 1000.0));
+  zmq_setsockopt(push.socket, ZMQ_LINGER, &linger, sizeof linger);
+  const int rc = args.flag("bind") ? zmq_bind(push.socket, endpoint.c_str()) : zmq_connect(push.socket, endpoint.c_str());
+  if (rc != 0) {
+    std::fprintf(stderr, "staff replay: cannot %s %s: %s\n", args.flag("bind") ? "bind" : "connect",
+                 endpoint.c_str(), zmq_strerror(zmq_errno()));
+    return 1;
+  }
+  installStopSignals();
+
+  std::vector<std::uint8_t> packet;
+  std::uint64_t sent = 0, bytes = 0;
+  while (!stopRequested()) {
+    if (!source.next(packet, 200)) {
+      if (source.done()) break;
+      continue;
+    }
+    if (!sendPacket(push.socket, packet)) break;
+    ++sent;
+    bytes += packet.size();
+  }
+  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  const auto p = source.progress();
+  const auto rs = source.readStats();
+  JsonObject summary;
+  summary.add("file", path)
+      .add("to", endpoint)
+      .add("packets", sent)
+      .add("bytes", bytes)
+      .add("out_of_bounds", p.outOfBounds)
+      .add("loops", p.loops)
+      .add("skipped_bytes", rs.skippedBytes)
+      .add("resyncs", rs.resyncs)
+      .add("truncated_tail_bytes", rs.truncatedTailBytes)
+      .add("seconds", seconds)
+      .add("packets_per_second", seconds > 0 ? static_cast<double>(sent) / seconds : 0.0)
+      .add("interrupted", stopRequested());
+  if (std::isfinite(options.speed)) summary.add("speed", options.speed);
+  else summary.add("speed", "max");
+  std::fprintf(stderr, "%s\n", summary.str().c_str());
+  if (source.inputError()) {
+    std::fprintf(stderr, "staff replay: read error on %s\n", path.c_str());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace staff::cli
