@@ -234,7 +234,7 @@ int tapCommand(int argc, char** argv) {
     }
 
     if (csvMode) {
-      if (!waveform) continue;
+      if (!waveform || repeat) continue;  // each sample once: a re-send adds no rows
       for (int i = 0; i < wf.bx_nt_size(); ++i) {
         out.field(std::string_view(topic))
             .field(static_cast<unsigned>(header->spacecraft()))

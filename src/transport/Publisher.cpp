@@ -114,6 +114,15 @@ struct Publisher::Impl {
   bool sendTwoFrames(const std::string& topic, const std::string& payload) {
     int rc = zmq_send(socket, topic.data(), topic.size(), ZMQ_SNDMORE | ZMQ_DONTWAIT);
     if (rc < 0 && zmq_errno() == EAGAIN) {
+      // The pipe's fill level as the socket sees it moves only when it processes the readers'
+      // acknowledgements, which sends do at most once a millisecond: reading ZMQ_EVENTS processes
+      // them now, so a subscriber that has in fact caught up is not counted as full.
+      int events = 0;
+      std::size_t len = sizeof events;
+      zmq_getsockopt(socket, ZMQ_EVENTS, &events, &len);
+      rc = zmq_send(socket, topic.data(), topic.size(), ZMQ_SNDMORE | ZMQ_DONTWAIT);
+    }
+    if (rc < 0 && zmq_errno() == EAGAIN) {
       // NODROP=0 for this one message: delivered where there is room, dropped for full pipes.
       setInt(socket, ZMQ_XPUB_NODROP, 0);
       rc = zmq_send(socket, topic.data(), topic.size(), ZMQ_SNDMORE | ZMQ_DONTWAIT);
