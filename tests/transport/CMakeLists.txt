@@ -17,3 +17,11 @@ if(STAFF_DEBIAN_PYTHON3)
                    "from staff.v1 import messages_pb2, config_pb2; m = messages_pb2.Status(); m.header.sequence = 3; assert messages_pb2.Status.FromString(m.SerializeToString()).header.sequence == 3")
   set_tests_properties(transport_python_proto_import PROPERTIES LABELS transport)
 endif()
+
+# Real timing belongs here, not in the tests: build/tests/transport/transport_bench.
+if(STAFF_BENCH)
+  add_executable(transport_bench ${PROJECT_SOURCE_DIR}/tests/bench/transport_bench.cpp TransportTestSupport.cpp)
+  target_include_directories(transport_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(transport_bench PRIVATE staff::transport staff::telemetry PkgConfig::LIBZMQ
+                        benchmark::benchmark GTest::gtest staff_warnings)
+endif()
