@@ -8,6 +8,7 @@
 
 #include "TransportTestSupport.hpp"
 #include "staff/v1/messages.pb.h"
+#include "transport/FileReplaySource.hpp"
 #include "transport/Publisher.hpp"
 
 namespace staff::transport {
@@ -97,6 +98,54 @@ TEST(StaffReplayRecord, RoundTripOverTcpWithRotationEndedBySigterm) {
   }
   EXPECT_GT(files, 3);
   EXPECT_EQ(joined, bytes);
+}
+
+TEST(StaffRecord, SubscriberModeTakesTheLastFrameOfEachMessage) {
+  TempDir dir;
+  PublisherConfig c = PublisherConfig::defaults();
+  c.endpoint = dir.ipc("pub");
+  Publisher pub(c);
+  const auto packets = test::makeStream(20);
+  const std::string output = dir.file("sub.raw");
+  ChildProcess record({kStaff, "record", "--from", pub.endpoint(), "--sub", "--subscribe", "gs1", "--out", output,
+                       "--count", std::to_string(packets.size())},
+                      dir.file("record.out"), dir.file("record.err"));
+  ASSERT_TRUE(test::waitFor([&] { return pub.stats().subscriptions >= 1; }, 10s));
+  for (const auto& p : packets) {
+    pub.publish("gs2", std::string(64, 'x'));  // another station: not subscribed
+    pub.publish("gs1", std::string(p.begin(), p.end()));
+  }
+  ASSERT_EQ(record.wait(20s), 0) << test::readFile(dir.file("record.err"));
+  EXPECT_EQ(test::readBytes(output), test::concatenate(packets));
+}
+
+TEST(StaffReplay, StartAndStopBoundsOnTheCommandLine) {
+  TempDir dir;
+  constexpr std::int64_t t0 = 800'000'000'000'000'000LL;
+  const auto packets = test::makeStream(30, t0);
+  const std::string input = dir.file("in.raw"), output = dir.file("out.raw");
+  test::writeBytes(input, test::concatenate(packets));
+  std::vector<std::uint8_t> expected;
+  std::size_t count = 0;
+  for (const auto& p : packets) {
+    const auto t = *trustedPacketTime(p);
+    if (t >= t0 + 10 * core::kNsPerSecond && t < t0 + 20 * core::kNsPerSecond) {
+      expected.insert(expected.end(), p.begin(), p.end());
+      ++count;
+    }
+  }
+  const std::string endpoint = dir.ipc("d");
+  ChildProcess record({kStaff, "record", "--from", endpoint, "--out", output, "--count", std::to_string(count)},
+                      dir.file("record.out"), dir.file("record.err"));
+  const ProcessRun replay =
+      runToEnd(dir, "replay", {kStaff, "replay", input, "--to", endpoint, "--speed", "max", "--start",
+                               std::to_string(t0 + 10 * core::kNsPerSecond), "--stop",
+                               std::to_string(t0 + 20 * core::kNsPerSecond)});
+  ASSERT_EQ(replay.status, 0) << replay.err;
+  EXPECT_NE(lastLine(replay.err).find("\"out_of_bounds\":" + std::to_string(packets.size() - count)),
+            std::string::npos) << replay.err;
+  ASSERT_EQ(record.wait(20s), 0) << test::readFile(dir.file("record.err"));
+  EXPECT_EQ(test::readBytes(output), expected);
 }
 
 TEST(StaffRecord, RefusesToOverwriteAnExistingFile) {
