@@ -38,6 +38,7 @@ FileReplaySource::FileReplaySource(const std::string& path, const ReplayOptions&
   progress_.fileSize = std::filesystem::file_size(path, ec);
   if (ec) progress_.fileSize = 0;
   reader_ = std::make_unique<telemetry::RawFileReader>(in_);
+  lastReport_ = ReplayPacer::Clock::now();  // the first progress report after one interval
 }
 
 bool FileReplaySource::done() const { return finished_.load() || stopFd_.isSignalled(); }
@@ -65,14 +66,15 @@ bool FileReplaySource::readAhead() {
   std::uint64_t scanned = 0;
   for (;;) {
     if (reader_->next(packet, offset)) {
-      progress_.bytesRead = reader_->stats().bytesRead;
       const auto trusted = trustedPacketTime(packet);
       if (!inBounds(trusted)) {
+        progress_.bytesRead = offset + packet.size();
         ++progress_.outOfBounds;
         if (++scanned % 4096 == 0 && stopFd_.isSignalled()) return false;
         continue;
       }
       pending_.assign(packet.begin(), packet.end());
+      pendingEnd_ = offset + packet.size();
       pendingDue_ = trusted ? pacer_.due(*trusted, ReplayPacer::Clock::now()) : ReplayPacer::Clock::now();
       ++packetsThisPass_;
       return true;
@@ -127,6 +129,7 @@ bool FileReplaySource::next(std::vector<std::uint8_t>& packet, int timeoutMs) {
   }
   packet.swap(pending_);
   havePending_ = false;
+  progress_.bytesRead = pendingEnd_;
   ++progress_.packets;
   report(false);
   return true;

@@ -20,7 +20,7 @@
 namespace staff::transport {
 
 struct ReplayProgress {
-  std::uint64_t bytesRead = 0;        // octets read in the current pass over the file
+  std::uint64_t bytesRead = 0;        // file offset after the last packet returned (or skipped), this pass
   std::uint64_t fileSize = 0;
   std::uint64_t packets = 0;          // packets returned so far (all passes)
   std::uint64_t outOfBounds = 0;      // packets left out by --start/--stop (all passes)
@@ -76,6 +76,7 @@ class FileReplaySource final : public PacketSource {
   EventFd stopFd_;
   std::vector<std::uint8_t> pending_;                // the packet read ahead
   bool havePending_ = false;
+  std::uint64_t pendingEnd_ = 0;                     // file offset just after pending_
   ReplayPacer::Clock::time_point pendingDue_{};      // when pending_ is due
   std::optional<core::Tt2000Ns> lastTrusted_;        // last trusted packet time (for bounds)
   std::uint64_t packetsThisPass_ = 0;                // in-bounds packets of the current pass

@@ -61,6 +61,8 @@ TEST(FileReplaySource, MaxSpeedReturnsEveryPacketInFileOrderAndReportsProgress) 
   EXPECT_TRUE(reports.back().finished);
   EXPECT_DOUBLE_EQ(reports.back().fraction(), 1.0);
   EXPECT_EQ(reports.back().packets, f.packets.size());
+  // Progress follows the packets handed out, not the reader's read-ahead buffer.
+  EXPECT_EQ(reports.front().bytesRead, f.packets.front().size());
   for (std::size_t i = 1; i < reports.size(); ++i) EXPECT_LE(reports[i - 1].bytesRead, reports[i].bytesRead);
 }
 
