@@ -65,13 +65,13 @@ struct Writer {
 
   void write(const pipeline::PipelineOutput& po) {
     for (const pipeline::CalibratedSample& s : po.samples) {
-      Eigen::Vector3d b;
-      const Eigen::Vector3d dc = s.dcSr2.v;
+      Eigen::Vector3d b = Eigen::Vector3d::Zero();
+      const Eigen::Vector3d dcSr2 = s.dcSr2.v;
       switch (frame) {
         case OutFrame::kDss: b = s.bDss.v; break;
-        case OutFrame::kSr2: b = s.bSr2.v + (withDc ? dc : Eigen::Vector3d::Zero()); break;
+        case OutFrame::kSr2: b = s.bSr2.v + (withDc ? dcSr2 : Eigen::Vector3d::Zero()); break;
         case OutFrame::kIsr2: {
-          const Eigen::Vector3d v = s.bSr2.v + (withDc ? dc : Eigen::Vector3d::Zero());
+          const Eigen::Vector3d v = s.bSr2.v + (withDc ? dcSr2 : Eigen::Vector3d::Zero());
           b = frames::FrameChain::sr2ToIsr2().matrix() * v;
           break;
         }
