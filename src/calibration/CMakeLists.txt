@@ -3,6 +3,6 @@
 staff_add_library(calibration
   SOURCES CalibrationParams.cpp Calibration.cpp Fft.cpp InstrumentModel.cpp KernelDesign.cpp
           ReferenceCalibrator.cpp StreamingDeconvolver.cpp TransferFunction.cpp TransferFunctionSet.cpp
-          Window.cpp WindowFit.cpp
+          WelchPsd.cpp Window.cpp WindowFit.cpp
   PUBLIC_DEPS staff::core
   PRIVATE_DEPS PkgConfig::FFTW3)

@@ -153,10 +153,6 @@ void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverr
   o->set_min_gain_v_per_nt(p.minGainVPerNt);
 }
 
-bool validEndpoint(const std::string& e) {
-  return e.rfind("tcp://", 0) == 0 || e.rfind("ipc://", 0) == 0 || e.rfind("inproc://", 0) == 0;
-}
-
 DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::string& baseDir,
                    const pb::TextFormat::ParseInfoTree* tree, const std::string& presetOverride) {
   const Locator loc(path, tree);
@@ -165,29 +161,15 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   StaffdConfig eff = in;
 
   for (int i = 0; i < in.inputs_size(); ++i) {
-    const auto& pi = in.inputs(i);
-    InputSpec s;
-    s.endpoint = pi.endpoint();
-    if (!validEndpoint(s.endpoint))
-      loc.fail({{"inputs", i}, {"endpoint", -1}}, "'" + s.endpoint + "' is not a ZeroMQ endpoint",
-               "write tcp://HOST:PORT or ipc:///PATH");
-    s.kind = pi.kind() == v1::InputConfig::SUB ? InputSpec::Kind::kSub : InputSpec::Kind::kPull;
-    s.bind = s.kind == InputSpec::Kind::kPull;
-    if (pi.bind() && pi.connect())
-      loc.fail({{"inputs", i}, {"bind", -1}}, "bind and connect are both set", "keep one of them");
-    if (pi.bind()) s.bind = true;
-    if (pi.connect()) s.bind = false;
-    s.subscribe = pi.subscribe();
-    if (pi.max_message_bytes() != 0) s.maxMessageBytes = pi.max_message_bytes();
-    if (s.maxMessageBytes < 20 || s.maxMessageBytes > (1u << 24))
-      loc.fail({{"inputs", i}, {"max_message_bytes", -1}}, "must be 20..16777216",
-               "leave it out: the default 65542 is the largest ICD packet");
-    c.inputs.push_back(s);
+    loc.within({{"inputs", i}}, [&] {
+      c.inputs.push_back(ZmqSourceConfig::fromProto(in.inputs(i), "inputs[" + std::to_string(i) + "]"));
+    });
+    const ZmqSourceConfig& z = c.inputs.back();
     auto* e = eff.mutable_inputs(i);
-    e->set_kind(s.kind == InputSpec::Kind::kSub ? v1::InputConfig::SUB : v1::InputConfig::PULL);
-    e->set_bind(s.bind);
-    e->set_connect(!s.bind);
-    e->set_max_message_bytes(s.maxMessageBytes);
+    e->set_kind(z.kind == SocketKind::kSub ? v1::InputConfig::SUB : v1::InputConfig::PULL);
+    e->set_bind(z.binds());
+    e->set_connect(!z.binds());
+    e->set_max_message_bytes(static_cast<std::uint64_t>(z.maxMessageBytes));
   }
 
   if (in.apid_map_size() == 0) {
@@ -304,10 +286,7 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   }
 
   const auto& o = in.output();
-  if (!o.endpoint().empty()) c.output.endpoint = o.endpoint();
-  if (!validEndpoint(c.output.endpoint))
-    loc.fail({{"output", -1}, {"endpoint", -1}}, "'" + c.output.endpoint + "' is not a ZeroMQ endpoint",
-             "write tcp://127.0.0.1:5556 or ipc:///PATH");
+  loc.within({{"output", -1}}, [&] { c.publisher = PublisherConfig::fromProto(o); });
   if (o.has_block_seconds()) c.output.blockSeconds = o.block_seconds();
   if (!(c.output.blockSeconds >= 0.02 && c.output.blockSeconds <= 10.0))
     loc.fail({{"output", -1}, {"block_seconds", -1}}, "must be 0.02..10 (and messages stay below 64 KiB)",
@@ -324,26 +303,24 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
     c.output.spectraNfftNbr = c.output.spectraNfftHbr = o.spectra_nfft();
   }
   if (o.has_publish_gse()) c.output.publishGse = o.publish_gse();
-  if (o.has_send_high_water_mark()) c.output.sendHighWaterMark = o.send_high_water_mark();
-  if (c.output.sendHighWaterMark < 1)
-    loc.fail({{"output", -1}, {"send_high_water_mark", -1}}, "must be >= 1", "use 10000 (the default)");
   if (o.has_status_interval_s()) c.output.statusIntervalS = o.status_interval_s();
   if (!(c.output.statusIntervalS >= 0.05 && c.output.statusIntervalS <= 60))
     loc.fail({{"output", -1}, {"status_interval_s", -1}}, "must be 0.05..60", "use 1 (the default)");
   auto* eo = eff.mutable_output();
-  eo->set_endpoint(c.output.endpoint);
+  eo->set_endpoint(c.publisher.endpoint);
   eo->set_block_seconds(c.output.blockSeconds);
   eo->set_dc_cadence_s(c.output.dcCadenceS);
   eo->set_spectra_interval_s(c.output.spectraIntervalS);
   eo->set_publish_gse(c.output.publishGse);
-  eo->set_send_high_water_mark(c.output.sendHighWaterMark);
+  eo->set_send_high_water_mark(c.publisher.sendHighWaterMark);
+  eo->set_queue_messages(static_cast<std::int32_t>(c.publisher.queueCapacity));
+  eo->set_linger_s(static_cast<double>(c.publisher.linger.count()) / 1000.0);
   eo->set_status_interval_s(c.output.statusIntervalS);
 
-  c.metricsEnabled = !in.metrics().disabled();
-  if (!in.metrics().address().empty()) c.metricsAddress = in.metrics().address();
-  if (c.metricsAddress.find(':') == std::string::npos)
-    loc.fail({{"metrics", -1}, {"address", -1}}, "'" + c.metricsAddress + "' is not HOST:PORT", "use 127.0.0.1:9464");
-  eff.mutable_metrics()->set_address(c.metricsAddress);
+  loc.within({{"metrics", -1}}, [&] { c.metrics = MetricsConfig::fromProto(in.metrics()); });
+  if (c.metrics.address.find(':') == std::string::npos)
+    loc.fail({{"metrics", -1}, {"address", -1}}, "'" + c.metrics.address + "' is not HOST:PORT", "use 127.0.0.1:9464");
+  eff.mutable_metrics()->set_address(c.metrics.address);
 
   switch (in.logging().level()) {
     case v1::LoggingConfig::DEBUG: c.logLevel = LogLevel::kDebug; break;

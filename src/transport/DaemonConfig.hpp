@@ -13,6 +13,9 @@
 #include "staff/v1/config.pb.h"
 #include "telemetry/ApidMap.hpp"
 #include "telemetry/StreamTracker.hpp"
+#include "transport/Metrics.hpp"
+#include "transport/Publisher.hpp"
+#include "transport/ZmqPacketSource.hpp"
 
 namespace staff::transport {
 
@@ -26,24 +29,14 @@ class ConfigFileError : public std::runtime_error {
   int line_ = 0;
 };
 
-struct InputSpec {
-  enum class Kind { kPull, kSub };
-  std::string endpoint;
-  Kind kind = Kind::kPull;
-  bool bind = true;               // PULL binds by default, SUB connects
-  std::string subscribe;          // SUB prefix
-  std::uint64_t maxMessageBytes = 65542;
-};
-
+// What staffd publishes and how often (the socket itself: PublisherConfig).
 struct OutputSpec {
-  std::string endpoint = "tcp://127.0.0.1:5556";
   double blockSeconds = 0.5;
   double dcCadenceS = 1.0;
   double spectraIntervalS = 4.0;
   int spectraNfftNbr = 256;
   int spectraNfftHbr = 1024;
   bool publishGse = true;
-  int sendHighWaterMark = 10000;
   double statusIntervalS = 1.0;
 };
 
@@ -51,7 +44,7 @@ enum class LogLevel { kDebug, kInfo, kWarning, kError };
 
 struct DaemonConfig {
   std::string path;                               // the file read
-  std::vector<InputSpec> inputs;
+  std::vector<ZmqSourceConfig> inputs;
   telemetry::ApidMap apidMap;
   telemetry::TrackerConfig tracker;
   double reorderTimeoutS = 2.0;
@@ -62,8 +55,8 @@ struct DaemonConfig {
   double gseHighPassHz = 0.0;
   std::vector<pipeline::PipelineConfig> spacecraft;
   OutputSpec output;
-  std::string metricsAddress = "127.0.0.1:9464";
-  bool metricsEnabled = true;
+  PublisherConfig publisher;
+  MetricsConfig metrics;
   LogLevel logLevel = LogLevel::kInfo;
   bool logJson = false;
   int queuePacketsPerSpacecraft = 4096;

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <condition_variable>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -86,6 +87,7 @@ struct Publisher::Impl {
   EventFd wake;                        // queue became non-empty, or close requested
 
   mutable std::mutex queueMutex;       // guards queue and closing
+  std::condition_variable room;        // the sender took the queue (publishWaiting waits on it)
   std::vector<Item> queue;             // bounded by config.queueCapacity
   bool closing = false;
 
@@ -198,6 +200,7 @@ struct Publisher::Impl {
           batch.swap(queue);
           stop = closing;
         }
+        room.notify_all();
         for (auto& item : batch) send(item);
         const bool sentSome = !batch.empty();
         batch.clear();
@@ -285,6 +288,28 @@ bool Publisher::publish(std::string topic, std::string payload) {
     return false;
   }
   // The sender swaps out the whole queue each time it wakes: one wake per empty -> non-empty.
+  if (wasEmpty) i.wake.signal();
+  return true;
+}
+
+bool Publisher::publishWaiting(std::string topic, std::string payload) {
+  auto& i = *impl_;
+  bool wasEmpty = false;
+  {
+    std::unique_lock lock(i.queueMutex);
+    i.room.wait(lock, [&] { return i.closing || i.queue.size() < i.config.queueCapacity; });
+    if (i.closing) {
+      lock.unlock();
+      i.countDrop(topic, true);
+      return false;
+    }
+    wasEmpty = i.queue.empty();
+    {
+      std::lock_guard slock(i.statsMutex);
+      i.stats.byTopic[topic].queued++;
+    }
+    i.queue.push_back(Item{std::move(topic), std::move(payload)});
+  }
   if (wasEmpty) i.wake.signal();
   return true;
 }

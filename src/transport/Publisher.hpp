@@ -82,6 +82,9 @@ class Publisher {
   // publisher is closed (counted under droppedQueueFull and in the metrics).
   bool publish(std::string topic, std::string payload);
   bool publish(std::string topic, const google::protobuf::MessageLite& message);
+  // The same, but waits for room in the internal queue instead of dropping (replay back-pressure:
+  // a file can be read more slowly, a live link cannot). False only once the publisher is closed.
+  bool publishWaiting(std::string topic, std::string payload);
   // Flushes the queue and stops; idempotent.
   void close();
 

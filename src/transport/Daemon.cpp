@@ -1,0 +1,424 @@
+// staffd composition.
+#include "transport/Daemon.hpp"
+
+#include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <random>
+#include <variant>
+
+#include "calibration/TransferFunctionSet.hpp"
+#include "pipeline/SpacecraftPipeline.hpp"
+#include "staff/v1/messages.pb.h"
+#include "telemetry/TelemetryFrontEnd.hpp"
+#include "transport/BoundedQueue.hpp"
+#include "transport/FileReplaySource.hpp"
+#include "transport/MessageBuilder.hpp"
+#include "transport/Metrics.hpp"
+#include "transport/Publisher.hpp"
+#include "transport/TopicSequencer.hpp"
+#include "transport/Topics.hpp"
+#include "transport/ZmqPacketSource.hpp"
+
+namespace staff::transport {
+namespace {
+
+using SteadyClock = std::chrono::steady_clock;
+
+double unixNowS() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+std::string hex64(std::uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016" PRIx64, v);
+  return buf;
+}
+
+std::string randomRunId() {
+  std::random_device rd;
+  const std::uint64_t v = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+  return hex64(v);
+}
+
+struct RawPacket {
+  std::vector<std::uint8_t> bytes;
+  SteadyClock::time_point arrival;
+};
+
+// A rejected packet's reason, for the spacecraft's event topic (coalesced: at most one a second).
+struct RejectionNotice {
+  std::string reason;
+  std::uint32_t apid = 0;
+  std::uint64_t count = 0;
+};
+
+struct WorkItem {
+  std::variant<telemetry::FrontEndItem, RejectionNotice> what;
+  SteadyClock::time_point arrival;
+};
+
+int itemSpacecraft(const telemetry::FrontEndItem& item) {
+  return std::visit(
+      [](const auto& x) -> int {
+        if constexpr (std::is_same_v<std::decay_t<decltype(x)>, telemetry::TrackedScience>) return x.packet.spacecraft;
+        else return x.spacecraft;
+      },
+      item);
+}
+
+// Per-spacecraft counters shared between the decode thread, the worker and the status thread.
+struct ScCounters {
+  std::atomic<std::uint64_t> decoded{0}, published{0}, segments{0}, missing{0}, queueDropped{0};
+  std::atomic<double> spinPeriod{std::nan("")}, bPerp{std::nan("")};
+  std::atomic<std::int64_t> lastPacketTt2000{0};
+  std::atomic<int> rate{-1};
+};
+
+}  // namespace
+
+struct Daemon::Impl {
+  DaemonOptions opt;
+  bool replay = false;
+  std::string runId = randomRunId();
+  std::string calibrationId;                           // combined, for staff_build_info
+  std::map<int, pipeline::RateCalibrations> calibrations;
+  std::map<int, std::pair<std::string, std::string>> calibrationIds;  // sc -> (nbr, hbr)
+  std::unique_ptr<Metrics> metrics;
+  std::unique_ptr<Publisher> publisher;
+  std::vector<std::unique_ptr<PacketSource>> sources;
+  std::vector<std::string> inputEndpoints;
+  TopicSequencer sequencer;
+
+  BoundedQueue<RawPacket> raw{65536};
+  std::map<int, std::unique_ptr<BoundedQueue<WorkItem>>> work;  // per configured spacecraft
+  std::map<int, std::unique_ptr<ScCounters>> counters;
+
+  std::atomic<bool> stopping{false};
+  std::atomic<bool> inputDone{false};
+  std::atomic<std::uint64_t> rawDropped{0}, unconfigured{0};
+  std::mutex frontEndMu;                      // guards frontEndSnapshot
+  telemetry::FrontEndCounters frontEndSnapshot;
+  SteadyClock::time_point started = SteadyClock::now();
+
+  std::vector<std::thread> inputThreads;
+  std::thread decodeThread, statusThread;
+  std::vector<std::thread> workers;
+  std::mutex statusMu;
+  std::condition_variable statusCv;
+
+  bool publishMessage(OutgoingMessage&& m) {
+    return replay ? publisher->publishWaiting(std::move(m.topic), std::move(m.payload))
+                  : publisher->publish(std::move(m.topic), std::move(m.payload));
+  }
+
+  void inputLoop(PacketSource* src) {
+    std::vector<std::uint8_t> packet;
+    while (!stopping.load()) {
+      if (!src->next(packet, 200)) {
+        if (src->done()) break;
+        continue;
+      }
+      RawPacket p{packet, SteadyClock::now()};
+      if (replay) {
+        if (!raw.push(std::move(p))) break;
+      } else if (!raw.tryPush(std::move(p))) {
+        rawDropped.fetch_add(1);
+      }
+    }
+  }
+
+  void route(int sc, WorkItem item) {
+    auto it = work.find(sc);
+    if (it == work.end()) {
+      unconfigured.fetch_add(1);
+      return;
+    }
+    if (replay) {
+      it->second->push(std::move(item));
+    } else if (!it->second->tryPush(std::move(item))) {
+      counters[sc]->queueDropped.fetch_add(1);
+    }
+    metrics->queueDepth(sc, static_cast<double>(it->second->size()));
+  }
+
+  void decodeLoop() {
+    telemetry::TelemetryFrontEnd fe(opt.config.apidMap, opt.config.tracker);
+    std::vector<telemetry::FrontEndItem> items;
+    std::map<std::pair<int, int>, SteadyClock::time_point> lastNotice;  // (sc, reason) -> last event
+    auto lastPacket = SteadyClock::now();
+    const auto reorderTimeout = std::chrono::duration<double>(opt.config.reorderTimeoutS);
+    auto deliver = [&](SteadyClock::time_point arrival) {
+      for (auto& item : items) {
+        const int sc = itemSpacecraft(item);
+        if (const auto* t = std::get_if<telemetry::TrackedScience>(&item)) {
+          metrics->samplesDecoded(sc, t->packet.n);
+          if (auto c = counters.find(sc); c != counters.end()) {
+            c->second->decoded.fetch_add(t->packet.n);
+            c->second->lastPacketTt2000.store(t->packet.t0);
+          }
+          if (t->start) {
+            metrics->segmentStarted(sc);
+            if (t->start->missingSamples && *t->start->missingSamples > 0)
+              metrics->missingSamples(sc, static_cast<std::uint64_t>(*t->start->missingSamples));
+          }
+        }
+        route(sc, WorkItem{std::move(item), arrival});
+      }
+      items.clear();
+    };
+    for (;;) {
+      auto p = raw.pop(std::chrono::milliseconds(100));
+      if (!p) {
+        if (raw.closedAndEmpty()) break;
+        if (fe.held() > 0 && SteadyClock::now() - lastPacket > reorderTimeout) {
+          fe.flush(items);
+          deliver(SteadyClock::now());
+        }
+        continue;
+      }
+      lastPacket = p->arrival;
+      const telemetry::PacketOutcome o = fe.push(p->bytes, items);
+      if (o.accepted) {
+        metrics->packetReceived(o.spacecraft, o.kind);
+        metrics->lastPacketTimestamp(o.spacecraft, unixNowS());
+      } else {
+        metrics->packetRejected(o.reason);
+        // Attribute the rejection to a spacecraft when its APID is known, for the event topic.
+        int sc = o.spacecraft;
+        if (sc == 0) {
+          if (auto e = fe.apidMap().find(o.apid)) sc = e->spacecraft;
+        }
+        const auto key = std::make_pair(sc, static_cast<int>(o.reason));
+        const auto now = SteadyClock::now();
+        if (sc != 0 && (lastNotice.count(key) == 0 || now - lastNotice[key] >= std::chrono::seconds(1))) {
+          lastNotice[key] = now;
+          const auto count = fe.counters().rejected[static_cast<std::size_t>(o.reason)];
+          route(sc, WorkItem{RejectionNotice{std::string(telemetry::rejectReasonName(o.reason)), o.apid, count}, now});
+        }
+      }
+      deliver(p->arrival);
+      {
+        std::lock_guard lock(frontEndMu);
+        frontEndSnapshot = fe.counters();
+      }
+    }
+    fe.flush(items);
+    deliver(SteadyClock::now());
+    {
+      std::lock_guard lock(frontEndMu);
+      frontEndSnapshot = fe.counters();
+    }
+    for (auto& [sc, q] : work) q->close();
+  }
+
+  void workerLoop(int sc, const pipeline::PipelineConfig& pcIn) {
+    pipeline::PipelineConfig pc = pcIn;
+    pc.deconvolver.latency = replay ? calibration::DeconvolverLatency::kThroughput : calibration::DeconvolverLatency::kLow;
+    pipeline::SpacecraftPipeline pipe(pc, calibrations.at(sc));
+    HeaderContext ctx{runId, replay ? v1::REPLAY : v1::LIVE, calibrationIds[sc].first, calibrationIds[sc].second};
+    MessageBuilder builder(sc, opt.config.output, ctx, sequencer);
+    ScCounters& cnt = *counters.at(sc);
+    BoundedQueue<WorkItem>& q = *work.at(sc);
+    pipeline::PipelineOutput po;
+    std::vector<OutgoingMessage> msgs;
+    auto publishAll = [&](SteadyClock::time_point arrival) {
+      for (const auto& e : po.events) {
+        if (e.kind == pipeline::EventKind::kSegmentStart) {
+          cnt.segments.fetch_add(1);
+          if (e.start && e.start->missingSamples) cnt.missing.fetch_add(static_cast<std::uint64_t>(std::max<std::int64_t>(0, *e.start->missingSamples)));
+        }
+      }
+      for (auto& m : msgs) {
+        const std::uint64_t n = m.samples;
+        const std::string frame = m.frame;
+        if (publishMessage(std::move(m)) && n > 0) {
+          metrics->samplesPublished(sc, frame, n);
+          if (frame == "sr2") {
+            cnt.published.fetch_add(n);
+            metrics->processingLatency(std::chrono::duration<double>(SteadyClock::now() - arrival).count());
+          }
+        }
+      }
+      msgs.clear();
+      po.clear();
+      if (std::isfinite(builder.lastSpinPeriodS())) {
+        cnt.spinPeriod.store(builder.lastSpinPeriodS());
+        metrics->spinPeriod(sc, builder.lastSpinPeriodS());
+      }
+      if (std::isfinite(builder.lastBPerpNt())) {
+        cnt.bPerp.store(builder.lastBPerpNt());
+        metrics->dcBPerp(sc, builder.lastBPerpNt());
+      }
+      if (pipe.currentRate()) cnt.rate.store(static_cast<int>(*pipe.currentRate()));
+    };
+    for (;;) {
+      auto item = q.pop(std::chrono::milliseconds(200));
+      metrics->queueDepth(sc, static_cast<double>(q.size()));
+      if (!item) {
+        if (q.closedAndEmpty()) break;
+        continue;
+      }
+      if (const auto* fe = std::get_if<telemetry::FrontEndItem>(&item->what)) {
+        pipe.push(*fe, po);
+        builder.add(po, !replay, msgs);
+      } else {
+        const auto& r = std::get<RejectionNotice>(item->what);
+        builder.rejection(r.reason, r.apid, r.count, msgs);
+      }
+      publishAll(item->arrival);
+    }
+    pipe.flush(po);
+    builder.add(po, true, msgs);
+    builder.finish(msgs);
+    publishAll(SteadyClock::now());
+  }
+
+  v1::Status status() {
+    v1::Status s;
+    auto* h = s.mutable_header();
+    h->set_schema_version(1);
+    h->set_mode(replay ? v1::REPLAY : v1::LIVE);
+    h->set_run_id(runId);
+    h->set_sequence(sequencer.next(kStatusTopic));
+    h->set_calibration_id(calibrationId);
+    h->set_published_unix_ns(static_cast<std::int64_t>(unixNowS() * 1e9));
+    s.set_uptime_s(std::chrono::duration<double>(SteadyClock::now() - started).count());
+    telemetry::FrontEndCounters fc;
+    {
+      std::lock_guard lock(frontEndMu);
+      fc = frontEndSnapshot;
+    }
+    s.set_packets_received(fc.packets + rawDropped.load());
+    s.set_packets_rejected(fc.rejectedTotal());
+    for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
+      (*s.mutable_rejected_by_reason())[std::string(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)))] = fc.rejected[r];
+    if (rawDropped.load() > 0) (*s.mutable_rejected_by_reason())["ingest_queue_full"] = rawDropped.load();
+    for (const auto& [sc, c] : counters) {
+      auto* x = s.add_spacecraft();
+      x->set_spacecraft(static_cast<std::uint32_t>(sc));
+      const int rate = c->rate.load();
+      x->set_rate(rate < 0 ? v1::RATE_UNSPECIFIED : toProto(static_cast<core::BitRate>(rate)));
+      x->set_samples_decoded(c->decoded.load());
+      x->set_samples_published(c->published.load());
+      x->set_segments(c->segments.load());
+      x->set_missing_samples(c->missing.load());
+      x->set_spin_period_s(c->spinPeriod.load());
+      x->set_b_perp_nt(c->bPerp.load());
+      x->set_last_packet_tt2000_ns(c->lastPacketTt2000.load());
+      x->set_queue_depth(work.at(sc)->size());
+    }
+    for (const auto& [topic, n] : publisher->droppedByTopic()) (*s.mutable_publish_dropped_by_topic())[topic] = n;
+    s.set_input_done(inputDone.load());
+    s.set_version(opt.version);
+    return s;
+  }
+
+  void statusLoop() {
+    const auto interval = std::chrono::duration<double>(opt.config.output.statusIntervalS);
+    std::unique_lock lock(statusMu);
+    while (!stopping.load() && !inputDone.load()) {
+      statusCv.wait_for(lock, interval);
+      if (stopping.load() || inputDone.load()) break;
+      std::string payload;
+      status().SerializeToString(&payload);
+      publisher->publish(std::string(kStatusTopic), std::move(payload));
+    }
+  }
+};
+
+Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
+  Impl& d = *impl_;
+  d.opt = std::move(options);
+  d.replay = d.opt.replayFile.has_value();
+  const DaemonConfig& cfg = d.opt.config;
+  const auto ids = cfg.spacecraftIds();
+  const auto tables = calibration::TransferFunctionSet::load(cfg.transferFunctions, ids);
+  std::uint64_t combined = tables.fingerprint();
+  for (const auto& pc : cfg.spacecraft) {
+    const int sc = pc.spacecraft;
+    pipeline::RateCalibrations r;
+    r.nbr = std::make_shared<const calibration::Calibration>(cfg.nbr, 25.0, tables.get(sc, core::BitRate::kNbr));
+    r.hbr = std::make_shared<const calibration::Calibration>(cfg.hbr, 450.0, tables.get(sc, core::BitRate::kHbr));
+    d.calibrations[sc] = r;
+    auto id = [&](const calibration::CalibrationParams& p, core::BitRate rate) {
+      std::uint64_t h = tables.fingerprint();
+      const std::string text = p.describe() + ";sc=" + std::to_string(sc) + ";rate=" + std::string(core::bitRateName(rate));
+      return hex64(calibration::fnv1a(text.data(), text.size(), h));
+    };
+    d.calibrationIds[sc] = {id(cfg.nbr, core::BitRate::kNbr), id(cfg.hbr, core::BitRate::kHbr)};
+    const std::string both = cfg.nbr.describe() + cfg.hbr.describe();
+    combined = calibration::fnv1a(both.data(), both.size(), combined);
+    d.work[sc] = std::make_unique<BoundedQueue<WorkItem>>(static_cast<std::size_t>(cfg.queuePacketsPerSpacecraft));
+    d.counters[sc] = std::make_unique<ScCounters>();
+  }
+  d.calibrationId = hex64(combined);
+  MetricsConfig mc = cfg.metrics;
+  mc.version = d.opt.version;
+  mc.calibrationId = d.calibrationId;
+  d.metrics = std::make_unique<Metrics>(mc);
+  d.publisher = std::make_unique<Publisher>(cfg.publisher, d.metrics.get());
+  if (d.replay) {
+    d.sources.push_back(std::make_unique<FileReplaySource>(*d.opt.replayFile, d.opt.replay));
+    d.inputEndpoints.push_back("file:" + *d.opt.replayFile);
+  } else {
+    for (const auto& in : cfg.inputs) {
+      auto src = std::make_unique<ZmqPacketSource>(in);
+      d.inputEndpoints.push_back(src->endpoint());
+      d.sources.push_back(std::move(src));
+    }
+  }
+}
+
+Daemon::~Daemon() {
+  stop();
+  Impl& d = *impl_;
+  for (auto& t : d.inputThreads)
+    if (t.joinable()) t.join();
+  if (d.decodeThread.joinable()) d.decodeThread.join();
+  for (auto& t : d.workers)
+    if (t.joinable()) t.join();
+  if (d.statusThread.joinable()) d.statusThread.join();
+}
+
+int Daemon::run() {
+  Impl& d = *impl_;
+  for (auto& src : d.sources) d.inputThreads.emplace_back([&d, p = src.get()] { d.inputLoop(p); });
+  d.decodeThread = std::thread([&d] { d.decodeLoop(); });
+  for (const auto& pc : d.opt.config.spacecraft) d.workers.emplace_back([&d, pc] { d.workerLoop(pc.spacecraft, pc); });
+  d.statusThread = std::thread([&d] { d.statusLoop(); });
+  d.metrics->setReady(true);
+  for (auto& t : d.inputThreads) t.join();
+  d.inputThreads.clear();
+  d.raw.close();
+  d.decodeThread.join();
+  for (auto& t : d.workers) t.join();
+  d.workers.clear();
+  d.inputDone.store(true);
+  d.statusCv.notify_all();
+  d.statusThread.join();
+  // A last status (input_done) then close: the publisher flushes its queue within its linger.
+  std::string payload;
+  d.status().SerializeToString(&payload);
+  d.publisher->publish(std::string(kStatusTopic), std::move(payload));
+  d.metrics->setReady(false);
+  d.publisher->close();
+  return 0;
+}
+
+void Daemon::stop() {
+  Impl& d = *impl_;
+  d.stopping.store(true);
+  for (auto& s : d.sources) s->stop();
+  d.statusCv.notify_all();
+}
+
+std::string Daemon::outputEndpoint() const { return impl_->publisher->endpoint(); }
+std::vector<std::string> Daemon::inputEndpoints() const { return impl_->inputEndpoints; }
+std::uint16_t Daemon::metricsPort() const { return impl_->metrics->boundPort(); }
+const std::string& Daemon::runId() const { return impl_->runId; }
+std::string Daemon::calibrationId() const { return impl_->calibrationId; }
+
+}  // namespace staff::transport
