@@ -9,3 +9,5 @@ target_include_directories(staff PRIVATE ${PROJECT_SOURCE_DIR}/services)
 target_link_libraries(staff PRIVATE staff_cli_common staff::telemetry staff::calibration staff::frames
   staff::pipeline staff::transport PkgConfig::LIBZMQ staff_warnings)
 target_sources(staff PRIVATE staff/FramesCommand.cpp staff/CalibrateCommand.cpp)
+target_sources(staff PRIVATE staff/SimCommand.cpp staff/ScenarioFile.cpp)
+target_link_libraries(staff PRIVATE staff::simulation)

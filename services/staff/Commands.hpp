@@ -10,5 +10,6 @@ int replayCommand(int argc, char** argv);
 int recordCommand(int argc, char** argv);
 int tapCommand(int argc, char** argv);
 int calibrateCommand(int argc, char** argv);
+int simCommand(int argc, char** argv);
 
 }  // namespace staff::cli

@@ -24,6 +24,7 @@ constexpr Command kCommands[] = {
     {"replay", staff::cli::replayCommand, "push a raw packet file to a daemon at its recorded pace"},
     {"record", staff::cli::recordCommand, "record raw packets from ZeroMQ to (rotating) files"},
     {"tap", staff::cli::tapCommand, "print a daemon's published messages, report sequence gaps"},
+    {"sim", staff::cli::simCommand, "simulate a scenario's packet stream (file or live) and its truth"},
 };
 
 void usage(std::FILE* out) {

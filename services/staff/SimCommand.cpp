@@ -1,0 +1,231 @@
+// staff sim SCENARIO: the simulated stream of a scenario to a raw packet file (and a truth CSV),
+// or live to a daemon at real-time pace times X. Wiring only: the model is staff_simulation.
+#include <zmq.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "common/Args.hpp"
+#include "common/CsvWriter.hpp"
+#include "common/Json.hpp"
+#include "common/SignalStop.hpp"
+#include "simulation/StreamSimulator.hpp"
+#include "staff/Commands.hpp"
+#include "staff/ScenarioFile.hpp"
+#include "transport/DaemonConfig.hpp"
+#include "transport/ReplayOptions.hpp"
+#include "transport/ReplayPacer.hpp"
+
+namespace staff::cli {
+namespace {
+
+constexpr const char* kHelp = R"(usage: staff sim SCENARIO --out FILE.dwp [--truth TRUTH.csv] [options]
+       staff sim SCENARIO --to ENDPOINT [--speed X|max] [--truth TRUTH.csv] [options]
+
+Simulates the scenario (config/scenarios/*.textproto, schema proto/staff/v1/scenario.proto,
+docs/simulation.md) through the forward model: field in GSE -> SR2 -> spinning sensors -> transfer
+function -> ADC -> on-board delta encoder -> CCSDS packets, with sun-pulse and attitude packets, in
+emission order. Packets lost in transit or dropped on board are not written.
+
+  --out FILE.dwp     write a raw packet file (ICD 1)
+  --to ENDPOINT      PUSH the packets to a daemon's PULL input (connect; --bind to bind instead)
+  --speed X|max      live pace: X times real time (default 1), max: as fast as the receiver takes
+  --truth CSV        the truth per sample (every sample taken, sent or not):
+                     tt2000_ns,segment,rate,sent,{bx,by,bz}_gse_nt,{bx,by,bz}_gse_nodc_nt,
+                     {bx,by,bz}_sr2_nt,{bx,by,bz}_sr2_nodc_nt,dcx_sr2_nt,dcy_sr2_nt,b_perp_nt,
+                     dc_phase_deg,spin_phase_deg,{vx,vy,vz}_scs,flags,clipped
+  --seed N           replaces the scenario's seed
+  --noise-scale X    replaces sensor_noise.scale (0: no sensor noise)
+  --config CFG       daemon configuration: APIDs and the spacecraft's frame chain (default: the
+                     ICD defaults, as in config/staffd.textproto)
+  --linger S         live: at the end, wait up to S seconds for unsent packets (default 10)
+  --quiet            no progress lines
+
+Progress goes to stderr about once a second and a JSON summary line at the end (packets by kind,
+samples, dropped packets, seconds).
+)";
+
+struct PushSocket {
+  void* ctx = zmq_ctx_new();
+  void* socket = zmq_socket(ctx, ZMQ_PUSH);
+  ~PushSocket() {
+    zmq_close(socket);
+    zmq_ctx_term(ctx);
+  }
+};
+
+bool sendPacket(void* socket, const std::vector<std::uint8_t>& packet) {
+  for (;;) {
+    if (zmq_send(socket, packet.data(), packet.size(), ZMQ_DONTWAIT) >= 0) return true;
+    if (zmq_errno() != EAGAIN && zmq_errno() != EINTR)
+      throw std::runtime_error(std::string("zmq_send: ") + zmq_strerror(zmq_errno()));
+    if (stopRequested()) return false;
+    zmq_pollitem_t item{socket, 0, ZMQ_POLLOUT, 0};
+    zmq_poll(&item, 1, 200);
+  }
+}
+
+using FilePtr = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
+
+FilePtr openWrite(const std::string& path, const char* mode) {
+  std::FILE* f = std::fopen(path.c_str(), mode);
+  if (!f) throw std::runtime_error("cannot write " + path);
+  return FilePtr(f, std::fclose);
+}
+
+void writeTruth(CsvWriter& csv, const simulation::TruthSample& t) {
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  csv.field(t.time).field(static_cast<std::uint64_t>(t.segment)).field(core::bitRateName(t.rate)).field(t.sent ? 1 : 0);
+  const Eigen::Vector3d gse = t.bGse.v, gseNoDc = t.bGse.v - t.dcGse.v, sr2 = t.bSr2.v, sr2NoDc = t.bSr2.v - t.dcSr2.v;
+  for (const Eigen::Vector3d* v : {&gse, &gseNoDc, &sr2, &sr2NoDc})
+    for (int c = 0; c < 3; ++c) csv.field((*v)(c));
+  csv.field(t.dcSr2.x()).field(t.dcSr2.y()).field(t.bPerpNt()).field(t.dcPhaseRad() * kDeg).field(t.spinPhaseRad * kDeg);
+  for (double v : t.voltsScs) csv.field(v);
+  csv.field(static_cast<std::uint64_t>(t.flags)).field(static_cast<std::uint64_t>(t.clipped));
+  csv.endRow();
+}
+
+}  // namespace
+
+int simCommand(int argc, char** argv) {
+  Args args(argc, argv, 2, {"help", "bind", "quiet"},
+            {"out", "to", "speed", "truth", "seed", "noise-scale", "config", "linger"});
+  if (args.flag("help")) {
+    std::fputs(kHelp, stdout);
+    return 0;
+  }
+  if (args.positionals().size() != 1) throw UsageError("give exactly one SCENARIO file");
+  const auto out = args.option("out");
+  const auto to = args.option("to");
+  if (out.has_value() == to.has_value()) throw UsageError("give either --out FILE or --to ENDPOINT");
+  const std::string scenarioPath = args.positionals()[0];
+  simulation::ScenarioSpec spec = loadScenario(scenarioPath);
+  if (auto s = args.option("seed")) {
+    try {
+      spec.seed = std::stoull(*s);
+    } catch (const std::exception&) {
+      throw UsageError("--seed needs a non-negative integer");
+    }
+  }
+  if (args.option("noise-scale")) spec.sensorNoise.scale = args.number("noise-scale", 1.0);
+  simulation::StreamGeometry geometry;
+  if (auto cfgPath = args.option("config")) {
+    const auto cfg = transport::loadDaemonConfig(*cfgPath);
+    geometry.apids = cfg.apidMap;
+    bool found = false;
+    for (const auto& p : cfg.spacecraft)
+      if (p.spacecraft == spec.spacecraft) {
+        geometry.chain = p.chain;
+        found = true;
+      }
+    if (!found)
+      throw UsageError("spacecraft " + std::to_string(spec.spacecraft) + " is not configured in " + *cfgPath);
+  }
+  double speed = 1.0;
+  if (auto s = args.option("speed")) speed = transport::parseReplaySpeed(*s);
+  const double lingerS = args.number("linger", 10.0);
+  if (!(lingerS >= 0.0) || !std::isfinite(lingerS)) throw UsageError("--linger needs seconds >= 0");
+
+  simulation::StreamSimulator sim(spec, geometry);
+
+  FilePtr packetFile(nullptr, std::fclose);
+  if (out) packetFile = openWrite(*out, "wb");
+  FilePtr truthFile(nullptr, std::fclose);
+  std::unique_ptr<CsvWriter> truth;
+  if (auto t = args.option("truth")) {
+    truthFile = openWrite(*t, "w");
+    truth = std::make_unique<CsvWriter>(truthFile.get());
+    truth->raw(
+        "tt2000_ns,segment,rate,sent,bx_gse_nt,by_gse_nt,bz_gse_nt,bx_gse_nodc_nt,by_gse_nodc_nt,bz_gse_nodc_nt,"
+        "bx_sr2_nt,by_sr2_nt,bz_sr2_nt,bx_sr2_nodc_nt,by_sr2_nodc_nt,bz_sr2_nodc_nt,dcx_sr2_nt,dcy_sr2_nt,b_perp_nt,"
+        "dc_phase_deg,spin_phase_deg,vx_scs,vy_scs,vz_scs,flags,clipped\n");
+  }
+  std::unique_ptr<PushSocket> push;
+  if (to) {
+    push = std::make_unique<PushSocket>();
+    const int linger = static_cast<int>(std::llround(lingerS * 1000.0));
+    zmq_setsockopt(push->socket, ZMQ_LINGER, &linger, sizeof linger);
+    const int rc = args.flag("bind") ? zmq_bind(push->socket, to->c_str()) : zmq_connect(push->socket, to->c_str());
+    if (rc != 0) {
+      std::fprintf(stderr, "staff sim: cannot %s %s: %s\n", args.flag("bind") ? "bind" : "connect", to->c_str(),
+                   zmq_strerror(zmq_errno()));
+      return 1;
+    }
+  }
+  installStopSignals();
+
+  using Clock = std::chrono::steady_clock;
+  const auto wall0 = Clock::now();
+  auto lastProgress = wall0;
+  transport::ReplayPacer pacer(speed);
+  std::uint64_t written[4] = {0, 0, 0, 0};  // by PacketKind value
+  std::uint64_t bytes = 0;
+  bool ok = true;
+  simulation::SimBatch batch;
+  while (!stopRequested() && sim.next(batch)) {
+    for (const simulation::SimPacket& p : batch.packets) {
+      if (p.lost) continue;
+      if (packetFile) {
+        ok = ok && std::fwrite(p.bytes.data(), 1, p.bytes.size(), packetFile.get()) == p.bytes.size();
+      } else {
+        if (pacer.paced()) {
+          const auto due = pacer.due(p.emitTime, Clock::now());
+          while (!stopRequested() && Clock::now() < due)
+            std::this_thread::sleep_for(std::min<Clock::duration>(due - Clock::now(), std::chrono::milliseconds(100)));
+          if (stopRequested()) break;
+        }
+        if (!sendPacket(push->socket, p.bytes)) break;
+      }
+      ++written[static_cast<int>(p.kind) & 3];
+      bytes += p.bytes.size();
+    }
+    if (truth)
+      for (const auto& t : batch.truth) writeTruth(*truth, t);
+    batch.clear();
+    const auto now = Clock::now();
+    if (!args.flag("quiet") && now - lastProgress >= std::chrono::seconds(1)) {
+      lastProgress = now;
+      std::fprintf(stderr, "staff sim: %5.1f%%  %llu samples  %llu packets\n", 100.0 * sim.fraction(),
+                   static_cast<unsigned long long>(sim.counters().samples),
+                   static_cast<unsigned long long>(written[1] + written[2] + written[3]));
+    }
+  }
+  if (truth) ok = truth->flush() && ok;
+  if (packetFile) ok = std::fflush(packetFile.get()) == 0 && ok;
+  const double seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
+  const auto& c = sim.counters();
+  JsonObject packets;
+  packets.add("science", written[1]).add("sun_pulse", written[2]).add("attitude", written[3]);
+  JsonObject dropped;
+  dropped.add("science_lost", c.sciencePacketsLost)
+      .add("attitude_lost", c.attitudePacketsLost)
+      .add("sun_pulses_dropped", c.sunPulsesDropped);
+  JsonObject summary;
+  summary.add("scenario", spec.name.empty() ? scenarioPath : spec.name)
+      .add("spacecraft", spec.spacecraft)
+      .add("seed", static_cast<std::uint64_t>(spec.seed))
+      .add(out ? "out" : "to", out ? *out : *to)
+      .add("packets", packets)
+      .add("dropped", dropped)
+      .add("bytes", bytes)
+      .add("samples", c.samples)
+      .add("samples_sent", c.samples - c.samplesLost)
+      .add("clipped_samples", c.clippedSamples)
+      .add("slew_limited_samples", c.slewLimitedSamples)
+      .add("segments", c.segments)
+      .add("scenario_seconds", spec.durationS)
+      .add("seconds", seconds)
+      .add("complete", sim.done());
+  std::fprintf(stderr, "%s\n", summary.str().c_str());
+  if (!ok) {
+    std::fprintf(stderr, "staff sim: write error\n");
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace staff::cli
