@@ -7,6 +7,12 @@ global:
   scrape_interval: 5s      # staff.status is published every second; 5 s is plenty for dashboards
   evaluation_interval: 15s
 
+# Alerting rules (input stale, rejections, gaps, publish drops, latency, target down), relative to
+# this file. Point `alerting.alertmanagers` at your Alertmanager to have them notified; without one
+# they are evaluated and shown on Prometheus's /alerts page.
+rule_files:
+  - alerts.yml
+
 scrape_configs:
   - job_name: staffd
     metrics_path: /metrics

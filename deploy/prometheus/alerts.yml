@@ -1,0 +1,140 @@
+# Alerting rules for staffd (Prometheus 2.x rule file; referenced from prometheus.yml rule_files).
+# Metric names are the ones src/transport/Metrics.cpp exports (issue 5); docs/operations-deploy.md
+# explains each alert, its threshold and what to do. Tested by tests/deploy (promtool check rules,
+# promtool test rules with deploy/prometheus/alerts_test.yml).
+#
+# Labels: severity "page" (someone acts now: data are being lost or nothing is processed) or
+# "ticket" (look within the working day). Every alert keeps job and instance, and sc / topic /
+# reason where the metric has it.
+groups:
+  - name: staffd-availability
+    rules:
+      - alert: StaffdTargetDown
+        # The scrape fails: staffd is not running, not listening on metrics.address, or unreachable.
+        expr: up{job="staffd"} == 0
+        for: 2m
+        labels:
+          severity: page
+        annotations:
+          summary: "staffd {{ $labels.instance }} cannot be scraped"
+          description: >-
+            Prometheus has failed to scrape {{ $labels.instance }} for 2 minutes. Check
+            `systemctl status staffd` (or the pod), `journalctl -u staffd`, and that /healthz answers
+            on the metrics address.
+
+      - alert: StaffdTargetMissing
+        # No staffd target at all (service discovery lost it, or the scrape job was removed).
+        expr: absent(up{job="staffd"})
+        for: 5m
+        labels:
+          severity: page
+        annotations:
+          summary: "no staffd scrape target"
+          description: "Prometheus has no target for job staffd: check the scrape configuration or the pod annotations."
+
+  - name: staffd-input
+    rules:
+      - alert: StaffInputStale
+        # No new packet time for 10 minutes. staff_last_packet_timestamp_seconds holds the packet's
+        # own (CUC) time, not the arrival time, so `time() - value` would be meaningless in replay
+        # and mixes in the downlink latency; an unchanged value means no packet was accepted.
+        # The series exists only once a spacecraft has sent a packet.
+        # `and up == 1`: while the target is down StaffdTargetDown says so, not this alert.
+        expr: changes(staff_last_packet_timestamp_seconds[10m]) == 0 and on (job, instance) up == 1
+        for: 1m
+        labels:
+          severity: page
+        annotations:
+          summary: "SC{{ $labels.sc }}: no packet accepted for 10 minutes on {{ $labels.instance }}"
+          description: >-
+            The last packet time of spacecraft {{ $labels.sc }} has not changed for 10 minutes.
+            Outside a planned pass gap: check the front end feeding the input endpoint and
+            staff_packets_rejected_total (packets may arrive but be rejected).
+
+      - alert: StaffHighRejectionRate
+        # More than 1% of the packets arriving are rejected, per reason (CRC, length, APID ...).
+        # Received counts accepted packets only, so the total is accepted + rejected.
+        expr: |
+          sum by (job, instance, reason) (rate(staff_packets_rejected_total[5m]))
+            / ignoring (reason) group_left ()
+          (
+            sum by (job, instance) (rate(staff_packets_received_total[5m]))
+            + sum by (job, instance) (rate(staff_packets_rejected_total[5m]))
+          )
+          > 0.01
+        for: 10m
+        labels:
+          severity: ticket
+        annotations:
+          summary: "{{ $labels.instance }}: {{ $value | humanizePercentage }} of packets rejected ({{ $labels.reason }})"
+          description: >-
+            Packets are rejected for reason {{ $labels.reason }} (ICD 8). crc or length: a corrupting
+            link; apid: the APID map in the configuration does not match the stream; duplicate: the
+            front end repeats packets.
+
+      - alert: StaffMissingSamples
+        # Gaps: more than 0.1% of the samples of a spacecraft's stream are missing (sequence-count
+        # jumps and time gaps in the science stream), sustained over 15 minutes.
+        expr: |
+          sum by (job, instance, sc) (rate(staff_missing_samples_total[15m]))
+            /
+          (
+            sum by (job, instance, sc) (rate(staff_samples_decoded_total[15m]))
+            + sum by (job, instance, sc) (rate(staff_missing_samples_total[15m]))
+          )
+          > 0.001
+        for: 15m
+        labels:
+          severity: ticket
+        annotations:
+          summary: "SC{{ $labels.sc }}: {{ $value | humanizePercentage }} of samples missing on {{ $labels.instance }}"
+          description: >-
+            The science stream of spacecraft {{ $labels.sc }} has gaps (staff_missing_samples_total).
+            The GAP events on staff.sc{{ $labels.sc }}.event give times and sizes (`staff tap`).
+
+  - name: staffd-output
+    rules:
+      - alert: StaffPublishDrops
+        # A subscriber lost messages (its ZeroMQ pipe was full) or the publisher queue overflowed.
+        # The counter is a lower bound (docs/topics.md, drop accounting): any increase matters.
+        expr: sum by (job, instance, topic) (increase(staff_publish_dropped_total[5m])) > 0
+        for: 0m
+        labels:
+          severity: ticket
+        annotations:
+          summary: "{{ $labels.instance }}: messages dropped on {{ $labels.topic }}"
+          description: >-
+            At least {{ $value | humanize }} messages of {{ $labels.topic }} were missed by a slow
+            subscriber in 5 minutes. Find it with the subscribers' own sequence-gap reports
+            (`staff tap` prints them); raise output.send_high_water_mark only if it is bursty.
+
+      - alert: StaffProcessingLatencyHigh
+        # p99 of packet arrival to publication above 1 s for 10 minutes. Issue 7's target is 5 ms
+        # beyond the kernel's own delay; 1 s means the pipeline is falling behind. If staffd's
+        # latency includes the Nkern/2 wait of the kernel (20.5 s NBR, 4.6 s HBR with the CAA
+        # preset at real-time pace), this threshold and the histogram buckets must move above it.
+        expr: |
+          histogram_quantile(0.99,
+            sum by (job, instance, le) (rate(staff_processing_latency_seconds_bucket[5m])))
+          > 1
+        for: 10m
+        labels:
+          severity: page
+        annotations:
+          summary: "{{ $labels.instance }}: processing latency p99 {{ $value | humanizeDuration }}"
+          description: >-
+            The pipelines fall behind the input. Check staff_queue_depth per spacecraft, CPU
+            (two cores for four spacecraft at HBR), and whether a replay runs at --speed max on the
+            same host.
+
+      - alert: StaffQueueBacklog
+        # Packets wait in a spacecraft's ingest -> pipeline queue (bounded, default 4096 packets,
+        # queues.packets_per_spacecraft): above 3000 for 5 minutes the pipeline does not keep up and
+        # the queue will overflow.
+        expr: max by (job, instance, sc) (staff_queue_depth) > 3000
+        for: 5m
+        labels:
+          severity: page
+        annotations:
+          summary: "SC{{ $labels.sc }}: {{ $value }} packets queued on {{ $labels.instance }}"
+          description: "The pipeline of spacecraft {{ $labels.sc }} falls behind its input; see StaffProcessingLatencyHigh."

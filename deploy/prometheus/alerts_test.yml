@@ -1,0 +1,181 @@
+# Unit tests of alerts.yml: `promtool test rules deploy/prometheus/alerts_test.yml` (tests/deploy
+# runs it). Each test has a case that must fire and one that must not, so a broken threshold,
+# label set or expression fails here.
+rule_files:
+  - alerts.yml
+
+evaluation_interval: 1m
+
+tests:
+  # staffd down for 3 minutes: fires after the 2 m "for"; the healthy instance does not.
+  - interval: 1m
+    input_series:
+      - series: 'up{job="staffd", instance="ops1:9464"}'
+        values: '1 1 0 0 0 0 0'
+      - series: 'up{job="staffd", instance="ops2:9464"}'
+        values: '1 1 1 1 1 1 1'
+    alert_rule_test:
+      - eval_time: 3m
+        alertname: StaffdTargetDown
+        exp_alerts: []
+      - eval_time: 5m
+        alertname: StaffdTargetDown
+        exp_alerts:
+          - exp_labels: {severity: page, job: staffd, instance: "ops1:9464"}
+            exp_annotations:
+              summary: "staffd ops1:9464 cannot be scraped"
+              description: "Prometheus has failed to scrape ops1:9464 for 2 minutes. Check `systemctl status staffd` (or the pod), `journalctl -u staffd`, and that /healthz answers on the metrics address."
+      - eval_time: 5m
+        alertname: StaffdTargetMissing
+        exp_alerts: []
+
+  # SC1's last packet time stops changing at minute 5; SC2 keeps moving. Only SC1 is stale, and
+  # only once 10 minutes have passed without a change (plus the 1 m "for").
+  - interval: 1m
+    input_series:
+      - series: 'up{job="staffd", instance="ops1:9464"}'
+        values: '1x30'
+      - series: 'staff_last_packet_timestamp_seconds{job="staffd", instance="ops1:9464", sc="1"}'
+        values: '996840000+60x5 996840300x25'
+      - series: 'staff_last_packet_timestamp_seconds{job="staffd", instance="ops1:9464", sc="2"}'
+        values: '996840000+60x30'
+    alert_rule_test:
+      - eval_time: 12m
+        alertname: StaffInputStale
+        exp_alerts: []
+      - eval_time: 17m
+        alertname: StaffInputStale
+        exp_alerts:
+          - exp_labels: {severity: page, job: staffd, instance: "ops1:9464", sc: "1"}
+            exp_annotations:
+              summary: "SC1: no packet accepted for 10 minutes on ops1:9464"
+              description: "The last packet time of spacecraft 1 has not changed for 10 minutes. Outside a planned pass gap: check the front end feeding the input endpoint and staff_packets_rejected_total (packets may arrive but be rejected)."
+
+  # While the target is down, StaffInputStale stays quiet (StaffdTargetDown speaks).
+  - interval: 1m
+    input_series:
+      - series: 'up{job="staffd", instance="ops1:9464"}'
+        values: '0x30'
+      - series: 'staff_last_packet_timestamp_seconds{job="staffd", instance="ops1:9464", sc="1"}'
+        values: '996840000x30'
+    alert_rule_test:
+      - eval_time: 20m
+        alertname: StaffInputStale
+        exp_alerts: []
+
+  # 10 packets/s accepted; CRC rejections at 0.2/s (1.96% of all) fire, APID at 1/min (0.16%) not.
+  - interval: 1m
+    input_series:
+      - series: 'staff_packets_received_total{job="staffd", instance="ops1:9464", sc="1", kind="science"}'
+        values: '0+600x30'
+      - series: 'staff_packets_rejected_total{job="staffd", instance="ops1:9464", reason="crc"}'
+        values: '0+12x30'
+      - series: 'staff_packets_rejected_total{job="staffd", instance="ops1:9464", reason="apid"}'
+        values: '0+1x30'
+    alert_rule_test:
+      - eval_time: 8m
+        alertname: StaffHighRejectionRate
+        exp_alerts: []
+      - eval_time: 20m
+        alertname: StaffHighRejectionRate
+        exp_alerts:
+          - exp_labels: {severity: ticket, job: staffd, instance: "ops1:9464", reason: crc}
+            exp_annotations:
+              summary: "ops1:9464: 1.958% of packets rejected (crc)"
+              description: "Packets are rejected for reason crc (ICD 8). crc or length: a corrupting link; apid: the APID map in the configuration does not match the stream; duplicate: the front end repeats packets."
+
+  # 25 samples/s decoded on SC3 with 0.5 samples/s missing (1.96%): fires once true for 15 m; SC4
+  # has none.
+  - interval: 1m
+    input_series:
+      - series: 'staff_samples_decoded_total{job="staffd", instance="ops1:9464", sc="3"}'
+        values: '0+1500x40'
+      - series: 'staff_missing_samples_total{job="staffd", instance="ops1:9464", sc="3"}'
+        values: '0+30x40'
+      - series: 'staff_samples_decoded_total{job="staffd", instance="ops1:9464", sc="4"}'
+        values: '0+1500x40'
+      - series: 'staff_missing_samples_total{job="staffd", instance="ops1:9464", sc="4"}'
+        values: '0x40'
+    alert_rule_test:
+      - eval_time: 10m
+        alertname: StaffMissingSamples
+        exp_alerts: []
+      - eval_time: 35m
+        alertname: StaffMissingSamples
+        exp_alerts:
+          - exp_labels: {severity: ticket, job: staffd, instance: "ops1:9464", sc: "3"}
+            exp_annotations:
+              summary: "SC3: 1.961% of samples missing on ops1:9464"
+              description: "The science stream of spacecraft 3 has gaps (staff_missing_samples_total). The GAP events on staff.sc3.event give times and sizes (`staff tap`)."
+
+  # Five drops on one topic at minute 3: fires at once, and is gone once 5 minutes have passed.
+  - interval: 1m
+    input_series:
+      - series: 'staff_publish_dropped_total{job="staffd", instance="ops1:9464", topic="staff.sc1.wf.sr2"}'
+        values: '0 0 0 5 5 5 5 5 5 5 5 5'
+      - series: 'staff_publish_dropped_total{job="staffd", instance="ops1:9464", topic="staff.status"}'
+        values: '0x12'
+    alert_rule_test:
+      - eval_time: 2m
+        alertname: StaffPublishDrops
+        exp_alerts: []
+      - eval_time: 4m
+        alertname: StaffPublishDrops
+        exp_alerts:
+          - exp_labels: {severity: ticket, job: staffd, instance: "ops1:9464", topic: staff.sc1.wf.sr2}
+            exp_annotations:
+              summary: "ops1:9464: messages dropped on staff.sc1.wf.sr2"
+              description: "At least 5 messages of staff.sc1.wf.sr2 were missed by a slow subscriber in 5 minutes. Find it with the subscribers' own sequence-gap reports (`staff tap` prints them); raise output.send_high_water_mark only if it is bursty."
+      - eval_time: 10m
+        alertname: StaffPublishDrops
+        exp_alerts: []
+
+  # ops1: every publication takes about 2 s (p99 above 1 s): fires after 10 m. ops2: under 1 ms.
+  - interval: 1m
+    input_series:
+      - series: 'staff_processing_latency_seconds_bucket{job="staffd", instance="ops1:9464", le="0.001"}'
+        values: '0x30'
+      - series: 'staff_processing_latency_seconds_bucket{job="staffd", instance="ops1:9464", le="1"}'
+        values: '0x30'
+      - series: 'staff_processing_latency_seconds_bucket{job="staffd", instance="ops1:9464", le="2.5"}'
+        values: '0+120x30'
+      - series: 'staff_processing_latency_seconds_bucket{job="staffd", instance="ops1:9464", le="+Inf"}'
+        values: '0+120x30'
+      - series: 'staff_processing_latency_seconds_bucket{job="staffd", instance="ops2:9464", le="0.001"}'
+        values: '0+120x30'
+      - series: 'staff_processing_latency_seconds_bucket{job="staffd", instance="ops2:9464", le="1"}'
+        values: '0+120x30'
+      - series: 'staff_processing_latency_seconds_bucket{job="staffd", instance="ops2:9464", le="2.5"}'
+        values: '0+120x30'
+      - series: 'staff_processing_latency_seconds_bucket{job="staffd", instance="ops2:9464", le="+Inf"}'
+        values: '0+120x30'
+    alert_rule_test:
+      - eval_time: 8m
+        alertname: StaffProcessingLatencyHigh
+        exp_alerts: []
+      - eval_time: 20m
+        alertname: StaffProcessingLatencyHigh
+        exp_alerts:
+          - exp_labels: {severity: page, job: staffd, instance: "ops1:9464"}
+            exp_annotations:
+              summary: "ops1:9464: processing latency p99 2.485s"
+              description: "The pipelines fall behind the input. Check staff_queue_depth per spacecraft, CPU (two cores for four spacecraft at HBR), and whether a replay runs at --speed max on the same host."
+
+  # Queue depth 3500 on SC2 for 6 minutes fires; 100 on SC1 does not.
+  - interval: 1m
+    input_series:
+      - series: 'staff_queue_depth{job="staffd", instance="ops1:9464", sc="2"}'
+        values: '3500x10'
+      - series: 'staff_queue_depth{job="staffd", instance="ops1:9464", sc="1"}'
+        values: '100x10'
+    alert_rule_test:
+      - eval_time: 3m
+        alertname: StaffQueueBacklog
+        exp_alerts: []
+      - eval_time: 6m
+        alertname: StaffQueueBacklog
+        exp_alerts:
+          - exp_labels: {severity: page, job: staffd, instance: "ops1:9464", sc: "2"}
+            exp_annotations:
+              summary: "SC2: 3500 packets queued on ops1:9464"
+              description: "The pipeline of spacecraft 2 falls behind its input; see StaffProcessingLatencyHigh."

@@ -1,0 +1,34 @@
+# Deployment files (deploy/): Prometheus rules and configuration (promtool), the Grafana dashboard
+# against the exported metric names, the systemd unit (systemd-analyze verify), the container and
+# Kubernetes files (structure, shipped configurations loaded by the daemon's own loader). A tool
+# that is not installed makes its test skip (exit 77) with the reason printed; nothing here needs
+# Docker or a Kubernetes cluster (docs/deployment.md says what is and is not tested).
+find_program(STAFF_PROMTOOL promtool PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(STAFF_DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+set(_deploy ${PROJECT_SOURCE_DIR}/deploy)
+
+function(staff_skip_test name reason)
+  add_test(NAME ${name} COMMAND sh -c "echo 'SKIP: ${reason}'; exit 77")
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 LABELS deploy)
+endfunction()
+
+if(STAFF_PROMTOOL)
+  add_test(NAME deploy_promtool_check_rules COMMAND ${STAFF_PROMTOOL} check rules ${_deploy}/prometheus/alerts.yml)
+  # check config also loads the rule files it names (rule_files: alerts.yml).
+  add_test(NAME deploy_promtool_check_config COMMAND ${STAFF_PROMTOOL} check config ${_deploy}/prometheus/prometheus.yml)
+  add_test(NAME deploy_promtool_test_rules COMMAND ${STAFF_PROMTOOL} test rules ${_deploy}/prometheus/alerts_test.yml)
+  set_tests_properties(deploy_promtool_check_rules deploy_promtool_check_config deploy_promtool_test_rules
+                       PROPERTIES LABELS deploy)
+  set_tests_properties(deploy_promtool_check_config PROPERTIES PASS_REGULAR_EXPRESSION "SUCCESS: 1 rule files found")
+else()
+  foreach(_t deploy_promtool_check_rules deploy_promtool_check_config deploy_promtool_test_rules)
+    staff_skip_test(${_t} "promtool not installed (Debian package prometheus)")
+  endforeach()
+endif()
+
+if(STAFF_DEBIAN_PYTHON3)
+  add_test(NAME deploy_grafana_dashboard COMMAND ${STAFF_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_dashboard.py)
+  set_tests_properties(deploy_grafana_dashboard PROPERTIES LABELS deploy)
+else()
+  staff_skip_test(deploy_grafana_dashboard "/usr/bin/python3 not found (Debian python3)")
+endif()

@@ -1,0 +1,207 @@
+#!/usr/bin/python3
+"""Unit tests of the quicklook's parts (services/quicklook/staffql): TT2000 <-> UTC, the quality
+bits against src/core/QualityFlags.hpp, the sensitivity curve, and the stream accounting (repeats,
+sequence gaps, run changes, index jumps vs time gaps, rate changes, the rolling window).
+Run: STAFF_PYTHON_DIR=build/python /usr/bin/python3 tests/quicklook/test_staffql.py"""
+
+import os
+import re
+import sys
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SRC = os.path.normpath(os.path.join(HERE, "..", ".."))
+sys.path.insert(0, os.path.join(SRC, "services", "quicklook"))
+sys.path.insert(0, os.environ.get("STAFF_PYTHON_DIR", os.path.join(SRC, "build", "python")))
+
+try:
+    import numpy as np
+    from staff.v1 import messages_pb2 as pb
+    from staffql import quality, sensitivity, stream, tt2000
+except ImportError as e:  # ctest maps 77 to "skipped"
+    print(f"SKIP: {e} (python3-numpy, python3-protobuf and the generated modules are needed)")
+    sys.exit(77)
+
+
+class Tt2000Test(unittest.TestCase):
+    def test_known_values(self):
+        # TT2000 at 2017-01-01T00:00:00 UTC, after the last leap second (CDF's published value).
+        self.assertEqual(tt2000.parse_iso_utc("2017-01-01T00:00:00Z"), 536_500_869_184_000_000)
+        # Before the first leap second since 2000: only the 11:58:55.816 UTC epoch offset.
+        self.assertEqual(tt2000.parse_iso_utc("2001-08-03T12:00:00Z"), 50_112_064_184_000_000)
+        self.assertEqual(tt2000.parse_iso_utc("2000-01-01T11:58:55.816Z"), 0)
+
+    def test_leap_second_counts_in_tt2000(self):
+        a = tt2000.parse_iso_utc("2016-12-31T23:59:59Z")
+        b = tt2000.parse_iso_utc("2017-01-01T00:00:00Z")
+        self.assertEqual(b - a, 2_000_000_000)  # 23:59:60 lies between
+
+    def test_round_trip(self):
+        for text in ("2001-08-03T12:00:00.125Z", "2008-12-31T23:59:59.999Z", "2009-01-01T00:00:00.000Z",
+                     "2024-02-29T06:30:00.500Z"):
+            self.assertEqual(tt2000.iso_utc(tt2000.parse_iso_utc(text), 3), text)
+
+    def test_array_conversion_matches_scalar(self):
+        ts = np.array([tt2000.parse_iso_utc(t) for t in ("2005-12-31T23:59:59Z", "2006-01-01T00:00:01Z")])
+        d = tt2000.to_datetime64(ts)
+        self.assertEqual(str(d[0])[:19], "2005-12-31T23:59:59")
+        self.assertEqual(str(d[1])[:19], "2006-01-01T00:00:01")
+
+
+class QualityTest(unittest.TestCase):
+    def test_bits_match_the_cpp_header(self):
+        text = open(os.path.join(SRC, "src", "core", "QualityFlags.hpp")).read()
+        cpp = {m.group(1): 1 << int(m.group(2)) for m in re.finditer(r"(k\w+)\s*=\s*1u\s*<<\s*(\d+)", text)}
+        self.assertTrue(cpp, "no bits parsed from QualityFlags.hpp")
+        self.assertEqual(cpp, quality.CPP_NAMES)
+
+    def test_grey_and_caution_do_not_overlap(self):
+        self.assertEqual(quality.MASK_GREY & quality.MASK_CAUTION, 0)
+        self.assertTrue(quality.MASK_GREY & quality.EDGE and quality.MASK_GREY & quality.NO_SPIN_MODEL)
+
+
+class SensitivityTest(unittest.TestCase):
+    def test_anchor_points_and_slope(self):
+        for f, a in sensitivity.ANCHORS_HZ_PT:
+            self.assertAlmostEqual(float(sensitivity.nemi_pt_per_rthz(f)), a, delta=1e-12 * a)
+        # f^-1 in amplitude below 10 Hz: 5 pT/rtHz at 1 Hz, i.e. 2.5e-5 nT^2/Hz.
+        self.assertAlmostEqual(float(sensitivity.psd_nt2_per_hz(1.0)), 2.5e-5, delta=1e-15)
+        self.assertAlmostEqual(float(sensitivity.nemi_pt_per_rthz(0.1)), 50.0, delta=1e-9)
+        f = np.logspace(-1, 3.5, 50)
+        self.assertTrue(np.all(np.diff(sensitivity.nemi_pt_per_rthz(f)) < 0), "not decreasing")
+
+
+def header(msg, seq, run="r1", index=0, t=0, rate=pb.NBR, fs=25.0):
+    h = msg.header
+    h.sequence, h.run_id, h.first_sample_index, h.first_sample_tt2000_ns = seq, run, index, t
+    h.rate, h.sample_rate_hz, h.spacecraft = rate, fs, 1
+    return msg
+
+
+def block(seq, index, t0, n=10, run="r1", rate=pb.NBR, fs=25.0, segment=1, gap_samples=0):
+    wf = header(pb.WaveformBlock(), seq, run, index, t0, rate, fs)
+    period = int(1e9 / fs)
+    wf.tt2000_ns.extend([t0 + i * period for i in range(n)])
+    wf.bx_nt.extend([1.0] * n)
+    wf.by_nt.extend([2.0] * n)
+    wf.bz_nt.extend([3.0] * n)
+    wf.quality.extend([0] * n)
+    wf.segment = segment
+    return wf
+
+
+class Feeder:
+    """Feeds consecutive NBR blocks of 10 samples to a monitor, as the daemon would publish them."""
+
+    TOPIC = "staff.sc1.wf.sr2"
+
+    def __init__(self, window_s=60.0):
+        self.m = stream.StreamMonitor(1, window_s)
+        self.seq, self.index, self.t = 0, 0, 1_000_000_000_000
+
+    def send(self, n=10, skip_messages=0, gap_samples=0, run="r1", rate=pb.NBR, fs=25.0, segment=1, repeat=False):
+        if repeat:
+            self.seq -= 1
+        for _ in range(skip_messages):  # messages the subscriber never sees
+            self.seq += 1
+            self.index += n
+            self.t += int(n * 1e9 / fs)
+        self.t += int(gap_samples * 1e9 / fs)  # input gap: time moves, indices do not
+        wf = block(self.seq, self.index, self.t, n, run, rate, fs, segment)
+        if self.m.accept_header(self.TOPIC, wf.header):
+            self.m.on_waveform(wf)
+        self.seq += 1
+        if not repeat:
+            self.index += n
+            self.t += int(n * 1e9 / fs)
+        return wf
+
+
+class StreamMonitorTest(unittest.TestCase):
+    def test_contiguous_stream_has_no_marks(self):
+        f = Feeder()
+        for _ in range(20):
+            f.send()
+        s = f.m.summary()
+        self.assertEqual((s["sequence_gaps"], s["index_discontinuities"], s["time_gaps"], s["rate_changes"]),
+                         (0, 0, 0, 0))
+        self.assertEqual(s["samples"], 200)
+        self.assertEqual(s["messages_per_topic"][Feeder.TOPIC], 20)
+
+    def test_repeat_is_ignored_and_counted(self):
+        f = Feeder()
+        f.send()
+        f.send()
+        f.send(repeat=True)  # same sequence again: a late-joiner re-send
+        f.send()
+        s = f.m.summary()
+        self.assertEqual(s["repeats_per_topic"], {Feeder.TOPIC: 1})
+        self.assertEqual((s["sequence_gaps"], s["samples"]), (0, 30))
+
+    def test_dropped_message_is_a_sequence_and_index_gap_not_a_time_gap(self):
+        f = Feeder()
+        f.send()
+        f.send(skip_messages=2)
+        s = f.m.summary()
+        self.assertEqual((s["sequence_gaps"], s["missed_messages"]), (1, 2))
+        self.assertEqual((s["index_discontinuities"], s["index_missing_samples"]), (1, 20))
+        self.assertEqual(s["time_gaps"], 0)
+
+    def test_input_gap_is_a_time_gap_only(self):
+        f = Feeder()
+        f.send()
+        f.send(gap_samples=37, segment=2)
+        s = f.m.summary()
+        self.assertEqual((s["time_gaps"], s["time_gap_samples"]), (1, 37))
+        self.assertEqual((s["sequence_gaps"], s["index_discontinuities"], s["segment_changes"]), (0, 0, 1))
+
+    def test_rate_change(self):
+        f = Feeder()
+        f.send()
+        f.send(n=225, rate=pb.HBR, fs=450.0, segment=2)
+        s = f.m.summary()
+        self.assertEqual((s["rate_changes"], s["rates_seen"], s["time_gaps"]), (1, ["NBR", "HBR"], 0))
+
+    def test_run_change_restarts_sequences_without_a_gap(self):
+        f = Feeder()
+        f.send()
+        f.send()
+        f.seq, f.index = 0, 0  # the daemon restarted
+        f.send(run="r2")
+        s = f.m.summary()
+        self.assertEqual((s["run_changes"], s["run_ids"]), (1, ["r1", "r2"]))
+        self.assertEqual((s["sequence_gaps"], s["index_discontinuities"]), (0, 0))
+        self.assertEqual([m.kind for m in f.m.marks], ["run_change"])
+
+    def test_window_keeps_only_recent_blocks_and_breaks_lines_at_gaps(self):
+        f = Feeder(window_s=2.0)
+        for _ in range(20):   # 20 x 0.4 s of data
+            f.send()
+        t, b, q, brk = f.m.waveform()
+        self.assertLessEqual((t[-1] - t[0]) / 1e9, 2.0 + 0.4)
+        self.assertGreaterEqual((t[-1] - t[0]) / 1e9, 2.0 - 0.4)
+        f.send(gap_samples=10, segment=2)
+        t, b, q, brk = f.m.waveform()
+        self.assertEqual(int(brk.sum()), 1)
+        self.assertTrue(np.isnan(b[brk]).all())
+
+    def test_averaged_psd_uses_the_newest_grid_and_skips_nan(self):
+        m = stream.StreamMonitor(1, 100.0)
+        def spectrum(t0, nf, value):
+            sp = header(pb.Spectrum(), 0)
+            sp.start_tt2000_ns, sp.end_tt2000_ns = t0, t0 + 4_000_000_000
+            sp.frequency_hz.extend(np.linspace(0, 12.5, nf).tolist())
+            for fld in ("psd_x_nt2_per_hz", "psd_y_nt2_per_hz", "psd_z_nt2_per_hz"):
+                getattr(sp, fld).extend([value] * nf)
+            return sp
+        m.on_spectrum(spectrum(0, 33, 1.0))        # another grid: not averaged with the last
+        m.on_spectrum(spectrum(4_000_000_000, 129, 2.0))
+        m.on_spectrum(spectrum(8_000_000_000, 129, float("nan")))
+        m.on_spectrum(spectrum(12_000_000_000, 129, 4.0))
+        f, psd, count, _rate = m.averaged_psd()
+        self.assertEqual((len(f), count), (129, 2))
+        self.assertTrue(np.allclose(psd, 3.0))
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
