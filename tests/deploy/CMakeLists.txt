@@ -32,3 +32,32 @@ if(STAFF_DEBIAN_PYTHON3)
 else()
   staff_skip_test(deploy_grafana_dashboard "/usr/bin/python3 not found (Debian python3)")
 endif()
+
+# The shipped daemon configurations (container, Kubernetes) load with the daemon's own loader.
+staff_add_test(deploy_tests SOURCES DeployConfigs_test.cpp DEPS staff::transport LABELS deploy)
+
+# systemd unit: systemd-analyze verify and the offline security rating (skips without systemd).
+set(_staffd_binary "")
+if(TARGET staffd)
+  set(_staffd_binary $<TARGET_FILE:staffd>)
+endif()
+add_test(NAME deploy_systemd_unit
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_systemd_unit.sh ${_deploy}/systemd/staffd.service ${_staffd_binary})
+set_tests_properties(deploy_systemd_unit PROPERTIES SKIP_RETURN_CODE 77 LABELS deploy)
+
+if(STAFF_DEBIAN_PYTHON3)
+  # Kubernetes manifests (python3-yaml; skips without it) and the Dockerfile (no Docker needed).
+  add_test(NAME deploy_kubernetes
+           COMMAND ${CMAKE_COMMAND} -E env STAFF_PYTHON_DIR=${PROJECT_BINARY_DIR}/python
+                   ${STAFF_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_kubernetes.py)
+  set(_container_binaries $<TARGET_FILE:staff>)
+  if(TARGET staffd)
+    list(APPEND _container_binaries $<TARGET_FILE:staffd>)
+  endif()
+  add_test(NAME deploy_container
+           COMMAND ${STAFF_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_container.py ${_container_binaries})
+  set_tests_properties(deploy_kubernetes deploy_container PROPERTIES SKIP_RETURN_CODE 77 LABELS deploy)
+else()
+  staff_skip_test(deploy_kubernetes "/usr/bin/python3 not found")
+  staff_skip_test(deploy_container "/usr/bin/python3 not found")
+endif()
