@@ -61,3 +61,14 @@ else()
   staff_skip_test(deploy_kubernetes "/usr/bin/python3 not found")
   staff_skip_test(deploy_container "/usr/bin/python3 not found")
 endif()
+
+# The reprocessing Job's step (deploy/kubernetes/reprocess-day.sh) on the demo's sample stream cut
+# into one-minute files: every sample once, equal to one run over the whole stream.
+if(STAFF_DEBIAN_PYTHON3)
+  add_test(NAME deploy_reprocess_day
+           COMMAND ${STAFF_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_reprocess_day.py $<TARGET_FILE:staff>
+                   $<TARGET_FILE:staff_make_sample_stream> ${CMAKE_CURRENT_BINARY_DIR}/reprocess_day)
+  set_tests_properties(deploy_reprocess_day PROPERTIES LABELS deploy TIMEOUT 600)
+else()
+  staff_skip_test(deploy_reprocess_day "/usr/bin/python3 not found")
+endif()
