@@ -19,7 +19,7 @@ PACKAGES=(
   libeigen3-dev libfftw3-dev liberfa-dev
   libzmq3-dev cppzmq-dev libprotobuf-dev protobuf-compiler prometheus-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  prometheus python3-zmq python3-protobuf python3-numpy python3-matplotlib
+  prometheus python3-zmq python3-protobuf python3-numpy python3-matplotlib python3-yaml
 )
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

@@ -185,7 +185,9 @@ def render(monitor: StreamMonitor, out_path: str, context: dict) -> dict:
     ax_ds.set_ylabel("frequency [Hz]")
     ax_ds.set_xlabel("UTC")
     if mesh is not None:
-        cb = fig.colorbar(mesh, ax=ax_ds, pad=0.005, fraction=0.03)
+        # In an inset outside the panel, so that the panel keeps the width (time scale) of the
+        # panels above it.
+        cb = fig.colorbar(mesh, cax=ax_ds.inset_axes([1.01, 0.0, 0.015, 1.0]))
         cb.set_label("log10 PSD trace [nT²/Hz]")
     for ax in axes[:5]:
         ax.tick_params(labelbottom=False)
@@ -254,6 +256,9 @@ def render(monitor: StreamMonitor, out_path: str, context: dict) -> dict:
     }
     out_dir = os.path.dirname(os.path.abspath(out_path))
     fd, tmp = tempfile.mkstemp(prefix=".quicklook-", suffix=".png", dir=out_dir)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.fchmod(fd, 0o666 & ~umask)  # mkstemp creates 0600; a quicklook is meant to be read by others
     try:
         with os.fdopen(fd, "wb") as f:
             fig.savefig(f, format="png", metadata=png_meta)
