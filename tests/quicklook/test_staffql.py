@@ -203,5 +203,27 @@ class StreamMonitorTest(unittest.TestCase):
         self.assertTrue(np.allclose(psd, 3.0))
 
 
+class EnvelopeTest(unittest.TestCase):
+    def test_keeps_every_extreme_and_nan_bins(self):
+        try:
+            from staffql import render
+        except ImportError as e:
+            self.skipTest(f"matplotlib missing: {e}")
+        rng = np.random.default_rng(7)
+        y = rng.standard_normal(100_000)
+        y[50_000:50_200] = np.nan          # a whole bin of NaN: a break that must stay a break
+        y[12_345] = 40.0                   # a spike that decimation must not lose
+        x = np.arange(len(y))
+        xo, yo = render._envelope(x, y, 1000)
+        self.assertEqual(len(xo), 2000)
+        self.assertEqual(np.nanmax(yo), 40.0)
+        self.assertEqual(np.nanmin(yo), np.nanmin(y))
+        self.assertTrue(np.isnan(yo).any())
+        # Reference: the same bins with a plain loop.
+        edges = np.linspace(0, len(y), 1001).astype(int)
+        ref = [np.nanmax(y[a:b]) if np.isfinite(y[a:b]).any() else np.nan for a, b in zip(edges[:-1], edges[1:])]
+        np.testing.assert_array_equal(yo[1::2], np.asarray(ref))
+
+
 if __name__ == "__main__":
     unittest.main(verbosity=2)

@@ -37,22 +37,19 @@ WIDTH_IN, HEIGHT_IN, DPI = 16.0, 13.0, 80
 
 
 def _envelope(x, y, nbins):
-    """Min/max per bin (2 points per bin, NaN bins kept as breaks) so a long window draws fast and
-    still shows every peak."""
+    """Min/max per bin (2 points per bin; a bin of NaN only stays NaN, a break) so a long window
+    draws fast and still shows every peak."""
     n = len(x)
     if n <= 2 * nbins:
         return x, y
-    edges = np.linspace(0, n, nbins + 1).astype(int)
+    starts = np.linspace(0, n, nbins + 1).astype(int)[:-1]
+    ends = np.append(starts[1:], n) - 1
     xo = np.empty(2 * nbins, dtype=x.dtype)
     yo = np.empty(2 * nbins)
-    for i in range(nbins):
-        a, b = edges[i], edges[i + 1]
-        seg = y[a:b]
-        xo[2 * i], xo[2 * i + 1] = x[a], x[b - 1]
-        if np.isfinite(seg).any():
-            yo[2 * i], yo[2 * i + 1] = np.nanmin(seg), np.nanmax(seg)
-        else:
-            yo[2 * i] = yo[2 * i + 1] = np.nan
+    xo[0::2], xo[1::2] = x[starts], x[ends]
+    with np.errstate(invalid="ignore"):
+        yo[0::2] = np.fmin.reduceat(y, starts)   # fmin/fmax skip NaN unless all are NaN
+        yo[1::2] = np.fmax.reduceat(y, starts)
     return xo, yo
 
 
