@@ -29,6 +29,23 @@ tests:
         alertname: StaffdTargetMissing
         exp_alerts: []
 
+  # No staffd target at all (only another job's): StaffdTargetMissing after its 5 m.
+  - interval: 1m
+    input_series:
+      - series: 'up{job="node", instance="ops1:9100"}'
+        values: '1x10'
+    alert_rule_test:
+      - eval_time: 3m
+        alertname: StaffdTargetMissing
+        exp_alerts: []
+      - eval_time: 6m
+        alertname: StaffdTargetMissing
+        exp_alerts:
+          - exp_labels: {severity: page, job: staffd}
+            exp_annotations:
+              summary: "no staffd scrape target"
+              description: "Prometheus has no target for job staffd: check the scrape configuration or the pod annotations."
+
   # SC1's last packet time stops changing at minute 5; SC2 keeps moving. Only SC1 is stale, and
   # only once 10 minutes have passed without a change (plus the 1 m "for").
   - interval: 1m
