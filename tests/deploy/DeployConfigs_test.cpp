@@ -45,9 +45,9 @@ TEST(DeployConfigs, ContainerConfigurationLoadsAndListensOnAllInterfaces) {
   EXPECT_EQ(cfg.spacecraftIds(), (std::vector<int>{1, 2, 3, 4}));
   ASSERT_EQ(cfg.inputs.size(), 1u);
   EXPECT_EQ(cfg.inputs[0].endpoint, "tcp://0.0.0.0:5555");
-  EXPECT_EQ(cfg.output.endpoint, "tcp://0.0.0.0:5556");
-  EXPECT_EQ(cfg.metricsAddress, "0.0.0.0:9464");
-  EXPECT_TRUE(cfg.metricsEnabled);
+  EXPECT_EQ(cfg.publisher.endpoint, "tcp://0.0.0.0:5556");
+  EXPECT_EQ(cfg.metrics.address, "0.0.0.0:9464");
+  EXPECT_EQ(cfg.metrics.http, HttpEndpoint::kServe);
 }
 
 TEST(DeployConfigs, ContainerConfigurationDiffersFromTheDefaultOnlyInAddresses) {
@@ -74,8 +74,8 @@ TEST(DeployConfigs, EachKubernetesStreamEnablesItsOneSpacecraft) {
     EXPECT_EQ(cfg.spacecraftIds(), (std::vector<int>{sc}));
     ASSERT_EQ(cfg.inputs.size(), 1u);
     EXPECT_EQ(cfg.inputs[0].endpoint, "tcp://0.0.0.0:5555");
-    EXPECT_EQ(cfg.output.endpoint, "tcp://0.0.0.0:5556");
-    EXPECT_EQ(cfg.metricsAddress, "0.0.0.0:9464");
+    EXPECT_EQ(cfg.publisher.endpoint, "tcp://0.0.0.0:5556");
+    EXPECT_EQ(cfg.metrics.address, "0.0.0.0:9464");
     EXPECT_EQ(cfg.preset, "caa");
   }
 }
