@@ -4,7 +4,7 @@ target_include_directories(staff_cli_common PUBLIC ${PROJECT_SOURCE_DIR}/service
 target_link_libraries(staff_cli_common PUBLIC staff::core PRIVATE staff_warnings)
 
 add_executable(staff staff/main.cpp staff/DecodeCommand.cpp staff/TelemetryOptions.cpp staff/TablesCommand.cpp
-  staff/ReplayCommand.cpp staff/RecordCommand.cpp staff/TapCommand.cpp)
+  staff/ReplayCommand.cpp staff/RecordCommand.cpp staff/TapCommand.cpp staff/KeygenCommand.cpp)
 target_include_directories(staff PRIVATE ${PROJECT_SOURCE_DIR}/services)
 target_link_libraries(staff PRIVATE staff_cli_common staff::telemetry staff::calibration staff::frames
   staff::pipeline staff::transport PkgConfig::LIBZMQ staff_warnings)

@@ -11,5 +11,6 @@ int recordCommand(int argc, char** argv);
 int tapCommand(int argc, char** argv);
 int calibrateCommand(int argc, char** argv);
 int simCommand(int argc, char** argv);
+int keygenCommand(int argc, char** argv);
 
 }  // namespace staff::cli

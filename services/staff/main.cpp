@@ -25,6 +25,7 @@ constexpr Command kCommands[] = {
     {"record", staff::cli::recordCommand, "record raw packets from ZeroMQ to (rotating) files"},
     {"tap", staff::cli::tapCommand, "print a daemon's published messages, report sequence gaps"},
     {"sim", staff::cli::simCommand, "simulate a scenario's packet stream (file or live) and its truth"},
+    {"keygen", staff::cli::keygenCommand, "write a ZeroMQ CURVE key pair (NAME.secret 0600, NAME.pub)"},
 };
 
 void usage(std::FILE* out) {

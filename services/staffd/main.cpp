@@ -8,6 +8,7 @@
 #include "common/Args.hpp"
 #include "common/SignalStop.hpp"
 #include "core/Error.hpp"
+#include "transport/CurveKeys.hpp"
 #include "transport/Daemon.hpp"
 #include "transport/DaemonConfig.hpp"
 
@@ -83,6 +84,13 @@ int main(int argc, char** argv) {
     } else if (opt.config.inputs.empty()) {
       throw cli::UsageError("no input: configure inputs { ... }, or give --input ENDPOINT or --replay FILE");
     }
+    for (const auto& in : opt.config.inputs)
+      if (in.curve.enabled)
+        std::fprintf(stderr, "staffd: input %s: CURVE, server public key %s, %zu allowed client keys\n",
+                     in.endpoint.c_str(), transport::z85(in.curve.publicKey).c_str(), in.curve.allowed.size());
+    if (opt.config.publisher.curve.enabled)
+      std::fprintf(stderr, "staffd: output: CURVE, server public key %s, %zu allowed client keys\n",
+                   transport::z85(opt.config.publisher.curve.publicKey).c_str(), opt.config.publisher.curve.allowed.size());
     transport::Daemon daemon(std::move(opt));
     cli::installStopSignals();
     std::fprintf(stderr, "staffd: run %s, publishing on %s, metrics on port %u, inputs:", daemon.runId().c_str(),

@@ -153,6 +153,16 @@ void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverr
   o->set_min_gain_v_per_nt(p.minGainVPerNt);
 }
 
+// CURVE key paths are relative to the configuration file, like the tables.
+void resolveCurvePaths(v1::CurveConfig* c, const std::string& baseDir) {
+  auto resolve = [&](const std::string& p) {
+    if (p.empty() || std::filesystem::path(p).is_absolute()) return p;
+    return (std::filesystem::path(baseDir) / p).lexically_normal().string();
+  };
+  c->set_secret_key_file(resolve(c->secret_key_file()));
+  c->set_allowed_clients(resolve(c->allowed_clients()));
+}
+
 DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::string& baseDir,
                    const pb::TextFormat::ParseInfoTree* tree, const std::string& presetOverride) {
   const Locator loc(path, tree);
@@ -161,11 +171,14 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   StaffdConfig eff = in;
 
   for (int i = 0; i < in.inputs_size(); ++i) {
+    v1::InputConfig ip = in.inputs(i);
+    if (ip.has_curve()) resolveCurvePaths(ip.mutable_curve(), baseDir);
     loc.within({{"inputs", i}}, [&] {
-      c.inputs.push_back(ZmqSourceConfig::fromProto(in.inputs(i), "inputs[" + std::to_string(i) + "]"));
+      c.inputs.push_back(ZmqSourceConfig::fromProto(ip, "inputs[" + std::to_string(i) + "]"));
     });
     const ZmqSourceConfig& z = c.inputs.back();
     auto* e = eff.mutable_inputs(i);
+    if (ip.has_curve()) *e->mutable_curve() = ip.curve();
     e->set_kind(z.kind == SocketKind::kSub ? v1::InputConfig::SUB : v1::InputConfig::PULL);
     e->set_bind(z.binds());
     e->set_connect(!z.binds());
@@ -285,7 +298,8 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
     e->set_pulse_tolerance_deg(p.spin.pulseToleranceRad * 180.0 / std::numbers::pi);
   }
 
-  const auto& o = in.output();
+  v1::OutputConfig o = in.output();
+  if (o.has_curve()) resolveCurvePaths(o.mutable_curve(), baseDir);
   loc.within({{"output", -1}}, [&] { c.publisher = PublisherConfig::fromProto(o); });
   if (o.has_block_seconds()) c.output.blockSeconds = o.block_seconds();
   if (!(c.output.blockSeconds >= 0.02 && c.output.blockSeconds <= 10.0))
@@ -316,6 +330,7 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   eo->set_queue_messages(static_cast<std::int32_t>(c.publisher.queueCapacity));
   eo->set_linger_s(static_cast<double>(c.publisher.linger.count()) / 1000.0);
   eo->set_status_interval_s(c.output.statusIntervalS);
+  if (o.has_curve()) *eo->mutable_curve() = o.curve();
 
   loc.within({{"metrics", -1}}, [&] { c.metrics = MetricsConfig::fromProto(in.metrics()); });
   if (c.metrics.address.find(':') == std::string::npos)

@@ -16,6 +16,7 @@
 #include "transport/EventFd.hpp"
 #include "transport/Metrics.hpp"
 #include "transport/Topics.hpp"
+#include "transport/ZapHandler.hpp"
 
 namespace staff::transport {
 namespace {
@@ -63,6 +64,11 @@ PublisherConfig PublisherConfig::fromProto(const v1::OutputConfig& proto) {
       throw core::ConfigError("output.linger_s", "must be a non-negative number of seconds", "use 2 (the default)");
     c.linger = std::chrono::milliseconds(std::llround(proto.linger_s() * 1000.0));
   }
+  if (proto.has_curve()) {
+    c.curve.secretKeyFile = proto.curve().secret_key_file();
+    c.curve.allowedClients = proto.curve().allowed_clients();
+    c.curve.load("output.curve");
+  }
   c.validate();
   return c;
 }
@@ -84,6 +90,7 @@ struct Publisher::Impl {
   Metrics* metrics = nullptr;
   void* ctx = nullptr;                 // ZeroMQ context (terminated after the thread ends)
   void* socket = nullptr;              // XPUB; used only by the sender thread once it runs
+  std::unique_ptr<ZapHandler> zap;     // CURVE only: closed before the context is terminated
   EventFd wake;                        // queue became non-empty, or close requested
 
   mutable std::mutex queueMutex;       // guards queue and closing
@@ -228,12 +235,21 @@ Publisher::Publisher(const PublisherConfig& config, Metrics* metrics) : impl_(st
   i.metrics = metrics;
   i.queue.reserve(std::min<std::size_t>(config.queueCapacity, 1024));
   i.ctx = zmq_ctx_new();
+  try {
+    // The ZAP handler is bound first: without one libzmq would admit any CURVE client.
+    if (config.curve.enabled) i.zap = std::make_unique<ZapHandler>(i.ctx, config.curve.allowed, "output");
+  } catch (...) {
+    zmq_ctx_term(i.ctx);
+    throw;
+  }
   i.socket = zmq_socket(i.ctx, ZMQ_XPUB);
   if (!i.socket) {
+    i.zap.reset();
     zmq_ctx_term(i.ctx);
     throw std::runtime_error(std::string("zmq_socket: ") + zmq_strerror(zmq_errno()));
   }
   try {
+    if (config.curve.enabled) applyCurveServer(i.socket, config.curve);
     setInt(i.socket, ZMQ_SNDHWM, config.sendHighWaterMark);
     setInt(i.socket, ZMQ_LINGER, static_cast<int>(config.linger.count()));
     setInt(i.socket, ZMQ_XPUB_VERBOSE, 1);
@@ -246,6 +262,7 @@ Publisher::Publisher(const PublisherConfig& config, Metrics* metrics) : impl_(st
     if (zmq_getsockopt(i.socket, ZMQ_LAST_ENDPOINT, last, &len) == 0) endpoint_.assign(last);
   } catch (...) {
     zmq_close(i.socket);
+    i.zap.reset();
     zmq_ctx_term(i.ctx);
     throw;
   }
@@ -263,6 +280,7 @@ void Publisher::close() {
   }
   i.wake.signal();
   if (i.thread.joinable()) i.thread.join();
+  i.zap.reset();
   zmq_ctx_term(i.ctx);  // waits at most the linger for output still queued in ZeroMQ
   i.ctx = nullptr;
 }
@@ -327,6 +345,7 @@ PublisherStats Publisher::stats() const {
     s = impl_->stats;
   }
   s.queueDepth = queueDepth();
+  if (impl_->zap) s.authDenied = impl_->zap->stats().denied;
   return s;
 }
 

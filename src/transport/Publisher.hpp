@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "transport/CurveKeys.hpp"
+
 namespace google::protobuf {
 class MessageLite;
 }
@@ -29,11 +31,12 @@ struct PublisherConfig {
   std::chrono::milliseconds linger{2000};        // at close: how long queued output may take
   std::vector<std::string> retainedTopics;       // re-sent to late joiners; see defaultRetained()
   std::optional<int> sendBufferBytes;            // ZMQ_SNDBUF (kernel socket buffer); unset: OS
+  CurveServerConfig curve;                       // enabled: only allowed CURVE clients subscribe
 
   // PublisherConfig with the daemon's retained topics (staff.status, staff.sc{1..4}.dc.sr2).
   static PublisherConfig defaults();
   void validate() const;  // throws core::ConfigError
-  // From staffd.output (endpoint, send_high_water_mark, queue_messages, linger_s).
+  // From staffd.output (endpoint, send_high_water_mark, queue_messages, linger_s, curve).
   static PublisherConfig fromProto(const v1::OutputConfig& proto);
 };
 
@@ -52,6 +55,7 @@ struct PublisherStats {
   std::uint64_t subscriptions = 0;   // subscribe messages seen (XPUB_VERBOSE: every one)
   std::uint64_t unsubscriptions = 0;
   std::size_t queueDepth = 0;        // messages waiting for the sender thread now
+  std::uint64_t authDenied = 0;      // CURVE: subscribers the ZAP handler refused
 
   TopicCounters total() const;
 };

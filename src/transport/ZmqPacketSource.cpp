@@ -10,6 +10,7 @@
 #include "core/Error.hpp"
 #include "staff/v1/config.pb.h"
 #include "transport/EventFd.hpp"
+#include "transport/ZapHandler.hpp"
 
 namespace staff::transport {
 namespace {
@@ -31,6 +32,9 @@ void ZmqSourceConfig::validate(const std::string& field) const {
     throw core::ConfigError(field + ".receive_high_water_mark", "must be >= 0", "use 0 (no limit) or more");
   if (kind == SocketKind::kPull && !subscribe.empty())
     throw core::ConfigError(field + ".subscribe", "only a SUB input subscribes", "remove it or set kind: SUB");
+  if (curve.enabled && !binds())
+    throw core::ConfigError(field + ".curve", "CURVE is supported on bound inputs only (staffd is the server)",
+                            "bind this input (kind: PULL, bind: true) and let the senders connect with the server key");
 }
 
 ZmqSourceConfig ZmqSourceConfig::fromProto(const v1::InputConfig& proto, const std::string& field) {
@@ -43,12 +47,18 @@ ZmqSourceConfig ZmqSourceConfig::fromProto(const v1::InputConfig& proto, const s
   c.subscribe = proto.subscribe();
   if (proto.max_message_bytes() != 0) c.maxMessageBytes = static_cast<std::int64_t>(proto.max_message_bytes());
   if (proto.has_receive_high_water_mark()) c.receiveHighWaterMark = proto.receive_high_water_mark();
+  if (proto.has_curve()) {
+    c.curve.secretKeyFile = proto.curve().secret_key_file();
+    c.curve.allowedClients = proto.curve().allowed_clients();
+    c.curve.load(field + ".curve");
+  }
   c.validate(field);
   return c;
 }
 
 struct ZmqPacketSource::Impl {
   zmq::context_t ctx{1};
+  std::unique_ptr<ZapHandler> zap;  // CURVE only; destroyed after the sockets, before the context
   zmq::socket_t socket;
   zmq::socket_t monitor;          // PAIR receiving the socket's monitor events
   EventFd stopFd;                 // raised by stop()
@@ -105,6 +115,12 @@ ZmqPacketSource::ZmqPacketSource(const ZmqSourceConfig& config) : impl_(std::mak
   s.set(zmq::sockopt::maxmsgsize, config.maxMessageBytes);
   if (config.receiveHighWaterMark) s.set(zmq::sockopt::rcvhwm, *config.receiveHighWaterMark);
   if (config.kind == SocketKind::kSub) s.set(zmq::sockopt::subscribe, config.subscribe);
+  if (config.curve.enabled) {
+    // The ZAP handler must be bound before the socket: libzmq admits every CURVE client when there
+    // is no handler in the context.
+    impl_->zap = std::make_unique<ZapHandler>(impl_->ctx.handle(), config.curve.allowed, "input " + config.endpoint);
+    applyCurveServer(s.handle(), config.curve);
+  }
 
   const std::string monitorEndpoint = "inproc://staff-source-monitor-" + std::to_string(gMonitorId++);
   if (zmq_socket_monitor(s.handle(), monitorEndpoint.c_str(),
@@ -176,6 +192,7 @@ ZmqSourceStats ZmqPacketSource::stats() const {
   s.connections = i.connections.load();
   s.disconnects = i.disconnects.load();
   s.handshakeFailures = i.handshakeFailures.load();
+  if (i.zap) s.authDenied = i.zap->stats().denied;
   return s;
 }
 

@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 
+#include "transport/CurveKeys.hpp"
 #include "transport/PacketSource.hpp"
 
 namespace staff::v1 {
@@ -26,6 +27,7 @@ struct ZmqSourceConfig {
   std::string subscribe;                  // SUB: topic prefix matched against the first frame
   std::int64_t maxMessageBytes = 65542;   // ZMQ_MAXMSGSIZE (largest ICD packet); -1 = no limit
   std::optional<int> receiveHighWaterMark;  // ZMQ_RCVHWM, messages; unset: ZeroMQ's 1000
+  CurveServerConfig curve;                // enabled: CURVE server + ZAP allow-list (bound sockets only)
 
   bool binds() const {
     return attach == Attach::kBind || (attach == Attach::kDefault && kind == SocketKind::kPull);
@@ -47,6 +49,7 @@ struct ZmqSourceStats {
   std::uint64_t connections = 0;       // peers accepted or connected (socket monitor)
   std::uint64_t disconnects = 0;       // peers lost, including those cut for an oversize frame
   std::uint64_t handshakeFailures = 0; // ZMTP handshakes that failed
+  std::uint64_t authDenied = 0;        // CURVE: peers the ZAP handler refused (key not allowed, no CURVE)
 };
 
 // Stores its own ZeroMQ context, the bound or connected socket, a socket monitor and a stop
