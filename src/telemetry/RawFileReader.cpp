@@ -1,6 +1,8 @@
 // Raw packet file reader and writer.
 #include "telemetry/RawFileReader.hpp"
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <cstring>
 
@@ -147,5 +149,7 @@ bool RawFileWriter::write(std::span<const std::uint8_t> packet) {
 }
 
 bool RawFileWriter::flush() { return file_->f && std::fflush(file_->f) == 0; }
+
+bool RawFileWriter::sync() { return flush() && ::fsync(::fileno(file_->f)) == 0; }
 
 }  // namespace staff::telemetry

@@ -72,6 +72,8 @@ class RawFileWriter {
   bool ok() const;
   bool write(std::span<const std::uint8_t> packet);
   bool flush();
+  // flush() and fsync(2): the octets written so far survive a power loss (a journal's policy).
+  bool sync();
   std::uint64_t bytesWritten() const { return bytes_; }
 
  private:

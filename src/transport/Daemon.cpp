@@ -5,6 +5,7 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <mutex>
 #include <random>
 #include <variant>
@@ -14,7 +15,9 @@
 #include "staff/v1/messages.pb.h"
 #include "telemetry/TelemetryFrontEnd.hpp"
 #include "transport/BoundedQueue.hpp"
+#include "telemetry/RawFileReader.hpp"
 #include "transport/FileReplaySource.hpp"
+#include "transport/InputJournal.hpp"
 #include "transport/MessageBuilder.hpp"
 #include "transport/Metrics.hpp"
 #include "transport/Publisher.hpp"
@@ -43,9 +46,14 @@ std::string randomRunId() {
   return hex64(v);
 }
 
+// Where a raw packet comes from: the live input, the journal being re-run at a restart, or a
+// journal marker of a front-end hold-timeout flush (no bytes).
+enum class Origin : std::uint8_t { kLive, kJournal, kFlushMarker };
+
 struct RawPacket {
   std::vector<std::uint8_t> bytes;
   SteadyClock::time_point arrival;
+  Origin origin = Origin::kLive;
 };
 
 // A rejected packet's reason, for the spacecraft's event topic (coalesced: at most one a second).
@@ -58,7 +66,27 @@ struct RejectionNotice {
 struct WorkItem {
   std::variant<telemetry::FrontEndItem, RejectionNotice> what;
   SteadyClock::time_point arrival;
+  bool fromJournal = false;  // released while re-running the journal (restart re-prime)
 };
+
+// header.sequence of a message already serialised, replaced (re-prime: the scratch numbering of
+// the replayed output is replaced by the run's own, docs/journal.md).
+template <class M>
+void restampAs(OutgoingMessage& m, std::uint64_t sequence) {
+  M msg;
+  if (!msg.ParseFromString(m.payload)) return;
+  msg.mutable_header()->set_sequence(sequence);
+  m.payload.clear();
+  msg.SerializeToString(&m.payload);
+  m.sequence = sequence;
+}
+
+void restamp(OutgoingMessage& m, std::uint64_t sequence) {
+  if (m.topic.ends_with(".wf.sr2") || m.topic.ends_with(".wf.gse")) restampAs<v1::WaveformBlock>(m, sequence);
+  else if (m.topic.ends_with(".dc.sr2")) restampAs<v1::DcField>(m, sequence);
+  else if (m.topic.ends_with(".spectra.sr2")) restampAs<v1::Spectrum>(m, sequence);
+  else if (m.topic.ends_with(".event")) restampAs<v1::Event>(m, sequence);
+}
 
 int itemSpacecraft(const telemetry::FrontEndItem& item) {
   return std::visit(
@@ -91,6 +119,8 @@ struct Daemon::Impl {
   std::vector<std::unique_ptr<PacketSource>> sources;
   std::vector<std::string> inputEndpoints;
   TopicSequencer sequencer;
+  std::unique_ptr<InputJournal> journal;        // live mode with journal.directory only
+  std::map<int, std::uint64_t> reprimeUntil;    // restart: deterministic messages already published
 
   BoundedQueue<RawPacket> raw{65536};
   std::map<int, std::unique_ptr<BoundedQueue<WorkItem>>> work;  // per configured spacecraft
@@ -109,9 +139,31 @@ struct Daemon::Impl {
   std::mutex statusMu;
   std::condition_variable statusCv;
 
-  bool publishMessage(OutgoingMessage&& m) {
-    return replay ? publisher->publishWaiting(std::move(m.topic), std::move(m.payload))
-                  : publisher->publish(std::move(m.topic), std::move(m.payload));
+  bool publishMessage(OutgoingMessage&& m, const PublishTag& tag) {
+    return replay ? publisher->publishWaiting(std::move(m.topic), std::move(m.payload), tag)
+                  : publisher->publish(std::move(m.topic), std::move(m.payload), tag);
+  }
+
+  // Restart: the journal's packets, in order, with the recorded hold-timeout flushes, into the raw
+  // queue ahead of any live packet (the live sources start afterwards; ZeroMQ holds their input).
+  void rerunJournal() {
+    const JournalRecovery& rec = journal->recovery();
+    std::size_t nextFlush = 0;
+    std::uint64_t packets = 0;
+    for (const auto& path : rec.segments) {
+      std::ifstream in(path, std::ios::binary);
+      telemetry::RawFileReader reader(in);
+      std::span<const std::uint8_t> p;
+      std::uint64_t offset = 0;
+      while (!stopping.load() && reader.next(p, offset)) {
+        raw.push(RawPacket{std::vector<std::uint8_t>(p.begin(), p.end()), SteadyClock::now(), Origin::kJournal});
+        ++packets;
+        for (; nextFlush < rec.flushAfter.size() && rec.flushAfter[nextFlush] <= packets; ++nextFlush)
+          raw.push(RawPacket{{}, SteadyClock::now(), Origin::kFlushMarker});
+      }
+    }
+    std::fprintf(stderr, "staffd: journal: re-ran %llu packets of run %s from %zu segments\n",
+                 static_cast<unsigned long long>(packets), runId.c_str(), rec.segments.size());
   }
 
   void inputLoop(PacketSource* src) {
@@ -150,6 +202,8 @@ struct Daemon::Impl {
     std::map<std::pair<int, int>, SteadyClock::time_point> lastNotice;  // (sc, reason) -> last event
     auto lastPacket = SteadyClock::now();
     const auto reorderTimeout = std::chrono::duration<double>(opt.config.reorderTimeoutS);
+    std::uint64_t journaled = 0;  // accepted packets of this run (journal re-run and live)
+    bool fromJournal = false;     // the packet being delivered came from the journal
     auto deliver = [&](SteadyClock::time_point arrival) {
       for (auto& item : items) {
         const int sc = itemSpacecraft(item);
@@ -165,7 +219,7 @@ struct Daemon::Impl {
               metrics->missingSamples(sc, static_cast<std::uint64_t>(*t->start->missingSamples));
           }
         }
-        route(sc, WorkItem{std::move(item), arrival});
+        route(sc, WorkItem{std::move(item), arrival, fromJournal});
       }
       items.clear();
     };
@@ -175,13 +229,27 @@ struct Daemon::Impl {
         if (raw.closedAndEmpty()) break;
         if (fe.held() > 0 && SteadyClock::now() - lastPacket > reorderTimeout) {
           fe.flush(items);
+          // Journalled, so that a re-run releases the same items at the same point.
+          if (journal) journal->markFlush(journaled);
+          fromJournal = false;
           deliver(SteadyClock::now());
         }
         continue;
       }
       lastPacket = p->arrival;
+      fromJournal = p->origin != Origin::kLive;
+      if (p->origin == Origin::kFlushMarker) {
+        fe.flush(items);
+        deliver(p->arrival);
+        continue;
+      }
       const telemetry::PacketOutcome o = fe.push(p->bytes, items);
       if (o.accepted) {
+        // Only accepted packets change pipeline state, and only they re-read as the same packets
+        // (a garbage message would not): the journal holds exactly those, before their items go
+        // to the workers, so anything published derives from journalled input.
+        ++journaled;
+        if (journal && p->origin == Origin::kLive) journal->append(p->bytes);
         metrics->packetReceived(o.spacecraft, o.kind);
         metrics->lastPacketTimestamp(o.spacecraft, unixNowS());
       } else {
@@ -193,7 +261,7 @@ struct Daemon::Impl {
         }
         const auto key = std::make_pair(sc, static_cast<int>(o.reason));
         const auto now = SteadyClock::now();
-        if (sc != 0 && (lastNotice.count(key) == 0 || now - lastNotice[key] >= std::chrono::seconds(1))) {
+        if (sc != 0 && !fromJournal && (lastNotice.count(key) == 0 || now - lastNotice[key] >= std::chrono::seconds(1))) {
           lastNotice[key] = now;
           const auto count = fe.counters().rejected[static_cast<std::size_t>(o.reason)];
           route(sc, WorkItem{RejectionNotice{std::string(telemetry::rejectReasonName(o.reason)), o.apid, count}, now});
@@ -219,7 +287,15 @@ struct Daemon::Impl {
     pc.deconvolver.latency = replay ? calibration::DeconvolverLatency::kThroughput : calibration::DeconvolverLatency::kLow;
     pipeline::SpacecraftPipeline pipe(pc, calibrations.at(sc));
     HeaderContext ctx{runId, replay ? v1::REPLAY : v1::LIVE, calibrationIds[sc].first, calibrationIds[sc].second};
-    MessageBuilder builder(sc, opt.config.output, ctx, sequencer);
+    // Restart re-prime (docs/journal.md): the journal's output is regenerated with a scratch
+    // numbering; the first `skipUntil` deterministic messages were published before the restart and
+    // are suppressed, later ones get the run's own sequence numbers; then the real sequencer.
+    TopicSequencer scratch;
+    std::uint64_t position = 0;  // deterministic messages of this spacecraft produced in this run
+    std::uint64_t skipUntil = reprimeUntil.count(sc) ? reprimeUntil.at(sc) : 0;
+    std::uint64_t suppressed = 0;
+    bool priming = skipUntil > 0;
+    MessageBuilder builder(sc, opt.config.output, ctx, priming ? scratch : sequencer);
     ScCounters& cnt = *counters.at(sc);
     BoundedQueue<WorkItem>& q = *work.at(sc);
     pipeline::PipelineOutput po;
@@ -232,9 +308,18 @@ struct Daemon::Impl {
         }
       }
       for (auto& m : msgs) {
+        if (m.deterministic) ++position;
+        if (priming) {
+          if (m.deterministic && position <= skipUntil) {
+            ++suppressed;
+            continue;
+          }
+          restamp(m, sequencer.next(m.topic));
+        }
+        const PublishTag tag{true, m.deterministic ? sc : 0, position, m.sequence};
         const std::uint64_t n = m.samples;
         const std::string frame = m.frame;
-        if (publishMessage(std::move(m)) && n > 0) {
+        if (publishMessage(std::move(m), tag) && n > 0) {
           metrics->samplesPublished(sc, frame, n);
           if (frame == "sr2") {
             cnt.published.fetch_add(n);
@@ -244,6 +329,12 @@ struct Daemon::Impl {
       }
       msgs.clear();
       po.clear();
+      if (priming && position >= skipUntil) {
+        priming = false;
+        builder.setSequencer(sequencer);
+        std::fprintf(stderr, "staffd: sc%d: re-primed from the journal, %llu messages already published suppressed\n",
+                     sc, static_cast<unsigned long long>(suppressed));
+      }
       if (std::isfinite(builder.lastSpinPeriodS())) {
         cnt.spinPeriod.store(builder.lastSpinPeriodS());
         metrics->spinPeriod(sc, builder.lastSpinPeriodS());
@@ -260,6 +351,13 @@ struct Daemon::Impl {
       if (!item) {
         if (q.closedAndEmpty()) break;
         continue;
+      }
+      if (priming && !item->fromJournal && position < skipUntil) {
+        // The re-run produced less than was published (input the journal lacks): continue live,
+        // without suppressing what comes next.
+        std::fprintf(stderr, "staffd: sc%d: the journal re-run reached message %llu of %llu published; continuing\n", sc,
+                     static_cast<unsigned long long>(position), static_cast<unsigned long long>(skipUntil));
+        skipUntil = position;
       }
       if (const auto* fe = std::get_if<telemetry::FrontEndItem>(&item->what)) {
         pipe.push(*fe, po);
@@ -323,8 +421,9 @@ struct Daemon::Impl {
       statusCv.wait_for(lock, interval);
       if (stopping.load() || inputDone.load()) break;
       std::string payload;
-      status().SerializeToString(&payload);
-      publisher->publish(std::string(kStatusTopic), std::move(payload));
+      const v1::Status s = status();
+      s.SerializeToString(&payload);
+      publisher->publish(std::string(kStatusTopic), std::move(payload), PublishTag{true, 0, 0, s.header().sequence()});
     }
   }
 };
@@ -360,6 +459,22 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   mc.calibrationId = d.calibrationId;
   d.metrics = std::make_unique<Metrics>(mc);
   d.publisher = std::make_unique<Publisher>(cfg.publisher, d.metrics.get());
+  if (!d.replay && cfg.journal.enabled()) {
+    d.journal = std::make_unique<InputJournal>(cfg.journal);
+    const JournalRecovery& rec = d.journal->recovery();
+    if (rec.recover) {
+      // The same run continues: same run_id, sequences and sample indices go on (docs/journal.md).
+      d.runId = rec.runId;
+      for (const auto& [topic, next] : rec.sequences) d.sequencer.restore(topic, next);
+      d.reprimeUntil = rec.positions;
+      std::fprintf(stderr, "staffd: journal: continuing run %s after an unclean stop (%zu segments)\n", d.runId.c_str(),
+                   rec.segments.size());
+    } else if (!rec.reason.empty()) {
+      std::fprintf(stderr, "staffd: journal: new run %s (%s)\n", d.runId.c_str(), rec.reason.c_str());
+    }
+    d.journal->start(d.runId);
+    d.publisher->setSentObserver(d.journal.get());
+  }
   if (d.replay) {
     d.sources.push_back(std::make_unique<FileReplaySource>(*d.opt.replayFile, d.opt.replay));
     d.inputEndpoints.push_back("file:" + *d.opt.replayFile);
@@ -385,10 +500,11 @@ Daemon::~Daemon() {
 
 int Daemon::run() {
   Impl& d = *impl_;
-  for (auto& src : d.sources) d.inputThreads.emplace_back([&d, p = src.get()] { d.inputLoop(p); });
   d.decodeThread = std::thread([&d] { d.decodeLoop(); });
   for (const auto& pc : d.opt.config.spacecraft) d.workers.emplace_back([&d, pc] { d.workerLoop(pc.spacecraft, pc); });
   d.statusThread = std::thread([&d] { d.statusLoop(); });
+  if (d.journal && d.journal->recovery().recover) d.rerunJournal();
+  for (auto& src : d.sources) d.inputThreads.emplace_back([&d, p = src.get()] { d.inputLoop(p); });
   d.metrics->setReady(true);
   for (auto& t : d.inputThreads) t.join();
   d.inputThreads.clear();
@@ -405,6 +521,7 @@ int Daemon::run() {
   d.publisher->publish(std::string(kStatusTopic), std::move(payload));
   d.metrics->setReady(false);
   d.publisher->close();
+  if (d.journal) d.journal->closeClean();
   return 0;
 }
 

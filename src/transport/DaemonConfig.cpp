@@ -352,6 +352,23 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
     loc.fail({{"queues", -1}, {"packets_per_spacecraft", -1}}, "must be 16..1000000", "use 4096 (the default)");
   eff.mutable_queues()->set_packets_per_spacecraft(c.queuePacketsPerSpacecraft);
 
+  if (in.has_journal()) {
+    v1::JournalConfig j = in.journal();
+    if (!j.directory().empty() && !std::filesystem::path(j.directory()).is_absolute())
+      j.set_directory((std::filesystem::path(baseDir) / j.directory()).lexically_normal().string());
+    loc.within({{"journal", -1}}, [&] { c.journal = JournalConfig::fromProto(j); });
+    auto* ej = eff.mutable_journal();
+    ej->set_directory(c.journal.directory);
+    if (c.journal.enabled()) {
+      ej->set_segment_bytes(c.journal.segmentBytes);
+      ej->set_retain_segments(c.journal.retainSegments);
+      ej->set_fsync(c.journal.fsync == JournalFsync::kRotate  ? v1::JournalConfig::ROTATE
+                    : c.journal.fsync == JournalFsync::kNever ? v1::JournalConfig::NEVER
+                                                              : v1::JournalConfig::INTERVAL);
+      ej->set_fsync_interval_s(c.journal.fsyncIntervalS);
+    }
+  }
+
   c.effective = eff;
   return c;
 }

@@ -13,6 +13,7 @@
 #include "staff/v1/config.pb.h"
 #include "telemetry/ApidMap.hpp"
 #include "telemetry/StreamTracker.hpp"
+#include "transport/InputJournal.hpp"
 #include "transport/Metrics.hpp"
 #include "transport/Publisher.hpp"
 #include "transport/ZmqPacketSource.hpp"
@@ -60,6 +61,7 @@ struct DaemonConfig {
   LogLevel logLevel = LogLevel::kInfo;
   bool logJson = false;
   int queuePacketsPerSpacecraft = 4096;
+  JournalConfig journal;                          // directory empty: no journal
   staff::v1::StaffdConfig effective;              // the proto with every default filled in
 
   // The spacecraft ids configured.

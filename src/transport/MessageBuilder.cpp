@@ -36,7 +36,7 @@ struct MessageBuilder::Block {
 
 MessageBuilder::MessageBuilder(int spacecraft, const OutputSpec& output, HeaderContext context,
                                TopicSequencer& sequencer)
-    : sc_(spacecraft), output_(output), ctx_(std::move(context)), sequencer_(sequencer),
+    : sc_(spacecraft), output_(output), ctx_(std::move(context)), sequencer_(&sequencer),
       topicSr2_(spacecraftTopic(spacecraft, "wf.sr2")), topicGse_(spacecraftTopic(spacecraft, "wf.gse")),
       topicDc_(spacecraftTopic(spacecraft, "dc.sr2")), topicSpectra_(spacecraftTopic(spacecraft, "spectra.sr2")),
       topicEvent_(spacecraftTopic(spacecraft, "event")), sr2_(std::make_unique<Block>()), gse_(std::make_unique<Block>()) {
@@ -57,7 +57,8 @@ void MessageBuilder::header(v1::Header* h, const std::string& topic, std::uint64
   h->set_rate(toProto(rate));
   h->set_mode(ctx_.mode);
   h->set_run_id(ctx_.runId);
-  h->set_sequence(sequencer_.next(topic));
+  lastSequence_ = sequencer_->next(topic);
+  h->set_sequence(lastSequence_);
   h->set_first_sample_index(firstIndex);
   h->set_first_sample_tt2000_ns(firstTime);
   h->set_sample_rate_hz(static_cast<double>(core::sampleRateHz(rate)));
@@ -73,6 +74,7 @@ void MessageBuilder::closeBlock(Block& b, std::vector<OutgoingMessage>& out) {
   m.topic = b.topic;
   m.samples = n;
   m.frame = b.frameLabel;
+  m.sequence = lastSequence_;
   b.msg.SerializeToString(&m.payload);
   out.push_back(std::move(m));
   b.msg.Clear();
@@ -118,6 +120,7 @@ void MessageBuilder::spectra(core::Tt2000Ns end, std::vector<OutgoingMessage>& o
   msg.set_window("hann, 50% overlap");
   OutgoingMessage m;
   m.topic = topicSpectra_;
+  m.sequence = lastSequence_;
   msg.SerializeToString(&m.payload);
   out.push_back(std::move(m));
 }
@@ -133,6 +136,7 @@ void MessageBuilder::event(const pipeline::PipelineEvent& e, std::vector<Outgoin
     fill(msg);
     OutgoingMessage m;
     m.topic = topicEvent_;
+    m.sequence = lastSequence_;
     msg.SerializeToString(&m.payload);
     out.push_back(std::move(m));
   };
@@ -179,6 +183,8 @@ void MessageBuilder::rejection(const std::string& reason, std::uint32_t apid, st
   msg.set_count(countSoFar);
   OutgoingMessage m;
   m.topic = topicEvent_;
+  m.sequence = lastSequence_;
+  m.deterministic = false;
   msg.SerializeToString(&m.payload);
   out.push_back(std::move(m));
 }
@@ -221,6 +227,7 @@ void MessageBuilder::add(const pipeline::PipelineOutput& po, bool cutBlocks, std
           dc.set_quality(s.flags);
           OutgoingMessage m;
           m.topic = topicDc_;
+          m.sequence = lastSequence_;
           dc.SerializeToString(&m.payload);
           out.push_back(std::move(m));
           lastBPerp_ = s.bPerpNt();

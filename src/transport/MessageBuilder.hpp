@@ -22,6 +22,8 @@ struct OutgoingMessage {
   std::string payload;   // serialised protobuf
   std::uint64_t samples = 0;  // waveform samples in it (0 for other messages)
   std::string frame;     // "sr2" / "gse" for waveform blocks (metric label)
+  std::uint64_t sequence = 0;  // header.sequence
+  bool deterministic = true;   // a function of the input alone (false: PACKET_REJECTED, wall-clock coalesced)
 };
 
 // What every header carries besides the per-message fields.
@@ -55,6 +57,8 @@ class MessageBuilder {
   double lastBPerpNt() const { return lastBPerp_; }
   double lastSpinPeriodS() const { return lastSpinPeriod_; }
   std::optional<core::BitRate> rate() const { return rate_; }
+  // Where header.sequence comes from from now on (a re-prime stamps into a scratch one first).
+  void setSequencer(TopicSequencer& sequencer) { sequencer_ = &sequencer; }
 
  private:
   struct Block;
@@ -69,7 +73,8 @@ class MessageBuilder {
   int sc_;
   OutputSpec output_;
   HeaderContext ctx_;
-  TopicSequencer& sequencer_;
+  TopicSequencer* sequencer_;                 // header.sequence source (not owned)
+  std::uint64_t lastSequence_ = 0;            // the sequence header() stamped last
   std::string topicSr2_, topicGse_, topicDc_, topicSpectra_, topicEvent_;
   std::unique_ptr<Block> sr2_, gse_;          // open waveform blocks
   std::optional<core::BitRate> rate_;         // rate of the current segment

@@ -24,6 +24,7 @@ namespace {
 struct Item {
   std::string topic;
   std::string payload;
+  PublishTag tag;
 };
 
 void setInt(void* socket, int option, int value) {
@@ -101,6 +102,7 @@ struct Publisher::Impl {
   mutable std::mutex statsMutex;       // guards stats
   PublisherStats stats;
 
+  std::atomic<SentObserver*> observer{nullptr};  // told about sent tagged messages
   std::map<std::string, std::string> lastValue;  // retained topic -> last payload (sender thread only)
   std::thread thread;
 
@@ -162,6 +164,8 @@ struct Publisher::Impl {
       stats.byTopic[item.topic].sent++;
     }
     if (!complete) countDrop(item.topic, false);
+    if (item.tag.valid)
+      if (SentObserver* o = observer.load()) o->sent(item.topic, item.tag);
     if (retained(item.topic)) lastValue[item.topic] = std::move(item.payload);
   }
 
@@ -210,6 +214,8 @@ struct Publisher::Impl {
         room.notify_all();
         for (auto& item : batch) send(item);
         const bool sentSome = !batch.empty();
+        if (sentSome)
+          if (SentObserver* o = observer.load()) o->batchDone();
         batch.clear();
         if (sentSome) continue;
         if (stop) break;
@@ -285,7 +291,9 @@ void Publisher::close() {
   i.ctx = nullptr;
 }
 
-bool Publisher::publish(std::string topic, std::string payload) {
+void Publisher::setSentObserver(SentObserver* o) { impl_->observer.store(o); }
+
+bool Publisher::publish(std::string topic, std::string payload, PublishTag tag) {
   auto& i = *impl_;
   bool wasEmpty = false;
   bool accepted = false;
@@ -298,7 +306,7 @@ bool Publisher::publish(std::string topic, std::string payload) {
         std::lock_guard slock(i.statsMutex);
         i.stats.byTopic[topic].queued++;
       }
-      i.queue.push_back(Item{std::move(topic), std::move(payload)});
+      i.queue.push_back(Item{std::move(topic), std::move(payload), tag});
     }
   }
   if (!accepted) {
@@ -310,7 +318,7 @@ bool Publisher::publish(std::string topic, std::string payload) {
   return true;
 }
 
-bool Publisher::publishWaiting(std::string topic, std::string payload) {
+bool Publisher::publishWaiting(std::string topic, std::string payload, PublishTag tag) {
   auto& i = *impl_;
   bool wasEmpty = false;
   {
@@ -326,7 +334,7 @@ bool Publisher::publishWaiting(std::string topic, std::string payload) {
       std::lock_guard slock(i.statsMutex);
       i.stats.byTopic[topic].queued++;
     }
-    i.queue.push_back(Item{std::move(topic), std::move(payload)});
+    i.queue.push_back(Item{std::move(topic), std::move(payload), tag});
   }
   if (wasEmpty) i.wake.signal();
   return true;

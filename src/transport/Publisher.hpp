@@ -40,6 +40,23 @@ struct PublisherConfig {
   static PublisherConfig fromProto(const v1::OutputConfig& proto);
 };
 
+// Where a message stands in the daemon's output, for the restart checkpoint (docs/journal.md).
+struct PublishTag {
+  bool valid = false;
+  int spacecraft = 0;          // 0: not a spacecraft's deterministic output (status, rejections)
+  std::uint64_t position = 0;  // the spacecraft's deterministic messages up to and including this one
+  std::uint64_t sequence = 0;  // header.sequence of the message
+};
+
+// Told, on the sender thread, about every tagged message handed to ZeroMQ: sent() per message,
+// then batchDone() once per batch. Must not call back into the Publisher.
+class SentObserver {
+ public:
+  virtual ~SentObserver() = default;
+  virtual void sent(const std::string& topic, const PublishTag& tag) = 0;
+  virtual void batchDone() = 0;
+};
+
 struct TopicCounters {
   std::uint64_t queued = 0;          // accepted by publish()
   std::uint64_t sent = 0;            // handed to ZeroMQ (re-sends not included)
@@ -84,11 +101,13 @@ class Publisher {
 
   // Queues one message; never blocks. False when it was dropped because the queue is full or the
   // publisher is closed (counted under droppedQueueFull and in the metrics).
-  bool publish(std::string topic, std::string payload);
+  bool publish(std::string topic, std::string payload, PublishTag tag = {});
   bool publish(std::string topic, const google::protobuf::MessageLite& message);
   // The same, but waits for room in the internal queue instead of dropping (replay back-pressure:
   // a file can be read more slowly, a live link cannot). False only once the publisher is closed.
-  bool publishWaiting(std::string topic, std::string payload);
+  bool publishWaiting(std::string topic, std::string payload, PublishTag tag = {});
+  // Set once, before the first tagged publish (not owned; must outlive close()).
+  void setSentObserver(SentObserver* observer);
   // Flushes the queue and stops; idempotent.
   void close();
 

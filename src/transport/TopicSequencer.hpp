@@ -17,6 +17,8 @@ class TopicSequencer {
   std::uint64_t next(std::string_view topic);
   // What next() would return, without taking it.
   std::uint64_t peek(std::string_view topic) const;
+  // Makes next(topic) return at least `next` (a restart continuing a run, docs/journal.md).
+  void restore(std::string_view topic, std::uint64_t next);
 
  private:
   mutable std::mutex mutex_;
