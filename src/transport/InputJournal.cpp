@@ -47,8 +47,8 @@ std::string flushesName(const std::string& run) { return "journal-" + run + ".fl
 
 void JournalConfig::validate() const {
   if (!enabled()) return;
-  if (segmentBytes < 65536 || segmentBytes > (1ull << 40))
-    throw core::ConfigError("journal.segment_bytes", "must be 65536 .. 2^40", "use 67108864 (64 MiB, the default)");
+  if (segmentBytes < 4096 || segmentBytes > (1ull << 40))
+    throw core::ConfigError("journal.segment_bytes", "must be 4096 .. 2^40", "use 67108864 (64 MiB, the default)");
   if (retainSegments < 1 || retainSegments > 1'000'000)
     throw core::ConfigError("journal.retain_segments", "must be 1 .. 1000000", "use 64 (the default)");
   if (!(fsyncIntervalS > 0.0 && fsyncIntervalS <= 3600.0))
