@@ -121,6 +121,7 @@ struct Daemon::Impl {
   TopicSequencer sequencer;
   std::unique_ptr<InputJournal> journal;        // live mode with journal.directory only
   std::map<int, std::uint64_t> reprimeUntil;    // restart: deterministic messages already published
+  bool recovering = false;                      // this start continues a run from the journal
 
   BoundedQueue<RawPacket> raw{65536};
   std::map<int, std::unique_ptr<BoundedQueue<WorkItem>>> work;  // per configured spacecraft
@@ -462,9 +463,14 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   if (!d.replay && cfg.journal.enabled()) {
     d.journal = std::make_unique<InputJournal>(cfg.journal);
     const JournalRecovery& rec = d.journal->recovery();
-    if (rec.recover) {
+    if (rec.recover && rec.calibrationId != d.calibrationId) {
+      std::fprintf(stderr, "staffd: journal: new run %s (run %s used calibration %s, this configuration %s: a re-run "
+                   "would not reproduce what was published)\n", d.runId.c_str(), rec.runId.c_str(),
+                   rec.calibrationId.c_str(), d.calibrationId.c_str());
+    } else if (rec.recover) {
       // The same run continues: same run_id, sequences and sample indices go on (docs/journal.md).
       d.runId = rec.runId;
+      d.recovering = true;
       for (const auto& [topic, next] : rec.sequences) d.sequencer.restore(topic, next);
       d.reprimeUntil = rec.positions;
       std::fprintf(stderr, "staffd: journal: continuing run %s after an unclean stop (%zu segments)\n", d.runId.c_str(),
@@ -472,7 +478,7 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
     } else if (!rec.reason.empty()) {
       std::fprintf(stderr, "staffd: journal: new run %s (%s)\n", d.runId.c_str(), rec.reason.c_str());
     }
-    d.journal->start(d.runId);
+    d.journal->start(d.runId, d.calibrationId);
     d.publisher->setSentObserver(d.journal.get());
   }
   if (d.replay) {
@@ -503,7 +509,7 @@ int Daemon::run() {
   d.decodeThread = std::thread([&d] { d.decodeLoop(); });
   for (const auto& pc : d.opt.config.spacecraft) d.workers.emplace_back([&d, pc] { d.workerLoop(pc.spacecraft, pc); });
   d.statusThread = std::thread([&d] { d.statusLoop(); });
-  if (d.journal && d.journal->recovery().recover) d.rerunJournal();
+  if (d.recovering) d.rerunJournal();
   for (auto& src : d.sources) d.inputThreads.emplace_back([&d, p = src.get()] { d.inputLoop(p); });
   d.metrics->setReady(true);
   for (auto& t : d.inputThreads) t.join();

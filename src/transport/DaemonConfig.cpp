@@ -68,9 +68,15 @@ class Locator {
       f();
     } catch (const core::ConfigError& e) {
       const std::string field = e.field();
-      const std::string last = field.substr(field.rfind('.') == std::string::npos ? 0 : field.rfind('.') + 1);
       auto path = section;
-      path.emplace_back(last, -1);
+      const std::string prefix = dotted(section) + ".";
+      if (field.starts_with(prefix)) {
+        // A nested field the library names in full (inputs[0].curve.secret_key_file): every part.
+        std::stringstream rest(field.substr(prefix.size()));
+        for (std::string part; std::getline(rest, part, '.');) path.emplace_back(part, -1);
+      } else {
+        path.emplace_back(field.substr(field.rfind('.') == std::string::npos ? 0 : field.rfind('.') + 1), -1);
+      }
       fail(path, e.problem() + " [" + field + "]", e.fix());
     }
   }

@@ -93,6 +93,7 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
     ss >> key;
     if (key == "run") ss >> run;
     else if (key == "clean") ss >> clean;
+    else if (key == "calibration") ss >> recovery_.calibrationId;
     else if (key == "pruned") ss >> pruned;
     else if (key == "position") {
       int sc = 0;
@@ -139,8 +140,9 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
 
 InputJournal::~InputJournal() = default;
 
-void InputJournal::start(const std::string& runId) {
+void InputJournal::start(const std::string& runId, const std::string& calibrationId) {
   runId_ = runId;
+  calibrationId_ = calibrationId;
   segmentNumber_ = 0;
   {
     std::lock_guard lock(mutex_);
@@ -265,6 +267,7 @@ void InputJournal::writeCheckpoint() {
     std::ofstream out(tmp, std::ios::trunc);
     out << "# staffd journal checkpoint (docs/journal.md)\n"
         << "run " << runId_ << "\n"
+        << "calibration " << calibrationId_ << "\n"
         << "clean " << (clean_ ? 1 : 0) << "\n"
         << "pruned " << (pruned_ ? 1 : 0) << "\n";
     for (const auto& [sc, n] : positions_) out << "position " << sc << " " << n << "\n";

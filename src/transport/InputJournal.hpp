@@ -46,6 +46,7 @@ struct JournalRecovery {
   bool recover = false;                     // the last run ended unclean and can be continued
   std::string runId;                        // that run
   std::string reason;                       // why a journal that exists is not continued
+  std::string calibrationId;                // the run's (a re-run with other tables would differ)
   std::vector<std::string> segments;        // its segment files, in order
   std::vector<std::uint64_t> flushAfter;    // front-end hold-timeout flushes: after this many packets
   std::map<int, std::uint64_t> positions;   // spacecraft -> deterministic messages published
@@ -67,7 +68,7 @@ class InputJournal final : public SentObserver {
   const JournalRecovery& recovery() const { return recovery_; }
   // Starts writing for `runId`: continues a recovered run (positions, sequences, next segment
   // number) or starts a new one; writes the checkpoint (clean 0). Throws when it cannot write.
-  void start(const std::string& runId);
+  void start(const std::string& runId, const std::string& calibrationId);
   // Appends one accepted packet (false on a write error, counted).
   bool append(std::span<const std::uint8_t> packet);
   // The front end released held packets on its hold timeout after `packets` journaled packets.
@@ -89,6 +90,7 @@ class InputJournal final : public SentObserver {
   JournalConfig config_;
   JournalRecovery recovery_;
   std::string runId_;
+  std::string calibrationId_;                         // written to the checkpoint
   std::unique_ptr<telemetry::RawFileWriter> writer_;  // the open segment
   int segmentNumber_ = 0;                             // of the open segment (1, 2, ...)
   std::uint64_t lastSync_ = 0;                        // steady-clock ms of the last fsync
