@@ -486,7 +486,7 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
     d.inputEndpoints.push_back("file:" + *d.opt.replayFile);
   } else {
     for (const auto& in : cfg.inputs) {
-      auto src = std::make_unique<ZmqPacketSource>(in);
+      auto src = std::make_unique<ZmqPacketSource>(in, d.metrics.get());
       d.inputEndpoints.push_back(src->endpoint());
       d.sources.push_back(std::move(src));
     }

@@ -76,6 +76,12 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                   .Name("staff_publish_dropped_total")
                   .Help("Messages missed by at least one subscriber or not sent, by topic")
                   .Register(reg);
+  refusedFamily_ = &prometheus::BuildCounter()
+                        .Name("staff_connections_refused_total")
+                        .Help("Peers refused by CURVE authentication (ZAP: key not allowed), by socket")
+                        .Register(reg);
+  refusedInput_ = &refusedFamily_->Add({{"socket", "input"}});
+  refusedOutput_ = &refusedFamily_->Add({{"socket", "output"}});
   queueDepth_ = &prometheus::BuildGauge()
                      .Name("staff_queue_depth")
                      .Help("Packets waiting in the ingest to pipeline queue")
@@ -192,6 +198,10 @@ void Metrics::samplesPublished(int sc, std::string_view frame, std::uint64_t n) 
 void Metrics::segmentStarted(int sc) { bySc(*segments_, segmentsBySc_, sc).Increment(); }
 void Metrics::missingSamples(int sc, std::uint64_t n) { bySc(*missing_, missingBySc_, sc).Increment(asDouble(n)); }
 void Metrics::publishDropped(std::string_view topic, std::uint64_t n) { byTopic(topic).Increment(asDouble(n)); }
+
+void Metrics::connectionRefused(std::string_view socket) {
+  (socket == "output" ? refusedOutput_ : refusedInput_)->Increment();
+}
 void Metrics::queueDepth(int sc, double depth) { bySc(*queueDepth_, queueDepthBySc_, sc).Set(depth); }
 void Metrics::processingLatency(double seconds) { latency_->Observe(seconds); }
 void Metrics::spinPeriod(int sc, double seconds) { bySc(*spinPeriod_, spinPeriodBySc_, sc).Set(seconds); }

@@ -72,6 +72,8 @@ class Metrics {
   void missingSamples(int sc, std::uint64_t n);
   // staff_publish_dropped_total{topic}: messages missed by at least one subscriber, or not sent.
   void publishDropped(std::string_view topic, std::uint64_t n);
+  // staff_connections_refused_total{socket="input"|"output"}: peers the CURVE ZAP handler refused.
+  void connectionRefused(std::string_view socket);
   // staff_queue_depth{sc}: packets waiting in the ingest -> pipeline queue.
   void queueDepth(int sc, double depth);
   // staff_processing_latency_seconds: packet arrival to publication of its samples.
@@ -117,6 +119,9 @@ class Metrics {
   CounterFamily* segments_;                         // staff_segments_total
   CounterFamily* missing_;                          // staff_missing_samples_total
   CounterFamily* dropped_;                          // staff_publish_dropped_total
+  CounterFamily* refusedFamily_;                    // staff_connections_refused_total
+  prometheus::Counter* refusedInput_;               // {socket="input"}
+  prometheus::Counter* refusedOutput_;              // {socket="output"}
   GaugeFamily* queueDepth_;                         // staff_queue_depth
   prometheus::Family<prometheus::Histogram>* latencyFamily_;  // staff_processing_latency_seconds
   GaugeFamily* spinPeriod_;                         // staff_spin_period_seconds

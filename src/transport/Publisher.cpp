@@ -243,7 +243,10 @@ Publisher::Publisher(const PublisherConfig& config, Metrics* metrics) : impl_(st
   i.ctx = zmq_ctx_new();
   try {
     // The ZAP handler is bound first: without one libzmq would admit any CURVE client.
-    if (config.curve.enabled) i.zap = std::make_unique<ZapHandler>(i.ctx, config.curve.allowed, "output");
+    if (config.curve.enabled)
+      i.zap = std::make_unique<ZapHandler>(i.ctx, config.curve.allowed, "output", [metrics] {
+        if (metrics) metrics->connectionRefused("output");
+      });
   } catch (...) {
     zmq_ctx_term(i.ctx);
     throw;

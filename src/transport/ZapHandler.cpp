@@ -44,8 +44,9 @@ void applyCurveServer(void* socket, const CurveServerConfig& curve) {
     throw std::runtime_error(std::string("cannot enable CURVE: ") + zmq_strerror(zmq_errno()));
 }
 
-ZapHandler::ZapHandler(void* zmqContext, std::vector<CurveKey> allowed, std::string name)
-    : allowed_(std::move(allowed)), name_(std::move(name)) {
+ZapHandler::ZapHandler(void* zmqContext, std::vector<CurveKey> allowed, std::string name,
+                       std::function<void()> onRefused)
+    : allowed_(std::move(allowed)), name_(std::move(name)), onRefused_(std::move(onRefused)) {
   std::sort(allowed_.begin(), allowed_.end());
   socket_ = zmq_socket(zmqContext, ZMQ_REP);
   if (!socket_) throw std::runtime_error(std::string("zmq_socket (ZAP): ") + zmq_strerror(zmq_errno()));
@@ -125,6 +126,7 @@ void ZapHandler::run() {
     }
     requests_.fetch_add(1);
     (admit ? accepted_ : denied_).fetch_add(1);
+    if (!admit && onRefused_) onRefused_();
     // Reply: version, request id, status code, status text, user id, metadata.
     const std::string reply[6] = {"1.0", requestId, admit ? "200" : "400", text, admit ? "curve" : "", ""};
     for (int i = 0; i < 6; ++i)

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -29,7 +30,9 @@ struct ZapStats {
 // terminated. Thread-safety: stats() from any thread.
 class ZapHandler {
  public:
-  ZapHandler(void* zmqContext, std::vector<CurveKey> allowed, std::string name);  // binds; throws
+  // onRefused (may be empty) is called on the handler's thread for each refusal.
+  ZapHandler(void* zmqContext, std::vector<CurveKey> allowed, std::string name,
+             std::function<void()> onRefused = {});  // binds; throws
   ~ZapHandler();
   ZapHandler(const ZapHandler&) = delete;
   ZapHandler& operator=(const ZapHandler&) = delete;
@@ -43,6 +46,7 @@ class ZapHandler {
   void* socket_ = nullptr;               // REP at inproc://zeromq.zap.01 (the thread's once started)
   std::vector<CurveKey> allowed_;        // sorted client public keys
   std::string name_;                     // socket named in log lines ("output", "inputs[0]")
+  std::function<void()> onRefused_;      // e.g. the Prometheus counter
   EventFd stop_;                         // raised by the destructor
   std::chrono::steady_clock::time_point lastLog_;  // last refusal logged (thread only)
   std::atomic<std::uint64_t> requests_{0}, accepted_{0}, denied_{0};

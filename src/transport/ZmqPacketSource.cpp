@@ -10,6 +10,7 @@
 #include "core/Error.hpp"
 #include "staff/v1/config.pb.h"
 #include "transport/EventFd.hpp"
+#include "transport/Metrics.hpp"
 #include "transport/ZapHandler.hpp"
 
 namespace staff::transport {
@@ -107,7 +108,7 @@ struct ZmqPacketSource::Impl {
   }
 };
 
-ZmqPacketSource::ZmqPacketSource(const ZmqSourceConfig& config) : impl_(std::make_unique<Impl>()) {
+ZmqPacketSource::ZmqPacketSource(const ZmqSourceConfig& config, Metrics* metrics) : impl_(std::make_unique<Impl>()) {
   config.validate();
   auto& s = impl_->socket;
   s = zmq::socket_t(impl_->ctx, config.kind == SocketKind::kSub ? zmq::socket_type::sub : zmq::socket_type::pull);
@@ -118,7 +119,10 @@ ZmqPacketSource::ZmqPacketSource(const ZmqSourceConfig& config) : impl_(std::mak
   if (config.curve.enabled) {
     // The ZAP handler must be bound before the socket: libzmq admits every CURVE client when there
     // is no handler in the context.
-    impl_->zap = std::make_unique<ZapHandler>(impl_->ctx.handle(), config.curve.allowed, "input " + config.endpoint);
+    impl_->zap = std::make_unique<ZapHandler>(impl_->ctx.handle(), config.curve.allowed, "input " + config.endpoint,
+                                              [metrics] {
+                                                if (metrics) metrics->connectionRefused("input");
+                                              });
     applyCurveServer(s.handle(), config.curve);
   }
 

@@ -17,6 +17,8 @@ class InputConfig;
 
 namespace staff::transport {
 
+class Metrics;
+
 enum class SocketKind : std::uint8_t { kPull, kSub };
 enum class Attach : std::uint8_t { kDefault, kBind, kConnect };  // default: PULL binds, SUB connects
 
@@ -57,7 +59,9 @@ struct ZmqSourceStats {
 // thread. The socket is closed (linger 0) on destruction.
 class ZmqPacketSource final : public PacketSource {
  public:
-  explicit ZmqPacketSource(const ZmqSourceConfig& config);  // binds or connects; throws on failure
+  // Binds or connects; throws on failure. `metrics` (optional, must outlive the source) counts
+  // CURVE refusals.
+  explicit ZmqPacketSource(const ZmqSourceConfig& config, Metrics* metrics = nullptr);
   ~ZmqPacketSource() override;
   ZmqPacketSource(const ZmqPacketSource&) = delete;
   ZmqPacketSource& operator=(const ZmqPacketSource&) = delete;

@@ -51,7 +51,7 @@ Keys keygen(const TempDir& dir, const std::string& name) {
 }
 
 std::string curveConfig(const std::string& in, const std::string& out, const Keys& inServer, const Keys& pushClient,
-                        const Keys& outServer, const Keys& subClient) {
+                        const Keys& outServer, const Keys& subClient, std::uint16_t metricsPort = 0) {
   std::ostringstream c;
   c << "inputs { endpoint: \"" << in << "\" kind: PULL curve { secret_key_file: \"" << inServer.secretFile
     << "\" allowed_clients: \"" << pushClient.pubFile << "\" } }\n"
@@ -59,7 +59,7 @@ std::string curveConfig(const std::string& in, const std::string& out, const Key
     << "spacecraft { id: 1 }\n"
     << "output {\n  endpoint: \"" << out << "\"\n  status_interval_s: 0.2\n  curve { secret_key_file: \""
     << outServer.secretFile << "\" allowed_clients: \"" << subClient.pubFile << "\" }\n}\n"
-    << "metrics { address: \"127.0.0.1:0\" }\n";
+    << "metrics { address: \"127.0.0.1:" << metricsPort << "\" }\n";
   return c.str();
 }
 
@@ -70,7 +70,8 @@ TEST(StaffdSecurity, OnlyAuthorisedClientsPublishAndSubscribe) {
   const std::string in = "tcp://127.0.0.1:" + std::to_string(transport::test::freeLoopbackPort());
   const std::string out = "tcp://127.0.0.1:" + std::to_string(transport::test::freeLoopbackPort());
   const std::string config = dir.file("staffd.textproto");
-  std::ofstream(config) << curveConfig(in, out, inServer, pusher, outServer, subscriber);
+  const std::uint16_t metricsPort = transport::test::freeLoopbackPort();
+  std::ofstream(config) << curveConfig(in, out, inServer, pusher, outServer, subscriber, metricsPort);
   ChildProcess d({kStaffd, "--config", config}, dir.file("d.out"), dir.file("d.err"));
   auto log = [&] { return transport::test::readFile(dir.file("d.err")); };
 
@@ -102,6 +103,15 @@ TEST(StaffdSecurity, OnlyAuthorisedClientsPublishAndSubscribe) {
     }, 60s)) << log();
   }
   ASSERT_TRUE(waitFor([&] { return log().find("refused a peer") != std::string::npos; }, 20s)) << log();
+  // The refusals are counted per socket (the wrong-key clients; plain ones fail before ZAP).
+  auto refused = [&](const std::string& socket) {
+    const std::string body = transport::test::httpGet(metricsPort, "/metrics").body;
+    const std::string key = "staff_connections_refused_total{socket=\"" + socket + "\"} ";
+    const auto at = body.find(key);
+    return at == std::string::npos ? -1.0 : std::stod(body.substr(at + key.size()));
+  };
+  EXPECT_TRUE(waitFor([&] { return refused("input") >= 1 && refused("output") >= 1; }, 20s))
+      << refused("input") << " " << refused("output");
   d.signal(SIGTERM);
   ASSERT_EQ(d.wait(30s), 0) << log();
   std::this_thread::sleep_for(300ms);
