@@ -15,6 +15,7 @@
 #include "core/Time.hpp"
 #include "staff/Commands.hpp"
 #include "staff/v1/messages.pb.h"
+#include "transport/CurveKeys.hpp"
 #include "transport/Topics.hpp"
 
 namespace staff::cli {
@@ -31,6 +32,9 @@ per message on stdout: topic, header fields and size (docs/topics.md).
                   topic,sc,sequence,sample_index,tt2000_ns,bx_nt,by_nt,bz_nt,quality
   --count N       stop after N messages
   --seconds S     stop after S seconds
+  --curve-server-key FILE  the daemon's CURVE public key (its NAME.pub, docs/security.md)
+  --curve-key NAME         this client's key pair NAME.secret / NAME.pub (staff keygen --out NAME),
+                           NAME.pub being on the daemon's output.curve.allowed_clients
 
 On stderr it reports, as they happen, header.sequence gaps per topic (a repeat of the last
 sequence number is a late-joiner re-send, not a gap; a new run id starts afresh) and, on waveform
@@ -73,7 +77,7 @@ JsonObject perTopic(const std::map<std::string, TopicTrack>& tracks, std::uint64
 }  // namespace
 
 int tapCommand(int argc, char** argv) {
-  Args args(argc, argv, 2, {"help", "csv"}, {"topic", "count", "seconds"});
+  Args args(argc, argv, 2, {"help", "csv"}, {"topic", "count", "seconds", "curve-server-key", "curve-key"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
@@ -94,6 +98,23 @@ int tapCommand(int argc, char** argv) {
   const int zero = 0;
   zmq_setsockopt(sub, ZMQ_LINGER, &zero, sizeof zero);
   for (const auto& p : prefixes) zmq_setsockopt(sub, ZMQ_SUBSCRIBE, p.data(), p.size());
+  const auto serverKey = args.option("curve-server-key");
+  const auto clientKey = args.option("curve-key");
+  if (serverKey.has_value() != clientKey.has_value()) {
+    zmq_close(sub);
+    zmq_ctx_term(ctx);
+    throw UsageError("--curve-server-key and --curve-key go together");
+  }
+  if (serverKey) {
+    try {
+      transport::applyCurveClient(sub, *serverKey, *clientKey);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "staff tap: %s\n", e.what());
+      zmq_close(sub);
+      zmq_ctx_term(ctx);
+      return 2;
+    }
+  }
   if (zmq_connect(sub, endpoint.c_str()) != 0) {
     std::fprintf(stderr, "staff tap: cannot connect %s: %s\n", endpoint.c_str(), zmq_strerror(zmq_errno()));
     zmq_close(sub);

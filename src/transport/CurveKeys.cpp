@@ -121,6 +121,17 @@ void CurveServerConfig::load(const std::string& field) {
   enabled = true;
 }
 
+void applyCurveClient(void* socket, const std::string& serverKeyFile, const std::string& keyName) {
+  const CurveKey server = readKeyFile(serverKeyFile);
+  checkSecretKeyPermissions(keyName + ".secret");
+  const CurveKey secret = readKeyFile(keyName + ".secret");
+  const CurveKey pub = readKeyFile(keyName + ".pub");
+  if (zmq_setsockopt(socket, ZMQ_CURVE_SERVERKEY, server.data(), server.size()) != 0 ||
+      zmq_setsockopt(socket, ZMQ_CURVE_PUBLICKEY, pub.data(), pub.size()) != 0 ||
+      zmq_setsockopt(socket, ZMQ_CURVE_SECRETKEY, secret.data(), secret.size()) != 0)
+    throw std::runtime_error(std::string("cannot set the CURVE client keys: ") + zmq_strerror(zmq_errno()));
+}
+
 CurveKeyPairText generateCurveKeyPair() {
   char pub[41], sec[41];
   if (zmq_curve_keypair(pub, sec) != 0)

@@ -39,6 +39,12 @@ std::vector<CurveKey> readAllowList(const std::string& path);
 // (mode & 077): a readable secret key lets anyone impersonate the server.
 void checkSecretKeyPermissions(const std::string& path);
 
+// Makes `socket` (before connect) a CURVE client of the server whose public key is in
+// `serverKeyFile`, with the key pair NAME.secret / NAME.pub of `keyName` (as `staff keygen --out
+// NAME` writes them; the secret file gets the same permission check as the server's). Throws
+// std::runtime_error naming the file.
+void applyCurveClient(void* socket, const std::string& serverKeyFile, const std::string& keyName);
+
 // A fresh key pair (zmq_curve_keypair), Z85 text.
 struct CurveKeyPairText {
   std::string publicKey;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <csignal>
 #include <fstream>
 
@@ -79,6 +80,15 @@ TEST(StaffdSecurity, OnlyAuthorisedClientsPublishAndSubscribe) {
   test::CollectingSub wrongKey(out, {intruder.pub, intruder.secret, outServer.pub});
   test::CollectingSub plain(out);
   ASSERT_TRUE(waitFor([&] { return good.count("staff.status") > 0; }, 20s)) << log();
+  {
+    // staff tap as an authorised client: three status messages.
+    ChildProcess tap({kStaff, "tap", out, "--topic", "staff.status", "--count", "3", "--curve-server-key",
+                      outServer.pubFile, "--curve-key", dir.file("subscriber")},
+                     dir.file("tap.out"), dir.file("tap.err"));
+    ASSERT_EQ(tap.wait(30s), 0) << transport::test::readFile(dir.file("tap.err"));
+    const std::string lines = transport::test::readFile(dir.file("tap.out"));
+    EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 3) << lines;
+  }
   EXPECT_NE(log().find("output: CURVE, server public key " + outServer.pub), std::string::npos) << log();
 
   // The intruders send a stream ten days later (it would be decoded as new segments if accepted).
