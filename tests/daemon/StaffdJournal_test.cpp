@@ -239,6 +239,36 @@ TEST(StaffdJournal, CleanStopStartsANewRun) {
   EXPECT_NE(s.log("b").find("ended cleanly"), std::string::npos) << s.log("b");
 }
 
+TEST(StaffdJournal, ARunLongerThanTheJournalRestartsAsANewRun) {
+  const auto stream = journalStream();
+  JournalRig s;
+  // Two segments of 4 KiB kept: the run outgrows them and its first segments are removed.
+  std::string text = transport::test::readFile(s.config);
+  const auto at = text.find("retain_segments: 1000");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 21, "retain_segments: 2");
+  std::ofstream(s.config) << text;
+  auto a = s.start("a");
+  test::CollectingSub sub(s.out);
+  ASSERT_TRUE(waitFor([&] { return sub.count("staff.status") > 0; }, 20s)) << s.log("a");
+  const std::string firstRun = test::headerOf("staff.status", sub.payloads("staff.status").front()).run_id();
+  {
+    test::PushClient push(s.in);
+    for (std::size_t i = 0; i < 90; ++i) push.send(stream.packets[i]);  // into HBR: many segments
+  }
+  ASSERT_TRUE(waitFor([&] {
+    return transport::test::readFile(s.journal + "/checkpoint").find("pruned 1") != std::string::npos;
+  }, 30s)) << transport::test::readFile(s.journal + "/checkpoint");
+  a->signal(SIGKILL);
+  ASSERT_EQ(a->wait(20s), 128 + SIGKILL);
+  auto b = s.start("b");
+  ASSERT_TRUE(waitFor([&] {
+    const auto p = sub.payloads("staff.status");
+    return !p.empty() && test::headerOf("staff.status", p.back()).run_id() != firstRun;
+  }, 30s)) << s.log("b");
+  EXPECT_NE(s.log("b").find("lost its first journal segments to retention"), std::string::npos) << s.log("b");
+}
+
 TEST(StaffdJournal, BadJournalSettingsNameTheLine) {
   TempDir dir;
   std::ofstream(dir.file("bad.textproto")) << "spacecraft { id: 1 }\n"
