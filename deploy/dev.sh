@@ -4,7 +4,7 @@
 #
 # usage: deploy/dev.sh deps    install the Debian packages that are missing (apt-get only then)
 #        deploy/dev.sh build   deps, configure and build build/ (RelWithDebInfo, -Werror, ccache)
-#        deploy/dev.sh demo    build, write a sample stream and decode it with `staff decode`
+#        deploy/dev.sh demo    build, then the demo: simulated stream -> staffd -> quicklook PNG + summary
 #        deploy/dev.sh test    build, ctest, ASan+UBSan tests in build-asan/, libFuzzer in build-fuzz/
 #
 # Environment: STAFF_JOBS (parallel build jobs, default: the number of cores),
@@ -88,44 +88,8 @@ cmd_build() {
 
 cmd_demo() {
   cmd_build
-  local out="$ROOT/build/demo"
-  mkdir -p "$out"
-  say "sample stream"
-  "$ROOT/build/tests/data/staff_make_sample_stream" "$out/sample.dwp"
-  say "staff decode build/demo/sample.dwp (CSV to build/demo/decoded.csv, JSON summary below)"
-  "$ROOT/build/services/staff" decode "$out/sample.dwp" >"$out/decoded.csv" 2>"$out/summary.json"
-  cat "$out/summary.json"
-  say "summary"
-  python3 - "$out/summary.json" "$out/decoded.csv" <<'PY'
-import csv, json, sys
-s = json.load(open(sys.argv[1]))
-a, rej = s["accepted"], s["rejected"]
-rows = flagged = 0
-segments = {}  # (apid, segment) -> [rate, rows, first tt2000, last tt2000]
-with open(sys.argv[2], newline="") as f:
-    reader = csv.reader(f)
-    next(reader)
-    for r in reader:
-        rows += 1
-        flagged += int(r[10]) != 0
-        key, t = (int(r[0]), int(r[5])), int(r[6])
-        seg = segments.setdefault(key, [("NBR", "HBR")[int(r[3])], 0, t, t])
-        seg[1] += 1
-        seg[3] = t
-reasons = ", ".join(f"{k} {v}" for k, v in rej.items() if v) or "none"
-t_first = min(v[2] for v in segments.values()) if segments else 0
-print(f"decoded.csv: {rows} rows (one per vector sample) in build/demo/decoded.csv")
-print(f"packets:     {s['packets']} read, {a['science']} science + {a['sun_pulse']} sun pulse + "
-      f"{a['attitude']} attitude accepted, {s['rejected_total']} rejected ({reasons})")
-print(f"continuity:  {s['segments']} segments, {s['gaps']} gaps, {s['missing_samples']} missing samples, "
-      f"{s['reordered']} re-ordered, {s['duplicates']} duplicates")
-for (apid, seg), (rate, n, t0, t1) in sorted(segments.items()):
-    print(f"  APID 0x{apid:03X} segment {seg}: {rate}, {n} samples, "
-          f"t = {(t0 - t_first) / 1e9:.3f} .. {(t1 - t_first) / 1e9:.3f} s")
-print(f"quality:     {flagged} samples flagged (slew-limited or ADC saturated)")
-print(f"input:       {s['bytes']} octets, {s['skipped_bytes']} skipped, "
-      f"{s['truncated_tail_bytes']} in a truncated tail, {s['nonzero_padding']} packets with non-zero padding")
-PY
+  say "demo: staff sim -> staffd -> staff replay (30x real time) -> staff_quicklook (deploy/demo.py)"
+  /usr/bin/python3 "$ROOT/deploy/demo.py" --build "$ROOT/build" --out "$ROOT/build/demo"
 }
 
 # ---- test ----------------------------------------------------------------------------------------

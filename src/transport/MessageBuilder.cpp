@@ -101,9 +101,9 @@ void MessageBuilder::addSample(Block& b, const pipeline::CalibratedSample& s, co
   b.nextIndex = s.sampleIndex + 1;
 }
 
-void MessageBuilder::spectra(core::Tt2000Ns end, std::vector<OutgoingMessage>& out) {
-  if (!psd_ || !spectraOpen_ || !rate_) return;
-  if (psd_->segments() == 0) return;
+bool MessageBuilder::spectra(core::Tt2000Ns end, std::vector<OutgoingMessage>& out) {
+  if (!psd_ || !spectraOpen_ || !rate_) return false;
+  if (psd_->segments() == 0) return false;  // not one Welch segment yet: the interval grows
   const auto r = psd_->take();
   v1::Spectrum msg;
   header(msg.mutable_header(), topicSpectra_, 0, spectraStart_, *rate_);
@@ -120,6 +120,7 @@ void MessageBuilder::spectra(core::Tt2000Ns end, std::vector<OutgoingMessage>& o
   m.topic = topicSpectra_;
   msg.SerializeToString(&m.payload);
   out.push_back(std::move(m));
+  return true;
 }
 
 void MessageBuilder::event(const pipeline::PipelineEvent& e, std::vector<OutgoingMessage>& out) {
@@ -232,11 +233,18 @@ void MessageBuilder::add(const pipeline::PipelineOutput& po, bool cutBlocks, std
       if (!spectraOpen_) {
         spectraOpen_ = true;
         spectraStart_ = s.time;
-      } else if (s.time - spectraStart_ >= interval) {
-        spectra(s.time, out);
-        spectraStart_ = s.time;
+      } else if (s.time - spectraStart_ >= interval && spectra(s.time, out)) {
+        spectraStart_ = s.time;  // consecutive spectra tile the time axis without holes
       }
-      psd_->add({s.bSr2.x(), s.bSr2.y(), s.bSr2.z()});
+      // A sample whose spin tone was not removed (or not despun) would put the spin-plane DC field
+      // into the spectrum: its Welch segment is left out (docs/topics.md).
+      constexpr core::QualityFlags kNotForSpectra = core::kNoSpinFit | core::kNoSpinModel;
+      if (s.flags & kNotForSpectra) {
+        constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+        psd_->add({nan, nan, nan});
+      } else {
+        psd_->add({s.bSr2.x(), s.bSr2.y(), s.bSr2.z()});
+      }
     }
   };
   for (const pipeline::PipelineEvent& e : po.events) {

@@ -64,7 +64,8 @@ class MessageBuilder {
   void addSample(Block& b, const pipeline::CalibratedSample& s, const Eigen::Vector3d& v,
                  std::vector<OutgoingMessage>& out);
   void event(const pipeline::PipelineEvent& e, std::vector<OutgoingMessage>& out);
-  void spectra(core::Tt2000Ns end, std::vector<OutgoingMessage>& out);
+  // Emits the spectrum of the interval ending at `end`; false (nothing) while no Welch segment is complete.
+  bool spectra(core::Tt2000Ns end, std::vector<OutgoingMessage>& out);
 
   int sc_;
   OutputSpec output_;

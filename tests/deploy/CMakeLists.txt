@@ -72,3 +72,14 @@ if(STAFF_DEBIAN_PYTHON3)
 else()
   staff_skip_test(deploy_reprocess_day "/usr/bin/python3 not found")
 endif()
+
+# README command 1's demo (deploy/demo.py): staff sim -> staffd (live, loopback) -> staff replay
+# faster than real time -> staff_quicklook PNG; exit 0 only when every sample is published once,
+# the gap is reported with its missing samples and the waves and B_perp match the truth.
+if(STAFF_DEBIAN_PYTHON3 AND TARGET staffd)
+  add_test(NAME demo COMMAND ${STAFF_DEBIAN_PYTHON3} ${PROJECT_SOURCE_DIR}/deploy/demo.py
+                             --build ${PROJECT_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/demo)
+  set_tests_properties(demo PROPERTIES LABELS "deploy;demo" TIMEOUT 240 PASS_REGULAR_EXPRESSION "demo: OK")
+else()
+  staff_skip_test(demo "/usr/bin/python3 or the staffd target missing")
+endif()
