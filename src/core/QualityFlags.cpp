@@ -7,7 +7,7 @@
 namespace staff::core {
 
 std::string qualityFlagNames(QualityFlags flags) {
-  static constexpr std::array<std::pair<QualityFlags, const char*>, 15> kNames{{
+  static constexpr std::array<std::pair<QualityFlags, const char*>, 16> kNames{{
       {kSlewLimited, "slew_limited"},
       {kAdcSaturated, "adc_saturated"},
       {kEdge, "edge"},
@@ -23,6 +23,7 @@ std::string qualityFlagNames(QualityFlags flags) {
       {kAdcSaturatedY, "adc_saturated_y"},
       {kAdcSaturatedZ, "adc_saturated_z"},
       {kNoSpinModel, "no_spin_model"},
+      {kGseHighPassEdge, "gse_high_pass_edge"},
   }};
   std::string out;
   for (const auto& [bit, name] : kNames) {

@@ -24,6 +24,7 @@ enum QualityBit : std::uint32_t {
   kAdcSaturatedY = 1u << 12,
   kAdcSaturatedZ = 1u << 13,
   kNoSpinModel = 1u << 14,           // frames: no sun pulse yet: no despin possible (SR2 not published)
+  kGseHighPassEdge = 1u << 15,       // pipeline: the optional GSE high-pass reaches outside the segment
 };
 
 using QualityFlags = std::uint32_t;

@@ -26,6 +26,9 @@ void PipelineConfig::validate() const {
   chain.validate();
   spin.validate();
   attitude.validate();
+  if (gseHighPassHz < 0.0 || gseHighPassHz >= 0.25 * static_cast<double>(core::sampleRateHz(core::BitRate::kNbr)))
+    throw core::ConfigError("calibration.gse_high_pass_hz", "must be 0 (off) or in (0, fs/4 of NBR = 6.25 Hz)",
+                            "use 0.6 (paper 5.7) or 0");
 }
 
 namespace {
@@ -97,6 +100,7 @@ void SpacecraftPipeline::endSegment(PipelineOutput& out) {
   cal_.clear();
   deconvolver(*rate_).flush(cal_);
   emit(cal_, out);
+  drainHighPass(out);
   PipelineEvent e;
   e.kind = EventKind::kSegmentEnd;
   e.segment = segment_;
@@ -118,6 +122,13 @@ void SpacecraftPipeline::beginSegment(core::BitRate rate, std::uint32_t segment,
   segment_ = segment;
   segmentFirstIndex_ = samplesIn_;
   segmentSamples_ = 0;
+  if (config_.gseHighPassHz > 0.0) {
+    auto& f = rate == core::BitRate::kNbr ? highPassNbr_ : highPassHbr_;
+    if (!f) f = std::make_unique<LinearPhaseHighPass>(config_.gseHighPassHz, static_cast<double>(core::sampleRateHz(rate)));
+    highPass_ = f.get();
+    highPass_->reset();
+    highPassPushed_ = 0;
+  }
   PipelineEvent e;
   e.kind = EventKind::kSegmentStart;
   e.time = time;
@@ -220,21 +231,9 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
       } else {
         s.dcSr2 = core::Vec3<core::frame::Sr2>(nan, nan, nan);
       }
-      // Step 6: GSE from the attitude (never invented before the first attitude).
-      if (const auto toGse = attitude_.sr2ToGse(s.time)) {
-        s.bGse = *toGse * s.bSr2;
-        s.dcGse = *toGse * s.dcSr2;
-      } else {
-        s.flags |= core::kAttitudeMissing;
-        s.bGse = core::Vec3<core::frame::Gse>(nan, nan, nan);
-        s.dcGse = s.bGse;
-      }
     } else {
       s.bSr2 = core::Vec3<core::frame::Sr2>(nan, nan, nan);
       s.dcSr2 = core::Vec3<core::frame::Sr2>(nan, nan, nan);
-      s.bGse = core::Vec3<core::frame::Gse>(nan, nan, nan);
-      s.dcGse = s.bGse;
-      if (!attitude_.sr2ToGse(s.time)) s.flags |= core::kAttitudeMissing;
     }
     // Misalignment (paper 5.5, docs/calibration.md): spin-tone amplitudes in DSS.
     if (!std::isnan(o.toneNt[0].real())) {
@@ -248,8 +247,51 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
       const double plane = std::sqrt(0.5 * (ax * ax + ay * ay));
       s.thetaRad = plane > 0.0 ? std::asin(std::min(1.0, az / plane)) : nan;
     }
-    out.samples.push_back(s);
+    toGse(std::move(s), out);
+  }
+}
+
+// Step 6: GSE from the attitude (never invented before the first attitude), through the optional
+// high-pass (which delays the samples by its own D: they leave in order, each once).
+void SpacecraftPipeline::toGse(CalibratedSample&& s, PipelineOutput& out) {
+  if (!highPass_) {
+    finishGse(s, s.bSr2.v);
+    out.samples.push_back(std::move(s));
     ++samplesOut_;
+    return;
+  }
+  const Eigen::Vector3d y = highPass_->push(s.bSr2.v);
+  highPassPending_.push_back(std::move(s));
+  if (++highPassPushed_ > static_cast<std::uint64_t>(highPass_->delay())) releaseHighPassed(y, false, out);
+}
+
+void SpacecraftPipeline::releaseHighPassed(const Eigen::Vector3d& y, bool rightEdge, PipelineOutput& out) {
+  CalibratedSample c = std::move(highPassPending_.front());
+  highPassPending_.pop_front();
+  if (rightEdge || c.sampleIndex - segmentFirstIndex_ < static_cast<std::uint64_t>(highPass_->delay()))
+    c.flags |= core::kGseHighPassEdge;
+  finishGse(c, y);
+  out.samples.push_back(std::move(c));
+  ++samplesOut_;
+}
+
+void SpacecraftPipeline::drainHighPass(PipelineOutput& out) {
+  if (!highPass_) return;
+  // The right-hand constant extension: the last value repeated until every sample is out.
+  const Eigen::Vector3d last = highPassPending_.empty() ? Eigen::Vector3d::Zero() : highPassPending_.back().bSr2.v;
+  while (!highPassPending_.empty()) releaseHighPassed(highPass_->push(last), true, out);
+}
+
+void SpacecraftPipeline::finishGse(CalibratedSample& s, const Eigen::Vector3d& sr2ForGse) {
+  const double nan = kNaN;
+  const auto toGse = attitude_.sr2ToGse(s.time);
+  if (!toGse) s.flags |= core::kAttitudeMissing;
+  if (toGse && (s.flags & core::kNoSpinModel) == 0) {
+    s.bGse = *toGse * core::Vec3<core::frame::Sr2>(sr2ForGse);
+    s.dcGse = *toGse * s.dcSr2;
+  } else {
+    s.bGse = core::Vec3<core::frame::Gse>(nan, nan, nan);
+    s.dcGse = s.bGse;
   }
 }
 

@@ -13,6 +13,7 @@
 #include "frames/AttitudeHistory.hpp"
 #include "frames/FrameChain.hpp"
 #include "frames/SpinPhaseModel.hpp"
+#include "pipeline/GseHighPass.hpp"
 #include "pipeline/PipelineTypes.hpp"
 #include "telemetry/TelemetryFrontEnd.hpp"
 
@@ -24,6 +25,9 @@ struct PipelineConfig {
   frames::SpinPhaseModelConfig spin;
   frames::AttitudeHistoryConfig attitude;
   calibration::DeconvolverOptions deconvolver;
+  // Optional high-pass of the SR2 waveform before GSE (paper 5.7; docs/frames.md 7): -3 dB
+  // frequency in Hz, 0 = off (the default). Delays the output by its own D samples (~1.3 s).
+  double gseHighPassHz = 0.0;
 
   void validate() const;  // throws core::ConfigError
 };
@@ -85,6 +89,10 @@ class SpacecraftPipeline {
   void ingest(const core::SampleClock& clock, std::int64_t firstIndexInSegment, PipelineOutput& out);
   void endSegment(PipelineOutput& out);
   void emit(const std::vector<calibration::CalOutputSample>& cal, PipelineOutput& out);
+  void toGse(CalibratedSample&& s, PipelineOutput& out);
+  void releaseHighPassed(const Eigen::Vector3d& y, bool rightEdge, PipelineOutput& out);
+  void drainHighPass(PipelineOutput& out);
+  void finishGse(CalibratedSample& s, const Eigen::Vector3d& sr2ForGse);
   calibration::StreamingDeconvolver& deconvolver(core::BitRate r);
 
   PipelineConfig config_;
@@ -101,6 +109,10 @@ class SpacecraftPipeline {
   std::uint64_t samplesOut_ = 0;           // samples output since start
   bool spinModelStarted_ = false;
   std::deque<Span> spans_;                 // packets whose samples are not all output yet
+  std::unique_ptr<LinearPhaseHighPass> highPassNbr_, highPassHbr_;  // when gseHighPassHz > 0
+  LinearPhaseHighPass* highPass_ = nullptr;  // the current segment's
+  std::uint64_t highPassPushed_ = 0;         // samples pushed into it in this segment
+  std::deque<CalibratedSample> highPassPending_;  // waiting for their high-pass window
   std::vector<calibration::CalInputSample> in_;    // scratch
   std::vector<calibration::CalOutputSample> cal_;  // scratch
 };

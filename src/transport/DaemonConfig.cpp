@@ -237,10 +237,12 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   loc.within({{"calibration", -1}, {"nbr", -1}}, [&] { c.nbr.validate(25.0, "calibration.nbr"); });
   loc.within({{"calibration", -1}, {"hbr", -1}}, [&] { c.hbr.validate(450.0, "calibration.hbr"); });
   c.gseHighPassHz = cal.gse_high_pass_hz();
-  if (c.gseHighPassHz < 0.0 || c.gseHighPassHz >= 12.5)
-    loc.fail({{"calibration", -1}, {"gse_high_pass_hz", -1}}, "must be 0 (off) or in (0, 12.5)", "use 0.6 (paper 5.7) or 0");
+  if (c.gseHighPassHz < 0.0 || c.gseHighPassHz >= 6.25)
+    loc.fail({{"calibration", -1}, {"gse_high_pass_hz", -1}}, "must be 0 (off) or in (0, 6.25) Hz (below fs/4 at NBR)",
+             "use 0.6 (paper 5.7) or 0");
   auto* ec = eff.mutable_calibration();
   ec->set_preset(c.preset);
+  ec->set_gse_high_pass_hz(c.gseHighPassHz);
   fillOverrides(c.nbr, ec->mutable_nbr());
   fillOverrides(c.hbr, ec->mutable_hbr());
 
@@ -337,6 +339,7 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
     loc.fail({{"queues", -1}, {"packets_per_spacecraft", -1}}, "must be 16..1000000", "use 4096 (the default)");
   eff.mutable_queues()->set_packets_per_spacecraft(c.queuePacketsPerSpacecraft);
 
+  for (auto& p : c.spacecraft) p.gseHighPassHz = c.gseHighPassHz;
   c.effective = eff;
   return c;
 }

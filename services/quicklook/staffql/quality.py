@@ -16,6 +16,7 @@ ADC_SATURATED_X = 1 << 11
 ADC_SATURATED_Y = 1 << 12
 ADC_SATURATED_Z = 1 << 13
 NO_SPIN_MODEL = 1 << 14
+GSE_HIGH_PASS_EDGE = 1 << 15
 
 # Name in the C++ enum (kSlewLimited ...) -> value; the consistency test compares the two.
 CPP_NAMES = {
@@ -26,6 +27,7 @@ CPP_NAMES = {
     "kSlewLimitedY": SLEW_LIMITED_Y, "kSlewLimitedZ": SLEW_LIMITED_Z,
     "kAdcSaturatedX": ADC_SATURATED_X, "kAdcSaturatedY": ADC_SATURATED_Y,
     "kAdcSaturatedZ": ADC_SATURATED_Z, "kNoSpinModel": NO_SPIN_MODEL,
+    "kGseHighPassEdge": GSE_HIGH_PASS_EDGE,
 }
 
 # Greyed out: the calibrated value itself is not trustworthy. EDGE: the kernel window reaches
