@@ -1,6 +1,8 @@
 // staffd composition.
 #include "transport/Daemon.hpp"
 
+#include "transport/Log.hpp"
+
 #include <chrono>
 #include <cinttypes>
 #include <cmath>
@@ -87,6 +89,8 @@ struct Daemon::Impl {
   std::map<int, pipeline::RateCalibrations> calibrations;
   std::map<int, std::pair<std::string, std::string>> calibrationIds;  // sc -> (nbr, hbr)
   std::unique_ptr<Metrics> metrics;
+  std::unique_ptr<Logger> log;
+  static constexpr std::chrono::seconds kWarnEvery{10};  // rate limit of repetitive warnings
   std::unique_ptr<Publisher> publisher;
   std::vector<std::unique_ptr<PacketSource>> sources;
   std::vector<std::string> inputEndpoints;
@@ -125,7 +129,12 @@ struct Daemon::Impl {
       if (replay) {
         if (!raw.push(std::move(p))) break;
       } else if (!raw.tryPush(std::move(p))) {
-        rawDropped.fetch_add(1);
+        const auto n = rawDropped.fetch_add(1) + 1;
+        std::uint64_t suppressed = 0;
+        if (log->rateLimit("ingest_queue_full", kWarnEvery, suppressed))
+          log->log(LogLevel::kWarning, "ingest_queue_full",
+                   {{"dropped_total", std::to_string(n)}, {"suppressed", std::to_string(suppressed)},
+                    {"detail", "decode thread behind: packet dropped (counted in status rejected_by_reason)"}});
       }
     }
   }
@@ -133,13 +142,24 @@ struct Daemon::Impl {
   void route(int sc, WorkItem item) {
     auto it = work.find(sc);
     if (it == work.end()) {
-      unconfigured.fetch_add(1);
+      const auto n = unconfigured.fetch_add(1) + 1;
+      std::uint64_t suppressed = 0;
+      if (log->rateLimit("unconfigured." + std::to_string(sc), kWarnEvery, suppressed))
+        log->log(LogLevel::kWarning, "unconfigured_spacecraft",
+                 {{"sc", std::to_string(sc)}, {"items_total", std::to_string(n)}, {"suppressed", std::to_string(suppressed)},
+                  {"detail", "a valid packet of a spacecraft not in the configuration: ignored"}});
       return;
     }
     if (replay) {
       it->second->push(std::move(item));
     } else if (!it->second->tryPush(std::move(item))) {
-      counters[sc]->queueDropped.fetch_add(1);
+      const auto n = counters[sc]->queueDropped.fetch_add(1) + 1;
+      std::uint64_t suppressed = 0;
+      if (log->rateLimit("pipeline_queue_full." + std::to_string(sc), kWarnEvery, suppressed))
+        log->log(LogLevel::kWarning, "pipeline_queue_full",
+                 {{"sc", std::to_string(sc)}, {"dropped_total", std::to_string(n)},
+                  {"suppressed", std::to_string(suppressed)},
+                  {"detail", "calibration behind: packet dropped (status rejected_by_reason pipeline_queue_full)"}});
     }
     metrics->queueDepth(sc, static_cast<double>(it->second->size()));
   }
@@ -191,6 +211,16 @@ struct Daemon::Impl {
         if (sc == 0) {
           if (auto e = fe.apidMap().find(o.apid)) sc = e->spacecraft;
         }
+        const std::string reasonName(telemetry::rejectReasonName(o.reason));
+        std::uint64_t suppressed = 0;
+        if (log->rateLimit("rejected." + reasonName, kWarnEvery, suppressed)) {
+          char apid[8];
+          std::snprintf(apid, sizeof apid, "0x%03X", static_cast<unsigned>(o.apid));
+          log->log(LogLevel::kWarning, "packet_rejected",
+                   {{"reason", reasonName}, {"apid", apid}, {"sc", std::to_string(sc)},
+                    {"total", std::to_string(fe.counters().rejected[static_cast<std::size_t>(o.reason)])},
+                    {"suppressed", std::to_string(suppressed)}});
+        }
         const auto key = std::make_pair(sc, static_cast<int>(o.reason));
         const auto now = SteadyClock::now();
         if (sc != 0 && (lastNotice.count(key) == 0 || now - lastNotice[key] >= std::chrono::seconds(1))) {
@@ -225,6 +255,7 @@ struct Daemon::Impl {
     pipeline::PipelineOutput po;
     std::vector<OutgoingMessage> msgs;
     auto publishAll = [&](SteadyClock::time_point arrival) {
+      for (const auto& e : po.events) logEvent(sc, e);
       for (const auto& e : po.events) {
         if (e.kind == pipeline::EventKind::kSegmentStart) {
           cnt.segments.fetch_add(1);
@@ -276,6 +307,31 @@ struct Daemon::Impl {
     publishAll(SteadyClock::now());
   }
 
+  // Segment starts with a cause other than the first packet, mode changes, attitude updates and
+  // sun-pulse verdicts: what an operator wants in the journal (the event topic has them all).
+  void logEvent(int sc, const pipeline::PipelineEvent& e) {
+    const std::string scs = std::to_string(sc);
+    switch (e.kind) {
+      case pipeline::EventKind::kSegmentStart: {
+        Logger::Fields f{{"sc", scs}, {"segment", std::to_string(e.segment)}, {"reason", e.reason},
+                         {"rate", std::string(core::bitRateName(e.rate))}, {"first_sample_index", std::to_string(e.firstSampleIndex)}};
+        if (e.start && e.start->missingSamples) f.emplace_back("missing_samples", std::to_string(*e.start->missingSamples));
+        log->log(e.reason == "first" ? LogLevel::kInfo : LogLevel::kWarning, "segment_start", f);
+        break;
+      }
+      case pipeline::EventKind::kModeChange:
+        log->log(LogLevel::kInfo, "mode_change", {{"sc", scs}, {"from", std::string(core::bitRateName(e.previousRate))},
+                                                  {"to", std::string(core::bitRateName(e.rate))}});
+        break;
+      case pipeline::EventKind::kSegmentEnd:
+        log->log(LogLevel::kDebug, "segment_end", {{"sc", scs}, {"segment", std::to_string(e.segment)}, {"samples", std::to_string(e.samples)}});
+        break;
+      default:
+        log->log(LogLevel::kDebug, "pipeline_event", {{"sc", scs}, {"kind", std::to_string(static_cast<int>(e.kind))}, {"reason", e.reason}});
+        break;
+    }
+  }
+
   v1::Status status() {
     v1::Status s;
     auto* h = s.mutable_header();
@@ -296,6 +352,10 @@ struct Daemon::Impl {
     for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
       (*s.mutable_rejected_by_reason())[std::string(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)))] = fc.rejected[r];
     if (rawDropped.load() > 0) (*s.mutable_rejected_by_reason())["ingest_queue_full"] = rawDropped.load();
+    std::uint64_t queueDropped = 0;
+    for (const auto& [sc, c] : counters) queueDropped += c->queueDropped.load();
+    if (queueDropped > 0) (*s.mutable_rejected_by_reason())["pipeline_queue_full"] = queueDropped;
+    if (unconfigured.load() > 0) (*s.mutable_rejected_by_reason())["unconfigured_spacecraft"] = unconfigured.load();
     for (const auto& [sc, c] : counters) {
       auto* x = s.add_spacecraft();
       x->set_spacecraft(static_cast<std::uint32_t>(sc));
@@ -325,8 +385,18 @@ struct Daemon::Impl {
       std::string payload;
       status().SerializeToString(&payload);
       publisher->publish(std::string(kStatusTopic), std::move(payload));
+      for (const auto& [topic, n] : publisher->droppedByTopic()) {
+        auto& seen = dropsLogged[topic];
+        if (n > seen) {
+          log->log(LogLevel::kWarning, "publish_dropped",
+                   {{"topic", topic}, {"new", std::to_string(n - seen)}, {"total", std::to_string(n)},
+                    {"detail", "a subscriber's queue was full (a lower bound, docs/topics.md)"}});
+          seen = n;
+        }
+      }
     }
   }
+  std::map<std::string, std::uint64_t> dropsLogged;  // status thread only
 };
 
 Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
@@ -358,6 +428,7 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   MetricsConfig mc = cfg.metrics;
   mc.version = d.opt.version;
   mc.calibrationId = d.calibrationId;
+  d.log = std::make_unique<Logger>(cfg.logLevel, cfg.logJson);
   d.metrics = std::make_unique<Metrics>(mc);
   d.publisher = std::make_unique<Publisher>(cfg.publisher, d.metrics.get());
   if (d.replay) {
@@ -390,6 +461,14 @@ int Daemon::run() {
   for (const auto& pc : d.opt.config.spacecraft) d.workers.emplace_back([&d, pc] { d.workerLoop(pc.spacecraft, pc); });
   d.statusThread = std::thread([&d] { d.statusLoop(); });
   d.metrics->setReady(true);
+  {
+    std::string inputs;
+    for (const auto& e : d.inputEndpoints) inputs += (inputs.empty() ? "" : ",") + e;
+    d.log->log(LogLevel::kInfo, "start", {{"run_id", d.runId}, {"mode", d.replay ? "replay" : "live"},
+                                          {"version", d.opt.version}, {"calibration_id", d.calibrationId},
+                                          {"inputs", inputs}, {"output", d.publisher->endpoint()},
+                                          {"metrics_port", std::to_string(d.metrics->boundPort())}});
+  }
   for (auto& t : d.inputThreads) t.join();
   d.inputThreads.clear();
   d.raw.close();
@@ -405,6 +484,19 @@ int Daemon::run() {
   d.publisher->publish(std::string(kStatusTopic), std::move(payload));
   d.metrics->setReady(false);
   d.publisher->close();
+  {
+    const v1::Status last = d.status();
+    Logger::Fields f{{"run_id", d.runId}, {"uptime_s", std::to_string(last.uptime_s())},
+                     {"packets_received", std::to_string(last.packets_received())},
+                     {"packets_rejected", std::to_string(last.packets_rejected())}};
+    for (const auto& x : last.spacecraft()) {
+      const std::string p = "sc" + std::to_string(x.spacecraft()) + "_";
+      f.emplace_back(p + "samples_decoded", std::to_string(x.samples_decoded()));
+      f.emplace_back(p + "samples_published", std::to_string(x.samples_published()));
+      f.emplace_back(p + "missing_samples", std::to_string(x.missing_samples()));
+    }
+    d.log->log(LogLevel::kInfo, "stop", f);
+  }
   return 0;
 }
 

@@ -94,7 +94,7 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                 .Register(reg);
   lastPacket_ = &prometheus::BuildGauge()
                      .Name("staff_last_packet_timestamp_seconds")
-                     .Help("Time of the last accepted packet (its CUC time), Unix seconds")
+                     .Help("Wall-clock time (Unix seconds) at which the last packet of the spacecraft was accepted")
                      .Register(reg);
   buildInfo_ = &prometheus::BuildGauge()
                     .Name("staff_build_info")

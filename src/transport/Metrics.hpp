@@ -80,7 +80,7 @@ class Metrics {
   void spinPeriod(int sc, double seconds);
   // staff_dc_b_perp_nanotesla{sc}
   void dcBPerp(int sc, double nanotesla);
-  // staff_last_packet_timestamp_seconds{sc}: Unix time (UTC seconds) of the last packet's time.
+  // staff_last_packet_timestamp_seconds{sc}: wall-clock Unix time (UTC seconds) of the last accepted packet.
   void lastPacketTimestamp(int sc, double unixSeconds);
   // staff_build_info{version,calibration_id} = 1; a new calibration id replaces the old series.
   void setCalibrationId(const std::string& calibrationId);

@@ -1,7 +1,7 @@
 # Transport tests: real sockets on loopback tcp and ipc (ephemeral ports, ipc paths under the test
 # temp dir), a real Prometheus server when /usr/bin/prometheus exists, the staff subcommands.
 staff_add_test(transport_tests
-  SOURCES TransportTestSupport.cpp Metrics_test.cpp Publisher_test.cpp ZmqPacketSource_test.cpp
+  SOURCES TransportTestSupport.cpp Metrics_test.cpp Log_test.cpp Publisher_test.cpp ZmqPacketSource_test.cpp
           ReplayPacer_test.cpp FileReplaySource_test.cpp Topics_test.cpp Commands_test.cpp
           Prometheus_test.cpp
   DEPS staff::transport staff::telemetry PkgConfig::LIBZMQ LABELS transport)
