@@ -260,8 +260,9 @@ def summary(args, sc, col, sim_summary, truth, png, scenario):
     s = scs.get(sc)
     pre = f"staff.sc{sc}."
     ok = True
-    print(f"packets:   {st.packets_received} received, {st.packets_rejected} rejected "
-          f"{dict(st.rejected_by_reason) or ''}")
+    reasons = {k: v for k, v in st.rejected_by_reason.items() if v}
+    print(f"packets:   {st.packets_received} received, {st.packets_rejected} rejected"
+          + (f" {reasons}" if reasons else ""))
     if s is not None:
         print(f"samples:   {s.samples_decoded} decoded (the simulator sent {sim_summary['samples_sent']}), "
               f"{s.segments} segments, {s.missing_samples} missing samples")

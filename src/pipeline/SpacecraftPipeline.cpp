@@ -20,6 +20,15 @@ const char* eventKindName(EventKind k) {
   return "unknown";
 }
 
+void SpacecraftPipeline::stampPosition(PipelineEvent& e) const {
+  // Events not tied to a sample: where the stream stood (the next sample's index, the current
+  // segment and rate), so that subscribers can place them.
+  e.firstSampleIndex = samplesIn_;
+  e.segment = segment_;
+  e.rate = rate_.value_or(core::BitRate::kNbr);
+  e.previousRate = e.rate;
+}
+
 void PipelineConfig::validate() const {
   if (spacecraft < 1 || spacecraft > 4)
     throw core::ConfigError("spacecraft.id", "must be 1..4", "give the spacecraft number");
@@ -72,6 +81,7 @@ void SpacecraftPipeline::push(const telemetry::FrontEndItem& item, PipelineOutpu
     PipelineEvent e;
     e.kind = EventKind::kAttitudeUpdate;
     e.time = a->time;
+    stampPosition(e);
     e.raDeg = a->raDeg;
     e.decDeg = a->decDeg;
     out.events.push_back(e);
@@ -85,11 +95,13 @@ void SpacecraftPipeline::addSunPulse(core::Tt2000Ns t, double periodS, PipelineO
     PipelineEvent e;
     e.kind = EventKind::kSpinModelStart;
     e.time = t;
+    stampPosition(e);
     out.events.push_back(e);
   } else if (verdict != frames::PulseVerdict::kAccepted) {
     PipelineEvent e;
     e.kind = EventKind::kSunPulseRejected;
     e.time = t;
+    stampPosition(e);
     e.reason = verdictName(verdict);
     out.events.push_back(e);
   }

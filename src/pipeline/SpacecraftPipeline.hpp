@@ -88,6 +88,7 @@ class SpacecraftPipeline {
                     core::Tt2000Ns time, PipelineOutput& out);
   void ingest(const core::SampleClock& clock, std::int64_t firstIndexInSegment, PipelineOutput& out);
   void endSegment(PipelineOutput& out);
+  void stampPosition(PipelineEvent& e) const;
   void emit(const std::vector<calibration::CalOutputSample>& cal, PipelineOutput& out);
   void toGse(CalibratedSample&& s, PipelineOutput& out);
   void releaseHighPassed(const Eigen::Vector3d& y, bool rightEdge, PipelineOutput& out);

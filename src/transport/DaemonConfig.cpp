@@ -5,6 +5,7 @@
 #include <google/protobuf/text_format.h>
 
 #include <algorithm>
+#include <map>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -174,7 +175,8 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
 
   if (in.apid_map_size() == 0) {
     c.apidMap = telemetry::ApidMap::defaults();
-    for (const auto& [apid, entry] : c.apidMap.entries()) {
+    std::map<std::uint16_t, telemetry::ApidEntry> sorted(c.apidMap.entries().begin(), c.apidMap.entries().end());
+    for (const auto& [apid, entry] : sorted) {  // in APID order: the printed configuration is stable
       auto* a = eff.add_apid_map();
       a->set_apid(apid);
       a->set_spacecraft(entry.spacecraft);
