@@ -1,6 +1,7 @@
 # Quicklook subscriber (services/quicklook): unit tests of its parts and an end-to-end run against a
-# live publisher on loopback (tests/quicklook/fake_publisher.py until staffd exists; the driver
-# takes any publisher command, see run_quicklook_test.py --help). Debian's /usr/bin/python3 runs
+# live publisher on loopback: tests/quicklook/fake_publisher.py (every mark and edge case) and a
+# real staffd fed by `staff sim` (the driver takes any publisher command, see
+# run_quicklook_test.py --help). Debian's /usr/bin/python3 runs
 # them (python3-zmq, -protobuf, -numpy, -matplotlib); exit 77 = skipped, with the reason printed.
 find_program(STAFF_DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 set(_ql_dir ${CMAKE_CURRENT_SOURCE_DIR})
@@ -28,6 +29,15 @@ add_test(NAME quicklook_fake_publisher
 add_test(NAME quicklook_nothing_received
          COMMAND ${CMAKE_COMMAND} -E env ${_ql_env} ${STAFF_DEBIAN_PYTHON3} ${_ql_dir}/run_quicklook_test.py
                  --workdir ${_ql_work}/nothing_received --seconds 1.5 --expect-nothing)
+
+# Against a real staffd: the 1 Hz scenario (spacecraft 4, 5 min) through staffd at 25x real time.
+if(TARGET staffd)
+  add_test(NAME quicklook_live_staffd
+           COMMAND ${CMAKE_COMMAND} -E env ${_ql_env} ${STAFF_DEBIAN_PYTHON3} ${_ql_dir}/run_quicklook_test.py
+                   --workdir ${_ql_work}/live_staffd --sc 4 --seconds 18 --window 320
+                   --publisher "sh ${_ql_dir}/staffd_publisher.sh $<TARGET_FILE:staff> $<TARGET_FILE:staffd> {src} {workdir} {endpoint} {src}/config/scenarios/wave_1hz_low_dc.textproto")
+  set_tests_properties(quicklook_live_staffd PROPERTIES SKIP_RETURN_CODE 77 LABELS "quicklook;daemon" TIMEOUT 240)
+endif()
 
 set_tests_properties(quicklook_unit quicklook_fake_publisher quicklook_nothing_received
                      PROPERTIES SKIP_RETURN_CODE 77 LABELS quicklook TIMEOUT 240)
