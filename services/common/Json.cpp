@@ -1,32 +1,15 @@
 // JSON summary writer.
 #include "common/Json.hpp"
 
+#include "core/JsonString.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 
 namespace staff::cli {
 
-std::string jsonEscape(std::string_view s) {
-  std::string out = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char tmp[8];
-          std::snprintf(tmp, sizeof tmp, "\\u%04x", c);
-          out += tmp;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
+std::string jsonEscape(std::string_view s) { return core::jsonQuoted(s); }
 
 void JsonObject::key(std::string_view k) {
   if (!body_.empty()) body_ += ',';

@@ -2,6 +2,8 @@
 
 #include <ctime>
 
+#include "core/JsonString.hpp"
+
 namespace staff::transport {
 namespace {
 
@@ -17,26 +19,7 @@ std::string utcNow() {
   return buf;
 }
 
-void jsonString(std::string& out, const std::string& s) {
-  out += '"';
-  for (const char c : s) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char b[8];
-          std::snprintf(b, sizeof b, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
-          out += b;
-        } else {
-          out += c;
-        }
-    }
-  }
-  out += '"';
-}
+void jsonString(std::string& out, const std::string& s) { out += core::jsonQuoted(s); }
 
 // Text values with spaces, quotes or '=' are quoted so that the line stays key=value parseable.
 std::string textValue(const std::string& v) {

@@ -11,7 +11,7 @@
 #include "frames/AttitudeHistory.hpp"
 #include "pipeline/AnalyticStream.hpp"
 #include "pipeline/SpacecraftPipeline.hpp"
-#include "calibration/TransferFunctionSet.hpp"
+#include "pipeline/PipelineTestSupport.hpp"
 
 namespace staff::pipeline {
 namespace {
@@ -85,35 +85,10 @@ TEST(LinearPhaseHighPass, RemovesDcExactlyAndKeepsNanLocal) {
   EXPECT_EQ(nans, 2 * d + 1);
 }
 
-RateCalibrations calibrationsFor(int sc) {
-  calibration::TransferFunctionConfig cfg;
-  cfg.directory = std::string(STAFF_SOURCE_DIR) + "/config/transfer-functions";
-  const auto set = calibration::TransferFunctionSet::load(cfg, {sc});
-  RateCalibrations r;
-  r.nbr = std::make_shared<const calibration::Calibration>(calibration::CalibrationParams::preset("caa", core::BitRate::kNbr),
-                                                           25.0, set.get(sc, core::BitRate::kNbr));
-  r.hbr = std::make_shared<const calibration::Calibration>(calibration::CalibrationParams::preset("caa", core::BitRate::kHbr),
-                                                           450.0, set.get(sc, core::BitRate::kHbr));
-  return r;
-}
-
 std::vector<CalibratedSample> run(const testing::StreamSpec& spec, const PipelineConfig& pc, std::size_t& expected) {
-  const auto stream = testing::makeStream(spec, frames::FrameChain(pc.chain));
-  expected = stream.samples;
-  telemetry::TelemetryFrontEnd fe(telemetry::ApidMap::defaults());
-  SpacecraftPipeline p(pc, calibrationsFor(pc.spacecraft));
-  PipelineOutput out;
-  std::vector<telemetry::FrontEndItem> items;
-  for (const auto& bytes : stream.packets) {
-    items.clear();
-    fe.push(bytes, items);
-    for (const auto& it : items) p.push(it, out);
-  }
-  items.clear();
-  fe.flush(items);
-  for (const auto& it : items) p.push(it, out);
-  p.flush(out);
-  return out.samples;
+  testing::PipelineRun r = testing::runPipeline(spec, pc);
+  expected = r.expectedSamples;
+  return std::move(r.out.samples);
 }
 
 TEST(GseHighPassInPipeline, WaveKeptSlowFieldRemovedEverySampleOnce) {

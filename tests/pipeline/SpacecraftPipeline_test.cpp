@@ -7,9 +7,9 @@
 
 #include <numbers>
 
-#include "calibration/TransferFunctionSet.hpp"
 #include "frames/AttitudeHistory.hpp"
 #include "pipeline/AnalyticStream.hpp"
+#include "pipeline/PipelineTestSupport.hpp"
 
 namespace staff::pipeline {
 namespace {
@@ -20,43 +20,10 @@ using testing::StreamSpec;
 
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
-RateCalibrations calibrationsFor(int sc, const std::string& preset = "caa") {
-  calibration::TransferFunctionConfig cfg;
-  cfg.directory = std::string(STAFF_SOURCE_DIR) + "/config/transfer-functions";
-  const auto set = calibration::TransferFunctionSet::load(cfg, {sc});
-  RateCalibrations r;
-  r.nbr = std::make_shared<const calibration::Calibration>(calibration::CalibrationParams::preset(preset, core::BitRate::kNbr),
-                                                           25.0, set.get(sc, core::BitRate::kNbr));
-  r.hbr = std::make_shared<const calibration::Calibration>(calibration::CalibrationParams::preset(preset, core::BitRate::kHbr),
-                                                           450.0, set.get(sc, core::BitRate::kHbr));
-  return r;
-}
+using testing::calibrationsFor;
+using testing::PipelineRun;
 
-struct PipelineRun {
-  PipelineOutput out;
-  telemetry::FrontEndCounters counters;
-};
-
-PipelineRun runPipeline(const StreamSpec& spec, const PipelineConfig& pc, std::size_t* expectedSamples = nullptr) {
-  const frames::FrameChain chain(pc.chain);
-  const auto stream = makeStream(spec, chain);
-  if (expectedSamples) *expectedSamples = stream.samples;
-  telemetry::TelemetryFrontEnd fe(telemetry::ApidMap::defaults());
-  SpacecraftPipeline p(pc, calibrationsFor(pc.spacecraft));
-  PipelineRun run;
-  std::vector<telemetry::FrontEndItem> items;
-  for (const auto& bytes : stream.packets) {
-    items.clear();
-    fe.push(bytes, items);
-    for (const auto& it : items) p.push(it, run.out);
-  }
-  items.clear();
-  fe.flush(items);
-  for (const auto& it : items) p.push(it, run.out);
-  p.flush(run.out);
-  run.counters = fe.counters();
-  return run;
-}
+using testing::runPipeline;
 
 // Amplitude/phase of the sinusoid at f (time from t0) in values v over samples where ok.
 template <class Get>
@@ -123,7 +90,8 @@ TEST(SpacecraftPipeline, EverySampleOnceAcrossGapsAndRateSwitches) {
   spec.dropScience = {50};  // a lost packet inside the first NBR segment
   spec.tones = {{Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(-5, 0), std::complex<double>(0, 0)), 0.0}, {Eigen::Vector3cd(std::complex<double>(1, 0), std::complex<double>(0, 1), std::complex<double>(0, 0)), 2.0}};
   std::size_t expected = 0;
-  const PipelineRun run = runPipeline(spec, pc, &expected);
+  const PipelineRun run = runPipeline(spec, pc);
+  expected = run.expectedSamples;
   const auto& s = run.out.samples;
   ASSERT_EQ(s.size(), expected);
   for (std::size_t i = 0; i < s.size(); ++i) ASSERT_EQ(s[i].sampleIndex, i);
