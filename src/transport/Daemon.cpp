@@ -1,6 +1,8 @@
 // staffd composition.
 #include "transport/Daemon.hpp"
 
+#include "transport/Log.hpp"
+
 #include <chrono>
 #include <cinttypes>
 #include <cmath>
@@ -115,6 +117,8 @@ struct Daemon::Impl {
   std::map<int, pipeline::RateCalibrations> calibrations;
   std::map<int, std::pair<std::string, std::string>> calibrationIds;  // sc -> (nbr, hbr)
   std::unique_ptr<Metrics> metrics;
+  std::unique_ptr<Logger> log;
+  static constexpr std::chrono::seconds kWarnEvery{10};  // rate limit of repetitive warnings
   std::unique_ptr<Publisher> publisher;
   std::vector<std::unique_ptr<PacketSource>> sources;
   std::vector<std::string> inputEndpoints;
@@ -163,8 +167,8 @@ struct Daemon::Impl {
           raw.push(RawPacket{{}, SteadyClock::now(), Origin::kFlushMarker});
       }
     }
-    std::fprintf(stderr, "staffd: journal: re-ran %llu packets of run %s from %zu segments\n",
-                 static_cast<unsigned long long>(packets), runId.c_str(), rec.segments.size());
+    log->log(LogLevel::kInfo, "journal_rerun",
+             {{"run_id", runId}, {"packets", std::to_string(packets)}, {"segments", std::to_string(rec.segments.size())}});
   }
 
   void inputLoop(PacketSource* src) {
@@ -178,7 +182,12 @@ struct Daemon::Impl {
       if (replay) {
         if (!raw.push(std::move(p))) break;
       } else if (!raw.tryPush(std::move(p))) {
-        rawDropped.fetch_add(1);
+        const auto n = rawDropped.fetch_add(1) + 1;
+        std::uint64_t suppressed = 0;
+        if (log->rateLimit("ingest_queue_full", kWarnEvery, suppressed))
+          log->log(LogLevel::kWarning, "ingest_queue_full",
+                   {{"dropped_total", std::to_string(n)}, {"suppressed", std::to_string(suppressed)},
+                    {"detail", "decode thread behind: packet dropped (counted in status rejected_by_reason)"}});
       }
     }
   }
@@ -186,13 +195,24 @@ struct Daemon::Impl {
   void route(int sc, WorkItem item) {
     auto it = work.find(sc);
     if (it == work.end()) {
-      unconfigured.fetch_add(1);
+      const auto n = unconfigured.fetch_add(1) + 1;
+      std::uint64_t suppressed = 0;
+      if (log->rateLimit("unconfigured." + std::to_string(sc), kWarnEvery, suppressed))
+        log->log(LogLevel::kWarning, "unconfigured_spacecraft",
+                 {{"sc", std::to_string(sc)}, {"items_total", std::to_string(n)}, {"suppressed", std::to_string(suppressed)},
+                  {"detail", "a valid packet of a spacecraft not in the configuration: ignored"}});
       return;
     }
     if (replay) {
       it->second->push(std::move(item));
     } else if (!it->second->tryPush(std::move(item))) {
-      counters[sc]->queueDropped.fetch_add(1);
+      const auto n = counters[sc]->queueDropped.fetch_add(1) + 1;
+      std::uint64_t suppressed = 0;
+      if (log->rateLimit("pipeline_queue_full." + std::to_string(sc), kWarnEvery, suppressed))
+        log->log(LogLevel::kWarning, "pipeline_queue_full",
+                 {{"sc", std::to_string(sc)}, {"dropped_total", std::to_string(n)},
+                  {"suppressed", std::to_string(suppressed)},
+                  {"detail", "calibration behind: packet dropped (status rejected_by_reason pipeline_queue_full)"}});
     }
     metrics->queueDepth(sc, static_cast<double>(it->second->size()));
   }
@@ -260,6 +280,16 @@ struct Daemon::Impl {
         if (sc == 0) {
           if (auto e = fe.apidMap().find(o.apid)) sc = e->spacecraft;
         }
+        const std::string reasonName(telemetry::rejectReasonName(o.reason));
+        std::uint64_t suppressed = 0;
+        if (log->rateLimit("rejected." + reasonName, kWarnEvery, suppressed)) {
+          char apid[8];
+          std::snprintf(apid, sizeof apid, "0x%03X", static_cast<unsigned>(o.apid));
+          log->log(LogLevel::kWarning, "packet_rejected",
+                   {{"reason", reasonName}, {"apid", apid}, {"sc", std::to_string(sc)},
+                    {"total", std::to_string(fe.counters().rejected[static_cast<std::size_t>(o.reason)])},
+                    {"suppressed", std::to_string(suppressed)}});
+        }
         const auto key = std::make_pair(sc, static_cast<int>(o.reason));
         const auto now = SteadyClock::now();
         if (sc != 0 && !fromJournal && (lastNotice.count(key) == 0 || now - lastNotice[key] >= std::chrono::seconds(1))) {
@@ -302,6 +332,7 @@ struct Daemon::Impl {
     pipeline::PipelineOutput po;
     std::vector<OutgoingMessage> msgs;
     auto publishAll = [&](SteadyClock::time_point arrival) {
+      for (const auto& e : po.events) logEvent(sc, e);
       for (const auto& e : po.events) {
         if (e.kind == pipeline::EventKind::kSegmentStart) {
           cnt.segments.fetch_add(1);
@@ -333,8 +364,9 @@ struct Daemon::Impl {
       if (priming && position >= skipUntil) {
         priming = false;
         builder.setSequencer(sequencer);
-        std::fprintf(stderr, "staffd: sc%d: re-primed from the journal, %llu messages already published suppressed\n",
-                     sc, static_cast<unsigned long long>(suppressed));
+        log->log(LogLevel::kInfo, "journal_reprimed",
+                 {{"sc", std::to_string(sc)}, {"suppressed", std::to_string(suppressed)},
+                  {"detail", "re-primed from the journal; messages already published were suppressed"}});
       }
       if (std::isfinite(builder.lastSpinPeriodS())) {
         cnt.spinPeriod.store(builder.lastSpinPeriodS());
@@ -356,8 +388,9 @@ struct Daemon::Impl {
       if (priming && !item->fromJournal && position < skipUntil) {
         // The re-run produced less than was published (input the journal lacks): continue live,
         // without suppressing what comes next.
-        std::fprintf(stderr, "staffd: sc%d: the journal re-run reached message %llu of %llu published; continuing\n", sc,
-                     static_cast<unsigned long long>(position), static_cast<unsigned long long>(skipUntil));
+        log->log(LogLevel::kWarning, "journal_reprime_short",
+                 {{"sc", std::to_string(sc)}, {"reached", std::to_string(position)}, {"published", std::to_string(skipUntil)},
+                  {"detail", "the journal re-run produced less than was published; continuing live"}});
         skipUntil = position;
       }
       if (const auto* fe = std::get_if<telemetry::FrontEndItem>(&item->what)) {
@@ -373,6 +406,31 @@ struct Daemon::Impl {
     builder.add(po, true, msgs);
     builder.finish(msgs);
     publishAll(SteadyClock::now());
+  }
+
+  // Segment starts with a cause other than the first packet, mode changes, attitude updates and
+  // sun-pulse verdicts: what an operator wants in the journal (the event topic has them all).
+  void logEvent(int sc, const pipeline::PipelineEvent& e) {
+    const std::string scs = std::to_string(sc);
+    switch (e.kind) {
+      case pipeline::EventKind::kSegmentStart: {
+        Logger::Fields f{{"sc", scs}, {"segment", std::to_string(e.segment)}, {"reason", e.reason},
+                         {"rate", std::string(core::bitRateName(e.rate))}, {"first_sample_index", std::to_string(e.firstSampleIndex)}};
+        if (e.start && e.start->missingSamples) f.emplace_back("missing_samples", std::to_string(*e.start->missingSamples));
+        log->log(e.reason == "first" ? LogLevel::kInfo : LogLevel::kWarning, "segment_start", f);
+        break;
+      }
+      case pipeline::EventKind::kModeChange:
+        log->log(LogLevel::kInfo, "mode_change", {{"sc", scs}, {"from", std::string(core::bitRateName(e.previousRate))},
+                                                  {"to", std::string(core::bitRateName(e.rate))}});
+        break;
+      case pipeline::EventKind::kSegmentEnd:
+        log->log(LogLevel::kDebug, "segment_end", {{"sc", scs}, {"segment", std::to_string(e.segment)}, {"samples", std::to_string(e.samples)}});
+        break;
+      default:
+        log->log(LogLevel::kDebug, "pipeline_event", {{"sc", scs}, {"kind", std::to_string(static_cast<int>(e.kind))}, {"reason", e.reason}});
+        break;
+    }
   }
 
   v1::Status status() {
@@ -395,6 +453,10 @@ struct Daemon::Impl {
     for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
       (*s.mutable_rejected_by_reason())[std::string(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)))] = fc.rejected[r];
     if (rawDropped.load() > 0) (*s.mutable_rejected_by_reason())["ingest_queue_full"] = rawDropped.load();
+    std::uint64_t queueDropped = 0;
+    for (const auto& [sc, c] : counters) queueDropped += c->queueDropped.load();
+    if (queueDropped > 0) (*s.mutable_rejected_by_reason())["pipeline_queue_full"] = queueDropped;
+    if (unconfigured.load() > 0) (*s.mutable_rejected_by_reason())["unconfigured_spacecraft"] = unconfigured.load();
     for (const auto& [sc, c] : counters) {
       auto* x = s.add_spacecraft();
       x->set_spacecraft(static_cast<std::uint32_t>(sc));
@@ -425,8 +487,18 @@ struct Daemon::Impl {
       const v1::Status s = status();
       s.SerializeToString(&payload);
       publisher->publish(std::string(kStatusTopic), std::move(payload), PublishTag{true, 0, 0, s.header().sequence()});
+      for (const auto& [topic, n] : publisher->droppedByTopic()) {
+        auto& seen = dropsLogged[topic];
+        if (n > seen) {
+          log->log(LogLevel::kWarning, "publish_dropped",
+                   {{"topic", topic}, {"new", std::to_string(n - seen)}, {"total", std::to_string(n)},
+                    {"detail", "a subscriber's queue was full (a lower bound, docs/topics.md)"}});
+          seen = n;
+        }
+      }
     }
   }
+  std::map<std::string, std::uint64_t> dropsLogged;  // status thread only
 };
 
 Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
@@ -458,25 +530,28 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   MetricsConfig mc = cfg.metrics;
   mc.version = d.opt.version;
   mc.calibrationId = d.calibrationId;
+  d.log = std::make_unique<Logger>(cfg.logLevel, cfg.logJson);
   d.metrics = std::make_unique<Metrics>(mc);
   d.publisher = std::make_unique<Publisher>(cfg.publisher, d.metrics.get());
   if (!d.replay && cfg.journal.enabled()) {
     d.journal = std::make_unique<InputJournal>(cfg.journal);
     const JournalRecovery& rec = d.journal->recovery();
     if (rec.recover && rec.calibrationId != d.calibrationId) {
-      std::fprintf(stderr, "staffd: journal: new run %s (run %s used calibration %s, this configuration %s: a re-run "
-                   "would not reproduce what was published)\n", d.runId.c_str(), rec.runId.c_str(),
-                   rec.calibrationId.c_str(), d.calibrationId.c_str());
+      d.log->log(LogLevel::kWarning, "journal_new_run",
+                 {{"run_id", d.runId}, {"previous_run", rec.runId},
+                  {"reason", "run " + rec.runId + " used calibration " + rec.calibrationId + ", this configuration " +
+                                 d.calibrationId + ": a re-run would not reproduce what was published"}});
     } else if (rec.recover) {
       // The same run continues: same run_id, sequences and sample indices go on (docs/journal.md).
       d.runId = rec.runId;
       d.recovering = true;
       for (const auto& [topic, next] : rec.sequences) d.sequencer.restore(topic, next);
       d.reprimeUntil = rec.positions;
-      std::fprintf(stderr, "staffd: journal: continuing run %s after an unclean stop (%zu segments)\n", d.runId.c_str(),
-                   rec.segments.size());
+      d.log->log(LogLevel::kWarning, "journal_continue",
+                 {{"run_id", d.runId}, {"segments", std::to_string(rec.segments.size())},
+                  {"detail", "continuing run after an unclean stop: re-priming from the journal"}});
     } else if (!rec.reason.empty()) {
-      std::fprintf(stderr, "staffd: journal: new run %s (%s)\n", d.runId.c_str(), rec.reason.c_str());
+      d.log->log(LogLevel::kInfo, "journal_new_run", {{"run_id", d.runId}, {"reason", rec.reason}});
     }
     d.journal->start(d.runId, d.calibrationId);
     d.publisher->setSentObserver(d.journal.get());
@@ -512,6 +587,14 @@ int Daemon::run() {
   if (d.recovering) d.rerunJournal();
   for (auto& src : d.sources) d.inputThreads.emplace_back([&d, p = src.get()] { d.inputLoop(p); });
   d.metrics->setReady(true);
+  {
+    std::string inputs;
+    for (const auto& e : d.inputEndpoints) inputs += (inputs.empty() ? "" : ",") + e;
+    d.log->log(LogLevel::kInfo, "start", {{"run_id", d.runId}, {"mode", d.replay ? "replay" : "live"},
+                                          {"version", d.opt.version}, {"calibration_id", d.calibrationId},
+                                          {"inputs", inputs}, {"output", d.publisher->endpoint()},
+                                          {"metrics_port", std::to_string(d.metrics->boundPort())}});
+  }
   for (auto& t : d.inputThreads) t.join();
   d.inputThreads.clear();
   d.raw.close();
@@ -528,6 +611,19 @@ int Daemon::run() {
   d.metrics->setReady(false);
   d.publisher->close();
   if (d.journal) d.journal->closeClean();
+  {
+    const v1::Status last = d.status();
+    Logger::Fields f{{"run_id", d.runId}, {"uptime_s", std::to_string(last.uptime_s())},
+                     {"packets_received", std::to_string(last.packets_received())},
+                     {"packets_rejected", std::to_string(last.packets_rejected())}};
+    for (const auto& x : last.spacecraft()) {
+      const std::string p = "sc" + std::to_string(x.spacecraft()) + "_";
+      f.emplace_back(p + "samples_decoded", std::to_string(x.samples_decoded()));
+      f.emplace_back(p + "samples_published", std::to_string(x.samples_published()));
+      f.emplace_back(p + "missing_samples", std::to_string(x.missing_samples()));
+    }
+    d.log->log(LogLevel::kInfo, "stop", f);
+  }
   return 0;
 }
 

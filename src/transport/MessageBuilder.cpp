@@ -103,9 +103,9 @@ void MessageBuilder::addSample(Block& b, const pipeline::CalibratedSample& s, co
   b.nextIndex = s.sampleIndex + 1;
 }
 
-void MessageBuilder::spectra(core::Tt2000Ns end, std::vector<OutgoingMessage>& out) {
-  if (!psd_ || !spectraOpen_ || !rate_) return;
-  if (psd_->segments() == 0) return;
+bool MessageBuilder::spectra(core::Tt2000Ns end, std::vector<OutgoingMessage>& out) {
+  if (!psd_ || !spectraOpen_ || !rate_) return false;
+  if (psd_->segments() == 0) return false;  // not one Welch segment yet: the interval grows
   const auto r = psd_->take();
   v1::Spectrum msg;
   header(msg.mutable_header(), topicSpectra_, 0, spectraStart_, *rate_);
@@ -123,6 +123,7 @@ void MessageBuilder::spectra(core::Tt2000Ns end, std::vector<OutgoingMessage>& o
   m.sequence = lastSequence_;
   msg.SerializeToString(&m.payload);
   out.push_back(std::move(m));
+  return true;
 }
 
 void MessageBuilder::event(const pipeline::PipelineEvent& e, std::vector<OutgoingMessage>& out) {
@@ -143,7 +144,11 @@ void MessageBuilder::event(const pipeline::PipelineEvent& e, std::vector<Outgoin
   switch (e.kind) {
     case pipeline::EventKind::kSegmentStart:
       emit(v1::SEGMENT_START, [&](v1::Event& m) { m.set_previous_rate(toProto(e.previousRate)); });
-      if (e.start && e.start->reason != telemetry::SegmentStartReason::kFirst) {
+      // A gap: any segment start but the first, except a rate change that continues the timeline
+      // (its first sample within 40 ms, one NBR period, of where the previous rate would have put it).
+      if (e.start && e.start->reason != telemetry::SegmentStartReason::kFirst &&
+          !(e.start->reason == telemetry::SegmentStartReason::kRateChange && !e.start->missingSamples.value_or(0) &&
+            std::abs(e.start->gapNs) < 1'000'000'000LL / core::sampleRateHz(core::BitRate::kNbr))) {
         emit(v1::GAP, [&](v1::Event& m) {
           if (e.start->missingSamples) m.set_missing_samples(*e.start->missingSamples);
           if (e.start->missingPackets) m.set_missing_packets(*e.start->missingPackets);
@@ -239,11 +244,18 @@ void MessageBuilder::add(const pipeline::PipelineOutput& po, bool cutBlocks, std
       if (!spectraOpen_) {
         spectraOpen_ = true;
         spectraStart_ = s.time;
-      } else if (s.time - spectraStart_ >= interval) {
-        spectra(s.time, out);
-        spectraStart_ = s.time;
+      } else if (s.time - spectraStart_ >= interval && spectra(s.time, out)) {
+        spectraStart_ = s.time;  // consecutive spectra tile the time axis without holes
       }
-      psd_->add({s.bSr2.x(), s.bSr2.y(), s.bSr2.z()});
+      // A sample whose spin tone was not removed (or not despun) would put the spin-plane DC field
+      // into the spectrum: its Welch segment is left out (docs/topics.md).
+      constexpr core::QualityFlags kNotForSpectra = core::kNoSpinFit | core::kNoSpinModel;
+      if (s.flags & kNotForSpectra) {
+        constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+        psd_->add({nan, nan, nan});
+      } else {
+        psd_->add({s.bSr2.x(), s.bSr2.y(), s.bSr2.z()});
+      }
     }
   };
   for (const pipeline::PipelineEvent& e : po.events) {
