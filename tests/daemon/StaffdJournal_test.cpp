@@ -284,3 +284,76 @@ TEST(StaffdJournal, BadJournalSettingsNameTheLine) {
 
 }  // namespace
 }  // namespace staff
+
+namespace staff {
+namespace {
+
+// Not part of ctest (DISABLED_): SIGKILL at arbitrary moments while packets stream in and output
+// is being published, then a restart; reports per trial what the subscriber saw. Run with
+//   build/tests/daemon/daemon_tests --gtest_also_run_disabled_tests --gtest_filter='*KillWhileStreaming*'
+// The guarantees it illustrates are in docs/journal.md (repeats and losses only around the kill).
+TEST(StaffdJournal, DISABLED_KillWhileStreamingReport) {
+  const auto stream = journalStream();
+  for (int trial = 0; trial < 5; ++trial) {
+    JournalRig s;
+    auto a = s.start("a");
+    test::CollectingSub sub(s.out);
+    ASSERT_TRUE(waitFor([&] { return sub.count("staff.status") > 0; }, 20s));
+    std::atomic<bool> done{false};
+    std::thread pusher([&] {
+      test::PushClient push(s.in);
+      for (const auto& p : stream.packets) {
+        push.send(p);
+        std::this_thread::sleep_for(20ms);
+      }
+      done = true;
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(600 + 350 * trial));
+    a->signal(SIGKILL);
+    a->wait(20s);
+    const std::size_t before = sub.count("staff.sc1.wf.sr2");
+    auto b = s.start("b");
+    pusher.join();
+    waitFor([&] {
+      const auto p = sub.payloads("staff.status");
+      v1::Status st;
+      return !p.empty() && st.ParseFromString(p.back()) && st.spacecraft_size() == 1 &&
+             st.spacecraft(0).queue_depth() == 0 && st.input_done() == false &&
+             st.spacecraft(0).samples_decoded() + 25 * 3 >= stream.samples;  // allow a lost packet or so
+    }, 60s);
+    std::this_thread::sleep_for(1s);
+    b->signal(SIGTERM);
+    b->wait(30s);
+    std::this_thread::sleep_for(300ms);
+    sub.stop();
+    std::set<std::uint64_t> seqs;
+    std::uint64_t repeats = 0, maxSeq = 0, samples = 0, overlap = 0, end = 0;
+    for (const auto& p : sub.payloads("staff.sc1.wf.sr2")) {
+      v1::WaveformBlock blk;
+      blk.ParseFromString(p);
+      if (!seqs.insert(blk.header().sequence()).second) {
+        ++repeats;
+        continue;
+      }
+      maxSeq = std::max(maxSeq, blk.header().sequence());
+      if (blk.header().first_sample_index() < end) overlap += end - blk.header().first_sample_index();
+      end = std::max(end, blk.header().first_sample_index() + static_cast<std::uint64_t>(blk.bx_nt_size()));
+      samples += static_cast<std::uint64_t>(blk.bx_nt_size());
+    }
+    std::int64_t missingInput = 0;
+    for (const auto& p : sub.payloads("staff.sc1.event")) {
+      v1::Event e;
+      e.ParseFromString(p);
+      if (e.kind() == v1::GAP && e.has_missing_samples()) missingInput += e.missing_samples();
+    }
+    std::printf("trial %d: sr2 messages before kill %zu; repeated sequences %llu; missing sequences %llu; samples "
+                "published %llu of %llu sent; index overlap %llu; GAP-reported missing samples %lld (25 by design)\n",
+                trial, before, static_cast<unsigned long long>(repeats),
+                static_cast<unsigned long long>(maxSeq + 1 - seqs.size()), static_cast<unsigned long long>(samples),
+                static_cast<unsigned long long>(stream.samples), static_cast<unsigned long long>(overlap),
+                static_cast<long long>(missingInput));
+  }
+}
+
+}  // namespace
+}  // namespace staff
