@@ -270,7 +270,13 @@ struct Daemon::Impl {
         // (a garbage message would not): the journal holds exactly those, before their items go
         // to the workers, so anything published derives from journalled input.
         ++journaled;
-        if (journal && p->origin == Origin::kLive) journal->append(p->bytes);
+        if (journal && p->origin == Origin::kLive && !journal->append(p->bytes)) {
+          std::uint64_t suppressed = 0;
+          if (log->rateLimit("journal_write_failed", kWarnEvery, suppressed))
+            log->log(LogLevel::kError, "journal_write_failed",
+                     {{"errors_total", std::to_string(journal->writeErrors())}, {"suppressed", std::to_string(suppressed)},
+                      {"detail", "the input journal cannot be written (disk full?): a crash now loses the run"}});
+        }
         metrics->packetReceived(o.spacecraft, o.kind);
         metrics->lastPacketTimestamp(o.spacecraft, unixNowS());
       } else {

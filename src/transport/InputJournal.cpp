@@ -86,7 +86,7 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
   std::ifstream in(dir / kCheckpoint);
   if (!in) return;  // no journal yet
   std::string line, run;
-  bool clean = true, pruned = false;
+  bool clean = true, pruned = false, writeFailed = false;
   while (std::getline(in, line)) {
     std::istringstream ss(line);
     std::string key;
@@ -95,6 +95,7 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
     else if (key == "clean") ss >> clean;
     else if (key == "calibration") ss >> recovery_.calibrationId;
     else if (key == "pruned") ss >> pruned;
+    else if (key == "write_failed") ss >> writeFailed;
     else if (key == "position") {
       int sc = 0;
       std::uint64_t n = 0;
@@ -112,6 +113,10 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
   recovery_.runId = run;
   if (clean) {
     recovery_.reason = "run " + run + " ended cleanly";
+    return;
+  }
+  if (writeFailed) {
+    recovery_.reason = "run " + run + ": a journal write failed, the journal is incomplete";
     return;
   }
   if (pruned) {
@@ -214,10 +219,24 @@ void InputJournal::prune() {
 
 bool InputJournal::append(std::span<const std::uint8_t> packet) {
   if (!writer_) return false;
-  if (writer_->bytesWritten() + packet.size() > config_.segmentBytes && writer_->bytesWritten() > 0) openSegment();
+  try {
+    if (!writer_->ok() || (writer_->bytesWritten() + packet.size() > config_.segmentBytes && writer_->bytesWritten() > 0))
+      openSegment();
+  } catch (const std::exception&) {
+    // Cannot create the next segment (disk full, permissions): counted, retried on the next packet.
+  }
   // fflush per packet: what was appended survives the process (SIGKILL); fsync per policy.
-  const bool ok = writer_->write(packet) && writer_->flush();
-  if (!ok) ++writeErrors_;
+  const bool ok = writer_->ok() && writer_->write(packet) && writer_->flush();
+  if (!ok) {
+    ++writeErrors_;
+    // The journal now lacks a packet the pipelines took: a re-run would not reproduce the output,
+    // so this run must not be continued after a crash.
+    std::lock_guard lock(mutex_);
+    if (!writeFailed_) {
+      writeFailed_ = true;
+      writeCheckpoint();
+    }
+  }
   if (config_.fsync == JournalFsync::kInterval) {
     const std::uint64_t now = steadyMs();
     if (now - lastSync_ >= static_cast<std::uint64_t>(std::llround(config_.fsyncIntervalS * 1000.0))) {
@@ -269,7 +288,8 @@ void InputJournal::writeCheckpoint() {
         << "run " << runId_ << "\n"
         << "calibration " << calibrationId_ << "\n"
         << "clean " << (clean_ ? 1 : 0) << "\n"
-        << "pruned " << (pruned_ ? 1 : 0) << "\n";
+        << "pruned " << (pruned_ ? 1 : 0) << "\n"
+        << "write_failed " << (writeFailed_ ? 1 : 0) << "\n";
     for (const auto& [sc, n] : positions_) out << "position " << sc << " " << n << "\n";
     for (const auto& [topic, n] : sequences_) out << "sequence " << topic << " " << n << "\n";
     out.flush();

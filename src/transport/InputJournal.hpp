@@ -99,6 +99,7 @@ class InputJournal final : public SentObserver {
   std::map<int, std::uint64_t> positions_;
   std::map<std::string, std::uint64_t> sequences_;
   bool pruned_ = false;                               // a segment of this run was removed
+  bool writeFailed_ = false;                          // a packet could not be journalled
   bool clean_ = false;
   bool dirty_ = false;                                // state changed since the last write
 };
