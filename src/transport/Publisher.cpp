@@ -16,6 +16,7 @@
 #include "transport/EventFd.hpp"
 #include "transport/Metrics.hpp"
 #include "transport/Topics.hpp"
+#include "transport/ZapHandler.hpp"
 
 namespace staff::transport {
 namespace {
@@ -23,6 +24,7 @@ namespace {
 struct Item {
   std::string topic;
   std::string payload;
+  PublishTag tag;
 };
 
 void setInt(void* socket, int option, int value) {
@@ -63,6 +65,11 @@ PublisherConfig PublisherConfig::fromProto(const v1::OutputConfig& proto) {
       throw core::ConfigError("output.linger_s", "must be a non-negative number of seconds", "use 2 (the default)");
     c.linger = std::chrono::milliseconds(std::llround(proto.linger_s() * 1000.0));
   }
+  if (proto.has_curve()) {
+    c.curve.secretKeyFile = proto.curve().secret_key_file();
+    c.curve.allowedClients = proto.curve().allowed_clients();
+    c.curve.load("output.curve");
+  }
   c.validate();
   return c;
 }
@@ -84,6 +91,7 @@ struct Publisher::Impl {
   Metrics* metrics = nullptr;
   void* ctx = nullptr;                 // ZeroMQ context (terminated after the thread ends)
   void* socket = nullptr;              // XPUB; used only by the sender thread once it runs
+  std::unique_ptr<ZapHandler> zap;     // CURVE only: closed before the context is terminated
   EventFd wake;                        // queue became non-empty, or close requested
 
   mutable std::mutex queueMutex;       // guards queue and closing
@@ -94,6 +102,7 @@ struct Publisher::Impl {
   mutable std::mutex statsMutex;       // guards stats
   PublisherStats stats;
 
+  std::atomic<SentObserver*> observer{nullptr};  // told about sent tagged messages
   std::map<std::string, std::string> lastValue;  // retained topic -> last payload (sender thread only)
   std::thread thread;
 
@@ -155,6 +164,8 @@ struct Publisher::Impl {
       stats.byTopic[item.topic].sent++;
     }
     if (!complete) countDrop(item.topic, false);
+    if (item.tag.valid)
+      if (SentObserver* o = observer.load()) o->sent(item.topic, item.tag);
     if (retained(item.topic)) lastValue[item.topic] = std::move(item.payload);
   }
 
@@ -203,6 +214,8 @@ struct Publisher::Impl {
         room.notify_all();
         for (auto& item : batch) send(item);
         const bool sentSome = !batch.empty();
+        if (sentSome)
+          if (SentObserver* o = observer.load()) o->batchDone();
         batch.clear();
         if (sentSome) continue;
         if (stop) break;
@@ -228,12 +241,24 @@ Publisher::Publisher(const PublisherConfig& config, Metrics* metrics) : impl_(st
   i.metrics = metrics;
   i.queue.reserve(std::min<std::size_t>(config.queueCapacity, 1024));
   i.ctx = zmq_ctx_new();
+  try {
+    // The ZAP handler is bound first: without one libzmq would admit any CURVE client.
+    if (config.curve.enabled)
+      i.zap = std::make_unique<ZapHandler>(i.ctx, config.curve.allowed, "output", [metrics] {
+        if (metrics) metrics->connectionRefused("output");
+      });
+  } catch (...) {
+    zmq_ctx_term(i.ctx);
+    throw;
+  }
   i.socket = zmq_socket(i.ctx, ZMQ_XPUB);
   if (!i.socket) {
+    i.zap.reset();
     zmq_ctx_term(i.ctx);
     throw std::runtime_error(std::string("zmq_socket: ") + zmq_strerror(zmq_errno()));
   }
   try {
+    if (config.curve.enabled) applyCurveServer(i.socket, config.curve);
     setInt(i.socket, ZMQ_SNDHWM, config.sendHighWaterMark);
     setInt(i.socket, ZMQ_LINGER, static_cast<int>(config.linger.count()));
     setInt(i.socket, ZMQ_XPUB_VERBOSE, 1);
@@ -246,6 +271,7 @@ Publisher::Publisher(const PublisherConfig& config, Metrics* metrics) : impl_(st
     if (zmq_getsockopt(i.socket, ZMQ_LAST_ENDPOINT, last, &len) == 0) endpoint_.assign(last);
   } catch (...) {
     zmq_close(i.socket);
+    i.zap.reset();
     zmq_ctx_term(i.ctx);
     throw;
   }
@@ -263,11 +289,14 @@ void Publisher::close() {
   }
   i.wake.signal();
   if (i.thread.joinable()) i.thread.join();
+  i.zap.reset();
   zmq_ctx_term(i.ctx);  // waits at most the linger for output still queued in ZeroMQ
   i.ctx = nullptr;
 }
 
-bool Publisher::publish(std::string topic, std::string payload) {
+void Publisher::setSentObserver(SentObserver* o) { impl_->observer.store(o); }
+
+bool Publisher::publish(std::string topic, std::string payload, PublishTag tag) {
   auto& i = *impl_;
   bool wasEmpty = false;
   bool accepted = false;
@@ -280,7 +309,7 @@ bool Publisher::publish(std::string topic, std::string payload) {
         std::lock_guard slock(i.statsMutex);
         i.stats.byTopic[topic].queued++;
       }
-      i.queue.push_back(Item{std::move(topic), std::move(payload)});
+      i.queue.push_back(Item{std::move(topic), std::move(payload), tag});
     }
   }
   if (!accepted) {
@@ -292,7 +321,7 @@ bool Publisher::publish(std::string topic, std::string payload) {
   return true;
 }
 
-bool Publisher::publishWaiting(std::string topic, std::string payload) {
+bool Publisher::publishWaiting(std::string topic, std::string payload, PublishTag tag) {
   auto& i = *impl_;
   bool wasEmpty = false;
   {
@@ -308,7 +337,7 @@ bool Publisher::publishWaiting(std::string topic, std::string payload) {
       std::lock_guard slock(i.statsMutex);
       i.stats.byTopic[topic].queued++;
     }
-    i.queue.push_back(Item{std::move(topic), std::move(payload)});
+    i.queue.push_back(Item{std::move(topic), std::move(payload), tag});
   }
   if (wasEmpty) i.wake.signal();
   return true;
@@ -327,6 +356,7 @@ PublisherStats Publisher::stats() const {
     s = impl_->stats;
   }
   s.queueDepth = queueDepth();
+  if (impl_->zap) s.authDenied = impl_->zap->stats().denied;
   return s;
 }
 

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "transport/CurveKeys.hpp"
+
 namespace google::protobuf {
 class MessageLite;
 }
@@ -29,12 +31,30 @@ struct PublisherConfig {
   std::chrono::milliseconds linger{2000};        // at close: how long queued output may take
   std::vector<std::string> retainedTopics;       // re-sent to late joiners; see defaultRetained()
   std::optional<int> sendBufferBytes;            // ZMQ_SNDBUF (kernel socket buffer); unset: OS
+  CurveServerConfig curve;                       // enabled: only allowed CURVE clients subscribe
 
   // PublisherConfig with the daemon's retained topics (staff.status, staff.sc{1..4}.dc.sr2).
   static PublisherConfig defaults();
   void validate() const;  // throws core::ConfigError
-  // From staffd.output (endpoint, send_high_water_mark, queue_messages, linger_s).
+  // From staffd.output (endpoint, send_high_water_mark, queue_messages, linger_s, curve).
   static PublisherConfig fromProto(const v1::OutputConfig& proto);
+};
+
+// Where a message stands in the daemon's output, for the restart checkpoint (docs/journal.md).
+struct PublishTag {
+  bool valid = false;
+  int spacecraft = 0;          // 0: not a spacecraft's deterministic output (status, rejections)
+  std::uint64_t position = 0;  // the spacecraft's deterministic messages up to and including this one
+  std::uint64_t sequence = 0;  // header.sequence of the message
+};
+
+// Told, on the sender thread, about every tagged message handed to ZeroMQ: sent() per message,
+// then batchDone() once per batch. Must not call back into the Publisher.
+class SentObserver {
+ public:
+  virtual ~SentObserver() = default;
+  virtual void sent(const std::string& topic, const PublishTag& tag) = 0;
+  virtual void batchDone() = 0;
 };
 
 struct TopicCounters {
@@ -52,6 +72,7 @@ struct PublisherStats {
   std::uint64_t subscriptions = 0;   // subscribe messages seen (XPUB_VERBOSE: every one)
   std::uint64_t unsubscriptions = 0;
   std::size_t queueDepth = 0;        // messages waiting for the sender thread now
+  std::uint64_t authDenied = 0;      // CURVE: subscribers the ZAP handler refused
 
   TopicCounters total() const;
 };
@@ -80,11 +101,13 @@ class Publisher {
 
   // Queues one message; never blocks. False when it was dropped because the queue is full or the
   // publisher is closed (counted under droppedQueueFull and in the metrics).
-  bool publish(std::string topic, std::string payload);
+  bool publish(std::string topic, std::string payload, PublishTag tag = {});
   bool publish(std::string topic, const google::protobuf::MessageLite& message);
   // The same, but waits for room in the internal queue instead of dropping (replay back-pressure:
   // a file can be read more slowly, a live link cannot). False only once the publisher is closed.
-  bool publishWaiting(std::string topic, std::string payload);
+  bool publishWaiting(std::string topic, std::string payload, PublishTag tag = {});
+  // Set once, before the first tagged publish (not owned; must outlive close()).
+  void setSentObserver(SentObserver* observer);
   // Flushes the queue and stops; idempotent.
   void close();
 

@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 
+#include "transport/CurveKeys.hpp"
 #include "transport/PacketSource.hpp"
 
 namespace staff::v1 {
@@ -15,6 +16,8 @@ class InputConfig;
 }
 
 namespace staff::transport {
+
+class Metrics;
 
 enum class SocketKind : std::uint8_t { kPull, kSub };
 enum class Attach : std::uint8_t { kDefault, kBind, kConnect };  // default: PULL binds, SUB connects
@@ -26,6 +29,7 @@ struct ZmqSourceConfig {
   std::string subscribe;                  // SUB: topic prefix matched against the first frame
   std::int64_t maxMessageBytes = 65542;   // ZMQ_MAXMSGSIZE (largest ICD packet); -1 = no limit
   std::optional<int> receiveHighWaterMark;  // ZMQ_RCVHWM, messages; unset: ZeroMQ's 1000
+  CurveServerConfig curve;                // enabled: CURVE server + ZAP allow-list (bound sockets only)
 
   bool binds() const {
     return attach == Attach::kBind || (attach == Attach::kDefault && kind == SocketKind::kPull);
@@ -47,6 +51,7 @@ struct ZmqSourceStats {
   std::uint64_t connections = 0;       // peers accepted or connected (socket monitor)
   std::uint64_t disconnects = 0;       // peers lost, including those cut for an oversize frame
   std::uint64_t handshakeFailures = 0; // ZMTP handshakes that failed
+  std::uint64_t authDenied = 0;        // CURVE: peers the ZAP handler refused (key not allowed, no CURVE)
 };
 
 // Stores its own ZeroMQ context, the bound or connected socket, a socket monitor and a stop
@@ -54,7 +59,9 @@ struct ZmqSourceStats {
 // thread. The socket is closed (linger 0) on destruction.
 class ZmqPacketSource final : public PacketSource {
  public:
-  explicit ZmqPacketSource(const ZmqSourceConfig& config);  // binds or connects; throws on failure
+  // Binds or connects; throws on failure. `metrics` (optional, must outlive the source) counts
+  // CURVE refusals.
+  explicit ZmqPacketSource(const ZmqSourceConfig& config, Metrics* metrics = nullptr);
   ~ZmqPacketSource() override;
   ZmqPacketSource(const ZmqPacketSource&) = delete;
   ZmqPacketSource& operator=(const ZmqPacketSource&) = delete;
