@@ -4,6 +4,8 @@
 #include "transport/Publisher.hpp"
 
 #include <gtest/gtest.h>
+
+#include <optional>
 #include <zmq.hpp>
 
 #include <atomic>
@@ -40,9 +42,11 @@ std::vector<std::string> receive(zmq::socket_t& s, int timeoutMs) {
   return frames;
 }
 
-zmq::socket_t subscriber(zmq::context_t& ctx, const std::string& endpoint, const std::string& prefix) {
+zmq::socket_t subscriber(zmq::context_t& ctx, const std::string& endpoint, const std::string& prefix,
+                         std::optional<int> rcvhwm = std::nullopt) {
   zmq::socket_t s(ctx, zmq::socket_type::sub);
   s.set(zmq::sockopt::linger, 0);
+  if (rcvhwm) s.set(zmq::sockopt::rcvhwm, *rcvhwm);
   s.set(zmq::sockopt::subscribe, prefix);
   s.connect(endpoint);
   return s;
@@ -190,7 +194,9 @@ TEST(Publisher, SlowSubscriberDoesNotStallAFastOneAndWhatItMissesIsCountedAsALow
   std::atomic<bool> fastInOrder{true};
   std::atomic<bool> fastReady{false};
   std::thread fastThread([&] {
-    auto fast = subscriber(ctx, pub.endpoint(), "");
+    // Unlimited receive queue: "fast" must mean fast even on a loaded machine (the reader thread
+    // may be descheduled for a while; its I/O thread keeps draining the socket).
+    auto fast = subscriber(ctx, pub.endpoint(), "", 0);
     fastReady = true;
     int expected = 0;
     while (expected < kMessages) {
