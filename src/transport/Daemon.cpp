@@ -612,13 +612,13 @@ int Daemon::run() {
   d.statusThread.join();
   // A last status (input_done) then close: the publisher flushes its queue within its linger.
   std::string payload;
-  d.status().SerializeToString(&payload);
+  const v1::Status last = d.status();
+  last.SerializeToString(&payload);
   d.publisher->publish(std::string(kStatusTopic), std::move(payload));
   d.metrics->setReady(false);
   d.publisher->close();
   if (d.journal) d.journal->closeClean();
   {
-    const v1::Status last = d.status();
     Logger::Fields f{{"run_id", d.runId}, {"uptime_s", std::to_string(last.uptime_s())},
                      {"packets_received", std::to_string(last.packets_received())},
                      {"packets_rejected", std::to_string(last.packets_rejected())}};

@@ -362,8 +362,6 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
     loc.fail({{"queues", -1}, {"packets_per_spacecraft", -1}}, "must be 16..1000000", "use 4096 (the default)");
   eff.mutable_queues()->set_packets_per_spacecraft(c.queuePacketsPerSpacecraft);
 
-  for (auto& p : c.spacecraft) p.gseHighPassHz = c.gseHighPassHz;
-
   if (in.has_journal()) {
     v1::JournalConfig j = in.journal();
     if (!j.directory().empty() && !std::filesystem::path(j.directory()).is_absolute())
@@ -381,6 +379,7 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
     }
   }
 
+  for (auto& p : c.spacecraft) p.gseHighPassHz = c.gseHighPassHz;
   c.effective = eff;
   return c;
 }
