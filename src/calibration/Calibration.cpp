@@ -28,7 +28,14 @@ std::array<std::complex<double>, 3> Calibration::spinTone(const WindowFit& fit,
       continue;
     }
     const std::complex<double> volts(fit.theta[c](1), -fit.theta[c](2));
-    out[c] = volts / alphaAtSpin[c];
+    // volts / alpha as volts conj(alpha) / |alpha|^2: libgcc's general complex division
+    // (__divdc3, with its overflow scaling) was 5 % of the CAA HBR deconvolver, called once per
+    // window; |alpha| at the spin frequency is far from overflow and underflow, so the plain
+    // formula differs from it by rounding only.
+    const std::complex<double> a = alphaAtSpin[c];
+    const double inv = 1.0 / std::norm(a);
+    out[c] = {(volts.real() * a.real() + volts.imag() * a.imag()) * inv,
+              (volts.imag() * a.real() - volts.real() * a.imag()) * inv};
   }
   return out;
 }

@@ -52,19 +52,55 @@ struct StreamingDeconvolver::FftEngine {
   }
 
   // out[t] = sum_j K_j X[t d + j] for t < count, from X's spectrum and K's conjugate spectrum.
+  // Folding (decimation by d in time = aliasing the spectrum into md bins): fold[n] = sum_l
+  // P[n + l md] with P = X K and P[m - i] = conj(P[i]) for the bins above m/2. The products are
+  // written out in real arithmetic: the same operations as std::complex's operator* for finite
+  // values (bit for bit), without its NaN recovery branch, which kept the loop scalar (perf:
+  // 11 % of the CAA HBR deconvolver in this loop before).
   void correlate(const AlignedBuffer<cd>& x, const AlignedBuffer<cd>& k, int count, double* dst,
                  std::size_t stride) {
     const int half = m / 2;
+    const double* xr = reinterpret_cast<const double*>(x.data());
+    const double* kr = reinterpret_cast<const double*>(k.data());
+    double* fr = reinterpret_cast<double*>(fold.data());
     if (d == 1) {
-      for (int n = 0; n <= half; ++n) fold[n] = x[n] * k[n];
+      for (int n = 0; n <= half; ++n) {
+        const double a = xr[2 * n], b = xr[2 * n + 1], c = kr[2 * n], e = kr[2 * n + 1];
+        fr[2 * n] = a * c - b * e;
+        fr[2 * n + 1] = a * e + b * c;
+      }
+    } else if (d == 2) {
+      // md = m/2: fold[n] = P[n] + P[n + m/2], the second above m/2 for n > 0 (conj(P[m/2 - n])).
+      auto prod = [&](int i, double& pr, double& pi) {
+        const double a = xr[2 * i], b = xr[2 * i + 1], c = kr[2 * i], e = kr[2 * i + 1];
+        pr = a * c - b * e;
+        pi = a * e + b * c;
+      };
+      double pr0, pi0, pr1, pi1;
+      prod(0, pr0, pi0);
+      prod(half, pr1, pi1);
+      fr[0] = pr0 + pr1;
+      fr[1] = pi0 + pi1;
+      for (int n = 1; n <= md / 2; ++n) {
+        const int j = half - n;
+        const double a = xr[2 * n], b = xr[2 * n + 1], c = kr[2 * n], e = kr[2 * n + 1];
+        const double a1 = xr[2 * j], b1 = xr[2 * j + 1], c1 = kr[2 * j], e1 = kr[2 * j + 1];
+        fr[2 * n] = (a * c - b * e) + (a1 * c1 - b1 * e1);
+        fr[2 * n + 1] = (a * e + b * c) - (a1 * e1 + b1 * c1);
+      }
     } else {
       for (int n = 0; n <= md / 2; ++n) {
-        cd z = 0.0;
+        double zr = 0.0, zi = 0.0;
         for (int l = 0; l < d; ++l) {
           const int idx = n + l * md;
-          z += idx <= half ? x[idx] * k[idx] : std::conj(x[m - idx] * k[m - idx]);
+          const int src = idx <= half ? idx : m - idx;
+          const double a = xr[2 * src], b = xr[2 * src + 1], c = kr[2 * src], e = kr[2 * src + 1];
+          const double pr = a * c - b * e, pi = a * e + b * c;
+          zr += pr;
+          zi += idx <= half ? pi : -pi;
         }
-        fold[n] = z;
+        fr[2 * n] = zr;
+        fr[2 * n + 1] = zi;
       }
     }
     folded.inverse(fold.data(), out.data());

@@ -33,6 +33,17 @@ struct WindowFit {
 // valid sample has a phase, the period is known and the normal matrix is well conditioned
 // (reciprocal condition number above 1e-10); otherwise it falls back to the mean and flags
 // kNoSpinFit.
+// The 3x3 normal equations are solved by an unpivoted Cholesky factorisation written out (the
+// Gram matrix of a fit that passes the rules is symmetric positive definite), and the condition
+// test uses the exact 1-norm reciprocal condition number from the explicit inverse. Once per
+// window in both calibrators; perf/callgrind showed Eigen's general LDLT + rcond estimate + three
+// solves at about 40 % of the CAA HBR streaming deconvolver (docs/performance.md).
 WindowFit solveWindowFit(const WindowSums& sums, FitModel model, double periodS, double sampleRateHz);
+
+// The same rules with Eigen's pivoted LDLT and its rcond() estimate: the slow, obviously correct
+// reference of solveWindowFit (tests/calibration/WindowFit_test.cpp, the spin-fit benchmark). The
+// estimate bounds the true reciprocal condition number from above, so a matrix within a small
+// factor of the 1e-10 limit may be accepted here and rejected by solveWindowFit.
+WindowFit solveWindowFitLdlt(const WindowSums& sums, FitModel model, double periodS, double sampleRateHz);
 
 }  // namespace staff::calibration

@@ -4,3 +4,10 @@ target_link_libraries(staff_bench_decode PRIVATE staff::telemetry benchmark::ben
 add_executable(staff_bench_calibration calibration_bench.cpp)
 target_link_libraries(staff_bench_calibration PRIVATE staff::calibration benchmark::benchmark staff_warnings)
 target_include_directories(staff_bench_calibration PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_executable(staff_bench_frames frames_bench.cpp)
+target_link_libraries(staff_bench_frames PRIVATE staff::frames benchmark::benchmark staff_warnings)
+add_executable(staff_bench_message message_bench.cpp)
+target_link_libraries(staff_bench_message PRIVATE staff::transport benchmark::benchmark staff_warnings)
+# End-to-end program against a real staffd (not a Google Benchmark: it spawns the daemon).
+add_executable(staff_bench_e2e staffd_e2e.cpp)
+target_link_libraries(staff_bench_e2e PRIVATE staff::transport staff::telemetry PkgConfig::LIBZMQ staff_warnings)

@@ -1,10 +1,15 @@
 // Benchmarks of the calibration core: reference (paper, window by window) vs streaming deconvolver
-// on the same input, per output vector sample. Run: build/tests/bench/staff_bench_calibration
+// on the same input, per output vector sample; the FFT size factor; the window spin fit.
+// Run: build/tests/bench/staff_bench_calibration (deploy/bench.sh runs it with repetitions).
 #include <benchmark/benchmark.h>
 
 #include "calibration/CalibrationFixture.hpp"
 #include "calibration/ReferenceCalibrator.hpp"
 #include "calibration/StreamingDeconvolver.hpp"
+#include "calibration/WindowFit.hpp"
+
+#include <cmath>
+#include <numbers>
 
 namespace staff::calibration {
 namespace {
@@ -48,15 +53,17 @@ void BM_Reference(benchmark::State& state) {
       static_cast<double>(state.iterations() * static_cast<std::int64_t>(s.in.size())),
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_Reference)->Args({1, 2})->Args({1, 1})->Args({0, 2})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Reference)->Args({1, 2})->Args({1, 1})->Args({0, 2})->Args({0, 1})->Unit(benchmark::kMillisecond);
 
-// args: rate, nshift, latency (0 low, 1 throughput), nkern (0 = preset)
+// args: rate, nshift, latency (0 low, 1 throughput), nkern (0 = preset), FFT size factor (0:
+// the default, 4)
 void BM_Streaming(benchmark::State& state) {
   const auto rate = static_cast<core::BitRate>(state.range(0));
   const int nshift = static_cast<int>(state.range(1));
   const Setup s = makeSetup(rate, nshift, static_cast<int>(state.range(3)), 1 << 19);
   DeconvolverOptions o;
   o.latency = state.range(2) ? DeconvolverLatency::kThroughput : DeconvolverLatency::kLow;
+  if (state.range(4) > 0) o.fftSizeFactor = static_cast<int>(state.range(4));
   StreamingDeconvolver d(s.cal, o);
   std::vector<CalOutputSample> out;
   out.reserve(s.in.size());
@@ -74,20 +81,55 @@ void BM_Streaming(benchmark::State& state) {
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_Streaming)
-    ->Args({1, 2, 1, 0})
-    ->Args({1, 2, 0, 0})
-    ->Args({1, 1, 1, 0})
-    ->Args({0, 2, 1, 0})
+    ->Args({1, 2, 1, 0, 0})
+    ->Args({1, 2, 0, 0, 0})
+    ->Args({1, 1, 1, 0, 0})
+    ->Args({0, 2, 1, 0, 0})
+    ->Args({0, 1, 1, 0, 0})
+    ->Unit(benchmark::kMillisecond);
+
+// FFT size factor (m ~ factor x Nkern), CAA HBR, throughput: the block/overlap trade-off.
+BENCHMARK(BM_Streaming)
+    ->Args({1, 2, 1, 0, 2})
+    ->Args({1, 2, 1, 0, 4})
+    ->Args({1, 2, 1, 0, 8})
+    ->Name("BM_StreamingFftFactor")
     ->Unit(benchmark::kMillisecond);
 
 // Nkern sweep (HBR, Nshift 2, throughput): cost per sample should grow like log N.
 BENCHMARK(BM_Streaming)
-    ->Args({1, 2, 1, 256})
-    ->Args({1, 2, 1, 1024})
-    ->Args({1, 2, 1, 4096})
-    ->Args({1, 2, 1, 16384})
+    ->Args({1, 2, 1, 256, 0})
+    ->Args({1, 2, 1, 1024, 0})
+    ->Args({1, 2, 1, 4096, 0})
+    ->Args({1, 2, 1, 16384, 0})
     ->Name("BM_StreamingNkernSweep")
     ->Unit(benchmark::kMillisecond);
+
+// The window spin-tone fit (paper Sect. 6.4, WindowFit): 3x3 LDLT, condition check, three
+// solves, once per window (every Nshift output samples) in both calibrators. Sums of one CAA HBR
+// window (Nkern 4096, Gaussian weights, 2.3 s spin at 450 Hz) of a unit spin tone.
+// args: 0 solveWindowFit (the fast path), 1 solveWindowFitLdlt (its Eigen LDLT reference).
+void BM_SpinFit(benchmark::State& state) {
+  const int n = 4096;
+  const double fs = 450.0, period = 2.3;
+  WindowSums sums;
+  for (int j = 0; j < n; ++j) {
+    const double u = std::exp(-0.5 * std::pow((j - n / 2) / (n / 6.0), 2));
+    const double ph = 2 * std::numbers::pi * j / (period * fs);
+    const Eigen::Vector3d b(1.0, std::cos(ph), std::sin(ph));
+    sums.gram += u * b * b.transpose();
+    for (int c = 0; c < 3; ++c) sums.moments[c] += u * (0.1 * c + std::cos(ph + c)) * b;
+  }
+  sums.validCount = sums.phaseCount = n;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(sums);
+    const WindowFit fit = state.range(0) ? solveWindowFitLdlt(sums, FitModel::kSpinTone, period, fs)
+                                         : solveWindowFit(sums, FitModel::kSpinTone, period, fs);
+    benchmark::DoNotOptimize(fit);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_SpinFit)->Arg(0)->Arg(1);
 
 }  // namespace
 }  // namespace staff::calibration
