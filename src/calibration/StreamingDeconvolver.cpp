@@ -34,7 +34,7 @@ struct StreamingDeconvolver::FftEngine {
   std::vector<double> gSum;              // sum_j g_c^(q)_j (correlation with a constant 1)
   double wSum = 0.0;                     // sum_j w_j
   AlignedBuffer<double> time;            // one sequence in the time domain, m
-  std::vector<AlignedBuffer<cd>> seq;    // spectra of the block's sequences
+  std::vector<AlignedBuffer<cd>> seq;    // spectrum of the sequence being correlated (one slot)
   AlignedBuffer<cd> fold;                // folded product spectrum, md/2 + 1
   AlignedBuffer<double> out;             // folded inverse, md
 
@@ -148,8 +148,7 @@ StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> ca
     }
     fft_->kernelSpectrum(ks.window, fft_->wSpec);
     for (double v : ks.window) fft_->wSum += v;
-    fft_->seq.reserve(21);
-    for (int i = 0; i < 21; ++i) fft_->seq.emplace_back(static_cast<std::size_t>(fft_->m / 2 + 1));
+    fft_->seq.emplace_back(static_cast<std::size_t>(fft_->m / 2 + 1));
   } else {
     blockWindows_ = std::max(1, n / d);
   }
@@ -162,9 +161,35 @@ StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> ca
     directThreshold_ = options_.directThreshold > 0 ? options_.directThreshold : measureThreshold();
   }
   reset();
+  reserveHistory();
 }
 
 StreamingDeconvolver::~StreamingDeconvolver() = default;
+
+std::int64_t StreamingDeconvolver::pruneThreshold() const {
+  // Prune once this many samples are no longer needed: each prune moves the kept history (about
+  // one FFT size), so a threshold of one FFT size costs about one sample move per sample, and keeps
+  // the history near 2 m + a packet (it was 65536 + m, 7 MiB at CAA HBR: docs/performance.md).
+  return std::max<std::int64_t>(4096, fft_ ? fft_->m : 2 * calibration_->params().nkern);
+}
+
+void StreamingDeconvolver::reserveHistory() {
+  // The largest history between prunes: the threshold, the kept part (Nkern plus at most a block
+  // of pending windows) and the newest packet (at most 4096 samples, ICD 4). Reserved once so that
+  // growth never doubles a vector past it.
+  const std::int64_t span = fft_ ? fft_->m : calibration_->params().nkern;
+  const auto n = static_cast<std::size_t>(pruneThreshold() + span + calibration_->params().nkern + 8192);
+  for (auto& v : volts_) v.reserve(n);
+  cos_.reserve(n);
+  sin_.reserve(n);
+  valid_.reserve(n);
+  period_.reserve(n);
+  phase_.reserve(n);
+  flags_.reserve(n);
+  validPrefix_.reserve(n + 1);
+  phasedPrefix_.reserve(n + 1);
+  badPrefix_.reserve(n + 1);
+}
 
 int StreamingDeconvolver::measureThreshold() {
   // Crossover from a cost model of measured primitives: one FFT of size m against one dot product
@@ -296,8 +321,7 @@ void StreamingDeconvolver::prune() {
   // Keep from one window before the next window's start (the sliding sums subtract it).
   const std::int64_t keep = std::max<std::int64_t>(0, calibration_->windowStart(nextWindow_) - calibration_->params().nshift);
   const std::int64_t drop = keep - base_;
-  const std::int64_t threshold = std::max<std::int64_t>(65536, 2 * (fft_ ? fft_->m : calibration_->params().nkern));
-  if (drop < threshold) return;
+  if (drop < pruneThreshold()) return;
   auto cut = [drop](auto& v) { v.erase(v.begin(), v.begin() + drop); };
   for (auto& v : volts_) cut(v);
   cut(cos_);
@@ -420,85 +444,88 @@ void StreamingDeconvolver::computeBlock(std::int64_t k0, int count, std::vector<
     e.correlate(e.seq[static_cast<std::size_t>(slot)], kernel, count, tmp.data(), stride);
   };
 
-  for (int c = 0; c < 3; ++c) transform(c, [&](std::size_t i) { return volts_[c][i]; });
-  // Correlations with the g kernels: a (volts) and p (inseg * basis).
+  // Each sequence is transformed once into the one spectrum slot and all its correlations are taken
+  // before the next: one m/2+1 spectrum per engine instead of 21 (2.6 MiB less per CAA HBR
+  // deconvolver; the values are the same operations in another order).
+  auto toA = [&](int cq) { for (int w = 0; w < count; ++w) wvs[w].a[cq] = tmp[w]; };
+  auto toP = [&](int cq, int b) { for (int w = 0; w < count; ++w) wvs[w].p[cq * 3 + b] = tmp[w]; };
+  auto toMoment = [&](int c, int b) { for (int w = 0; w < count; ++w) wvs[w].sums.moments[c](b) = tmp[w]; };
+  auto toGram = [&](int r, int col) { for (int w = 0; w < count; ++w) wvs[w].sums.gram(r, col) = tmp[w]; };
+  // Volts: the a correlations with the g kernels; interior, also the moments on b = 1 (w kernel).
   for (int c = 0; c < 3; ++c) {
+    transform(0, [&](std::size_t i) { return volts_[c][i]; });
     for (int q = 0; q < d; ++q) {
-      const int cq = c * d + q;
-      corr(c, e.gSpec[cq]);
-      for (int w = 0; w < count; ++w) wvs[w].a[cq] = tmp[w];
+      corr(0, e.gSpec[c * d + q]);
+      toA(c * d + q);
+    }
+    if (fitSums && interior) {
+      corr(0, e.wSpec);
+      toMoment(c, 0);
     }
   }
   if (nb_ > 0) {
-    // slots 3, 4, 5: inseg, inseg cos, inseg sin (general) or cos, sin (interior)
-    if (!interior) transform(3, [&](std::size_t) { return 1.0; });
-    if (nb_ == 3) {
-      transform(4, [&](std::size_t i) { return cos_[i]; });
-      transform(5, [&](std::size_t i) { return sin_[i]; });
+    // p: inseg (general) or the kernel sums (interior); inseg cos and inseg sin (or cos, sin), which
+    // in the interior also give the Gram entries (0, 1) and (0, 2).
+    if (interior) {
+      for (int cq = 0; cq < 3 * d; ++cq)
+        for (int w = 0; w < count; ++w) wvs[w].p[cq * 3] = e.gSum[cq];
+    } else {
+      transform(0, [&](std::size_t) { return 1.0; });
+      for (int cq = 0; cq < 3 * d; ++cq) {
+        corr(0, e.gSpec[cq]);
+        toP(cq, 0);
+      }
     }
-    for (int c = 0; c < 3; ++c) {
-      for (int q = 0; q < d; ++q) {
-        const int cq = c * d + q;
-        if (interior) {
-          for (int w = 0; w < count; ++w) wvs[w].p[cq * 3] = e.gSum[cq];
+    if (nb_ == 3) {
+      for (int b = 1; b <= 2; ++b) {
+        if (b == 1) {
+          transform(0, [&](std::size_t i) { return cos_[i]; });
         } else {
-          corr(3, e.gSpec[cq]);
-          for (int w = 0; w < count; ++w) wvs[w].p[cq * 3] = tmp[w];
+          transform(0, [&](std::size_t i) { return sin_[i]; });
         }
-        if (nb_ == 3) {
-          corr(4, e.gSpec[cq]);
-          for (int w = 0; w < count; ++w) wvs[w].p[cq * 3 + 1] = tmp[w];
-          corr(5, e.gSpec[cq]);
-          for (int w = 0; w < count; ++w) wvs[w].p[cq * 3 + 2] = tmp[w];
+        for (int cq = 0; cq < 3 * d; ++cq) {
+          corr(0, e.gSpec[cq]);
+          toP(cq, b);
+        }
+        if (fitSums && interior) {
+          corr(0, e.wSpec);
+          toGram(0, b);
         }
       }
     }
   }
   if (fitSums) {
-    // Moments: slots 6 + 3 b + c hold valid * v_c * b_b (interior: slot c for b = 0).
+    // Moments: valid * v_c * b_b (done above for b = 0 in the interior).
     for (int b = 0; b < nb_; ++b) {
       for (int c = 0; c < 3; ++c) {
-        int slot = 6 + 3 * b + c;
-        if (interior && b == 0) {
-          slot = c;
-        } else if (b == 0) {
-          transform(slot, [&](std::size_t i) { return valid_[i] * volts_[c][i]; });
+        if (interior && b == 0) continue;
+        if (b == 0) {
+          transform(0, [&](std::size_t i) { return valid_[i] * volts_[c][i]; });
         } else if (b == 1) {
-          transform(slot, [&](std::size_t i) { return valid_[i] * volts_[c][i] * cos_[i]; });
+          transform(0, [&](std::size_t i) { return valid_[i] * volts_[c][i] * cos_[i]; });
         } else {
-          transform(slot, [&](std::size_t i) { return valid_[i] * volts_[c][i] * sin_[i]; });
+          transform(0, [&](std::size_t i) { return valid_[i] * volts_[c][i] * sin_[i]; });
         }
-        corr(slot, e.wSpec);
-        for (int w = 0; w < count; ++w) wvs[w].sums.moments[c](b) = tmp[w];
+        corr(0, e.wSpec);
+        toMoment(c, b);
       }
     }
-    // Gram: slots 15..20 = valid * {1, cos, sin, cc, cs, ss}.
-    struct Entry { int r, col, slot; };
-    const Entry entries[6] = {{0, 0, 15}, {0, 1, 16}, {0, 2, 17}, {1, 1, 18}, {1, 2, 19}, {2, 2, 20}};
+    // Gram: valid * {1, cos, sin, cc, cs, ss} (interior: (0, 0) is sum w, (0, 1) and (0, 2) above).
+    struct Entry { int r, col; };
+    const Entry entries[6] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
     for (const Entry& en : entries) {
       if (en.r >= nb_ || en.col >= nb_) continue;
-      double constant = 0.0;
-      bool useConstant = false;
-      int slot = en.slot;
-      if (interior && en.slot == 15) {
-        constant = e.wSum;
-        useConstant = true;
-      } else if (interior && en.slot == 16) {
-        slot = 4;
-      } else if (interior && en.slot == 17) {
-        slot = 5;
-      } else {
-        transform(slot, [&](std::size_t i) {
-          const double bb[3] = {1.0, cos_[i], sin_[i]};
-          return valid_[i] * bb[en.r] * bb[en.col];
-        });
+      if (interior && en.r == 0) {
+        if (en.col == 0)
+          for (int w = 0; w < count; ++w) wvs[w].sums.gram(0, 0) = e.wSum;
+        continue;
       }
-      if (useConstant) {
-        for (int w = 0; w < count; ++w) wvs[w].sums.gram(en.r, en.col) = constant;
-      } else {
-        corr(slot, e.wSpec);
-        for (int w = 0; w < count; ++w) wvs[w].sums.gram(en.r, en.col) = tmp[w];
-      }
+      transform(0, [&](std::size_t i) {
+        const double bb[3] = {1.0, cos_[i], sin_[i]};
+        return valid_[i] * bb[en.r] * bb[en.col];
+      });
+      corr(0, e.wSpec);
+      toGram(en.r, en.col);
     }
     for (int w = 0; w < count; ++w) {
       auto& g = wvs[w].sums.gram;

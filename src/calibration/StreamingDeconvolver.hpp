@@ -65,6 +65,12 @@ class StreamingDeconvolver {
   DeconvolverStatus flush(std::vector<CalOutputSample>& out);
   // Forgets the current segment without output.
   void reset();
+  // Changes the latency mode mid-segment (outputs are independent of it up to the direct/FFT
+  // rounding): a live daemon with packets queued behind this one defers windows to full FFT blocks
+  // (kThroughput) and returns to kLow when its queue is empty. After a change to kLow the next
+  // process() call, even with no samples, outputs every window that is complete.
+  void setLatency(DeconvolverLatency latency) { options_.latency = latency; }
+  DeconvolverLatency latency() const { return options_.latency; }
 
   // Samples received in this segment whose output has not been produced yet.
   std::int64_t pending() const { return length_ - nextWindow_ * calibration_->params().nshift; }
@@ -84,6 +90,8 @@ class StreamingDeconvolver {
   void emit(std::int64_t k, const WindowValues& wv, bool final, std::vector<CalOutputSample>& out);
   void run(bool final, std::vector<CalOutputSample>& out, DeconvolverStatus& st);
   void prune();
+  std::int64_t pruneThreshold() const;  // samples no longer needed before prune() drops them
+  void reserveHistory();
   int measureThreshold();
 
   // History accessors by segment index (0 outside [0, length_)).

@@ -180,6 +180,18 @@ void SpacecraftPipeline::ingest(const core::SampleClock& clock, std::int64_t fir
   emit(cal_, out);
 }
 
+void SpacecraftPipeline::setLatency(calibration::DeconvolverLatency latency, PipelineOutput& out) {
+  if (config_.deconvolver.latency == latency) return;
+  config_.deconvolver.latency = latency;
+  for (auto* d : {nbr_.get(), hbr_.get()})
+    if (d) d->setLatency(latency);
+  if (latency == calibration::DeconvolverLatency::kLow && rate_) {
+    cal_.clear();
+    deconvolver(*rate_).process({}, cal_);
+    emit(cal_, out);
+  }
+}
+
 void SpacecraftPipeline::flush(PipelineOutput& out) {
   endSegment(out);
   rate_.reset();

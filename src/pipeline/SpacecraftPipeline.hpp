@@ -53,6 +53,9 @@ class SpacecraftPipeline {
   void push(const telemetry::FrontEndItem& item, PipelineOutput& out);
   // End of input: the current segment's remaining samples.
   void flush(PipelineOutput& out);
+  // The deconvolvers' latency mode from now on (StreamingDeconvolver::setLatency). A change to
+  // kLow outputs the samples whose windows are already complete.
+  void setLatency(calibration::DeconvolverLatency latency, PipelineOutput& out);
 
   // Samples already in volts (SCS), e.g. from `staff calibrate --volts-csv`: `startSegment` opens a
   // new segment (flushing the current one). `key` selects the calibration (its sample rate must be

@@ -59,10 +59,19 @@ class BoundedQueue {
     std::lock_guard lock(mu_);
     return items_.size();
   }
-  std::size_t capacity() const { return capacity_; }
+  std::size_t capacity() const {
+    std::lock_guard lock(mu_);
+    return capacity_;
+  }
+  // A new bound (items already queued stay; producers wait or fail until below it).
+  void setCapacity(std::size_t capacity) {
+    std::lock_guard lock(mu_);
+    capacity_ = capacity;
+    notFull_.notify_all();
+  }
 
  private:
-  const std::size_t capacity_;
+  std::size_t capacity_;
   mutable std::mutex mu_;
   std::condition_variable notEmpty_, notFull_;
   std::deque<T> items_;  // FIFO, at most capacity_

@@ -60,6 +60,11 @@ struct WorkItem {
   SteadyClock::time_point arrival;
 };
 
+// Queue bounds in replay mode (see the Daemon constructor): raw packets between the reader and the
+// decoder, and decoded items per spacecraft (an HBR FFT block is about 27 one-second packets).
+constexpr std::size_t kReplayRawQueuePackets = 512;
+constexpr std::size_t kReplayWorkQueueItems = 64;
+
 int itemSpacecraft(const telemetry::FrontEndItem& item) {
   return std::visit(
       [](const auto& x) -> int {
@@ -261,10 +266,20 @@ struct Daemon::Impl {
         if (q.closedAndEmpty()) break;
         continue;
       }
+      // Live: while packets wait behind this one (a burst, a catch-up after a stall), windows are
+      // deferred to full FFT blocks, about 30 times cheaper per sample at CAA HBR than the
+      // few-window blocks of kLow; with the queue empty every complete window is output at once.
+      // Outputs do not depend on it (up to the direct/FFT rounding the equivalence tests allow).
+      if (!replay) {
+        pipe.setLatency(q.size() > 0 ? calibration::DeconvolverLatency::kThroughput
+                                     : calibration::DeconvolverLatency::kLow,
+                        po);
+      }
       if (const auto* fe = std::get_if<telemetry::FrontEndItem>(&item->what)) {
         pipe.push(*fe, po);
         builder.add(po, !replay, msgs);
       } else {
+        builder.add(po, !replay, msgs);
         const auto& r = std::get<RejectionNotice>(item->what);
         builder.rejection(r.reason, r.apid, r.count, msgs);
       }
@@ -333,6 +348,10 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   Impl& d = *impl_;
   d.opt = std::move(options);
   d.replay = d.opt.replayFile.has_value();
+  // Replay applies back-pressure (blocking pushes), so deep queues only hold packets read ahead of
+  // the workers: with the live bounds a sustained 4-spacecraft HBR replay kept tens of MiB of
+  // decoded packets queued (docs/performance.md, "Memory"). A few FFT blocks of read-ahead suffice.
+  if (d.replay) d.raw.setCapacity(kReplayRawQueuePackets);
   const DaemonConfig& cfg = d.opt.config;
   const auto ids = cfg.spacecraftIds();
   const auto tables = calibration::TransferFunctionSet::load(cfg.transferFunctions, ids);
@@ -351,7 +370,9 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
     d.calibrationIds[sc] = {id(cfg.nbr, core::BitRate::kNbr), id(cfg.hbr, core::BitRate::kHbr)};
     const std::string both = cfg.nbr.describe() + cfg.hbr.describe();
     combined = calibration::fnv1a(both.data(), both.size(), combined);
-    d.work[sc] = std::make_unique<BoundedQueue<WorkItem>>(static_cast<std::size_t>(cfg.queuePacketsPerSpacecraft));
+    d.work[sc] = std::make_unique<BoundedQueue<WorkItem>>(
+        d.replay ? std::min<std::size_t>(kReplayWorkQueueItems, static_cast<std::size_t>(cfg.queuePacketsPerSpacecraft))
+                 : static_cast<std::size_t>(cfg.queuePacketsPerSpacecraft));
     d.counters[sc] = std::make_unique<ScCounters>();
   }
   d.calibrationId = hex64(combined);

@@ -214,7 +214,8 @@ struct Subscriber {
   std::string endpoint;
   std::atomic<bool> stop{false};
   std::atomic<std::uint64_t> sr2Samples{0}, gseSamples{0}, messages{0}, bytes{0};
-  std::atomic<std::int64_t> lastWaveformNs{0};  // steady clock of the last waveform message
+  std::atomic<std::int64_t> firstWaveformNs{0};  // steady clock of the first waveform message
+  std::atomic<std::int64_t> lastWaveformNs{0};   // steady clock of the last waveform message
   std::atomic<bool> gotFirst{false};
   std::thread thread;
 
@@ -247,6 +248,7 @@ struct Subscriber {
             (isSr2 ? sr2Samples : gseSamples).fetch_add(static_cast<std::uint64_t>(wf.bx_nt_size()));
           }
           lastWaveformNs = Clock::now().time_since_epoch().count();
+          if (firstWaveformNs.load() == 0) firstWaveformNs = lastWaveformNs.load();
         }
       }
     }
@@ -391,6 +393,7 @@ int main(int argc, char** argv) {
   Clock::time_point t0, t1;
   std::uint64_t sr2BeforeStop = 0;
   double outSeconds = 0.0;
+  std::int64_t lastBeforeStopNs = 0;  // steady clock of the last waveform before SIGTERM
   if (mode == "replay") {
     // The daemon starts replaying at once: the subscriber may miss the first messages.
     t0 = tStart;
@@ -433,7 +436,8 @@ int main(int argc, char** argv) {
       const auto last = Clock::time_point(Clock::duration(lastNs));
       if ((lastNs != 0 && last > t1 - 1s && now - last > 2s) || now - t1 > 600s) break;
     }
-    const auto last = Clock::time_point(Clock::duration(sub.lastWaveformNs.load()));
+    lastBeforeStopNs = sub.lastWaveformNs.load();
+    const auto last = Clock::time_point(Clock::duration(lastBeforeStopNs));
     sr2BeforeStop = sub.sr2Samples.load();
     outSeconds = secondsSince(t0, last);
     if (auto m = httpGet(metricsPort, "/metrics")) lastMetrics = *m;
@@ -442,11 +446,16 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(1s);
   }
   const int code = d.wait();
+  // Steady state: SR2 samples over the span from the first to the last waveform message (without
+  // the start-up: configuration, kernel design, FFTW planning, the first kernel's fill).
+  if (mode == "replay") lastBeforeStopNs = sub.lastWaveformNs.load();
+  const double firstToLast =
+      std::chrono::duration<double>(std::chrono::nanoseconds(lastBeforeStopNs - sub.firstWaveformNs.load())).count();
   const Histogram h = latencyHistogram(lastMetrics);
   const double decoded = metricSum(lastMetrics, "staff_samples_decoded_total");
   const double pubDropped = metricSum(lastMetrics, "staff_publish_dropped_total");
   std::printf("mode=%s transport=%s spacecraft=%d packets=%zu samples_in=%llu push_s=%.3f in_rate=%.0f "
-              "sr2_out=%llu out_s=%.3f out_rate=%.0f sr2_total=%llu gse_total=%llu messages=%llu "
+              "sr2_out=%llu out_s=%.3f out_rate=%.0f steady_out_rate=%.0f sr2_total=%llu gse_total=%llu messages=%llu "
               "decoded_metric=%.0f publish_dropped=%.0f lat_count=%.0f lat_mean_ms=%.3f lat_p50_ms=%.3f "
               "lat_p90_ms=%.3f lat_p99_ms=%.3f hwm_kib=%ld maxrss_kib=%ld user_s=%.2f sys_s=%.2f exit=%d\n",
               mode.c_str(), mode == "replay" ? "file" : transport.c_str(), s.spacecraft, s.packets.size(),
@@ -454,6 +463,8 @@ int main(int argc, char** argv) {
               static_cast<double>(s.scienceSamples) / secondsSince(t0, t1),
               static_cast<unsigned long long>(sr2BeforeStop), outSeconds,
               static_cast<double>(sr2BeforeStop) / outSeconds,
+              mode == "replay" ? static_cast<double>(sub.sr2Samples.load()) / firstToLast
+                               : static_cast<double>(sr2BeforeStop) / firstToLast,
               static_cast<unsigned long long>(sub.sr2Samples.load()),
               static_cast<unsigned long long>(sub.gseSamples.load()),
               static_cast<unsigned long long>(sub.messages.load()), decoded, pubDropped, h.count,
