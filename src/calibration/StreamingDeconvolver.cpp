@@ -167,18 +167,18 @@ StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> ca
 StreamingDeconvolver::~StreamingDeconvolver() = default;
 
 std::int64_t StreamingDeconvolver::pruneThreshold() const {
-  // Prune once this many samples are no longer needed: each prune moves the kept history (about
-  // one FFT size), so a threshold of one FFT size costs about one sample move per sample, and keeps
-  // the history near 2 m + a packet (it was 65536 + m, 7 MiB at CAA HBR: docs/performance.md).
-  return std::max<std::int64_t>(4096, fft_ ? fft_->m : 2 * calibration_->params().nkern);
+  // Prune once this many samples are no longer needed: each prune moves the kept history (at most
+  // about one FFT size m), so a threshold of m/2 costs about two sample moves per sample and keeps
+  // the history below 1.5 m + a packet (it was 65536 + m, 7 MiB at CAA HBR: docs/performance.md).
+  return std::max<std::int64_t>(4096, fft_ ? fft_->m / 2 : 2 * calibration_->params().nkern);
 }
 
 void StreamingDeconvolver::reserveHistory() {
   // The largest history between prunes: the threshold, the kept part (Nkern plus at most a block
-  // of pending windows) and the newest packet (at most 4096 samples, ICD 4). Reserved once so that
-  // growth never doubles a vector past it.
-  const std::int64_t span = fft_ ? fft_->m : calibration_->params().nkern;
-  const auto n = static_cast<std::size_t>(pruneThreshold() + span + calibration_->params().nkern + 8192);
+  // of pending windows: the FFT size) and the newest packet (at most 4096 samples, ICD 4).
+  // Reserved once so that growth never doubles a vector past it.
+  const std::int64_t span = fft_ ? fft_->m + calibration_->params().nshift : 2 * calibration_->params().nkern;
+  const auto n = static_cast<std::size_t>(pruneThreshold() + span + 4096);
   for (auto& v : volts_) v.reserve(n);
   cos_.reserve(n);
   sin_.reserve(n);
@@ -294,7 +294,7 @@ DeconvolverStatus StreamingDeconvolver::flush(std::vector<CalOutputSample>& out)
 }
 
 void StreamingDeconvolver::run(bool final, std::vector<CalOutputSample>& out, DeconvolverStatus& st) {
-  const std::size_t before = out.size();
+  std::size_t before = out.size();
   const std::int64_t end = completeWindows(final);
   auto& wvs = *values_;
   while (nextWindow_ < end) {
@@ -305,7 +305,15 @@ void StreamingDeconvolver::run(bool final, std::vector<CalOutputSample>& out, De
     if (useFft) {
       const int count = static_cast<int>(std::min<std::int64_t>(avail, blockWindows_));
       computeBlock(nextWindow_, count, wvs);
-      for (int w = 0; w < count; ++w) emit(nextWindow_ + w, wvs[w], final, out);
+      for (int w = 0; w < count; ++w) {
+        emit(nextWindow_ + w, wvs[w], final, out);
+        if (sink_ && out.size() >= chunkSamples_) {
+          st.produced += out.size() - before;
+          sink_(out);
+          STAFF_ASSERT(out.empty(), "the output sink consumes the samples");
+          before = 0;
+        }
+      }
       nextWindow_ += count;
     } else {
       computeDirect(nextWindow_, wvs[0]);

@@ -6,6 +6,7 @@
 #include <array>
 #include <complex>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <span>
@@ -70,6 +71,13 @@ class StreamingDeconvolver {
   // (kThroughput) and returns to kLow when its queue is empty. After a change to kLow the next
   // process() call, even with no samples, outputs every window that is complete.
   void setLatency(DeconvolverLatency latency) { options_.latency = latency; }
+  // Hands the output on in pieces: whenever the output vector holds `chunkSamples` samples in the
+  // middle of an FFT block, sink(out) is called and must consume and clear it (without it, a CAA
+  // HBR block is 12 290 samples, 1.3 MiB, at once). The counts in DeconvolverStatus include them.
+  void setOutputSink(std::size_t chunkSamples, std::function<void(std::vector<CalOutputSample>&)> sink) {
+    chunkSamples_ = chunkSamples;
+    sink_ = std::move(sink);
+  }
   DeconvolverLatency latency() const { return options_.latency; }
 
   // Samples received in this segment whose output has not been produced yet.
@@ -126,6 +134,8 @@ class StreamingDeconvolver {
   std::unique_ptr<std::vector<WindowValues>> values_;  // per-window scratch of one block, reused
   double alphaPeriod_ = kUnknown;                      // spin period alphaAtSpin_ was evaluated at
   std::array<std::complex<double>, 3> alphaAtSpin_{};  // alpha(c, 1/alphaPeriod_) per component
+  std::size_t chunkSamples_ = 0;                               // setOutputSink (0: none)
+  std::function<void(std::vector<CalOutputSample>&)> sink_;    // setOutputSink
 };
 
 }  // namespace staff::calibration

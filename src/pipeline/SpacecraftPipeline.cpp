@@ -55,7 +55,10 @@ SpacecraftPipeline::SpacecraftPipeline(const PipelineConfig& config, RateCalibra
 
 calibration::StreamingDeconvolver& SpacecraftPipeline::deconvolver(core::BitRate r) {
   auto& d = r == core::BitRate::kNbr ? nbr_ : hbr_;
-  if (!d) d = std::make_unique<calibration::StreamingDeconvolver>(calibrations_.get(r), config_.deconvolver);
+  if (!d) {
+    d = std::make_unique<calibration::StreamingDeconvolver>(calibrations_.get(r), config_.deconvolver);
+    if (sink_) connectSink(*d);
+  }
   return *d;
 }
 
@@ -95,7 +98,9 @@ void SpacecraftPipeline::addSunPulse(core::Tt2000Ns t, double periodS, PipelineO
 void SpacecraftPipeline::endSegment(PipelineOutput& out) {
   if (!rate_) return;
   cal_.clear();
+  out_ = &out;
   deconvolver(*rate_).flush(cal_);
+  out_ = nullptr;
   emit(cal_, out);
   PipelineEvent e;
   e.kind = EventKind::kSegmentEnd;
@@ -176,8 +181,27 @@ void SpacecraftPipeline::ingest(const core::SampleClock& clock, std::int64_t fir
   samplesIn_ += static_cast<std::uint64_t>(n);
   segmentSamples_ += static_cast<std::uint64_t>(n);
   cal_.clear();
+  out_ = &out;
   deconvolver(*rate_).process(in_, cal_);
+  out_ = nullptr;
   emit(cal_, out);
+}
+
+void SpacecraftPipeline::setOutputChunk(std::size_t chunkSamples, std::function<void(PipelineOutput&)> sink) {
+  STAFF_ASSERT(chunkSamples > 0 && sink, "a chunk size and a sink");
+  chunkSamples_ = chunkSamples;
+  sink_ = std::move(sink);
+  for (auto* d : {nbr_.get(), hbr_.get()})
+    if (d) connectSink(*d);
+}
+
+void SpacecraftPipeline::connectSink(calibration::StreamingDeconvolver& d) {
+  // Pieces of a deconvolver block go through emit() (and on to sink_) as they come.
+  d.setOutputSink(chunkSamples_, [this](std::vector<calibration::CalOutputSample>& cal) {
+    STAFF_ASSERT(out_ != nullptr, "a deconvolver output inside a pipeline call");
+    emit(cal, *out_);
+    cal.clear();
+  });
 }
 
 void SpacecraftPipeline::setLatency(calibration::DeconvolverLatency latency, PipelineOutput& out) {
@@ -187,7 +211,9 @@ void SpacecraftPipeline::setLatency(calibration::DeconvolverLatency latency, Pip
     if (d) d->setLatency(latency);
   if (latency == calibration::DeconvolverLatency::kLow && rate_) {
     cal_.clear();
+    out_ = &out;
     deconvolver(*rate_).process({}, cal_);
+    out_ = nullptr;
     emit(cal_, out);
   }
 }
@@ -262,6 +288,10 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
     }
     out.samples.push_back(s);
     ++samplesOut_;
+    if (sink_ && out.samples.size() >= chunkSamples_) {
+      sink_(out);
+      STAFF_ASSERT(out.samples.empty(), "the output sink consumes the samples");
+    }
   }
 }
 

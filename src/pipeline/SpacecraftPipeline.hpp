@@ -3,6 +3,7 @@
 #pragma once
 
 #include <deque>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -53,6 +54,10 @@ class SpacecraftPipeline {
   void push(const telemetry::FrontEndItem& item, PipelineOutput& out);
   // End of input: the current segment's remaining samples.
   void flush(PipelineOutput& out);
+  // Hands the output on in pieces: whenever `out` holds `chunkSamples` samples, sink(out) is called
+  // and must consume and clear it (the daemon maps and publishes it). Without it, one CAA HBR FFT
+  // block (12 290 samples, 3.7 MiB of CalibratedSample) is held at once per spacecraft.
+  void setOutputChunk(std::size_t chunkSamples, std::function<void(PipelineOutput&)> sink);
   // The deconvolvers' latency mode from now on (StreamingDeconvolver::setLatency). A change to
   // kLow outputs the samples whose windows are already complete.
   void setLatency(calibration::DeconvolverLatency latency, PipelineOutput& out);
@@ -89,6 +94,7 @@ class SpacecraftPipeline {
   void endSegment(PipelineOutput& out);
   void emit(const std::vector<calibration::CalOutputSample>& cal, PipelineOutput& out);
   calibration::StreamingDeconvolver& deconvolver(core::BitRate r);
+  void connectSink(calibration::StreamingDeconvolver& d);
 
   PipelineConfig config_;
   RateCalibrations calibrations_;
@@ -106,6 +112,9 @@ class SpacecraftPipeline {
   std::deque<Span> spans_;                 // packets whose samples are not all output yet
   std::vector<calibration::CalInputSample> in_;    // scratch
   std::vector<calibration::CalOutputSample> cal_;  // scratch
+  std::size_t chunkSamples_ = 0;                   // setOutputChunk: 0 = no sink
+  PipelineOutput* out_ = nullptr;                  // where the deconvolver sink emits (during a call)
+  std::function<void(PipelineOutput&)> sink_;      // setOutputChunk
 };
 
 }  // namespace staff::pipeline

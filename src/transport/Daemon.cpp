@@ -64,6 +64,8 @@ struct WorkItem {
 // decoder, and decoded items per spacecraft (an HBR FFT block is about 27 one-second packets).
 constexpr std::size_t kReplayRawQueuePackets = 512;
 constexpr std::size_t kReplayWorkQueueItems = 64;
+// Pipeline output handed to the message builder at a time (SpacecraftPipeline::setOutputChunk).
+constexpr std::size_t kOutputChunkSamples = 2048;
 
 int itemSpacecraft(const telemetry::FrontEndItem& item) {
   return std::visit(
@@ -259,6 +261,14 @@ struct Daemon::Impl {
       }
       if (pipe.currentRate()) cnt.rate.store(static_cast<int>(*pipe.currentRate()));
     };
+    // A full FFT block is mapped and published in pieces of kOutputChunkSamples (blocks of the
+    // waveform topics stay open across pieces, so the messages are the same).
+    SteadyClock::time_point arrival = SteadyClock::now();  // of the item being processed
+    pipe.setOutputChunk(kOutputChunkSamples, [&](pipeline::PipelineOutput& out) {
+      builder.add(out, false, msgs);
+      publishAll(arrival);
+      out.clear();
+    });
     for (;;) {
       auto item = q.pop(std::chrono::milliseconds(200));
       metrics->queueDepth(sc, static_cast<double>(q.size()));
@@ -270,6 +280,7 @@ struct Daemon::Impl {
       // deferred to full FFT blocks, about 30 times cheaper per sample at CAA HBR than the
       // few-window blocks of kLow; with the queue empty every complete window is output at once.
       // Outputs do not depend on it (up to the direct/FFT rounding the equivalence tests allow).
+      arrival = item->arrival;
       if (!replay) {
         pipe.setLatency(q.size() > 0 ? calibration::DeconvolverLatency::kThroughput
                                      : calibration::DeconvolverLatency::kLow,
@@ -285,6 +296,7 @@ struct Daemon::Impl {
       }
       publishAll(item->arrival);
     }
+    arrival = SteadyClock::now();
     pipe.flush(po);
     builder.add(po, true, msgs);
     builder.finish(msgs);
