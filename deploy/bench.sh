@@ -57,13 +57,20 @@ if [[ "e2e" =~ $FILTER || "$FILTER" == "." ]]; then
     files+=("$f")
   done
   wait
+  # The daemon's own configuration with two changes for a burst test: a subscriber queue large
+  # enough for a whole stream published at full speed (ZeroMQ PUB drops silently at the high-water
+  # mark when one busy machine delays the subscriber), and the table directory made absolute.
+  cfg="$OUT/staffd_bench.textproto"
+  sed -e "s|directory: \"transfer-functions\"|directory: \"$ROOT/config/transfer-functions\"|" \
+    -e 's|^output {|output {\n  send_high_water_mark: 1000000\n  queue_messages: 100000|' \
+    "$ROOT/config/staffd.textproto" >"$cfg"
   e2e() {  # label args...
     local label="$1"
     shift
     say "staffd end to end: $label (x$E2E_REPS)"
     for ((r = 1; r <= E2E_REPS; r++)); do
       line="$("$BUILD/tests/bench/staff_bench_e2e" --staffd "$BUILD/services/staffd" \
-        --config "$ROOT/config/staffd.textproto" "$@")"
+        --config "$cfg" "$@")"
       echo "label=$label $line" | tee -a "$OUT/e2e.txt" >&2
     done
   }
@@ -77,7 +84,7 @@ say "medians of $REPS (Google Benchmark) and $E2E_REPS (staffd runs) repetitions
 python3 - "$OUT" <<'EOF' | tee "$OUT/table.md"
 import json, os, statistics, sys
 out = sys.argv[1]
-print("| benchmark | median time | median throughput | cv |")
+print("| benchmark | median wall time | median throughput (CPU time) | cv (wall) |")
 print("| --- | ---: | ---: | ---: |")
 for name in ["decode", "calibration", "frames", "message", "transport"]:
     p = os.path.join(out, name + ".json")
@@ -93,8 +100,9 @@ for name in ["decode", "calibration", "frames", "message", "transport"]:
         if not m:
             continue
         t = f'{m["real_time"]:.4g} {m["time_unit"]}'
-        if "ns_per_sample" in m:
-            thr = f'{1e9 / m["ns_per_sample"] / 1e6:.3g} M samples/s ({m["ns_per_sample"] * 1e9:.0f} ns/sample)' if m["ns_per_sample"] < 1 else f'{m["ns_per_sample"]:.3g} s/sample'
+        if "ns_per_sample" in m:  # seconds of CPU per vector sample (a kInvert rate counter)
+            v = m["ns_per_sample"]
+            thr = f'{1 / v / 1e6:.3g} M samples/s ({v * 1e9:.4g} ns/sample)'
         elif "items_per_second" in m:
             thr = f'{m["items_per_second"] / 1e6:.4g} M items/s'
         elif "bytes_per_second" in m:
@@ -103,6 +111,20 @@ for name in ["decode", "calibration", "frames", "message", "transport"]:
             thr = ""
         cv = agg.get("cv", {}).get("real_time")
         print(f"| `{run}` | {t} | {thr} | {'' if cv is None else f'{100 * cv:.1f} %'} |")
+# Reference vs streaming (throughput mode) per output sample, from the same run.
+p = os.path.join(out, "calibration.json")
+if os.path.exists(p):
+    med = {b["run_name"]: b for b in json.load(open(p))["benchmarks"]
+           if b.get("run_type") == "aggregate" and b["aggregate_name"] == "median"}
+    print()
+    print("| CAA preset | Nshift | reference (us/sample) | streaming (ns/sample) | speed-up |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    for rate, name in ((1, "HBR"), (0, "NBR")):
+        for nshift in (2, 1):
+            r, st = med.get(f"BM_Reference/{rate}/{nshift}"), med.get(f"BM_Streaming/{rate}/{nshift}/1/0/0")
+            if r and st:
+                print(f'| {name} | {nshift} | {r["ns_per_sample"] * 1e6:.4g} | {st["ns_per_sample"] * 1e9:.4g} | '
+                      f'{r["ns_per_sample"] / st["ns_per_sample"]:.0f}x |')
 p = os.path.join(out, "e2e.txt")
 if os.path.exists(p) and os.path.getsize(p) > 0:
     runs = {}

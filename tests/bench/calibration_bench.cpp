@@ -56,7 +56,7 @@ void BM_Reference(benchmark::State& state) {
 BENCHMARK(BM_Reference)->Args({1, 2})->Args({1, 1})->Args({0, 2})->Args({0, 1})->Unit(benchmark::kMillisecond);
 
 // args: rate, nshift, latency (0 low, 1 throughput), nkern (0 = preset), FFT size factor (0:
-// the default, 4)
+// the default)
 void BM_Streaming(benchmark::State& state) {
   const auto rate = static_cast<core::BitRate>(state.range(0));
   const int nshift = static_cast<int>(state.range(1));
@@ -88,7 +88,8 @@ BENCHMARK(BM_Streaming)
     ->Args({0, 1, 1, 0, 0})
     ->Unit(benchmark::kMillisecond);
 
-// FFT size factor (m ~ factor x Nkern), CAA HBR, throughput: the block/overlap trade-off.
+// FFT size factor (m ~ factor x Nkern), CAA HBR, throughput: the block/overlap trade-off
+// (the default is 2).
 BENCHMARK(BM_Streaming)
     ->Args({1, 2, 1, 0, 2})
     ->Args({1, 2, 1, 0, 4})

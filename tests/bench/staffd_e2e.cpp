@@ -213,7 +213,7 @@ struct Subscriber {
   zmq::context_t& ctx;
   std::string endpoint;
   std::atomic<bool> stop{false};
-  std::atomic<std::uint64_t> sr2Samples{0}, gseSamples{0}, messages{0}, bytes{0};
+  std::atomic<std::uint64_t> sr2Samples{0}, gseMessages{0}, messages{0}, bytes{0};
   std::atomic<std::int64_t> firstWaveformNs{0};  // steady clock of the first waveform message
   std::atomic<std::int64_t> lastWaveformNs{0};   // steady clock of the last waveform message
   std::atomic<bool> gotFirst{false};
@@ -244,8 +244,12 @@ struct Subscriber {
         const std::string_view t(static_cast<const char*>(topic.data()), topic.size());
         const bool isSr2 = t.ends_with(".wf.sr2"), isGse = t.ends_with(".wf.gse");
         if (isSr2 || isGse) {
-          if (wf.ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
-            (isSr2 ? sr2Samples : gseSamples).fetch_add(static_cast<std::uint64_t>(wf.bx_nt_size()));
+          // SR2 blocks are parsed to count samples; GSE blocks (the same samples) only counted, to
+          // keep this subscriber light on a busy machine.
+          if (isGse) {
+            gseMessages.fetch_add(1);
+          } else if (wf.ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
+            sr2Samples.fetch_add(static_cast<std::uint64_t>(wf.bx_nt_size()));
           }
           lastWaveformNs = Clock::now().time_since_epoch().count();
           if (firstWaveformNs.load() == 0) firstWaveformNs = lastWaveformNs.load();
@@ -455,7 +459,7 @@ int main(int argc, char** argv) {
   const double decoded = metricSum(lastMetrics, "staff_samples_decoded_total");
   const double pubDropped = metricSum(lastMetrics, "staff_publish_dropped_total");
   std::printf("mode=%s transport=%s spacecraft=%d packets=%zu samples_in=%llu push_s=%.3f in_rate=%.0f "
-              "sr2_out=%llu out_s=%.3f out_rate=%.0f steady_out_rate=%.0f sr2_total=%llu gse_total=%llu messages=%llu "
+              "sr2_out=%llu out_s=%.3f out_rate=%.0f steady_out_rate=%.0f sr2_total=%llu gse_messages=%llu messages=%llu "
               "decoded_metric=%.0f publish_dropped=%.0f lat_count=%.0f lat_mean_ms=%.3f lat_p50_ms=%.3f "
               "lat_p90_ms=%.3f lat_p99_ms=%.3f hwm_kib=%ld maxrss_kib=%ld user_s=%.2f sys_s=%.2f exit=%d\n",
               mode.c_str(), mode == "replay" ? "file" : transport.c_str(), s.spacecraft, s.packets.size(),
@@ -466,7 +470,7 @@ int main(int argc, char** argv) {
               mode == "replay" ? static_cast<double>(sub.sr2Samples.load()) / firstToLast
                                : static_cast<double>(sr2BeforeStop) / firstToLast,
               static_cast<unsigned long long>(sub.sr2Samples.load()),
-              static_cast<unsigned long long>(sub.gseSamples.load()),
+              static_cast<unsigned long long>(sub.gseMessages.load()),
               static_cast<unsigned long long>(sub.messages.load()), decoded, pubDropped, h.count,
               h.count > 0 ? 1e3 * h.sum / h.count : std::nan(""), 1e3 * h.quantile(0.5), 1e3 * h.quantile(0.9),
               1e3 * h.quantile(0.99), d.hwmKiB.load(), d.usage.ru_maxrss,
