@@ -74,7 +74,8 @@ WindowFit solveWindowFit(const WindowSums& s, FitModel model, double periodS, do
     if (model == FitModel::kSpinTone) fit.flags |= core::kNoSpinFit;
     return fit;
   }
-  if (model == FitModel::kSpinTone && spinFitAllowed(s, periodS, fs) && solveSpd3(s.gram, s.moments, fit.theta)) {
+  if (model == FitModel::kSpinTone && spinFitAllowed(s, periodS, fs) &&
+      solveSpd3(s.gram, s.moments, fit.theta)) {
     fit.spinFitted = true;
     return fit;
   }

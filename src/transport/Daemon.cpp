@@ -382,9 +382,9 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
     d.calibrationIds[sc] = {id(cfg.nbr, core::BitRate::kNbr), id(cfg.hbr, core::BitRate::kHbr)};
     const std::string both = cfg.nbr.describe() + cfg.hbr.describe();
     combined = calibration::fnv1a(both.data(), both.size(), combined);
+    const auto liveBound = static_cast<std::size_t>(cfg.queuePacketsPerSpacecraft);
     d.work[sc] = std::make_unique<BoundedQueue<WorkItem>>(
-        d.replay ? std::min<std::size_t>(kReplayWorkQueueItems, static_cast<std::size_t>(cfg.queuePacketsPerSpacecraft))
-                 : static_cast<std::size_t>(cfg.queuePacketsPerSpacecraft));
+        d.replay ? std::min(kReplayWorkQueueItems, liveBound) : liveBound);
     d.counters[sc] = std::make_unique<ScCounters>();
   }
   d.calibrationId = hex64(combined);
