@@ -88,12 +88,15 @@ BENCHMARK(BM_Streaming)
     ->Args({0, 1, 1, 0, 0})
     ->Unit(benchmark::kMillisecond);
 
-// FFT size factor (m ~ factor x Nkern), CAA HBR, throughput: the block/overlap trade-off
+// FFT size factor (m ~ factor x Nkern), CAA HBR and NBR, throughput: the block/overlap trade-off
 // (the default is 2).
 BENCHMARK(BM_Streaming)
     ->Args({1, 2, 1, 0, 2})
     ->Args({1, 2, 1, 0, 4})
     ->Args({1, 2, 1, 0, 8})
+    ->Args({0, 2, 1, 0, 2})
+    ->Args({0, 2, 1, 0, 4})
+    ->Args({0, 2, 1, 0, 8})
     ->Name("BM_StreamingFftFactor")
     ->Unit(benchmark::kMillisecond);
 
