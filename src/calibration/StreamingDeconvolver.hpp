@@ -6,6 +6,7 @@
 #include <array>
 #include <complex>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <span>
@@ -30,7 +31,10 @@ enum class DeconvolverLatency {
 struct DeconvolverOptions {
   DeconvolverMethod method = DeconvolverMethod::kAuto;
   DeconvolverLatency latency = DeconvolverLatency::kLow;
-  int fftSizeFactor = 4;                 // FFT size ~ factor x Nkern (2, 4 or 8)
+  // FFT size ~ factor x Nkern (2, 4 or 8). 2 measured fastest per sample at CAA HBR (the
+  // per-block fills, folds and copies stay in cache; docs/performance.md, BM_StreamingFftFactor)
+  // and holds a third of the block buffers of 4.
+  int fftSizeFactor = 2;
   FftEffort effort = FftEffort::kMeasure;
   int directThreshold = 0;               // kAuto crossover in windows; 0 = measure at construction
 };
@@ -65,6 +69,19 @@ class StreamingDeconvolver {
   DeconvolverStatus flush(std::vector<CalOutputSample>& out);
   // Forgets the current segment without output.
   void reset();
+  // Changes the latency mode mid-segment (outputs are independent of it up to the direct/FFT
+  // rounding): a live daemon with packets queued behind this one defers windows to full FFT blocks
+  // (kThroughput) and returns to kLow when its queue is empty. After a change to kLow the next
+  // process() call, even with no samples, outputs every window that is complete.
+  void setLatency(DeconvolverLatency latency) { options_.latency = latency; }
+  // Hands the output on in pieces: whenever the output vector holds `chunkSamples` samples in the
+  // middle of an FFT block, sink(out) is called and must consume and clear it (without it, a CAA
+  // HBR block is 12 290 samples, 1.3 MiB, at once). The counts in DeconvolverStatus include them.
+  void setOutputSink(std::size_t chunkSamples, std::function<void(std::vector<CalOutputSample>&)> sink) {
+    chunkSamples_ = chunkSamples;
+    sink_ = std::move(sink);
+  }
+  DeconvolverLatency latency() const { return options_.latency; }
 
   // Samples received in this segment whose output has not been produced yet.
   std::int64_t pending() const { return length_ - nextWindow_ * calibration_->params().nshift; }
@@ -84,6 +101,8 @@ class StreamingDeconvolver {
   void emit(std::int64_t k, const WindowValues& wv, bool final, std::vector<CalOutputSample>& out);
   void run(bool final, std::vector<CalOutputSample>& out, DeconvolverStatus& st);
   void prune();
+  std::int64_t pruneThreshold() const;  // samples no longer needed before prune() drops them
+  void reserveHistory();
   int measureThreshold();
 
   // History accessors by segment index (0 outside [0, length_)).
@@ -118,6 +137,8 @@ class StreamingDeconvolver {
   std::unique_ptr<std::vector<WindowValues>> values_;  // per-window scratch of one block, reused
   double alphaPeriod_ = kUnknown;                      // spin period alphaAtSpin_ was evaluated at
   std::array<std::complex<double>, 3> alphaAtSpin_{};  // alpha(c, 1/alphaPeriod_) per component
+  std::size_t chunkSamples_ = 0;                               // setOutputSink (0: none)
+  std::function<void(std::vector<CalOutputSample>&)> sink_;    // setOutputSink
 };
 
 }  // namespace staff::calibration

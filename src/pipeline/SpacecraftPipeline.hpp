@@ -3,6 +3,7 @@
 #pragma once
 
 #include <deque>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -57,6 +58,13 @@ class SpacecraftPipeline {
   void push(const telemetry::FrontEndItem& item, PipelineOutput& out);
   // End of input: the current segment's remaining samples.
   void flush(PipelineOutput& out);
+  // Hands the output on in pieces: whenever `out` holds `chunkSamples` samples, sink(out) is called
+  // and must consume and clear it (the daemon maps and publishes it). Without it, one CAA HBR FFT
+  // block (12 290 samples, 3.7 MiB of CalibratedSample) is held at once per spacecraft.
+  void setOutputChunk(std::size_t chunkSamples, std::function<void(PipelineOutput&)> sink);
+  // The deconvolvers' latency mode from now on (StreamingDeconvolver::setLatency). A change to
+  // kLow outputs the samples whose windows are already complete.
+  void setLatency(calibration::DeconvolverLatency latency, PipelineOutput& out);
 
   // Samples already in volts (SCS), e.g. from `staff calibrate --volts-csv`: `startSegment` opens a
   // new segment (flushing the current one). `key` selects the calibration (its sample rate must be
@@ -94,7 +102,9 @@ class SpacecraftPipeline {
   void releaseHighPassed(const Eigen::Vector3d& y, bool rightEdge, PipelineOutput& out);
   void drainHighPass(PipelineOutput& out);
   void finishGse(CalibratedSample& s, const Eigen::Vector3d& sr2ForGse);
+  void output(CalibratedSample&& s, PipelineOutput& out);  // append, count, hand a full chunk to sink_
   calibration::StreamingDeconvolver& deconvolver(core::BitRate r);
+  void connectSink(calibration::StreamingDeconvolver& d);
 
   PipelineConfig config_;
   RateCalibrations calibrations_;
@@ -116,6 +126,9 @@ class SpacecraftPipeline {
   std::deque<CalibratedSample> highPassPending_;  // waiting for their high-pass window
   std::vector<calibration::CalInputSample> in_;    // scratch
   std::vector<calibration::CalOutputSample> cal_;  // scratch
+  std::size_t chunkSamples_ = 0;                   // setOutputChunk: 0 = no sink
+  PipelineOutput* out_ = nullptr;                  // where the deconvolver sink emits (during a call)
+  std::function<void(PipelineOutput&)> sink_;      // setOutputChunk
 };
 
 }  // namespace staff::pipeline
