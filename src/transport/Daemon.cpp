@@ -573,7 +573,11 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   mc.calibrationId = d.calibrationId;
   d.log = std::make_unique<Logger>(cfg.logLevel, cfg.logJson);
   d.metrics = std::make_unique<Metrics>(mc);
-  d.publisher = std::make_unique<Publisher>(cfg.publisher, d.metrics.get());
+  PublisherConfig pubConfig = cfg.publisher;
+  // Replay is lossless for its subscribers too: a full subscriber slows the replay down (up to
+  // output.replay_subscriber_wait_s per message) instead of missing data. Live never waits.
+  if (d.replay) pubConfig.subscriberWait = pubConfig.replaySubscriberWait;
+  d.publisher = std::make_unique<Publisher>(pubConfig, d.metrics.get());
   if (!d.replay && cfg.journal.enabled()) {
     d.journal = std::make_unique<InputJournal>(cfg.journal);
     const JournalRecovery& rec = d.journal->recovery();

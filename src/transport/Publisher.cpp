@@ -65,6 +65,12 @@ PublisherConfig PublisherConfig::fromProto(const v1::OutputConfig& proto) {
       throw core::ConfigError("output.linger_s", "must be a non-negative number of seconds", "use 2 (the default)");
     c.linger = std::chrono::milliseconds(std::llround(proto.linger_s() * 1000.0));
   }
+  if (proto.has_replay_subscriber_wait_s()) {
+    const double w = proto.replay_subscriber_wait_s();
+    if (!(w >= 0.0) || !std::isfinite(w) || w > 86400.0)
+      throw core::ConfigError("output.replay_subscriber_wait_s", "must be 0..86400 seconds", "use 30 (the default)");
+    c.replaySubscriberWait = std::chrono::milliseconds(std::llround(w * 1000.0));
+  }
   if (proto.has_curve()) {
     c.curve.secretKeyFile = proto.curve().secret_key_file();
     c.curve.allowedClients = proto.curve().allowed_clients();
@@ -132,6 +138,23 @@ struct Publisher::Impl {
       std::size_t len = sizeof events;
       zmq_getsockopt(socket, ZMQ_EVENTS, &events, &len);
       rc = zmq_send(socket, topic.data(), topic.size(), ZMQ_SNDMORE | ZMQ_DONTWAIT);
+    }
+    if (rc < 0 && zmq_errno() == EAGAIN && config.subscriberWait.count() > 0) {
+      // Replay: wait for the full subscriber (it reads, its acknowledgements come back) rather than
+      // lose data; nothing is sent to anyone meanwhile, so no pipe is deactivated and nothing is
+      // skipped silently. Bounded, so a dead subscriber cannot stop a replay for ever.
+      const auto deadline = std::chrono::steady_clock::now() + config.subscriberWait;
+      while (rc < 0 && zmq_errno() == EAGAIN && std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+        int events = 0;
+        std::size_t len = sizeof events;
+        zmq_getsockopt(socket, ZMQ_EVENTS, &events, &len);
+        rc = zmq_send(socket, topic.data(), topic.size(), ZMQ_SNDMORE | ZMQ_DONTWAIT);
+      }
+      if (rc < 0 && zmq_errno() == EAGAIN) {
+        std::lock_guard lock(statsMutex);
+        stats.subscriberWaitTimeouts++;
+      }
     }
     if (rc < 0 && zmq_errno() == EAGAIN) {
       // NODROP=0 for this one message: delivered where there is room, dropped for full pipes.

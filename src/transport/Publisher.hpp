@@ -31,6 +31,12 @@ struct PublisherConfig {
   std::chrono::milliseconds linger{2000};        // at close: how long queued output may take
   std::vector<std::string> retainedTopics;       // re-sent to late joiners; see defaultRetained()
   std::optional<int> sendBufferBytes;            // ZMQ_SNDBUF (kernel socket buffer); unset: OS
+  // Replay: a message that a subscriber's full queue refuses is retried for up to this long (the
+  // subscriber slows the replay down) before it is dropped for that subscriber and counted. Zero,
+  // the default and always the case live: dropped at once, the sender never waits.
+  std::chrono::milliseconds subscriberWait{0};
+  // The value the daemon uses in replay (output.replay_subscriber_wait_s).
+  std::chrono::milliseconds replaySubscriberWait{30000};
   CurveServerConfig curve;                       // enabled: only allowed CURVE clients subscribe
 
   // PublisherConfig with the daemon's retained topics (staff.status, staff.sc{1..4}.dc.sr2).
@@ -73,6 +79,7 @@ struct PublisherStats {
   std::uint64_t unsubscriptions = 0;
   std::size_t queueDepth = 0;        // messages waiting for the sender thread now
   std::uint64_t authDenied = 0;      // CURVE: subscribers the ZAP handler refused
+  std::uint64_t subscriberWaitTimeouts = 0;  // replay: waits for a full subscriber that ran out
 
   TopicCounters total() const;
 };

@@ -276,3 +276,70 @@ TEST(TopicSequencer, CountsPerTopicFromZero) {
 
 }  // namespace
 }  // namespace staff::transport
+
+namespace staff::transport {
+namespace {
+
+// Replay mode (subscriberWait > 0): a subscriber slower than the publisher and with tiny queues
+// still receives every message, in order; nothing is counted as dropped.
+TEST(Publisher, ReplayWaitsForASlowSubscriberAndLosesNothing) {
+  PublisherConfig c = tcpConfig();
+  c.sendHighWaterMark = 20;
+  c.queueCapacity = 100000;
+  c.subscriberWait = std::chrono::milliseconds(20000);
+  Publisher pub(c, nullptr);
+  zmq::context_t ctx;
+  auto slow = subscriber(ctx, pub.endpoint(), "", 5);
+  ASSERT_TRUE(waitFor([&] { return pub.stats().subscriptions >= 1; }, 5s));
+  constexpr int kMessages = 3000;
+  const std::string filler(4000, 'x');
+  std::thread producer([&] {
+    for (int i = 0; i < kMessages; ++i) {
+      char head[16];
+      std::snprintf(head, sizeof head, "%08d", i);
+      pub.publishWaiting("staff.sc1.wf.sr2", std::string(head) + filler);
+    }
+  });
+  int expected = 0;
+  bool inOrder = true;
+  while (expected < kMessages) {
+    auto frames = receive(slow, 10000);
+    if (frames.size() != 2) break;
+    if (std::stoi(frames[1].substr(0, 8)) != expected) inOrder = false;
+    ++expected;
+    if (expected % 100 == 0) std::this_thread::sleep_for(20ms);  // slower than the publisher
+  }
+  producer.join();
+  EXPECT_EQ(expected, kMessages);
+  EXPECT_TRUE(inOrder);
+  const auto s = pub.stats();
+  EXPECT_EQ(s.total().droppedSubscriberFull, 0u);
+  EXPECT_EQ(s.subscriberWaitTimeouts, 0u);
+}
+
+// The wait is bounded: a subscriber that never reads costs at most subscriberWait per message, and
+// what it then misses is counted.
+TEST(Publisher, ReplayWaitForADeadSubscriberIsBoundedAndCounted) {
+  PublisherConfig c = tcpConfig();
+  c.sendHighWaterMark = 5;
+  c.subscriberWait = std::chrono::milliseconds(100);
+  Publisher pub(c, nullptr);
+  zmq::context_t ctx;
+  zmq::socket_t dead(ctx, zmq::socket_type::sub);
+  dead.set(zmq::sockopt::linger, 0);
+  dead.set(zmq::sockopt::rcvhwm, 1);
+  dead.set(zmq::sockopt::rcvbuf, 4096);
+  dead.set(zmq::sockopt::subscribe, "");
+  dead.connect(pub.endpoint());
+  ASSERT_TRUE(waitFor([&] { return pub.stats().subscriptions >= 1; }, 5s));
+  const std::string big(64 * 1024, 'y');
+  for (int i = 0; i < 200; ++i) pub.publishWaiting("staff.sc1.wf.sr2", big);
+  ASSERT_TRUE(waitFor([&] { return pub.stats().total().sent == 200u; }, 60s));
+  const auto s = pub.stats();
+  EXPECT_GT(s.subscriberWaitTimeouts, 0u);
+  EXPECT_GT(s.total().droppedSubscriberFull, 0u);
+  EXPECT_LE(s.total().droppedSubscriberFull, s.subscriberWaitTimeouts);
+}
+
+}  // namespace
+}  // namespace staff::transport
