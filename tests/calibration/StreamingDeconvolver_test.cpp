@@ -172,7 +172,9 @@ TEST(StreamingDeconvolver, ShortSegmentsAreOutputFlagged) {
     const auto out = runStreaming(d, in, 7);
     const auto ref = ReferenceCalibrator(*cal).calibrate(in);
     ASSERT_EQ(out.size(), static_cast<std::size_t>(len));
-    expectEqual(ref, out, 1e-9 * std::max(rms(ref), 1e-300), "short");
+    // A 1-sample segment minus its mean is 0 up to rounding: the bound gets an absolute floor of
+    // 1e-12 nT (FFTW's measured plans may round differently from run to run on a loaded machine).
+    expectEqual(ref, out, 1e-9 * std::max(rms(ref), 1e-3), "short");
     for (const auto& o : out) {
       EXPECT_TRUE(o.flags & core::kEdge);
       EXPECT_TRUE(o.flags & core::kNoSpinFit);
