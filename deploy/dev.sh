@@ -5,10 +5,13 @@
 # usage: deploy/dev.sh deps    install the Debian packages that are missing (apt-get only then)
 #        deploy/dev.sh build   deps, configure and build build/ (RelWithDebInfo, -Werror, ccache)
 #        deploy/dev.sh demo    build, write a sample stream and decode it with `staff decode`
-#        deploy/dev.sh test    build, ctest, ASan+UBSan tests in build-asan/, libFuzzer in build-fuzz/
+#        deploy/dev.sh test    build, ctest, ASan+UBSan tests in build-asan/, TSan daemon tests in
+#                              build-tsan/, libFuzzer in build-fuzz/
 #
 # Environment: STAFF_JOBS (parallel build jobs, default: the number of cores),
-#              STAFF_FUZZ_SECONDS (seconds per fuzz target, default 60, at least 1).
+#              STAFF_FUZZ_SECONDS (seconds per fuzz target, default 45, at least 1; the four targets
+#              run two at a time), STAFF_SOAK_SECONDS (soak run in ctest, default 60),
+#              STAFF_SOAK_SECONDS_ASAN (the same under ASan, default 30).
 set -euo pipefail
 
 # The Debian packages the project needs, in one place: docs/dependencies.md says why each is here.
@@ -25,8 +28,9 @@ PACKAGES=(
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 SELF="$ROOT/deploy/dev.sh"
 JOBS="${STAFF_JOBS:-$(nproc)}"
-FUZZ_SECONDS="${STAFF_FUZZ_SECONDS:-60}"
-FUZZ_TARGETS=(fuzz_packet_decoder fuzz_raw_file_reader)
+FUZZ_SECONDS="${STAFF_FUZZ_SECONDS:-45}"
+FUZZ_TARGETS=(fuzz_packet_decoder fuzz_raw_file_reader fuzz_daemon_config fuzz_ingest)
+FUZZ_PARALLEL=2  # targets at a time (one per core of the CI machine)
 
 say() { printf '\n== %s\n' "$*"; }
 die() {
@@ -135,47 +139,63 @@ stage_ctest() {
   ctest --test-dir "$ROOT/build" --output-on-failure --no-tests=error -j2
 }
 
-# Stage: the core and telemetry tests under AddressSanitizer + UndefinedBehaviorSanitizer.
+# Stage: the whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer (LeakSanitizer
+# at every exit, the staffd child processes included), with a shorter soak run.
 stage_asan() {
   configure build-asan -DSTAFF_WERROR=ON -DSTAFF_SANITIZE=address,undefined -DSTAFF_BENCH=OFF
-  ninja -C "$ROOT/build-asan" -j"$JOBS" core_tests telemetry_tests
+  ninja -C "$ROOT/build-asan" -j"$JOBS"
   ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1 \
-    UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir "$ROOT/build-asan" -L '^(core|telemetry)$' --output-on-failure --no-tests=error -j2
+    UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 STAFF_SOAK_SECONDS="${STAFF_SOAK_SECONDS_ASAN:-30}" \
+    ctest --test-dir "$ROOT/build-asan" --output-on-failure --no-tests=error -j2 --timeout 1200
 }
 
-# Stage: the libFuzzer targets (clang), one per core in parallel, FUZZ_SECONDS each.
+# Stage: the daemon integration and reliability tests under ThreadSanitizer (staffd itself is
+# built with it: a race reported in the daemon makes it exit 66 and the test fail).
+stage_tsan() {
+  configure build-tsan -DSTAFF_WERROR=ON -DSTAFF_SANITIZE=thread -DSTAFF_BENCH=OFF
+  ninja -C "$ROOT/build-tsan" -j"$JOBS" daemon_tests reliability_tests
+  TSAN_OPTIONS="halt_on_error=0:exitcode=66:second_deadlock_stack=1:suppressions=$ROOT/tests/reliability/tsan.supp" \
+    ctest --test-dir "$ROOT/build-tsan" -L '^(daemon|reliability)$' --output-on-failure --no-tests=error -j2 \
+    --timeout 1200
+}
+
+# Stage: the libFuzzer targets (clang), FUZZ_PARALLEL at a time, FUZZ_SECONDS each.
 stage_fuzz() {
   [[ "$FUZZ_SECONDS" =~ ^[1-9][0-9]*$ ]] || die "STAFF_FUZZ_SECONDS must be a positive integer"
   configure build-fuzz -DSTAFF_FUZZ=ON -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++
   ninja -C "$ROOT/build-fuzz" -j"$JOBS" staff_fuzz
   local dir="$ROOT/build-fuzz" t
-  local -A max_len=([fuzz_packet_decoder]=25000 [fuzz_raw_file_reader]=65536)
+  local -A max_len=([fuzz_packet_decoder]=25000 [fuzz_raw_file_reader]=65536 [fuzz_daemon_config]=8192
+    [fuzz_ingest]=65536)
   local -a pids=()
   trap 'kill "${pids[@]}" 2>/dev/null || true' INT TERM
-  for t in "${FUZZ_TARGETS[@]}"; do
-    mkdir -p "$dir/corpus/$t" "$dir/artifacts/$t"
-    echo "fuzz: $t for ${FUZZ_SECONDS} s (log: build-fuzz/$t.log)"
-    "$dir/tests/fuzz/$t" -max_total_time="$FUZZ_SECONDS" -timeout=30 -rss_limit_mb=2048 \
-      -max_len="${max_len[$t]}" -print_final_stats=1 -artifact_prefix="$dir/artifacts/$t/" \
-      "$dir/corpus/$t" "$dir/tests/fuzz/seeds/$t" >"$dir/$t.log" 2>&1 &
-    pids+=($!)
-  done
-  local failed=0 i rc
-  for i in "${!FUZZ_TARGETS[@]}"; do
-    t="${FUZZ_TARGETS[$i]}"
-    rc=0
-    wait "${pids[$i]}" || rc=$?
-    local runs cov
-    runs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$dir/$t.log" | tail -1)"
-    cov="$(grep -o 'cov: [0-9]* ft: [0-9]*' "$dir/$t.log" | tail -1 || true)"
-    if ((rc == 0)); then
-      echo "fuzz: $t: no finding, ${runs:-?} executions, ${cov:-no coverage line}"
-    else
-      failed=1
-      echo "fuzz: $t: FINDING (exit $rc); reproducer in build-fuzz/artifacts/$t/, log tail:"
-      tail -n 40 "$dir/$t.log"
-    fi
+  local failed=0 i j rc
+  for ((i = 0; i < ${#FUZZ_TARGETS[@]}; i += FUZZ_PARALLEL)); do
+    local -a batch=("${FUZZ_TARGETS[@]:i:FUZZ_PARALLEL}")
+    pids=()
+    for t in "${batch[@]}"; do
+      mkdir -p "$dir/corpus/$t" "$dir/artifacts/$t"
+      echo "fuzz: $t for ${FUZZ_SECONDS} s (log: build-fuzz/$t.log)"
+      "$dir/tests/fuzz/$t" -max_total_time="$FUZZ_SECONDS" -timeout=30 -rss_limit_mb=2048 \
+        -max_len="${max_len[$t]}" -print_final_stats=1 -artifact_prefix="$dir/artifacts/$t/" \
+        "$dir/corpus/$t" "$dir/tests/fuzz/seeds/$t" >"$dir/$t.log" 2>&1 &
+      pids+=($!)
+    done
+    for j in "${!batch[@]}"; do
+      t="${batch[$j]}"
+      rc=0
+      wait "${pids[$j]}" || rc=$?
+      local runs cov
+      runs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$dir/$t.log" | tail -1)"
+      cov="$(grep -o 'cov: [0-9]* ft: [0-9]*' "$dir/$t.log" | tail -1 || true)"
+      if ((rc == 0)); then
+        echo "fuzz: $t: no finding, ${runs:-?} executions, ${cov:-no coverage line}"
+      else
+        failed=1
+        echo "fuzz: $t: FINDING (exit $rc); reproducer in build-fuzz/artifacts/$t/, log tail:"
+        tail -n 40 "$dir/$t.log"
+      fi
+    done
   done
   trap - INT TERM
   return "$failed"
@@ -184,8 +204,9 @@ stage_fuzz() {
 cmd_test() {
   local start=$SECONDS
   local -a names=("deps + build (build/)" "ctest, whole suite (build/)"
-    "ASan+UBSan core/telemetry tests (build-asan/)" "libFuzzer, 2 targets x ${FUZZ_SECONDS} s (build-fuzz/)")
-  local -a stages=(_build _ctest _asan _fuzz) results=()
+    "ASan+UBSan, whole suite (build-asan/)" "TSan, daemon + reliability tests (build-tsan/)"
+    "libFuzzer, ${#FUZZ_TARGETS[@]} targets x ${FUZZ_SECONDS} s (build-fuzz/)")
+  local -a stages=(_build _ctest _asan _tsan _fuzz) results=()
   local passed=0 failed=0 i t0
   for i in "${!stages[@]}"; do
     say "${names[$i]}"
@@ -214,9 +235,10 @@ case "${1:-}" in
   _build) cmd_build ;;
   _ctest) stage_ctest ;;
   _asan) stage_asan ;;
+  _tsan) stage_tsan ;;
   _fuzz) stage_fuzz ;;
   *)
-    sed -n '2,11p' "$SELF" | sed 's/^# \{0,1\}//'
+    sed -n '2,15p' "$SELF" | sed 's/^# \{0,1\}//'
     [[ "${1:-}" == "-h" || "${1:-}" == "--help" || "${1:-}" == "help" ]]
     ;;
 esac

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Seed corpus for the libFuzzer targets, written into the build tree (never committed).
 
-Usage: make_seeds.py OUTDIR   ->  OUTDIR/fuzz_packet_decoder/*, OUTDIR/fuzz_raw_file_reader/*
+Usage: make_seeds.py OUTDIR [SOURCE_DIR]  ->  OUTDIR/fuzz_packet_decoder/*, OUTDIR/fuzz_raw_file_reader/*,
+       OUTDIR/fuzz_ingest/*, OUTDIR/fuzz_daemon_config/* (the shipped configurations from SOURCE_DIR)
 
 Packets come from tests/data/make_golden.py (the independent Python implementation of the ICD):
 the golden packets, science packets of each compression mode at awkward sizes (n = 1, 2, odd,
@@ -123,8 +124,53 @@ def stream(n_packets, garbage=False, damage=False, cut=False, dup=False, swap=Fa
     return out
 
 
+def hbr_stream(sc=1, n_packets=6):
+    """SC `sc`: attitude, NBR science, a switch to HBR, sun pulses: every front-end item kind."""
+    base = 0x100 * sc
+    parts = [attitude(base + 3, 0, T0, sc)]
+    seq = 0
+    for i in range(n_packets):
+        parts.append(science(base + 1, seq, T0 + 4 * i, sc, 0, 0, 0, 100))
+        seq += 1
+        parts.append(sun(base + 2, i, T0 + 4 * i + 1, sc))
+    t = T0 + 4 * n_packets
+    for i in range(n_packets):
+        parts.append(science(base + 1, seq, t + i, sc, 1, rng.choice((0, 1, 2)), 3, 450))
+        seq += 1
+    return b"".join(parts)
+
+
+def config_seeds(srcdir):
+    """The shipped staffd configurations, and small variants that reach each section."""
+    out = {}
+    if srcdir:
+        for rel in ("config/staffd.textproto", "deploy/container/staffd.textproto",
+                    "deploy/kubernetes/config/staffd-sc1.textproto",
+                    "deploy/kubernetes/config/staff-reprocess.textproto"):
+            path = os.path.join(srcdir, rel)
+            if os.path.exists(path):
+                with open(path, "rb") as f:
+                    out[rel.replace("/", "_")] = f.read()
+    tables = os.path.join(srcdir or ".", "config", "transfer-functions")
+    tf = f'transfer_functions {{ directory: "{tables}" }}\n'.encode()
+    out["minimal"] = tf + b"spacecraft { id: 1 }\n"
+    out["empty"] = b""
+    out["overrides"] = tf + (b"spacecraft { id: 2 }\ncalibration { preset: \"themis\" "
+                             b"nbr { nkern: 2048 nshift: 4 } hbr { f_cut_hz: 0.5 } }\n"
+                             b"tracker { reorder_window_packets: 0 time_tolerance_ns: 5000 }\n"
+                             b"output { block_seconds: 0.25 publish_gse: false }\n")
+    out["apid_map"] = tf + (b"apid_map { apid: 0x181 spacecraft: 1 kind: SCIENCE }\n"
+                            b"apid_map { apid: 0x182 spacecraft: 1 kind: SUN_PULSE }\n"
+                            b"spacecraft { id: 1 }\n")
+    out["bad_field"] = tf + b"spacecraft { id: 7 }\nnot_a_field: 1\n"
+    out["inputs"] = tf + (b"inputs { endpoint: \"tcp://127.0.0.1:5555\" kind: SUB }\n"
+                          b"inputs { endpoint: \"ipc:///tmp/x\" kind: PULL }\nspacecraft { id: 3 }\n")
+    return out
+
+
 def main():
     outdir = sys.argv[1]
+    srcdir = sys.argv[2] if len(sys.argv) > 2 else None
     dec = os.path.join(outdir, "fuzz_packet_decoder")
     raw = os.path.join(outdir, "fuzz_raw_file_reader")
     os.makedirs(dec, exist_ok=True)
@@ -153,6 +199,21 @@ def main():
     for name in ("kGoldenDelta12", "kGoldenSunPulse", "science_c2_n4096"):
         with open(os.path.join(raw, name), "wb") as f:
             f.write(pk[name])
+    # The whole ingest path: octet 0 selects replay or live framing and latency (fuzz_ingest.cpp).
+    ingest = os.path.join(outdir, "fuzz_ingest")
+    os.makedirs(ingest, exist_ok=True)
+    streams["hbr_sc1"] = hbr_stream(1)
+    streams["hbr_sc3"] = hbr_stream(3, 4)
+    streams["two_spacecraft"] = hbr_stream(2, 3) + hbr_stream(4, 3)
+    for name, data in streams.items():
+        for opt in (0, 3):
+            with open(os.path.join(ingest, f"{name}_{opt}"), "wb") as f:
+                f.write(bytes([opt]) + data)
+    cfg = os.path.join(outdir, "fuzz_daemon_config")
+    os.makedirs(cfg, exist_ok=True)
+    for name, data in config_seeds(srcdir).items():
+        with open(os.path.join(cfg, name), "wb") as f:
+            f.write(data)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,148 @@
+// A slow subscriber (one message a second) on the same staffd output as a fast one: ingest and the
+// fast subscriber are never held up, and the slow one's losses show in staff_publish_dropped_total
+// and the status map. What is guaranteed, and what is not (libzmq counts only a lower bound,
+// docs/topics.md), is in docs/reliability.md.
+#include <gtest/gtest.h>
+
+#include <csignal>
+#include <regex>
+
+#include "reliability/DaemonHarness.hpp"
+#include "reliability/FaultStream.hpp"
+
+namespace staff::reliability {
+namespace {
+
+using namespace std::chrono_literals;
+using transport::test::ChildProcess;
+using transport::test::TempDir;
+
+constexpr const char* kStaffd = STAFFD_BIN;
+
+// The value of the counter `name{labels}` summed over every series of the metric whose labels
+// contain `labelFilter`.
+double scrapeSum(const std::string& body, const std::string& name, const std::string& labelFilter = "") {
+  double sum = 0.0;
+  std::istringstream lines(body);
+  for (std::string l; std::getline(lines, l);) {
+    if (l.rfind(name, 0) != 0 || (l.size() > name.size() && l[name.size()] != '{' && l[name.size()] != ' ')) continue;
+    if (!labelFilter.empty() && l.find(labelFilter) == std::string::npos) continue;
+    sum += std::stod(l.substr(l.rfind(' ') + 1));
+  }
+  return sum;
+}
+
+TEST(SlowSubscriber, NeverStallsIngestOrAFastSubscriberAndItsLossesAreCounted) {
+  StreamPlan plan;
+  plan.segments = {{core::BitRate::kHbr, 200}};  // 200 s of HBR: ~1000 blocks of ~8 KiB
+  plan.attitudes = {{0.0, 270.0, 66.0}};
+  plan.slewPackets.clear();
+  plan.saturatedPackets.clear();
+  plan.missingPulses.clear();
+  const auto stream = makeCleanStream(plan);
+  std::uint64_t samples = 0;
+  for (const auto& p : stream) samples += static_cast<std::uint64_t>(p.n);
+
+  TempDir dir;
+  const std::string in = dir.ipc("in"), out = dir.ipc("out");
+  // A per-subscriber queue of 200 messages: the slow subscriber fills it within seconds; the fast
+  // one, which reads as fast as it can, never comes near it.
+  const std::string cfg = writeConfig(dir, in, out, "send_high_water_mark: 200 queue_messages: 100000 linger_s: 5");
+  ChildProcess staffd({kStaffd, "--config", cfg}, dir.file("staffd.out"), dir.file("staffd.err"));
+  Subscriber fast(out);
+  ASSERT_TRUE(transport::test::waitFor([&] { return fast.count("staff.status") > 0; }, 60s))
+      << transport::test::readFile(dir.file("staffd.err"));
+  SubscriberOptions slowOptions;
+  slowOptions.receiveHighWaterMark = 1;
+  slowOptions.perMessageDelay = 1000ms;
+  Subscriber slow(out, slowOptions);
+  ASSERT_TRUE(transport::test::waitFor([&] { return slow.total() > 0; }, 60s));  // connected, subscribed
+  std::smatch port;
+  const std::string log = transport::test::readFile(dir.file("staffd.err"));
+  ASSERT_TRUE(std::regex_search(log, port, std::regex("metrics on port ([0-9]+)"))) << log;
+  const auto metricsPort = static_cast<std::uint16_t>(std::stoi(port[1]));
+
+  {
+    void* ctx = zmq_ctx_new();
+    void* push = zmq_socket(ctx, ZMQ_PUSH);
+    zmq_connect(push, in.c_str());
+    for (const auto& p : stream) zmq_send(push, p.bytes.data(), p.bytes.size(), 0);
+    const int linger = 60000;
+    zmq_setsockopt(push, ZMQ_LINGER, &linger, sizeof linger);
+    zmq_close(push);
+    zmq_ctx_term(ctx);
+  }
+  // Ingest keeps going while the slow subscriber sits on its full queue: the daemon counts every
+  // packet, and the fast subscriber gets every sample decoded so far.
+  const std::uint64_t sent = stream.size();
+  ASSERT_TRUE(transport::test::waitFor([&] {
+    v1::Status s;
+    return s.ParseFromString(fast.last("staff.status")) && s.packets_received() == sent &&
+           s.spacecraft_size() == 1 && s.spacecraft(0).samples_published() + 4096 >= samples;
+  }, 300s)) << "ingest stalled";
+  const std::size_t slowDuringRun = slow.total();
+  const auto metrics = transport::test::httpGet(metricsPort, "/metrics");
+  ASSERT_EQ(metrics.status, 200);
+  const double droppedMetric = scrapeSum(metrics.body, "staff_publish_dropped_total");
+  staffd.signal(SIGTERM);
+  ASSERT_EQ(staffd.wait(300s), 0) << transport::test::readFile(dir.file("staffd.err"));
+  ASSERT_TRUE(transport::test::waitFor([&] { return fast.sawFinalStatus(); }, 60s));
+  const auto got = fast.take();
+  const auto slowGot = slow.take();
+
+  // The fast subscriber: every message of every topic in sequence, every sample once.
+  for (const auto& [topic, payloads] : got) {
+    std::uint64_t expected = 0;
+    std::uint64_t gaps = 0;
+    for (const auto& p : payloads) {
+      const v1::Header h = headerOf(topic, p);
+      if (topic.ends_with(".dc.sr2") || topic == "staff.status") {
+        if (h.sequence() < expected) continue;  // a retained topic's re-send for the late joiner
+      }
+      gaps += h.sequence() != expected;
+      expected = h.sequence() + 1;
+    }
+    EXPECT_EQ(gaps, 0u) << topic << ": the fast subscriber missed messages";
+  }
+  std::uint64_t next = 0;
+  for (const auto& b : parseAll<v1::WaveformBlock>(got.at("staff.sc1.wf.sr2"))) {
+    ASSERT_EQ(b.header().first_sample_index(), next);
+    next += static_cast<std::uint64_t>(b.bx_nt_size());
+  }
+  EXPECT_EQ(next, samples);
+
+  // The slow subscriber: far fewer messages, with sequence gaps where it missed some.
+  std::size_t fastTotal = 0, slowTotal = 0;
+  for (const auto& [t, v] : got) fastTotal += v.size();
+  for (const auto& [t, v] : slowGot) slowTotal += v.size();
+  std::uint64_t slowMissed = 0;
+  for (const auto& [topic, payloads] : slowGot) {
+    if (topic != "staff.sc1.wf.sr2") continue;
+    std::uint64_t prev = 0;
+    bool first = true;
+    for (const auto& p : payloads) {
+      const v1::Header h = headerOf(topic, p);
+      if (!first && h.sequence() > prev + 1) slowMissed += h.sequence() - prev - 1;
+      prev = h.sequence();
+      first = false;
+    }
+  }
+  EXPECT_LT(slowTotal, fastTotal / 2);
+  EXPECT_GT(slowMissed, 0u);
+  // Counted: at least one drop, in the metric and in the last status. Not more than the messages
+  // the fast subscriber saw (each counted drop is one message missed by at least one subscriber).
+  v1::Status last;
+  ASSERT_TRUE(last.ParseFromString(got.at("staff.status").back()));
+  std::uint64_t statusDropped = 0;
+  for (const auto& [topic, n] : last.publish_dropped_by_topic()) statusDropped += n;
+  EXPECT_GE(droppedMetric, 1.0);
+  EXPECT_GE(statusDropped, static_cast<std::uint64_t>(droppedMetric));
+  EXPECT_LE(statusDropped, fastTotal);
+  std::printf("slow subscriber: received %zu messages (%zu while ingest ran), fast one %zu; slow missed >= %llu "
+              "SR2 blocks (sequence gaps); staff_publish_dropped_total %.0f during the run, %llu at the end\n",
+              slowTotal, slowDuringRun, fastTotal, static_cast<unsigned long long>(slowMissed), droppedMetric,
+              static_cast<unsigned long long>(statusDropped));
+}
+
+}  // namespace
+}  // namespace staff::reliability
