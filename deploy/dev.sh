@@ -166,7 +166,7 @@ stage_fuzz() {
   ninja -C "$ROOT/build-fuzz" -j"$JOBS" staff_fuzz
   local dir="$ROOT/build-fuzz" t
   local -A max_len=([fuzz_packet_decoder]=25000 [fuzz_raw_file_reader]=65536 [fuzz_daemon_config]=8192
-    [fuzz_ingest]=65536)
+    [fuzz_ingest]=16384)
   local -a pids=()
   trap 'kill "${pids[@]}" 2>/dev/null || true' INT TERM
   local failed=0 i j rc

@@ -60,6 +60,7 @@ struct Expected {
   core::Tt2000Ns firstAttitudeNs = 0;
   core::Tt2000Ns lastPulseNs = 0;  // the last sun pulse that arrives intact
   core::Tt2000Ns firstPulseNs = std::numeric_limits<core::Tt2000Ns>::max();
+  std::vector<core::Tt2000Ns> pulsesNs;  // the sun pulses that arrive intact, in time order
 };
 
 Expected expectedOutput(const FaultedStream& f, const StreamPlan& plan) {
@@ -74,8 +75,10 @@ Expected expectedOutput(const FaultedStream& f, const StreamPlan& plan) {
       EXPECT_TRUE(dec.decode(f.clean[i].bytes).ok);
       e.lastPulseNs = std::max(e.lastPulseNs, dec.sunPulse().time);
       e.firstPulseNs = std::min(e.firstPulseNs, dec.sunPulse().time);
+      e.pulsesNs.push_back(dec.sunPulse().time);
     }
   }
+  std::sort(e.pulsesNs.begin(), e.pulsesNs.end());
   int previous = -1;
   core::BitRate previousRate = core::BitRate::kNbr;
   for (const auto& [sci, pos] : delivered) {
@@ -186,7 +189,7 @@ RunResult runLive(const FaultedStream& f) {
   EXPECT_TRUE(transport::test::waitFor([&] {
     v1::Status s;
     return s.ParseFromString(sub.last("staff.status")) && s.packets_received() >= sent;
-  }, 300s)) << "the daemon did not count every message sent";
+  }, 60s)) << "the daemon did not count every message sent: " << [&] { v1::Status s; s.ParseFromString(sub.last("staff.status")); return s.DebugString(); }();
   staffd.signal(SIGTERM);
   EXPECT_EQ(staffd.wait(600s), 0) << transport::test::readFile(dir.file("staffd.err"));
   EXPECT_TRUE(transport::test::waitFor([&] { return sub.sawFinalStatus(); }, 60s));
@@ -208,8 +211,10 @@ void expectContiguousSequences(const std::map<std::string, std::vector<std::stri
 }
 
 // Every assertion on one run's output; `rejected` holds the expected rejections by reason.
+// `rejected`: the rejections expected, by reason; `unattributed`: reasons whose packets carry no
+// readable APID, so that no spacecraft's event topic can report them (the counters still do).
 void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, const std::map<std::string, std::uint64_t>& rejected,
-              std::uint64_t expectedOffered) {
+              std::uint64_t expectedOffered, const std::set<std::string>& unattributed = {}) {
   ASSERT_TRUE(r.byTopic.count("staff.sc1.wf.sr2")) << r.log;
   expectContiguousSequences(r.byTopic);
 
@@ -261,7 +266,14 @@ void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, con
       if (b.tt2000_ns(i) > e.lastPulseNs || b.tt2000_ns(i) < e.firstPulseNs) {
         EXPECT_TRUE(b.quality(i) & core::kSpinPhaseExtrapolated) << idx;
       } else if (b.quality(i) & core::kSpinPhaseExtrapolated) {
-        EXPECT_LE(e.segmentEndNs[e.segmentOfSample[idx]] - b.tt2000_ns(i), kExtrapolationAtEndNs) << idx;
+        // A sample is output once the sample Nkern/2 later has arrived (or at its segment's end):
+        // by then every pulse up to that time is known, so the next pulse must be later than that.
+        const core::Tt2000Ns t = b.tt2000_ns(i);
+        const auto next = std::upper_bound(e.pulsesNs.begin(), e.pulsesNs.end(), t);
+        const bool nearEnd = e.segmentEndNs[e.segmentOfSample[idx]] - t <= kExtrapolationAtEndNs;
+        const std::int64_t delayNs = b.header().rate() == v1::NBR ? 1024 / 2 * 40'000'000LL : 4096 / 2 * 2'222'222LL;
+        EXPECT_TRUE(nearEnd || *next - t > delayNs) << idx << ": extrapolated although the next pulse came "
+                                                    << static_cast<double>(*next - t) * 1e-9 << " s later";
         ++extrapolatedBeforeLastPulse;
       }
       quality.push_back(b.quality(i));
@@ -271,7 +283,7 @@ void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, con
   EXPECT_EQ(quality.size(), e.samples.size());
   EXPECT_EQ(timeMismatches, 0u);
   EXPECT_EQ(flagMismatches, 0u);
-  std::printf("samples extrapolated at segment ends before the last pulse: %llu\n",
+  std::printf("samples extrapolated between the first and the last pulse: %llu\n",
               static_cast<unsigned long long>(extrapolatedBeforeLastPulse));
   std::uint64_t badInputSamples = 0;
   for (const auto& s : e.samples) badInputSamples += s.badInput != 0;
@@ -336,7 +348,7 @@ void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, con
   EXPECT_EQ(attitudes, (std::vector<std::pair<double, double>>{{270.0, 66.0}, {268.0, 64.0}}));
   // Rejection events are coalesced (at most one a second per reason); each carries the running count.
   for (const auto& [reason, n] : rejected) {
-    if (n == 0) continue;
+    if (n == 0 || unattributed.count(reason)) continue;
     ASSERT_TRUE(rejectionCounts.count(reason)) << "no PACKET_REJECTED event for " << reason;
     const auto& c = rejectionCounts.at(reason);
     EXPECT_EQ(c.front(), 1u) << reason;
@@ -419,13 +431,14 @@ TEST_F(FaultInjection, LiveStreamOverZeroMqReportsExactlyWhatWasInjected) {
   const int garbage = FaultRates{}.garbageRuns;
   // Live framing is one packet per message: a cut packet is a message shorter than its length
   // field ("length"); a garbage message has no valid primary header ("header"), or is shorter
-  // than one ("length").
+  // than one ("length"). Garbage names no APID: no PACKET_REJECTED event on staff.sc1.event for
+  // "header" (a short garbage message is also "length", which cut packets of SC1 report).
   checkRun(r, f, *expected_,
            {{"crc", f.injected.at(Fault::kCrc)},
             {"duplicate", f.injected.at(Fault::kDuplicate)},
             {"length", f.injected.at(Fault::kTruncated) + f.garbageMessagesShort},
             {"header", garbage - f.garbageMessagesShort}},
-           f.messages.size());
+           f.messages.size(), {"header"});
 }
 
 }  // namespace

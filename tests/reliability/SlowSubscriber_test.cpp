@@ -6,6 +6,7 @@
 
 #include <csignal>
 #include <regex>
+#include <set>
 
 #include "reliability/DaemonHarness.hpp"
 #include "reliability/FaultStream.hpp"
@@ -115,31 +116,31 @@ TEST(SlowSubscriber, NeverStallsIngestOrAFastSubscriberAndItsLossesAreCounted) {
   std::size_t fastTotal = 0, slowTotal = 0;
   for (const auto& [t, v] : got) fastTotal += v.size();
   for (const auto& [t, v] : slowGot) slowTotal += v.size();
+  // What the slow one missed, exactly: the messages the fast one (which missed none) has and it
+  // has not, by topic and sequence number.
   std::uint64_t slowMissed = 0;
-  for (const auto& [topic, payloads] : slowGot) {
-    if (topic != "staff.sc1.wf.sr2") continue;
-    std::uint64_t prev = 0;
-    bool first = true;
-    for (const auto& p : payloads) {
-      const v1::Header h = headerOf(topic, p);
-      if (!first && h.sequence() > prev + 1) slowMissed += h.sequence() - prev - 1;
-      prev = h.sequence();
-      first = false;
-    }
+  for (const auto& [topic, payloads] : got) {
+    std::set<std::uint64_t> have;
+    if (slowGot.count(topic))
+      for (const auto& p : slowGot.at(topic)) have.insert(headerOf(topic, p).sequence());
+    std::set<std::uint64_t> all;
+    for (const auto& p : payloads) all.insert(headerOf(topic, p).sequence());
+    for (const auto seq : all) slowMissed += have.count(seq) ? 0 : 1;
   }
   EXPECT_LT(slowTotal, fastTotal / 2);
   EXPECT_GT(slowMissed, 0u);
-  // Counted: at least one drop, in the metric and in the last status. Not more than the messages
-  // the fast subscriber saw (each counted drop is one message missed by at least one subscriber).
+  // Counted: at least one drop, in the metric and in the last status.
   v1::Status last;
   ASSERT_TRUE(last.ParseFromString(got.at("staff.status").back()));
   std::uint64_t statusDropped = 0;
   for (const auto& [topic, n] : last.publish_dropped_by_topic()) statusDropped += n;
   EXPECT_GE(droppedMetric, 1.0);
   EXPECT_GE(statusDropped, static_cast<std::uint64_t>(droppedMetric));
-  EXPECT_LE(statusDropped, fastTotal);
-  std::printf("slow subscriber: received %zu messages (%zu while ingest ran), fast one %zu; slow missed >= %llu "
-              "SR2 blocks (sequence gaps); staff_publish_dropped_total %.0f during the run, %llu at the end\n",
+  // Each counted drop is a message some subscriber missed; the fast one missed none, so the count
+  // is at most what the slow one missed: a lower bound, as docs/topics.md says.
+  EXPECT_LE(statusDropped, slowMissed);
+  std::printf("slow subscriber: received %zu messages (%zu while ingest ran), fast one %zu; slow missed %llu "
+              "messages; staff_publish_dropped_total %.0f during the run, %llu at the end\n",
               slowTotal, slowDuringRun, fastTotal, static_cast<unsigned long long>(slowMissed), droppedMetric,
               static_cast<unsigned long long>(statusDropped));
 }
