@@ -10,7 +10,7 @@
 #
 # Environment: STAFF_JOBS (parallel build jobs, default: the number of cores),
 #              STAFF_FUZZ_SECONDS (seconds per fuzz target, default 45, at least 1; the four targets
-#              run two at a time), STAFF_SOAK_SECONDS (soak run in ctest, default 60),
+#              run two at a time), STAFF_SOAK_SECONDS (soak run in ctest, default 90),
 #              STAFF_SOAK_SECONDS_ASAN (the same under ASan, default 30).
 set -euo pipefail
 

@@ -1,5 +1,5 @@
 // Soak: a sustained max-speed replay through the real staffd (`--replay FIFO --speed max`), fed for
-// STAFF_SOAK_SECONDS (default 60) of wall time with a stream that keeps going (the same packets with
+// STAFF_SOAK_SECONDS (default 90) of wall time with a stream that keeps going (the same packets with
 // ever later times and sequence counts), a subscriber on every topic. VmRSS is sampled from /proc:
 // after the warm-up (queues full, plans made) it must stay flat. Under AddressSanitizer
 // (deploy/dev.sh stage_asan) the same run ends with LeakSanitizer's exit check: a leak fails it.
@@ -51,7 +51,7 @@ void shift(std::vector<std::uint8_t>& p, std::int64_t dtNs, int dseq) {
 
 TEST(Soak, SustainedMaxSpeedReplayKeepsRssFlat) {
   const char* env = std::getenv("STAFF_SOAK_SECONDS");
-  const double seconds = env ? std::atof(env) : 60.0;
+  const double seconds = env ? std::atof(env) : 90.0;
   ASSERT_GT(seconds, 0.0);
   // One lap: 200 s NBR, 40 s HBR (both calibrations, mode switches every lap), sun pulses every 4 s.
   StreamPlan plan;
@@ -135,10 +135,12 @@ TEST(Soak, SustainedMaxSpeedReplayKeepsRssFlat) {
   // Every lap after the first continues the stream: 2 mode switches a lap, no other segment.
   EXPECT_EQ(last.spacecraft(0).segments(), 2 * laps);
 
-  // RSS: the warm-up is the first quarter; after it, growth stays within a bound that a leak of one
-  // sample's worth per sample (tens of MB here) would exceed.
+  // RSS: the warm-up is the first half (measured: RSS climbs for about 30 s while the ingest queue
+  // fills and the spin model reaches its pulse cap, then stays within ~2 MiB over 150 s); after it,
+  // growth stays within a bound that a leak of even one octet per sample (~10 MiB in 45 s) nears
+  // and a leak of a buffer per packet exceeds many times over.
   ASSERT_GE(rss.size(), 8u);
-  const std::size_t warm = rss.size() / 4;
+  const std::size_t warm = rss.size() / 2;
   std::uint64_t atWarm = rss[warm].second, peak = 0;
   for (std::size_t i = warm; i < rss.size(); ++i) peak = std::max(peak, rss[i].second);
   std::printf("soak: %.0f s, %llu laps, %llu packets, %llu samples (%.0f samples/s); VmRSS %llu KiB after warm-up, "
@@ -148,10 +150,13 @@ TEST(Soak, SustainedMaxSpeedReplayKeepsRssFlat) {
               static_cast<unsigned long long>(atWarm), static_cast<unsigned long long>(peak),
               static_cast<long long>(peak) - static_cast<long long>(atWarm),
               static_cast<unsigned long long>(rss.front().second), static_cast<unsigned long long>(rss.back().second));
+  std::printf("soak: VmRSS KiB at each tenth of the run:");
+  for (int k = 0; k <= 10; ++k) std::printf(" %llu", static_cast<unsigned long long>(rss[(rss.size() - 1) * k / 10].second));
+  std::printf("\n");
 #ifndef STAFF_ASAN
-  // 32 MiB: the allocator's arenas move by a few MiB between samples; the bounded queues are full
-  // before the warm-up ends (the writer is always ahead of the daemon).
-  EXPECT_LE(peak, atWarm + 32 * 1024) << "RSS grows after the warm-up";
+  // 16 MiB: the allocator's arenas move by a few MiB; the bounded queues are full before the
+  // warm-up ends (the writer is always ahead of the daemon).
+  EXPECT_LE(peak, atWarm + 16 * 1024) << "RSS grows after the warm-up";
 #else
   // Under ASan the quarantine (freed memory held back, up to 256 MiB) grows RSS by design; the leak
   // check at exit is the test here.
