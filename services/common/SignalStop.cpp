@@ -1,14 +1,19 @@
 // Stop flag set by SIGINT/SIGTERM.
 #include "common/SignalStop.hpp"
 
+#include <atomic>
 #include <csignal>
 
 namespace staff::cli {
 namespace {
 
-volatile std::sig_atomic_t gStopSignal = 0;  // written by the handler only
+// Written by the handler, read by any thread. A lock-free atomic, not volatile sig_atomic_t: the
+// reader is another thread (staffd's watcher), and a volatile object shared between threads is a
+// data race (ThreadSanitizer reported it); a lock-free atomic is also async-signal-safe.
+std::atomic<int> gStopSignal{0};
+static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a lock-free atomic");
 
-extern "C" void onStopSignal(int sig) { gStopSignal = sig; }
+extern "C" void onStopSignal(int sig) { gStopSignal.store(sig, std::memory_order_relaxed); }
 
 }  // namespace
 
@@ -21,7 +26,7 @@ void installStopSignals() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
-bool stopRequested() { return gStopSignal != 0; }
-int stopSignal() { return static_cast<int>(gStopSignal); }
+bool stopRequested() { return gStopSignal.load(std::memory_order_relaxed) != 0; }
+int stopSignal() { return gStopSignal.load(std::memory_order_relaxed); }
 
 }  // namespace staff::cli

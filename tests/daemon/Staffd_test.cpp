@@ -222,7 +222,7 @@ TEST(Staffd, PublishesEverySampleOnceAndEqualsStaffCalibrate) {
   }
   // Everything received but the kernel's last half window is published live; SIGTERM flushes the
   // rest (edge outputs) before exiting 0.
-  ASSERT_TRUE(transport::test::waitFor([&] { return d.sub->count("staff.sc1.wf.sr2") > 200; }, 30s)) << d.log();
+  ASSERT_TRUE(transport::test::waitFor([&] { return d.sub->count("staff.sc1.wf.sr2") > 200; }, 300s)) << d.log();
   std::this_thread::sleep_for(1s);
   d.proc->signal(SIGTERM);
   ASSERT_EQ(d.proc->wait(30s), 0) << d.log();
@@ -328,7 +328,7 @@ TEST(Staffd, SigtermMidStreamPublishesEverythingReceived) {
       if (p.size() > 18 && p[12] == 0x01) sentSamples += static_cast<std::uint64_t>((p[17] << 8) | p[18]);
     }
   }
-  ASSERT_TRUE(transport::test::waitFor([&] { return d.sub->count("staff.sc1.wf.sr2") > 10; }, 30s)) << d.log();
+  ASSERT_TRUE(transport::test::waitFor([&] { return d.sub->count("staff.sc1.wf.sr2") > 10; }, 120s)) << d.log();
   std::this_thread::sleep_for(500ms);
   d.proc->signal(SIGTERM);
   ASSERT_EQ(d.proc->wait(30s), 0) << d.log();

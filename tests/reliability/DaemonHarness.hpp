@@ -153,6 +153,26 @@ inline std::string writeConfig(const transport::test::TempDir& dir, const std::s
   return path;
 }
 
+// The sum of the samples of metric `name` in a Prometheus text exposition, over the series whose
+// line contains `labelFilter` (e.g. "reason=\"crc\"").
+inline double scrapeSum(const std::string& body, const std::string& name, const std::string& labelFilter = "") {
+  double sum = 0.0;
+  std::istringstream lines(body);
+  for (std::string l; std::getline(lines, l);) {
+    if (l.rfind(name, 0) != 0 || (l.size() > name.size() && l[name.size()] != '{' && l[name.size()] != ' ')) continue;
+    if (!labelFilter.empty() && l.find(labelFilter) == std::string::npos) continue;
+    sum += std::stod(l.substr(l.rfind(' ') + 1));
+  }
+  return sum;
+}
+
+// The metrics port staffd logged at start-up ("metrics on port N"), 0 when not found.
+inline std::uint16_t loggedMetricsPort(const std::string& log) {
+  const auto at = log.find("metrics on port ");
+  if (at == std::string::npos) return 0;
+  return static_cast<std::uint16_t>(std::stoi(log.substr(at + 16)));
+}
+
 // VmRSS of a process in KiB, 0 when it cannot be read.
 inline std::uint64_t vmRssKiB(int pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/status");

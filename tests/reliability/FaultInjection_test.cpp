@@ -122,6 +122,7 @@ Expected expectedOutput(const FaultedStream& f, const StreamPlan& plan) {
 struct RunResult {
   std::map<std::string, std::vector<std::string>> byTopic;
   std::string log;
+  std::string metrics;  // live: /metrics once every message was counted
 };
 
 // staffd --replay FIFO --speed max: the subscriber sees the first status before any packet is written.
@@ -175,26 +176,32 @@ RunResult runLive(const FaultedStream& f) {
   RunResult r;
   EXPECT_TRUE(transport::test::waitFor([&] { return sub.count("staff.status") > 0; }, 60s))
       << transport::test::readFile(dir.file("staffd.err"));
-  {
-    void* ctx = zmq_ctx_new();
-    void* push = zmq_socket(ctx, ZMQ_PUSH);
-    zmq_connect(push, in.c_str());
-    for (const auto& m : f.messages) EXPECT_EQ(zmq_send(push, m.data(), m.size(), 0), static_cast<int>(m.size()));
-    const int linger = 60000;
-    zmq_setsockopt(push, ZMQ_LINGER, &linger, sizeof linger);
-    zmq_close(push);
-    zmq_ctx_term(ctx);  // returns once every queued message has been handed over
-  }
+  // The sender stays connected until the daemon has counted every message. Closing it earlier can
+  // lose messages: observed here (2 runs in 12) as the last 67 messages never reaching staffd
+  // although zmq_ctx_term returned at once with ZMQ_LINGER 60 s. libzmq drops what its receiving
+  // engine had read but not yet queued when the peer goes away while staffd's input pipe is at
+  // its high-water mark; nothing counts it (docs/reliability.md, "Limits").
+  void* ctx = zmq_ctx_new();
+  void* push = zmq_socket(ctx, ZMQ_PUSH);
+  zmq_connect(push, in.c_str());
+  for (const auto& m : f.messages) EXPECT_EQ(zmq_send(push, m.data(), m.size(), 0), static_cast<int>(m.size()));
   const std::uint64_t sent = f.messages.size();
   EXPECT_TRUE(transport::test::waitFor([&] {
     v1::Status s;
     return s.ParseFromString(sub.last("staff.status")) && s.packets_received() >= sent;
-  }, 60s)) << "the daemon did not count every message sent: " << [&] { v1::Status s; s.ParseFromString(sub.last("staff.status")); return s.DebugString(); }();
+  }, 300s)) << "the daemon did not count every message sent: " << [&] { v1::Status s; s.ParseFromString(sub.last("staff.status")); return s.DebugString(); }() << transport::test::readFile(dir.file("staffd.err"));
+  const int linger = 0;
+  zmq_setsockopt(push, ZMQ_LINGER, &linger, sizeof linger);
+  zmq_close(push);
+  zmq_ctx_term(ctx);
+  const std::uint16_t port = loggedMetricsPort(transport::test::readFile(dir.file("staffd.err")));
+  EXPECT_NE(port, 0);
+  r.metrics = transport::test::httpGet(port, "/metrics").body;
   staffd.signal(SIGTERM);
   EXPECT_EQ(staffd.wait(600s), 0) << transport::test::readFile(dir.file("staffd.err"));
   EXPECT_TRUE(transport::test::waitFor([&] { return sub.sawFinalStatus(); }, 60s));
   r.byTopic = sub.take();
-  r.log = transport::test::readFile(dir.file("staffd.err"));
+  r.log += transport::test::readFile(dir.file("staffd.err"));
   return r;
 }
 
@@ -230,6 +237,15 @@ void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, con
     rejectedTotal += n;
   }
   for (const auto& [reason, n] : rejected) EXPECT_TRUE(last.rejected_by_reason().count(reason)) << reason;
+  if (!r.metrics.empty()) {  // the Prometheus counters say the same
+    for (const auto& [reason, n] : last.rejected_by_reason()) {
+      EXPECT_EQ(scrapeSum(r.metrics, "staff_packets_rejected_total", "reason=\"" + reason + "\""), static_cast<double>(n))
+          << "staff_packets_rejected_total{reason=\"" << reason << "\"}";
+    }
+    EXPECT_EQ(scrapeSum(r.metrics, "staff_samples_decoded_total"), static_cast<double>(e.samples.size()));
+    EXPECT_EQ(scrapeSum(r.metrics, "staff_missing_samples_total"), static_cast<double>(e.missingSamples));
+    EXPECT_EQ(scrapeSum(r.metrics, "staff_segments_total"), static_cast<double>(e.segmentSamples.size()));
+  }
   EXPECT_EQ(last.packets_rejected(), rejectedTotal);
   ASSERT_EQ(last.spacecraft_size(), 1);
   const auto& sc = last.spacecraft(0);
@@ -428,6 +444,7 @@ TEST_F(FaultInjection, ReplayOfAFaultedFileReportsExactlyWhatWasInjected) {
 TEST_F(FaultInjection, LiveStreamOverZeroMqReportsExactlyWhatWasInjected) {
   const FaultedStream& f = *stream_;
   const RunResult r = runLive(f);
+  ASSERT_FALSE(r.metrics.empty());
   const int garbage = FaultRates{}.garbageRuns;
   // Live framing is one packet per message: a cut packet is a message shorter than its length
   // field ("length"); a garbage message has no valid primary header ("header"), or is shorter

@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <csignal>
-#include <regex>
 #include <set>
 
 #include "reliability/DaemonHarness.hpp"
@@ -20,22 +19,9 @@ using transport::test::TempDir;
 
 constexpr const char* kStaffd = STAFFD_BIN;
 
-// The value of the counter `name{labels}` summed over every series of the metric whose labels
-// contain `labelFilter`.
-double scrapeSum(const std::string& body, const std::string& name, const std::string& labelFilter = "") {
-  double sum = 0.0;
-  std::istringstream lines(body);
-  for (std::string l; std::getline(lines, l);) {
-    if (l.rfind(name, 0) != 0 || (l.size() > name.size() && l[name.size()] != '{' && l[name.size()] != ' ')) continue;
-    if (!labelFilter.empty() && l.find(labelFilter) == std::string::npos) continue;
-    sum += std::stod(l.substr(l.rfind(' ') + 1));
-  }
-  return sum;
-}
-
 TEST(SlowSubscriber, NeverStallsIngestOrAFastSubscriberAndItsLossesAreCounted) {
   StreamPlan plan;
-  plan.segments = {{core::BitRate::kHbr, 200}};  // 200 s of HBR: ~1000 blocks of ~8 KiB
+  plan.segments = {{core::BitRate::kHbr, 240}};  // 240 s of HBR: ~1300 messages, most ~8 KiB
   plan.attitudes = {{0.0, 270.0, 66.0}};
   plan.slewPackets.clear();
   plan.saturatedPackets.clear();
@@ -46,9 +32,9 @@ TEST(SlowSubscriber, NeverStallsIngestOrAFastSubscriberAndItsLossesAreCounted) {
 
   TempDir dir;
   const std::string in = dir.ipc("in"), out = dir.ipc("out");
-  // A per-subscriber queue of 200 messages: the slow subscriber fills it within seconds; the fast
-  // one, which reads as fast as it can, never comes near it.
-  const std::string cfg = writeConfig(dir, in, out, "send_high_water_mark: 200 queue_messages: 100000 linger_s: 5");
+  // A per-subscriber queue of 500 messages: the slow subscriber fills it; the fast one, which reads
+  // as fast as it can, never comes near it (the input is paced, so the output has no bursts).
+  const std::string cfg = writeConfig(dir, in, out, "send_high_water_mark: 500 queue_messages: 100000 linger_s: 5");
   ChildProcess staffd({kStaffd, "--config", cfg}, dir.file("staffd.out"), dir.file("staffd.err"));
   Subscriber fast(out);
   ASSERT_TRUE(transport::test::waitFor([&] { return fast.count("staff.status") > 0; }, 60s))
@@ -58,16 +44,17 @@ TEST(SlowSubscriber, NeverStallsIngestOrAFastSubscriberAndItsLossesAreCounted) {
   slowOptions.perMessageDelay = 1000ms;
   Subscriber slow(out, slowOptions);
   ASSERT_TRUE(transport::test::waitFor([&] { return slow.total() > 0; }, 60s));  // connected, subscribed
-  std::smatch port;
-  const std::string log = transport::test::readFile(dir.file("staffd.err"));
-  ASSERT_TRUE(std::regex_search(log, port, std::regex("metrics on port ([0-9]+)"))) << log;
-  const auto metricsPort = static_cast<std::uint16_t>(std::stoi(port[1]));
+  const auto metricsPort = loggedMetricsPort(transport::test::readFile(dir.file("staffd.err")));
+  ASSERT_NE(metricsPort, 0) << transport::test::readFile(dir.file("staffd.err"));
 
   {
     void* ctx = zmq_ctx_new();
     void* push = zmq_socket(ctx, ZMQ_PUSH);
     zmq_connect(push, in.c_str());
-    for (const auto& p : stream) zmq_send(push, p.bytes.data(), p.bytes.size(), 0);
+    for (const auto& p : stream) {
+      zmq_send(push, p.bytes.data(), p.bytes.size(), 0);
+      if (p.type == PacketType::kScience) std::this_thread::sleep_for(25ms);  // 40x real time
+    }
     const int linger = 60000;
     zmq_setsockopt(push, ZMQ_LINGER, &linger, sizeof linger);
     zmq_close(push);
