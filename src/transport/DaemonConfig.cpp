@@ -218,7 +218,8 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   c.transferFunctions.powerLineHz.assign(tf.power_line_hz().begin(), tf.power_line_hz().end());
   if (tf.has_power_line_half_width_hz()) c.transferFunctions.powerLineHalfWidthHz = tf.power_line_half_width_hz();
   loc.within({{"transfer_functions", -1}}, [&] { c.transferFunctions.validate(); });
-  if (!std::filesystem::is_directory(dir))
+  std::error_code dirError;  // e.g. a name too long for the file system: the same error, not a throw
+  if (!std::filesystem::is_directory(dir, dirError))
     loc.fail({{"transfer_functions", -1}, {"directory", -1}}, "'" + dir + "' is not a directory",
              "give the directory of the sc{N}_{nbr|hbr}_{x|y|z}.csv tables (relative to this file)");
   auto* etf = eff.mutable_transfer_functions();

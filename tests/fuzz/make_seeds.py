@@ -162,6 +162,8 @@ def config_seeds(srcdir):
     out["apid_map"] = tf + (b"apid_map { apid: 0x181 spacecraft: 1 kind: SCIENCE }\n"
                             b"apid_map { apid: 0x182 spacecraft: 1 kind: SUN_PULSE }\n"
                             b"spacecraft { id: 1 }\n")
+    # fuzz_daemon_config finding: a file-name component longer than NAME_MAX made is_directory throw.
+    out["long_directory"] = b'transfer_functions { directory: "' + b"a" * 300 + b'" }\nspacecraft { id: 1 }\n'
     out["bad_field"] = tf + b"spacecraft { id: 7 }\nnot_a_field: 1\n"
     out["inputs"] = tf + (b"inputs { endpoint: \"tcp://127.0.0.1:5555\" kind: SUB }\n"
                           b"inputs { endpoint: \"ipc:///tmp/x\" kind: PULL }\nspacecraft { id: 3 }\n")

@@ -1,7 +1,7 @@
 # Reliability tests (issue 8): fault-injection replay and live runs with exact accounting, a slow
 # subscriber, and a soak run, each against the real staffd process (docs/reliability.md).
 staff_add_test(reliability_tests
-  SOURCES FaultInjection_test.cpp SlowSubscriber_test.cpp ${PROJECT_SOURCE_DIR}/tests/transport/TransportTestSupport.cpp
+  SOURCES FaultInjection_test.cpp SlowSubscriber_test.cpp ConfigLoader_test.cpp ${PROJECT_SOURCE_DIR}/tests/transport/TransportTestSupport.cpp
   DEPS staff::transport staff::pipeline staff::proto PkgConfig::LIBZMQ LABELS reliability)
 target_compile_definitions(reliability_tests PRIVATE STAFFD_BIN="$<TARGET_FILE:staffd>")
 add_dependencies(reliability_tests staffd)

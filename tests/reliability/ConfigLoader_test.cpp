@@ -1,0 +1,32 @@
+// Regression tests for what fuzz_daemon_config found in the staffd configuration loader.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <string>
+
+#include "transport/DaemonConfig.hpp"
+#include "transport/TransportTestSupport.hpp"
+
+namespace staff::transport {
+namespace {
+
+// A directory name longer than NAME_MAX (ENAMETOOLONG): std::filesystem::is_directory threw
+// filesystem_error, so staffd exited 1 with a bare "filesystem error" instead of the configuration
+// error that names the field (found by fuzz_daemon_config, docs/reliability.md).
+TEST(ConfigLoader, AnOverlongTransferFunctionDirectoryIsAConfigurationError) {
+  test::TempDir dir;
+  const std::string path = dir.file("staffd.textproto");
+  std::ofstream(path) << "transfer_functions { directory: \"" << std::string(300, 'a') << "\" }\nspacecraft { id: 1 }\n";
+  try {
+    (void)loadDaemonConfig(path);
+    FAIL() << "loaded a configuration whose table directory cannot exist";
+  } catch (const ConfigFileError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("transfer_functions.directory"), std::string::npos) << what;
+    EXPECT_NE(what.find(":1:"), std::string::npos) << what;  // the line of the field
+    EXPECT_NE(what.find("(fix: "), std::string::npos) << what;
+  }
+}
+
+}  // namespace
+}  // namespace staff::transport
