@@ -140,13 +140,16 @@ stage_ctest() {
 }
 
 # Stage: the whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer (LeakSanitizer
-# at every exit, the staffd child processes included), with a shorter soak run.
+# at every exit, the staffd child processes included), with a shorter soak run. Not
+# deploy_container: it checks that the container ships every shared library the binaries link,
+# and a sanitizer build links libasan/libubsan, which the container rightly does not ship.
 stage_asan() {
   configure build-asan -DSTAFF_WERROR=ON -DSTAFF_SANITIZE=address,undefined -DSTAFF_BENCH=OFF
   ninja -C "$ROOT/build-asan" -j"$JOBS"
   ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1 \
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 STAFF_SOAK_SECONDS="${STAFF_SOAK_SECONDS_ASAN:-30}" \
-    ctest --test-dir "$ROOT/build-asan" --output-on-failure --no-tests=error -j2 --timeout 1200
+    ctest --test-dir "$ROOT/build-asan" --output-on-failure --no-tests=error -j2 --timeout 1200 \
+    -E '^deploy_container$'
 }
 
 # Stage: the daemon integration and reliability tests under ThreadSanitizer (staffd itself is
