@@ -241,7 +241,7 @@ case "${1:-}" in
   _tsan) stage_tsan ;;
   _fuzz) stage_fuzz ;;
   *)
-    sed -n '2,15p' "$SELF" | sed 's/^# \{0,1\}//'
+    sed -n '2,14p' "$SELF" | sed 's/^# \{0,1\}//'
     [[ "${1:-}" == "-h" || "${1:-}" == "--help" || "${1:-}" == "help" ]]
     ;;
 esac
