@@ -36,7 +36,7 @@ if(TARGET staffd)
            COMMAND ${CMAKE_COMMAND} -E env ${_ql_env} ${STAFF_DEBIAN_PYTHON3} ${_ql_dir}/run_quicklook_test.py
                    --workdir ${_ql_work}/live_staffd --sc 4 --seconds 18 --window 320
                    --publisher "sh ${_ql_dir}/staffd_publisher.sh $<TARGET_FILE:staff> $<TARGET_FILE:staffd> {src} {workdir} {endpoint} {src}/config/scenarios/wave_1hz_low_dc.textproto")
-  set_tests_properties(quicklook_live_staffd PROPERTIES SKIP_RETURN_CODE 77 LABELS "quicklook;daemon" TIMEOUT 240)
+  set_tests_properties(quicklook_live_staffd PROPERTIES SKIP_RETURN_CODE 77 LABELS quicklook TIMEOUT 240)
 endif()
 
 set_tests_properties(quicklook_unit quicklook_fake_publisher quicklook_nothing_received
