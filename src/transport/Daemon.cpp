@@ -576,7 +576,12 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   PublisherConfig pubConfig = cfg.publisher;
   // Replay is lossless for its subscribers too: a full subscriber slows the replay down (up to
   // output.replay_subscriber_wait_s per message) instead of missing data. Live never waits.
-  if (d.replay) pubConfig.subscriberWait = pubConfig.replaySubscriberWait;
+  // Since a full subscriber is waited for, a deep per-subscriber queue only holds memory (HBR
+  // waveform blocks are ~8 KiB: 10000 of them ~80 MiB): replay caps it at 1000 messages.
+  if (d.replay) {
+    pubConfig.subscriberWait = pubConfig.replaySubscriberWait;
+    pubConfig.sendHighWaterMark = std::min(pubConfig.sendHighWaterMark, 1000);
+  }
   d.publisher = std::make_unique<Publisher>(pubConfig, d.metrics.get());
   if (!d.replay && cfg.journal.enabled()) {
     d.journal = std::make_unique<InputJournal>(cfg.journal);

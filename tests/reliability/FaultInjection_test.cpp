@@ -92,7 +92,8 @@ Expected expectedOutput(const FaultedStream& f, const StreamPlan& plan) {
       } else if (rateChange) {
         EXPECT_FALSE(hole) << "the injector keeps faults away from mode switches";
         e.segmentStartReasons.push_back("rate_change");
-        e.gaps.push_back({"rate_change", 0, std::nullopt});  // times follow on: nothing missing
+        // Times follow on, nothing is missing: a seamless rate change is a segment start and a
+        // MODE_CHANGE, not a GAP (docs/topics.md).
       } else {
         const int lost = sci - previous - 1;
         e.segmentStartReasons.push_back("sequence_jump");
