@@ -1,5 +1,6 @@
-// Test clients of a staffd process for the journal and security tests: a SUB collecting every
-// message (optionally with CURVE), a PUSH sender (optionally with CURVE), CSV and header helpers.
+// Test clients of a staffd process: a SUB collecting every message (optionally with CURVE), a PUSH
+// sender (optionally with CURVE), and the CSV and header helpers every daemon and reliability test
+// shares.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -156,6 +157,18 @@ inline v1::Header headerOf(const std::string& topic, const std::string& payload)
   if (topic.ends_with(".spectra.sr2")) return parse(v1::Spectrum{});
   if (topic.ends_with(".event")) return parse(v1::Event{});
   return parse(v1::Status{});
+}
+
+// Every payload parsed as M.
+template <class M>
+std::vector<M> parseAll(const std::vector<std::string>& payloads) {
+  std::vector<M> out;
+  for (const auto& p : payloads) {
+    M m;
+    EXPECT_TRUE(m.ParseFromString(p));
+    out.push_back(std::move(m));
+  }
+  return out;
 }
 
 // Samples in science packets (ICD: kind octet 12 == 1, count at 17..18), as Staffd_test counts them.

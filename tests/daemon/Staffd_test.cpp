@@ -11,6 +11,7 @@
 #include <map>
 #include <sstream>
 
+#include "StaffdClients.hpp"
 #include "pipeline/AnalyticStream.hpp"
 #include "staff/v1/messages.pb.h"
 #include "telemetry/TelemetryFrontEnd.hpp"
@@ -57,104 +58,21 @@ struct Received {
 };
 
 // A SUB socket on the daemon's output, collecting every message in a thread until stopped.
-class Subscriber {
+class Subscriber : public test::CollectingSub {
  public:
-  explicit Subscriber(const std::string& endpoint) : ctx_(zmq_ctx_new()), sock_(zmq_socket(ctx_, ZMQ_SUB)) {
-    const int hwm = 0;  // unlimited: the test must not lose anything on its side
-    zmq_setsockopt(sock_, ZMQ_RCVHWM, &hwm, sizeof hwm);
-    zmq_setsockopt(sock_, ZMQ_SUBSCRIBE, "", 0);
-    zmq_connect(sock_, endpoint.c_str());
-    thread_ = std::thread([this] { loop(); });
-  }
-  ~Subscriber() {
-    stop();
-    zmq_close(sock_);
-    zmq_ctx_term(ctx_);
-  }
-  void stop() {
-    running_ = false;
-    if (thread_.joinable()) thread_.join();
-  }
-  std::size_t count(const std::string& topic) {
-    std::lock_guard lock(mu_);
-    return got_.byTopic[topic].size();
-  }
+  using CollectingSub::CollectingSub;
   Received take() {
     stop();
-    std::lock_guard lock(mu_);
-    return got_;
+    return Received{all()};
   }
-
- private:
-  void loop() {
-    while (running_) {
-      zmq_pollitem_t item{sock_, 0, ZMQ_POLLIN, 0};
-      if (zmq_poll(&item, 1, 50) <= 0) continue;
-      zmq_msg_t topic, body;
-      zmq_msg_init(&topic);
-      zmq_msg_init(&body);
-      zmq_msg_recv(&topic, sock_, 0);
-      zmq_msg_recv(&body, sock_, 0);
-      std::lock_guard lock(mu_);
-      got_.byTopic[std::string(static_cast<char*>(zmq_msg_data(&topic)), zmq_msg_size(&topic))].emplace_back(
-          static_cast<char*>(zmq_msg_data(&body)), zmq_msg_size(&body));
-      zmq_msg_close(&topic);
-      zmq_msg_close(&body);
-    }
-  }
-  void* ctx_;
-  void* sock_;
-  std::thread thread_;
-  std::atomic<bool> running_{true};
-  std::mutex mu_;
-  Received got_;
 };
 
-class Pusher {
- public:
-  explicit Pusher(const std::string& endpoint) : ctx_(zmq_ctx_new()), sock_(zmq_socket(ctx_, ZMQ_PUSH)) {
-    zmq_connect(sock_, endpoint.c_str());
-  }
-  ~Pusher() {
-    const int linger = 2000;
-    zmq_setsockopt(sock_, ZMQ_LINGER, &linger, sizeof linger);
-    zmq_close(sock_);
-    zmq_ctx_term(ctx_);
-  }
-  void send(const std::vector<std::uint8_t>& p) { zmq_send(sock_, p.data(), p.size(), 0); }
+using Pusher = test::PushClient;
 
- private:
-  void* ctx_;
-  void* sock_;
-};
-
-struct CsvRow {
-  std::int64_t t;
-  double b[3];
-  std::uint32_t q;
-};
-
-std::vector<CsvRow> readCsv(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  std::vector<CsvRow> rows;
-  while (std::getline(in, line)) {
-    CsvRow r{};
-    std::stringstream ss(line);
-    std::string f;
-    std::getline(ss, f, ',');
-    r.t = std::stoll(f);
-    for (double& b : r.b) {
-      std::getline(ss, f, ',');
-      b = f == "nan" ? std::nan("") : std::stod(f);
-    }
-    std::getline(ss, f, ',');
-    r.q = static_cast<std::uint32_t>(std::stoul(f));
-    rows.push_back(r);
-  }
-  return rows;
-}
+using test::CsvRow;
+using test::headerOf;
+using test::parseAll;
+inline std::vector<CsvRow> readCsv(const std::string& path) { return test::readCalibrateCsv(path); }
 
 // Starts staffd and waits for its first status message (the subscription is then in place).
 struct RunningDaemon {
@@ -177,30 +95,6 @@ struct RunningDaemon {
   }
   std::string log() { return transport::test::readFile(dir.file("staffd.err")); }
 };
-
-template <class M>
-std::vector<M> parseAll(const std::vector<std::string>& payloads) {
-  std::vector<M> out;
-  for (const auto& p : payloads) {
-    M m;
-    EXPECT_TRUE(m.ParseFromString(p));
-    out.push_back(m);
-  }
-  return out;
-}
-
-// The header of a message of `topic`, parsed with the topic's message type.
-v1::Header headerOf(const std::string& topic, const std::string& payload) {
-  auto parse = [&](auto msg) {
-    EXPECT_TRUE(msg.ParseFromString(payload)) << topic;
-    return msg.header();
-  };
-  if (topic.ends_with(".wf.sr2") || topic.ends_with(".wf.gse")) return parse(v1::WaveformBlock{});
-  if (topic.ends_with(".dc.sr2")) return parse(v1::DcField{});
-  if (topic.ends_with(".spectra.sr2")) return parse(v1::Spectrum{});
-  if (topic.ends_with(".event")) return parse(v1::Event{});
-  return parse(v1::Status{});
-}
 
 void expectContiguousSequences(const Received& r) {
   for (const auto& [topic, payloads] : r.byTopic) {

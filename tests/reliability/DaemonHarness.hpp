@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "daemon/StaffdClients.hpp"
 #include "staff/v1/messages.pb.h"
 #include "transport/TransportTestSupport.hpp"
 
@@ -113,29 +114,8 @@ class Subscriber {
   std::size_t total_ = 0;                                     // messages received
 };
 
-// The header of a message of `topic`, parsed with the topic's message type.
-inline v1::Header headerOf(const std::string& topic, const std::string& payload) {
-  auto parse = [&](auto msg) {
-    EXPECT_TRUE(msg.ParseFromString(payload)) << topic;
-    return msg.header();
-  };
-  if (topic.ends_with(".wf.sr2") || topic.ends_with(".wf.gse")) return parse(v1::WaveformBlock{});
-  if (topic.ends_with(".dc.sr2")) return parse(v1::DcField{});
-  if (topic.ends_with(".spectra.sr2")) return parse(v1::Spectrum{});
-  if (topic.ends_with(".event")) return parse(v1::Event{});
-  return parse(v1::Status{});
-}
-
-template <class M>
-std::vector<M> parseAll(const std::vector<std::string>& payloads) {
-  std::vector<M> out;
-  for (const auto& p : payloads) {
-    M m;
-    EXPECT_TRUE(m.ParseFromString(p));
-    out.push_back(std::move(m));
-  }
-  return out;
-}
+using test::headerOf;
+using test::parseAll;
 
 // A staffd configuration for spacecraft 1 with the shipped tables; `extraOutput` goes into the
 // output section (e.g. "send_high_water_mark: 0").
