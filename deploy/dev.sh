@@ -107,12 +107,8 @@ stage_ctest() {
 # at every exit, the staffd child processes included), with a shorter soak run. Not
 # deploy_container: it checks that the container ships every shared library the binaries link,
 # and a sanitizer build links libasan/libubsan, which the container rightly does not ship.
-# Sanitizer builds: -O1 (the sanitizers' usual level) and line tables only (enough for their stack
-# traces): they compile in much less time than -O2 -g, which matters on CI's two cores.
-SANITIZER_FLAGS=(-DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG")
-
 stage_asan() {
-  configure build-asan -DSTAFF_WERROR=ON -DSTAFF_SANITIZE=address,undefined -DSTAFF_BENCH=OFF "${SANITIZER_FLAGS[@]}"
+  configure build-asan -DSTAFF_WERROR=ON -DSTAFF_SANITIZE=address,undefined -DSTAFF_BENCH=OFF
   ninja -C "$ROOT/build-asan" -j"$JOBS"
   ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1 \
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 STAFF_SOAK_SECONDS="${STAFF_SOAK_SECONDS_ASAN:-30}" \
@@ -123,7 +119,7 @@ stage_asan() {
 # Stage: the daemon integration and reliability tests under ThreadSanitizer (staffd itself is
 # built with it: a race reported in the daemon makes it exit 66 and the test fail).
 stage_tsan() {
-  configure build-tsan -DSTAFF_WERROR=ON -DSTAFF_SANITIZE=thread -DSTAFF_BENCH=OFF "${SANITIZER_FLAGS[@]}"
+  configure build-tsan -DSTAFF_WERROR=ON -DSTAFF_SANITIZE=thread -DSTAFF_BENCH=OFF
   ninja -C "$ROOT/build-tsan" -j"$JOBS" daemon_tests reliability_tests
   TSAN_OPTIONS="halt_on_error=0:exitcode=66:second_deadlock_stack=1:suppressions=$ROOT/tests/reliability/tsan.supp" \
     ctest --test-dir "$ROOT/build-tsan" -L '^(daemon|reliability)$' --output-on-failure --no-tests=error -j2 \

@@ -211,7 +211,7 @@ TEST(Publisher, SlowSubscriberDoesNotStallAFastOneAndWhatItMissesIsCountedAsALow
 
   const std::string filler(2048, 'p');
   for (int i = 0; i < kMessages; ++i) {
-    char head[9];
+    char head[16];
     std::snprintf(head, sizeof head, "%08d", i);
     ASSERT_TRUE(pub.publish("staff.sc1.wf.sr2", std::string(head) + filler));
     if (i % 50 == 49) std::this_thread::sleep_for(1ms);  // a steady stream, not one burst
