@@ -2,6 +2,8 @@
 // file and line of any value that cannot be used (like transport/DaemonConfig.cpp).
 #include "staff/ScenarioFile.hpp"
 
+#include "transport/TextFormatLocation.hpp"
+
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
@@ -51,23 +53,7 @@ std::vector<std::pair<std::string, int>> splitPath(const std::string& dotted) {
 
 // The line and column where the deepest written part of `dotted` is.
 std::pair<int, int> locate(const pb::TextFormat::ParseInfoTree& tree, const std::string& dotted) {
-  int line = 0, column = 0;
-  const pb::Descriptor* d = v1::Scenario::descriptor();
-  const pb::TextFormat::ParseInfoTree* t = &tree;
-  for (const auto& [name, index] : splitPath(dotted)) {
-    if (!d || !t) break;
-    const pb::FieldDescriptor* fd = d->FindFieldByName(name);
-    if (!fd) break;
-    const int i = fd->is_repeated() ? std::max(index, 0) : -1;
-    const auto loc = t->GetLocation(fd, i);
-    if (loc.line < 0) break;
-    line = loc.line + 1;
-    column = loc.column + 1;
-    if (fd->type() != pb::FieldDescriptor::TYPE_MESSAGE) break;
-    t = t->GetTreeForNested(fd, i);
-    d = fd->message_type();
-  }
-  return {line, column};
+  return transport::textFormatLocation(v1::Scenario::descriptor(), &tree, splitPath(dotted));
 }
 
 Eigen::Vector3d vec(const v1::SimVector3& v) { return {v.x(), v.y(), v.z()}; }

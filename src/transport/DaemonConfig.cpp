@@ -1,6 +1,8 @@
 // Daemon configuration loading.
 #include "transport/DaemonConfig.hpp"
 
+#include "transport/TextFormatLocation.hpp"
+
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
@@ -42,22 +44,7 @@ class Locator {
   // path: field names from the root, each with an index for repeated fields (-1 otherwise).
   [[noreturn]] void fail(const std::vector<std::pair<std::string, int>>& path, const std::string& problem,
                          const std::string& fix) const {
-    int line = 0, column = 0;
-    const pb::Descriptor* d = StaffdConfig::descriptor();
-    const pb::TextFormat::ParseInfoTree* t = tree_;
-    for (const auto& [name, index] : path) {
-      if (!d || !t) break;
-      const pb::FieldDescriptor* fd = d->FindFieldByName(name);
-      if (!fd) break;
-      const int i = fd->is_repeated() ? std::max(index, 0) : -1;
-      const auto loc = t->GetLocation(fd, i);
-      if (loc.line < 0) break;
-      line = loc.line + 1;
-      column = loc.column + 1;
-      if (fd->type() != pb::FieldDescriptor::TYPE_MESSAGE) break;
-      t = t->GetTreeForNested(fd, i);
-      d = fd->message_type();
-    }
+    const auto [line, column] = textFormatLocation(StaffdConfig::descriptor(), tree_, path);
     throw ConfigFileError(file_, line, column, dotted(path) + ": " + problem, fix);
   }
 
