@@ -9,6 +9,7 @@
 #include "common/Args.hpp"
 #include "common/Json.hpp"
 #include "common/SignalStop.hpp"
+#include "staff/PushSocket.hpp"
 #include "staff/Commands.hpp"
 #include "transport/FileReplaySource.hpp"
 
@@ -36,26 +37,6 @@ Progress (percent of the file, packets, packets/s) goes to stderr at most once a
 JSON summary line at the end. Exit status 0 when the file was sent (or SIGINT/SIGTERM stopped it).
 )";
 
-struct PushSocket {
-  void* ctx = zmq_ctx_new();
-  void* socket = zmq_socket(ctx, ZMQ_PUSH);
-  ~PushSocket() {
-    zmq_close(socket);
-    zmq_ctx_term(ctx);  // waits up to the linger for packets still queued
-  }
-};
-
-// Sends one packet, waiting for room (backpressure) but not past a stop request.
-bool sendPacket(void* socket, const std::vector<std::uint8_t>& packet) {
-  for (;;) {
-    if (zmq_send(socket, packet.data(), packet.size(), ZMQ_DONTWAIT) >= 0) return true;
-    if (zmq_errno() != EAGAIN && zmq_errno() != EINTR)
-      throw std::runtime_error(std::string("zmq_send: ") + zmq_strerror(zmq_errno()));
-    if (stopRequested()) return false;
-    zmq_pollitem_t item{socket, 0, ZMQ_POLLOUT, 0};
-    zmq_poll(&item, 1, 200);
-  }
-}
 
 }  // namespace
 

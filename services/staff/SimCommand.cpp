@@ -13,6 +13,7 @@
 #include "common/CsvWriter.hpp"
 #include "common/Json.hpp"
 #include "common/SignalStop.hpp"
+#include "staff/PushSocket.hpp"
 #include "simulation/StreamSimulator.hpp"
 #include "staff/Commands.hpp"
 #include "staff/ScenarioFile.hpp"
@@ -49,25 +50,6 @@ Progress goes to stderr about once a second and a JSON summary line at the end (
 samples, dropped packets, seconds).
 )";
 
-struct PushSocket {
-  void* ctx = zmq_ctx_new();
-  void* socket = zmq_socket(ctx, ZMQ_PUSH);
-  ~PushSocket() {
-    zmq_close(socket);
-    zmq_ctx_term(ctx);
-  }
-};
-
-bool sendPacket(void* socket, const std::vector<std::uint8_t>& packet) {
-  for (;;) {
-    if (zmq_send(socket, packet.data(), packet.size(), ZMQ_DONTWAIT) >= 0) return true;
-    if (zmq_errno() != EAGAIN && zmq_errno() != EINTR)
-      throw std::runtime_error(std::string("zmq_send: ") + zmq_strerror(zmq_errno()));
-    if (stopRequested()) return false;
-    zmq_pollitem_t item{socket, 0, ZMQ_POLLOUT, 0};
-    zmq_poll(&item, 1, 200);
-  }
-}
 
 using FilePtr = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
 
