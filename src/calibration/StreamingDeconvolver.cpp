@@ -152,7 +152,7 @@ StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> ca
   } else {
     blockWindows_ = std::max(1, n / d);
   }
-  values_ = std::make_unique<std::vector<WindowValues>>(static_cast<std::size_t>(std::max(blockWindows_, 1)));
+  values_ = std::make_unique<std::vector<WindowValues>>(1);
   for (auto& wv : *values_) {
     wv.a.assign(static_cast<std::size_t>(3 * d), 0.0);
     wv.p.assign(static_cast<std::size_t>(3 * d * 3), 0.0);
@@ -296,7 +296,7 @@ DeconvolverStatus StreamingDeconvolver::flush(std::vector<CalOutputSample>& out)
 void StreamingDeconvolver::run(bool final, std::vector<CalOutputSample>& out, DeconvolverStatus& st) {
   std::size_t before = out.size();
   const std::int64_t end = completeWindows(final);
-  auto& wvs = *values_;
+  WindowValues& wv = (*values_)[0];
   while (nextWindow_ < end) {
     const std::int64_t avail = end - nextWindow_;
     const bool useFft = fft_ && (options_.method == DeconvolverMethod::kFft ||
@@ -304,9 +304,10 @@ void StreamingDeconvolver::run(bool final, std::vector<CalOutputSample>& out, De
     if (!final && options_.latency == DeconvolverLatency::kThroughput && fft_ && avail < blockWindows_) break;
     if (useFft) {
       const int count = static_cast<int>(std::min<std::int64_t>(avail, blockWindows_));
-      computeBlock(nextWindow_, count, wvs);
+      computeBlock(nextWindow_, count);
       for (int w = 0; w < count; ++w) {
-        emit(nextWindow_ + w, wvs[w], final, out);
+        loadWindow(w, wv);
+        emit(nextWindow_ + w, wv, final, out);
         if (sink_ && out.size() >= chunkSamples_) {
           st.produced += out.size() - before;
           sink_(out);
@@ -316,8 +317,8 @@ void StreamingDeconvolver::run(bool final, std::vector<CalOutputSample>& out, De
       }
       nextWindow_ += count;
     } else {
-      computeDirect(nextWindow_, wvs[0]);
-      emit(nextWindow_, wvs[0], final, out);
+      computeDirect(nextWindow_, wv);
+      emit(nextWindow_, wv, final, out);
       ++nextWindow_;
     }
   }
@@ -424,7 +425,18 @@ void StreamingDeconvolver::uniformSums(std::int64_t k, WindowValues& wv) {
   wv.sums.phaseCount = countIn(phasedPrefix_, s, s + n);
 }
 
-void StreamingDeconvolver::computeBlock(std::int64_t k0, int count, std::vector<WindowValues>& wvs) {
+// Rows of a block's results: block_[row * blockWindows_ + w] for window k0 + w. a: 3d rows (cq), p:
+// 3d x 3 (cq, basis b), moments: 3 x 3 (component, b), Gram: the 6 entries of the upper triangle.
+namespace {
+constexpr int rowA(int cq) { return cq; }
+constexpr int rowP(int d, int cq, int b) { return 3 * d + cq * 3 + b; }
+constexpr int rowM(int d, int c, int b) { return 12 * d + c * 3 + b; }
+constexpr int gramIndex(int r, int col) { return r == 0 ? col : (r == 1 ? 2 + col : 5); }
+constexpr int rowG(int d, int r, int col) { return 12 * d + 9 + gramIndex(r, col); }
+constexpr int blockRows(int d) { return 12 * d + 15; }
+}  // namespace
+
+void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
   FftEngine& e = *fft_;
   const CalibrationParams& p = calibration_->params();
   const int n = p.nkern, d = p.nshift;
@@ -436,86 +448,72 @@ void StreamingDeconvolver::computeBlock(std::int64_t k0, int count, std::vector<
   // sequences equal the plain ones and the correlations with a constant 1 are kernel sums.
   const bool interior = sa >= 0 && sa + span <= length_ && countIn(badPrefix_, sa, sa + span) == 0 &&
                         (nb_ < 3 || countIn(phasedPrefix_, sa, sa + span) == span);
+  blockK0_ = k0;
+  blockCount_ = count;
+  blockInterior_ = interior;
+  const std::size_t rowLength = static_cast<std::size_t>(blockWindows_);
+  if (block_.size() < static_cast<std::size_t>(blockRows(d)) * rowLength)
+    block_.assign(static_cast<std::size_t>(blockRows(d)) * rowLength, 0.0);
+  auto row = [&](int r) { return block_.data() + static_cast<std::size_t>(r) * rowLength; };
 
   // Fills e.time with f(i) for the block's samples (0 outside the segment and past the span) and
-  // transforms it into spectrum slot `slot`.
-  auto transform = [&](int slot, auto&& f) {
+  // transforms it into the spectrum slot.
+  auto transform = [&](auto&& f) {
     double* t = e.time.data();
     const std::int64_t lo = std::max<std::int64_t>(sa, 0), hi = std::min<std::int64_t>(sa + span, length_);
-    std::fill(t, t + e.m, 0.0);
-    for (std::int64_t i = lo; i < hi; ++i) t[i - sa] = f(at(i));
-    e.full.forward(t, e.seq[static_cast<std::size_t>(slot)].data());
+    std::fill(t, t + (lo - sa), 0.0);
+    double* dst = t + (lo - sa);
+    for (std::size_t i = at(lo), iEnd = at(hi); i < iEnd; ++i) *dst++ = f(i);
+    std::fill(dst, t + e.m, 0.0);
+    e.full.forward(t, e.seq[0].data());
   };
-  const std::size_t stride = 1;
-  std::vector<double> tmp(static_cast<std::size_t>(count));
-  auto corr = [&](int slot, const AlignedBuffer<cd>& kernel) {
-    e.correlate(e.seq[static_cast<std::size_t>(slot)], kernel, count, tmp.data(), stride);
-  };
+  // Correlates the slot's sequence with a kernel into one result row (contiguous per quantity: the
+  // per-window scatter it replaces was a third of this function's time).
+  auto corr = [&](const AlignedBuffer<cd>& kernel, int r) { e.correlate(e.seq[0], kernel, count, row(r), 1); };
 
   // Each sequence is transformed once into the one spectrum slot and all its correlations are taken
   // before the next: one m/2+1 spectrum per engine instead of 21 (2.6 MiB less per CAA HBR
   // deconvolver; the values are the same operations in another order).
-  auto toA = [&](int cq) { for (int w = 0; w < count; ++w) wvs[w].a[cq] = tmp[w]; };
-  auto toP = [&](int cq, int b) { for (int w = 0; w < count; ++w) wvs[w].p[cq * 3 + b] = tmp[w]; };
-  auto toMoment = [&](int c, int b) { for (int w = 0; w < count; ++w) wvs[w].sums.moments[c](b) = tmp[w]; };
-  auto toGram = [&](int r, int col) { for (int w = 0; w < count; ++w) wvs[w].sums.gram(r, col) = tmp[w]; };
   // Volts: the a correlations with the g kernels; interior, also the moments on b = 1 (w kernel).
   for (int c = 0; c < 3; ++c) {
-    transform(0, [&](std::size_t i) { return volts_[c][i]; });
-    for (int q = 0; q < d; ++q) {
-      corr(0, e.gSpec[c * d + q]);
-      toA(c * d + q);
-    }
-    if (fitSums && interior) {
-      corr(0, e.wSpec);
-      toMoment(c, 0);
-    }
+    const double* v = volts_[c].data();
+    transform([v](std::size_t i) { return v[i]; });
+    for (int q = 0; q < d; ++q) corr(e.gSpec[c * d + q], rowA(c * d + q));
+    if (fitSums && interior) corr(e.wSpec, rowM(d, c, 0));
   }
   if (nb_ > 0) {
-    // p: inseg (general) or the kernel sums (interior); inseg cos and inseg sin (or cos, sin), which
-    // in the interior also give the Gram entries (0, 1) and (0, 2).
-    if (interior) {
-      for (int cq = 0; cq < 3 * d; ++cq)
-        for (int w = 0; w < count; ++w) wvs[w].p[cq * 3] = e.gSum[cq];
-    } else {
-      transform(0, [&](std::size_t) { return 1.0; });
-      for (int cq = 0; cq < 3 * d; ++cq) {
-        corr(0, e.gSpec[cq]);
-        toP(cq, 0);
-      }
+    // p: inseg (general) or the kernel sums (interior, filled in by loadWindow); inseg cos and inseg
+    // sin (or cos, sin), which in the interior also give the Gram entries (0, 1) and (0, 2).
+    if (!interior) {
+      transform([](std::size_t) { return 1.0; });
+      for (int cq = 0; cq < 3 * d; ++cq) corr(e.gSpec[cq], rowP(d, cq, 0));
     }
     if (nb_ == 3) {
       for (int b = 1; b <= 2; ++b) {
-        if (b == 1) {
-          transform(0, [&](std::size_t i) { return cos_[i]; });
-        } else {
-          transform(0, [&](std::size_t i) { return sin_[i]; });
-        }
-        for (int cq = 0; cq < 3 * d; ++cq) {
-          corr(0, e.gSpec[cq]);
-          toP(cq, b);
-        }
-        if (fitSums && interior) {
-          corr(0, e.wSpec);
-          toGram(0, b);
-        }
+        const double* x = (b == 1 ? cos_ : sin_).data();
+        transform([x](std::size_t i) { return x[i]; });
+        for (int cq = 0; cq < 3 * d; ++cq) corr(e.gSpec[cq], rowP(d, cq, b));
+        if (fitSums && interior) corr(e.wSpec, rowG(d, 0, b));
       }
     }
   }
   if (fitSums) {
+    const double* m = valid_.data();
+    const double* cs = cos_.data();
+    const double* sn = sin_.data();
     // Moments: valid * v_c * b_b (done above for b = 0 in the interior).
     for (int b = 0; b < nb_; ++b) {
       for (int c = 0; c < 3; ++c) {
         if (interior && b == 0) continue;
+        const double* v = volts_[c].data();
         if (b == 0) {
-          transform(0, [&](std::size_t i) { return valid_[i] * volts_[c][i]; });
+          transform([m, v](std::size_t i) { return m[i] * v[i]; });
         } else if (b == 1) {
-          transform(0, [&](std::size_t i) { return valid_[i] * volts_[c][i] * cos_[i]; });
+          transform([m, v, cs](std::size_t i) { return m[i] * v[i] * cs[i]; });
         } else {
-          transform(0, [&](std::size_t i) { return valid_[i] * volts_[c][i] * sin_[i]; });
+          transform([m, v, sn](std::size_t i) { return m[i] * v[i] * sn[i]; });
         }
-        corr(0, e.wSpec);
-        toMoment(c, b);
+        corr(e.wSpec, rowM(d, c, b));
       }
     }
     // Gram: valid * {1, cos, sin, cc, cs, ss} (interior: (0, 0) is sum w, (0, 1) and (0, 2) above).
@@ -523,35 +521,49 @@ void StreamingDeconvolver::computeBlock(std::int64_t k0, int count, std::vector<
     const Entry entries[6] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
     for (const Entry& en : entries) {
       if (en.r >= nb_ || en.col >= nb_) continue;
-      if (interior && en.r == 0) {
-        if (en.col == 0)
-          for (int w = 0; w < count; ++w) wvs[w].sums.gram(0, 0) = e.wSum;
-        continue;
-      }
-      transform(0, [&](std::size_t i) {
-        const double bb[3] = {1.0, cos_[i], sin_[i]};
-        return valid_[i] * bb[en.r] * bb[en.col];
+      if (interior && en.r == 0) continue;
+      transform([&, m, cs, sn](std::size_t i) {
+        const double bb[3] = {1.0, cs[i], sn[i]};
+        return m[i] * bb[en.r] * bb[en.col];
       });
-      corr(0, e.wSpec);
-      toGram(en.r, en.col);
+      corr(e.wSpec, rowG(d, en.r, en.col));
     }
-    for (int w = 0; w < count; ++w) {
-      auto& g = wvs[w].sums.gram;
-      g(1, 0) = g(0, 1);
-      g(2, 0) = g(0, 2);
-      g(2, 1) = g(1, 2);
-      const std::int64_t s = calibration_->windowStart(k0 + w);
-      wvs[w].sums.validCount = countIn(validPrefix_, s, s + n);
-      wvs[w].sums.phaseCount = countIn(phasedPrefix_, s, s + n);
+  }
+}
+
+void StreamingDeconvolver::loadWindow(int w, WindowValues& wv) {
+  const FftEngine& e = *fft_;
+  const CalibrationParams& p = calibration_->params();
+  const int n = p.nkern, d = p.nshift;
+  const std::size_t rowLength = static_cast<std::size_t>(blockWindows_);
+  auto val = [&](int r) { return block_[static_cast<std::size_t>(r) * rowLength + static_cast<std::size_t>(w)]; };
+  const std::int64_t k = blockK0_ + w;
+  for (int cq = 0; cq < 3 * d; ++cq) {
+    wv.a[cq] = val(rowA(cq));
+    if (nb_ >= 1) wv.p[cq * 3] = blockInterior_ ? e.gSum[cq] : val(rowP(d, cq, 0));
+    if (nb_ == 3) {
+      wv.p[cq * 3 + 1] = val(rowP(d, cq, 1));
+      wv.p[cq * 3 + 2] = val(rowP(d, cq, 2));
     }
-  } else {
-    for (int w = 0; w < count; ++w) {
-      if (nb_ > 0) {
-        uniformSums(k0 + w, wvs[w]);
-      } else {
-        wvs[w].sums = WindowSums{};
+  }
+  if (nb_ > 0 && p.fitWeights == FitWeights::kWindow) {
+    auto& g = wv.sums.gram;
+    g.setZero();
+    for (auto& mo : wv.sums.moments) mo.setZero();
+    for (int c = 0; c < 3; ++c)
+      for (int b = 0; b < nb_; ++b) wv.sums.moments[c](b) = val(rowM(d, c, b));
+    for (int r = 0; r < nb_; ++r)
+      for (int col = r; col < nb_; ++col) {
+        g(r, col) = (blockInterior_ && r == 0 && col == 0) ? e.wSum : val(rowG(d, r, col));
+        g(col, r) = g(r, col);
       }
-    }
+    const std::int64_t s = calibration_->windowStart(k);
+    wv.sums.validCount = countIn(validPrefix_, s, s + n);
+    wv.sums.phaseCount = countIn(phasedPrefix_, s, s + n);
+  } else if (nb_ > 0) {
+    uniformSums(k, wv);
+  } else {
+    wv.sums = WindowSums{};
   }
 }
 

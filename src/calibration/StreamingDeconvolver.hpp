@@ -96,7 +96,10 @@ class StreamingDeconvolver {
 
   std::int64_t completeWindows(bool final) const;  // windows that can be computed now (exclusive end)
   void computeDirect(std::int64_t k, WindowValues& wv) const;
-  void computeBlock(std::int64_t k0, int count, std::vector<WindowValues>& wvs);
+  // Correlations of windows k0 .. k0 + count - 1 by overlap-save FFT into block_ (one row per
+  // quantity); loadWindow(w, wv) then gathers window k0 + w with its fit sums.
+  void computeBlock(std::int64_t k0, int count);
+  void loadWindow(int w, WindowValues& wv);
   void uniformSums(std::int64_t k, WindowValues& wv);
   void emit(std::int64_t k, const WindowValues& wv, bool final, std::vector<CalOutputSample>& out);
   void run(bool final, std::vector<CalOutputSample>& out, DeconvolverStatus& st);
@@ -134,7 +137,11 @@ class StreamingDeconvolver {
   std::int64_t slideAnchor_ = 0;              // window at which the sums were last recomputed exactly
   Eigen::Matrix3d slideGram_;
   std::array<Eigen::Vector3d, 3> slideMoments_;
-  std::unique_ptr<std::vector<WindowValues>> values_;  // per-window scratch of one block, reused
+  std::unique_ptr<std::vector<WindowValues>> values_;  // one window's values, reused
+  std::vector<double> block_;                          // computeBlock's rows, blockWindows_ each
+  std::int64_t blockK0_ = 0;                           // first window of block_
+  int blockCount_ = 0;                                 // windows in block_
+  bool blockInterior_ = false;                         // block_ read only valid, phased samples
   double alphaPeriod_ = kUnknown;                      // spin period alphaAtSpin_ was evaluated at
   std::array<std::complex<double>, 3> alphaAtSpin_{};  // alpha(c, 1/alphaPeriod_) per component
   std::size_t chunkSamples_ = 0;                               // setOutputSink (0: none)
