@@ -9,6 +9,10 @@
 
 #include "core/Error.hpp"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace staff::calibration {
 
 using cd = std::complex<double>;
@@ -20,6 +24,19 @@ struct StreamingDeconvolver::WindowValues {
   std::vector<double> a;
   std::vector<double> p;
 };
+
+#if defined(__SSE2__)
+// The complex product x k of two interleaved (re, im) pairs, 16-byte aligned, as [ac - be, bc + ae]
+// for x = a + ib, k = c + ie: the same roundings as the scalar expressions (a negated product added
+// is the product subtracted), so both paths give the same bits.
+inline __m128d complexProduct(const double* x, const double* k) {
+  const __m128d xv = _mm_load_pd(x);
+  const __m128d kv = _mm_load_pd(k);
+  const __m128d t1 = _mm_mul_pd(xv, _mm_unpacklo_pd(kv, kv));                        // [ac, bc]
+  const __m128d t2 = _mm_mul_pd(_mm_shuffle_pd(xv, xv, 1), _mm_unpackhi_pd(kv, kv));  // [be, ae]
+  return _mm_add_pd(t1, _mm_xor_pd(t2, _mm_set_pd(0.0, -0.0)));
+}
+#endif
 
 // Overlap-save machinery for blocks of `windows` consecutive windows.
 struct StreamingDeconvolver::FftEngine {
@@ -57,18 +74,21 @@ struct StreamingDeconvolver::FftEngine {
   // written out in real arithmetic: the same operations as std::complex's operator* for finite
   // values (bit for bit), without its NaN recovery branch, which kept the loop scalar (perf:
   // 11 % of the CAA HBR deconvolver in this loop before).
-  void correlate(const AlignedBuffer<cd>& x, const AlignedBuffer<cd>& k, int count, double* dst,
-                 std::size_t stride) {
+  void correlate(const AlignedBuffer<cd>& x, const AlignedBuffer<cd>& k, int count, double* dst) {
     const int half = m / 2;
     const double* xr = reinterpret_cast<const double*>(x.data());
     const double* kr = reinterpret_cast<const double*>(k.data());
     double* fr = reinterpret_cast<double*>(fold.data());
     if (d == 1) {
+#if defined(__SSE2__)
+      for (int n = 0; n <= half; ++n) _mm_store_pd(fr + 2 * n, complexProduct(xr + 2 * n, kr + 2 * n));
+#else
       for (int n = 0; n <= half; ++n) {
         const double a = xr[2 * n], b = xr[2 * n + 1], c = kr[2 * n], e = kr[2 * n + 1];
         fr[2 * n] = a * c - b * e;
         fr[2 * n + 1] = a * e + b * c;
       }
+#endif
     } else if (d == 2) {
       // md = m/2: fold[n] = P[n] + P[n + m/2], the second above m/2 for n > 0 (conj(P[m/2 - n])).
       auto prod = [&](int i, double& pr, double& pi) {
@@ -81,6 +101,15 @@ struct StreamingDeconvolver::FftEngine {
       prod(half, pr1, pi1);
       fr[0] = pr0 + pr1;
       fr[1] = pi0 + pi1;
+#if defined(__SSE2__)
+      const __m128d conjugate = _mm_set_pd(-0.0, 0.0);  // flips the sign of the imaginary lane
+      for (int n = 1; n <= md / 2; ++n) {
+        const int j = half - n;
+        const __m128d pn = complexProduct(xr + 2 * n, kr + 2 * n);
+        const __m128d pj = complexProduct(xr + 2 * j, kr + 2 * j);
+        _mm_store_pd(fr + 2 * n, _mm_add_pd(pn, _mm_xor_pd(pj, conjugate)));
+      }
+#else
       for (int n = 1; n <= md / 2; ++n) {
         const int j = half - n;
         const double a = xr[2 * n], b = xr[2 * n + 1], c = kr[2 * n], e = kr[2 * n + 1];
@@ -88,6 +117,7 @@ struct StreamingDeconvolver::FftEngine {
         fr[2 * n] = (a * c - b * e) + (a1 * c1 - b1 * e1);
         fr[2 * n + 1] = (a * e + b * c) - (a1 * e1 + b1 * c1);
       }
+#endif
     } else {
       for (int n = 0; n <= md / 2; ++n) {
         double zr = 0.0, zi = 0.0;
@@ -105,7 +135,8 @@ struct StreamingDeconvolver::FftEngine {
     }
     folded.inverse(fold.data(), out.data());
     const double scale = 1.0 / m;
-    for (int t = 0; t < count; ++t) dst[static_cast<std::size_t>(t) * stride] = out[t] * scale;
+    const double* o = out.data();
+    for (int t = 0; t < count; ++t) dst[t] = o[t] * scale;
   }
 };
 
@@ -269,8 +300,13 @@ DeconvolverStatus StreamingDeconvolver::process(std::span<const CalInputSample> 
   for (const CalInputSample& s : in) {
     for (int c = 0; c < 3; ++c) volts_[c].push_back(s.volts[c]);
     const bool hasPhase = std::isfinite(s.fitPhaseRad);
-    cos_.push_back(hasPhase ? std::cos(s.fitPhaseRad) : 0.0);
-    sin_.push_back(hasPhase ? std::sin(s.fitPhaseRad) : 0.0);
+    double sn = 0.0, cs = 0.0;
+    if (hasPhase) {
+      cs = std::cos(s.fitPhaseRad);  // one sincos call (GCC merges the pair)
+      sn = std::sin(s.fitPhaseRad);
+    }
+    cos_.push_back(cs);
+    sin_.push_back(sn);
     const bool bad = (s.flags & core::kBadInputMask) != 0;
     valid_.push_back(bad ? 0.0 : 1.0);
     period_.push_back(s.spinPeriodS);
@@ -469,7 +505,7 @@ void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
   };
   // Correlates the slot's sequence with a kernel into one result row (contiguous per quantity: the
   // per-window scatter it replaces was a third of this function's time).
-  auto corr = [&](const AlignedBuffer<cd>& kernel, int r) { e.correlate(e.seq[0], kernel, count, row(r), 1); };
+  auto corr = [&](const AlignedBuffer<cd>& kernel, int r) { e.correlate(e.seq[0], kernel, count, row(r)); };
 
   // Each sequence is transformed once into the one spectrum slot and all its correlations are taken
   // before the next: one m/2+1 spectrum per engine instead of 21 (2.6 MiB less per CAA HBR

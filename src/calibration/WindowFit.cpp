@@ -33,15 +33,17 @@ bool solveSpd3(const Eigen::Matrix3d& g, const std::array<Eigen::Vector3d, 3>& q
                std::array<Eigen::Vector3d, 3>& theta) {
   const double a00 = g(0, 0), a10 = g(1, 0), a20 = g(2, 0), a11 = g(1, 1), a21 = g(2, 1), a22 = g(2, 2);
   if (!(a00 > 0.0) || !std::isfinite(a00)) return false;
-  const double l00 = std::sqrt(a00), l10 = a10 / l00, l20 = a20 / l00;
+  // Divisions are done once, as the reciprocals i00, i11, i22 of the diagonal of L, and the
+  // substitutions multiply by them (perf: the 18 divisions of the substitutions were most of this
+  // function, run once per window).
+  const double l00 = std::sqrt(a00), i00 = 1.0 / l00, l10 = a10 * i00, l20 = a20 * i00;
   const double d1 = a11 - l10 * l10;
   if (!(d1 > 0.0)) return false;
-  const double l11 = std::sqrt(d1), l21 = (a21 - l20 * l10) / l11;
+  const double l11 = std::sqrt(d1), i11 = 1.0 / l11, l21 = (a21 - l20 * l10) * i11;
   const double d2 = a22 - l20 * l20 - l21 * l21;
   if (!(d2 > 0.0)) return false;
-  const double l22 = std::sqrt(d2);
+  const double l22 = std::sqrt(d2), i22 = 1.0 / l22;
   // L^-1 (lower), then G^-1 = L^-T L^-1 for the condition number.
-  const double i00 = 1.0 / l00, i11 = 1.0 / l11, i22 = 1.0 / l22;
   const double i10 = -l10 * i00 * i11, i21 = -l21 * i11 * i22, i20 = -(l20 * i00 + l21 * i10) * i22;
   const double b00 = i00 * i00 + i10 * i10 + i20 * i20, b11 = i11 * i11 + i21 * i21, b22 = i22 * i22;
   const double b10 = i10 * i11 + i20 * i21, b20 = i20 * i22, b21 = i21 * i22;
@@ -55,12 +57,12 @@ bool solveSpd3(const Eigen::Matrix3d& g, const std::array<Eigen::Vector3d, 3>& q
   if (!(rcond > kMinRcond)) return false;
   for (int c = 0; c < 3; ++c) {
     // Forward substitution L y = q, back substitution L^T x = y.
-    const double y0 = q[c](0) / l00;
-    const double y1 = (q[c](1) - l10 * y0) / l11;
-    const double y2 = (q[c](2) - l20 * y0 - l21 * y1) / l22;
-    const double x2 = y2 / l22;
-    const double x1 = (y1 - l21 * x2) / l11;
-    const double x0 = (y0 - l10 * x1 - l20 * x2) / l00;
+    const double y0 = q[c](0) * i00;
+    const double y1 = (q[c](1) - l10 * y0) * i11;
+    const double y2 = (q[c](2) - l20 * y0 - l21 * y1) * i22;
+    const double x2 = y2 * i22;
+    const double x1 = (y1 - l21 * x2) * i11;
+    const double x0 = (y0 - l10 * x1 - l20 * x2) * i00;
     theta[c] = Eigen::Vector3d(x0, x1, x2);
   }
   return true;
