@@ -593,9 +593,14 @@ void StreamingDeconvolver::loadWindow(int w, WindowValues& wv) {
         g(r, col) = (blockInterior_ && r == 0 && col == 0) ? e.wSum : val(rowG(d, r, col));
         g(col, r) = g(r, col);
       }
-    const std::int64_t s = calibration_->windowStart(k);
-    wv.sums.validCount = countIn(validPrefix_, s, s + n);
-    wv.sums.phaseCount = countIn(phasedPrefix_, s, s + n);
+    if (blockInterior_) {  // every sample of the block is valid and phased
+      wv.sums.validCount = n;
+      wv.sums.phaseCount = n;
+    } else {
+      const std::int64_t s = calibration_->windowStart(k);
+      wv.sums.validCount = countIn(validPrefix_, s, s + n);
+      wv.sums.phaseCount = countIn(phasedPrefix_, s, s + n);
+    }
   } else if (nb_ > 0) {
     uniformSums(k, wv);
   } else {
