@@ -17,12 +17,17 @@ namespace staff::calibration {
 
 using cd = std::complex<double>;
 
-// Sums and correlations of one window k. a[c * D + q] = sum g_c^(q) v_c; p[(c * D + q) * 3 + b] =
-// sum g_c^(q) inseg b_b.
+// Sums and correlations of one window k, laid out as the rows of an FFT block (rowA ... rowG below)
+// so that loadWindow gathers them in one strided loop: a(c D + q) = sum g_c^(q) v_c,
+// p(c D + q, b) = sum g_c^(q) inseg b_b, then the window-weighted moments and Gram entries.
 struct StreamingDeconvolver::WindowValues {
   WindowSums sums;
-  std::vector<double> a;
-  std::vector<double> p;
+  std::vector<double> v;
+  int d = 1;
+  double& a(int cq) { return v[static_cast<std::size_t>(cq)]; }
+  double a(int cq) const { return v[static_cast<std::size_t>(cq)]; }
+  double& p(int cq, int b) { return v[static_cast<std::size_t>(3 * d + cq * 3 + b)]; }
+  double p(int cq, int b) const { return v[static_cast<std::size_t>(3 * d + cq * 3 + b)]; }
 };
 
 #if defined(__SSE2__)
@@ -65,10 +70,13 @@ struct StreamingDeconvolver::FftEngine {
     std::copy(k.begin(), k.end(), time.data());
     spec = AlignedBuffer<cd>(static_cast<std::size_t>(m / 2 + 1));
     full.forward(time.data(), spec.data());
-    for (int i = 0; i <= m / 2; ++i) spec[i] = std::conj(spec[i]);
+    // Conjugated and scaled by 1/m, the inverse's normalisation (exact for the power-of-two sizes
+    // of Nshift 1 and 2), so that correlate() copies the inverse out as it is.
+    const double scale = 1.0 / m;
+    for (int i = 0; i <= m / 2; ++i) spec[i] = std::conj(spec[i]) * scale;
   }
 
-  // out[t] = sum_j K_j X[t d + j] for t < count, from X's spectrum and K's conjugate spectrum.
+  // out[t] = sum_j K_j X[t d + j] for t < count, from X's spectrum and K's conjugate spectrum / m.
   // Folding (decimation by d in time = aliasing the spectrum into md bins): fold[n] = sum_l
   // P[n + l md] with P = X K and P[m - i] = conj(P[i]) for the bins above m/2. The products are
   // written out in real arithmetic: the same operations as std::complex's operator* for finite
@@ -134,9 +142,7 @@ struct StreamingDeconvolver::FftEngine {
       }
     }
     folded.inverse(fold.data(), out.data());
-    const double scale = 1.0 / m;
-    const double* o = out.data();
-    for (int t = 0; t < count; ++t) dst[t] = o[t] * scale;
+    std::copy(out.data(), out.data() + count, dst);
   }
 };
 
@@ -185,8 +191,8 @@ StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> ca
   }
   values_ = std::make_unique<std::vector<WindowValues>>(1);
   for (auto& wv : *values_) {
-    wv.a.assign(static_cast<std::size_t>(3 * d), 0.0);
-    wv.p.assign(static_cast<std::size_t>(3 * d * 3), 0.0);
+    wv.d = d;
+    wv.v.assign(static_cast<std::size_t>(12 * d + 15), 0.0);
   }
   if (options_.method == DeconvolverMethod::kAuto) {
     directThreshold_ = options_.directThreshold > 0 ? options_.directThreshold : measureThreshold();
@@ -388,8 +394,7 @@ void StreamingDeconvolver::computeDirect(std::int64_t k, WindowValues& wv) const
   const std::int64_t s = calibration_->windowStart(k);
   const int j0 = static_cast<int>(std::max<std::int64_t>(0, -s));
   const int j1 = static_cast<int>(std::min<std::int64_t>(n, length_ - s));
-  std::fill(wv.a.begin(), wv.a.end(), 0.0);
-  std::fill(wv.p.begin(), wv.p.end(), 0.0);
+  std::fill(wv.v.begin(), wv.v.end(), 0.0);
   wv.sums = WindowSums{};
   const bool windowWeights = p.fitWeights == FitWeights::kWindow;
   for (int j = j0; j < j1; ++j) {
@@ -400,11 +405,11 @@ void StreamingDeconvolver::computeDirect(std::int64_t k, WindowValues& wv) const
       for (int q = 0; q < d; ++q) {
         const double g = ks.components[c].kernels[q][j];
         const int cq = c * d + q;
-        wv.a[cq] += g * v;
-        if (nb_ >= 1) wv.p[cq * 3] += g;
+        wv.a(cq) += g * v;
+        if (nb_ >= 1) wv.p(cq, 0) += g;
         if (nb_ == 3) {
-          wv.p[cq * 3 + 1] += g * cs;
-          wv.p[cq * 3 + 2] += g * sn;
+          wv.p(cq, 1) += g * cs;
+          wv.p(cq, 2) += g * sn;
         }
       }
     }
@@ -571,28 +576,31 @@ void StreamingDeconvolver::loadWindow(int w, WindowValues& wv) {
   const FftEngine& e = *fft_;
   const CalibrationParams& p = calibration_->params();
   const int n = p.nkern, d = p.nshift;
-  const std::size_t rowLength = static_cast<std::size_t>(blockWindows_);
-  auto val = [&](int r) { return block_[static_cast<std::size_t>(r) * rowLength + static_cast<std::size_t>(w)]; };
+  const bool windowSums = nb_ > 0 && p.fitWeights == FitWeights::kWindow;
+  // One strided gather of the rows this block wrote (rows it did not write are overwritten below or
+  // not read).
+  const int rows = nb_ == 0 ? 3 * d : (windowSums ? blockRows(d) : 12 * d);
+  const std::size_t stride = static_cast<std::size_t>(blockWindows_);
+  const double* src = block_.data() + w;
+  double* dst = wv.v.data();
+  for (int r = 0; r < rows; ++r) dst[r] = src[static_cast<std::size_t>(r) * stride];
+  if (nb_ >= 1 && blockInterior_)
+    for (int cq = 0; cq < 3 * d; ++cq) wv.p(cq, 0) = e.gSum[cq];
   const std::int64_t k = blockK0_ + w;
-  for (int cq = 0; cq < 3 * d; ++cq) {
-    wv.a[cq] = val(rowA(cq));
-    if (nb_ >= 1) wv.p[cq * 3] = blockInterior_ ? e.gSum[cq] : val(rowP(d, cq, 0));
-    if (nb_ == 3) {
-      wv.p[cq * 3 + 1] = val(rowP(d, cq, 1));
-      wv.p[cq * 3 + 2] = val(rowP(d, cq, 2));
-    }
-  }
-  if (nb_ > 0 && p.fitWeights == FitWeights::kWindow) {
+  if (windowSums) {
     auto& g = wv.sums.gram;
-    g.setZero();
-    for (auto& mo : wv.sums.moments) mo.setZero();
-    for (int c = 0; c < 3; ++c)
-      for (int b = 0; b < nb_; ++b) wv.sums.moments[c](b) = val(rowM(d, c, b));
-    for (int r = 0; r < nb_; ++r)
-      for (int col = r; col < nb_; ++col) {
-        g(r, col) = (blockInterior_ && r == 0 && col == 0) ? e.wSum : val(rowG(d, r, col));
-        g(col, r) = g(r, col);
-      }
+    const double g00 = blockInterior_ ? e.wSum : dst[rowG(d, 0, 0)];
+    if (nb_ == 3) {
+      for (int c = 0; c < 3; ++c)
+        wv.sums.moments[c] = Eigen::Vector3d(dst[rowM(d, c, 0)], dst[rowM(d, c, 1)], dst[rowM(d, c, 2)]);
+      const double g01 = dst[rowG(d, 0, 1)], g02 = dst[rowG(d, 0, 2)], g11 = dst[rowG(d, 1, 1)],
+                   g12 = dst[rowG(d, 1, 2)], g22 = dst[rowG(d, 2, 2)];
+      g << g00, g01, g02, g01, g11, g12, g02, g12, g22;
+    } else {  // the mean alone
+      for (int c = 0; c < 3; ++c) wv.sums.moments[c] = Eigen::Vector3d(dst[rowM(d, c, 0)], 0.0, 0.0);
+      g.setZero();
+      g(0, 0) = g00;
+    }
     if (blockInterior_) {  // every sample of the block is valid and phased
       wv.sums.validCount = n;
       wv.sums.phaseCount = n;
@@ -631,8 +639,8 @@ void StreamingDeconvolver::emit(std::int64_t k, const WindowValues& wv, bool fin
     o.index = i;
     for (int c = 0; c < 3; ++c) {
       const int cq = c * d + q;
-      double y = wv.a[cq];
-      for (int b = 0; b < nb_; ++b) y -= fit.theta[c](b) * wv.p[cq * 3 + b];
+      double y = wv.a(cq);
+      for (int b = 0; b < nb_; ++b) y -= fit.theta[c](b) * wv.p(cq, b);
       o.bNt[c] = y;
     }
     o.toneNt = tone;
