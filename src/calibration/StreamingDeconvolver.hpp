@@ -31,10 +31,10 @@ enum class DeconvolverLatency {
 struct DeconvolverOptions {
   DeconvolverMethod method = DeconvolverMethod::kAuto;
   DeconvolverLatency latency = DeconvolverLatency::kLow;
-  // FFT size ~ factor x Nkern (2, 4 or 8). 2 measured fastest per sample at CAA HBR (the
-  // per-block fills, folds and copies stay in cache; docs/performance.md, BM_StreamingFftFactor)
-  // and holds a third of the block buffers of 4.
-  int fftSizeFactor = 2;
+  // FFT size ~ factor x Nkern (2, 4 or 8). 4 measured fastest per sample at CAA HBR and NBR once
+  // the block results were laid out in contiguous rows (docs/performance.md,
+  // BM_StreamingFftFactor): 75 % of each block's transform is new output instead of 50 % at 2.
+  int fftSizeFactor = 4;
   FftEffort effort = FftEffort::kMeasure;
   int directThreshold = 0;               // kAuto crossover in windows; 0 = measure at construction
 };
