@@ -635,7 +635,7 @@ void StreamingDeconvolver::emit(std::int64_t k, const WindowValues& wv, bool fin
   for (int q = 0; q < d; ++q) {
     const std::int64_t i = k * d + q;
     if (i >= length_) break;
-    CalOutputSample o;
+    CalOutputSample& o = out.emplace_back();  // filled in place (a copy from the stack was 10 %)
     o.index = i;
     for (int c = 0; c < 3; ++c) {
       const int cq = c * d + q;
@@ -646,7 +646,6 @@ void StreamingDeconvolver::emit(std::int64_t k, const WindowValues& wv, bool fin
     o.toneNt = tone;
     o.fitPhaseRad = phase_[at(i)];
     o.flags = flags_[at(i)] | fit.flags | (edge ? core::kEdge : 0u) | (flagged ? core::kFlaggedInWindow : 0u);
-    out.push_back(o);
   }
 }
 
