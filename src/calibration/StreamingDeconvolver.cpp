@@ -158,6 +158,30 @@ struct ThresholdKey {
 
 }  // namespace
 
+std::unique_ptr<StreamingDeconvolver::FftEngine> StreamingDeconvolver::makeEngine(int factor) const {
+  const CalibrationParams& p = calibration_->params();
+  const int n = p.nkern, d = p.nshift;
+  // m = d * 2^k >= factor * n, so the folded inverse has a power-of-two size.
+  int md = 1;
+  while (static_cast<std::int64_t>(md) * d < static_cast<std::int64_t>(factor) * n) md *= 2;
+  auto e = std::make_unique<FftEngine>(md * d, d, options_.effort);
+  e->windows = std::min((e->m - n) / d + 1, e->md);
+  const KernelSet& ks = calibration_->kernels();
+  e->gSpec.resize(static_cast<std::size_t>(3 * d));
+  e->gSum.assign(static_cast<std::size_t>(3 * d), 0.0);
+  for (int c = 0; c < 3; ++c) {
+    for (int q = 0; q < d; ++q) {
+      const auto& g = ks.components[c].kernels[q];
+      e->kernelSpectrum(g, e->gSpec[c * d + q]);
+      for (double v : g) e->gSum[c * d + q] += v;
+    }
+  }
+  e->kernelSpectrum(ks.window, e->wSpec);
+  for (double v : ks.window) e->wSum += v;
+  e->seq.emplace_back(static_cast<std::size_t>(e->m / 2 + 1));
+  return e;
+}
+
 StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> calibration,
                                            const DeconvolverOptions& options)
     : calibration_(std::move(calibration)), options_(options) {
@@ -167,25 +191,14 @@ StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> ca
   const int n = p.nkern, d = p.nshift;
   if (options_.method != DeconvolverMethod::kDirect) {
     STAFF_ASSERT(options_.fftSizeFactor >= 2 && options_.fftSizeFactor <= 16, "fftSizeFactor 2..16");
-    // m = d * 2^k >= factor * n, so the folded inverse has a power-of-two size.
-    int md = 1;
-    while (static_cast<std::int64_t>(md) * d < static_cast<std::int64_t>(options_.fftSizeFactor) * n) md *= 2;
-    fft_ = std::make_unique<FftEngine>(md * d, d, options_.effort);
-    fft_->windows = std::min((fft_->m - n) / d + 1, fft_->md);
+    STAFF_ASSERT(options_.lowLatencyFftSizeFactor >= 2 && options_.lowLatencyFftSizeFactor <= 16,
+                 "lowLatencyFftSizeFactor 2..16");
+    fft_ = makeEngine(options_.fftSizeFactor);
     blockWindows_ = fft_->windows;
-    const KernelSet& ks = calibration_->kernels();
-    fft_->gSpec.resize(static_cast<std::size_t>(3 * d));
-    fft_->gSum.assign(static_cast<std::size_t>(3 * d), 0.0);
-    for (int c = 0; c < 3; ++c) {
-      for (int q = 0; q < d; ++q) {
-        const auto& g = ks.components[c].kernels[q];
-        fft_->kernelSpectrum(g, fft_->gSpec[c * d + q]);
-        for (double v : g) fft_->gSum[c * d + q] += v;
-      }
+    if (options_.lowLatencyFftSizeFactor < options_.fftSizeFactor) {
+      smallFft_ = makeEngine(options_.lowLatencyFftSizeFactor);
+      if (smallFft_->m == fft_->m) smallFft_.reset();
     }
-    fft_->kernelSpectrum(ks.window, fft_->wSpec);
-    for (double v : ks.window) fft_->wSum += v;
-    fft_->seq.emplace_back(static_cast<std::size_t>(fft_->m / 2 + 1));
   } else {
     blockWindows_ = std::max(1, n / d);
   }
@@ -234,7 +247,8 @@ int StreamingDeconvolver::measureThreshold() {
   static std::mutex mu;
   static std::map<ThresholdKey, int> cache;
   const CalibrationParams& p = calibration_->params();
-  const ThresholdKey key{p.nkern, fft_->m, p.nshift, nb_, p.fitWeights == FitWeights::kWindow};
+  FftEngine& small = smallFft_ ? *smallFft_ : *fft_;  // the engine of the blocks it decides on
+  const ThresholdKey key{p.nkern, small.m, p.nshift, nb_, p.fitWeights == FitWeights::kWindow};
   {
     std::lock_guard<std::mutex> lock(mu);
     if (auto it = cache.find(key); it != cache.end()) return it->second;
@@ -250,10 +264,10 @@ int StreamingDeconvolver::measureThreshold() {
     sink = sink + s;
   }
   const double tDot = std::chrono::duration<double>(clock::now() - t0).count() / dots;
-  std::fill(fft_->time.data(), fft_->time.data() + fft_->m, 1.0);
+  std::fill(small.time.data(), small.time.data() + small.m, 1.0);
   t0 = clock::now();
   const int ffts = 8;
-  for (int r = 0; r < ffts; ++r) fft_->full.forward(fft_->time.data(), fft_->seq[0].data());
+  for (int r = 0; r < ffts; ++r) small.full.forward(small.time.data(), small.seq[0].data());
   const double tFft = std::chrono::duration<double>(clock::now() - t0).count() / ffts;
   const int d = p.nshift;
   const bool windowWeights = p.fitWeights == FitWeights::kWindow;
@@ -478,7 +492,9 @@ constexpr int blockRows(int d) { return 12 * d + 15; }
 }  // namespace
 
 void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
-  FftEngine& e = *fft_;
+  // The smaller engine when the windows fit in it (a live packet's few hundred), else the larger.
+  blockEngine_ = smallFft_ && count <= smallFft_->windows ? smallFft_.get() : fft_.get();
+  FftEngine& e = *blockEngine_;
   const CalibrationParams& p = calibration_->params();
   const int n = p.nkern, d = p.nshift;
   const std::int64_t sa = calibration_->windowStart(k0);
@@ -492,7 +508,7 @@ void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
   blockK0_ = k0;
   blockCount_ = count;
   blockInterior_ = interior;
-  const std::size_t rowLength = static_cast<std::size_t>(blockWindows_);
+  const std::size_t rowLength = static_cast<std::size_t>(e.windows);
   if (block_.size() < static_cast<std::size_t>(blockRows(d)) * rowLength)
     block_.assign(static_cast<std::size_t>(blockRows(d)) * rowLength, 0.0);
   auto row = [&](int r) { return block_.data() + static_cast<std::size_t>(r) * rowLength; };
@@ -573,14 +589,14 @@ void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
 }
 
 void StreamingDeconvolver::loadWindow(int w, WindowValues& wv) {
-  const FftEngine& e = *fft_;
+  const FftEngine& e = *blockEngine_;
   const CalibrationParams& p = calibration_->params();
   const int n = p.nkern, d = p.nshift;
   const bool windowSums = nb_ > 0 && p.fitWeights == FitWeights::kWindow;
   // One strided gather of the rows this block wrote (rows it did not write are overwritten below or
   // not read).
   const int rows = nb_ == 0 ? 3 * d : (windowSums ? blockRows(d) : 12 * d);
-  const std::size_t stride = static_cast<std::size_t>(blockWindows_);
+  const std::size_t stride = static_cast<std::size_t>(e.windows);
   const double* src = block_.data() + w;
   double* dst = wv.v.data();
   for (int r = 0; r < rows; ++r) dst[r] = src[static_cast<std::size_t>(r) * stride];

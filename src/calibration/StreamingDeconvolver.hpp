@@ -35,6 +35,10 @@ struct DeconvolverOptions {
   // the block results were laid out in contiguous rows (docs/performance.md,
   // BM_StreamingFftFactor): 75 % of each block's transform is new output instead of 50 % at 2.
   int fftSizeFactor = 4;
+  // The FFT size of blocks that fit in it, ~ factor x Nkern: in kLow a live packet completes a few
+  // hundred windows (225 for a one-second HBR packet), which the larger engine would compute at
+  // twice the cost. Equal to fftSizeFactor: one engine only.
+  int lowLatencyFftSizeFactor = 2;
   FftEffort effort = FftEffort::kMeasure;
   int directThreshold = 0;               // kAuto crossover in windows; 0 = measure at construction
 };
@@ -94,6 +98,7 @@ class StreamingDeconvolver {
   struct WindowValues;  // sums and correlations of one window
   struct FftEngine;     // plans, kernel spectra and scratch for overlap-save blocks
 
+  std::unique_ptr<FftEngine> makeEngine(int factor) const;
   std::int64_t completeWindows(bool final) const;  // windows that can be computed now (exclusive end)
   void computeDirect(std::int64_t k, WindowValues& wv) const;
   // Correlations of windows k0 .. k0 + count - 1 by overlap-save FFT into block_ (one row per
@@ -117,7 +122,9 @@ class StreamingDeconvolver {
   int nb_ = 0;                 // fit basis size: 3 spin tone, 1 mean, 0 none
   int directThreshold_ = 0;    // kAuto: FFT when at least this many windows are ready
   int blockWindows_ = 0;       // windows per FFT block
-  std::unique_ptr<FftEngine> fft_;  // null when only the direct method is used
+  std::unique_ptr<FftEngine> fft_;       // null when only the direct method is used
+  std::unique_ptr<FftEngine> smallFft_;  // lowLatencyFftSizeFactor's engine (null: none)
+  FftEngine* blockEngine_ = nullptr;     // the engine of the block in block_
 
   // History of the current segment, element 0 = segment index base_.
   std::int64_t base_ = 0;
