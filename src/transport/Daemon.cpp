@@ -94,6 +94,8 @@ void restamp(OutgoingMessage& m, std::uint64_t sequence) {
 // decoder, and decoded items per spacecraft (an HBR FFT block is about 27 one-second packets).
 constexpr std::size_t kReplayRawQueuePackets = 512;
 constexpr std::size_t kReplayWorkQueueItems = 64;
+// Replay's bound on the publisher queue and on each subscriber's ZeroMQ queue, in messages.
+constexpr int kReplayQueueMessages = 256;
 // Pipeline output handed to the message builder at a time (SpacecraftPipeline::setOutputChunk).
 constexpr std::size_t kOutputChunkSamples = 2048;
 
@@ -521,7 +523,13 @@ struct Daemon::Impl {
       std::string payload;
       const v1::Status s = status();
       s.SerializeToString(&payload);
-      publisher->publish(std::string(kStatusTopic), std::move(payload), PublishTag{true, 0, 0, s.header().sequence()});
+      // Replay waits for room like the data messages do (its queues are short: kReplayQueueMessages).
+      const PublishTag tag{true, 0, 0, s.header().sequence()};
+      if (replay) {
+        publisher->publishWaiting(std::string(kStatusTopic), std::move(payload), tag);
+      } else {
+        publisher->publish(std::string(kStatusTopic), std::move(payload), tag);
+      }
       for (const auto& [topic, n] : publisher->droppedByTopic()) {
         auto& seen = dropsLogged[topic];
         if (n > seen) {
@@ -577,10 +585,14 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   // Replay is lossless for its subscribers too: a full subscriber slows the replay down (up to
   // output.replay_subscriber_wait_s per message) instead of missing data. Live never waits.
   // Since a full subscriber is waited for, a deep per-subscriber queue only holds memory (HBR
-  // waveform blocks are ~8 KiB: 10000 of them ~80 MiB): replay caps it at 1000 messages.
+  // waveform blocks are ~8 KiB: 10000 of them ~80 MiB): replay caps it at kReplayQueueMessages. So
+  // is the publisher's own queue: the workers wait for room in it (replay publishes waiting), so a
+  // deeper one is only read-ahead held in memory (a 70 MiB peak RSS in one of three 4-spacecraft
+  // HBR replays with output.queue_messages 100000, docs/performance.md "Memory").
   if (d.replay) {
     pubConfig.subscriberWait = pubConfig.replaySubscriberWait;
-    pubConfig.sendHighWaterMark = std::min(pubConfig.sendHighWaterMark, 1000);
+    pubConfig.sendHighWaterMark = std::min(pubConfig.sendHighWaterMark, kReplayQueueMessages);
+    pubConfig.queueCapacity = std::min<std::size_t>(pubConfig.queueCapacity, kReplayQueueMessages);
   }
   d.publisher = std::make_unique<Publisher>(pubConfig, d.metrics.get());
   if (!d.replay && cfg.journal.enabled()) {
@@ -658,7 +670,11 @@ int Daemon::run() {
   std::string payload;
   const v1::Status last = d.status();
   last.SerializeToString(&payload);
-  d.publisher->publish(std::string(kStatusTopic), std::move(payload));
+  if (d.replay) {
+    d.publisher->publishWaiting(std::string(kStatusTopic), std::move(payload), PublishTag{});
+  } else {
+    d.publisher->publish(std::string(kStatusTopic), std::move(payload));
+  }
   d.metrics->setReady(false);
   d.publisher->close();
   if (d.journal) d.journal->closeClean();
