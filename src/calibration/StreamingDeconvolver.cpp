@@ -158,12 +158,27 @@ struct ThresholdKey {
 
 }  // namespace
 
-std::unique_ptr<StreamingDeconvolver::FftEngine> StreamingDeconvolver::makeEngine(int factor) const {
+namespace {
+bool fiveSmooth(int v) {
+  for (int f : {2, 3, 5})
+    while (v % f == 0) v /= f;
+  return v == 1;
+}
+}  // namespace
+
+std::unique_ptr<StreamingDeconvolver::FftEngine> StreamingDeconvolver::makeEngine(double factor, bool powerOfTwo) const {
   const CalibrationParams& p = calibration_->params();
   const int n = p.nkern, d = p.nshift;
-  // m = d * 2^k >= factor * n, so the folded inverse has a power-of-two size.
+  // m = d md >= factor n with md a power of two (the full blocks) or 2^a 3^b 5^c (small blocks:
+  // FFTW is fast on those sizes too), so that the folded inverse has a size FFTW does well.
+  const auto target = static_cast<std::int64_t>(std::ceil(factor * n));
   int md = 1;
-  while (static_cast<std::int64_t>(md) * d < static_cast<std::int64_t>(factor) * n) md *= 2;
+  if (powerOfTwo) {
+    while (static_cast<std::int64_t>(md) * d < target) md *= 2;
+  } else {
+    md = static_cast<int>((target + d - 1) / d);
+    while (!fiveSmooth(md) || (md * d) % 2 != 0) ++md;
+  }
   auto e = std::make_unique<FftEngine>(md * d, d, options_.effort);
   e->windows = std::min((e->m - n) / d + 1, e->md);
   const KernelSet& ks = calibration_->kernels();
@@ -191,12 +206,13 @@ StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> ca
   const int n = p.nkern, d = p.nshift;
   if (options_.method != DeconvolverMethod::kDirect) {
     STAFF_ASSERT(options_.fftSizeFactor >= 2 && options_.fftSizeFactor <= 16, "fftSizeFactor 2..16");
-    STAFF_ASSERT(options_.lowLatencyFftSizeFactor >= 2 && options_.lowLatencyFftSizeFactor <= 16,
-                 "lowLatencyFftSizeFactor 2..16");
-    fft_ = makeEngine(options_.fftSizeFactor);
+    STAFF_ASSERT(options_.smallBlockFftSizeFactor == 0.0 ||
+                     (options_.smallBlockFftSizeFactor > 1.0 && options_.smallBlockFftSizeFactor <= 16.0),
+                 "smallBlockFftSizeFactor 0 or in (1, 16]");
+    fft_ = makeEngine(options_.fftSizeFactor, true);
     blockWindows_ = fft_->windows;
-    if (options_.lowLatencyFftSizeFactor < options_.fftSizeFactor) {
-      smallFft_ = makeEngine(options_.lowLatencyFftSizeFactor);
+    if (options_.smallBlockFftSizeFactor > 0.0 && options_.smallBlockFftSizeFactor < options_.fftSizeFactor) {
+      smallFft_ = makeEngine(options_.smallBlockFftSizeFactor, false);
       if (smallFft_->m == fft_->m) smallFft_.reset();
     }
   } else {

@@ -35,10 +35,11 @@ struct DeconvolverOptions {
   // the block results were laid out in contiguous rows (docs/performance.md,
   // BM_StreamingFftFactor): 75 % of each block's transform is new output instead of 50 % at 2.
   int fftSizeFactor = 4;
-  // The FFT size of blocks that fit in it, ~ factor x Nkern: in kLow a live packet completes a few
-  // hundred windows (225 for a one-second HBR packet), which the larger engine would compute at
-  // twice the cost. Equal to fftSizeFactor: one engine only.
-  int lowLatencyFftSizeFactor = 2;
+  // A second, smaller FFT size, ~ factor x Nkern (a 2^a 3^b 5^c multiple of Nshift), for blocks
+  // that fit in it: in kLow a live packet completes a few hundred windows (225 for a one-second HBR
+  // packet), which the larger engine would compute at several times the cost. 1.25 holds
+  // Nkern / (4 Nshift) + 1 windows (513 at CAA HBR). 0: one engine only.
+  double smallBlockFftSizeFactor = 1.25;
   FftEffort effort = FftEffort::kMeasure;
   int directThreshold = 0;               // kAuto crossover in windows; 0 = measure at construction
 };
@@ -98,7 +99,7 @@ class StreamingDeconvolver {
   struct WindowValues;  // sums and correlations of one window
   struct FftEngine;     // plans, kernel spectra and scratch for overlap-save blocks
 
-  std::unique_ptr<FftEngine> makeEngine(int factor) const;
+  std::unique_ptr<FftEngine> makeEngine(double factor, bool powerOfTwo) const;
   std::int64_t completeWindows(bool final) const;  // windows that can be computed now (exclusive end)
   void computeDirect(std::int64_t k, WindowValues& wv) const;
   // Correlations of windows k0 .. k0 + count - 1 by overlap-save FFT into block_ (one row per
@@ -123,7 +124,7 @@ class StreamingDeconvolver {
   int directThreshold_ = 0;    // kAuto: FFT when at least this many windows are ready
   int blockWindows_ = 0;       // windows per FFT block
   std::unique_ptr<FftEngine> fft_;       // null when only the direct method is used
-  std::unique_ptr<FftEngine> smallFft_;  // lowLatencyFftSizeFactor's engine (null: none)
+  std::unique_ptr<FftEngine> smallFft_;  // smallBlockFftSizeFactor's engine (null: none)
   FftEngine* blockEngine_ = nullptr;     // the engine of the block in block_
 
   // History of the current segment, element 0 = segment index base_.

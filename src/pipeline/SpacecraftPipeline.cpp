@@ -74,6 +74,11 @@ calibration::StreamingDeconvolver& SpacecraftPipeline::deconvolver(core::BitRate
   return *d;
 }
 
+void SpacecraftPipeline::prepare() {
+  deconvolver(core::BitRate::kNbr);
+  deconvolver(core::BitRate::kHbr);
+}
+
 void SpacecraftPipeline::push(const telemetry::FrontEndItem& item, PipelineOutput& out) {
   if (const auto* t = std::get_if<telemetry::TrackedScience>(&item)) {
     onScience(*t, out);

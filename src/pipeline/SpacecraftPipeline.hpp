@@ -62,6 +62,10 @@ class SpacecraftPipeline {
   // and must consume and clear it (the daemon maps and publishes it). Without it, one CAA HBR FFT
   // block (12 290 samples, 3.7 MiB of CalibratedSample) is held at once per spacecraft.
   void setOutputChunk(std::size_t chunkSamples, std::function<void(PipelineOutput&)> sink);
+  // Builds both rates' deconvolvers now (FFTW planning, the direct/FFT crossover measurement)
+  // instead of at the first packet of each rate: a live daemon does it before it is ready, so that
+  // the first packets are not held up by it.
+  void prepare();
   // The deconvolvers' latency mode from now on (StreamingDeconvolver::setLatency). A change to
   // kLow outputs the samples whose windows are already complete.
   void setLatency(calibration::DeconvolverLatency latency, PipelineOutput& out);

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <latch>
 #include <mutex>
 #include <random>
 #include <variant>
@@ -152,6 +153,7 @@ struct Daemon::Impl {
   std::vector<std::thread> workers;
   std::mutex statusMu;
   std::condition_variable statusCv;
+  std::latch* workersPrepared = nullptr;  // run()'s: counted down by each worker once its pipeline is built
 
   bool publishMessage(OutgoingMessage&& m, const PublishTag& tag) {
     return replay ? publisher->publishWaiting(std::move(m.topic), std::move(m.payload), tag)
@@ -332,6 +334,13 @@ struct Daemon::Impl {
     pipeline::PipelineConfig pc = pcIn;
     pc.deconvolver.latency = replay ? calibration::DeconvolverLatency::kThroughput : calibration::DeconvolverLatency::kLow;
     pipeline::SpacecraftPipeline pipe(pc, calibrations.at(sc));
+    try {
+      if (!replay) pipe.prepare();  // live: FFTW planning before the daemon is ready, not at the first packet
+    } catch (...) {
+      workersPrepared->count_down();
+      throw;
+    }
+    workersPrepared->count_down();
     HeaderContext ctx{runId, replay ? v1::REPLAY : v1::LIVE, calibrationIds[sc].first, calibrationIds[sc].second};
     // Restart re-prime (docs/journal.md): the journal's output is regenerated with a scratch
     // numbering; the first `skipUntil` deterministic messages were published before the restart and
@@ -643,9 +652,12 @@ Daemon::~Daemon() {
 
 int Daemon::run() {
   Impl& d = *impl_;
+  std::latch prepared(static_cast<std::ptrdiff_t>(d.opt.config.spacecraft.size()));
+  d.workersPrepared = &prepared;
   d.decodeThread = std::thread([&d] { d.decodeLoop(); });
   for (const auto& pc : d.opt.config.spacecraft) d.workers.emplace_back([&d, pc] { d.workerLoop(pc.spacecraft, pc); });
   d.statusThread = std::thread([&d] { d.statusLoop(); });
+  prepared.wait();
   if (d.recovering) d.rerunJournal();
   for (auto& src : d.sources) d.inputThreads.emplace_back([&d, p = src.get()] { d.inputLoop(p); });
   d.metrics->setReady(true);
