@@ -211,10 +211,10 @@ StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> ca
                  "smallBlockFftSizeFactor 0 or in (1, 16]");
     fft_ = makeEngine(options_.fftSizeFactor, true);
     blockWindows_ = fft_->windows;
-    if (options_.smallBlockFftSizeFactor > 0.0 && options_.smallBlockFftSizeFactor < options_.fftSizeFactor) {
-      smallFft_ = makeEngine(options_.smallBlockFftSizeFactor, false);
-      if (smallFft_->m == fft_->m) smallFft_.reset();
-    }
+    // The small engine only where small blocks are made: kLow (a replay or batch deconvolver in
+    // kThroughput computes full blocks, and planning a 5-smooth size with FFTW_MEASURE takes about a
+    // second). setLatency(kLow) builds it later if needed.
+    if (options_.latency == DeconvolverLatency::kLow) buildSmallEngine();
   } else {
     blockWindows_ = std::max(1, n / d);
   }
@@ -255,6 +255,19 @@ void StreamingDeconvolver::reserveHistory() {
   validPrefix_.reserve(n + 1);
   phasedPrefix_.reserve(n + 1);
   badPrefix_.reserve(n + 1);
+}
+
+void StreamingDeconvolver::buildSmallEngine() {
+  if (smallFft_ || !fft_ || !(options_.smallBlockFftSizeFactor > 0.0) ||
+      options_.smallBlockFftSizeFactor >= options_.fftSizeFactor)
+    return;
+  smallFft_ = makeEngine(options_.smallBlockFftSizeFactor, false);
+  if (smallFft_->m == fft_->m) smallFft_.reset();
+}
+
+void StreamingDeconvolver::setLatency(DeconvolverLatency latency) {
+  options_.latency = latency;
+  if (latency == DeconvolverLatency::kLow) buildSmallEngine();
 }
 
 int StreamingDeconvolver::measureThreshold() {

@@ -78,7 +78,7 @@ class StreamingDeconvolver {
   // rounding): a live daemon with packets queued behind this one defers windows to full FFT blocks
   // (kThroughput) and returns to kLow when its queue is empty. After a change to kLow the next
   // process() call, even with no samples, outputs every window that is complete.
-  void setLatency(DeconvolverLatency latency) { options_.latency = latency; }
+  void setLatency(DeconvolverLatency latency);
   // Hands the output on in pieces: whenever the output vector holds `chunkSamples` samples in the
   // middle of an FFT block, sink(out) is called and must consume and clear it (without it, a CAA
   // HBR block is 12 290 samples, 1.3 MiB, at once). The counts in DeconvolverStatus include them.
@@ -100,6 +100,7 @@ class StreamingDeconvolver {
   struct FftEngine;     // plans, kernel spectra and scratch for overlap-save blocks
 
   std::unique_ptr<FftEngine> makeEngine(double factor, bool powerOfTwo) const;
+  void buildSmallEngine();  // smallFft_, if configured and not built yet
   std::int64_t completeWindows(bool final) const;  // windows that can be computed now (exclusive end)
   void computeDirect(std::int64_t k, WindowValues& wv) const;
   // Correlations of windows k0 .. k0 + count - 1 by overlap-save FFT into block_ (one row per
