@@ -608,6 +608,9 @@ void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
     for (const Entry& en : entries) {
       if (en.r >= nb_ || en.col >= nb_) continue;
       if (interior && en.r == 0) continue;
+      // Interior: valid = 1 and cos^2 + sin^2 = 1, so (2, 2) is sum w - (1, 1) (one transform and
+      // one inverse fewer; the two differ by rounding only).
+      if (interior && en.r == 2 && en.col == 2) continue;
       transform([&, m, cs, sn](std::size_t i) {
         const double bb[3] = {1.0, cs[i], sn[i]};
         return m[i] * bb[en.r] * bb[en.col];
@@ -639,7 +642,7 @@ void StreamingDeconvolver::loadWindow(int w, WindowValues& wv) {
       for (int c = 0; c < 3; ++c)
         wv.sums.moments[c] = Eigen::Vector3d(dst[rowM(d, c, 0)], dst[rowM(d, c, 1)], dst[rowM(d, c, 2)]);
       const double g01 = dst[rowG(d, 0, 1)], g02 = dst[rowG(d, 0, 2)], g11 = dst[rowG(d, 1, 1)],
-                   g12 = dst[rowG(d, 1, 2)], g22 = dst[rowG(d, 2, 2)];
+                   g12 = dst[rowG(d, 1, 2)], g22 = blockInterior_ ? e.wSum - g11 : dst[rowG(d, 2, 2)];
       g << g00, g01, g02, g01, g11, g12, g02, g12, g22;
     } else {  // the mean alone
       for (int c = 0; c < 3; ++c) wv.sums.moments[c] = Eigen::Vector3d(dst[rowM(d, c, 0)], 0.0, 0.0);
