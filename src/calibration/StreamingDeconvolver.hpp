@@ -81,7 +81,7 @@ class StreamingDeconvolver {
   void setLatency(DeconvolverLatency latency);
   // Hands the output on in pieces: whenever the output vector holds `chunkSamples` samples in the
   // middle of an FFT block, sink(out) is called and must consume and clear it (without it, a CAA
-  // HBR block is 12 290 samples, 1.3 MiB, at once). The counts in DeconvolverStatus include them.
+  // HBR full block is 12 290 samples, 1.2 MiB, at once). The counts in DeconvolverStatus include them.
   void setOutputSink(std::size_t chunkSamples, std::function<void(std::vector<CalOutputSample>&)> sink) {
     chunkSamples_ = chunkSamples;
     sink_ = std::move(sink);
