@@ -2,6 +2,7 @@
 #include "telemetry/Crc16.hpp"
 
 #include <array>
+#include <cstddef>
 
 namespace staff::telemetry {
 namespace {
@@ -19,11 +20,44 @@ constexpr std::array<std::uint16_t, 256> makeTable() {
 }
 constexpr auto kTable = makeTable();
 
+// a * b mod the generator x^16 + x^12 + x^5 + 1 (polynomials over GF(2), 16-bit residues).
+constexpr std::uint16_t mulMod(std::uint16_t a, std::uint16_t b) {
+  std::uint16_t r = 0;
+  for (int bit = 15; bit >= 0; --bit) {
+    r = static_cast<std::uint16_t>((r & 0x8000) ? (r << 1) ^ 0x1021 : (r << 1));
+    if ((a >> bit) & 1) r ^= b;
+  }
+  return r;
+}
+
+// kPow[j] = x^(8 * 2^j) mod the generator.
+constexpr std::array<std::uint16_t, 64> makePowers() {
+  std::array<std::uint16_t, 64> p{};
+  p[0] = 0x0100;  // x^8
+  for (std::size_t j = 1; j < p.size(); ++j) p[j] = mulMod(p[j - 1], p[j - 1]);
+  return p;
+}
+constexpr auto kPow = makePowers();
+
 }  // namespace
 
 std::uint16_t crc16CcittFalse(std::span<const std::uint8_t> data, std::uint16_t crc) {
   for (const std::uint8_t byte : data) {
     crc = static_cast<std::uint16_t>((crc << 8) ^ kTable[((crc >> 8) ^ byte) & 0xFF]);
+  }
+  return crc;
+}
+
+void crc16Running(std::span<const std::uint8_t> data, std::uint16_t crc, std::uint16_t* out) {
+  for (const std::uint8_t byte : data) {
+    crc = static_cast<std::uint16_t>((crc << 8) ^ kTable[((crc >> 8) ^ byte) & 0xFF]);
+    *out++ = crc;
+  }
+}
+
+std::uint16_t crc16AfterZeros(std::uint16_t crc, std::size_t n) {
+  for (std::size_t j = 0; n != 0; ++j, n >>= 1) {
+    if (n & 1) crc = mulMod(crc, kPow[j]);
   }
   return crc;
 }

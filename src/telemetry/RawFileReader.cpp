@@ -17,20 +17,30 @@ constexpr int kConfirmDepth = 3;  // damaged packets in a row that can still be 
 constexpr std::size_t kWindow = (kConfirmDepth + 1) * kMaxPacketSize + kChunk;
 }  // namespace
 
-RawFileReader::RawFileReader(std::istream& in) : in_(in), buf_(kWindow + kChunk) {}
+// Neither array is value-initialised: only [begin_, end_) of buf_ and [begin_, end_] of crc_ are
+// ever read, and a reader of a short input then touches a few pages, not the whole window.
+RawFileReader::RawFileReader(std::istream& in)
+    : in_(in),
+      bufSize_(kWindow + kChunk),
+      buf_(new std::uint8_t[bufSize_]),
+      crc_(new std::uint16_t[bufSize_ + 1]) {
+  crc_[0] = 0;
+}
 
 std::size_t RawFileReader::ensure(std::size_t n) {
   if (available() >= n || eof_) return available();
-  if (begin_ > 0) {  // compact
-    std::memmove(buf_.data(), buf_.data() + begin_, available());
+  if (begin_ > 0) {  // compact (the running CRCs move with their octets and stay valid)
+    std::memmove(buf_.get(), buf_.get() + begin_, available());
+    std::memmove(crc_.get(), crc_.get() + begin_, (available() + 1) * sizeof(std::uint16_t));
     end_ -= begin_;
     begin_ = 0;
   }
   while (available() < n && !eof_) {
-    const std::size_t room = buf_.size() - end_;
+    const std::size_t room = bufSize_ - end_;
     if (room == 0) break;  // cannot happen: requests never exceed the window
-    in_.read(reinterpret_cast<char*>(buf_.data() + end_), static_cast<std::streamsize>(std::min(room, kChunk)));
+    in_.read(reinterpret_cast<char*>(buf_.get() + end_), static_cast<std::streamsize>(std::min(room, kChunk)));
     const auto got = static_cast<std::size_t>(in_.gcount());
+    crc16Running(std::span<const std::uint8_t>(buf_.get() + end_, got), crc_[end_], crc_.get() + end_ + 1);
     end_ += got;
     stats_.bytesRead += got;
     if (!in_) {
@@ -43,16 +53,21 @@ std::size_t RawFileReader::ensure(std::size_t n) {
 
 std::size_t RawFileReader::plausibleLength(std::size_t at) {
   if (ensure(at + kPrimaryHeaderSize) < at + kPrimaryHeaderSize) return 0;
-  const PrimaryHeader h = parsePrimaryHeader(buf_.data() + begin_ + at);
+  const PrimaryHeader h = parsePrimaryHeader(buf_.get() + begin_ + at);
   if (!primaryHeaderFixedFieldsValid(h)) return 0;
   const std::size_t len = h.totalLength();
   return len >= kMinPacketSize ? len : 0;
 }
 
+// The CRC of the candidate's octets before its CRC field, from the running CRCs in constant time
+// (Crc16.hpp): the same value as crc16CcittFalse over them, which at every octet of a garbage run
+// cost up to a whole claimed packet length (64 KiB), O(garbage x length) work.
 bool RawFileReader::crcOk(std::size_t at, std::size_t len) {
   ++stats_.crcChecks;
-  const std::uint8_t* p = buf_.data() + begin_ + at;
-  return crc16CcittFalse(std::span<const std::uint8_t>(p, len - kCrcSize)) == readBe16(p + len - kCrcSize);
+  const std::size_t a = begin_ + at;
+  const std::size_t b = a + len - kCrcSize;
+  const std::uint16_t crc = crc16AfterZeros(static_cast<std::uint16_t>(kCrcInit ^ crc_[a]), b - a) ^ crc_[b];
+  return crc == readBe16(buf_.get() + b);
 }
 
 bool RawFileReader::confirmed(std::size_t at, int depth) {
@@ -118,7 +133,7 @@ bool RawFileReader::next(std::span<const std::uint8_t>& packet, std::uint64_t& o
       continue;
     }
     skipping_ = false;
-    packet = std::span<const std::uint8_t>(buf_.data() + begin_, len);
+    packet = std::span<const std::uint8_t>(buf_.get() + begin_, len);
     offset = offset_;
     begin_ += len;
     offset_ += len;

@@ -25,7 +25,10 @@ struct RawReadStats {
 // which is followed by the end of input or by another candidate: then it is a damaged packet and the
 // decoder rejects it for its CRC. Anything else is garbage: the reader advances one octet at a time
 // until a header whose length and CRC check, counting the octets skipped.
-// Memory: a buffer of four maximal packets plus one read chunk. Not thread-safe.
+// Framing costs constant time per CRC check (running CRCs over the buffer), so a damaged file
+// costs linear work however long the lengths its garbage claims.
+// Memory: a buffer of four maximal packets plus two read chunks, and a running CRC (2 octets) per
+// buffered octet: about 1.2 MB. Not thread-safe.
 class RawFileReader {
  public:
   explicit RawFileReader(std::istream& in);
@@ -49,7 +52,10 @@ class RawFileReader {
   void skip(std::size_t n);
 
   std::istream& in_;
-  std::vector<std::uint8_t> buf_;   // [begin_, end_) holds unread input
+  std::size_t bufSize_;
+  std::unique_ptr<std::uint8_t[]> buf_;   // [begin_, end_) holds unread input
+  std::unique_ptr<std::uint16_t[]> crc_;  // crc_[i]: running CRC of buf_[0, i) from any start (valid
+                                          // for i in [begin_, end_]; Crc16.hpp crc16AfterZeros)
   std::size_t begin_ = 0;
   std::size_t end_ = 0;
   std::uint64_t offset_ = 0;        // input offset of buf_[begin_]

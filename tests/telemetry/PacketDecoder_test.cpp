@@ -30,6 +30,32 @@ TEST(Crc16, CheckValue) {  // ICD 7
   EXPECT_EQ(crc16CcittFalse({}), 0xFFFF);
 }
 
+// The CRC of any span from running CRCs (RawFileReader's framing) equals the direct CRC.
+TEST(Crc16, SpanFromRunningCrcsEqualsDirectCrc) {
+  std::mt19937 rng(7);
+  std::vector<std::uint8_t> data(70000);
+  for (auto& b : data) b = static_cast<std::uint8_t>(rng());
+  const std::uint16_t start = 0x1234;  // running CRCs may start anywhere
+  std::vector<std::uint16_t> running(data.size() + 1);
+  running[0] = start;
+  crc16Running(data, start, running.data() + 1);
+  for (std::size_t k = 0; k < data.size(); k += 997) {
+    ASSERT_EQ(running[k + 1], crc16CcittFalse(std::span(data).first(k + 1), start));
+  }
+  std::uniform_int_distribution<std::size_t> pos(0, data.size());
+  for (int i = 0; i < 2000; ++i) {
+    std::size_t a = pos(rng), b = pos(rng);
+    if (i < 20) b = std::min(data.size(), a + static_cast<std::size_t>(i));  // short and empty spans
+    if (a > b) std::swap(a, b);
+    const auto direct = crc16CcittFalse(std::span(data).subspan(a, b - a));
+    EXPECT_EQ(crc16AfterZeros(static_cast<std::uint16_t>(kCrcInit ^ running[a]), b - a) ^ running[b], direct)
+        << a << ".." << b;
+  }
+  EXPECT_EQ(crc16AfterZeros(0xBEEF, 0), 0xBEEF);
+  const std::vector<std::uint8_t> zeros(300, 0);
+  EXPECT_EQ(crc16AfterZeros(0xBEEF, zeros.size()), crc16CcittFalse(zeros, 0xBEEF));
+}
+
 TEST(PacketDecoder, GoldenDelta12) {  // ICD 2, 3, 4 compression 0
   const auto& b = golden::kGoldenDelta12;
   const PrimaryHeader h = parsePrimaryHeader(b.data());

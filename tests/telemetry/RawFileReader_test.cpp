@@ -185,5 +185,33 @@ TEST(RawFileReader, CutHeadersInTheTailCostLinearWork) {
   EXPECT_LE(rb.stats.crcChecks, 3u * kPairs);
 }
 
+// Regression (found by profiling fuzz_raw_file_reader): the CRC check of a candidate ran over the
+// whole length its header claimed, at every octet of a garbage run, so garbage dense with
+// plausible headers claiming long packets cost O(garbage x length): here 25 K headers claiming
+// 60 000 octets, each checked with two confirming ones, about 4.5 G CRC octets (9 s of CPU at -O2 before
+// the fix). The CRC of a candidate now costs constant time (running CRCs); the framing is unchanged.
+TEST(RawFileReader, LongClaimedLengthsInGarbageCostLinearWork) {
+  constexpr std::size_t kField = 60000 - kPrimaryHeaderSize - 1;
+  // Every 8 octets a header with valid fixed fields claiming 60 000 octets (a multiple of 8, so
+  // the header after it is plausible too); no other offset has valid fixed fields.
+  const std::string unit{0x08, 0x00, static_cast<char>(0xC0), 0x00, static_cast<char>(kField >> 8),
+                         static_cast<char>(kField & 0xFF), 0x00, 0x00};
+  std::string garbage;
+  for (int i = 0; i < 32768; ++i) garbage += unit;
+  // The garbage ends the input (good packets after it would make the headers whose chain of
+  // claimed lengths ends at one of them damaged packets: a different, tested case), 4 octets off
+  // the period so that no chain ends exactly at the end of the input either.
+  garbage.append(4, '\0');
+  const auto ps = somePackets(30);
+  const std::string good = concat(ps);
+  const ReadBack rb = readAll(good + garbage);
+  ASSERT_EQ(rb.packets.size(), ps.size());
+  for (std::size_t i = 0; i < ps.size(); ++i) EXPECT_EQ(rb.packets[i], ps[i]);
+  EXPECT_EQ(rb.stats.skippedBytes, garbage.size());
+  EXPECT_EQ(rb.stats.resyncs, 1u);
+  EXPECT_GE(rb.stats.crcChecks, 3 * (garbage.size() - 180000) / 8);  // 3 CRCs at most headers
+  EXPECT_LE(rb.stats.crcChecks, 5 * (good.size() + garbage.size()));
+}
+
 }  // namespace
 }  // namespace staff::telemetry
