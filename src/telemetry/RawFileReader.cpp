@@ -101,7 +101,14 @@ bool RawFileReader::next(std::span<const std::uint8_t>& packet, std::uint64_t& o
     }
     const std::size_t len = plausibleLength(0);
     if (len == 0) {
-      skip(1);
+      // Garbage: skip to the next offset whose fixed header fields can be valid (first octet
+      // 0b00001xxx: version 0, type 0, secondary header; third 0b11xxxxxx: unsegmented), within
+      // what is buffered; the same octets one at a time would skip, in one step.
+      const std::uint8_t* p = buf_.get() + begin_;
+      const std::size_t avail = available();
+      std::size_t k = 1;
+      while (k + kPrimaryHeaderSize <= avail && ((p[k] & 0xF8) != 0x08 || (p[k + 2] & 0xC0) != 0xC0)) ++k;
+      skip(k);
       continue;
     }
     if (ensure(len) < len) {
