@@ -3,3 +3,8 @@ staff_add_library(telemetry
   SOURCES ApidMap.cpp Crc16.cpp PacketDecoder.cpp PacketEncoder.cpp Packets.cpp RawFileReader.cpp
           StreamTracker.cpp TelemetryFrontEnd.cpp
   PUBLIC_DEPS staff::core)
+if(STAFF_FUZZ)
+  # The CRC is branch-free table arithmetic: coverage feedback learns nothing from it, and its
+  # instrumented loop was the largest cost of the framing fuzz targets. ASan and UBSan stay on.
+  set_source_files_properties(Crc16.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=fuzzer-no-link)
+endif()

@@ -55,6 +55,12 @@ const std::map<int, pipeline::RateCalibrations>& calibrations() {
   return cals;
 }
 
+// Built once: ApidMap::defaults() validates and names every entry (strings).
+const telemetry::ApidMap& defaultApids() {
+  static const telemetry::ApidMap m = telemetry::ApidMap::defaults();
+  return m;
+}
+
 struct Checked {
   std::unique_ptr<pipeline::SpacecraftPipeline> pipe;
   std::uint64_t released = 0;   // samples the front end released for this spacecraft
@@ -119,7 +125,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     while (reader.next(p, offset)) packets.emplace_back(p.begin(), p.end());
   }
 
-  telemetry::TelemetryFrontEnd fe(telemetry::ApidMap::defaults());
+  telemetry::TelemetryFrontEnd fe(defaultApids());
   std::map<int, Checked> scs;
   std::vector<telemetry::FrontEndItem> items;
   pipeline::PipelineOutput out;

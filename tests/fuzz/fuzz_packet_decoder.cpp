@@ -16,6 +16,13 @@ namespace {
 
 using namespace staff::telemetry;
 
+// Built once: ApidMap::defaults() validates and names every entry (strings), a cost per
+// execution that told nothing about the input.
+const ApidMap& defaultApids() {
+  static const ApidMap m = ApidMap::defaults();
+  return m;
+}
+
 // Checks one decode result against the reference: the science fast path must agree with the
 // bitwise decoder on every count, flag, padding and range verdict.
 void checkAgainstReference(PacketDecoder& decoder, std::span<const std::uint8_t> bytes) {
@@ -81,8 +88,8 @@ std::vector<std::span<const std::uint8_t>> splitAtLengthFields(std::span<const s
 // Offers packets to a front end and checks that every one is counted exactly once, and that what is
 // released after the flush is exactly what was accepted.
 void checkFrontEnd(const std::vector<std::span<const std::uint8_t>>& packets) {
-  TelemetryFrontEnd fe(ApidMap::defaults());
-  PacketDecoder shadow(ApidMap::defaults());  // tells the sample count of each accepted packet
+  TelemetryFrontEnd fe(defaultApids());
+  PacketDecoder shadow(defaultApids());  // tells the sample count of each accepted packet
   std::vector<FrontEndItem> out;
   std::uint64_t acceptedSamples = 0;
   for (const auto& p : packets) {
@@ -111,7 +118,7 @@ void checkFrontEnd(const std::vector<std::span<const std::uint8_t>>& packets) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::span<const std::uint8_t> in(data, size);
-  PacketDecoder decoder(ApidMap::defaults());
+  PacketDecoder decoder(defaultApids());
   checkAgainstReference(decoder, in);  // the whole input as one packet
 
   const auto packets = splitAtLengthFields(in);

@@ -16,10 +16,18 @@
 
 using namespace staff::telemetry;
 
+namespace {
+// Built once: ApidMap::defaults() validates and names every entry (strings).
+const ApidMap& defaultApids() {
+  static const ApidMap m = ApidMap::defaults();
+  return m;
+}
+}  // namespace
+
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::istringstream in(std::string(reinterpret_cast<const char*>(data), size));
   RawFileReader reader(in);
-  TelemetryFrontEnd fe(ApidMap::defaults());
+  TelemetryFrontEnd fe(defaultApids());
   std::vector<FrontEndItem> out;
   std::span<const std::uint8_t> packet;
   std::uint64_t offset = 0;

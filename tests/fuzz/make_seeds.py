@@ -124,6 +124,18 @@ def stream(n_packets, garbage=False, damage=False, cut=False, dup=False, swap=Fa
     return out
 
 
+def small_reorder_stream():
+    """Small SC1 science packets with a missing sequence count: more are held than the re-order
+    window (8) takes, so the window fills, then the missing one comes late. Under 1 KB, so that the
+    long runs' smaller max_len (docs/reliability.md) keep this path in the corpus."""
+    parts = [science(0x101, 0, T0, 1, 0, 0, 0, 2)]
+    for seq in range(2, 13):
+        comp = rng.choice((0, 1, 2))
+        parts.append(science(0x101, seq, T0 + 4 * seq, 1, 0, comp, 1 if comp == 1 else 0, 2))
+    parts.append(science(0x101, 1, T0 + 4, 1, 0, 0, 0, 2))
+    return b"".join(parts)
+
+
 def hbr_stream(sc=1, n_packets=6):
     """SC `sc`: attitude, NBR science, a switch to HBR, sun pulses: every front-end item kind."""
     base = 0x100 * sc
@@ -187,6 +199,7 @@ def main():
         "stream_damaged": stream(8, damage=True),
         "stream_cut": stream(6, cut=True),
         "stream_dup_swap": stream(12, dup=True, swap=True),
+        "stream_small_reorder_window": small_reorder_stream(),
         "stream_truncated_tail": stream(4)[:-17],
         "stream_all_packets": b"".join(pk.values()),
         "garbage_only": bytes(rng.randrange(256) for _ in range(300)),
