@@ -15,16 +15,33 @@ namespace {
 constexpr std::size_t kChunk = 64 * 1024;
 constexpr int kConfirmDepth = 3;  // damaged packets in a row that can still be told from garbage
 constexpr std::size_t kWindow = (kConfirmDepth + 1) * kMaxPacketSize + kChunk;
+constexpr std::size_t kMaxBuffer = kWindow + kChunk;
+constexpr std::size_t kInitialBuffer = 16 * 1024;  // doubled on demand up to kMaxBuffer
 }  // namespace
 
 // Neither array is value-initialised: only [begin_, end_) of buf_ and [begin_, end_] of crc_ are
-// ever read, and a reader of a short input then touches a few pages, not the whole window.
+// ever read.
 RawFileReader::RawFileReader(std::istream& in)
     : in_(in),
-      bufSize_(kWindow + kChunk),
+      bufSize_(kInitialBuffer),
       buf_(new std::uint8_t[bufSize_]),
       crc_(new std::uint16_t[bufSize_ + 1]) {
   crc_[0] = 0;
+}
+
+void RawFileReader::grow(std::size_t n) {
+  std::size_t size = bufSize_;
+  while (size < n) size *= 2;
+  size = std::min(size, kMaxBuffer);
+  std::unique_ptr<std::uint8_t[]> buf(new std::uint8_t[size]);
+  std::unique_ptr<std::uint16_t[]> crc(new std::uint16_t[size + 1]);
+  std::memcpy(buf.get(), buf_.get() + begin_, available());
+  std::memcpy(crc.get(), crc_.get() + begin_, (available() + 1) * sizeof(std::uint16_t));
+  end_ -= begin_;
+  begin_ = 0;
+  buf_ = std::move(buf);
+  crc_ = std::move(crc);
+  bufSize_ = size;
 }
 
 std::size_t RawFileReader::ensure(std::size_t n) {
@@ -35,9 +52,10 @@ std::size_t RawFileReader::ensure(std::size_t n) {
     end_ -= begin_;
     begin_ = 0;
   }
+  if (n > bufSize_) grow(n);
   while (available() < n && !eof_) {
     const std::size_t room = bufSize_ - end_;
-    if (room == 0) break;  // cannot happen: requests never exceed the window
+    if (room == 0) break;  // cannot happen: requests never exceed the window (kMaxBuffer)
     in_.read(reinterpret_cast<char*>(buf_.get() + end_), static_cast<std::streamsize>(std::min(room, kChunk)));
     const auto got = static_cast<std::size_t>(in_.gcount());
     crc16Running(std::span<const std::uint8_t>(buf_.get() + end_, got), crc_[end_], crc_.get() + end_ + 1);

@@ -27,8 +27,9 @@ struct RawReadStats {
 // until a header whose length and CRC check, counting the octets skipped.
 // Framing costs constant time per CRC check (running CRCs over the buffer), so a damaged file
 // costs linear work however long the lengths its garbage claims.
-// Memory: a buffer of four maximal packets plus two read chunks, and a running CRC (2 octets) per
-// buffered octet: about 1.2 MB. Not thread-safe.
+// Memory: a buffer and a running CRC (2 octets) per buffered octet, 16 KiB to start with, doubled
+// when a request needs more, up to four maximal packets plus two read chunks (about 1.2 MB in
+// all). Not thread-safe.
 class RawFileReader {
  public:
   explicit RawFileReader(std::istream& in);
@@ -50,6 +51,8 @@ class RawFileReader {
   // `depth` more) by a confirmed packet after it.
   bool confirmed(std::size_t at, int depth);
   void skip(std::size_t n);
+  // Reallocates the buffers (compacted) to hold at least `n` octets.
+  void grow(std::size_t n);
 
   std::istream& in_;
   std::size_t bufSize_;
