@@ -9,6 +9,8 @@
 #include <random>
 #include <sstream>
 
+#include "telemetry/Crc16.hpp"
+#include "telemetry/PacketDecoder.hpp"
 #include "telemetry/PacketEncoder.hpp"
 
 namespace staff::telemetry {
@@ -211,6 +213,136 @@ TEST(RawFileReader, LongClaimedLengthsInGarbageCostLinearWork) {
   EXPECT_EQ(rb.stats.resyncs, 1u);
   EXPECT_GE(rb.stats.crcChecks, 3 * (garbage.size() - 180000) / 8);  // 3 CRCs at most headers
   EXPECT_LE(rb.stats.crcChecks, 5 * (good.size() + garbage.size()));
+}
+
+// The framing rules of RawFileReader.hpp over the whole input in memory, one octet at a time, every
+// CRC computed directly: no buffer, no running CRCs, no skipping ahead. The reader must return the
+// same candidates at the same offsets with the same counters, however it buffers and checks.
+class FlatReader {
+ public:
+  explicit FlatReader(const std::string& s) : d_(reinterpret_cast<const std::uint8_t*>(s.data())), n_(s.size()) {}
+
+  bool next(std::vector<std::uint8_t>& packet, std::uint64_t& offset) {
+    for (;;) {
+      const std::size_t rest = n_ - pos_;
+      if (rest == 0) return false;
+      if (rest < kPrimaryHeaderSize) {
+        stats.truncatedTailBytes += rest;
+        skip(rest);
+        return false;
+      }
+      const std::size_t len = plausible(pos_);
+      if (len == 0) {
+        skip(1);
+        continue;
+      }
+      if (len > rest) {
+        bool later = tailPacketAt_ > pos_;
+        for (std::size_t at = 1; at + kMinPacketSize <= rest && !later; ++at) {
+          const std::size_t l2 = plausible(pos_ + at);
+          later = l2 != 0 && at + l2 <= rest && crcOk(pos_ + at, l2);
+          if (later) tailPacketAt_ = pos_ + at;
+        }
+        if (!later) {
+          stats.truncatedTailBytes += rest;
+          skip(rest);
+          return false;
+        }
+        skip(1);
+        continue;
+      }
+      if (!(crcOk(pos_, len) || pos_ + len == n_ || confirmed(pos_ + len, 2))) {
+        skip(1);
+        continue;
+      }
+      skipping_ = false;
+      packet.assign(d_ + pos_, d_ + pos_ + len);
+      offset = pos_;
+      pos_ += len;
+      ++stats.packets;
+      return true;
+    }
+  }
+  RawReadStats stats;
+
+ private:
+  std::size_t plausible(std::size_t at) const {
+    if (at + kPrimaryHeaderSize > n_) return 0;
+    const PrimaryHeader h = parsePrimaryHeader(d_ + at);
+    return primaryHeaderFixedFieldsValid(h) && h.totalLength() >= kMinPacketSize ? h.totalLength() : 0;
+  }
+  bool crcOk(std::size_t at, std::size_t len) {
+    ++stats.crcChecks;
+    return crc16CcittFalse(std::span(d_ + at, len - kCrcSize)) == readBe16(d_ + at + len - kCrcSize);
+  }
+  bool confirmed(std::size_t at, int depth) {
+    const std::size_t len = plausible(at);
+    if (len == 0 || at + len > n_) return false;
+    if (crcOk(at, len)) return true;
+    if (depth == 0) return false;
+    return at + len == n_ || confirmed(at + len, depth - 1);
+  }
+  void skip(std::size_t k) {
+    if (!skipping_) ++stats.resyncs;
+    skipping_ = true;
+    stats.skippedBytes += k;
+    pos_ += k;
+  }
+  const std::uint8_t* d_;
+  std::size_t n_;
+  std::size_t pos_ = 0;
+  std::size_t tailPacketAt_ = 0;
+  bool skipping_ = false;
+};
+
+// Random streams of good, damaged and cut packets, garbage and plausible headers claiming any
+// length, from a few octets to about 2 MB (buffer growth, compaction and chunk boundaries).
+TEST(RawFileReader, FramesExactlyAsTheFlatReference) {
+  std::mt19937_64 rng(20261216);
+  const auto pool = somePackets(40, 300);
+  for (int trial = 0; trial < 400; ++trial) {
+    std::string s;
+    const int parts = static_cast<int>(rng() % (trial % 20 == 0 ? 4000 : 20));
+    for (int j = 0; j < parts; ++j) {
+      const auto& p = pool[rng() % pool.size()];
+      switch (rng() % 6) {
+        case 0: case 1: case 2: s.append(p.begin(), p.end()); break;
+        case 3: for (std::uint64_t k = rng() % 50; k > 0; --k) s += static_cast<char>(rng()); break;
+        case 4: {  // a plausible header claiming a random length
+          const auto field = static_cast<std::uint16_t>(rng() % 3 != 0 ? rng() % 2000 : rng());
+          s += static_cast<char>(0x08 | (rng() & 7));
+          s += static_cast<char>(rng());
+          s += static_cast<char>(0xC0 | (rng() & 0x3F));
+          s += static_cast<char>(rng());
+          s += static_cast<char>(field >> 8);
+          s += static_cast<char>(field & 0xFF);
+          break;
+        }
+        default: {  // a damaged or cut packet
+          auto q = p;
+          q[rng() % q.size()] ^= static_cast<std::uint8_t>(1u << (rng() % 8));
+          s.append(q.begin(), q.begin() + static_cast<std::ptrdiff_t>(rng() % 3 != 0 ? q.size() : rng() % q.size()));
+        }
+      }
+    }
+    const ReadBack rb = readAll(s);
+    FlatReader flat(s);
+    std::vector<std::uint8_t> packet;
+    std::uint64_t offset = 0;
+    std::size_t i = 0;
+    for (; flat.next(packet, offset); ++i) {
+      ASSERT_LT(i, rb.packets.size()) << "trial " << trial;
+      ASSERT_EQ(rb.offsets[i], offset) << "trial " << trial;
+      ASSERT_EQ(rb.packets[i], packet) << "trial " << trial;
+    }
+    ASSERT_EQ(i, rb.packets.size()) << "trial " << trial;
+    EXPECT_EQ(rb.stats.bytesRead, s.size());
+    EXPECT_EQ(rb.stats.packets, flat.stats.packets);
+    EXPECT_EQ(rb.stats.skippedBytes, flat.stats.skippedBytes) << "trial " << trial;
+    EXPECT_EQ(rb.stats.resyncs, flat.stats.resyncs) << "trial " << trial;
+    EXPECT_EQ(rb.stats.truncatedTailBytes, flat.stats.truncatedTailBytes) << "trial " << trial;
+    EXPECT_EQ(rb.stats.crcChecks, flat.stats.crcChecks) << "trial " << trial;
+  }
 }
 
 }  // namespace
