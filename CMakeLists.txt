@@ -13,6 +13,9 @@ endif()
 option(STAFF_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 set(STAFF_SANITIZE "" CACHE STRING "Comma-separated sanitizers, e.g. address,undefined or thread")
 option(STAFF_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+# Sanitizers of a fuzz build: ASan + UBSan (the default, CI); "undefined" alone is about twice as
+# fast for long runs (docs/reliability.md says which build each long run used).
+set(STAFF_FUZZ_SANITIZERS "address,undefined" CACHE STRING "Sanitizers of a STAFF_FUZZ build")
 option(STAFF_BENCH "Build the Google Benchmark programs" ON)
 option(STAFF_TESTS "Build the tests" ON)
 
@@ -40,8 +43,8 @@ if(STAFF_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "STAFF_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  add_compile_options(-fsanitize=fuzzer-no-link,${STAFF_FUZZ_SANITIZERS} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${STAFF_FUZZ_SANITIZERS})
   # A fuzz build holds the libraries and the fuzz targets only (tests/fuzz): no gtest programs, no
   # benchmarks, no services built with coverage instrumentation.
   set(STAFF_TESTS OFF)
