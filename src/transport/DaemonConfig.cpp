@@ -374,10 +374,34 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
 
 }  // namespace
 
+namespace {
+
+// The message quotes values from the file: control octets there (a NUL, a newline, an escape
+// sequence) are written as \xNN, so that what() is the whole message on one line. A NUL cut it
+// short, fix included (found by fuzz_daemon_config, docs/reliability.md).
+std::string printable(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (const char ch : s) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (u < 0x20 || u == 0x7F) {
+      static constexpr char kHex[] = "0123456789ABCDEF";
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 0xF];
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 ConfigFileError::ConfigFileError(std::string file, int line, int column, const std::string& problem,
                                  const std::string& fix)
-    : std::runtime_error(file + (line > 0 ? ":" + std::to_string(line) + ":" + std::to_string(column) : "") + ": " +
-                         problem + " (fix: " + fix + ")"),
+    : std::runtime_error(printable(file + (line > 0 ? ":" + std::to_string(line) + ":" + std::to_string(column) : "") +
+                                   ": " + problem + " (fix: " + fix + ")")),
       line_(line) {}
 
 std::vector<int> DaemonConfig::spacecraftIds() const {

@@ -28,5 +28,27 @@ TEST(ConfigLoader, AnOverlongTransferFunctionDirectoryIsAConfigurationError) {
   }
 }
 
+// A NUL octet inside a quoted value (the escape \0): the error quoted the value, so what() (a C string) ended at
+// the NUL and lost the rest of the message, the fix included (found by fuzz_daemon_config after
+// about 7.8 M executions, docs/reliability.md). Control octets are now written as \xNN.
+TEST(ConfigLoader, AControlOctetInAQuotedValueKeepsTheWholeMessage) {
+  test::TempDir dir;
+  const std::string path = dir.file("staffd.textproto");
+  std::ofstream(path) << "transfer_functions { directory: \"/wct\" }\n"
+                      << "inputs { endpoint: \"7.\\0n\\ns\\033[2J\" }\n";  // text-format escapes
+  try {
+    (void)loadDaemonConfig(path);
+    FAIL() << "loaded a configuration with an endpoint that is no endpoint";
+  } catch (const ConfigFileError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("inputs[0].endpoint"), std::string::npos) << what;
+    EXPECT_NE(what.find(":2:"), std::string::npos) << what;
+    EXPECT_NE(what.find("'7.\\x00n\\x0As\\x1B[2J'"), std::string::npos) << what;
+    EXPECT_NE(what.find("(fix: "), std::string::npos) << what;
+    EXPECT_EQ(what.size(), std::string(e.what()).size());
+    for (const char ch : what) EXPECT_GE(static_cast<unsigned char>(ch), 0x20) << what;
+  }
+}
+
 }  // namespace
 }  // namespace staff::transport
