@@ -15,22 +15,50 @@ namespace {
 constexpr std::size_t kChunk = 64 * 1024;
 constexpr int kConfirmDepth = 3;  // damaged packets in a row that can still be told from garbage
 constexpr std::size_t kWindow = (kConfirmDepth + 1) * kMaxPacketSize + kChunk;
+constexpr std::size_t kMaxBuffer = kWindow + kChunk;
+constexpr std::size_t kInitialBuffer = 16 * 1024;  // doubled on demand up to kMaxBuffer
 }  // namespace
 
-RawFileReader::RawFileReader(std::istream& in) : in_(in), buf_(kWindow + kChunk) {}
+// Neither array is value-initialised: only [begin_, end_) of buf_ and [begin_, end_] of crc_ are
+// ever read.
+RawFileReader::RawFileReader(std::istream& in)
+    : in_(in),
+      bufSize_(kInitialBuffer),
+      buf_(new std::uint8_t[bufSize_]),
+      crc_(new std::uint16_t[bufSize_ + 1]) {
+  crc_[0] = 0;
+}
+
+void RawFileReader::grow(std::size_t n) {
+  std::size_t size = bufSize_;
+  while (size < n) size *= 2;
+  size = std::min(size, kMaxBuffer);
+  std::unique_ptr<std::uint8_t[]> buf(new std::uint8_t[size]);
+  std::unique_ptr<std::uint16_t[]> crc(new std::uint16_t[size + 1]);
+  std::memcpy(buf.get(), buf_.get() + begin_, available());
+  std::memcpy(crc.get(), crc_.get() + begin_, (available() + 1) * sizeof(std::uint16_t));
+  end_ -= begin_;
+  begin_ = 0;
+  buf_ = std::move(buf);
+  crc_ = std::move(crc);
+  bufSize_ = size;
+}
 
 std::size_t RawFileReader::ensure(std::size_t n) {
   if (available() >= n || eof_) return available();
-  if (begin_ > 0) {  // compact
-    std::memmove(buf_.data(), buf_.data() + begin_, available());
+  if (begin_ > 0) {  // compact (the running CRCs move with their octets and stay valid)
+    std::memmove(buf_.get(), buf_.get() + begin_, available());
+    std::memmove(crc_.get(), crc_.get() + begin_, (available() + 1) * sizeof(std::uint16_t));
     end_ -= begin_;
     begin_ = 0;
   }
+  if (n > bufSize_) grow(n);
   while (available() < n && !eof_) {
-    const std::size_t room = buf_.size() - end_;
-    if (room == 0) break;  // cannot happen: requests never exceed the window
-    in_.read(reinterpret_cast<char*>(buf_.data() + end_), static_cast<std::streamsize>(std::min(room, kChunk)));
+    const std::size_t room = bufSize_ - end_;
+    if (room == 0) break;  // cannot happen: requests never exceed the window (kMaxBuffer)
+    in_.read(reinterpret_cast<char*>(buf_.get() + end_), static_cast<std::streamsize>(std::min(room, kChunk)));
     const auto got = static_cast<std::size_t>(in_.gcount());
+    crc16Running(std::span<const std::uint8_t>(buf_.get() + end_, got), crc_[end_], crc_.get() + end_ + 1);
     end_ += got;
     stats_.bytesRead += got;
     if (!in_) {
@@ -43,16 +71,21 @@ std::size_t RawFileReader::ensure(std::size_t n) {
 
 std::size_t RawFileReader::plausibleLength(std::size_t at) {
   if (ensure(at + kPrimaryHeaderSize) < at + kPrimaryHeaderSize) return 0;
-  const PrimaryHeader h = parsePrimaryHeader(buf_.data() + begin_ + at);
+  const PrimaryHeader h = parsePrimaryHeader(buf_.get() + begin_ + at);
   if (!primaryHeaderFixedFieldsValid(h)) return 0;
   const std::size_t len = h.totalLength();
   return len >= kMinPacketSize ? len : 0;
 }
 
+// The CRC of the candidate's octets before its CRC field, from the running CRCs in constant time
+// (Crc16.hpp): the same value as crc16CcittFalse over them, which at every octet of a garbage run
+// cost up to a whole claimed packet length (64 KiB), O(garbage x length) work.
 bool RawFileReader::crcOk(std::size_t at, std::size_t len) {
   ++stats_.crcChecks;
-  const std::uint8_t* p = buf_.data() + begin_ + at;
-  return crc16CcittFalse(std::span<const std::uint8_t>(p, len - kCrcSize)) == readBe16(p + len - kCrcSize);
+  const std::size_t a = begin_ + at;
+  const std::size_t b = a + len - kCrcSize;
+  const std::uint16_t crc = crc16AfterZeros(static_cast<std::uint16_t>(kCrcInit ^ crc_[a]), b - a) ^ crc_[b];
+  return crc == readBe16(buf_.get() + b);
 }
 
 bool RawFileReader::confirmed(std::size_t at, int depth) {
@@ -86,7 +119,14 @@ bool RawFileReader::next(std::span<const std::uint8_t>& packet, std::uint64_t& o
     }
     const std::size_t len = plausibleLength(0);
     if (len == 0) {
-      skip(1);
+      // Garbage: skip to the next offset whose fixed header fields can be valid (first octet
+      // 0b00001xxx: version 0, type 0, secondary header; third 0b11xxxxxx: unsegmented), within
+      // what is buffered; the same octets one at a time would skip, in one step.
+      const std::uint8_t* p = buf_.get() + begin_;
+      const std::size_t avail = available();
+      std::size_t k = 1;
+      while (k + kPrimaryHeaderSize <= avail && ((p[k] & 0xF8) != 0x08 || (p[k + 2] & 0xC0) != 0xC0)) ++k;
+      skip(k);
       continue;
     }
     if (ensure(len) < len) {
@@ -118,7 +158,7 @@ bool RawFileReader::next(std::span<const std::uint8_t>& packet, std::uint64_t& o
       continue;
     }
     skipping_ = false;
-    packet = std::span<const std::uint8_t>(buf_.data() + begin_, len);
+    packet = std::span<const std::uint8_t>(buf_.get() + begin_, len);
     offset = offset_;
     begin_ += len;
     offset_ += len;
