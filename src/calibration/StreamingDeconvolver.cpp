@@ -17,17 +17,28 @@ namespace staff::calibration {
 
 using cd = std::complex<double>;
 
-// Sums and correlations of one window k, laid out as the rows of an FFT block (rowA ... rowG below)
+// Rows of a block's results: block_[row * windows + w] for window k0 + w. a: 3d rows (cq), p:
+// 3d x 3 (cq, basis b), moments: 3 x 3 (component, b), Gram: the 6 entries of the upper triangle.
+namespace {
+constexpr int rowA(int cq) { return cq; }
+constexpr int rowP(int d, int cq, int b) { return 3 * d + cq * 3 + b; }
+constexpr int rowM(int d, int c, int b) { return 12 * d + c * 3 + b; }
+constexpr int gramIndex(int r, int col) { return r == 0 ? col : (r == 1 ? 2 + col : 5); }
+constexpr int rowG(int d, int r, int col) { return 12 * d + 9 + gramIndex(r, col); }
+constexpr int blockRows(int d) { return 12 * d + 15; }
+}  // namespace
+
+// Sums and correlations of one window k, laid out as the rows of an FFT block (rowA ... rowG above)
 // so that loadWindow gathers them in one strided loop: a(c D + q) = sum g_c^(q) v_c,
 // p(c D + q, b) = sum g_c^(q) inseg b_b, then the window-weighted moments and Gram entries.
 struct StreamingDeconvolver::WindowValues {
   WindowSums sums;
   std::vector<double> v;
   int d = 1;
-  double& a(int cq) { return v[static_cast<std::size_t>(cq)]; }
-  double a(int cq) const { return v[static_cast<std::size_t>(cq)]; }
-  double& p(int cq, int b) { return v[static_cast<std::size_t>(3 * d + cq * 3 + b)]; }
-  double p(int cq, int b) const { return v[static_cast<std::size_t>(3 * d + cq * 3 + b)]; }
+  double& a(int cq) { return v[static_cast<std::size_t>(rowA(cq))]; }
+  double a(int cq) const { return v[static_cast<std::size_t>(rowA(cq))]; }
+  double& p(int cq, int b) { return v[static_cast<std::size_t>(rowP(d, cq, b))]; }
+  double p(int cq, int b) const { return v[static_cast<std::size_t>(rowP(d, cq, b))]; }
 };
 
 #if defined(__SSE2__)
@@ -218,11 +229,9 @@ StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> ca
   } else {
     blockWindows_ = std::max(1, n / d);
   }
-  values_ = std::make_unique<std::vector<WindowValues>>(1);
-  for (auto& wv : *values_) {
-    wv.d = d;
-    wv.v.assign(static_cast<std::size_t>(12 * d + 15), 0.0);
-  }
+  values_ = std::make_unique<WindowValues>();
+  values_->d = d;
+  values_->v.assign(static_cast<std::size_t>(blockRows(d)), 0.0);
   if (options_.method == DeconvolverMethod::kAuto) {
     directThreshold_ = options_.directThreshold > 0 ? options_.directThreshold : measureThreshold();
   }
@@ -381,7 +390,7 @@ DeconvolverStatus StreamingDeconvolver::flush(std::vector<CalOutputSample>& out)
 void StreamingDeconvolver::run(bool final, std::vector<CalOutputSample>& out, DeconvolverStatus& st) {
   std::size_t before = out.size();
   const std::int64_t end = completeWindows(final);
-  WindowValues& wv = (*values_)[0];
+  WindowValues& wv = *values_;
   while (nextWindow_ < end) {
     const std::int64_t avail = end - nextWindow_;
     const bool useFft = fft_ && (options_.method == DeconvolverMethod::kFft ||
@@ -509,17 +518,6 @@ void StreamingDeconvolver::uniformSums(std::int64_t k, WindowValues& wv) {
   wv.sums.phaseCount = countIn(phasedPrefix_, s, s + n);
 }
 
-// Rows of a block's results: block_[row * blockWindows_ + w] for window k0 + w. a: 3d rows (cq), p:
-// 3d x 3 (cq, basis b), moments: 3 x 3 (component, b), Gram: the 6 entries of the upper triangle.
-namespace {
-constexpr int rowA(int cq) { return cq; }
-constexpr int rowP(int d, int cq, int b) { return 3 * d + cq * 3 + b; }
-constexpr int rowM(int d, int c, int b) { return 12 * d + c * 3 + b; }
-constexpr int gramIndex(int r, int col) { return r == 0 ? col : (r == 1 ? 2 + col : 5); }
-constexpr int rowG(int d, int r, int col) { return 12 * d + 9 + gramIndex(r, col); }
-constexpr int blockRows(int d) { return 12 * d + 15; }
-}  // namespace
-
 void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
   // The smaller engine when the windows fit in it (a live packet's few hundred), else the larger.
   blockEngine_ = smallFft_ && count <= smallFft_->windows ? smallFft_.get() : fft_.get();
@@ -535,7 +533,6 @@ void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
   const bool interior = sa >= 0 && sa + span <= length_ && countIn(badPrefix_, sa, sa + span) == 0 &&
                         (nb_ < 3 || countIn(phasedPrefix_, sa, sa + span) == span);
   blockK0_ = k0;
-  blockCount_ = count;
   blockInterior_ = interior;
   const std::size_t rowLength = static_cast<std::size_t>(e.windows);
   if (block_.size() < static_cast<std::size_t>(blockRows(d)) * rowLength)

@@ -81,7 +81,7 @@ class StreamingDeconvolver {
   void setLatency(DeconvolverLatency latency);
   // Hands the output on in pieces: whenever the output vector holds `chunkSamples` samples in the
   // middle of an FFT block, sink(out) is called and must consume and clear it (without it, a CAA
-  // HBR full block is 12 290 samples, 1.2 MiB, at once). The counts in DeconvolverStatus include them.
+  // HBR full block is 12 290 samples, 1.1 MiB, at once). The counts in DeconvolverStatus include them.
   void setOutputSink(std::size_t chunkSamples, std::function<void(std::vector<CalOutputSample>&)> sink) {
     chunkSamples_ = chunkSamples;
     sink_ = std::move(sink);
@@ -146,11 +146,10 @@ class StreamingDeconvolver {
   std::int64_t slideAnchor_ = 0;              // window at which the sums were last recomputed exactly
   Eigen::Matrix3d slideGram_;
   std::array<Eigen::Vector3d, 3> slideMoments_;
-  std::unique_ptr<std::vector<WindowValues>> values_;  // one window's values, reused
-  std::vector<double> block_;                          // computeBlock's rows, blockWindows_ each
-  std::int64_t blockK0_ = 0;                           // first window of block_
-  int blockCount_ = 0;                                 // windows in block_
-  bool blockInterior_ = false;                         // block_ read only valid, phased samples
+  std::unique_ptr<WindowValues> values_;  // one window's values, reused
+  std::vector<double> block_;             // computeBlock's rows, blockEngine_->windows each
+  std::int64_t blockK0_ = 0;              // first window of block_
+  bool blockInterior_ = false;            // block_ read only valid, phased samples
   double alphaPeriod_ = kUnknown;                      // spin period alphaAtSpin_ was evaluated at
   std::array<std::complex<double>, 3> alphaAtSpin_{};  // alpha(c, 1/alphaPeriod_) per component
   std::size_t chunkSamples_ = 0;                               // setOutputSink (0: none)

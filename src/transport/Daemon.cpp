@@ -155,9 +155,14 @@ struct Daemon::Impl {
   std::condition_variable statusCv;
   std::latch* workersPrepared = nullptr;  // run()'s: counted down by each worker once its pipeline is built
 
+  // Replay waits for room in the publisher's queue (lossless, its queues are short:
+  // kReplayQueueMessages); live never waits. Data and status messages alike.
+  bool publishAs(std::string topic, std::string payload, const PublishTag& tag) {
+    return replay ? publisher->publishWaiting(std::move(topic), std::move(payload), tag)
+                  : publisher->publish(std::move(topic), std::move(payload), tag);
+  }
   bool publishMessage(OutgoingMessage&& m, const PublishTag& tag) {
-    return replay ? publisher->publishWaiting(std::move(m.topic), std::move(m.payload), tag)
-                  : publisher->publish(std::move(m.topic), std::move(m.payload), tag);
+    return publishAs(std::move(m.topic), std::move(m.payload), tag);
   }
 
   // Restart: the journal's packets, in order, with the recorded hold-timeout flushes, into the raw
@@ -532,13 +537,7 @@ struct Daemon::Impl {
       std::string payload;
       const v1::Status s = status();
       s.SerializeToString(&payload);
-      // Replay waits for room like the data messages do (its queues are short: kReplayQueueMessages).
-      const PublishTag tag{true, 0, 0, s.header().sequence()};
-      if (replay) {
-        publisher->publishWaiting(std::string(kStatusTopic), std::move(payload), tag);
-      } else {
-        publisher->publish(std::string(kStatusTopic), std::move(payload), tag);
-      }
+      publishAs(std::string(kStatusTopic), std::move(payload), PublishTag{true, 0, 0, s.header().sequence()});
       for (const auto& [topic, n] : publisher->droppedByTopic()) {
         auto& seen = dropsLogged[topic];
         if (n > seen) {
@@ -682,11 +681,7 @@ int Daemon::run() {
   std::string payload;
   const v1::Status last = d.status();
   last.SerializeToString(&payload);
-  if (d.replay) {
-    d.publisher->publishWaiting(std::string(kStatusTopic), std::move(payload), PublishTag{});
-  } else {
-    d.publisher->publish(std::string(kStatusTopic), std::move(payload));
-  }
+  d.publishAs(std::string(kStatusTopic), std::move(payload), PublishTag{});
   d.metrics->setReady(false);
   d.publisher->close();
   if (d.journal) d.journal->closeClean();
