@@ -23,6 +23,9 @@
 
 namespace staff::reliability {
 
+// The staffd binary under test (STAFFD_BIN: every target that includes this header defines it).
+inline constexpr const char* kStaffd = STAFFD_BIN;
+
 struct SubscriberOptions {
   int receiveHighWaterMark = 0;                 // ZMQ_RCVHWM; 0 = unlimited (lose nothing here)
   std::chrono::milliseconds perMessageDelay{0};  // a slow reader: sleep this long after each message

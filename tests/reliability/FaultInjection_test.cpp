@@ -34,7 +34,6 @@ using namespace std::chrono_literals;
 using transport::test::ChildProcess;
 using transport::test::TempDir;
 
-constexpr const char* kStaffd = STAFFD_BIN;
 constexpr std::uint64_t kSeed = 20261216;
 
 // What staffd must publish for a faulted stream, derived from the injection alone.

@@ -17,8 +17,6 @@ using namespace std::chrono_literals;
 using transport::test::ChildProcess;
 using transport::test::TempDir;
 
-constexpr const char* kStaffd = STAFFD_BIN;
-
 TEST(SlowSubscriber, NeverStallsIngestOrAFastSubscriberAndItsLossesAreCounted) {
   StreamPlan plan;
   plan.segments = {{core::BitRate::kHbr, 240}};  // 240 s of HBR: ~1300 messages, most ~8 KiB

@@ -30,8 +30,6 @@ using namespace std::chrono_literals;
 using transport::test::ChildProcess;
 using transport::test::TempDir;
 
-constexpr const char* kStaffd = STAFFD_BIN;
-
 // The packet with its time moved by `dtNs` and its sequence count by `dseq`, CRC made good again.
 void shift(std::vector<std::uint8_t>& p, std::int64_t dtNs, int dseq) {
   const std::uint16_t w = static_cast<std::uint16_t>((p[2] << 8) | p[3]);
