@@ -17,7 +17,7 @@ namespace staff::calibration {
 
 using cd = std::complex<double>;
 
-// Rows of a block's results: block_[row * windows + w] for window k0 + w. a: 3d rows (cq), p:
+// Rows of a block's results: block_[row * rowStride(windows) + w] for window k0 + w. a: 3d rows (cq), p:
 // 3d x 3 (cq, basis b), moments: 3 x 3 (component, b), Gram: the 6 entries of the upper triangle.
 namespace {
 constexpr int rowA(int cq) { return cq; }
@@ -26,6 +26,15 @@ constexpr int rowM(int d, int c, int b) { return 12 * d + c * 3 + b; }
 constexpr int gramIndex(int r, int col) { return r == 0 ? col : (r == 1 ? 2 + col : 5); }
 constexpr int rowG(int d, int r, int col) { return 12 * d + 9 + gramIndex(r, col); }
 constexpr int blockRows(int d) { return 12 * d + 15; }
+// Distance in doubles between two rows of an FFT block: at least `windows`, and 8 (one 64-byte line)
+// past a multiple of 512 doubles (4 KiB). loadWindow reads one value of every row per window; rows a
+// multiple of 4 KiB apart (plus a few octets, as 513 or 6145 windows gave) fall in one L1 set and
+// evicted each other at every window (perf: 85 % of loadWindow on that load).
+constexpr std::size_t rowStride(int windows) {
+  const std::size_t w = static_cast<std::size_t>(windows);
+  return w <= 8 ? 8 : (w - 8 + 511) / 512 * 512 + 8;
+}
+static_assert(rowStride(513) == 520 && rowStride(6145) == 6152 && rowStride(520) == 520 && rowStride(521) == 1032);
 }  // namespace
 
 // Sums and correlations of one window k, laid out as the rows of an FFT block (rowA ... rowG above)
@@ -534,7 +543,7 @@ void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
                         (nb_ < 3 || countIn(phasedPrefix_, sa, sa + span) == span);
   blockK0_ = k0;
   blockInterior_ = interior;
-  const std::size_t rowLength = static_cast<std::size_t>(e.windows);
+  const std::size_t rowLength = rowStride(e.windows);
   if (block_.size() < static_cast<std::size_t>(blockRows(d)) * rowLength)
     block_.assign(static_cast<std::size_t>(blockRows(d)) * rowLength, 0.0);
   auto row = [&](int r) { return block_.data() + static_cast<std::size_t>(r) * rowLength; };
@@ -622,27 +631,29 @@ void StreamingDeconvolver::loadWindow(int w, WindowValues& wv) {
   const CalibrationParams& p = calibration_->params();
   const int n = p.nkern, d = p.nshift;
   const bool windowSums = nb_ > 0 && p.fitWeights == FitWeights::kWindow;
-  // One strided gather of the rows this block wrote (rows it did not write are overwritten below or
-  // not read).
-  const int rows = nb_ == 0 ? 3 * d : (windowSums ? blockRows(d) : 12 * d);
-  const std::size_t stride = static_cast<std::size_t>(e.windows);
+  // One strided gather of the a and p rows, which emit reads from wv (rows the block did not write
+  // are overwritten below or not read); the fit sums are read from their rows directly: read back
+  // from wv right after the gather's 8-byte stores, they stalled on store forwarding (perf).
+  const int rows = nb_ == 0 ? 3 * d : 12 * d;
+  const std::size_t stride = rowStride(e.windows);
   const double* src = block_.data() + w;
+  auto row = [src, stride](int r) { return src[static_cast<std::size_t>(r) * stride]; };
   double* dst = wv.v.data();
-  for (int r = 0; r < rows; ++r) dst[r] = src[static_cast<std::size_t>(r) * stride];
+  for (int r = 0; r < rows; ++r) dst[r] = row(r);
   if (nb_ >= 1 && blockInterior_)
     for (int cq = 0; cq < 3 * d; ++cq) wv.p(cq, 0) = e.gSum[cq];
   const std::int64_t k = blockK0_ + w;
   if (windowSums) {
     auto& g = wv.sums.gram;
-    const double g00 = blockInterior_ ? e.wSum : dst[rowG(d, 0, 0)];
+    const double g00 = blockInterior_ ? e.wSum : row(rowG(d, 0, 0));
     if (nb_ == 3) {
       for (int c = 0; c < 3; ++c)
-        wv.sums.moments[c] = Eigen::Vector3d(dst[rowM(d, c, 0)], dst[rowM(d, c, 1)], dst[rowM(d, c, 2)]);
-      const double g01 = dst[rowG(d, 0, 1)], g02 = dst[rowG(d, 0, 2)], g11 = dst[rowG(d, 1, 1)],
-                   g12 = dst[rowG(d, 1, 2)], g22 = blockInterior_ ? e.wSum - g11 : dst[rowG(d, 2, 2)];
+        wv.sums.moments[c] = Eigen::Vector3d(row(rowM(d, c, 0)), row(rowM(d, c, 1)), row(rowM(d, c, 2)));
+      const double g01 = row(rowG(d, 0, 1)), g02 = row(rowG(d, 0, 2)), g11 = row(rowG(d, 1, 1)),
+                   g12 = row(rowG(d, 1, 2)), g22 = blockInterior_ ? e.wSum - g11 : row(rowG(d, 2, 2));
       g << g00, g01, g02, g01, g11, g12, g02, g12, g22;
     } else {  // the mean alone
-      for (int c = 0; c < 3; ++c) wv.sums.moments[c] = Eigen::Vector3d(dst[rowM(d, c, 0)], 0.0, 0.0);
+      for (int c = 0; c < 3; ++c) wv.sums.moments[c] = Eigen::Vector3d(row(rowM(d, c, 0)), 0.0, 0.0);
       g.setZero();
       g(0, 0) = g00;
     }

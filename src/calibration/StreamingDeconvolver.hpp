@@ -147,7 +147,7 @@ class StreamingDeconvolver {
   Eigen::Matrix3d slideGram_;
   std::array<Eigen::Vector3d, 3> slideMoments_;
   std::unique_ptr<WindowValues> values_;  // one window's values, reused
-  std::vector<double> block_;             // computeBlock's rows, blockEngine_->windows each
+  std::vector<double> block_;             // computeBlock's rows, rowStride(blockEngine_->windows) apart
   std::int64_t blockK0_ = 0;              // first window of block_
   bool blockInterior_ = false;            // block_ read only valid, phased samples
   double alphaPeriod_ = kUnknown;                      // spin period alphaAtSpin_ was evaluated at

@@ -41,8 +41,12 @@ MetricsConfig MetricsConfig::fromProto(const v1::MetricsConfig& proto) {
 }
 
 const std::vector<double>& Metrics::latencyBuckets() {
-  static const std::vector<double> buckets{1e-4, 2.5e-4, 5e-4, 1e-3, 2.5e-3, 5e-3, 1e-2, 2.5e-2,
-                                           5e-2, 0.1,    0.25,   0.5,  1.0,  2.5,    5.0,  10.0};
+  // Dense from 1 to 10 ms, where a live packet's processing lies and the 5 ms target of
+  // docs/performance.md is: histogram_quantile interpolates linearly inside a bucket, and one 5-10 ms
+  // bucket turned a true p99 of 6.1 ms into 9.6 ms. Coarse beyond, up to a replay's seconds.
+  static const std::vector<double> buckets{1e-4,   2.5e-4, 5e-4,   1e-3, 1.5e-3, 2e-3,   2.5e-3, 3e-3,
+                                           4e-3,   5e-3,   6e-3,   8e-3, 1e-2,   1.5e-2, 2.5e-2, 5e-2,
+                                           0.1,    0.25,   0.5,    1.0,  2.5,    5.0,    10.0};
   return buckets;
 }
 

@@ -11,3 +11,7 @@ target_link_libraries(staff_bench_message PRIVATE staff::transport benchmark::be
 # End-to-end program against a real staffd (not a Google Benchmark: it spawns the daemon).
 add_executable(staff_bench_e2e staffd_e2e.cpp)
 target_link_libraries(staff_bench_e2e PRIVATE staff::transport staff::telemetry PkgConfig::LIBZMQ staff_warnings)
+add_executable(staff_bench_pipeline pipeline_bench.cpp)
+target_link_libraries(staff_bench_pipeline PRIVATE staff::pipeline staff::transport benchmark::benchmark staff_warnings)
+target_include_directories(staff_bench_pipeline PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(staff_bench_pipeline PRIVATE STAFF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -108,11 +108,13 @@ TEST(Metrics, ValuesAppearUnderTheFixedNames) {
   EXPECT_NE(t.find("# TYPE staff_packets_received_total counter"), std::string::npos);
 }
 
-TEST(Metrics, LatencyBucketsSpanATenthOfAMillisecondToTenSeconds) {
+TEST(Metrics, LatencyBucketsSpanATenthOfAMillisecondToTenSecondsDenseAroundFiveMs) {
   const auto& b = Metrics::latencyBuckets();
   EXPECT_DOUBLE_EQ(b.front(), 1e-4);
   EXPECT_DOUBLE_EQ(b.back(), 10.0);
   EXPECT_TRUE(std::is_sorted(b.begin(), b.end()));
+  // At most 2 ms wide up to 10 ms: a p99 near the 5 ms target is read to within a millisecond.
+  for (std::size_t i = 1; i < b.size() && b[i] <= 1e-2; ++i) EXPECT_LE(b[i] - b[i - 1], 2e-3 + 1e-12) << b[i];
 }
 
 TEST(Metrics, ConcurrentUpdatesAreAllCounted) {

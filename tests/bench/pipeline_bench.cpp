@@ -1,0 +1,103 @@
+// The live daemon's work per science packet, as one staffd worker does it (src/transport/Daemon.cpp
+// workerLoop): SpacecraftPipeline::push of a one-second HBR packet in the kLow latency (every
+// complete window at once), then, in the second variant, the Protobuf mapping by MessageBuilder with
+// the live block cut. This is the processing part of the daemon's latency metric (docs/performance.md,
+// "Latency"); queueing and the ZeroMQ send come on top.
+//
+// Per iteration: a fresh pipeline (prepare() outside the timing, as staffd does before it is ready)
+// takes a 120 s CAA HBR stream of one spacecraft (tests/pipeline/AnalyticStream.hpp: sun pulses,
+// attitude, 1 s packets); only the packets after the first Nkern samples are timed, one by one
+// (manual time), so the figure is the steady state of a live stream. Counters: us per packet
+// (median of the packets of the iteration) and the max over the iteration.
+// Run: build/tests/bench/staff_bench_pipeline (deploy/bench.sh runs it with repetitions).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <vector>
+
+#include "pipeline/PipelineTestSupport.hpp"
+#include "transport/MessageBuilder.hpp"
+
+namespace staff::pipeline {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct LiveStream {
+  std::vector<std::vector<telemetry::FrontEndItem>> perPacket;  // front-end items of each packet
+  std::vector<bool> science;                                    // the packet carried samples
+};
+
+const LiveStream& liveStream() {
+  static const LiveStream s = [] {
+    testing::StreamSpec spec;
+    spec.segments = {testing::StreamSegment{core::BitRate::kHbr, 120.0, 0.0}};
+    spec.tones = {testing::FieldTone{Eigen::Vector3cd(2.0, 1.0, 0.5), 1.3}};
+    const frames::FrameChain chain{frames::FrameChainConfig{}};
+    const auto stream = testing::makeStream(spec, chain);
+    telemetry::TelemetryFrontEnd fe(telemetry::ApidMap::defaults());
+    LiveStream out;
+    for (const auto& bytes : stream.packets) {
+      std::vector<telemetry::FrontEndItem> items;
+      fe.push(bytes, items);
+      bool sci = false;
+      for (const auto& it : items) sci = sci || std::holds_alternative<telemetry::TrackedScience>(it);
+      out.perPacket.push_back(std::move(items));
+      out.science.push_back(sci);
+    }
+    return out;
+  }();
+  return s;
+}
+
+// args: messages (0: pipeline only; 1: pipeline + MessageBuilder, GSE and spectra on as configured).
+void BM_LivePacket(benchmark::State& state) {
+  const bool messages = state.range(0) != 0;
+  const LiveStream& stream = liveStream();
+  const RateCalibrations cals = testing::calibrationsFor(1);
+  const std::size_t warmup = static_cast<std::size_t>(cals.hbr->params().nkern / 450 + 2);
+  PipelineConfig pc;
+  pc.deconvolver.latency = calibration::DeconvolverLatency::kLow;
+  std::vector<double> us;
+  double maxUs = 0.0, medianSum = 0.0;
+  std::int64_t packets = 0;
+  for (auto _ : state) {
+    SpacecraftPipeline pipe(pc, cals);
+    pipe.prepare();
+    transport::TopicSequencer seq;
+    transport::MessageBuilder builder(1, transport::OutputSpec{}, transport::HeaderContext{"bench", v1::LIVE, "00", "11"},
+                                      seq);
+    PipelineOutput po;
+    std::vector<transport::OutgoingMessage> msgs;
+    us.clear();
+    double timed = 0.0;
+    std::size_t scienceSeen = 0;
+    for (std::size_t p = 0; p < stream.perPacket.size(); ++p) {
+      const auto t0 = Clock::now();
+      for (const auto& it : stream.perPacket[p]) pipe.push(it, po);
+      if (messages) builder.add(po, true, msgs);
+      const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
+      benchmark::DoNotOptimize(po.samples.data());
+      po.clear();
+      msgs.clear();
+      if (!stream.science[p] || scienceSeen++ < warmup) continue;
+      timed += dt;
+      us.push_back(1e6 * dt);
+    }
+    state.SetIterationTime(timed);
+    std::sort(us.begin(), us.end());
+    medianSum += us[us.size() / 2];
+    maxUs = std::max(maxUs, us.back());
+    packets += static_cast<std::int64_t>(us.size());
+  }
+  state.SetItemsProcessed(packets * 450);
+  state.counters["us_per_packet_median"] = medianSum / static_cast<double>(state.iterations());
+  state.counters["us_per_packet_max"] = maxUs;
+}
+BENCHMARK(BM_LivePacket)->Arg(0)->Arg(1)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+
+}  // namespace
+}  // namespace staff::pipeline
+
+BENCHMARK_MAIN();
