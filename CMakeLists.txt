@@ -43,7 +43,8 @@ if(STAFF_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "STAFF_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,${STAFF_FUZZ_SANITIZERS} -fno-omit-frame-pointer)
+  add_compile_options(-fsanitize=fuzzer-no-link,${STAFF_FUZZ_SANITIZERS} -fno-omit-frame-pointer
+                      -fsanitize-coverage-ignorelist=${PROJECT_SOURCE_DIR}/tests/fuzz/coverage-ignorelist.txt)
   add_link_options(-fsanitize=${STAFF_FUZZ_SANITIZERS})
   # A fuzz build holds the libraries and the fuzz targets only (tests/fuzz): no gtest programs, no
   # benchmarks, no services built with coverage instrumentation.

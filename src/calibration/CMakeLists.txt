@@ -6,3 +6,9 @@ staff_add_library(calibration
           WelchPsd.cpp Window.cpp WindowFit.cpp
   PUBLIC_DEPS staff::core
   PRIVATE_DEPS PkgConfig::FFTW3)
+if(STAFF_FUZZ)
+  # Numerics whose comparisons are loop bounds and window positions, not decisions on the input:
+  # comparison tracing (trace-cmp) taught the ingest fuzzer nothing here and was about 60 % of its
+  # time. Edge coverage, ASan and UBSan stay on (docs/reliability.md).
+  target_compile_options(staff_calibration PRIVATE -fno-sanitize-coverage=trace-cmp)
+endif()

@@ -5,3 +5,7 @@ staff_add_library(frames
           GeiToGseInterpolator.cpp SpinPhaseModel.cpp Sr2ToGse.cpp
   PUBLIC_DEPS staff::core
   PRIVATE_DEPS PkgConfig::ERFA)
+if(STAFF_FUZZ)
+  # As for staff_calibration: rotations and interpolation, no comparison tracing (edge coverage stays).
+  target_compile_options(staff_frames PRIVATE -fno-sanitize-coverage=trace-cmp)
+endif()

@@ -6,5 +6,7 @@ staff_add_library(telemetry
 if(STAFF_FUZZ)
   # The CRC is branch-free table arithmetic: coverage feedback learns nothing from it, and its
   # instrumented loop was the largest cost of the framing fuzz targets. ASan and UBSan stay on.
-  set_source_files_properties(Crc16.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=fuzzer-no-link)
+  # (Without coverage the build-wide -fsanitize-coverage-ignorelist is unused here: no warning.)
+  set_source_files_properties(Crc16.cpp PROPERTIES COMPILE_OPTIONS
+                              "-fno-sanitize=fuzzer-no-link;-Wno-unused-command-line-argument")
 endif()
