@@ -17,13 +17,14 @@ bool spinFitAllowed(const WindowSums& s, double periodS, double fs) {
 }
 
 // The fallback: the weighted mean, kNoSpinFit when the tone was asked for.
-WindowFit meanFit(const WindowSums& s, FitModel model, WindowFit fit) {
+// In place, so that the solvers return one named object (constructed in the caller's slot: a copy
+// out of a local right after solveSpd3's stores stalled on store forwarding, perf).
+void meanFit(const WindowSums& s, FitModel model, WindowFit& fit) {
   if (model == FitModel::kSpinTone) fit.flags |= core::kNoSpinFit;
   const double g00 = s.gram(0, 0);
   if (g00 > 0.0) {
     for (int c = 0; c < 3; ++c) fit.theta[c] = Eigen::Vector3d(s.moments[c](0) / g00, 0.0, 0.0);
   }
-  return fit;
 }
 
 // Solves G theta_c = q_c for the three components with G = L L^T (lower triangle of G read, as
@@ -81,7 +82,8 @@ WindowFit solveWindowFit(const WindowSums& s, FitModel model, double periodS, do
     fit.spinFitted = true;
     return fit;
   }
-  return meanFit(s, model, fit);
+  meanFit(s, model, fit);
+  return fit;
 }
 
 WindowFit solveWindowFitLdlt(const WindowSums& s, FitModel model, double periodS, double fs) {
@@ -98,7 +100,8 @@ WindowFit solveWindowFitLdlt(const WindowSums& s, FitModel model, double periodS
       return fit;
     }
   }
-  return meanFit(s, model, fit);
+  meanFit(s, model, fit);
+  return fit;
 }
 
 }  // namespace staff::calibration
