@@ -26,7 +26,7 @@ say() { printf '\n== %s\n' "$*" >&2; }
 
 [[ -f "$BUILD/build.ninja" ]] || "$ROOT/deploy/dev.sh" build
 ninja -C "$BUILD" staff staffd staff_bench_decode staff_bench_calibration staff_bench_frames \
-  staff_bench_message staff_bench_e2e transport_bench >&2
+  staff_bench_message staff_bench_pipeline staff_bench_e2e transport_bench >&2
 mkdir -p "$OUT/streams"
 : >"$OUT/e2e.txt"
 
@@ -42,6 +42,7 @@ gbench decode "$BUILD/tests/bench/staff_bench_decode"
 gbench calibration "$BUILD/tests/bench/staff_bench_calibration"
 gbench frames "$BUILD/tests/bench/staff_bench_frames"
 gbench message "$BUILD/tests/bench/staff_bench_message"
+gbench pipeline "$BUILD/tests/bench/staff_bench_pipeline"
 gbench transport "$BUILD/tests/transport/transport_bench"
 
 if [[ "e2e" =~ $FILTER || "$FILTER" == "." ]]; then
@@ -86,7 +87,7 @@ import json, os, statistics, sys
 out = sys.argv[1]
 print("| benchmark | median wall time | median throughput (CPU time) | cv (wall) |")
 print("| --- | ---: | ---: | ---: |")
-for name in ["decode", "calibration", "frames", "message", "transport"]:
+for name in ["decode", "calibration", "frames", "message", "pipeline", "transport"]:
     p = os.path.join(out, name + ".json")
     if not os.path.exists(p):
         continue
@@ -100,7 +101,9 @@ for name in ["decode", "calibration", "frames", "message", "transport"]:
         if not m:
             continue
         t = f'{m["real_time"]:.4g} {m["time_unit"]}'
-        if "ns_per_sample" in m:  # seconds of CPU per vector sample (a kInvert rate counter)
+        if "us_per_packet_median" in m:  # BM_LivePacket: one live packet's work, one by one
+            thr = f'{m["us_per_packet_median"]:.4g} us/packet (median packet; slowest {m["us_per_packet_max"]:.4g} us)'
+        elif "ns_per_sample" in m:  # seconds of CPU per vector sample (a kInvert rate counter)
             v = m["ns_per_sample"]
             thr = f'{1 / v / 1e6:.3g} M samples/s ({v * 1e9:.4g} ns/sample)'
         elif "items_per_second" in m:
