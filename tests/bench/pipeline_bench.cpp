@@ -8,7 +8,8 @@
 // takes a 120 s CAA HBR stream of one spacecraft (tests/pipeline/AnalyticStream.hpp: sun pulses,
 // attitude, 1 s packets); only the packets after the first Nkern samples are timed, one by one
 // (manual time), so the figure is the steady state of a live stream. Counters: us per packet
-// (median of the packets of the iteration) and the max over the iteration.
+// (median of the packets of the iteration) and the max over the iteration. The cold variant
+// evicts the caches between packets (what a second of idle does in the daemon).
 // Run: build/tests/bench/staff_bench_pipeline (deploy/bench.sh runs it with repetitions).
 #include <benchmark/benchmark.h>
 
@@ -51,9 +52,13 @@ const LiveStream& liveStream() {
   return s;
 }
 
-// args: messages (0: pipeline only; 1: pipeline + MessageBuilder, GSE and spectra on as configured).
+// args: messages (0: pipeline only; 1: pipeline + MessageBuilder, GSE and spectra on as configured),
+// cold (1: 16 MiB written between packets, untimed, as the second of idle and the other spacecraft's
+// workers of a real-time daemon leave the caches).
 void BM_LivePacket(benchmark::State& state) {
   const bool messages = state.range(0) != 0;
+  const bool cold = state.range(1) != 0;
+  std::vector<std::uint64_t> evict(cold ? (16u << 20) / sizeof(std::uint64_t) : 0);
   const LiveStream& stream = liveStream();
   const RateCalibrations cals = testing::calibrationsFor(1);
   const std::size_t warmup = static_cast<std::size_t>(cals.hbr->params().nkern / 450 + 2);
@@ -74,6 +79,8 @@ void BM_LivePacket(benchmark::State& state) {
     double timed = 0.0;
     std::size_t scienceSeen = 0;
     for (std::size_t p = 0; p < stream.perPacket.size(); ++p) {
+      for (std::size_t i = 0; i < evict.size(); i += 8) evict[i] += p;  // one write per 64-byte line
+      benchmark::ClobberMemory();
       const auto t0 = Clock::now();
       for (const auto& it : stream.perPacket[p]) pipe.push(it, po);
       if (messages) builder.add(po, true, msgs);
@@ -95,7 +102,12 @@ void BM_LivePacket(benchmark::State& state) {
   state.counters["us_per_packet_median"] = medianSum / static_cast<double>(state.iterations());
   state.counters["us_per_packet_max"] = maxUs;
 }
-BENCHMARK(BM_LivePacket)->Arg(0)->Arg(1)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_LivePacket)
+    ->ArgNames({"messages", "cold"})
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 
 }  // namespace
 }  // namespace staff::pipeline
