@@ -162,8 +162,10 @@ bool ZmqPacketSource::next(std::vector<std::uint8_t>& packet, int timeoutMs) {
     if (impl_->receive(packet)) return true;
     long wait = -1;
     if (timeoutMs >= 0) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-      wait = left.count() < 0 ? 0 : static_cast<long>(left.count());
+      // Rounded up: truncated, the last millisecond before the deadline polled with a 0 timeout
+      // over and over (a busy loop of up to 1 ms at every timeout, 5 times a second when idle).
+      const auto leftUs = std::chrono::duration_cast<std::chrono::microseconds>(deadline - Clock::now()).count();
+      wait = leftUs <= 0 ? 0 : static_cast<long>((leftUs + 999) / 1000);
     }
     const int n = zmq_poll(items, 3, wait);
     if (n < 0 && zmq_errno() != EINTR) throw std::runtime_error(std::string("zmq_poll: ") + zmq_strerror(zmq_errno()));
