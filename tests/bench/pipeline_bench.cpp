@@ -1,12 +1,12 @@
 // The live daemon's work per science packet, as one staffd worker does it (src/transport/Daemon.cpp
 // workerLoop): SpacecraftPipeline::push of a one-second HBR packet in the kLow latency (every
-// complete window at once), then, in the second variant, the Protobuf mapping by MessageBuilder with
+// complete window at once), and in the messages variants the Protobuf mapping by MessageBuilder with
 // the live block cut. This is the processing part of the daemon's latency metric (docs/performance.md,
 // "Latency"); queueing and the ZeroMQ send come on top.
 //
 // Per iteration: a fresh pipeline (prepare() outside the timing, as staffd does before it is ready)
 // takes a 120 s CAA HBR stream of one spacecraft (tests/pipeline/AnalyticStream.hpp: sun pulses,
-// attitude, 1 s packets); only the packets after the first Nkern samples are timed, one by one
+// attitude, 1 s packets); only the packets after the first Nkern samples (and two more) are timed, one by one
 // (manual time), so the figure is the steady state of a live stream. Counters: us per packet
 // (median of the packets of the iteration) and the max over the iteration. The cold variant
 // evicts the caches between packets (what a second of idle does in the daemon).
@@ -27,7 +27,7 @@ using Clock = std::chrono::steady_clock;
 
 struct LiveStream {
   std::vector<std::vector<telemetry::FrontEndItem>> perPacket;  // front-end items of each packet
-  std::vector<bool> science;                                    // the packet carried samples
+  std::vector<std::size_t> samples;                             // science samples in each packet
 };
 
 const LiveStream& liveStream() {
@@ -42,10 +42,11 @@ const LiveStream& liveStream() {
     for (const auto& bytes : stream.packets) {
       std::vector<telemetry::FrontEndItem> items;
       fe.push(bytes, items);
-      bool sci = false;
-      for (const auto& it : items) sci = sci || std::holds_alternative<telemetry::TrackedScience>(it);
+      std::size_t n = 0;
+      for (const auto& it : items)
+        if (const auto* t = std::get_if<telemetry::TrackedScience>(&it)) n += t->packet.n;
       out.perPacket.push_back(std::move(items));
-      out.science.push_back(sci);
+      out.samples.push_back(n);
     }
     return out;
   }();
@@ -61,12 +62,12 @@ void BM_LivePacket(benchmark::State& state) {
   std::vector<std::uint64_t> evict(cold ? (16u << 20) / sizeof(std::uint64_t) : 0);
   const LiveStream& stream = liveStream();
   const RateCalibrations cals = testing::calibrationsFor(1);
-  const std::size_t warmup = static_cast<std::size_t>(cals.hbr->params().nkern / 450 + 2);
+  const std::size_t warmupSamples = static_cast<std::size_t>(cals.hbr->params().nkern);
   PipelineConfig pc;
   pc.deconvolver.latency = calibration::DeconvolverLatency::kLow;
   std::vector<double> us;
   double maxUs = 0.0, medianSum = 0.0;
-  std::int64_t packets = 0;
+  std::int64_t samples = 0;
   for (auto _ : state) {
     SpacecraftPipeline pipe(pc, cals);
     pipe.prepare();
@@ -77,7 +78,7 @@ void BM_LivePacket(benchmark::State& state) {
     std::vector<transport::OutgoingMessage> msgs;
     us.clear();
     double timed = 0.0;
-    std::size_t scienceSeen = 0;
+    std::size_t samplesSeen = 0, afterFill = 0;
     for (std::size_t p = 0; p < stream.perPacket.size(); ++p) {
       for (std::size_t i = 0; i < evict.size(); i += 8) evict[i] += p;  // one write per 64-byte line
       benchmark::ClobberMemory();
@@ -88,17 +89,21 @@ void BM_LivePacket(benchmark::State& state) {
       benchmark::DoNotOptimize(po.samples.data());
       po.clear();
       msgs.clear();
-      if (!stream.science[p] || scienceSeen++ < warmup) continue;
+      const std::size_t n = stream.samples[p];
+      samplesSeen += n;
+      // Not timed: packets without samples, and those up to two after the first Nkern samples (the
+      // kernel filling, then the segment's edge windows).
+      if (n == 0 || samplesSeen <= warmupSamples || ++afterFill <= 2) continue;
       timed += dt;
       us.push_back(1e6 * dt);
+      samples += static_cast<std::int64_t>(n);
     }
     state.SetIterationTime(timed);
     std::sort(us.begin(), us.end());
     medianSum += us[us.size() / 2];
     maxUs = std::max(maxUs, us.back());
-    packets += static_cast<std::int64_t>(us.size());
   }
-  state.SetItemsProcessed(packets * 450);
+  state.SetItemsProcessed(samples);
   state.counters["us_per_packet_median"] = medianSum / static_cast<double>(state.iterations());
   state.counters["us_per_packet_max"] = maxUs;
 }
