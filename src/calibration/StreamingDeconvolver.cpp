@@ -69,6 +69,7 @@ struct StreamingDeconvolver::FftEngine {
   int md = 0;       // m / Nshift: size of the folded inverse
   int d = 1;        // Nshift (decimation of the correlation lags)
   int windows = 0;  // windows per block
+  int taps = 0;     // 0: whole kernels; else their last `taps` taps (a prepared block's new part)
   RealFft full;
   RealFft folded;
   std::vector<AlignedBuffer<cd>> gSpec;  // conj FFT of g_c^(q), zero padded to m, index c * D + q
@@ -103,6 +104,10 @@ struct StreamingDeconvolver::FftEngine {
   // values (bit for bit), without its NaN recovery branch, which kept the loop scalar (perf:
   // 11 % of the CAA HBR deconvolver in this loop before).
   void correlate(const AlignedBuffer<cd>& x, const AlignedBuffer<cd>& k, int count, double* dst) {
+    correlate(x, k, 0, count, dst);
+  }
+  // The same for t = first .. first + count - 1 (into dst[0 .. count)).
+  void correlate(const AlignedBuffer<cd>& x, const AlignedBuffer<cd>& k, int first, int count, double* dst) {
     const int half = m / 2;
     const double* xr = reinterpret_cast<const double*>(x.data());
     const double* kr = reinterpret_cast<const double*>(k.data());
@@ -162,7 +167,7 @@ struct StreamingDeconvolver::FftEngine {
       }
     }
     folded.inverse(fold.data(), out.data());
-    std::copy(out.data(), out.data() + count, dst);
+    std::copy(out.data() + first, out.data() + first + count, dst);
   }
 };
 
@@ -186,7 +191,8 @@ bool fiveSmooth(int v) {
 }
 }  // namespace
 
-std::unique_ptr<StreamingDeconvolver::FftEngine> StreamingDeconvolver::makeEngine(double factor, bool powerOfTwo) const {
+std::unique_ptr<StreamingDeconvolver::FftEngine> StreamingDeconvolver::makeEngine(double factor, bool powerOfTwo,
+                                                                                bool preparedTail) const {
   const CalibrationParams& p = calibration_->params();
   const int n = p.nkern, d = p.nshift;
   // m = d md >= factor n with md a power of two (the full blocks) or 2^a 3^b 5^c (small blocks:
@@ -201,17 +207,29 @@ std::unique_ptr<StreamingDeconvolver::FftEngine> StreamingDeconvolver::makeEngin
   }
   auto e = std::make_unique<FftEngine>(md * d, d, options_.effort);
   e->windows = std::min((e->m - n) / d + 1, e->md);
+  if (preparedTail) {
+    // W windows whose new samples reach only the kernels' last d (W + 1) taps, with room in m for
+    // those taps and up to d W new samples (computePreparedBlock), and W within the small engine
+    // that computes the prepared part.
+    e->windows = std::min((e->md - 1) / 2, smallFft_->windows);
+    e->taps = d * (e->windows + 1);
+    STAFF_ASSERT(e->windows >= 1 && e->taps <= n, "a prepared engine smaller than the kernel");
+  }
   const KernelSet& ks = calibration_->kernels();
+  // The kernel, or its last taps (the part that the newest samples of a prepared block reach).
+  auto cut = [&e](const std::vector<double>& k) {
+    return e->taps == 0 ? k : std::vector<double>(k.end() - e->taps, k.end());
+  };
   e->gSpec.resize(static_cast<std::size_t>(3 * d));
   e->gSum.assign(static_cast<std::size_t>(3 * d), 0.0);
   for (int c = 0; c < 3; ++c) {
     for (int q = 0; q < d; ++q) {
       const auto& g = ks.components[c].kernels[q];
-      e->kernelSpectrum(g, e->gSpec[c * d + q]);
+      e->kernelSpectrum(cut(g), e->gSpec[c * d + q]);
       for (double v : g) e->gSum[c * d + q] += v;
     }
   }
-  e->kernelSpectrum(ks.window, e->wSpec);
+  e->kernelSpectrum(cut(ks.window), e->wSpec);
   for (double v : ks.window) e->wSum += v;
   e->seq.emplace_back(static_cast<std::size_t>(e->m / 2 + 1));
   return e;
@@ -229,6 +247,8 @@ StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> ca
     STAFF_ASSERT(options_.smallBlockFftSizeFactor == 0.0 ||
                      (options_.smallBlockFftSizeFactor > 1.0 && options_.smallBlockFftSizeFactor <= 16.0),
                  "smallBlockFftSizeFactor 0 or in (1, 16]");
+    STAFF_ASSERT(options_.preparedBlockFftSizeFactor >= 0.0 && options_.preparedBlockFftSizeFactor <= 1.0,
+                 "preparedBlockFftSizeFactor 0 or in (0, 1]");
     fft_ = makeEngine(options_.fftSizeFactor, true);
     blockWindows_ = fft_->windows;
     // The small engine only where small blocks are made: kLow (a replay or batch deconvolver in
@@ -280,7 +300,13 @@ void StreamingDeconvolver::buildSmallEngine() {
       options_.smallBlockFftSizeFactor >= options_.fftSizeFactor)
     return;
   smallFft_ = makeEngine(options_.smallBlockFftSizeFactor, false);
-  if (smallFft_->m == fft_->m) smallFft_.reset();
+  if (smallFft_->m == fft_->m) {
+    smallFft_.reset();
+    return;
+  }
+  if (options_.preparedBlockFftSizeFactor > 0.0 &&
+      options_.preparedBlockFftSizeFactor * calibration_->params().nkern >= 4.0 * calibration_->params().nshift)
+    preparedFft_ = makeEngine(options_.preparedBlockFftSizeFactor, false, true);
 }
 
 void StreamingDeconvolver::setLatency(DeconvolverLatency latency) {
@@ -343,6 +369,7 @@ void StreamingDeconvolver::reset() {
   phasedPrefix_.assign(1, 0);
   badPrefix_.assign(1, 0);
   slideK_ = kNoSlide;
+  preparedValid_ = false;
 }
 
 std::int64_t StreamingDeconvolver::countIn(const std::vector<std::int64_t>& prefix, std::int64_t a,
@@ -407,7 +434,7 @@ void StreamingDeconvolver::run(bool final, std::vector<CalOutputSample>& out, De
     if (!final && options_.latency == DeconvolverLatency::kThroughput && fft_ && avail < blockWindows_) break;
     if (useFft) {
       const int count = static_cast<int>(std::min<std::int64_t>(avail, blockWindows_));
-      computeBlock(nextWindow_, count);
+      if (!computePreparedBlock(nextWindow_, count)) computeBlock(nextWindow_, count);
       for (int w = 0; w < count; ++w) {
         loadWindow(w, wv);
         emit(nextWindow_ + w, wv, final, out);
@@ -527,6 +554,105 @@ void StreamingDeconvolver::uniformSums(std::int64_t k, WindowValues& wv) {
   wv.sums.phaseCount = countIn(phasedPrefix_, s, s + n);
 }
 
+namespace {
+
+// The per-sample sequences of the history that a block correlates (indices as StreamingDeconvolver::at).
+struct BlockSequences {
+  std::array<const double*, 3> volts;
+  const double* cos;
+  const double* sin;
+  const double* valid;
+};
+
+BlockSequences blockSequences(const std::array<std::vector<double>, 3>& volts, const std::vector<double>& cs,
+                              const std::vector<double>& sn, const std::vector<double>& valid) {
+  return BlockSequences{{volts[0].data(), volts[1].data(), volts[2].data()}, cs.data(), sn.data(), valid.data()};
+}
+
+// Every correlation of an overlap-save block, in one order for full, prepared and new-sample blocks:
+// transform(f) fills the engine's time buffer with f(i) over the block's samples and transforms it
+// into the spectrum slot; corr(kernel spectrum, row) correlates the slot with a kernel into one
+// result row. Each sequence is transformed once and all its correlations are taken before the
+// next: one m/2+1 spectrum per engine instead of 21 (2.6 MiB less per CAA HBR deconvolver).
+// interior: every sample the block reads is in the segment, valid and phased; then the masked
+// sequences equal the plain ones and the correlations with a constant 1 are kernel sums (filled in
+// by loadWindow).
+template <class Engine, class Transform, class Corr>
+void forEachBlockCorrelation(const Engine& e, const BlockSequences& s, int nb, int d, bool fitSums, bool interior,
+                             Transform&& transform, Corr&& corr) {
+  // Volts: the a correlations with the g kernels; interior, also the moments on b = 1 (w kernel).
+  for (int c = 0; c < 3; ++c) {
+    const double* v = s.volts[c];
+    transform([v](std::size_t i) { return v[i]; });
+    for (int q = 0; q < d; ++q) corr(e.gSpec[c * d + q], rowA(c * d + q));
+    if (fitSums && interior) corr(e.wSpec, rowM(d, c, 0));
+  }
+  if (nb > 0) {
+    // p: inseg (general) or the kernel sums (interior); inseg cos and inseg sin (or cos, sin),
+    // which in the interior also give the Gram entries (0, 1) and (0, 2).
+    if (!interior) {
+      transform([](std::size_t) { return 1.0; });
+      for (int cq = 0; cq < 3 * d; ++cq) corr(e.gSpec[cq], rowP(d, cq, 0));
+    }
+    if (nb == 3) {
+      for (int b = 1; b <= 2; ++b) {
+        const double* x = b == 1 ? s.cos : s.sin;
+        transform([x](std::size_t i) { return x[i]; });
+        for (int cq = 0; cq < 3 * d; ++cq) corr(e.gSpec[cq], rowP(d, cq, b));
+        if (fitSums && interior) corr(e.wSpec, rowG(d, 0, b));
+      }
+    }
+  }
+  if (!fitSums) return;
+  const double* m = s.valid;
+  const double* cs = s.cos;
+  const double* sn = s.sin;
+  // Moments: valid * v_c * b_b (done above for b = 0 in the interior).
+  for (int b = 0; b < nb; ++b) {
+    for (int c = 0; c < 3; ++c) {
+      if (interior && b == 0) continue;
+      const double* v = s.volts[c];
+      if (b == 0) {
+        transform([m, v](std::size_t i) { return m[i] * v[i]; });
+      } else if (b == 1) {
+        transform([m, v, cs](std::size_t i) { return m[i] * v[i] * cs[i]; });
+      } else {
+        transform([m, v, sn](std::size_t i) { return m[i] * v[i] * sn[i]; });
+      }
+      corr(e.wSpec, rowM(d, c, b));
+    }
+  }
+  // Gram: valid * {1, cos, sin, cc, cs, ss} (interior: (0, 0) is sum w, (0, 1) and (0, 2) above).
+  struct Entry { int r, col; };
+  const Entry entries[6] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
+  for (const Entry& en : entries) {
+    if (en.r >= nb || en.col >= nb) continue;
+    if (interior && en.r == 0) continue;
+    // Interior: valid = 1 and cos^2 + sin^2 = 1, so (2, 2) is sum w - (1, 1) (one transform and
+    // one inverse fewer; the two differ by rounding only).
+    if (interior && en.r == 2 && en.col == 2) continue;
+    transform([en, m, cs, sn](std::size_t i) {
+      const double bb[3] = {1.0, cs[i], sn[i]};
+      return m[i] * bb[en.r] * bb[en.col];
+    });
+    corr(e.wSpec, rowG(d, en.r, en.col));
+  }
+}
+
+// Fills e.time[offset ..] with f(i) for history indices i in [from, to), zeros elsewhere, and
+// transforms it into the engine's spectrum slot.
+template <class Engine, class F>
+void fillAndTransform(Engine& e, std::size_t from, std::size_t to, std::size_t offset, F&& f) {
+  double* t = e.time.data();
+  std::fill(t, t + offset, 0.0);
+  double* dst = t + offset;
+  for (std::size_t i = from; i < to; ++i) *dst++ = f(i);
+  std::fill(dst, t + e.m, 0.0);
+  e.full.forward(t, e.seq[0].data());
+}
+
+}  // namespace
+
 void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
   // The smaller engine when the windows fit in it (a live packet's few hundred), else the larger.
   blockEngine_ = smallFft_ && count <= smallFft_->windows ? smallFft_.get() : fft_.get();
@@ -535,10 +661,7 @@ void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
   const int n = p.nkern, d = p.nshift;
   const std::int64_t sa = calibration_->windowStart(k0);
   const std::int64_t span = static_cast<std::int64_t>(count - 1) * d + n;  // samples the block reads
-  const bool windowWeights = p.fitWeights == FitWeights::kWindow;
-  const bool fitSums = nb_ > 0 && windowWeights;
-  // Interior: every sample the block reads is in the segment, valid and phased. Then the masked
-  // sequences equal the plain ones and the correlations with a constant 1 are kernel sums.
+  const bool fitSums = nb_ > 0 && p.fitWeights == FitWeights::kWindow;
   const bool interior = sa >= 0 && sa + span <= length_ && countIn(badPrefix_, sa, sa + span) == 0 &&
                         (nb_ < 3 || countIn(phasedPrefix_, sa, sa + span) == span);
   blockK0_ = k0;
@@ -546,85 +669,101 @@ void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
   const std::size_t rowLength = rowStride(e.windows);
   if (block_.size() < static_cast<std::size_t>(blockRows(d)) * rowLength)
     block_.assign(static_cast<std::size_t>(blockRows(d)) * rowLength, 0.0);
-  auto row = [&](int r) { return block_.data() + static_cast<std::size_t>(r) * rowLength; };
-
-  // Fills e.time with f(i) for the block's samples (0 outside the segment and past the span) and
-  // transforms it into the spectrum slot.
-  auto transform = [&](auto&& f) {
-    double* t = e.time.data();
-    const std::int64_t lo = std::max<std::int64_t>(sa, 0), hi = std::min<std::int64_t>(sa + span, length_);
-    std::fill(t, t + (lo - sa), 0.0);
-    double* dst = t + (lo - sa);
-    for (std::size_t i = at(lo), iEnd = at(hi); i < iEnd; ++i) *dst++ = f(i);
-    std::fill(dst, t + e.m, 0.0);
-    e.full.forward(t, e.seq[0].data());
-  };
-  // Correlates the slot's sequence with a kernel into one result row (contiguous per quantity: the
-  // per-window scatter it replaces was a third of this function's time).
-  auto corr = [&](const AlignedBuffer<cd>& kernel, int r) { e.correlate(e.seq[0], kernel, count, row(r)); };
-
-  // Each sequence is transformed once into the one spectrum slot and all its correlations are taken
-  // before the next: one m/2+1 spectrum per engine instead of 21 (2.6 MiB less per CAA HBR
-  // deconvolver; the values are the same operations in another order).
-  // Volts: the a correlations with the g kernels; interior, also the moments on b = 1 (w kernel).
-  for (int c = 0; c < 3; ++c) {
-    const double* v = volts_[c].data();
-    transform([v](std::size_t i) { return v[i]; });
-    for (int q = 0; q < d; ++q) corr(e.gSpec[c * d + q], rowA(c * d + q));
-    if (fitSums && interior) corr(e.wSpec, rowM(d, c, 0));
-  }
-  if (nb_ > 0) {
-    // p: inseg (general) or the kernel sums (interior, filled in by loadWindow); inseg cos and inseg
-    // sin (or cos, sin), which in the interior also give the Gram entries (0, 1) and (0, 2).
-    if (!interior) {
-      transform([](std::size_t) { return 1.0; });
-      for (int cq = 0; cq < 3 * d; ++cq) corr(e.gSpec[cq], rowP(d, cq, 0));
-    }
-    if (nb_ == 3) {
-      for (int b = 1; b <= 2; ++b) {
-        const double* x = (b == 1 ? cos_ : sin_).data();
-        transform([x](std::size_t i) { return x[i]; });
-        for (int cq = 0; cq < 3 * d; ++cq) corr(e.gSpec[cq], rowP(d, cq, b));
-        if (fitSums && interior) corr(e.wSpec, rowG(d, 0, b));
-      }
-    }
-  }
-  if (fitSums) {
-    const double* m = valid_.data();
-    const double* cs = cos_.data();
-    const double* sn = sin_.data();
-    // Moments: valid * v_c * b_b (done above for b = 0 in the interior).
-    for (int b = 0; b < nb_; ++b) {
-      for (int c = 0; c < 3; ++c) {
-        if (interior && b == 0) continue;
-        const double* v = volts_[c].data();
-        if (b == 0) {
-          transform([m, v](std::size_t i) { return m[i] * v[i]; });
-        } else if (b == 1) {
-          transform([m, v, cs](std::size_t i) { return m[i] * v[i] * cs[i]; });
-        } else {
-          transform([m, v, sn](std::size_t i) { return m[i] * v[i] * sn[i]; });
-        }
-        corr(e.wSpec, rowM(d, c, b));
-      }
-    }
-    // Gram: valid * {1, cos, sin, cc, cs, ss} (interior: (0, 0) is sum w, (0, 1) and (0, 2) above).
-    struct Entry { int r, col; };
-    const Entry entries[6] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
-    for (const Entry& en : entries) {
-      if (en.r >= nb_ || en.col >= nb_) continue;
-      if (interior && en.r == 0) continue;
-      // Interior: valid = 1 and cos^2 + sin^2 = 1, so (2, 2) is sum w - (1, 1) (one transform and
-      // one inverse fewer; the two differ by rounding only).
-      if (interior && en.r == 2 && en.col == 2) continue;
-      transform([&, m, cs, sn](std::size_t i) {
-        const double bb[3] = {1.0, cs[i], sn[i]};
-        return m[i] * bb[en.r] * bb[en.col];
+  double* rows = block_.data();
+  // The block's samples, 0 outside the segment and past the span.
+  const std::int64_t lo = std::max<std::int64_t>(sa, 0), hi = std::min<std::int64_t>(sa + span, length_);
+  forEachBlockCorrelation(
+      e, blockSequences(volts_, cos_, sin_, valid_), nb_, d, fitSums, interior,
+      [&](auto&& f) { fillAndTransform(e, at(lo), at(hi), static_cast<std::size_t>(lo - sa), f); },
+      [&](const AlignedBuffer<cd>& kernel, int r) {
+        // Contiguous rows per quantity: the per-window scatter they replace was a third of the time.
+        e.correlate(e.seq[0], kernel, count, rows + static_cast<std::size_t>(r) * rowLength);
       });
-      corr(e.wSpec, rowG(d, en.r, en.col));
-    }
-  }
 }
+
+bool StreamingDeconvolver::prepareNextBlock() {
+  if (!preparedFft_ || options_.latency != DeconvolverLatency::kLow) return false;
+  if (preparedValid_ && preparedK0_ == nextWindow_ && preparedLength_ == length_) return true;
+  preparedValid_ = false;
+  FftEngine& e = *smallFft_;
+  const CalibrationParams& p = calibration_->params();
+  const int n = p.nkern, d = p.nshift;
+  const std::int64_t k0 = nextWindow_;
+  const std::int64_t sa = calibration_->windowStart(k0);
+  // The state after a kLow call: window k0 is the first incomplete one (its start is at most Nshift
+  // samples short of a complete window), and every sample it has is valid and phased. Then the
+  // next packet's samples reach only the kernels' last taps for the prepared windows.
+  const std::int64_t have = length_ - sa;
+  if (sa < 0 || have < n - d || have >= n || countIn(badPrefix_, sa, length_) != 0 ||
+      (nb_ == 3 && countIn(phasedPrefix_, sa, length_) != have))
+    return false;
+  const int count = preparedFft_->windows;
+  const std::size_t rowLength = rowStride(e.windows);
+  if (prepared_.size() < static_cast<std::size_t>(blockRows(d)) * rowLength)
+    prepared_.assign(static_cast<std::size_t>(blockRows(d)) * rowLength, 0.0);
+  double* rows = prepared_.data();
+  const bool fitSums = nb_ > 0 && p.fitWeights == FitWeights::kWindow;
+  // The rows of an interior block (the new samples must be valid and phased too for it to be used),
+  // from the samples received so far: the block's later samples are zeros here.
+  forEachBlockCorrelation(
+      e, blockSequences(volts_, cos_, sin_, valid_), nb_, d, fitSums, true,
+      [&](auto&& f) { fillAndTransform(e, at(sa), at(length_), 0, f); },
+      [&](const AlignedBuffer<cd>& kernel, int r) {
+        e.correlate(e.seq[0], kernel, count, rows + static_cast<std::size_t>(r) * rowLength);
+      });
+  preparedValid_ = true;
+  preparedK0_ = k0;
+  preparedLength_ = length_;
+  return true;
+}
+
+bool StreamingDeconvolver::computePreparedBlock(std::int64_t k0, int count) {
+  if (!preparedValid_ || preparedK0_ != k0 || count > preparedFft_->windows) return false;
+  FftEngine& e = *preparedFft_;
+  const CalibrationParams& p = calibration_->params();
+  const int n = p.nkern, d = p.nshift;
+  const std::int64_t sa = calibration_->windowStart(k0);
+  const std::int64_t end = sa + static_cast<std::int64_t>(count - 1) * d + n;  // past the block's samples
+  const std::int64_t l0 = preparedLength_;
+  // The new samples [l0, end) must be valid and phased (the prepared rows are interior ones).
+  if (end > length_ || end <= l0 || countIn(badPrefix_, l0, end) != 0 ||
+      (nb_ == 3 && countIn(phasedPrefix_, l0, end) != end - l0))
+    return false;
+  // Window k0 + w reads kernel tap j = i - sa - d w of new sample i, tap t0 - d w + (i - l0) of the
+  // kept tail KT (the last e.taps taps). With the new samples placed at phi = t0 mod d in the time
+  // buffer (zeros elsewhere), the engine's correlation of that buffer with KT at lag r is window
+  // k0 + w's new part for r = md - (t0 - phi) / d + w: every lag the block needs is a multiple of d,
+  // the taps before the tail are never reached (t0 >= d count), and nothing wraps around m.
+  const std::int64_t t0 = (l0 - sa) - n + e.taps;
+  const std::int64_t fresh = end - l0;
+  if (t0 < static_cast<std::int64_t>(d) * count || t0 >= e.taps || t0 + fresh > e.m) return false;
+  const std::int64_t phi = t0 % d;
+  const int first = e.md - static_cast<int>((t0 - phi) / d);
+  FftEngine& small = *smallFft_;
+  const std::size_t rowLength = rowStride(small.windows);
+  if (block_.size() < static_cast<std::size_t>(blockRows(d)) * rowLength)
+    block_.assign(static_cast<std::size_t>(blockRows(d)) * rowLength, 0.0);
+  double* rows = block_.data();
+  const double* old = prepared_.data();
+  const bool fitSums = nb_ > 0 && p.fitWeights == FitWeights::kWindow;
+  forEachBlockCorrelation(
+      e, blockSequences(volts_, cos_, sin_, valid_), nb_, d, fitSums, true,
+      [&](auto&& f) { fillAndTransform(e, at(l0), at(end), static_cast<std::size_t>(phi), f); },
+      [&](const AlignedBuffer<cd>& kernel, int r) {
+        double* dst = rows + static_cast<std::size_t>(r) * rowLength;
+        const double* prior = old + static_cast<std::size_t>(r) * rowLength;
+        e.correlate(e.seq[0], kernel, first, count, dst);
+        for (int w = 0; w < count; ++w) dst[w] += prior[w];
+      });
+  // loadWindow reads the rows with the small engine's stride and kernel sums.
+  blockEngine_ = smallFft_.get();
+  blockK0_ = k0;
+  blockInterior_ = true;
+  preparedValid_ = false;
+  ++preparedBlocks_;
+  return true;
+}
+
 
 void StreamingDeconvolver::loadWindow(int w, WindowValues& wv) {
   const FftEngine& e = *blockEngine_;

@@ -40,6 +40,12 @@ struct DeconvolverOptions {
   // packet), which the larger engine would compute at several times the cost. 1.25 holds
   // Nkern / (4 Nshift) + 1 windows (513 at CAA HBR). 0: one engine only.
   double smallBlockFftSizeFactor = 1.25;
+  // kLow, with prepareNextBlock() called between packets: the FFT size, ~ factor x Nkern (a
+  // 2^a 3^b 5^c multiple of Nshift), of the part of the next small block that only the samples of
+  // the new packet determine; the rest was computed from the samples already received. Blocks of
+  // up to (m / Nshift - 1) / 2 windows take this path (511 at CAA HBR: packets of up to ~1000
+  // samples). 0.5 costs about 2.5 times less than the small block (docs/performance.md). 0: off.
+  double preparedBlockFftSizeFactor = 0.5;
   FftEffort effort = FftEffort::kMeasure;
   int directThreshold = 0;               // kAuto crossover in windows; 0 = measure at construction
 };
@@ -87,6 +93,16 @@ class StreamingDeconvolver {
     sink_ = std::move(sink);
   }
   DeconvolverLatency latency() const { return options_.latency; }
+  // Idle-time work for a live stream (kLow): computes the part of the next small block that the
+  // samples already received determine (their correlations, for the windows the next packet can
+  // complete), so that the next process() call transforms only the new samples (an FFT of
+  // preparedBlockFftSizeFactor x Nkern instead of smallBlockFftSizeFactor x Nkern) and adds the two
+  // parts. Outputs are the same up to the FFT rounding. Returns false when there is nothing to
+  // prepare: not kLow, no engine for it, or the history is not all valid and phased (the next block
+  // is then computed in full, as without this call). Samples received after it are the new part.
+  bool prepareNextBlock();
+  // Blocks computed from prepared parts since construction (for tests and metrics).
+  std::uint64_t preparedBlocks() const { return preparedBlocks_; }
 
   // Samples received in this segment whose output has not been produced yet.
   std::int64_t pending() const { return length_ - nextWindow_ * calibration_->params().nshift; }
@@ -99,13 +115,18 @@ class StreamingDeconvolver {
   struct WindowValues;  // sums and correlations of one window
   struct FftEngine;     // plans, kernel spectra and scratch for overlap-save blocks
 
-  std::unique_ptr<FftEngine> makeEngine(double factor, bool powerOfTwo) const;
+  // powerOfTwo: md = m / Nshift a power of two (else 5-smooth). preparedTail: the engine of the new
+  // samples' part of a prepared block (kernels cut to their last taps, see FftEngine::taps).
+  std::unique_ptr<FftEngine> makeEngine(double factor, bool powerOfTwo, bool preparedTail = false) const;
   void buildSmallEngine();  // smallFft_, if configured and not built yet
   std::int64_t completeWindows(bool final) const;  // windows that can be computed now (exclusive end)
   void computeDirect(std::int64_t k, WindowValues& wv) const;
   // Correlations of windows k0 .. k0 + count - 1 by overlap-save FFT into block_ (one row per
   // quantity); loadWindow(w, wv) then gathers window k0 + w with its fit sums.
   void computeBlock(std::int64_t k0, int count);
+  // The block of windows k0 .. k0 + count - 1 from prepared_ plus the new samples' part; false
+  // (nothing computed) when the prepared part does not apply to it.
+  bool computePreparedBlock(std::int64_t k0, int count);
   void loadWindow(int w, WindowValues& wv);
   void uniformSums(std::int64_t k, WindowValues& wv);
   void emit(std::int64_t k, const WindowValues& wv, bool final, std::vector<CalOutputSample>& out);
@@ -127,6 +148,14 @@ class StreamingDeconvolver {
   std::unique_ptr<FftEngine> fft_;       // null when only the direct method is used
   std::unique_ptr<FftEngine> smallFft_;  // smallBlockFftSizeFactor's engine (null: none)
   FftEngine* blockEngine_ = nullptr;     // the engine of the block in block_
+  std::unique_ptr<FftEngine> preparedFft_;  // preparedBlockFftSizeFactor's engine (null: none)
+  // prepareNextBlock's part: rows as block_ (small engine stride) for windows preparedK0_ ..
+  // preparedK0_ + preparedFft_->windows - 1 from the samples < preparedLength_ of this segment.
+  std::vector<double> prepared_;
+  bool preparedValid_ = false;
+  std::int64_t preparedK0_ = 0;
+  std::int64_t preparedLength_ = 0;
+  std::uint64_t preparedBlocks_ = 0;
 
   // History of the current segment, element 0 = segment index base_.
   std::int64_t base_ = 0;

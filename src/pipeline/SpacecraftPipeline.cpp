@@ -232,6 +232,8 @@ void SpacecraftPipeline::connectSink(calibration::StreamingDeconvolver& d) {
   });
 }
 
+bool SpacecraftPipeline::prepareNextBlock() { return rate_ && deconvolver(*rate_).prepareNextBlock(); }
+
 void SpacecraftPipeline::setLatency(calibration::DeconvolverLatency latency, PipelineOutput& out) {
   if (config_.deconvolver.latency == latency) return;
   config_.deconvolver.latency = latency;

@@ -66,6 +66,11 @@ class SpacecraftPipeline {
   // instead of at the first packet of each rate: a live daemon does it before it is ready, so that
   // the first packets are not held up by it.
   void prepare();
+  // Idle-time work of a live stream (StreamingDeconvolver::prepareNextBlock): the part of the next
+  // packet's deconvolver block that the samples already received determine, so that the next push
+  // costs less. A live daemon calls it when its queue has been empty for a while. False: nothing
+  // prepared (no segment, not kLow, or the history is not all valid and phased).
+  bool prepareNextBlock();
   // The deconvolvers' latency mode from now on (StreamingDeconvolver::setLatency). A change to
   // kLow outputs the samples whose windows are already complete.
   void setLatency(calibration::DeconvolverLatency latency, PipelineOutput& out);

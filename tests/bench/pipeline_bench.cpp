@@ -55,10 +55,12 @@ const LiveStream& liveStream() {
 
 // args: messages (0: pipeline only; 1: pipeline + MessageBuilder, GSE and spectra on as configured),
 // cold (1: 16 MiB written between packets, untimed, as the second of idle and the other spacecraft's
-// workers of a real-time daemon leave the caches).
+// workers of a real-time daemon leave the caches), prepared (1: SpacecraftPipeline::prepareNextBlock
+// between packets, untimed, as staffd's workers do in their idle time).
 void BM_LivePacket(benchmark::State& state) {
   const bool messages = state.range(0) != 0;
   const bool cold = state.range(1) != 0;
+  const bool prepared = state.range(2) != 0;
   std::vector<std::uint64_t> evict(cold ? (16u << 20) / sizeof(std::uint64_t) : 0);
   const LiveStream& stream = liveStream();
   const RateCalibrations cals = testing::calibrationsFor(1);
@@ -80,6 +82,7 @@ void BM_LivePacket(benchmark::State& state) {
     double timed = 0.0;
     std::size_t samplesSeen = 0, afterFill = 0;
     for (std::size_t p = 0; p < stream.perPacket.size(); ++p) {
+      if (prepared) pipe.prepareNextBlock();
       for (std::size_t i = 0; i < evict.size(); i += 8) evict[i] += p;  // one write per 64-byte line
       benchmark::ClobberMemory();
       const auto t0 = Clock::now();
@@ -108,8 +111,8 @@ void BM_LivePacket(benchmark::State& state) {
   state.counters["us_per_packet_max"] = maxUs;
 }
 BENCHMARK(BM_LivePacket)
-    ->ArgNames({"messages", "cold"})
-    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"messages", "cold", "prepared"})
+    ->ArgsProduct({{0, 1}, {0, 1}, {0, 1}})
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);

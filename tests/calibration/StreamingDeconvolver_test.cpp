@@ -90,6 +90,22 @@ std::vector<CalOutputSample> runStreaming(StreamingDeconvolver& d, const std::ve
   return out;
 }
 
+// As a live daemon worker does it: prepareNextBlock() in the idle time after each packet. Chunk sizes
+// cycle through `chunks`.
+std::vector<CalOutputSample> runPrepared(StreamingDeconvolver& d, const std::vector<CalInputSample>& in,
+                                         const std::vector<std::size_t>& chunks) {
+  std::vector<CalOutputSample> out;
+  std::size_t c = 0;
+  for (std::size_t i = 0; i < in.size(); c = (c + 1) % chunks.size()) {
+    const std::size_t n = std::min(chunks[c], in.size() - i);
+    d.process(std::span(in).subspan(i, n), out);
+    d.prepareNextBlock();
+    i += n;
+  }
+  d.flush(out);
+  return out;
+}
+
 class Equivalence : public ::testing::TestWithParam<Case> {};
 
 TEST_P(Equivalence, StreamingEqualsReferenceEverySample) {
@@ -113,6 +129,17 @@ TEST_P(Equivalence, StreamingEqualsReferenceEverySample) {
   thr.latency = DeconvolverLatency::kThroughput;
   StreamingDeconvolver d(cal, thr);
   expectEqual(ref, runStreaming(d, in, 333), tol, "throughput");
+  // Live packets of Nkern / 8 samples with the idle-time preparation: prepared blocks where the
+  // windows are interior, full blocks at the edges, the flagged burst and the samples without a
+  // spin model.
+  DeconvolverOptions fft;
+  fft.method = DeconvolverMethod::kFft;
+  StreamingDeconvolver live(cal, fft);
+  expectEqual(ref, runPrepared(live, in, {static_cast<std::size_t>(p.nkern / 8)}), tol, "prepared");
+  // At NBR the signal has no interior stretch of Nkern + a packet between its flagged samples.
+  if (c.rate == core::BitRate::kHbr) {
+    EXPECT_GT(live.preparedBlocks(), 0u);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Presets, Equivalence,
@@ -139,6 +166,77 @@ TEST(StreamingDeconvolver, OutputDoesNotDependOnChunking) {
     StreamingDeconvolver d(cal);
     expectEqual(ref, runStreaming(d, in, chunk), tol, "chunk " + std::to_string(chunk));
   }
+}
+
+// The idle-time preparation of live blocks (prepareNextBlock) changes only the FFT rounding: a long
+// CAA HBR stream in packets of varied sizes (some too large for a prepared block, some completing no
+// window), with a flagged sample (the blocks that read it are computed in full) and a spin-period
+// change, gives the plain kLow output and the reference's.
+TEST(StreamingDeconvolver, PreparedBlocksEqualFullBlocks) {
+  for (int nshift : {1, 2, 4}) {
+    CalibrationParams p = CalibrationParams::caa(core::BitRate::kHbr);
+    p.nshift = nshift;
+    const auto model = modelFor(core::BitRate::kHbr);
+    const auto cal = makeCalibration(p, core::BitRate::kHbr, model);
+    SignalSpec spec = richSignal(core::BitRate::kHbr, p.nkern);
+    spec.samples = 6 * p.nkern;
+    spec.flagged = {3 * p.nkern + 11};
+    const auto in = makeSignal(spec, model);
+    const auto ref = ReferenceCalibrator(*cal).calibrate(in);
+    const std::vector<std::size_t> chunks{450, 1, 300, 449, 2000, 451, 450, 3};
+    DeconvolverOptions o;
+    o.method = DeconvolverMethod::kFft;
+    StreamingDeconvolver plain(cal, o);
+    std::vector<CalOutputSample> plainOut;
+    {
+      std::size_t c = 0;
+      for (std::size_t i = 0; i < in.size(); c = (c + 1) % chunks.size()) {
+        const std::size_t n = std::min(chunks[c], in.size() - i);
+        plain.process(std::span(in).subspan(i, n), plainOut);
+        i += n;
+      }
+      plain.flush(plainOut);
+    }
+    StreamingDeconvolver live(cal, o);
+    const auto out = runPrepared(live, in, chunks);
+    const std::string what = "nshift " + std::to_string(nshift);
+    expectEqual(plainOut, out, 1e-12 * rms(ref), what + " vs plain kLow");
+    expectEqual(ref, out, 1e-9 * rms(ref), what + " vs reference");
+    // Of the ~48 packets, those of 300 to 451 samples take the prepared path, but not the first
+    // ~11 (the kernel filling, the samples without a spin model), the ~9 whose blocks read the
+    // flagged sample, nor those after a 2000-sample packet (19 to 22 measured).
+    EXPECT_GE(live.preparedBlocks(), 15u) << what;
+    EXPECT_EQ(plain.preparedBlocks(), 0u) << what;
+  }
+}
+
+TEST(StreamingDeconvolver, PrepareNextBlockNeedsALiveInteriorState) {
+  const auto model = modelFor(core::BitRate::kHbr);
+  const auto p = CalibrationParams::caa(core::BitRate::kHbr);
+  const auto cal = makeCalibration(p, core::BitRate::kHbr, model);
+  SignalSpec spec;
+  spec.rate = core::BitRate::kHbr;
+  spec.samples = 3 * p.nkern;
+  spec.flagged = {p.nkern + 100};
+  const auto in = makeSignal(spec, model);
+  std::vector<CalOutputSample> out;
+  StreamingDeconvolver d(cal);
+  EXPECT_FALSE(d.prepareNextBlock());  // nothing received: the first window starts before the segment
+  d.process(std::span(in).first(static_cast<std::size_t>(p.nkern) + 200), out);
+  EXPECT_FALSE(d.prepareNextBlock());  // the next window reads the flagged sample
+  d.process(std::span(in).subspan(static_cast<std::size_t>(p.nkern) + 200, static_cast<std::size_t>(p.nkern)), out);
+  EXPECT_TRUE(d.prepareNextBlock());
+  EXPECT_TRUE(d.prepareNextBlock());  // already prepared for this state
+  DeconvolverOptions thr;
+  thr.latency = DeconvolverLatency::kThroughput;
+  StreamingDeconvolver replay(cal, thr);
+  replay.process(std::span(in).first(2 * static_cast<std::size_t>(p.nkern)), out);
+  EXPECT_FALSE(replay.prepareNextBlock());  // only live (kLow) streams prepare
+  DeconvolverOptions off;
+  off.preparedBlockFftSizeFactor = 0.0;
+  StreamingDeconvolver without(cal, off);
+  without.process(std::span(in).subspan(static_cast<std::size_t>(p.nkern) + 200, static_cast<std::size_t>(p.nkern)), out);
+  EXPECT_FALSE(without.prepareNextBlock());
 }
 
 TEST(StreamingDeconvolver, UniformFitWeightsAndOtherWindows) {
