@@ -71,6 +71,10 @@ class SpacecraftPipeline {
   // costs less. A live daemon calls it when its queue has been empty for a while. False: nothing
   // prepared (no segment, not kLow, or the history is not all valid and phased).
   bool prepareNextBlock();
+  // Deconvolver blocks of both rates computed from prepared parts so far.
+  std::uint64_t preparedBlocks() const {
+    return (nbr_ ? nbr_->preparedBlocks() : 0) + (hbr_ ? hbr_->preparedBlocks() : 0);
+  }
   // The deconvolvers' latency mode from now on (StreamingDeconvolver::setLatency). A change to
   // kLow outputs the samples whose windows are already complete.
   void setLatency(calibration::DeconvolverLatency latency, PipelineOutput& out);

@@ -99,6 +99,10 @@ constexpr std::size_t kReplayWorkQueueItems = 64;
 constexpr int kReplayQueueMessages = 256;
 // Pipeline output handed to the message builder at a time (SpacecraftPipeline::setOutputChunk).
 constexpr std::size_t kOutputChunkSamples = 2048;
+// Live: how long a worker's queue stays empty before it prepares the next packet's block. Longer
+// than a burst of the spacecraft's packets of one second (~5 ms on two cores), far shorter than the
+// one-second packet period of the ICD's rates.
+constexpr auto kIdlePrepareDelay = std::chrono::milliseconds(20);
 
 int itemSpacecraft(const telemetry::FrontEndItem& item) {
   return std::visit(
@@ -415,13 +419,24 @@ struct Daemon::Impl {
       publishAll(arrival);
       out.clear();
     });
+    // Live: once the queue has been empty for kIdlePrepareDelay (the other spacecraft's packets of
+    // the same second are through), the part of the next packet's deconvolver block that the
+    // samples already received determine is computed (SpacecraftPipeline::prepareNextBlock), which
+    // leaves about half the work for the packet's arrival (docs/performance.md, "Latency").
+    bool idlePrepare = false;
+    std::uint64_t preparedCounted = 0;
     for (;;) {
-      auto item = q.pop(std::chrono::milliseconds(200));
+      auto item = q.pop(idlePrepare ? kIdlePrepareDelay : std::chrono::milliseconds(200));
       metrics->queueDepth(sc, static_cast<double>(q.size()));
       if (!item) {
         if (q.closedAndEmpty()) break;
+        if (idlePrepare) {
+          pipe.prepareNextBlock();
+          idlePrepare = false;
+        }
         continue;
       }
+      idlePrepare = !replay;
       if (priming && !item->fromJournal && position < skipUntil) {
         // The re-run produced less than was published (input the journal lacks): continue live,
         // without suppressing what comes next.
@@ -451,6 +466,10 @@ struct Daemon::Impl {
         builder.rejection(r.reason, r.apid, r.count, msgs);
       }
       publishAll(item->arrival);
+      if (const std::uint64_t p = pipe.preparedBlocks(); p > preparedCounted) {
+        metrics->preparedBlocks(sc, p - preparedCounted);
+        preparedCounted = p;
+      }
     }
     arrival = SteadyClock::now();
     pipe.flush(po);

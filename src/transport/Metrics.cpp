@@ -76,6 +76,10 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                   .Name("staff_missing_samples_total")
                   .Help("Vector samples missing in gaps of the science stream")
                   .Register(reg);
+  prepared_ = &prometheus::BuildCounter()
+                   .Name("staff_prepared_blocks_total")
+                   .Help("Live deconvolver blocks computed from the part prepared while the input was idle")
+                   .Register(reg);
   dropped_ = &prometheus::BuildCounter()
                   .Name("staff_publish_dropped_total")
                   .Help("Messages missed by at least one subscriber or not sent, by topic")
@@ -119,6 +123,7 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
     decodedBySc_[sc] = &decoded_->Add({{"sc", s}});
     segmentsBySc_[sc] = &segments_->Add({{"sc", s}});
     missingBySc_[sc] = &missing_->Add({{"sc", s}});
+    preparedBySc_[sc] = &prepared_->Add({{"sc", s}});
     queueDepthBySc_[sc] = &queueDepth_->Add({{"sc", s}});
     for (auto f : kPublishedFrames) published(sc, f);
   }
@@ -201,6 +206,7 @@ void Metrics::samplesPublished(int sc, std::string_view frame, std::uint64_t n) 
 }
 void Metrics::segmentStarted(int sc) { bySc(*segments_, segmentsBySc_, sc).Increment(); }
 void Metrics::missingSamples(int sc, std::uint64_t n) { bySc(*missing_, missingBySc_, sc).Increment(asDouble(n)); }
+void Metrics::preparedBlocks(int sc, std::uint64_t n) { bySc(*prepared_, preparedBySc_, sc).Increment(asDouble(n)); }
 void Metrics::publishDropped(std::string_view topic, std::uint64_t n) { byTopic(topic).Increment(asDouble(n)); }
 
 void Metrics::connectionRefused(std::string_view socket) {

@@ -70,6 +70,9 @@ class Metrics {
   void segmentStarted(int sc);
   // staff_missing_samples_total{sc}
   void missingSamples(int sc, std::uint64_t n);
+  // staff_prepared_blocks_total{sc}: live deconvolver blocks computed from the part prepared in
+  // idle time (StreamingDeconvolver::prepareNextBlock), the cheap path of a real-time packet.
+  void preparedBlocks(int sc, std::uint64_t n);
   // staff_publish_dropped_total{topic}: messages missed by at least one subscriber, or not sent.
   void publishDropped(std::string_view topic, std::uint64_t n);
   // staff_connections_refused_total{socket="input"|"output"}: peers the CURVE ZAP handler refused.
@@ -118,6 +121,7 @@ class Metrics {
   CounterFamily* published_;                        // staff_samples_published_total
   CounterFamily* segments_;                         // staff_segments_total
   CounterFamily* missing_;                          // staff_missing_samples_total
+  CounterFamily* prepared_;                         // staff_prepared_blocks_total
   CounterFamily* dropped_;                          // staff_publish_dropped_total
   CounterFamily* refusedFamily_;                    // staff_connections_refused_total
   prometheus::Counter* refusedInput_;               // {socket="input"}
@@ -131,7 +135,7 @@ class Metrics {
 
   std::array<std::array<std::atomic<prometheus::Counter*>, 3>, kMaxSpacecraft + 1> receivedBySc_;
   std::array<prometheus::Counter*, telemetry::kRejectReasonCount> rejectedByReason_;  // fixed
-  CounterCache decodedBySc_, segmentsBySc_, missingBySc_;   // [sc], index 0 unused
+  CounterCache decodedBySc_, segmentsBySc_, missingBySc_, preparedBySc_;  // [sc], index 0 unused
   GaugeCache queueDepthBySc_, spinPeriodBySc_, bPerpBySc_, lastPacketBySc_;
   prometheus::Histogram* latency_;                          // the one latency histogram
 

@@ -107,23 +107,10 @@ void expectContiguousSequences(const Received& r) {
   }
 }
 
-TEST(Staffd, PublishesEverySampleOnceAndEqualsStaffCalibrate) {
-  const auto stream = testStream();
-  RunningDaemon d;
-  {
-    Pusher push(d.in);
-    for (const auto& p : stream.packets) push.send(p);
-  }
-  // Everything received but the kernel's last half window is published live; SIGTERM flushes the
-  // rest (edge outputs) before exiting 0.
-  ASSERT_TRUE(transport::test::waitFor([&] { return d.sub->count("staff.sc1.wf.sr2") > 200; }, 300s)) << d.log();
-  std::this_thread::sleep_for(1s);
-  d.proc->signal(SIGTERM);
-  ASSERT_EQ(d.proc->wait(30s), 0) << d.log();
-  std::this_thread::sleep_for(300ms);
-  const Received r = d.sub->take();
-  expectContiguousSequences(r);
-
+// Runs `staff calibrate --frame sr2` on the stream's packets into `ref` and checks the SR2 waveforms
+// of `r` against it: every sample exactly once, indices contiguous from 0, equal to 1e-12 relative.
+void expectSr2EqualsStaffCalibrate(RunningDaemon& d, const Received& r, const pipeline::testing::StreamOut& stream,
+                                   std::vector<CsvRow>& ref) {
   // The same input through staff calibrate.
   const std::string file = d.dir.file("stream.dwp");
   std::vector<std::uint8_t> bytes;
@@ -132,7 +119,7 @@ TEST(Staffd, PublishesEverySampleOnceAndEqualsStaffCalibrate) {
   ChildProcess cal({kStaff, "calibrate", file, "--config", d.config, "--frame", "sr2", "--out", d.dir.file("ref.csv"), "--quiet"},
                    d.dir.file("cal.out"), d.dir.file("cal.err"));
   ASSERT_EQ(cal.wait(120s), 0) << transport::test::readFile(d.dir.file("cal.err"));
-  const auto ref = readCsv(d.dir.file("ref.csv"));
+  ref = readCsv(d.dir.file("ref.csv"));
   ASSERT_EQ(ref.size(), stream.samples);
 
   // SR2: every sample exactly once, indices contiguous from 0, equal to staff calibrate.
@@ -164,6 +151,28 @@ TEST(Staffd, PublishesEverySampleOnceAndEqualsStaffCalibrate) {
   EXPECT_LE(worst, 1e-12);
   std::printf("SR2 samples published %llu, max relative difference to staff calibrate %.2e\n",
               static_cast<unsigned long long>(next), worst);
+}
+
+TEST(Staffd, PublishesEverySampleOnceAndEqualsStaffCalibrate) {
+  const auto stream = testStream();
+  RunningDaemon d;
+  {
+    Pusher push(d.in);
+    for (const auto& p : stream.packets) push.send(p);
+  }
+  // Everything received but the kernel's last half window is published live; SIGTERM flushes the
+  // rest (edge outputs) before exiting 0.
+  ASSERT_TRUE(transport::test::waitFor([&] { return d.sub->count("staff.sc1.wf.sr2") > 200; }, 300s)) << d.log();
+  std::this_thread::sleep_for(1s);
+  d.proc->signal(SIGTERM);
+  ASSERT_EQ(d.proc->wait(30s), 0) << d.log();
+  std::this_thread::sleep_for(300ms);
+  const Received r = d.sub->take();
+  expectContiguousSequences(r);
+
+  std::vector<CsvRow> ref;
+  expectSr2EqualsStaffCalibrate(d, r, stream, ref);
+  if (HasFatalFailure()) return;
 
   // GSE: every sample with an attitude and a spin model, once; none before the attitude.
   const auto gse = parseAll<v1::WaveformBlock>(r.byTopic.at("staff.sc1.wf.gse"));
@@ -207,6 +216,47 @@ TEST(Staffd, PublishesEverySampleOnceAndEqualsStaffCalibrate) {
   ASSERT_EQ(last.spacecraft_size(), 1);
   EXPECT_EQ(last.spacecraft(0).samples_decoded(), stream.samples);
   EXPECT_EQ(last.spacecraft(0).samples_published(), stream.samples);
+}
+
+// Packets at a real-time-like pace (40 ms apart, longer than the workers' idle delay before they
+// prepare the next block): the live worker takes the prepared-block path, counted by
+// staff_prepared_blocks_total, and the output still equals staff calibrate.
+TEST(Staffd, PacedLivePacketsUsePreparedBlocksAndEqualStaffCalibrate) {
+  pipeline::testing::StreamSpec spec;
+  spec.segments = {{core::BitRate::kHbr, 30.0, 0.0}};
+  spec.tones = {{Eigen::Vector3cd(cd(25, 0), cd(-10, 0), cd(5, 0)), 0.0}, {Eigen::Vector3cd(cd(1, 0), cd(0, 1), cd(0.2, 0)), 3.0}};
+  const auto stream = pipeline::testing::makeStream(spec, frames::FrameChain{frames::FrameChainConfig{}});
+  RunningDaemon d;
+  // Ready: the deconvolvers are built (packets sent before would wait in the input queue and then be
+  // calibrated back to back, in full blocks).
+  ASSERT_TRUE(transport::test::waitFor([&] { return transport::test::httpGet(d.metricsPort, "/readyz").status == 200; }, 60s))
+      << d.log();
+  {
+    Pusher push(d.in);
+    for (const auto& p : stream.packets) {
+      push.send(p);
+      std::this_thread::sleep_for(40ms);
+    }
+  }
+  // Everything but the kernel's last half window is out live, then the prepared-block count.
+  ASSERT_TRUE(transport::test::waitFor(
+      [&] { return d.sub->count("staff.sc1.wf.sr2") > 0 && d.sub->count("staff.status") > 0; }, 60s));
+  std::this_thread::sleep_for(500ms);
+  const std::string metrics = transport::test::httpGet(d.metricsPort, "/metrics").body;
+  const std::string name = "staff_prepared_blocks_total{sc=\"1\"} ";
+  const auto at = metrics.find(name);
+  ASSERT_NE(at, std::string::npos) << metrics;
+  // 30 one-second packets, the first ~10 filling the 9.1 s kernel: most of the others are prepared.
+  const double prepared = std::stod(metrics.substr(at + name.size()));
+  EXPECT_GE(prepared, 10.0) << d.log();
+  std::printf("live blocks from prepared parts: %.0f\n", prepared);
+  d.proc->signal(SIGTERM);
+  ASSERT_EQ(d.proc->wait(30s), 0) << d.log();
+  std::this_thread::sleep_for(300ms);
+  const Received r = d.sub->take();
+  expectContiguousSequences(r);
+  std::vector<CsvRow> ref;
+  expectSr2EqualsStaffCalibrate(d, r, stream, ref);
 }
 
 TEST(Staffd, SigtermMidStreamPublishesEverythingReceived) {

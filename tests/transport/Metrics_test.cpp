@@ -48,6 +48,7 @@ TEST(Metrics, EveryRejectionReasonAndSpacecraftStartsAtZero) {
     EXPECT_EQ(sampleValue(text, "staff_samples_decoded_total{sc=\"" + s + "\"}"), 0.0);
     EXPECT_EQ(sampleValue(text, "staff_segments_total{sc=\"" + s + "\"}"), 0.0);
     EXPECT_EQ(sampleValue(text, "staff_missing_samples_total{sc=\"" + s + "\"}"), 0.0);
+    EXPECT_EQ(sampleValue(text, "staff_prepared_blocks_total{sc=\"" + s + "\"}"), 0.0);
     EXPECT_EQ(sampleValue(text, "staff_queue_depth{sc=\"" + s + "\"}"), 0.0);
     EXPECT_EQ(sampleValue(text, "staff_samples_published_total{frame=\"sr2\",sc=\"" + s + "\"}"), 0.0);
     EXPECT_EQ(sampleValue(text, "staff_publish_dropped_total{topic=\"staff.sc" + s + ".wf.sr2\"}"), 0.0);
