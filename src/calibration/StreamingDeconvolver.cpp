@@ -304,9 +304,15 @@ void StreamingDeconvolver::buildSmallEngine() {
     smallFft_.reset();
     return;
   }
-  if (options_.preparedBlockFftSizeFactor > 0.0 &&
-      options_.preparedBlockFftSizeFactor * calibration_->params().nkern >= 4.0 * calibration_->params().nshift)
-    preparedFft_ = makeEngine(options_.preparedBlockFftSizeFactor, false, true);
+  // The new-sample engines, largest first: one packet size costs about what its FFT size needs.
+  const CalibrationParams& p = calibration_->params();
+  // At most four (0.5 to 0.0625 Nkern by default: 1000- to 126-sample packets at CAA HBR).
+  for (double f = options_.preparedBlockFftSizeFactor;
+       f > 0.0 && f * p.nkern >= 16.0 * p.nshift && preparedFft_.size() < 4; f /= 2) {
+    auto e = makeEngine(f, false, true);
+    if (!preparedFft_.empty() && e->m >= preparedFft_.back()->m) break;
+    preparedFft_.push_back(std::move(e));
+  }
 }
 
 void StreamingDeconvolver::setLatency(DeconvolverLatency latency) {
@@ -682,7 +688,7 @@ void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
 }
 
 bool StreamingDeconvolver::prepareNextBlock() {
-  if (!preparedFft_ || options_.latency != DeconvolverLatency::kLow) return false;
+  if (preparedFft_.empty() || options_.latency != DeconvolverLatency::kLow) return false;
   if (preparedValid_ && preparedK0_ == nextWindow_ && preparedLength_ == length_) return true;
   preparedValid_ = false;
   FftEngine& e = *smallFft_;
@@ -697,7 +703,7 @@ bool StreamingDeconvolver::prepareNextBlock() {
   if (sa < 0 || have < n - d || have >= n || countIn(badPrefix_, sa, length_) != 0 ||
       (nb_ == 3 && countIn(phasedPrefix_, sa, length_) != have))
     return false;
-  const int count = preparedFft_->windows;
+  const int count = preparedFft_.front()->windows;
   const std::size_t rowLength = rowStride(e.windows);
   if (prepared_.size() < static_cast<std::size_t>(blockRows(d)) * rowLength)
     prepared_.assign(static_cast<std::size_t>(blockRows(d)) * rowLength, 0.0);
@@ -718,8 +724,7 @@ bool StreamingDeconvolver::prepareNextBlock() {
 }
 
 bool StreamingDeconvolver::computePreparedBlock(std::int64_t k0, int count) {
-  if (!preparedValid_ || preparedK0_ != k0 || count > preparedFft_->windows) return false;
-  FftEngine& e = *preparedFft_;
+  if (!preparedValid_ || preparedK0_ != k0 || count > preparedFft_.front()->windows) return false;
   const CalibrationParams& p = calibration_->params();
   const int n = p.nkern, d = p.nshift;
   const std::int64_t sa = calibration_->windowStart(k0);
@@ -734,9 +739,16 @@ bool StreamingDeconvolver::computePreparedBlock(std::int64_t k0, int count) {
   // buffer (zeros elsewhere), the engine's correlation of that buffer with KT at lag r is window
   // k0 + w's new part for r = md - (t0 - phi) / d + w: every lag the block needs is a multiple of d,
   // the taps before the tail are never reached (t0 >= d count), and nothing wraps around m.
-  const std::int64_t t0 = (l0 - sa) - n + e.taps;
   const std::int64_t fresh = end - l0;
-  if (t0 < static_cast<std::int64_t>(d) * count || t0 >= e.taps || t0 + fresh > e.m) return false;
+  auto fits = [&](const FftEngine& c) {
+    const std::int64_t t = (l0 - sa) - n + c.taps;
+    return count <= c.windows && t >= static_cast<std::int64_t>(d) * count && t < c.taps && t + fresh <= c.m;
+  };
+  // The smallest engine that holds the block.
+  auto it = std::find_if(preparedFft_.rbegin(), preparedFft_.rend(), [&](const auto& c) { return fits(*c); });
+  if (it == preparedFft_.rend()) return false;
+  FftEngine& e = **it;
+  const std::int64_t t0 = (l0 - sa) - n + e.taps;
   const std::int64_t phi = t0 % d;
   const int first = e.md - static_cast<int>((t0 - phi) / d);
   FftEngine& small = *smallFft_;

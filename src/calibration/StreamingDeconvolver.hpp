@@ -44,7 +44,8 @@ struct DeconvolverOptions {
   // 2^a 3^b 5^c multiple of Nshift), of the part of the next small block that only the samples of
   // the new packet determine; the rest was computed from the samples already received. Blocks of
   // up to (m / Nshift - 1) / 2 windows take this path (511 at CAA HBR: packets of up to ~1000
-  // samples). 0.5 costs about 2.5 times less than the small block (docs/performance.md). 0: off.
+  // samples); engines of a half, a quarter and an eighth of it (not below 16 Nshift) serve smaller
+  // packets at less cost (450-sample packets at CAA HBR: 0.25 Nkern). 0: off.
   double preparedBlockFftSizeFactor = 0.5;
   FftEffort effort = FftEffort::kMeasure;
   int directThreshold = 0;               // kAuto crossover in windows; 0 = measure at construction
@@ -148,9 +149,11 @@ class StreamingDeconvolver {
   std::unique_ptr<FftEngine> fft_;       // null when only the direct method is used
   std::unique_ptr<FftEngine> smallFft_;  // smallBlockFftSizeFactor's engine (null: none)
   FftEngine* blockEngine_ = nullptr;     // the engine of the block in block_
-  std::unique_ptr<FftEngine> preparedFft_;  // preparedBlockFftSizeFactor's engine (null: none)
+  // Engines of the new samples' part: preparedBlockFftSizeFactor's, then up to three halvings of
+  // it (not below 16 Nshift); a prepared block takes the smallest that holds it (empty: none).
+  std::vector<std::unique_ptr<FftEngine>> preparedFft_;
   // prepareNextBlock's part: rows as block_ (small engine stride) for windows preparedK0_ ..
-  // preparedK0_ + preparedFft_->windows - 1 from the samples < preparedLength_ of this segment.
+  // preparedK0_ + preparedFft_.front()->windows - 1 from the samples < preparedLength_ of this segment.
   std::vector<double> prepared_;
   bool preparedValid_ = false;
   std::int64_t preparedK0_ = 0;
