@@ -19,29 +19,39 @@ class BoundedQueue {
  public:
   explicit BoundedQueue(std::size_t capacity) : capacity_(capacity) {}
 
+  // The notifications come after the lock is released: a consumer woken while the producer still
+  // held it would wake only to block on the mutex (two context switches instead of one; the live
+  // daemon's hand-overs are on its latency path).
   bool tryPush(T item) {
-    std::lock_guard lock(mu_);
-    if (closed_ || items_.size() >= capacity_) return false;
-    items_.push_back(std::move(item));
+    {
+      std::lock_guard lock(mu_);
+      if (closed_ || items_.size() >= capacity_) return false;
+      items_.push_back(std::move(item));
+    }
     notEmpty_.notify_one();
     return true;
   }
   // Waits for room; false only when the queue is closed.
   bool push(T item) {
-    std::unique_lock lock(mu_);
-    notFull_.wait(lock, [&] { return closed_ || items_.size() < capacity_; });
-    if (closed_) return false;
-    items_.push_back(std::move(item));
+    {
+      std::unique_lock lock(mu_);
+      notFull_.wait(lock, [&] { return closed_ || items_.size() < capacity_; });
+      if (closed_) return false;
+      items_.push_back(std::move(item));
+    }
     notEmpty_.notify_one();
     return true;
   }
   // The next item; nullopt on timeout, or when closed and empty.
   std::optional<T> pop(std::chrono::milliseconds timeout) {
-    std::unique_lock lock(mu_);
-    if (!notEmpty_.wait_for(lock, timeout, [&] { return closed_ || !items_.empty(); })) return std::nullopt;
-    if (items_.empty()) return std::nullopt;
-    T item = std::move(items_.front());
-    items_.pop_front();
+    std::optional<T> item;
+    {
+      std::unique_lock lock(mu_);
+      if (!notEmpty_.wait_for(lock, timeout, [&] { return closed_ || !items_.empty(); })) return std::nullopt;
+      if (items_.empty()) return std::nullopt;
+      item.emplace(std::move(items_.front()));
+      items_.pop_front();
+    }
     notFull_.notify_one();
     return item;
   }
