@@ -3,11 +3,13 @@
 // Run: build/tests/bench/staff_bench_calibration (deploy/bench.sh runs it with repetitions).
 #include <benchmark/benchmark.h>
 
+
 #include "calibration/CalibrationFixture.hpp"
 #include "calibration/ReferenceCalibrator.hpp"
 #include "calibration/StreamingDeconvolver.hpp"
 #include "calibration/WindowFit.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <numbers>
 
@@ -87,6 +89,48 @@ BENCHMARK(BM_Streaming)
     ->Args({0, 2, 1, 0, 0})
     ->Args({0, 1, 1, 0, 0})
     ->Unit(benchmark::kMillisecond);
+
+// The live path with the idle-time preparation (StreamingDeconvolver::prepareNextBlock), CAA HBR or
+// NBR, Nshift 2, kLow, one-second packets (450 or 25 samples): the timed figure is the work at each
+// packet's arrival (what the latency sees); prepare_ns_per_sample is the idle-time part, so the two
+// add up to the CPU per sample of the live path (BM_Streaming/.../0/0/0 is the same without it).
+// args: rate, 0/1 prepare between packets.
+void BM_StreamingLivePrepared(benchmark::State& state) {
+  using Clock = std::chrono::steady_clock;
+  const auto rate = static_cast<core::BitRate>(state.range(0));
+  const bool prepare = state.range(1) != 0;
+  const Setup s = makeSetup(rate, 2, 0, 1 << 18);
+  StreamingDeconvolver d(s.cal);
+  std::vector<CalOutputSample> out;
+  out.reserve(s.in.size());
+  const std::size_t packet = rate == core::BitRate::kHbr ? 450 : 25;
+  double prepareS = 0.0;
+  std::uint64_t prepared = 0;
+  for (auto _ : state) {
+    out.clear();
+    double arrivalS = 0.0;
+    for (std::size_t i = 0; i < s.in.size(); i += packet) {
+      auto t0 = Clock::now();
+      d.process(std::span(s.in).subspan(i, std::min(packet, s.in.size() - i)), out);
+      auto t1 = Clock::now();
+      arrivalS += std::chrono::duration<double>(t1 - t0).count();
+      if (prepare) {
+        d.prepareNextBlock();
+        prepareS += std::chrono::duration<double>(Clock::now() - t1).count();
+      }
+    }
+    d.flush(out);
+    benchmark::DoNotOptimize(out.data());
+    state.SetIterationTime(arrivalS);
+  }
+  prepared = d.preparedBlocks();
+  const auto samples = static_cast<double>(state.iterations() * static_cast<std::int64_t>(s.in.size()));
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.in.size()));
+  state.counters["ns_per_sample"] = benchmark::Counter(samples, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["prepare_ns_per_sample"] = 1e9 * prepareS / samples;
+  state.counters["prepared_blocks"] = static_cast<double>(prepared);
+}
+BENCHMARK(BM_StreamingLivePrepared)->Args({1, 0})->Args({1, 1})->Args({0, 0})->Args({0, 1})->UseManualTime()->Unit(benchmark::kMillisecond);
 
 // FFT size factor (m ~ factor x Nkern), CAA HBR and NBR, throughput: the block/overlap trade-off
 // (the default is 2).
