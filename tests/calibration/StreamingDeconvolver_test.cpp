@@ -171,7 +171,8 @@ TEST(StreamingDeconvolver, OutputDoesNotDependOnChunking) {
 // The idle-time preparation of live blocks (prepareNextBlock) changes only the FFT rounding: a long
 // CAA HBR stream in packets of varied sizes (some too large for a prepared block, some completing no
 // window), with a flagged sample (the blocks that read it are computed in full) and a spin-period
-// change, gives the plain kLow output and the reference's.
+// change, gives the plain kLow output, and the reference's (checked at Nshift 2, the CAA value: the
+// reference takes seconds here, and plain kLow equals it at every Nshift in Equivalence).
 TEST(StreamingDeconvolver, PreparedBlocksEqualFullBlocks) {
   for (int nshift : {1, 2, 4}) {
     CalibrationParams p = CalibrationParams::caa(core::BitRate::kHbr);
@@ -182,7 +183,6 @@ TEST(StreamingDeconvolver, PreparedBlocksEqualFullBlocks) {
     spec.samples = 6 * p.nkern;
     spec.flagged = {3 * p.nkern + 11};
     const auto in = makeSignal(spec, model);
-    const auto ref = ReferenceCalibrator(*cal).calibrate(in);
     const std::vector<std::size_t> chunks{450, 1, 300, 449, 2000, 451, 450, 3};
     DeconvolverOptions o;
     o.method = DeconvolverMethod::kFft;
@@ -200,8 +200,11 @@ TEST(StreamingDeconvolver, PreparedBlocksEqualFullBlocks) {
     StreamingDeconvolver live(cal, o);
     const auto out = runPrepared(live, in, chunks);
     const std::string what = "nshift " + std::to_string(nshift);
-    expectEqual(plainOut, out, 1e-12 * rms(ref), what + " vs plain kLow");
-    expectEqual(ref, out, 1e-9 * rms(ref), what + " vs reference");
+    expectEqual(plainOut, out, 1e-12 * rms(plainOut), what + " vs plain kLow");
+    if (nshift == 2) {
+      const auto ref = ReferenceCalibrator(*cal).calibrate(in);
+      expectEqual(ref, out, 1e-9 * rms(ref), what + " vs reference");
+    }
     // Of the ~48 packets, those of 300 to 451 samples take the prepared path, but not the first
     // ~11 (the kernel filling, the samples without a spin model), the ~9 whose blocks read the
     // flagged sample, nor those after a 2000-sample packet (19 to 22 measured).

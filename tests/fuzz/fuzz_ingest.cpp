@@ -6,7 +6,8 @@
 // bits; values are finite wherever the flags do not say a frame is unavailable.
 //
 // Input layout: octet 0 selects options (bit 0: --replay framing or live messages; bit 1: the
-// replay or the live deconvolver latency), the rest is the byte stream.
+// replay or the live deconvolver latency; bit 2: prepareNextBlock after every packet, as a live
+// staffd worker does in its idle time), the rest is the byte stream.
 // The kernels are shorter than the CAA preset (64 NBR / 128 HBR instead of 1024 / 4096) so that one
 // input runs in milliseconds; the code paths (direct and FFT windows, edges, segments) are the same.
 #include <cmath>
@@ -102,6 +103,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size < 1) return 0;
   const bool liveFraming = (data[0] & 1) != 0;
   const bool liveLatency = (data[0] & 2) != 0;
+  const bool prepareIdle = (data[0] & 4) != 0;  // live: prepareNextBlock between packets, as staffd
   const std::span<const std::uint8_t> in(data + 1, size - 1);
 
   std::vector<std::vector<std::uint8_t>> packets;
@@ -153,6 +155,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (const auto& p : packets) {
     fe.push(p, items);
     deliver();
+    if (prepareIdle)
+      for (auto& [sc, c] : scs) c.pipe->prepareNextBlock();
   }
   fe.flush(items);
   deliver();
