@@ -152,6 +152,25 @@ def hbr_stream(sc=1, n_packets=6):
     return b"".join(parts)
 
 
+def hbr_small_packets(sc=1, n_packets=40, n=18):
+    """SC `sc` at HBR in short packets (n samples, contiguous in time), with an attitude and sun
+    pulses: with the fuzz target's 128-tap HBR kernel, once it is full every packet completes a few
+    windows, small enough for the prepared live blocks (option bit 2 of fuzz_ingest)."""
+    base = 0x100 * sc
+    parts = [attitude(base + 3, 0, T0, sc), sun(base + 2, 0, T0, sc)]
+    for i in range(n_packets):
+        t = 1.0 + i * n / 450.0
+        coarse = T0 + int(t)
+        fine = int(round((t - int(t)) * 65536)) & 0xFFFF
+        blocks = []
+        for _ in range(3):
+            first = rng.randint(20000, 45000)
+            blocks.append(g.pack12(first, [rng.randint(-50, 50) for _ in range(n - 1)]))
+        parts.append(g.science(base + 1, i, coarse, fine, sc, 1, 0, 0, n, blocks))
+    parts.append(sun(base + 2, 1, T0 + 4, sc))
+    return b"".join(parts)
+
+
 def config_seeds(srcdir):
     """The shipped staffd configurations, and small variants that reach each section."""
     out = {}
@@ -224,6 +243,10 @@ def main():
         for opt in (0, 3):
             with open(os.path.join(ingest, f"{name}_{opt}"), "wb") as f:
                 f.write(bytes([opt]) + data)
+    # Live framing and latency with the idle-time preparation (option bits 0, 1, 2).
+    for name, data in (("hbr_small_packets", hbr_small_packets()), ("hbr_sc1", streams["hbr_sc1"])):
+        with open(os.path.join(ingest, f"{name}_7"), "wb") as f:
+            f.write(bytes([7]) + data)
     cfg = os.path.join(outdir, "fuzz_daemon_config")
     os.makedirs(cfg, exist_ok=True)
     for name, data in config_seeds(srcdir).items():
