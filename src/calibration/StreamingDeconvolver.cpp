@@ -657,6 +657,13 @@ void fillAndTransform(Engine& e, std::size_t from, std::size_t to, std::size_t o
   e.full.forward(t, e.seq[0].data());
 }
 
+// The first row of a block's results in `buf`, grown (once) to hold every row `rowLength` apart.
+double* blockRowsIn(std::vector<double>& buf, int d, std::size_t rowLength) {
+  const std::size_t size = static_cast<std::size_t>(blockRows(d)) * rowLength;
+  if (buf.size() < size) buf.assign(size, 0.0);
+  return buf.data();
+}
+
 }  // namespace
 
 void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
@@ -673,9 +680,7 @@ void StreamingDeconvolver::computeBlock(std::int64_t k0, int count) {
   blockK0_ = k0;
   blockInterior_ = interior;
   const std::size_t rowLength = rowStride(e.windows);
-  if (block_.size() < static_cast<std::size_t>(blockRows(d)) * rowLength)
-    block_.assign(static_cast<std::size_t>(blockRows(d)) * rowLength, 0.0);
-  double* rows = block_.data();
+  double* rows = blockRowsIn(block_, d, rowLength);
   // The block's samples, 0 outside the segment and past the span.
   const std::int64_t lo = std::max<std::int64_t>(sa, 0), hi = std::min<std::int64_t>(sa + span, length_);
   forEachBlockCorrelation(
@@ -705,9 +710,7 @@ bool StreamingDeconvolver::prepareNextBlock() {
     return false;
   const int count = preparedFft_.front()->windows;
   const std::size_t rowLength = rowStride(e.windows);
-  if (prepared_.size() < static_cast<std::size_t>(blockRows(d)) * rowLength)
-    prepared_.assign(static_cast<std::size_t>(blockRows(d)) * rowLength, 0.0);
-  double* rows = prepared_.data();
+  double* rows = blockRowsIn(prepared_, d, rowLength);
   const bool fitSums = nb_ > 0 && p.fitWeights == FitWeights::kWindow;
   // The rows of an interior block (the new samples must be valid and phased too for it to be used),
   // from the samples received so far: the block's later samples are zeros here.
@@ -751,11 +754,8 @@ bool StreamingDeconvolver::computePreparedBlock(std::int64_t k0, int count) {
   const std::int64_t t0 = (l0 - sa) - n + e.taps;
   const std::int64_t phi = t0 % d;
   const int first = e.md - static_cast<int>((t0 - phi) / d);
-  FftEngine& small = *smallFft_;
-  const std::size_t rowLength = rowStride(small.windows);
-  if (block_.size() < static_cast<std::size_t>(blockRows(d)) * rowLength)
-    block_.assign(static_cast<std::size_t>(blockRows(d)) * rowLength, 0.0);
-  double* rows = block_.data();
+  const std::size_t rowLength = rowStride(smallFft_->windows);
+  double* rows = blockRowsIn(block_, d, rowLength);
   const double* old = prepared_.data();
   const bool fitSums = nb_ > 0 && p.fitWeights == FitWeights::kWindow;
   forEachBlockCorrelation(
@@ -775,7 +775,6 @@ bool StreamingDeconvolver::computePreparedBlock(std::int64_t k0, int count) {
   ++preparedBlocks_;
   return true;
 }
-
 
 void StreamingDeconvolver::loadWindow(int w, WindowValues& wv) {
   const FftEngine& e = *blockEngine_;
