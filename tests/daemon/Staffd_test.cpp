@@ -107,6 +107,16 @@ void expectContiguousSequences(const Received& r) {
   }
 }
 
+// SIGTERM, exit 0 (the daemon flushes first), then everything the subscriber received, with the
+// sequence numbers of every topic contiguous.
+void stopAndTake(RunningDaemon& d, Received& r) {
+  d.proc->signal(SIGTERM);
+  ASSERT_EQ(d.proc->wait(30s), 0) << d.log();
+  std::this_thread::sleep_for(300ms);
+  r = d.sub->take();
+  expectContiguousSequences(r);
+}
+
 // Runs `staff calibrate --frame sr2` on the stream's packets into `ref` and checks the SR2 waveforms
 // of `r` against it: every sample exactly once, indices contiguous from 0, equal to 1e-12 relative.
 void expectSr2EqualsStaffCalibrate(RunningDaemon& d, const Received& r, const pipeline::testing::StreamOut& stream,
@@ -164,11 +174,9 @@ TEST(Staffd, PublishesEverySampleOnceAndEqualsStaffCalibrate) {
   // rest (edge outputs) before exiting 0.
   ASSERT_TRUE(transport::test::waitFor([&] { return d.sub->count("staff.sc1.wf.sr2") > 200; }, 300s)) << d.log();
   std::this_thread::sleep_for(1s);
-  d.proc->signal(SIGTERM);
-  ASSERT_EQ(d.proc->wait(30s), 0) << d.log();
-  std::this_thread::sleep_for(300ms);
-  const Received r = d.sub->take();
-  expectContiguousSequences(r);
+  Received r;
+  stopAndTake(d, r);
+  if (HasFatalFailure()) return;
 
   std::vector<CsvRow> ref;
   expectSr2EqualsStaffCalibrate(d, r, stream, ref);
@@ -250,11 +258,9 @@ TEST(Staffd, PacedLivePacketsUsePreparedBlocksAndEqualStaffCalibrate) {
   const double prepared = std::stod(metrics.substr(at + name.size()));
   EXPECT_GE(prepared, 10.0) << d.log();
   std::printf("live blocks from prepared parts: %.0f\n", prepared);
-  d.proc->signal(SIGTERM);
-  ASSERT_EQ(d.proc->wait(30s), 0) << d.log();
-  std::this_thread::sleep_for(300ms);
-  const Received r = d.sub->take();
-  expectContiguousSequences(r);
+  Received r;
+  stopAndTake(d, r);
+  if (HasFatalFailure()) return;
   std::vector<CsvRow> ref;
   expectSr2EqualsStaffCalibrate(d, r, stream, ref);
 }
