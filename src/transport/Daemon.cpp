@@ -100,8 +100,8 @@ constexpr int kReplayQueueMessages = 256;
 // Pipeline output handed to the message builder at a time (SpacecraftPipeline::setOutputChunk).
 constexpr std::size_t kOutputChunkSamples = 2048;
 // Live: how long a worker's queue stays empty before it prepares the next packet's block. Longer
-// than a burst of the spacecraft's packets of one second (~5 ms on two cores), far shorter than the
-// one-second packet period of the ICD's rates.
+// than a burst of the spacecraft's packets of one second (p99 under 4 ms with four spacecraft on two
+// cores, docs/performance.md), far shorter than the one-second packets of the simulated streams.
 constexpr auto kIdlePrepareDelay = std::chrono::milliseconds(20);
 
 int itemSpacecraft(const telemetry::FrontEndItem& item) {
