@@ -152,7 +152,11 @@ int calibratePackets(const Args& args, const std::string& file) {
           if (p.spacecraft == *sc) pc = &p;
         }
         if (!pc) throw std::runtime_error("spacecraft " + std::to_string(*sc) + " is not in " + cfg.path);
-        pipe = std::make_unique<pipeline::SpacecraftPipeline>(*pc, calibrationsFromConfig(cfg, *sc));
+        // Batch: full FFT blocks at fixed positions (kThroughput), as staffd --replay: the same
+        // bits (issue 17) at engine speed.
+        pipeline::PipelineConfig batch = *pc;
+        batch.deconvolver.latency = calibration::DeconvolverLatency::kThroughput;
+        pipe = std::make_unique<pipeline::SpacecraftPipeline>(batch, calibrationsFromConfig(cfg, *sc));
       }
       po.clear();
       pipe->push(item, po);
@@ -216,6 +220,7 @@ int calibrateVolts(const Args& args, const std::string& file) {
                                                    calibration::TransferFunction::load(prefix + "_z.csv")};
   auto cal = std::make_shared<const calibration::Calibration>(p, rateHz, tfs);
   pipeline::PipelineConfig pc;
+  pc.deconvolver.latency = calibration::DeconvolverLatency::kThroughput;
   pipeline::SpacecraftPipeline pipe(pc, pipeline::RateCalibrations{cal, cal});
   std::ifstream in(file);
   if (!in) {

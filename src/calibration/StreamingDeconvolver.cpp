@@ -2,10 +2,7 @@
 #include "calibration/StreamingDeconvolver.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <map>
-#include <mutex>
 
 #include "core/Error.hpp"
 
@@ -172,18 +169,6 @@ struct StreamingDeconvolver::FftEngine {
 };
 
 namespace {
-
-struct ThresholdKey {
-  int n, m, d, nb;
-  bool window;
-  bool operator<(const ThresholdKey& o) const {
-    return std::tie(n, m, d, nb, window) < std::tie(o.n, o.m, o.d, o.nb, o.window);
-  }
-};
-
-}  // namespace
-
-namespace {
 bool fiveSmooth(int v) {
   for (int f : {2, 3, 5})
     while (v % f == 0) v /= f;
@@ -262,7 +247,7 @@ StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> ca
   values_->d = d;
   values_->v.assign(static_cast<std::size_t>(blockRows(d)), 0.0);
   if (options_.method == DeconvolverMethod::kAuto) {
-    directThreshold_ = options_.directThreshold > 0 ? options_.directThreshold : measureThreshold();
+    directThreshold_ = options_.directThreshold > 0 ? options_.directThreshold : costModelThreshold();
   }
   reset();
   reserveHistory();
@@ -320,44 +305,29 @@ void StreamingDeconvolver::setLatency(DeconvolverLatency latency) {
   if (latency == DeconvolverLatency::kLow) buildSmallEngine();
 }
 
-int StreamingDeconvolver::measureThreshold() {
-  // Crossover from a cost model of measured primitives: one FFT of size m against one dot product
-  // of length Nkern. Cached per shape (construction happens at every configuration load).
-  static std::mutex mu;
-  static std::map<ThresholdKey, int> cache;
+int StreamingDeconvolver::costModelThreshold() const {
+  // Crossover of the kAuto choice from a cost model of the two primitives, in the time of one
+  // multiply-add of a dot product ("tap"): a dot product of length Nkern costs Nkern taps, an FFT of
+  // size m costs kFftTapsPerPointLog2 m log2 m. A pure function of the configuration, so that the
+  // output bits never depend on machine load (issue 17; it was a wall-clock measurement, which
+  // gave thresholds of 1 to 6 windows for the same configuration from run to run here).
+  // kFftTapsPerPointLog2 was measured once on the development machine: an FFTW_MEASURE real
+  // transform against the dot product loop, at m = 1280 and 5120 (0.24 and 0.19; the old code's
+  // own measurement, docs/performance.md "Direct or FFT").
+  constexpr double kFftTapsPerPointLog2 = 0.22;
   const CalibrationParams& p = calibration_->params();
-  FftEngine& small = smallFft_ ? *smallFft_ : *fft_;  // the engine of the blocks it decides on
-  const ThresholdKey key{p.nkern, small.m, p.nshift, nb_, p.fitWeights == FitWeights::kWindow};
-  {
-    std::lock_guard<std::mutex> lock(mu);
-    if (auto it = cache.find(key); it != cache.end()) return it->second;
-  }
-  using clock = std::chrono::steady_clock;
-  std::vector<double> a(static_cast<std::size_t>(p.nkern), 1.0), b(static_cast<std::size_t>(p.nkern), 0.5);
-  volatile double sink = 0.0;
-  auto t0 = clock::now();
-  const int dots = 200;
-  for (int r = 0; r < dots; ++r) {
-    double s = 0.0;
-    for (int j = 0; j < p.nkern; ++j) s += a[j] * b[j + 0] * (1.0 + 1e-9 * r);
-    sink = sink + s;
-  }
-  const double tDot = std::chrono::duration<double>(clock::now() - t0).count() / dots;
-  std::fill(small.time.data(), small.time.data() + small.m, 1.0);
-  t0 = clock::now();
-  const int ffts = 8;
-  for (int r = 0; r < ffts; ++r) small.full.forward(small.time.data(), small.seq[0].data());
-  const double tFft = std::chrono::duration<double>(clock::now() - t0).count() / ffts;
+  const FftEngine& small = smallFft_ ? *smallFft_ : *fft_;  // the engine of the blocks it decides on
+  const double m = static_cast<double>(small.m);
+  const double tDot = static_cast<double>(p.nkern);
+  const double tFft = kFftTapsPerPointLog2 * m * std::log2(m);
   const int d = p.nshift;
   const bool windowWeights = p.fitWeights == FitWeights::kWindow;
-  const double dotsPerWindow = 3.0 * d * (1 + nb_) + (windowWeights ? 3.0 * nb_ + nb_ * (nb_ + 1) / 2.0 : 0.0);
-  const double seqs = 3 + nb_ + (windowWeights ? 3.0 * nb_ + nb_ * (nb_ + 1) / 2.0 : 0.0);
-  const double inverses = 3.0 * (1 + nb_) + (windowWeights ? (3.0 * nb_ + nb_ * (nb_ + 1) / 2.0) / d : 0.0);
+  const double fitSeqs = windowWeights ? 3.0 * nb_ + nb_ * (nb_ + 1) / 2.0 : 0.0;
+  const double dotsPerWindow = 3.0 * d * (1 + nb_) + fitSeqs;
+  const double seqs = 3 + nb_ + fitSeqs;
+  const double inverses = 3.0 * (1 + nb_) + fitSeqs / d;
   const double blockCost = (seqs + inverses) * tFft * 1.3;  // 1.3: products, folds and fills
-  const int threshold = std::max(1, static_cast<int>(std::ceil(blockCost / (dotsPerWindow * tDot))));
-  std::lock_guard<std::mutex> lock(mu);
-  cache[key] = threshold;
-  return threshold;
+  return std::max(1, static_cast<int>(std::ceil(blockCost / (dotsPerWindow * tDot))));
 }
 
 void StreamingDeconvolver::reset() {
@@ -392,6 +362,13 @@ std::int64_t StreamingDeconvolver::completeWindows(bool final) const {
   if (final) return (length_ + p.nshift - 1) / p.nshift;
   const std::int64_t num = length_ - p.nkern + p.firstKept();
   return num < 0 ? 0 : num / p.nshift + 1;
+}
+
+std::int64_t StreamingDeconvolver::completeSamples(std::int64_t length) const {
+  const CalibrationParams& p = calibration_->params();
+  const std::int64_t num = length - p.nkern + p.firstKept();
+  const std::int64_t windows = num < 0 ? 0 : num / p.nshift + 1;
+  return std::min(length, windows * p.nshift);
 }
 
 DeconvolverStatus StreamingDeconvolver::process(std::span<const CalInputSample> in,

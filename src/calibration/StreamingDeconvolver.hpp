@@ -19,7 +19,7 @@
 namespace staff::calibration {
 
 enum class DeconvolverMethod {
-  kAuto,    // direct dot products for a few windows, overlap-save FFT for more (measured crossover)
+  kAuto,    // direct dot products for a few windows, overlap-save FFT for more (cost-model crossover)
   kDirect,  // always direct
   kFft,     // always FFT blocks
 };
@@ -47,8 +47,13 @@ struct DeconvolverOptions {
   // samples); engines of a half, a quarter and an eighth of it (not below 16 Nshift) serve smaller
   // packets at less cost (450-sample packets at CAA HBR: 0.25 Nkern). 0: off.
   double preparedBlockFftSizeFactor = 0.5;
-  FftEffort effort = FftEffort::kMeasure;
-  int directThreshold = 0;               // kAuto crossover in windows; 0 = measure at construction
+  // FFTW planning rigour. kEstimate (the default) chooses the plans from the sizes alone, so the
+  // output bits are the same from run to run and the planning takes milliseconds; kMeasure times
+  // candidate plans (seconds at start-up) and may choose differently on every run, which changes the
+  // output at the rounding level (about 1e-13 of the rms). Measured here, CAA HBR and NBR full
+  // blocks: the two are equally fast within the noise (docs/performance.md, "FFT planning").
+  FftEffort effort = FftEffort::kEstimate;
+  int directThreshold = 0;               // kAuto crossover in windows; 0 = the cost model's
 };
 
 struct DeconvolverStatus {
@@ -108,6 +113,10 @@ class StreamingDeconvolver {
   // Samples received in this segment whose output has not been produced yet.
   std::int64_t pending() const { return length_ - nextWindow_ * calibration_->params().nshift; }
   std::int64_t samplesInSegment() const { return length_; }
+  // Samples of a segment of `length` samples whose windows are complete, so that a kLow
+  // deconvolver has output them (a pure function of the parameters: what happens in kThroughput
+  // later, kLow does at once).
+  std::int64_t completeSamples(std::int64_t length) const;
   const Calibration& calibration() const { return *calibration_; }
   int directThreshold() const { return directThreshold_; }
   int blockWindows() const { return blockWindows_; }
@@ -135,7 +144,7 @@ class StreamingDeconvolver {
   void prune();
   std::int64_t pruneThreshold() const;  // samples no longer needed before prune() drops them
   void reserveHistory();
-  int measureThreshold();
+  int costModelThreshold() const;  // kAuto crossover in windows, from the configuration alone
 
   // History accessors by segment index (0 outside [0, length_)).
   std::size_t at(std::int64_t i) const { return static_cast<std::size_t>(i - base_); }

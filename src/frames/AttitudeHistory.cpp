@@ -80,9 +80,13 @@ std::optional<core::Vec3<core::frame::Gse>> AttitudeHistory::spinAxisGse(core::T
 
 std::optional<core::Transform<core::frame::Gse, core::frame::Sr2>> AttitudeHistory::sr2ToGse(
     core::Tt2000Ns t) const {
-  const auto axis = spinAxisGse(t);
-  if (!axis) return std::nullopt;
-  return frames::sr2ToGse(*axis);
+  return sr2ToGse(t, spinAxisGeiJ2000(t));
+}
+
+std::optional<core::Transform<core::frame::Gse, core::frame::Sr2>> AttitudeHistory::sr2ToGse(
+    core::Tt2000Ns t, const std::optional<core::Vec3<core::frame::GeiJ2000>>& axisGeiJ2000) const {
+  if (!axisGeiJ2000) return std::nullopt;
+  return frames::sr2ToGse(gse_.at(t) * *axisGeiJ2000);
 }
 
 }  // namespace staff::frames

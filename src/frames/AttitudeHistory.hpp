@@ -49,6 +49,10 @@ class AttitudeHistory {
   // axis lies within kMinSpinSunSine of the Earth-Sun line.
   std::optional<core::Transform<core::frame::Gse, core::frame::Sr2>> sr2ToGse(
       core::Tt2000Ns t) const;
+  // The same for a spin axis looked up earlier (spinAxisGeiJ2000 at t): the pipeline fixes the
+  // axis of a sample before it is output, so that attitudes arriving in between do not change it.
+  std::optional<core::Transform<core::frame::Gse, core::frame::Sr2>> sr2ToGse(
+      core::Tt2000Ns t, const std::optional<core::Vec3<core::frame::GeiJ2000>>& axisGeiJ2000) const;
 
   void reset();
   std::size_t size() const { return entries_.size(); }

@@ -117,6 +117,7 @@ void SpacecraftPipeline::addSunPulse(core::Tt2000Ns t, double periodS, PipelineO
 
 void SpacecraftPipeline::endSegment(PipelineOutput& out) {
   if (!rate_) return;
+  fixFrameStates(static_cast<std::int64_t>(segmentSamples_));
   cal_.clear();
   out_ = &out;
   deconvolver(*rate_).flush(cal_);
@@ -132,7 +133,10 @@ void SpacecraftPipeline::endSegment(PipelineOutput& out) {
   e.time = spans_.empty() ? 0 : spans_.back().clock.timeNs(spans_.back().n - 1);
   out.events.push_back(e);
   STAFF_ASSERT(samplesOut_ == samplesIn_, "a flushed segment leaves no sample behind");
+  STAFF_ASSERT(frameStates_.empty(), "every fixed frame state was used");
   spans_.clear();
+  frameBase_ = 0;
+  fixedEnd_ = 0;
 }
 
 void SpacecraftPipeline::beginSegment(core::BitRate rate, std::uint32_t segment,
@@ -208,11 +212,28 @@ void SpacecraftPipeline::ingest(const core::SampleClock& clock, std::int64_t fir
   }
   samplesIn_ += static_cast<std::uint64_t>(n);
   segmentSamples_ += static_cast<std::uint64_t>(n);
+  calibration::StreamingDeconvolver& d = deconvolver(*rate_);
+  fixFrameStates(d.completeSamples(d.samplesInSegment() + n));
   cal_.clear();
   out_ = &out;
-  deconvolver(*rate_).process(in_, cal_);
+  d.process(in_, cal_);
   out_ = nullptr;
   emit(cal_, out);
+}
+
+void SpacecraftPipeline::fixFrameStates(std::int64_t segmentEnd) {
+  // spans_ holds every packet with a sample not yet output, so every sample to fix.
+  for (const Span& sp : spans_) {
+    const std::int64_t from = std::max(fixedEnd_, sp.segmentIndex0);
+    const std::int64_t to = std::min(segmentEnd, sp.segmentIndex0 + sp.n);
+    for (std::int64_t i = from; i < to; ++i) {
+      const std::int64_t k = i - sp.segmentIndex0;
+      if (frameStates_.empty()) frameBase_ = i;
+      frameStates_.push_back(FrameState{spin_.evaluate(sp.clock, k), attitude_.spinAxisGeiJ2000(sp.clock.timeNs(k))});
+    }
+    fixedEnd_ = std::max(fixedEnd_, to);
+  }
+  STAFF_ASSERT(fixedEnd_ >= segmentEnd, "the samples to fix are in known packets");
 }
 
 void SpacecraftPipeline::setOutputChunk(std::size_t chunkSamples, std::function<void(PipelineOutput&)> sink) {
@@ -268,8 +289,13 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
     s.bScs = core::Vec3<core::frame::Scs>(o.bNt[0], o.bNt[1], o.bNt[2]);
     s.bDss = chain_.scsToDss() * s.bScs;
     s.flags = o.flags;
-    // Step 4: despin with the phase known now, Nkern/2 samples after the sample arrived.
-    const frames::SpinPhase ph = spin_.evaluate(sp.clock, k);
+    // Step 4: despin with the phase fixed when the sample's window completed, Nkern/2 samples after
+    // it arrived (fixFrameStates).
+    STAFF_ASSERT(!frameStates_.empty() && frameBase_ == o.index, "a fixed frame state per output");
+    const FrameState fs = std::move(frameStates_.front());
+    frameStates_.pop_front();
+    ++frameBase_;
+    const frames::SpinPhase& ph = fs.phase;
     s.flags |= ph.flags;
     const bool spinKnown = (ph.flags & core::kNoSpinModel) == 0;
     const double nan = kNaN;
@@ -304,29 +330,33 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
       const double plane = std::sqrt(0.5 * (ax * ax + ay * ay));
       s.thetaRad = plane > 0.0 ? std::asin(std::min(1.0, az / plane)) : nan;
     }
-    toGse(std::move(s), out);
+    toGse(std::move(s), fs.axis, out);
   }
 }
 
 // Step 6: GSE from the attitude (never invented before the first attitude), through the optional
 // high-pass (which delays the samples by its own D: they leave in order, each once).
-void SpacecraftPipeline::toGse(CalibratedSample&& s, PipelineOutput& out) {
+void SpacecraftPipeline::toGse(CalibratedSample&& s, const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis,
+                               PipelineOutput& out) {
   if (!highPass_) {
-    finishGse(s, s.bSr2.v);
+    finishGse(s, s.bSr2.v, axis);
     output(std::move(s), out);
     return;
   }
   const Eigen::Vector3d y = highPass_->push(s.bSr2.v);
   highPassPending_.push_back(std::move(s));
+  highPassAxes_.push_back(axis);
   if (++highPassPushed_ > static_cast<std::uint64_t>(highPass_->delay())) releaseHighPassed(y, false, out);
 }
 
 void SpacecraftPipeline::releaseHighPassed(const Eigen::Vector3d& y, bool rightEdge, PipelineOutput& out) {
   CalibratedSample c = std::move(highPassPending_.front());
   highPassPending_.pop_front();
+  const auto axis = highPassAxes_.front();
+  highPassAxes_.pop_front();
   if (rightEdge || c.sampleIndex - segmentFirstIndex_ < static_cast<std::uint64_t>(highPass_->delay()))
     c.flags |= core::kGseHighPassEdge;
-  finishGse(c, y);
+  finishGse(c, y, axis);
   output(std::move(c), out);
 }
 
@@ -346,9 +376,10 @@ void SpacecraftPipeline::drainHighPass(PipelineOutput& out) {
   while (!highPassPending_.empty()) releaseHighPassed(highPass_->push(last), true, out);
 }
 
-void SpacecraftPipeline::finishGse(CalibratedSample& s, const Eigen::Vector3d& sr2ForGse) {
+void SpacecraftPipeline::finishGse(CalibratedSample& s, const Eigen::Vector3d& sr2ForGse,
+                                   const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis) {
   const double nan = kNaN;
-  const auto toGse = attitude_.sr2ToGse(s.time);
+  const auto toGse = attitude_.sr2ToGse(s.time, axis);
   if (!toGse) s.flags |= core::kAttitudeMissing;
   if (toGse && (s.flags & core::kNoSpinModel) == 0) {
     s.bGse = *toGse * core::Vec3<core::frame::Sr2>(sr2ForGse);

@@ -104,6 +104,15 @@ class SpacecraftPipeline {
     core::SampleClock clock;
     std::uint64_t sampleIndex0 = 0;
   };
+  // What despin and GSE take from the spin model and the attitude history for one sample, fixed
+  // when the sample's deconvolver window completes: the moment a kLow deconvolver outputs it. A
+  // deconvolver that outputs later (kThroughput FFT blocks, a live burst) gives the same result, as
+  // sun pulses and attitudes that arrive in between are not seen by it (docs/frames.md 3).
+  struct FrameState {
+    frames::SpinPhase phase;                                   // despin phase, its period and flags
+    std::optional<core::Vec3<core::frame::GeiJ2000>> axis;     // spin axis in force (nullopt: none)
+  };
+  void fixFrameStates(std::int64_t segmentEnd);  // fixes the samples [fixedEnd_, segmentEnd)
   void onScience(const telemetry::TrackedScience& t, PipelineOutput& out);
   void beginSegment(core::BitRate rate, std::uint32_t segment, const std::optional<telemetry::SegmentStart>& start,
                     core::Tt2000Ns time, PipelineOutput& out);
@@ -111,10 +120,12 @@ class SpacecraftPipeline {
   void endSegment(PipelineOutput& out);
   void stampPosition(PipelineEvent& e) const;
   void emit(const std::vector<calibration::CalOutputSample>& cal, PipelineOutput& out);
-  void toGse(CalibratedSample&& s, PipelineOutput& out);
+  void toGse(CalibratedSample&& s, const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis,
+             PipelineOutput& out);
   void releaseHighPassed(const Eigen::Vector3d& y, bool rightEdge, PipelineOutput& out);
   void drainHighPass(PipelineOutput& out);
-  void finishGse(CalibratedSample& s, const Eigen::Vector3d& sr2ForGse);
+  void finishGse(CalibratedSample& s, const Eigen::Vector3d& sr2ForGse,
+                 const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis);
   void output(CalibratedSample&& s, PipelineOutput& out);  // append, count, hand a full chunk to sink_
   calibration::StreamingDeconvolver& deconvolver(core::BitRate r);
   void connectSink(calibration::StreamingDeconvolver& d);
@@ -133,10 +144,14 @@ class SpacecraftPipeline {
   std::uint64_t samplesOut_ = 0;           // samples output since start
   bool spinModelStarted_ = false;
   std::deque<Span> spans_;                 // packets whose samples are not all output yet
+  std::deque<FrameState> frameStates_;     // fixed, not yet output: segment indices from frameBase_
+  std::int64_t frameBase_ = 0;             // segment index of frameStates_.front()
+  std::int64_t fixedEnd_ = 0;              // samples of the segment whose FrameState is fixed
   std::unique_ptr<LinearPhaseHighPass> highPassNbr_, highPassHbr_;  // when gseHighPassHz > 0
   LinearPhaseHighPass* highPass_ = nullptr;  // the current segment's
   std::uint64_t highPassPushed_ = 0;         // samples pushed into it in this segment
   std::deque<CalibratedSample> highPassPending_;  // waiting for their high-pass window
+  std::deque<std::optional<core::Vec3<core::frame::GeiJ2000>>> highPassAxes_;  // their spin axes
   std::vector<calibration::CalInputSample> in_;    // scratch
   std::vector<calibration::CalOutputSample> cal_;  // scratch
   std::size_t chunkSamples_ = 0;                   // setOutputChunk: 0 = no sink

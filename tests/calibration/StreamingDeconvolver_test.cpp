@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <string>
 
 #include "calibration/CalibrationFixture.hpp"
@@ -165,6 +166,57 @@ TEST(StreamingDeconvolver, OutputDoesNotDependOnChunking) {
   for (std::size_t chunk : {std::size_t{1}, std::size_t{7}, std::size_t{1000}}) {
     StreamingDeconvolver d(cal);
     expectEqual(ref, runStreaming(d, in, chunk), tol, "chunk " + std::to_string(chunk));
+  }
+}
+
+// Bit for bit, not to a tolerance: the indices, flags, waveform and tone of every output sample.
+void expectBitIdentical(const std::vector<CalOutputSample>& a, const std::vector<CalOutputSample>& b,
+                        const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].index, b[i].index) << what;
+    ASSERT_EQ(a[i].flags, b[i].flags) << what << " at " << i;
+    ASSERT_EQ(std::memcmp(a[i].bNt.data(), b[i].bNt.data(), sizeof a[i].bNt), 0) << what << " waveform at " << i;
+    ASSERT_EQ(std::memcmp(a[i].toneNt.data(), b[i].toneNt.data(), sizeof a[i].toneNt), 0) << what << " tone at " << i;
+  }
+}
+
+// Deterministic numerics (issue 17): in kThroughput (replay, `staff calibrate`) every FFT block
+// starts at a multiple of the block length from the segment start and the direct/FFT choice and the
+// FFTW plans are functions of the configuration, so chunk sizes 1, 7, 1000 and the whole input, and
+// separate instances, give the same bits; both rates, CAA and THEMIS.
+TEST(StreamingDeconvolver, ThroughputOutputIsBitIdenticalWhateverTheChunking) {
+  for (const std::string preset : {"caa", "themis"}) {
+    for (const core::BitRate rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
+      const auto model = modelFor(rate);
+      const auto p = CalibrationParams::preset(preset, rate);
+      const auto cal = makeCalibration(p, rate, model);
+      const auto in = makeSignal(richSignal(rate, p.nkern), model);
+      DeconvolverOptions o;
+      o.latency = DeconvolverLatency::kThroughput;
+      StreamingDeconvolver whole(cal, o);
+      const auto ref = runStreaming(whole, in, in.size());
+      const std::string what = preset + " " + std::string(core::bitRateName(rate));
+      for (std::size_t chunk : {std::size_t{1}, std::size_t{7}, std::size_t{1000}, in.size()}) {
+        StreamingDeconvolver d(cal, o);
+        expectBitIdentical(ref, runStreaming(d, in, chunk), what + " chunk " + std::to_string(chunk));
+      }
+      // The same instance again after a flush (a second segment) and after a reset.
+      expectBitIdentical(ref, runStreaming(whole, in, 450), what + " second segment");
+    }
+  }
+}
+
+// The kAuto crossover is a function of the configuration (a cost model), never of a wall-clock
+// measurement: separately constructed deconvolvers agree, and the CAA values are those documented
+// in docs/performance.md ("Direct or FFT").
+TEST(StreamingDeconvolver, DirectFftCrossoverIsAFunctionOfTheConfiguration) {
+  for (const core::BitRate rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
+    const auto cal = makeCalibration(CalibrationParams::caa(rate), rate, modelFor(rate));
+    const StreamingDeconvolver a(cal), b(cal);
+    EXPECT_EQ(a.directThreshold(), b.directThreshold());
+    EXPECT_GE(a.directThreshold(), 2);
+    EXPECT_LE(a.directThreshold(), 12);
   }
 }
 

@@ -29,6 +29,9 @@ struct StreamSegment {
   core::BitRate rate = core::BitRate::kNbr;
   double durationS = 120.0;
   double gapBeforeS = 0.0;  // time with no packets before this segment (sequence counts jump too)
+  telemetry::Compression compression = telemetry::Compression::kDelta12;  // ICD 4
+  std::uint8_t shift = 0;   // q of kCoarseDelta12
+  bool newSegment = true;   // false: same rate, counts and time follow on (a compression change)
 };
 
 struct StreamSpec {
@@ -43,6 +46,9 @@ struct StreamSpec {
   double attitudeAtS = 0.0;                // valid-from time of the attitude packet
   double raDeg = 270.0, decDeg = 66.0;     // spin axis, GEI J2000
   std::vector<int> dropScience;            // science packet numbers (0-based) not sent
+  std::vector<int> dropPulses;             // sun pulse numbers (0-based) not sent
+  double pulseDelayS = 0.0;                // sun-pulse packets sent this long after the pulse
+  double attitudeDelayS = 0.0;             // the attitude packet sent this long after its time
 };
 
 struct StreamOut {
@@ -96,6 +102,7 @@ inline StreamOut makeStream(const StreamSpec& s, const frames::FrameChain& chain
   double end = 0.0;
   for (const StreamSegment& seg : s.segments) {
     segStart = end + seg.gapBeforeS;
+    if (!seg.newSegment) segStart = end;
     if (seg.gapBeforeS > 0) seq = static_cast<std::uint16_t>(seq + 3);  // lost packets in the gap
     const auto fs = core::sampleRateHz(seg.rate);
     std::array<calibration::InstrumentModelParams, 3> model;
@@ -124,6 +131,8 @@ inline StreamOut makeStream(const StreamSpec& s, const frames::FrameChain& chain
       h.t0 = pt0;
       h.spacecraft = sc;
       h.rate = seg.rate;
+      h.compression = seg.compression;
+      h.shift = seg.shift;
       const bool drop = std::find(s.dropScience.begin(), s.dropScience.end(), packetNo) != s.dropScience.end();
       if (drop) {
         result.droppedSamples += static_cast<std::uint64_t>(n);
@@ -135,14 +144,18 @@ inline StreamOut makeStream(const StreamSpec& s, const frames::FrameChain& chain
     }
     end = segStart + packets * s.packetSeconds;
   }
-  for (double tp = s.firstPulseS; tp < end; tp += s.spinPeriodS) {
+  int pulseNo = 0;
+  for (double tp = s.firstPulseS; tp < end; tp += s.spinPeriodS, ++pulseNo) {
+    if (std::find(s.dropPulses.begin(), s.dropPulses.end(), pulseNo) != s.dropPulses.end()) continue;
     const core::Tt2000Ns t = s.t0 + static_cast<std::int64_t>(std::llround(tp * 1e9));
-    out.push_back({tp, telemetry::encodeSunPulsePacket(sunApid, sunSeq++, t, sc,
-                                                        static_cast<std::uint32_t>(std::llround(s.spinPeriodS * 1e6)))});
+    out.push_back({tp + s.pulseDelayS,
+                   telemetry::encodeSunPulsePacket(sunApid, sunSeq++, t, sc,
+                                                   static_cast<std::uint32_t>(std::llround(s.spinPeriodS * 1e6)))});
   }
   if (s.sendAttitude) {
     const core::Tt2000Ns t = s.t0 + static_cast<std::int64_t>(std::llround(s.attitudeAtS * 1e9));
-    out.push_back({s.attitudeAtS - 1e-6, telemetry::encodeAttitudePacket(attApid, 0, t, sc, s.raDeg, s.decDeg)});
+    out.push_back({s.attitudeAtS - 1e-6 + s.attitudeDelayS,
+                   telemetry::encodeAttitudePacket(attApid, 0, t, sc, s.raDeg, s.decDeg)});
   }
   std::stable_sort(out.begin(), out.end(), [](const Timed& a, const Timed& b) { return a.emitS < b.emitS; });
   for (auto& t : out) result.packets.push_back(std::move(t.bytes));

@@ -31,11 +31,12 @@ struct PipelineRun {
 };
 
 // The stream's packets through TelemetryFrontEnd and SpacecraftPipeline, flushed at the end.
-inline PipelineRun runPipeline(const StreamSpec& spec, const PipelineConfig& pc) {
+inline PipelineRun runPipeline(const StreamSpec& spec, const PipelineConfig& pc,
+                               const RateCalibrations* calibrations = nullptr) {
   const frames::FrameChain chain(pc.chain);
   const auto stream = makeStream(spec, chain);
   telemetry::TelemetryFrontEnd fe(telemetry::ApidMap::defaults());
-  SpacecraftPipeline p(pc, calibrationsFor(pc.spacecraft));
+  SpacecraftPipeline p(pc, calibrations ? *calibrations : calibrationsFor(pc.spacecraft));
   PipelineRun run;
   run.expectedSamples = stream.samples;
   std::vector<telemetry::FrontEndItem> items;

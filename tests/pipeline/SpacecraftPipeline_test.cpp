@@ -121,6 +121,61 @@ TEST(SpacecraftPipeline, EverySampleOnceAcrossGapsAndRateSwitches) {
   EXPECT_EQ(run.counters.missingSamples, 25u);
 }
 
+// Despin and GSE take the spin model and the attitude as they stood when the sample's window
+// completed, whatever the deconvolver's latency (issue 17): a deconvolver that defers windows to
+// full FFT blocks (replay, staff calibrate) gives the flags, phases and spin axes of one that outputs
+// each window at once (live), even with sun pulses missing (the next pulse comes after the window
+// completes: extrapolated in both), late sun-pulse packets and a late attitude packet; the waveform
+// differs only by the FFT rounding of other block sizes. Before, the deferred output saw later
+// pulses and attitudes: other flags and phases.
+TEST(SpacecraftPipeline, FrameStatesDoNotDependOnTheDeconvolverLatency) {
+  StreamSpec spec;
+  spec.segments = {{core::BitRate::kNbr, 120.0, 0.0}, {core::BitRate::kHbr, 40.0, 0.0}, {core::BitRate::kNbr, 60.0, 3.0}};
+  for (int i = 3; i < 55; i += 4) spec.dropPulses.insert(spec.dropPulses.end(), {i, i + 1});
+  spec.pulseDelayS = 1.5;
+  spec.attitudeAtS = 30.0;
+  spec.attitudeDelayS = 25.0;
+  spec.tones = {{Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(-5, 0), std::complex<double>(3, 0)), 0.0},
+                {Eigen::Vector3cd(std::complex<double>(1, 0), std::complex<double>(0, 1), std::complex<double>(0, 0)), 1.3}};
+  const RateCalibrations cals = calibrationsFor(1);
+  PipelineConfig low, throughput;
+  low.deconvolver.latency = calibration::DeconvolverLatency::kLow;
+  throughput.deconvolver.latency = calibration::DeconvolverLatency::kThroughput;
+  const PipelineRun a = runPipeline(spec, low, &cals);
+  const PipelineRun b = runPipeline(spec, throughput, &cals);
+  ASSERT_EQ(a.out.samples.size(), a.expectedSamples);
+  ASSERT_EQ(b.out.samples.size(), a.expectedSamples);
+  double rms = 0.0;
+  for (const auto& x : a.out.samples)
+    if (std::isfinite(x.bSr2.x())) rms += x.bSr2.v.squaredNorm();
+  rms = std::sqrt(rms / static_cast<double>(a.out.samples.size()));
+  std::size_t extrapolated = 0, withGse = 0;
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.out.samples.size(); ++i) {
+    const CalibratedSample& x = a.out.samples[i];
+    const CalibratedSample& y = b.out.samples[i];
+    ASSERT_EQ(x.flags, y.flags) << i << ": " << core::qualityFlagNames(x.flags) << " vs " << core::qualityFlagNames(y.flags);
+    ASSERT_EQ(std::isnan(x.spinPhaseRad), std::isnan(y.spinPhaseRad)) << i;
+    if (!std::isnan(x.spinPhaseRad)) {
+      ASSERT_EQ(x.spinPhaseRad, y.spinPhaseRad) << i;
+    }
+    extrapolated += (x.flags & core::kSpinPhaseExtrapolated) ? 1 : 0;
+    if (std::isfinite(x.bGse.x())) {
+      ++withGse;
+      worst = std::max(worst, (x.bGse.v - y.bGse.v).norm());
+    }
+    if (std::isfinite(x.bSr2.x())) worst = std::max(worst, (x.bSr2.v - y.bSr2.v).norm());
+  }
+  // The stream exercises what it is meant to: extrapolated phases, and GSE only once the late
+  // attitude has arrived.
+  EXPECT_GT(extrapolated, 1000u);
+  EXPECT_GT(withGse, 1000u);
+  EXPECT_LT(withGse, a.out.samples.size());
+  EXPECT_LE(worst, 1e-11 * rms);  // FFT rounding of other block sizes
+  std::printf("%zu samples, %zu extrapolated, %zu with GSE, worst difference %.2e of the rms\n",
+              a.out.samples.size(), extrapolated, withGse, worst / rms);
+}
+
 TEST(SpacecraftPipeline, GseIsNotInventedBeforeTheFirstAttitude) {
   PipelineConfig pc;
   StreamSpec spec;
