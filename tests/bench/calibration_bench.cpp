@@ -57,19 +57,19 @@ void BM_Reference(benchmark::State& state) {
 }
 BENCHMARK(BM_Reference)->Args({1, 2})->Args({1, 1})->Args({0, 2})->Args({0, 1})->Unit(benchmark::kMillisecond);
 
-// args: rate, nshift, latency (0 low, 1 throughput), nkern (0 = preset), FFT size factor (0:
-// the default)
-void BM_Streaming(benchmark::State& state) {
-  const auto rate = static_cast<core::BitRate>(state.range(0));
-  const int nshift = static_cast<int>(state.range(1));
-  const Setup s = makeSetup(rate, nshift, static_cast<int>(state.range(3)), 1 << 19);
+// One deconvolver over 2^19 samples fed in 450-sample packets (one second of HBR per call, as the
+// pipeline feeds it), then flushed.
+void runStreaming(benchmark::State& state, core::BitRate rate, int nshift, DeconvolverLatency latency, int nkern,
+                  int fftSizeFactor, FftEffort effort) {
+  const Setup s = makeSetup(rate, nshift, nkern, 1 << 19);
   DeconvolverOptions o;
-  o.latency = state.range(2) ? DeconvolverLatency::kThroughput : DeconvolverLatency::kLow;
-  if (state.range(4) > 0) o.fftSizeFactor = static_cast<int>(state.range(4));
+  o.latency = latency;
+  if (fftSizeFactor > 0) o.fftSizeFactor = fftSizeFactor;
+  o.effort = effort;
   StreamingDeconvolver d(s.cal, o);
   std::vector<CalOutputSample> out;
   out.reserve(s.in.size());
-  const std::size_t packet = 450;  // one second of HBR per call, as the pipeline feeds it
+  const std::size_t packet = 450;
   for (auto _ : state) {
     out.clear();
     for (std::size_t i = 0; i < s.in.size(); i += packet)
@@ -82,6 +82,31 @@ void BM_Streaming(benchmark::State& state) {
       static_cast<double>(state.iterations() * static_cast<std::int64_t>(s.in.size())),
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
+
+// args: rate, nshift, latency (0 low, 1 throughput), nkern (0 = preset), FFT size factor (0:
+// the default). FFTW_ESTIMATE plans (the default).
+void BM_Streaming(benchmark::State& state) {
+  runStreaming(state, static_cast<core::BitRate>(state.range(0)), static_cast<int>(state.range(1)),
+               state.range(2) ? DeconvolverLatency::kThroughput : DeconvolverLatency::kLow,
+               static_cast<int>(state.range(3)), static_cast<int>(state.range(4)), FftEffort::kEstimate);
+}
+
+// args: rate, latency (0 low, 1 throughput), FFTW planning (0 FFTW_ESTIMATE, the default; 1
+// FFTW_MEASURE); CAA, Nshift 2. The deterministic estimated plans against measured ones.
+void BM_StreamingPlanning(benchmark::State& state) {
+  runStreaming(state, static_cast<core::BitRate>(state.range(0)), 2,
+               state.range(1) ? DeconvolverLatency::kThroughput : DeconvolverLatency::kLow, 0, 0,
+               state.range(2) ? FftEffort::kMeasure : FftEffort::kEstimate);
+}
+BENCHMARK(BM_StreamingPlanning)
+    ->Args({1, 1, 0})
+    ->Args({1, 1, 1})
+    ->Args({1, 0, 0})
+    ->Args({1, 0, 1})
+    ->Args({0, 1, 0})
+    ->Args({0, 1, 1})
+    ->Unit(benchmark::kMillisecond);
+
 BENCHMARK(BM_Streaming)
     ->Args({1, 2, 1, 0, 0})
     ->Args({1, 2, 0, 0, 0})

@@ -217,6 +217,7 @@ TEST(StreamingDeconvolver, DirectFftCrossoverIsAFunctionOfTheConfiguration) {
     EXPECT_EQ(a.directThreshold(), b.directThreshold());
     EXPECT_GE(a.directThreshold(), 2);
     EXPECT_LE(a.directThreshold(), 12);
+    std::printf("CAA %s: FFT from %d windows\n", std::string(core::bitRateName(rate)).c_str(), a.directThreshold());
   }
 }
 
