@@ -57,6 +57,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(ERFA REQUIRED IMPORTED_TARGET erfa)
+pkg_check_modules(NETCDF REQUIRED IMPORTED_TARGET netcdf)  # product files (src/products)
+find_package(ZLIB REQUIRED)                                # GZIP of CDF product files
 pkg_check_modules(LIBZMQ REQUIRED IMPORTED_TARGET libzmq)
 find_package(cppzmq QUIET)
 find_package(Protobuf REQUIRED)

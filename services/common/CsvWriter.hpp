@@ -1,35 +1,9 @@
-// Buffered CSV output with exact number formatting (shortest round-trip for doubles).
+// The buffered CSV writer of the command-line tools lives in staff_products
+// (products/CsvWriter.hpp).
 #pragma once
 
-#include <cstdint>
-#include <cstdio>
-#include <string>
-#include <string_view>
+#include "products/CsvWriter.hpp"
 
 namespace staff::cli {
-
-class CsvWriter {
- public:
-  explicit CsvWriter(std::FILE* out);
-  ~CsvWriter();
-  CsvWriter(const CsvWriter&) = delete;
-  CsvWriter& operator=(const CsvWriter&) = delete;
-
-  CsvWriter& field(std::int64_t v);
-  CsvWriter& field(std::uint64_t v);
-  CsvWriter& field(int v) { return field(static_cast<std::int64_t>(v)); }
-  CsvWriter& field(unsigned v) { return field(static_cast<std::uint64_t>(v)); }
-  CsvWriter& field(double v);  // shortest text that reads back to the same double
-  CsvWriter& field(std::string_view v);
-  void endRow();
-  void raw(std::string_view text);
-  bool flush();  // false when the output failed (e.g. a closed pipe)
-
- private:
-  void separator();
-  std::FILE* out_;
-  std::string buf_;        // pending output
-  bool rowStarted_ = false;
-};
-
+using products::CsvWriter;
 }  // namespace staff::cli

@@ -1,19 +1,26 @@
-// staff calibrate: a raw packet file (or a CSV of volts) through the same pipeline as staffd, to CSV.
+// staff calibrate: a raw packet file (or a CSV of volts) through the same pipeline as staffd, in
+// batch mode (throughput latency, FFTW wisdom), to a netCDF-4, CDF or CSV product (src/products).
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <numbers>
 #include <sstream>
 
+#include "calibration/Fft.hpp"
 #include "calibration/TransferFunctionSet.hpp"
 #include "common/Args.hpp"
-#include "common/CsvWriter.hpp"
 #include "common/Json.hpp"
 #include "common/Progress.hpp"
-#include "frames/FrameChain.hpp"
+#include "core/Sha256.hpp"
 #include "pipeline/SpacecraftPipeline.hpp"
+#include "products/ProductSink.hpp"
+#include "staff/BuildInfo.hpp"
 #include "staff/Commands.hpp"
 #include "telemetry/RawFileReader.hpp"
 #include "telemetry/TelemetryFrontEnd.hpp"
@@ -25,20 +32,41 @@ namespace {
 constexpr const char* kHelp = R"(usage: staff calibrate FILE --config CFG [options]
        staff calibrate FILE --volts-csv --rate-hz FS --tables PREFIX [options]
 
-Calibrates a raw packet file (ICD 1) through the same pipeline as staffd and writes CSV rows
+Calibrates a raw packet file (ICD 1) through the same pipeline as staffd, in batch mode (full FFT
+blocks, FFTW wisdom), and writes a product: a netCDF-4 or CDF file (the calibrated waveform, its
+quality flags and segments, the spin-plane DC field at its cadence, optionally a spectrogram, and
+the metadata that describes them: docs/products.md), or CSV rows
   tt2000_ns,bx_nt,by_nt,bz_nt,quality
 one per input sample (quality: bit set of docs/calibration.md).
 
   --config CFG            daemon configuration (config/staffd.textproto): APIDs, tables,
-                          calibration parameters, frames
+                          calibration parameters, frames, fft.wisdom_file
   --preset caa|themis     calibration preset (overrides the configuration's)
   --frame dss|sr2|isr2|gse  output frame (default dss)
   --with-dc               add the spin-plane DC field back (paper step 5; sr2, isr2, gse)
-  --dc-out DC.csv         spin-plane DC field per sample:
+  --out OUT               output file (default stdout, CSV); the format follows the extension
+                          (.nc: netCDF-4, .cdf: CDF, anything else: CSV) unless --format says
+  --format nc|cdf|csv     output format
+  --deflate N             compression of netCDF (deflate + shuffle) and CDF (GZIP) variables,
+                          0 (none, the default: fastest) to 9
+  --spectra               also the spectrogram (netCDF/CDF): Welch PSD of the SR2 waveform with
+                          the spectra topic's parameters, over intervals aligned in UTC
+  --from T, --until T     write only samples (DC values, spectra) with T_from <= time < T_until
+                          (UTC ISO 8601, e.g. 2003-01-01T00:00:00Z, or TT2000 ns)
+  --time tt2000|iso|both  CSV first column(s): tt2000_ns (default), time_utc (ISO 8601 UTC with
+                          nanoseconds, leap-second aware, e.g. 2016-12-31T23:59:60.500000000Z),
+                          or both
+  --header-comments       CSV: '# name: value' lines first with the metadata of a product file
+  --dc-out DC.csv         CSV output only: spin-plane DC field per sample:
                           tt2000_ns,bx_sr2_nt,by_sr2_nt,b_perp_nt,phase_deg,theta_deg
-  --out OUT.csv           output file (default stdout)
+  --wisdom FILE|off       FFTW wisdom file (default: the configuration's fft.wisdom_file, else
+                          $XDG_CACHE_HOME/staff/fftw-wisdom or ~/.cache/staff/fftw-wisdom)
   --sc N                  spacecraft to calibrate when the file holds several
   --quiet                 no progress on stderr
+
+A summary JSON object goes to stderr at the end. Files are written under a temporary name and
+renamed when complete. SOURCE_DATE_EPOCH (seconds), when set, is the creation time written into
+product files (reproducible reruns).
 
 Volts input (--volts-csv): FILE is a CSV t_s,x_v,y_v,z_v in SCS sampled at --rate-hz, with
 transfer functions PREFIX_x.csv, PREFIX_y.csv, PREFIX_z.csv. The spin fit and despin need
@@ -46,70 +74,236 @@ transfer functions PREFIX_x.csv, PREFIX_y.csv, PREFIX_z.csv. The spin fit and de
 and only --frame dss is possible. --nkern, --nshift, --f-cut-hz override the preset.
 )";
 
-enum class OutFrame { kDss, kSr2, kIsr2, kGse };
+enum class Format { kCsv, kNetcdf, kCdf };
 
-OutFrame parseFrame(const std::string& s) {
-  if (s == "dss") return OutFrame::kDss;
-  if (s == "sr2") return OutFrame::kSr2;
-  if (s == "isr2") return OutFrame::kIsr2;
-  if (s == "gse") return OutFrame::kGse;
-  throw UsageError("--frame must be dss, sr2, isr2 or gse, got '" + s + "'");
+Format formatOf(const Args& args) {
+  if (auto f = args.option("format")) {
+    if (*f == "nc" || *f == "netcdf") return Format::kNetcdf;
+    if (*f == "cdf") return Format::kCdf;
+    if (*f == "csv") return Format::kCsv;
+    throw UsageError("--format must be nc, cdf or csv, got '" + *f + "'");
+  }
+  const std::string out = args.option("out").value_or("");
+  const std::string ext = std::filesystem::path(out).extension().string();
+  if (ext == ".nc" || ext == ".nc4") return Format::kNetcdf;
+  if (ext == ".cdf") return Format::kCdf;
+  return Format::kCsv;
 }
 
-struct Writer {
-  OutFrame frame;
-  bool withDc;
-  CsvWriter* out;
-  CsvWriter* dc;
-  std::uint64_t rows = 0;
+std::optional<core::Tt2000Ns> timeBound(const Args& args, const char* name) {
+  const auto v = args.option(name);
+  if (!v) return std::nullopt;
+  if (auto t = core::parseUtcIso(*v)) return t;
+  char* end = nullptr;
+  const long long ns = std::strtoll(v->c_str(), &end, 10);
+  if (!v->empty() && end && *end == '\0') return static_cast<core::Tt2000Ns>(ns);
+  throw UsageError(std::string("--") + name +
+                   " must be UTC ISO 8601 (2003-01-01T00:00:00Z) or TT2000 ns, got '" + *v + "'");
+}
 
-  void write(const pipeline::PipelineOutput& po) {
-    for (const pipeline::CalibratedSample& s : po.samples) {
-      Eigen::Vector3d b = Eigen::Vector3d::Zero();
-      const Eigen::Vector3d dcSr2 = s.dcSr2.v;
-      switch (frame) {
-        case OutFrame::kDss: b = s.bDss.v; break;
-        case OutFrame::kSr2: b = s.bSr2.v + (withDc ? dcSr2 : Eigen::Vector3d::Zero()); break;
-        case OutFrame::kIsr2: {
-          const Eigen::Vector3d v = s.bSr2.v + (withDc ? dcSr2 : Eigen::Vector3d::Zero());
-          b = frames::FrameChain::sr2ToIsr2().matrix() * v;
-          break;
-        }
-        case OutFrame::kGse: {
-          b = s.bGse.v + (withDc ? s.dcGse.v : Eigen::Vector3d::Zero());
-          break;
-        }
-      }
-      out->field(s.time).field(b.x()).field(b.y()).field(b.z()).field(static_cast<std::uint64_t>(s.flags));
-      out->endRow();
-      if (dc) {
-        dc->field(s.time).field(s.dcSr2.x()).field(s.dcSr2.y()).field(s.bPerpNt())
-            .field(s.dcPhaseRad() * 180.0 / std::numbers::pi).field(s.thetaRad * 180.0 / std::numbers::pi);
-        dc->endRow();
-      }
-      ++rows;
+products::ProductOptions productOptions(const Args& args, const transport::OutputSpec* output) {
+  products::ProductOptions o;
+  const auto frame = products::parseOutFrame(args.option("frame").value_or("dss"));
+  if (!frame)
+    throw UsageError("--frame must be dss, sr2, isr2 or gse, got '" +
+                     args.option("frame").value_or("") + "'");
+  o.frame = *frame;
+  o.withDc = args.flag("with-dc");
+  o.spectra = args.flag("spectra");
+  if (output) {
+    o.dcCadenceS = output->dcCadenceS;
+    o.spectraConfig.intervalS = output->spectraIntervalS;
+    o.spectraConfig.nfftNbr = output->spectraNfftNbr;
+    o.spectraConfig.nfftHbr = output->spectraNfftHbr;
+  }
+  o.keepFrom = timeBound(args, "from");
+  o.keepUntil = timeBound(args, "until");
+  const double level = args.number("deflate", 0.0);
+  if (!(level >= 0 && level <= 9) || std::floor(level) != level)
+    throw UsageError("--deflate must be 0..9");
+  o.compressionLevel = static_cast<int>(level);
+  return o;
+}
+
+// Creation time, ISO 8601 UTC: SOURCE_DATE_EPOCH (reproducible reruns) or now.
+std::string isoNow() {
+  std::time_t t = std::time(nullptr);
+  if (const char* sde = std::getenv("SOURCE_DATE_EPOCH"); sde && *sde)
+    t = static_cast<std::time_t>(std::strtoll(sde, nullptr, 10));
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+// Output file opened under a temporary name, renamed over the final name by commit().
+class OutputFile {
+ public:
+  explicit OutputFile(const std::optional<std::string>& path) : path_(path.value_or("")) {
+    if (!path_.empty()) tmp_ = path_ + ".partial." + std::to_string(::getpid());
+  }
+  ~OutputFile() {
+    close();
+    if (!tmp_.empty() && !committed_) std::remove(tmp_.c_str());
+  }
+  const std::string& writePath() const { return tmp_; }  // empty: stdout
+  std::FILE* stream() {
+    if (!file_) {
+      file_ = tmp_.empty() ? stdout : std::fopen(tmp_.c_str(), "w");
+      if (!file_) throw std::runtime_error("cannot write " + tmp_);
     }
+    return file_;
+  }
+  void commit() {
+    close();
+    if (tmp_.empty()) return;
+    if (std::rename(tmp_.c_str(), path_.c_str()) != 0)
+      throw std::runtime_error("cannot rename " + tmp_ + " to " + path_);
+    committed_ = true;
+  }
+
+ private:
+  void close() {
+    if (file_ && file_ != stdout) std::fclose(file_);
+    if (file_ == stdout) std::fflush(stdout);
+    file_ = nullptr;
+  }
+  std::string path_, tmp_;
+  std::FILE* file_ = nullptr;
+  bool committed_ = false;
+};
+
+std::string commandLine(int argc, char** argv) {
+  std::string s;
+  for (int i = 0; i < argc; ++i) s += (i ? " " : "") + std::string(argv[i]);
+  return s;
+}
+
+// The product's writer: an archive file or CSV, and the sink in front of it.
+struct Product {
+  Format format = Format::kCsv;
+  OutputFile out;
+  OutputFile dcOut;
+  std::unique_ptr<products::ProductBackend> backend;
+  std::unique_ptr<products::ProductSink> sink;
+
+  Product(const Args& args, const products::ProductOptions& options,
+          const products::ProductInfo& info)
+      : format(formatOf(args)), out(args.option("out")), dcOut(args.option("dc-out")) {
+    if (format != Format::kCsv && !args.option("out"))
+      throw UsageError("netCDF and CDF need --out FILE");
+    if (args.option("dc-out") && format != Format::kCsv)
+      throw UsageError("--dc-out goes with CSV output only");
+    if (format != Format::kCsv && (args.option("time") || args.flag("header-comments")))
+      throw UsageError("--time and --header-comments are CSV options");
+    if (format == Format::kCsv && options.spectra)
+      throw UsageError("--spectra needs a netCDF or CDF output");
+    const auto globals = products::globalAttributes(info, options);
+    if (format == Format::kCsv) {
+      const std::string t = args.option("time").value_or("tt2000");
+      const products::CsvTime time = t == "tt2000" ? products::CsvTime::kTt2000
+                                     : t == "iso"  ? products::CsvTime::kIso
+                                     : t == "both"
+                                         ? products::CsvTime::kBoth
+                                         : throw UsageError("--time must be tt2000, iso or both");
+      backend = std::make_unique<products::CsvBackend>(
+          out.stream(), args.option("dc-out") ? dcOut.stream() : nullptr, time,
+          args.flag("header-comments") ? globals : std::vector<products::Attribute>{});
+    } else {
+      auto file = format == Format::kNetcdf
+                      ? products::openNetcdf(out.writePath(), options.compressionLevel)
+                      : products::openCdf(out.writePath(), options.compressionLevel);
+      backend = std::make_unique<products::ArchiveBackend>(
+          std::move(file), products::productVariables(options), globals);
+    }
+    sink = std::make_unique<products::ProductSink>(options, *backend,
+                                                   args.option("dc-out").has_value());
+  }
+  void finish() {
+    sink->finish();
+    out.commit();
+    if (format == Format::kCsv) dcOut.commit();
   }
 };
 
-std::unique_ptr<std::FILE, int (*)(std::FILE*)> openOut(const std::optional<std::string>& path) {
-  if (!path) return {stdout, [](std::FILE*) { return 0; }};
-  std::FILE* f = std::fopen(path->c_str(), "w");
-  if (!f) throw std::runtime_error("cannot write " + *path);
-  return {f, std::fclose};
+// Tables of one spacecraft and rate: file names and SHA-256 (those that exist: derived tables, as
+// SC1 from the mean, are named by the files they come from in the configuration).
+std::vector<std::pair<std::string, std::string>> tableHashes(const std::string& dir, int sc,
+                                                             core::BitRate rate) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (int axis = 0; axis < 3; ++axis) {
+    const std::string name = calibration::tableFileName(sc, rate, axis);
+    if (auto h = core::sha256File((std::filesystem::path(dir) / name).string()))
+      out.emplace_back(name, *h);
+  }
+  return out;
 }
 
-pipeline::RateCalibrations calibrationsFromConfig(const transport::DaemonConfig& cfg, int sc) {
-  const auto set = calibration::TransferFunctionSet::load(cfg.transferFunctions, {sc});
-  pipeline::RateCalibrations r;
-  r.nbr = std::make_shared<const calibration::Calibration>(cfg.nbr, 25.0, set.get(sc, core::BitRate::kNbr));
-  r.hbr = std::make_shared<const calibration::Calibration>(cfg.hbr, 450.0, set.get(sc, core::BitRate::kHbr));
-  return r;
+products::ProductInfo baseInfo(int argc, char** argv, const Args& args, const std::string& file) {
+  products::ProductInfo info;
+  info.inputFile = file;
+  info.inputSha256 = core::sha256File(file).value_or("unreadable");
+  info.softwareVersion = STAFF_BUILD_VERSION;
+  info.softwareCommit = STAFF_BUILD_COMMIT;
+  info.creationTime = isoNow();
+  info.commandLine = commandLine(argc, argv);
+  info.logicalFileId = std::filesystem::path(args.option("out").value_or("stdout")).stem().string();
+  return info;
 }
 
-int calibratePackets(const Args& args, const std::string& file) {
+// FFTW wisdom of this run: --wisdom, else the configured one.
+struct Wisdom {
+  std::string path;
+  calibration::WisdomFileStatus loaded;
+  explicit Wisdom(std::string p) : path(std::move(p)), loaded(calibration::importWisdomFile(path)) {
+    if (loaded.warning()) std::fprintf(stderr, "staff calibrate: %s\n", loaded.message.c_str());
+  }
+  calibration::WisdomSaveResult save() const {
+    auto r = calibration::exportWisdomFile(path);
+    if (r.failed) std::fprintf(stderr, "staff calibrate: %s\n", r.message.c_str());
+    return r;
+  }
+  static const char* kindName(calibration::WisdomFileStatus::Kind k) {
+    using K = calibration::WisdomFileStatus::Kind;
+    switch (k) {
+      case K::kLoaded:
+        return "loaded";
+      case K::kAbsent:
+        return "absent";
+      case K::kDisabled:
+        return "off";
+      case K::kUnreadable:
+        return "unreadable";
+      case K::kCorrupt:
+        return "corrupt";
+      case K::kOtherBuild:
+        return "other_fftw_build";
+      case K::kOtherMachine:
+        return "other_machine";
+    }
+    return "?";
+  }
+};
+
+void addSummary(JsonObject& summary, const Product& product, const Wisdom& wisdom,
+                bool wisdomSaved) {
+  const auto& s = product.sink->summary();
+  summary.add("samples_out", s.samples)
+      .add("dc_values", s.dcValues)
+      .add("spectra", s.spectra)
+      .add("format", product.format == Format::kCsv      ? "csv"
+                     : product.format == Format::kNetcdf ? "netcdf"
+                                                         : "cdf")
+      .add("fftw_wisdom", Wisdom::kindName(wisdom.loaded.kind))
+      .add("fftw_wisdom_saved", wisdomSaved);
+}
+
+int calibratePackets(int argc, char** argv, const Args& args, const std::string& file) {
   const auto cfg = transport::loadDaemonConfig(args.require("config"), args.option("preset").value_or(""));
-  const OutFrame frame = parseFrame(args.option("frame").value_or("dss"));
+  const Wisdom wisdom(args.option("wisdom") ? calibration::resolveWisdomPath(*args.option("wisdom"))
+                                            : cfg.fftWisdomFile);
+  const auto options = productOptions(args, &cfg.output);
   std::ifstream in(file, std::ios::binary);
   if (!in) {
     std::fprintf(stderr, "staff calibrate: cannot open %s\n", file.c_str());
@@ -120,17 +314,44 @@ int calibratePackets(const Args& args, const std::string& file) {
   telemetry::TelemetryFrontEnd frontEnd(cfg.apidMap, cfg.tracker);
   std::optional<int> sc;
   if (auto s = args.option("sc")) sc = std::stoi(*s);
+  // Every configured spacecraft's tables, as staffd loads them: the calibration ids are staffd's.
+  const auto tables =
+      calibration::TransferFunctionSet::load(cfg.transferFunctions, cfg.spacecraftIds());
+  products::ProductInfo info = baseInfo(argc, argv, args, file);
+  info.preset = cfg.preset;
   std::unique_ptr<pipeline::SpacecraftPipeline> pipe;
-  auto outFile = openOut(args.option("out"));
-  CsvWriter out(outFile.get());
-  out.raw("tt2000_ns,bx_nt,by_nt,bz_nt,quality\n");
-  auto dcFile = args.option("dc-out") ? openOut(args.option("dc-out")) : decltype(openOut({}))(nullptr, std::fclose);
-  std::unique_ptr<CsvWriter> dc;
-  if (dcFile) {
-    dc = std::make_unique<CsvWriter>(dcFile.get());
-    dc->raw("tt2000_ns,bx_sr2_nt,by_sr2_nt,b_perp_nt,phase_deg,theta_deg\n");
-  }
-  Writer w{frame, args.flag("with-dc"), &out, dc.get()};
+  std::unique_ptr<Product> product;
+  // The product is opened once the spacecraft is known (its id and calibration go into the file).
+  auto open = [&](int id) {
+    const pipeline::PipelineConfig* pc = nullptr;
+    for (const auto& p : cfg.spacecraft) {
+      if (p.spacecraft == id) pc = &p;
+    }
+    if (!pc)
+      throw std::runtime_error("spacecraft " + std::to_string(id) + " is not in " + cfg.path);
+    info.spacecraft = id;
+    for (const auto rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
+      const auto& params = rate == core::BitRate::kNbr ? cfg.nbr : cfg.hbr;
+      info.rates.push_back({std::string(core::bitRateName(rate)), params,
+                            calibration::calibrationId(params, tables, id, rate),
+                            tableHashes(cfg.transferFunctions.directory, id, rate)});
+    }
+    product = std::make_unique<Product>(args, options, info);
+    pipeline::PipelineConfig batch = *pc;
+    batch.deconvolver.latency = calibration::DeconvolverLatency::kThroughput;  // full FFT blocks
+    pipeline::RateCalibrations r;
+    r.nbr = std::make_shared<const calibration::Calibration>(cfg.nbr, 25.0,
+                                                             tables.get(id, core::BitRate::kNbr));
+    r.hbr = std::make_shared<const calibration::Calibration>(cfg.hbr, 450.0,
+                                                             tables.get(id, core::BitRate::kHbr));
+    pipe = std::make_unique<pipeline::SpacecraftPipeline>(batch, r);
+    // Hand the output on in pieces (one CAA HBR FFT block is 12 290 samples).
+    pipe->setOutputChunk(4096, [&](pipeline::PipelineOutput& po) {
+      product->sink->add(po);
+      po.clear();
+    });
+  };
+  if (sc) open(*sc);
   Progress progress("staff calibrate", !args.flag("quiet"));
   std::vector<telemetry::FrontEndItem> items;
   pipeline::PipelineOutput po;
@@ -141,22 +362,17 @@ int calibratePackets(const Args& args, const std::string& file) {
         if constexpr (std::is_same_v<std::decay_t<decltype(x)>, telemetry::TrackedScience>) return x.packet.spacecraft;
         else return x.spacecraft;
       }, item);
-      if (!sc) sc = itemSc;
+      if (!sc) {
+        sc = itemSc;
+        open(itemSc);
+      }
       if (itemSc != *sc) {
         ++otherSpacecraft;
         continue;
       }
-      if (!pipe) {
-        const pipeline::PipelineConfig* pc = nullptr;
-        for (const auto& p : cfg.spacecraft) {
-          if (p.spacecraft == *sc) pc = &p;
-        }
-        if (!pc) throw std::runtime_error("spacecraft " + std::to_string(*sc) + " is not in " + cfg.path);
-        pipe = std::make_unique<pipeline::SpacecraftPipeline>(*pc, calibrationsFromConfig(cfg, *sc));
-      }
       po.clear();
       pipe->push(item, po);
-      w.write(po);
+      product->sink->add(po);
     }
   };
   std::span<const std::uint8_t> packet;
@@ -165,18 +381,20 @@ int calibratePackets(const Args& args, const std::string& file) {
     items.clear();
     frontEnd.push(packet, items);
     feed(items);
-    progress.update(static_cast<double>(offset) / static_cast<double>(std::max<std::uintmax_t>(size, 1)), w.rows);
+    progress.update(
+        static_cast<double>(offset) / static_cast<double>(std::max<std::uintmax_t>(size, 1)),
+        product ? product->sink->summary().samples : 0);
   }
   items.clear();
   frontEnd.flush(items);
   feed(items);
-  if (pipe) {
-    po.clear();
-    pipe->flush(po);
-    w.write(po);
-  }
-  progress.done(w.rows);
-  const bool ok = out.flush() && (!dc || dc->flush());
+  if (!product) open(cfg.spacecraft.front().spacecraft);  // no science at all: an empty product
+  po.clear();
+  pipe->flush(po);
+  product->sink->add(po);
+  product->finish();
+  const bool wisdomSaved = wisdom.save().written;
+  progress.done(product->sink->summary().samples);
   const auto& c = frontEnd.counters();
   JsonObject summary;
   summary.add("file", file)
@@ -185,25 +403,27 @@ int calibratePackets(const Args& args, const std::string& file) {
       .add("rejected", c.rejectedTotal())
       .add("segments", c.segments)
       .add("missing_samples", c.missingSamples)
-      .add("samples_in", pipe ? pipe->samplesIn() : 0)
-      .add("samples_out", w.rows)
-      .add("other_spacecraft_items_ignored", otherSpacecraft)
+      .add("samples_in", pipe->samplesIn());
+  addSummary(summary, *product, wisdom, wisdomSaved);
+  summary.add("other_spacecraft_items_ignored", otherSpacecraft)
       .add("skipped_bytes", reader.stats().skippedBytes);
   std::fprintf(stderr, "%s\n", summary.str().c_str());
-  return ok && !reader.inputError() ? 0 : 1;
+  return !reader.inputError() ? 0 : 1;
 }
 
 // --volts-csv: t_s,x_v,y_v,z_v rows.
-int calibrateVolts(const Args& args, const std::string& file) {
+int calibrateVolts(int argc, char** argv, const Args& args, const std::string& file) {
   const double rateHz = args.number("rate-hz", 0.0);
   if (!(rateHz >= 1.0) || std::floor(rateHz) != rateHz) throw UsageError("--rate-hz must be a whole number of Hz >= 1");
   const auto fs = static_cast<std::int64_t>(rateHz);
   const std::string prefix = args.require("tables");
-  const OutFrame frame = parseFrame(args.option("frame").value_or("dss"));
+  const auto options = productOptions(args, nullptr);
   const bool spin = args.option("spin-period-s").has_value();
   if (spin != args.option("spin-phase0-deg").has_value())
     throw UsageError("--spin-period-s and --spin-phase0-deg go together");
-  if (!spin && frame != OutFrame::kDss) throw UsageError("--frame other than dss needs --spin-period-s and --spin-phase0-deg");
+  if (!spin && options.frame != products::OutFrame::kDss)
+    throw UsageError("--frame other than dss needs --spin-period-s and --spin-phase0-deg");
+  const Wisdom wisdom(calibration::resolveWisdomPath(args.option("wisdom").value_or("")));
   const auto core = core::BitRate::kNbr;  // calibration key only: the clock runs at --rate-hz
   calibration::CalibrationParams p =
       calibration::CalibrationParams::preset(args.option("preset").value_or("caa"), fs >= 450 ? core::BitRate::kHbr : core);
@@ -216,22 +436,32 @@ int calibrateVolts(const Args& args, const std::string& file) {
                                                    calibration::TransferFunction::load(prefix + "_z.csv")};
   auto cal = std::make_shared<const calibration::Calibration>(p, rateHz, tfs);
   pipeline::PipelineConfig pc;
+  pc.deconvolver.latency = calibration::DeconvolverLatency::kThroughput;
   pipeline::SpacecraftPipeline pipe(pc, pipeline::RateCalibrations{cal, cal});
   std::ifstream in(file);
   if (!in) {
     std::fprintf(stderr, "staff calibrate: cannot open %s\n", file.c_str());
     return 1;
   }
-  auto outFile = openOut(args.option("out"));
-  CsvWriter out(outFile.get());
-  out.raw("tt2000_ns,bx_nt,by_nt,bz_nt,quality\n");
-  auto dcFile = args.option("dc-out") ? openOut(args.option("dc-out")) : decltype(openOut({}))(nullptr, std::fclose);
-  std::unique_ptr<CsvWriter> dc;
-  if (dcFile) {
-    dc = std::make_unique<CsvWriter>(dcFile.get());
-    dc->raw("tt2000_ns,bx_sr2_nt,by_sr2_nt,b_perp_nt,phase_deg,theta_deg\n");
+  products::ProductInfo info = baseInfo(argc, argv, args, file);
+  info.preset = args.option("preset").value_or("caa");
+  {
+    products::RateCalibrationInfo r;
+    r.rate = "volts";
+    r.params = p;
+    std::string tablesSha;
+    for (const char* axis : {"_x.csv", "_y.csv", "_z.csv"}) {
+      const std::string path = prefix + axis;
+      r.tables.emplace_back(std::filesystem::path(path).filename().string(),
+                            core::sha256File(path).value_or("unreadable"));
+      tablesSha += r.tables.back().second;
+    }
+    const std::string text =
+        p.describe() + ";tables=" + tablesSha + ";rate_hz=" + std::to_string(fs);
+    r.calibrationId = calibration::hex64(calibration::fnv1a(text.data(), text.size()));
+    info.rates.push_back(std::move(r));
   }
-  Writer w{frame, args.flag("with-dc"), &out, dc.get()};
+  Product product(args, options, info);
   std::vector<std::array<double, 3>> volts;
   std::vector<double> times;
   std::string line;
@@ -271,32 +501,37 @@ int calibrateVolts(const Args& args, const std::string& file) {
       const core::SampleClock clock(static_cast<core::Tt2000Ns>(std::llround(times[start] * 1e9)), fs);
       pipe.pushVolts(core, true, clock, std::span(volts).subspan(start, i - start),
                      std::span(noFlags).subspan(start, i - start), po);
-      w.write(po);
+      product.sink->add(po);
       po.clear();
       start = i;
     }
   }
   pipe.flush(po);
-  w.write(po);
-  const bool ok = out.flush() && (!dc || dc->flush());
-  std::fprintf(stderr, "{\"file\":\"%s\",\"samples_in\":%zu,\"samples_out\":%llu}\n", file.c_str(), volts.size(),
-               static_cast<unsigned long long>(w.rows));
-  return ok ? 0 : 1;
+  product.sink->add(po);
+  product.finish();
+  const bool wisdomSaved = wisdom.save().written;
+  JsonObject summary;
+  summary.add("file", file).add("samples_in", static_cast<std::uint64_t>(volts.size()));
+  addSummary(summary, product, wisdom, wisdomSaved);
+  std::fprintf(stderr, "%s\n", summary.str().c_str());
+  return 0;
 }
 
 }  // namespace
 
 int calibrateCommand(int argc, char** argv) {
-  Args args(argc, argv, 2, {"help", "with-dc", "volts-csv", "quiet"},
-            {"config", "preset", "frame", "dc-out", "out", "sc", "rate-hz", "tables", "spin-period-s",
-             "spin-phase0-deg", "nkern", "nshift", "f-cut-hz"});
+  Args args(argc, argv, 2, {"help", "with-dc", "volts-csv", "quiet", "spectra", "header-comments"},
+            {"config", "preset", "frame", "dc-out", "out", "sc", "rate-hz", "tables",
+             "spin-period-s", "spin-phase0-deg", "nkern", "nshift", "f-cut-hz", "format", "deflate",
+             "from", "until", "time", "wisdom"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
   }
   if (args.positionals().size() != 1) throw UsageError("give exactly one FILE");
   const std::string file = args.positionals()[0];
-  return args.flag("volts-csv") ? calibrateVolts(args, file) : calibratePackets(args, file);
+  return args.flag("volts-csv") ? calibrateVolts(argc, argv, args, file)
+                                : calibratePackets(argc, argv, args, file);
 }
 
 }  // namespace staff::cli

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <memory>
 #include <span>
+#include <string>
 
 namespace staff::calibration {
 
@@ -56,5 +57,53 @@ class RealFft {
   void* forward_ = nullptr;  // fftw_plan r2c
   void* inverse_ = nullptr;  // fftw_plan c2r
 };
+
+// FFTW wisdom (FFTW's record of the plans it measured, FFTW manual 4.7) kept in a file, so that a
+// second run of any command plans nothing new. The file is FFTW's exported text behind a header
+// naming the FFTW build and the machine it was measured on: FFTW itself refuses wisdom of another
+// FFTW version or configuration (fftw_import_wisdom fails), but accepts that of another machine,
+// whose plans are then valid but not the fastest there (FFTW manual 3.3.1, "Caveats in Using
+// Wisdom"); the header catches both. A file that cannot be used is ignored with a warning, and the
+// process plans afresh. Import and export hold the planner lock.
+struct WisdomFileStatus {
+  enum class Kind {
+    kLoaded,        // imported
+    kAbsent,        // no file yet (first run): plans are measured and the file written afterwards
+    kDisabled,      // no path configured ("off", or no cache directory known)
+    kUnreadable,    // exists but cannot be read
+    kCorrupt,       // not a wisdom file of this project, or FFTW refused its content
+    kOtherBuild,    // written by another FFTW version or configuration
+    kOtherMachine,  // written on another processor
+  };
+  Kind kind = Kind::kDisabled;
+  std::string path;
+  std::string message;  // one line for the log: what happened and, for a warning, why
+  bool warning() const {
+    return kind == Kind::kUnreadable || kind == Kind::kCorrupt || kind == Kind::kOtherBuild ||
+           kind == Kind::kOtherMachine;
+  }
+};
+
+// $XDG_CACHE_HOME/staff/fftw-wisdom, else $HOME/.cache/staff/fftw-wisdom; empty when neither is
+// set.
+std::string defaultWisdomPath();
+// A configured value to a path: "" is the default path, "off" is none (empty).
+std::string resolveWisdomPath(const std::string& configured);
+// Imports the file's wisdom into this process (merged with what it has). Never throws.
+WisdomFileStatus importWisdomFile(const std::string& path);
+// Writes this process's wisdom to `path` when it holds plans the file did not have: the file's
+// current content is imported first (another process may have added plans since), then the whole
+// is written to a temporary file in the same directory and renamed over it, so that concurrent
+// writers never leave a partial file. `written` false: nothing new was planned (or no path), or the
+// write failed (message says which). Never throws.
+struct WisdomSaveResult {
+  bool written = false;
+  bool failed = false;
+  std::string message;
+};
+WisdomSaveResult exportWisdomFile(const std::string& path);
+// The identity written in the file's header (FFTW version and build; processor), for tests.
+std::string wisdomBuildId();
+std::string wisdomMachineId();
 
 }  // namespace staff::calibration

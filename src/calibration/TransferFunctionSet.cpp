@@ -16,6 +16,20 @@ std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h) {
   return h;
 }
 
+std::string hex64(std::uint64_t v) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string s(16, '0');
+  for (int i = 15; i >= 0; --i, v >>= 4) s[static_cast<std::size_t>(i)] = kHex[v & 0xF];
+  return s;
+}
+
+std::string calibrationId(const CalibrationParams& params, const TransferFunctionSet& tables,
+                          int spacecraft, core::BitRate rate) {
+  const std::string text = params.describe() + ";sc=" + std::to_string(spacecraft) +
+                           ";rate=" + std::string(core::bitRateName(rate));
+  return hex64(fnv1a(text.data(), text.size(), tables.fingerprint()));
+}
+
 void TransferFunctionConfig::validate() const {
   if (directory.empty())
     throw core::ConfigError("transfer_functions.directory", "is empty",

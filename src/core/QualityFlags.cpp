@@ -6,8 +6,8 @@
 
 namespace staff::core {
 
-std::string qualityFlagNames(QualityFlags flags) {
-  static constexpr std::array<std::pair<QualityFlags, const char*>, 16> kNames{{
+std::span<const QualityFlagName> qualityFlagTable() {
+  static constexpr std::array<QualityFlagName, 16> kNames{{
       {kSlewLimited, "slew_limited"},
       {kAdcSaturated, "adc_saturated"},
       {kEdge, "edge"},
@@ -25,8 +25,12 @@ std::string qualityFlagNames(QualityFlags flags) {
       {kNoSpinModel, "no_spin_model"},
       {kGseHighPassEdge, "gse_high_pass_edge"},
   }};
+  return kNames;
+}
+
+std::string qualityFlagNames(QualityFlags flags) {
   std::string out;
-  for (const auto& [bit, name] : kNames) {
+  for (const auto& [bit, name] : qualityFlagTable()) {
     if ((flags & bit) != 0) {
       if (!out.empty()) out += '|';
       out += name;

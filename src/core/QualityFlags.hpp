@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 
 namespace staff::core {
@@ -31,6 +32,13 @@ using QualityFlags = std::uint32_t;
 
 // Flags that mark an input sample as not trustworthy (left out of the spin fit).
 inline constexpr QualityFlags kBadInputMask = kSlewLimited | kAdcSaturated;
+
+// Every bit with its name ("slew_limited", ...), lowest bit first: a new bit is added here too.
+struct QualityFlagName {
+  QualityFlags bit;
+  const char* name;
+};
+std::span<const QualityFlagName> qualityFlagTable();
 
 // "slew_limited|edge" style list of the set bits, for logs and CSV comments.
 std::string qualityFlagNames(QualityFlags flags);

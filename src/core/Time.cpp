@@ -3,6 +3,7 @@
 
 #include <erfa.h>
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -139,6 +140,45 @@ std::string formatUtcIso(Tt2000Ns t, int decimals) {
                   hmsf[2], decimals, hmsf[3]);
   }
   return buf;
+}
+
+void UtcConverter::load(Tt2000Ns t) {
+  const i128 taiNs = static_cast<i128>(t) + kTaiSince1958AtTt2000EpochNs;
+  const auto sec = static_cast<std::int64_t>(divFloor(taiNs, kNsPerSecond));
+  nsInSecond_ = static_cast<std::int64_t>(taiNs - static_cast<i128>(sec) * kNsPerSecond);
+  if (valid_ && sec == taiSecond_) return;
+  // The whole second through ERFA (formatUtcIso), then its fields: "YYYY-MM-DDThh:mm:ssZ".
+  const std::string text = formatUtcIso(
+      static_cast<Tt2000Ns>(static_cast<i128>(sec) * kNsPerSecond - kTaiSince1958AtTt2000EpochNs),
+      0);
+  int y = 0, mo = 0, d = 0, h = 0, mi = 0, s = 0;
+  STAFF_ASSERT(text.size() == 20 && parseInt(std::string_view(text).substr(0, 4), y) &&
+                   parseInt(std::string_view(text).substr(5, 2), mo) &&
+                   parseInt(std::string_view(text).substr(8, 2), d) &&
+                   parseInt(std::string_view(text).substr(11, 2), h) &&
+                   parseInt(std::string_view(text).substr(14, 2), mi) &&
+                   parseInt(std::string_view(text).substr(17, 2), s),
+               "formatUtcIso gave unexpected text");
+  std::copy(text.begin(), text.begin() + 19, text_);
+  text_[19] = '\0';
+  leap_ = s == 60;
+  unixSecond_ = (daysFrom1958(y, mo, d) - 4383) * 86400 + h * 3600 + mi * 60 + (leap_ ? 59 : s);
+  taiSecond_ = sec;
+  valid_ = true;
+}
+
+std::int64_t UtcConverter::unixNs(Tt2000Ns t) {
+  load(t);
+  return unixSecond_ * kNsPerSecond + (leap_ ? kNsPerSecond - 1 : nsInSecond_);
+}
+
+void UtcConverter::appendIso(Tt2000Ns t, std::string& out) {
+  load(t);
+  char frac[11] = {'.', '0', '0', '0', '0', '0', '0', '0', '0', '0', 'Z'};
+  for (std::int64_t v = nsInSecond_, i = 9; i >= 1; --i, v /= 10)
+    frac[i] = static_cast<char>('0' + v % 10);
+  out.append(text_, 19);
+  out.append(frac, 11);
 }
 
 SampleClock::SampleClock(Tt2000Ns t0, std::int64_t rateHz) : t0_(t0), rateHz_(rateHz) {

@@ -40,6 +40,32 @@ std::optional<Tt2000Ns> parseUtcIso(std::string_view text);
 // TT2000 to UTC text with `decimals` (0..9) fractional digits and a trailing 'Z'.
 std::string formatUtcIso(Tt2000Ns t, int decimals = 9);
 
+// TT2000 to UTC for every sample of a stream at the cost of one ERFA conversion per second: the
+// conversion is cached per whole TAI second (TAI - UTC is a whole number of seconds since 1972, so
+// a TAI second is one UTC second, 23:59:60 included). Stores the last second converted. Not
+// thread-safe: one per writer.
+class UtcConverter {
+ public:
+  // Unix time (POSIX: nanoseconds since 1970-01-01T00:00:00 UTC, leap seconds not counted), as
+  // numpy's datetime64 and CF's "standard" calendar count it. The instants of a leap second
+  // (23:59:60.x) have no Unix time: they are given 23:59:59.999999999, so that the result never
+  // decreases (it is constant during the leap second).
+  std::int64_t unixNs(Tt2000Ns t);
+  // "YYYY-MM-DDThh:mm:ss.fffffffffZ" appended to `out`: the text of formatUtcIso(t, 9), 23:59:60
+  // included.
+  void appendIso(Tt2000Ns t, std::string& out);
+
+ private:
+  void load(Tt2000Ns t);  // makes the cache the TAI second of t; nsInSecond_ its offset in it
+
+  std::int64_t taiSecond_ = 0;   // the cached TAI second (seconds since 1958-01-01 TAI)
+  bool valid_ = false;           // taiSecond_ holds a conversion
+  std::int64_t unixSecond_ = 0;  // its POSIX second (23:59:59 for a leap second)
+  bool leap_ = false;            // it is 23:59:60
+  char text_[20] = {};           // "YYYY-MM-DDThh:mm:ss"
+  std::int64_t nsInSecond_ = 0;  // of the last t given
+};
+
 // The time of sample k of a uniformly sampled run that starts at t0 with an integral rate in Hz.
 // Times are exact rationals (t0 + k * 1e9 / rate ns); accessors round only at the end.
 class SampleClock {

@@ -1,10 +1,7 @@
 // staffd composition.
 #include "transport/Daemon.hpp"
 
-#include "transport/Log.hpp"
-
 #include <chrono>
-#include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -13,14 +10,16 @@
 #include <random>
 #include <variant>
 
+#include "calibration/Fft.hpp"
 #include "calibration/TransferFunctionSet.hpp"
 #include "pipeline/SpacecraftPipeline.hpp"
 #include "staff/v1/messages.pb.h"
+#include "telemetry/RawFileReader.hpp"
 #include "telemetry/TelemetryFrontEnd.hpp"
 #include "transport/BoundedQueue.hpp"
-#include "telemetry/RawFileReader.hpp"
 #include "transport/FileReplaySource.hpp"
 #include "transport/InputJournal.hpp"
+#include "transport/Log.hpp"
 #include "transport/MessageBuilder.hpp"
 #include "transport/Metrics.hpp"
 #include "transport/Publisher.hpp"
@@ -37,11 +36,7 @@ double unixNowS() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-std::string hex64(std::uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016" PRIx64, v);
-  return buf;
-}
+using calibration::hex64;
 
 std::string randomRunId() {
   std::random_device rd;
@@ -235,6 +230,14 @@ struct Daemon::Impl {
                   {"detail", "calibration behind: packet dropped (status rejected_by_reason pipeline_queue_full)"}});
     }
     metrics->queueDepth(sc, static_cast<double>(it->second->size()));
+  }
+
+  // Writes the FFTW wisdom file when something new was planned (calibration::exportWisdomFile).
+  void saveWisdom() {
+    const auto r = calibration::exportWisdomFile(opt.config.fftWisdomFile);
+    if (r.written || r.failed)
+      log->log(r.failed ? LogLevel::kWarning : LogLevel::kInfo, "fftw_wisdom",
+               {{"detail", r.message}});
   }
 
   void decodeLoop() {
@@ -589,12 +592,8 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
     r.nbr = std::make_shared<const calibration::Calibration>(cfg.nbr, 25.0, tables.get(sc, core::BitRate::kNbr));
     r.hbr = std::make_shared<const calibration::Calibration>(cfg.hbr, 450.0, tables.get(sc, core::BitRate::kHbr));
     d.calibrations[sc] = r;
-    auto id = [&](const calibration::CalibrationParams& p, core::BitRate rate) {
-      std::uint64_t h = tables.fingerprint();
-      const std::string text = p.describe() + ";sc=" + std::to_string(sc) + ";rate=" + std::string(core::bitRateName(rate));
-      return hex64(calibration::fnv1a(text.data(), text.size(), h));
-    };
-    d.calibrationIds[sc] = {id(cfg.nbr, core::BitRate::kNbr), id(cfg.hbr, core::BitRate::kHbr)};
+    d.calibrationIds[sc] = {calibration::calibrationId(cfg.nbr, tables, sc, core::BitRate::kNbr),
+                            calibration::calibrationId(cfg.hbr, tables, sc, core::BitRate::kHbr)};
     const std::string both = cfg.nbr.describe() + cfg.hbr.describe();
     combined = calibration::fnv1a(both.data(), both.size(), combined);
     const auto liveBound = static_cast<std::size_t>(cfg.queuePacketsPerSpacecraft);
@@ -607,6 +606,10 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   mc.version = d.opt.version;
   mc.calibrationId = d.calibrationId;
   d.log = std::make_unique<Logger>(cfg.logLevel, cfg.logJson);
+  // FFTW wisdom before any deconvolver is planned (the workers plan; docs/performance.md).
+  const auto wisdom = calibration::importWisdomFile(cfg.fftWisdomFile);
+  d.log->log(wisdom.warning() ? LogLevel::kWarning : LogLevel::kInfo, "fftw_wisdom",
+             {{"detail", wisdom.message}});
   d.metrics = std::make_unique<Metrics>(mc);
   PublisherConfig pubConfig = cfg.publisher;
   // Replay is lossless for its subscribers too: a full subscriber slows the replay down (up to
@@ -676,6 +679,7 @@ int Daemon::run() {
   for (const auto& pc : d.opt.config.spacecraft) d.workers.emplace_back([&d, pc] { d.workerLoop(pc.spacecraft, pc); });
   d.statusThread = std::thread([&d] { d.statusLoop(); });
   prepared.wait();
+  d.saveWisdom();  // live: every deconvolver is planned now
   if (d.recovering) d.rerunJournal();
   for (auto& src : d.sources) d.inputThreads.emplace_back([&d, p = src.get()] { d.inputLoop(p); });
   d.metrics->setReady(true);
@@ -693,6 +697,7 @@ int Daemon::run() {
   d.decodeThread.join();
   for (auto& t : d.workers) t.join();
   d.workers.clear();
+  d.saveWisdom();  // replay plans at the first packet of each rate
   d.inputDone.store(true);
   d.statusCv.notify_all();
   d.statusThread.join();

@@ -1,20 +1,20 @@
 // Daemon configuration loading.
 #include "transport/DaemonConfig.hpp"
 
-#include "transport/TextFormatLocation.hpp"
-
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
 #include <algorithm>
-#include <map>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <numbers>
 #include <sstream>
 
+#include "calibration/Fft.hpp"
 #include "core/Error.hpp"
+#include "transport/TextFormatLocation.hpp"
 
 namespace staff::transport {
 namespace {
@@ -365,6 +365,14 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
                                                               : v1::JournalConfig::INTERVAL);
       ej->set_fsync_interval_s(c.journal.fsyncIntervalS);
     }
+  }
+
+  {
+    std::string w = in.fft().wisdom_file();
+    if (!w.empty() && w != "off" && !std::filesystem::path(w).is_absolute())
+      w = (std::filesystem::path(baseDir) / w).lexically_normal().string();
+    c.fftWisdomFile = calibration::resolveWisdomPath(w);
+    eff.mutable_fft()->set_wisdom_file(c.fftWisdomFile.empty() ? "off" : c.fftWisdomFile);
   }
 
   for (auto& p : c.spacecraft) p.gseHighPassHz = c.gseHighPassHz;

@@ -62,6 +62,7 @@ struct DaemonConfig {
   bool logJson = false;
   int queuePacketsPerSpacecraft = 4096;
   JournalConfig journal;                          // directory empty: no journal
+  std::string fftWisdomFile;  // fft.wisdom_file resolved: a path, or empty (off)
   staff::v1::StaffdConfig effective;              // the proto with every default filled in
 
   // The spacecraft ids configured.

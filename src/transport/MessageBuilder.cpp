@@ -36,10 +36,21 @@ struct MessageBuilder::Block {
 
 MessageBuilder::MessageBuilder(int spacecraft, const OutputSpec& output, HeaderContext context,
                                TopicSequencer& sequencer)
-    : sc_(spacecraft), output_(output), ctx_(std::move(context)), sequencer_(&sequencer),
-      topicSr2_(spacecraftTopic(spacecraft, "wf.sr2")), topicGse_(spacecraftTopic(spacecraft, "wf.gse")),
-      topicDc_(spacecraftTopic(spacecraft, "dc.sr2")), topicSpectra_(spacecraftTopic(spacecraft, "spectra.sr2")),
-      topicEvent_(spacecraftTopic(spacecraft, "event")), sr2_(std::make_unique<Block>()), gse_(std::make_unique<Block>()) {
+    : sc_(spacecraft),
+      output_(output),
+      ctx_(std::move(context)),
+      sequencer_(&sequencer),
+      topicSr2_(spacecraftTopic(spacecraft, "wf.sr2")),
+      topicGse_(spacecraftTopic(spacecraft, "wf.gse")),
+      topicDc_(spacecraftTopic(spacecraft, "dc.sr2")),
+      topicSpectra_(spacecraftTopic(spacecraft, "spectra.sr2")),
+      topicEvent_(spacecraftTopic(spacecraft, "event")),
+      sr2_(std::make_unique<Block>()),
+      gse_(std::make_unique<Block>()),
+      dcCadence_(output.dcCadenceS),
+      spectra_(pipeline::SpectraConfig{output.spectraIntervalS, output.spectraNfftNbr,
+                                       output.spectraNfftHbr,
+                                       pipeline::SpectraTiling::kFromSegmentStart}) {
   sr2_->topic = topicSr2_;
   sr2_->frame = v1::SR2;
   sr2_->frameLabel = "sr2";
@@ -103,27 +114,28 @@ void MessageBuilder::addSample(Block& b, const pipeline::CalibratedSample& s, co
   b.nextIndex = s.sampleIndex + 1;
 }
 
-bool MessageBuilder::spectra(core::Tt2000Ns end, std::vector<OutgoingMessage>& out) {
-  if (!psd_ || !spectraOpen_ || !rate_) return false;
-  if (psd_->segments() == 0) return false;  // not one Welch segment yet: the interval grows
-  const auto r = psd_->take();
+void MessageBuilder::spectra(const pipeline::SpectrumResult& r, std::vector<OutgoingMessage>& out) {
   v1::Spectrum msg;
-  header(msg.mutable_header(), topicSpectra_, 0, spectraStart_, *rate_);
-  msg.set_start_tt2000_ns(spectraStart_);
-  msg.set_end_tt2000_ns(end);
-  for (double f : r.frequencyHz) msg.add_frequency_hz(f);
-  for (double p : r.psd[0]) msg.add_psd_x_nt2_per_hz(p);
-  for (double p : r.psd[1]) msg.add_psd_y_nt2_per_hz(p);
-  for (double p : r.psd[2]) msg.add_psd_z_nt2_per_hz(p);
-  msg.set_averaged_segments(static_cast<std::uint32_t>(r.segments));
-  msg.set_nfft(static_cast<std::uint32_t>(psd_->nfft()));
+  header(msg.mutable_header(), topicSpectra_, 0, r.start, r.rate);
+  msg.set_start_tt2000_ns(r.start);
+  msg.set_end_tt2000_ns(r.end);
+  for (double f : r.psd.frequencyHz) msg.add_frequency_hz(f);
+  for (double p : r.psd.psd[0]) msg.add_psd_x_nt2_per_hz(p);
+  for (double p : r.psd.psd[1]) msg.add_psd_y_nt2_per_hz(p);
+  for (double p : r.psd.psd[2]) msg.add_psd_z_nt2_per_hz(p);
+  msg.set_averaged_segments(static_cast<std::uint32_t>(r.psd.segments));
+  msg.set_nfft(static_cast<std::uint32_t>(r.nfft));
   msg.set_window("hann, 50% overlap");
   OutgoingMessage m;
   m.topic = topicSpectra_;
   m.sequence = lastSequence_;
   msg.SerializeToString(&m.payload);
   out.push_back(std::move(m));
-  return true;
+}
+
+void MessageBuilder::flushSpectra(std::vector<OutgoingMessage>& out) {
+  for (const auto& r : spectraDone_) spectra(r, out);
+  spectraDone_.clear();
 }
 
 void MessageBuilder::event(const pipeline::PipelineEvent& e, std::vector<OutgoingMessage>& out) {
@@ -203,59 +215,32 @@ void MessageBuilder::add(const pipeline::PipelineOutput& po, bool cutBlocks, std
   auto flushSamplesUpTo = [&](std::uint64_t endIndex) {
     for (; si < samples.size() && samples[si].sampleIndex < endIndex; ++si) {
       const pipeline::CalibratedSample& s = samples[si];
-      if (!rate_ || *rate_ != s.rate) {
-        rate_ = s.rate;
-        const double fs = static_cast<double>(core::sampleRateHz(s.rate));
-        psd_ = std::make_unique<calibration::WelchPsd>(s.rate == core::BitRate::kNbr ? output_.spectraNfftNbr : output_.spectraNfftHbr, fs);
-        spectraOpen_ = false;
-      }
+      rate_ = s.rate;
       addSample(*sr2_, s, s.bSr2.v, out);
       if (output_.publishGse && !(s.flags & (core::kAttitudeMissing | core::kNoSpinModel))) addSample(*gse_, s, s.bGse.v, out);
       // DC field at its cadence.
-      const std::int64_t cadence = static_cast<std::int64_t>(std::llround(output_.dcCadenceS * 1e9));
-      if (!haveNextDc_) {
-        nextDc_ = s.time - (s.time % cadence + cadence) % cadence;
-        haveNextDc_ = true;
+      if (dcCadence_.take(s)) {
+        v1::DcField dc;
+        header(dc.mutable_header(), topicDc_, s.sampleIndex, s.time, s.rate);
+        dc.set_tt2000_ns(s.time);
+        dc.set_bx_sr2_nt(s.dcSr2.x());
+        dc.set_by_sr2_nt(s.dcSr2.y());
+        dc.set_b_perp_nt(s.bPerpNt());
+        dc.set_phase_deg(s.dcPhaseRad() * kDeg);
+        dc.set_theta_deg(s.thetaRad * kDeg);
+        dc.set_spin_period_s(s.spinPeriodS);
+        dc.set_quality(s.flags);
+        OutgoingMessage m;
+        m.topic = topicDc_;
+        m.sequence = lastSequence_;
+        dc.SerializeToString(&m.payload);
+        out.push_back(std::move(m));
+        lastBPerp_ = s.bPerpNt();
+        lastSpinPeriod_ = s.spinPeriodS;
       }
-      if (s.time >= nextDc_) {
-        nextDc_ += cadence * ((s.time - nextDc_) / cadence + 1);
-        if (std::isfinite(s.dcSr2.x())) {
-          v1::DcField dc;
-          header(dc.mutable_header(), topicDc_, s.sampleIndex, s.time, s.rate);
-          dc.set_tt2000_ns(s.time);
-          dc.set_bx_sr2_nt(s.dcSr2.x());
-          dc.set_by_sr2_nt(s.dcSr2.y());
-          dc.set_b_perp_nt(s.bPerpNt());
-          dc.set_phase_deg(s.dcPhaseRad() * kDeg);
-          dc.set_theta_deg(s.thetaRad * kDeg);
-          dc.set_spin_period_s(s.spinPeriodS);
-          dc.set_quality(s.flags);
-          OutgoingMessage m;
-          m.topic = topicDc_;
-          m.sequence = lastSequence_;
-          dc.SerializeToString(&m.payload);
-          out.push_back(std::move(m));
-          lastBPerp_ = s.bPerpNt();
-          lastSpinPeriod_ = s.spinPeriodS;
-        }
-      }
-      // Spectra: Welch over each interval of the SR2 waveform.
-      const std::int64_t interval = static_cast<std::int64_t>(std::llround(output_.spectraIntervalS * 1e9));
-      if (!spectraOpen_) {
-        spectraOpen_ = true;
-        spectraStart_ = s.time;
-      } else if (s.time - spectraStart_ >= interval && spectra(s.time, out)) {
-        spectraStart_ = s.time;  // consecutive spectra tile the time axis without holes
-      }
-      // A sample whose spin tone was not removed (or not despun) would put the spin-plane DC field
-      // into the spectrum: its Welch segment is left out (docs/topics.md).
-      constexpr core::QualityFlags kNotForSpectra = core::kNoSpinFit | core::kNoSpinModel;
-      if (s.flags & kNotForSpectra) {
-        constexpr double nan = std::numeric_limits<double>::quiet_NaN();
-        psd_->add({nan, nan, nan});
-      } else {
-        psd_->add({s.bSr2.x(), s.bSr2.y(), s.bSr2.z()});
-      }
+      // Spectra: Welch over each interval of the SR2 waveform (pipeline::SpectraAccumulator).
+      spectra_.add(s, spectraDone_);
+      flushSpectra(out);
     }
   };
   for (const pipeline::PipelineEvent& e : po.events) {
@@ -263,11 +248,8 @@ void MessageBuilder::add(const pipeline::PipelineOutput& po, bool cutBlocks, std
       flushSamplesUpTo(e.firstSampleIndex + e.samples);
       closeBlock(*sr2_, out);
       closeBlock(*gse_, out);
-      if (psd_) {
-        spectra(samples.empty() || si == 0 ? e.time : samples[si - 1].time, out);
-        psd_->reset();
-      }
-      spectraOpen_ = false;
+      spectra_.endSegment(samples.empty() || si == 0 ? e.time : samples[si - 1].time, spectraDone_);
+      flushSpectra(out);
     } else if (e.kind == pipeline::EventKind::kSegmentStart) {
       flushSamplesUpTo(e.firstSampleIndex);
     }

@@ -9,8 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "calibration/WelchPsd.hpp"
+#include "pipeline/DcCadence.hpp"
 #include "pipeline/PipelineTypes.hpp"
+#include "pipeline/SpectraAccumulator.hpp"
 #include "staff/v1/messages.pb.h"
 #include "transport/DaemonConfig.hpp"
 #include "transport/TopicSequencer.hpp"
@@ -36,11 +37,12 @@ struct HeaderContext {
 
 v1::Rate toProto(core::BitRate r);
 
-// Stores: the open waveform blocks (SR2, GSE), the next DC and spectra times, a Welch accumulator per
-// rate. A block is closed when full (block_seconds, and never above 64 KiB), at a segment end, at a
-// gap in sample indices (GSE leaves out samples without attitude), or when the caller asks (live
-// streams: after each packet, so no sample waits for a block to fill). Not thread-safe: one per
-// spacecraft, on the spacecraft's worker thread; the TopicSequencer is shared and thread-safe.
+// Stores: the open waveform blocks (SR2, GSE), the DC cadence and the spectra accumulator (shared
+// with the batch products: pipeline::DcCadence, pipeline::SpectraAccumulator). A block is closed
+// when full (block_seconds, and never above 64 KiB), at a segment end, at a gap in sample indices
+// (GSE leaves out samples without attitude), or when the caller asks (live streams: after each
+// packet, so no sample waits for a block to fill). Not thread-safe: one per spacecraft, on the
+// spacecraft's worker thread; the TopicSequencer is shared and thread-safe.
 class MessageBuilder {
  public:
   MessageBuilder(int spacecraft, const OutputSpec& output, HeaderContext context, TopicSequencer& sequencer);
@@ -68,8 +70,8 @@ class MessageBuilder {
   void addSample(Block& b, const pipeline::CalibratedSample& s, const Eigen::Vector3d& v,
                  std::vector<OutgoingMessage>& out);
   void event(const pipeline::PipelineEvent& e, std::vector<OutgoingMessage>& out);
-  // Emits the spectrum of the interval ending at `end`; false (nothing) while no Welch segment is complete.
-  bool spectra(core::Tt2000Ns end, std::vector<OutgoingMessage>& out);
+  void spectra(const pipeline::SpectrumResult& r, std::vector<OutgoingMessage>& out);
+  void flushSpectra(std::vector<OutgoingMessage>& out);  // the spectra completed so far as messages
 
   int sc_;
   OutputSpec output_;
@@ -79,11 +81,9 @@ class MessageBuilder {
   std::string topicSr2_, topicGse_, topicDc_, topicSpectra_, topicEvent_;
   std::unique_ptr<Block> sr2_, gse_;          // open waveform blocks
   std::optional<core::BitRate> rate_;         // rate of the current segment
-  core::Tt2000Ns nextDc_ = 0;                 // publish the DC field at the first sample at/after this
-  bool haveNextDc_ = false;
-  std::unique_ptr<calibration::WelchPsd> psd_;  // for the current rate
-  core::Tt2000Ns spectraStart_ = 0;           // start of the current spectra interval
-  bool spectraOpen_ = false;
+  pipeline::DcCadence dcCadence_;             // which samples carry the DC field
+  pipeline::SpectraAccumulator spectra_;      // Welch over the spectra intervals
+  std::vector<pipeline::SpectrumResult> spectraDone_;  // completed, not yet mapped (scratch)
   double lastBPerp_ = pipeline::kNaN;
   double lastSpinPeriod_ = pipeline::kNaN;
 };

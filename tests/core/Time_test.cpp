@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 namespace staff::core {
@@ -77,6 +78,42 @@ TEST(Time, JulianDateSplitKeepsPrecision) {
   const auto neg = tt2000ToJulianDateTt(-1);
   EXPECT_DOUBLE_EQ(neg.jd1, 2451544.0);
   EXPECT_NEAR(neg.jd2, 1.0 - 1.0 / 86400e9, 1e-16);
+}
+
+// UtcConverter against formatUtcIso (ERFA per call) and Unix time across the 2016-12-31 leap
+// second.
+TEST(Time, UtcConverterMatchesFormatUtcIsoAcrossTheLeapSecond) {
+  const Tt2000Ns leapStart = *parseUtcIso("2016-12-31T23:59:60Z");
+  UtcConverter conv;
+  std::mt19937_64 rng(99);
+  std::uniform_int_distribution<std::int64_t> offset(-3 * kNsPerSecond, 3 * kNsPerSecond);
+  for (int i = 0; i < 5000; ++i) {
+    const Tt2000Ns t = leapStart + offset(rng);
+    std::string iso;
+    conv.appendIso(t, iso);
+    ASSERT_EQ(iso, formatUtcIso(t, 9)) << t;
+  }
+  // 450 Hz samples through the leap second: Unix time steps by 1/450 s except inside 23:59:60,
+  // where it stays at 23:59:59.999999999; it never decreases.
+  const std::int64_t unix2017 = 1483228800LL * kNsPerSecond;  // 2017-01-01T00:00:00Z
+  EXPECT_EQ(conv.unixNs(leapStart + kNsPerSecond), unix2017);
+  EXPECT_EQ(conv.unixNs(leapStart - 1), unix2017 - 1);
+  EXPECT_EQ(conv.unixNs(leapStart), unix2017 - 1);
+  EXPECT_EQ(conv.unixNs(leapStart + kNsPerSecond - 1), unix2017 - 1);
+  EXPECT_EQ(conv.unixNs(leapStart - kNsPerSecond / 2), unix2017 - kNsPerSecond / 2);
+  std::int64_t last = std::numeric_limits<std::int64_t>::min();
+  const SampleClock clock(leapStart - 2 * kNsPerSecond, 450);
+  for (int k = 0; k < 450 * 4; ++k) {
+    const std::int64_t u = conv.unixNs(clock.timeNs(k));
+    EXPECT_GE(u, last);
+    last = u;
+  }
+  // Far from a leap second: Unix = TT2000 - (TT - UTC) with TT - UTC = 32.184 + 37 s in 2017+.
+  const Tt2000Ns t2020 = *parseUtcIso("2020-06-01T12:34:56.123456789Z");
+  EXPECT_EQ(conv.unixNs(t2020), 1591014896123456789LL);
+  std::string iso;
+  conv.appendIso(t2020, iso);
+  EXPECT_EQ(iso, "2020-06-01T12:34:56.123456789Z");
 }
 
 }  // namespace

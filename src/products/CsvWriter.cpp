@@ -1,13 +1,17 @@
 // Buffered CSV output.
-#include "common/CsvWriter.hpp"
+#include "products/CsvWriter.hpp"
 
 #include <charconv>
 #include <cmath>
 
-namespace staff::cli {
+namespace staff::products {
 
-CsvWriter::CsvWriter(std::FILE* out) : out_(out) { buf_.reserve(1 << 16); }
-CsvWriter::~CsvWriter() { flush(); }
+CsvWriter::CsvWriter(std::FILE* out) : out_(out) {
+  buf_.reserve(1 << 16);
+}
+CsvWriter::~CsvWriter() {
+  flush();
+}
 
 void CsvWriter::separator() {
   if (rowStarted_) buf_ += ',';
@@ -54,7 +58,9 @@ void CsvWriter::endRow() {
   if (buf_.size() > (1 << 16) - 256) flush();
 }
 
-void CsvWriter::raw(std::string_view text) { buf_.append(text); }
+void CsvWriter::raw(std::string_view text) {
+  buf_.append(text);
+}
 
 bool CsvWriter::flush() {
   if (buf_.empty()) return std::ferror(out_) == 0;
@@ -64,4 +70,4 @@ bool CsvWriter::flush() {
   return ok && std::fflush(out_) == 0;
 }
 
-}  // namespace staff::cli
+}  // namespace staff::products
