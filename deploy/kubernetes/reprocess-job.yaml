@@ -35,6 +35,8 @@ spec:
             - {name: START_DATE, value: "2001-08-01"}
             - {name: SPACECRAFT, value: "1"}
             - {name: FRAME, value: "sr2"}
+            - {name: FORMAT, value: "nc"}     # netCDF-4 (docs/products.md); cdf or csv
+            - {name: SPECTRA, value: "1"}
             - {name: CONFIG, value: /etc/staff/conf.d/staffd.textproto}
             - {name: ARCHIVE_DIR, value: /archive/raw}
             - {name: OUT_DIR, value: /archive/calibrated}
@@ -57,6 +59,7 @@ spec:
         # The archive: raw/YYYY-MM-DD.dwp in, calibrated/ out.
         - name: archive
           persistentVolumeClaim: {claimName: staff-archive}
-        # A day of HBR is about 240 MB of CSV per spacecraft before the cut.
+        # The day's input (a few hundred MB of raw packets at HBR) and its product: a day of HBR
+        # is 38.9 M samples, about 1.9 GB of uncompressed netCDF (48 octets per sample).
         - name: work
           emptyDir: {sizeLimit: 4Gi}

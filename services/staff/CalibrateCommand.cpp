@@ -59,6 +59,7 @@ one per input sample (quality: bit set of docs/calibration.md).
   --header-comments       CSV: '# name: value' lines first with the metadata of a product file
   --dc-out DC.csv         CSV output only: spin-plane DC field per sample:
                           tt2000_ns,bx_sr2_nt,by_sr2_nt,b_perp_nt,phase_deg,theta_deg
+  --input-name TEXT       what the product's input_file attribute says (default FILE)
   --wisdom FILE|off       FFTW wisdom file (default: the configuration's fft.wisdom_file, else
                           $XDG_CACHE_HOME/staff/fftw-wisdom or ~/.cache/staff/fftw-wisdom)
   --sc N                  spacecraft to calibrate when the file holds several
@@ -242,7 +243,7 @@ std::vector<std::pair<std::string, std::string>> tableHashes(const std::string& 
 
 products::ProductInfo baseInfo(int argc, char** argv, const Args& args, const std::string& file) {
   products::ProductInfo info;
-  info.inputFile = file;
+  info.inputFile = args.option("input-name").value_or(file);
   info.inputSha256 = core::sha256File(file).value_or("unreadable");
   info.softwareVersion = STAFF_BUILD_VERSION;
   info.softwareCommit = STAFF_BUILD_COMMIT;
