@@ -68,7 +68,11 @@ def read(path):
         if t is None:
             raise ValueError(f"{path}: data type {dtype_code} not supported")
         if t == "S1":
-            return buf[off:off + num_elems].decode("latin-1")
+            raw = buf[off:off + num_elems]
+            try:
+                return raw.decode("utf-8")
+            except UnicodeDecodeError:
+                return raw.decode("latin-1")
         return np.frombuffer(buf, dtype=endian + t, count=num_elems * count, offset=off)
 
     cdf = Cdf()

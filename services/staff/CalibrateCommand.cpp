@@ -221,8 +221,14 @@ struct Product {
     sink = std::make_unique<products::ProductSink>(options, *backend,
                                                    args.option("dc-out").has_value());
   }
+  products::RunSummary summary;  // after finish()
+
+  // Completes the file, then renames it (the writers are gone before their FILEs are closed).
   void finish() {
     sink->finish();
+    summary = sink->summary();
+    sink.reset();
+    backend.reset();
     out.commit();
     if (format == Format::kCsv) dcOut.commit();
   }
@@ -289,7 +295,7 @@ struct Wisdom {
 
 void addSummary(JsonObject& summary, const Product& product, const Wisdom& wisdom,
                 bool wisdomSaved) {
-  const auto& s = product.sink->summary();
+  const auto& s = product.summary;
   summary.add("samples_out", s.samples)
       .add("dc_values", s.dcValues)
       .add("spectra", s.spectra)
@@ -395,7 +401,7 @@ int calibratePackets(int argc, char** argv, const Args& args, const std::string&
   product->sink->add(po);
   product->finish();
   const bool wisdomSaved = wisdom.save().written;
-  progress.done(product->sink->summary().samples);
+  progress.done(product->summary.samples);
   const auto& c = frontEnd.counters();
   JsonObject summary;
   summary.add("file", file)

@@ -99,29 +99,7 @@ std::vector<Attribute> realAttributes(const std::string& longName, const std::st
                "written")};
 }
 
-std::vector<Attribute> flagAttributes(const std::string& what, const std::string& depend0) {
-  std::vector<std::uint32_t> masks;
-  std::string meanings;
-  for (const auto& [bit, name] : core::qualityFlagTable()) {
-    masks.push_back(bit);
-    if (!meanings.empty()) meanings += ' ';
-    meanings += name;
-  }
-  return {text("long_name", what),
-          {"flag_masks", AttrValue::u32(masks)},
-          text("flag_meanings", meanings),
-          text("FIELDNAM", what),
-          text("CATDESC",
-               what + ": bit set, bits as in flag_masks / flag_meanings (docs/calibration.md)"),
-          text("VAR_TYPE", "support_data"),
-          text("DEPEND_0", depend0),
-          text("UNITS", " "),
-          {"FILLVAL", AttrValue::u32({kUintFill})},
-          {"VALIDMIN", AttrValue::u32({0})},
-          {"VALIDMAX", AttrValue::u32({0xFFFFFFFEu})},
-          text("FORMAT", "I10")};
-}
-
+// ISTP support data of uint32 along a time axis (counts, flag words).
 std::vector<Attribute> countAttributes(const std::string& longName, const std::string& catdesc,
                                        const std::string& depend0) {
   return {text("long_name", longName),
@@ -134,6 +112,21 @@ std::vector<Attribute> countAttributes(const std::string& longName, const std::s
           {"VALIDMIN", AttrValue::u32({0})},
           {"VALIDMAX", AttrValue::u32({0xFFFFFFFEu})},
           text("FORMAT", "I10")};
+}
+
+// The quality flags: CF flag_masks / flag_meanings naming every bit of core::qualityFlagTable().
+std::vector<Attribute> flagAttributes(const std::string& what, const std::string& depend0) {
+  std::vector<std::uint32_t> masks;
+  std::string meanings;
+  for (const auto& [bit, name] : core::qualityFlagTable()) {
+    masks.push_back(bit);
+    if (!meanings.empty()) meanings += ' ';
+    meanings += name;
+  }
+  auto a = countAttributes(what, what + ": bit set, bits as in flag_masks / flag_meanings (docs/calibration.md)",
+                           depend0);
+  a.insert(a.begin() + 1, {{"flag_masks", AttrValue::u32(masks)}, text("flag_meanings", meanings)});
+  return a;
 }
 
 }  // namespace

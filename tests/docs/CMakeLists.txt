@@ -6,7 +6,7 @@ if(STAFF_DEBIAN_PYTHON3_DOCS)
   set(_runner ${STAFF_DEBIAN_PYTHON3_DOCS} ${CMAKE_CURRENT_SOURCE_DIR}/run_doc_blocks.py --source ${PROJECT_SOURCE_DIR}
               --build ${PROJECT_BINARY_DIR})
   # docs/quickstart.md, "Calibrate a file to netCDF and open it in xarray".
-  add_test(NAME docs_quickstart_netcdf COMMAND ${_runner} --only quickstart-netcdf quickstart-xarray
+  add_test(NAME docs_quickstart_netcdf COMMAND ${_runner} --only quickstart-netcdf --only quickstart-xarray
                                                ${PROJECT_SOURCE_DIR}/docs/quickstart.md)
   # docs/products.md: the Python recipes (xarray on netCDF across a leap second, the CDF reader).
   add_test(NAME docs_products_recipes COMMAND ${_runner} ${PROJECT_SOURCE_DIR}/docs/products.md)

@@ -17,7 +17,7 @@ to every top-level entry of the repository and `build` -> the build directory, s
 paths printed in the documents (build/services/staff, config/staffd.textproto, ...) work wherever
 the build directory is. Each block must exit 0 within its timeout (default 120 s).
 
-usage: run_doc_blocks.py --source SRC --build BUILD [--only NAME ...] DOC.md [DOC.md ...]
+usage: run_doc_blocks.py --source SRC --build BUILD [--only NAME]... DOC.md [DOC.md ...]
 exit 0 when every block run passed; prints "N passed, N failed".
 """
 
@@ -73,7 +73,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--source", required=True)
     ap.add_argument("--build", required=True)
-    ap.add_argument("--only", nargs="*", default=None)
+    ap.add_argument("--only", action="append", default=None, help="run only the block NAME (repeatable)")
     ap.add_argument("docs", nargs="+")
     a = ap.parse_args()
     passed = failed = 0
@@ -86,8 +86,9 @@ def main():
             failed += len(unknown)
             found = [b for b in found if b[0] in a.only]
         if not found:
-            print(f"{doc}: no runnable block" + (f" named {' '.join(a.only)}" if a.only else ""))
-            failed += 1
+            if a.only is None:
+                print(f"FAIL {doc}: no runnable block")
+                failed += 1
             continue
         root = sandbox(a.source, a.build)
         try:

@@ -6,6 +6,7 @@
 //   usage: java -cp jcdf.jar:DIR CdfReadBack FILE.cdf
 import java.io.File;
 import java.lang.reflect.Array;
+import java.nio.charset.StandardCharsets;
 import uk.ac.bristol.star.cdf.AttributeEntry;
 import uk.ac.bristol.star.cdf.CdfContent;
 import uk.ac.bristol.star.cdf.CdfReader;
@@ -15,14 +16,16 @@ import uk.ac.bristol.star.cdf.Variable;
 import uk.ac.bristol.star.cdf.VariableAttribute;
 
 public class CdfReadBack {
+  // Text as the octets of the file: jcdf decodes CDF_CHAR as UTF-8, so the string is encoded
+  // back to UTF-8 and every octet outside printable ASCII is escaped.
   static String text(String s) {
     StringBuilder b = new StringBuilder("\"");
-    for (int i = 0; i < s.length(); i++) {
-      char c = s.charAt(i);
+    for (byte octet : s.getBytes(StandardCharsets.UTF_8)) {
+      int c = octet & 0xff;
       if (c < 0x20 || c >= 0x7f || c == '"' || c == '\\')
-        b.append(String.format("\\x%02x", (int) c));
+        b.append(String.format("\\x%02x", c));
       else
-        b.append(c);
+        b.append((char) c);
     }
     return b.append('"').toString();
   }
