@@ -57,7 +57,7 @@ struct VariableSpec {
   std::string recordDim;
   std::vector<Dim> dims;              // the dimensions of one record, outermost first
   std::vector<Attribute> attributes;  // in order
-  std::size_t chunkRecords = 65536;   // records per chunk (netCDF chunk, CDF compressed block)
+  std::size_t chunkRecords = 16384;   // records per chunk (netCDF chunk, CDF compressed block)
 
   std::size_t valuesPerRecord() const;  // product of dims
   std::size_t recordBytes() const { return valuesPerRecord() * valueSize(type); }

@@ -174,7 +174,9 @@ std::vector<std::pair<std::string, std::string>> describeFields(
 ProductVariables productVariables(const ProductOptions& options) {
   ProductVariables v;
   auto add = [&](VariableSpec s) {
-    s.chunkRecords = s.recordDim == "spectrum_time" ? kSpectraChunkRecords : options.chunkRecords;
+    s.chunkRecords = s.recordDim == "spectrum_time" ? kSpectraChunkRecords
+                     : s.recordDim == "dc_time"     ? kDcChunkRecords
+                                                    : options.chunkRecords;
     v.specs.push_back(std::move(s));
     return v.specs.size() - 1;
   };
@@ -194,8 +196,7 @@ ProductVariables productVariables(const ProductOptions& options) {
         "data", "time_tt2000", -1.0e5, 1.0e5);
     a.push_back(text("LABL_PTR_1", "b_label"));
     a.push_back(text("COORDINATE_SYSTEM", frame));
-    a.push_back(text("frame", frame));
-    a.push_back(text("dc_included", dc ? "true" : "false"));
+    a.push_back(text("spin_plane_dc_included", dc ? "true" : "false"));
     a.push_back(text("coordinates", "time_tt2000"));
     v.b = add({"b", ValueType::kDouble, "time", {component}, std::move(a)});
   }

@@ -29,7 +29,7 @@ struct ProductOptions {
   double dcCadenceS = 1.0;  // dc_* variables: the dc.sr2 topic's cadence
   // Only samples (DC values, spectra by their first sample) with keepFrom <= time < keepUntil.
   std::optional<core::Tt2000Ns> keepFrom, keepUntil;
-  std::size_t chunkRecords = 65536;  // samples per chunk and per write
+  std::size_t chunkRecords = 16384;  // samples per chunk and per write (b: 384 KiB)
   int compressionLevel = 0;          // 0 none, 1..9 deflate (netCDF) / GZIP (CDF)
 };
 
@@ -63,8 +63,11 @@ struct RunSummary {
   std::uint32_t segments = 0;  // distinct segment numbers written
 };
 
-// Spectra per chunk and per write (a spectrum is up to 513 x 3 doubles: 256 of them are 3 MiB).
-inline constexpr std::size_t kSpectraChunkRecords = 256;
+// Records per chunk and per write of the DC field (1024 values: 8 KiB per variable) and of the
+// spectra (a spectrum is up to 513 x 3 doubles: 16 of them are 197 KB). netCDF stores every
+// chunk whole, so a chunk far longer than the data would only pad a short file.
+inline constexpr std::size_t kDcChunkRecords = 1024;
+inline constexpr std::size_t kSpectraChunkRecords = 16;
 
 // Indices of the variables in ProductVariables::specs (kNone: not in this file).
 struct ProductVariables {

@@ -220,13 +220,13 @@ void ProductSink::sample(const pipeline::CalibratedSample& s) {
     dc_.spinPeriodS.push_back(s.spinPeriodS);
     dc_.quality.push_back(s.flags);
     ++summary_.dcValues;
-    if (dc_.size() >= options_.chunkRecords) {
+    if (dc_.size() >= kDcChunkRecords) {
       backend_->dc(dc_);
       dc_.clear();
     }
   }
   if (!keep) return;
-  Eigen::Vector3d b;
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
   const bool dc = options_.withDc;
   switch (options_.frame) {
     case OutFrame::kDss:

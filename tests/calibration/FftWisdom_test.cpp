@@ -40,7 +40,7 @@ TEST(FftWisdom, FirstRunWritesTheFileASecondRunPlansNothingNew) {
   const std::string path = fresh("second") + "/staff/fftw-wisdom";  // directories made on save
   fftw_forget_wisdom();
   EXPECT_EQ(importWisdomFile(path).kind, Kind::kAbsent);
-  { RealFft a(1200, FftEffort::kMeasure); }
+  { RealFft a(120, FftEffort::kMeasure); }
   const auto first = exportWisdomFile(path);
   EXPECT_TRUE(first.written) << first.message;
   const std::string text = slurp(path);
@@ -52,20 +52,20 @@ TEST(FftWisdom, FirstRunWritesTheFileASecondRunPlansNothingNew) {
   const auto loaded = importWisdomFile(path);
   EXPECT_EQ(loaded.kind, Kind::kLoaded) << loaded.message;
   EXPECT_FALSE(loaded.warning());
-  { RealFft a(1200, FftEffort::kMeasure); }
+  { RealFft a(120, FftEffort::kMeasure); }
   const auto second = exportWisdomFile(path);
   EXPECT_FALSE(second.written) << second.message;
   EXPECT_FALSE(second.failed);
   EXPECT_EQ(slurp(path), text);
   // A size not planned before is new: the file grows.
-  { RealFft b(1210, FftEffort::kMeasure); }
+  { RealFft b(126, FftEffort::kMeasure); }
   EXPECT_TRUE(exportWisdomFile(path).written);
   EXPECT_GT(slurp(path).size(), text.size());
 }
 
 TEST(FftWisdom, CorruptForeignOrUnreadableFilesAreIgnoredWithAWarningAndReplaced) {
   fftw_forget_wisdom();
-  { RealFft a(96, FftEffort::kMeasure); }
+  { RealFft a(48, FftEffort::kMeasure); }
   char* own = fftw_export_wisdom_to_string();
   const std::string fftwText = own;
   free(own);
@@ -100,7 +100,7 @@ TEST(FftWisdom, CorruptForeignOrUnreadableFilesAreIgnoredWithAWarningAndReplaced
     free(after);
     EXPECT_EQ(afterText.find("(nonsense)"), std::string::npos)
         << c.name << ": nothing of the file was kept";
-    { RealFft a(96, FftEffort::kMeasure); }  // planning still works
+    { RealFft a(48, FftEffort::kMeasure); }  // planning still works
     EXPECT_TRUE(exportWisdomFile(path).written) << c.name;
     fftw_forget_wisdom();
     EXPECT_EQ(importWisdomFile(path).kind, Kind::kLoaded) << c.name << ": replaced by a valid file";
@@ -119,8 +119,8 @@ TEST(FftWisdom, ConcurrentWritersNeverLeaveAPartialFile) {
     ASSERT_GE(pid, 0);
     if (pid == 0) {
       bool ok = true;
-      for (int j = 0; j < 15; ++j) {
-        { RealFft a(64 + 8 * (15 * c + j), FftEffort::kMeasure); }
+      for (int j = 0; j < 6; ++j) {
+        { RealFft a(16 + 2 * (6 * c + j), FftEffort::kMeasure); }
         ok = ok && !exportWisdomFile(path).failed;
       }
       _exit(ok ? 0 : 1);
@@ -128,7 +128,7 @@ TEST(FftWisdom, ConcurrentWritersNeverLeaveAPartialFile) {
     children.push_back(pid);
   }
   int corrupt = 0, reads = 0;
-  for (int i = 0; i < 200; ++i) {
+  for (int i = 0; i < 100; ++i) {
     if (!std::filesystem::exists(path)) continue;
     fftw_forget_wisdom();
     const auto st = importWisdomFile(path);

@@ -42,7 +42,9 @@ TEST(DcCadence, FirstSampleAtOrAfterEachMultipleWhereverTheStreamStarts) {
     if (a.take(x)) all.push_back(x.time);
   for (std::size_t i = 37; i < s.size(); ++i)
     if (b.take(s[i])) later.push_back(s[i].time);
-  ASSERT_EQ(all.size(), 10u);  // the first sample, then one per whole second
+  // The first sample, then the first at or after each whole TT2000 second: 10 of them in the
+  // 10 s from 0.123 s (TT2000 seconds fall at .816 s of UTC).
+  ASSERT_EQ(all.size(), 11u);
   for (std::size_t i = 1; i < all.size(); ++i) EXPECT_LT(all[i] % core::kNsPerSecond, 40'000'000);
   // A stream starting later takes the same samples from its second slot on.
   ASSERT_GE(later.size(), 2u);

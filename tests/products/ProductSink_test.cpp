@@ -162,8 +162,7 @@ TEST(ProductSink, UnixTimeCrossesTheLeapSecondMonotonically) {
     }
     inLeap += r.s.unixNs[i] == unix2017 - 1;
   }
-  EXPECT_EQ(inLeap,
-            450u + 1u);  // the leap second's 450 samples, and none other but 23:59:59.999999999
+  EXPECT_EQ(inLeap, 450u);  // the leap second's 450 samples (no other sample falls on .999999999)
 }
 
 std::string csvOf(const ProductOptions& o, CsvTime t, const std::vector<Attribute>& comments,

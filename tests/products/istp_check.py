@@ -71,8 +71,8 @@ def check(globals_, variables):
             for a in DATA_ATTRS:
                 if a not in v.attrs:
                     problems.append(f"{name}: {a} missing (data variable)")
-            if v.record_shape and "LABL_PTR_1" not in v.attrs:
-                problems.append(f"{name}: a vector without LABL_PTR_1")
+            if v.record_shape and "LABL_PTR_1" not in v.attrs and "DEPEND_1" not in v.attrs:
+                problems.append(f"{name}: an array without LABL_PTR_1 or DEPEND_1")
             if not v.record_shape and "LABLAXIS" not in v.attrs:
                 problems.append(f"{name}: a scalar without LABLAXIS")
         if vt == "support_data" and v.records is not None and not v.is_tt2000:

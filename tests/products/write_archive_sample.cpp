@@ -15,10 +15,10 @@ int main(int argc, char** argv) {
   }
   const std::string dir = argv[1];
   // 3 chunks and a part of records for the time variables; more than 256 blocks (a VXR chain).
-  const auto sample = test::makeArchiveSample(2 * 65536 + 1000, 65536);
+  const auto sample = test::makeArchiveSample(2 * 4096 + 1000, 4096);
   const auto many = test::makeArchiveSample(3000, 64);
-  for (const auto& [name, s, level, piece] : {std::tuple{"plain", &sample, 0, std::size_t{65536}},
-                                              std::tuple{"gzip", &sample, 6, std::size_t{65536}},
+  for (const auto& [name, s, level, piece] : {std::tuple{"plain", &sample, 0, std::size_t{4096}},
+                                              std::tuple{"gzip", &sample, 6, std::size_t{4096}},
                                               std::tuple{"chain", &many, 1, std::size_t{10}}}) {
     auto file = openCdf(dir + "/" + name + ".cdf", level);
     test::writeArchiveSample(*s, *file, piece);
