@@ -1,5 +1,6 @@
 // staff calibrate: a raw packet file (or a CSV of volts) through the same pipeline as staffd, in
 // batch mode (throughput latency, FFTW wisdom), to a netCDF-4, CDF or CSV product (src/products).
+#include <malloc.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -527,6 +528,11 @@ int calibrateVolts(int argc, char** argv, const Args& args, const std::string& f
 }  // namespace
 
 int calibrateCommand(int argc, char** argv) {
+  // Keep freed memory in the heap: HDF5 allocates (and zero-fills) a buffer per chunk written, the
+  // deconvolver large blocks; with glibc's defaults each was a fresh mmap whose first touch page-
+  // faulted (perf: 14 % of a netCDF run in page faults). A batch process may keep its heap.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
   Args args(argc, argv, 2, {"help", "with-dc", "volts-csv", "quiet", "spectra", "header-comments"},
             {"config", "preset", "frame", "dc-out", "out", "sc", "rate-hz", "tables",
              "spin-period-s", "spin-phase0-deg", "nkern", "nshift", "f-cut-hz", "format", "deflate",

@@ -80,6 +80,13 @@ class NetcdfFile final : public ArchiveFile {
     }
     for (const Attribute& a : globals) put(NC_GLOBAL, a);
     check(nc_enddef(ncid_), "enddef");
+    // No chunk cache: every append but a file's last is whole chunks, which HDF5 then writes
+    // straight from the caller's buffer instead of through a zero-filled cache buffer per chunk
+    // (perf: about 15 % of `staff calibrate` to netCDF). Set after enddef: at definition netCDF
+    // enlarges a variable's cache to hold one chunk.
+    for (const Var& v : vars_)
+      if (!v.spec.recordDim.empty())
+        check(nc_set_var_chunk_cache(ncid_, v.id, 0, 0, 0.0f), "set_var_chunk_cache " + v.spec.name);
   }
 
   void append(std::size_t index, const void* values, std::size_t records) override {
