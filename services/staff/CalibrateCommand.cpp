@@ -533,10 +533,11 @@ int calibrateCommand(int argc, char** argv) {
   // faulted (perf: 14 % of a netCDF run in page faults). A batch process may keep its heap.
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
-  Args args(argc, argv, 2, {"help", "with-dc", "volts-csv", "quiet", "spectra", "header-comments"},
-            {"config", "preset", "frame", "dc-out", "out", "sc", "rate-hz", "tables",
-             "spin-period-s", "spin-phase0-deg", "nkern", "nshift", "f-cut-hz", "format", "deflate",
-             "from", "until", "time", "wisdom"});
+  Args args(
+      argc, argv, 2, {"help", "with-dc", "volts-csv", "quiet", "spectra", "header-comments"},
+      {"config",  "preset",        "frame",           "dc-out", "out",    "sc",        "rate-hz",
+       "tables",  "spin-period-s", "spin-phase0-deg", "nkern",  "nshift", "f-cut-hz",  "format",
+       "deflate", "from",          "until",           "time",   "wisdom", "input-name"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
