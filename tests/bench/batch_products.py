@@ -4,7 +4,7 @@ vector samples, tests/bench/scenarios/hbr_sustained.textproto) calibrated to net
 level), CDF and CSV, each run timed as a whole process (start-up, FFTW planning or wisdom, the
 file write), pinned to one core, warm wisdom unless said; the cold first run (no wisdom file);
 and the streaming deconvolver alone (BM_Streaming, Google Benchmark, same core) in the same run
-for the ratio. A timed program, not a test (docs/performance.md, "Batch products").
+for the ratio; medians of CPU (user + system) and wall time. A timed program, not a test (docs/performance.md, "Batch products").
 
 usage: batch_products.py BUILD_DIR [--runs N] [--cpu C] [--levels 0,1,4] [--work DIR]
 """
@@ -12,6 +12,7 @@ usage: batch_products.py BUILD_DIR [--runs N] [--cpu C] [--levels 0,1,4] [--work
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -24,12 +25,15 @@ SAMPLES = 810_000
 
 
 def timed(cmd, env):
+    """(wall s, CPU s (user + system, from the kernel's accounting of the finished process))"""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.monotonic()
     r = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     dt = time.monotonic() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if r.returncode != 0:
         raise SystemExit(f"{' '.join(cmd)}: exit {r.returncode}\n{r.stderr}")
-    return dt, r.stderr.strip().splitlines()[-1]
+    return dt, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
 
 
 def main():
@@ -62,7 +66,7 @@ def main():
     colds = []
     for i in range(min(3, a.runs)):
         subprocess.run(["rm", "-rf", cold_env["XDG_CACHE_HOME"]])
-        colds.append(timed(cmd(os.path.join(work, "cold.nc")), cold_env)[0])
+        colds.append(timed(cmd(os.path.join(work, "cold.nc")), cold_env))
     timed(cmd(os.path.join(work, "warmup.nc")), env)  # writes the wisdom file
     bench = os.path.join(a.build, "tests", "bench", "staff_bench_calibration")
     r = subprocess.run(pin + [bench, "--benchmark_filter=^BM_Streaming/1/2/1/0/0$", "--benchmark_repetitions=3",
@@ -75,17 +79,19 @@ def main():
                               [("netCDF deflate 0 + spectra", "x.nc", ["--spectra"]),
                                ("CDF", "x.cdf", []), ("CDF gzip 1", "x.cdf", ["--deflate", "1"]),
                                ("CSV", "x.csv", [])]):
-        times = [timed(cmd(os.path.join(work, out), *extra), env)[0] for _ in range(a.runs)]
-        m = statistics.median(times)
-        rows.append((label, m, min(times), max(times), os.path.getsize(os.path.join(work, out))))
+        runs = [timed(cmd(os.path.join(work, out), *extra), env) for _ in range(a.runs)]
+        wall = statistics.median(r[0] for r in runs)
+        cpu = statistics.median(r[1] for r in runs)
+        rows.append((label, cpu, wall, os.path.getsize(os.path.join(work, out))))
     print(f"staff_bench_calibration BM_Streaming/1/2/1/0/0 (CAA HBR, kThroughput), core {a.cpu}: "
           f"{engine / 1e6:.2f} M samples/s")
-    print(f"cold first run (no wisdom file), netCDF deflate 0: {', '.join(f'{c:.2f}' for c in colds)} s")
-    print("| output | median s (min-max) | M samples/s | / engine | file MB |")
-    print("| --- | ---: | ---: | ---: | ---: |")
-    for label, m, lo, hi, size in rows:
-        print(f"| {label} | {m:.3f} ({lo:.3f}-{hi:.3f}) | {SAMPLES / m / 1e6:.2f} | {SAMPLES / m / engine:.2f} | "
-              f"{size / 1e6:.1f} |")
+    print("cold first run (no wisdom file), netCDF deflate 0: " +
+          ", ".join(f"{c:.2f} s CPU ({w:.2f} s wall)" for w, c in colds))
+    print("| output | CPU s | wall s | M samples/s by CPU | by wall | / engine (CPU) | file MB |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for label, cpu, wall, size in rows:
+        print(f"| {label} | {cpu:.3f} | {wall:.3f} | {SAMPLES / cpu / 1e6:.2f} | {SAMPLES / wall / 1e6:.2f} | "
+              f"{SAMPLES / cpu / engine:.2f} | {size / 1e6:.1f} |")
     return 0
 
 
