@@ -222,7 +222,7 @@ def main():
         if replay.returncode != 0:
             raise RuntimeError(f"staff replay failed: {replay.stdout.read()}")
         sent_packets = sum(sim_summary["packets"].values())
-        while time.monotonic() < deadline and (col.status is None or col.status.packets_received < sent_packets):
+        while time.monotonic() < deadline and (col.status is None or col.status.messages_offered < sent_packets):
             col.poll(100)
         print(f"   {sent_packets} packets in {replay_s:.1f} s "
               f"({sim_summary['scenario_seconds'] / replay_s:.0f}x real time)")
@@ -261,7 +261,7 @@ def summary(args, sc, col, sim_summary, truth, png, scenario):
     pre = f"staff.sc{sc}."
     ok = True
     reasons = {k: v for k, v in st.rejected_by_reason.items() if v}
-    print(f"packets:   {st.packets_received} received, {st.packets_rejected} rejected"
+    print(f"packets:   {st.messages_offered} offered, {st.packets_rejected} rejected"
           + (f" {reasons}" if reasons else ""))
     if s is not None:
         print(f"samples:   {s.samples_decoded} decoded (the simulator sent {sim_summary['samples_sent']}), "

@@ -92,6 +92,63 @@ groups:
             The science stream of spacecraft {{ $labels.sc }} has gaps (staff_missing_samples_total).
             The GAP events on staff.sc{{ $labels.sc }}.event give times and sizes (`staff tap`).
 
+      - alert: StaffPacketsDropped
+        # Issue 19: a live packet dropped because staffd fell behind its input (the ingest queue or a
+        # spacecraft's calibration queue was full: queues.ingest_bytes, queues.bytes_per_spacecraft).
+        # Data are lost (the GAP events give the samples): any increase pages.
+        expr: sum by (job, instance, reason, sc) (increase(staff_packets_dropped_total{reason=~"ingest_queue_full|pipeline_queue_full"}[5m])) > 0
+        for: 0m
+        labels:
+          severity: page
+        annotations:
+          summary: "SC{{ $labels.sc }}: {{ $value | humanize }} packets dropped ({{ $labels.reason }}) on {{ $labels.instance }}"
+          description: >-
+            staffd dropped packets because it could not keep up ({{ $labels.reason }}; sc 0: an APID
+            not in the map). A flood or a burst beyond the calibration's speed: check the senders,
+            CPU, staff_queue_bytes and staff_processing_latency_seconds.
+
+      - alert: StaffUnconfiguredSpacecraft
+        # Valid packets of a spacecraft that the configuration does not calibrate, for 15 minutes:
+        # the configuration and the stream disagree (or someone sends what nobody asked for).
+        expr: sum by (job, instance, sc) (increase(staff_packets_dropped_total{reason="unconfigured_spacecraft"}[15m])) > 0
+        for: 15m
+        labels:
+          severity: ticket
+        annotations:
+          summary: "SC{{ $labels.sc }}: valid packets ignored on {{ $labels.instance }} (spacecraft not configured)"
+          description: >-
+            {{ $value | humanize }} valid packets of spacecraft {{ $labels.sc }} in 15 minutes, which the
+            configuration does not calibrate. Add `spacecraft { id: {{ $labels.sc }} }` or find the sender.
+
+      - alert: StaffInputDisconnects
+        # Peers of the inputs lost more than 10 times in 10 minutes: a flapping sender, or one that
+        # sends messages above max_message_bytes (ZeroMQ cuts such a peer, and it reconnects).
+        expr: sum by (job, instance) (increase(staff_input_disconnects_total[10m])) > 10
+        for: 5m
+        labels:
+          severity: ticket
+        annotations:
+          summary: "{{ $labels.instance }}: {{ $value | humanize }} input disconnects in 10 minutes"
+          description: >-
+            Senders connect and are lost again. A sender of oversized messages (above
+            inputs.max_message_bytes, the largest ICD packet) is cut by ZeroMQ at each one: check the
+            front end, then the network.
+
+  - name: staffd-resources
+    rules:
+      - alert: StaffMemoryHigh
+        # Resident memory above 200 MiB for 5 minutes: the defaults keep staffd under 256 MiB
+        # (docs/operations.md, "Memory"), the systemd unit's MemoryMax is 512 MiB.
+        expr: max by (job, instance) (process_resident_memory_bytes{job="staffd"}) > 200 * 1024 * 1024
+        for: 5m
+        labels:
+          severity: ticket
+        annotations:
+          summary: "{{ $labels.instance }}: staffd resident memory {{ $value | humanize1024 }}B"
+          description: >-
+            Above the 200 MiB margin below the documented bound of 256 MiB. Check staff_queue_bytes
+            (a flood fills the queues up to their bounds) and whether queues.* or output.* were raised.
+
   - name: staffd-output
     rules:
       - alert: StaffPublishDrops

@@ -196,3 +196,87 @@ tests:
             exp_annotations:
               summary: "SC2: 3500 packets queued on ops1:9464"
               description: "The pipeline of spacecraft 2 falls behind its input; see StaffProcessingLatencyHigh."
+
+  # Issue 19: 40 pipeline_queue_full drops on SC3 at minute 3 page at once; unconfigured-spacecraft
+  # ignores do not page (they have their own ticket); nothing at minute 2 or once 5 minutes passed.
+  - interval: 1m
+    input_series:
+      - series: 'staff_packets_dropped_total{job="staffd", instance="ops1:9464", reason="pipeline_queue_full", sc="3"}'
+        values: '0 0 0 40 40 40 40 40 40 40 40 40'
+      - series: 'staff_packets_dropped_total{job="staffd", instance="ops1:9464", reason="ingest_queue_full", sc="1"}'
+        values: '0x12'
+      - series: 'staff_packets_dropped_total{job="staffd", instance="ops1:9464", reason="unconfigured_spacecraft", sc="2"}'
+        values: '0+10x12'
+    alert_rule_test:
+      - eval_time: 2m
+        alertname: StaffPacketsDropped
+        exp_alerts: []
+      - eval_time: 4m
+        alertname: StaffPacketsDropped
+        exp_alerts:
+          - exp_labels: {severity: page, job: staffd, instance: "ops1:9464", reason: pipeline_queue_full, sc: "3"}
+            exp_annotations:
+              summary: "SC3: 40 packets dropped (pipeline_queue_full) on ops1:9464"
+              description: "staffd dropped packets because it could not keep up (pipeline_queue_full; sc 0: an APID not in the map). A flood or a burst beyond the calibration's speed: check the senders, CPU, staff_queue_bytes and staff_processing_latency_seconds."
+      - eval_time: 10m
+        alertname: StaffPacketsDropped
+        exp_alerts: []
+
+  # Valid packets of an unconfigured SC2 all along: a ticket once 15 minutes have passed; SC4's
+  # ignores stop after minute 3 and never reach the "for".
+  - interval: 1m
+    input_series:
+      - series: 'staff_packets_dropped_total{job="staffd", instance="ops1:9464", reason="unconfigured_spacecraft", sc="2"}'
+        values: '0+10x40'
+      - series: 'staff_packets_dropped_total{job="staffd", instance="ops1:9464", reason="unconfigured_spacecraft", sc="4"}'
+        values: '0 5 10 15x37'
+    alert_rule_test:
+      - eval_time: 10m
+        alertname: StaffUnconfiguredSpacecraft
+        exp_alerts: []
+      - eval_time: 35m
+        alertname: StaffUnconfiguredSpacecraft
+        exp_alerts:
+          - exp_labels: {severity: ticket, job: staffd, instance: "ops1:9464", sc: "2"}
+            exp_annotations:
+              summary: "SC2: valid packets ignored on ops1:9464 (spacecraft not configured)"
+              description: "150 valid packets of spacecraft 2 in 15 minutes, which the configuration does not calibrate. Add `spacecraft { id: 2 }` or find the sender."
+
+  # ops1 loses a peer every 20 s (3 a minute) from minute 5: fires 5 minutes after the 10-minute
+  # increase passes 10; ops2's one disconnect a minute never does.
+  - interval: 1m
+    input_series:
+      - series: 'staff_input_disconnects_total{job="staffd", instance="ops1:9464"}'
+        values: '0x5 3+3x30'
+      - series: 'staff_input_disconnects_total{job="staffd", instance="ops2:9464"}'
+        values: '0+1x35'
+    alert_rule_test:
+      - eval_time: 6m
+        alertname: StaffInputDisconnects
+        exp_alerts: []
+      - eval_time: 25m
+        alertname: StaffInputDisconnects
+        exp_alerts:
+          - exp_labels: {severity: ticket, job: staffd, instance: "ops1:9464"}
+            exp_annotations:
+              summary: "ops1:9464: 30 input disconnects in 10 minutes"
+              description: "Senders connect and are lost again. A sender of oversized messages (above inputs.max_message_bytes, the largest ICD packet) is cut by ZeroMQ at each one: check the front end, then the network."
+
+  # ops1 at 230 MiB for 10 minutes fires after its 5 m "for"; ops2 at 100 MiB does not.
+  - interval: 1m
+    input_series:
+      - series: 'process_resident_memory_bytes{job="staffd", instance="ops1:9464"}'
+        values: '241172480x12'
+      - series: 'process_resident_memory_bytes{job="staffd", instance="ops2:9464"}'
+        values: '104857600x12'
+    alert_rule_test:
+      - eval_time: 3m
+        alertname: StaffMemoryHigh
+        exp_alerts: []
+      - eval_time: 8m
+        alertname: StaffMemoryHigh
+        exp_alerts:
+          - exp_labels: {severity: ticket, job: staffd, instance: "ops1:9464"}
+            exp_annotations:
+              summary: "ops1:9464: staffd resident memory 230MiB"
+              description: "Above the 200 MiB margin below the documented bound of 256 MiB. Check staff_queue_bytes (a flood fills the queues up to their bounds) and whether queues.* or output.* were raised."

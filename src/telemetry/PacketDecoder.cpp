@@ -127,13 +127,20 @@ PacketDecoder::PacketDecoder(ApidMap map) : map_(std::move(map)) {
   science_.flags.reserve(kMaxSamplesPerPacket);
 }
 
-DecodeStatus PacketDecoder::decode(std::span<const std::uint8_t> bytes) {
-  if (bytes.size() < kPrimaryHeaderSize) return reject(RejectReason::kLength);
+std::optional<RejectReason> checkFraming(std::span<const std::uint8_t> bytes) {
+  if (bytes.size() < kPrimaryHeaderSize) return RejectReason::kLength;
   const PrimaryHeader h = parsePrimaryHeader(bytes.data());
-  if (!primaryHeaderFixedFieldsValid(h)) return reject(RejectReason::kHeader);
-  if (h.totalLength() != bytes.size() || bytes.size() < kMinPacketSize) return reject(RejectReason::kLength);
+  if (!primaryHeaderFixedFieldsValid(h)) return RejectReason::kHeader;
+  if (h.totalLength() != bytes.size() || bytes.size() < kMinPacketSize) return RejectReason::kLength;
   const std::size_t crcAt = bytes.size() - kCrcSize;
-  if (crc16CcittFalse(bytes.first(crcAt)) != readBe16(bytes.data() + crcAt)) return reject(RejectReason::kCrc);
+  if (crc16CcittFalse(bytes.first(crcAt)) != readBe16(bytes.data() + crcAt)) return RejectReason::kCrc;
+  return std::nullopt;
+}
+
+DecodeStatus PacketDecoder::decode(std::span<const std::uint8_t> bytes) {
+  if (const auto framing = checkFraming(bytes)) return reject(*framing);
+  const PrimaryHeader h = parsePrimaryHeader(bytes.data());
+  const std::size_t crcAt = bytes.size() - kCrcSize;
 
   const auto entry = map_.find(h.apid);
   if (!entry) return reject(RejectReason::kApid);

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 
 #include "telemetry/ApidMap.hpp"
@@ -21,6 +22,13 @@ struct DecodeStatus {
 PrimaryHeader parsePrimaryHeader(const std::uint8_t* p);
 // The fixed fields of ICD 2 hold: version 0, type 0, secondary header 1, sequence flags 3.
 bool primaryHeaderFixedFieldsValid(const PrimaryHeader& h);
+
+// The checks of a packet that need neither the configuration nor any state, in the decoder's own
+// order (the same reason as decode() would give): at least a primary header (else kLength), its
+// fixed fields (kHeader), the length field against the octets and the smallest packet (kLength),
+// the CRC (kCrc, ICD 7). nullopt when all hold. Cheap enough for staffd's input threads, which
+// shed malformed input with it before copying it into a queue (docs/operations.md, "Memory").
+std::optional<RejectReason> checkFraming(std::span<const std::uint8_t> bytes);
 
 // Decodes the component blocks of a science packet. `blocks` holds exactly the three blocks.
 // Returns kDecodedRange when a count leaves 0..65535, else ok. Exposed for the benchmark.

@@ -89,6 +89,11 @@ PacketOutcome TelemetryFrontEnd::push(std::span<const std::uint8_t> bytes, std::
   return o;
 }
 
+void TelemetryFrontEnd::countRejected(RejectReason reason) {
+  ++counters_.packets;
+  ++counters_.rejected[static_cast<std::size_t>(reason)];
+}
+
 void TelemetryFrontEnd::flush(std::vector<FrontEndItem>& out) {
   for (auto& [apid, t] : science_) {
     released_.clear();

@@ -46,6 +46,10 @@ class TelemetryFrontEnd {
 
   // Decodes and tracks one packet; appends what it releases, in stream order, to `out`.
   PacketOutcome push(std::span<const std::uint8_t> bytes, std::vector<FrontEndItem>& out);
+  // Counts a packet that was offered and rejected for `reason` before it got here (staffd's input
+  // threads check the framing themselves, checkFraming): counters() then read as if push() had
+  // rejected it. Only for reasons checkFraming gives; changes no tracking state.
+  void countRejected(RejectReason reason);
   // Releases every packet held for re-ordering.
   void flush(std::vector<FrontEndItem>& out);
 

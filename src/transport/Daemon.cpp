@@ -3,6 +3,9 @@
 
 #include "transport/Log.hpp"
 
+#include <malloc.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <cinttypes>
 #include <cmath>
@@ -16,6 +19,7 @@
 #include "calibration/TransferFunctionSet.hpp"
 #include "pipeline/SpacecraftPipeline.hpp"
 #include "staff/v1/messages.pb.h"
+#include "telemetry/PacketDecoder.hpp"
 #include "telemetry/TelemetryFrontEnd.hpp"
 #include "transport/BoundedQueue.hpp"
 #include "telemetry/RawFileReader.hpp"
@@ -49,15 +53,51 @@ std::string randomRunId() {
   return hex64(v);
 }
 
-// Where a raw packet comes from: the live input, the journal being re-run at a restart, or a
-// journal marker of a front-end hold-timeout flush (no bytes).
-enum class Origin : std::uint8_t { kLive, kJournal, kFlushMarker };
+// Where a raw packet comes from: the live input, the journal being re-run at a restart, a
+// journal marker of a front-end hold-timeout flush (no bytes), or a packet the input thread
+// rejected itself (no bytes: only the verdict travels, see Daemon::Impl::inputLoop).
+enum class Origin : std::uint8_t { kLive, kJournal, kFlushMarker, kRejected };
 
 struct RawPacket {
   std::vector<std::uint8_t> bytes;
   SteadyClock::time_point arrival;
   Origin origin = Origin::kLive;
+  telemetry::RejectReason reason = telemetry::RejectReason::kCrc;  // kRejected: why
+  std::uint16_t apid = 0;                                           // kRejected: when readable
 };
+
+// What a queued item costs against the octet bounds (queues.ingest_bytes, bytes_per_spacecraft):
+// the octets it holds plus its bookkeeping (the item itself and its slot in the queue's deque).
+constexpr std::size_t kQueueItemOverhead = 128;
+std::size_t rawPacketBytes(std::size_t packetOctets) { return packetOctets + kQueueItemOverhead; }
+// A decoded science packet of n vector samples: 3 x 16-bit counts and a 32-bit flag word each.
+std::size_t scienceItemBytes(std::size_t n) {
+  return n * (3 * sizeof(std::uint16_t) + sizeof(core::QualityFlags)) + sizeof(telemetry::TrackedScience) +
+         kQueueItemOverhead;
+}
+// The octets a raw packet of this APID map entry occupies once decoded, from its n field (ICD 4:
+// octets 17-18 of a science packet), before decoding it.
+std::size_t decodedBytesEstimate(std::span<const std::uint8_t> p, telemetry::PacketKind kind) {
+  if (kind == telemetry::PacketKind::kScience && p.size() >= 19)
+    return scienceItemBytes(static_cast<std::size_t>((p[17] << 8) | p[18]));
+  return kQueueItemOverhead + sizeof(telemetry::FrontEndItem);
+}
+// The APID of a packet whose primary header is there, else 0 (a drop's or rejection's sc label).
+std::uint16_t apidOf(std::span<const std::uint8_t> p) {
+  return p.size() >= telemetry::kPrimaryHeaderSize ? telemetry::parsePrimaryHeader(p.data()).apid : 0;
+}
+
+// Memory back to the system after a burst (docs/operations.md, "Memory"): glibc keeps freed
+// memory in its arenas; once the queues held at least this much and are down to a quarter of it,
+// the status thread calls malloc_trim.
+constexpr std::size_t kTrimAfterQueueBytes = 4u << 20;
+
+double residentBytes() {
+  std::ifstream statm("/proc/self/statm");
+  double pages = 0, resident = 0;
+  if (!(statm >> pages >> resident)) return 0.0;
+  return resident * static_cast<double>(::sysconf(_SC_PAGESIZE));
+}
 
 // A rejected packet's reason, for the spacecraft's event topic (coalesced: at most one a second).
 struct RejectionNotice {
@@ -71,6 +111,12 @@ struct WorkItem {
   SteadyClock::time_point arrival;
   bool fromJournal = false;  // released while re-running the journal (restart re-prime)
 };
+
+std::size_t workItemBytes(const WorkItem& w) {
+  if (const auto* fe = std::get_if<telemetry::FrontEndItem>(&w.what))
+    if (const auto* t = std::get_if<telemetry::TrackedScience>(fe)) return scienceItemBytes(t->packet.n);
+  return kQueueItemOverhead + sizeof(WorkItem);
+}
 
 // header.sequence of a message already serialised, replaced (re-prime: the scratch numbering of
 // the replayed output is replaced by the run's own, docs/journal.md).
@@ -141,13 +187,14 @@ struct Daemon::Impl {
   std::map<int, std::uint64_t> reprimeUntil;    // restart: deterministic messages already published
   bool recovering = false;                      // this start continues a run from the journal
 
-  BoundedQueue<RawPacket> raw{65536};
+  BoundedQueue<RawPacket> raw{65536};          // octet bound: queues.ingest_bytes
   std::map<int, std::unique_ptr<BoundedQueue<WorkItem>>> work;  // per configured spacecraft
   std::map<int, std::unique_ptr<ScCounters>> counters;
 
   std::atomic<bool> stopping{false};
   std::atomic<bool> inputDone{false};
   std::atomic<std::uint64_t> rawDropped{0}, unconfigured{0};
+  std::size_t trimPeakBytes = 0;  // status thread: the queues' largest total since the last malloc_trim
   std::mutex frontEndMu;                      // guards frontEndSnapshot
   telemetry::FrontEndCounters frontEndSnapshot;
   SteadyClock::time_point started = SteadyClock::now();
@@ -181,60 +228,113 @@ struct Daemon::Impl {
       std::span<const std::uint8_t> p;
       std::uint64_t offset = 0;
       while (!stopping.load() && reader.next(p, offset)) {
-        raw.push(RawPacket{std::vector<std::uint8_t>(p.begin(), p.end()), SteadyClock::now(), Origin::kJournal});
+        raw.push(RawPacket{std::vector<std::uint8_t>(p.begin(), p.end()), SteadyClock::now(), Origin::kJournal},
+                 rawPacketBytes(p.size()));
         ++packets;
         for (; nextFlush < rec.flushAfter.size() && rec.flushAfter[nextFlush] <= packets; ++nextFlush)
-          raw.push(RawPacket{{}, SteadyClock::now(), Origin::kFlushMarker});
+          raw.push(RawPacket{{}, SteadyClock::now(), Origin::kFlushMarker}, rawPacketBytes(0));
       }
     }
     log->log(LogLevel::kInfo, "journal_rerun",
              {{"run_id", runId}, {"packets", std::to_string(packets)}, {"segments", std::to_string(rec.segments.size())}});
   }
 
+  // The spacecraft a packet's APID maps to, 0 when it is not mapped (for a drop's sc label).
+  int spacecraftOf(std::uint16_t apid) const {
+    const auto e = opt.config.apidMap.find(apid);
+    return e ? e->spacecraft : 0;
+  }
+
+  void countIngestDrop(std::span<const std::uint8_t> packet) {
+    const auto n = rawDropped.fetch_add(1) + 1;
+    metrics->packetDropped(DropReason::kIngestQueueFull, spacecraftOf(apidOf(packet)));
+    std::uint64_t suppressed = 0;
+    if (log->rateLimit("ingest_queue_full", kWarnEvery, suppressed))
+      log->log(LogLevel::kWarning, "ingest_queue_full",
+               {{"dropped_total", std::to_string(n)}, {"suppressed", std::to_string(suppressed)},
+                {"detail", "decode thread behind: packet dropped (staff_packets_dropped_total, status rejected_by_reason)"}});
+  }
+
+  // One thread per source. The packet is looked at where the source received it (no copy): a
+  // message whose framing is wrong (checkFraming: length, header, length field, CRC) is not copied
+  // at all, only its verdict is queued for the decode thread to count; a packet that would not fit
+  // into the ingest queue's octet bound is dropped, counted, before it is copied. So a flood of
+  // malformed or excess input costs the CRC of each message and no memory (issue 19).
   void inputLoop(PacketSource* src) {
-    std::vector<std::uint8_t> packet;
+    std::span<const std::uint8_t> packet;
     while (!stopping.load()) {
-      if (!src->next(packet, 200)) {
+      if (!src->nextView(packet, 200)) {
         if (src->done()) break;
         continue;
       }
-      RawPacket p{packet, SteadyClock::now()};
+      const auto arrival = SteadyClock::now();
+      const auto framing = telemetry::checkFraming(packet);
+      const std::size_t cost = rawPacketBytes(framing ? 0 : packet.size());
       if (replay) {
-        if (!raw.push(std::move(p))) break;
-      } else if (!raw.tryPush(std::move(p))) {
-        const auto n = rawDropped.fetch_add(1) + 1;
-        std::uint64_t suppressed = 0;
-        if (log->rateLimit("ingest_queue_full", kWarnEvery, suppressed))
-          log->log(LogLevel::kWarning, "ingest_queue_full",
-                   {{"dropped_total", std::to_string(n)}, {"suppressed", std::to_string(suppressed)},
-                    {"detail", "decode thread behind: packet dropped (counted in status rejected_by_reason)"}});
+        if (!raw.waitForRoom(cost)) break;
+      } else if (!raw.hasRoomFor(cost)) {
+        countIngestDrop(packet);
+        continue;
+      }
+      RawPacket p;
+      p.arrival = arrival;
+      if (framing) {
+        p.origin = Origin::kRejected;
+        p.reason = *framing;
+        p.apid = apidOf(packet);
+      } else {
+        p.bytes.assign(packet.begin(), packet.end());
+      }
+      if (replay) {
+        if (!raw.push(std::move(p), cost)) break;
+      } else if (!raw.tryPush(std::move(p), cost)) {  // another input thread took the room meanwhile
+        countIngestDrop(packet);
       }
     }
   }
 
+  // Live, a packet's room in its spacecraft's queue is decided before it is decoded (admit()), so
+  // that a packet dropped for lack of room never reaches the tracker: the tracker sees the gap and
+  // reports it with its missing samples, and every sample index stays accounted for. What the
+  // front end releases is then queued whatever the bound (forcePush): at most the packets the
+  // re-ordering window held beyond it. Replay and the journal re-run wait for room instead.
   void route(int sc, WorkItem item) {
     auto it = work.find(sc);
     if (it == work.end()) {
       const auto n = unconfigured.fetch_add(1) + 1;
+      metrics->packetDropped(DropReason::kUnconfiguredSpacecraft, sc);
       std::uint64_t suppressed = 0;
       if (log->rateLimit("unconfigured." + std::to_string(sc), kWarnEvery, suppressed))
         log->log(LogLevel::kWarning, "unconfigured_spacecraft",
                  {{"sc", std::to_string(sc)}, {"items_total", std::to_string(n)}, {"suppressed", std::to_string(suppressed)},
-                  {"detail", "a valid packet of a spacecraft not in the configuration: ignored"}});
+                  {"detail", "a valid packet of a spacecraft not in the configuration: ignored (staff_packets_dropped_total)"}});
       return;
     }
-    if (replay) {
-      it->second->push(std::move(item));
-    } else if (!it->second->tryPush(std::move(item))) {
-      const auto n = counters[sc]->queueDropped.fetch_add(1) + 1;
-      std::uint64_t suppressed = 0;
-      if (log->rateLimit("pipeline_queue_full." + std::to_string(sc), kWarnEvery, suppressed))
-        log->log(LogLevel::kWarning, "pipeline_queue_full",
-                 {{"sc", std::to_string(sc)}, {"dropped_total", std::to_string(n)},
-                  {"suppressed", std::to_string(suppressed)},
-                  {"detail", "calibration behind: packet dropped (status rejected_by_reason pipeline_queue_full)"}});
-    }
+    const std::size_t cost = workItemBytes(item);
+    if (replay || item.fromJournal) it->second->push(std::move(item), cost);
+    else it->second->forcePush(std::move(item), cost);
     metrics->queueDepth(sc, static_cast<double>(it->second->size()));
+  }
+
+  // Live: whether a packet of a configured spacecraft fits into that spacecraft's queue; if not it
+  // is dropped here, before decoding, and counted (pipeline_queue_full).
+  bool admit(const RawPacket& p, const telemetry::ApidMap& map) {
+    if (replay || p.origin != Origin::kLive) return true;
+    const auto entry = map.find(apidOf(p.bytes));
+    if (!entry) return true;  // the decoder rejects it (apid)
+    auto it = work.find(entry->spacecraft);
+    if (it == work.end()) return true;  // valid or not, it goes no further than the front end
+    if (it->second->hasRoomFor(decodedBytesEstimate(p.bytes, entry->kind))) return true;
+    const int sc = entry->spacecraft;
+    const auto n = counters[sc]->queueDropped.fetch_add(1) + 1;
+    metrics->packetDropped(DropReason::kPipelineQueueFull, sc);
+    std::uint64_t suppressed = 0;
+    if (log->rateLimit("pipeline_queue_full." + std::to_string(sc), kWarnEvery, suppressed))
+      log->log(LogLevel::kWarning, "pipeline_queue_full",
+               {{"sc", std::to_string(sc)}, {"dropped_total", std::to_string(n)},
+                {"suppressed", std::to_string(suppressed)},
+                {"detail", "calibration behind: packet dropped before decoding (a gap follows; staff_packets_dropped_total)"}});
+    return false;
   }
 
   void decodeLoop() {
@@ -284,7 +384,15 @@ struct Daemon::Impl {
         deliver(p->arrival);
         continue;
       }
-      const telemetry::PacketOutcome o = fe.push(p->bytes, items);
+      if (!admit(*p, fe.apidMap())) continue;
+      telemetry::PacketOutcome o;
+      if (p->origin == Origin::kRejected) {
+        fe.countRejected(p->reason);
+        o.reason = p->reason;
+        o.apid = p->apid;
+      } else {
+        o = fe.push(p->bytes, items);
+      }
       if (o.accepted) {
         // Only accepted packets change pipeline state, and only they re-read as the same packets
         // (a garbage message would not): the journal holds exactly those, before their items go
@@ -518,7 +626,9 @@ struct Daemon::Impl {
       std::lock_guard lock(frontEndMu);
       fc = frontEndSnapshot;
     }
-    s.set_packets_received(fc.packets + rawDropped.load());
+    std::uint64_t pipelineDropped = 0;  // dropped before decoding, so not among fc.packets
+    for (const auto& [sc, c] : counters) pipelineDropped += c->queueDropped.load();
+    s.set_messages_offered(fc.packets + rawDropped.load() + pipelineDropped);
     s.set_packets_rejected(fc.rejectedTotal());
     for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
       (*s.mutable_rejected_by_reason())[std::string(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)))] = fc.rejected[r];
@@ -557,6 +667,7 @@ struct Daemon::Impl {
       const v1::Status s = status();
       s.SerializeToString(&payload);
       publishAs(std::string(kStatusTopic), std::move(payload), PublishTag{true, 0, 0, s.header().sequence()});
+      watchMemory();
       for (const auto& [topic, n] : publisher->droppedByTopic()) {
         auto& seen = dropsLogged[topic];
         if (n > seen) {
@@ -569,6 +680,34 @@ struct Daemon::Impl {
     }
   }
   std::map<std::string, std::uint64_t> dropsLogged;  // status thread only
+
+  // Status thread, every status interval: the queues' octets and the resident set to the metrics;
+  // after a burst (the queues held kTrimAfterQueueBytes or more and hold a quarter of that or less
+  // now) the freed memory goes back to the system. glibc keeps what a thread freed in that
+  // thread's arena and returns only the top of a heap by itself: after a 20 s flood RSS stayed at
+  // the peak without this (docs/reliability.md, "Adversarial test").
+  void watchMemory() {
+    std::size_t now = raw.bytes(), peak = raw.takePeakBytes();
+    metrics->queueBytes("ingest", 0, static_cast<double>(raw.bytes()));
+    for (auto& [sc, q] : work) {
+      const std::size_t b = q->bytes();
+      now += b;
+      peak += q->takePeakBytes();
+      metrics->queueBytes("pipeline", sc, static_cast<double>(b));
+    }
+    const std::size_t pub = publisher->queueBytes();
+    now += pub;
+    peak += pub;
+    metrics->queueBytes("publish", 0, static_cast<double>(pub));
+    trimPeakBytes = std::max(trimPeakBytes, peak);
+    if (trimPeakBytes >= kTrimAfterQueueBytes && now <= trimPeakBytes / 4) {
+#ifdef __GLIBC__
+      ::malloc_trim(0);
+#endif
+      trimPeakBytes = 0;
+    }
+    metrics->residentMemory(residentBytes());
+  }
 };
 
 Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
@@ -580,6 +719,7 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   // decoded packets queued (docs/performance.md, "Memory"). A few FFT blocks of read-ahead suffice.
   if (d.replay) d.raw.setCapacity(kReplayRawQueuePackets);
   const DaemonConfig& cfg = d.opt.config;
+  d.raw.setByteCapacity(static_cast<std::size_t>(cfg.ingestQueueBytes));
   const auto ids = cfg.spacecraftIds();
   const auto tables = calibration::TransferFunctionSet::load(cfg.transferFunctions, ids);
   std::uint64_t combined = tables.fingerprint();
@@ -599,7 +739,8 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
     combined = calibration::fnv1a(both.data(), both.size(), combined);
     const auto liveBound = static_cast<std::size_t>(cfg.queuePacketsPerSpacecraft);
     d.work[sc] = std::make_unique<BoundedQueue<WorkItem>>(
-        d.replay ? std::min(kReplayWorkQueueItems, liveBound) : liveBound);
+        d.replay ? std::min(kReplayWorkQueueItems, liveBound) : liveBound,
+        static_cast<std::size_t>(cfg.queueBytesPerSpacecraft));
     d.counters[sc] = std::make_unique<ScCounters>();
   }
   d.calibrationId = hex64(combined);
@@ -706,7 +847,7 @@ int Daemon::run() {
   if (d.journal) d.journal->closeClean();
   {
     Logger::Fields f{{"run_id", d.runId}, {"uptime_s", std::to_string(last.uptime_s())},
-                     {"packets_received", std::to_string(last.packets_received())},
+                     {"messages_offered", std::to_string(last.messages_offered())},
                      {"packets_rejected", std::to_string(last.packets_rejected())}};
     for (const auto& x : last.spacecraft()) {
       const std::string p = "sc" + std::to_string(x.spacecraft()) + "_";

@@ -61,6 +61,8 @@ struct DaemonConfig {
   LogLevel logLevel = LogLevel::kInfo;
   bool logJson = false;
   int queuePacketsPerSpacecraft = 4096;
+  std::uint64_t queueBytesPerSpacecraft = 8ull << 20;  // decode -> calibration, decoded octets
+  std::uint64_t ingestQueueBytes = 16ull << 20;        // input -> decode, raw octets
   JournalConfig journal;                          // directory empty: no journal
   staff::v1::StaffdConfig effective;              // the proto with every default filled in
 

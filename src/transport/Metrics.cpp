@@ -23,6 +23,8 @@ constexpr telemetry::PacketKind kKinds[] = {telemetry::PacketKind::kScience,
                                             telemetry::PacketKind::kSunPulse,
                                             telemetry::PacketKind::kAttitude};
 constexpr std::string_view kPublishedFrames[] = {"sr2", "gse"};
+constexpr std::string_view kDropReasonNames[] = {"ingest_queue_full", "pipeline_queue_full",
+                                                 "unconfigured_spacecraft"};
 
 std::size_t kindIndex(telemetry::PacketKind k) { return static_cast<std::size_t>(k) - 1; }
 bool knownSc(int sc) { return sc >= 1 && sc <= Metrics::kMaxSpacecraft; }
@@ -32,6 +34,8 @@ std::string scFrameKey(int sc, std::string_view frame) {
 }
 
 }  // namespace
+
+std::string_view dropReasonName(DropReason r) { return kDropReasonNames[static_cast<std::size_t>(r)]; }
 
 MetricsConfig MetricsConfig::fromProto(const v1::MetricsConfig& proto) {
   MetricsConfig c;
@@ -90,6 +94,29 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                         .Register(reg);
   refusedInput_ = &refusedFamily_->Add({{"socket", "input"}});
   refusedOutput_ = &refusedFamily_->Add({{"socket", "output"}});
+  droppedPackets_ = &prometheus::BuildCounter()
+                         .Name("staff_packets_dropped_total")
+                         .Help("Messages taken in and dropped or ignored without a verdict on their content, by reason and spacecraft")
+                         .Register(reg);
+  auto& connections = prometheus::BuildCounter()
+                          .Name("staff_input_connections_total")
+                          .Help("Peers connected to the ZeroMQ inputs")
+                          .Register(reg);
+  inputConnections_ = &connections.Add({});
+  auto& disconnects = prometheus::BuildCounter()
+                          .Name("staff_input_disconnects_total")
+                          .Help("Peers of the ZeroMQ inputs lost, including those cut for a message above max_message_bytes")
+                          .Register(reg);
+  inputDisconnects_ = &disconnects.Add({});
+  queueBytes_ = &prometheus::BuildGauge()
+                     .Name("staff_queue_bytes")
+                     .Help("Octets held in the daemon's bounded queues (ingest, pipeline per spacecraft, publish)")
+                     .Register(reg);
+  auto& rss = prometheus::BuildGauge()
+                  .Name("process_resident_memory_bytes")
+                  .Help("Resident memory of the daemon (VmRSS)")
+                  .Register(reg);
+  residentMemory_ = &rss.Add({});
   queueDepth_ = &prometheus::BuildGauge()
                      .Name("staff_queue_depth")
                      .Help("Packets waiting in the ingest to pipeline queue")
@@ -127,6 +154,14 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
     queueDepthBySc_[sc] = &queueDepth_->Add({{"sc", s}});
     for (auto f : kPublishedFrames) published(sc, f);
   }
+  // Every reason for spacecraft 1..4, and sc 0 (APID not mapped) for the one reason that can have it.
+  for (std::size_t r = 0; r < kDropReasonCount; ++r)
+    for (int sc = 0; sc <= kMaxSpacecraft; ++sc)
+      if (sc > 0 || r == static_cast<std::size_t>(DropReason::kIngestQueueFull))
+        droppedBySc_[r][static_cast<std::size_t>(sc)] =
+            &droppedPackets_->Add({{"reason", std::string(kDropReasonNames[r])}, {"sc", std::to_string(sc)}});
+  queueBytes("ingest", 0, 0.0);
+  queueBytes("publish", 0, 0.0);
   for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
     rejectedByReason_[r] = &rejected_->Add(
         {{"reason", std::string(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)))}});
@@ -212,6 +247,43 @@ void Metrics::publishDropped(std::string_view topic, std::uint64_t n) { byTopic(
 void Metrics::connectionRefused(std::string_view socket) {
   (socket == "output" ? refusedOutput_ : refusedInput_)->Increment();
 }
+prometheus::Counter& Metrics::dropped(DropReason reason, int sc) {
+  const auto r = static_cast<std::size_t>(reason);
+  if (sc >= 0 && sc <= kMaxSpacecraft)
+    if (prometheus::Counter* c = droppedBySc_[r][static_cast<std::size_t>(sc)]) return *c;
+  const std::string key = std::string(kDropReasonNames[r]) + "/" + std::to_string(sc);
+  std::lock_guard lock(labelMutex_);
+  auto it = droppedByReasonSc_.find(key);
+  if (it == droppedByReasonSc_.end())
+    it = droppedByReasonSc_
+             .emplace(key, &droppedPackets_->Add({{"reason", std::string(kDropReasonNames[r])}, {"sc", std::to_string(sc)}}))
+             .first;
+  return *it->second;
+}
+
+void Metrics::packetDropped(DropReason reason, int sc) { dropped(reason, sc).Increment(); }
+
+void Metrics::inputConnected() { inputConnections_->Increment(); }
+void Metrics::inputDisconnected() { inputDisconnects_->Increment(); }
+
+void Metrics::queueBytes(std::string_view queue, int sc, double bytes) {
+  const std::string key = std::string(queue) + "/" + std::to_string(sc);
+  prometheus::Gauge* g = nullptr;
+  {
+    std::lock_guard lock(labelMutex_);
+    auto it = queueBytesByQueue_.find(key);
+    if (it == queueBytesByQueue_.end()) {
+      prometheus::Labels labels{{"queue", std::string(queue)}};
+      if (sc > 0) labels.emplace("sc", std::to_string(sc));
+      it = queueBytesByQueue_.emplace(key, &queueBytes_->Add(labels)).first;
+    }
+    g = it->second;
+  }
+  g->Set(bytes);
+}
+
+void Metrics::residentMemory(double bytes) { residentMemory_->Set(bytes); }
+
 void Metrics::queueDepth(int sc, double depth) { bySc(*queueDepth_, queueDepthBySc_, sc).Set(depth); }
 void Metrics::processingLatency(double seconds) { latency_->Observe(seconds); }
 void Metrics::spinPeriod(int sc, double seconds) { bySc(*spinPeriod_, spinPeriodBySc_, sc).Set(seconds); }

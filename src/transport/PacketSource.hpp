@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 namespace staff::transport {
@@ -16,11 +17,22 @@ class PacketSource {
   // `packet` (reusing its capacity). False on timeout, after stop() and at the end of the input;
   // done() tells the last two from a timeout.
   virtual bool next(std::vector<std::uint8_t>& packet, int timeoutMs) = 0;
+  // The same without a copy where the source can avoid one: `packet` views the source's own
+  // buffer until the next call. Unlike next(), a source may yield an empty packet here (a live
+  // message whose last frame is empty: ICD 8 makes it a `length` rejection, which the daemon counts).
+  virtual bool nextView(std::span<const std::uint8_t>& packet, int timeoutMs) {
+    if (!next(viewBuffer_, timeoutMs)) return false;
+    packet = viewBuffer_;
+    return true;
+  }
   // Makes a waiting or later next() return false at once. Safe from any thread and from a signal
   // handler.
   virtual void stop() = 0;
   // True once no packet will come any more: stopped, or (files) read to the end.
   virtual bool done() const = 0;
+
+ private:
+  std::vector<std::uint8_t> viewBuffer_;  // nextView()'s copy for sources that only copy
 };
 
 }  // namespace staff::transport

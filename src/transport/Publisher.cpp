@@ -27,6 +27,13 @@ struct Item {
   PublishTag tag;
 };
 
+// What a queued message costs against PublisherConfig::queueBytes: its octets and the bookkeeping.
+std::size_t itemBytes(const std::string& topic, const std::string& payload) {
+  return topic.size() + payload.size() + sizeof(Item);
+}
+
+using SteadyClock = std::chrono::steady_clock;
+
 void setInt(void* socket, int option, int value) {
   if (zmq_setsockopt(socket, option, &value, sizeof value) != 0)
     throw std::runtime_error(std::string("zmq_setsockopt: ") + zmq_strerror(zmq_errno()));
@@ -45,9 +52,14 @@ void PublisherConfig::validate() const {
     throw core::ConfigError("output.endpoint", "'" + endpoint + "' is not a tcp:// or ipc:// endpoint",
                             "write e.g. \"tcp://127.0.0.1:5556\" or \"ipc:///run/staff/out\"");
   if (sendHighWaterMark < 0)
-    throw core::ConfigError("output.send_high_water_mark", "must be >= 0", "use 10000 (the default)");
+    throw core::ConfigError("output.send_high_water_mark", "must be >= 0", "use 2000 (the default)");
   if (queueCapacity == 0)
     throw core::ConfigError("output.queue_messages", "must be positive", "use 10000 (the default)");
+  if (queueBytes < 65536)
+    throw core::ConfigError("output.queue_bytes", "must be at least 65536 (one largest message)",
+                            "use 16777216 (16 MiB, the default)");
+  if (retainedResendInterval.count() < 0 || retainedResendInterval > std::chrono::seconds(60))
+    throw core::ConfigError("output.retained_resend_interval_s", "must be 0..60 seconds", "use 0.5 (the default)");
   if (linger.count() < 0) throw core::ConfigError("output.linger_s", "must be >= 0", "use 2 (the default)");
 }
 
@@ -59,6 +71,18 @@ PublisherConfig PublisherConfig::fromProto(const v1::OutputConfig& proto) {
     if (proto.queue_messages() <= 0)
       throw core::ConfigError("output.queue_messages", "must be positive", "use 10000 (the default)");
     c.queueCapacity = static_cast<std::size_t>(proto.queue_messages());
+  }
+  if (proto.has_queue_bytes()) {
+    if (proto.queue_bytes() < 65536 || proto.queue_bytes() > (16ull << 30))
+      throw core::ConfigError("output.queue_bytes", "must be 65536..17179869184 octets",
+                              "use 16777216 (16 MiB, the default)");
+    c.queueBytes = static_cast<std::size_t>(proto.queue_bytes());
+  }
+  if (proto.has_retained_resend_interval_s()) {
+    const double r = proto.retained_resend_interval_s();
+    if (!(r >= 0.0) || r > 60.0)
+      throw core::ConfigError("output.retained_resend_interval_s", "must be 0..60 seconds", "use 0.5 (the default)");
+    c.retainedResendInterval = std::chrono::milliseconds(std::llround(r * 1000.0));
   }
   if (proto.has_linger_s()) {
     if (!(proto.linger_s() >= 0.0) || !std::isfinite(proto.linger_s()))
@@ -88,6 +112,7 @@ TopicCounters PublisherStats::total() const {
     t.droppedQueueFull += c.droppedQueueFull;
     t.droppedSubscriberFull += c.droppedSubscriberFull;
     t.resent += c.resent;
+    t.resendsCoalesced += c.resendsCoalesced;
   }
   return t;
 }
@@ -102,7 +127,8 @@ struct Publisher::Impl {
 
   mutable std::mutex queueMutex;       // guards queue and closing
   std::condition_variable room;        // the sender took the queue (publishWaiting waits on it)
-  std::vector<Item> queue;             // bounded by config.queueCapacity
+  std::vector<Item> queue;             // bounded by config.queueCapacity and config.queueBytes
+  std::size_t queuedBytes = 0;         // itemBytes() of what is in queue
   bool closing = false;
 
   mutable std::mutex statsMutex;       // guards stats
@@ -110,6 +136,10 @@ struct Publisher::Impl {
 
   std::atomic<SentObserver*> observer{nullptr};  // told about sent tagged messages
   std::map<std::string, std::string> lastValue;  // retained topic -> last payload (sender thread only)
+  // Sender thread only: when each retained topic was last re-sent, and the topics whose re-send
+  // waits for the end of its interval (a subscription came within it).
+  std::map<std::string, SteadyClock::time_point> lastResend;
+  std::map<std::string, bool> resendPending;
   std::thread thread;
 
   bool retained(const std::string& topic) const {
@@ -189,7 +219,44 @@ struct Publisher::Impl {
     if (!complete) countDrop(item.topic, false);
     if (item.tag.valid)
       if (SentObserver* o = observer.load()) o->sent(item.topic, item.tag);
-    if (retained(item.topic)) lastValue[item.topic] = std::move(item.payload);
+    if (retained(item.topic)) {
+      // Whoever subscribed since the last re-send has this newer value now: nothing is pending.
+      if (auto it = resendPending.find(item.topic); it != resendPending.end() && it->second) {
+        it->second = false;
+        std::lock_guard lock(statsMutex);
+        stats.byTopic[item.topic].resendsCoalesced++;
+      }
+      lastValue[item.topic] = std::move(item.payload);
+    }
+  }
+
+  void resend(const std::string& topic, const std::string& payload, SteadyClock::time_point now) {
+    const bool complete = sendTwoFrames(topic, payload);
+    lastResend[topic] = now;
+    {
+      std::lock_guard lock(statsMutex);
+      stats.byTopic[topic].resent++;
+    }
+    if (!complete) countDrop(topic, false);
+  }
+
+  // The pending re-sends whose interval is over; returns how long until the next one is due
+  // (-1: none pending), for the sender's poll.
+  long sendDueResends() {
+    const auto now = SteadyClock::now();
+    long waitMs = -1;
+    for (auto& [topic, pending] : resendPending) {
+      if (!pending) continue;
+      const auto due = lastResend[topic] + config.retainedResendInterval;
+      if (due <= now) {
+        pending = false;
+        resend(topic, lastValue.at(topic), now);
+        continue;
+      }
+      const long left = static_cast<long>(std::chrono::ceil<std::chrono::milliseconds>(due - now).count());
+      waitMs = waitMs < 0 ? left : std::min(waitMs, left);
+    }
+    return waitMs;
   }
 
   void handleSubscriptions() {
@@ -209,14 +276,20 @@ struct Publisher::Impl {
         std::lock_guard lock(statsMutex);
         stats.subscriptions++;
       }
+      const auto now = SteadyClock::now();
       for (const auto& [topic, payload] : lastValue) {
         if (!std::string_view(topic).starts_with(prefix)) continue;
-        const bool complete = sendTwoFrames(topic, payload);
-        {
-          std::lock_guard lock(statsMutex);
-          stats.byTopic[topic].resent++;
+        auto last = lastResend.find(topic);
+        if (last == lastResend.end() || now - last->second >= config.retainedResendInterval) {
+          resend(topic, payload, now);
+        } else {
+          bool& pending = resendPending[topic];
+          if (pending) {
+            std::lock_guard lock(statsMutex);
+            stats.byTopic[topic].resendsCoalesced++;
+          }
+          pending = true;
         }
-        if (!complete) countDrop(topic, false);
       }
     }
     zmq_msg_close(&msg);
@@ -229,9 +302,11 @@ struct Publisher::Impl {
       for (;;) {
         handleSubscriptions();
         bool stop = false;
+        const long resendWaitMs = sendDueResends();
         {
           std::lock_guard lock(queueMutex);
           batch.swap(queue);
+          queuedBytes = 0;
           stop = closing;
         }
         room.notify_all();
@@ -242,7 +317,7 @@ struct Publisher::Impl {
         batch.clear();
         if (sentSome) continue;
         if (stop) break;
-        if (zmq_poll(items, 2, -1) < 0 && zmq_errno() != EINTR) break;
+        if (zmq_poll(items, 2, resendWaitMs) < 0 && zmq_errno() != EINTR) break;
         if (items[1].revents & ZMQ_POLLIN) wake.drain();
       }
     } catch (const std::exception&) {
@@ -325,9 +400,12 @@ bool Publisher::publish(std::string topic, std::string payload, PublishTag tag) 
   bool accepted = false;
   {
     std::lock_guard lock(i.queueMutex);
-    if (!i.closing && i.queue.size() < i.config.queueCapacity) {
+    const std::size_t cost = itemBytes(topic, payload);
+    if (!i.closing && i.queue.size() < i.config.queueCapacity &&
+        (i.queue.empty() || i.queuedBytes + cost <= i.config.queueBytes)) {
       wasEmpty = i.queue.empty();
       accepted = true;
+      i.queuedBytes += cost;
       {
         std::lock_guard slock(i.statsMutex);
         i.stats.byTopic[topic].queued++;
@@ -349,13 +427,18 @@ bool Publisher::publishWaiting(std::string topic, std::string payload, PublishTa
   bool wasEmpty = false;
   {
     std::unique_lock lock(i.queueMutex);
-    i.room.wait(lock, [&] { return i.closing || i.queue.size() < i.config.queueCapacity; });
+    const std::size_t cost = itemBytes(topic, payload);
+    i.room.wait(lock, [&] {
+      return i.closing || i.queue.empty() ||
+             (i.queue.size() < i.config.queueCapacity && i.queuedBytes + cost <= i.config.queueBytes);
+    });
     if (i.closing) {
       lock.unlock();
       i.countDrop(topic, true);
       return false;
     }
     wasEmpty = i.queue.empty();
+    i.queuedBytes += cost;
     {
       std::lock_guard slock(i.statsMutex);
       i.stats.byTopic[topic].queued++;
@@ -389,6 +472,11 @@ std::map<std::string, std::uint64_t> Publisher::droppedByTopic() const {
   for (const auto& [topic, c] : impl_->stats.byTopic)
     if (c.dropped() > 0) out[topic] = c.dropped();
   return out;
+}
+
+std::size_t Publisher::queueBytes() const {
+  std::lock_guard lock(impl_->queueMutex);
+  return impl_->queuedBytes;
 }
 
 std::size_t Publisher::queueDepth() const {

@@ -26,8 +26,14 @@ class Metrics;
 
 struct PublisherConfig {
   std::string endpoint = "tcp://127.0.0.1:5556";  // bound; "tcp://127.0.0.1:*" = ephemeral port
-  int sendHighWaterMark = 10000;                 // ZMQ_SNDHWM: messages queued per subscriber
-  std::size_t queueCapacity = 10000;             // internal queue (caller -> sender thread)
+  // ZMQ_SNDHWM: messages queued per subscriber. ZeroMQ shares a message's octets between the
+  // subscribers' pipes, so the pipes hold at most this many messages in all: 2000 x 16.5 KiB (the
+  // largest message at the default output settings, an HBR spectrum) = 33 MiB (docs/operations.md).
+  int sendHighWaterMark = 2000;
+  std::size_t queueCapacity = 10000;             // internal queue (caller -> sender thread), messages
+  std::size_t queueBytes = 16u << 20;            // the same queue, octets of topic + payload
+  // A retained topic is re-sent to late joiners at most once per interval (0: at every subscription).
+  std::chrono::milliseconds retainedResendInterval{500};
   std::chrono::milliseconds linger{2000};        // at close: how long queued output may take
   std::vector<std::string> retainedTopics;       // re-sent to late joiners; see defaultRetained()
   std::optional<int> sendBufferBytes;            // ZMQ_SNDBUF (kernel socket buffer); unset: OS
@@ -42,7 +48,8 @@ struct PublisherConfig {
   // PublisherConfig with the daemon's retained topics (staff.status, staff.sc{1..4}.dc.sr2).
   static PublisherConfig defaults();
   void validate() const;  // throws core::ConfigError
-  // From staffd.output (endpoint, send_high_water_mark, queue_messages, linger_s, curve).
+  // From staffd.output (endpoint, send_high_water_mark, queue_messages, queue_bytes, linger_s,
+  // replay_subscriber_wait_s, retained_resend_interval_s, curve).
   static PublisherConfig fromProto(const v1::OutputConfig& proto);
 };
 
@@ -69,6 +76,7 @@ struct TopicCounters {
   std::uint64_t droppedQueueFull = 0;      // publish() found the queue full (or the publisher closed)
   std::uint64_t droppedSubscriberFull = 0; // sent, but missed by at least one full subscriber
   std::uint64_t resent = 0;          // last-value re-sends to late joiners
+  std::uint64_t resendsCoalesced = 0;  // subscriptions served by a later re-send or a new message
 
   std::uint64_t dropped() const { return droppedQueueFull + droppedSubscriberFull; }
 };
@@ -95,7 +103,11 @@ struct PublisherStats {
 // is counted (a message missed by several subscribers counts once).
 // Late joiners: ZMQ_XPUB_VERBOSE passes every subscription; on one, the cached last message of
 // each retained topic it matches is sent again, byte-identical (same header.sequence), to every
-// subscriber matching that topic: subscribers recognise the repeat by its sequence number.
+// subscriber matching that topic: subscribers recognise the repeat by its sequence number. Since
+// every re-send reaches every subscriber of the topic, a topic is re-sent at most once per
+// retainedResendInterval: a subscription within the interval after a re-send is served by one
+// re-send at its end, or by the topic's next new message if that comes first. Churning subscribers
+// so cost the others at most one repeat per topic per interval (issue 19).
 // Thread-safety: publish(), stats() and queueDepth() from any thread; close() and the destructor
 // from one thread. Shutdown sends everything queued, then closes the socket with the configured
 // linger (bounded) and joins the thread.
@@ -121,6 +133,7 @@ class Publisher {
   PublisherStats stats() const;
   std::map<std::string, std::uint64_t> droppedByTopic() const;  // for the status message
   std::size_t queueDepth() const;
+  std::size_t queueBytes() const;  // octets (topic + payload) waiting for the sender thread
   // The bound endpoint (ZMQ_LAST_ENDPOINT: with the port chosen for "tcp://...:*").
   const std::string& endpoint() const { return endpoint_; }
 

@@ -29,8 +29,8 @@ void ZmqSourceConfig::validate(const std::string& field) const {
   if (maxMessageBytes == 0 || maxMessageBytes < -1)
     throw core::ConfigError(field + ".max_message_bytes", "must be positive",
                             "leave it unset for 65542 (the largest ICD packet)");
-  if (receiveHighWaterMark && *receiveHighWaterMark < 0)
-    throw core::ConfigError(field + ".receive_high_water_mark", "must be >= 0", "use 0 (no limit) or more");
+  if (receiveHighWaterMark < 0)
+    throw core::ConfigError(field + ".receive_high_water_mark", "must be >= 0", "leave it unset for 64 (0: no limit)");
   if (kind == SocketKind::kPull && !subscribe.empty())
     throw core::ConfigError(field + ".subscribe", "only a SUB input subscribes", "remove it or set kind: SUB");
   if (curve.enabled && !binds())
@@ -58,6 +58,7 @@ ZmqSourceConfig ZmqSourceConfig::fromProto(const v1::InputConfig& proto, const s
 }
 
 struct ZmqPacketSource::Impl {
+  Metrics* metrics = nullptr;     // optional: connections and disconnects
   zmq::context_t ctx{1};
   std::unique_ptr<ZapHandler> zap;  // CURVE only; destroyed after the sockets, before the context
   zmq::socket_t socket;
@@ -77,8 +78,14 @@ struct ZmqPacketSource::Impl {
       std::memcpy(&id, event.data(), sizeof id);
       switch (id) {
         case ZMQ_EVENT_ACCEPTED:
-        case ZMQ_EVENT_CONNECTED: connections.fetch_add(1, std::memory_order_relaxed); break;
-        case ZMQ_EVENT_DISCONNECTED: disconnects.fetch_add(1, std::memory_order_relaxed); break;
+        case ZMQ_EVENT_CONNECTED:
+          connections.fetch_add(1, std::memory_order_relaxed);
+          if (metrics) metrics->inputConnected();
+          break;
+        case ZMQ_EVENT_DISCONNECTED:
+          disconnects.fetch_add(1, std::memory_order_relaxed);
+          if (metrics) metrics->inputDisconnected();
+          break;
         case ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL:
         case ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL:
         case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH: handshakeFailures.fetch_add(1, std::memory_order_relaxed); break;
@@ -87,34 +94,70 @@ struct ZmqPacketSource::Impl {
     }
   }
 
-  // Receives one whole message if one is waiting; true when it yielded a packet.
-  bool receive(std::vector<std::uint8_t>& packet) {
-    if (!socket.recv(frame, zmq::recv_flags::dontwait)) return false;
-    int frames = 1;
-    while (frame.more()) {  // the remaining frames of a message are delivered together
-      (void)socket.recv(frame, zmq::recv_flags::none);
-      ++frames;
+  // Receives one whole message if one is waiting: `frame` then holds its last frame, the packet
+  // (ICD 1). `keepEmpty`: an empty last frame is yielded too (the daemon counts it as a `length`
+  // rejection, ICD 8); otherwise it is dropped here, counted in emptyPackets.
+  bool receive(bool keepEmpty) {
+    for (;;) {
+      if (!socket.recv(frame, zmq::recv_flags::dontwait)) return false;
+      int frames = 1;
+      while (frame.more()) {  // the remaining frames of a message are delivered together
+        (void)socket.recv(frame, zmq::recv_flags::none);
+        ++frames;
+      }
+      messages.fetch_add(1, std::memory_order_relaxed);
+      if (frames > 1) multipart.fetch_add(1, std::memory_order_relaxed);
+      if (frame.size() == 0) {
+        empty.fetch_add(1, std::memory_order_relaxed);
+        if (!keepEmpty) continue;
+      }
+      packets.fetch_add(1, std::memory_order_relaxed);
+      return true;
     }
-    messages.fetch_add(1, std::memory_order_relaxed);
-    if (frames > 1) multipart.fetch_add(1, std::memory_order_relaxed);
-    if (frame.size() == 0) {
-      empty.fetch_add(1, std::memory_order_relaxed);
-      return false;
+  }
+
+  // Waits up to timeoutMs (negative: without limit) for a message; true once `frame` holds one.
+  bool wait(int timeoutMs, bool keepEmpty) {
+    using Clock = std::chrono::steady_clock;
+    const auto deadline = Clock::now() + std::chrono::milliseconds(timeoutMs < 0 ? 0 : timeoutMs);
+    zmq_pollitem_t items[3] = {{socket.handle(), 0, ZMQ_POLLIN, 0},
+                               {monitor.handle(), 0, ZMQ_POLLIN, 0},
+                               {nullptr, stopFd.fd(), ZMQ_POLLIN, 0}};
+    for (;;) {
+      if (stopped.load(std::memory_order_relaxed)) return false;
+      // Messages already queued are taken before polling (poll on a ZeroMQ socket is edge-driven).
+      if (receive(keepEmpty)) return true;
+      long waitMs = -1;
+      if (timeoutMs >= 0) {
+        // Rounded up: truncated, the last millisecond before the deadline polled with a 0 timeout
+        // over and over (a busy loop of up to 1 ms at every timeout, 5 times a second when idle).
+        const auto leftUs = std::chrono::duration_cast<std::chrono::microseconds>(deadline - Clock::now()).count();
+        waitMs = leftUs <= 0 ? 0 : static_cast<long>((leftUs + 999) / 1000);
+      }
+      const int n = zmq_poll(items, 3, waitMs);
+      if (n < 0 && zmq_errno() != EINTR) throw std::runtime_error(std::string("zmq_poll: ") + zmq_strerror(zmq_errno()));
+      if (items[2].revents & ZMQ_POLLIN) {
+        stopped.store(true, std::memory_order_relaxed);
+        return false;
+      }
+      if (items[1].revents & ZMQ_POLLIN) drainMonitor();
+      if ((items[0].revents & ZMQ_POLLIN) && receive(keepEmpty)) return true;
+      if (timeoutMs >= 0 && Clock::now() >= deadline) {
+        drainMonitor();
+        return receive(keepEmpty);
+      }
     }
-    const auto* p = static_cast<const std::uint8_t*>(frame.data());
-    packet.assign(p, p + frame.size());
-    packets.fetch_add(1, std::memory_order_relaxed);
-    return true;
   }
 };
 
 ZmqPacketSource::ZmqPacketSource(const ZmqSourceConfig& config, Metrics* metrics) : impl_(std::make_unique<Impl>()) {
   config.validate();
+  impl_->metrics = metrics;
   auto& s = impl_->socket;
   s = zmq::socket_t(impl_->ctx, config.kind == SocketKind::kSub ? zmq::socket_type::sub : zmq::socket_type::pull);
   s.set(zmq::sockopt::linger, 0);
   s.set(zmq::sockopt::maxmsgsize, config.maxMessageBytes);
-  if (config.receiveHighWaterMark) s.set(zmq::sockopt::rcvhwm, *config.receiveHighWaterMark);
+  s.set(zmq::sockopt::rcvhwm, config.receiveHighWaterMark);
   if (config.kind == SocketKind::kSub) s.set(zmq::sockopt::subscribe, config.subscribe);
   if (config.curve.enabled) {
     // The ZAP handler must be bound before the socket: libzmq admits every CURVE client when there
@@ -151,35 +194,16 @@ ZmqPacketSource::~ZmqPacketSource() {
 }
 
 bool ZmqPacketSource::next(std::vector<std::uint8_t>& packet, int timeoutMs) {
-  using Clock = std::chrono::steady_clock;
-  const auto deadline = Clock::now() + std::chrono::milliseconds(timeoutMs < 0 ? 0 : timeoutMs);
-  zmq_pollitem_t items[3] = {{impl_->socket.handle(), 0, ZMQ_POLLIN, 0},
-                             {impl_->monitor.handle(), 0, ZMQ_POLLIN, 0},
-                             {nullptr, impl_->stopFd.fd(), ZMQ_POLLIN, 0}};
-  for (;;) {
-    if (impl_->stopped.load(std::memory_order_relaxed)) return false;
-    // Messages already queued are taken before polling (poll on a ZeroMQ socket is edge-driven).
-    if (impl_->receive(packet)) return true;
-    long wait = -1;
-    if (timeoutMs >= 0) {
-      // Rounded up: truncated, the last millisecond before the deadline polled with a 0 timeout
-      // over and over (a busy loop of up to 1 ms at every timeout, 5 times a second when idle).
-      const auto leftUs = std::chrono::duration_cast<std::chrono::microseconds>(deadline - Clock::now()).count();
-      wait = leftUs <= 0 ? 0 : static_cast<long>((leftUs + 999) / 1000);
-    }
-    const int n = zmq_poll(items, 3, wait);
-    if (n < 0 && zmq_errno() != EINTR) throw std::runtime_error(std::string("zmq_poll: ") + zmq_strerror(zmq_errno()));
-    if (items[2].revents & ZMQ_POLLIN) {
-      impl_->stopped.store(true, std::memory_order_relaxed);
-      return false;
-    }
-    if (items[1].revents & ZMQ_POLLIN) impl_->drainMonitor();
-    if ((items[0].revents & ZMQ_POLLIN) && impl_->receive(packet)) return true;
-    if (timeoutMs >= 0 && Clock::now() >= deadline) {
-      impl_->drainMonitor();
-      return impl_->receive(packet);
-    }
-  }
+  if (!impl_->wait(timeoutMs, false)) return false;
+  const auto* p = static_cast<const std::uint8_t*>(impl_->frame.data());
+  packet.assign(p, p + impl_->frame.size());
+  return true;
+}
+
+bool ZmqPacketSource::nextView(std::span<const std::uint8_t>& packet, int timeoutMs) {
+  if (!impl_->wait(timeoutMs, true)) return false;
+  packet = std::span<const std::uint8_t>(static_cast<const std::uint8_t*>(impl_->frame.data()), impl_->frame.size());
+  return true;
 }
 
 void ZmqPacketSource::stop() { impl_->stopFd.signal(); }

@@ -28,7 +28,10 @@ struct ZmqSourceConfig {
   Attach attach = Attach::kDefault;
   std::string subscribe;                  // SUB: topic prefix matched against the first frame
   std::int64_t maxMessageBytes = 65542;   // ZMQ_MAXMSGSIZE (largest ICD packet); -1 = no limit
-  std::optional<int> receiveHighWaterMark;  // ZMQ_RCVHWM, messages; unset: ZeroMQ's 1000
+  // ZMQ_RCVHWM, messages held per connected sender (0: no limit). 64 x maxMessageBytes = 4 MiB per
+  // sender at most (docs/operations.md, "Memory"); a sender beyond it waits (PUSH) or, for a SUB
+  // input, its publisher drops. ZeroMQ's own default is 1000 (64 MiB per sender).
+  int receiveHighWaterMark = 64;
   CurveServerConfig curve;                // enabled: CURVE server + ZAP allow-list (bound sockets only)
 
   bool binds() const {
@@ -47,7 +50,8 @@ struct ZmqSourceStats {
   std::uint64_t messages = 0;          // ZeroMQ messages received
   std::uint64_t packets = 0;           // packets returned by next()
   std::uint64_t multipartMessages = 0; // messages of more than one frame (packet = last frame)
-  std::uint64_t emptyPackets = 0;      // messages whose last frame was empty: dropped
+  std::uint64_t emptyPackets = 0;      // messages whose last frame was empty (next(): dropped;
+                                       // nextView(): yielded, for the daemon's `length` count)
   std::uint64_t connections = 0;       // peers accepted or connected (socket monitor)
   std::uint64_t disconnects = 0;       // peers lost, including those cut for an oversize frame
   std::uint64_t handshakeFailures = 0; // ZMTP handshakes that failed
@@ -55,8 +59,10 @@ struct ZmqSourceStats {
 };
 
 // Stores its own ZeroMQ context, the bound or connected socket, a socket monitor and a stop
-// EventFd. next() must be called from one thread at a time; stop(), done() and stats() from any
-// thread. The socket is closed (linger 0) on destruction.
+// EventFd. next() and nextView() must be called from one thread at a time; stop(), done() and
+// stats() from any thread. The socket is closed (linger 0) on destruction. With `metrics`, every
+// peer connected and lost is counted (staff_input_connections_total, staff_input_disconnects_total:
+// an oversize message shows up there only).
 class ZmqPacketSource final : public PacketSource {
  public:
   // Binds or connects; throws on failure. `metrics` (optional, must outlive the source) counts
@@ -67,6 +73,8 @@ class ZmqPacketSource final : public PacketSource {
   ZmqPacketSource& operator=(const ZmqPacketSource&) = delete;
 
   bool next(std::vector<std::uint8_t>& packet, int timeoutMs) override;
+  // Views the received ZeroMQ frame itself (no copy); yields empty last frames too.
+  bool nextView(std::span<const std::uint8_t>& packet, int timeoutMs) override;
   void stop() override;
   bool done() const override;
 

@@ -134,7 +134,7 @@ TEST(StaffdSecurity, OnlyAuthorisedClientsPublishAndSubscribe) {
   v1::Status last;
   ASSERT_TRUE(last.ParseFromString(good.payloads("staff.status").back()));
   EXPECT_TRUE(last.input_done());
-  EXPECT_EQ(last.packets_received(), authorised.size());
+  EXPECT_EQ(last.messages_offered(), authorised.size());
   EXPECT_EQ(last.packets_rejected(), 0u);
   std::uint64_t next = 0;
   for (const auto& p : good.payloads("staff.sc1.wf.sr2")) {

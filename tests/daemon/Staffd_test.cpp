@@ -220,7 +220,7 @@ TEST(Staffd, PublishesEverySampleOnceAndEqualsStaffCalibrate) {
   v1::Status last;
   ASSERT_TRUE(last.ParseFromString(r.byTopic.at("staff.status").back()));
   EXPECT_TRUE(last.input_done());
-  EXPECT_EQ(last.packets_received(), stream.packets.size());
+  EXPECT_EQ(last.messages_offered(), stream.packets.size());
   ASSERT_EQ(last.spacecraft_size(), 1);
   EXPECT_EQ(last.spacecraft(0).samples_decoded(), stream.samples);
   EXPECT_EQ(last.spacecraft(0).samples_published(), stream.samples);

@@ -322,7 +322,7 @@ def main():
                     st = pb.Status()
                     pub.header(st, "staff.status", 0, 0, 0)
                     st.uptime_s = seg.t_s[e - 1] - (0.0 if r == 0 else 24.0)
-                    st.packets_received = packets
+                    st.messages_offered = packets
                     st.version = "fake_publisher"
                     s1 = st.spacecraft.add()
                     s1.spacecraft = sc
@@ -355,7 +355,7 @@ def main():
         if time.monotonic() >= next_status:  # idle daemon: heartbeat only
             st = pb.Status()
             pub.header(st, "staff.status", 0, 0, 0)
-            st.packets_received = packets
+            st.messages_offered = packets
             st.input_done = True
             st.version = "fake_publisher"
             pub.send("staff.status", st, retain=True)

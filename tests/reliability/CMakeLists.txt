@@ -12,3 +12,11 @@ staff_add_test(soak_tests
   DEPS staff::transport staff::pipeline staff::proto PkgConfig::LIBZMQ LABELS soak)
 target_compile_definitions(soak_tests PRIVATE STAFFD_BIN="$<TARGET_FILE:staffd>")
 add_dependencies(soak_tests staffd)
+
+# Adversarial input (issue 19): floods, idle and trickling HTTP connections, empty and oversized
+# messages, drops in Prometheus, subscriber churn; the long variants behind STAFF_*_SECONDS.
+staff_add_test(adversarial_tests
+  SOURCES Adversarial_test.cpp ${PROJECT_SOURCE_DIR}/tests/transport/TransportTestSupport.cpp
+  DEPS staff::transport staff::pipeline staff::proto PkgConfig::LIBZMQ LABELS reliability)
+target_compile_definitions(adversarial_tests PRIVATE STAFFD_BIN="$<TARGET_FILE:staffd>")
+add_dependencies(adversarial_tests staffd)

@@ -166,7 +166,7 @@ RunResult runReplay(const FaultedStream& f) {
 }
 
 // staffd with a live PULL input: every element of f.messages is one ZeroMQ message. Once the daemon
-// has counted every message (status packets_received), SIGTERM: it flushes and publishes all.
+// has counted every message (status messages_offered), SIGTERM: it flushes and publishes all.
 RunResult runLive(const FaultedStream& f) {
   TempDir dir;
   const std::string in = dir.ipc("in"), out = dir.ipc("out");
@@ -188,7 +188,7 @@ RunResult runLive(const FaultedStream& f) {
   const std::uint64_t sent = f.messages.size();
   EXPECT_TRUE(transport::test::waitFor([&] {
     v1::Status s;
-    return s.ParseFromString(sub.last("staff.status")) && s.packets_received() >= sent;
+    return s.ParseFromString(sub.last("staff.status")) && s.messages_offered() >= sent;
   }, 300s)) << "the daemon did not count every message sent: " << [&] { v1::Status s; s.ParseFromString(sub.last("staff.status")); return s.DebugString(); }() << transport::test::readFile(dir.file("staffd.err"));
   const int linger = 0;
   zmq_setsockopt(push, ZMQ_LINGER, &linger, sizeof linger);
@@ -229,7 +229,7 @@ void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, con
   v1::Status last;
   ASSERT_TRUE(last.ParseFromString(r.byTopic.at("staff.status").back()));
   EXPECT_TRUE(last.input_done());
-  EXPECT_EQ(last.packets_received(), expectedOffered);
+  EXPECT_EQ(last.messages_offered(), expectedOffered);
   std::uint64_t rejectedTotal = 0;
   for (const auto& [reason, n] : last.rejected_by_reason()) {
     const auto it = rejected.find(reason);

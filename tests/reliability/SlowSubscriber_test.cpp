@@ -63,7 +63,7 @@ TEST(SlowSubscriber, NeverStallsIngestOrAFastSubscriberAndItsLossesAreCounted) {
   const std::uint64_t sent = stream.size();
   ASSERT_TRUE(transport::test::waitFor([&] {
     v1::Status s;
-    return s.ParseFromString(fast.last("staff.status")) && s.packets_received() == sent &&
+    return s.ParseFromString(fast.last("staff.status")) && s.messages_offered() == sent &&
            s.spacecraft_size() == 1 && s.spacecraft(0).samples_published() + 4096 >= samples;
   }, 300s)) << "ingest stalled";
   const std::size_t slowDuringRun = slow.total();

@@ -126,7 +126,7 @@ TEST(Soak, SustainedMaxSpeedReplayKeepsRssFlat) {
   ASSERT_TRUE(transport::test::waitFor([&] { return sub.sawFinalStatus(); }, 60s));
   v1::Status last;
   ASSERT_TRUE(last.ParseFromString(sub.last("staff.status")));
-  EXPECT_EQ(last.packets_received(), packets);
+  EXPECT_EQ(last.messages_offered(), packets);
   EXPECT_EQ(last.packets_rejected(), 0u);
   ASSERT_EQ(last.spacecraft_size(), 1);
   EXPECT_EQ(last.spacecraft(0).samples_published(), samples);

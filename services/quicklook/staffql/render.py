@@ -295,7 +295,7 @@ def _summary_text(fig, monitor: StreamMonitor, s: dict, kinds_drawn: set):
     ]
     if st is not None:
         drops = sum(st.publish_dropped_by_topic.values())
-        lines.append(f"status: up {st.uptime_s:.0f} s, packets {st.packets_received} received, "
+        lines.append(f"status: up {st.uptime_s:.0f} s, messages {st.messages_offered} offered, "
                      f"{st.packets_rejected} rejected, {drops} publish drops, {st.version}")
     lines.append("grey: EDGE, NO_SPIN_FIT, NO_SPIN_MODEL, SLEW_LIMITED, ADC_SATURATED")
     lines.append("orange ticks: caution bits; red ticks: NaN samples")
