@@ -78,8 +78,7 @@ class BoundedQueue {
       if (items_.empty()) return std::nullopt;
       item.emplace(std::move(items_.front().first));
       bytes_ -= items_.front().second;
-      items_.pop_front();
-      if (items_.empty()) items_.shrink_to_fit();  // a drained burst gives its deque blocks back
+      items_.pop_front();  // the deque frees each block of items as the front leaves it
     }
     notFull_.notify_all();
     return item;

@@ -146,6 +146,57 @@ TEST(Publisher, LateJoinerGetsTheRetainedLastValuesByteIdentical) {
   EXPECT_EQ(s.byTopic.at("staff.sc3.wf.sr2").resent, 0u);
 }
 
+// Issue 19: many subscriptions within one re-send interval cost the existing subscriber at most two
+// repeats (one at once, one at the end of the interval), and every new joiner still gets the value.
+TEST(Publisher, SubscriptionChurnIsServedByAtMostOneResendPerInterval) {
+  PublisherConfig c = tcpConfig();
+  c.retainedResendInterval = 500ms;
+  Publisher pub(c);
+  v1::Status status;
+  status.mutable_header()->set_sequence(7);
+  ASSERT_TRUE(pub.publish("staff.status", status));
+  ASSERT_TRUE(waitFor([&] { return pub.stats().total().sent == 1; }, 5s));
+  zmq::context_t ctx;
+  auto listener = subscriber(ctx, pub.endpoint(), "staff.status");
+  ASSERT_EQ(receive(listener, 5000).size(), 2u);  // its own late-joiner copy
+  std::vector<zmq::socket_t> joiners;
+  for (int i = 0; i < 20; ++i) joiners.push_back(subscriber(ctx, pub.endpoint(), "staff.status"));
+  for (auto& j : joiners) EXPECT_EQ(receive(j, 3000).size(), 2u);
+  int repeats = 0;
+  while (!receive(listener, 700).empty()) ++repeats;
+  EXPECT_GE(repeats, 1);
+  EXPECT_LE(repeats, 2);
+  const auto s = pub.stats().byTopic.at("staff.status");
+  EXPECT_LE(s.resent, 3u);  // the listener's, then at most two for the 20 joiners
+  EXPECT_GE(s.resendsCoalesced, 18u);
+}
+
+// A pending re-send is not needed once the topic's next message went out: it reaches the joiners.
+TEST(Publisher, ANewMessageServesTheJoinersWaitingForAResend) {
+  PublisherConfig c = tcpConfig();
+  c.retainedResendInterval = 2s;
+  Publisher pub(c);
+  v1::Status status;
+  status.mutable_header()->set_sequence(1);
+  ASSERT_TRUE(pub.publish("staff.status", status));
+  ASSERT_TRUE(waitFor([&] { return pub.stats().total().sent == 1; }, 5s));
+  zmq::context_t ctx;
+  auto first = subscriber(ctx, pub.endpoint(), "staff.status");
+  ASSERT_EQ(receive(first, 5000).size(), 2u);
+  auto second = subscriber(ctx, pub.endpoint(), "staff.status");
+  ASSERT_TRUE(waitFor([&] { return pub.stats().byTopic.at("staff.status").resendsCoalesced == 0 &&
+                                   pub.stats().subscriptions >= 2; }, 5s));
+  status.mutable_header()->set_sequence(2);
+  ASSERT_TRUE(pub.publish("staff.status", status));
+  auto frames = receive(second, 1000);
+  ASSERT_EQ(frames.size(), 2u);
+  v1::Status got;
+  ASSERT_TRUE(got.ParseFromString(frames[1]));
+  EXPECT_EQ(got.header().sequence(), 2u);
+  EXPECT_TRUE(receive(second, 2500).empty());  // no re-send of sequence 2 afterwards
+  EXPECT_EQ(pub.stats().byTopic.at("staff.status").resent, 1u);
+}
+
 TEST(Publisher, FullQueueDropsAreCountedPerTopicAndNeverBlock) {
   MetricsConfig mc;
   mc.http = HttpEndpoint::kNone;

@@ -56,6 +56,34 @@ void lastFrameRule(const std::string& endpoint) {
   EXPECT_EQ(s.emptyPackets, 1u);
 }
 
+// nextView (staffd's path, issue 19) views the frame without a copy and yields an empty last frame
+// too: ICD 8 makes it a `length` rejection, which the daemon counts.
+TEST(ZmqPacketSource, NextViewYieldsEmptyLastFramesAsPackets) {
+  ZmqSourceConfig c;
+  c.endpoint = "tcp://127.0.0.1:*";
+  ZmqPacketSource source(c);
+  zmq::context_t ctx;
+  zmq::socket_t push(ctx, zmq::socket_type::push);
+  push.set(zmq::sockopt::linger, 1000);
+  push.connect(source.endpoint());
+  const auto a = bytes(100, 1);
+  sendFrames(push, {{}});
+  sendFrames(push, {a, {}});
+  sendFrames(push, {bytes(5, 9), a});
+  std::span<const std::uint8_t> view;
+  ASSERT_TRUE(source.nextView(view, 5000));
+  EXPECT_TRUE(view.empty());
+  ASSERT_TRUE(source.nextView(view, 5000));
+  EXPECT_TRUE(view.empty());
+  ASSERT_TRUE(source.nextView(view, 5000));
+  EXPECT_EQ(std::vector<std::uint8_t>(view.begin(), view.end()), a);
+  EXPECT_FALSE(source.nextView(view, 200));
+  const auto s = source.stats();
+  EXPECT_EQ(s.messages, 3u);
+  EXPECT_EQ(s.packets, 3u);
+  EXPECT_EQ(s.emptyPackets, 2u);
+}
+
 TEST(ZmqPacketSource, PacketIsTheLastFrameOverTcp) { lastFrameRule("tcp://127.0.0.1:*"); }
 
 TEST(ZmqPacketSource, PacketIsTheLastFrameOverIpc) {
