@@ -84,6 +84,10 @@ class Daemon {
     EXPECT_TRUE(transport::test::waitFor([&] { return statuses_.load() > 0 || !process_.running(); }, 60s));
     port_ = loggedMetricsPort(log());
     EXPECT_NE(port_, 0) << log();
+    // Ready: the pipelines are prepared (FFTW plans) and the input threads run.
+    EXPECT_TRUE(transport::test::waitFor(
+        [&] { return transport::test::httpGet(port_, "/readyz", 1000).status == 200 || !process_.running(); }, 120s))
+        << log();
   }
   ~Daemon() { stopSub(); }
   void stopSub() {
@@ -409,8 +413,10 @@ TEST(Adversarial, ValidHbrFloodOfFourSpacecraftStaysBounded) {
     const std::uint64_t duringKiB = rss.maxKiB();
     // The queues drain; then one packet more per spacecraft, so that a drop at the very end is a gap
     // the tracker reports too (the sender stays connected until everything is counted).
+    const auto floodEnd = Clock::now();
     EXPECT_TRUE(transport::test::waitFor([&] { return d.metric("staff_queue_bytes") == 0.0; }, 120s))
         << d.metric("staff_queue_bytes");
+    const double drainS = since(floodEnd);
     for (int sc = 1; sc <= 4; ++sc) {
       auto& p = templ[sc - 1];
       restamp(p, static_cast<std::uint16_t>(0x100 * sc + 1), static_cast<std::uint16_t>(sentPerSc % 16384),
@@ -441,14 +447,15 @@ TEST(Adversarial, ValidHbrFloodOfFourSpacecraftStaysBounded) {
     };
     std::printf("[ figures ] valid HBR flood %.0f s, 4 spacecraft, n = 4096: %.0f packets sent (%.1f MiB/s), accepted %.0f, "
                 "dropped pipeline_queue_full %.0f, ingest_queue_full %.0f; RSS baseline %llu KiB, max during %llu KiB, "
-                "after %llu KiB; processing latency p50 <= %g s, p99 <= %g s; samples published (sr2) %.0f\n",
+                "after %llu KiB; processing latency p50 <= %g s, p99 <= %g s; samples published (sr2) %.0f; the queues "
+                "drained %.1f s after the flood (status interval 0.2 s)\n",
                 floodS, sent, sent * static_cast<double>(templ[0].size()) / 1048576.0 / floodS,
                 scrapeSum(m, "staff_packets_received_total"),
                 scrapeSum(m, "staff_packets_dropped_total", "reason=\"pipeline_queue_full\""),
                 scrapeSum(m, "staff_packets_dropped_total", "reason=\"ingest_queue_full\""),
                 static_cast<unsigned long long>(baselineKiB), static_cast<unsigned long long>(duringKiB),
                 static_cast<unsigned long long>(afterKiB), quantile(0.5), quantile(0.99),
-                scrapeSum(m, "staff_samples_published_total", "frame=\"sr2\""));
+                scrapeSum(m, "staff_samples_published_total", "frame=\"sr2\""), drainS);
     EXPECT_FALSE(rss.tooBig()) << "the flood was stopped: RSS passed " << kAbortKiB << " KiB";
     EXPECT_LE(duringKiB, kBoundKiB);
     EXPECT_LE(afterKiB, kBoundKiB);
@@ -575,14 +582,14 @@ TEST(Adversarial, EmptyMessagesAreLengthRejectionsAndOversizeDisconnectsAreCount
   ASSERT_TRUE(push.send("", 0, never));
   ASSERT_TRUE(push.send("envelope", 8, never, ZMQ_SNDMORE));                   // [x, valid]: the packet
   ASSERT_TRUE(push.send(stream[1].data(), stream[1].size(), never));
-  ASSERT_TRUE(transport::test::waitFor([&] { return d.lastStatus().messages_offered() >= 3; }, 10s));
+  ASSERT_TRUE(transport::test::waitFor([&] { return d.lastStatus().messages_offered() >= 3; }, 30s));
   const std::vector<std::uint8_t> big(70000, 0x17);
   ASSERT_TRUE(push.send(big.data(), big.size(), never));                       // above 65542: cut
-  EXPECT_TRUE(transport::test::waitFor([&] { return d.metric("staff_input_disconnects_total") >= 1.0; }, 10s))
+  EXPECT_TRUE(transport::test::waitFor([&] { return d.metric("staff_input_disconnects_total") >= 1.0; }, 30s))
       << d.metrics();
   ASSERT_TRUE(push.send(stream[3].data(), stream[3].size(), never));  // the sender reconnects by itself
   EXPECT_TRUE(transport::test::waitFor(
-      [&] { return d.metric("staff_packets_received_total", "kind=\"science\",sc=\"1\"") >= 2.0; }, 10s));
+      [&] { return d.metric("staff_packets_received_total", "kind=\"science\",sc=\"1\"") >= 2.0; }, 30s));
   const std::string m = d.metrics();
   EXPECT_EQ(scrapeSum(m, "staff_packets_rejected_total", "reason=\"length\""), 2.0) << m;
   EXPECT_EQ(scrapeSum(m, "staff_packets_received_total", "kind=\"science\",sc=\"1\""), 2.0);

@@ -221,7 +221,9 @@ TEST(PacketDecoderRejects, CheckFramingAgreesWithDecode) {
     } else {
       ++framed;
       // Beyond the framing, a length rejection is the kind's own size (a sun pulse that is not 20 octets).
-      if (framingReason) ASSERT_EQ(st.reason, RejectReason::kLength) << i;
+      if (framingReason) {
+        ASSERT_EQ(st.reason, RejectReason::kLength) << i;
+      }
     }
   }
   EXPECT_GT(framed, 1000);
