@@ -197,7 +197,8 @@ int tapCommand(int argc, char** argv) {
         ok = status.ParseFromString(payload);
         header = &status.header();
         char buf[160];
-        std::snprintf(buf, sizeof buf, "uptime_s=%.1f messages_offered=%" PRIu64 " packets_rejected=%" PRIu64,
+        std::snprintf(buf, sizeof buf,
+                      "uptime_s=%.1f messages_offered=%" PRIu64 " packets_rejected=%" PRIu64,
                       status.uptime_s(), status.messages_offered(), status.packets_rejected());
         detail = buf;
         break;

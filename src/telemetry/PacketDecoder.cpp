@@ -131,9 +131,11 @@ std::optional<RejectReason> checkFraming(std::span<const std::uint8_t> bytes) {
   if (bytes.size() < kPrimaryHeaderSize) return RejectReason::kLength;
   const PrimaryHeader h = parsePrimaryHeader(bytes.data());
   if (!primaryHeaderFixedFieldsValid(h)) return RejectReason::kHeader;
-  if (h.totalLength() != bytes.size() || bytes.size() < kMinPacketSize) return RejectReason::kLength;
+  if (h.totalLength() != bytes.size() || bytes.size() < kMinPacketSize)
+    return RejectReason::kLength;
   const std::size_t crcAt = bytes.size() - kCrcSize;
-  if (crc16CcittFalse(bytes.first(crcAt)) != readBe16(bytes.data() + crcAt)) return RejectReason::kCrc;
+  if (crc16CcittFalse(bytes.first(crcAt)) != readBe16(bytes.data() + crcAt))
+    return RejectReason::kCrc;
   return std::nullopt;
 }
 

@@ -13,12 +13,12 @@ namespace staff::transport {
 
 // Stores at most `capacity` items and, when `byteCapacity` is not 0, items whose costs (the octets
 // each holds, as the caller counts them) add up to at most `byteCapacity`; an empty queue takes one
-// item whatever its cost, so nothing is ever too large to pass. Producers either fail fast (tryPush:
-// live ingest never blocks, the caller counts the drop) or wait for room (push: replay applies
-// back-pressure instead of dropping); forcePush ignores both bounds (for an item whose admission the
-// caller already decided, see hasRoomFor). close() wakes everyone; pop() then drains what is left
-// and returns nullopt at the end. peakBytes() is the largest byte total since the last call to
-// takePeakBytes(). Thread-safe.
+// item whatever its cost, so nothing is ever too large to pass. Producers either fail fast
+// (tryPush: live ingest never blocks, the caller counts the drop) or wait for room (push: replay
+// applies back-pressure instead of dropping); forcePush ignores both bounds (for an item whose
+// admission the caller already decided, see hasRoomFor). close() wakes everyone; pop() then drains
+// what is left and returns nullopt at the end. peakBytes() is the largest byte total since the last
+// call to takePeakBytes(). Thread-safe.
 template <class T>
 class BoundedQueue {
  public:
@@ -146,8 +146,8 @@ class BoundedQueue {
   mutable std::mutex mu_;
   std::condition_variable notEmpty_, notFull_;
   std::deque<std::pair<T, std::size_t>> items_;  // FIFO of (item, cost), at most capacity_
-  std::size_t bytes_ = 0;                         // sum of the queued items' costs
-  std::size_t peakBytes_ = 0;                     // largest bytes_ since takePeakBytes()
+  std::size_t bytes_ = 0;                        // sum of the queued items' costs
+  std::size_t peakBytes_ = 0;                    // largest bytes_ since takePeakBytes()
   bool closed_ = false;
 };
 

@@ -63,17 +63,19 @@ struct RawPacket {
   SteadyClock::time_point arrival;
   Origin origin = Origin::kLive;
   telemetry::RejectReason reason = telemetry::RejectReason::kCrc;  // kRejected: why
-  std::uint16_t apid = 0;                                           // kRejected: when readable
+  std::uint16_t apid = 0;                                          // kRejected: when readable
 };
 
 // What a queued item costs against the octet bounds (queues.ingest_bytes, bytes_per_spacecraft):
 // the octets it holds plus its bookkeeping (the item itself and its slot in the queue's deque).
 constexpr std::size_t kQueueItemOverhead = 128;
-std::size_t rawPacketBytes(std::size_t packetOctets) { return packetOctets + kQueueItemOverhead; }
+std::size_t rawPacketBytes(std::size_t packetOctets) {
+  return packetOctets + kQueueItemOverhead;
+}
 // A decoded science packet of n vector samples: 3 x 16-bit counts and a 32-bit flag word each.
 std::size_t scienceItemBytes(std::size_t n) {
-  return n * (3 * sizeof(std::uint16_t) + sizeof(core::QualityFlags)) + sizeof(telemetry::TrackedScience) +
-         kQueueItemOverhead;
+  return n * (3 * sizeof(std::uint16_t) + sizeof(core::QualityFlags)) +
+         sizeof(telemetry::TrackedScience) + kQueueItemOverhead;
 }
 // The octets a raw packet of this APID map entry occupies once decoded, from its n field (ICD 4:
 // octets 17-18 of a science packet), before decoding it.
@@ -84,7 +86,8 @@ std::size_t decodedBytesEstimate(std::span<const std::uint8_t> p, telemetry::Pac
 }
 // The APID of a packet whose primary header is there, else 0 (a drop's or rejection's sc label).
 std::uint16_t apidOf(std::span<const std::uint8_t> p) {
-  return p.size() >= telemetry::kPrimaryHeaderSize ? telemetry::parsePrimaryHeader(p.data()).apid : 0;
+  return p.size() >= telemetry::kPrimaryHeaderSize ? telemetry::parsePrimaryHeader(p.data()).apid
+                                                   : 0;
 }
 
 // Memory back to the system after a burst (docs/operations.md, "Memory"): glibc keeps freed
@@ -114,7 +117,8 @@ struct WorkItem {
 
 std::size_t workItemBytes(const WorkItem& w) {
   if (const auto* fe = std::get_if<telemetry::FrontEndItem>(&w.what))
-    if (const auto* t = std::get_if<telemetry::TrackedScience>(fe)) return scienceItemBytes(t->packet.n);
+    if (const auto* t = std::get_if<telemetry::TrackedScience>(fe))
+      return scienceItemBytes(t->packet.n);
   return kQueueItemOverhead + sizeof(WorkItem);
 }
 
@@ -187,14 +191,16 @@ struct Daemon::Impl {
   std::map<int, std::uint64_t> reprimeUntil;    // restart: deterministic messages already published
   bool recovering = false;                      // this start continues a run from the journal
 
-  BoundedQueue<RawPacket> raw{65536};          // octet bound: queues.ingest_bytes
+  BoundedQueue<RawPacket> raw{65536};                           // octet bound: queues.ingest_bytes
   std::map<int, std::unique_ptr<BoundedQueue<WorkItem>>> work;  // per configured spacecraft
   std::map<int, std::unique_ptr<ScCounters>> counters;
 
   std::atomic<bool> stopping{false};
   std::atomic<bool> inputDone{false};
+  std::atomic<bool> pipelinesReady{false};  // every worker has prepared its pipeline (run())
   std::atomic<std::uint64_t> rawDropped{0}, unconfigured{0};
-  std::size_t trimPeakBytes = 0;  // status thread: the queues' largest total since the last malloc_trim
+  std::size_t trimPeakBytes =
+      0;  // status thread: the queues' largest total since the last malloc_trim
   std::mutex frontEndMu;                      // guards frontEndSnapshot
   telemetry::FrontEndCounters frontEndSnapshot;
   SteadyClock::time_point started = SteadyClock::now();
@@ -228,7 +234,8 @@ struct Daemon::Impl {
       std::span<const std::uint8_t> p;
       std::uint64_t offset = 0;
       while (!stopping.load() && reader.next(p, offset)) {
-        raw.push(RawPacket{std::vector<std::uint8_t>(p.begin(), p.end()), SteadyClock::now(), Origin::kJournal},
+        raw.push(RawPacket{std::vector<std::uint8_t>(p.begin(), p.end()), SteadyClock::now(),
+                           Origin::kJournal},
                  rawPacketBytes(p.size()));
         ++packets;
         for (; nextFlush < rec.flushAfter.size() && rec.flushAfter[nextFlush] <= packets; ++nextFlush)
@@ -251,8 +258,11 @@ struct Daemon::Impl {
     std::uint64_t suppressed = 0;
     if (log->rateLimit("ingest_queue_full", kWarnEvery, suppressed))
       log->log(LogLevel::kWarning, "ingest_queue_full",
-               {{"dropped_total", std::to_string(n)}, {"suppressed", std::to_string(suppressed)},
-                {"detail", "decode thread behind: packet dropped (staff_packets_dropped_total, status rejected_by_reason)"}});
+               {{"dropped_total", std::to_string(n)},
+                {"suppressed", std::to_string(suppressed)},
+                {"detail",
+                 "decode thread behind: packet dropped (staff_packets_dropped_total, status "
+                 "rejected_by_reason)"}});
   }
 
   // One thread per source. The packet is looked at where the source received it (no copy): a
@@ -287,7 +297,8 @@ struct Daemon::Impl {
       }
       if (replay) {
         if (!raw.push(std::move(p), cost)) break;
-      } else if (!raw.tryPush(std::move(p), cost)) {  // another input thread took the room meanwhile
+      } else if (!raw.tryPush(std::move(p),
+                              cost)) {  // another input thread took the room meanwhile
         countIngestDrop(packet);
       }
     }
@@ -306,13 +317,19 @@ struct Daemon::Impl {
       std::uint64_t suppressed = 0;
       if (log->rateLimit("unconfigured." + std::to_string(sc), kWarnEvery, suppressed))
         log->log(LogLevel::kWarning, "unconfigured_spacecraft",
-                 {{"sc", std::to_string(sc)}, {"items_total", std::to_string(n)}, {"suppressed", std::to_string(suppressed)},
-                  {"detail", "a valid packet of a spacecraft not in the configuration: ignored (staff_packets_dropped_total)"}});
+                 {{"sc", std::to_string(sc)},
+                  {"items_total", std::to_string(n)},
+                  {"suppressed", std::to_string(suppressed)},
+                  {"detail",
+                   "a valid packet of a spacecraft not in the configuration: ignored "
+                   "(staff_packets_dropped_total)"}});
       return;
     }
     const std::size_t cost = workItemBytes(item);
-    if (replay || item.fromJournal) it->second->push(std::move(item), cost);
-    else it->second->forcePush(std::move(item), cost);
+    if (replay || item.fromJournal || !pipelinesReady.load())
+      it->second->push(std::move(item), cost);
+    else
+      it->second->forcePush(std::move(item), cost);
     metrics->queueDepth(sc, static_cast<double>(it->second->size()));
   }
 
@@ -324,16 +341,24 @@ struct Daemon::Impl {
     if (!entry) return true;  // the decoder rejects it (apid)
     auto it = work.find(entry->spacecraft);
     if (it == work.end()) return true;  // valid or not, it goes no further than the front end
-    if (it->second->hasRoomFor(decodedBytesEstimate(p.bytes, entry->kind))) return true;
+    const std::size_t cost = decodedBytesEstimate(p.bytes, entry->kind);
+    if (it->second->hasRoomFor(cost)) return true;
+    if (!pipelinesReady.load()) {  // still preparing: wait for it rather than drop (see run())
+      it->second->waitForRoom(cost);
+      return true;
+    }
     const int sc = entry->spacecraft;
     const auto n = counters[sc]->queueDropped.fetch_add(1) + 1;
     metrics->packetDropped(DropReason::kPipelineQueueFull, sc);
     std::uint64_t suppressed = 0;
     if (log->rateLimit("pipeline_queue_full." + std::to_string(sc), kWarnEvery, suppressed))
       log->log(LogLevel::kWarning, "pipeline_queue_full",
-               {{"sc", std::to_string(sc)}, {"dropped_total", std::to_string(n)},
+               {{"sc", std::to_string(sc)},
+                {"dropped_total", std::to_string(n)},
                 {"suppressed", std::to_string(suppressed)},
-                {"detail", "calibration behind: packet dropped before decoding (a gap follows; staff_packets_dropped_total)"}});
+                {"detail",
+                 "calibration behind: packet dropped before decoding (a gap follows; "
+                 "staff_packets_dropped_total)"}});
     return false;
   }
 
@@ -816,9 +841,20 @@ int Daemon::run() {
   d.decodeThread = std::thread([&d] { d.decodeLoop(); });
   for (const auto& pc : d.opt.config.spacecraft) d.workers.emplace_back([&d, pc] { d.workerLoop(pc.spacecraft, pc); });
   d.statusThread = std::thread([&d] { d.statusLoop(); });
+  auto startInputs = [&d] {
+    for (auto& src : d.sources) d.inputThreads.emplace_back([&d, p = src.get()] { d.inputLoop(p); });
+  };
+  // Without a journal to re-run first, the inputs start at once: what arrives while the pipelines
+  // are prepared (FFTW planning: seconds, more on a loaded machine) waits in the daemon's own
+  // bounded queues (the decode thread waits for room until then) instead of in ZeroMQ's per-sender
+  // pipes, which hold only receive_high_water_mark messages (issue 19).
+  if (!d.recovering) startInputs();
   prepared.wait();
-  if (d.recovering) d.rerunJournal();
-  for (auto& src : d.sources) d.inputThreads.emplace_back([&d, p = src.get()] { d.inputLoop(p); });
+  d.pipelinesReady.store(true);
+  if (d.recovering) {
+    d.rerunJournal();
+    startInputs();
+  }
   d.metrics->setReady(true);
   {
     std::string inputs;
@@ -846,7 +882,8 @@ int Daemon::run() {
   d.publisher->close();
   if (d.journal) d.journal->closeClean();
   {
-    Logger::Fields f{{"run_id", d.runId}, {"uptime_s", std::to_string(last.uptime_s())},
+    Logger::Fields f{{"run_id", d.runId},
+                     {"uptime_s", std::to_string(last.uptime_s())},
                      {"messages_offered", std::to_string(last.messages_offered())},
                      {"packets_rejected", std::to_string(last.packets_rejected())}};
     for (const auto& x : last.spacecraft()) {

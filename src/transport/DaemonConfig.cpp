@@ -328,7 +328,8 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   eo->set_send_high_water_mark(c.publisher.sendHighWaterMark);
   eo->set_queue_messages(static_cast<std::int32_t>(c.publisher.queueCapacity));
   eo->set_queue_bytes(c.publisher.queueBytes);
-  eo->set_retained_resend_interval_s(static_cast<double>(c.publisher.retainedResendInterval.count()) / 1000.0);
+  eo->set_retained_resend_interval_s(
+      static_cast<double>(c.publisher.retainedResendInterval.count()) / 1000.0);
   eo->set_linger_s(static_cast<double>(c.publisher.linger.count()) / 1000.0);
   eo->set_status_interval_s(c.output.statusIntervalS);
   if (o.has_curve()) *eo->mutable_curve() = o.curve();
@@ -353,9 +354,11 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
     loc.fail({{"queues", -1}, {"packets_per_spacecraft", -1}}, "must be 16..1000000", "use 4096 (the default)");
   eff.mutable_queues()->set_packets_per_spacecraft(c.queuePacketsPerSpacecraft);
   // Octet bounds: at least one largest packet (an empty queue takes any one item anyway), at most
-  // 16 GiB (a typing error, not a plan: the defaults keep staffd under 256 MiB, docs/operations.md).
+  // 16 GiB (a typing error, not a plan: the defaults keep staffd under 256 MiB,
+  // docs/operations.md).
   constexpr std::uint64_t kMinQueueBytes = 65536, kMaxQueueBytes = 16ull << 30;
-  if (in.queues().has_bytes_per_spacecraft()) c.queueBytesPerSpacecraft = in.queues().bytes_per_spacecraft();
+  if (in.queues().has_bytes_per_spacecraft())
+    c.queueBytesPerSpacecraft = in.queues().bytes_per_spacecraft();
   if (c.queueBytesPerSpacecraft < kMinQueueBytes || c.queueBytesPerSpacecraft > kMaxQueueBytes)
     loc.fail({{"queues", -1}, {"bytes_per_spacecraft", -1}}, "must be 65536..17179869184 octets",
              "use 8388608 (8 MiB, the default)");

@@ -31,7 +31,8 @@ void checkAddress(const std::string& address) {
   if (colon == std::string::npos || colon == 0 || colon + 1 == address.size())
     throw core::ConfigError("metrics.address", "'" + address + "' is not host:port", fix);
   const std::string port = address.substr(colon + 1);
-  if (port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos || std::stol(port) > 65535)
+  if (port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
+      std::stol(port) > 65535)
     throw core::ConfigError("metrics.address", "port '" + port + "' is not 0..65535", fix);
   std::string host = address.substr(0, colon);
   if (host.front() == '[' && host.back() != ']')
@@ -40,14 +41,22 @@ void checkAddress(const std::string& address) {
 
 const char* reasonPhrase(int status) {
   switch (status) {
-    case 200: return "OK";
-    case 400: return "Bad Request";
-    case 404: return "Not Found";
-    case 405: return "Method Not Allowed";
-    case 431: return "Request Header Fields Too Large";
-    case 500: return "Internal Server Error";
-    case 503: return "Service Unavailable";
-    default: return "Unknown";
+    case 200:
+      return "OK";
+    case 400:
+      return "Bad Request";
+    case 404:
+      return "Not Found";
+    case 405:
+      return "Method Not Allowed";
+    case 431:
+      return "Request Header Fields Too Large";
+    case 500:
+      return "Internal Server Error";
+    case 503:
+      return "Service Unavailable";
+    default:
+      return "Unknown";
   }
 }
 
@@ -109,9 +118,9 @@ struct HttpServer::Impl {
   std::map<std::string, HttpHandler> routes;  // exact request path -> handler (read-only)
   HttpServerLimits limits;
   int listener = -1;
-  EventFd stop;                         // raised by the destructor
-  std::list<Connection> connections;    // oldest first (server thread only)
-  std::atomic<std::uint64_t> cut{0};    // connections closed by the limits
+  EventFd stop;                       // raised by the destructor
+  std::list<Connection> connections;  // oldest first (server thread only)
+  std::atomic<std::uint64_t> cut{0};  // connections closed by the limits
   std::thread thread;
 
   void close(std::list<Connection>::iterator it, bool byLimit) {
@@ -121,7 +130,8 @@ struct HttpServer::Impl {
   }
 
   HttpResponse dispatch(std::string_view method, std::string_view path) const {
-    if (method != "GET" && method != "HEAD") return {405, "text/plain; charset=utf-8", "method not allowed\n"};
+    if (method != "GET" && method != "HEAD")
+      return {405, "text/plain; charset=utf-8", "method not allowed\n"};
     const auto it = routes.find(std::string(path));
     if (it == routes.end()) return {404, "text/plain; charset=utf-8", "not found\n"};
     try {
@@ -139,7 +149,8 @@ struct HttpServer::Impl {
     const auto sp2 = sp1 == std::string_view::npos ? sp1 : line.find(' ', sp1 + 1);
     HttpResponse r;
     std::string_view method;
-    if (sp1 == std::string_view::npos || sp2 == std::string_view::npos || !line.substr(sp2 + 1).starts_with("HTTP/")) {
+    if (sp1 == std::string_view::npos || sp2 == std::string_view::npos ||
+        !line.substr(sp2 + 1).starts_with("HTTP/")) {
       r = {400, "text/plain; charset=utf-8", "bad request\n"};
     } else {
       method = line.substr(0, sp1);
@@ -152,10 +163,11 @@ struct HttpServer::Impl {
 
   void respond(Connection& c, const HttpResponse& r, bool withBody) {
     char head[256];
-    std::snprintf(head, sizeof head,
-                  "HTTP/1.1 %d %s\r\nContent-Type: %s\r\nContent-Length: %zu\r\nCache-Control: no-store\r\n"
-                  "Connection: close\r\n\r\n",
-                  r.status, reasonPhrase(r.status), r.contentType.c_str(), r.body.size());
+    std::snprintf(
+        head, sizeof head,
+        "HTTP/1.1 %d %s\r\nContent-Type: %s\r\nContent-Length: %zu\r\nCache-Control: no-store\r\n"
+        "Connection: close\r\n\r\n",
+        r.status, reasonPhrase(r.status), r.contentType.c_str(), r.body.size());
     c.out = head;
     if (withBody) c.out += r.body;
     c.answering = true;
@@ -204,7 +216,8 @@ struct HttpServer::Impl {
       // At the cap, the oldest connection goes: a new client (a probe) always gets its turn, and
       // idle ones fall out first.
       if (connections.size() >= limits.maxConnections) {
-        auto victim = std::find_if(connections.begin(), connections.end(), [](const Connection& c) { return !c.answering; });
+        auto victim = std::find_if(connections.begin(), connections.end(),
+                                   [](const Connection& c) { return !c.answering; });
         close(victim != connections.end() ? victim : connections.begin(), true);
       }
       connections.push_back(Connection{fd, Clock::now() + limits.requestTimeout, {}, {}, 0, false});
@@ -239,7 +252,8 @@ struct HttpServer::Impl {
         const short ev = fds[i + 2].revents;
         if (ev == 0) continue;
         Connection& c = *byIndex[i];
-        const bool keep = c.answering ? writeTo(c) : (ev & (POLLIN | POLLHUP | POLLERR)) && readFrom(c);
+        const bool keep =
+            c.answering ? writeTo(c) : (ev & (POLLIN | POLLHUP | POLLERR)) && readFrom(c);
         if (!keep) {
           close(byIndex[i], false);
         } else if (c.answering && !(ev & POLLOUT)) {
@@ -270,6 +284,8 @@ HttpServer::~HttpServer() {
   ::close(impl_->listener);
 }
 
-std::uint64_t HttpServer::connectionsCut() const { return impl_->cut.load(std::memory_order_relaxed); }
+std::uint64_t HttpServer::connectionsCut() const {
+  return impl_->cut.load(std::memory_order_relaxed);
+}
 
 }  // namespace staff::transport

@@ -22,10 +22,10 @@ using HttpHandler = std::function<HttpResponse()>;
 // What one connection may cost the server (issue 19: idle and trickling connections must not take
 // the probes down). Defaults: docs/operations.md, "Health, metrics and logs".
 struct HttpServerLimits {
-  std::size_t maxConnections = 256;              // open at once; beyond, the oldest is closed
+  std::size_t maxConnections = 256;                // open at once; beyond, the oldest is closed
   std::chrono::milliseconds requestTimeout{2000};  // accept to complete request head, then closed
-  std::chrono::milliseconds writeTimeout{5000};  // for the response to leave, then closed
-  std::size_t maxRequestBytes = 8192;            // request line and headers; beyond: 431, closed
+  std::chrono::milliseconds writeTimeout{5000};    // for the response to leave, then closed
+  std::size_t maxRequestBytes = 8192;              // request line and headers; beyond: 431, closed
 };
 
 // Stores the listening socket, the open connections and one thread that serves them all with

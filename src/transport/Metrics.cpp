@@ -35,7 +35,9 @@ std::string scFrameKey(int sc, std::string_view frame) {
 
 }  // namespace
 
-std::string_view dropReasonName(DropReason r) { return kDropReasonNames[static_cast<std::size_t>(r)]; }
+std::string_view dropReasonName(DropReason r) {
+  return kDropReasonNames[static_cast<std::size_t>(r)];
+}
 
 MetricsConfig MetricsConfig::fromProto(const v1::MetricsConfig& proto) {
   MetricsConfig c;
@@ -96,7 +98,9 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
   refusedOutput_ = &refusedFamily_->Add({{"socket", "output"}});
   droppedPackets_ = &prometheus::BuildCounter()
                          .Name("staff_packets_dropped_total")
-                         .Help("Messages taken in and dropped or ignored without a verdict on their content, by reason and spacecraft")
+                         .Help(
+                             "Messages taken in and dropped or ignored without a verdict on their "
+                             "content, by reason and spacecraft")
                          .Register(reg);
   auto& connections = prometheus::BuildCounter()
                           .Name("staff_input_connections_total")
@@ -105,12 +109,16 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
   inputConnections_ = &connections.Add({});
   auto& disconnects = prometheus::BuildCounter()
                           .Name("staff_input_disconnects_total")
-                          .Help("Peers of the ZeroMQ inputs lost, including those cut for a message above max_message_bytes")
+                          .Help(
+                              "Peers of the ZeroMQ inputs lost, including those cut for a message "
+                              "above max_message_bytes")
                           .Register(reg);
   inputDisconnects_ = &disconnects.Add({});
   queueBytes_ = &prometheus::BuildGauge()
                      .Name("staff_queue_bytes")
-                     .Help("Octets held in the daemon's bounded queues (ingest, pipeline per spacecraft, publish)")
+                     .Help(
+                         "Octets held in the daemon's bounded queues (ingest, pipeline per "
+                         "spacecraft, publish)")
                      .Register(reg);
   auto& rss = prometheus::BuildGauge()
                   .Name("process_resident_memory_bytes")
@@ -154,12 +162,13 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
     queueDepthBySc_[sc] = &queueDepth_->Add({{"sc", s}});
     for (auto f : kPublishedFrames) published(sc, f);
   }
-  // Every reason for spacecraft 1..4, and sc 0 (APID not mapped) for the one reason that can have it.
+  // Every reason for spacecraft 1..4, and sc 0 (APID not mapped) for the one reason that can have
+  // it.
   for (std::size_t r = 0; r < kDropReasonCount; ++r)
     for (int sc = 0; sc <= kMaxSpacecraft; ++sc)
       if (sc > 0 || r == static_cast<std::size_t>(DropReason::kIngestQueueFull))
-        droppedBySc_[r][static_cast<std::size_t>(sc)] =
-            &droppedPackets_->Add({{"reason", std::string(kDropReasonNames[r])}, {"sc", std::to_string(sc)}});
+        droppedBySc_[r][static_cast<std::size_t>(sc)] = &droppedPackets_->Add(
+            {{"reason", std::string(kDropReasonNames[r])}, {"sc", std::to_string(sc)}});
   queueBytes("ingest", 0, 0.0);
   queueBytes("publish", 0, 0.0);
   for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
@@ -256,15 +265,22 @@ prometheus::Counter& Metrics::dropped(DropReason reason, int sc) {
   auto it = droppedByReasonSc_.find(key);
   if (it == droppedByReasonSc_.end())
     it = droppedByReasonSc_
-             .emplace(key, &droppedPackets_->Add({{"reason", std::string(kDropReasonNames[r])}, {"sc", std::to_string(sc)}}))
+             .emplace(key, &droppedPackets_->Add({{"reason", std::string(kDropReasonNames[r])},
+                                                  {"sc", std::to_string(sc)}}))
              .first;
   return *it->second;
 }
 
-void Metrics::packetDropped(DropReason reason, int sc) { dropped(reason, sc).Increment(); }
+void Metrics::packetDropped(DropReason reason, int sc) {
+  dropped(reason, sc).Increment();
+}
 
-void Metrics::inputConnected() { inputConnections_->Increment(); }
-void Metrics::inputDisconnected() { inputDisconnects_->Increment(); }
+void Metrics::inputConnected() {
+  inputConnections_->Increment();
+}
+void Metrics::inputDisconnected() {
+  inputDisconnects_->Increment();
+}
 
 void Metrics::queueBytes(std::string_view queue, int sc, double bytes) {
   const std::string key = std::string(queue) + "/" + std::to_string(sc);
@@ -282,7 +298,9 @@ void Metrics::queueBytes(std::string_view queue, int sc, double bytes) {
   g->Set(bytes);
 }
 
-void Metrics::residentMemory(double bytes) { residentMemory_->Set(bytes); }
+void Metrics::residentMemory(double bytes) {
+  residentMemory_->Set(bytes);
+}
 
 void Metrics::queueDepth(int sc, double depth) { bySc(*queueDepth_, queueDepthBySc_, sc).Set(depth); }
 void Metrics::processingLatency(double seconds) { latency_->Observe(seconds); }

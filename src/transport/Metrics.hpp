@@ -30,11 +30,12 @@ namespace staff::transport {
 
 class HttpServer;
 
-// Why a message was dropped or ignored without a verdict on its content (staff_packets_dropped_total).
+// Why a message was dropped or ignored without a verdict on its content
+// (staff_packets_dropped_total).
 enum class DropReason : std::uint8_t {
-  kIngestQueueFull = 0,    // the ingest queue (input -> decode) was full: dropped before decoding
-  kPipelineQueueFull,      // the spacecraft's calibration queue was full: dropped before decoding
-  kUnconfiguredSpacecraft, // a valid packet of a spacecraft that is not configured: ignored
+  kIngestQueueFull = 0,     // the ingest queue (input -> decode) was full: dropped before decoding
+  kPipelineQueueFull,       // the spacecraft's calibration queue was full: dropped before decoding
+  kUnconfiguredSpacecraft,  // a valid packet of a spacecraft that is not configured: ignored
 };
 inline constexpr std::size_t kDropReasonCount = 3;
 std::string_view dropReasonName(DropReason r);
@@ -86,12 +87,12 @@ class Metrics {
   void publishDropped(std::string_view topic, std::uint64_t n);
   // staff_connections_refused_total{socket="input"|"output"}: peers the CURVE ZAP handler refused.
   void connectionRefused(std::string_view socket);
-  // staff_packets_dropped_total{reason,sc}: a message the daemon took in and then dropped or ignored
-  // without a verdict on its content: reason "ingest_queue_full" (before decoding; sc from the APID
-  // map, 0 when the APID is not mapped), "pipeline_queue_full" (before decoding: the spacecraft's
-  // calibration queue was full), "unconfigured_spacecraft" (a valid packet of a spacecraft not
-  // configured). Series for the three reasons and spacecraft 1..4 (and ingest_queue_full sc 0) exist
-  // from the start.
+  // staff_packets_dropped_total{reason,sc}: a message the daemon took in and then dropped or
+  // ignored without a verdict on its content: reason "ingest_queue_full" (before decoding; sc from
+  // the APID map, 0 when the APID is not mapped), "pipeline_queue_full" (before decoding: the
+  // spacecraft's calibration queue was full), "unconfigured_spacecraft" (a valid packet of a
+  // spacecraft not configured). Series for the three reasons and spacecraft 1..4 (and
+  // ingest_queue_full sc 0) exist from the start.
   void packetDropped(DropReason reason, int sc);
   // staff_input_connections_total, staff_input_disconnects_total: peers of the ZeroMQ inputs
   // connected and lost (socket monitor). ZeroMQ cuts a peer that sends a message larger than
@@ -101,7 +102,8 @@ class Metrics {
   // staff_queue_bytes{queue="ingest"|"publish"} and {queue="pipeline",sc}: octets held in the
   // daemon's bounded queues (docs/operations.md, "Memory").
   void queueBytes(std::string_view queue, int sc, double bytes);
-  // process_resident_memory_bytes: the daemon's resident set (VmRSS), refreshed by the status thread.
+  // process_resident_memory_bytes: the daemon's resident set (VmRSS), refreshed by the status
+  // thread.
   void residentMemory(double bytes);
   // staff_queue_depth{sc}: packets waiting in the ingest -> pipeline queue.
   void queueDepth(int sc, double depth);
@@ -174,9 +176,11 @@ class Metrics {
   mutable std::mutex labelMutex_;                           // guards the two maps and build info
   std::map<std::string, prometheus::Counter*, std::less<>> droppedByTopic_;      // topic -> series
   std::map<std::string, prometheus::Counter*, std::less<>> publishedByScFrame_;  // "sc/frame"
-  std::map<std::string, prometheus::Counter*, std::less<>> droppedByReasonSc_;   // "reason/sc", sc > 4
-  std::array<std::array<prometheus::Counter*, kMaxSpacecraft + 1>, kDropReasonCount> droppedBySc_{};  // fixed
-  std::map<std::string, prometheus::Gauge*, std::less<>> queueBytesByQueue_;     // "queue/sc"
+  std::map<std::string, prometheus::Counter*, std::less<>>
+      droppedByReasonSc_;  // "reason/sc", sc > 4
+  std::array<std::array<prometheus::Counter*, kMaxSpacecraft + 1>, kDropReasonCount>
+      droppedBySc_{};                                                         // fixed
+  std::map<std::string, prometheus::Gauge*, std::less<>> queueBytesByQueue_;  // "queue/sc"
   prometheus::Gauge* buildInfoSeries_ = nullptr;            // current staff_build_info series
   std::string version_;                                     // its version label
 

@@ -19,7 +19,8 @@ class PacketSource {
   virtual bool next(std::vector<std::uint8_t>& packet, int timeoutMs) = 0;
   // The same without a copy where the source can avoid one: `packet` views the source's own
   // buffer until the next call. Unlike next(), a source may yield an empty packet here (a live
-  // message whose last frame is empty: ICD 8 makes it a `length` rejection, which the daemon counts).
+  // message whose last frame is empty: ICD 8 makes it a `length` rejection, which the daemon
+  // counts).
   virtual bool nextView(std::span<const std::uint8_t>& packet, int timeoutMs) {
     if (!next(viewBuffer_, timeoutMs)) return false;
     packet = viewBuffer_;

@@ -52,14 +52,16 @@ void PublisherConfig::validate() const {
     throw core::ConfigError("output.endpoint", "'" + endpoint + "' is not a tcp:// or ipc:// endpoint",
                             "write e.g. \"tcp://127.0.0.1:5556\" or \"ipc:///run/staff/out\"");
   if (sendHighWaterMark < 0)
-    throw core::ConfigError("output.send_high_water_mark", "must be >= 0", "use 2000 (the default)");
+    throw core::ConfigError("output.send_high_water_mark", "must be >= 0",
+                            "use 2000 (the default)");
   if (queueCapacity == 0)
     throw core::ConfigError("output.queue_messages", "must be positive", "use 10000 (the default)");
   if (queueBytes < 65536)
     throw core::ConfigError("output.queue_bytes", "must be at least 65536 (one largest message)",
                             "use 16777216 (16 MiB, the default)");
   if (retainedResendInterval.count() < 0 || retainedResendInterval > std::chrono::seconds(60))
-    throw core::ConfigError("output.retained_resend_interval_s", "must be 0..60 seconds", "use 0.5 (the default)");
+    throw core::ConfigError("output.retained_resend_interval_s", "must be 0..60 seconds",
+                            "use 0.5 (the default)");
   if (linger.count() < 0) throw core::ConfigError("output.linger_s", "must be >= 0", "use 2 (the default)");
 }
 
@@ -81,7 +83,8 @@ PublisherConfig PublisherConfig::fromProto(const v1::OutputConfig& proto) {
   if (proto.has_retained_resend_interval_s()) {
     const double r = proto.retained_resend_interval_s();
     if (!(r >= 0.0) || r > 60.0)
-      throw core::ConfigError("output.retained_resend_interval_s", "must be 0..60 seconds", "use 0.5 (the default)");
+      throw core::ConfigError("output.retained_resend_interval_s", "must be 0..60 seconds",
+                              "use 0.5 (the default)");
     c.retainedResendInterval = std::chrono::milliseconds(std::llround(r * 1000.0));
   }
   if (proto.has_linger_s()) {
@@ -253,7 +256,8 @@ struct Publisher::Impl {
         resend(topic, lastValue.at(topic), now);
         continue;
       }
-      const long left = static_cast<long>(std::chrono::ceil<std::chrono::milliseconds>(due - now).count());
+      const long left =
+          static_cast<long>(std::chrono::ceil<std::chrono::milliseconds>(due - now).count());
       waitMs = waitMs < 0 ? left : std::min(waitMs, left);
     }
     return waitMs;
@@ -430,7 +434,8 @@ bool Publisher::publishWaiting(std::string topic, std::string payload, PublishTa
     const std::size_t cost = itemBytes(topic, payload);
     i.room.wait(lock, [&] {
       return i.closing || i.queue.empty() ||
-             (i.queue.size() < i.config.queueCapacity && i.queuedBytes + cost <= i.config.queueBytes);
+             (i.queue.size() < i.config.queueCapacity &&
+              i.queuedBytes + cost <= i.config.queueBytes);
     });
     if (i.closing) {
       lock.unlock();

@@ -30,9 +30,10 @@ struct PublisherConfig {
   // subscribers' pipes, so the pipes hold at most this many messages in all: 2000 x 16.5 KiB (the
   // largest message at the default output settings, an HBR spectrum) = 33 MiB (docs/operations.md).
   int sendHighWaterMark = 2000;
-  std::size_t queueCapacity = 10000;             // internal queue (caller -> sender thread), messages
-  std::size_t queueBytes = 16u << 20;            // the same queue, octets of topic + payload
-  // A retained topic is re-sent to late joiners at most once per interval (0: at every subscription).
+  std::size_t queueCapacity = 10000;   // internal queue (caller -> sender thread), messages
+  std::size_t queueBytes = 16u << 20;  // the same queue, octets of topic + payload
+  // A retained topic is re-sent to late joiners at most once per interval (0: at every
+  // subscription).
   std::chrono::milliseconds retainedResendInterval{500};
   std::chrono::milliseconds linger{2000};        // at close: how long queued output may take
   std::vector<std::string> retainedTopics;       // re-sent to late joiners; see defaultRetained()

@@ -30,7 +30,8 @@ void ZmqSourceConfig::validate(const std::string& field) const {
     throw core::ConfigError(field + ".max_message_bytes", "must be positive",
                             "leave it unset for 65542 (the largest ICD packet)");
   if (receiveHighWaterMark < 0)
-    throw core::ConfigError(field + ".receive_high_water_mark", "must be >= 0", "leave it unset for 64 (0: no limit)");
+    throw core::ConfigError(field + ".receive_high_water_mark", "must be >= 0",
+                            "leave it unset for 64 (0: no limit)");
   if (kind == SocketKind::kPull && !subscribe.empty())
     throw core::ConfigError(field + ".subscribe", "only a SUB input subscribes", "remove it or set kind: SUB");
   if (curve.enabled && !binds())
@@ -58,7 +59,7 @@ ZmqSourceConfig ZmqSourceConfig::fromProto(const v1::InputConfig& proto, const s
 }
 
 struct ZmqPacketSource::Impl {
-  Metrics* metrics = nullptr;     // optional: connections and disconnects
+  Metrics* metrics = nullptr;  // optional: connections and disconnects
   zmq::context_t ctx{1};
   std::unique_ptr<ZapHandler> zap;  // CURVE only; destroyed after the sockets, before the context
   zmq::socket_t socket;
@@ -131,11 +132,13 @@ struct ZmqPacketSource::Impl {
       if (timeoutMs >= 0) {
         // Rounded up: truncated, the last millisecond before the deadline polled with a 0 timeout
         // over and over (a busy loop of up to 1 ms at every timeout, 5 times a second when idle).
-        const auto leftUs = std::chrono::duration_cast<std::chrono::microseconds>(deadline - Clock::now()).count();
+        const auto leftUs =
+            std::chrono::duration_cast<std::chrono::microseconds>(deadline - Clock::now()).count();
         waitMs = leftUs <= 0 ? 0 : static_cast<long>((leftUs + 999) / 1000);
       }
       const int n = zmq_poll(items, 3, waitMs);
-      if (n < 0 && zmq_errno() != EINTR) throw std::runtime_error(std::string("zmq_poll: ") + zmq_strerror(zmq_errno()));
+      if (n < 0 && zmq_errno() != EINTR)
+        throw std::runtime_error(std::string("zmq_poll: ") + zmq_strerror(zmq_errno()));
       if (items[2].revents & ZMQ_POLLIN) {
         stopped.store(true, std::memory_order_relaxed);
         return false;
@@ -202,7 +205,8 @@ bool ZmqPacketSource::next(std::vector<std::uint8_t>& packet, int timeoutMs) {
 
 bool ZmqPacketSource::nextView(std::span<const std::uint8_t>& packet, int timeoutMs) {
   if (!impl_->wait(timeoutMs, true)) return false;
-  packet = std::span<const std::uint8_t>(static_cast<const std::uint8_t*>(impl_->frame.data()), impl_->frame.size());
+  packet = std::span<const std::uint8_t>(static_cast<const std::uint8_t*>(impl_->frame.data()),
+                                         impl_->frame.size());
   return true;
 }
 

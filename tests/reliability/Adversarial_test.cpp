@@ -4,10 +4,10 @@
 // probes still answer), empty and oversized messages (counted), drops by reason and spacecraft in
 // Prometheus, and subscriber churn (a bounded number of repeated retained messages).
 //
-// Each test takes seconds; the long variants of the issue are opt-in: STAFF_FLOOD_SECONDS (default 6;
-// the issue's flood lasted 20), STAFF_PROBE_SECONDS (default 8), STAFF_CHURN_SECONDS (default 5).
-// STAFF_ADVERSARIAL_STAFFD runs them against another staffd binary (the previous main's, to see them
-// fail there; the configurations use only fields that binary knows). Figures are printed with
+// Each test takes seconds; the long variants of the issue are opt-in: STAFF_FLOOD_SECONDS (default
+// 6; the issue's flood lasted 20), STAFF_PROBE_SECONDS (default 8), STAFF_CHURN_SECONDS (default
+// 5). STAFF_ADVERSARIAL_STAFFD runs them against another staffd binary (the previous main's, to see
+// them fail there; the configurations use only fields that binary knows). Figures are printed with
 // [ figures ] for docs/reliability.md, "Adversarial test (issue 19)".
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
@@ -40,7 +40,8 @@ using transport::test::ChildProcess;
 using transport::test::TempDir;
 
 constexpr std::uint64_t kBoundKiB = 256 * 1024;  // the documented RSS bound (docs/operations.md)
-constexpr std::uint64_t kAbortKiB = 768 * 1024;  // beyond this the floods stop: the machine is shared
+constexpr std::uint64_t kAbortKiB =
+    768 * 1024;  // beyond this the floods stop: the machine is shared
 
 double envSeconds(const char* name, double fallback) {
   const char* v = std::getenv(name);
@@ -52,14 +53,17 @@ const char* staffdBinary() {
   return e && *e ? e : kStaffd;
 }
 
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 // A staffd configuration with a TCP PULL input; `spacecraft` empty: the default 1..4.
 std::string writeConfig(const TempDir& dir, const std::string& input, const std::string& output,
                         const std::vector<int>& spacecraft, const std::string& extra = "") {
   std::ostringstream c;
   c << "inputs { endpoint: \"" << input << "\" kind: PULL }\n"
-    << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR << "/config/transfer-functions\" }\n"
+    << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR
+    << "/config/transfer-functions\" }\n"
     << "calibration { preset: \"caa\" }\n";
   for (int sc : spacecraft) c << "spacecraft { id: " << sc << " }\n";
   c << "output { endpoint: \"" << output << "\" status_interval_s: 0.2 }\n"
@@ -74,19 +78,27 @@ std::string writeConfig(const TempDir& dir, const std::string& input, const std:
 class Daemon {
  public:
   Daemon(const TempDir& dir, const std::string& config, const std::string& output)
-      : dir_(dir), process_({staffdBinary(), "--config", config}, dir.file("staffd.out"), dir.file("staffd.err")),
-        ctx_(zmq_ctx_new()), sub_(zmq_socket(ctx_, ZMQ_SUB)) {
+      : dir_(dir),
+        process_({staffdBinary(), "--config", config}, dir.file("staffd.out"),
+                 dir.file("staffd.err")),
+        ctx_(zmq_ctx_new()),
+        sub_(zmq_socket(ctx_, ZMQ_SUB)) {
     const int hwm = 0;
     zmq_setsockopt(sub_, ZMQ_RCVHWM, &hwm, sizeof hwm);
     zmq_setsockopt(sub_, ZMQ_SUBSCRIBE, "", 0);
     zmq_connect(sub_, output.c_str());
     thread_ = std::thread([this] { loop(); });
-    EXPECT_TRUE(transport::test::waitFor([&] { return statuses_.load() > 0 || !process_.running(); }, 60s));
+    EXPECT_TRUE(
+        transport::test::waitFor([&] { return statuses_.load() > 0 || !process_.running(); }, 60s));
     port_ = loggedMetricsPort(log());
     EXPECT_NE(port_, 0) << log();
     // Ready: the pipelines are prepared (FFTW plans) and the input threads run.
     EXPECT_TRUE(transport::test::waitFor(
-        [&] { return transport::test::httpGet(port_, "/readyz", 1000).status == 200 || !process_.running(); }, 120s))
+        [&] {
+          return transport::test::httpGet(port_, "/readyz", 1000).status == 200 ||
+                 !process_.running();
+        },
+        120s))
         << log();
   }
   ~Daemon() { stopSub(); }
@@ -104,7 +116,9 @@ class Daemon {
   std::string log() const { return transport::test::readFile(dir_.file("staffd.err")); }
   std::uint16_t port() const { return port_; }
   ChildProcess& process() { return process_; }
-  std::string metrics(int timeoutMs = 5000) const { return transport::test::httpGet(port_, "/metrics", timeoutMs).body; }
+  std::string metrics(int timeoutMs = 5000) const {
+    return transport::test::httpGet(port_, "/metrics", timeoutMs).body;
+  }
   double metric(const std::string& name, const std::string& filter = "") const {
     return scrapeSum(metrics(), name, filter);
   }
@@ -224,7 +238,8 @@ struct Push {
 };
 
 // The packet's sequence count and time replaced, CRC made good again (header from beginPacket).
-void restamp(std::vector<std::uint8_t>& p, std::uint16_t apid, std::uint16_t seq, core::Tt2000Ns t) {
+void restamp(std::vector<std::uint8_t>& p, std::uint16_t apid, std::uint16_t seq,
+             core::Tt2000Ns t) {
   std::vector<std::uint8_t> head;
   telemetry::beginPacket(head, apid, seq, t);
   std::copy(head.begin(), head.begin() + 4, p.begin());
@@ -270,7 +285,8 @@ TEST(Adversarial, BadCrcFloodKeepsMemoryBoundedAndValidPacketsFlowing) {
       }
     }
     legitDone = true;
-    while (!stop.load()) std::this_thread::sleep_for(10ms);  // stay connected (docs/reliability.md, Limits)
+    while (!stop.load())
+      std::this_thread::sleep_for(10ms);  // stay connected (docs/reliability.md, Limits)
   });
   // /metrics every 100 ms: the probe's answer time, and the science packets of SC1 accepted so far.
   std::vector<std::pair<double, double>> accepted;  // (time, count)
@@ -281,7 +297,8 @@ TEST(Adversarial, BadCrcFloodKeepsMemoryBoundedAndValidPacketsFlowing) {
       const auto r = transport::test::httpGet(d.port(), "/metrics", 2000);
       scrapeS.push_back(r.status == 200 ? since(t) : 99.0);
       if (r.status == 200)
-        accepted.emplace_back(since(t0), scrapeSum(r.body, "staff_packets_received_total", "kind=\"science\",sc=\"1\""));
+        accepted.emplace_back(since(t0), scrapeSum(r.body, "staff_packets_received_total",
+                                                   "kind=\"science\",sc=\"1\""));
       std::this_thread::sleep_for(100ms);
     }
   });
@@ -306,8 +323,8 @@ TEST(Adversarial, BadCrcFloodKeepsMemoryBoundedAndValidPacketsFlowing) {
     while (!stop.load()) std::this_thread::sleep_for(10ms);
   });
   // Flood, then the legit stream to its end, then every message counted.
-  ASSERT_TRUE(transport::test::waitFor([&] { return legitDone.load() || rss.tooBig(); }, std::chrono::seconds(
-                  static_cast<int>(floodS) + 60)));
+  ASSERT_TRUE(transport::test::waitFor([&] { return legitDone.load() || rss.tooBig(); },
+                                       std::chrono::seconds(static_cast<int>(floodS) + 60)));
   const std::uint64_t duringKiB = rss.maxKiB();
   const double science = static_cast<double>(sentAt.size());
   auto counted = [&] {
@@ -315,12 +332,17 @@ TEST(Adversarial, BadCrcFloodKeepsMemoryBoundedAndValidPacketsFlowing) {
     return scrapeSum(m, "staff_packets_rejected_total", "reason=\"crc\"") +
            scrapeSum(m, "staff_packets_dropped_total");
   };
-  EXPECT_TRUE(transport::test::waitFor([&] { return counted() >= static_cast<double>(floodSent.load()); }, 30s))
+  EXPECT_TRUE(transport::test::waitFor(
+      [&] { return counted() >= static_cast<double>(floodSent.load()); }, 30s))
       << counted() << " of " << floodSent.load();
   EXPECT_TRUE(transport::test::waitFor(
-      [&] { return d.metric("staff_packets_received_total", "kind=\"science\",sc=\"1\"") >= science; }, 30s));
+      [&] {
+        return d.metric("staff_packets_received_total", "kind=\"science\",sc=\"1\"") >= science;
+      },
+      30s));
   // Memory after: the queues are empty again; malloc_trim runs at the next status interval.
-  std::this_thread::sleep_for(std::chrono::duration<double>(envSeconds("STAFF_FLOOD_AFTER_SECONDS", 3.0)));
+  std::this_thread::sleep_for(
+      std::chrono::duration<double>(envSeconds("STAFF_FLOOD_AFTER_SECONDS", 3.0)));
   const std::uint64_t afterKiB = rss.lastKiB();
   stop = true;
   legit.join();
@@ -332,29 +354,36 @@ TEST(Adversarial, BadCrcFloodKeepsMemoryBoundedAndValidPacketsFlowing) {
   std::vector<double> lags;
   for (std::size_t k = 0; k < sentAt.size(); ++k) {
     if (sentAt[k] < 2.0 || sentAt[k] > 2.0 + floodS) continue;
-    const auto it = std::find_if(accepted.begin(), accepted.end(),
-                                 [&](const auto& a) { return a.second >= static_cast<double>(k + 1); });
+    const auto it = std::find_if(accepted.begin(), accepted.end(), [&](const auto& a) {
+      return a.second >= static_cast<double>(k + 1);
+    });
     lags.push_back(it == accepted.end() ? 99.0 : std::max(0.0, it->first - sentAt[k]));
   }
   std::sort(lags.begin(), lags.end());
   std::sort(scrapeS.begin(), scrapeS.end());
   ASSERT_FALSE(lags.empty());
-  std::printf("[ figures ] bad-CRC flood %.0f s: %llu messages of 64 KiB sent (%.0f MiB/s); RSS baseline %llu KiB, "
-              "max during %llu KiB, after %llu KiB; valid packets during the flood: %zu, delay median %.2f s, max %.2f s "
-              "(scrape resolution 0.1 s); /metrics answer median %.3f s, max %.3f s; rejected crc %.0f, dropped "
-              "ingest_queue_full %.0f\n",
-              floodS, static_cast<unsigned long long>(floodSent.load()),
-              static_cast<double>(floodSent.load()) / 16.0 / floodS, static_cast<unsigned long long>(baselineKiB),
-              static_cast<unsigned long long>(duringKiB), static_cast<unsigned long long>(afterKiB), lags.size(),
-              lags[lags.size() / 2], lags.back(), scrapeS[scrapeS.size() / 2], scrapeS.back(),
-              scrapeSum(m, "staff_packets_rejected_total", "reason=\"crc\""),
-              scrapeSum(m, "staff_packets_dropped_total", "reason=\"ingest_queue_full\""));
+  std::printf(
+      "[ figures ] bad-CRC flood %.0f s: %llu messages of 64 KiB sent (%.0f MiB/s); RSS baseline "
+      "%llu KiB, "
+      "max during %llu KiB, after %llu KiB; valid packets during the flood: %zu, delay median %.2f "
+      "s, max %.2f s "
+      "(scrape resolution 0.1 s); /metrics answer median %.3f s, max %.3f s; rejected crc %.0f, "
+      "dropped "
+      "ingest_queue_full %.0f\n",
+      floodS, static_cast<unsigned long long>(floodSent.load()),
+      static_cast<double>(floodSent.load()) / 16.0 / floodS,
+      static_cast<unsigned long long>(baselineKiB), static_cast<unsigned long long>(duringKiB),
+      static_cast<unsigned long long>(afterKiB), lags.size(), lags[lags.size() / 2], lags.back(),
+      scrapeS[scrapeS.size() / 2], scrapeS.back(),
+      scrapeSum(m, "staff_packets_rejected_total", "reason=\"crc\""),
+      scrapeSum(m, "staff_packets_dropped_total", "reason=\"ingest_queue_full\""));
   EXPECT_FALSE(rss.tooBig()) << "the flood was stopped: RSS passed " << kAbortKiB << " KiB";
   EXPECT_LE(duringKiB, kBoundKiB);
   EXPECT_LE(afterKiB, kBoundKiB);
   EXPECT_GT(floodSent.load(), 100u);
   // Every flood message is counted: rejected (crc) or dropped before any decoding.
-  EXPECT_EQ(scrapeSum(m, "staff_packets_rejected_total", "reason=\"crc\"") + scrapeSum(m, "staff_packets_dropped_total"),
+  EXPECT_EQ(scrapeSum(m, "staff_packets_rejected_total", "reason=\"crc\"") +
+                scrapeSum(m, "staff_packets_dropped_total"),
             static_cast<double>(floodSent.load()));
   // Every valid packet came through, none late or missing, each within a second of being sent.
   EXPECT_EQ(scrapeSum(m, "staff_packets_received_total", "kind=\"science\",sc=\"1\""), science);
@@ -403,36 +432,45 @@ TEST(Adversarial, ValidHbrFloodOfFourSpacecraftStaysBounded) {
       bool ok = true;
       for (int sc = 1; sc <= 4 && ok; ++sc) {
         auto& p = templ[sc - 1];
-        restamp(p, static_cast<std::uint16_t>(0x100 * sc + 1), static_cast<std::uint16_t>(k % 16384),
-                kT0 + static_cast<core::Tt2000Ns>(std::llround(static_cast<double>(k) * packetS * 1e9)));
+        restamp(
+            p, static_cast<std::uint16_t>(0x100 * sc + 1), static_cast<std::uint16_t>(k % 16384),
+            kT0 +
+                static_cast<core::Tt2000Ns>(std::llround(static_cast<double>(k) * packetS * 1e9)));
         ok = push.send(p.data(), p.size(), stop);
       }
       if (!ok) break;
       sentPerSc = k + 1;
     }
     const std::uint64_t duringKiB = rss.maxKiB();
-    // The queues drain; then one packet more per spacecraft, so that a drop at the very end is a gap
-    // the tracker reports too (the sender stays connected until everything is counted).
+    // The queues drain; then one packet more per spacecraft, so that a drop at the very end is a
+    // gap the tracker reports too (the sender stays connected until everything is counted).
     const auto floodEnd = Clock::now();
-    EXPECT_TRUE(transport::test::waitFor([&] { return d.metric("staff_queue_bytes") == 0.0; }, 120s))
+    EXPECT_TRUE(
+        transport::test::waitFor([&] { return d.metric("staff_queue_bytes") == 0.0; }, 120s))
         << d.metric("staff_queue_bytes");
     const double drainS = since(floodEnd);
     for (int sc = 1; sc <= 4; ++sc) {
       auto& p = templ[sc - 1];
-      restamp(p, static_cast<std::uint16_t>(0x100 * sc + 1), static_cast<std::uint16_t>(sentPerSc % 16384),
-              kT0 + static_cast<core::Tt2000Ns>(std::llround(static_cast<double>(sentPerSc) * packetS * 1e9)));
+      restamp(p, static_cast<std::uint16_t>(0x100 * sc + 1),
+              static_cast<std::uint16_t>(sentPerSc % 16384),
+              kT0 + static_cast<core::Tt2000Ns>(
+                        std::llround(static_cast<double>(sentPerSc) * packetS * 1e9)));
       push.send(p.data(), p.size(), stop);
     }
     ++sentPerSc;
     const double sent = 4.0 * static_cast<double>(sentPerSc);
     auto counted = [&] {
       const std::string m = d.metrics();
-      return scrapeSum(m, "staff_packets_received_total") + scrapeSum(m, "staff_packets_rejected_total") +
+      return scrapeSum(m, "staff_packets_received_total") +
+             scrapeSum(m, "staff_packets_rejected_total") +
              scrapeSum(m, "staff_packets_dropped_total");
     };
-    EXPECT_TRUE(transport::test::waitFor([&] { return counted() >= sent; }, 60s)) << counted() << " of " << sent;
-    EXPECT_TRUE(transport::test::waitFor([&] { return d.metric("staff_queue_bytes") == 0.0; }, 120s));
-    std::this_thread::sleep_for(std::chrono::duration<double>(envSeconds("STAFF_FLOOD_AFTER_SECONDS", 3.0)));
+    EXPECT_TRUE(transport::test::waitFor([&] { return counted() >= sent; }, 60s))
+        << counted() << " of " << sent;
+    EXPECT_TRUE(
+        transport::test::waitFor([&] { return d.metric("staff_queue_bytes") == 0.0; }, 120s));
+    std::this_thread::sleep_for(
+        std::chrono::duration<double>(envSeconds("STAFF_FLOOD_AFTER_SECONDS", 3.0)));
     const std::uint64_t afterKiB = rss.lastKiB();
     const std::string m = d.metrics();
     // Latency quantiles from the histogram (upper bucket bounds).
@@ -445,29 +483,35 @@ TEST(Adversarial, ValidHbrFloodOfFourSpacecraftStaysBounded) {
       }
       return 99.0;
     };
-    std::printf("[ figures ] valid HBR flood %.0f s, 4 spacecraft, n = 4096: %.0f packets sent (%.1f MiB/s), accepted %.0f, "
-                "dropped pipeline_queue_full %.0f, ingest_queue_full %.0f; RSS baseline %llu KiB, max during %llu KiB, "
-                "after %llu KiB; processing latency p50 <= %g s, p99 <= %g s; samples published (sr2) %.0f; the queues "
-                "drained %.1f s after the flood (status interval 0.2 s)\n",
-                floodS, sent, sent * static_cast<double>(templ[0].size()) / 1048576.0 / floodS,
-                scrapeSum(m, "staff_packets_received_total"),
-                scrapeSum(m, "staff_packets_dropped_total", "reason=\"pipeline_queue_full\""),
-                scrapeSum(m, "staff_packets_dropped_total", "reason=\"ingest_queue_full\""),
-                static_cast<unsigned long long>(baselineKiB), static_cast<unsigned long long>(duringKiB),
-                static_cast<unsigned long long>(afterKiB), quantile(0.5), quantile(0.99),
-                scrapeSum(m, "staff_samples_published_total", "frame=\"sr2\""), drainS);
+    std::printf(
+        "[ figures ] valid HBR flood %.0f s, 4 spacecraft, n = 4096: %.0f packets sent (%.1f "
+        "MiB/s), accepted %.0f, "
+        "dropped pipeline_queue_full %.0f, ingest_queue_full %.0f; RSS baseline %llu KiB, max "
+        "during %llu KiB, "
+        "after %llu KiB; processing latency p50 <= %g s, p99 <= %g s; samples published (sr2) "
+        "%.0f; the queues "
+        "drained %.1f s after the flood (status interval 0.2 s)\n",
+        floodS, sent, sent * static_cast<double>(templ[0].size()) / 1048576.0 / floodS,
+        scrapeSum(m, "staff_packets_received_total"),
+        scrapeSum(m, "staff_packets_dropped_total", "reason=\"pipeline_queue_full\""),
+        scrapeSum(m, "staff_packets_dropped_total", "reason=\"ingest_queue_full\""),
+        static_cast<unsigned long long>(baselineKiB), static_cast<unsigned long long>(duringKiB),
+        static_cast<unsigned long long>(afterKiB), quantile(0.5), quantile(0.99),
+        scrapeSum(m, "staff_samples_published_total", "frame=\"sr2\""), drainS);
     EXPECT_FALSE(rss.tooBig()) << "the flood was stopped: RSS passed " << kAbortKiB << " KiB";
     EXPECT_LE(duringKiB, kBoundKiB);
     EXPECT_LE(afterKiB, kBoundKiB);
     EXPECT_GT(scrapeSum(m, "staff_packets_dropped_total", "reason=\"pipeline_queue_full\""), 0.0)
         << "the flood did not overload the calibration: nothing was tested";
     // Every packet counted; every sample of every spacecraft decoded or reported missing in a gap.
-    EXPECT_EQ(scrapeSum(m, "staff_packets_received_total") + scrapeSum(m, "staff_packets_rejected_total") +
+    EXPECT_EQ(scrapeSum(m, "staff_packets_received_total") +
+                  scrapeSum(m, "staff_packets_rejected_total") +
                   scrapeSum(m, "staff_packets_dropped_total"),
               sent);
     for (int sc = 1; sc <= 4; ++sc) {
       const std::string f = "sc=\"" + std::to_string(sc) + "\"";
-      EXPECT_EQ(scrapeSum(m, "staff_samples_decoded_total", f) + scrapeSum(m, "staff_missing_samples_total", f),
+      EXPECT_EQ(scrapeSum(m, "staff_samples_decoded_total", f) +
+                    scrapeSum(m, "staff_missing_samples_total", f),
                 static_cast<double>(sentPerSc) * kN)
           << "sc " << sc;
     }
@@ -477,7 +521,8 @@ TEST(Adversarial, ValidHbrFloodOfFourSpacecraftStaysBounded) {
   }
   // Everything decoded was published (sr2), once the pipelines flushed at the stop.
   const v1::Status last = d.lastStatus();
-  for (const auto& s : last.spacecraft()) EXPECT_EQ(s.samples_published(), s.samples_decoded()) << s.spacecraft();
+  for (const auto& s : last.spacecraft())
+    EXPECT_EQ(s.samples_published(), s.samples_decoded()) << s.spacecraft();
 }
 
 // A TCP connection to 127.0.0.1:port (blocking), -1 on failure.
@@ -514,11 +559,13 @@ TEST(Adversarial, ProbesAnswerUnderIdleAndTricklingConnections) {
     };
     const std::string request = "GET /metrics HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
     std::vector<Conn> conns;
-    for (int i = 0; i < 220; ++i) conns.push_back({connectTcp(d.port()), i >= 200, 0, Clock::now()});
+    for (int i = 0; i < 220; ++i)
+      conns.push_back({connectTcp(d.port()), i >= 200, 0, Clock::now()});
     while (!stop.load()) {
       for (auto& c : conns) {
         char buf[512];
-        if (c.fd >= 0 && ::recv(c.fd, buf, sizeof buf, MSG_DONTWAIT) == 0) {  // closed by the server
+        if (c.fd >= 0 &&
+            ::recv(c.fd, buf, sizeof buf, MSG_DONTWAIT) == 0) {  // closed by the server
           ::close(c.fd);
           c.fd = -1;
         }
@@ -555,19 +602,21 @@ TEST(Adversarial, ProbesAnswerUnderIdleAndTricklingConnections) {
   attackers.join();
   std::sort(healthS.begin(), healthS.end());
   std::sort(metricsS.begin(), metricsS.end());
-  std::printf("[ figures ] probes under 200 idle + 20 trickling connections, %.0f s: /healthz %zu probes, median "
-              "%.4f s, max %.3f s; /metrics %zu probes, median %.4f s, max %.3f s; %d failed; attacker "
-              "reconnects after the server closed them: %llu\n",
-              seconds, healthS.size(), healthS[healthS.size() / 2], healthS.back(), metricsS.size(),
-              metricsS[metricsS.size() / 2], metricsS.back(), failures,
-              static_cast<unsigned long long>(reconnects.load()));
+  std::printf(
+      "[ figures ] probes under 200 idle + 20 trickling connections, %.0f s: /healthz %zu probes, "
+      "median "
+      "%.4f s, max %.3f s; /metrics %zu probes, median %.4f s, max %.3f s; %d failed; attacker "
+      "reconnects after the server closed them: %llu\n",
+      seconds, healthS.size(), healthS[healthS.size() / 2], healthS.back(), metricsS.size(),
+      metricsS[metricsS.size() / 2], metricsS.back(), failures,
+      static_cast<unsigned long long>(reconnects.load()));
   EXPECT_EQ(failures, 0);
   EXPECT_LE(healthS.back(), 1.0);
   EXPECT_LE(metricsS.back(), 1.0);
 }
 
-// Item 8: an empty message, a multipart message whose last frame is empty ([valid packet, ""]) and a
-// message above max_message_bytes (ZeroMQ cuts the sender) are all counted.
+// Item 8: an empty message, a multipart message whose last frame is empty ([valid packet, ""]) and
+// a message above max_message_bytes (ZeroMQ cuts the sender) are all counted.
 TEST(Adversarial, EmptyMessagesAreLengthRejectionsAndOversizeDisconnectsAreCounted) {
   TempDir dir;
   const std::string in = "tcp://127.0.0.1:" + std::to_string(transport::test::freeLoopbackPort());
@@ -577,19 +626,23 @@ TEST(Adversarial, EmptyMessagesAreLengthRejectionsAndOversizeDisconnectsAreCount
   const auto stream = transport::test::makeStream(3);  // attitude, science 0, pulse 0, science 1, 2
   std::atomic<bool> never{false};
   Push push(in);
-  ASSERT_TRUE(push.send("", 0, never));                                        // empty
+  ASSERT_TRUE(push.send("", 0, never));                                            // empty
   ASSERT_TRUE(push.send(stream[1].data(), stream[1].size(), never, ZMQ_SNDMORE));  // [valid, ""]
   ASSERT_TRUE(push.send("", 0, never));
-  ASSERT_TRUE(push.send("envelope", 8, never, ZMQ_SNDMORE));                   // [x, valid]: the packet
+  ASSERT_TRUE(push.send("envelope", 8, never, ZMQ_SNDMORE));  // [x, valid]: the packet
   ASSERT_TRUE(push.send(stream[1].data(), stream[1].size(), never));
-  ASSERT_TRUE(transport::test::waitFor([&] { return d.lastStatus().messages_offered() >= 3; }, 30s));
+  ASSERT_TRUE(
+      transport::test::waitFor([&] { return d.lastStatus().messages_offered() >= 3; }, 30s));
   const std::vector<std::uint8_t> big(70000, 0x17);
-  ASSERT_TRUE(push.send(big.data(), big.size(), never));                       // above 65542: cut
-  EXPECT_TRUE(transport::test::waitFor([&] { return d.metric("staff_input_disconnects_total") >= 1.0; }, 30s))
-      << d.metrics();
-  ASSERT_TRUE(push.send(stream[3].data(), stream[3].size(), never));  // the sender reconnects by itself
+  ASSERT_TRUE(push.send(big.data(), big.size(), never));  // above 65542: cut
   EXPECT_TRUE(transport::test::waitFor(
-      [&] { return d.metric("staff_packets_received_total", "kind=\"science\",sc=\"1\"") >= 2.0; }, 30s));
+      [&] { return d.metric("staff_input_disconnects_total") >= 1.0; }, 30s))
+      << d.metrics();
+  ASSERT_TRUE(
+      push.send(stream[3].data(), stream[3].size(), never));  // the sender reconnects by itself
+  EXPECT_TRUE(transport::test::waitFor(
+      [&] { return d.metric("staff_packets_received_total", "kind=\"science\",sc=\"1\"") >= 2.0; },
+      30s));
   const std::string m = d.metrics();
   EXPECT_EQ(scrapeSum(m, "staff_packets_rejected_total", "reason=\"length\""), 2.0) << m;
   EXPECT_EQ(scrapeSum(m, "staff_packets_received_total", "kind=\"science\",sc=\"1\""), 2.0);
@@ -611,14 +664,17 @@ TEST(Adversarial, DropsAndIgnoredPacketsAreExportedByReasonAndSpacecraft) {
   Push push(in);
   // Spacecraft 2 is not configured: its valid packets are ignored, counted.
   for (int k = 0; k < 5; ++k) {
-    auto p = telemetry::encodeSunPulsePacket(0x202, static_cast<std::uint16_t>(k), 800'000'000'000'000'000LL + k * 4'000'000'000LL, 2, 4'000'000);
+    auto p = telemetry::encodeSunPulsePacket(0x202, static_cast<std::uint16_t>(k),
+                                             800'000'000'000'000'000LL + k * 4'000'000'000LL, 2,
+                                             4'000'000);
     ASSERT_TRUE(push.send(p.data(), p.size(), never));
   }
   // A burst of 300 HBR packets of n = 4096 for spacecraft 1: far more than 16 queued packets.
   constexpr int kN = 4096, kBurst = 300;
   std::array<std::vector<std::uint16_t>, 3> x;
   for (int c = 0; c < 3; ++c)
-    for (int k = 0; k < kN; ++k) x[c].push_back(static_cast<std::uint16_t>(32768 + 1000 * std::sin(0.02 * k + c)));
+    for (int k = 0; k < kN; ++k)
+      x[c].push_back(static_cast<std::uint16_t>(32768 + 1000 * std::sin(0.02 * k + c)));
   telemetry::ScienceHeader h;
   h.apid = 0x101;
   h.rate = core::BitRate::kHbr;
@@ -630,21 +686,28 @@ TEST(Adversarial, DropsAndIgnoredPacketsAreExportedByReasonAndSpacecraft) {
   }
   auto counted = [&] {
     const std::string m = d.metrics();
-    return scrapeSum(m, "staff_packets_received_total", "sc=\"1\"") + scrapeSum(m, "staff_packets_dropped_total");
+    return scrapeSum(m, "staff_packets_received_total", "sc=\"1\"") +
+           scrapeSum(m, "staff_packets_dropped_total");
   };
   EXPECT_TRUE(transport::test::waitFor([&] { return counted() >= kBurst + 5; }, 60s)) << counted();
   const std::string m = d.metrics();
-  EXPECT_EQ(scrapeSum(m, "staff_packets_dropped_total", "reason=\"unconfigured_spacecraft\",sc=\"2\""), 5.0) << m;
-  const double queueFull = scrapeSum(m, "staff_packets_dropped_total", "reason=\"pipeline_queue_full\",sc=\"1\"");
+  EXPECT_EQ(
+      scrapeSum(m, "staff_packets_dropped_total", "reason=\"unconfigured_spacecraft\",sc=\"2\""),
+      5.0)
+      << m;
+  const double queueFull =
+      scrapeSum(m, "staff_packets_dropped_total", "reason=\"pipeline_queue_full\",sc=\"1\"");
   EXPECT_GT(queueFull, 0.0) << m;
   EXPECT_EQ(scrapeSum(m, "staff_packets_received_total", "sc=\"1\"") +
                 scrapeSum(m, "staff_packets_dropped_total", "sc=\"1\""),
             static_cast<double>(kBurst));
-  std::printf("[ figures ] burst of %d HBR packets (n = 4096) into a 16-packet queue: accepted %.0f, dropped "
-              "pipeline_queue_full %.0f, ingest_queue_full %.0f; unconfigured_spacecraft sc 2: %.0f\n",
-              kBurst, scrapeSum(m, "staff_packets_received_total", "sc=\"1\""), queueFull,
-              scrapeSum(m, "staff_packets_dropped_total", "reason=\"ingest_queue_full\""),
-              scrapeSum(m, "staff_packets_dropped_total", "reason=\"unconfigured_spacecraft\""));
+  std::printf(
+      "[ figures ] burst of %d HBR packets (n = 4096) into a 16-packet queue: accepted %.0f, "
+      "dropped "
+      "pipeline_queue_full %.0f, ingest_queue_full %.0f; unconfigured_spacecraft sc 2: %.0f\n",
+      kBurst, scrapeSum(m, "staff_packets_received_total", "sc=\"1\""), queueFull,
+      scrapeSum(m, "staff_packets_dropped_total", "reason=\"ingest_queue_full\""),
+      scrapeSum(m, "staff_packets_dropped_total", "reason=\"unconfigured_spacecraft\""));
 }
 
 // Item 12: a subscriber connecting and closing in a loop while a well-behaved one listens. Each
@@ -677,12 +740,15 @@ TEST(Adversarial, SubscriberChurnCostsOthersOnlyAFewRepeats) {
   }
   std::this_thread::sleep_for(1s);
   const auto after = d.repeats();
-  const std::uint64_t statusRepeats = (after.count("staff.status") ? after.at("staff.status") : 0) -
-                                      (before.count("staff.status") ? before.at("staff.status") : 0);
-  std::printf("[ figures ] subscriber churn %.0f s: %llu connect/subscribe/close cycles; repeated staff.status seen "
-              "by a well-behaved subscriber: %llu (%.1f per second)\n",
-              seconds, static_cast<unsigned long long>(cycles), static_cast<unsigned long long>(statusRepeats),
-              static_cast<double>(statusRepeats) / seconds);
+  const std::uint64_t statusRepeats =
+      (after.count("staff.status") ? after.at("staff.status") : 0) -
+      (before.count("staff.status") ? before.at("staff.status") : 0);
+  std::printf(
+      "[ figures ] subscriber churn %.0f s: %llu connect/subscribe/close cycles; repeated "
+      "staff.status seen "
+      "by a well-behaved subscriber: %llu (%.1f per second)\n",
+      seconds, static_cast<unsigned long long>(cycles),
+      static_cast<unsigned long long>(statusRepeats), static_cast<double>(statusRepeats) / seconds);
   EXPECT_GT(cycles, 100u);
   // At most one re-send per 0.5 s interval (docs/topics.md), plus one for the interval in progress.
   EXPECT_LE(static_cast<double>(statusRepeats), seconds / 0.5 + 2.0);

@@ -192,9 +192,9 @@ TEST(PacketDecoderRejects, Header) {
   EXPECT_EQ(rejectionOf(withCrc(p)), RejectReason::kHeader);
 }
 
-// checkFraming (staffd's input threads, issue 19) gives decode()'s own verdict whenever that verdict
-// is one of the framing checks, and passes every packet decode() gets beyond them: random damage
-// to the golden packets and random garbage (fixed seed).
+// checkFraming (staffd's input threads, issue 19) gives decode()'s own verdict whenever that
+// verdict is one of the framing checks, and passes every packet decode() gets beyond them: random
+// damage to the golden packets and random garbage (fixed seed).
 TEST(PacketDecoderRejects, CheckFramingAgreesWithDecode) {
   std::mt19937 rng(1919);
   const std::vector<std::vector<std::uint8_t>> golden = {
@@ -204,23 +204,36 @@ TEST(PacketDecoderRejects, CheckFramingAgreesWithDecode) {
   for (int i = 0; i < 20000; ++i) {
     std::vector<std::uint8_t> p = golden[static_cast<std::size_t>(i) % golden.size()];
     switch (i % 4) {
-      case 0: p[rng() % p.size()] ^= static_cast<std::uint8_t>(1u << (rng() % 8)); break;  // one bit
-      case 1: p.resize(rng() % (p.size() + 3)); break;                                      // cut or padded
-      case 2: p = withCrc(p); p[rng() % 6] = static_cast<std::uint8_t>(rng()); p = withCrc(p); break;  // header
-      default: p.assign(rng() % 40, 0); for (auto& b : p) b = static_cast<std::uint8_t>(rng()); break;
+      case 0:
+        p[rng() % p.size()] ^= static_cast<std::uint8_t>(1u << (rng() % 8));
+        break;  // one bit
+      case 1:
+        p.resize(rng() % (p.size() + 3));
+        break;  // cut or padded
+      case 2:
+        p = withCrc(p);
+        p[rng() % 6] = static_cast<std::uint8_t>(rng());
+        p = withCrc(p);
+        break;  // header
+      default:
+        p.assign(rng() % 40, 0);
+        for (auto& b : p) b = static_cast<std::uint8_t>(rng());
+        break;
     }
     PacketDecoder d(ApidMap::defaults());
     const DecodeStatus st = d.decode(p);
     const auto f = checkFraming(p);
-    const bool framingReason = !st.ok && (st.reason == RejectReason::kLength || st.reason == RejectReason::kHeader ||
-                                          st.reason == RejectReason::kCrc);
+    const bool framingReason =
+        !st.ok && (st.reason == RejectReason::kLength || st.reason == RejectReason::kHeader ||
+                   st.reason == RejectReason::kCrc);
     if (f) {
       ++rejected;
       ASSERT_FALSE(st.ok) << i;
       ASSERT_EQ(*f, st.reason) << i;
     } else {
       ++framed;
-      // Beyond the framing, a length rejection is the kind's own size (a sun pulse that is not 20 octets).
+      // Beyond the framing, a length rejection is the kind's own size (a sun pulse that is not 20
+      // octets).
       if (framingReason) {
         ASSERT_EQ(st.reason, RejectReason::kLength) << i;
       }

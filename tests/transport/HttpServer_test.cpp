@@ -22,7 +22,10 @@ namespace {
 using namespace std::chrono_literals;
 
 std::map<std::string, HttpHandler> routes() {
-  return {{"/healthz", [] { return HttpResponse{200, "text/plain; charset=utf-8", "ok\n"}; }},
+  return {{"/healthz",
+           [] {
+             return HttpResponse{200, "text/plain; charset=utf-8", "ok\n"};
+           }},
           {"/fail", []() -> HttpResponse { throw std::runtime_error("broken"); }}};
 }
 
@@ -67,7 +70,8 @@ TEST(HttpServer, RoutesMethodsAndStatusCodes) {
   EXPECT_EQ(ok.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << ok;
   EXPECT_NE(ok.find("Content-Length: 3\r\n"), std::string::npos);
   EXPECT_EQ(ok.substr(ok.size() - 3), "ok\n");
-  EXPECT_EQ(exchange(http.port(), "GET /healthz?x=1 HTTP/1.0\r\n\r\n").substr(0, 12), "HTTP/1.1 200");
+  EXPECT_EQ(exchange(http.port(), "GET /healthz?x=1 HTTP/1.0\r\n\r\n").substr(0, 12),
+            "HTTP/1.1 200");
   const auto head = exchange(http.port(), "HEAD /healthz HTTP/1.0\r\n\r\n");
   EXPECT_EQ(head.substr(0, 12), "HTTP/1.1 200");
   EXPECT_EQ(head.substr(head.size() - 4), "\r\n\r\n");  // no body
@@ -83,7 +87,8 @@ TEST(HttpServer, BadAddressesAreConfigErrorsAndABusyPortARuntimeError) {
   EXPECT_THROW(HttpServer("127.0.0.1:70000", routes()), core::ConfigError);
   EXPECT_THROW(HttpServer("[::1:0", routes()), core::ConfigError);
   HttpServer first("127.0.0.1:0", routes());
-  EXPECT_THROW(HttpServer("127.0.0.1:" + std::to_string(first.port()), routes()), std::runtime_error);
+  EXPECT_THROW(HttpServer("127.0.0.1:" + std::to_string(first.port()), routes()),
+               std::runtime_error);
 }
 
 TEST(HttpServer, IdleTricklingAndOversizedRequestsAreCutWhileOthersAreServed) {
@@ -105,7 +110,8 @@ TEST(HttpServer, IdleTricklingAndOversizedRequestsAreCutWhileOthersAreServed) {
   for (int s : idle) ::close(s);
   ::close(trickle);
   EXPECT_GE(http.connectionsCut(), 51u);
-  const auto big = exchange(http.port(), "GET /healthz HTTP/1.1\r\nX: " + std::string(2000, 'a') + "\r\n\r\n");
+  const auto big =
+      exchange(http.port(), "GET /healthz HTTP/1.1\r\nX: " + std::string(2000, 'a') + "\r\n\r\n");
   EXPECT_EQ(big.substr(0, 12), "HTTP/1.1 431");
 }
 

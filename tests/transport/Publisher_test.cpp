@@ -184,8 +184,12 @@ TEST(Publisher, ANewMessageServesTheJoinersWaitingForAResend) {
   auto first = subscriber(ctx, pub.endpoint(), "staff.status");
   ASSERT_EQ(receive(first, 5000).size(), 2u);
   auto second = subscriber(ctx, pub.endpoint(), "staff.status");
-  ASSERT_TRUE(waitFor([&] { return pub.stats().byTopic.at("staff.status").resendsCoalesced == 0 &&
-                                   pub.stats().subscriptions >= 2; }, 5s));
+  ASSERT_TRUE(waitFor(
+      [&] {
+        return pub.stats().byTopic.at("staff.status").resendsCoalesced == 0 &&
+               pub.stats().subscriptions >= 2;
+      },
+      5s));
   status.mutable_header()->set_sequence(2);
   ASSERT_TRUE(pub.publish("staff.status", status));
   auto frames = receive(second, 1000);
