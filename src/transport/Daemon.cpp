@@ -403,7 +403,7 @@ struct Daemon::Impl {
         continue;
       }
       lastPacket = p->arrival;
-      fromJournal = p->origin != Origin::kLive;
+      fromJournal = p->origin == Origin::kJournal || p->origin == Origin::kFlushMarker;
       if (p->origin == Origin::kFlushMarker) {
         fe.flush(items);
         deliver(p->arrival);
