@@ -709,8 +709,9 @@ struct Daemon::Impl {
   // Status thread, every status interval: the queues' octets and the resident set to the metrics;
   // after a burst (the queues held kTrimAfterQueueBytes or more and hold a quarter of that or less
   // now) the freed memory goes back to the system. glibc keeps what a thread freed in that
-  // thread's arena and returns only the top of a heap by itself: after a 20 s flood RSS stayed at
-  // the peak without this (docs/reliability.md, "Adversarial test").
+  // thread's arena and returns only the top of a heap by itself: after a 6 s flood of valid HBR
+  // packets RSS was 72 MiB without this, 49 MiB with it (peak 102-115 MiB, baseline 29 MiB; one
+  // run each, docs/reliability.md "Adversarial test").
   void watchMemory() {
     std::size_t now = raw.bytes(), peak = raw.takePeakBytes();
     metrics->queueBytes("ingest", 0, static_cast<double>(raw.bytes()));
