@@ -14,7 +14,8 @@
 namespace staff::cli {
 namespace {
 
-constexpr const char* kHelp = R"(usage: staff decode FILE [--apid APID=SC:KIND ...] [--reorder-window N]
+constexpr const char* kHelp =
+    R"(usage: staff decode FILE [--apid APID=SC:KIND ...] [--reorder-window N] [--time-step-confirm N]
 
 Decodes a raw packet file (ICD 1: concatenated CCSDS packets) and writes one CSV row per vector
 sample on stdout:
@@ -27,12 +28,15 @@ line goes to stderr. Exit status 0 when the file was read, even with rejected pa
                         science|sun_pulse|attitude; repeatable; replaces the default map
                         (APID = 0x100 * SC + kind code)
   --reorder-window N    science packets held for re-ordering (default 8)
+  --time-step-confirm N a packet whose time does not follow on changes its stream's time base
+                        only once N more packets follow on from it (ICD 8 v1.2; default 2;
+                        0..64, 0 = at once)
 )";
 
 }  // namespace
 
 int decodeCommand(int argc, char** argv) {
-  Args args(argc, argv, 2, {"help"}, {"apid", "reorder-window"});
+  Args args(argc, argv, 2, {"help"}, {"apid", "reorder-window", "time-step-confirm"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
@@ -102,6 +106,7 @@ int decodeCommand(int argc, char** argv) {
       .add("segments", c.segments)
       .add("gaps", c.gaps)
       .add("missing_samples", c.missingSamples)
+      .add("time_steps", c.timeSteps[0] + c.timeSteps[1] + c.timeSteps[2])
       .add("samples", c.samples)
       .add("skipped_bytes", rs.skippedBytes)
       .add("resyncs", rs.resyncs)

@@ -32,6 +32,8 @@ telemetry::ApidMap apidMapFromArgs(const Args& args) {
 telemetry::TrackerConfig trackerConfigFromArgs(const Args& args) {
   telemetry::TrackerConfig t;
   t.reorderWindowPackets = static_cast<int>(args.number("reorder-window", t.reorderWindowPackets));
+  t.timeStepConfirmPackets =
+      static_cast<int>(args.number("time-step-confirm", t.timeStepConfirmPackets));
   t.validate();
   return t;
 }

@@ -1,4 +1,5 @@
-// Command-line options shared by the subcommands that read packets (--apid, --reorder-window).
+// Command-line options shared by the subcommands that read packets (--apid, --reorder-window,
+// --time-step-confirm).
 #pragma once
 
 #include "common/Args.hpp"
@@ -9,7 +10,7 @@ namespace staff::cli {
 
 // --apid APID=SC:KIND (repeatable) or the default map.
 telemetry::ApidMap apidMapFromArgs(const Args& args);
-// --reorder-window N.
+// --reorder-window N, --time-step-confirm N.
 telemetry::TrackerConfig trackerConfigFromArgs(const Args& args);
 
 }  // namespace staff::cli

@@ -84,14 +84,18 @@ SpinPhaseModel::SpinPhaseModel(const SpinPhaseModelConfig& config, double phi0Ra
 }
 
 void SpinPhaseModel::reset() {
+  forgetPulses();
+  lastResidualS_ = 0.0;
+  counts_ = PulseCounts{};
+}
+
+void SpinPhaseModel::forgetPulses() {
   pulses_.clear();
   flagged_.clear();
   candidates_.clear();
+  behind_.clear();
   maxHalfWidthNs_ = 0;
-  latest_.reset();
   pruned_ = false;
-  lastResidualS_ = 0.0;
-  counts_ = PulseCounts{};
 }
 
 SpinPhaseModel::Fit SpinPhaseModel::judge(const Pulse& a, core::Tt2000Ns tb, double periodB) const {
@@ -134,7 +138,12 @@ void SpinPhaseModel::flag(core::Tt2000Ns t) {
   // period is not trusted).
   const double periodS = periodEndingAt(pulses_.size() - 1);
   const FlagWindow w{t, secondsToNs(config_.suspectWindowTurns * periodS)};
-  flagged_.push_back(w);
+  // In time order (a flagged pulse may lie before an earlier flagged one: only accepted pulses
+  // order the stream).
+  const auto at =
+      std::upper_bound(flagged_.begin(), flagged_.end(), t,
+                       [](core::Tt2000Ns v, const FlagWindow& f) { return v < f.center; });
+  flagged_.insert(at, w);
   maxHalfWidthNs_ = std::max(maxHalfWidthNs_, w.halfWidthNs);
   if (flagged_.size() > config_.maxFlaggedPulses) flagged_.pop_front();
 }
@@ -145,12 +154,9 @@ PulseVerdict SpinPhaseModel::addPulse(core::Tt2000Ns t, double reportedPeriodS) 
     ++counts_.invalid;
     return PulseVerdict::kInvalid;
   }
-  if (latest_ && t <= *latest_) {
-    ++counts_.outOfOrder;
-    return PulseVerdict::kOutOfOrder;
-  }
-  latest_ = t;
   const Pulse p{t, reportedPeriodS, 0};
+  if (!pulses_.empty() && t <= pulses_.back().t) return addBehind(p);
+  behind_.clear();
   if (pulses_.empty()) {
     push(p);
     ++counts_.accepted;
@@ -189,6 +195,38 @@ PulseVerdict SpinPhaseModel::addPulse(core::Tt2000Ns t, double reportedPeriodS) 
   flag(t);
   ++counts_.flagged;
   return PulseVerdict::kFlagged;
+}
+
+PulseVerdict SpinPhaseModel::addBehind(const Pulse& p) {
+  // Not later than the last accepted pulse. A repeat of a pulse time is dropped. Otherwise either
+  // a stray pulse (dropped), or the pulses after the last accepted one were wrong: a pulse far
+  // ahead took the model there (a corrupt or forged time), or the on-board clock went back. Then
+  // the pulses keep coming behind it, agreeing with each other: reanchorAfterPulses of them
+  // replace every pulse and suspect window from their first one on, as a new segment.
+  const auto same = std::lower_bound(pulses_.begin(), pulses_.end(), p.t,
+                                     [](const Pulse& a, core::Tt2000Ns v) { return a.t < v; });
+  const bool repeat = same != pulses_.end() && same->t == p.t;
+  if (!repeat) {
+    Pulse q = p;
+    if (!behind_.empty()) {
+      const Fit chain = judge(behind_.back(), p.t, p.reportedPeriodS);
+      if (p.t > behind_.back().t && chain.ok)
+        q.turns = chain.turns;
+      else
+        behind_.clear();
+    }
+    behind_.push_back(q);
+    if (behind_.size() >= static_cast<std::size_t>(config_.reanchorAfterPulses)) {
+      const core::Tt2000Ns from = behind_.front().t;
+      while (!pulses_.empty() && pulses_.back().t >= from) pulses_.pop_back();
+      while (!flagged_.empty() && flagged_.back().center >= from) flagged_.pop_back();
+      startSegment(behind_);
+      behind_.clear();
+      return PulseVerdict::kNewSegment;
+    }
+  }
+  ++counts_.outOfOrder;
+  return PulseVerdict::kOutOfOrder;
 }
 
 double SpinPhaseModel::periodEndingAt(std::size_t i) const {

@@ -34,7 +34,8 @@ struct SpinPhaseModelConfig {
   // Samples within this many spins of a flagged pulse get kSpinPhaseSuspect.
   double suspectWindowTurns = 1.0;
   // That many consecutive flagged pulses agreeing with each other start a new segment (the
-  // model, not they, was wrong).
+  // model, not they, was wrong); so do that many agreeing pulses behind the last accepted one
+  // (a pulse far ahead was wrong, or the clock went back), replacing the pulses after them.
   int reanchorAfterPulses = 3;
   // Accepted pulses kept (about 4.5 h at a 4 s spin), flagged-pulse windows kept.
   std::size_t maxPulses = 4096;
@@ -50,7 +51,9 @@ enum class PulseVerdict : std::uint8_t {
   kFlagged,     // disagrees with the model beyond the tolerance: counted, not used
   kNewSegment,  // starts a new segment: after a gap longer than maxBridgeS, or the last of
                 // reanchorAfterPulses consecutive flagged pulses that agree with each other
-  kOutOfOrder,  // not later than the latest pulse already given (duplicates included): dropped
+  kOutOfOrder,  // not later than the last accepted pulse (duplicates included): dropped, unless
+                // one of reanchorAfterPulses consecutive such pulses agreeing with each other
+                // (then they replace the later pulses: kNewSegment for the last of them)
   kInvalid,     // reported period not finite or outside [minPeriodS, maxPeriodS]: dropped
 };
 
@@ -88,7 +91,10 @@ class SpinPhaseModel {
   SpinPhaseModel(const SpinPhaseModelConfig& config, double phi0Rad);
 
   // One sun pulse (ICD 5): the time the sensor crossed the spin-axis/Sun plane, and the period
-  // reported with it in seconds. Pulses must come in time order.
+  // reported with it in seconds. Pulses should come in time order: one not later than the last
+  // accepted pulse is dropped (kOutOfOrder) unless it is the last of reanchorAfterPulses such
+  // pulses agreeing with each other, which then replace the pulses after their first (a pulse far
+  // ahead, corrupt or forged, or an on-board clock set back: it never freezes the model).
   PulseVerdict addPulse(core::Tt2000Ns t, double reportedPeriodS);
 
   // The phase at time t (rounded to the nanosecond by the caller).
@@ -99,6 +105,9 @@ class SpinPhaseModel {
 
   // Forgets every pulse and count.
   void reset();
+  // Forgets every pulse (not the counts): the clock that timed them was replaced (a confirmed time
+  // step of the science stream, ICD 8 v1.2); the next pulse starts the model again.
+  void forgetPulses();
 
   const PulseCounts& counts() const { return counts_; }
   // Retained history, for monitoring (bounded by the configuration).
@@ -127,6 +136,7 @@ class SpinPhaseModel {
   // How a pulse at tb with reported period periodB fits after pulse a (the acceptance rule).
   Fit judge(const Pulse& a, core::Tt2000Ns tb, double periodB) const;
   void push(const Pulse& p);
+  PulseVerdict addBehind(const Pulse& p);  // a pulse not later than the last accepted one
   void startSegment(const std::vector<Pulse>& run);
   void flag(core::Tt2000Ns t);
   // Measured period of the interval ending at pulse i, or its reported period at a segment start.
@@ -143,7 +153,8 @@ class SpinPhaseModel {
   std::deque<FlagWindow> flagged_;         // flagged pulses in time order, at most maxFlaggedPulses
   std::vector<Pulse> candidates_;  // consecutive flagged pulses agreeing with each other, turns set
   core::Tt2000Ns maxHalfWidthNs_ = 0;     // widest window in flagged_ (search bound)
-  std::optional<core::Tt2000Ns> latest_;  // latest pulse time given (accepted or flagged)
+  std::vector<Pulse>
+      behind_;  // consecutive pulses behind the last accepted one, agreeing, turns set
   bool pruned_ = false;                   // pulses were dropped: no model before pulses_.front()
   double lastResidualS_ = 0.0;            // see lastResidualS()
   PulseCounts counts_;                    // verdict counters

@@ -171,6 +171,13 @@ void SpacecraftPipeline::beginSegment(core::BitRate rate, std::uint32_t segment,
 void SpacecraftPipeline::onScience(const telemetry::TrackedScience& t, PipelineOutput& out) {
   const telemetry::SciencePacket& p = t.packet;
   if (t.start) beginSegment(p.rate, t.segment, t.start, p.t0, out);
+  if (t.start && t.start->timeStep) {
+    // The on-board clock stepped (confirmed, ICD 8 v1.2): the pulses it timed before no longer
+    // give the phase of samples it times now. The old segment is out (beginSegment flushed it);
+    // the model starts again at the next pulse, and a new SPIN_MODEL_START says so.
+    spin_.forgetPulses();
+    spinModelStarted_ = false;
+  }
   STAFF_ASSERT(rate_ && *rate_ == p.rate, "a science packet inside a segment of its rate");
   in_.resize(p.n);
   for (int k = 0; k < p.n; ++k) {

@@ -5,7 +5,8 @@ namespace staff::telemetry {
 namespace {
 constexpr std::array<std::string_view, kRejectReasonCount> kReasonNames{
     "crc",          "length",        "kind",      "spacecraft", "apid",   "count_range",
-    "block_length", "decoded_range", "duplicate", "late",       "header", "field"};
+    "block_length", "decoded_range", "duplicate", "late",       "header", "field",
+    "time_outlier"};
 }
 
 std::string_view packetKindName(PacketKind k) {

@@ -49,8 +49,9 @@ enum class RejectReason : std::uint8_t {
   kLate,           // earlier than the stream's position and outside the reorder window
   kHeader,         // primary header fixed fields wrong: version, type, secondary flag, sequence flags
   kField,          // a field value outside the ICD: rate, compression, shift, attitude angles
+  kTimeOutlier,    // ICD 8 v1.2: time did not follow on, and the packets after did not confirm it
 };
-inline constexpr std::size_t kRejectReasonCount = 12;
+inline constexpr std::size_t kRejectReasonCount = 13;
 std::string_view rejectReasonName(RejectReason r);
 std::optional<RejectReason> parseRejectReason(std::string_view name);
 

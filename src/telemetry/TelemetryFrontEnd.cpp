@@ -17,6 +17,7 @@ TelemetryFrontEnd::TelemetryFrontEnd(ApidMap map, const TrackerConfig& tracker)
 std::size_t TelemetryFrontEnd::held() const {
   std::size_t n = 0;
   for (const auto& [apid, t] : science_) n += t.held();
+  for (const auto& [apid, t] : aux_) n += t.held();
   return n;
 }
 
@@ -32,7 +33,81 @@ void TelemetryFrontEnd::account(const std::vector<TrackedScience>& released, std
   }
 }
 
+void TelemetryFrontEnd::settle(
+    std::uint16_t apid, PacketKind kind,
+    const std::vector<std::pair<std::uint16_t, core::Tt2000Ns>>& released,
+    const TrackerEvents& events, PacketOutcome* pushed, std::uint16_t seq, core::Tt2000Ns time) {
+  const auto entry = decoder_.apidMap().find(apid);
+  PacketOutcome later;
+  later.taken = true;
+  later.kind = kind;
+  later.apid = apid;
+  later.spacecraft = entry ? entry->spacecraft : 0;
+  bool pushedDecided = false;
+  for (const auto& [s, t] : released) {
+    ++counters_.accepted[static_cast<std::size_t>(kind) - 1];
+    if (pushed && s == seq && t == time) {
+      pushed->accepted = true;
+      pushedDecided = true;
+    } else {
+      PacketOutcome o = later;
+      o.accepted = true;
+      o.sequenceCount = s;
+      o.time = t;
+      resolved_.push_back(o);
+    }
+  }
+  for (const TrackedRejection& r : events.rejected) {
+    ++counters_.rejected[static_cast<std::size_t>(r.reason)];
+    if (pushed && r.sequenceCount == seq && r.time == time) {
+      pushed->reason = r.reason;
+      pushedDecided = true;
+    } else {
+      PacketOutcome o = later;
+      o.reason = r.reason;
+      o.sequenceCount = r.sequenceCount;
+      o.time = r.time;
+      resolved_.push_back(o);
+    }
+  }
+  if (pushed) {
+    pushed->taken = true;
+    pushed->held = !pushedDecided;
+  }
+  for (int i = 0; i < events.timeSteps; ++i) {
+    ++counters_.timeSteps[static_cast<std::size_t>(kind) - 1];
+    timeSteps_.push_back({apid, later.spacecraft, kind});
+  }
+}
+
+void TelemetryFrontEnd::releaseScience(std::uint16_t apid, std::vector<FrontEndItem>& out,
+                                       PacketOutcome* pushed, std::uint16_t seq,
+                                       core::Tt2000Ns time) {
+  account(released_, out);
+  keys_.clear();
+  for (const TrackedScience& t : released_)
+    keys_.emplace_back(t.packet.header.sequenceCount, t.packet.t0);
+  settle(apid, PacketKind::kScience, keys_, science_.at(apid).events(), pushed, seq, time);
+}
+
+void TelemetryFrontEnd::releaseAux(std::uint16_t apid, PacketKind kind,
+                                   const AuxStreamTracker& tracker, std::vector<FrontEndItem>& out,
+                                   PacketOutcome* pushed, std::uint16_t seq, core::Tt2000Ns time) {
+  keys_.clear();
+  for (const AuxPacket& a : releasedAux_) {
+    std::visit(
+        [&](const auto& x) {
+          keys_.emplace_back(x.header.sequenceCount, x.time);
+          out.emplace_back(x);
+        },
+        a);
+  }
+  settle(apid, kind, keys_, tracker.events(), pushed, seq, time);
+}
+
 PacketOutcome TelemetryFrontEnd::push(std::span<const std::uint8_t> bytes, std::vector<FrontEndItem>& out) {
+  resolved_.clear();
+  timeSteps_.clear();
   ++counters_.packets;
   PacketOutcome o;
   if (bytes.size() >= kPrimaryHeaderSize) o.apid = parsePrimaryHeader(bytes.data()).apid;
@@ -49,51 +124,56 @@ PacketOutcome TelemetryFrontEnd::push(std::span<const std::uint8_t> bytes, std::
     case PacketKind::kScience: {
       const SciencePacket& p = decoder_.science();
       o.spacecraft = p.spacecraft;
+      o.sequenceCount = p.header.sequenceCount;
+      o.time = p.t0;
       auto [it, _] = science_.try_emplace(o.apid, trackerConfig_);
       released_.clear();
       const std::uint64_t reorderedBefore = it->second.stats().reordered;
       r = it->second.push(p, released_);
       counters_.reordered += it->second.stats().reordered - reorderedBefore;
-      if (r == TrackResult::kTaken) account(released_, out);
+      if (r == TrackResult::kTaken) releaseScience(o.apid, out, &o, p.header.sequenceCount, p.t0);
       break;
     }
-    case PacketKind::kSunPulse: {
-      const SunPulsePacket& p = decoder_.sunPulse();
-      o.spacecraft = p.spacecraft;
-      auto [it, _] = aux_.try_emplace(o.apid, trackerConfig_);
-      r = it->second.push(p.header.sequenceCount, p.time);
-      if (r == TrackResult::kTaken) out.emplace_back(p);
-      break;
-    }
+    case PacketKind::kSunPulse:
     case PacketKind::kAttitude: {
-      const AttitudePacket& p = decoder_.attitude();
-      o.spacecraft = p.spacecraft;
-      auto [it, _] = aux_.try_emplace(o.apid, trackerConfig_);
-      r = it->second.push(p.header.sequenceCount, p.time);
-      if (r == TrackResult::kTaken) out.emplace_back(p);
+      const bool pulse = st.kind == PacketKind::kSunPulse;
+      const AuxPacket p = pulse ? AuxPacket(decoder_.sunPulse()) : AuxPacket(decoder_.attitude());
+      std::visit(
+          [&](const auto& x) {
+            o.spacecraft = x.spacecraft;
+            o.sequenceCount = x.header.sequenceCount;
+            o.time = x.time;
+          },
+          p);
+      auto [it, _] =
+          aux_.try_emplace(o.apid, pulse ? AuxKind::kSunPulse : AuxKind::kAttitude, trackerConfig_);
+      releasedAux_.clear();
+      r = it->second.push(p, releasedAux_);
+      if (r == TrackResult::kTaken)
+        releaseAux(o.apid, st.kind, it->second, out, &o, o.sequenceCount, o.time);
       break;
     }
   }
-  if (r == TrackResult::kDuplicate) {
-    o.reason = RejectReason::kDuplicate;
-    ++counters_.rejected[static_cast<std::size_t>(RejectReason::kDuplicate)];
-    return o;
+  if (r == TrackResult::kDuplicate || r == TrackResult::kLate) {
+    o.reason = r == TrackResult::kDuplicate ? RejectReason::kDuplicate : RejectReason::kLate;
+    ++counters_.rejected[static_cast<std::size_t>(o.reason)];
   }
-  if (r == TrackResult::kLate) {
-    o.reason = RejectReason::kLate;
-    ++counters_.rejected[static_cast<std::size_t>(RejectReason::kLate)];
-    return o;
-  }
-  o.accepted = true;
-  ++counters_.accepted[static_cast<std::size_t>(st.kind) - 1];
   return o;
 }
 
 void TelemetryFrontEnd::flush(std::vector<FrontEndItem>& out) {
+  resolved_.clear();
+  timeSteps_.clear();
   for (auto& [apid, t] : science_) {
     released_.clear();
     t.flush(released_);
-    account(released_, out);
+    releaseScience(apid, out, nullptr, 0, 0);
+  }
+  for (auto& [apid, t] : aux_) {
+    releasedAux_.clear();
+    t.flush();
+    const auto entry = decoder_.apidMap().find(apid);
+    releaseAux(apid, entry ? entry->kind : PacketKind::kSunPulse, t, out, nullptr, 0, 0);
   }
 }
 

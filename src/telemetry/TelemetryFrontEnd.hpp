@@ -21,6 +21,7 @@ struct FrontEndCounters {
   std::uint64_t packets = 0;                                   // packets offered
   std::array<std::uint64_t, 3> accepted{};                     // by kind: science, sun pulse, attitude
   std::array<std::uint64_t, kRejectReasonCount> rejected{};    // by reason
+  std::array<std::uint64_t, 3> timeSteps{};  // confirmed time steps, by kind (ICD 8 v1.2)
   std::uint64_t nonzeroPadding = 0;     // accepted packets whose pad bits were not zero (ICD 4)
   std::uint64_t samples = 0;            // vector samples released
   std::uint64_t segments = 0;
@@ -28,16 +29,32 @@ struct FrontEndCounters {
   std::uint64_t missingSamples = 0;
   std::uint64_t reordered = 0;
 
+  // Once nothing is held (after flush()), accepted + rejected == packets.
   std::uint64_t rejectedTotal() const;
 };
 
-// What happened to one offered packet.
+// What happened to one offered packet. A packet is accepted when it is released into its stream;
+// a packet the tracker holds (waiting for a missing count, or a time candidate with the packets
+// that follow on from it, ICD 8 v1.2) is `held`, and its verdict, accepted or rejected, comes in
+// resolved() of the call that decides it. Every offered packet ends accepted or rejected, once.
 struct PacketOutcome {
-  bool accepted = false;
+  bool accepted = false;  // released now
+  bool held = false;      // taken, decided by a later call
+  bool taken = false;     // the tracker took it (accepted, held, or rejected after it was taken):
+                          // the input the stream's state depends on (the daemon journals these)
   PacketKind kind = PacketKind::kScience;     // when decoded
-  RejectReason reason = RejectReason::kCrc;   // when not accepted
+  RejectReason reason = RejectReason::kCrc;   // when neither accepted nor held
   std::uint16_t apid = 0;                     // when the header could be read
   std::uint8_t spacecraft = 0;                // when decoded
+  std::uint16_t sequenceCount = 0;            // when decoded
+  core::Tt2000Ns time = 0;                    // when decoded: first sample (science), packet time
+};
+
+// A confirmed change of a stream's time base (ICD 8 v1.2: the on-board clock stepped).
+struct TimeStepEvent {
+  std::uint16_t apid = 0;
+  std::uint8_t spacecraft = 0;
+  PacketKind kind = PacketKind::kScience;
 };
 
 class TelemetryFrontEnd {
@@ -46,8 +63,14 @@ class TelemetryFrontEnd {
 
   // Decodes and tracks one packet; appends what it releases, in stream order, to `out`.
   PacketOutcome push(std::span<const std::uint8_t> bytes, std::vector<FrontEndItem>& out);
-  // Releases every packet held for re-ordering.
+  // Decides every held packet (end of input, or the daemon's hold timeout): unconfirmed time
+  // candidates are rejected as time outliers, packets held for re-ordering are released.
   void flush(std::vector<FrontEndItem>& out);
+
+  // The verdicts the last push() or flush() reached on packets that earlier calls had held.
+  const std::vector<PacketOutcome>& resolved() const { return resolved_; }
+  // The time steps the last push() or flush() confirmed.
+  const std::vector<TimeStepEvent>& timeSteps() const { return timeSteps_; }
 
   const FrontEndCounters& counters() const { return counters_; }
   std::size_t held() const;
@@ -55,12 +78,26 @@ class TelemetryFrontEnd {
 
  private:
   void account(const std::vector<TrackedScience>& released, std::vector<FrontEndItem>& out);
+  // Counts what a tracker call decided; `pushed`, when set, is the outcome of the packet offered.
+  void settle(std::uint16_t apid, PacketKind kind,
+              const std::vector<std::pair<std::uint16_t, core::Tt2000Ns>>& released,
+              const TrackerEvents& events, PacketOutcome* pushed, std::uint16_t seq,
+              core::Tt2000Ns time);
+  void releaseScience(std::uint16_t apid, std::vector<FrontEndItem>& out, PacketOutcome* pushed,
+                      std::uint16_t seq, core::Tt2000Ns time);
+  void releaseAux(std::uint16_t apid, PacketKind kind, const AuxStreamTracker& tracker,
+                  std::vector<FrontEndItem>& out, PacketOutcome* pushed, std::uint16_t seq,
+                  core::Tt2000Ns time);
 
   PacketDecoder decoder_;
   TrackerConfig trackerConfig_;
   std::map<std::uint16_t, ScienceStreamTracker> science_;  // per science APID
   std::map<std::uint16_t, AuxStreamTracker> aux_;          // per sun-pulse / attitude APID
   std::vector<TrackedScience> released_;                   // scratch, reused
+  std::vector<AuxPacket> releasedAux_;                     // scratch, reused
+  std::vector<std::pair<std::uint16_t, core::Tt2000Ns>> keys_;  // scratch: (count, time) released
+  std::vector<PacketOutcome> resolved_;
+  std::vector<TimeStepEvent> timeSteps_;
   FrontEndCounters counters_;
 };
 

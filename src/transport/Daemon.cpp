@@ -115,7 +115,8 @@ int itemSpacecraft(const telemetry::FrontEndItem& item) {
 
 // Per-spacecraft counters shared between the decode thread, the worker and the status thread.
 struct ScCounters {
-  std::atomic<std::uint64_t> decoded{0}, published{0}, segments{0}, missing{0}, queueDropped{0};
+  std::atomic<std::uint64_t> decoded{0}, published{0}, segments{0}, missing{0}, queueDropped{0},
+      timeSteps{0};
   std::atomic<double> spinPeriod{std::nan("")}, bPerp{std::nan("")};
   std::atomic<std::int64_t> lastPacketTt2000{0};
   std::atomic<int> rate{-1};
@@ -264,6 +265,22 @@ struct Daemon::Impl {
       }
       items.clear();
     };
+    // The verdicts of a front-end call: the offered packet's (when `o` is set: accepted, rejected,
+    // or held and decided later) and those on packets it held before (fe.resolved()), and the
+    // time steps it confirmed (ICD 8 v1.2).
+    auto settle = [&](const telemetry::PacketOutcome* o) {
+      if (o && o->accepted)
+        packetAccepted(*o);
+      else if (o && !o->held)
+        packetRejected(fe, *o, fromJournal, lastNotice);
+      for (const auto& r : fe.resolved()) {
+        if (r.accepted)
+          packetAccepted(r);
+        else
+          packetRejected(fe, r, fromJournal, lastNotice);
+      }
+      for (const auto& step : fe.timeSteps()) timeStep(step);
+    };
     for (;;) {
       auto p = raw.pop(std::chrono::milliseconds(100));
       if (!p) {
@@ -273,6 +290,7 @@ struct Daemon::Impl {
           // Journalled, so that a re-run releases the same items at the same point.
           if (journal) journal->markFlush(journaled);
           fromJournal = false;
+          settle(nullptr);
           deliver(SteadyClock::now());
         }
         continue;
@@ -281,14 +299,17 @@ struct Daemon::Impl {
       fromJournal = p->origin != Origin::kLive;
       if (p->origin == Origin::kFlushMarker) {
         fe.flush(items);
+        settle(nullptr);
         deliver(p->arrival);
         continue;
       }
       const telemetry::PacketOutcome o = fe.push(p->bytes, items);
-      if (o.accepted) {
-        // Only accepted packets change pipeline state, and only they re-read as the same packets
-        // (a garbage message would not): the journal holds exactly those, before their items go
-        // to the workers, so anything published derives from journalled input.
+      if (o.taken) {
+        // Only packets the front end takes (released, or held: a re-ordering wait or a time
+        // candidate, ICD 8 v1.2) change its state or the pipelines', and only they re-read as the
+        // same packets (a garbage message would not): the journal holds exactly those, before
+        // their items go to the workers, so that anything published derives from journalled input
+        // and a re-run decides every held packet as this run did.
         ++journaled;
         if (journal && p->origin == Origin::kLive && !journal->append(p->bytes)) {
           std::uint64_t suppressed = 0;
@@ -297,33 +318,8 @@ struct Daemon::Impl {
                      {{"errors_total", std::to_string(journal->writeErrors())}, {"suppressed", std::to_string(suppressed)},
                       {"detail", "the input journal cannot be written (disk full?): a crash now loses the run"}});
         }
-        metrics->packetReceived(o.spacecraft, o.kind);
-        metrics->lastPacketTimestamp(o.spacecraft, unixNowS());
-      } else {
-        metrics->packetRejected(o.reason);
-        // Attribute the rejection to a spacecraft when its APID is known, for the event topic.
-        int sc = o.spacecraft;
-        if (sc == 0) {
-          if (auto e = fe.apidMap().find(o.apid)) sc = e->spacecraft;
-        }
-        const std::string reasonName(telemetry::rejectReasonName(o.reason));
-        std::uint64_t suppressed = 0;
-        if (log->rateLimit("rejected." + reasonName, kWarnEvery, suppressed)) {
-          char apid[8];
-          std::snprintf(apid, sizeof apid, "0x%03X", static_cast<unsigned>(o.apid));
-          log->log(LogLevel::kWarning, "packet_rejected",
-                   {{"reason", reasonName}, {"apid", apid}, {"sc", std::to_string(sc)},
-                    {"total", std::to_string(fe.counters().rejected[static_cast<std::size_t>(o.reason)])},
-                    {"suppressed", std::to_string(suppressed)}});
-        }
-        const auto key = std::make_pair(sc, static_cast<int>(o.reason));
-        const auto now = SteadyClock::now();
-        if (sc != 0 && !fromJournal && (lastNotice.count(key) == 0 || now - lastNotice[key] >= std::chrono::seconds(1))) {
-          lastNotice[key] = now;
-          const auto count = fe.counters().rejected[static_cast<std::size_t>(o.reason)];
-          route(sc, WorkItem{RejectionNotice{std::string(telemetry::rejectReasonName(o.reason)), o.apid, count}, now});
-        }
       }
+      settle(&o);
       deliver(p->arrival);
       {
         std::lock_guard lock(frontEndMu);
@@ -331,12 +327,75 @@ struct Daemon::Impl {
       }
     }
     fe.flush(items);
+    settle(nullptr);
     deliver(SteadyClock::now());
     {
       std::lock_guard lock(frontEndMu);
       frontEndSnapshot = fe.counters();
     }
     for (auto& [sc, q] : work) q->close();
+  }
+
+  void packetAccepted(const telemetry::PacketOutcome& o) {
+    metrics->packetReceived(o.spacecraft, o.kind);
+    metrics->lastPacketTimestamp(o.spacecraft, unixNowS());
+  }
+
+  void timeStep(const telemetry::TimeStepEvent& step) {
+    metrics->timeStep(step.spacecraft, step.kind);
+    if (auto c = counters.find(step.spacecraft); c != counters.end())
+      c->second->timeSteps.fetch_add(1);
+    const std::string kind(telemetry::packetKindName(step.kind));
+    std::uint64_t suppressed = 0;
+    if (log->rateLimit("time_step." + std::to_string(step.spacecraft) + "." + kind, kWarnEvery,
+                       suppressed)) {
+      char apid[8];
+      std::snprintf(apid, sizeof apid, "0x%03X", static_cast<unsigned>(step.apid));
+      log->log(LogLevel::kWarning, "time_step",
+               {{"sc", std::to_string(step.spacecraft)},
+                {"kind", kind},
+                {"apid", apid},
+                {"suppressed", std::to_string(suppressed)},
+                {"detail",
+                 "the stream's time base changed, confirmed by the packets that followed (ICD 8 "
+                 "v1.2)"}});
+    }
+  }
+
+  // A rejected packet: counted, logged (rate-limited) and reported on the spacecraft's event topic
+  // (coalesced: at most one event a second per spacecraft and reason).
+  void packetRejected(const telemetry::TelemetryFrontEnd& fe, const telemetry::PacketOutcome& o,
+                      bool fromJournal,
+                      std::map<std::pair<int, int>, SteadyClock::time_point>& lastNotice) {
+    metrics->packetRejected(o.reason);
+    // Attribute the rejection to a spacecraft when its APID is known, for the event topic.
+    int sc = o.spacecraft;
+    if (sc == 0) {
+      if (auto e = fe.apidMap().find(o.apid)) sc = e->spacecraft;
+    }
+    const std::string reasonName(telemetry::rejectReasonName(o.reason));
+    std::uint64_t suppressed = 0;
+    if (log->rateLimit("rejected." + reasonName, kWarnEvery, suppressed)) {
+      char apid[8];
+      std::snprintf(apid, sizeof apid, "0x%03X", static_cast<unsigned>(o.apid));
+      log->log(
+          LogLevel::kWarning, "packet_rejected",
+          {{"reason", reasonName},
+           {"apid", apid},
+           {"sc", std::to_string(sc)},
+           {"total", std::to_string(fe.counters().rejected[static_cast<std::size_t>(o.reason)])},
+           {"suppressed", std::to_string(suppressed)}});
+    }
+    const auto key = std::make_pair(sc, static_cast<int>(o.reason));
+    const auto now = SteadyClock::now();
+    if (sc != 0 && !fromJournal &&
+        (lastNotice.count(key) == 0 || now - lastNotice[key] >= std::chrono::seconds(1))) {
+      lastNotice[key] = now;
+      const auto count = fe.counters().rejected[static_cast<std::size_t>(o.reason)];
+      route(sc, WorkItem{RejectionNotice{std::string(telemetry::rejectReasonName(o.reason)), o.apid,
+                                         count},
+                         now});
+    }
   }
 
   void workerLoop(int sc, const pipeline::PipelineConfig& pcIn) {
@@ -540,6 +599,7 @@ struct Daemon::Impl {
       x->set_b_perp_nt(c->bPerp.load());
       x->set_last_packet_tt2000_ns(c->lastPacketTt2000.load());
       x->set_queue_depth(work.at(sc)->size());
+      x->set_time_steps(c->timeSteps.load());
     }
     for (const auto& [topic, n] : publisher->droppedByTopic()) (*s.mutable_publish_dropped_by_topic())[topic] = n;
     s.set_input_done(inputDone.load());

@@ -205,6 +205,8 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   if (tr.has_reorder_window_packets()) c.tracker.reorderWindowPackets = tr.reorder_window_packets();
   if (tr.has_time_tolerance_ns()) c.tracker.timeToleranceNs = tr.time_tolerance_ns();
   if (tr.has_duplicate_history()) c.tracker.duplicateHistory = tr.duplicate_history();
+  if (tr.has_time_step_confirm_packets())
+    c.tracker.timeStepConfirmPackets = tr.time_step_confirm_packets();
   if (tr.has_reorder_timeout_s()) c.reorderTimeoutS = tr.reorder_timeout_s();
   loc.within({{"tracker", -1}}, [&] { c.tracker.validate(); });
   if (!(c.reorderTimeoutS > 0.0 && c.reorderTimeoutS <= 600.0))
@@ -213,6 +215,7 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   et->set_reorder_window_packets(c.tracker.reorderWindowPackets);
   et->set_time_tolerance_ns(c.tracker.timeToleranceNs);
   et->set_duplicate_history(c.tracker.duplicateHistory);
+  et->set_time_step_confirm_packets(c.tracker.timeStepConfirmPackets);
   et->set_reorder_timeout_s(c.reorderTimeoutS);
 
   const auto& tf = in.transfer_functions();

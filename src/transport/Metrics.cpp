@@ -80,6 +80,12 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                    .Name("staff_prepared_blocks_total")
                    .Help("Live deconvolver blocks computed from the part prepared while the input was idle")
                    .Register(reg);
+  timeSteps_ = &prometheus::BuildCounter()
+                    .Name("staff_time_steps_total")
+                    .Help(
+                        "Confirmed changes of a stream's time base (ICD 8 v1.2: the on-board clock "
+                        "stepped), by spacecraft and kind")
+                    .Register(reg);
   dropped_ = &prometheus::BuildCounter()
                   .Name("staff_publish_dropped_total")
                   .Help("Messages missed by at least one subscriber or not sent, by topic")
@@ -117,9 +123,12 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
 
   for (int sc = 1; sc <= kMaxSpacecraft; ++sc) {
     const std::string s = std::to_string(sc);
-    for (auto k : kKinds)
+    for (auto k : kKinds) {
       receivedBySc_[sc][kindIndex(k)] =
           &received_->Add({{"sc", s}, {"kind", std::string(telemetry::packetKindName(k))}});
+      timeStepsBySc_[sc][kindIndex(k)] =
+          &timeSteps_->Add({{"sc", s}, {"kind", std::string(telemetry::packetKindName(k))}});
+    }
     decodedBySc_[sc] = &decoded_->Add({{"sc", s}});
     segmentsBySc_[sc] = &segments_->Add({{"sc", s}});
     missingBySc_[sc] = &missing_->Add({{"sc", s}});
@@ -187,13 +196,20 @@ prometheus::Counter& Metrics::published(int sc, std::string_view frame) {
   return *it->second;
 }
 
+prometheus::Counter& Metrics::byScKind(CounterFamily& family, ScKindCache& cache, int sc,
+                                       telemetry::PacketKind kind) {
+  if (!knownSc(sc))
+    return family.Add(
+        {{"sc", std::to_string(sc)}, {"kind", std::string(telemetry::packetKindName(kind))}});
+  return *cache[static_cast<std::size_t>(sc)][kindIndex(kind)].load(std::memory_order_relaxed);
+}
+
 void Metrics::packetReceived(int sc, telemetry::PacketKind kind) {
-  if (!knownSc(sc)) {
-    received_->Add({{"sc", std::to_string(sc)}, {"kind", std::string(telemetry::packetKindName(kind))}})
-        .Increment();
-    return;
-  }
-  receivedBySc_[static_cast<std::size_t>(sc)][kindIndex(kind)].load(std::memory_order_relaxed)->Increment();
+  byScKind(*received_, receivedBySc_, sc, kind).Increment();
+}
+
+void Metrics::timeStep(int sc, telemetry::PacketKind kind) {
+  byScKind(*timeSteps_, timeStepsBySc_, sc, kind).Increment();
 }
 
 void Metrics::packetRejected(telemetry::RejectReason reason) {

@@ -62,6 +62,9 @@ class Metrics {
   void packetReceived(int sc, telemetry::PacketKind kind);
   // staff_packets_rejected_total{reason}, reason as telemetry::rejectReasonName.
   void packetRejected(telemetry::RejectReason reason);
+  // staff_time_steps_total{sc,kind}: a confirmed change of a stream's time base (ICD 8 v1.2: a
+  // candidate and tracker.time_step_confirm_packets packets following on from it).
+  void timeStep(int sc, telemetry::PacketKind kind);
   // staff_samples_decoded_total{sc}
   void samplesDecoded(int sc, std::uint64_t n);
   // staff_samples_published_total{sc,frame}; frame is the topic's frame, "sr2" or "gse".
@@ -108,9 +111,13 @@ class Metrics {
   using GaugeFamily = prometheus::Family<prometheus::Gauge>;
   using CounterCache = std::array<std::atomic<prometheus::Counter*>, kMaxSpacecraft + 1>;
   using GaugeCache = std::array<std::atomic<prometheus::Gauge*>, kMaxSpacecraft + 1>;
+  using ScKindCache =
+      std::array<std::array<std::atomic<prometheus::Counter*>, 3>, kMaxSpacecraft + 1>;
 
   static prometheus::Counter& bySc(CounterFamily& family, CounterCache& cache, int sc);
   static prometheus::Gauge& bySc(GaugeFamily& family, GaugeCache& cache, int sc);
+  static prometheus::Counter& byScKind(CounterFamily& family, ScKindCache& cache, int sc,
+                                       telemetry::PacketKind kind);
   prometheus::Counter& byTopic(std::string_view topic);
   prometheus::Counter& published(int sc, std::string_view frame);
 
@@ -123,6 +130,7 @@ class Metrics {
   CounterFamily* missing_;                          // staff_missing_samples_total
   CounterFamily* prepared_;                         // staff_prepared_blocks_total
   CounterFamily* dropped_;                          // staff_publish_dropped_total
+  CounterFamily* timeSteps_;                        // staff_time_steps_total
   CounterFamily* refusedFamily_;                    // staff_connections_refused_total
   prometheus::Counter* refusedInput_;               // {socket="input"}
   prometheus::Counter* refusedOutput_;              // {socket="output"}
@@ -133,7 +141,7 @@ class Metrics {
   GaugeFamily* lastPacket_;                         // staff_last_packet_timestamp_seconds
   GaugeFamily* buildInfo_;                          // staff_build_info
 
-  std::array<std::array<std::atomic<prometheus::Counter*>, 3>, kMaxSpacecraft + 1> receivedBySc_;
+  ScKindCache receivedBySc_, timeStepsBySc_;  // [sc][kind - 1], index 0 unused
   std::array<prometheus::Counter*, telemetry::kRejectReasonCount> rejectedByReason_;  // fixed
   CounterCache decodedBySc_, segmentsBySc_, missingBySc_, preparedBySc_;  // [sc], index 0 unused
   GaugeCache queueDepthBySc_, spinPeriodBySc_, bPerpBySc_, lastPacketBySc_;

@@ -299,6 +299,56 @@ TEST(SpinPhaseModel, AnOnBoardTimeJumpReanchorsAfterThreeAgreeingPulses) {
   EXPECT_NEAR(between.phiRad, kTwoPi / 4, 1e-12);
 }
 
+TEST(SpinPhaseModel, APulseFarAheadDoesNotFreezeTheModel) {
+  // ICD 8 v1.2: a corrupt or forged pulse at CUC coarse 0xFFFFFFFF (2094) opens a segment (the gap
+  // is too long to bridge). The genuine pulses after it are behind it: the third of them agreeing
+  // with each other replaces it, and the model follows the genuine spin again.
+  SpinPhaseModel m({}, 0.0);
+  for (int k = 0; k < 10; ++k) m.addPulse(at(4.0 * k), 4.0);
+  EXPECT_EQ(m.addPulse(core::cucToTt2000({0xFFFFFFFF, 0}), 4.0), PulseVerdict::kNewSegment);
+  EXPECT_EQ(m.addPulse(at(40.0), 4.0), PulseVerdict::kOutOfOrder);
+  EXPECT_EQ(m.addPulse(at(44.0), 4.0), PulseVerdict::kOutOfOrder);
+  EXPECT_EQ(m.addPulse(at(48.0), 4.0), PulseVerdict::kNewSegment);
+  for (int k = 13; k < 20; ++k)
+    EXPECT_EQ(m.addPulse(at(4.0 * k), 4.0), PulseVerdict::kAccepted) << k;
+  EXPECT_EQ(m.storedPulses(), 10u + 10u);  // the far pulse is gone
+  const SpinPhase p = m.evaluate(at(61.0));
+  EXPECT_EQ(p.flags, 0u);
+  EXPECT_NEAR(p.phiRad, kTwoPi / 4, 1e-12);
+  // A stray pulse behind the model that nothing agrees with stays dropped.
+  EXPECT_EQ(m.addPulse(at(70.5), 4.0), PulseVerdict::kOutOfOrder);
+  EXPECT_EQ(m.addPulse(at(80.0), 4.0), PulseVerdict::kAccepted);
+  EXPECT_EQ(m.counts().outOfOrder, 3u);
+}
+
+TEST(SpinPhaseModel, AFlaggedPulseAheadDoesNotBlockTheNextOnes) {
+  // A pulse 100.3 s ahead, within the bridge: flagged (it does not fit whole spins), and the
+  // pulses that follow, before it in time, are accepted as usual.
+  SpinPhaseModel m({}, 0.0);
+  for (int k = 0; k < 10; ++k) m.addPulse(at(4.0 * k), 4.0);
+  EXPECT_EQ(m.addPulse(at(136.3), 4.0), PulseVerdict::kFlagged);
+  for (int k = 10; k < 20; ++k)
+    EXPECT_EQ(m.addPulse(at(4.0 * k), 4.0), PulseVerdict::kAccepted) << k;
+  EXPECT_EQ(m.counts().outOfOrder, 0u);
+  EXPECT_TRUE(m.evaluate(at(136.0)).flags & core::kSpinPhaseSuspect);  // its window stays
+  EXPECT_FALSE(m.evaluate(at(70.0)).flags & core::kSpinPhaseSuspect);
+}
+
+TEST(SpinPhaseModel, AClockSetBackReanchorsOnTheNewPulses) {
+  // The on-board clock goes back 3 h: pulses come 3 h earlier than the last accepted one, with a
+  // phase of their own. The third replaces every pulse from the first of them on.
+  SpinPhaseModel m({}, 0.0);
+  const double back = -3 * 3600.0 + 1.7;
+  for (int k = 0; k < 3000; ++k) m.addPulse(at(4.0 * k), 4.0);
+  EXPECT_EQ(m.addPulse(at(12000.0 + back), 4.0), PulseVerdict::kOutOfOrder);
+  EXPECT_EQ(m.addPulse(at(12004.0 + back), 4.0), PulseVerdict::kOutOfOrder);
+  EXPECT_EQ(m.addPulse(at(12008.0 + back), 4.0), PulseVerdict::kNewSegment);
+  EXPECT_EQ(m.addPulse(at(12012.0 + back), 4.0), PulseVerdict::kAccepted);
+  const SpinPhase p = m.evaluate(at(12005.0 + back));
+  EXPECT_EQ(p.flags, 0u);
+  EXPECT_NEAR(p.phiRad, kTwoPi / 4, 1e-9);
+}
+
 TEST(SpinPhaseModel, IsolatedBadPulsesDoNotReanchor) {
   // Flagged pulses that do not agree with each other (two spurious ones with good pulses
   // between) never start a segment.

@@ -3,7 +3,9 @@
 // TelemetryFrontEnd::push, whose counters must add up.
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <span>
+#include <tuple>
 #include <vector>
 
 #include "core/Error.hpp"
@@ -29,8 +31,9 @@ void checkAgainstReference(PacketDecoder& decoder, std::span<const std::uint8_t>
   const DecodeStatus st = decoder.decode(bytes);
   if (!st.ok) {
     STAFF_ASSERT(static_cast<std::size_t>(st.reason) < kRejectReasonCount, "reason in range");
-    STAFF_ASSERT(st.reason != RejectReason::kDuplicate && st.reason != RejectReason::kLate,
-                 "the stateless decoder never says duplicate or late");
+    STAFF_ASSERT(st.reason != RejectReason::kDuplicate && st.reason != RejectReason::kLate &&
+                     st.reason != RejectReason::kTimeOutlier,
+                 "the stateless decoder never says duplicate, late or time_outlier");
   } else {
     STAFF_ASSERT(bytes.size() >= kMinPacketSize, "accepted packet has the minimum size");
     STAFF_ASSERT(
@@ -85,21 +88,42 @@ std::vector<std::span<const std::uint8_t>> splitAtLengthFields(std::span<const s
   return out;
 }
 
-// Offers packets to a front end and checks that every one is counted exactly once, and that what is
-// released after the flush is exactly what was accepted.
+// Offers packets to a front end and checks that every one is counted exactly once, that every held
+// packet (re-ordering, a time candidate: ICD 8 v1.2) is decided exactly once later, and that what
+// is released after the flush is exactly what was accepted.
 void checkFrontEnd(const std::vector<std::span<const std::uint8_t>>& packets) {
   TelemetryFrontEnd fe(defaultApids());
-  PacketDecoder shadow(defaultApids());  // tells the sample count of each accepted packet
+  PacketDecoder shadow(defaultApids());  // tells the sample count of each taken packet
   std::vector<FrontEndItem> out;
-  std::uint64_t acceptedSamples = 0;
+  std::uint64_t acceptedSamples = 0, held = 0, resolved = 0;
+  std::map<std::tuple<std::uint16_t, std::uint16_t, std::int64_t>, int>
+      takenSamples;  // (apid, count, t0)
+  auto settle = [&] {
+    for (const PacketOutcome& r : fe.resolved()) {
+      ++resolved;
+      STAFF_ASSERT(r.taken && !r.held, "a verdict on a packet taken earlier");
+      if (r.accepted && r.kind == PacketKind::kScience) {
+        const auto it = takenSamples.find({r.apid, r.sequenceCount, r.time});
+        STAFF_ASSERT(it != takenSamples.end(), "a packet accepted later was taken");
+        acceptedSamples += static_cast<std::uint64_t>(it->second);
+      }
+    }
+  };
   for (const auto& p : packets) {
     const PacketOutcome o = fe.push(p, out);
-    if (o.accepted && o.kind == PacketKind::kScience) {
-      STAFF_ASSERT(shadow.decode(p).ok, "accepted packet decodes");
-      acceptedSamples += shadow.science().n;
+    STAFF_ASSERT(!o.held || o.taken, "a held packet was taken");
+    STAFF_ASSERT(!o.accepted || o.taken, "an accepted packet was taken");
+    if (o.taken && o.kind == PacketKind::kScience) {
+      STAFF_ASSERT(shadow.decode(p).ok, "taken packet decodes");
+      takenSamples[{o.apid, o.sequenceCount, o.time}] = shadow.science().n;
+      if (o.accepted) acceptedSamples += shadow.science().n;
     }
+    held += o.held ? 1 : 0;
+    settle();
   }
   fe.flush(out);
+  settle();
+  STAFF_ASSERT(resolved == held, "every held packet is decided exactly once");
   const FrontEndCounters& c = fe.counters();
   const std::uint64_t accepted = c.accepted[0] + c.accepted[1] + c.accepted[2];
   STAFF_ASSERT(c.packets == packets.size(), "every packet offered is counted");

@@ -10,6 +10,8 @@
 #include "frames/AttitudeHistory.hpp"
 #include "pipeline/AnalyticStream.hpp"
 #include "pipeline/PipelineTestSupport.hpp"
+#include "telemetry/PacketDecoder.hpp"
+#include "telemetry/PacketEncoder.hpp"
 
 namespace staff::pipeline {
 namespace {
@@ -163,6 +165,70 @@ TEST(SpacecraftPipeline, SamplesBeforeTheFirstSunPulseHaveNoSr2) {
   bool sawStart = false;
   for (const auto& e : run.out.events) sawStart |= e.kind == EventKind::kSpinModelStart;
   EXPECT_TRUE(sawStart);
+}
+
+TEST(SpacecraftPipeline, AConfirmedClockStepForgetsThePulsesOfTheOldClock) {
+  // ICD 8 v1.2: HBR with a sun pulse every 4 s; from packet 40 on the on-board clock reads 3 h
+  // 1.3 s earlier (counts follow on), the pulses with it. The front end confirms the step; the
+  // pulses of the old clock at those clock times (they are in the model: it keeps 4.5 h) must not
+  // despin the new samples: each is despun from the new pulses, or not at all.
+  const core::Tt2000Ns t0 = 536500869184000000;
+  const core::Tt2000Ns back = 10'801'300'000'000;  // 3 h 1.3 s: another phase
+  constexpr int kPackets = 80, kStep = 40;
+  std::vector<std::vector<std::uint8_t>> packets;
+  std::vector<std::uint16_t> v(450, 32768);
+  int pulseSeq = 0;
+  core::Tt2000Ns firstNewPulse = 0;
+  telemetry::PacketDecoder dec(telemetry::ApidMap::defaults());
+  for (int i = 0; i < kPackets; ++i) {
+    const core::Tt2000Ns shift = i >= kStep ? back : 0;
+    for (double tp = 0.37 + 4.0 * pulseSeq; tp < i + 1.0; tp = 0.37 + 4.0 * ++pulseSeq) {
+      const core::Tt2000Ns tpNs = t0 + std::llround(tp * 1e9) - (tp >= kStep ? back : 0);
+      packets.push_back(telemetry::encodeSunPulsePacket(0x102, static_cast<std::uint16_t>(pulseSeq),
+                                                        tpNs, 1, 4'000'000));
+      if (tp >= kStep && firstNewPulse == 0) {
+        EXPECT_TRUE(dec.decode(packets.back()).ok);
+        firstNewPulse = dec.sunPulse().time;
+      }
+    }
+    telemetry::ScienceHeader h;
+    h.apid = 0x101;
+    h.sequenceCount = static_cast<std::uint16_t>(i);
+    h.t0 = t0 + i * 1'000'000'000LL - shift;
+    h.spacecraft = 1;
+    h.rate = core::BitRate::kHbr;
+    packets.push_back(telemetry::encodeSciencePacket(h, {v, v, v}));
+  }
+  telemetry::TelemetryFrontEnd fe(telemetry::ApidMap::defaults());
+  PipelineConfig pc;
+  SpacecraftPipeline p(pc, calibrationsFor(1));
+  PipelineOutput out;
+  std::vector<telemetry::FrontEndItem> items;
+  for (const auto& b : packets) {
+    items.clear();
+    fe.push(b, items);
+    for (const auto& it : items) p.push(it, out);
+  }
+  items.clear();
+  fe.flush(items);
+  for (const auto& it : items) p.push(it, out);
+  p.flush(out);
+  EXPECT_EQ(fe.counters().timeSteps[0], 1u);
+  EXPECT_EQ(fe.counters().timeSteps[1], 1u);
+  ASSERT_EQ(out.samples.size(), static_cast<std::size_t>(kPackets) * 450u);
+  int modelStarts = 0;
+  for (const auto& e : out.events) modelStarts += e.kind == EventKind::kSpinModelStart;
+  EXPECT_EQ(modelStarts, 2);
+  std::size_t despun = 0, wrong = 0;
+  for (const auto& x : out.samples) {
+    if (x.segment != 2 || (x.flags & core::kNoSpinModel)) continue;
+    ++despun;
+    const double turns = static_cast<double>(x.time - firstNewPulse) * 1e-9 / 4.0;
+    const double expected = 2 * std::numbers::pi * (turns - std::floor(turns));
+    if (std::abs(std::remainder(x.spinPhaseRad - expected, 2 * std::numbers::pi)) > 1e-6) ++wrong;
+  }
+  EXPECT_GT(despun, 15000u);
+  EXPECT_EQ(wrong, 0u) << "of " << despun << " samples of the new clock despun";
 }
 
 }  // namespace

@@ -1,10 +1,17 @@
 # Reliability tests (issue 8): fault-injection replay and live runs with exact accounting, a slow
 # subscriber, and a soak run, each against the real staffd process (docs/reliability.md).
+# TimeOutlier_test runs the independent Python encoder (make_time_attacks.py, standard library only).
+find_program(STAFF_TEST_PYTHON3 python3)
+if(NOT STAFF_TEST_PYTHON3)
+  set(STAFF_TEST_PYTHON3 "")
+endif()
 staff_add_test(reliability_tests
-  SOURCES FaultInjection_test.cpp SlowSubscriber_test.cpp ConfigLoader_test.cpp ${PROJECT_SOURCE_DIR}/tests/transport/TransportTestSupport.cpp
+  SOURCES FaultInjection_test.cpp SlowSubscriber_test.cpp ConfigLoader_test.cpp TimeOutlier_test.cpp
+          ${PROJECT_SOURCE_DIR}/tests/transport/TransportTestSupport.cpp
   DEPS staff::transport staff::pipeline staff::proto PkgConfig::LIBZMQ LABELS reliability)
-target_compile_definitions(reliability_tests PRIVATE STAFFD_BIN="$<TARGET_FILE:staffd>")
-add_dependencies(reliability_tests staffd)
+target_compile_definitions(reliability_tests PRIVATE STAFFD_BIN="$<TARGET_FILE:staffd>" STAFF_CLI="$<TARGET_FILE:staff>"
+                                                     STAFF_PYTHON3="${STAFF_TEST_PYTHON3}")
+add_dependencies(reliability_tests staffd staff)
 
 # The soak run is its own label: CI runs it in the ASan stage (leaks) and in the normal suite.
 staff_add_test(soak_tests
