@@ -136,6 +136,24 @@ def small_reorder_stream():
     return b"".join(parts)
 
 
+def time_outlier_stream():
+    """ICD 8 v1.2 (issue 19): SC1 one-second NBR packets with a time candidate that the next packet
+    rejects (1 h ahead), a clock step back that the next two confirm, and SC1 sun pulses with one at
+    CUC coarse 0xFFFFFFFF: the front end's candidate, outlier and time-step paths."""
+    parts = []
+    for seq in range(4):
+        parts.append(science(0x101, seq, T0 + seq, 1, 0, 0, 0, 25))
+        parts.append(sun(0x102, seq, T0 + 4 * seq, 1))
+    parts.append(science(0x101, 4, T0 + 4 + 3600, 1, 0, 0, 0, 25))  # rejected: time_outlier
+    parts.append(sun(0x102, 4, 0xFFFFFFFF, 1))                        # rejected: time_outlier
+    for seq in range(5, 8):
+        parts.append(science(0x101, seq, T0 + seq, 1, 0, 0, 0, 25))
+        parts.append(sun(0x102, seq, T0 + 4 * seq, 1))
+    for seq in range(8, 12):                                          # confirmed: a time step
+        parts.append(science(0x101, seq, T0 - 10800 + seq, 1, 0, 0, 0, 25))
+    return b"".join(parts)
+
+
 def hbr_stream(sc=1, n_packets=6):
     """SC `sc`: attitude, NBR science, a switch to HBR, sun pulses: every front-end item kind."""
     base = 0x100 * sc
@@ -188,7 +206,7 @@ def config_seeds(srcdir):
     out["empty"] = b""
     out["overrides"] = tf + (b"spacecraft { id: 2 }\ncalibration { preset: \"themis\" "
                              b"nbr { nkern: 2048 nshift: 4 } hbr { f_cut_hz: 0.5 } }\n"
-                             b"tracker { reorder_window_packets: 0 time_tolerance_ns: 5000 }\n"
+                             b"tracker { reorder_window_packets: 0 time_tolerance_ns: 5000 time_step_confirm_packets: 0 }\n"
                              b"output { block_seconds: 0.25 publish_gse: false }\n")
     out["apid_map"] = tf + (b"apid_map { apid: 0x181 spacecraft: 1 kind: SCIENCE }\n"
                             b"apid_map { apid: 0x182 spacecraft: 1 kind: SUN_PULSE }\n"
@@ -219,6 +237,7 @@ def main():
         "stream_cut": stream(6, cut=True),
         "stream_dup_swap": stream(12, dup=True, swap=True),
         "stream_small_reorder_window": small_reorder_stream(),
+        "stream_time_outlier": time_outlier_stream(),
         "stream_truncated_tail": stream(4)[:-17],
         "stream_all_packets": b"".join(pk.values()),
         "garbage_only": bytes(rng.randrange(256) for _ in range(300)),
