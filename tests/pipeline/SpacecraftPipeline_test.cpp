@@ -168,12 +168,13 @@ TEST(SpacecraftPipeline, SamplesBeforeTheFirstSunPulseHaveNoSr2) {
 }
 
 TEST(SpacecraftPipeline, AConfirmedClockStepForgetsThePulsesOfTheOldClock) {
-  // ICD 8 v1.2: HBR with a sun pulse every 4 s; from packet 40 on the on-board clock reads 3 h
-  // 1.3 s earlier (counts follow on), the pulses with it. The front end confirms the step; the
-  // pulses of the old clock at those clock times (they are in the model: it keeps 4.5 h) must not
-  // despin the new samples: each is despun from the new pulses, or not at all.
+  // ICD 8 v1.2: HBR with a sun pulse every 4 s; from packet 40 on the on-board clock reads 20.3 s
+  // earlier (counts follow on), the pulses with it. The front end confirms the step; the pulses of
+  // the old clock at those clock times (still in the model) must not despin the new samples: each
+  // is despun from the new pulses, or not at all. (Without forgetPulses the samples output in the
+  // 4.5 s before the new pulses are confirmed were interpolated between the old ones, 27 deg off.)
   const core::Tt2000Ns t0 = 536500869184000000;
-  const core::Tt2000Ns back = 10'801'300'000'000;  // 3 h 1.3 s: another phase
+  const core::Tt2000Ns back = 20'300'000'000;  // 20.3 s: inside the old pulses, another phase
   constexpr int kPackets = 80, kStep = 40;
   std::vector<std::vector<std::uint8_t>> packets;
   std::vector<std::uint16_t> v(450, 32768);
