@@ -149,6 +149,15 @@ void ScienceStreamTracker::reject(const SciencePacket& p) {
                  behind ? RejectReason::kLate : RejectReason::kTimeOutlier);
 }
 
+template <class Pred>
+void ScienceStreamTracker::rejectPendingIf(const Pred& pred) {
+  std::erase_if(pending_, [&](const SciencePacket& q) {
+    if (!pred(q)) return false;
+    reject(q);
+    return true;
+  });
+}
+
 void ScienceStreamTracker::rejectChain(const SciencePacket* refuter) {
   // The chain's packets that took the counts right after the position, before the refuter's count,
   // are as if they had not come (lost): the position moves over their counts, each as long as the
@@ -157,8 +166,11 @@ void ScienceStreamTracker::rejectChain(const SciencePacket* refuter) {
   bool advance = true;
   for (const SciencePacket& c : chain_) {
     reject(c);
-    advance = advance && ahead(c.header.sequenceCount) == 1 &&
-              (refuter == nullptr || ahead(refuter->header.sequenceCount) > 1);
+    const auto seq = c.header.sequenceCount;
+    advance = advance && ahead(seq) == 1 &&
+              (refuter == nullptr || ahead(refuter->header.sequenceCount) > 1) &&
+              std::none_of(pending_.begin(), pending_.end(),
+                           [&](const SciencePacket& q) { return q.header.sequenceCount == seq; });
     if (advance) {
       pos_.seq = c.header.sequenceCount;
       pos_.expectedNext += pos_.lengthNs;
@@ -232,6 +244,9 @@ void ScienceStreamTracker::insertPending(const SciencePacket& p) {
 
 void ScienceStreamTracker::drain(bool force, std::vector<TrackedScience>& out) {
   while (!pending_.empty()) {
+    // Held packets whose count the position has reached lost their place.
+    rejectPendingIf([&](const SciencePacket& q) { return ahead(q.header.sequenceCount) == 0; });
+    if (pending_.empty()) break;
     // The held packets nearest in count after the position (rivals for one count: the first that
     // fits is released, the others are rejected when it is).
     int nearest = kSequenceModulus;
@@ -250,14 +265,7 @@ void ScienceStreamTracker::drain(bool force, std::vector<TrackedScience>& out) {
     }
     if (at == pending_.end()) {
       // None of them fits the position any longer (it moved since they came): outliers.
-      for (auto it = pending_.begin(); it != pending_.end();) {
-        if (ahead(it->header.sequenceCount) == nearest) {
-          reject(*it);
-          it = pending_.erase(it);
-        } else {
-          ++it;
-        }
-      }
+      rejectPendingIf([&](const SciencePacket& q) { return ahead(q.header.sequenceCount) == nearest; });
       continue;
     }
     SciencePacket p = std::move(*at);
@@ -335,14 +343,7 @@ void ScienceStreamTracker::release(SciencePacket&& p, bool timeStep,
   out.push_back(std::move(t));
 
   // Held packets with the count just released (same count, another time) lost their place.
-  for (auto it = pending_.begin(); it != pending_.end();) {
-    if (it->header.sequenceCount == next.seq) {
-      reject(*it);
-      it = pending_.erase(it);
-    } else {
-      ++it;
-    }
-  }
+  rejectPendingIf([&](const SciencePacket& q) { return q.header.sequenceCount == next.seq; });
 }
 
 AuxStreamTracker::AuxStreamTracker(AuxKind kind, const TrackerConfig& config)

@@ -133,6 +133,8 @@ class ScienceStreamTracker {
   std::uint16_t ahead(std::uint16_t seq) const;  // counts from the position's to seq, mod 16384
   bool isDuplicate(std::uint16_t seq, core::Tt2000Ns t0) const;
   void reject(const SciencePacket& p);
+  template <class Pred>
+  void rejectPendingIf(const Pred& pred);  // rejects and removes the held packets matching pred
   void rejectChain(const SciencePacket* refuter);
   void confirmChain(std::vector<TrackedScience>& out);
   void insertPending(const SciencePacket& p);

@@ -375,6 +375,23 @@ TEST(StreamTracker, OutlierWhilePacketsWaitForReordering) {
   EXPECT_EQ(t.stats().timeOutliers, 2u);
 }
 
+TEST(StreamTracker, ARejectedChainLeavesTheCountOfAHeldPacketToIt) {
+  // Packet 5 is lost; 6 waits for it. A forged pair takes counts 5 and 6 (1 h ahead); 7 rejects
+  // them. The position moves over 5 (its packet never came) but not over 6: the held 6 is released.
+  ScienceStreamTracker t;
+  std::vector<TrackedScience> out;
+  for (int i = 0; i < 5; ++i) t.push(clean(i), out);
+  t.push(clean(6), out);
+  t.push(clean(5, kHourNs), out);
+  t.push(clean(6, kHourNs), out);
+  t.push(clean(7), out);
+  EXPECT_EQ(counts(out), (std::vector<int>{0, 1, 2, 3, 4, 6, 7}));
+  EXPECT_EQ(out[5].start->missingPackets, 1);
+  EXPECT_EQ(out[5].start->missingSamples, 25);
+  EXPECT_EQ(t.stats().timeOutliers, 2u);
+  EXPECT_EQ(t.held(), 0u);
+}
+
 TEST(StreamTracker, DuplicatesOfACandidateAndDuringOne) {
   ScienceStreamTracker t;
   std::vector<TrackedScience> out;
