@@ -265,7 +265,8 @@ void ScienceStreamTracker::drain(bool force, std::vector<TrackedScience>& out) {
     }
     if (at == pending_.end()) {
       // None of them fits the position any longer (it moved since they came): outliers.
-      rejectPendingIf([&](const SciencePacket& q) { return ahead(q.header.sequenceCount) == nearest; });
+      rejectPendingIf(
+          [&](const SciencePacket& q) { return ahead(q.header.sequenceCount) == nearest; });
       continue;
     }
     SciencePacket p = std::move(*at);
