@@ -46,7 +46,7 @@ enum class RejectReason : std::uint8_t {
   kBlockLength,    // science component blocks do not fill the packet as n says
   kDecodedRange,   // a decoded count left 0..65535
   kDuplicate,      // same APID, sequence count and time as a packet already taken
-  kLate,           // earlier than the stream's position and outside the reorder window
+  kLate,           // count and time behind the stream's position, beyond the reorder window
   kHeader,         // primary header fixed fields wrong: version, type, secondary flag, sequence flags
   kField,          // a field value outside the ICD: rate, compression, shift, attitude angles
   kTimeOutlier,    // ICD 8 v1.2: time did not follow on, and the packets after did not confirm it

@@ -50,14 +50,14 @@ TEST(ConfigLoader, AControlOctetInAQuotedValueKeepsTheWholeMessage) {
   }
 }
 
-
 // ICD 8 v1.2: the confirmation count of a time step is configuration; a bad one names the field,
 // its line and the fix, a good one is taken (and shown by --check-config's effective config).
 TEST(ConfigLoader, TheTimeStepConfirmationCountIsCheckedAndTaken) {
   test::TempDir dir;
   const std::string tables = std::string(STAFF_SOURCE_DIR) + "/config/transfer-functions";
   const std::string path = dir.file("staffd.textproto");
-  std::ofstream(path) << "transfer_functions { directory: \"" << tables << "\" }\nspacecraft { id: 1 }\n"
+  std::ofstream(path) << "transfer_functions { directory: \"" << tables
+                      << "\" }\nspacecraft { id: 1 }\n"
                       << "tracker {\n  time_step_confirm_packets: 65\n}\n";
   try {
     (void)loadDaemonConfig(path);
@@ -67,13 +67,16 @@ TEST(ConfigLoader, TheTimeStepConfirmationCountIsCheckedAndTaken) {
     EXPECT_NE(what.find("tracker.time_step_confirm_packets"), std::string::npos) << what;
     EXPECT_NE(what.find("(fix: use 2"), std::string::npos) << what;
   }
-  std::ofstream(path) << "transfer_functions { directory: \"" << tables << "\" }\nspacecraft { id: 1 }\n"
+  std::ofstream(path) << "transfer_functions { directory: \"" << tables
+                      << "\" }\nspacecraft { id: 1 }\n"
                       << "tracker { time_step_confirm_packets: 5 }\n";
   EXPECT_EQ(loadDaemonConfig(path).tracker.timeStepConfirmPackets, 5);
-  std::ofstream(path) << "transfer_functions { directory: \"" << tables << "\" }\nspacecraft { id: 1 }\n";
+  std::ofstream(path) << "transfer_functions { directory: \"" << tables
+                      << "\" }\nspacecraft { id: 1 }\n";
   const DaemonConfig c = loadDaemonConfig(path);
   EXPECT_EQ(c.tracker.timeStepConfirmPackets, 2);
-  EXPECT_NE(effectiveConfigText(c).find("time_step_confirm_packets: 2"), std::string::npos) << effectiveConfigText(c);
+  EXPECT_NE(effectiveConfigText(c).find("time_step_confirm_packets: 2"), std::string::npos)
+      << effectiveConfigText(c);
 }
 
 }  // namespace
