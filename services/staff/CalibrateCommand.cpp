@@ -15,6 +15,7 @@
 #include "frames/FrameChain.hpp"
 #include "pipeline/SpacecraftPipeline.hpp"
 #include "staff/Commands.hpp"
+#include "staff/TelemetryOptions.hpp"
 #include "telemetry/RawFileReader.hpp"
 #include "telemetry/TelemetryFrontEnd.hpp"
 #include "transport/DaemonConfig.hpp"
@@ -39,6 +40,9 @@ one per input sample (quality: bit set of docs/calibration.md).
   --out OUT.csv           output file (default stdout)
   --sc N                  spacecraft to calibrate when the file holds several
   --quiet                 no progress on stderr
+  --max-skipped-fraction F  a raw packet file with more octets belonging to no packet than this
+                          fraction is wrong input (default 0.1). A file with no valid packet,
+                          or one that ends inside a packet, exits 1 too, saying what it holds
 
 Volts input (--volts-csv): FILE is a CSV t_s,x_v,y_v,z_v in SCS sampled at --rate-hz, with
 transfer functions PREFIX_x.csv, PREFIX_y.csv, PREFIX_z.csv. The spin fit and despin need
@@ -110,13 +114,17 @@ pipeline::RateCalibrations calibrationsFromConfig(const transport::DaemonConfig&
 int calibratePackets(const Args& args, const std::string& file) {
   const auto cfg = transport::loadDaemonConfig(args.require("config"), args.option("preset").value_or(""));
   const OutFrame frame = parseFrame(args.option("frame").value_or("dss"));
+  const telemetry::RawInputPolicy policy = rawInputPolicyFromArgs(args);
+  if (!rawInputPathUsable("calibrate", file)) return 1;
   std::ifstream in(file, std::ios::binary);
   if (!in) {
     std::fprintf(stderr, "staff calibrate: cannot open %s\n", file.c_str());
     return 1;
   }
-  const auto size = std::filesystem::file_size(file);
-  telemetry::RawFileReader reader(in);
+  std::error_code sizeError;
+  auto size = std::filesystem::file_size(file, sizeError);
+  if (sizeError) size = 0;  // a FIFO or a device: no progress fraction
+  telemetry::RawFileReader reader(in, telemetry::RawInputPolicy::kSniffBytes);
   telemetry::TelemetryFrontEnd frontEnd(cfg.apidMap, cfg.tracker);
   std::optional<int> sc;
   if (auto s = args.option("sc")) sc = std::stoi(*s);
@@ -190,7 +198,9 @@ int calibratePackets(const Args& args, const std::string& file) {
       .add("other_spacecraft_items_ignored", otherSpacecraft)
       .add("skipped_bytes", reader.stats().skippedBytes);
   std::fprintf(stderr, "%s\n", summary.str().c_str());
-  return ok && !reader.inputError() ? 0 : 1;
+  const std::uint64_t valid = c.accepted[0] + c.accepted[1] + c.accepted[2];
+  const bool input = rawInputAcceptable("calibrate", file, reader, valid, policy);
+  return ok && input && !reader.inputError() ? 0 : 1;
 }
 
 // --volts-csv: t_s,x_v,y_v,z_v rows.
@@ -289,7 +299,7 @@ int calibrateVolts(const Args& args, const std::string& file) {
 int calibrateCommand(int argc, char** argv) {
   Args args(argc, argv, 2, {"help", "with-dc", "volts-csv", "quiet"},
             {"config", "preset", "frame", "dc-out", "out", "sc", "rate-hz", "tables", "spin-period-s",
-             "spin-phase0-deg", "nkern", "nshift", "f-cut-hz"});
+             "spin-phase0-deg", "nkern", "nshift", "f-cut-hz", "max-skipped-fraction"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;

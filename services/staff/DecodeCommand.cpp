@@ -14,38 +14,44 @@
 namespace staff::cli {
 namespace {
 
-constexpr const char* kHelp = R"(usage: staff decode FILE [--apid APID=SC:KIND ...] [--reorder-window N]
+constexpr const char* kHelp = R"(usage: staff decode FILE [--apid APID=SC:KIND ...] [--reorder-window N] [--max-skipped-fraction F]
 
 Decodes a raw packet file (ICD 1: concatenated CCSDS packets) and writes one CSV row per vector
 sample on stdout:
   apid,seq_count,sc,rate,compression,segment,tt2000_ns,x_count,y_count,z_count,flags
 rate and compression are the ICD codes (rate 0 = NBR, 1 = HBR; compression 0, 1, 2); segment
 numbers start at 1 per APID; flags is the decimal quality bit set (docs/icd.md). A JSON summary
-line goes to stderr. Exit status 0 when the file was read, even with rejected packets.
+line goes to stderr. Exit status 0 when the file was read, even with rejected packets; 1 when it
+is not a raw packet file (no valid packet, "no CCSDS packet found in the first 64 KiB; this looks
+like CSV text ..."), ends inside a packet, or more than F of its octets are garbage.
 
   --apid APID=SC:KIND   map an APID (decimal or 0x hex) to spacecraft 1-4 and kind
                         science|sun_pulse|attitude; repeatable; replaces the default map
                         (APID = 0x100 * SC + kind code)
   --reorder-window N    science packets held for re-ordering (default 8)
+  --max-skipped-fraction F  octets belonging to no packet above this fraction of the file make it
+                        wrong input (default 0.1; 1 accepts any)
 )";
 
 }  // namespace
 
 int decodeCommand(int argc, char** argv) {
-  Args args(argc, argv, 2, {"help"}, {"apid", "reorder-window"});
+  Args args(argc, argv, 2, {"help"}, {"apid", "reorder-window", "max-skipped-fraction"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
   }
   if (args.positionals().size() != 1) throw UsageError("give exactly one FILE");
   const std::string path = args.positionals()[0];
+  const telemetry::RawInputPolicy policy = rawInputPolicyFromArgs(args);
+  if (!rawInputPathUsable("decode", path)) return 1;
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     std::fprintf(stderr, "staff decode: cannot open %s\n", path.c_str());
     return 1;
   }
   telemetry::TelemetryFrontEnd frontEnd(apidMapFromArgs(args), trackerConfigFromArgs(args));
-  telemetry::RawFileReader reader(in);
+  telemetry::RawFileReader reader(in, telemetry::RawInputPolicy::kSniffBytes);
   CsvWriter csv(stdout);
   csv.raw("apid,seq_count,sc,rate,compression,segment,tt2000_ns,x_count,y_count,z_count,flags\n");
   std::vector<telemetry::FrontEndItem> items;
@@ -116,7 +122,8 @@ int decodeCommand(int argc, char** argv) {
     std::fprintf(stderr, "staff decode: could not write the CSV output\n");
     return 1;
   }
-  return 0;
+  const std::uint64_t valid = c.accepted[0] + c.accepted[1] + c.accepted[2];
+  return rawInputAcceptable("decode", path, reader, valid, policy) ? 0 : 1;
 }
 
 }  // namespace staff::cli

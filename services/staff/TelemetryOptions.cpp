@@ -1,6 +1,7 @@
 // Shared telemetry command-line options.
 #include "staff/TelemetryOptions.hpp"
 
+#include <cstdio>
 #include <cstdlib>
 
 namespace staff::cli {
@@ -34,6 +35,31 @@ telemetry::TrackerConfig trackerConfigFromArgs(const Args& args) {
   t.reorderWindowPackets = static_cast<int>(args.number("reorder-window", t.reorderWindowPackets));
   t.validate();
   return t;
+}
+
+telemetry::RawInputPolicy rawInputPolicyFromArgs(const Args& args) {
+  telemetry::RawInputPolicy p;
+  p.maxSkippedFraction = args.number("max-skipped-fraction", p.maxSkippedFraction);
+  p.validate();
+  return p;
+}
+
+bool rawInputPathUsable(const std::string& command, const std::string& path) {
+  const auto problem = telemetry::rawInputPathProblem(path);
+  if (problem) std::fprintf(stderr, "staff %s: %s: %s\n", command.c_str(), path.c_str(), problem->c_str());
+  return !problem;
+}
+
+bool rawInputAcceptable(const std::string& command, const std::string& path, const telemetry::RawFileReader& reader,
+                        std::uint64_t validPackets, const telemetry::RawInputPolicy& policy) {
+  telemetry::RawInputReport r;
+  r.stats = reader.stats();
+  r.head = reader.head();
+  r.validPackets = validPackets;
+  r.gaveUp = reader.gaveUp();
+  const auto problem = telemetry::rawInputProblem(r, policy);
+  if (problem) std::fprintf(stderr, "staff %s: %s: %s\n", command.c_str(), path.c_str(), problem->c_str());
+  return !problem;
 }
 
 }  // namespace staff::cli

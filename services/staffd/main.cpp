@@ -10,7 +10,9 @@
 #include "core/Error.hpp"
 #include "transport/CurveKeys.hpp"
 #include "transport/Daemon.hpp"
+#include "transport/DaemonCalibrations.hpp"
 #include "transport/DaemonConfig.hpp"
+#include "transport/Log.hpp"
 
 namespace {
 
@@ -25,18 +27,26 @@ message), calibrated SR2/GSE waveforms, spin-plane DC field, spectra, events and
 
   --config FILE         configuration (text-format proto/staff/v1/config.proto);
                         default config/staffd.textproto
-  --check-config FILE   validate FILE, print the effective configuration, exit
+  --check-config FILE   validate FILE as a start would (tables loaded, kernels designed, journal
+                        directory writable), print the effective configuration; exit 0 valid,
+                        2 invalid (the message names the field), 1 another error
   --replay FILE         run a raw packet file through the same pipeline (mode REPLAY in every
-                        header), then exit when everything is published
+                        header), then exit when everything is published: 0, or 1 when the file
+                        is wrong input (no valid packet, cut mid-packet, too much garbage)
   --speed X|max         replay pace: X times the recorded rate, or as fast as possible (default max)
   --start T, --stop T   replay only packets in [T, T) (UTC ISO 8601 or TT2000 ns)
-  --input ENDPOINT      replace the configured inputs by one PULL socket bound at ENDPOINT
+  --max-skipped-fraction F  replay: more skipped octets (garbage) than this fraction of the file
+                        is wrong input (default 0.1)
+  --input ENDPOINT      replace the configured inputs by one PULL socket bound at ENDPOINT; it
+                        keeps the CURVE settings of the configured inputs
+  --insecure-input      with --input: no CURVE on it even when the inputs have it (logged)
   --output ENDPOINT     override output.endpoint (tcp://127.0.0.1:0 style ports: use '*')
   --metrics HOST:PORT   override metrics.address (port 0: ephemeral)
   --preset caa|themis   override calibration.preset
   --version             print the version
 
-SIGINT/SIGTERM: stop ingest, flush every pipeline (edge outputs), publish, exit 0.
+SIGINT/SIGTERM: stop ingest, flush every pipeline (edge outputs), publish, exit 0 (a replay
+stopped before its file held a packet: 1).
 )";
 
 }  // namespace
@@ -44,8 +54,9 @@ SIGINT/SIGTERM: stop ingest, flush every pipeline (edge outputs), publish, exit 
 int main(int argc, char** argv) {
   using namespace staff;
   try {
-    cli::Args args(argc, argv, 1, {"help", "version"},
-                   {"config", "check-config", "replay", "speed", "start", "stop", "input", "output", "metrics", "preset"});
+    cli::Args args(argc, argv, 1, {"help", "version", "insecure-input"},
+                   {"config", "check-config", "replay", "speed", "start", "stop", "input", "output", "metrics", "preset",
+                    "max-skipped-fraction"});
     if (args.flag("help")) {
       std::fputs(kHelp, stdout);
       return 0;
@@ -56,7 +67,10 @@ int main(int argc, char** argv) {
     }
     if (!args.positionals().empty()) throw cli::UsageError("unexpected argument '" + args.positionals()[0] + "'");
     if (auto check = args.option("check-config")) {
+      // The start's own checks: the file, every section, the journal directory (loadDaemonConfig),
+      // then every table and kernel (loadDaemonCalibrations), as the daemon's constructor does.
       const auto cfg = transport::loadDaemonConfig(*check, args.option("preset").value_or(""));
+      (void)transport::loadDaemonCalibrations(cfg);
       std::fputs(transport::effectiveConfigText(cfg).c_str(), stdout);
       std::fprintf(stderr, "staffd: %s is valid\n", check->c_str());
       return 0;
@@ -70,8 +84,23 @@ int main(int argc, char** argv) {
       z.endpoint = *in;
       z.kind = transport::SocketKind::kPull;
       z.attach = transport::Attach::kBind;
+      // The override keeps the inputs' security: the CURVE settings of the first configured input
+      // that has them. Dropping it takes --insecure-input, and is logged at WARNING.
+      const transport::ZmqSourceConfig* secured = nullptr;
+      for (const auto& c : opt.config.inputs)
+        if (!secured && c.curve.enabled) secured = &c;
+      if (secured && args.flag("insecure-input")) {
+        transport::Logger(opt.config.logLevel, opt.config.logJson)
+            .log(transport::LogLevel::kWarning, "insecure_input",
+                 {{"endpoint", *in}, {"configured", secured->endpoint},
+                  {"detail", "--insecure-input: the --input socket accepts any sender, without the configured CURVE"}});
+      } else if (secured) {
+        z.curve = secured->curve;
+      }
       z.validate("--input");
       opt.config.inputs = {z};
+    } else if (args.flag("insecure-input")) {
+      throw cli::UsageError("--insecure-input only goes with --input");
     }
     if (auto out = args.option("output")) opt.config.publisher.endpoint = *out;
     if (auto m = args.option("metrics")) opt.config.metrics.address = *m;
@@ -81,6 +110,8 @@ int main(int argc, char** argv) {
       if (auto s = args.option("start")) opt.replay.start = transport::parseTimeBound(*s, "--start");
       if (auto s = args.option("stop")) opt.replay.stop = transport::parseTimeBound(*s, "--stop");
       opt.replay.validate();
+      opt.inputPolicy.maxSkippedFraction = args.number("max-skipped-fraction", opt.inputPolicy.maxSkippedFraction);
+      opt.inputPolicy.validate();
     } else if (opt.config.inputs.empty()) {
       throw cli::UsageError("no input: configure inputs { ... }, or give --input ENDPOINT or --replay FILE");
     }
@@ -113,6 +144,10 @@ int main(int argc, char** argv) {
     runner.join();
     finished.store(true);
     watcher.join();
+    if (status != 0) {
+      std::fprintf(stderr, "staffd: %s\n", daemon.failure().c_str());
+      return status;
+    }
     std::fprintf(stderr, "staffd: stopped cleanly\n");
     return status;
   } catch (const cli::UsageError& e) {

@@ -1,8 +1,10 @@
 // Raw packet file reader and writer.
 #include "telemetry/RawFileReader.hpp"
 
+#include <stdio_ext.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 
@@ -21,11 +23,12 @@ constexpr std::size_t kInitialBuffer = 16 * 1024;  // doubled on demand up to kM
 
 // Neither array is value-initialised: only [begin_, end_) of buf_ and [begin_, end_] of crc_ are
 // ever read.
-RawFileReader::RawFileReader(std::istream& in)
+RawFileReader::RawFileReader(std::istream& in, std::uint64_t giveUpWithoutPacketAfter)
     : in_(in),
       bufSize_(kInitialBuffer),
       buf_(new std::uint8_t[bufSize_]),
-      crc_(new std::uint16_t[bufSize_ + 1]) {
+      crc_(new std::uint16_t[bufSize_ + 1]),
+      giveUpAfter_(giveUpWithoutPacketAfter) {
   crc_[0] = 0;
 }
 
@@ -58,6 +61,10 @@ std::size_t RawFileReader::ensure(std::size_t n) {
     if (room == 0) break;  // cannot happen: requests never exceed the window (kMaxBuffer)
     in_.read(reinterpret_cast<char*>(buf_.get() + end_), static_cast<std::streamsize>(std::min(room, kChunk)));
     const auto got = static_cast<std::size_t>(in_.gcount());
+    if (head_.size() < kHeadBytes) {
+      const std::size_t keep = std::min(got, kHeadBytes - head_.size());
+      head_.insert(head_.end(), buf_.get() + end_, buf_.get() + end_ + keep);
+    }
     crc16Running(std::span<const std::uint8_t>(buf_.get() + end_, got), crc_[end_], crc_.get() + end_ + 1);
     end_ += got;
     stats_.bytesRead += got;
@@ -110,6 +117,10 @@ void RawFileReader::skip(std::size_t n) {
 
 bool RawFileReader::next(std::span<const std::uint8_t>& packet, std::uint64_t& offset) {
   for (;;) {
+    if (gaveUp_ || (giveUpAfter_ > 0 && stats_.packets == 0 && stats_.skippedBytes >= giveUpAfter_)) {
+      gaveUp_ = true;
+      return false;
+    }
     const std::size_t have = ensure(kPrimaryHeaderSize);
     if (have == 0) return false;
     if (have < kPrimaryHeaderSize) {  // a cut header at the end
@@ -191,5 +202,15 @@ bool RawFileWriter::write(std::span<const std::uint8_t> packet) {
 bool RawFileWriter::flush() { return file_->f && std::fflush(file_->f) == 0; }
 
 bool RawFileWriter::sync() { return flush() && ::fsync(::fileno(file_->f)) == 0; }
+
+bool RawFileWriter::truncate(std::uint64_t size) {
+  if (!file_->f) return false;
+  __fpurge(file_->f);  // unwritten buffered octets are dropped, not written at the next flush
+  std::clearerr(file_->f);
+  const bool ok = ::ftruncate(::fileno(file_->f), static_cast<off_t>(size)) == 0 &&
+                  ::fseeko(file_->f, static_cast<off_t>(size), SEEK_SET) == 0;
+  if (ok) bytes_ = size;
+  return ok;
+}
 
 }  // namespace staff::telemetry

@@ -32,13 +32,23 @@ struct RawReadStats {
 // all). Not thread-safe.
 class RawFileReader {
  public:
-  explicit RawFileReader(std::istream& in);
+  // Octets of the input kept for RawInputCheck's description of what a file holds instead of packets.
+  static constexpr std::size_t kHeadBytes = 4096;
+
+  // `giveUpWithoutPacketAfter` > 0: next() ends the input (false, gaveUp()) once that many octets
+  // were skipped before any packet, so that an endless input that holds no packet (/dev/zero, a
+  // wrong file) ends instead of being scanned for ever (RawInputCheck's kSniffBytes). 0: no limit.
+  explicit RawFileReader(std::istream& in, std::uint64_t giveUpWithoutPacketAfter = 0);
 
   // The next candidate, valid until the next call; false at the end of the input.
   bool next(std::span<const std::uint8_t>& packet, std::uint64_t& offset);
   const RawReadStats& stats() const { return stats_; }
   // True when the input stream failed (not at end of file).
   bool inputError() const { return inputError_; }
+  // True when next() stopped at the giveUpWithoutPacketAfter limit (the input was not read to its end).
+  bool gaveUp() const { return gaveUp_; }
+  // The first octets of the input (up to kHeadBytes), whatever they were.
+  std::span<const std::uint8_t> head() const { return head_; }
 
  private:
   std::size_t available() const { return end_ - begin_; }
@@ -65,6 +75,9 @@ class RawFileReader {
   bool eof_ = false;
   bool inputError_ = false;
   bool skipping_ = false;           // inside a run of skipped octets
+  std::uint64_t giveUpAfter_ = 0;   // skipped octets before any packet that end the input (0: never)
+  bool gaveUp_ = false;             // next() ended the input at that limit
+  std::vector<std::uint8_t> head_;  // the first kHeadBytes octets read
   std::uint64_t tailPacketAt_ = 0;  // after the end of input: offset of the first good packet that
                                     // a scan for one found in the tail (0: none found)
   RawReadStats stats_;
@@ -83,6 +96,10 @@ class RawFileWriter {
   bool flush();
   // flush() and fsync(2): the octets written so far survive a power loss (a journal's policy).
   bool sync();
+  // Discards everything from octet `size` on, buffered or already in the file, and writes on from
+  // there: a journal takes back a packet whose write failed (disk full), so that the file holds
+  // whole packets only and a buffered remnant is never written later.
+  bool truncate(std::uint64_t size);
   std::uint64_t bytesWritten() const { return bytes_; }
 
  private:

@@ -19,6 +19,8 @@
 #include "telemetry/TelemetryFrontEnd.hpp"
 #include "transport/BoundedQueue.hpp"
 #include "telemetry/RawFileReader.hpp"
+#include "telemetry/RawInputCheck.hpp"
+#include "transport/DaemonCalibrations.hpp"
 #include "transport/FileReplaySource.hpp"
 #include "transport/InputJournal.hpp"
 #include "transport/MessageBuilder.hpp"
@@ -49,9 +51,9 @@ std::string randomRunId() {
   return hex64(v);
 }
 
-// Where a raw packet comes from: the live input, the journal being re-run at a restart, or a
-// journal marker of a front-end hold-timeout flush (no bytes).
-enum class Origin : std::uint8_t { kLive, kJournal, kFlushMarker };
+// Where a raw packet comes from: the live input, the journal being re-run at a restart, a journal
+// marker of a front-end hold-timeout flush, or the end of the re-run (the last two: no bytes).
+enum class Origin : std::uint8_t { kLive, kJournal, kFlushMarker, kJournalEnd };
 
 struct RawPacket {
   std::vector<std::uint8_t> bytes;
@@ -66,8 +68,12 @@ struct RejectionNotice {
   std::uint64_t count = 0;
 };
 
+// Every item of the journal re-run is in a worker's queue before this one: the re-run must have
+// reproduced at least the messages the checkpoint says were published.
+struct JournalEnd {};
+
 struct WorkItem {
-  std::variant<telemetry::FrontEndItem, RejectionNotice> what;
+  std::variant<telemetry::FrontEndItem, RejectionNotice, JournalEnd> what;
   SteadyClock::time_point arrival;
   bool fromJournal = false;  // released while re-running the journal (restart re-prime)
 };
@@ -103,6 +109,8 @@ constexpr std::size_t kOutputChunkSamples = 2048;
 // than a burst of the spacecraft's packets of one second (p99 under 4 ms with four spacecraft on two
 // cores, docs/performance.md), far shorter than the one-second packets of the simulated streams.
 constexpr auto kIdlePrepareDelay = std::chrono::milliseconds(20);
+// --replay: a progress line (packets, skipped octets) at most this often.
+constexpr auto kReplayProgressEvery = std::chrono::seconds(2);
 
 int itemSpacecraft(const telemetry::FrontEndItem& item) {
   return std::visit(
@@ -140,6 +148,11 @@ struct Daemon::Impl {
   std::unique_ptr<InputJournal> journal;        // live mode with journal.directory only
   std::map<int, std::uint64_t> reprimeUntil;    // restart: deterministic messages already published
   bool recovering = false;                      // this start continues a run from the journal
+  std::string newRunReason;                     // journal, new run: why (the RUN_START event)
+  std::atomic<bool> journalFailureReported{false};
+  FileReplaySource* replaySource = nullptr;     // --replay: the source (owned by `sources`)
+  std::mutex failureMu;                         // guards failureText
+  std::string failureText;                      // why run() returns 1
 
   BoundedQueue<RawPacket> raw{65536};
   std::map<int, std::unique_ptr<BoundedQueue<WorkItem>>> work;  // per configured spacecraft
@@ -169,6 +182,22 @@ struct Daemon::Impl {
     return publishAs(std::move(m.topic), std::move(m.payload), tag);
   }
 
+  void setFailure(const std::string& why) {
+    std::lock_guard lock(failureMu);
+    if (failureText.empty()) failureText = why;
+  }
+
+  // The sticky journal write failure, reported once: the log, the metric and /healthz.
+  void checkJournal() {
+    if (!journal || !journal->failed() || journalFailureReported.exchange(true)) return;
+    const std::string why = journal->failure();
+    metrics->journalWriteFailed(why);
+    log->log(LogLevel::kError, "journal_write_failed",
+             {{"run_id", runId}, {"error", why},
+              {"detail", "nothing more is journalled: after a crash or kill the next start is a new run; /healthz "
+                         "reports unhealthy"}});
+  }
+
   // Restart: the journal's packets, in order, with the recorded hold-timeout flushes, into the raw
   // queue ahead of any live packet (the live sources start afterwards; ZeroMQ holds their input).
   void rerunJournal() {
@@ -187,6 +216,7 @@ struct Daemon::Impl {
           raw.push(RawPacket{{}, SteadyClock::now(), Origin::kFlushMarker});
       }
     }
+    raw.push(RawPacket{{}, SteadyClock::now(), Origin::kJournalEnd});
     log->log(LogLevel::kInfo, "journal_rerun",
              {{"run_id", runId}, {"packets", std::to_string(packets)}, {"segments", std::to_string(rec.segments.size())}});
   }
@@ -223,7 +253,8 @@ struct Daemon::Impl {
                   {"detail", "a valid packet of a spacecraft not in the configuration: ignored"}});
       return;
     }
-    if (replay) {
+    // The journal re-run waits for room like a replay: a dropped item would make it come up short.
+    if (replay || item.fromJournal) {
       it->second->push(std::move(item));
     } else if (!it->second->tryPush(std::move(item))) {
       const auto n = counters[sc]->queueDropped.fetch_add(1) + 1;
@@ -284,6 +315,10 @@ struct Daemon::Impl {
         deliver(p->arrival);
         continue;
       }
+      if (p->origin == Origin::kJournalEnd) {
+        for (const auto& [sc, q] : work) route(sc, WorkItem{JournalEnd{}, p->arrival, true});
+        continue;
+      }
       const telemetry::PacketOutcome o = fe.push(p->bytes, items);
       if (o.accepted) {
         // Only accepted packets change pipeline state, and only they re-read as the same packets
@@ -291,11 +326,8 @@ struct Daemon::Impl {
         // to the workers, so anything published derives from journalled input.
         ++journaled;
         if (journal && p->origin == Origin::kLive && !journal->append(p->bytes)) {
-          std::uint64_t suppressed = 0;
-          if (log->rateLimit("journal_write_failed", kWarnEvery, suppressed))
-            log->log(LogLevel::kError, "journal_write_failed",
-                     {{"errors_total", std::to_string(journal->writeErrors())}, {"suppressed", std::to_string(suppressed)},
-                      {"detail", "the input journal cannot be written (disk full?): a crash now loses the run"}});
+          metrics->journalPacketsNotWritten(1);
+          checkJournal();
         }
         metrics->packetReceived(o.spacecraft, o.kind);
         metrics->lastPacketTimestamp(o.spacecraft, unixNowS());
@@ -359,12 +391,18 @@ struct Daemon::Impl {
     std::uint64_t skipUntil = reprimeUntil.count(sc) ? reprimeUntil.at(sc) : 0;
     std::uint64_t suppressed = 0;
     bool priming = skipUntil > 0;
+    bool abandoned = false;      // the re-run came up short: this worker publishes nothing more
     MessageBuilder builder(sc, opt.config.output, ctx, priming ? scratch : sequencer);
     ScCounters& cnt = *counters.at(sc);
     BoundedQueue<WorkItem>& q = *work.at(sc);
     pipeline::PipelineOutput po;
     std::vector<OutgoingMessage> msgs;
     auto publishAll = [&](SteadyClock::time_point arrival) {
+      if (abandoned) {
+        msgs.clear();
+        po.clear();
+        return;
+      }
       for (const auto& e : po.events) logEvent(sc, e);
       for (const auto& e : po.events) {
         if (e.kind == pipeline::EventKind::kSegmentStart) {
@@ -425,6 +463,10 @@ struct Daemon::Impl {
     // leaves about half the work for the packet's arrival (docs/performance.md, "Latency").
     bool idlePrepare = false;
     std::uint64_t preparedCounted = 0;
+    if (journal && !recovering) {  // a new run with a journal: the event says why it is new
+      builder.runStart(newRunReason, msgs);
+      publishAll(SteadyClock::now());
+    }
     for (;;) {
       auto item = q.pop(idlePrepare ? kIdlePrepareDelay : std::chrono::milliseconds(200));
       metrics->queueDepth(sc, static_cast<double>(q.size()));
@@ -437,13 +479,25 @@ struct Daemon::Impl {
         continue;
       }
       idlePrepare = !replay;
-      if (priming && !item->fromJournal && position < skipUntil) {
-        // The re-run produced less than was published (input the journal lacks): continue live,
-        // without suppressing what comes next.
-        log->log(LogLevel::kWarning, "journal_reprime_short",
-                 {{"sc", std::to_string(sc)}, {"reached", std::to_string(position)}, {"published", std::to_string(skipUntil)},
-                  {"detail", "the journal re-run produced less than was published; continuing live"}});
-        skipUntil = position;
+      if (std::holds_alternative<JournalEnd>(item->what)) {
+        if (priming && position < skipUntil) {
+          // The verified journal re-ran to fewer messages than were published: a setting that
+          // shapes messages changed undetected. Continuing would publish indices twice under this
+          // run id, so this spacecraft publishes nothing more, the checkpoint is marked, and the
+          // daemon stops (exit 1); the next start is a new run.
+          abandoned = true;
+          const std::string why = "sc" + std::to_string(sc) + ": the journal re-run produced " + std::to_string(position) +
+                                  " of the " + std::to_string(skipUntil) + " messages already published";
+          log->log(LogLevel::kError, "journal_reprime_short",
+                   {{"sc", std::to_string(sc)}, {"reached", std::to_string(position)}, {"published", std::to_string(skipUntil)},
+                    {"detail", "the run cannot be continued exactly: stopping; the next start is a new run"}});
+          if (journal) journal->abandon(why);
+          setFailure(why + " (docs/journal.md): restart to begin a new run");
+          stopping.store(true);
+          for (auto& src : sources) src->stop();
+          statusCv.notify_all();
+        }
+        continue;
       }
       // Live: while packets wait behind this one (a burst, a catch-up after a stall), windows are
       // deferred to full FFT blocks, about 30 times cheaper per sample at CAA HBR than the
@@ -460,7 +514,7 @@ struct Daemon::Impl {
       if (const auto* fe = std::get_if<telemetry::FrontEndItem>(&item->what)) {
         pipe.push(*fe, po);
         builder.add(po, !replay, msgs);
-      } else {
+      } else if (std::holds_alternative<RejectionNotice>(item->what)) {
         builder.add(po, !replay, msgs);
         const auto& r = std::get<RejectionNotice>(item->what);
         builder.rejection(r.reason, r.apid, r.count, msgs);
@@ -553,6 +607,7 @@ struct Daemon::Impl {
     while (!stopping.load() && !inputDone.load()) {
       statusCv.wait_for(lock, interval);
       if (stopping.load() || inputDone.load()) break;
+      checkJournal();
       std::string payload;
       const v1::Status s = status();
       s.SerializeToString(&payload);
@@ -580,29 +635,18 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   // decoded packets queued (docs/performance.md, "Memory"). A few FFT blocks of read-ahead suffice.
   if (d.replay) d.raw.setCapacity(kReplayRawQueuePackets);
   const DaemonConfig& cfg = d.opt.config;
-  const auto ids = cfg.spacecraftIds();
-  const auto tables = calibration::TransferFunctionSet::load(cfg.transferFunctions, ids);
-  std::uint64_t combined = tables.fingerprint();
+  // The same loading and checks as staffd --check-config (DaemonCalibrations.hpp).
+  DaemonCalibrations cals = loadDaemonCalibrations(cfg);
+  d.calibrations = std::move(cals.bySpacecraft);
+  d.calibrationIds = std::move(cals.ids);
   for (const auto& pc : cfg.spacecraft) {
     const int sc = pc.spacecraft;
-    pipeline::RateCalibrations r;
-    r.nbr = std::make_shared<const calibration::Calibration>(cfg.nbr, 25.0, tables.get(sc, core::BitRate::kNbr));
-    r.hbr = std::make_shared<const calibration::Calibration>(cfg.hbr, 450.0, tables.get(sc, core::BitRate::kHbr));
-    d.calibrations[sc] = r;
-    auto id = [&](const calibration::CalibrationParams& p, core::BitRate rate) {
-      std::uint64_t h = tables.fingerprint();
-      const std::string text = p.describe() + ";sc=" + std::to_string(sc) + ";rate=" + std::string(core::bitRateName(rate));
-      return hex64(calibration::fnv1a(text.data(), text.size(), h));
-    };
-    d.calibrationIds[sc] = {id(cfg.nbr, core::BitRate::kNbr), id(cfg.hbr, core::BitRate::kHbr)};
-    const std::string both = cfg.nbr.describe() + cfg.hbr.describe();
-    combined = calibration::fnv1a(both.data(), both.size(), combined);
     const auto liveBound = static_cast<std::size_t>(cfg.queuePacketsPerSpacecraft);
     d.work[sc] = std::make_unique<BoundedQueue<WorkItem>>(
         d.replay ? std::min(kReplayWorkQueueItems, liveBound) : liveBound);
     d.counters[sc] = std::make_unique<ScCounters>();
   }
-  d.calibrationId = hex64(combined);
+  d.calibrationId = cals.combinedId;
   MetricsConfig mc = cfg.metrics;
   mc.version = d.opt.version;
   mc.calibrationId = d.calibrationId;
@@ -625,28 +669,61 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   if (!d.replay && cfg.journal.enabled()) {
     d.journal = std::make_unique<InputJournal>(cfg.journal);
     const JournalRecovery& rec = d.journal->recovery();
+    const std::string shaping = pipelineId(cfg);
     if (rec.recover && rec.calibrationId != d.calibrationId) {
+      d.newRunReason = "run " + rec.runId + " used calibration " + rec.calibrationId + ", this configuration " +
+                       d.calibrationId + ": a re-run would not reproduce what was published";
       d.log->log(LogLevel::kWarning, "journal_new_run",
-                 {{"run_id", d.runId}, {"previous_run", rec.runId},
-                  {"reason", "run " + rec.runId + " used calibration " + rec.calibrationId + ", this configuration " +
-                                 d.calibrationId + ": a re-run would not reproduce what was published"}});
+                 {{"run_id", d.runId}, {"previous_run", rec.runId}, {"reason", d.newRunReason}});
+    } else if (rec.recover && rec.pipelineId != shaping) {
+      d.newRunReason = "run " + rec.runId + " used other message settings (apid_map, tracker, spacecraft, " +
+                       "output cadences: " + rec.pipelineId + ", now " + shaping + "): a re-run would not " +
+                       "reproduce the messages published";
+      d.log->log(LogLevel::kWarning, "journal_new_run",
+                 {{"run_id", d.runId}, {"previous_run", rec.runId}, {"reason", d.newRunReason}});
     } else if (rec.recover) {
       // The same run continues: same run_id, sequences and sample indices go on (docs/journal.md).
       d.runId = rec.runId;
       d.recovering = true;
       for (const auto& [topic, next] : rec.sequences) d.sequencer.restore(topic, next);
       d.reprimeUntil = rec.positions;
-      d.log->log(LogLevel::kWarning, "journal_continue",
-                 {{"run_id", d.runId}, {"segments", std::to_string(rec.segments.size())},
-                  {"detail", "continuing run after an unclean stop: re-priming from the journal"}});
-    } else if (!rec.reason.empty()) {
-      d.log->log(LogLevel::kInfo, "journal_new_run", {{"run_id", d.runId}, {"reason", rec.reason}});
+      Logger::Fields f{{"run_id", d.runId}, {"segments", std::to_string(rec.segments.size())},
+                       {"packets", std::to_string(rec.end.packets)},
+                       {"checkpointed_packets", std::to_string(rec.checkpointed.packets)},
+                       {"detail", "continuing run after an unclean stop: the journal holds what the checkpoint needs; "
+                                  "re-priming from it"}};
+      if (rec.truncatedTailBytes > 0)
+        f.emplace_back("torn_tail_octets_cut", std::to_string(rec.truncatedTailBytes));
+      d.log->log(LogLevel::kWarning, "journal_continue", f);
+    } else {
+      // A damaged or missing journal is a warning (what was published may now be published again,
+      // under the new run id); a clean stop or a first start is not.
+      d.newRunReason = rec.reason.empty() ? "no journal yet in " + cfg.journal.directory : rec.reason;
+      const bool benign = rec.reason.empty() || rec.reason.ends_with("ended cleanly");
+      d.log->log(benign ? LogLevel::kInfo : LogLevel::kWarning, "journal_new_run",
+                 {{"run_id", d.runId}, {"previous_run", rec.runId}, {"reason", d.newRunReason}});
     }
-    d.journal->start(d.runId, d.calibrationId);
+    d.journal->start(d.runId, d.calibrationId, shaping);
     d.publisher->setSentObserver(d.journal.get());
   }
   if (d.replay) {
-    d.sources.push_back(std::make_unique<FileReplaySource>(*d.opt.replayFile, d.opt.replay));
+    // Progress goes to the log as the file is read, skipped octets included (an endless input that
+    // holds no packet shows as skipped_bytes growing; docs/operations.md).
+    ReplayOptions ro = d.opt.replay;
+    ro.progressInterval = kReplayProgressEvery;
+    Logger* log = d.log.get();
+    auto src = std::make_unique<FileReplaySource>(*d.opt.replayFile, ro, [log](const ReplayProgress& p) {
+      Logger::Fields f{{"packets", std::to_string(p.packets)}, {"skipped_bytes", std::to_string(p.skippedBytes)}};
+      if (p.fileSize > 0) {
+        char pct[16];
+        std::snprintf(pct, sizeof pct, "%.1f", 100.0 * p.fraction());
+        f.emplace_back("percent", pct);
+      }
+      f.emplace_back("finished", p.finished ? "1" : "0");
+      log->log(p.skippedBytes > 0 ? LogLevel::kWarning : LogLevel::kInfo, "replay_progress", f);
+    });
+    d.replaySource = src.get();
+    d.sources.push_back(std::move(src));
     d.inputEndpoints.push_back("file:" + *d.opt.replayFile);
   } else {
     for (const auto& in : cfg.inputs) {
@@ -703,11 +780,31 @@ int Daemon::run() {
   d.publishAs(std::string(kStatusTopic), std::move(payload), PublishTag{});
   d.metrics->setReady(false);
   d.publisher->close();
-  if (d.journal) d.journal->closeClean();
+  if (d.journal) {
+    d.checkJournal();
+    d.journal->closeClean();
+  }
+  if (d.replaySource) {
+    // Wrong input is an error (issue 14 item 5): a file with no valid packet, cut mid-packet or
+    // mostly garbage exits 1 saying what it looks like, after what it held was published.
+    telemetry::RawInputReport r = d.replaySource->inputReport();
+    r.validPackets = 0;
+    for (const auto a : d.frontEndSnapshot.accepted) r.validPackets += a;
+    if (d.replaySource->inputError()) r.end = telemetry::RawInputEnd::kInterrupted;
+    if (auto problem = telemetry::rawInputProblem(r, d.opt.inputPolicy)) {
+      d.setFailure(*d.opt.replayFile + ": " + *problem);
+      d.log->log(LogLevel::kError, "replay_input_rejected",
+                 {{"file", *d.opt.replayFile}, {"problem", *problem},
+                  {"bytes_read", std::to_string(r.stats.bytesRead)}, {"skipped_bytes", std::to_string(r.stats.skippedBytes)}});
+    } else if (d.replaySource->inputError()) {
+      d.setFailure(*d.opt.replayFile + ": read error after " + std::to_string(r.stats.bytesRead) + " octets");
+    }
+  }
   {
     Logger::Fields f{{"run_id", d.runId}, {"uptime_s", std::to_string(last.uptime_s())},
                      {"packets_received", std::to_string(last.packets_received())},
                      {"packets_rejected", std::to_string(last.packets_rejected())}};
+    if (d.replaySource) f.emplace_back("skipped_bytes", std::to_string(d.replaySource->readStats().skippedBytes));
     for (const auto& x : last.spacecraft()) {
       const std::string p = "sc" + std::to_string(x.spacecraft()) + "_";
       f.emplace_back(p + "samples_decoded", std::to_string(x.samples_decoded()));
@@ -716,8 +813,11 @@ int Daemon::run() {
     }
     d.log->log(LogLevel::kInfo, "stop", f);
   }
-  return 0;
+  std::lock_guard lock(d.failureMu);
+  return d.failureText.empty() ? 0 : 1;
 }
+
+const std::string& Daemon::failure() const { return impl_->failureText; }
 
 void Daemon::stop() {
   Impl& d = *impl_;

@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "telemetry/RawInputCheck.hpp"
 #include "transport/DaemonConfig.hpp"
 #include "transport/ReplayOptions.hpp"
 
@@ -20,6 +21,7 @@ struct DaemonOptions {
   DaemonConfig config;
   std::optional<std::string> replayFile;  // --replay FILE: mode REPLAY, back-pressure, exit at the end
   ReplayOptions replay;
+  telemetry::RawInputPolicy inputPolicy;  // --replay: when its file is wrong input (exit 1)
   std::string version;                    // for staff_build_info and the status message
 };
 
@@ -39,8 +41,11 @@ class Daemon {
   Daemon(const Daemon&) = delete;
   Daemon& operator=(const Daemon&) = delete;
 
-  // Runs until stop() or the end of a replay file; returns the exit status (0: clean).
+  // Runs until stop() or the end of a replay file; returns the exit status: 0 clean, 1 when a
+  // replay's file was wrong input (telemetry::rawInputProblem) or a journal re-run failed; failure()
+  // then says why.
   int run();
+  const std::string& failure() const;
   // Thread-safe; also safe to call before run().
   void stop();
 

@@ -411,6 +411,15 @@ std::vector<int> DaemonConfig::spacecraftIds() const {
 }
 
 DaemonConfig loadDaemonConfig(const std::string& path, const std::string& presetOverride) {
+  // A directory or a device reads as an empty file: staffd would start on the defaults.
+  std::error_code ec;
+  const auto kind = std::filesystem::status(path, ec).type();
+  if (kind == std::filesystem::file_type::directory)
+    throw ConfigFileError(path, 0, 0, "--config: is a directory, not a configuration file",
+                          "give the text-format configuration file, e.g. config/staffd.textproto");
+  if (kind == std::filesystem::file_type::character || kind == std::filesystem::file_type::block)
+    throw ConfigFileError(path, 0, 0, "--config: is a device (such as /dev/null), not a configuration file",
+                          "give the text-format configuration file, e.g. config/staffd.textproto");
   std::ifstream in(path);
   if (!in) throw ConfigFileError(path, 0, 0, "cannot read the configuration file", "check the path given to --config");
   std::stringstream ss;

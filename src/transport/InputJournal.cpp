@@ -1,17 +1,27 @@
 // Input journal: rotating raw packet files and the publish checkpoint (docs/journal.md).
 #include "transport/InputJournal.hpp"
 
+#include <fcntl.h>
+#include <limits.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 
+#include "calibration/TransferFunctionSet.hpp"
 #include "core/Error.hpp"
 #include "staff/v1/config.pb.h"
+#include "telemetry/Crc16.hpp"
+#include "telemetry/PacketDecoder.hpp"
 #include "telemetry/RawFileReader.hpp"
 
 namespace staff::transport {
@@ -20,6 +30,9 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr const char* kCheckpoint = "checkpoint";
+constexpr const char* kCheckpointTmp = "checkpoint.tmp";
+// The longest name staffd writes in the directory: "journal-<16 hex>-<6 digits>.dwp".
+constexpr std::size_t kLongestFileName = 31;
 
 std::uint64_t steadyMs() {
   return static_cast<std::uint64_t>(
@@ -43,6 +56,74 @@ bool parseSegmentName(const std::string& name, std::string& run, int& number) {
 
 std::string flushesName(const std::string& run) { return "journal-" + run + ".flushes"; }
 
+std::string hex64(std::uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016" PRIx64, v);
+  return buf;
+}
+
+std::string errnoText(int error) { return error == 0 ? "unknown error" : std::strerror(error); }
+
+// Whether a journalled packet is intact: header fields, length and CRC as when it was accepted.
+bool intactPacket(std::span<const std::uint8_t> p) {
+  if (p.size() < telemetry::kMinPacketSize) return false;
+  const auto h = telemetry::parsePrimaryHeader(p.data());
+  if (!telemetry::primaryHeaderFixedFieldsValid(h) || h.totalLength() != p.size()) return false;
+  const std::size_t body = p.size() - telemetry::kCrcSize;
+  return telemetry::crc16CcittFalse(p.first(body)) == telemetry::readBe16(p.data() + body);
+}
+
+// One segment read back: its intact packets from the start, up to the first octet that is not
+// part of one (garbage, a damaged packet, a packet cut short).
+struct SegmentScan {
+  std::uint64_t size = 0;       // octets in the file
+  std::uint64_t validEnd = 0;   // octets from the start that are intact packets
+  std::string defect;           // what is at validEnd when validEnd < size
+  bool reachedMark = false;     // the scan passed a packet boundary exactly at `mark`
+  JournalPosition atMark;       // the running position there
+};
+
+// Scans `path` continuing the running `pos` (segment, octets, packets, hash); `mark` >= 0: the
+// offset at which to record the position (the checkpointed end in the checkpoint's segment).
+SegmentScan scanSegment(const std::string& path, JournalPosition& pos, std::int64_t mark) {
+  SegmentScan s;
+  std::error_code ec;
+  s.size = fs::file_size(path, ec);
+  std::ifstream in(path, std::ios::binary);
+  telemetry::RawFileReader reader(in);
+  std::span<const std::uint8_t> p;
+  std::uint64_t offset = 0;
+  pos.segmentBytes = 0;
+  if (mark == 0) {
+    s.reachedMark = true;
+    s.atMark = pos;
+  }
+  while (reader.next(p, offset)) {
+    if (offset != pos.segmentBytes) {
+      s.defect = std::to_string(offset - pos.segmentBytes) + " octets that frame as no packet at offset " +
+                 std::to_string(pos.segmentBytes);
+      break;
+    }
+    if (!intactPacket(p)) {
+      s.defect = "a damaged packet (CRC or header) at offset " + std::to_string(offset);
+      break;
+    }
+    pos.hash = calibration::fnv1a(p.data(), p.size(), pos.hash);
+    ++pos.packets;
+    pos.segmentBytes += p.size();
+    if (mark >= 0 && pos.segmentBytes == static_cast<std::uint64_t>(mark)) {
+      s.reachedMark = true;
+      s.atMark = pos;
+    }
+  }
+  s.validEnd = pos.segmentBytes;
+  if (s.defect.empty() && s.validEnd < s.size)
+    s.defect = "a packet cut short (" + std::to_string(s.size - s.validEnd) + " octets) at offset " +
+               std::to_string(s.validEnd);
+  if (reader.inputError()) s.defect = "a read error at offset " + std::to_string(s.validEnd);
+  return s;
+}
+
 }  // namespace
 
 void JournalConfig::validate() const {
@@ -53,6 +134,38 @@ void JournalConfig::validate() const {
     throw core::ConfigError("journal.retain_segments", "must be 1 .. 1000000", "use 64 (the default)");
   if (!(fsyncIntervalS > 0.0 && fsyncIntervalS <= 3600.0))
     throw core::ConfigError("journal.fsync_interval_s", "must be in (0, 3600]", "use 1 (the default)");
+}
+
+void JournalConfig::checkDirectory() const {
+  if (!enabled()) return;
+  const std::string field = "journal.directory";
+  const std::string fix = "give a directory staffd can create and write (the systemd unit's is /var/lib/staff/journal)";
+  const fs::path dir(directory);
+  // Name limits first: beyond them every file operation fails with ENAMETOOLONG.
+  for (const auto& part : dir) {
+    const std::string name = part.string();
+    if (name.size() > NAME_MAX)
+      throw core::ConfigError(field, "'" + name.substr(0, 40) + "...' is " + std::to_string(name.size()) +
+                                         " characters long, more than a file name may be (" + std::to_string(NAME_MAX) + ")",
+                              "use a shorter directory name");
+  }
+  if (directory.size() + 1 + kLongestFileName >= PATH_MAX)
+    throw core::ConfigError(field, "is " + std::to_string(directory.size()) + " characters long: the journal's file paths would exceed " +
+                                       std::to_string(PATH_MAX) + " (PATH_MAX)",
+                            "use a shorter path");
+  // The nearest part that exists must be a directory this process may write into.
+  fs::path existing = dir;
+  std::error_code ec;
+  while (!existing.empty() && !fs::exists(existing, ec)) existing = existing.parent_path();
+  if (existing.empty()) existing = ".";
+  if (!fs::is_directory(existing, ec))
+    throw core::ConfigError(field, "'" + existing.string() + "' exists and is not a directory", fix);
+  if (::access(existing.c_str(), W_OK | X_OK) != 0) {
+    const int error = errno;
+    const std::string what = existing == dir ? "'" + directory + "'" : "'" + existing.string() + "' (where '" + directory + "' would be created)";
+    throw core::ConfigError(field, what + " is not writable: " + errnoText(error),
+                            error == EROFS ? "mount it read-write or " + fix : "chown or chmod it for the user staffd runs as, or " + fix);
+  }
 }
 
 JournalConfig JournalConfig::fromProto(const v1::JournalConfig& p) {
@@ -67,6 +180,7 @@ JournalConfig JournalConfig::fromProto(const v1::JournalConfig& p) {
   }
   if (p.has_fsync_interval_s()) c.fsyncIntervalS = p.fsync_interval_s();
   c.validate();
+  c.checkDirectory();
   return c;
 }
 
@@ -78,15 +192,26 @@ std::string InputJournal::segmentName(const std::string& runId, int number) {
 
 InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
   config_.validate();
-  std::error_code ec;
-  fs::create_directories(config_.directory, ec);
-  if (!fs::is_directory(config_.directory))
-    throw std::runtime_error("journal.directory '" + config_.directory + "' cannot be created: " + ec.message());
+  config_.checkDirectory();
   const fs::path dir(config_.directory);
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return;  // no journal yet: start() creates the directory
   std::ifstream in(dir / kCheckpoint);
-  if (!in) return;  // no journal yet
+  if (!in) {
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      std::string r;
+      int n = 0;
+      if (parseSegmentName(e.path().filename().string(), r, n)) {
+        recovery_.reason = "journal segments exist but no checkpoint (it is removed when a journal write fails): "
+                           "their run cannot be continued";
+        break;
+      }
+    }
+    return;
+  }
   std::string line, run;
-  bool clean = true, pruned = false, writeFailed = false;
+  bool clean = true, pruned = false, writeFailed = false, havePosition = false;
+  JournalPosition need;
   while (std::getline(in, line)) {
     std::istringstream ss(line);
     std::string key;
@@ -94,9 +219,14 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
     if (key == "run") ss >> run;
     else if (key == "clean") ss >> clean;
     else if (key == "calibration") ss >> recovery_.calibrationId;
+    else if (key == "pipeline") ss >> recovery_.pipelineId;
     else if (key == "pruned") ss >> pruned;
     else if (key == "write_failed") ss >> writeFailed;
-    else if (key == "position") {
+    else if (key == "journal") {
+      std::string hash;
+      havePosition = static_cast<bool>(ss >> need.segment >> need.segmentBytes >> need.packets >> need.flushes >> hash);
+      if (havePosition) need.hash = std::strtoull(hash.c_str(), nullptr, 16);
+    } else if (key == "position") {
       int sc = 0;
       std::uint64_t n = 0;
       if (ss >> sc >> n) recovery_.positions[sc] = n;
@@ -111,74 +241,171 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
     return;
   }
   recovery_.runId = run;
+  const std::string prefix = "run " + run + ": ";
   if (clean) {
     recovery_.reason = "run " + run + " ended cleanly";
     return;
   }
   if (writeFailed) {
-    recovery_.reason = "run " + run + ": a journal write failed, the journal is incomplete";
+    recovery_.reason = prefix + "a journal write failed, the journal is incomplete";
     return;
   }
   if (pruned) {
-    recovery_.reason = "run " + run + " lost its first journal segments to retention (journal.retain_segments)";
+    recovery_.reason = prefix + "lost its first journal segments to retention (journal.retain_segments)";
     return;
   }
-  std::vector<std::pair<int, std::string>> segs;
-  for (const auto& e : fs::directory_iterator(dir)) {
+  if (!havePosition || need.segment < 1) {
+    recovery_.reason = prefix + "the checkpoint does not say how much journal it needs (an older staffd wrote it)";
+    return;
+  }
+  std::map<int, std::string> segs;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
     std::string r;
     int n = 0;
     if (e.is_regular_file() && parseSegmentName(e.path().filename().string(), r, n) && r == run)
-      segs.emplace_back(n, e.path().string());
+      segs[n] = e.path().string();
   }
-  std::sort(segs.begin(), segs.end());
-  for (std::size_t i = 0; i < segs.size(); ++i) {
-    if (segs[i].first != static_cast<int>(i) + 1) {
-      recovery_.reason = "run " + run + ": journal segment " + std::to_string(i + 1) + " is missing";
+  const int last = segs.empty() ? 0 : segs.rbegin()->first;
+  for (int k = 1; k <= std::max(last, need.segment); ++k) {
+    if (segs.count(k) == 0) {
+      recovery_.reason = prefix + "journal segment " + std::to_string(k) + " is missing" +
+                         (k <= need.segment ? " (the checkpoint needs segments 1.." + std::to_string(need.segment) + ")"
+                                            : " (after the checkpointed part)");
       return;
     }
-    recovery_.segments.push_back(segs[i].second);
+  }
+  // Every octet the checkpoint needs must read back as the packets written, with the same hash;
+  // what follows (packets journalled after the last checkpoint) re-runs too, up to a torn write
+  // at the very end, which is cut off at start().
+  JournalPosition pos;
+  for (int k = 1; k <= last; ++k) {
+    pos.segment = k;
+    const std::int64_t mark = k == need.segment ? static_cast<std::int64_t>(need.segmentBytes) : -1;
+    const SegmentScan s = scanSegment(segs[k], pos, mark);
+    const std::string where = "journal segment " + std::to_string(k);
+    if (k < need.segment && !s.defect.empty()) {
+      recovery_.reason = prefix + where + " is damaged: " + s.defect + ", within what the checkpoint needs";
+      return;
+    }
+    if (k == need.segment) {
+      if (s.size < need.segmentBytes) {
+        recovery_.reason = prefix + where + " holds " + std::to_string(s.size) + " octets, the checkpoint needs " +
+                           std::to_string(need.segmentBytes) + ": it was cut short";
+        return;
+      }
+      if (!s.reachedMark) {
+        recovery_.reason = prefix + where + " is damaged: " + s.defect + ", within the " +
+                           std::to_string(need.segmentBytes) + " octets the checkpoint needs";
+        return;
+      }
+      JournalPosition at = s.atMark;
+      at.flushes = need.flushes;
+      if (!(at == need)) {
+        recovery_.reason = prefix + "the journal does not hold what was written (" + std::to_string(at.packets) +
+                           " packets, hash " + hex64(at.hash) + "; the checkpoint says " + std::to_string(need.packets) +
+                           " packets, hash " + hex64(need.hash) + "): it was altered";
+        return;
+      }
+    }
+    recovery_.segments.push_back(segs[k]);
+    if (!s.defect.empty()) {
+      if (k < last) {
+        recovery_.reason = prefix + where + " is damaged after the checkpointed part (" + s.defect +
+                           ") and later segments exist";
+        recovery_.segments.clear();
+        return;
+      }
+      recovery_.truncatedTailBytes = s.size - s.validEnd;  // a torn last write
+    }
   }
   std::ifstream fl(dir / flushesName(run));
   for (std::uint64_t n = 0; fl >> n;) recovery_.flushAfter.push_back(n);
+  if (recovery_.flushAfter.size() < need.flushes) {
+    recovery_.reason = prefix + "the flush marks file " + flushesName(run) + " holds " +
+                       std::to_string(recovery_.flushAfter.size()) + " of the " + std::to_string(need.flushes) +
+                       " marks the checkpoint needs";
+    recovery_.segments.clear();
+    return;
+  }
+  pos.flushes = recovery_.flushAfter.size();
+  recovery_.checkpointed = need;
+  recovery_.end = pos;
   recovery_.recover = true;
 }
 
 InputJournal::~InputJournal() = default;
 
-void InputJournal::start(const std::string& runId, const std::string& calibrationId) {
+void InputJournal::start(const std::string& runId, const std::string& calibrationId, const std::string& pipelineId) {
   runId_ = runId;
   calibrationId_ = calibrationId;
-  segmentNumber_ = 0;
+  pipelineId_ = pipelineId;
+  const fs::path dir(config_.directory);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (!fs::is_directory(dir))
+    throw std::runtime_error("journal.directory '" + config_.directory + "' cannot be created: " + ec.message());
+  const bool continuing = recovery_.recover && runId == recovery_.runId;
+  if (continuing && recovery_.truncatedTailBytes > 0) {
+    // The torn last write after the checkpointed part is cut off, so that the segment holds whole
+    // packets only and the running hash covers it exactly.
+    const std::string& lastSeg = recovery_.segments.back();
+    const auto size = fs::file_size(lastSeg, ec);
+    fs::resize_file(lastSeg, size - recovery_.truncatedTailBytes, ec);
+    if (ec) throw std::runtime_error("journal.directory: cannot cut the torn end of " + lastSeg + ": " + ec.message());
+  }
   {
     std::lock_guard lock(mutex_);
-    if (recovery_.recover && runId == recovery_.runId) {
+    if (continuing) {
       positions_ = recovery_.positions;
       sequences_ = recovery_.sequences;
-      segmentNumber_ = static_cast<int>(recovery_.segments.size());
+      position_ = recovery_.end;
     } else {
-      std::error_code ec;
-      fs::remove(fs::path(config_.directory) / flushesName(runId), ec);
+      fs::remove(dir / flushesName(runId), ec);
     }
     clean_ = false;
-    writeCheckpoint();
   }
-  openSegment();
+  // The next segment (a continued run goes on with the number after its last one), then the
+  // checkpoint: from now on it names the segments this run needs.
+  if (!openSegment()) throw std::runtime_error("journal.directory '" + config_.directory + "': " + failure());
+  std::lock_guard lock(mutex_);
+  if (!writeCheckpoint())
+    throw std::runtime_error("journal.directory '" + config_.directory +
+                             "': cannot write the checkpoint: " + errnoText(errno) + " (free space or fix the directory)");
 }
 
-void InputJournal::openSegment() {
+bool InputJournal::openSegment() {
   if (writer_) {
-    if (config_.fsync != JournalFsync::kNever) writer_->sync();
+    if (config_.fsync != JournalFsync::kNever && !writer_->sync()) {
+      fail("cannot fsync journal segment " + std::to_string(position_.segment), errno);
+      return false;
+    }
     writer_.reset();
   }
-  ++segmentNumber_;
-  const std::string path = (fs::path(config_.directory) / segmentName(runId_, segmentNumber_)).string();
-  writer_ = std::make_unique<telemetry::RawFileWriter>(path);
-  if (!writer_->ok()) throw std::runtime_error("cannot create the journal segment " + path);
+  const int number = position_.segment + 1;
+  const std::string path = (fs::path(config_.directory) / segmentName(runId_, number)).string();
+  errno = 0;
+  auto w = std::make_unique<telemetry::RawFileWriter>(path);
+  if (!w->ok()) {
+    const int error = errno;
+    std::error_code ec;
+    fs::remove(path, ec);
+    fail("cannot create journal segment " + path, error);
+    return false;
+  }
+  writer_ = std::move(w);
+  {
+    std::lock_guard lock(mutex_);
+    position_.segment = number;
+    position_.segmentBytes = 0;
+    dirty_ = true;
+  }
   lastSync_ = steadyMs();
   prune();
+  return !failed_.load();
 }
 
-// Oldest first: other runs' segments (by modification time), then this run's (by number).
+// Oldest first: other runs' segments (by modification time), then this run's (by number). A
+// segment of this run goes only once the checkpoint says the run is pruned (it then needs none).
 void InputJournal::prune() {
   struct Seg {
     bool current;
@@ -202,14 +429,20 @@ void InputJournal::prune() {
   });
   std::size_t excess = segs.size() - static_cast<std::size_t>(config_.retainSegments);
   for (std::size_t i = 0; i < excess; ++i) {
-    if (segs[i].current && segs[i].number == segmentNumber_) break;  // never the open one
-    fs::remove(segs[i].path, ec);
+    if (segs[i].current && segs[i].number == position_.segment) break;  // never the open one
     if (segs[i].current) {
       std::lock_guard lock(mutex_);
-      pruned_ = true;
-      dirty_ = true;
-      writeCheckpoint();
-    } else {
+      if (!pruned_) {
+        pruned_ = true;
+        dirty_ = true;
+        if (!writeCheckpoint()) {
+          failLocked("cannot write the checkpoint before retention removes a segment of this run", errno);
+          return;  // the checkpoint may still need it: kept
+        }
+      }
+    }
+    fs::remove(segs[i].path, ec);
+    if (!segs[i].current) {
       bool last = true;
       for (std::size_t j = i + 1; j < segs.size(); ++j) last = last && segs[j].run != segs[i].run;
       if (last) fs::remove(fs::path(config_.directory) / flushesName(segs[i].run), ec);
@@ -218,39 +451,63 @@ void InputJournal::prune() {
 }
 
 bool InputJournal::append(std::span<const std::uint8_t> packet) {
-  if (!writer_) return false;
-  try {
-    if (!writer_->ok() || (writer_->bytesWritten() + packet.size() > config_.segmentBytes && writer_->bytesWritten() > 0))
-      openSegment();
-  } catch (const std::exception&) {
-    // Cannot create the next segment (disk full, permissions): counted, retried on the next packet.
+  if (failed_.load() || !writer_) {
+    notWritten_.fetch_add(1);
+    return false;
+  }
+  if (writer_->bytesWritten() > 0 && writer_->bytesWritten() + packet.size() > config_.segmentBytes && !openSegment()) {
+    notWritten_.fetch_add(1);
+    return false;
   }
   // fflush per packet: what was appended survives the process (SIGKILL); fsync per policy.
-  const bool ok = writer_->ok() && writer_->write(packet) && writer_->flush();
-  if (!ok) {
-    ++writeErrors_;
-    // The journal now lacks a packet the pipelines took: a re-run would not reproduce the output,
-    // so this run must not be continued after a crash.
-    std::lock_guard lock(mutex_);
-    if (!writeFailed_) {
-      writeFailed_ = true;
-      writeCheckpoint();
+  const std::uint64_t before = writer_->bytesWritten();
+  errno = 0;
+  if (!writer_->write(packet) || !writer_->flush()) {
+    const int error = errno;
+    // Whole packets only: the part that reached the file, and any buffered rest, is taken back;
+    // a segment this write would have begun is removed (a failing write never leaves a segment).
+    writer_->truncate(before);
+    std::string what = "cannot write journal segment " + std::to_string(position_.segment);
+    if (before == 0) {
+      writer_.reset();
+      std::error_code ec;
+      fs::remove(fs::path(config_.directory) / segmentName(runId_, position_.segment), ec);
+      what += " (removed: it held no packet)";
     }
+    fail(what, error);
+    notWritten_.fetch_add(1);
+    return false;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    position_.segmentBytes = writer_->bytesWritten();
+    ++position_.packets;
+    position_.hash = calibration::fnv1a(packet.data(), packet.size(), position_.hash);
+    dirty_ = true;
   }
   if (config_.fsync == JournalFsync::kInterval) {
     const std::uint64_t now = steadyMs();
     if (now - lastSync_ >= static_cast<std::uint64_t>(std::llround(config_.fsyncIntervalS * 1000.0))) {
-      writer_->sync();
+      if (!writer_->sync()) fail("cannot fsync journal segment " + std::to_string(position_.segment), errno);
       lastSync_ = now;
     }
   }
-  return ok;
+  return true;
 }
 
 void InputJournal::markFlush(std::uint64_t packets) {
+  if (failed_.load()) return;
   std::ofstream out(fs::path(config_.directory) / flushesName(runId_), std::ios::app);
+  errno = 0;
   out << packets << "\n";
   out.flush();
+  if (!out) {
+    fail("cannot write the flush marks file " + flushesName(runId_), errno);
+    return;
+  }
+  std::lock_guard lock(mutex_);
+  ++position_.flushes;
+  dirty_ = true;
 }
 
 void InputJournal::sent(const std::string& topic, const PublishTag& tag) {
@@ -266,42 +523,94 @@ void InputJournal::sent(const std::string& topic, const PublishTag& tag) {
 
 void InputJournal::batchDone() {
   std::lock_guard lock(mutex_);
-  if (dirty_) writeCheckpoint();
+  if (dirty_ && !failed_.load() && !writeCheckpoint()) failLocked("cannot write the checkpoint", errno);
 }
 
 void InputJournal::closeClean() {
+  if (failed_.load()) return;  // the checkpoint says write_failed (or is gone): a new run follows anyway
   if (writer_) {
     if (config_.fsync != JournalFsync::kNever) writer_->sync();
     else writer_->flush();
   }
   std::lock_guard lock(mutex_);
   clean_ = true;
-  writeCheckpoint();
+  if (!writeCheckpoint()) failLocked("cannot write the clean-stop checkpoint", errno);
 }
 
-void InputJournal::writeCheckpoint() {
-  const fs::path dir(config_.directory);
-  const fs::path tmp = dir / "checkpoint.tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << "# staffd journal checkpoint (docs/journal.md)\n"
-        << "run " << runId_ << "\n"
-        << "calibration " << calibrationId_ << "\n"
-        << "clean " << (clean_ ? 1 : 0) << "\n"
-        << "pruned " << (pruned_ ? 1 : 0) << "\n"
-        << "write_failed " << (writeFailed_ ? 1 : 0) << "\n";
-    for (const auto& [sc, n] : positions_) out << "position " << sc << " " << n << "\n";
-    for (const auto& [topic, n] : sequences_) out << "sequence " << topic << " " << n << "\n";
-    out.flush();
-    if (!out) {
-      ++writeErrors_;
-      return;
-    }
+std::string InputJournal::failure() const {
+  std::lock_guard lock(mutex_);
+  return failure_;
+}
+
+JournalPosition InputJournal::position() const {
+  std::lock_guard lock(mutex_);
+  return position_;
+}
+
+void InputJournal::fail(const std::string& what, int error) {
+  std::lock_guard lock(mutex_);
+  failLocked(what, error);
+}
+
+void InputJournal::failLocked(const std::string& what, int error) {
+  if (failed_.load()) return;
+  failure_ = error == 0 ? what : what + ": " + errnoText(error);
+  failed_.store(true);
+  // A restart must not continue this run: the checkpoint says so, or, when even that cannot be
+  // written (the disk is full), it is removed (unlink needs no space).
+  if (!writeCheckpoint()) {
+    std::error_code ec;
+    fs::remove(fs::path(config_.directory) / kCheckpoint, ec);
+    fs::remove(fs::path(config_.directory) / kCheckpointTmp, ec);
+    failure_ += ec ? "; the checkpoint could not be removed either: " + ec.message()
+                   : "; the checkpoint was removed (a restart starts a new run)";
   }
-  std::error_code ec;
-  fs::rename(tmp, dir / kCheckpoint, ec);
-  if (ec) ++writeErrors_;
+}
+
+// write(2) the whole text to a temporary file, fsync it (unless fsync NEVER), rename it over the
+// checkpoint: a reader sees the old or the new checkpoint, never a part. errno tells a failure.
+bool InputJournal::writeCheckpoint() {
+  std::ostringstream out;
+  out << "# staffd journal checkpoint (docs/journal.md)\n"
+      << "run " << runId_ << "\n"
+      << "calibration " << calibrationId_ << "\n"
+      << "pipeline " << pipelineId_ << "\n"
+      << "clean " << (clean_ ? 1 : 0) << "\n"
+      << "pruned " << (pruned_ ? 1 : 0) << "\n"
+      << "write_failed " << (failed_.load() ? 1 : 0) << "\n"
+      << "journal " << position_.segment << " " << position_.segmentBytes << " " << position_.packets << " "
+      << position_.flushes << " " << hex64(position_.hash) << "\n";
+  for (const auto& [sc, n] : positions_) out << "position " << sc << " " << n << "\n";
+  for (const auto& [topic, n] : sequences_) out << "sequence " << topic << " " << n << "\n";
+  const std::string text = out.str();
+  const fs::path dir(config_.directory);
+  const std::string tmp = (dir / kCheckpointTmp).string();
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return false;
+  bool ok = true;
+  for (std::size_t done = 0; ok && done < text.size();) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    ok = n > 0;
+    if (ok) done += static_cast<std::size_t>(n);
+  }
+  if (ok && config_.fsync != JournalFsync::kNever) ok = ::fsync(fd) == 0;
+  int error = errno;
+  if (::close(fd) != 0 && ok) {
+    ok = false;
+    error = errno;
+  }
+  if (ok && ::rename(tmp.c_str(), (dir / kCheckpoint).c_str()) != 0) {
+    ok = false;
+    error = errno;
+  }
+  if (!ok) {
+    ::unlink(tmp.c_str());
+    errno = error;
+    return false;
+  }
   dirty_ = false;
+  return true;
 }
 
 }  // namespace staff::transport

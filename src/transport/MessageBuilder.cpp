@@ -194,6 +194,20 @@ void MessageBuilder::rejection(const std::string& reason, std::uint32_t apid, st
   out.push_back(std::move(m));
 }
 
+void MessageBuilder::runStart(const std::string& reason, std::vector<OutgoingMessage>& out) {
+  v1::Event msg;
+  header(msg.mutable_header(), topicEvent_, 0, 0, rate_.value_or(core::BitRate::kNbr));
+  msg.set_kind(v1::RUN_START);
+  msg.set_reason("new_run");
+  msg.set_detail(reason);
+  OutgoingMessage m;
+  m.topic = topicEvent_;
+  m.sequence = lastSequence_;
+  m.deterministic = false;  // once per process start, not re-made by a journal re-run
+  msg.SerializeToString(&m.payload);
+  out.push_back(std::move(m));
+}
+
 void MessageBuilder::add(const pipeline::PipelineOutput& po, bool cutBlocks, std::vector<OutgoingMessage>& out) {
   // Events first when they open a segment (so a subscriber sees SEGMENT_START before its samples);
   // segment ends close the blocks. Events and samples of one output are in time order already, so

@@ -23,7 +23,7 @@ struct OutgoingMessage {
   std::uint64_t samples = 0;  // waveform samples in it (0 for other messages)
   std::string frame;     // "sr2" / "gse" for waveform blocks (metric label)
   std::uint64_t sequence = 0;  // header.sequence
-  bool deterministic = true;   // a function of the input alone (false: PACKET_REJECTED, wall-clock coalesced)
+  bool deterministic = true;   // a function of the input alone (false: PACKET_REJECTED, wall-clock coalesced; RUN_START)
 };
 
 // What every header carries besides the per-message fields.
@@ -50,6 +50,8 @@ class MessageBuilder {
   void add(const pipeline::PipelineOutput& po, bool cutBlocks, std::vector<OutgoingMessage>& out);
   // A rejected packet attributed to this spacecraft (coalesced by the caller).
   void rejection(const std::string& reason, std::uint32_t apid, std::uint64_t countSoFar, std::vector<OutgoingMessage>& out);
+  // A new run began (journal configured): RUN_START with why it is new (not continued).
+  void runStart(const std::string& reason, std::vector<OutgoingMessage>& out);
   // End of input: every open block and the last spectra.
   void finish(std::vector<OutgoingMessage>& out);
 

@@ -114,6 +114,16 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                     .Name("staff_build_info")
                     .Help("Constant 1, labelled with the version and the calibration id in use")
                     .Register(reg);
+  journalFailed_ = &prometheus::BuildGauge()
+                        .Name("staff_journal_write_failed")
+                        .Help("1 once the input journal could not be written (sticky): a crash now starts a new run")
+                        .Register(reg)
+                        .Add({});
+  journalNotWritten_ = &prometheus::BuildCounter()
+                            .Name("staff_journal_packets_not_written_total")
+                            .Help("Accepted packets that the input journal did not record after a write failure")
+                            .Register(reg)
+                            .Add({});
 
   for (int sc = 1; sc <= kMaxSpacecraft; ++sc) {
     const std::string s = std::to_string(sc);
@@ -140,7 +150,11 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
     routes["/metrics"] = [this] {
       return HttpResponse{200, "text/plain; version=0.0.4; charset=utf-8", scrape()};
     };
-    routes["/healthz"] = [] { return HttpResponse{200, "text/plain; charset=utf-8", "ok\n"}; };
+    routes["/healthz"] = [this] {
+      if (healthy()) return HttpResponse{200, "text/plain; charset=utf-8", "ok\n"};
+      std::lock_guard lock(labelMutex_);
+      return HttpResponse{503, "text/plain; charset=utf-8", "unhealthy: " + unhealthyReason_ + "\n"};
+    };
     routes["/readyz"] = [this] {
       return ready() ? HttpResponse{200, "text/plain; charset=utf-8", "ready\n"}
                      : HttpResponse{503, "text/plain; charset=utf-8", "not ready\n"};
@@ -228,6 +242,17 @@ void Metrics::setCalibrationId(const std::string& calibrationId) {
 }
 
 void Metrics::setReady(bool ready) { ready_.store(ready, std::memory_order_relaxed); }
+
+void Metrics::journalWriteFailed(const std::string& reason) {
+  journalFailed_->Set(1.0);
+  {
+    std::lock_guard lock(labelMutex_);
+    unhealthyReason_ = "journal write failed: " + reason;
+  }
+  healthy_.store(false, std::memory_order_relaxed);
+}
+
+void Metrics::journalPacketsNotWritten(std::uint64_t n) { journalNotWritten_->Increment(asDouble(n)); }
 
 std::string Metrics::scrape() const { return prometheus::TextSerializer().Serialize(registry_->Collect()); }
 

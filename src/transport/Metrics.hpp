@@ -92,6 +92,12 @@ class Metrics {
   // /readyz answers 200 once true, 503 while false (the start state).
   void setReady(bool ready);
   bool ready() const { return ready_.load(std::memory_order_relaxed); }
+  // The input journal cannot be written any more (sticky): staff_journal_write_failed = 1 and
+  // /healthz answers 503 with `reason` (docs/journal.md).
+  void journalWriteFailed(const std::string& reason);
+  // staff_journal_packets_not_written_total: accepted packets the failed journal did not record.
+  void journalPacketsNotWritten(std::uint64_t n);
+  bool healthy() const { return healthy_.load(std::memory_order_relaxed); }
 
   // The Prometheus text exposition of every metric (what GET /metrics returns).
   std::string scrape() const;
@@ -132,6 +138,8 @@ class Metrics {
   GaugeFamily* bPerp_;                              // staff_dc_b_perp_nanotesla
   GaugeFamily* lastPacket_;                         // staff_last_packet_timestamp_seconds
   GaugeFamily* buildInfo_;                          // staff_build_info
+  prometheus::Gauge* journalFailed_;                // staff_journal_write_failed
+  prometheus::Counter* journalNotWritten_;          // staff_journal_packets_not_written_total
 
   std::array<std::array<std::atomic<prometheus::Counter*>, 3>, kMaxSpacecraft + 1> receivedBySc_;
   std::array<prometheus::Counter*, telemetry::kRejectReasonCount> rejectedByReason_;  // fixed
@@ -146,6 +154,8 @@ class Metrics {
   std::string version_;                                     // its version label
 
   std::atomic<bool> ready_{false};     // readiness for /readyz
+  std::atomic<bool> healthy_{true};    // liveness for /healthz
+  std::string unhealthyReason_;        // why not (guarded by labelMutex_)
   std::unique_ptr<HttpServer> http_;   // null when HTTP is disabled
 };
 

@@ -7,9 +7,11 @@
 
 #include <filesystem>
 #include <fstream>
+#include <random>
 
 #include "TransportTestSupport.hpp"
 #include "core/Error.hpp"
+#include "calibration/TransferFunctionSet.hpp"
 #include "telemetry/RawFileReader.hpp"
 
 namespace staff::transport {
@@ -53,7 +55,7 @@ TEST(InputJournal, SegmentsRotateAndReadBackAsTheAppendedPackets) {
   {
     InputJournal j(smallJournal(dir.file("j")));
     EXPECT_FALSE(j.recovery().recover);
-    j.start("run1", "cal");
+    j.start("run1", "cal", "pipe");
     for (const auto& p : packets) {
       EXPECT_TRUE(j.append(p));
       bytes += p.size();
@@ -76,7 +78,7 @@ TEST(InputJournal, CheckpointKeepsWhatWasSentAndTheCleanFlag) {
   test::TempDir dir;
   {
     InputJournal j(smallJournal(dir.file("j")));
-    j.start("run2", "cal");
+    j.start("run2", "cal", "pipe");
     j.sent("staff.sc1.wf.sr2", PublishTag{true, 1, 5, 4});
     j.sent("staff.sc1.dc.sr2", PublishTag{true, 1, 6, 0});
     j.sent("staff.status", PublishTag{true, 0, 0, 9});
@@ -93,7 +95,7 @@ TEST(InputJournal, CheckpointKeepsWhatWasSentAndTheCleanFlag) {
     EXPECT_EQ(r.sequences.at("staff.sc1.dc.sr2"), 1u);
     EXPECT_EQ(r.sequences.at("staff.status"), 10u);
     // Continuing the run keeps the positions; a clean stop ends it.
-    j.start("run2", "cal");
+    j.start("run2", "cal", "pipe");
     j.closeClean();
   }
   InputJournal after(smallJournal(dir.file("j")));
@@ -107,7 +109,7 @@ TEST(InputJournal, RetentionRemovesOtherRunsFirstThenMarksTheRunPruned) {
   const auto packets = test::makeStream(60);
   {
     InputJournal a(smallJournal(dir.file("j"), 4));
-    a.start("old", "cal");
+    a.start("old", "cal", "pipe");
     for (int i = 0; i < 20; ++i) a.append(packets[static_cast<std::size_t>(i)]);
     a.closeClean();
   }
@@ -116,7 +118,7 @@ TEST(InputJournal, RetentionRemovesOtherRunsFirstThenMarksTheRunPruned) {
   const auto more = test::makeStream(300);
   {
     InputJournal b(smallJournal(dir.file("j"), 4));
-    b.start("new", "cal");
+    b.start("new", "cal", "pipe");
     std::size_t i = 0;
     // Until the new run has four segments: the old run's go first, the new run is intact.
     for (; i < more.size() && segmentFiles(dir.file("j"), "new") < 4; ++i) b.append(more[i]);
@@ -137,7 +139,7 @@ TEST(InputJournal, AMissingSegmentStopsTheContinuation) {
   const auto packets = test::makeStream(60);
   {
     InputJournal j(smallJournal(dir.file("j")));
-    j.start("run3", "cal");
+    j.start("run3", "cal", "pipe");
     for (const auto& p : packets) j.append(p);
   }
   fs::remove(dir.file("j/" + InputJournal::segmentName("run3", 2)));
@@ -158,6 +160,188 @@ TEST(InputJournal, InvalidSettingsAreRejected) {
   EXPECT_THROW(c.validate(), core::ConfigError);
   JournalConfig off;
   EXPECT_NO_THROW(off.validate());  // no directory: no journal
+}
+
+}  // namespace
+}  // namespace staff::transport
+
+namespace staff::transport {
+namespace {
+
+// A run of `seconds` packets journalled and checkpointed (as after a batch sent), then killed.
+struct KilledRun {
+  test::TempDir dir;
+  std::string journal = dir.file("j");
+  std::vector<std::vector<std::uint8_t>> packets;
+  KilledRun(int seconds, std::uint64_t segmentBytes = 4096) : packets(test::makeStream(seconds)) {
+    JournalConfig c = smallJournal(journal);
+    c.segmentBytes = segmentBytes;
+    InputJournal j(c);
+    j.start("run", "cal", "pipe");
+    for (const auto& p : packets) EXPECT_TRUE(j.append(p));
+    j.sent("staff.sc1.wf.sr2", PublishTag{true, 1, 10, 9});
+    j.batchDone();
+  }
+  std::string segment(int n) const { return journal + "/" + InputJournal::segmentName("run", n); }
+  JournalRecovery recover(std::uint64_t segmentBytes = 4096) const {
+    JournalConfig c = smallJournal(journal);
+    c.segmentBytes = segmentBytes;
+    return InputJournal(c).recovery();
+  }
+};
+
+void cutEnd(const std::string& path, std::uint64_t octets) {
+  fs::resize_file(path, fs::file_size(path) - octets);
+}
+
+TEST(InputJournal, TheCheckpointNamesTheJournalItNeedsAndARestartVerifiesIt) {
+  KilledRun k(120);
+  const std::string cp = test::readFile(k.journal + "/checkpoint");
+  std::uint64_t bytes = 0;
+  for (const auto& p : k.packets) bytes += p.size();
+  const JournalRecovery r = k.recover();
+  ASSERT_TRUE(r.recover) << r.reason;
+  EXPECT_EQ(r.checkpointed.packets, k.packets.size()) << cp;
+  EXPECT_EQ(r.end, r.checkpointed);
+  EXPECT_EQ(r.truncatedTailBytes, 0u);
+  EXPECT_EQ(static_cast<std::size_t>(r.checkpointed.segment), r.segments.size());
+  std::uint64_t hash = JournalPosition{}.hash;
+  for (const auto& p : k.packets) hash = calibration::fnv1a(p.data(), p.size(), hash);
+  EXPECT_EQ(r.checkpointed.hash, hash);
+  EXPECT_GT(bytes, 4096u * 3);  // several segments
+}
+
+TEST(InputJournal, TheOnlySegmentDeletedStartsANewRun) {
+  KilledRun k(30, 1 << 20);  // one segment
+  ASSERT_TRUE(fs::exists(k.segment(1)));
+  ASSERT_FALSE(fs::exists(k.segment(2)));
+  fs::remove(k.segment(1));
+  const JournalRecovery r = k.recover(1 << 20);
+  EXPECT_FALSE(r.recover);
+  EXPECT_NE(r.reason.find("journal segment 1 is missing (the checkpoint needs segments 1..1)"), std::string::npos)
+      << r.reason;
+}
+
+TEST(InputJournal, ATornTailInsideTheCheckpointedPartStartsANewRun) {
+  KilledRun k(30, 1 << 20);
+  cutEnd(k.segment(1), 700);
+  const JournalRecovery r = k.recover(1 << 20);
+  EXPECT_FALSE(r.recover);
+  EXPECT_NE(r.reason.find("cut short"), std::string::npos) << r.reason;
+}
+
+TEST(InputJournal, CorruptedOctetsStartANewRun) {
+  for (const std::size_t at : {std::size_t{0}, std::size_t{1000}, std::size_t{3000}}) {
+    KilledRun k(120);
+    ASSERT_TRUE(fs::exists(k.segment(3)));  // segment 2 is a closed one
+    auto bytes = test::readBytes(k.segment(2));
+    std::mt19937 rng(20261217);
+    for (std::size_t i = at; i < std::min(bytes.size(), at + 2000); ++i) bytes[i] = static_cast<std::uint8_t>(rng());
+    test::writeBytes(k.segment(2), bytes);
+    const JournalRecovery r = k.recover();
+    EXPECT_FALSE(r.recover) << at;
+    EXPECT_NE(r.reason.find("journal segment 2 is damaged"), std::string::npos) << r.reason;
+  }
+  // The same octets replaced by valid-looking other packets: framing passes, the hash does not.
+  KilledRun k(60);
+  const auto other = test::makeStream(60, 900'000'000'000'000'000LL);
+  std::vector<std::uint8_t> seg = test::readBytes(k.segment(1));
+  const auto replacement = test::concatenate(other);
+  std::copy(replacement.begin(), replacement.begin() + static_cast<std::ptrdiff_t>(other[0].size()), seg.begin());
+  ASSERT_EQ(other[0].size(), k.packets[0].size());
+  test::writeBytes(k.segment(1), seg);
+  const JournalRecovery r = k.recover();
+  EXPECT_FALSE(r.recover);
+  EXPECT_NE(r.reason.find("it was altered"), std::string::npos) << r.reason;
+}
+
+TEST(InputJournal, ATornWriteAfterTheCheckpointIsCutOffAndTheRunContinues) {
+  KilledRun k(30, 1 << 20);
+  const auto extra = test::makeStream(31);  // one more packet, half written at the kill
+  const auto& last = extra.back();
+  {
+    std::ofstream out(k.segment(1), std::ios::binary | std::ios::app);
+    out.write(reinterpret_cast<const char*>(last.data()), static_cast<std::streamsize>(last.size() / 2));
+  }
+  JournalConfig c = smallJournal(k.journal);
+  c.segmentBytes = 1 << 20;
+  {
+    InputJournal j(c);
+    ASSERT_TRUE(j.recovery().recover) << j.recovery().reason;
+    EXPECT_EQ(j.recovery().truncatedTailBytes, last.size() / 2);
+    j.start("run", "cal", "pipe");  // cuts the torn write off, goes on in segment 2
+    EXPECT_TRUE(j.append(last));
+  }
+  std::uint64_t packets = 0;
+  for (const auto& p : k.packets) packets += p.size() > 0;
+  EXPECT_EQ(readSegments({k.segment(1)}), k.packets);
+  InputJournal again(c);
+  ASSERT_TRUE(again.recovery().recover) << again.recovery().reason;
+  EXPECT_EQ(again.recovery().end.packets, packets + 1);
+  EXPECT_EQ(again.recovery().segments.size(), 2u);
+}
+
+TEST(InputJournal, AFailedWriteIsStickyCreatesNoSegmentAndEndsTheRun) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  test::TempDir dir;
+  const auto packets = test::makeStream(120);
+  JournalConfig c = smallJournal(dir.file("j"));
+  {
+    InputJournal j(c);
+    j.start("run", "cal", "pipe");
+    // Segment 3 is a disk that is full: every write to it fails with ENOSPC.
+    fs::create_symlink("/dev/full", dir.file("j/" + InputJournal::segmentName("run", 3)));
+    std::size_t ok = 0, refused = 0;
+    for (const auto& p : packets) (j.append(p) ? ok : refused)++;
+    EXPECT_TRUE(j.failed());
+    EXPECT_NE(j.failure().find("No space left on device"), std::string::npos) << j.failure();
+    EXPECT_GT(ok, 0u);
+    EXPECT_EQ(ok + refused, packets.size());
+    EXPECT_EQ(j.packetsNotWritten(), refused);
+    EXPECT_EQ(segmentFiles(dir.file("j")), 2);  // the failed one removed, none created after it
+    j.sent("staff.sc1.wf.sr2", PublishTag{true, 1, 10, 9});
+    j.batchDone();
+    j.closeClean();  // after a failure the checkpoint stays write_failed
+  }
+  EXPECT_NE(test::readFile(dir.file("j/checkpoint")).find("write_failed 1"), std::string::npos);
+  InputJournal after(c);
+  EXPECT_FALSE(after.recovery().recover);
+  EXPECT_NE(after.recovery().reason.find("a journal write failed"), std::string::npos) << after.recovery().reason;
+}
+
+TEST(InputJournal, RetentionNeverRemovesASegmentTheCheckpointNeeds) {
+  test::TempDir dir;
+  const auto packets = test::makeStream(300);
+  JournalConfig c = smallJournal(dir.file("j"), 3);
+  InputJournal j(c);
+  j.start("run", "cal", "pipe");
+  for (const auto& p : packets) {
+    j.append(p);
+    // Whenever a segment of the run is gone, the checkpoint on disk already says pruned.
+    const std::string cp = test::readFile(dir.file("j/checkpoint"));
+    if (!fs::exists(dir.file("j/" + InputJournal::segmentName("run", 1)))) {
+      ASSERT_NE(cp.find("pruned 1"), std::string::npos) << cp;
+    }
+  }
+  EXPECT_LE(segmentFiles(dir.file("j")), 3);
+}
+
+TEST(InputJournal, AnUnusableDirectoryIsAConfigurationError) {
+  test::TempDir dir;
+  JournalConfig c = smallJournal(dir.file(std::string(300, 'j')));
+  try {
+    c.checkDirectory();
+    ADD_FAILURE() << "a 300-character name passed";
+  } catch (const core::ConfigError& e) {
+    EXPECT_EQ(e.field(), "journal.directory");
+    EXPECT_NE(e.problem().find("300 characters long"), std::string::npos) << e.what();
+  }
+  test::writeBytes(dir.file("file"), {1});
+  c = smallJournal(dir.file("file/j"));
+  EXPECT_THROW(c.checkDirectory(), core::ConfigError);
+  c = smallJournal(dir.file("not/yet/there"));
+  EXPECT_NO_THROW(c.checkDirectory());  // created at start
+  EXPECT_FALSE(fs::exists(dir.file("not")));  // the check creates nothing
 }
 
 }  // namespace
