@@ -91,7 +91,8 @@ trap 'rm -rf "$work"' EXIT
 echo "reprocess-day: index $index: $day SC$sc $frame from $(basename "$input")" \
   "(+ $( [[ -f "$prev" ]] && echo "tail of $(basename "$prev")" || echo "no previous day")," \
   "$( [[ -f "$next" ]] && echo "head of $(basename "$next")" || echo "no next day"))"
-"$staff" calibrate "$work/input.dwp" --config "$config" --sc "$sc" --frame "$frame" --quiet \
+# --allow-cut-ends: the neighbours' byte ranges begin and end inside packets by construction.
+"$staff" calibrate "$work/input.dwp" --config "$config" --sc "$sc" --frame "$frame" --quiet --allow-cut-ends \
   --out "$work/all.csv"
 # Keep keep_from <= tt2000_ns < keep_until. The values exceed awk's exact integer range (2^53), so
 # they are compared as decimal strings: first by length, then lexically (both are positive).

@@ -138,3 +138,20 @@ groups:
         annotations:
           summary: "SC{{ $labels.sc }}: {{ $value }} packets queued on {{ $labels.instance }}"
           description: "The pipeline of spacecraft {{ $labels.sc }} falls behind its input; see StaffProcessingLatencyHigh."
+
+  - name: staffd-journal
+    rules:
+      - alert: StaffJournalWriteFailed
+        # The input journal could not be written (disk full, I/O error, read-only remount). Sticky
+        # until the process restarts; /healthz answers 503 as well, so a liveness probe restarts
+        # it, and that start is a new run (docs/journal.md).
+        expr: max by (job, instance) (staff_journal_write_failed) == 1
+        for: 0m
+        labels:
+          severity: page
+        annotations:
+          summary: "{{ $labels.instance }}: the input journal cannot be written"
+          description: >-
+            staffd could not write its input journal (the journal_write_failed log line has the
+            errno). Nothing more is journalled: a crash or restart begins a new run. Free space in
+            journal.directory (journal.retain_segments x journal.segment_bytes) and restart.

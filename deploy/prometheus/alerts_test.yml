@@ -196,3 +196,22 @@ tests:
             exp_annotations:
               summary: "SC2: 3500 packets queued on ops1:9464"
               description: "The pipeline of spacecraft 2 falls behind its input; see StaffProcessingLatencyHigh."
+
+  # ops1's journal fails at 2 m (sticky 1): fires at once; ops2's never does.
+  - interval: 1m
+    input_series:
+      - series: 'staff_journal_write_failed{job="staffd", instance="ops1:9464"}'
+        values: '0 0 1 1 1 1'
+      - series: 'staff_journal_write_failed{job="staffd", instance="ops2:9464"}'
+        values: '0x5'
+    alert_rule_test:
+      - eval_time: 1m
+        alertname: StaffJournalWriteFailed
+        exp_alerts: []
+      - eval_time: 3m
+        alertname: StaffJournalWriteFailed
+        exp_alerts:
+          - exp_labels: {severity: page, job: staffd, instance: "ops1:9464"}
+            exp_annotations:
+              summary: "ops1:9464: the input journal cannot be written"
+              description: "staffd could not write its input journal (the journal_write_failed log line has the errno). Nothing more is journalled: a crash or restart begins a new run. Free space in journal.directory (journal.retain_segments x journal.segment_bytes) and restart."

@@ -43,6 +43,8 @@ one per input sample (quality: bit set of docs/calibration.md).
   --max-skipped-fraction F  a raw packet file with more octets belonging to no packet than this
                           fraction is wrong input (default 0.1). A file with no valid packet,
                           or one that ends inside a packet, exits 1 too, saying what it holds
+  --allow-cut-ends        FILE is a byte range of a longer recording: a packet cut at its start
+                          or end is skipped, not an error
 
 Volts input (--volts-csv): FILE is a CSV t_s,x_v,y_v,z_v in SCS sampled at --rate-hz, with
 transfer functions PREFIX_x.csv, PREFIX_y.csv, PREFIX_z.csv. The spin fit and despin need
@@ -297,7 +299,7 @@ int calibrateVolts(const Args& args, const std::string& file) {
 }  // namespace
 
 int calibrateCommand(int argc, char** argv) {
-  Args args(argc, argv, 2, {"help", "with-dc", "volts-csv", "quiet"},
+  Args args(argc, argv, 2, {"help", "with-dc", "volts-csv", "quiet", "allow-cut-ends"},
             {"config", "preset", "frame", "dc-out", "out", "sc", "rate-hz", "tables", "spin-period-s",
              "spin-phase0-deg", "nkern", "nshift", "f-cut-hz", "max-skipped-fraction"});
   if (args.flag("help")) {

@@ -15,6 +15,7 @@ namespace staff::cli {
 namespace {
 
 constexpr const char* kHelp = R"(usage: staff decode FILE [--apid APID=SC:KIND ...] [--reorder-window N] [--max-skipped-fraction F]
+                    [--allow-cut-ends]
 
 Decodes a raw packet file (ICD 1: concatenated CCSDS packets) and writes one CSV row per vector
 sample on stdout:
@@ -31,12 +32,14 @@ like CSV text ..."), ends inside a packet, or more than F of its octets are garb
   --reorder-window N    science packets held for re-ordering (default 8)
   --max-skipped-fraction F  octets belonging to no packet above this fraction of the file make it
                         wrong input (default 0.1; 1 accepts any)
+  --allow-cut-ends      FILE is a byte range of a longer recording: a packet cut at its start or
+                        end is skipped, not an error
 )";
 
 }  // namespace
 
 int decodeCommand(int argc, char** argv) {
-  Args args(argc, argv, 2, {"help"}, {"apid", "reorder-window", "max-skipped-fraction"});
+  Args args(argc, argv, 2, {"help", "allow-cut-ends"}, {"apid", "reorder-window", "max-skipped-fraction"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;

@@ -36,6 +36,8 @@ are sent too (the daemon counts them); garbage between packets is not.
   --linger S      at the end, wait up to S seconds for unsent packets (default 10)
   --max-skipped-fraction F  more octets belonging to no packet than this fraction of the file
                   is wrong input (default 0.1)
+  --allow-cut-ends  FILE is a byte range of a longer recording: a packet cut at its start or end
+                  is skipped, not an error
   --quiet         no progress lines
 
 Progress (percent of the file, packets, packets/s, skipped octets) goes to stderr at most once a
@@ -96,7 +98,7 @@ class HandshakeMonitor {
 }  // namespace
 
 int replayCommand(int argc, char** argv) {
-  Args args(argc, argv, 2, {"help", "loop", "bind", "quiet"},
+  Args args(argc, argv, 2, {"help", "loop", "bind", "quiet", "allow-cut-ends"},
             {"to", "speed", "start", "stop", "max-gap", "linger", "max-skipped-fraction"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);

@@ -40,6 +40,7 @@ telemetry::TrackerConfig trackerConfigFromArgs(const Args& args) {
 telemetry::RawInputPolicy rawInputPolicyFromArgs(const Args& args) {
   telemetry::RawInputPolicy p;
   p.maxSkippedFraction = args.number("max-skipped-fraction", p.maxSkippedFraction);
+  p.cutEndsAllowed = args.flag("allow-cut-ends");
   p.validate();
   return p;
 }

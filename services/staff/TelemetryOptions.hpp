@@ -16,7 +16,7 @@ namespace staff::cli {
 telemetry::ApidMap apidMapFromArgs(const Args& args);
 // --reorder-window N.
 telemetry::TrackerConfig trackerConfigFromArgs(const Args& args);
-// --max-skipped-fraction F (default 0.1).
+// --max-skipped-fraction F (default 0.1), --allow-cut-ends (the command must declare both).
 telemetry::RawInputPolicy rawInputPolicyFromArgs(const Args& args);
 // Before opening: "staff COMMAND: PATH: is a directory ..." on stderr and false for a path that
 // cannot be a raw packet file.

@@ -160,7 +160,7 @@ std::optional<std::string> rawInputProblem(const RawInputReport& r, const RawInp
   }
   if (r.validPackets == 0)
     return "none of its " + std::to_string(s.packets) + " packets is valid (each one was rejected: CRC, header or content)";
-  if (!interrupted && s.truncatedTailBytes > 0)
+  if (!interrupted && !policy.cutEndsAllowed && s.truncatedTailBytes > 0)
     return "it ends inside a packet: the last " + octets(s.truncatedTailBytes) + " (from offset " +
            std::to_string(s.bytesRead - s.truncatedTailBytes) + ") are an incomplete packet, cut short after " +
            std::to_string(s.packets) + " packets";

@@ -15,6 +15,9 @@ namespace staff::telemetry {
 struct RawInputPolicy {
   // An input whose skipped octets (garbage, cut packets) exceed this fraction of it is wrong input.
   double maxSkippedFraction = 0.1;
+  // The input is a byte range cut out of a longer recording (reprocess-day.sh: a neighbour's tail
+  // and head): a packet cut at either end is expected, not an error (still counted as skipped).
+  bool cutEndsAllowed = false;
   // No packet within this many skipped octets: not a raw packet file. Readers give up there
   // (RawFileReader's giveUpWithoutPacketAfter), so that /dev/zero or an endless wrong stream ends.
   static constexpr std::uint64_t kSniffBytes = 64 * 1024;

@@ -463,10 +463,9 @@ struct Daemon::Impl {
     // leaves about half the work for the packet's arrival (docs/performance.md, "Latency").
     bool idlePrepare = false;
     std::uint64_t preparedCounted = 0;
-    if (journal && !recovering) {  // a new run with a journal: the event says why it is new
-      builder.runStart(newRunReason, msgs);
-      publishAll(SteadyClock::now());
-    }
+    // A new run with a journal: RUN_START says why it is new, ahead of the run's first data (a
+    // subscriber connected by then receives it).
+    bool runStartPending = journal && !recovering;
     for (;;) {
       auto item = q.pop(idlePrepare ? kIdlePrepareDelay : std::chrono::milliseconds(200));
       metrics->queueDepth(sc, static_cast<double>(q.size()));
@@ -506,6 +505,10 @@ struct Daemon::Impl {
       // the waveform block boundaries do: with a journal, whose restart re-prime counts the messages
       // already published (docs/journal.md), the pipeline stays in kLow so that they are repeatable.
       arrival = item->arrival;
+      if (runStartPending) {
+        builder.runStart(newRunReason, msgs);
+        runStartPending = false;
+      }
       if (!replay && !journal) {
         pipe.setLatency(q.size() > 0 ? calibration::DeconvolverLatency::kThroughput
                                      : calibration::DeconvolverLatency::kLow,
