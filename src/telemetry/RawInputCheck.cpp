@@ -12,6 +12,7 @@
 #include <string_view>
 
 #include "core/Error.hpp"
+#include "telemetry/Packets.hpp"
 
 namespace staff::telemetry {
 namespace {
@@ -160,7 +161,9 @@ std::optional<std::string> rawInputProblem(const RawInputReport& r, const RawInp
   }
   if (r.validPackets == 0)
     return "none of its " + std::to_string(s.packets) + " packets is valid (each one was rejected: CRC, header or content)";
-  if (!interrupted && !policy.cutEndsAllowed && s.truncatedTailBytes > 0)
+  // Fewer tail octets than a primary header are garbage like any other (counted as skipped); from a
+  // whole header on, the reader found a packet start whose length runs past the end: a cut packet.
+  if (!interrupted && !policy.cutEndsAllowed && s.truncatedTailBytes >= kPrimaryHeaderSize)
     return "it ends inside a packet: the last " + octets(s.truncatedTailBytes) + " (from offset " +
            std::to_string(s.bytesRead - s.truncatedTailBytes) + ") are an incomplete packet, cut short after " +
            std::to_string(s.packets) + " packets";

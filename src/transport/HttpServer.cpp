@@ -2,10 +2,16 @@
 #include "transport/HttpServer.hpp"
 
 #include <civetweb.h>
+#include <netdb.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstring>
 #include <mutex>
 #include <stdexcept>
+#include <thread>
 
 #include "core/Error.hpp"
 
@@ -30,6 +36,23 @@ void checkAddress(const std::string& address) {
     throw core::ConfigError("metrics.address", "port '" + port + "' is not 0..65535", fix);
 }
 
+// A TCP connection attempt to the listener at `address` (host:port as configured, the bound port
+// substituted), closed at once: it ends the listener thread's poll.
+void pokeListener(const std::string& host, std::uint16_t port) {
+  addrinfo hints{};
+  hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = AI_NUMERICSERV;
+  addrinfo* res = nullptr;
+  if (::getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &res) != 0) return;
+  for (addrinfo* a = res; a; a = a->ai_next) {
+    const int s = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC | SOCK_NONBLOCK, a->ai_protocol);
+    if (s < 0) continue;
+    (void)::connect(s, a->ai_addr, a->ai_addrlen);
+    ::close(s);
+  }
+  ::freeaddrinfo(res);
+}
+
 }  // namespace
 
 HttpServer::HttpServer(const std::string& address, std::map<std::string, HttpHandler> routes)
@@ -52,10 +75,30 @@ HttpServer::HttpServer(const std::string& address, std::map<std::string, HttpHan
   mg_server_port ports[4];
   const int n = mg_get_server_ports(ctx_, 4, ports);
   if (n >= 1) port_ = static_cast<std::uint16_t>(ports[0].port);
+  // Where to reach the listener from here: a wildcard address through loopback.
+  std::string host = address.substr(0, address.rfind(':'));
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  if (host.empty() || host == "0.0.0.0") host = "127.0.0.1";
+  if (host == "::") host = "::1";
+  wakeHost_ = host;
 }
 
 HttpServer::~HttpServer() {
-  if (ctx_) mg_stop(ctx_);
+  if (!ctx_) return;
+  // civetweb's listener thread sees the stop flag only between polls of up to
+  // SOCKET_TIMEOUT_QUANTUM (2 s in Debian's build), so mg_stop waited up to 2 s: connections to the
+  // listener until mg_stop returns end each poll at once (staffd stops within 1 s of SIGTERM,
+  // issue 19 item 4).
+  std::atomic<bool> stopped{false};
+  std::thread waker([this, &stopped] {
+    while (!stopped.load()) {
+      pokeListener(wakeHost_, port_);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  mg_stop(ctx_);
+  stopped.store(true);
+  waker.join();
 }
 
 int HttpServer::dispatch(mg_connection* conn, void* selfPtr) {

@@ -41,6 +41,7 @@ class HttpServer {
   std::map<std::string, HttpHandler> routes_;  // exact request path -> handler (read-only)
   mg_context* ctx_ = nullptr;                  // the running server
   std::uint16_t port_ = 0;                     // bound port
+  std::string wakeHost_;                       // the listener's address as reachable from here
 };
 
 }  // namespace staff::transport

@@ -12,3 +12,12 @@ staff_add_test(soak_tests
   DEPS staff::transport staff::pipeline staff::proto PkgConfig::LIBZMQ LABELS soak)
 target_compile_definitions(soak_tests PRIVATE STAFFD_BIN="$<TARGET_FILE:staffd>")
 add_dependencies(soak_tests staffd)
+
+# Issue 19 (items 3, 4, 6, 7, 9, 11; issue 14 item 5): a damaged or full journal, stops in every
+# mode, wrong input to every tool, configuration paths and tables, --input and CURVE, against the
+# real staffd and staff (docs/reliability.md, "Adversarial test (issue 19)").
+staff_add_test(journal_input_tests
+  SOURCES JournalDamage_test.cpp StopAndWrongInput_test.cpp ConfigChecks_test.cpp ${PROJECT_SOURCE_DIR}/tests/transport/TransportTestSupport.cpp
+  DEPS staff::transport staff::pipeline staff::proto PkgConfig::LIBZMQ LABELS reliability)
+target_compile_definitions(journal_input_tests PRIVATE STAFFD_BIN="$<TARGET_FILE:staffd>" STAFF_CLI="$<TARGET_FILE:staff>")
+add_dependencies(journal_input_tests staffd staff)

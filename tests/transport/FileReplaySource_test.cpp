@@ -5,6 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <thread>
 
 #include "TransportTestSupport.hpp"
@@ -154,8 +158,56 @@ TEST(FileReplaySource, StopInterruptsAPacedWait) {
   EXPECT_LT(Clock::now() - t0, 20s);  // not the 100 s the stream lasts
 }
 
+// Issue 19 item 4: a FIFO held open without data used to block next() in the read for ever.
+TEST(FileReplaySource, StopEndsAReadThatWaitsForData) {
+  test::TempDir dir;
+  const std::string path = dir.file("idle.fifo");
+  ASSERT_EQ(::mkfifo(path.c_str(), 0600), 0);
+  const int writer = ::open(path.c_str(), O_RDWR | O_NONBLOCK);  // open, never written
+  ASSERT_GE(writer, 0);
+  ReplayOptions o;
+  o.speed = kMaxSpeed;
+  FileReplaySource s(path, o);
+  std::thread stopper([&] {
+    std::this_thread::sleep_for(100ms);
+    s.stop();
+  });
+  const auto t0 = Clock::now();
+  std::vector<std::uint8_t> p;
+  EXPECT_FALSE(s.next(p, -1));  // waits in the read until the stop
+  stopper.join();
+  EXPECT_LT(Clock::now() - t0, 5s);
+  EXPECT_TRUE(s.done());
+  const auto r = s.inputReport();
+  EXPECT_EQ(r.end, telemetry::RawInputEnd::kInterrupted);
+  EXPECT_EQ(r.stats.bytesRead, 0u);
+  ::close(writer);
+}
+
+// An input that ends its packets and then skips for ever reports the skipped octets as it goes.
+TEST(FileReplaySource, ProgressReportsSkippedOctetsWhileSkipping) {
+  StreamFile f(5);
+  auto bytes = test::concatenate(f.packets);
+  bytes.resize(bytes.size() + (8 << 20), 0);  // 8 MiB of zeros after the packets
+  test::writeBytes(f.path, bytes);
+  ReplayOptions o;
+  o.speed = kMaxSpeed;
+  o.progressInterval = 0ms;
+  std::vector<ReplayProgress> reports;
+  FileReplaySource s(f.path, o, [&](const ReplayProgress& p) { reports.push_back(p); });
+  EXPECT_EQ(readAll(s).size(), f.packets.size());
+  std::uint64_t whileSkipping = 0;
+  for (const auto& r : reports) whileSkipping += !r.finished && r.packets == f.packets.size() && r.skippedBytes > 0;
+  EXPECT_GT(whileSkipping, 10u);  // one per 64 KiB read, at least
+  EXPECT_EQ(reports.back().skippedBytes, 8u << 20);
+  const auto problem = telemetry::rawInputProblem(s.inputReport(), {});
+  ASSERT_TRUE(problem);
+  EXPECT_NE(problem->find("belong to no packet"), std::string::npos) << *problem;
+}
+
 TEST(FileReplaySource, MissingFileAndBadOptionsFailAtConstruction) {
   EXPECT_THROW(FileReplaySource("/nonexistent/file.raw", ReplayOptions{}), std::runtime_error);
+  EXPECT_THROW(FileReplaySource(test::TempDir().path().string(), ReplayOptions{}), std::runtime_error);  // a directory
   StreamFile f(1);
   ReplayOptions o;
   o.speed = 0;
