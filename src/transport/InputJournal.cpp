@@ -333,7 +333,7 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
   recovery_.recover = true;
 }
 
-InputJournal::~InputJournal() = default;
+InputJournal::~InputJournal() { stopWriter(); }
 
 void InputJournal::start(const std::string& runId, const std::string& calibrationId, const std::string& pipelineId) {
   runId_ = runId;
@@ -367,10 +367,40 @@ void InputJournal::start(const std::string& runId, const std::string& calibratio
   // The next segment (a continued run goes on with the number after its last one), then the
   // checkpoint: from now on it names the segments this run needs.
   if (!openSegment()) throw std::runtime_error("journal.directory '" + config_.directory + "': " + failure());
-  std::lock_guard lock(mutex_);
-  if (!writeCheckpoint())
-    throw std::runtime_error("journal.directory '" + config_.directory +
-                             "': cannot write the checkpoint: " + errnoText(errno) + " (free space or fix the directory)");
+  {
+    std::lock_guard lock(mutex_);
+    if (!writeCheckpoint())
+      throw std::runtime_error("journal.directory '" + config_.directory +
+                               "': cannot write the checkpoint: " + errnoText(errno) + " (free space or fix the directory)");
+  }
+  writerThread_ = std::thread([this] { writerLoop(); });
+}
+
+// The checkpoints requested by batchDone(), written here so that their fsync (about 10 ms on this
+// machine's ext4, docs/journal.md) never holds up the publisher's sender thread. Only the newest
+// pending one is written; a write never replaces a newer checkpoint (writeFile's sequence).
+void InputJournal::writerLoop() {
+  std::unique_lock lock(mutex_);
+  for (;;) {
+    writerCv_.wait(lock, [this] { return pending_.has_value() || stopWriter_; });
+    if (!pending_) return;  // stopping, nothing left to write
+    Snapshot snap = std::move(*pending_);
+    pending_.reset();
+    lock.unlock();
+    const bool ok = writeFile(snap);
+    const int error = errno;
+    lock.lock();
+    if (!ok) failLocked("cannot write the checkpoint", error);
+  }
+}
+
+void InputJournal::stopWriter() {
+  {
+    std::lock_guard lock(mutex_);
+    stopWriter_ = true;
+  }
+  writerCv_.notify_all();
+  if (writerThread_.joinable()) writerThread_.join();
 }
 
 bool InputJournal::openSegment() {
@@ -522,11 +552,16 @@ void InputJournal::sent(const std::string& topic, const PublishTag& tag) {
 }
 
 void InputJournal::batchDone() {
-  std::lock_guard lock(mutex_);
-  if (dirty_ && !failed_.load() && !writeCheckpoint()) failLocked("cannot write the checkpoint", errno);
+  {
+    std::lock_guard lock(mutex_);
+    if (!dirty_ || failed_.load()) return;
+    pending_ = snapshotLocked();  // what was sent up to now; a newer batch replaces it
+  }
+  writerCv_.notify_one();
 }
 
 void InputJournal::closeClean() {
+  stopWriter();  // writes what is pending first
   if (failed_.load()) return;  // the checkpoint says write_failed (or is gone): a new run follows anyway
   if (writer_) {
     if (config_.fsync != JournalFsync::kNever) writer_->sync();
@@ -567,9 +602,7 @@ void InputJournal::failLocked(const std::string& what, int error) {
   }
 }
 
-// write(2) the whole text to a temporary file, fsync it (unless fsync NEVER), rename it over the
-// checkpoint: a reader sees the old or the new checkpoint, never a part. errno tells a failure.
-bool InputJournal::writeCheckpoint() {
+InputJournal::Snapshot InputJournal::snapshotLocked() {
   std::ostringstream out;
   out << "# staffd journal checkpoint (docs/journal.md)\n"
       << "run " << runId_ << "\n"
@@ -582,12 +615,25 @@ bool InputJournal::writeCheckpoint() {
       << position_.flushes << " " << hex64(position_.hash) << "\n";
   for (const auto& [sc, n] : positions_) out << "position " << sc << " " << n << "\n";
   for (const auto& [topic, n] : sequences_) out << "sequence " << topic << " " << n << "\n";
-  const std::string text = out.str();
+  dirty_ = false;
+  return Snapshot{out.str(), ++snapshots_};
+}
+
+bool InputJournal::writeCheckpoint() { return writeFile(snapshotLocked()); }
+
+// write(2) the whole text to a temporary file, fsync it (unless fsync NEVER), rename it over the
+// checkpoint: a reader sees the old or the new checkpoint, never a part. A snapshot older than the
+// last one written is not written (a flag such as write_failed never goes back). errno tells a
+// failure.
+bool InputJournal::writeFile(const Snapshot& snap) {
+  std::lock_guard fileLock(fileMutex_);
+  if (snap.sequence <= written_) return true;
   const fs::path dir(config_.directory);
   const std::string tmp = (dir / kCheckpointTmp).string();
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) return false;
   bool ok = true;
+  const std::string& text = snap.text;
   for (std::size_t done = 0; ok && done < text.size();) {
     const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
     if (n < 0 && errno == EINTR) continue;
@@ -609,7 +655,7 @@ bool InputJournal::writeCheckpoint() {
     errno = error;
     return false;
   }
-  dirty_ = false;
+  written_ = snap.sequence;
   return true;
 }
 

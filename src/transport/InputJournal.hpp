@@ -6,12 +6,15 @@
 #pragma once
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <span>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "transport/Publisher.hpp"
@@ -77,11 +80,12 @@ struct JournalRecovery {
 };
 
 // Stores the open segment writer, the journal position (segment, octets, packets, running hash),
-// the checkpoint state (positions, next sequences, clean/pruned/failed flags) and the fsync clock.
-// append()/markFlush() on the decode thread; sent()/batchDone() on the publisher's sender thread;
-// position and checkpoint state under one mutex. The checkpoint is replaced atomically (write a
-// temporary file, fsync unless fsync NEVER, rename) after every batch the publisher sends, so it
-// never says more was published, or journalled, than was. A failed write (a packet, a flush mark,
+// the checkpoint state (positions, next sequences, clean/pruned/failed flags), the fsync clock and
+// a checkpoint writer thread. append()/markFlush() on the decode thread; sent()/batchDone() on the
+// publisher's sender thread; position and checkpoint state under one mutex, the checkpoint file
+// under another. After every batch the publisher sends, the state is taken and the writer thread
+// replaces the checkpoint atomically (write a temporary file, fsync unless fsync NEVER, rename;
+// the newest pending state only), so it never says more was published, or journalled, than was. A failed write (a packet, a flush mark,
 // a rotation, the checkpoint) is sticky: nothing more is journalled, no segment is created, the
 // checkpoint is marked write_failed (or removed when even that cannot be written), and failed()
 // says why; the run then cannot be continued after a crash, which is the point.
@@ -122,9 +126,17 @@ class InputJournal final : public SentObserver {
   static std::string segmentName(const std::string& runId, int number);
 
  private:
+  struct Snapshot {
+    std::string text;               // the checkpoint file's content
+    std::uint64_t sequence = 0;     // order of the snapshots taken
+  };
   bool openSegment();               // false (and the failure) when the next segment cannot be made
   void prune();
-  bool writeCheckpoint();           // caller holds mutex_; false when it could not be replaced
+  Snapshot snapshotLocked();        // caller holds mutex_
+  bool writeCheckpoint();           // caller holds mutex_; snapshot and write now; false when it failed
+  bool writeFile(const Snapshot& snapshot);  // takes fileMutex_
+  void writerLoop();
+  void stopWriter();                // writes what is pending, then joins the writer thread
   void fail(const std::string& what, int error);  // the sticky failure (error: errno, 0 none); takes mutex_
   void failLocked(const std::string& what, int error);
 
@@ -144,7 +156,14 @@ class InputJournal final : public SentObserver {
   std::string failure_;                               // the first failure, in words
   bool pruned_ = false;                               // a segment of this run was removed
   bool clean_ = false;
-  bool dirty_ = false;                                // state changed since the last write
+  bool dirty_ = false;                                // published state changed since the last snapshot
+  std::optional<Snapshot> pending_;                   // taken at batchDone, for the writer thread
+  std::uint64_t snapshots_ = 0;                       // snapshots taken
+  bool stopWriter_ = false;
+  std::condition_variable writerCv_;
+  std::mutex fileMutex_;                              // guards the checkpoint files and written_
+  std::uint64_t written_ = 0;                         // sequence of the snapshot on disk
+  std::thread writerThread_;                          // writes pending_ (declared last: joined first)
 };
 
 }  // namespace staff::transport
