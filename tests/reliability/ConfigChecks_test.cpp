@@ -129,9 +129,15 @@ TEST(ConfigChecks, CheckConfigRefusesEveryBrokenTableTheStartRefuses) {
 
 TEST(ConfigChecks, ADirectoryOrDevNullAsConfigIsAConfigurationError) {
   ConfigRig r;
-  for (const std::string& path : {r.dir.path().string(), std::string("/dev/null")}) {
+  // A directory beside the default tables directory (relative to the configuration file): read as
+  // an empty configuration, it would start on the defaults.
+  fs::create_directory_symlink(std::string(STAFF_SOURCE_DIR) + "/config/transfer-functions", r.dir.file("transfer-functions"));
+  fs::create_directories(r.dir.file("conf"));
+  for (const std::string& path : {r.dir.file("conf"), std::string("/dev/null")}) {
     for (const char* mode : {"--check-config", "--config"}) {
-      const auto [status, err] = r.staffd({mode, path});
+      std::vector<std::string> args{mode, path};
+      if (std::string(mode) == "--config") args.insert(args.end(), {"--input", r.dir.ipc("in"), "--metrics", "127.0.0.1:0"});
+      const auto [status, err] = r.staffd(args);
       std::printf("%s %s: exit %d: %s", mode, path.c_str(), status.value_or(-1), err.c_str());
       EXPECT_EQ(status, 2) << mode << " " << path << "\n" << err;
       EXPECT_NE(err.find(path + ": --config: is a "), std::string::npos) << err;

@@ -265,7 +265,9 @@ TEST(JournalDamage, ADiskFullJournalFailsVisiblyAndTheRestartIsANewRun) {
     return st && st->spacecraft_size() == 1 && st->spacecraft(0).samples_decoded() == sent &&
            st->spacecraft(0).samples_published() + kHbrDelay == sent;
   }, 120s)) << s.log("a");
-  ASSERT_TRUE(waitFor([&] { return transport::test::httpGet(s.metricsPort, "/healthz").status == 503; }, 10s));
+  // EXPECT (not ASSERT) from here on: run against an older staffd, the test goes on to the restart
+  // and counts what is published twice.
+  EXPECT_TRUE(waitFor([&] { return transport::test::httpGet(s.metricsPort, "/healthz").status == 503; }, 10s));
   const auto health = transport::test::httpGet(s.metricsPort, "/healthz");
   EXPECT_NE(health.body.find("journal write failed"), std::string::npos) << health.body;
   EXPECT_NE(health.body.find("No space left on device"), std::string::npos) << health.body;
@@ -281,8 +283,11 @@ TEST(JournalDamage, ADiskFullJournalFailsVisiblyAndTheRestartIsANewRun) {
   }
   const std::string checkpoint = transport::test::readFile(s.journal + "/checkpoint");
   EXPECT_TRUE(checkpoint.empty() || checkpoint.find("write_failed 1") != std::string::npos) << checkpoint;
-  std::printf("disk full: segments after the failure:\n%scheckpoint: %s\n", listing.c_str(),
-              checkpoint.empty() ? "(removed)" : "write_failed 1");
+  const std::string flag = checkpoint.empty() ? "(removed)"
+                           : checkpoint.find("write_failed 1") != std::string::npos ? "write_failed 1"
+                                                                                     : "write_failed 0";
+  std::printf("disk full: segments after the failure:\n%scheckpoint: %s; /healthz %d\n", listing.c_str(), flag.c_str(),
+              health.status);
   const std::string firstRun = test::headerOf("staff.status", sub.payloads("staff.status").back()).run_id();
   a->signal(SIGKILL);
   ASSERT_EQ(a->wait(20s), 128 + SIGKILL);
@@ -295,7 +300,7 @@ TEST(JournalDamage, ADiskFullJournalFailsVisiblyAndTheRestartIsANewRun) {
     test::PushClient push(s.in);
     for (std::size_t i = cut; i < stream.packets.size(); ++i) push.send(stream.packets[i]);
   }
-  ASSERT_TRUE(waitFor([&] {
+  EXPECT_TRUE(waitFor([&] {
     const auto st = lastStatus(sub);
     return st && st->header().run_id() != firstRun && st->spacecraft_size() == 1 &&
            st->spacecraft(0).samples_decoded() == stream.samples - sent;

@@ -114,9 +114,12 @@ bool logged(Rig& r, const std::string& name, const std::string& text) { return r
 
 TEST(StopWithinOneSecond, ALiveDaemon) {
   Rig r;
-  auto d = r.run("live", {staffdBin(), "--config", r.config});
+  const std::uint16_t metrics = transport::test::freeLoopbackPort();
+  auto d = r.run("live", {staffdBin(), "--config", r.config, "--metrics", "127.0.0.1:" + std::to_string(metrics)});
   test::CollectingSub sub(r.out);
-  ASSERT_TRUE(waitFor([&] { return sub.count("staff.status") > 0; }, 30s)) << r.err("live");
+  // Ready: FFTW planning done, the input read (statuses come before that).
+  ASSERT_TRUE(waitFor([&] { return transport::test::httpGet(metrics, "/readyz", 500).status == 200; }, 120s))
+      << r.err("live");
   {
     test::PushClient push(r.in);
     for (std::size_t i = 0; i < 30; ++i) push.send(r.packets[i]);
@@ -248,11 +251,14 @@ TEST(WrongInput, StaffdReplayExitsNonZeroSayingWhatTheFileHolds) {
   Rig r;
   for (const auto& w : wrongFiles(r)) {
     auto d = r.replay("wrong", w.path);
-    EXPECT_EQ(d->wait(60s), 1) << w.name << "\n" << r.err("wrong");
+    const auto status = d->wait(60s);
+    EXPECT_EQ(status, 1) << w.name << "\n" << r.err("wrong");
     const std::string err = r.err("wrong");
     EXPECT_NE(err.find(w.says), std::string::npos) << w.name << "\n" << err;
     EXPECT_EQ(err.find("stopped cleanly"), std::string::npos) << w.name;
-    std::printf("staffd --replay, %s: exit 1: %s", w.name.c_str(), err.substr(err.rfind("staffd: ")).c_str());
+    const auto last = err.rfind("staffd: ");
+    std::printf("staffd --replay, %s: exit %d: %s", w.name.c_str(), status.value_or(-1),
+                last == std::string::npos ? "\n" : err.substr(last).c_str());
   }
   auto ok = r.replay("good", r.good);
   EXPECT_EQ(ok->wait(60s), 0) << r.err("good");
@@ -289,7 +295,9 @@ TEST(WrongInput, EveryStaffToolExitsNonZeroSayingWhatTheFileHolds) {
       auto args = base;
       args.insert(args.begin() + 2, w.path);
       auto p = r.run(tool, args);
-      EXPECT_EQ(p->wait(60s), 1) << tool << ", " << w.name << "\n" << r.err(tool);
+      const auto status = p->wait(60s);
+      EXPECT_EQ(status, 1) << tool << ", " << w.name << "\n" << r.err(tool);
+      std::printf("staff %s, %s: exit %d\n", tool.c_str(), w.name.c_str(), status.value_or(-1));
       const std::string err = r.err(tool);
       EXPECT_NE(err.find("staff " + tool + ": " + w.path + ": "), std::string::npos) << tool << ", " << w.name << "\n" << err;
       EXPECT_NE(err.find(w.says), std::string::npos) << tool << ", " << w.name << "\n" << err;
@@ -298,7 +306,6 @@ TEST(WrongInput, EveryStaffToolExitsNonZeroSayingWhatTheFileHolds) {
     args.insert(args.begin() + 2, r.good);
     auto ok = r.run(tool + "-good", args);
     EXPECT_EQ(ok->wait(60s), 0) << tool << "\n" << r.err(tool + "-good");
-    std::printf("staff %s: exit 1 on each of the %zu wrong files, 0 on the good one\n", tool.c_str(), files.size());
   }
   draining = false;
   drain.join();
@@ -313,11 +320,12 @@ TEST(WrongInput, StaffReplayToNobodyExitsNonZero) {
   const auto t0 = Clock::now();
   auto p = r.run("nobody", {staffBin(), "replay", r.good, "--to", r.dir.ipc("nobody-listens"), "--speed", "max",
                             "--quiet", "--linger", "0.5"});
-  EXPECT_EQ(p->wait(60s), 1) << r.err("nobody");
+  const auto status = p->wait(60s);
+  EXPECT_EQ(status, 1) << r.err("nobody");
   const std::string err = r.err("nobody");
   EXPECT_NE(err.find("nothing was accepted downstream: no receiver completed a connection"), std::string::npos) << err;
-  std::printf("staff replay --to an endpoint nobody listens on, --linger 0.5: exit 1 after %.2f s\n",
-              std::chrono::duration<double>(Clock::now() - t0).count());
+  std::printf("staff replay --to an endpoint nobody listens on, --linger 0.5: exit %d after %.2f s\n",
+              status.value_or(-1), std::chrono::duration<double>(Clock::now() - t0).count());
 }
 
 }  // namespace
