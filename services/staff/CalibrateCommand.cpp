@@ -299,9 +299,10 @@ int calibrateVolts(const Args& args, const std::string& file) {
 }  // namespace
 
 int calibrateCommand(int argc, char** argv) {
-  Args args(argc, argv, 2, {"help", "with-dc", "volts-csv", "quiet", "allow-cut-ends"},
-            {"config", "preset", "frame", "dc-out", "out", "sc", "rate-hz", "tables", "spin-period-s",
-             "spin-phase0-deg", "nkern", "nshift", "f-cut-hz", "max-skipped-fraction"});
+  Args args(
+      argc, argv, 2, {"help", "with-dc", "volts-csv", "quiet", "allow-cut-ends"},
+      {"config", "preset", "frame", "dc-out", "out", "sc", "rate-hz", "tables", "spin-period-s",
+       "spin-phase0-deg", "nkern", "nshift", "f-cut-hz", "max-skipped-fraction"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;

@@ -14,8 +14,8 @@
 namespace staff::cli {
 namespace {
 
-constexpr const char* kHelp = R"(usage: staff decode FILE [--apid APID=SC:KIND ...] [--reorder-window N] [--max-skipped-fraction F]
-                    [--allow-cut-ends]
+constexpr const char* kHelp = R"(usage: staff decode FILE [--apid APID=SC:KIND ...] [--reorder-window N]
+                    [--max-skipped-fraction F] [--allow-cut-ends]
 
 Decodes a raw packet file (ICD 1: concatenated CCSDS packets) and writes one CSV row per vector
 sample on stdout:
@@ -39,7 +39,8 @@ like CSV text ..."), ends inside a packet, or more than F of its octets are garb
 }  // namespace
 
 int decodeCommand(int argc, char** argv) {
-  Args args(argc, argv, 2, {"help", "allow-cut-ends"}, {"apid", "reorder-window", "max-skipped-fraction"});
+  Args args(argc, argv, 2, {"help", "allow-cut-ends"},
+            {"apid", "reorder-window", "max-skipped-fraction"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;

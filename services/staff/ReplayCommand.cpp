@@ -11,15 +11,16 @@
 #include "common/Args.hpp"
 #include "common/Json.hpp"
 #include "common/SignalStop.hpp"
-#include "staff/PushSocket.hpp"
 #include "staff/Commands.hpp"
+#include "staff/PushSocket.hpp"
 #include "staff/TelemetryOptions.hpp"
 #include "transport/FileReplaySource.hpp"
 
 namespace staff::cli {
 namespace {
 
-constexpr const char* kHelp = R"(usage: staff replay FILE --to ENDPOINT [--speed X|max] [--start T] [--stop T] [--loop]
+constexpr const char* kHelp =
+    R"(usage: staff replay FILE --to ENDPOINT [--speed X|max] [--start T] [--stop T] [--loop]
                     [--max-gap S] [--bind] [--linger S] [--max-skipped-fraction F] [--quiet]
 
 Sends the packets of a raw packet file (ICD 1), one per ZeroMQ message, on a PUSH socket connected
@@ -48,11 +49,14 @@ mid-packet, too much garbage) or when no receiver accepted a connection at ENDPO
 linger ran out (nothing was delivered).
 )";
 
-// Connections that completed the ZMTP handshake on a socket (a monitor on it): a receiver took them.
+// Connections that completed the ZMTP handshake on a socket (a monitor on it): a receiver took
+// them.
 class HandshakeMonitor {
  public:
   HandshakeMonitor(void* ctx, void* socket) {
-    if (zmq_socket_monitor(socket, "inproc://staff-replay-monitor", ZMQ_EVENT_HANDSHAKE_SUCCEEDED) != 0) return;
+    if (zmq_socket_monitor(socket, "inproc://staff-replay-monitor",
+                           ZMQ_EVENT_HANDSHAKE_SUCCEEDED) != 0)
+      return;
     pair_ = zmq_socket(ctx, ZMQ_PAIR);
     const int linger = 0;
     zmq_setsockopt(pair_, ZMQ_LINGER, &linger, sizeof linger);
@@ -71,8 +75,10 @@ class HandshakeMonitor {
     while (handshakes_ == 0) {
       zmq_msg_t event;
       zmq_msg_init(&event);
-      const int left = static_cast<int>(std::max<long>(
-          0, std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count()));
+      const int left =
+          static_cast<int>(std::max<long>(0, std::chrono::duration_cast<std::chrono::milliseconds>(
+                                                 deadline - std::chrono::steady_clock::now())
+                                                 .count()));
       zmq_pollitem_t item{pair_, 0, ZMQ_POLLIN, 0};
       if (zmq_poll(&item, 1, left) <= 0 || zmq_msg_recv(&event, pair_, ZMQ_DONTWAIT) < 0) {
         zmq_msg_close(&event);
@@ -93,7 +99,6 @@ class HandshakeMonitor {
   void* pair_ = nullptr;
   int handshakes_ = 0;
 };
-
 
 }  // namespace
 
@@ -130,9 +135,11 @@ int replayCommand(int argc, char** argv) {
     const double rate = dt > 0 ? static_cast<double>(p.packets - lastPackets) / dt : 0.0;
     lastTime = now;
     lastPackets = p.packets;
-    std::fprintf(stderr, "staff replay: %5.1f%% %llu packets %.1f packets/s %llu octets skipped%s\n",
+    std::fprintf(stderr,
+                 "staff replay: %5.1f%% %llu packets %.1f packets/s %llu octets skipped%s\n",
                  100.0 * p.fraction(), static_cast<unsigned long long>(p.packets), rate,
-                 static_cast<unsigned long long>(p.skippedBytes), p.loops ? (" loop " + std::to_string(p.loops)).c_str() : "");
+                 static_cast<unsigned long long>(p.skippedBytes),
+                 p.loops ? (" loop " + std::to_string(p.loops)).c_str() : "");
   };
   transport::FileReplaySource source(path, options, onProgress);
 
@@ -151,7 +158,8 @@ int replayCommand(int argc, char** argv) {
   // by the source's own stop, which the signal flag cannot reach: this thread passes it on.
   std::atomic<bool> finished{false};
   std::thread stopper([&] {
-    while (!finished.load() && !stopRequested()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    while (!finished.load() && !stopRequested())
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
     if (stopRequested()) source.stop();
   });
 
@@ -206,7 +214,8 @@ int replayCommand(int argc, char** argv) {
   }
   if (!delivered) {
     std::fprintf(stderr,
-                 "staff replay: nothing was accepted downstream: no receiver completed a connection at %s within "
+                 "staff replay: nothing was accepted downstream: no receiver completed a "
+                 "connection at %s within "
                  "the linger (%.1f s); the %llu packets sent were not delivered\n",
                  endpoint.c_str(), lingerS, static_cast<unsigned long long>(sent));
     return 1;

@@ -47,19 +47,22 @@ telemetry::RawInputPolicy rawInputPolicyFromArgs(const Args& args) {
 
 bool rawInputPathUsable(const std::string& command, const std::string& path) {
   const auto problem = telemetry::rawInputPathProblem(path);
-  if (problem) std::fprintf(stderr, "staff %s: %s: %s\n", command.c_str(), path.c_str(), problem->c_str());
+  if (problem)
+    std::fprintf(stderr, "staff %s: %s: %s\n", command.c_str(), path.c_str(), problem->c_str());
   return !problem;
 }
 
-bool rawInputAcceptable(const std::string& command, const std::string& path, const telemetry::RawFileReader& reader,
-                        std::uint64_t validPackets, const telemetry::RawInputPolicy& policy) {
+bool rawInputAcceptable(const std::string& command, const std::string& path,
+                        const telemetry::RawFileReader& reader, std::uint64_t validPackets,
+                        const telemetry::RawInputPolicy& policy) {
   telemetry::RawInputReport r;
   r.stats = reader.stats();
   r.head = reader.head();
   r.validPackets = validPackets;
   r.gaveUp = reader.gaveUp();
   const auto problem = telemetry::rawInputProblem(r, policy);
-  if (problem) std::fprintf(stderr, "staff %s: %s: %s\n", command.c_str(), path.c_str(), problem->c_str());
+  if (problem)
+    std::fprintf(stderr, "staff %s: %s: %s\n", command.c_str(), path.c_str(), problem->c_str());
   return !problem;
 }
 

@@ -24,7 +24,8 @@ bool rawInputPathUsable(const std::string& command, const std::string& path);
 // After reading `path` to its end: "staff COMMAND: PATH: <what is wrong, what it looks like>" on
 // stderr and false when it was wrong input (telemetry::rawInputProblem); `validPackets`: the
 // packets the command's decoder accepted.
-bool rawInputAcceptable(const std::string& command, const std::string& path, const telemetry::RawFileReader& reader,
-                        std::uint64_t validPackets, const telemetry::RawInputPolicy& policy);
+bool rawInputAcceptable(const std::string& command, const std::string& path,
+                        const telemetry::RawFileReader& reader, std::uint64_t validPackets,
+                        const telemetry::RawInputPolicy& policy);
 
 }  // namespace staff::cli

@@ -55,8 +55,8 @@ int main(int argc, char** argv) {
   using namespace staff;
   try {
     cli::Args args(argc, argv, 1, {"help", "version", "insecure-input"},
-                   {"config", "check-config", "replay", "speed", "start", "stop", "input", "output", "metrics", "preset",
-                    "max-skipped-fraction"});
+                   {"config", "check-config", "replay", "speed", "start", "stop", "input", "output",
+                    "metrics", "preset", "max-skipped-fraction"});
     if (args.flag("help")) {
       std::fputs(kHelp, stdout);
       return 0;
@@ -92,8 +92,11 @@ int main(int argc, char** argv) {
       if (secured && args.flag("insecure-input")) {
         transport::Logger(opt.config.logLevel, opt.config.logJson)
             .log(transport::LogLevel::kWarning, "insecure_input",
-                 {{"endpoint", *in}, {"configured", secured->endpoint},
-                  {"detail", "--insecure-input: the --input socket accepts any sender, without the configured CURVE"}});
+                 {{"endpoint", *in},
+                  {"configured", secured->endpoint},
+                  {"detail",
+                   "--insecure-input: the --input socket accepts any sender, without the "
+                   "configured CURVE"}});
       } else if (secured) {
         z.curve = secured->curve;
       }
@@ -110,7 +113,8 @@ int main(int argc, char** argv) {
       if (auto s = args.option("start")) opt.replay.start = transport::parseTimeBound(*s, "--start");
       if (auto s = args.option("stop")) opt.replay.stop = transport::parseTimeBound(*s, "--stop");
       opt.replay.validate();
-      opt.inputPolicy.maxSkippedFraction = args.number("max-skipped-fraction", opt.inputPolicy.maxSkippedFraction);
+      opt.inputPolicy.maxSkippedFraction =
+          args.number("max-skipped-fraction", opt.inputPolicy.maxSkippedFraction);
       opt.inputPolicy.validate();
     } else if (opt.config.inputs.empty()) {
       throw cli::UsageError("no input: configure inputs { ... }, or give --input ENDPOINT or --replay FILE");

@@ -68,9 +68,10 @@ TransferFunction::TransferFunction(std::vector<TransferFunctionNode> nodes, std:
 TransferFunction TransferFunction::load(const std::string& path) {
   std::ifstream in(path);
   if (!in)
-    throw core::ConfigError(path, "cannot open the transfer function file",
-                            "check transfer_functions.directory (staffd configuration) or --tables, and the name "
-                            "sc{N}_{nbr|hbr}_{x|y|z}.csv");
+    throw core::ConfigError(
+        path, "cannot open the transfer function file",
+        "check transfer_functions.directory (staffd configuration) or --tables, and the name "
+        "sc{N}_{nbr|hbr}_{x|y|z}.csv");
   std::string line;
   int lineNo = 0;
   bool header = false;

@@ -117,7 +117,8 @@ void RawFileReader::skip(std::size_t n) {
 
 bool RawFileReader::next(std::span<const std::uint8_t>& packet, std::uint64_t& offset) {
   for (;;) {
-    if (gaveUp_ || (giveUpAfter_ > 0 && stats_.packets == 0 && stats_.skippedBytes >= giveUpAfter_)) {
+    if (gaveUp_ ||
+        (giveUpAfter_ > 0 && stats_.packets == 0 && stats_.skippedBytes >= giveUpAfter_)) {
       gaveUp_ = true;
       return false;
     }

@@ -32,7 +32,8 @@ struct RawReadStats {
 // all). Not thread-safe.
 class RawFileReader {
  public:
-  // Octets of the input kept for RawInputCheck's description of what a file holds instead of packets.
+  // Octets of the input kept for RawInputCheck's description of what a file holds instead of
+  // packets.
   static constexpr std::size_t kHeadBytes = 4096;
 
   // `giveUpWithoutPacketAfter` > 0: next() ends the input (false, gaveUp()) once that many octets
@@ -45,7 +46,8 @@ class RawFileReader {
   const RawReadStats& stats() const { return stats_; }
   // True when the input stream failed (not at end of file).
   bool inputError() const { return inputError_; }
-  // True when next() stopped at the giveUpWithoutPacketAfter limit (the input was not read to its end).
+  // True when next() stopped at the giveUpWithoutPacketAfter limit (the input was not read to its
+  // end).
   bool gaveUp() const { return gaveUp_; }
   // The first octets of the input (up to kHeadBytes), whatever they were.
   std::span<const std::uint8_t> head() const { return head_; }
@@ -75,8 +77,8 @@ class RawFileReader {
   bool eof_ = false;
   bool inputError_ = false;
   bool skipping_ = false;           // inside a run of skipped octets
-  std::uint64_t giveUpAfter_ = 0;   // skipped octets before any packet that end the input (0: never)
-  bool gaveUp_ = false;             // next() ended the input at that limit
+  std::uint64_t giveUpAfter_ = 0;  // skipped octets before any packet that end the input (0: never)
+  bool gaveUp_ = false;            // next() ended the input at that limit
   std::vector<std::uint8_t> head_;  // the first kHeadBytes octets read
   std::uint64_t tailPacketAt_ = 0;  // after the end of input: offset of the first good packet that
                                     // a scan for one found in the tail (0: none found)

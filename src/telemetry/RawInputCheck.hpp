@@ -37,14 +37,15 @@ struct RawInputReport {
   RawReadStats stats;
   std::span<const std::uint8_t> head;  // the input's first octets (RawFileReader::head)
   std::uint64_t validPackets = 0;
-  bool gaveUp = false;                 // the reader stopped at kSniffBytes without a packet
+  bool gaveUp = false;  // the reader stopped at kSniffBytes without a packet
   RawInputEnd end = RawInputEnd::kComplete;
 };
 
 // nullopt when the input is acceptable; otherwise one line saying what is wrong and, when it held
 // no packet, what it looks like instead, e.g. "no CCSDS packet found in the first 64 KiB; this
 // looks like CSV text (first line 'tt2000_ns,bx_nt,by_nt,bz_nt,quality')".
-std::optional<std::string> rawInputProblem(const RawInputReport& report, const RawInputPolicy& policy);
+std::optional<std::string> rawInputProblem(const RawInputReport& report,
+                                           const RawInputPolicy& policy);
 
 // What octets look like, in words: "CSV text (first line '...')", "zero octets only", "gzip-
 // compressed data", "random-looking binary data (7.95 bits of entropy per octet)", ...

@@ -119,9 +119,11 @@ void CurveServerConfig::load(const std::string& field) {
     throw core::ConfigError(field + ".allowed_clients", e.what(), "one Z85 public key a line, '#' for comments");
   }
   if (allowed.empty())
-    throw core::ConfigError(field + ".allowed_clients", "'" + allowedClients + "' holds no client key: no client could connect",
-                            "put the clients' public keys there (NAME.pub of `staff keygen --out NAME`, one per file "
-                            "in a directory, or one a line in a file)");
+    throw core::ConfigError(
+        field + ".allowed_clients",
+        "'" + allowedClients + "' holds no client key: no client could connect",
+        "put the clients' public keys there (NAME.pub of `staff keygen --out NAME`, one per file "
+        "in a directory, or one a line in a file)");
   enabled = true;
 }
 

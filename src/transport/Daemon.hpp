@@ -42,8 +42,8 @@ class Daemon {
   Daemon& operator=(const Daemon&) = delete;
 
   // Runs until stop() or the end of a replay file; returns the exit status: 0 clean, 1 when a
-  // replay's file was wrong input (telemetry::rawInputProblem) or a journal re-run failed; failure()
-  // then says why.
+  // replay's file was wrong input (telemetry::rawInputProblem) or a journal re-run failed;
+  // failure() then says why.
   int run();
   const std::string& failure() const;
   // Thread-safe; also safe to call before run().

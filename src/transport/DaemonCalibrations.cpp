@@ -17,9 +17,10 @@ std::string hex64(std::uint64_t v) {
   return buf;
 }
 
-[[noreturn]] void tableError(const DaemonConfig& cfg, const std::string& table, const std::string& problem,
-                             const std::string& fix) {
-  throw ConfigFileError(cfg.path, 0, 0, "transfer_functions.directory: table " + table + ": " + problem, fix);
+[[noreturn]] void tableError(const DaemonConfig& cfg, const std::string& table,
+                             const std::string& problem, const std::string& fix) {
+  throw ConfigFileError(cfg.path, 0, 0,
+                        "transfer_functions.directory: table " + table + ": " + problem, fix);
 }
 
 }  // namespace
@@ -31,11 +32,13 @@ DaemonCalibrations loadDaemonCalibrations(const DaemonConfig& cfg) {
   for (const int sc : ids) {
     for (const core::BitRate rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
       for (int axis = 0; axis < 3; ++axis) {
-        const std::string path = cfg.transferFunctions.directory + "/" + calibration::tableFileName(sc, rate, axis);
+        const std::string path =
+            cfg.transferFunctions.directory + "/" + calibration::tableFileName(sc, rate, axis);
         std::error_code ec;
         const auto st = std::filesystem::status(path, ec);
         if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
-          tableError(cfg, path, "is not a regular file (a directory?)", "put the table file sc{N}_{nbr|hbr}_{x|y|z}.csv there");
+          tableError(cfg, path, "is not a regular file (a directory?)",
+                     "put the table file sc{N}_{nbr|hbr}_{x|y|z}.csv there");
       }
     }
   }
@@ -46,11 +49,14 @@ DaemonCalibrations loadDaemonCalibrations(const DaemonConfig& cfg) {
     for (const auto& pc : cfg.spacecraft) {
       const int sc = pc.spacecraft;
       pipeline::RateCalibrations r;
-      r.nbr = std::make_shared<const calibration::Calibration>(cfg.nbr, 25.0, tables.get(sc, core::BitRate::kNbr));
-      r.hbr = std::make_shared<const calibration::Calibration>(cfg.hbr, 450.0, tables.get(sc, core::BitRate::kHbr));
+      r.nbr = std::make_shared<const calibration::Calibration>(cfg.nbr, 25.0,
+                                                               tables.get(sc, core::BitRate::kNbr));
+      r.hbr = std::make_shared<const calibration::Calibration>(cfg.hbr, 450.0,
+                                                               tables.get(sc, core::BitRate::kHbr));
       out.bySpacecraft[sc] = r;
       auto id = [&](const calibration::CalibrationParams& p, core::BitRate rate) {
-        const std::string text = p.describe() + ";sc=" + std::to_string(sc) + ";rate=" + std::string(core::bitRateName(rate));
+        const std::string text = p.describe() + ";sc=" + std::to_string(sc) +
+                                 ";rate=" + std::string(core::bitRateName(rate));
         return hex64(calibration::fnv1a(text.data(), text.size(), tables.fingerprint()));
       };
       out.ids[sc] = {id(cfg.nbr, core::BitRate::kNbr), id(cfg.hbr, core::BitRate::kHbr)};
@@ -70,7 +76,8 @@ std::string pipelineId(const DaemonConfig& cfg) {
   *shaping.mutable_apid_map() = cfg.effective.apid_map();
   *shaping.mutable_tracker() = cfg.effective.tracker();
   *shaping.mutable_spacecraft() = cfg.effective.spacecraft();
-  shaping.mutable_calibration()->set_gse_high_pass_hz(cfg.effective.calibration().gse_high_pass_hz());
+  shaping.mutable_calibration()->set_gse_high_pass_hz(
+      cfg.effective.calibration().gse_high_pass_hz());
   const auto& o = cfg.effective.output();
   auto* so = shaping.mutable_output();
   so->set_block_seconds(o.block_seconds());

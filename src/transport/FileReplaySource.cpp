@@ -36,7 +36,9 @@ std::optional<core::Tt2000Ns> trustedPacketTime(std::span<const std::uint8_t> pa
 class FileReplaySource::PolledFile final : public std::streambuf {
  public:
   PolledFile(const std::string& path, int stopFd, std::function<void()> beforeRead)
-      : fd_(::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)), stopFd_(stopFd), beforeRead_(std::move(beforeRead)) {
+      : fd_(::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)),
+        stopFd_(stopFd),
+        beforeRead_(std::move(beforeRead)) {
     if (fd_ < 0) throw std::runtime_error("cannot open " + path + ": " + std::strerror(errno));
   }
   ~PolledFile() override { ::close(fd_); }
@@ -76,7 +78,8 @@ class FileReplaySource::PolledFile final : public std::streambuf {
     return seekpos(pos_type(off), std::ios_base::in);
   }
   pos_type seekpos(pos_type pos, std::ios_base::openmode) override {
-    const off_t at = ::lseek(fd_, static_cast<off_t>(pos), SEEK_SET);  // fails on a FIFO: no loop there
+    const off_t at =
+        ::lseek(fd_, static_cast<off_t>(pos), SEEK_SET);  // fails on a FIFO: no loop there
     if (at < 0) return pos_type(off_type(-1));
     setg(buf_, buf_, buf_);
     return pos_type(at);
@@ -108,12 +111,12 @@ class FileReplaySource::PolledFile final : public std::streambuf {
     }
   }
 
-  int fd_;                          // the file, O_NONBLOCK
-  int stopFd_;                      // the source's stop EventFd (not owned)
+  int fd_;      // the file, O_NONBLOCK
+  int stopFd_;  // the source's stop EventFd (not owned)
   std::function<void()> beforeRead_;
-  bool stopped_ = false;            // a stop ended the input
-  bool failed_ = false;             // a read failed
-  char buf_[4096];                  // for single-octet reads (underflow); bulk reads bypass it
+  bool stopped_ = false;  // a stop ended the input
+  bool failed_ = false;   // a read failed
+  char buf_[4096];        // for single-octet reads (underflow); bulk reads bypass it
 };
 
 FileReplaySource::FileReplaySource(const std::string& path, const ReplayOptions& options,
@@ -123,7 +126,8 @@ FileReplaySource::FileReplaySource(const std::string& path, const ReplayOptions&
       callback_(std::move(progress)),
       pacer_(options.speed, options.maxGapS) {
   options_.validate();
-  if (auto problem = telemetry::rawInputPathProblem(path)) throw std::runtime_error(path + ": " + *problem);
+  if (auto problem = telemetry::rawInputPathProblem(path))
+    throw std::runtime_error(path + ": " + *problem);
   file_ = std::make_unique<PolledFile>(path, stopFd_.fd(), [this] {
     // Progress while the reader skips (no packet handed out meanwhile): the skipped octets so far.
     if (!reader_) return;
@@ -134,8 +138,10 @@ FileReplaySource::FileReplaySource(const std::string& path, const ReplayOptions&
   });
   in_ = std::make_unique<std::istream>(file_.get());
   struct stat st {};
-  if (::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode)) progress_.fileSize = static_cast<std::uint64_t>(st.st_size);
-  reader_ = std::make_unique<telemetry::RawFileReader>(*in_, telemetry::RawInputPolicy::kSniffBytes);
+  if (::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode))
+    progress_.fileSize = static_cast<std::uint64_t>(st.st_size);
+  reader_ =
+      std::make_unique<telemetry::RawFileReader>(*in_, telemetry::RawInputPolicy::kSniffBytes);
   lastReport_ = ReplayPacer::Clock::now();  // the first progress report after one interval
 }
 
@@ -150,7 +156,8 @@ telemetry::RawInputReport FileReplaySource::inputReport() const {
   r.validPackets = validPackets_;
   r.gaveUp = reader_->gaveUp();
   // Complete only when the input was read to its end (or to the reader's give-up), not stopped.
-  r.end = finished_.load() && !interrupted_ ? telemetry::RawInputEnd::kComplete : telemetry::RawInputEnd::kInterrupted;
+  r.end = finished_.load() && !interrupted_ ? telemetry::RawInputEnd::kComplete
+                                            : telemetry::RawInputEnd::kInterrupted;
   return r;
 }
 
@@ -196,12 +203,14 @@ bool FileReplaySource::readAhead() {
     if (reader_->inputError() || file_->failed()) inputError_ = true;
     if (file_->stopped()) interrupted_ = true;
     // A pass that yielded nothing would loop for ever without output: end instead.
-    if (options_.loop != LoopMode::kLoop || packetsThisPass_ == 0 || inputError_ || interrupted_) return false;
+    if (options_.loop != LoopMode::kLoop || packetsThisPass_ == 0 || inputError_ || interrupted_)
+      return false;
     const telemetry::RawReadStats total = readStats();
     in_->clear();
     if (!in_->seekg(0)) return false;  // not seekable (a FIFO): one pass only
     previousPasses_ = total;
-    reader_ = std::make_unique<telemetry::RawFileReader>(*in_, telemetry::RawInputPolicy::kSniffBytes);
+    reader_ =
+        std::make_unique<telemetry::RawFileReader>(*in_, telemetry::RawInputPolicy::kSniffBytes);
     packetsThisPass_ = 0;
     lastTrusted_.reset();
     pacer_.reset();

@@ -94,8 +94,8 @@ class FileReplaySource final : public PacketSource {
   ReplayPacer::Clock::time_point pendingDue_{};      // when pending_ is due
   std::optional<core::Tt2000Ns> lastTrusted_;        // last trusted packet time (for bounds)
   std::uint64_t packetsThisPass_ = 0;                // in-bounds packets of the current pass
-  std::uint64_t validPackets_ = 0;                   // packets with an intact header and CRC (all passes)
-  bool interrupted_ = false;                         // stop() ended the input before its end
+  std::uint64_t validPackets_ = 0;  // packets with an intact header and CRC (all passes)
+  bool interrupted_ = false;        // stop() ended the input before its end
   std::atomic<bool> finished_{false};
   bool inputError_ = false;
   ReplayProgress progress_;

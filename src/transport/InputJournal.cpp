@@ -35,8 +35,9 @@ constexpr const char* kCheckpointTmp = "checkpoint.tmp";
 constexpr std::size_t kLongestFileName = 31;
 
 std::uint64_t steadyMs() {
-  return static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                        std::chrono::steady_clock::now().time_since_epoch())
+                                        .count());
 }
 
 // "journal-<run>-<number>.dwp" -> (run, number); false for other names.
@@ -54,7 +55,9 @@ bool parseSegmentName(const std::string& name, std::string& run, int& number) {
   return number > 0;
 }
 
-std::string flushesName(const std::string& run) { return "journal-" + run + ".flushes"; }
+std::string flushesName(const std::string& run) {
+  return "journal-" + run + ".flushes";
+}
 
 std::string hex64(std::uint64_t v) {
   char buf[17];
@@ -62,7 +65,9 @@ std::string hex64(std::uint64_t v) {
   return buf;
 }
 
-std::string errnoText(int error) { return error == 0 ? "unknown error" : std::strerror(error); }
+std::string errnoText(int error) {
+  return error == 0 ? "unknown error" : std::strerror(error);
+}
 
 // Whether a journalled packet is intact: header fields, length and CRC as when it was accepted.
 bool intactPacket(std::span<const std::uint8_t> p) {
@@ -76,11 +81,11 @@ bool intactPacket(std::span<const std::uint8_t> p) {
 // One segment read back: its intact packets from the start, up to the first octet that is not
 // part of one (garbage, a damaged packet, a packet cut short).
 struct SegmentScan {
-  std::uint64_t size = 0;       // octets in the file
-  std::uint64_t validEnd = 0;   // octets from the start that are intact packets
-  std::string defect;           // what is at validEnd when validEnd < size
-  bool reachedMark = false;     // the scan passed a packet boundary exactly at `mark`
-  JournalPosition atMark;       // the running position there
+  std::uint64_t size = 0;      // octets in the file
+  std::uint64_t validEnd = 0;  // octets from the start that are intact packets
+  std::string defect;          // what is at validEnd when validEnd < size
+  bool reachedMark = false;    // the scan passed a packet boundary exactly at `mark`
+  JournalPosition atMark;      // the running position there
 };
 
 // Scans `path` continuing the running `pos` (segment, octets, packets, hash); `mark` >= 0: the
@@ -100,8 +105,8 @@ SegmentScan scanSegment(const std::string& path, JournalPosition& pos, std::int6
   }
   while (reader.next(p, offset)) {
     if (offset != pos.segmentBytes) {
-      s.defect = std::to_string(offset - pos.segmentBytes) + " octets that frame as no packet at offset " +
-                 std::to_string(pos.segmentBytes);
+      s.defect = std::to_string(offset - pos.segmentBytes) +
+                 " octets that frame as no packet at offset " + std::to_string(pos.segmentBytes);
       break;
     }
     if (!intactPacket(p)) {
@@ -118,8 +123,8 @@ SegmentScan scanSegment(const std::string& path, JournalPosition& pos, std::int6
   }
   s.validEnd = pos.segmentBytes;
   if (s.defect.empty() && s.validEnd < s.size)
-    s.defect = "a packet cut short (" + std::to_string(s.size - s.validEnd) + " octets) at offset " +
-               std::to_string(s.validEnd);
+    s.defect = "a packet cut short (" + std::to_string(s.size - s.validEnd) +
+               " octets) at offset " + std::to_string(s.validEnd);
   if (reader.inputError()) s.defect = "a read error at offset " + std::to_string(s.validEnd);
   return s;
 }
@@ -129,29 +134,37 @@ SegmentScan scanSegment(const std::string& path, JournalPosition& pos, std::int6
 void JournalConfig::validate() const {
   if (!enabled()) return;
   if (segmentBytes < 4096 || segmentBytes > (1ull << 40))
-    throw core::ConfigError("journal.segment_bytes", "must be 4096 .. 2^40", "use 67108864 (64 MiB, the default)");
+    throw core::ConfigError("journal.segment_bytes", "must be 4096 .. 2^40",
+                            "use 67108864 (64 MiB, the default)");
   if (retainSegments < 1 || retainSegments > 1'000'000)
-    throw core::ConfigError("journal.retain_segments", "must be 1 .. 1000000", "use 64 (the default)");
+    throw core::ConfigError("journal.retain_segments", "must be 1 .. 1000000",
+                            "use 64 (the default)");
   if (!(fsyncIntervalS > 0.0 && fsyncIntervalS <= 3600.0))
-    throw core::ConfigError("journal.fsync_interval_s", "must be in (0, 3600]", "use 1 (the default)");
+    throw core::ConfigError("journal.fsync_interval_s", "must be in (0, 3600]",
+                            "use 1 (the default)");
 }
 
 void JournalConfig::checkDirectory() const {
   if (!enabled()) return;
   const std::string field = "journal.directory";
-  const std::string fix = "give a directory staffd can create and write (the systemd unit's is /var/lib/staff/journal)";
+  const std::string fix =
+      "give a directory staffd can create and write (the systemd unit's is /var/lib/staff/journal)";
   const fs::path dir(directory);
   // Name limits first: beyond them every file operation fails with ENAMETOOLONG.
   for (const auto& part : dir) {
     const std::string name = part.string();
     if (name.size() > NAME_MAX)
-      throw core::ConfigError(field, "'" + name.substr(0, 40) + "...' is " + std::to_string(name.size()) +
-                                         " characters long, more than a file name may be (" + std::to_string(NAME_MAX) + ")",
+      throw core::ConfigError(field,
+                              "'" + name.substr(0, 40) + "...' is " + std::to_string(name.size()) +
+                                  " characters long, more than a file name may be (" +
+                                  std::to_string(NAME_MAX) + ")",
                               "use a shorter directory name");
   }
   if (directory.size() + 1 + kLongestFileName >= PATH_MAX)
-    throw core::ConfigError(field, "is " + std::to_string(directory.size()) + " characters long: the journal's file paths would exceed " +
-                                       std::to_string(PATH_MAX) + " (PATH_MAX)",
+    throw core::ConfigError(field,
+                            "is " + std::to_string(directory.size()) +
+                                " characters long: the journal's file paths would exceed " +
+                                std::to_string(PATH_MAX) + " (PATH_MAX)",
                             "use a shorter path");
   // The nearest part that exists must be a directory this process may write into.
   fs::path existing = dir;
@@ -159,12 +172,17 @@ void JournalConfig::checkDirectory() const {
   while (!existing.empty() && !fs::exists(existing, ec)) existing = existing.parent_path();
   if (existing.empty()) existing = ".";
   if (!fs::is_directory(existing, ec))
-    throw core::ConfigError(field, "'" + existing.string() + "' exists and is not a directory", fix);
+    throw core::ConfigError(field, "'" + existing.string() + "' exists and is not a directory",
+                            fix);
   if (::access(existing.c_str(), W_OK | X_OK) != 0) {
     const int error = errno;
-    const std::string what = existing == dir ? "'" + directory + "'" : "'" + existing.string() + "' (where '" + directory + "' would be created)";
+    const std::string what = existing == dir ? "'" + directory + "'"
+                                             : "'" + existing.string() + "' (where '" + directory +
+                                                   "' would be created)";
     throw core::ConfigError(field, what + " is not writable: " + errnoText(error),
-                            error == EROFS ? "mount it read-write or " + fix : "chown or chmod it for the user staffd runs as, or " + fix);
+                            error == EROFS
+                                ? "mount it read-write or " + fix
+                                : "chown or chmod it for the user staffd runs as, or " + fix);
   }
 }
 
@@ -174,9 +192,15 @@ JournalConfig JournalConfig::fromProto(const v1::JournalConfig& p) {
   if (p.has_segment_bytes()) c.segmentBytes = p.segment_bytes();
   if (p.has_retain_segments()) c.retainSegments = p.retain_segments();
   switch (p.fsync()) {
-    case v1::JournalConfig::ROTATE: c.fsync = JournalFsync::kRotate; break;
-    case v1::JournalConfig::NEVER: c.fsync = JournalFsync::kNever; break;
-    default: c.fsync = JournalFsync::kInterval; break;
+    case v1::JournalConfig::ROTATE:
+      c.fsync = JournalFsync::kRotate;
+      break;
+    case v1::JournalConfig::NEVER:
+      c.fsync = JournalFsync::kNever;
+      break;
+    default:
+      c.fsync = JournalFsync::kInterval;
+      break;
   }
   if (p.has_fsync_interval_s()) c.fsyncIntervalS = p.fsync_interval_s();
   c.validate();
@@ -202,8 +226,9 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
       std::string r;
       int n = 0;
       if (parseSegmentName(e.path().filename().string(), r, n)) {
-        recovery_.reason = "journal segments exist but no checkpoint (it is removed when a journal write fails): "
-                           "their run cannot be continued";
+        recovery_.reason =
+            "journal segments exist but no checkpoint (it is removed when a journal write fails): "
+            "their run cannot be continued";
         break;
       }
     }
@@ -216,15 +241,22 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
     std::istringstream ss(line);
     std::string key;
     ss >> key;
-    if (key == "run") ss >> run;
-    else if (key == "clean") ss >> clean;
-    else if (key == "calibration") ss >> recovery_.calibrationId;
-    else if (key == "pipeline") ss >> recovery_.pipelineId;
-    else if (key == "pruned") ss >> pruned;
-    else if (key == "write_failed") ss >> writeFailed;
+    if (key == "run")
+      ss >> run;
+    else if (key == "clean")
+      ss >> clean;
+    else if (key == "calibration")
+      ss >> recovery_.calibrationId;
+    else if (key == "pipeline")
+      ss >> recovery_.pipelineId;
+    else if (key == "pruned")
+      ss >> pruned;
+    else if (key == "write_failed")
+      ss >> writeFailed;
     else if (key == "journal") {
       std::string hash;
-      havePosition = static_cast<bool>(ss >> need.segment >> need.segmentBytes >> need.packets >> need.flushes >> hash);
+      havePosition = static_cast<bool>(ss >> need.segment >> need.segmentBytes >> need.packets >>
+                                       need.flushes >> hash);
       if (havePosition) need.hash = std::strtoull(hash.c_str(), nullptr, 16);
     } else if (key == "position") {
       int sc = 0;
@@ -251,11 +283,13 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
     return;
   }
   if (pruned) {
-    recovery_.reason = prefix + "lost its first journal segments to retention (journal.retain_segments)";
+    recovery_.reason =
+        prefix + "lost its first journal segments to retention (journal.retain_segments)";
     return;
   }
   if (!havePosition || need.segment < 1) {
-    recovery_.reason = prefix + "the checkpoint does not say how much journal it needs (an older staffd wrote it)";
+    recovery_.reason =
+        prefix + "the checkpoint does not say how much journal it needs (an older staffd wrote it)";
     return;
   }
   std::map<int, std::string> segs;
@@ -269,7 +303,8 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
   for (int k = 1; k <= std::max(last, need.segment); ++k) {
     if (segs.count(k) == 0) {
       recovery_.reason = prefix + "journal segment " + std::to_string(k) + " is missing" +
-                         (k <= need.segment ? " (the checkpoint needs segments 1.." + std::to_string(need.segment) + ")"
+                         (k <= need.segment ? " (the checkpoint needs segments 1.." +
+                                                  std::to_string(need.segment) + ")"
                                             : " (after the checkpointed part)");
       return;
     }
@@ -284,13 +319,15 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
     const SegmentScan s = scanSegment(segs[k], pos, mark);
     const std::string where = "journal segment " + std::to_string(k);
     if (k < need.segment && !s.defect.empty()) {
-      recovery_.reason = prefix + where + " is damaged: " + s.defect + ", within what the checkpoint needs";
+      recovery_.reason =
+          prefix + where + " is damaged: " + s.defect + ", within what the checkpoint needs";
       return;
     }
     if (k == need.segment) {
       if (s.size < need.segmentBytes) {
-        recovery_.reason = prefix + where + " holds " + std::to_string(s.size) + " octets, the checkpoint needs " +
-                           std::to_string(need.segmentBytes) + ": it was cut short";
+        recovery_.reason = prefix + where + " holds " + std::to_string(s.size) +
+                           " octets, the checkpoint needs " + std::to_string(need.segmentBytes) +
+                           ": it was cut short";
         return;
       }
       if (!s.reachedMark) {
@@ -301,8 +338,9 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
       JournalPosition at = s.atMark;
       at.flushes = need.flushes;
       if (!(at == need)) {
-        recovery_.reason = prefix + "the journal does not hold what was written (" + std::to_string(at.packets) +
-                           " packets, hash " + hex64(at.hash) + "; the checkpoint says " + std::to_string(need.packets) +
+        recovery_.reason = prefix + "the journal does not hold what was written (" +
+                           std::to_string(at.packets) + " packets, hash " + hex64(at.hash) +
+                           "; the checkpoint says " + std::to_string(need.packets) +
                            " packets, hash " + hex64(need.hash) + "): it was altered";
         return;
       }
@@ -322,8 +360,8 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
   for (std::uint64_t n = 0; fl >> n;) recovery_.flushAfter.push_back(n);
   if (recovery_.flushAfter.size() < need.flushes) {
     recovery_.reason = prefix + "the flush marks file " + flushesName(run) + " holds " +
-                       std::to_string(recovery_.flushAfter.size()) + " of the " + std::to_string(need.flushes) +
-                       " marks the checkpoint needs";
+                       std::to_string(recovery_.flushAfter.size()) + " of the " +
+                       std::to_string(need.flushes) + " marks the checkpoint needs";
     recovery_.segments.clear();
     return;
   }
@@ -333,9 +371,12 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
   recovery_.recover = true;
 }
 
-InputJournal::~InputJournal() { stopWriter(); }
+InputJournal::~InputJournal() {
+  stopWriter();
+}
 
-void InputJournal::start(const std::string& runId, const std::string& calibrationId, const std::string& pipelineId) {
+void InputJournal::start(const std::string& runId, const std::string& calibrationId,
+                         const std::string& pipelineId) {
   runId_ = runId;
   calibrationId_ = calibrationId;
   pipelineId_ = pipelineId;
@@ -343,7 +384,8 @@ void InputJournal::start(const std::string& runId, const std::string& calibratio
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (!fs::is_directory(dir))
-    throw std::runtime_error("journal.directory '" + config_.directory + "' cannot be created: " + ec.message());
+    throw std::runtime_error("journal.directory '" + config_.directory +
+                             "' cannot be created: " + ec.message());
   const bool continuing = recovery_.recover && runId == recovery_.runId;
   if (continuing && recovery_.truncatedTailBytes > 0) {
     // The torn last write after the checkpointed part is cut off, so that the segment holds whole
@@ -351,7 +393,9 @@ void InputJournal::start(const std::string& runId, const std::string& calibratio
     const std::string& lastSeg = recovery_.segments.back();
     const auto size = fs::file_size(lastSeg, ec);
     fs::resize_file(lastSeg, size - recovery_.truncatedTailBytes, ec);
-    if (ec) throw std::runtime_error("journal.directory: cannot cut the torn end of " + lastSeg + ": " + ec.message());
+    if (ec)
+      throw std::runtime_error("journal.directory: cannot cut the torn end of " + lastSeg + ": " +
+                               ec.message());
   }
   {
     std::lock_guard lock(mutex_);
@@ -366,12 +410,14 @@ void InputJournal::start(const std::string& runId, const std::string& calibratio
   }
   // The next segment (a continued run goes on with the number after its last one), then the
   // checkpoint: from now on it names the segments this run needs.
-  if (!openSegment()) throw std::runtime_error("journal.directory '" + config_.directory + "': " + failure());
+  if (!openSegment())
+    throw std::runtime_error("journal.directory '" + config_.directory + "': " + failure());
   {
     std::lock_guard lock(mutex_);
     if (!writeCheckpoint())
       throw std::runtime_error("journal.directory '" + config_.directory +
-                               "': cannot write the checkpoint: " + errnoText(errno) + " (free space or fix the directory)");
+                               "': cannot write the checkpoint: " + errnoText(errno) +
+                               " (free space or fix the directory)");
   }
   writerThread_ = std::thread([this] { writerLoop(); });
 }
@@ -466,7 +512,8 @@ void InputJournal::prune() {
         pruned_ = true;
         dirty_ = true;
         if (!writeCheckpoint()) {
-          failLocked("cannot write the checkpoint before retention removes a segment of this run", errno);
+          failLocked("cannot write the checkpoint before retention removes a segment of this run",
+                     errno);
           return;  // the checkpoint may still need it: kept
         }
       }
@@ -485,7 +532,8 @@ bool InputJournal::append(std::span<const std::uint8_t> packet) {
     notWritten_.fetch_add(1);
     return false;
   }
-  if (writer_->bytesWritten() > 0 && writer_->bytesWritten() + packet.size() > config_.segmentBytes && !openSegment()) {
+  if (writer_->bytesWritten() > 0 &&
+      writer_->bytesWritten() + packet.size() > config_.segmentBytes && !openSegment()) {
     notWritten_.fetch_add(1);
     return false;
   }
@@ -517,8 +565,10 @@ bool InputJournal::append(std::span<const std::uint8_t> packet) {
   }
   if (config_.fsync == JournalFsync::kInterval) {
     const std::uint64_t now = steadyMs();
-    if (now - lastSync_ >= static_cast<std::uint64_t>(std::llround(config_.fsyncIntervalS * 1000.0))) {
-      if (!writer_->sync()) fail("cannot fsync journal segment " + std::to_string(position_.segment), errno);
+    if (now - lastSync_ >=
+        static_cast<std::uint64_t>(std::llround(config_.fsyncIntervalS * 1000.0))) {
+      if (!writer_->sync())
+        fail("cannot fsync journal segment " + std::to_string(position_.segment), errno);
       lastSync_ = now;
     }
   }
@@ -562,10 +612,13 @@ void InputJournal::batchDone() {
 
 void InputJournal::closeClean() {
   stopWriter();  // writes what is pending first
-  if (failed_.load()) return;  // the checkpoint says write_failed (or is gone): a new run follows anyway
+  if (failed_.load())
+    return;  // the checkpoint says write_failed (or is gone): a new run follows anyway
   if (writer_) {
-    if (config_.fsync != JournalFsync::kNever) writer_->sync();
-    else writer_->flush();
+    if (config_.fsync != JournalFsync::kNever)
+      writer_->sync();
+    else
+      writer_->flush();
   }
   std::lock_guard lock(mutex_);
   clean_ = true;
@@ -611,15 +664,17 @@ InputJournal::Snapshot InputJournal::snapshotLocked() {
       << "clean " << (clean_ ? 1 : 0) << "\n"
       << "pruned " << (pruned_ ? 1 : 0) << "\n"
       << "write_failed " << (failed_.load() ? 1 : 0) << "\n"
-      << "journal " << position_.segment << " " << position_.segmentBytes << " " << position_.packets << " "
-      << position_.flushes << " " << hex64(position_.hash) << "\n";
+      << "journal " << position_.segment << " " << position_.segmentBytes << " "
+      << position_.packets << " " << position_.flushes << " " << hex64(position_.hash) << "\n";
   for (const auto& [sc, n] : positions_) out << "position " << sc << " " << n << "\n";
   for (const auto& [topic, n] : sequences_) out << "sequence " << topic << " " << n << "\n";
   dirty_ = false;
   return Snapshot{out.str(), ++snapshots_};
 }
 
-bool InputJournal::writeCheckpoint() { return writeFile(snapshotLocked()); }
+bool InputJournal::writeCheckpoint() {
+  return writeFile(snapshotLocked());
+}
 
 // write(2) the whole text to a temporary file, fsync it (unless fsync NEVER), rename it over the
 // checkpoint: a reader sees the old or the new checkpoint, never a part. A snapshot older than the

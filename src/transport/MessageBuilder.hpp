@@ -23,7 +23,8 @@ struct OutgoingMessage {
   std::uint64_t samples = 0;  // waveform samples in it (0 for other messages)
   std::string frame;     // "sr2" / "gse" for waveform blocks (metric label)
   std::uint64_t sequence = 0;  // header.sequence
-  bool deterministic = true;   // a function of the input alone (false: PACKET_REJECTED, wall-clock coalesced; RUN_START)
+  bool deterministic = true;   // a function of the input alone (false: PACKET_REJECTED, wall-clock
+                               // coalesced; RUN_START)
 };
 
 // What every header carries besides the per-message fields.

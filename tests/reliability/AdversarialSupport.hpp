@@ -60,7 +60,9 @@ inline constexpr auto kStopBound = 1000ms;
 inline pipeline::testing::StreamOut journalStream() {
   using cd = std::complex<double>;
   pipeline::testing::StreamSpec spec;
-  spec.segments = {{core::BitRate::kNbr, 50.0, 0.0}, {core::BitRate::kHbr, 20.0, 0.0}, {core::BitRate::kNbr, 30.0, 5.0}};
+  spec.segments = {{core::BitRate::kNbr, 50.0, 0.0},
+                   {core::BitRate::kHbr, 20.0, 0.0},
+                   {core::BitRate::kNbr, 30.0, 5.0}};
   spec.attitudeAtS = 15.0;
   spec.tones = {{Eigen::Vector3cd(cd(25, 0), cd(-10, 0), cd(5, 0)), 0.0}};
   const frames::FrameChain chain{frames::FrameChainConfig{}};
@@ -79,13 +81,14 @@ inline std::optional<v1::Status> lastStatus(test::CollectingSub& sub) {
 // What one run id published, as a subscriber saw it.
 struct RunView {
   std::map<std::string, std::vector<std::uint64_t>> sequences;  // topic -> header.sequence in order
-  std::vector<std::pair<std::uint64_t, std::uint64_t>> sr2;     // [first, end) index ranges in order
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> sr2;  // [first, end) index ranges in order
   std::vector<v1::Event> events;
 };
 
 // Messages grouped by run id, in arrival order. A retained topic (status, DC) is re-sent to a late
 // joiner with the same sequence: an immediate repeat of the last number is not counted twice.
-inline std::map<std::string, RunView> byRun(const std::map<std::string, std::vector<std::string>>& all) {
+inline std::map<std::string, RunView> byRun(
+    const std::map<std::string, std::vector<std::string>>& all) {
   std::map<std::string, RunView> runs;
   for (const auto& [topic, payloads] : all) {
     for (const auto& p : payloads) {
@@ -97,7 +100,8 @@ inline std::map<std::string, RunView> byRun(const std::map<std::string, std::vec
       if (topic.ends_with(".wf.sr2")) {
         v1::WaveformBlock b;
         if (b.ParseFromString(p))
-          r.sr2.emplace_back(h.first_sample_index(), h.first_sample_index() + static_cast<std::uint64_t>(b.bx_nt_size()));
+          r.sr2.emplace_back(h.first_sample_index(),
+                             h.first_sample_index() + static_cast<std::uint64_t>(b.bx_nt_size()));
       } else if (topic.ends_with(".event")) {
         v1::Event e;
         if (e.ParseFromString(p)) r.events.push_back(e);
@@ -155,7 +159,8 @@ inline bool privateMountNamespace(std::string& why) {
 // A tmpfs mounted on `dir` for the scope, unmounted before `dir` is removed.
 class ScopedTmpfs {
  public:
-  ScopedTmpfs(const std::string& dir, const std::string& options, unsigned long flags = 0) : dir_(dir) {
+  ScopedTmpfs(const std::string& dir, const std::string& options, unsigned long flags = 0)
+      : dir_(dir) {
     ok_ = ::mount("tmpfs", dir.c_str(), "tmpfs", flags, options.c_str()) == 0;
     if (!ok_) error_ = std::strerror(errno);
   }

@@ -1,5 +1,5 @@
-// Issue 19 item 3 with the real staffd: a journalled daemon is killed, its journal damaged (the only
-// segment deleted, the last 700 octets torn off, 2000 octets overwritten, the disk full on a
+// Issue 19 item 3 with the real staffd: a journalled daemon is killed, its journal damaged (the
+// only segment deleted, the last 700 octets torn off, 2000 octets overwritten, the disk full on a
 // 200 KiB tmpfs), and restarted. Every case must start a new run (a new run_id, a log line and a
 // RUN_START event saying why) or continue exactly; a subscriber connected throughout never sees a
 // sequence number or an SR2 sample index twice under one run id. Each test prints what it measured
@@ -32,9 +32,11 @@ struct JournalRig {
   std::uint16_t metricsPort = transport::test::freeLoopbackPort();
   explicit JournalRig(std::uint64_t segmentBytes, int retain = 1000) {
     std::ofstream(config) << "inputs { endpoint: \"" << in << "\" kind: PULL }\n"
-                          << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR << "/config/transfer-functions\" }\n"
+                          << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR
+                          << "/config/transfer-functions\" }\n"
                           << "spacecraft { id: 1 }\n"
-                          << "calibration { nbr { nkern: 256 } hbr { nkern: " << kHbrNkern << " } }\n"
+                          << "calibration { nbr { nkern: 256 } hbr { nkern: " << kHbrNkern
+                          << " } }\n"
                           << "output { endpoint: \"" << out << "\" status_interval_s: 0.2 }\n"
                           << "metrics { address: \"127.0.0.1:" << metricsPort << "\" }\n"
                           << "journal { directory: \"journal\" segment_bytes: " << segmentBytes
@@ -44,7 +46,9 @@ struct JournalRig {
     return std::make_unique<ChildProcess>(std::vector<std::string>{staffdBin(), "--config", config},
                                           dir.file(name + ".out"), dir.file(name + ".err"));
   }
-  std::string log(const std::string& name) { return transport::test::readFile(dir.file(name + ".err")); }
+  std::string log(const std::string& name) {
+    return transport::test::readFile(dir.file(name + ".err"));
+  }
   std::vector<fs::path> segments() const {
     std::vector<fs::path> s;
     std::error_code ec;
@@ -60,7 +64,9 @@ std::uint64_t publishedEnd(test::CollectingSub& sub) {
   std::uint64_t end = 0;
   for (const auto& p : sub.payloads("staff.sc1.wf.sr2")) {
     v1::WaveformBlock b;
-    if (b.ParseFromString(p)) end = std::max(end, b.header().first_sample_index() + static_cast<std::uint64_t>(b.bx_nt_size()));
+    if (b.ParseFromString(p))
+      end = std::max(end,
+                     b.header().first_sample_index() + static_cast<std::uint64_t>(b.bx_nt_size()));
   }
   return end;
 }
@@ -85,16 +91,21 @@ Outcome killDamageRestart(JournalRig& s, Damage&& damage, Expect expect) {
   // The cut: in the HBR segment (NBR 50 s x 25 + HBR 10 s x 450 samples), as StaffdJournal's.
   std::size_t cut = 0;
   std::uint64_t sent = 0;
-  for (; cut < stream.packets.size() && sent < 1250 + 4500; ++cut) sent += test::scienceSamples(stream.packets[cut]);
+  for (; cut < stream.packets.size() && sent < 1250 + 4500; ++cut)
+    sent += test::scienceSamples(stream.packets[cut]);
   {
     test::PushClient push(s.in);
     for (std::size_t i = 0; i < cut; ++i) push.send(stream.packets[i]);
   }
-  EXPECT_TRUE(waitFor([&] {
-    const auto st = lastStatus(sub);
-    return st && st->spacecraft_size() == 1 && st->spacecraft(0).samples_decoded() == sent &&
-           st->spacecraft(0).samples_published() + kHbrDelay == sent && publishedEnd(sub) == st->spacecraft(0).samples_published();
-  }, 120s)) << s.log("a");
+  EXPECT_TRUE(waitFor(
+      [&] {
+        const auto st = lastStatus(sub);
+        return st && st->spacecraft_size() == 1 && st->spacecraft(0).samples_decoded() == sent &&
+               st->spacecraft(0).samples_published() + kHbrDelay == sent &&
+               publishedEnd(sub) == st->spacecraft(0).samples_published();
+      },
+      120s))
+      << s.log("a");
   std::this_thread::sleep_for(300ms);  // the checkpoint is renamed right after the batch is sent
   o.firstRun = test::headerOf("staff.status", sub.payloads("staff.status").back()).run_id();
   a->signal(SIGKILL);
@@ -110,11 +121,14 @@ Outcome killDamageRestart(JournalRig& s, Damage&& damage, Expect expect) {
     for (std::size_t i = cut; i < stream.packets.size(); ++i) push.send(stream.packets[i]);
   }
   const std::uint64_t decodedB = expect == Expect::kNewRun ? after : stream.samples;
-  EXPECT_TRUE(waitFor([&] {
-    const auto st = lastStatus(sub);
-    return st && st->header().run_id() != (expect == Expect::kNewRun ? o.firstRun : "") &&
-           st->spacecraft_size() == 1 && st->spacecraft(0).samples_decoded() == decodedB;
-  }, 60s)) << s.log("b");
+  EXPECT_TRUE(waitFor(
+      [&] {
+        const auto st = lastStatus(sub);
+        return st && st->header().run_id() != (expect == Expect::kNewRun ? o.firstRun : "") &&
+               st->spacecraft_size() == 1 && st->spacecraft(0).samples_decoded() == decodedB;
+      },
+      60s))
+      << s.log("b");
   std::this_thread::sleep_for(500ms);
   b->signal(SIGTERM);
   EXPECT_EQ(b->wait(30s), 0) << s.log("b");
@@ -129,8 +143,11 @@ Outcome killDamageRestart(JournalRig& s, Damage&& damage, Expect expect) {
     seqRepeats += r.sequences;
     indexRepeats += r.indices;
   }
-  std::printf("journal damage: %zu run id(s); repeated under one run id: %llu SR2 indices, %llu sequence numbers\n",
-              o.runs.size(), static_cast<unsigned long long>(indexRepeats), static_cast<unsigned long long>(seqRepeats));
+  std::printf(
+      "journal damage: %zu run id(s); repeated under one run id: %llu SR2 indices, %llu sequence "
+      "numbers\n",
+      o.runs.size(), static_cast<unsigned long long>(indexRepeats),
+      static_cast<unsigned long long>(seqRepeats));
   return o;
 }
 
@@ -150,7 +167,8 @@ void expectNewRun(const Outcome& o, const std::string& reason, std::uint64_t sam
   ASSERT_NE(it, o.runs.end());
   bool runStart = false;
   for (const auto& e : it->second.events)
-    runStart = runStart || (e.kind() == v1::RUN_START && e.detail().find(reason) != std::string::npos);
+    runStart =
+        runStart || (e.kind() == v1::RUN_START && e.detail().find(reason) != std::string::npos);
   EXPECT_TRUE(runStart) << "no RUN_START event naming '" << reason << "'";
   std::uint64_t next = 0;
   for (const auto& [a, b] : it->second.sr2) {
@@ -170,35 +188,45 @@ std::uint64_t samplesAfterCut() {
 
 TEST(JournalDamage, TheOnlySegmentDeletedStartsANewRun) {
   JournalRig s(1 << 20);  // one segment holds the whole run
-  const Outcome o = killDamageRestart(s, [&] {
-    const auto segs = s.segments();
-    ASSERT_EQ(segs.size(), 1u);
-    fs::remove(segs[0]);
-  }, Expect::kNewRun);
+  const Outcome o = killDamageRestart(
+      s,
+      [&] {
+        const auto segs = s.segments();
+        ASSERT_EQ(segs.size(), 1u);
+        fs::remove(segs[0]);
+      },
+      Expect::kNewRun);
   expectNewRun(o, "journal segment 1 is missing", samplesAfterCut());
 }
 
 TEST(JournalDamage, ATornTailOf700OctetsStartsANewRun) {
   JournalRig s(1 << 20);
-  const Outcome o = killDamageRestart(s, [&] {
-    const auto segs = s.segments();
-    ASSERT_FALSE(segs.empty());
-    fs::resize_file(segs.back(), fs::file_size(segs.back()) - 700);
-  }, Expect::kNewRun);
+  const Outcome o = killDamageRestart(
+      s,
+      [&] {
+        const auto segs = s.segments();
+        ASSERT_FALSE(segs.empty());
+        fs::resize_file(segs.back(), fs::file_size(segs.back()) - 700);
+      },
+      Expect::kNewRun);
   expectNewRun(o, "it was cut short", samplesAfterCut());
 }
 
 TEST(JournalDamage, TwoThousandCorruptedOctetsStartANewRun) {
   JournalRig s(1 << 20);
-  const Outcome o = killDamageRestart(s, [&] {
-    const auto segs = s.segments();
-    ASSERT_FALSE(segs.empty());
-    auto bytes = transport::test::readBytes(segs.back().string());
-    ASSERT_GT(bytes.size(), 6000u);
-    std::mt19937 rng(19);
-    for (std::size_t i = bytes.size() / 2; i < bytes.size() / 2 + 2000; ++i) bytes[i] = static_cast<std::uint8_t>(rng());
-    transport::test::writeBytes(segs.back().string(), bytes);
-  }, Expect::kNewRun);
+  const Outcome o = killDamageRestart(
+      s,
+      [&] {
+        const auto segs = s.segments();
+        ASSERT_FALSE(segs.empty());
+        auto bytes = transport::test::readBytes(segs.back().string());
+        ASSERT_GT(bytes.size(), 6000u);
+        std::mt19937 rng(19);
+        for (std::size_t i = bytes.size() / 2; i < bytes.size() / 2 + 2000; ++i)
+          bytes[i] = static_cast<std::uint8_t>(rng());
+        transport::test::writeBytes(segs.back().string(), bytes);
+      },
+      Expect::kNewRun);
   expectNewRun(o, "is damaged", samplesAfterCut());
 }
 
@@ -208,19 +236,24 @@ TEST(JournalDamage, ATornWriteAfterTheCheckpointContinuesTheRunExactly) {
   JournalRig s(1 << 20);
   const auto stream = journalStream();
   std::size_t cut = 0;
-  for (std::uint64_t n = 0; cut < stream.packets.size() && n < 1250 + 4500; ++cut) n += test::scienceSamples(stream.packets[cut]);
+  for (std::uint64_t n = 0; cut < stream.packets.size() && n < 1250 + 4500; ++cut)
+    n += test::scienceSamples(stream.packets[cut]);
   const auto& next = stream.packets[cut];
   const std::size_t torn = next.size() / 2;
-  const Outcome o = killDamageRestart(s, [&] {
-    const auto segs = s.segments();
-    ASSERT_FALSE(segs.empty());
-    std::ofstream(segs.back(), std::ios::binary | std::ios::app)
-        .write(reinterpret_cast<const char*>(next.data()), static_cast<std::streamsize>(torn));
-  }, Expect::kContinue);
+  const Outcome o = killDamageRestart(
+      s,
+      [&] {
+        const auto segs = s.segments();
+        ASSERT_FALSE(segs.empty());
+        std::ofstream(segs.back(), std::ios::binary | std::ios::app)
+            .write(reinterpret_cast<const char*>(next.data()), static_cast<std::streamsize>(torn));
+      },
+      Expect::kContinue);
   ASSERT_EQ(o.runs.size(), 1u);
   EXPECT_EQ(o.secondRun, o.firstRun);
   EXPECT_NE(o.logB.find("journal_continue"), std::string::npos) << o.logB;
-  EXPECT_NE(o.logB.find("torn_tail_octets_cut=" + std::to_string(torn)), std::string::npos) << o.logB;
+  EXPECT_NE(o.logB.find("torn_tail_octets_cut=" + std::to_string(torn)), std::string::npos)
+      << o.logB;
   const RunView& v = o.runs.begin()->second;
   const Repeats r = repeatsOf(v);
   EXPECT_EQ(r.sequences, 0u);
@@ -239,7 +272,8 @@ TEST(JournalDamage, ATornWriteAfterTheCheckpointContinuesTheRunExactly) {
 TEST(JournalDamage, ADiskFullJournalFailsVisiblyAndTheRestartIsANewRun) {
   std::string why;
   if (!privateMountNamespace(why)) GTEST_SKIP() << "no private mount namespace here: " << why;
-  JournalRig s(8192, 8);  // small segments and retention: the case where main lost its real segments
+  JournalRig s(8192,
+               8);  // small segments and retention: the case where main lost its real segments
   fs::create_directories(s.journal);
   ScopedTmpfs tmpfs(s.journal, "size=200k,mode=0755");
   if (!tmpfs.ok()) GTEST_SKIP() << "cannot mount a tmpfs here: " << tmpfs.error();
@@ -254,20 +288,25 @@ TEST(JournalDamage, ADiskFullJournalFailsVisiblyAndTheRestartIsANewRun) {
   ASSERT_TRUE(waitFor([&] { return sub.count("staff.status") > 0; }, 20s)) << s.log("a");
   std::size_t cut = 0;
   std::uint64_t sent = 0;
-  for (; cut < stream.packets.size() && sent < 1250 + 4500; ++cut) sent += test::scienceSamples(stream.packets[cut]);
+  for (; cut < stream.packets.size() && sent < 1250 + 4500; ++cut)
+    sent += test::scienceSamples(stream.packets[cut]);
   {
     test::PushClient push(s.in);
     for (std::size_t i = 0; i < cut; ++i) push.send(stream.packets[i]);
   }
   // Live data still flows: everything decoded, published up to the kernel's delay.
-  ASSERT_TRUE(waitFor([&] {
-    const auto st = lastStatus(sub);
-    return st && st->spacecraft_size() == 1 && st->spacecraft(0).samples_decoded() == sent &&
-           st->spacecraft(0).samples_published() + kHbrDelay == sent;
-  }, 120s)) << s.log("a");
+  ASSERT_TRUE(waitFor(
+      [&] {
+        const auto st = lastStatus(sub);
+        return st && st->spacecraft_size() == 1 && st->spacecraft(0).samples_decoded() == sent &&
+               st->spacecraft(0).samples_published() + kHbrDelay == sent;
+      },
+      120s))
+      << s.log("a");
   // EXPECT (not ASSERT) from here on: run against an older staffd, the test goes on to the restart
   // and counts what is published twice.
-  EXPECT_TRUE(waitFor([&] { return transport::test::httpGet(s.metricsPort, "/healthz").status == 503; }, 10s));
+  EXPECT_TRUE(waitFor(
+      [&] { return transport::test::httpGet(s.metricsPort, "/healthz").status == 503; }, 10s));
   const auto health = transport::test::httpGet(s.metricsPort, "/healthz");
   EXPECT_NE(health.body.find("journal write failed"), std::string::npos) << health.body;
   EXPECT_NE(health.body.find("No space left on device"), std::string::npos) << health.body;
@@ -282,13 +321,16 @@ TEST(JournalDamage, ADiskFullJournalFailsVisiblyAndTheRestartIsANewRun) {
     EXPECT_GT(fs::file_size(seg), 0u) << seg;
   }
   const std::string checkpoint = transport::test::readFile(s.journal + "/checkpoint");
-  EXPECT_TRUE(checkpoint.empty() || checkpoint.find("write_failed 1") != std::string::npos) << checkpoint;
+  EXPECT_TRUE(checkpoint.empty() || checkpoint.find("write_failed 1") != std::string::npos)
+      << checkpoint;
   const std::string flag = checkpoint.empty() ? "(removed)"
-                           : checkpoint.find("write_failed 1") != std::string::npos ? "write_failed 1"
-                                                                                     : "write_failed 0";
-  std::printf("disk full: segments after the failure:\n%scheckpoint: %s; /healthz %d\n", listing.c_str(), flag.c_str(),
-              health.status);
-  const std::string firstRun = test::headerOf("staff.status", sub.payloads("staff.status").back()).run_id();
+                           : checkpoint.find("write_failed 1") != std::string::npos
+                               ? "write_failed 1"
+                               : "write_failed 0";
+  std::printf("disk full: segments after the failure:\n%scheckpoint: %s; /healthz %d %s",
+              listing.c_str(), flag.c_str(), health.status, health.body.c_str());
+  const std::string firstRun =
+      test::headerOf("staff.status", sub.payloads("staff.status").back()).run_id();
   a->signal(SIGKILL);
   ASSERT_EQ(a->wait(20s), 128 + SIGKILL);
 
@@ -300,11 +342,14 @@ TEST(JournalDamage, ADiskFullJournalFailsVisiblyAndTheRestartIsANewRun) {
     test::PushClient push(s.in);
     for (std::size_t i = cut; i < stream.packets.size(); ++i) push.send(stream.packets[i]);
   }
-  EXPECT_TRUE(waitFor([&] {
-    const auto st = lastStatus(sub);
-    return st && st->header().run_id() != firstRun && st->spacecraft_size() == 1 &&
-           st->spacecraft(0).samples_decoded() == stream.samples - sent;
-  }, 60s)) << s.log("b");
+  EXPECT_TRUE(waitFor(
+      [&] {
+        const auto st = lastStatus(sub);
+        return st && st->header().run_id() != firstRun && st->spacecraft_size() == 1 &&
+               st->spacecraft(0).samples_decoded() == stream.samples - sent;
+      },
+      60s))
+      << s.log("b");
   std::this_thread::sleep_for(500ms);
   b->signal(SIGTERM);
   ASSERT_EQ(b->wait(30s), 0) << s.log("b");
@@ -320,9 +365,13 @@ TEST(JournalDamage, ADiskFullJournalFailsVisiblyAndTheRestartIsANewRun) {
     seqRepeats += repeatsOf(view).sequences;
     indexRepeats += repeatsOf(view).indices;
   }
-  std::printf("disk full: %zu run id(s); repeated under one run id: %llu SR2 indices, %llu sequence numbers\n",
-              o.runs.size(), static_cast<unsigned long long>(indexRepeats), static_cast<unsigned long long>(seqRepeats));
-  expectNewRun(o, checkpoint.empty() ? "no checkpoint" : "a journal write failed", stream.samples - sent);
+  std::printf(
+      "disk full: %zu run id(s); repeated under one run id: %llu SR2 indices, %llu sequence "
+      "numbers\n",
+      o.runs.size(), static_cast<unsigned long long>(indexRepeats),
+      static_cast<unsigned long long>(seqRepeats));
+  expectNewRun(o, checkpoint.empty() ? "no checkpoint" : "a journal write failed",
+               stream.samples - sent);
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
-// Tests of telemetry/RawInputCheck (issue 14 item 5, issue 19 items 4 and 11): the verdict on what a
-// raw packet input held, the description of what a wrong input looks like, and the reader's give-up
-// on an input with no packet in its first 64 KiB.
+// Tests of telemetry/RawInputCheck (issue 14 item 5, issue 19 items 4 and 11): the verdict on what
+// a raw packet input held, the description of what a wrong input looks like, and the reader's
+// give-up on an input with no packet in its first 64 KiB.
 #include "telemetry/RawInputCheck.hpp"
 
 #include <gtest/gtest.h>
@@ -47,15 +47,22 @@ std::optional<std::string> judge(const std::string& input, RawInputPolicy policy
 TEST(RawInputCheck, DescribesWhatAWrongInputLooksLike) {
   EXPECT_EQ(describeContent(bytesOf(std::string(100, '\0'))), "zero octets only (0x00)");
   EXPECT_EQ(describeContent(bytesOf(std::string(100, '\xFF'))), "one octet repeated (0xFF)");
-  EXPECT_EQ(describeContent(bytesOf("t_s,x_v,y_v,z_v\n0,1,2,3\n0.04,1,2,3\n")), "CSV text (first line 't_s,x_v,y_v,z_v')");
+  EXPECT_EQ(describeContent(bytesOf("t_s,x_v,y_v,z_v\n0,1,2,3\n0.04,1,2,3\n")),
+            "CSV text (first line 't_s,x_v,y_v,z_v')");
   EXPECT_EQ(describeContent(bytesOf("{\"a\": 1}\n")), "JSON text (first line '{\"a\": 1}')");
-  EXPECT_EQ(describeContent(bytesOf("hello, world\nno commas here\n")), "text (first line 'hello, world')");
-  EXPECT_EQ(describeContent(bytesOf(std::string("\x1F\x8B\x08\x00zzzz", 8))), "gzip-compressed data");
-  EXPECT_EQ(describeContent(bytesOf(std::string("\x7F" "ELF\x02\x01", 6))), "an ELF executable or library");
+  EXPECT_EQ(describeContent(bytesOf("hello, world\nno commas here\n")),
+            "text (first line 'hello, world')");
+  EXPECT_EQ(describeContent(bytesOf(std::string("\x1F\x8B\x08\x00zzzz", 8))),
+            "gzip-compressed data");
+  EXPECT_EQ(describeContent(bytesOf(std::string("\x7F"
+                                                "ELF\x02\x01",
+                                                6))),
+            "an ELF executable or library");
   std::string noise(4096, '\0');
   std::mt19937 rng(3);
   for (auto& c : noise) c = static_cast<char>(rng());
-  EXPECT_NE(describeContent(bytesOf(noise)).find("random-looking binary data ("), std::string::npos) << describeContent(bytesOf(noise));
+  EXPECT_NE(describeContent(bytesOf(noise)).find("random-looking binary data ("), std::string::npos)
+      << describeContent(bytesOf(noise));
   EXPECT_EQ(describeContent({}), "nothing (0 octets)");
 }
 
@@ -64,10 +71,14 @@ TEST(RawInputCheck, AcceptsPacketsAndRefusesWhatIsNot) {
   EXPECT_EQ(judge(""), "the input is empty (0 octets): no packet");
   const auto csv = judge("t_s,x_v\n" + std::string(70000, '1') + "\n");
   ASSERT_TRUE(csv);
-  EXPECT_NE(csv->find("no CCSDS packet found in the first 64 KiB; this looks like text"), std::string::npos) << *csv;
+  EXPECT_NE(csv->find("no CCSDS packet found in the first 64 KiB; this looks like text"),
+            std::string::npos)
+      << *csv;
   const auto small = judge("t_s,x_v,y_v\n1,2,3\n4,5,6\n");
   ASSERT_TRUE(small);
-  EXPECT_NE(small->find("no CCSDS packet in its 24 octets; this looks like CSV text"), std::string::npos) << *small;
+  EXPECT_NE(small->find("no CCSDS packet in its 24 octets; this looks like CSV text"),
+            std::string::npos)
+      << *small;
 }
 
 TEST(RawInputCheck, ACutPacketAtTheEndIsAnErrorUnlessCutEndsAreExpected) {
@@ -88,7 +99,8 @@ TEST(RawInputCheck, TooMuchGarbageIsWrongInputAtAConfigurableFraction) {
   const std::string input = good + std::string(good.size() / 2, '\0');  // a third of it garbage
   const auto problem = judge(input);
   ASSERT_TRUE(problem);
-  EXPECT_NE(problem->find("belong to no packet, more than the limit of 10.0%"), std::string::npos) << *problem;
+  EXPECT_NE(problem->find("belong to no packet, more than the limit of 10.0%"), std::string::npos)
+      << *problem;
   RawInputPolicy lenient;
   lenient.maxSkippedFraction = 0.5;
   EXPECT_EQ(judge(input, lenient), std::nullopt);
@@ -101,7 +113,8 @@ TEST(RawInputCheck, NoValidPacketAndInterruptedReads) {
   r.stats.bytesRead = 1000;
   r.stats.packets = 5;
   r.validPackets = 0;
-  EXPECT_EQ(rawInputProblem(r, {}), "none of its 5 packets is valid (each one was rejected: CRC, header or content)");
+  EXPECT_EQ(rawInputProblem(r, {}),
+            "none of its 5 packets is valid (each one was rejected: CRC, header or content)");
   RawInputReport stopped;
   stopped.end = RawInputEnd::kInterrupted;
   EXPECT_EQ(rawInputProblem(stopped, {}), "stopped before any octet was read: no packet");

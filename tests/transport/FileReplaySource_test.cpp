@@ -3,9 +3,8 @@
 // --stop bounds, looping, progress callbacks, stop from another thread.
 #include "transport/FileReplaySource.hpp"
 
-#include <gtest/gtest.h>
-
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -197,7 +196,8 @@ TEST(FileReplaySource, ProgressReportsSkippedOctetsWhileSkipping) {
   FileReplaySource s(f.path, o, [&](const ReplayProgress& p) { reports.push_back(p); });
   EXPECT_EQ(readAll(s).size(), f.packets.size());
   std::uint64_t whileSkipping = 0;
-  for (const auto& r : reports) whileSkipping += !r.finished && r.packets == f.packets.size() && r.skippedBytes > 0;
+  for (const auto& r : reports)
+    whileSkipping += !r.finished && r.packets == f.packets.size() && r.skippedBytes > 0;
   EXPECT_GT(whileSkipping, 10u);  // one per 64 KiB read, at least
   EXPECT_EQ(reports.back().skippedBytes, 8u << 20);
   const auto problem = telemetry::rawInputProblem(s.inputReport(), {});
@@ -207,7 +207,8 @@ TEST(FileReplaySource, ProgressReportsSkippedOctetsWhileSkipping) {
 
 TEST(FileReplaySource, MissingFileAndBadOptionsFailAtConstruction) {
   EXPECT_THROW(FileReplaySource("/nonexistent/file.raw", ReplayOptions{}), std::runtime_error);
-  EXPECT_THROW(FileReplaySource(test::TempDir().path().string(), ReplayOptions{}), std::runtime_error);  // a directory
+  EXPECT_THROW(FileReplaySource(test::TempDir().path().string(), ReplayOptions{}),
+               std::runtime_error);  // a directory
   StreamFile f(1);
   ReplayOptions o;
   o.speed = 0;

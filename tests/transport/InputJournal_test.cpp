@@ -10,8 +10,8 @@
 #include <random>
 
 #include "TransportTestSupport.hpp"
-#include "core/Error.hpp"
 #include "calibration/TransferFunctionSet.hpp"
+#include "core/Error.hpp"
 #include "telemetry/RawFileReader.hpp"
 
 namespace staff::transport {
@@ -218,7 +218,8 @@ TEST(InputJournal, TheOnlySegmentDeletedStartsANewRun) {
   fs::remove(k.segment(1));
   const JournalRecovery r = k.recover(1 << 20);
   EXPECT_FALSE(r.recover);
-  EXPECT_NE(r.reason.find("journal segment 1 is missing (the checkpoint needs segments 1..1)"), std::string::npos)
+  EXPECT_NE(r.reason.find("journal segment 1 is missing (the checkpoint needs segments 1..1)"),
+            std::string::npos)
       << r.reason;
 }
 
@@ -236,7 +237,8 @@ TEST(InputJournal, CorruptedOctetsStartANewRun) {
     ASSERT_TRUE(fs::exists(k.segment(3)));  // segment 2 is a closed one
     auto bytes = test::readBytes(k.segment(2));
     std::mt19937 rng(20261217);
-    for (std::size_t i = at; i < std::min(bytes.size(), at + 2000); ++i) bytes[i] = static_cast<std::uint8_t>(rng());
+    for (std::size_t i = at; i < std::min(bytes.size(), at + 2000); ++i)
+      bytes[i] = static_cast<std::uint8_t>(rng());
     test::writeBytes(k.segment(2), bytes);
     const JournalRecovery r = k.recover();
     EXPECT_FALSE(r.recover) << at;
@@ -247,7 +249,8 @@ TEST(InputJournal, CorruptedOctetsStartANewRun) {
   const auto other = test::makeStream(60, 900'000'000'000'000'000LL);
   std::vector<std::uint8_t> seg = test::readBytes(k.segment(1));
   const auto replacement = test::concatenate(other);
-  std::copy(replacement.begin(), replacement.begin() + static_cast<std::ptrdiff_t>(other[0].size()), seg.begin());
+  std::copy(replacement.begin(), replacement.begin() + static_cast<std::ptrdiff_t>(other[0].size()),
+            seg.begin());
   ASSERT_EQ(other[0].size(), k.packets[0].size());
   test::writeBytes(k.segment(1), seg);
   const JournalRecovery r = k.recover();
@@ -261,7 +264,8 @@ TEST(InputJournal, ATornWriteAfterTheCheckpointIsCutOffAndTheRunContinues) {
   const auto& last = extra.back();
   {
     std::ofstream out(k.segment(1), std::ios::binary | std::ios::app);
-    out.write(reinterpret_cast<const char*>(last.data()), static_cast<std::streamsize>(last.size() / 2));
+    out.write(reinterpret_cast<const char*>(last.data()),
+              static_cast<std::streamsize>(last.size() / 2));
   }
   JournalConfig c = smallJournal(k.journal);
   c.segmentBytes = 1 << 20;
@@ -306,7 +310,8 @@ TEST(InputJournal, AFailedWriteIsStickyCreatesNoSegmentAndEndsTheRun) {
   EXPECT_NE(test::readFile(dir.file("j/checkpoint")).find("write_failed 1"), std::string::npos);
   InputJournal after(c);
   EXPECT_FALSE(after.recovery().recover);
-  EXPECT_NE(after.recovery().reason.find("a journal write failed"), std::string::npos) << after.recovery().reason;
+  EXPECT_NE(after.recovery().reason.find("a journal write failed"), std::string::npos)
+      << after.recovery().reason;
 }
 
 TEST(InputJournal, RetentionNeverRemovesASegmentTheCheckpointNeeds) {
@@ -340,7 +345,7 @@ TEST(InputJournal, AnUnusableDirectoryIsAConfigurationError) {
   c = smallJournal(dir.file("file/j"));
   EXPECT_THROW(c.checkDirectory(), core::ConfigError);
   c = smallJournal(dir.file("not/yet/there"));
-  EXPECT_NO_THROW(c.checkDirectory());  // created at start
+  EXPECT_NO_THROW(c.checkDirectory());        // created at start
   EXPECT_FALSE(fs::exists(dir.file("not")));  // the check creates nothing
 }
 
