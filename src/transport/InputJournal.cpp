@@ -647,9 +647,10 @@ void InputJournal::failLocked(const std::string& what, int error) {
   // A restart must not continue this run: the checkpoint says so, or, when even that cannot be
   // written (the disk is full), it is removed (unlink needs no space).
   if (!writeCheckpoint()) {
-    std::error_code ec;
+    std::lock_guard fileLock(fileMutex_);
+    std::error_code ec, tmpError;
     fs::remove(fs::path(config_.directory) / kCheckpoint, ec);
-    fs::remove(fs::path(config_.directory) / kCheckpointTmp, ec);
+    fs::remove(fs::path(config_.directory) / kCheckpointTmp, tmpError);
     failure_ += ec ? "; the checkpoint could not be removed either: " + ec.message()
                    : "; the checkpoint was removed (a restart starts a new run)";
   }
@@ -669,7 +670,7 @@ InputJournal::Snapshot InputJournal::snapshotLocked() {
   for (const auto& [sc, n] : positions_) out << "position " << sc << " " << n << "\n";
   for (const auto& [topic, n] : sequences_) out << "sequence " << topic << " " << n << "\n";
   dirty_ = false;
-  return Snapshot{out.str(), ++snapshots_};
+  return Snapshot{out.str(), ++snapshots_, failed_.load()};
 }
 
 bool InputJournal::writeCheckpoint() {
@@ -682,7 +683,11 @@ bool InputJournal::writeCheckpoint() {
 // failure.
 bool InputJournal::writeFile(const Snapshot& snap) {
   std::lock_guard fileLock(fileMutex_);
-  if (snap.sequence <= written_) return true;
+  // Never an older state over a newer one; and once the journal failed, never a state from before
+  // the failure: the writer thread may hold one taken just before it, and writing it after the
+  // failure's checkpoint was removed would make the run look continuable (found by the disk-full
+  // test: the removed segment's space let that older checkpoint be written).
+  if (snap.sequence <= written_ || (failed_.load() && !snap.failed)) return true;
   const fs::path dir(config_.directory);
   const std::string tmp = (dir / kCheckpointTmp).string();
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);

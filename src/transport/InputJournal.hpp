@@ -132,6 +132,7 @@ class InputJournal final : public SentObserver {
   struct Snapshot {
     std::string text;            // the checkpoint file's content
     std::uint64_t sequence = 0;  // order of the snapshots taken
+    bool failed = false;         // taken after the failure (it says write_failed 1)
   };
   bool openSegment();  // false (and the failure) when the next segment cannot be made
   void prune();

@@ -130,7 +130,7 @@ TEST(CurveKeys, KeyPairRoundTripsAndThePublicKeyIsDerived) {
 
 TEST(CurveKeys, GroupOrWorldAccessibleSecretKeyIsRefused) {
   test::TempDir dir;
-  std::ofstream(dir.file("allowed")) << "";
+  std::ofstream(dir.file("allowed")) << generateCurveKeyPair().publicKey << "\n";
   for (mode_t mode : {0644, 0640, 0604, 0660}) {
     const KeyFiles k = writeKeys(dir, "s" + std::to_string(mode), mode);
     try {
@@ -162,6 +162,18 @@ TEST(CurveKeys, BadKeysNameTheFileAndLine) {
   CurveServerConfig missing;
   missing.secretKeyFile = k.secretPath;
   EXPECT_THROW(missing.load("x"), core::ConfigError);  // no allow-list: refused, not "admit anyone"
+  // An allow-list that holds no key (issue 19 item 9): nobody could connect, refused at start.
+  std::ofstream(dir.file("empty")) << "# no key yet\n";
+  std::filesystem::create_directory(dir.file("none"));
+  for (const char* list : {"empty", "none"}) {
+    try {
+      serverConfig(k, dir.file(list));
+      ADD_FAILURE() << list << " accepted";
+    } catch (const core::ConfigError& e) {
+      EXPECT_EQ(e.field(), "test.curve.allowed_clients");
+      EXPECT_NE(std::string(e.what()).find("holds no client key"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(CurveKeys, AllowListDirectoryReadsEveryFile) {
@@ -182,7 +194,7 @@ TEST(CurveKeys, AllowListDirectoryReadsEveryFile) {
 TEST(CurveKeys, OutputConfigFromProtoLoadsTheKeys) {
   test::TempDir dir;
   const KeyFiles k = writeKeys(dir, "server", 0644);
-  std::ofstream(dir.file("allowed")) << "";
+  std::ofstream(dir.file("allowed")) << generateCurveKeyPair().publicKey << "\n";
   v1::OutputConfig o;
   o.mutable_curve()->set_secret_key_file(k.secretPath);
   o.mutable_curve()->set_allowed_clients(dir.file("allowed"));
