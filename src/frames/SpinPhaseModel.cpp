@@ -27,7 +27,12 @@ core::Tt2000Ns secondsToNs(double s) {
 // is taken before scaling so that many whole spins cost no precision.
 double phaseFromTurns(double phi0Rad, double turns) {
   const double frac = turns - std::floor(turns);
-  double phi = std::fmod(phi0Rad + kTwoPi * frac, kTwoPi);
+  const double x = phi0Rad + kTwoPi * frac;
+  // fmod by subtraction where that is exact (x in [2 pi, 4 pi): Sterbenz), the same bits as fmod
+  // at a fraction of its cost (it is evaluated per sample).
+  double phi = x >= 0.0 && x < kTwoPi            ? x
+               : x >= kTwoPi && x < 2.0 * kTwoPi ? x - kTwoPi
+                                                 : std::fmod(x, kTwoPi);
   if (phi < 0.0) phi += kTwoPi;
   if (phi >= kTwoPi) phi = 0.0;  // a tiny negative remainder plus 2 pi can round to 2 pi
   return phi;
@@ -253,9 +258,20 @@ bool SpinPhaseModel::suspect(core::Tt2000Ns t) const {
 template <class SecondsFrom>
 SpinPhase SpinPhaseModel::evaluateAt(core::Tt2000Ns t, const SecondsFrom& secondsFrom) const {
   if (pulses_.empty()) return noModel();
-  // First pulse later than t: the interval [before, after) holds t.
-  const auto after = std::upper_bound(pulses_.begin(), pulses_.end(), t,
-                                      [](core::Tt2000Ns v, const Pulse& p) { return v < p.t; });
+  // First pulse later than t: the interval [before, after) holds t. Samples come in time order, so
+  // the interval of the last call (or the next one) usually holds t: checked, then searched.
+  const std::size_t n = pulses_.size();
+  auto holds = [&](std::size_t i) {
+    return i <= n && (i == 0 || pulses_[i - 1].t <= t) && (i == n || t < pulses_[i].t);
+  };
+  std::size_t i = hint_;
+  if (!holds(i) && !holds(++i))
+    i = static_cast<std::size_t>(
+        std::upper_bound(pulses_.begin(), pulses_.end(), t,
+                         [](core::Tt2000Ns v, const Pulse& p) { return v < p.t; }) -
+        pulses_.begin());
+  hint_ = i;
+  const auto after = pulses_.begin() + static_cast<std::ptrdiff_t>(i);
   const bool hasBefore = after != pulses_.begin();
   const bool hasAfter = after != pulses_.end();
   SpinPhase out;

@@ -158,6 +158,9 @@ class SpinPhaseModel {
   bool pruned_ = false;                   // pulses were dropped: no model before pulses_.front()
   double lastResidualS_ = 0.0;            // see lastResidualS()
   PulseCounts counts_;                    // verdict counters
+  // evaluate(): the index of the first pulse after the last time evaluated, a search hint only
+  // (checked at each use, so any change of pulses_ leaves it merely stale).
+  mutable std::size_t hint_ = 0;
 };
 
 }  // namespace staff::frames
