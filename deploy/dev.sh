@@ -121,7 +121,8 @@ stage_asan() {
 # built with it: a race reported in the daemon makes it exit 66 and the test fail).
 stage_tsan() {
   configure build-tsan -DSTAFF_WERROR=ON -DSTAFF_SANITIZE=thread -DSTAFF_BENCH=OFF
-  ninja -C "$ROOT/build-tsan" -j"$JOBS" daemon_tests reliability_tests
+  # Every binary holding daemon or reliability tests: ctest lists only the tests of built binaries.
+  ninja -C "$ROOT/build-tsan" -j"$JOBS" daemon_tests reliability_tests adversarial_tests journal_input_tests
   TSAN_OPTIONS="halt_on_error=0:exitcode=66:second_deadlock_stack=1:suppressions=$ROOT/tests/reliability/tsan.supp" \
     ctest --test-dir "$ROOT/build-tsan" -L '^(daemon|reliability)$' --output-on-failure --no-tests=error -j2 \
     --timeout 1200
