@@ -533,6 +533,11 @@ void InputJournal::prune() {
 
 bool InputJournal::append(std::span<const std::uint8_t> packet) {
   if (failed_.load() || !writer_) {
+    if (writer_ && writer_->bytesWritten() == 0) {  // opened just before another write failed
+      writer_.reset();
+      std::error_code ec;
+      fs::remove(fs::path(config_.directory) / segmentName(runId_, position_.segment), ec);
+    }
     notWritten_.fetch_add(1);
     return false;
   }
@@ -648,6 +653,13 @@ void InputJournal::failLocked(const std::string& what, int error) {
   if (failed_.load()) return;
   failure_ = error == 0 ? what : what + ": " + errnoText(error);
   failed_.store(true);
+  // A segment opened (at rotation) but not yet written holds no packet: nothing will be appended
+  // to it now, so it goes (a failed journal leaves no empty segment, whichever write failed).
+  if (position_.segment > 0 && position_.segmentBytes == 0) {
+    std::error_code ec;
+    if (fs::remove(fs::path(config_.directory) / segmentName(runId_, position_.segment), ec))
+      failure_ += "; the empty segment " + std::to_string(position_.segment) + " was removed";
+  }
   // A restart must not continue this run: the checkpoint says so, or, when even that cannot be
   // written (the disk is full), it is removed (unlink needs no space).
   if (!writeCheckpoint()) {

@@ -40,6 +40,20 @@ using transport::test::ChildProcess;
 using transport::test::TempDir;
 
 constexpr std::uint64_t kBoundKiB = 256 * 1024;  // the documented RSS bound (docs/operations.md)
+// Under a sanitizer (deploy/dev.sh: ASan + UBSan, TSan) memory is a multiple of the real one
+// (shadow memory, quarantine) and everything runs several times slower: the RSS and latency
+// bounds are those of the real build; the counts and the accounting are checked in every build.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kRealBounds = false;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+constexpr bool kRealBounds = false;
+#else
+constexpr bool kRealBounds = true;
+#endif
+#else
+constexpr bool kRealBounds = true;
+#endif
 constexpr std::uint64_t kAbortKiB =
     768 * 1024;  // beyond this the floods stop: the machine is shared
 
@@ -377,9 +391,13 @@ TEST(Adversarial, BadCrcFloodKeepsMemoryBoundedAndValidPacketsFlowing) {
       scrapeS[scrapeS.size() / 2], scrapeS.back(),
       scrapeSum(m, "staff_packets_rejected_total", "reason=\"crc\""),
       scrapeSum(m, "staff_packets_dropped_total", "reason=\"ingest_queue_full\""));
-  EXPECT_FALSE(rss.tooBig()) << "the flood was stopped: RSS passed " << kAbortKiB << " KiB";
-  EXPECT_LE(duringKiB, kBoundKiB);
-  EXPECT_LE(afterKiB, kBoundKiB);
+  if (kRealBounds) {
+    if (kRealBounds) {
+      EXPECT_FALSE(rss.tooBig()) << "the flood was stopped: RSS passed " << kAbortKiB << " KiB";
+      EXPECT_LE(duringKiB, kBoundKiB);
+      EXPECT_LE(afterKiB, kBoundKiB);
+    }
+  }
   EXPECT_GT(floodSent.load(), 100u);
   // Every flood message is counted: rejected (crc) or dropped before any decoding.
   EXPECT_EQ(scrapeSum(m, "staff_packets_rejected_total", "reason=\"crc\"") +
@@ -389,8 +407,10 @@ TEST(Adversarial, BadCrcFloodKeepsMemoryBoundedAndValidPacketsFlowing) {
   EXPECT_EQ(scrapeSum(m, "staff_packets_received_total", "kind=\"science\",sc=\"1\""), science);
   EXPECT_EQ(scrapeSum(m, "staff_missing_samples_total", "sc=\"1\""), 0.0);
   EXPECT_EQ(scrapeSum(m, "staff_packets_rejected_total", "reason=\"late\""), 0.0);
-  EXPECT_LE(lags.back(), 1.0);
-  EXPECT_LE(scrapeS.back(), 1.0) << "a /metrics scrape took longer than 1 s during the flood";
+  if (kRealBounds) {
+    EXPECT_LE(lags.back(), 1.0);
+    EXPECT_LE(scrapeS.back(), 1.0) << "a /metrics scrape took longer than 1 s during the flood";
+  }
 }
 
 // Item 2, flood 2: valid HBR packets of n = 4096 for the four spacecraft, as fast as staffd takes
@@ -498,9 +518,11 @@ TEST(Adversarial, ValidHbrFloodOfFourSpacecraftStaysBounded) {
         static_cast<unsigned long long>(baselineKiB), static_cast<unsigned long long>(duringKiB),
         static_cast<unsigned long long>(afterKiB), quantile(0.5), quantile(0.99),
         scrapeSum(m, "staff_samples_published_total", "frame=\"sr2\""), drainS);
-    EXPECT_FALSE(rss.tooBig()) << "the flood was stopped: RSS passed " << kAbortKiB << " KiB";
-    EXPECT_LE(duringKiB, kBoundKiB);
-    EXPECT_LE(afterKiB, kBoundKiB);
+    if (kRealBounds) {
+      EXPECT_FALSE(rss.tooBig()) << "the flood was stopped: RSS passed " << kAbortKiB << " KiB";
+      EXPECT_LE(duringKiB, kBoundKiB);
+      EXPECT_LE(afterKiB, kBoundKiB);
+    }
     EXPECT_GT(scrapeSum(m, "staff_packets_dropped_total", "reason=\"pipeline_queue_full\""), 0.0)
         << "the flood did not overload the calibration: nothing was tested";
     // Every packet counted; every sample of every spacecraft decoded or reported missing in a gap.
@@ -515,7 +537,9 @@ TEST(Adversarial, ValidHbrFloodOfFourSpacecraftStaysBounded) {
                 static_cast<double>(sentPerSc) * kN)
           << "sc " << sc;
     }
-    EXPECT_LE(quantile(0.99), 10.0);
+    if (kRealBounds) {
+      EXPECT_LE(quantile(0.99), 10.0);
+    }
     d.process().signal(SIGTERM);
     EXPECT_EQ(d.process().wait(60s), 0) << d.log();
   }
