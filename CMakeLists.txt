@@ -59,8 +59,7 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(ERFA REQUIRED IMPORTED_TARGET erfa)
 pkg_check_modules(NETCDF REQUIRED IMPORTED_TARGET netcdf)  # product files (src/products)
 find_package(ZLIB REQUIRED)                                # GZIP of CDF product files
-pkg_check_modules(LIBZMQ REQUIRED IMPORTED_TARGET libzmq)
-find_package(cppzmq QUIET)
+find_package(cppzmq REQUIRED)                              # ZeroMQ (its target libzmq) for staff_net
 find_package(Protobuf REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)
 find_package(Threads REQUIRED)

@@ -43,7 +43,7 @@ gbench calibration "$BUILD/tests/bench/staff_bench_calibration"
 gbench frames "$BUILD/tests/bench/staff_bench_frames"
 gbench message "$BUILD/tests/bench/staff_bench_message"
 gbench pipeline "$BUILD/tests/bench/staff_bench_pipeline"
-gbench transport "$BUILD/tests/transport/transport_bench"
+gbench transport "$BUILD/tests/bench/transport_bench"
 
 if [[ "e2e" =~ $FILTER || "$FILTER" == "." ]]; then
   # Four spacecraft at HBR (tests/bench/scenarios/hbr_sustained.textproto), made once per length.

@@ -14,7 +14,7 @@
 #include "staff/Commands.hpp"
 #include "staff/PushSocket.hpp"
 #include "staff/TelemetryOptions.hpp"
-#include "transport/FileReplaySource.hpp"
+#include "journal/FileReplaySource.hpp"
 
 namespace staff::cli {
 namespace {

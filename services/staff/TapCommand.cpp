@@ -15,8 +15,8 @@
 #include "core/Time.hpp"
 #include "staff/Commands.hpp"
 #include "staff/v1/messages.pb.h"
-#include "transport/CurveKeys.hpp"
-#include "transport/Topics.hpp"
+#include "net/CurveKeys.hpp"
+#include "config/Topics.hpp"
 
 namespace staff::cli {
 namespace {
