@@ -16,7 +16,7 @@ option(STAFF_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 # Sanitizers of a fuzz build: ASan + UBSan (the default, CI); "undefined" alone is about twice as
 # fast for long runs (docs/reliability.md says which build each long run used).
 set(STAFF_FUZZ_SANITIZERS "address,undefined" CACHE STRING "Sanitizers of a STAFF_FUZZ build")
-option(STAFF_BENCH "Build the Google Benchmark programs" ON)
+option(STAFF_BENCH "Build the Google Benchmark programs (deploy/bench.sh turns it on)" OFF)
 option(STAFF_TESTS "Build the tests" ON)
 
 find_program(STAFF_CCACHE ccache)

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "calibration/TransferFunctionSet.hpp"
+#include "core/BitRate.hpp"
 #include "core/Error.hpp"
 
 namespace staff::transport {
@@ -42,9 +43,11 @@ DaemonCalibrations loadDaemonCalibrations(const DaemonConfig& cfg) {
     for (const auto& pc : cfg.spacecraft) {
       const int sc = pc.spacecraft;
       pipeline::RateCalibrations r;
-      r.nbr = std::make_shared<const calibration::Calibration>(cfg.nbr, 25.0,
+      constexpr auto kNbrHz = static_cast<double>(core::sampleRateHz(core::BitRate::kNbr));
+      constexpr auto kHbrHz = static_cast<double>(core::sampleRateHz(core::BitRate::kHbr));
+      r.nbr = std::make_shared<const calibration::Calibration>(cfg.nbr, kNbrHz,
                                                                tables.get(sc, core::BitRate::kNbr));
-      r.hbr = std::make_shared<const calibration::Calibration>(cfg.hbr, 450.0,
+      r.hbr = std::make_shared<const calibration::Calibration>(cfg.hbr, kHbrHz,
                                                                tables.get(sc, core::BitRate::kHbr));
       out.bySpacecraft[sc] = r;
       out.ids[sc] = {calibration::calibrationId(cfg.nbr, tables, sc, core::BitRate::kNbr),

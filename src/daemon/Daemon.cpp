@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <latch>
 #include <mutex>
 #include <random>
@@ -235,6 +236,44 @@ struct Daemon::Impl {
   void setFailure(const std::string& why) {
     std::lock_guard lock(failureMu);
     if (failureText.empty()) failureText = why;
+  }
+
+  // Runs one thread's body (docs/architecture.md, "Errors"): an exception does not reach
+  // std::terminate; it is logged naming the thread (and the spacecraft), becomes the daemon's
+  // failure (run() returns 1) and stops the daemon as stop() does, so what was received before it
+  // is still published.
+  void guarded(const char* thread, int sc, const std::function<void()>& body) noexcept {
+    std::string what;
+    try {
+      body();
+      return;
+    } catch (const std::exception& e) {
+      what = e.what();
+    } catch (...) {
+      what = "an exception that is not a std::exception";
+    }
+    try {
+      const std::string name = sc > 0 ? std::string(thread) + " sc" + std::to_string(sc) : std::string(thread);
+      log->log(LogLevel::kError, "thread_failed",
+               {{"thread", thread}, {"sc", std::to_string(sc)}, {"error", what},
+                {"detail", "the daemon stops (exit 1) after publishing what it holds"}});
+      setFailure(name + " failed: " + what);
+      stopping.store(true);
+      for (auto& src : sources) src->stop();
+      statusCv.notify_all();
+    } catch (...) {
+      std::abort();  // not even the report could be made (out of memory)
+    }
+  }
+
+  // The publisher's sender stopped on a socket error (sticky): logged once, /healthz 503.
+  void checkPublisher() {
+    const std::string why = publisher->failure();
+    if (why.empty() || publisherFailureReported.exchange(true)) return;
+    metrics->setUnhealthy("publisher failed: " + why);
+    log->log(LogLevel::kError, "publisher_failed",
+             {{"run_id", runId}, {"error", why},
+              {"detail", "nothing more is published; /healthz reports unhealthy: restart staffd"}});
   }
 
   // The sticky journal write failure, reported once: the log, the metric and /healthz.
@@ -566,17 +605,15 @@ struct Daemon::Impl {
     }
   }
 
-  void workerLoop(int sc, const pipeline::PipelineConfig& pcIn) {
+  // `prepared`: set once this worker has counted down workersPrepared (its caller counts down
+  // for it when it fails before).
+  void workerLoop(int sc, const pipeline::PipelineConfig& pcIn, bool& prepared) {
     pipeline::PipelineConfig pc = pcIn;
     pc.deconvolver.latency = replay ? calibration::DeconvolverLatency::kThroughput : calibration::DeconvolverLatency::kLow;
     pipeline::SpacecraftPipeline pipe(pc, calibrations.at(sc));
-    try {
-      if (!replay) pipe.prepare();  // live: FFTW planning before the daemon is ready, not at the first packet
-    } catch (...) {
-      workersPrepared->count_down();
-      throw;
-    }
+    if (!replay) pipe.prepare();  // live: FFTW planning before the daemon is ready, not at the first packet
     workersPrepared->count_down();
+    prepared = true;
     HeaderContext ctx{runId, replay ? v1::REPLAY : v1::LIVE, calibrationIds[sc].first, calibrationIds[sc].second};
     // Restart re-prime (docs/journal.md): the journal's output is regenerated with a scratch
     // numbering; the first `skipUntil` deterministic messages were published before the restart and
@@ -673,6 +710,7 @@ struct Daemon::Impl {
         continue;
       }
       idlePrepare = !replay;
+      if (opt.beforeWorkItem) opt.beforeWorkItem(sc);
       if (std::holds_alternative<JournalEnd>(item->what)) {
         if (priming && position < skipUntil) {
           // The verified journal re-ran to fewer messages than were published: a setting that
@@ -809,6 +847,7 @@ struct Daemon::Impl {
       statusCv.wait_for(lock, interval);
       if (stopping.load() || inputDone.load()) break;
       checkJournal();
+      checkPublisher();
       std::string payload;
       const v1::Status s = status();
       s.SerializeToString(&payload);
@@ -826,6 +865,7 @@ struct Daemon::Impl {
     }
   }
   std::map<std::string, std::uint64_t> dropsLogged;  // status thread only
+  std::atomic<bool> publisherFailureReported{false};  // checkPublisher() logged it
 
   // Status thread, every status interval: the queues' octets and the resident set to the metrics;
   // after a burst (the queues held kTrimAfterQueueBytes or more and hold a quarter of that or less
@@ -986,11 +1026,27 @@ int Daemon::run() {
   Impl& d = *impl_;
   std::latch prepared(static_cast<std::ptrdiff_t>(d.opt.config.spacecraft.size()));
   d.workersPrepared = &prepared;
-  d.decodeThread = std::thread([&d] { d.decodeLoop(); });
-  for (const auto& pc : d.opt.config.spacecraft) d.workers.emplace_back([&d, pc] { d.workerLoop(pc.spacecraft, pc); });
-  d.statusThread = std::thread([&d] { d.statusLoop(); });
+  d.decodeThread = std::thread([&d] {
+    d.guarded("decode", 0, [&d] { d.decodeLoop(); });
+    // After a failure: the workers end with what they hold; the raw queue is emptied so that no
+    // input thread waits for room (replay) before it sees the stop.
+    for (auto& [sc, q] : d.work) q->close();
+    while (!d.raw.closedAndEmpty()) d.raw.pop(std::chrono::milliseconds(100));
+  });
+  for (const auto& pc : d.opt.config.spacecraft)
+    d.workers.emplace_back([&d, pc] {
+      bool countedDown = false;
+      d.guarded("worker", pc.spacecraft, [&] { d.workerLoop(pc.spacecraft, pc, countedDown); });
+      if (!countedDown) d.workersPrepared->count_down();
+      // After a failure: the spacecraft's queue is emptied until the decode thread closes it, so
+      // that the decode thread never waits for room in it (replay).
+      BoundedQueue<WorkItem>& q = *d.work.at(pc.spacecraft);
+      while (!q.closedAndEmpty()) q.pop(std::chrono::milliseconds(100));
+    });
+  d.statusThread = std::thread([&d] { d.guarded("status", 0, [&d] { d.statusLoop(); }); });
   auto startInputs = [&d] {
-    for (auto& src : d.sources) d.inputThreads.emplace_back([&d, p = src.get()] { d.inputLoop(p); });
+    for (auto& src : d.sources)
+      d.inputThreads.emplace_back([&d, p = src.get()] { d.guarded("input", 0, [&d, p] { d.inputLoop(p); }); });
   };
   // Without a journal to re-run first, the inputs start at once: what arrives while the pipelines
   // are prepared (FFTW planning: seconds, more on a loaded machine) waits in the daemon's own
@@ -1040,6 +1096,7 @@ int Daemon::run() {
   d.publishAs(std::string(kStatusTopic), std::move(payload), PublishTag{});
   d.metrics->setReady(false);
   d.publisher->close();
+  d.checkPublisher();
   if (d.journal) {
     d.checkJournal();
     d.journal->closeClean();

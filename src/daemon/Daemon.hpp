@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -23,6 +24,9 @@ struct DaemonOptions {
   ReplayOptions replay;
   telemetry::RawInputPolicy inputPolicy;  // --replay: when its file is wrong input (exit 1)
   std::string version;                    // for staff_build_info and the status message
+  // Tests only (fault injection): spacecraft `sc`'s worker calls it before each item of its queue;
+  // what it throws stands for what a failing pipeline would throw.
+  std::function<void(int sc)> beforeWorkItem;
 };
 
 // Threads (docs/architecture.md):
@@ -42,8 +46,10 @@ class Daemon {
   Daemon& operator=(const Daemon&) = delete;
 
   // Runs until stop() or the end of a replay file; returns the exit status: 0 clean, 1 when a
-  // replay's file was wrong input (telemetry::rawInputProblem) or a journal re-run failed;
-  // failure() then says why.
+  // replay's file was wrong input (telemetry::rawInputProblem), a journal re-run failed or a thread
+  // failed (an exception in a worker, the decode, an input or the status thread: logged as
+  // thread_failed naming it and the spacecraft, then the daemon stops as stop() does); failure()
+  // then says why. The publisher's socket failing does not stop it: /healthz answers 503.
   int run();
   const std::string& failure() const;
   // Thread-safe; also safe to call before run().

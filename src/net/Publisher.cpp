@@ -69,8 +69,10 @@ struct Publisher::Impl {
   std::size_t queuedBytes = 0;         // itemBytes() of what is in queue
   bool closing = false;
 
-  mutable std::mutex statsMutex;       // guards stats
+  mutable std::mutex statsMutex;       // guards stats and failure
   PublisherStats stats;
+  std::string failure;                 // why the sender thread stopped early; empty: it did not
+  std::atomic<bool> injectFailure{false};  // simulateSocketError(): the next send throws
 
   std::atomic<SentObserver*> observer{nullptr};  // told about sent tagged messages
   std::map<std::string, std::string> lastValue;  // retained topic -> last payload (sender thread only)
@@ -149,6 +151,7 @@ struct Publisher::Impl {
   }
 
   void send(Item& item) {
+    if (injectFailure.exchange(false)) throw std::runtime_error("zmq_send: simulated socket error");
     const bool complete = sendTwoFrames(item.topic, item.payload);
     {
       std::lock_guard lock(statsMutex);
@@ -256,11 +259,18 @@ struct Publisher::Impl {
         batch.clear();
         if (sentSome) continue;
         if (stop) break;
-        if (zmq_poll(items, 2, resendWaitMs) < 0 && zmq_errno() != EINTR) break;
+        if (zmq_poll(items, 2, resendWaitMs) < 0 && zmq_errno() != EINTR)
+          throw std::runtime_error(std::string("zmq_poll: ") + zmq_strerror(zmq_errno()));
         if (items[1].revents & ZMQ_POLLIN) wake.drain();
       }
-    } catch (const std::exception&) {
-      // A socket error ends the sender; what is still queued is counted as dropped below.
+    } catch (const std::exception& e) {
+      // A socket error ends the sender: failure() says why (the daemon reports it: /healthz 503);
+      // what is still queued, and whatever is published later, is counted as dropped.
+      std::lock_guard lock(statsMutex);
+      failure = e.what();
+    } catch (...) {
+      std::lock_guard lock(statsMutex);
+      failure = "an exception that is not a std::exception";
     }
     std::lock_guard lock(queueMutex);
     closing = true;
@@ -332,6 +342,16 @@ void Publisher::close() {
 }
 
 void Publisher::setSentObserver(SentObserver* o) { impl_->observer.store(o); }
+
+std::string Publisher::failure() const {
+  std::lock_guard lock(impl_->statsMutex);
+  return impl_->failure;
+}
+
+void Publisher::simulateSocketError() {
+  impl_->injectFailure.store(true);
+  impl_->wake.signal();
+}
 
 bool Publisher::publish(std::string topic, std::string payload, PublishTag tag) {
   auto& i = *impl_;

@@ -97,6 +97,11 @@ class Publisher {
   void setSentObserver(SentObserver* observer);
   // Flushes the queue and stops; idempotent.
   void close();
+  // Why the sender thread stopped before close() (a socket error: nothing more is sent, every
+  // message is counted as dropped); empty while it works. Thread-safe.
+  std::string failure() const;
+  // Tests (fault injection): the sender's next send fails as a socket error does.
+  void simulateSocketError();
 
   PublisherStats stats() const;
   std::map<std::string, std::uint64_t> droppedByTopic() const;  // for the status message

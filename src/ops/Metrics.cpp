@@ -351,6 +351,14 @@ void Metrics::journalWriteFailed(const std::string& reason) {
   healthy_.store(false, std::memory_order_relaxed);
 }
 
+void Metrics::setUnhealthy(const std::string& reason) {
+  {
+    std::lock_guard lock(labelMutex_);
+    if (unhealthyReason_.empty()) unhealthyReason_ = reason;
+  }
+  healthy_.store(false, std::memory_order_relaxed);
+}
+
 void Metrics::journalPacketsNotWritten(std::uint64_t n) { journalNotWritten_->Increment(asDouble(n)); }
 
 std::string Metrics::scrape() const { return prometheus::TextSerializer().Serialize(registry_->Collect()); }

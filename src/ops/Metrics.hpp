@@ -114,6 +114,9 @@ class Metrics {
   void journalWriteFailed(const std::string& reason);
   // staff_journal_packets_not_written_total: accepted packets the failed journal did not record.
   void journalPacketsNotWritten(std::uint64_t n);
+  // A part of the daemon stopped working (sticky, the first reason is kept): /healthz answers 503
+  // with `reason` (the publisher's socket failed: docs/operations.md).
+  void setUnhealthy(const std::string& reason);
   bool healthy() const { return healthy_.load(std::memory_order_relaxed); }
 
   // The Prometheus text exposition of every metric (what GET /metrics returns).

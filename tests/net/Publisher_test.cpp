@@ -306,6 +306,17 @@ TEST(Publisher, CloseFlushesWhatIsQueued) {
   EXPECT_EQ(n, 500);
 }
 
+TEST(Publisher, ASocketErrorIsReportedByFailureAndLaterMessagesAreCountedAsDropped) {
+  Publisher pub(tcpConfig());
+  EXPECT_EQ(pub.failure(), "");
+  pub.simulateSocketError();
+  ASSERT_TRUE(pub.publish("staff.sc1.event", "a"));  // taken by the sender, whose send fails
+  ASSERT_TRUE(waitFor([&] { return !pub.failure().empty(); }, 5s));
+  EXPECT_EQ(pub.failure(), "zmq_send: simulated socket error");
+  EXPECT_FALSE(pub.publish("staff.sc1.event", "b"));  // the sender is gone: dropped, counted
+  EXPECT_GE(pub.droppedByTopic()["staff.sc1.event"], 1u);
+}
+
 TEST(Publisher, RejectsBadConfiguration) {
   PublisherConfig c = tcpConfig();
   c.endpoint = "udp://x";

@@ -156,6 +156,19 @@ TEST(Metrics, HttpEndpoints) {
   EXPECT_EQ(httpGet(m.boundPort(), "/nothing").status, 404);
 }
 
+TEST(Metrics, SetUnhealthyMakesHealthz503WithTheFirstReason) {
+  MetricsConfig c;
+  c.address = "127.0.0.1:0";
+  Metrics m(c);
+  ASSERT_EQ(httpGet(m.boundPort(), "/healthz").status, 200);
+  m.setUnhealthy("publisher failed: zmq_send: simulated socket error");
+  m.setUnhealthy("a second reason");
+  EXPECT_FALSE(m.healthy());
+  const auto r = httpGet(m.boundPort(), "/healthz");
+  EXPECT_EQ(r.status, 503);
+  EXPECT_EQ(r.body, "unhealthy: publisher failed: zmq_send: simulated socket error\n");
+}
+
 TEST(Metrics, BadAddressesAreConfigErrorsAndABusyPortFails) {
   auto make = [](const std::string& address) {
     MetricsConfig c;
