@@ -99,6 +99,11 @@ cmd_demo() {
 
 # ---- test ----------------------------------------------------------------------------------------
 
+# Not under a sanitizer: the two flood tests (tests/reliability/Adversarial_test.cpp) measure RSS
+# and latency bounds of the real build, and under TSan one of them ran for 40 minutes here without
+# ending; they run in stage_ctest (docs/reliability.md, "Adversarial input").
+SANITIZER_EXCLUDED='^Adversarial\.(BadCrcFloodKeepsMemoryBoundedAndValidPacketsFlowing|ValidHbrFloodOfFourSpacecraftStaysBounded)$'
+
 # Stage: the normal build and the whole ctest suite.
 stage_ctest() {
   ctest --test-dir "$ROOT/build" --output-on-failure --no-tests=error -j2
@@ -114,7 +119,7 @@ stage_asan() {
   ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1 \
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 STAFF_SOAK_SECONDS="${STAFF_SOAK_SECONDS_ASAN:-30}" \
     ctest --test-dir "$ROOT/build-asan" --output-on-failure --no-tests=error -j2 --timeout 1200 \
-    -E '^deploy_container$'
+    -E "^deploy_container$|$SANITIZER_EXCLUDED"
 }
 
 # Stage: the daemon integration and reliability tests under ThreadSanitizer (staffd itself is
@@ -125,7 +130,7 @@ stage_tsan() {
   ninja -C "$ROOT/build-tsan" -j"$JOBS" daemon_tests reliability_tests adversarial_tests journal_input_tests
   TSAN_OPTIONS="halt_on_error=0:exitcode=66:second_deadlock_stack=1:suppressions=$ROOT/tests/reliability/tsan.supp" \
     ctest --test-dir "$ROOT/build-tsan" -L '^(daemon|reliability)$' --output-on-failure --no-tests=error -j2 \
-    --timeout 1200
+    --timeout 1200 -E "$SANITIZER_EXCLUDED"
 }
 
 # Stage: the libFuzzer targets (clang), FUZZ_PARALLEL at a time, FUZZ_SECONDS each.
