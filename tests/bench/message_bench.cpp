@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "daemon/MessageBuilder.hpp"
+#include "transport/MessageBuilder.hpp"
 
 namespace staff::transport {
 namespace {

@@ -5,9 +5,9 @@
 
 #include <thread>
 
-#include "support/TestSupport.hpp"
-#include "journal/FileReplaySource.hpp"
-#include "net/Publisher.hpp"
+#include "transport/TransportTestSupport.hpp"
+#include "transport/FileReplaySource.hpp"
+#include "transport/Publisher.hpp"
 
 namespace staff::transport {
 namespace {

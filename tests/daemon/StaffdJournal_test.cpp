@@ -13,7 +13,7 @@
 
 #include "StaffdClients.hpp"
 #include "pipeline/AnalyticStream.hpp"
-#include "support/TestSupport.hpp"
+#include "transport/TransportTestSupport.hpp"
 
 namespace staff {
 namespace {

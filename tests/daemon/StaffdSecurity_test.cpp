@@ -10,7 +10,7 @@
 #include <fstream>
 
 #include "StaffdClients.hpp"
-#include "support/TestSupport.hpp"
+#include "transport/TransportTestSupport.hpp"
 
 namespace staff {
 namespace {

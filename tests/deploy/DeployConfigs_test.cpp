@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "config/DaemonConfig.hpp"
+#include "transport/DaemonConfig.hpp"
 
 namespace staff::transport {
 namespace {

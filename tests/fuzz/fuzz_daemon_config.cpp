@@ -13,7 +13,7 @@
 #include <string>
 
 #include "core/Error.hpp"
-#include "config/DaemonConfig.hpp"
+#include "transport/DaemonConfig.hpp"
 
 namespace {
 

@@ -22,7 +22,7 @@
 
 #include "daemon/StaffdClients.hpp"
 #include "pipeline/AnalyticStream.hpp"
-#include "support/TestSupport.hpp"
+#include "transport/TransportTestSupport.hpp"
 
 namespace staff::adversarial {
 

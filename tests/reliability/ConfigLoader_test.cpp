@@ -4,8 +4,8 @@
 #include <fstream>
 #include <string>
 
-#include "config/DaemonConfig.hpp"
-#include "support/TestSupport.hpp"
+#include "transport/DaemonConfig.hpp"
+#include "transport/TransportTestSupport.hpp"
 
 namespace staff::transport {
 namespace {

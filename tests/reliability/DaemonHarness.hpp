@@ -19,7 +19,7 @@
 
 #include "daemon/StaffdClients.hpp"
 #include "staff/v1/messages.pb.h"
-#include "support/TestSupport.hpp"
+#include "transport/TransportTestSupport.hpp"
 
 namespace staff::reliability {
 
