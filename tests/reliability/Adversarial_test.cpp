@@ -392,11 +392,9 @@ TEST(Adversarial, BadCrcFloodKeepsMemoryBoundedAndValidPacketsFlowing) {
       scrapeSum(m, "staff_packets_rejected_total", "reason=\"crc\""),
       scrapeSum(m, "staff_packets_dropped_total", "reason=\"ingest_queue_full\""));
   if (kRealBounds) {
-    if (kRealBounds) {
-      EXPECT_FALSE(rss.tooBig()) << "the flood was stopped: RSS passed " << kAbortKiB << " KiB";
-      EXPECT_LE(duringKiB, kBoundKiB);
-      EXPECT_LE(afterKiB, kBoundKiB);
-    }
+    EXPECT_FALSE(rss.tooBig()) << "the flood was stopped: RSS passed " << kAbortKiB << " KiB";
+    EXPECT_LE(duringKiB, kBoundKiB);
+    EXPECT_LE(afterKiB, kBoundKiB);
   }
   EXPECT_GT(floodSent.load(), 100u);
   // Every flood message is counted: rejected (crc) or dropped before any decoding.
