@@ -16,7 +16,7 @@ option(STAFF_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 # Sanitizers of a fuzz build: ASan + UBSan (the default, CI); "undefined" alone is about twice as
 # fast for long runs (docs/reliability.md says which build each long run used).
 set(STAFF_FUZZ_SANITIZERS "address,undefined" CACHE STRING "Sanitizers of a STAFF_FUZZ build")
-option(STAFF_BENCH "Build the Google Benchmark programs" ON)
+option(STAFF_BENCH "Build the Google Benchmark programs (deploy/bench.sh turns it on)" OFF)
 option(STAFF_TESTS "Build the tests" ON)
 
 find_program(STAFF_CCACHE ccache)
@@ -59,8 +59,7 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(ERFA REQUIRED IMPORTED_TARGET erfa)
 pkg_check_modules(NETCDF REQUIRED IMPORTED_TARGET netcdf)  # product files (src/products)
 find_package(ZLIB REQUIRED)                                # GZIP of CDF product files
-pkg_check_modules(LIBZMQ REQUIRED IMPORTED_TARGET libzmq)
-find_package(cppzmq QUIET)
+find_package(cppzmq REQUIRED)                              # ZeroMQ (its target libzmq) for staff_net
 find_package(Protobuf REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)
 find_package(Threads REQUIRED)

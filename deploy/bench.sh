@@ -25,6 +25,7 @@ FILTER="${STAFF_BENCH_FILTER:-.}"
 say() { printf '\n== %s\n' "$*" >&2; }
 
 [[ -f "$BUILD/build.ninja" ]] || "$ROOT/deploy/dev.sh" build
+cmake -S "$ROOT" -B "$BUILD" -DSTAFF_BENCH=ON >/dev/null  # the benchmarks are off by default
 ninja -C "$BUILD" staff staffd staff_bench_decode staff_bench_calibration staff_bench_frames \
   staff_bench_message staff_bench_pipeline staff_bench_e2e transport_bench >&2
 mkdir -p "$OUT/streams"
@@ -43,7 +44,7 @@ gbench calibration "$BUILD/tests/bench/staff_bench_calibration"
 gbench frames "$BUILD/tests/bench/staff_bench_frames"
 gbench message "$BUILD/tests/bench/staff_bench_message"
 gbench pipeline "$BUILD/tests/bench/staff_bench_pipeline"
-gbench transport "$BUILD/tests/transport/transport_bench"
+gbench transport "$BUILD/tests/bench/transport_bench"
 
 if [[ "e2e" =~ $FILTER || "$FILTER" == "." ]]; then
   # Four spacecraft at HBR (tests/bench/scenarios/hbr_sustained.textproto), made once per length.

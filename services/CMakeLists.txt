@@ -1,15 +1,23 @@
 # Executables and wiring only: argument parsing, configuration, files, sockets, signals.
-add_library(staff_cli_common STATIC common/Args.cpp common/Json.cpp common/SignalStop.cpp)
+add_library(staff_cli_common STATIC common/Args.cpp common/Json.cpp common/SignalStop.cpp common/ExecSibling.cpp
+  staff/Dispatch.cpp)
 target_include_directories(staff_cli_common PUBLIC ${PROJECT_SOURCE_DIR}/services)
 target_link_libraries(staff_cli_common PUBLIC staff::core PRIVATE staff_warnings)
 
-add_executable(staff staff/main.cpp staff/DecodeCommand.cpp staff/TelemetryOptions.cpp staff/TablesCommand.cpp
-  staff/ReplayCommand.cpp staff/RecordCommand.cpp staff/TapCommand.cpp staff/KeygenCommand.cpp)
+# What both halves of the staff tool use: the telemetry options, `staff sim` (its file output; the
+# live output is staff-net's) and the scenario files.
+add_library(staff_cli_shared STATIC staff/TelemetryOptions.cpp staff/SimCommand.cpp staff/ScenarioFile.cpp)
+target_link_libraries(staff_cli_shared PUBLIC staff_cli_common staff::telemetry staff::simulation staff::products
+  staff::config
+  PRIVATE staff_warnings)
+
+# staff: the batch commands (no ZeroMQ, no prometheus-cpp: tests/architecture checks it); it execs
+# staff-net for the others.
+add_executable(staff staff/main.cpp staff/DecodeCommand.cpp staff/TablesCommand.cpp staff/FramesCommand.cpp
+  staff/CalibrateCommand.cpp)
 target_include_directories(staff PRIVATE ${PROJECT_SOURCE_DIR}/services)
-target_link_libraries(staff PRIVATE staff_cli_common staff::telemetry staff::calibration staff::frames
-  staff::pipeline staff::transport PkgConfig::LIBZMQ staff_warnings)
-target_sources(staff PRIVATE staff/FramesCommand.cpp staff/CalibrateCommand.cpp)
-target_link_libraries(staff PRIVATE staff::products)
+target_link_libraries(staff PRIVATE staff_cli_shared staff::telemetry staff::calibration staff::frames
+  staff::pipeline staff::config staff::products staff_warnings)
 # The version and git commit that product files name (staff/BuildInfo.hpp, rewritten when it changes).
 set(_build_info ${PROJECT_BINARY_DIR}/generated/staff/BuildInfo.hpp)
 add_custom_target(staff_build_info
@@ -19,8 +27,14 @@ add_custom_target(staff_build_info
 add_dependencies(staff staff_build_info)
 target_include_directories(staff PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
+# staff-net: the staff commands that need ZeroMQ (replay, record, tap, keygen, sim --to), run by
+# staff; built whenever staff is.
+add_executable(staff-net staff/NetMain.cpp staff/ReplayCommand.cpp staff/RecordCommand.cpp staff/TapCommand.cpp
+  staff/KeygenCommand.cpp staff/SimLive.cpp)
+target_include_directories(staff-net PRIVATE ${PROJECT_SOURCE_DIR}/services)
+target_link_libraries(staff-net PRIVATE staff_cli_shared staff::net staff::journal cppzmq staff_warnings)
+add_dependencies(staff staff-net)
+
 add_executable(staffd staffd/main.cpp)
-target_link_libraries(staffd PRIVATE staff_cli_common staff::transport staff_warnings)
+target_link_libraries(staffd PRIVATE staff_cli_common staff::daemon staff_warnings)
 target_compile_definitions(staffd PRIVATE STAFF_VERSION="${PROJECT_VERSION}")
-target_sources(staff PRIVATE staff/SimCommand.cpp staff/ScenarioFile.cpp)
-target_link_libraries(staff PRIVATE staff::simulation)

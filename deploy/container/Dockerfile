@@ -13,12 +13,12 @@ RUN deploy/dev.sh deps && rm -rf /var/lib/apt/lists/*
 COPY . .
 RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTAFF_WERROR=ON \
           -DSTAFF_TESTS=OFF -DSTAFF_BENCH=OFF \
- && ninja -C /build staffd staff
+ && ninja -C /build staffd staff staff-net
 
 # ---- runtime: shared libraries only, a non-root user, the configuration -----------------------
 FROM debian:12-slim AS runtime
-# Runtime libraries of staffd and staff (tests/deploy/check_container.py keeps this list complete),
-# and curl for the HEALTHCHECK.
+# Runtime libraries of staffd, staff and staff-net (tests/deploy/check_container.py keeps this
+# list complete), and curl for the HEALTHCHECK.
 ARG RUNTIME_PACKAGES="libzmq5 libprotobuf32 libfftw3-double3 liberfa1 libprometheus-cpp-core1.0 libnetcdf19 curl"
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends ${RUNTIME_PACKAGES} \
@@ -27,7 +27,7 @@ RUN apt-get update \
 RUN groupadd --system --gid 10001 staff \
  && useradd --system --uid 10001 --gid staff --home-dir /var/lib/staff --shell /usr/sbin/nologin staff \
  && install -d -o staff -g staff -m 0750 /var/lib/staff
-COPY --from=build /build/services/staffd /build/services/staff /usr/local/bin/
+COPY --from=build /build/services/staffd /build/services/staff /build/services/staff-net /usr/local/bin/
 # config/ (transfer-function tables and the default configuration), then the container's
 # configuration over the default one: it binds on all interfaces inside the container.
 COPY config/ /etc/staff/

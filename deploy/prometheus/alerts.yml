@@ -1,5 +1,5 @@
 # Alerting rules for staffd (Prometheus 2.x rule file; referenced from prometheus.yml rule_files).
-# Metric names are the ones src/transport/Metrics.cpp exports (issue 5); docs/operations-deploy.md
+# Metric names are the ones src/ops/Metrics.cpp exports (issue 5); docs/operations-deploy.md
 # explains each alert, its threshold and what to do. Tested by tests/deploy (promtool check rules,
 # promtool test rules with deploy/prometheus/alerts_test.yml).
 #

@@ -26,7 +26,7 @@
 #include "staff/TelemetryOptions.hpp"
 #include "telemetry/RawFileReader.hpp"
 #include "telemetry/TelemetryFrontEnd.hpp"
-#include "transport/DaemonConfig.hpp"
+#include "config/DaemonConfig.hpp"
 
 namespace staff::cli {
 namespace {

@@ -11,7 +11,7 @@
 
 #include "common/Args.hpp"
 #include "staff/Commands.hpp"
-#include "transport/CurveKeys.hpp"
+#include "net/CurveKeys.hpp"
 
 namespace staff::cli {
 namespace {

@@ -2,7 +2,7 @@
 // not past a stop request: shared by `staff replay` and `staff sim --to`.
 #pragma once
 
-#include <zmq.h>
+#include <zmq.hpp>
 
 #include <cstdint>
 #include <stdexcept>
@@ -13,16 +13,12 @@
 
 namespace staff::cli {
 
+// cppzmq owns both: the socket closes first, then the context terminates, which waits up to the
+// socket's linger for packets still queued. `socket` is the handle for the C API calls.
 struct PushSocket {
-  void* ctx = zmq_ctx_new();
-  void* socket = zmq_socket(ctx, ZMQ_PUSH);
-  PushSocket() = default;
-  PushSocket(const PushSocket&) = delete;
-  PushSocket& operator=(const PushSocket&) = delete;
-  ~PushSocket() {
-    zmq_close(socket);
-    zmq_ctx_term(ctx);  // waits up to the linger for packets still queued
-  }
+  zmq::context_t context;
+  zmq::socket_t owned{context, zmq::socket_type::push};
+  void* const socket = owned.handle();
 };
 
 // Sends one packet, waiting for room but not past a stop request; false when stopped.

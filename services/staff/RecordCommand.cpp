@@ -11,7 +11,7 @@
 #include "common/SignalStop.hpp"
 #include "staff/Commands.hpp"
 #include "telemetry/RawFileReader.hpp"
-#include "transport/ZmqPacketSource.hpp"
+#include "net/ZmqPacketSource.hpp"
 
 namespace staff::cli {
 namespace {

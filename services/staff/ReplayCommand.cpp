@@ -14,7 +14,7 @@
 #include "staff/Commands.hpp"
 #include "staff/PushSocket.hpp"
 #include "staff/TelemetryOptions.hpp"
-#include "transport/FileReplaySource.hpp"
+#include "journal/FileReplaySource.hpp"
 
 namespace staff::cli {
 namespace {
@@ -144,7 +144,7 @@ int replayCommand(int argc, char** argv) {
   transport::FileReplaySource source(path, options, onProgress);
 
   PushSocket push;
-  HandshakeMonitor monitor(push.ctx, push.socket);
+  HandshakeMonitor monitor(push.context.handle(), push.socket);
   const int linger = static_cast<int>(std::llround(lingerS * 1000.0));
   zmq_setsockopt(push.socket, ZMQ_LINGER, &linger, sizeof linger);
   const int rc = args.flag("bind") ? zmq_bind(push.socket, endpoint.c_str()) : zmq_connect(push.socket, endpoint.c_str());

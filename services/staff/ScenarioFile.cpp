@@ -2,7 +2,7 @@
 // file and line of any value that cannot be used (like transport/DaemonConfig.cpp).
 #include "staff/ScenarioFile.hpp"
 
-#include "transport/TextFormatLocation.hpp"
+#include "config/TextFormatLocation.hpp"
 
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
@@ -14,7 +14,7 @@
 
 #include "core/Error.hpp"
 #include "staff/v1/scenario.pb.h"
-#include "transport/DaemonConfig.hpp"
+#include "config/DaemonConfig.hpp"
 
 namespace staff::cli {
 namespace {

@@ -1,25 +1,23 @@
 // staff sim SCENARIO: the simulated stream of a scenario to a raw packet file (and a truth CSV),
-// or live to a daemon at real-time pace times X. Wiring only: the model is staff_simulation.
-#include <zmq.h>
-
+// or live to a daemon at real-time pace times X (the live output is staff-net's: SimLive.cpp).
+// Wiring only: the model is staff_simulation.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
-#include <thread>
 
 #include "common/Args.hpp"
 #include "common/CsvWriter.hpp"
 #include "common/Json.hpp"
 #include "common/SignalStop.hpp"
-#include "staff/PushSocket.hpp"
 #include "simulation/StreamSimulator.hpp"
 #include "staff/Commands.hpp"
+#include "staff/SimOutput.hpp"
 #include "staff/ScenarioFile.hpp"
-#include "transport/DaemonConfig.hpp"
-#include "transport/ReplayOptions.hpp"
-#include "transport/ReplayPacer.hpp"
+#include "config/DaemonConfig.hpp"
+#include "config/ReplayOptions.hpp"
+#include "common/ExecSibling.hpp"
 
 namespace staff::cli {
 namespace {
@@ -71,9 +69,24 @@ void writeTruth(CsvWriter& csv, const simulation::TruthSample& t) {
   csv.endRow();
 }
 
+// The raw packet file of --out.
+class FileOutput final : public SimPacketOutput {
+ public:
+  explicit FileOutput(const std::string& path) : file_(openWrite(path, "wb")) {}
+  bool put(const simulation::SimPacket& p) override {
+    ok_ = ok_ && std::fwrite(p.bytes.data(), 1, p.bytes.size(), file_.get()) == p.bytes.size();
+    return true;  // a write error is reported at the end, with the summary
+  }
+  bool finish() override { return std::fflush(file_.get()) == 0 && ok_; }
+
+ private:
+  FilePtr file_;
+  bool ok_ = true;
+};
+
 }  // namespace
 
-int simCommand(int argc, char** argv) {
+int simCommand(int argc, char** argv, SimLiveOutputFactory live) {
   Args args(argc, argv, 2, {"help", "bind", "quiet"},
             {"out", "to", "speed", "truth", "seed", "noise-scale", "config", "linger"});
   if (args.flag("help")) {
@@ -111,11 +124,16 @@ int simCommand(int argc, char** argv) {
   if (auto s = args.option("speed")) speed = transport::parseReplaySpeed(*s);
   const double lingerS = args.number("linger", 10.0);
   if (!(lingerS >= 0.0) || !std::isfinite(lingerS)) throw UsageError("--linger needs seconds >= 0");
+  // The live output needs ZeroMQ, which `staff` does not link: staff-net runs it, same arguments.
+  if (to && live == nullptr) return execSibling("staff-net", argv);
 
   simulation::StreamSimulator sim(spec, geometry);
 
-  FilePtr packetFile(nullptr, std::fclose);
-  if (out) packetFile = openWrite(*out, "wb");
+  std::unique_ptr<SimPacketOutput> output;
+  if (out)
+    output = std::make_unique<FileOutput>(*out);
+  else
+    output = live(SimLiveOptions{*to, args.flag("bind"), speed, lingerS});
   FilePtr truthFile(nullptr, std::fclose);
   std::unique_ptr<CsvWriter> truth;
   if (auto t = args.option("truth")) {
@@ -126,24 +144,11 @@ int simCommand(int argc, char** argv) {
         "bx_sr2_nt,by_sr2_nt,bz_sr2_nt,bx_sr2_nodc_nt,by_sr2_nodc_nt,bz_sr2_nodc_nt,dcx_sr2_nt,dcy_sr2_nt,b_perp_nt,"
         "dc_phase_deg,spin_phase_deg,vx_scs,vy_scs,vz_scs,flags,clipped\n");
   }
-  std::unique_ptr<PushSocket> push;
-  if (to) {
-    push = std::make_unique<PushSocket>();
-    const int linger = static_cast<int>(std::llround(lingerS * 1000.0));
-    zmq_setsockopt(push->socket, ZMQ_LINGER, &linger, sizeof linger);
-    const int rc = args.flag("bind") ? zmq_bind(push->socket, to->c_str()) : zmq_connect(push->socket, to->c_str());
-    if (rc != 0) {
-      std::fprintf(stderr, "staff sim: cannot %s %s: %s\n", args.flag("bind") ? "bind" : "connect", to->c_str(),
-                   zmq_strerror(zmq_errno()));
-      return 1;
-    }
-  }
   installStopSignals();
 
   using Clock = std::chrono::steady_clock;
   const auto wall0 = Clock::now();
   auto lastProgress = wall0;
-  transport::ReplayPacer pacer(speed);
   std::uint64_t written[4] = {0, 0, 0, 0};  // by PacketKind value
   std::uint64_t bytes = 0;
   bool ok = true;
@@ -151,17 +156,7 @@ int simCommand(int argc, char** argv) {
   while (!stopRequested() && sim.next(batch)) {
     for (const simulation::SimPacket& p : batch.packets) {
       if (p.lost) continue;
-      if (packetFile) {
-        ok = ok && std::fwrite(p.bytes.data(), 1, p.bytes.size(), packetFile.get()) == p.bytes.size();
-      } else {
-        if (pacer.paced()) {
-          const auto due = pacer.due(p.emitTime, Clock::now());
-          while (!stopRequested() && Clock::now() < due)
-            std::this_thread::sleep_for(std::min<Clock::duration>(due - Clock::now(), std::chrono::milliseconds(100)));
-          if (stopRequested()) break;
-        }
-        if (!sendPacket(push->socket, p.bytes)) break;
-      }
+      if (!output->put(p)) break;
       ++written[static_cast<int>(p.kind) & 3];
       bytes += p.bytes.size();
     }
@@ -177,7 +172,7 @@ int simCommand(int argc, char** argv) {
     }
   }
   if (truth) ok = truth->flush() && ok;
-  if (packetFile) ok = std::fflush(packetFile.get()) == 0 && ok;
+  ok = output->finish() && ok;
   const double seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
   const auto& c = sim.counters();
   JsonObject packets;

@@ -1,5 +1,5 @@
 // staff tap ENDPOINT: prints what a daemon publishes and reports sequence and sample-index gaps.
-#include <zmq.h>
+#include <zmq.hpp>
 
 #include <chrono>
 #include <cinttypes>
@@ -15,8 +15,8 @@
 #include "core/Time.hpp"
 #include "staff/Commands.hpp"
 #include "staff/v1/messages.pb.h"
-#include "transport/CurveKeys.hpp"
-#include "transport/Topics.hpp"
+#include "net/CurveKeys.hpp"
+#include "config/Topics.hpp"
 
 namespace staff::cli {
 namespace {
@@ -93,32 +93,26 @@ int tapCommand(int argc, char** argv) {
   auto prefixes = args.all("topic");
   if (prefixes.empty()) prefixes.push_back("");
 
-  void* ctx = zmq_ctx_new();
-  void* sub = zmq_socket(ctx, ZMQ_SUB);
-  const int zero = 0;
-  zmq_setsockopt(sub, ZMQ_LINGER, &zero, sizeof zero);
-  for (const auto& p : prefixes) zmq_setsockopt(sub, ZMQ_SUBSCRIBE, p.data(), p.size());
+  zmq::context_t ctx;
+  zmq::socket_t sub(ctx, zmq::socket_type::sub);
+  sub.set(zmq::sockopt::linger, 0);
+  for (const auto& p : prefixes) sub.set(zmq::sockopt::subscribe, p);
   const auto serverKey = args.option("curve-server-key");
   const auto clientKey = args.option("curve-key");
-  if (serverKey.has_value() != clientKey.has_value()) {
-    zmq_close(sub);
-    zmq_ctx_term(ctx);
+  if (serverKey.has_value() != clientKey.has_value())
     throw UsageError("--curve-server-key and --curve-key go together");
-  }
   if (serverKey) {
     try {
-      transport::applyCurveClient(sub, *serverKey, *clientKey);
+      transport::applyCurveClient(sub.handle(), *serverKey, *clientKey);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "staff tap: %s\n", e.what());
-      zmq_close(sub);
-      zmq_ctx_term(ctx);
       return 2;
     }
   }
-  if (zmq_connect(sub, endpoint.c_str()) != 0) {
-    std::fprintf(stderr, "staff tap: cannot connect %s: %s\n", endpoint.c_str(), zmq_strerror(zmq_errno()));
-    zmq_close(sub);
-    zmq_ctx_term(ctx);
+  try {
+    sub.connect(endpoint);
+  } catch (const zmq::error_t& e) {
+    std::fprintf(stderr, "staff tap: cannot connect %s: %s\n", endpoint.c_str(), e.what());
     return 1;
   }
   installStopSignals();
@@ -134,18 +128,17 @@ int tapCommand(int argc, char** argv) {
   v1::Status status;
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
-  zmq_msg_t frame;
-  zmq_msg_init(&frame);
+  zmq::message_t frame;
   std::vector<std::string> frames;
   while (!stopRequested() && (maxMessages == 0 || total < maxMessages)) {
     if (seconds > 0 && std::chrono::duration<double>(Clock::now() - start).count() >= seconds) break;
-    zmq_pollitem_t item{sub, 0, ZMQ_POLLIN, 0};
-    if (zmq_poll(&item, 1, 100) <= 0) continue;
+    zmq_pollitem_t item{sub.handle(), 0, ZMQ_POLLIN, 0};
+    if (zmq_poll(&item, 1, 100) <= 0) continue;  // not zmq::poll: a stop signal's EINTR is no error
     frames.clear();
     bool more = true;
-    while (more && zmq_msg_recv(&frame, sub, ZMQ_DONTWAIT) >= 0) {
-      frames.emplace_back(static_cast<const char*>(zmq_msg_data(&frame)), zmq_msg_size(&frame));
-      more = zmq_msg_more(&frame) != 0;
+    while (more && sub.recv(frame, zmq::recv_flags::dontwait)) {
+      frames.emplace_back(frame.data<char>(), frame.size());
+      more = frame.more();
     }
     if (frames.empty()) continue;
     ++total;
@@ -276,9 +269,8 @@ int tapCommand(int argc, char** argv) {
     }
   }
   out.flush();
-  zmq_msg_close(&frame);
-  zmq_close(sub);
-  zmq_ctx_term(ctx);
+  sub.close();  // linger 0: nothing waits
+  ctx.close();
 
   std::uint64_t gaps = 0, missing = 0, discontinuities = 0;
   for (const auto& [topic, t] : tracks) {

@@ -8,11 +8,11 @@
 #include "common/Args.hpp"
 #include "common/SignalStop.hpp"
 #include "core/Error.hpp"
-#include "transport/CurveKeys.hpp"
-#include "transport/Daemon.hpp"
-#include "transport/DaemonCalibrations.hpp"
-#include "transport/DaemonConfig.hpp"
-#include "transport/Log.hpp"
+#include "net/CurveKeys.hpp"
+#include "daemon/Daemon.hpp"
+#include "config/DaemonCalibrations.hpp"
+#include "config/DaemonConfig.hpp"
+#include "ops/Log.hpp"
 
 namespace {
 
@@ -119,13 +119,18 @@ int main(int argc, char** argv) {
     } else if (opt.config.inputs.empty()) {
       throw cli::UsageError("no input: configure inputs { ... }, or give --input ENDPOINT or --replay FILE");
     }
-    for (const auto& in : opt.config.inputs)
-      if (in.curve.enabled)
+    for (std::size_t i = 0; i < opt.config.inputs.size(); ++i) {
+      const auto& in = opt.config.inputs[i];
+      if (in.curve.enabled) {
+        const auto pub = transport::curvePublicKey(in.curve.secretKey, "inputs[" + std::to_string(i) + "].curve");
         std::fprintf(stderr, "staffd: input %s: CURVE, server public key %s, %zu allowed client keys\n",
-                     in.endpoint.c_str(), transport::z85(in.curve.publicKey).c_str(), in.curve.allowed.size());
-    if (opt.config.publisher.curve.enabled)
+                     in.endpoint.c_str(), transport::z85(pub).c_str(), in.curve.allowed.size());
+      }
+    }
+    if (const auto& out = opt.config.publisher.curve; out.enabled)
       std::fprintf(stderr, "staffd: output: CURVE, server public key %s, %zu allowed client keys\n",
-                   transport::z85(opt.config.publisher.curve.publicKey).c_str(), opt.config.publisher.curve.allowed.size());
+                   transport::z85(transport::curvePublicKey(out.secretKey, "output.curve")).c_str(),
+                   out.allowed.size());
     transport::Daemon daemon(std::move(opt));
     cli::installStopSignals();
     std::fprintf(stderr, "staffd: run %s, publishing on %s, metrics on port %u, inputs:", daemon.runId().c_str(),

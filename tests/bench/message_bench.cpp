@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "transport/MessageBuilder.hpp"
+#include "daemon/MessageBuilder.hpp"
 
 namespace staff::transport {
 namespace {

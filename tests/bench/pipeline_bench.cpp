@@ -1,4 +1,4 @@
-// The live daemon's work per science packet, as one staffd worker does it (src/transport/Daemon.cpp
+// The live daemon's work per science packet, as one staffd worker does it (src/daemon/Daemon.cpp
 // workerLoop): SpacecraftPipeline::push of a one-second HBR packet in the kLow latency (every
 // complete window at once), and in the messages variants the Protobuf mapping by MessageBuilder with
 // the live block cut. This is the processing part of the daemon's latency metric (docs/performance.md,
@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "pipeline/PipelineTestSupport.hpp"
-#include "transport/MessageBuilder.hpp"
+#include "daemon/MessageBuilder.hpp"
 
 namespace staff::pipeline {
 namespace {

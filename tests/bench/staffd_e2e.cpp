@@ -44,7 +44,7 @@
 #include "telemetry/ApidMap.hpp"
 #include "telemetry/PacketDecoder.hpp"
 #include "telemetry/RawFileReader.hpp"
-#include "transport/FileReplaySource.hpp"
+#include "journal/FileReplaySource.hpp"
 
 namespace {
 

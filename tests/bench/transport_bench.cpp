@@ -5,9 +5,9 @@
 
 #include <thread>
 
-#include "transport/TransportTestSupport.hpp"
-#include "transport/FileReplaySource.hpp"
-#include "transport/Publisher.hpp"
+#include "support/TestSupport.hpp"
+#include "journal/FileReplaySource.hpp"
+#include "net/Publisher.hpp"
 
 namespace staff::transport {
 namespace {

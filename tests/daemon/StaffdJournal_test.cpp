@@ -13,7 +13,7 @@
 
 #include "StaffdClients.hpp"
 #include "pipeline/AnalyticStream.hpp"
-#include "transport/TransportTestSupport.hpp"
+#include "support/TestSupport.hpp"
 
 namespace staff {
 namespace {

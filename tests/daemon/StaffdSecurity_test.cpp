@@ -10,7 +10,7 @@
 #include <fstream>
 
 #include "StaffdClients.hpp"
-#include "transport/TransportTestSupport.hpp"
+#include "support/TestSupport.hpp"
 
 namespace staff {
 namespace {

@@ -15,7 +15,7 @@
 #include "pipeline/AnalyticStream.hpp"
 #include "staff/v1/messages.pb.h"
 #include "telemetry/TelemetryFrontEnd.hpp"
-#include "transport/TransportTestSupport.hpp"
+#include "support/TestSupport.hpp"
 
 namespace staff {
 namespace {

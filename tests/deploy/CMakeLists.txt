@@ -34,7 +34,7 @@ else()
 endif()
 
 # The shipped daemon configurations (container, Kubernetes) load with the daemon's own loader.
-staff_add_test(deploy_tests SOURCES DeployConfigs_test.cpp DEPS staff::transport LABELS deploy)
+staff_add_test(deploy_tests SOURCES DeployConfigs_test.cpp DEPS staff::config LABELS deploy)
 
 # systemd unit: systemd-analyze verify and the offline security rating (skips without systemd).
 set(_staffd_binary "")
@@ -50,7 +50,7 @@ if(STAFF_DEBIAN_PYTHON3)
   add_test(NAME deploy_kubernetes
            COMMAND ${CMAKE_COMMAND} -E env STAFF_PYTHON_DIR=${PROJECT_BINARY_DIR}/python
                    ${STAFF_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_kubernetes.py)
-  set(_container_binaries $<TARGET_FILE:staff>)
+  set(_container_binaries $<TARGET_FILE:staff> $<TARGET_FILE:staff-net>)
   if(TARGET staffd)
     list(APPEND _container_binaries $<TARGET_FILE:staffd>)
   endif()

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "transport/DaemonConfig.hpp"
+#include "config/DaemonConfig.hpp"
 
 namespace staff::transport {
 namespace {

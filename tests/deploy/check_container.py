@@ -80,9 +80,10 @@ def main():
             f"two stages from Debian 12: {stages}")
     build, runtime = (text.split("\nFROM ")[1], text.split("\nFROM ")[2]) if text.count("\nFROM ") == 2 else ("", "")
     c.check("deploy/dev.sh deps" in build, "build stage installs deploy/dev.sh's PACKAGES (dev.sh deps)")
-    c.check(re.search(r"ninja -C /build staffd staff", build) is not None, "build stage builds staffd and staff")
-    c.check("COPY --from=build /build/services/staffd /build/services/staff /usr/local/bin/" in runtime,
-            "runtime stage copies the binaries")
+    c.check(re.search(r"ninja -C /build staffd staff staff-net", build) is not None,
+            "build stage builds staffd, staff and staff-net")
+    c.check("COPY --from=build /build/services/staffd /build/services/staff /build/services/staff-net /usr/local/bin/"
+            in runtime, "runtime stage copies the binaries (staff-net beside staff: staff runs it)")
     c.check(re.search(r"^COPY config/ /etc/staff/", runtime, re.M) is not None, "config/ copied to /etc/staff")
     user = re.search(r"^USER\s+(\d+)(?::(\d+))?", runtime, re.M)
     c.check(user is not None and int(user.group(1)) != 0, f"runs as numeric non-root user {user.group(0) if user else ''}")

@@ -6,7 +6,7 @@ against the metrics staffd exports.
   unique panel ids, grid positions inside the 24-column grid and not overlapping, every query
   panel on the ${datasource} variable.
 - Every metric name in every PromQL expression (panel targets, template variable queries, alert
-  rules) is one that src/transport/Metrics.cpp registers (parsed from its BuildCounter /
+  rules) is one that src/ops/Metrics.cpp registers (parsed from its BuildCounter /
   BuildGauge / BuildHistogram calls; histograms only with _bucket, _sum or _count) or Prometheus's
   own `up`; and every exported metric appears in the dashboard.
 - With promtool, every dashboard expression (Grafana variables substituted) parses as PromQL: they
@@ -27,7 +27,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SRC = os.path.normpath(os.path.join(HERE, "..", ".."))
 DASHBOARD = os.path.join(SRC, "deploy", "grafana", "staffd-dashboard.json")
 ALERTS = os.path.join(SRC, "deploy", "prometheus", "alerts.yml")
-METRICS_CPP = os.path.join(SRC, "src", "transport", "Metrics.cpp")
+METRICS_CPP = os.path.join(SRC, "src", "ops", "Metrics.cpp")
 
 PROMQL_WORDS = {"by", "without", "on", "ignoring", "group_left", "group_right", "bool", "and", "or", "unless",
                 "offset", "inf", "nan", "atan2", "le"}

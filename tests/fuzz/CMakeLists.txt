@@ -11,7 +11,7 @@ function(staff_add_fuzzer name)
 endfunction()
 staff_add_fuzzer(fuzz_packet_decoder staff::telemetry)
 staff_add_fuzzer(fuzz_raw_file_reader staff::telemetry)
-staff_add_fuzzer(fuzz_daemon_config staff::transport)
+staff_add_fuzzer(fuzz_daemon_config staff::config)
 staff_add_fuzzer(fuzz_ingest staff::pipeline)
 
 set(_seed_stamp ${CMAKE_CURRENT_BINARY_DIR}/seeds/.stamp)

@@ -13,7 +13,7 @@
 #include <string>
 
 #include "core/Error.hpp"
-#include "transport/DaemonConfig.hpp"
+#include "config/DaemonConfig.hpp"
 
 namespace {
 

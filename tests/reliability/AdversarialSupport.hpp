@@ -22,7 +22,7 @@
 
 #include "daemon/StaffdClients.hpp"
 #include "pipeline/AnalyticStream.hpp"
-#include "transport/TransportTestSupport.hpp"
+#include "support/TestSupport.hpp"
 
 namespace staff::adversarial {
 

@@ -7,24 +7,24 @@ if(NOT STAFF_TEST_PYTHON3)
 endif()
 staff_add_test(reliability_tests
   SOURCES FaultInjection_test.cpp SlowSubscriber_test.cpp ConfigLoader_test.cpp TimeOutlier_test.cpp
-          ${PROJECT_SOURCE_DIR}/tests/transport/TransportTestSupport.cpp
-  DEPS staff::transport staff::pipeline staff::proto PkgConfig::LIBZMQ LABELS reliability)
+         
+  DEPS staff::daemon staff::pipeline staff::proto staff_test_support cppzmq LABELS reliability)
 target_compile_definitions(reliability_tests PRIVATE STAFFD_BIN="$<TARGET_FILE:staffd>" STAFF_CLI="$<TARGET_FILE:staff>"
                                                      STAFF_PYTHON3="${STAFF_TEST_PYTHON3}")
 add_dependencies(reliability_tests staffd staff)
 
 # The soak run is its own label: CI runs it in the ASan stage (leaks) and in the normal suite.
 staff_add_test(soak_tests
-  SOURCES Soak_test.cpp ${PROJECT_SOURCE_DIR}/tests/transport/TransportTestSupport.cpp
-  DEPS staff::transport staff::pipeline staff::proto PkgConfig::LIBZMQ LABELS soak)
+  SOURCES Soak_test.cpp
+  DEPS staff::daemon staff::pipeline staff::proto staff_test_support cppzmq LABELS soak)
 target_compile_definitions(soak_tests PRIVATE STAFFD_BIN="$<TARGET_FILE:staffd>")
 add_dependencies(soak_tests staffd)
 
 # Adversarial input (issue 19): floods, idle and trickling HTTP connections, empty and oversized
 # messages, drops in Prometheus, subscriber churn; the long variants behind STAFF_*_SECONDS.
 staff_add_test(adversarial_tests
-  SOURCES Adversarial_test.cpp ${PROJECT_SOURCE_DIR}/tests/transport/TransportTestSupport.cpp
-  DEPS staff::transport staff::pipeline staff::proto PkgConfig::LIBZMQ LABELS reliability)
+  SOURCES Adversarial_test.cpp
+  DEPS staff::daemon staff::pipeline staff::proto staff_test_support cppzmq LABELS reliability)
 target_compile_definitions(adversarial_tests PRIVATE STAFFD_BIN="$<TARGET_FILE:staffd>")
 add_dependencies(adversarial_tests staffd)
 
@@ -32,7 +32,7 @@ add_dependencies(adversarial_tests staffd)
 # mode, wrong input to every tool, configuration paths and tables, --input and CURVE, against the
 # real staffd and staff (docs/reliability.md, "Adversarial test (issue 19)").
 staff_add_test(journal_input_tests
-  SOURCES JournalDamage_test.cpp StopAndWrongInput_test.cpp ConfigChecks_test.cpp ${PROJECT_SOURCE_DIR}/tests/transport/TransportTestSupport.cpp
-  DEPS staff::transport staff::pipeline staff::proto PkgConfig::LIBZMQ LABELS reliability)
+  SOURCES JournalDamage_test.cpp StopAndWrongInput_test.cpp ConfigChecks_test.cpp
+  DEPS staff::daemon staff::pipeline staff::proto staff_test_support cppzmq LABELS reliability)
 target_compile_definitions(journal_input_tests PRIVATE STAFFD_BIN="$<TARGET_FILE:staffd>" STAFF_CLI="$<TARGET_FILE:staff>")
 add_dependencies(journal_input_tests staffd staff)

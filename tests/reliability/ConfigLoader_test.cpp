@@ -4,8 +4,8 @@
 #include <fstream>
 #include <string>
 
-#include "transport/DaemonConfig.hpp"
-#include "transport/TransportTestSupport.hpp"
+#include "config/DaemonConfig.hpp"
+#include "support/TestSupport.hpp"
 
 namespace staff::transport {
 namespace {

@@ -19,7 +19,7 @@
 
 #include "daemon/StaffdClients.hpp"
 #include "staff/v1/messages.pb.h"
-#include "transport/TransportTestSupport.hpp"
+#include "support/TestSupport.hpp"
 
 namespace staff::reliability {
 

@@ -7,6 +7,6 @@ staff_add_test(simulation_tests
 # `staff sim` and `staff calibrate` run as processes, as users run them.
 staff_add_test(simulation_cli_tests
   SOURCES SimCommand_test.cpp
-  DEPS staff::telemetry PkgConfig::LIBZMQ LABELS simulation)
+  DEPS staff::telemetry cppzmq LABELS simulation)
 target_compile_definitions(simulation_cli_tests PRIVATE STAFF_CLI="$<TARGET_FILE:staff>")
 add_dependencies(simulation_cli_tests staff)

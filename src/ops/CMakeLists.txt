@@ -1,0 +1,6 @@
+# staff_ops: what an operator sees of the daemon: Prometheus metrics, the poll(2) HTTP server of
+# /metrics /healthz /readyz, logging, and the eventfd wake-up the daemon's threads share.
+staff_add_library(ops
+  SOURCES Metrics.cpp HttpServer.cpp Log.cpp EventFd.cpp
+  PUBLIC_DEPS staff::core staff::telemetry staff::config prometheus-cpp::core Threads::Threads)
+target_compile_definitions(staff_ops PRIVATE STAFF_VERSION="${PROJECT_VERSION}")
