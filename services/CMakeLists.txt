@@ -8,7 +8,7 @@ add_executable(staff staff/main.cpp staff/DecodeCommand.cpp staff/TelemetryOptio
 target_include_directories(staff PRIVATE ${PROJECT_SOURCE_DIR}/services)
 target_link_libraries(staff PRIVATE staff_cli_common staff::telemetry staff::calibration staff::frames
   staff::pipeline staff::transport PkgConfig::LIBZMQ staff_warnings)
-target_sources(staff PRIVATE staff/FramesCommand.cpp staff/CalibrateCommand.cpp)
+target_sources(staff PRIVATE staff/FramesCommand.cpp staff/CalibrateCommand.cpp staff/TfResponseCommand.cpp)
 
 add_executable(staffd staffd/main.cpp)
 target_link_libraries(staffd PRIVATE staff_cli_common staff::transport staff_warnings)

@@ -31,8 +31,9 @@ one per input sample (quality: bit set of docs/calibration.md).
 
   --config CFG            daemon configuration (config/staffd.textproto): APIDs, tables,
                           calibration parameters, frames
-  --preset caa|themis     calibration preset (overrides the configuration's)
-  --frame dss|sr2|isr2|gse  output frame (default dss)
+  --preset caa|themis|staff  calibration preset (overrides the configuration's)
+  --frame scs|dss|sr2|isr2|gse  output frame (default dss); scs: the sensor axes x, y, z as the
+                          transfer functions are (no permutation to DSS: THEMIS/SPEDAS use)
   --with-dc               add the spin-plane DC field back (paper step 5; sr2, isr2, gse)
   --dc-out DC.csv         spin-plane DC field per sample:
                           tt2000_ns,bx_sr2_nt,by_sr2_nt,b_perp_nt,phase_deg,theta_deg
@@ -43,17 +44,19 @@ one per input sample (quality: bit set of docs/calibration.md).
 Volts input (--volts-csv): FILE is a CSV t_s,x_v,y_v,z_v in SCS sampled at --rate-hz, with
 transfer functions PREFIX_x.csv, PREFIX_y.csv, PREFIX_z.csv. The spin fit and despin need
 --spin-period-s and --spin-phase0-deg (phase of SRS X at t = 0); without them the fit is off
-and only --frame dss is possible. --nkern, --nshift, --f-cut-hz override the preset.
+and only --frame dss or scs is possible. --nkern, --nshift, --f-cut-hz override the preset
+(default caa).
 )";
 
-enum class OutFrame { kDss, kSr2, kIsr2, kGse };
+enum class OutFrame { kScs, kDss, kSr2, kIsr2, kGse };
 
 OutFrame parseFrame(const std::string& s) {
+  if (s == "scs") return OutFrame::kScs;
   if (s == "dss") return OutFrame::kDss;
   if (s == "sr2") return OutFrame::kSr2;
   if (s == "isr2") return OutFrame::kIsr2;
   if (s == "gse") return OutFrame::kGse;
-  throw UsageError("--frame must be dss, sr2, isr2 or gse, got '" + s + "'");
+  throw UsageError("--frame must be scs, dss, sr2, isr2 or gse, got '" + s + "'");
 }
 
 struct Writer {
@@ -68,6 +71,7 @@ struct Writer {
       Eigen::Vector3d b = Eigen::Vector3d::Zero();
       const Eigen::Vector3d dcSr2 = s.dcSr2.v;
       switch (frame) {
+        case OutFrame::kScs: b = s.bScs.v; break;
         case OutFrame::kDss: b = s.bDss.v; break;
         case OutFrame::kSr2: b = s.bSr2.v + (withDc ? dcSr2 : Eigen::Vector3d::Zero()); break;
         case OutFrame::kIsr2: {
@@ -203,7 +207,8 @@ int calibrateVolts(const Args& args, const std::string& file) {
   const bool spin = args.option("spin-period-s").has_value();
   if (spin != args.option("spin-phase0-deg").has_value())
     throw UsageError("--spin-period-s and --spin-phase0-deg go together");
-  if (!spin && frame != OutFrame::kDss) throw UsageError("--frame other than dss needs --spin-period-s and --spin-phase0-deg");
+  if (!spin && frame != OutFrame::kDss && frame != OutFrame::kScs)
+    throw UsageError("--frame other than dss or scs needs --spin-period-s and --spin-phase0-deg");
   const auto core = core::BitRate::kNbr;  // calibration key only: the clock runs at --rate-hz
   calibration::CalibrationParams p =
       calibration::CalibrationParams::preset(args.option("preset").value_or("caa"), fs >= 450 ? core::BitRate::kHbr : core);

@@ -5,6 +5,7 @@ namespace staff::cli {
 
 int decodeCommand(int argc, char** argv);
 int tfModelCommand(int argc, char** argv);
+int tfResponseCommand(int argc, char** argv);
 int framesCommand(int argc, char** argv);
 int replayCommand(int argc, char** argv);
 int recordCommand(int argc, char** argv);

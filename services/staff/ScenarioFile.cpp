@@ -107,6 +107,14 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
     if (dc.reversal().has_after_scale()) r.afterScale = dc.reversal().after_scale();
     s.dcField.reversal = r;
   }
+  for (const auto& r : dc.ramps()) {
+    simulation::RampSpec o;
+    o.atS = r.at_s();
+    o.durationS = r.duration_s();
+    o.changeGseNt = vec(r.change_gse_nt());
+    o.shape = r.shape() == v1::SimDcRamp::TANH ? simulation::RampShape::kTanh : simulation::RampShape::kLinear;
+    s.dcField.ramps.push_back(o);
+  }
 
   for (const auto& w : in.waves()) {
     simulation::WaveSpec o;

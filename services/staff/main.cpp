@@ -21,6 +21,7 @@ constexpr Command kCommands[] = {
     {"calibrate", staff::cli::calibrateCommand, "calibrate a raw packet file (or volts CSV) to CSV waveforms"},
     {"frames", staff::cli::framesCommand, "frame matrices: GEI J2000 -> GSE, SR2 axes in GSE"},
     {"tf-model", staff::cli::tfModelCommand, "write the analytic-model transfer-function tables"},
+    {"tf-response", staff::cli::tfResponseCommand, "a calibration's kernel response against 1/alpha, leakage, noise gain"},
     {"replay", staff::cli::replayCommand, "push a raw packet file to a daemon at its recorded pace"},
     {"record", staff::cli::recordCommand, "record raw packets from ZeroMQ to (rotating) files"},
     {"tap", staff::cli::tapCommand, "print a daemon's published messages, report sequence gaps"},
@@ -30,7 +31,7 @@ constexpr Command kCommands[] = {
 
 void usage(std::FILE* out) {
   std::fprintf(out, "usage: staff <command> [options]\n\ncommands:\n");
-  for (const auto& c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary);
+  for (const auto& c : kCommands) std::fprintf(out, "  %-11s %s\n", c.name, c.summary);
   std::fprintf(out, "\n`staff <command> --help` describes a command.\n");
 }
 

@@ -33,7 +33,7 @@ message), calibrated SR2/GSE waveforms, spin-plane DC field, spectra, events and
   --input ENDPOINT      replace the configured inputs by one PULL socket bound at ENDPOINT
   --output ENDPOINT     override output.endpoint (tcp://127.0.0.1:0 style ports: use '*')
   --metrics HOST:PORT   override metrics.address (port 0: ephemeral)
-  --preset caa|themis   override calibration.preset
+  --preset caa|themis|staff  override calibration.preset
   --version             print the version
 
 SIGINT/SIGTERM: stop ingest, flush every pipeline (edge outputs), publish, exit 0.

@@ -7,7 +7,7 @@ namespace staff::calibration {
 
 Calibration::Calibration(const CalibrationParams& params, double fs, std::array<TransferFunction, 3> tfs)
     : tfs_(std::move(tfs)) {
-  kernels_ = designKernels(params, fs, {&tfs_[0], &tfs_[1], &tfs_[2]});
+  kernels_ = sharedKernels(params, fs, {&tfs_[0], &tfs_[1], &tfs_[2]});
 }
 
 std::complex<double> Calibration::alpha(int component, double f) const {

@@ -3,6 +3,7 @@
 
 #include <array>
 #include <complex>
+#include <memory>
 #include <string>
 
 #include "calibration/KernelDesign.hpp"
@@ -14,12 +15,13 @@ namespace staff::calibration {
 
 class Calibration {
  public:
-  // Validates the parameters and checks that each table covers [f_cut, f_max].
+  // Validates the parameters and checks that each table covers [f_cut, f_max]. The kernels come from
+  // sharedKernels: designed once for every calibration of the same parameters and table values.
   Calibration(const CalibrationParams& params, double sampleRateHz, std::array<TransferFunction, 3> tfs);
 
-  const CalibrationParams& params() const { return kernels_.params; }
-  const KernelSet& kernels() const { return kernels_; }
-  double sampleRateHz() const { return kernels_.sampleRateHz; }
+  const CalibrationParams& params() const { return kernels_->params; }
+  const KernelSet& kernels() const { return *kernels_; }
+  double sampleRateHz() const { return kernels_->sampleRateHz; }
   const TransferFunction& transferFunction(int component) const { return tfs_[component]; }
 
   // alpha of one component at f, as the calibration reads its table.
@@ -39,7 +41,7 @@ class Calibration {
   std::int64_t windowStart(std::int64_t k) const { return k * params().nshift - params().firstKept(); }
 
  private:
-  KernelSet kernels_;                   // window, 1/alpha on the bins, FIR kernels
+  std::shared_ptr<const KernelSet> kernels_;  // window, fit weight, 1/alpha on the bins, FIR kernels
   std::array<TransferFunction, 3> tfs_;  // per SCS component, for alpha at the spin frequency
 };
 

@@ -7,6 +7,25 @@
 
 namespace staff::calibration {
 
+std::string_view kernelDesignName(KernelDesign d) {
+  return d == KernelDesign::kLeastSquares ? "least_squares" : "windowed_inverse";
+}
+bool parseKernelDesign(std::string_view s, KernelDesign& out) {
+  if (s == "windowed_inverse") out = KernelDesign::kWindowedInverse;
+  else if (s == "least_squares") out = KernelDesign::kLeastSquares;
+  else return false;
+  return true;
+}
+
+std::string_view fitWindowKindName(FitWindowKind k) {
+  switch (k) {
+    case FitWindowKind::kKernelWindow: return "kernel_window";
+    case FitWindowKind::kGaussian: return "gaussian";
+    case FitWindowKind::kBlackman: return "blackman";
+  }
+  return "unknown";
+}
+
 std::string_view fitModelName(FitModel m) {
   switch (m) {
     case FitModel::kSpinTone: return "spin_tone";
@@ -58,11 +77,26 @@ CalibrationParams CalibrationParams::themis(core::BitRate rate) {
   return p;
 }
 
+CalibrationParams CalibrationParams::staff(core::BitRate rate) {
+  CalibrationParams p = caa(rate);
+  p.kernelDesign = KernelDesign::kLeastSquares;
+  // Measured per rate (docs/calibration.md 9): the pass band from 0.5 Hz (HBR) / 0.2 Hz (NBR),
+  // where the transition from f_cut still leaves the kernel's error below 0.5 %.
+  p.leastSquares.passBandStartHz = rate == core::BitRate::kNbr ? 0.2 : 0.5;
+  p.leastSquares.stopBandWeight = 10.0;
+  p.leastSquares.transitionWeight = 1e-3;
+  p.leastSquares.gridDensity = 8;
+  p.fitWindow.kind = FitWindowKind::kBlackman;
+  p.fitWindow.widthS = 0.0;  // the whole window: 40.96 s (NBR), 9.10 s (HBR)
+  return p;
+}
+
 CalibrationParams CalibrationParams::preset(std::string_view name, core::BitRate rate) {
   if (name == "caa") return caa(rate);
   if (name == "themis") return themis(rate);
+  if (name == "staff") return staff(rate);
   throw core::ConfigError("calibration.preset", "unknown preset '" + std::string(name) + "'",
-                          "use caa or themis");
+                          "use caa, themis or staff");
 }
 
 double CalibrationParams::fMaxFor(double sampleRateHz) const {
@@ -87,6 +121,44 @@ void CalibrationParams::validate(double fs, const std::string& prefix) const {
     throw core::ConfigError(prefix + ".min_gain_v_per_nt", "must be >= 0", "use 0 (off) or 1e-6 (THEMIS)");
   if (fit == FitModel::kSpinTone && nkern < 8)
     throw core::ConfigError(prefix + ".nkern", "too short for a spin fit", "use at least one spin period");
+  if (kernelDesign == KernelDesign::kLeastSquares) {
+    const LeastSquaresDesign& ls = leastSquares;
+    const std::string f = prefix + ".least_squares.";
+    if (!(ls.passBandStartHz > fCutHz && ls.passBandStartHz < fMaxFor(fs)))
+      throw core::ConfigError(f + "pass_band_start_hz", "must be above f_cut_hz and below f_max",
+                              "use 0.5 (HBR) or 0.2 (NBR), the staff preset's");
+    if (ls.passBandEndHz != 0.0 && !(ls.passBandEndHz > ls.passBandStartHz && ls.passBandEndHz <= fMaxFor(fs)))
+      throw core::ConfigError(f + "pass_band_end_hz", "must be 0 (0.95 x Nyquist) or in (pass_band_start_hz, f_max]",
+                              "use 0");
+    if (!(ls.stopBandWeight > 0.0 && ls.stopBandWeight <= 1e6))
+      throw core::ConfigError(f + "stop_band_weight", "must be in (0, 1e6]", "use 10 (the staff preset's)");
+    if (!(ls.transitionWeight > 0.0 && ls.transitionWeight <= 1e3))
+      throw core::ConfigError(f + "transition_weight", "must be in (0, 1000]", "use 0.001 (the staff preset's)");
+    if (ls.gridDensity < 2 || ls.gridDensity > 64)
+      throw core::ConfigError(f + "grid_density", "must be 2..64 grid points per kernel bin",
+                              "use 8 (the staff preset's)");
+  }
+  if (fitWindow.kind != FitWindowKind::kKernelWindow) {
+    const std::string f = prefix + ".fit_window.";
+    if (fitWeights == FitWeights::kUniform)
+      throw core::ConfigError(prefix + ".fit_weights", "a fit window is set but fit_weights is UNIFORM",
+                              "write fit_weights: WINDOW, or fit_window { shape: KERNEL_WINDOW }");
+    if (fitWindow.widthS < 0.0 || fitWindow.widthSpinPeriods < 0.0 ||
+        (fitWindow.widthSpinPeriods > 0.0 && fitWindow.widthS > 0.0))
+      throw core::ConfigError(f + "width_spin_periods", "set either width_s or width_spin_periods, not below 0",
+                              "keep one of the two");
+    if (!(fitWindow.nominalSpinPeriodS >= 0.5 && fitWindow.nominalSpinPeriodS <= 60.0))
+      throw core::ConfigError(f + "nominal_spin_period_s", "must be in [0.5, 60] s", "use 4 (Cluster)");
+    const double width = fitWindow.widthSeconds(), windowS = nkern / fs;
+    if (fitWindow.kind == FitWindowKind::kGaussian && !(width * fs >= 2.0 && width <= 1e4))
+      throw core::ConfigError(f + "width_s", "the gaussian's sigma must be at least 2 samples and at most 1e4 s",
+                              "use a sigma of a few seconds");
+    if (fitWindow.kind == FitWindowKind::kBlackman && width != 0.0 && !(width * fs >= 8.0 && width <= windowS))
+      throw core::ConfigError(f + "width_s",
+                              "the Blackman window's length must be 8 samples to Nkern / fs = " +
+                                  std::to_string(windowS) + " s",
+                              "use 0 (the whole window, the staff preset's)");
+  }
 }
 
 std::string CalibrationParams::describe() const {
@@ -97,6 +169,13 @@ std::string CalibrationParams::describe() const {
     << ";f_max=" << fMaxHz << ";fit=" << fitModelName(fit) << ";weights=" << fitWeightsName(fitWeights)
     << ";interp=" << (interpolation == Interpolation::kLogGainPhase ? "log" : "linear")
     << ";min_gain=" << minGainVPerNt;
+  if (kernelDesign != KernelDesign::kWindowedInverse) {
+    s << ";design=" << kernelDesignName(kernelDesign) << ";f_pass=" << leastSquares.passBandStartHz
+      << ";f_pass_end=" << leastSquares.passBandEndHz << ";w_stop=" << leastSquares.stopBandWeight << ";w_trans=" << leastSquares.transitionWeight
+      << ";grid=" << leastSquares.gridDensity;
+  }
+  if (fitWindow.kind != FitWindowKind::kKernelWindow)
+    s << ";fit_window=" << fitWindowKindName(fitWindow.kind) << ";fit_width_s=" << fitWindow.widthSeconds();
   return s.str();
 }
 

@@ -1,6 +1,8 @@
-// Parameters of the continuous calibration (paper Sect. 6.3-6.4, Table 1) and the two presets.
+// Parameters of the continuous calibration (paper Sect. 6.3-6.4, Table 1) and the presets: `caa`
+// and `themis` (the paper's and SPEDAS's methods), `staff` (designed kernels, docs/calibration.md 9).
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -23,6 +25,54 @@ enum class FitWeights {
   kUniform,  // every valid sample alike (the paper's literal reading)
 };
 
+// How the Nshift FIR kernels are obtained from 1/alpha (docs/calibration.md 4 and 9).
+enum class KernelDesign {
+  kWindowedInverse,  // the paper (6.1, 6.4.2): Nkern-point IFFT of the masked 1/alpha, times w
+  kLeastSquares,     // a weighted least-squares FIR fit of 1/alpha on a dense frequency grid
+};
+
+// The least-squares design (KernelDesign::kLeastSquares). Over a grid of gridDensity points per
+// kernel bin (fs / Nkern) from 0 to Nyquist it minimises sum W(f) |G(f) - D(f)|^2, G the kernel's
+// response: in the pass band [passBandStartHz, passBandEnd] D = 1/alpha, W = |alpha|^2 (the
+// relative error); in the stop band below f_cut (and above f_max) D = 0, W = stopBandWeight
+// |alpha(passBandStartHz)|^2 (|G| relative to the pass band's start); in the transition band
+// (f_cut, passBandStartHz) D = T/alpha with T a raised cosine from 0 to 1 and W = transitionWeight
+// |alpha|^2, so that |G| stays below |1/alpha| there; between passBandEnd and f_max D = 1/alpha,
+// W = transitionWeight |alpha|^2 (near Nyquist a real kernel cannot follow the phase of 1/alpha:
+// G(fs/2) is real).
+struct LeastSquaresDesign {
+  double passBandStartHz = 0.5;
+  double passBandEndHz = 0.0;  // 0: 0.95 x Nyquist (or f_max when lower)
+  double stopBandWeight = 10.0;
+  double transitionWeight = 1e-3;
+  int gridDensity = 8;
+
+  double passBandEndFor(double fMaxHz, double sampleRateHz) const {
+    return passBandEndHz > 0.0 ? passBandEndHz : std::min(fMaxHz, 0.95 * sampleRateHz / 2.0);
+  }
+};
+
+// The weight of the window-weighted spin fit (FitWeights::kWindow), centred on the window and cut at
+// its ends. Its leakage decides how close to the spin frequency a wave keeps its amplitude (the fit
+// takes part of any wave within a few 1/width of it): docs/calibration.md 9 has the measurements.
+enum class FitWindowKind {
+  kKernelWindow,  // the calibration window w itself: the paper's coupling (caa, themis)
+  kGaussian,      // exp(-((j - (N-1)/2) / (width fs))^2 / 2): width is sigma
+  kBlackman,      // 0.42 + 0.5 cos(2 pi x) + 0.08 cos(4 pi x), x = (j - (N-1)/2) / (width fs) in
+                  // [-1/2, 1/2], 0 outside: width is the full length (0: the window's, Nkern / fs)
+};
+struct FitWindow {
+  FitWindowKind kind = FitWindowKind::kKernelWindow;
+  double widthS = 0.0;              // seconds ...
+  double widthSpinPeriods = 0.0;    // ... or, when > 0, spin periods of nominalSpinPeriodS
+  double nominalSpinPeriodS = 4.0;  // Cluster's 15 rpm (the kernels are fixed: a nominal period)
+
+  double widthSeconds() const { return widthSpinPeriods > 0.0 ? widthSpinPeriods * nominalSpinPeriodS : widthS; }
+};
+std::string_view fitWindowKindName(FitWindowKind k);
+
+std::string_view kernelDesignName(KernelDesign d);
+bool parseKernelDesign(std::string_view s, KernelDesign& out);
 std::string_view fitModelName(FitModel m);
 std::string_view fitWeightsName(FitWeights w);
 bool parseFitModel(std::string_view s, FitModel& out);
@@ -38,6 +88,9 @@ struct CalibrationParams {
   FitWeights fitWeights = FitWeights::kWindow;
   Interpolation interpolation = Interpolation::kLogGainPhase;  // how tables are read
   double minGainVPerNt = 0.0;       // |alpha| below this is raised to it (THEMIS: 1e-6); 0 = off
+  KernelDesign kernelDesign = KernelDesign::kWindowedInverse;
+  LeastSquaresDesign leastSquares;  // kernelDesign kLeastSquares only
+  FitWindow fitWindow;              // fitWeights kWindow only
 
   // CAA (paper Table 1): gaussian window, Nkern 1024 (NBR) / 4096 (HBR), Nshift 2, f_cut 0.1 Hz,
   // spin-tone fit weighted by the window.
@@ -45,7 +98,11 @@ struct CalibrationParams {
   // SPEDAS thm_cal_scm step 3: periodic Hann, Nkern = 8 x sample rate (mk = 8), every sample kept
   // (Nshift 1), |alpha| >= 1e-6, tables linear in f and clamped, no spin fit, window mean removed.
   static CalibrationParams themis(core::BitRate rate);
-  // By name ("caa" or "themis"); throws core::ConfigError for another name.
+  // The project's recommended calibration: the CAA Nkern, Nshift and f_cut, least-squares kernels
+  // and a spin fit weighted by its own window, a Blackman of the whole window (chosen by
+  // measurement per rate, docs/calibration.md 9).
+  static CalibrationParams staff(core::BitRate rate);
+  // By name ("caa", "themis" or "staff"); throws core::ConfigError for another name.
   static CalibrationParams preset(std::string_view name, core::BitRate rate);
 
   // Effective upper frequency for a sample rate (fMaxHz or Nyquist).
@@ -54,7 +111,8 @@ struct CalibrationParams {
   int firstKept() const { return nkern / 2 - nshift / 2; }
   // Throws core::ConfigError naming `prefix`.field with the fix.
   void validate(double sampleRateHz, const std::string& prefix = "calibration") const;
-  // Stable text of every parameter (hashed into the calibration id).
+  // Stable text of every parameter (hashed into the calibration id). The kernel design and the fit
+  // window are described only when they differ from the paper's, so that caa and themis ids stay.
   std::string describe() const;
 };
 

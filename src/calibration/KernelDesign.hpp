@@ -1,10 +1,12 @@
-// Kernel design (paper Sect. 6.1-6.4): the inverse transfer function on the window's FFT bins, its
-// impulse response, and the FIR kernels g^(c) that reproduce "keep position c of the calibrated
-// window" (docs/calibration.md, "FIR equivalence").
+// Kernel design (paper Sect. 6.1-6.4): the inverse transfer function on the window's FFT bins and
+// the FIR kernels g^(c) that reproduce "keep position c of the calibrated window" (docs/calibration.md,
+// "FIR equivalence"), or least-squares kernels fitted to 1/alpha (KernelDesign::kLeastSquares,
+// LeastSquaresKernel.hpp; docs/calibration.md 9); and the weight of the window-weighted spin fit.
 #pragma once
 
 #include <array>
 #include <complex>
+#include <memory>
 #include <vector>
 
 #include "calibration/CalibrationParams.hpp"
@@ -18,11 +20,14 @@ std::complex<double> effectiveAlpha(const TransferFunction& tf, const Calibratio
 
 struct ComponentKernel {
   // H_n = 1/alpha(f_n) for f_cut <= f_n <= f_max, else 0; n = 0..N/2, f_n = n fs / N; the Nyquist
-  // bin is made real (its real part), as Re(IFFT) would.
+  // bin is made real (its real part), as Re(IFFT) would. The reference calibrator's route for
+  // windowed-inverse kernels; the target of every design.
   std::vector<std::complex<double>> inverseResponse;
-  // h = IFFT(H) (real, length N): h[m] = (1/N) sum_n H_n e^{2 pi i n m / N}.
+  // Windowed inverse only: h = IFFT(H) (real, length N): h[m] = (1/N) sum_n H_n e^{2 pi i n m / N}.
   std::vector<double> impulse;
-  // g^(c)_j = h[(c - j) mod N] w_j for each kept position c = firstKept() + i, i < Nshift.
+  // One kernel per kept position c = firstKept() + i, i < Nshift, length N: windowed inverse
+  // g^(c)_j = h[(c - j) mod N] w_j; least squares the fitted taps. Output at window start s:
+  // y(s + c) = sum_j g^(c)_j r_{s+j}, with response G(f) = sum_j g^(c)_j e^{2 pi i f (j - c) / fs}.
   std::vector<std::vector<double>> kernels;
 };
 
@@ -30,12 +35,23 @@ struct ComponentKernel {
 struct KernelSet {
   CalibrationParams params;
   double sampleRateHz = 0.0;
-  std::vector<double> window;              // w_j, length N
+  std::vector<double> window;     // w_j, length N: the paper's weighting function
+  // u_j of the window-weighted spin fit, length N: w (params.fitWindow kKernelWindow, the paper's
+  // coupling) or the fit window's own gaussian or Blackman (FitWindowKind).
+  std::vector<double> fitWeight;
   std::array<ComponentKernel, 3> components;
 };
 
 // Checks coverage of each table over [f_cut, f_max] (core::ConfigError naming the file otherwise).
 KernelSet designKernels(const CalibrationParams& params, double sampleRateHz,
                         const std::array<const TransferFunction*, 3>& tfs);
+
+// The same, designed once per calibration: a process-wide cache keyed by the parameters, the rate
+// and the tables' values (node for node, whatever their file names), so that spacecraft sharing a
+// table set share one design. Entries live while a Calibration holds them. Thread-safe.
+std::shared_ptr<const KernelSet> sharedKernels(const CalibrationParams& params, double sampleRateHz,
+                                               const std::array<const TransferFunction*, 3>& tfs);
+// Designs run by sharedKernels since the process started (for tests and the daemon's log).
+std::uint64_t kernelDesignsRun();
 
 }  // namespace staff::calibration

@@ -45,7 +45,7 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
       }
       if (bad) continue;
       valid[j] = 1;
-      const double u = p.fitWeights == FitWeights::kWindow ? ks.window[j] : 1.0;
+      const double u = p.fitWeights == FitWeights::kWindow ? ks.fitWeight[j] : 1.0;
       const Eigen::Vector3d b(1.0, cs[j], sn[j]);
       sums.gram += u * b * b.transpose();
       for (int c = 0; c < 3; ++c) sums.moments[c] += u * in.volts[c] * b;
@@ -66,13 +66,24 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
           const Eigen::Vector3d b(1.0, cs[j], sn[j]);
           r = seg[static_cast<std::size_t>(i)].volts[c] - fit.theta[c].dot(b);
         }
-        buf[j] = ks.window[j] * r;
+        buf[j] = r;
       }
+      kept[c].resize(static_cast<std::size_t>(p.nshift));
+      if (p.kernelDesign == KernelDesign::kLeastSquares) {
+        // Designed kernels by direct convolution: y(s + c) = sum_j g^(c)_j r_j.
+        for (int q = 0; q < p.nshift; ++q) {
+          const auto& g = ks.components[c].kernels[q];
+          double y = 0.0;
+          for (int j = 0; j < n; ++j) y += g[j] * buf[j];
+          kept[c][q] = y;
+        }
+        continue;
+      }
+      for (int j = 0; j < n; ++j) buf[j] *= ks.window[j];
       fft.forward(buf.data(), spec.data());
       const auto& h = ks.components[c].inverseResponse;
       for (int b = 0; b <= n / 2; ++b) spec[b] *= h[b];
       fft.inverse(spec.data(), buf.data());
-      kept[c].resize(static_cast<std::size_t>(p.nshift));
       for (int q = 0; q < p.nshift; ++q) kept[c][q] = buf[p.firstKept() + q] / n;
     }
     const bool edge = s < 0 || s + n > len;

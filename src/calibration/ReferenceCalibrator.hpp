@@ -13,10 +13,12 @@ namespace staff::calibration {
 // For each window k (start s = k Nshift - firstKept, Nkern samples):
 //   1. volts (given); samples outside the segment are zero;
 //   2. least-squares fit of [1, cos phi, sin phi] (or the mean) over the window's valid samples,
-//      weighted by w (or uniform), subtracted from the samples in the segment;
-//   3. multiplied by w, FFT, divided by alpha(f_n) for f_cut <= |f_n| <= f_max and zeroed
-//      elsewhere (Nyquist bin made real), inverse FFT; the real part at the Nshift central points
-//      is kept. The window then advances by Nshift.
+//      weighted by the fit weight u (w, the fit window's gaussian, or uniform), subtracted from the
+//      samples in the segment;
+//   3. windowed-inverse kernels (the paper): multiplied by w, FFT, divided by alpha(f_n) for
+//      f_cut <= |f_n| <= f_max and zeroed elsewhere (Nyquist bin made real), inverse FFT; the real
+//      part at the Nshift central points is kept. Least-squares kernels: the Nshift central points
+//      are the direct convolutions sum_j g^(c)_j r_j. The window then advances by Nshift.
 // Every sample of the segment gets an output; EDGE marks outputs whose window leaves the segment.
 // Stateless; thread-safe.
 class ReferenceCalibrator {

@@ -73,9 +73,9 @@ struct StreamingDeconvolver::FftEngine {
   RealFft full;
   RealFft folded;
   std::vector<AlignedBuffer<cd>> gSpec;  // conj FFT of g_c^(q), zero padded to m, index c * D + q
-  AlignedBuffer<cd> wSpec;               // conj FFT of w
+  AlignedBuffer<cd> wSpec;               // conj FFT of the fit weight u (KernelSet::fitWeight)
   std::vector<double> gSum;              // sum_j g_c^(q)_j (correlation with a constant 1)
-  double wSum = 0.0;                     // sum_j w_j
+  double wSum = 0.0;                     // sum_j u_j
   AlignedBuffer<double> time;            // one sequence in the time domain, m
   std::vector<AlignedBuffer<cd>> seq;    // spectrum of the sequence being correlated (one slot)
   AlignedBuffer<cd> fold;                // folded product spectrum, md/2 + 1
@@ -229,8 +229,10 @@ std::unique_ptr<StreamingDeconvolver::FftEngine> StreamingDeconvolver::makeEngin
       for (double v : g) e->gSum[c * d + q] += v;
     }
   }
-  e->kernelSpectrum(cut(ks.window), e->wSpec);
-  for (double v : ks.window) e->wSum += v;
+  // The fit's weight u (the window w, or the fit window's own gaussian): the moments and Gram
+  // entries are correlations with it.
+  e->kernelSpectrum(cut(ks.fitWeight), e->wSpec);
+  for (double v : ks.fitWeight) e->wSum += v;
   e->seq.emplace_back(static_cast<std::size_t>(e->m / 2 + 1));
   return e;
 }
@@ -508,7 +510,7 @@ void StreamingDeconvolver::computeDirect(std::int64_t k, WindowValues& wv) const
       }
     }
     if (nb_ > 0 && valid_[i] != 0.0) {
-      const double u = windowWeights ? ks.window[j] : 1.0;
+      const double u = windowWeights ? ks.fitWeight[j] : 1.0;
       const Eigen::Vector3d b(1.0, cs, sn);
       if (nb_ == 3) {
         wv.sums.gram += u * b * b.transpose();
@@ -586,7 +588,7 @@ BlockSequences blockSequences(const std::array<std::vector<double>, 3>& volts, c
 template <class Engine, class Transform, class Corr>
 void forEachBlockCorrelation(const Engine& e, const BlockSequences& s, int nb, int d, bool fitSums, bool interior,
                              Transform&& transform, Corr&& corr) {
-  // Volts: the a correlations with the g kernels; interior, also the moments on b = 1 (w kernel).
+  // Volts: the a correlations with the g kernels; interior, also the moments on b = 1 (fit weight u).
   for (int c = 0; c < 3; ++c) {
     const double* v = s.volts[c];
     transform([v](std::size_t i) { return v[i]; });

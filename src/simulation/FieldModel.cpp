@@ -79,6 +79,7 @@ FieldModel::FieldModel(const ScenarioSpec& spec, double fMaxHz) : dc_(spec.dcFie
 Eigen::Vector3d FieldModel::dcGse(double tS) const {
   Eigen::Vector3d b = dc_.levelGseNt;
   if (rateRadPerS_ != 0.0) b = Eigen::AngleAxisd(rateRadPerS_ * tS, axis_) * b;
+  for (const RampSpec& r : dc_.ramps) b += r.fraction(tS) * r.changeGseNt;
   if (dc_.reversal) {
     const ReversalSpec& r = *dc_.reversal;
     const double x = std::clamp((tS - r.atS) / r.durationS, 0.0, 1.0);

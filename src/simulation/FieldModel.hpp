@@ -16,8 +16,9 @@ namespace staff::simulation {
 // field can be evaluated at any time, in any order, any number of times: the forward model asks
 // for overlapping blocks and the truth for the sample instants, and both see the same field.
 //
-// DC field: B0(t) = Rot(axis, rate t) level, times 1 - (1 + afterScale) h(t) for a reversal, h the
-// raised cosine 0.5 (1 - cos(pi (t - at) / duration)) across the reversal.
+// DC field: B0(t) = Rot(axis, rate t) level + sum of the ramps' change s(t) (RampSpec), times
+// 1 - (1 + afterScale) h(t) for a reversal, h the raised cosine 0.5 (1 - cos(pi (t - at) /
+// duration)) across the reversal.
 // Waves: b(t) = env(t) A Re((e1 - i s e2) e^{i (2 pi f t + phase)}), s = 0 linear, +-1 circular
 // geometry from B0 at the wave's start: k at theta_kb from b0 = B0/|B0|, azimuth phi from the
 // plane (b0, GSE X); linear: e1 in the plane normal to k at oscillation_angle from the projection
@@ -64,7 +65,7 @@ class FieldModel {
   };
   static double envelope(const WaveGeometry& w, double tS);
 
-  DcFieldSpec dc_;                     // level, rotation, reversal
+  DcFieldSpec dc_;                     // level, rotation, ramps, reversal
   Eigen::Vector3d axis_;               // unit rotation axis
   double rateRadPerS_ = 0.0;           // rotation rate
   std::vector<WaveGeometry> waves_;    // one per scenario wave

@@ -24,6 +24,11 @@ double SensorNoiseSpec::amplitudeDensity(double frequencyHz) const {
   return scale * floorNtPerSqrtHz * std::sqrt(1.0 + (kneeHz / f) * (kneeHz / f));
 }
 
+double RampSpec::fraction(double tS) const {
+  if (shape == RampShape::kTanh) return 0.5 * (1.0 + std::tanh((tS - atS - 0.5 * durationS) / (0.25 * durationS)));
+  return std::clamp((tS - atS) / durationS, 0.0, 1.0);
+}
+
 int TelemetrySpec::samplesPerPacketAt(core::BitRate rate) const {
   return samplesPerPacket > 0 ? samplesPerPacket : static_cast<int>(core::sampleRateHz(rate));
 }
@@ -98,6 +103,16 @@ void ScenarioSpec::validate() const {
       bad("dc_field.reversal.duration_s", "must be > 0", "write duration_s: 0.5");
     if (!finite(r.afterScale) || r.afterScale < 0.0 || r.afterScale > 100.0)
       bad("dc_field.reversal.after_scale", "must be 0..100", "write after_scale: 1");
+  }
+  for (std::size_t i = 0; i < dcField.ramps.size(); ++i) {
+    const RampSpec& r = dcField.ramps[i];
+    const std::string f = at("dc_field.ramps", i);
+    if (!finite(r.atS) || r.atS < 0.0 || r.atS >= durationS)
+      bad(f + ".at_s", "must lie inside the scenario", "write at_s between 0 and duration_s");
+    if (!finite(r.durationS) || r.durationS <= 0.0 || r.durationS > durationS)
+      bad(f + ".duration_s", "must be > 0 and at most the scenario's duration", "write duration_s: 40");
+    if (!r.changeGseNt.allFinite() || r.changeGseNt.norm() > 65000.0)
+      bad(f + ".change_gse_nt", "must be finite, |change| <= 65000 nT", "write change_gse_nt { x: 0 y: 800 z: 0 }");
   }
 
   double maxOversampledHz = 0.0;

@@ -50,11 +50,24 @@ struct ReversalSpec {
   double afterScale = 1.0;  // |B| after / |B| before
 };
 
+// B0 += changeGseNt s(t): kLinear s = clamp((t - atS) / durationS, 0, 1) (corners at both ends),
+// kTanh s = (1 + tanh((t - atS - durationS / 2) / (durationS / 4))) / 2 (smooth).
+enum class RampShape { kLinear, kTanh };
+struct RampSpec {
+  double atS = 0.0;
+  double durationS = 1.0;  // > 0
+  Eigen::Vector3d changeGseNt = Eigen::Vector3d::Zero();
+  RampShape shape = RampShape::kLinear;
+
+  double fraction(double tS) const;  // s(t), 0 .. 1
+};
+
 struct DcFieldSpec {
   Eigen::Vector3d levelGseNt = Eigen::Vector3d::Zero();     // at the start
   double rotationRateDegPerS = 0.0;                         // rotation of the vector about the axis
   Eigen::Vector3d rotationAxisGse = Eigen::Vector3d::UnitZ();
   std::optional<ReversalSpec> reversal;
+  std::vector<RampSpec> ramps;                              // added to the rotated level
 };
 
 enum class Polarisation { kLinear, kLeft, kRight };

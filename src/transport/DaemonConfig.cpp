@@ -129,6 +129,35 @@ void applyOverrides(const v1::CalibrationOverrides& o, calibration::CalibrationP
   if (o.interpolation() == v1::LOG_GAIN_PHASE) p.interpolation = Interpolation::kLogGainPhase;
   if (o.interpolation() == v1::LINEAR_COMPLEX) p.interpolation = Interpolation::kLinearComplex;
   if (o.has_min_gain_v_per_nt()) p.minGainVPerNt = o.min_gain_v_per_nt();
+  if (o.kernel_design() == v1::WINDOWED_INVERSE) p.kernelDesign = KernelDesign::kWindowedInverse;
+  if (o.kernel_design() == v1::LEAST_SQUARES) p.kernelDesign = KernelDesign::kLeastSquares;
+  const auto& ls = o.least_squares();
+  if (ls.has_pass_band_start_hz()) p.leastSquares.passBandStartHz = ls.pass_band_start_hz();
+  if (ls.has_pass_band_end_hz()) p.leastSquares.passBandEndHz = ls.pass_band_end_hz();
+  if (ls.has_stop_band_weight()) p.leastSquares.stopBandWeight = ls.stop_band_weight();
+  if (ls.has_transition_weight()) p.leastSquares.transitionWeight = ls.transition_weight();
+  if (ls.has_grid_density()) p.leastSquares.gridDensity = ls.grid_density();
+  const auto& fw = o.fit_window();
+  switch (fw.shape()) {
+    case v1::FitWindowConfig::KERNEL_WINDOW: p.fitWindow = FitWindow{}; break;
+    case v1::FitWindowConfig::GAUSSIAN: p.fitWindow.kind = FitWindowKind::kGaussian; break;
+    case v1::FitWindowConfig::BLACKMAN: p.fitWindow.kind = FitWindowKind::kBlackman; break;
+    default: break;
+  }
+  if (fw.has_width_s() || fw.has_width_spin_periods()) {
+    p.fitWindow.widthS = fw.has_width_s() ? fw.width_s() : 0.0;
+    p.fitWindow.widthSpinPeriods = fw.has_width_spin_periods() ? fw.width_spin_periods() : 0.0;
+  }
+  if (fw.has_nominal_spin_period_s()) p.fitWindow.nominalSpinPeriodS = fw.nominal_spin_period_s();
+}
+
+// A width given to the kernel window (which has none): the parameters cannot represent it.
+void checkFitWindow(const v1::CalibrationOverrides& o, const Locator& loc, const std::string& rate) {
+  const auto& fw = o.fit_window();
+  if (fw.shape() == v1::FitWindowConfig::KERNEL_WINDOW && (fw.has_width_s() || fw.has_width_spin_periods()))
+    loc.fail({{"calibration", -1}, {rate, -1}, {"fit_window", -1}, {"shape", -1}},
+             "KERNEL_WINDOW takes no width (it is the calibration window)",
+             "remove width_s / width_spin_periods, or write shape: GAUSSIAN or BLACKMAN");
 }
 
 void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverrides* o) {
@@ -145,6 +174,25 @@ void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverr
   o->set_fit_weights(p.fitWeights == FitWeights::kWindow ? v1::WINDOW : v1::UNIFORM);
   o->set_interpolation(p.interpolation == Interpolation::kLogGainPhase ? v1::LOG_GAIN_PHASE : v1::LINEAR_COMPLEX);
   o->set_min_gain_v_per_nt(p.minGainVPerNt);
+  o->set_kernel_design(p.kernelDesign == KernelDesign::kLeastSquares ? v1::LEAST_SQUARES : v1::WINDOWED_INVERSE);
+  if (p.kernelDesign == KernelDesign::kLeastSquares) {
+    auto* ls = o->mutable_least_squares();
+    ls->set_pass_band_start_hz(p.leastSquares.passBandStartHz);
+    ls->set_pass_band_end_hz(p.leastSquares.passBandEndHz);
+    ls->set_stop_band_weight(p.leastSquares.stopBandWeight);
+    ls->set_transition_weight(p.leastSquares.transitionWeight);
+    ls->set_grid_density(p.leastSquares.gridDensity);
+  }
+  auto* fw = o->mutable_fit_window();
+  fw->Clear();
+  static const v1::FitWindowConfig::Shape shapes[] = {v1::FitWindowConfig::KERNEL_WINDOW, v1::FitWindowConfig::GAUSSIAN,
+                                                      v1::FitWindowConfig::BLACKMAN};
+  fw->set_shape(shapes[static_cast<int>(p.fitWindow.kind)]);
+  if (p.fitWindow.kind != FitWindowKind::kKernelWindow) {
+    if (p.fitWindow.widthSpinPeriods > 0.0) fw->set_width_spin_periods(p.fitWindow.widthSpinPeriods);
+    else fw->set_width_s(p.fitWindow.widthS);
+    fw->set_nominal_spin_period_s(p.fitWindow.nominalSpinPeriodS);
+  }
 }
 
 // CURVE key paths are relative to the configuration file, like the tables.
@@ -241,6 +289,8 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
     c.nbr = calibration::CalibrationParams::preset(c.preset, core::BitRate::kNbr);
     c.hbr = calibration::CalibrationParams::preset(c.preset, core::BitRate::kHbr);
   });
+  checkFitWindow(cal.nbr(), loc, "nbr");
+  checkFitWindow(cal.hbr(), loc, "hbr");
   applyOverrides(cal.nbr(), c.nbr);
   applyOverrides(cal.hbr(), c.hbr);
   loc.within({{"calibration", -1}, {"nbr", -1}}, [&] { c.nbr.validate(25.0, "calibration.nbr"); });

@@ -1,4 +1,4 @@
 staff_add_test(calibration_tests
-  SOURCES TransferFunction_test.cpp StreamingDeconvolver_test.cpp ReferenceCalibrator_test.cpp
+  SOURCES TransferFunction_test.cpp StreamingDeconvolver_test.cpp ReferenceCalibrator_test.cpp KernelDesign_test.cpp
           WelchPsd_test.cpp WindowFit_test.cpp
   DEPS staff::calibration LABELS calibration)

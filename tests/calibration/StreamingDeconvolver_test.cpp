@@ -1,5 +1,6 @@
 // The streaming deconvolver equals the reference calibrator sample for sample (issue 3 acceptance):
-// both presets, Nshift 1, 2, 4, NBR and HBR, with segment edges, a spin-period change, samples
+// every preset (staff: least-squares kernels, which the reference applies by direct convolution,
+// and its own fit window; issue 15), Nshift 1, 2, 4, NBR and HBR, with segment edges, a spin-period change, samples
 // without a spin model and flagged samples; and its output does not depend on chunking.
 #include "calibration/StreamingDeconvolver.hpp"
 
@@ -151,7 +152,10 @@ INSTANTIATE_TEST_SUITE_P(Presets, Equivalence,
                                            Case{"themis", core::BitRate::kNbr, 4},
                                            Case{"themis", core::BitRate::kHbr, 1},
                                            Case{"themis", core::BitRate::kHbr, 2},
-                                           Case{"themis", core::BitRate::kHbr, 4}),
+                                           Case{"themis", core::BitRate::kHbr, 4},
+                                           Case{"staff", core::BitRate::kNbr, 1}, Case{"staff", core::BitRate::kNbr, 2},
+                                           Case{"staff", core::BitRate::kNbr, 4}, Case{"staff", core::BitRate::kHbr, 1},
+                                           Case{"staff", core::BitRate::kHbr, 2}, Case{"staff", core::BitRate::kHbr, 4}),
                          caseName);
 
 TEST(StreamingDeconvolver, OutputDoesNotDependOnChunking) {
