@@ -215,7 +215,11 @@ int calibrateVolts(const Args& args, const std::string& file) {
   if (auto v = args.option("nkern")) p.nkern = std::stoi(*v);
   if (auto v = args.option("nshift")) p.nshift = std::stoi(*v);
   if (auto v = args.option("f-cut-hz")) p.fCutHz = std::stod(*v);
-  if (!spin && p.fit == calibration::FitModel::kSpinTone) p.fit = calibration::FitModel::kMean;
+  if (!spin && p.fit == calibration::FitModel::kSpinTone) {  // no spin tone to fit, nor to track
+    p.fit = calibration::FitModel::kMean;
+    p.toneTracking = calibration::ToneTracking::kOff;
+    p.toneChangeFlagNt = 0.0;
+  }
   std::array<calibration::TransferFunction, 3> tfs{calibration::TransferFunction::load(prefix + "_x.csv"),
                                                    calibration::TransferFunction::load(prefix + "_y.csv"),
                                                    calibration::TransferFunction::load(prefix + "_z.csv")};

@@ -21,6 +21,7 @@ std::string_view fitWindowKindName(FitWindowKind k) {
   switch (k) {
     case FitWindowKind::kKernelWindow: return "kernel_window";
     case FitWindowKind::kGaussian: return "gaussian";
+    case FitWindowKind::kHann: return "hann";
     case FitWindowKind::kBlackman: return "blackman";
   }
   return "unknown";
@@ -86,8 +87,12 @@ CalibrationParams CalibrationParams::staff(core::BitRate rate) {
   p.leastSquares.stopBandWeight = 10.0;
   p.leastSquares.transitionWeight = 1e-3;
   p.leastSquares.gridDensity = 8;
-  p.fitWindow.kind = FitWindowKind::kBlackman;
-  p.fitWindow.widthS = 0.0;  // the whole window: 40.96 s (NBR), 9.10 s (HBR)
+  // The whole window (40.96 s NBR, 9.10 s HBR): Hann at NBR (the least leakage 0.05 Hz from the
+  // spin tone), Blackman at HBR (the least from 0.75 Hz up).
+  p.fitWindow.kind = rate == core::BitRate::kNbr ? FitWindowKind::kHann : FitWindowKind::kBlackman;
+  p.fitWindow.widthS = 0.0;
+  p.toneTracking = ToneTracking::kSlope;
+  p.toneChangeFlagNt = 0.5;
   return p;
 }
 
@@ -138,6 +143,14 @@ void CalibrationParams::validate(double fs, const std::string& prefix) const {
       throw core::ConfigError(f + "grid_density", "must be 2..64 grid points per kernel bin",
                               "use 8 (the staff preset's)");
   }
+  if (toneTracking != ToneTracking::kOff && fit != FitModel::kSpinTone)
+    throw core::ConfigError(prefix + ".tone_tracking", "tracks the spin tone, but fit is not SPIN_TONE",
+                            "write tone_tracking: OFF, or fit: SPIN_TONE");
+  if (!(toneChangeFlagNt >= 0.0 && toneChangeFlagNt <= 1e6) ||
+      (toneChangeFlagNt > 0.0 && fit != FitModel::kSpinTone))
+    throw core::ConfigError(prefix + ".tone_change_flag_nt",
+                            "must be 0 (off) or an error in (0, 1e6] nT with fit SPIN_TONE",
+                            "use 0, or the staff preset's value");
   if (fitWindow.kind != FitWindowKind::kKernelWindow) {
     const std::string f = prefix + ".fit_window.";
     if (fitWeights == FitWeights::kUniform)
@@ -153,9 +166,9 @@ void CalibrationParams::validate(double fs, const std::string& prefix) const {
     if (fitWindow.kind == FitWindowKind::kGaussian && !(width * fs >= 2.0 && width <= 1e4))
       throw core::ConfigError(f + "width_s", "the gaussian's sigma must be at least 2 samples and at most 1e4 s",
                               "use a sigma of a few seconds");
-    if (fitWindow.kind == FitWindowKind::kBlackman && width != 0.0 && !(width * fs >= 8.0 && width <= windowS))
+    if (fitWindow.kind != FitWindowKind::kGaussian && width != 0.0 && !(width * fs >= 8.0 && width <= windowS))
       throw core::ConfigError(f + "width_s",
-                              "the Blackman window's length must be 8 samples to Nkern / fs = " +
+                              "a Hann or Blackman fit window's length must be 8 samples to Nkern / fs = " +
                                   std::to_string(windowS) + " s",
                               "use 0 (the whole window, the staff preset's)");
   }
@@ -174,6 +187,8 @@ std::string CalibrationParams::describe() const {
       << ";f_pass_end=" << leastSquares.passBandEndHz << ";w_stop=" << leastSquares.stopBandWeight << ";w_trans=" << leastSquares.transitionWeight
       << ";grid=" << leastSquares.gridDensity;
   }
+  if (toneTracking != ToneTracking::kOff) s << ";tracking=slope";
+  if (toneChangeFlagNt > 0.0) s << ";tone_flag=" << toneChangeFlagNt;
   if (fitWindow.kind != FitWindowKind::kKernelWindow)
     s << ";fit_window=" << fitWindowKindName(fitWindow.kind) << ";fit_width_s=" << fitWindow.widthSeconds();
   return s.str();

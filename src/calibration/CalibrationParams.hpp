@@ -58,8 +58,9 @@ struct LeastSquaresDesign {
 enum class FitWindowKind {
   kKernelWindow,  // the calibration window w itself: the paper's coupling (caa, themis)
   kGaussian,      // exp(-((j - (N-1)/2) / (width fs))^2 / 2): width is sigma
-  kBlackman,      // 0.42 + 0.5 cos(2 pi x) + 0.08 cos(4 pi x), x = (j - (N-1)/2) / (width fs) in
-                  // [-1/2, 1/2], 0 outside: width is the full length (0: the window's, Nkern / fs)
+  kHann,          // 0.5 + 0.5 cos(2 pi x), x = (j - (N-1)/2) / (width fs) in [-1/2, 1/2], 0
+                  // outside: width is the full length (0: the window's, Nkern / fs)
+  kBlackman,      // 0.42 + 0.5 cos(2 pi x) + 0.08 cos(4 pi x), x and width as kHann
 };
 struct FitWindow {
   FitWindowKind kind = FitWindowKind::kKernelWindow;
@@ -70,6 +71,12 @@ struct FitWindow {
   double widthSeconds() const { return widthSpinPeriods > 0.0 ? widthSpinPeriods * nominalSpinPeriodS : widthS; }
 };
 std::string_view fitWindowKindName(FitWindowKind k);
+
+// Whether the spin tone's change from window to window is followed (SpinToneTracker.hpp).
+enum class ToneTracking {
+  kOff,    // the paper: the tone is constant over each window
+  kSlope,  // its slope, from the fits one and two spin periods before, corrects output and DC field
+};
 
 std::string_view kernelDesignName(KernelDesign d);
 bool parseKernelDesign(std::string_view s, KernelDesign& out);
@@ -91,6 +98,10 @@ struct CalibrationParams {
   KernelDesign kernelDesign = KernelDesign::kWindowedInverse;
   LeastSquaresDesign leastSquares;  // kernelDesign kLeastSquares only
   FitWindow fitWindow;              // fitWeights kWindow only
+  ToneTracking toneTracking = ToneTracking::kOff;  // fit kSpinTone only
+  // Flag SPIN_TONE_CHANGING where the change of the spin tone (the DC field) across the window makes
+  // the fit's expected waveform error exceed this, nT (SpinToneTracker); 0 = off.
+  double toneChangeFlagNt = 0.0;
 
   // CAA (paper Table 1): gaussian window, Nkern 1024 (NBR) / 4096 (HBR), Nshift 2, f_cut 0.1 Hz,
   // spin-tone fit weighted by the window.
@@ -99,8 +110,8 @@ struct CalibrationParams {
   // (Nshift 1), |alpha| >= 1e-6, tables linear in f and clamped, no spin fit, window mean removed.
   static CalibrationParams themis(core::BitRate rate);
   // The project's recommended calibration: the CAA Nkern, Nshift and f_cut, least-squares kernels
-  // and a spin fit weighted by its own window, a Blackman of the whole window (chosen by
-  // measurement per rate, docs/calibration.md 9).
+  // and a spin fit weighted by its own window (Hann at NBR, Blackman at HBR, the whole window) whose
+  // tone is tracked from window to window (chosen by measurement per rate, docs/calibration.md 9, 10).
   static CalibrationParams staff(core::BitRate rate);
   // By name ("caa", "themis" or "staff"); throws core::ConfigError for another name.
   static CalibrationParams preset(std::string_view name, core::BitRate rate);

@@ -38,7 +38,8 @@ std::vector<double> fitWeightFor(const CalibrationParams& p, double fs, const st
     } else {
       const double x = t / (width > 0.0 ? width : static_cast<double>(n));  // -1/2 .. 1/2 inside
       const double a = 2.0 * std::numbers::pi * x;
-      v = std::abs(x) <= 0.5 ? 0.42 + 0.5 * std::cos(a) + 0.08 * std::cos(2.0 * a) : 0.0;
+      const bool blackman = p.fitWindow.kind == FitWindowKind::kBlackman;
+      if (std::abs(x) <= 0.5) v = blackman ? 0.42 + 0.5 * std::cos(a) + 0.08 * std::cos(2.0 * a) : 0.5 + 0.5 * std::cos(a);
     }
     u[static_cast<std::size_t>(j)] = v;
   }

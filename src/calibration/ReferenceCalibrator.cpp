@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "calibration/Fft.hpp"
+#include "calibration/SpinToneTracker.hpp"
 #include "calibration/WindowFit.hpp"
 
 namespace staff::calibration {
@@ -25,6 +26,9 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
       sn(static_cast<std::size_t>(n));
   std::vector<char> inSeg(static_cast<std::size_t>(n)), valid(static_cast<std::size_t>(n));
 
+  SpinToneTracker tracker(cal_);
+  const bool tracking = p.toneTracking != ToneTracking::kOff;
+  const bool tracked = tracking || p.toneChangeFlagNt > 0.0;
   for (std::int64_t k = 0; k * p.nshift < len; ++k) {
     const std::int64_t s = cal_.windowStart(k);
     bool flaggedInWindow = false;
@@ -55,7 +59,10 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
     const std::int64_t centre = std::clamp<std::int64_t>(s + n / 2, 0, len - 1);
     const double period = seg[static_cast<std::size_t>(centre)].spinPeriodS;
     const WindowFit fit = solveWindowFit(sums, p.fit, period, cal_.sampleRateHz());
-    const auto tone = cal_.spinTone(fit, period);
+    // The tone's slope from the windows one and two spin periods before (beyond the paper).
+    SpinToneTracker::Window tw;
+    if (tracked) tw = tracker.push(k, fit, period);
+    const auto tone = tracking ? tracker.toneNt(fit, tw, period) : cal_.spinTone(fit, period);
 
     std::array<std::vector<double>, 3> kept;
     for (int c = 0; c < 3; ++c) {
@@ -92,11 +99,14 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
       if (i >= len) break;
       CalOutputSample o;
       o.index = i;
-      for (int c = 0; c < 3; ++c) o.bNt[c] = kept[c][q];
+      for (int c = 0; c < 3; ++c) {
+        o.bNt[c] = kept[c][q];
+        if (tracking) o.bNt[c] -= tracker.outputTerm(c, q, tw, seg[static_cast<std::size_t>(i)].fitPhaseRad, period);
+      }
       o.toneNt = tone;
       o.fitPhaseRad = seg[static_cast<std::size_t>(i)].fitPhaseRad;
       o.flags = seg[static_cast<std::size_t>(i)].flags | fit.flags | (edge ? core::kEdge : 0u) |
-                (flaggedInWindow ? core::kFlaggedInWindow : 0u);
+                (flaggedInWindow ? core::kFlaggedInWindow : 0u) | (tw.changing ? core::kSpinToneChanging : 0u);
       out.push_back(o);
     }
   }

@@ -260,6 +260,8 @@ StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> ca
   } else {
     blockWindows_ = std::max(1, n / d);
   }
+  if (p.toneTracking != ToneTracking::kOff || p.toneChangeFlagNt > 0.0)
+    tracker_ = std::make_unique<SpinToneTracker>(*calibration_);
   values_ = std::make_unique<WindowValues>();
   values_->d = d;
   values_->v.assign(static_cast<std::size_t>(blockRows(d)), 0.0);
@@ -378,6 +380,7 @@ void StreamingDeconvolver::reset() {
   badPrefix_.assign(1, 0);
   slideK_ = kNoSlide;
   preparedValid_ = false;
+  if (tracker_) tracker_->reset();
 }
 
 std::int64_t StreamingDeconvolver::countIn(const std::vector<std::int64_t>& prefix, std::int64_t a,
@@ -837,9 +840,15 @@ void StreamingDeconvolver::emit(std::int64_t k, const WindowValues& wv, bool fin
     for (int c = 0; c < 3; ++c) alphaAtSpin_[c] = calibration_->alpha(c, 1.0 / period);
     alphaPeriod_ = period;
   }
-  const auto tone = Calibration::spinTone(fit, alphaAtSpin_);
+  SpinToneTracker::Window tracked;
+  if (tracker_) tracked = tracker_->push(k, fit, period);
+  const bool tracking = p.toneTracking != ToneTracking::kOff;
+  const auto tone = tracking ? tracker_->toneNt(fit, tracked, period) : Calibration::spinTone(fit, alphaAtSpin_);
   const bool edge = s < 0 || s + n > length_;
   const bool flagged = countIn(badPrefix_, s, s + n) > 0;
+  const core::QualityFlags windowFlags = fit.flags | (edge ? core::kEdge : 0u) |
+                                         (flagged ? core::kFlaggedInWindow : 0u) |
+                                         (tracked.changing ? core::kSpinToneChanging : 0u);
   for (int q = 0; q < d; ++q) {
     const std::int64_t i = k * d + q;
     if (i >= length_) break;
@@ -849,11 +858,12 @@ void StreamingDeconvolver::emit(std::int64_t k, const WindowValues& wv, bool fin
       const int cq = c * d + q;
       double y = wv.a(cq);
       for (int b = 0; b < nb_; ++b) y -= fit.theta[c](b) * wv.p(cq, b);
+      if (tracking) y -= tracker_->outputTerm(c, q, tracked, phase_[at(i)], period);
       o.bNt[c] = y;
     }
     o.toneNt = tone;
     o.fitPhaseRad = phase_[at(i)];
-    o.flags = flags_[at(i)] | fit.flags | (edge ? core::kEdge : 0u) | (flagged ? core::kFlaggedInWindow : 0u);
+    o.flags = flags_[at(i)] | windowFlags;
   }
 }
 

@@ -15,6 +15,7 @@
 #include "calibration/CalSample.hpp"
 #include "calibration/Calibration.hpp"
 #include "calibration/Fft.hpp"
+#include "calibration/SpinToneTracker.hpp"
 
 namespace staff::calibration {
 
@@ -184,6 +185,9 @@ class StreamingDeconvolver {
   bool blockInterior_ = false;            // block_ read only valid, phased samples
   double alphaPeriod_ = kUnknown;                      // spin period alphaAtSpin_ was evaluated at
   std::array<std::complex<double>, 3> alphaAtSpin_{};  // alpha(c, 1/alphaPeriod_) per component
+  // The spin tone's slope from window to window (params.toneTracking, toneChangeFlagNtPerS); null
+  // when neither is on (caa, themis).
+  std::unique_ptr<SpinToneTracker> tracker_;
   std::size_t chunkSamples_ = 0;                               // setOutputSink (0: none)
   std::function<void(std::vector<CalOutputSample>&)> sink_;    // setOutputSink
 };

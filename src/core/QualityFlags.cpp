@@ -7,7 +7,7 @@
 namespace staff::core {
 
 std::string qualityFlagNames(QualityFlags flags) {
-  static constexpr std::array<std::pair<QualityFlags, const char*>, 16> kNames{{
+  static constexpr std::array<std::pair<QualityFlags, const char*>, 17> kNames{{
       {kSlewLimited, "slew_limited"},
       {kAdcSaturated, "adc_saturated"},
       {kEdge, "edge"},
@@ -24,6 +24,7 @@ std::string qualityFlagNames(QualityFlags flags) {
       {kAdcSaturatedZ, "adc_saturated_z"},
       {kNoSpinModel, "no_spin_model"},
       {kGseHighPassEdge, "gse_high_pass_edge"},
+      {kSpinToneChanging, "spin_tone_changing"},
   }};
   std::string out;
   for (const auto& [bit, name] : kNames) {

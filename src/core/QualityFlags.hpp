@@ -25,6 +25,7 @@ enum QualityBit : std::uint32_t {
   kAdcSaturatedZ = 1u << 13,
   kNoSpinModel = 1u << 14,           // frames: no sun pulse yet: no despin possible (SR2 not published)
   kGseHighPassEdge = 1u << 15,       // pipeline: the optional GSE high-pass reaches outside the segment
+  kSpinToneChanging = 1u << 16,      // calibration: the spin tone (DC field) changes fast across the window
 };
 
 using QualityFlags = std::uint32_t;

@@ -142,6 +142,7 @@ void applyOverrides(const v1::CalibrationOverrides& o, calibration::CalibrationP
     case v1::FitWindowConfig::KERNEL_WINDOW: p.fitWindow = FitWindow{}; break;
     case v1::FitWindowConfig::GAUSSIAN: p.fitWindow.kind = FitWindowKind::kGaussian; break;
     case v1::FitWindowConfig::BLACKMAN: p.fitWindow.kind = FitWindowKind::kBlackman; break;
+    case v1::FitWindowConfig::HANN: p.fitWindow.kind = FitWindowKind::kHann; break;
     default: break;
   }
   if (fw.has_width_s() || fw.has_width_spin_periods()) {
@@ -149,6 +150,9 @@ void applyOverrides(const v1::CalibrationOverrides& o, calibration::CalibrationP
     p.fitWindow.widthSpinPeriods = fw.has_width_spin_periods() ? fw.width_spin_periods() : 0.0;
   }
   if (fw.has_nominal_spin_period_s()) p.fitWindow.nominalSpinPeriodS = fw.nominal_spin_period_s();
+  if (o.tone_tracking() == v1::TONE_TRACKING_OFF) p.toneTracking = ToneTracking::kOff;
+  if (o.tone_tracking() == v1::SLOPE) p.toneTracking = ToneTracking::kSlope;
+  if (o.has_tone_change_flag_nt()) p.toneChangeFlagNt = o.tone_change_flag_nt();
 }
 
 // A width given to the kernel window (which has none): the parameters cannot represent it.
@@ -157,7 +161,7 @@ void checkFitWindow(const v1::CalibrationOverrides& o, const Locator& loc, const
   if (fw.shape() == v1::FitWindowConfig::KERNEL_WINDOW && (fw.has_width_s() || fw.has_width_spin_periods()))
     loc.fail({{"calibration", -1}, {rate, -1}, {"fit_window", -1}, {"shape", -1}},
              "KERNEL_WINDOW takes no width (it is the calibration window)",
-             "remove width_s / width_spin_periods, or write shape: GAUSSIAN or BLACKMAN");
+             "remove width_s / width_spin_periods, or write shape: GAUSSIAN, HANN or BLACKMAN");
 }
 
 void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverrides* o) {
@@ -175,6 +179,8 @@ void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverr
   o->set_interpolation(p.interpolation == Interpolation::kLogGainPhase ? v1::LOG_GAIN_PHASE : v1::LINEAR_COMPLEX);
   o->set_min_gain_v_per_nt(p.minGainVPerNt);
   o->set_kernel_design(p.kernelDesign == KernelDesign::kLeastSquares ? v1::LEAST_SQUARES : v1::WINDOWED_INVERSE);
+  o->set_tone_tracking(p.toneTracking == ToneTracking::kSlope ? v1::SLOPE : v1::TONE_TRACKING_OFF);
+  o->set_tone_change_flag_nt(p.toneChangeFlagNt);
   if (p.kernelDesign == KernelDesign::kLeastSquares) {
     auto* ls = o->mutable_least_squares();
     ls->set_pass_band_start_hz(p.leastSquares.passBandStartHz);
@@ -186,7 +192,7 @@ void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverr
   auto* fw = o->mutable_fit_window();
   fw->Clear();
   static const v1::FitWindowConfig::Shape shapes[] = {v1::FitWindowConfig::KERNEL_WINDOW, v1::FitWindowConfig::GAUSSIAN,
-                                                      v1::FitWindowConfig::BLACKMAN};
+                                                      v1::FitWindowConfig::HANN, v1::FitWindowConfig::BLACKMAN};
   fw->set_shape(shapes[static_cast<int>(p.fitWindow.kind)]);
   if (p.fitWindow.kind != FitWindowKind::kKernelWindow) {
     if (p.fitWindow.widthSpinPeriods > 0.0) fw->set_width_spin_periods(p.fitWindow.widthSpinPeriods);

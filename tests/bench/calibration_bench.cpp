@@ -26,8 +26,7 @@ struct Setup {
   std::vector<CalInputSample> in;
 };
 
-Setup makeSetup(core::BitRate rate, int nshift, int nkern, int samples) {
-  CalibrationParams p = CalibrationParams::caa(rate);
+Setup makeSetup(core::BitRate rate, int nshift, int nkern, int samples, CalibrationParams p) {
   p.nshift = nshift;
   if (nkern > 0) p.nkern = nkern;
   const auto model = modelFor(rate);
@@ -38,6 +37,10 @@ Setup makeSetup(core::BitRate rate, int nshift, int nkern, int samples) {
   s.waves = {{1, 10.0, 1.0, 0.0}, {2, 3.0, 0.5, 0.3}};
   s.noiseVolts = 1e-4;
   return {makeCalibration(p, rate, model), makeSignal(s, model)};
+}
+
+Setup makeSetup(core::BitRate rate, int nshift, int nkern, int samples) {
+  return makeSetup(rate, nshift, nkern, samples, CalibrationParams::caa(rate));
 }
 
 // args: rate (0 NBR, 1 HBR), nshift
@@ -88,6 +91,49 @@ BENCHMARK(BM_Streaming)
     ->Args({1, 1, 1, 0, 0})
     ->Args({0, 2, 1, 0, 0})
     ->Args({0, 1, 1, 0, 0})
+    ->Unit(benchmark::kMillisecond);
+
+// issue 15: the presets at the same Nkern, in one run. args: rate, latency (0 low, 1 throughput),
+// preset (0 caa; 1 caa with least-squares kernels: only the taps differ; 2 staff: least-squares
+// kernels, its own fit window and the tone tracking).
+void BM_StreamingPreset(benchmark::State& state) {
+  const auto rate = static_cast<core::BitRate>(state.range(0));
+  CalibrationParams p = CalibrationParams::caa(rate);
+  if (state.range(2) == 1) {
+    const CalibrationParams staff = CalibrationParams::staff(rate);
+    p.kernelDesign = staff.kernelDesign;
+    p.leastSquares = staff.leastSquares;
+  }
+  if (state.range(2) == 2) p = CalibrationParams::staff(rate);
+  const Setup s = makeSetup(rate, 2, 0, 1 << 19, p);
+  DeconvolverOptions o;
+  o.latency = state.range(1) ? DeconvolverLatency::kThroughput : DeconvolverLatency::kLow;
+  StreamingDeconvolver d(s.cal, o);
+  std::vector<CalOutputSample> out;
+  out.reserve(s.in.size());
+  const std::size_t packet = rate == core::BitRate::kHbr ? 450 : 25;
+  for (auto _ : state) {
+    out.clear();
+    for (std::size_t i = 0; i < s.in.size(); i += packet)
+      d.process(std::span(s.in).subspan(i, std::min(packet, s.in.size() - i)), out);
+    d.flush(out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.in.size()));
+  state.counters["ns_per_sample"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * static_cast<std::int64_t>(s.in.size())),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_StreamingPreset)
+    ->Args({1, 1, 0})
+    ->Args({1, 1, 1})
+    ->Args({1, 1, 2})
+    ->Args({1, 0, 0})
+    ->Args({1, 0, 1})
+    ->Args({1, 0, 2})
+    ->Args({0, 1, 0})
+    ->Args({0, 1, 1})
+    ->Args({0, 1, 2})
     ->Unit(benchmark::kMillisecond);
 
 // The live path with the idle-time preparation (StreamingDeconvolver::prepareNextBlock), CAA HBR or

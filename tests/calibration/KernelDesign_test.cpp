@@ -198,8 +198,8 @@ TEST(KernelDesign, OneDesignPerParametersAndTableValues) {
   EXPECT_EQ(kernelDesignsRun(), before + 3);
 }
 
-// The fit weight: the kernel's window (caa), the staff preset's Blackman of the whole window, or a
-// gaussian of its own sigma, centred on the window.
+// The fit weight: the kernel's window (caa), the staff preset's Hann (NBR) or Blackman (HBR) of the
+// whole window, or a gaussian of its own sigma, centred on the window.
 TEST(KernelDesign, FitWeightIsTheWindowOrItsOwnShape) {
   for (auto rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
     const double fs = static_cast<double>(core::sampleRateHz(rate));
@@ -211,8 +211,10 @@ TEST(KernelDesign, FitWeightIsTheWindowOrItsOwnShape) {
     const auto& u = staff->kernels().fitWeight;
     ASSERT_EQ(u.size(), static_cast<std::size_t>(n));
     for (int j : {0, n / 4, n / 2 - 1, n / 2, n - 1}) {
-      const double x = (j - (n - 1) / 2.0) / n;
-      EXPECT_NEAR(u[j], 0.42 + 0.5 * std::cos(2 * std::numbers::pi * x) + 0.08 * std::cos(4 * std::numbers::pi * x), 1e-15);
+      const double a = 2 * std::numbers::pi * (j - (n - 1) / 2.0) / n;
+      const double expected = rate == core::BitRate::kNbr ? 0.5 + 0.5 * std::cos(a)                      // Hann
+                                                          : 0.42 + 0.5 * std::cos(a) + 0.08 * std::cos(2 * a);  // Blackman
+      EXPECT_NEAR(u[j], expected, 1e-15);
     }
     CalibrationParams g = CalibrationParams::staff(rate);
     g.fitWindow.kind = FitWindowKind::kGaussian;
@@ -286,6 +288,7 @@ TEST(KernelDesign, PaperPresetsDescribeAsBefore) {
   const std::string s = CalibrationParams::staff(core::BitRate::kHbr).describe();
   EXPECT_NE(s.find("design=least_squares"), std::string::npos) << s;
   EXPECT_NE(s.find("fit_window=blackman"), std::string::npos) << s;
+  EXPECT_NE(s.find("tracking=slope"), std::string::npos) << s;
 }
 
 }  // namespace

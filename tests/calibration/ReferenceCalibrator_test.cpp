@@ -7,6 +7,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 
 #include "calibration/CalibrationFixture.hpp"
 #include "calibration/StreamingDeconvolver.hpp"
@@ -141,6 +143,80 @@ TEST(TruthRecovery, SpinPlaneDcField) {
           std::printf("%s B_perp %5.1f nT: worst magnitude %.2e, worst phase %.2e deg\n",
                       std::string(core::bitRateName(rate)).c_str(), bPerp, worstMag, worstPhase);
       }
+    }
+  }
+}
+
+// issue 15: the staff preset on waves per SCS axis with Cluster's 4 s spin and a 100 nT spin tone:
+// every wave far enough from the spin frequency for the window's spin fit to separate it (HBR
+// from 0.75 Hz, NBR from 0.5 Hz) within the kernel figures, 0.1 % and 0.1 deg. Nearer the spin
+// frequency the fit takes part of the wave whatever the kernel (docs/calibration.md 9).
+// STAFF_FIT_WINDOW_SWEEP=1 prints the measurement that chose the fit window per rate instead.
+struct Band {
+  double lo, hi;
+};
+
+// Worst amplitude and phase error over 12 log-spaced waves in [lo, hi] on SCS x and y.
+WaveError worstInBand(const std::shared_ptr<const Calibration>& cal, core::BitRate rate, Band b) {
+  WaveError worst{0.0, 0.0};
+  const double fs = static_cast<double>(core::sampleRateHz(rate));
+  for (int k = 0; k < 12; ++k) {
+    const double f = b.lo * std::pow(b.hi / b.lo, (k + 0.5) / 12.0);
+    SignalSpec s;
+    s.rate = rate;
+    s.samples = 8 * cal->params().nkern;
+    s.spinPeriodS = 4.0;
+    s.bPerpNt = 100.0;
+    s.waves = {{1, f, 2.0, 0.6 + k}, {0, 1.013 * f, 2.0, 0.1 + k}};
+    const auto out = calibrate(cal, makeSignal(s, modelFor(rate)));
+    for (int c : {0, 1}) {
+      const double fc = c == 1 ? f : 1.013 * f, phase = c == 1 ? 0.6 + k : 0.1 + k;
+      const auto [a, ph] = sinusoid(out, c, fc, fs);
+      worst.amplitude = std::max(worst.amplitude, std::abs(a / 2.0 - 1.0));
+      worst.phaseDeg = std::max(worst.phaseDeg, std::abs(std::remainder(ph - phase, 2 * std::numbers::pi)) * kDeg);
+    }
+  }
+  return worst;
+}
+
+TEST(TruthRecovery, StaffWavesAwayFromTheSpinFrequency) {
+  const bool sweep = std::getenv("STAFF_FIT_WINDOW_SWEEP") != nullptr;
+  for (auto rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
+    const bool hbr = rate == core::BitRate::kHbr;
+    const std::vector<Band> bands = hbr ? std::vector<Band>{{0.5, 0.75}, {0.75, 1.0}, {1.0, 3.0}, {3.0, 30.0}, {30.0, 200.0}}
+                                        : std::vector<Band>{{0.15, 0.22}, {0.28, 0.5}, {0.5, 1.0}, {1.0, 10.0}};
+    struct Variant {
+      std::string name;
+      FitWindowKind kind;
+      double widthS;
+      ToneTracking tracking;
+    };
+    std::vector<Variant> variants{{"staff default", CalibrationParams::staff(rate).fitWindow.kind, 0.0, ToneTracking::kSlope}};
+    if (sweep) {
+      variants.clear();
+      for (auto tracking : {ToneTracking::kOff, ToneTracking::kSlope}) {
+        variants.push_back({"kernel window", FitWindowKind::kKernelWindow, 0.0, tracking});
+        for (double sigma : {1.0, 1.5, 2.5, 6.0, 9.0}) variants.push_back({"gaussian " + std::to_string(sigma).substr(0, 3) + " s", FitWindowKind::kGaussian, sigma, tracking});
+        variants.push_back({"hann", FitWindowKind::kHann, 0.0, tracking});
+        variants.push_back({"blackman", FitWindowKind::kBlackman, 0.0, tracking});
+      }
+    }
+    for (const Variant& v : variants) {
+      CalibrationParams p = CalibrationParams::staff(rate);
+      p.fitWindow.kind = v.kind;
+      p.fitWindow.widthS = v.widthS;
+      p.toneTracking = v.tracking;
+      const auto cal = makeCalibration(p, rate, modelFor(rate));
+      std::printf("%s %-15s tracking %-5s:", hbr ? "HBR" : "NBR", v.name.c_str(), v.tracking == ToneTracking::kSlope ? "slope" : "off");
+      for (const Band& b : bands) {
+        const WaveError e = worstInBand(cal, rate, b);
+        std::printf("  %g-%g Hz %.3f%% %.3f deg", b.lo, b.hi, 100 * e.amplitude, e.phaseDeg);
+        if (!sweep && b.lo >= (hbr ? 0.75 : 0.5)) {
+          EXPECT_LE(e.amplitude, 1e-3) << b.lo << "-" << b.hi << " Hz";
+          EXPECT_LE(e.phaseDeg, 0.1) << b.lo << "-" << b.hi << " Hz";
+        }
+      }
+      std::printf("\n");
     }
   }
 }

@@ -153,9 +153,10 @@ INSTANTIATE_TEST_SUITE_P(Presets, Equivalence,
                                            Case{"themis", core::BitRate::kHbr, 1},
                                            Case{"themis", core::BitRate::kHbr, 2},
                                            Case{"themis", core::BitRate::kHbr, 4},
+                                           // staff: its own kernels and fit weight through the
+                                           // same engine (every Nshift path is covered above)
                                            Case{"staff", core::BitRate::kNbr, 1}, Case{"staff", core::BitRate::kNbr, 2},
-                                           Case{"staff", core::BitRate::kNbr, 4}, Case{"staff", core::BitRate::kHbr, 1},
-                                           Case{"staff", core::BitRate::kHbr, 2}, Case{"staff", core::BitRate::kHbr, 4}),
+                                           Case{"staff", core::BitRate::kNbr, 4}, Case{"staff", core::BitRate::kHbr, 2}),
                          caseName);
 
 TEST(StreamingDeconvolver, OutputDoesNotDependOnChunking) {

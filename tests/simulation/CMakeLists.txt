@@ -10,3 +10,10 @@ staff_add_test(simulation_cli_tests
   DEPS staff::telemetry PkgConfig::LIBZMQ LABELS simulation)
 target_compile_definitions(simulation_cli_tests PRIVATE STAFF_CLI="$<TARGET_FILE:staff>")
 add_dependencies(simulation_cli_tests staff)
+
+# issue 15 end to end: the presets on steady sinusoids per sensor axis and across fast B0 changes.
+staff_add_test(simulation_accuracy_tests
+  SOURCES CalibrationAccuracy_test.cpp
+  DEPS staff::calibration staff::frames LABELS simulation)
+target_compile_definitions(simulation_accuracy_tests PRIVATE STAFF_CLI="$<TARGET_FILE:staff>")
+add_dependencies(simulation_accuracy_tests staff)

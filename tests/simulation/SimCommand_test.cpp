@@ -18,6 +18,7 @@
 #include "core/QualityFlags.hpp"
 #include "telemetry/PacketDecoder.hpp"
 #include "telemetry/RawFileReader.hpp"
+#include "CliTestSupport.hpp"
 
 namespace {
 
@@ -26,67 +27,10 @@ constexpr double kDeg = 180.0 / std::numbers::pi;
 const std::string kCli = STAFF_CLI;
 const std::string kSource = STAFF_SOURCE_DIR;
 
-fs::path workDir(const std::string& name) {
-  const fs::path d = fs::path(STAFF_BINARY_DIR) / "tests" / "simulation" / ("tmp-" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-// Runs a command line; returns the exit status, stderr in `err`.
-int run(const std::string& cmd, const fs::path& errFile, std::string* err = nullptr) {
-  const int rc = std::system((cmd + " 2>" + errFile.string()).c_str());
-  if (err) {
-    std::ifstream in(errFile);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    *err = ss.str();
-  }
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-// A CSV with a header: columns by name, numbers as double (tt2000 as int64).
-struct Csv {
-  std::map<std::string, std::size_t> column;
-  std::vector<std::vector<double>> rows;
-  std::vector<std::int64_t> time;  // first column, exact
-
-  explicit Csv(const fs::path& path) {
-    std::ifstream in(path);
-    std::string line;
-    std::getline(in, line);
-    std::stringstream h(line);
-    std::string name;
-    for (std::size_t i = 0; std::getline(h, name, ','); ++i) column[name] = i;
-    while (std::getline(in, line)) {
-      std::vector<double> row;
-      std::stringstream ss(line);
-      std::string cell;
-      bool first = true;
-      while (std::getline(ss, cell, ',')) {
-        if (first) time.push_back(std::stoll(cell));
-        first = false;
-        row.push_back(cell == "nbr" ? 0.0 : cell == "hbr" ? 1.0 : std::strtod(cell.c_str(), nullptr));
-      }
-      rows.push_back(std::move(row));
-    }
-  }
-  double at(std::size_t row, const std::string& name) const { return rows[row][column.at(name)]; }
-};
-
-// Least-squares A cos(2 pi f t + p) on the given rows: returns A e^{ip}.
-std::complex<double> sinusoid(const std::vector<double>& t, const std::vector<double>& v, double f) {
-  Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
-  Eigen::Vector2d b = Eigen::Vector2d::Zero();
-  for (std::size_t i = 0; i < t.size(); ++i) {
-    const double w = 2 * std::numbers::pi * f * t[i];
-    const Eigen::Vector2d basis(std::cos(w), -std::sin(w));
-    a += basis * basis.transpose();
-    b += basis * v[i];
-  }
-  const Eigen::Vector2d x = a.ldlt().solve(b);
-  return {x(0), x(1)};
-}
+using staff::testing::Csv;
+using staff::testing::run;
+using staff::testing::sinusoid;
+using staff::testing::workDir;
 
 struct Agreement {
   double amplitude = 0.0;  // worst |A_cal / A_truth - 1| over the three components

@@ -3,7 +3,7 @@
 staff_add_test(transport_tests
   SOURCES TransportTestSupport.cpp Metrics_test.cpp Log_test.cpp Publisher_test.cpp ZmqPacketSource_test.cpp
           ReplayPacer_test.cpp FileReplaySource_test.cpp Topics_test.cpp Commands_test.cpp
-          Prometheus_test.cpp Curve_test.cpp InputJournal_test.cpp
+          Prometheus_test.cpp Curve_test.cpp InputJournal_test.cpp CalibrationCommands_test.cpp
   DEPS staff::transport staff::telemetry PkgConfig::LIBZMQ LABELS transport)
 target_compile_definitions(transport_tests PRIVATE STAFF_CLI="$<TARGET_FILE:staff>")
 add_dependencies(transport_tests staff)

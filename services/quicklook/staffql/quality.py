@@ -17,6 +17,7 @@ ADC_SATURATED_Y = 1 << 12
 ADC_SATURATED_Z = 1 << 13
 NO_SPIN_MODEL = 1 << 14
 GSE_HIGH_PASS_EDGE = 1 << 15
+SPIN_TONE_CHANGING = 1 << 16
 
 # Name in the C++ enum (kSlewLimited ...) -> value; the consistency test compares the two.
 CPP_NAMES = {
@@ -27,7 +28,7 @@ CPP_NAMES = {
     "kSlewLimitedY": SLEW_LIMITED_Y, "kSlewLimitedZ": SLEW_LIMITED_Z,
     "kAdcSaturatedX": ADC_SATURATED_X, "kAdcSaturatedY": ADC_SATURATED_Y,
     "kAdcSaturatedZ": ADC_SATURATED_Z, "kNoSpinModel": NO_SPIN_MODEL,
-    "kGseHighPassEdge": GSE_HIGH_PASS_EDGE,
+    "kGseHighPassEdge": GSE_HIGH_PASS_EDGE, "kSpinToneChanging": SPIN_TONE_CHANGING,
 }
 
 # Greyed out: the calibrated value itself is not trustworthy. EDGE: the kernel window reaches
@@ -35,5 +36,7 @@ CPP_NAMES = {
 # the despin phase is unknown; SLEW_LIMITED / ADC_SATURATED: the input sample was not the true one.
 MASK_GREY = EDGE | NO_SPIN_FIT | NO_SPIN_MODEL | SLEW_LIMITED | ADC_SATURATED
 # Drawn normally, with an orange tick along the bottom of the panel: usable with care. A flagged
-# input elsewhere in the kernel window, or a despin phase extrapolated / near a disagreeing pulse.
-MASK_CAUTION = FLAGGED_IN_WINDOW | SPIN_PHASE_EXTRAPOLATED | SPIN_PHASE_SUSPECT | ATTITUDE_MISSING
+# input elsewhere in the kernel window, a despin phase extrapolated / near a disagreeing pulse, or
+# a DC field changing fast across the window (its residue below ~2 f_spin is in the waveform).
+MASK_CAUTION = (FLAGGED_IN_WINDOW | SPIN_PHASE_EXTRAPOLATED | SPIN_PHASE_SUSPECT | ATTITUDE_MISSING
+                | SPIN_TONE_CHANGING)

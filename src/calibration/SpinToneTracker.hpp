@@ -1,0 +1,71 @@
+// Tracking of the spin tone from window to window (docs/calibration.md 10), beyond the paper: the
+// window fit takes the field as constant over the window, but the instrument turns a changing
+// field at the spin frequency into a tone whose envelope is not the field's (a changing field B(t)
+// gives volts alpha B - i alpha' dB/dt, alpha' = d alpha / d omega). Without this, the waveform
+// and the DC field carry an error of about |alpha'/alpha| dB0/dt (1.1 s x dB0/dt with the model
+// tables at 0.25 Hz). The tracker estimates the slope S of each component's fitted tone from the
+// fits of the windows one and two spin periods earlier, and gives the corrections: the kernel's
+// output of the linear part S tau of the tone, and the DC field's envelope term.
+#pragma once
+
+#include <array>
+#include <complex>
+#include <cstdint>
+#include <vector>
+
+#include "calibration/Calibration.hpp"
+#include "calibration/WindowFit.hpp"
+
+namespace staff::calibration {
+
+// Used by both calibrators, window by window in order, so that both give the same numbers.
+// State: the complex tones of the last two spin periods of windows (a ring) and, per spin period
+// value, the kernels' responses to a linearly growing tone. Not thread-safe.
+class SpinToneTracker {
+ public:
+  explicit SpinToneTracker(const Calibration& calibration);
+
+  // One window's tracking: the slope of each component's tone (volts per second, complex
+  // amplitude A = theta_1 - i theta_2 of theta_1 cos phi + theta_2 sin phi) when it is known.
+  struct Window {
+    bool known = false;                      // the window and those 1 and 2 spin periods before it were fitted
+    std::array<std::complex<double>, 3> slope{};      // dA/dt, V/s
+    std::array<std::complex<double>, 3> curvature{};  // d2A/dt2, V/s^2 (of the three points)
+    bool changing = false;                   // the fit's expected waveform error above params.toneChangeFlagNt
+    // Weight of the curvature terms, 0 .. 1: 0 up to the flag's threshold, 1 from twice it (a
+    // continuous blend). The curvature's estimate carries the fit's leakage of waves near the spin
+    // frequency several times over, so it is used only where the field changes fast.
+    double curvatureWeight = 0.0;
+  };
+  // Window k, in increasing k (a gap in k or a new segment after reset() restarts the history).
+  Window push(std::int64_t k, const WindowFit& fit, double periodS);
+  void reset();
+
+  // What the tracked envelope adds to the output of kept position q at fit phase phi (subtract it):
+  // the kernel's response to the tone's linear part S tau and, weighted, to its quadratic part
+  // C/2 (tau^2 - mu2), mu2 = sum u tau^2 / sum u of the fit weight (the constant fit's average of
+  // C tau^2 / 2): Re(e^{i phi} (S D1_q + w C/2 (D2_q - mu2 G_q))), with
+  // Dm_q = sum_j g^(q)_j tau_j^m e^{i omega (j - c_q) / fs}, tau_j = (j - (N-1)/2) / fs, G_q = D0_q.
+  double outputTerm(int component, int position, const Window& w, double phaseRad, double periodS);
+  // The field's spin tone in nT at the window centre: (A - w mu2 C / 2 + i alpha' S / alpha) / alpha,
+  // with A the fitted tone (Calibration::spinTone gives A / alpha).
+  std::array<std::complex<double>, 3> toneNt(const WindowFit& fit, const Window& w, double periodS);
+
+ private:
+  void evaluateAt(double periodS);  // D, alpha and alpha' for one spin period value
+
+  const Calibration& cal_;
+  double moment2_ = 0.0;                    // sum u tau^2 / sum u of the fit weight, s^2
+  struct Entry {
+    std::int64_t k = -1;                    // window index (-1: empty)
+    bool fitted = false;
+    std::array<std::complex<double>, 3> tone{};  // A per component, V
+  };
+  std::vector<Entry> ring_;                 // entry of window k at k mod size; 2 L + 1 entries
+  std::int64_t lastK_ = -1;
+  double periodS_ = 0.0;                    // the spin period D_, alpha_, dAlpha_ were evaluated at
+  std::vector<std::complex<double>> d1_, d2_, g_;  // D1, D2, G per component and position, c * Nshift + q
+  std::array<std::complex<double>, 3> alpha_{}, dAlpha_{};  // alpha and d alpha / d omega at 1 / periodS_
+};
+
+}  // namespace staff::calibration
