@@ -6,8 +6,8 @@
 
 namespace staff::core {
 
-std::string qualityFlagNames(QualityFlags flags) {
-  static constexpr std::array<std::pair<QualityFlags, const char*>, 17> kNames{{
+std::span<const QualityFlagName> qualityFlagTable() {
+  static constexpr std::array<QualityFlagName, 17> kNames{{
       {kSlewLimited, "slew_limited"},
       {kAdcSaturated, "adc_saturated"},
       {kEdge, "edge"},
@@ -26,8 +26,12 @@ std::string qualityFlagNames(QualityFlags flags) {
       {kGseHighPassEdge, "gse_high_pass_edge"},
       {kSpinToneChanging, "spin_tone_changing"},
   }};
+  return kNames;
+}
+
+std::string qualityFlagNames(QualityFlags flags) {
   std::string out;
-  for (const auto& [bit, name] : kNames) {
+  for (const auto& [bit, name] : qualityFlagTable()) {
     if ((flags & bit) != 0) {
       if (!out.empty()) out += '|';
       out += name;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 
 namespace staff::core {
@@ -25,13 +26,20 @@ enum QualityBit : std::uint32_t {
   kAdcSaturatedZ = 1u << 13,
   kNoSpinModel = 1u << 14,           // frames: no sun pulse yet: no despin possible (SR2 not published)
   kGseHighPassEdge = 1u << 15,       // pipeline: the optional GSE high-pass reaches outside the segment
-  kSpinToneChanging = 1u << 16,      // calibration: the spin tone (DC field) changes fast across the window
+  kSpinToneChanging = 1u << 16,      // calibration: the spin tone (DC field) changes fast in the window
 };
 
 using QualityFlags = std::uint32_t;
 
 // Flags that mark an input sample as not trustworthy (left out of the spin fit).
 inline constexpr QualityFlags kBadInputMask = kSlewLimited | kAdcSaturated;
+
+// Every bit with its name ("slew_limited", ...), lowest bit first: a new bit is added here too.
+struct QualityFlagName {
+  QualityFlags bit;
+  const char* name;
+};
+std::span<const QualityFlagName> qualityFlagTable();
 
 // "slew_limited|edge" style list of the set bits, for logs and CSV comments.
 std::string qualityFlagNames(QualityFlags flags);

@@ -62,6 +62,9 @@ struct DaemonConfig {
   bool logJson = false;
   int queuePacketsPerSpacecraft = 4096;
   JournalConfig journal;                          // directory empty: no journal
+  // fft.wisdom_file resolved: a path, or empty (off, and always with fft.effort ESTIMATE: wisdom
+  // would replace the estimated plans by measured ones).
+  std::string fftWisdomFile;
   staff::v1::StaffdConfig effective;              // the proto with every default filled in
 
   // The spacecraft ids configured.
