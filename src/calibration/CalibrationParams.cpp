@@ -23,6 +23,7 @@ std::string_view fitWindowKindName(FitWindowKind k) {
     case FitWindowKind::kGaussian: return "gaussian";
     case FitWindowKind::kHann: return "hann";
     case FitWindowKind::kBlackman: return "blackman";
+    case FitWindowKind::kKaiser: return "kaiser";
   }
   return "unknown";
 }
@@ -87,9 +88,11 @@ CalibrationParams CalibrationParams::staff(core::BitRate rate) {
   p.leastSquares.stopBandWeight = 10.0;
   p.leastSquares.transitionWeight = 1e-3;
   p.leastSquares.gridDensity = 8;
-  // The whole window (40.96 s NBR, 9.10 s HBR): Hann at NBR (the least leakage 0.05 Hz from the
-  // spin tone), Blackman at HBR (the least from 0.75 Hz up).
-  p.fitWindow.kind = rate == core::BitRate::kNbr ? FitWindowKind::kHann : FitWindowKind::kBlackman;
+  // The whole window (40.96 s NBR, 9.10 s HBR), measured per rate (docs/calibration.md 9): Blackman
+  // at NBR (every wave from 0.07 Hz of the spin frequency on within 0.1 %), the pedestal-free Kaiser
+  // of beta 6.75 at HBR (0.5 Hz within 0.5 %, from 1 Hz within 0.1 %, at most 0.56 % between).
+  p.fitWindow.kind = rate == core::BitRate::kNbr ? FitWindowKind::kBlackman : FitWindowKind::kKaiser;
+  p.fitWindow.kaiserBeta = 6.75;
   p.fitWindow.widthS = 0.0;
   p.toneTracking = ToneTracking::kSlope;
   p.toneChangeFlagNt = 0.5;
@@ -166,9 +169,11 @@ void CalibrationParams::validate(double fs, const std::string& prefix) const {
     if (fitWindow.kind == FitWindowKind::kGaussian && !(width * fs >= 2.0 && width <= 1e4))
       throw core::ConfigError(f + "width_s", "the gaussian's sigma must be at least 2 samples and at most 1e4 s",
                               "use a sigma of a few seconds");
+    if (fitWindow.kind == FitWindowKind::kKaiser && !(fitWindow.kaiserBeta >= 0.5 && fitWindow.kaiserBeta <= 50.0))
+      throw core::ConfigError(f + "kaiser_beta", "must be in [0.5, 50]", "use the staff preset's value");
     if (fitWindow.kind != FitWindowKind::kGaussian && width != 0.0 && !(width * fs >= 8.0 && width <= windowS))
       throw core::ConfigError(f + "width_s",
-                              "a Hann or Blackman fit window's length must be 8 samples to Nkern / fs = " +
+                              "a Hann, Blackman or Kaiser fit window's length must be 8 samples to Nkern / fs = " +
                                   std::to_string(windowS) + " s",
                               "use 0 (the whole window, the staff preset's)");
   }
@@ -191,6 +196,7 @@ std::string CalibrationParams::describe() const {
   if (toneChangeFlagNt > 0.0) s << ";tone_flag=" << toneChangeFlagNt;
   if (fitWindow.kind != FitWindowKind::kKernelWindow)
     s << ";fit_window=" << fitWindowKindName(fitWindow.kind) << ";fit_width_s=" << fitWindow.widthSeconds();
+  if (fitWindow.kind == FitWindowKind::kKaiser) s << ";fit_beta=" << fitWindow.kaiserBeta;
   return s.str();
 }
 

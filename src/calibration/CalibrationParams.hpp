@@ -61,12 +61,17 @@ enum class FitWindowKind {
   kHann,          // 0.5 + 0.5 cos(2 pi x), x = (j - (N-1)/2) / (width fs) in [-1/2, 1/2], 0
                   // outside: width is the full length (0: the window's, Nkern / fs)
   kBlackman,      // 0.42 + 0.5 cos(2 pi x) + 0.08 cos(4 pi x), x and width as kHann
+  kKaiser,        // (I0(beta sqrt(1 - 4 x^2)) - 1) / (I0(beta) - 1), x and width as kHann (a Kaiser
+                  // window without its pedestal, zero at its ends): beta trades the
+                  // main lobe's width (sqrt(1 + (beta/pi)^2) / width from the spin frequency to its
+                  // first zero) against the level of the side lobes
 };
 struct FitWindow {
   FitWindowKind kind = FitWindowKind::kKernelWindow;
   double widthS = 0.0;              // seconds ...
   double widthSpinPeriods = 0.0;    // ... or, when > 0, spin periods of nominalSpinPeriodS
   double nominalSpinPeriodS = 4.0;  // Cluster's 15 rpm (the kernels are fixed: a nominal period)
+  double kaiserBeta = 6.0;          // kKaiser only
 
   double widthSeconds() const { return widthSpinPeriods > 0.0 ? widthSpinPeriods * nominalSpinPeriodS : widthS; }
 };
@@ -110,7 +115,7 @@ struct CalibrationParams {
   // (Nshift 1), |alpha| >= 1e-6, tables linear in f and clamped, no spin fit, window mean removed.
   static CalibrationParams themis(core::BitRate rate);
   // The project's recommended calibration: the CAA Nkern, Nshift and f_cut, least-squares kernels
-  // and a spin fit weighted by its own window (Hann at NBR, Blackman at HBR, the whole window) whose
+  // and a spin fit weighted by its own window (Blackman at NBR, Kaiser beta 6.75 at HBR, the whole window) whose
   // tone is tracked from window to window (chosen by measurement per rate, docs/calibration.md 9, 10).
   static CalibrationParams staff(core::BitRate rate);
   // By name ("caa", "themis" or "staff"); throws core::ConfigError for another name.

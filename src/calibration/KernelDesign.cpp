@@ -38,8 +38,20 @@ std::vector<double> fitWeightFor(const CalibrationParams& p, double fs, const st
     } else {
       const double x = t / (width > 0.0 ? width : static_cast<double>(n));  // -1/2 .. 1/2 inside
       const double a = 2.0 * std::numbers::pi * x;
-      const bool blackman = p.fitWindow.kind == FitWindowKind::kBlackman;
-      if (std::abs(x) <= 0.5) v = blackman ? 0.42 + 0.5 * std::cos(a) + 0.08 * std::cos(2.0 * a) : 0.5 + 0.5 * std::cos(a);
+      if (std::abs(x) <= 0.5) {
+        switch (p.fitWindow.kind) {
+          case FitWindowKind::kBlackman: v = 0.42 + 0.5 * std::cos(a) + 0.08 * std::cos(2.0 * a); break;
+          case FitWindowKind::kKaiser: {
+            // Without its pedestal 1 / I0(beta): zero at the ends, so that the side lobes fall as
+            // 1 / f^2 far from the spin frequency (a plain Kaiser's fall as 1 / f).
+            const double beta = p.fitWindow.kaiserBeta;
+            v = (std::cyl_bessel_i(0.0, beta * std::sqrt(std::max(0.0, 1.0 - 4.0 * x * x))) - 1.0) /
+                (std::cyl_bessel_i(0.0, beta) - 1.0);
+            break;
+          }
+          default: v = 0.5 + 0.5 * std::cos(a); break;  // Hann
+        }
+      }
     }
     u[static_cast<std::size_t>(j)] = v;
   }

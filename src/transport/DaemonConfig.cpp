@@ -143,6 +143,7 @@ void applyOverrides(const v1::CalibrationOverrides& o, calibration::CalibrationP
     case v1::FitWindowConfig::GAUSSIAN: p.fitWindow.kind = FitWindowKind::kGaussian; break;
     case v1::FitWindowConfig::BLACKMAN: p.fitWindow.kind = FitWindowKind::kBlackman; break;
     case v1::FitWindowConfig::HANN: p.fitWindow.kind = FitWindowKind::kHann; break;
+    case v1::FitWindowConfig::KAISER: p.fitWindow.kind = FitWindowKind::kKaiser; break;
     default: break;
   }
   if (fw.has_width_s() || fw.has_width_spin_periods()) {
@@ -150,6 +151,7 @@ void applyOverrides(const v1::CalibrationOverrides& o, calibration::CalibrationP
     p.fitWindow.widthSpinPeriods = fw.has_width_spin_periods() ? fw.width_spin_periods() : 0.0;
   }
   if (fw.has_nominal_spin_period_s()) p.fitWindow.nominalSpinPeriodS = fw.nominal_spin_period_s();
+  if (fw.has_kaiser_beta()) p.fitWindow.kaiserBeta = fw.kaiser_beta();
   if (o.tone_tracking() == v1::TONE_TRACKING_OFF) p.toneTracking = ToneTracking::kOff;
   if (o.tone_tracking() == v1::SLOPE) p.toneTracking = ToneTracking::kSlope;
   if (o.has_tone_change_flag_nt()) p.toneChangeFlagNt = o.tone_change_flag_nt();
@@ -161,7 +163,7 @@ void checkFitWindow(const v1::CalibrationOverrides& o, const Locator& loc, const
   if (fw.shape() == v1::FitWindowConfig::KERNEL_WINDOW && (fw.has_width_s() || fw.has_width_spin_periods()))
     loc.fail({{"calibration", -1}, {rate, -1}, {"fit_window", -1}, {"shape", -1}},
              "KERNEL_WINDOW takes no width (it is the calibration window)",
-             "remove width_s / width_spin_periods, or write shape: GAUSSIAN, HANN or BLACKMAN");
+             "remove width_s / width_spin_periods, or write shape: GAUSSIAN, HANN, BLACKMAN or KAISER");
 }
 
 void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverrides* o) {
@@ -192,12 +194,14 @@ void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverr
   auto* fw = o->mutable_fit_window();
   fw->Clear();
   static const v1::FitWindowConfig::Shape shapes[] = {v1::FitWindowConfig::KERNEL_WINDOW, v1::FitWindowConfig::GAUSSIAN,
-                                                      v1::FitWindowConfig::HANN, v1::FitWindowConfig::BLACKMAN};
+                                                      v1::FitWindowConfig::HANN, v1::FitWindowConfig::BLACKMAN,
+                                                      v1::FitWindowConfig::KAISER};
   fw->set_shape(shapes[static_cast<int>(p.fitWindow.kind)]);
   if (p.fitWindow.kind != FitWindowKind::kKernelWindow) {
     if (p.fitWindow.widthSpinPeriods > 0.0) fw->set_width_spin_periods(p.fitWindow.widthSpinPeriods);
     else fw->set_width_s(p.fitWindow.widthS);
     fw->set_nominal_spin_period_s(p.fitWindow.nominalSpinPeriodS);
+    if (p.fitWindow.kind == FitWindowKind::kKaiser) fw->set_kaiser_beta(p.fitWindow.kaiserBeta);
   }
 }
 

@@ -198,8 +198,8 @@ TEST(KernelDesign, OneDesignPerParametersAndTableValues) {
   EXPECT_EQ(kernelDesignsRun(), before + 3);
 }
 
-// The fit weight: the kernel's window (caa), the staff preset's Hann (NBR) or Blackman (HBR) of the
-// whole window, or a gaussian of its own sigma, centred on the window.
+// The fit weight: the kernel's window (caa), the staff preset's Blackman (NBR) or pedestal-free
+// Kaiser (HBR) of the whole window, a Hann, or a gaussian of its own sigma, centred on the window.
 TEST(KernelDesign, FitWeightIsTheWindowOrItsOwnShape) {
   for (auto rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
     const double fs = static_cast<double>(core::sampleRateHz(rate));
@@ -211,11 +211,21 @@ TEST(KernelDesign, FitWeightIsTheWindowOrItsOwnShape) {
     const auto& u = staff->kernels().fitWeight;
     ASSERT_EQ(u.size(), static_cast<std::size_t>(n));
     for (int j : {0, n / 4, n / 2 - 1, n / 2, n - 1}) {
-      const double a = 2 * std::numbers::pi * (j - (n - 1) / 2.0) / n;
-      const double expected = rate == core::BitRate::kNbr ? 0.5 + 0.5 * std::cos(a)                      // Hann
-                                                          : 0.42 + 0.5 * std::cos(a) + 0.08 * std::cos(2 * a);  // Blackman
-      EXPECT_NEAR(u[j], expected, 1e-15);
+      const double x = (j - (n - 1) / 2.0) / n, a = 2 * std::numbers::pi * x;
+      const double beta = 6.75;
+      const double expected =
+          rate == core::BitRate::kNbr
+              ? 0.42 + 0.5 * std::cos(a) + 0.08 * std::cos(2 * a)  // Blackman
+              : (std::cyl_bessel_i(0.0, beta * std::sqrt(1.0 - 4.0 * x * x)) - 1.0) / (std::cyl_bessel_i(0.0, beta) - 1.0);
+      EXPECT_NEAR(u[j], expected, 1e-14) << j;
     }
+    // Zero at the ends (the Kaiser without its pedestal too): half a sample from 0.
+    EXPECT_LT(u[0], 1e-4);
+    CalibrationParams h = CalibrationParams::staff(rate);
+    h.fitWindow.kind = FitWindowKind::kHann;
+    const auto hann = testing::makeCalibration(h, rate, model);
+    for (int j : {0, n / 4, n / 2, n - 1})
+      EXPECT_NEAR(hann->kernels().fitWeight[j], 0.5 + 0.5 * std::cos(2 * std::numbers::pi * (j - (n - 1) / 2.0) / n), 1e-15);
     CalibrationParams g = CalibrationParams::staff(rate);
     g.fitWindow.kind = FitWindowKind::kGaussian;
     g.fitWindow.widthS = 2.5;
@@ -277,6 +287,9 @@ TEST(KernelDesign, InvalidDesignParametersAreRejected) {
   expectField(p, "calibration.hbr.fit_window.nominal_spin_period_s");
   p.fitWindow.nominalSpinPeriodS = 4.0;
   EXPECT_NO_THROW(p.validate(450.0));
+  CalibrationParams k = base;
+  k.fitWindow.kaiserBeta = 0.1;
+  expectField(k, "calibration.hbr.fit_window.kaiser_beta");
   EXPECT_DOUBLE_EQ(p.fitWindow.widthSeconds(), 2.5);
 }
 
@@ -287,7 +300,8 @@ TEST(KernelDesign, PaperPresetsDescribeAsBefore) {
   EXPECT_EQ(CalibrationParams::themis(core::BitRate::kNbr).describe().find("fit_window"), std::string::npos);
   const std::string s = CalibrationParams::staff(core::BitRate::kHbr).describe();
   EXPECT_NE(s.find("design=least_squares"), std::string::npos) << s;
-  EXPECT_NE(s.find("fit_window=blackman"), std::string::npos) << s;
+  EXPECT_NE(s.find("fit_window=kaiser"), std::string::npos) << s;
+  EXPECT_NE(s.find("fit_beta=6.75"), std::string::npos) << s;
   EXPECT_NE(s.find("tracking=slope"), std::string::npos) << s;
 }
 

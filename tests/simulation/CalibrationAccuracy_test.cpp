@@ -188,18 +188,19 @@ TEST(EndToEnd, SinusoidsPerSensorAxis) {
         std::printf("  %s %+.4f%% %+.4f deg", preset.c_str(), 100 * amp, ph);
         if (preset != "staff") continue;
         // The figures of the staff kernel (KernelDesign_test) plus 3 sigma of the simulation's noise,
-        // where the spin fit can separate the wave from the spin tone: from 0.75 Hz (HBR: 0.5 Hz
-        // from f_spin, 4.5 cycles of the difference in the 9.1 s window) and 0.5 Hz (NBR: 0.25 Hz
-        // from it, 10 cycles in 41 s). Nearer the spin frequency the fit takes part of the wave
-        // whatever the kernel (docs/calibration.md 9): down to 0.25 Hz from it at HBR and 0.05 Hz at
-        // NBR (two cycles of the difference in the window) bounded by the measured figures; closer,
+        // where the spin fit separates the wave from the spin tone: 0.1 % / 0.1 deg from 0.75 Hz
+        // (HBR: 0.5 Hz from f_spin, 4.5 cycles of the difference in the 9.1 s window) and from
+        // 0.07 Hz of f_spin (NBR: 2.9 cycles in 41 s, the Blackman fit window); 0.5 % / 0.5 deg at
+        // HBR from 0.25 Hz of f_spin (0.5 Hz, the kernel's pass band start). Nearer the spin
+        // frequency the fit takes part of the wave whatever the kernel (docs/calibration.md 9):
         // printed only.
-        const bool separated = hbr ? l.hz >= 0.75 : l.hz >= 0.5;
-        const bool near = std::abs(l.hz - 0.25) >= (hbr ? 0.25 : 0.05) - 1e-9;
+        const double d = std::abs(l.hz - 0.25);
+        const bool separated = hbr ? l.hz >= 0.75 : d >= 0.07 - 1e-9;
+        const bool near = hbr && d >= 0.25 - 1e-9;
         if (!separated && !near) continue;
-        const double bound = (separated ? 1e-3 : (hbr ? 0.025 : 0.01)) + 3 * sigma;
+        const double bound = (separated ? 1e-3 : 5e-3) + 3 * sigma;
         EXPECT_LE(std::abs(amp), bound) << l.hz << " Hz SCS " << "xyz"[l.axis];
-        EXPECT_LE(std::abs(ph), (separated ? 0.1 : 1.0) + 3 * sigma * kDeg) << l.hz << " Hz SCS " << "xyz"[l.axis];
+        EXPECT_LE(std::abs(ph), (separated ? 0.1 : 0.5) + 3 * sigma * kDeg) << l.hz << " Hz SCS " << "xyz"[l.axis];
       }
       std::printf("\n");
     }

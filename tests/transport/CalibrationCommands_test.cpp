@@ -40,7 +40,7 @@ TEST(CalibrationConfig, StaffPresetAndOverridesLoadAndRoundTrip) {
   EXPECT_EQ(cfg.nbr.kernelDesign, calibration::KernelDesign::kLeastSquares);
   EXPECT_EQ(cfg.nbr.leastSquares.stopBandWeight, 20.0);
   EXPECT_EQ(cfg.nbr.leastSquares.passBandStartHz, 0.2);
-  EXPECT_EQ(cfg.nbr.fitWindow.kind, calibration::FitWindowKind::kHann);
+  EXPECT_EQ(cfg.nbr.fitWindow.kind, calibration::FitWindowKind::kBlackman);
   EXPECT_EQ(cfg.nbr.toneTracking, calibration::ToneTracking::kSlope);
   EXPECT_EQ(cfg.hbr.fitWindow.kind, calibration::FitWindowKind::kGaussian);
   EXPECT_DOUBLE_EQ(cfg.hbr.fitWindow.widthSeconds(), 2.0);
@@ -51,6 +51,17 @@ TEST(CalibrationConfig, StaffPresetAndOverridesLoadAndRoundTrip) {
   const auto cfg2 = loadDaemonConfig(again);
   EXPECT_EQ(cfg2.nbr.describe(), cfg.nbr.describe());
   EXPECT_EQ(cfg2.hbr.describe(), cfg.hbr.describe());
+  // The Kaiser fit window and its beta, parsed and written back.
+  const auto kaiser = loadDaemonConfig(configWith(dir,
+                                                  "preset: \"staff\"\n"
+                                                  "nbr { fit_window { shape: KAISER kaiser_beta: 8.5 } }"));
+  EXPECT_EQ(kaiser.nbr.fitWindow.kind, calibration::FitWindowKind::kKaiser);
+  EXPECT_EQ(kaiser.nbr.fitWindow.kaiserBeta, 8.5);
+  EXPECT_EQ(kaiser.hbr.fitWindow.kind, calibration::FitWindowKind::kKaiser);
+  EXPECT_EQ(kaiser.hbr.fitWindow.kaiserBeta, 6.75);
+  std::ofstream(again) << effectiveConfigText(kaiser);
+  EXPECT_EQ(loadDaemonConfig(again).nbr.describe(), kaiser.nbr.describe());
+  EXPECT_NE(kaiser.nbr.describe().find("fit_beta=8.5"), std::string::npos) << kaiser.nbr.describe();
   // caa keeps the paper's method: windowed inverse kernels, the window as fit weight, no tracking.
   const auto caa = loadDaemonConfig(configWith(dir, "preset: \"caa\""));
   EXPECT_EQ(caa.hbr.kernelDesign, calibration::KernelDesign::kWindowedInverse);
@@ -70,6 +81,7 @@ TEST(CalibrationConfig, BadDesignAndFitWindowValuesNameTheirLine) {
       {"preset: \"staff\"\nhbr { least_squares { pass_band_start_hz: 0.05 } }", "least_squares", 5},
       {"preset: \"staff\"\nnbr { fit_window { shape: KERNEL_WINDOW width_s: 3 } }", "fit_window", 5},
       {"preset: \"staff\"\nnbr { fit_window { shape: HANN width_s: 100 } }", "fit_window", 5},
+      {"preset: \"staff\"\nhbr { fit_window { kaiser_beta: 80 } }", "fit_window", 5},
       {"preset: \"caa\"\nhbr { tone_tracking: SLOPE fit: MEAN }", "tone_tracking", 5},
       {"preset: \"nonsense\"", "preset", 4},
   };
