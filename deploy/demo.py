@@ -35,6 +35,9 @@ def parse_args():
     p.add_argument("--out", default=None, help="output directory (default BUILD/demo)")
     p.add_argument("--scenario", default=os.path.join(ROOT, "config/scenarios/wave_6hz_with_7p75hz.textproto"))
     p.add_argument("--speed", default="30", help="replay pace, times real time (default 30)")
+    p.add_argument("--preset", default=None,
+                   help="calibration preset for staffd (default: config/staffd.textproto's, staff; caa: the "
+                        "paper's method, to compare)")
     p.add_argument("--timeout", type=float, default=150.0, help="give up after this many seconds (default 150)")
     p.add_argument("--max-bperp-error", type=float, default=0.002,
                    help="largest accepted median relative B_perp error vs truth (default 0.002)")
@@ -184,10 +187,12 @@ def main():
 
     p_in, p_out, p_metrics = free_port(), free_port(), free_port()
     ep_in, ep_out = f"tcp://127.0.0.1:{p_in}", f"tcp://127.0.0.1:{p_out}"
-    say(f"2. staffd: input {ep_in}, output {ep_out}, metrics http://127.0.0.1:{p_metrics}/metrics")
+    say(f"2. staffd: input {ep_in}, output {ep_out}, metrics http://127.0.0.1:{p_metrics}/metrics, "
+        f"calibration preset {args.preset or 'of config/staffd.textproto (staff)'}")
     daemon_log = open(os.path.join(out, "staffd.log"), "w")
     daemon = subprocess.Popen([staffd, "--config", os.path.join(ROOT, "config/staffd.textproto"),
-                               "--input", ep_in, "--output", ep_out, "--metrics", f"127.0.0.1:{p_metrics}"],
+                               "--input", ep_in, "--output", ep_out, "--metrics", f"127.0.0.1:{p_metrics}"]
+                              + (["--preset", args.preset] if args.preset else []),
                               stdout=daemon_log, stderr=subprocess.STDOUT)
     procs = [daemon]
     try:
@@ -314,7 +319,8 @@ def summary(args, sc, col, sim_summary, truth, png, scenario):
         ts = (t[usable] - t[0]) * 1e-9
         cal, ref = b[usable], truth["b"][idx[usable]]
         names = ["slew_limited", "adc_saturated", "edge", "no_spin_fit", "spin_phase_extrapolated",
-                 "attitude_missing", "spin_phase_suspect", "flagged_in_window"] + [""] * 6 + ["no_spin_model"]
+                 "attitude_missing", "spin_phase_suspect", "flagged_in_window"] + [""] * 6 + \
+                ["no_spin_model", "gse_high_pass_edge", "spin_tone_changing"]
         flagged = {n: int(((q >> i) & 1).sum()) for i, n in enumerate(names) if n and ((q >> i) & 1).any()}
         print(f"SR2 waves: {int(usable.sum())} usable samples; flags set: {flagged or 'none'}")
         for wave in scenario.waves:
