@@ -29,6 +29,7 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
   SpinToneTracker tracker(cal_);
   const bool tracking = p.toneTracking != ToneTracking::kOff;
   const bool tracked = tracking || p.toneChangeFlagNt > 0.0;
+  std::vector<std::complex<double>> terms;  // the tracker's output terms of window k
   for (std::int64_t k = 0; k * p.nshift < len; ++k) {
     const std::int64_t s = cal_.windowStart(k);
     bool flaggedInWindow = false;
@@ -63,6 +64,7 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
     SpinToneTracker::Window tw;
     if (tracked) tw = tracker.push(k, fit, period);
     const auto tone = tracking ? tracker.toneNt(fit, tw, period) : cal_.spinTone(fit, period);
+    if (tracking) tracker.outputTerms(tw, period, terms);
 
     std::array<std::vector<double>, 3> kept;
     for (int c = 0; c < 3; ++c) {
@@ -101,7 +103,11 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
       o.index = i;
       for (int c = 0; c < 3; ++c) {
         o.bNt[c] = kept[c][q];
-        if (tracking) o.bNt[c] -= tracker.outputTerm(c, q, tw, seg[static_cast<std::size_t>(i)].fitPhaseRad, period);
+        if (tracking && tw.known) {
+          const double phase = seg[static_cast<std::size_t>(i)].fitPhaseRad;
+          o.bNt[c] -= SpinToneTracker::outputTerm(terms[static_cast<std::size_t>(c * p.nshift + q)], std::cos(phase),
+                                                  std::sin(phase));
+        }
       }
       o.toneNt = tone;
       o.fitPhaseRad = seg[static_cast<std::size_t>(i)].fitPhaseRad;

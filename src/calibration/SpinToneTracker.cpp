@@ -64,9 +64,11 @@ SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& f
     // tracking its slope times the instrument's complex delay alpha'/alpha.
     evaluateAt(periodS);
     double worst = 0.0;
+    // (|z| as sqrt(norm z): hypot's care for overflow is not needed at these magnitudes and cost
+    // 3 % of a staff calibration.)
     for (int c = 0; c < 3; ++c) {
-      double error = 0.5 * moment2_ * std::abs(w.curvature[c] / alpha_[c]);
-      if (p.toneTracking == ToneTracking::kOff) error += std::abs(dAlpha_[c] / alpha_[c] * w.slope[c] / alpha_[c]);
+      double error = 0.5 * moment2_ * std::sqrt(std::norm(w.curvature[c] * invAlpha_[c]));
+      if (p.toneTracking == ToneTracking::kOff) error += std::sqrt(std::norm(delay_[c] * w.slope[c] * invAlpha_[c]));
       worst = std::max(worst, error);
     }
     w.changing = worst > p.toneChangeFlagNt;
@@ -76,6 +78,8 @@ SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& f
 }
 
 void SpinToneTracker::evaluateAt(double periodIn) {
+  if (periodIn == periodIn_) return;  // called per component and sample: the same period mostly
+  periodIn_ = periodIn;
   // The period quantised to 1e-6 of itself: the kernel sums are evaluated once per quantum (O(Nkern
   // Nshift) each) and not at every window, whose spin period from the sun pulses differs in the last
   // digits (perf: that was 95 % of `staff calibrate` with tracking). A relative 1e-6 in omega moves
@@ -115,16 +119,25 @@ void SpinToneTracker::evaluateAt(double periodIn) {
     const double h = 0.01 * f;
     alpha_[c] = cal_.alpha(c, f);
     dAlpha_[c] = (cal_.alpha(c, f + h) - cal_.alpha(c, f - h)) / (2.0 * std::numbers::pi * 2.0 * h);
+    invAlpha_[c] = 1.0 / alpha_[c];  // the windows multiply (a complex division is ~10x a product)
+    delay_[c] = dAlpha_[c] * invAlpha_[c];
   }
 }
 
-double SpinToneTracker::outputTerm(int component, int position, const Window& w, double phaseRad, double periodS) {
-  if (!w.known) return 0.0;
+
+void SpinToneTracker::outputTerms(const Window& w, double periodS, std::vector<cd>& terms) {
+  const int d = cal_.params().nshift;
+  terms.assign(static_cast<std::size_t>(3 * d), 0.0);
+  if (!w.known) return;
   evaluateAt(periodS);
-  const auto i = static_cast<std::size_t>(component * cal_.params().nshift + position);
-  cd term = w.slope[component] * d1_[i];
-  if (w.curvatureWeight > 0.0) term += w.curvatureWeight * 0.5 * w.curvature[component] * (d2_[i] - moment2_ * g_[i]);
-  return (std::polar(1.0, phaseRad) * term).real();
+  for (int c = 0; c < 3; ++c) {
+    for (int q = 0; q < d; ++q) {
+      const auto i = static_cast<std::size_t>(c * d + q);
+      cd term = w.slope[c] * d1_[i];
+      if (w.curvatureWeight > 0.0) term += w.curvatureWeight * 0.5 * w.curvature[c] * (d2_[i] - moment2_ * g_[i]);
+      terms[i] = term;
+    }
+  }
 }
 
 std::array<cd, 3> SpinToneTracker::toneNt(const WindowFit& fit, const Window& w, double periodS) {
@@ -137,8 +150,8 @@ std::array<cd, 3> SpinToneTracker::toneNt(const WindowFit& fit, const Window& w,
   const cd i(0.0, 1.0);
   for (int c = 0; c < 3; ++c) {
     cd a(fit.theta[c](1), -fit.theta[c](2));
-    if (w.known) a += i * dAlpha_[c] * w.slope[c] / alpha_[c] - w.curvatureWeight * 0.5 * moment2_ * w.curvature[c];
-    out[c] = a / alpha_[c];
+    if (w.known) a += i * delay_[c] * w.slope[c] - w.curvatureWeight * 0.5 * moment2_ * w.curvature[c];
+    out[c] = a * invAlpha_[c];
   }
   return out;
 }

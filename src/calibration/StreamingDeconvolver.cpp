@@ -821,6 +821,8 @@ void StreamingDeconvolver::emit(std::int64_t k, const WindowValues& wv, bool fin
   if (tracker_) tracked = tracker_->push(k, fit, period);
   const bool tracking = p.toneTracking != ToneTracking::kOff;
   const auto tone = tracking ? tracker_->toneNt(fit, tracked, period) : Calibration::spinTone(fit, alphaAtSpin_);
+  const bool toneTerms = tracking && tracked.known;
+  if (toneTerms) tracker_->outputTerms(tracked, period, toneTerms_);
   const bool edge = s < 0 || s + n > length_;
   const bool flagged = countIn(badPrefix_, s, s + n) > 0;
   const core::QualityFlags windowFlags = fit.flags | (edge ? core::kEdge : 0u) |
@@ -835,7 +837,9 @@ void StreamingDeconvolver::emit(std::int64_t k, const WindowValues& wv, bool fin
       const int cq = c * d + q;
       double y = wv.a(cq);
       for (int b = 0; b < nb_; ++b) y -= fit.theta[c](b) * wv.p(cq, b);
-      if (tracking) y -= tracker_->outputTerm(c, q, tracked, phase_[at(i)], period);
+      // The fit phase's cos and sin as the fit has them (where the phase is unknown no spin fit
+      // is made and the terms are zero).
+      if (toneTerms) y -= SpinToneTracker::outputTerm(toneTerms_[static_cast<std::size_t>(cq)], cos_[at(i)], sin_[at(i)]);
       o.bNt[c] = y;
     }
     o.toneNt = tone;

@@ -197,6 +197,7 @@ class StreamingDeconvolver {
   // The spin tone's slope from window to window (params.toneTracking, toneChangeFlagNtPerS); null
   // when neither is on (caa, themis).
   std::unique_ptr<SpinToneTracker> tracker_;
+  std::vector<std::complex<double>> toneTerms_;  // the tracker's output terms of the window emitted
   std::size_t chunkSamples_ = 0;                               // setOutputSink (0: none)
   std::function<void(std::vector<CalOutputSample>&)> sink_;    // setOutputSink
 };

@@ -120,7 +120,7 @@ BENCHMARK(BM_Streaming)
 
 // issue 15: the presets at the same Nkern, in one run. args: rate, latency (0 low, 1 throughput),
 // preset (0 caa; 1 caa with least-squares kernels: only the taps differ; 2 staff: least-squares
-// kernels, its own fit window and the tone tracking).
+// kernels, its own fit window and the tone tracking; 3 staff without the tone tracking and its flag).
 void BM_StreamingPreset(benchmark::State& state) {
   const auto rate = static_cast<core::BitRate>(state.range(0));
   CalibrationParams p = CalibrationParams::caa(rate);
@@ -129,7 +129,11 @@ void BM_StreamingPreset(benchmark::State& state) {
     p.kernelDesign = staff.kernelDesign;
     p.leastSquares = staff.leastSquares;
   }
-  if (state.range(2) == 2) p = CalibrationParams::staff(rate);
+  if (state.range(2) >= 2) p = CalibrationParams::staff(rate);
+  if (state.range(2) == 3) {
+    p.toneTracking = ToneTracking::kOff;
+    p.toneChangeFlagNt = 0.0;
+  }
   const Setup s = makeSetup(rate, 2, 0, 1 << 19, p);
   DeconvolverOptions o;
   o.latency = state.range(1) ? DeconvolverLatency::kThroughput : DeconvolverLatency::kLow;
@@ -153,6 +157,7 @@ BENCHMARK(BM_StreamingPreset)
     ->Args({1, 1, 0})
     ->Args({1, 1, 1})
     ->Args({1, 1, 2})
+    ->Args({1, 1, 3})
     ->Args({1, 0, 0})
     ->Args({1, 0, 1})
     ->Args({1, 0, 2})

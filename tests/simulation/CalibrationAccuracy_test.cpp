@@ -7,6 +7,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -16,6 +17,7 @@
 #include <vector>
 
 #include "CliTestSupport.hpp"
+#include "calibration/CalibrationParams.hpp"
 #include "calibration/Fft.hpp"
 #include "calibration/InstrumentModel.hpp"
 #include "core/QualityFlags.hpp"
@@ -209,8 +211,10 @@ TEST(EndToEnd, SinusoidsPerSensorAxis) {
 
 // One segment's true SR2 field through the band [fLo, fHi], zero-phase in the frequency domain,
 // after the line through its first and last values is removed (so that the transform sees no step
-// where the segment wraps around; a line has nothing above fLo but at its ends).
-std::vector<double> bandPassed(const std::vector<double>& x, double fs, double fLo, double fHi) {
+// where the segment wraps around; a line has nothing above fLo but at its ends). fRamp > fLo: the
+// staff kernel's band edge instead of a brick wall, a raised cosine from 0 at fLo to 1 at fRamp
+// (a brick wall rings: its response to a ramp's corners lasts tens of seconds).
+std::vector<double> bandPassed(const std::vector<double>& x, double fs, double fLo, double fHi, double fRamp = 0.0) {
   const int n = static_cast<int>(x.size());
   staff::calibration::RealFft fft(n);
   staff::calibration::AlignedBuffer<double> time(x.size());
@@ -220,6 +224,7 @@ std::vector<double> bandPassed(const std::vector<double>& x, double fs, double f
   for (int k = 0; k <= n / 2; ++k) {
     const double f = k * fs / n;
     if (f < fLo || f > fHi) spec[k] = 0.0;
+    else if (f < fRamp) spec[k] *= 0.5 - 0.5 * std::cos(std::numbers::pi * (f - fLo) / (fRamp - fLo));
   }
   fft.inverse(spec.data(), time.data());
   std::vector<double> out(x.size());
@@ -228,9 +233,13 @@ std::vector<double> bandPassed(const std::vector<double>& x, double fs, double f
 }
 
 // issue 15 acceptance: a B0 change of 1000 nT in 40 s (tanh, peak 50 nT/s; linear, 25 nT/s with
-// corners), in NBR and HBR, against the physically right reference. Errors are the vector norm of
-// calibrated minus reference SR2 (without DC) over the samples the pipeline does not mark unusable,
-// from half a window before each change to half a window after it.
+// corners), in NBR and HBR, against the physically right reference: the true SR2 field, B0
+// included, through the calibration's band [f_cut, f_max] - with a brick wall at f_cut (the
+// issue's definition) and with the staff kernel's own band edge (a raised cosine from f_cut to its
+// pass band start: the brick wall's ringing is not in any kernel) - and against the wave-only
+// truth. Errors are the vector norm of calibrated minus reference SR2 (without DC) over the samples
+// the pipeline does not mark unusable, from half a window before each change to half a window
+// after it; also over those of them without SPIN_TONE_CHANGING.
 TEST(FastFieldChanges, AgainstThePhysicalReference) {
   const Stream s = simulateAndCalibrate("b0_fast_changes", "sr2", {"caa", "staff"});
   const Csv truth(s.truth);
@@ -242,63 +251,86 @@ TEST(FastFieldChanges, AgainstThePhysicalReference) {
   };
   const Change changes[] = {{"tanh", 80.0}, {"linear", 220.0}};
   std::map<std::string, std::map<std::string, double>> rmsDuring;  // preset -> "rate shape" -> nT
+  const char* axes[3] = {"bx", "by", "bz"};
   for (const auto& [preset, path] : s.calibrated) {
     const Csv cal(path);
     for (bool hbr : {false, true}) {
       const double fs = hbr ? 450.0 : 25.0, window = (hbr ? 4096.0 : 1024.0) / fs, offset = hbr ? 360.0 : 0.0;
+      const double fPass = staff::calibration::CalibrationParams::staff(hbr ? staff::core::BitRate::kHbr
+                                                                            : staff::core::BitRate::kNbr)
+                               .leastSquares.passBandStartHz;
       std::vector<std::size_t> rows;  // calibrated rows of this segment, in order
       for (std::size_t i = 0; i < cal.rows.size(); ++i) {
         const auto it = byTime.find(cal.time[i]);
         if (it != byTime.end() && truth.at(it->second, "rate") == (hbr ? 1.0 : 0.0)) rows.push_back(i);
       }
       ASSERT_GT(rows.size(), 1000u);
-      std::array<std::vector<double>, 3> ref;
-      const char* axes[3] = {"bx", "by", "bz"};
+      // References per axis: 0 brick wall, 1 the staff band edge, 2 the wave-only truth.
+      std::array<std::array<std::vector<double>, 3>, 3> ref;
       for (int a = 0; a < 3; ++a) {
         std::vector<double> x;
-        for (std::size_t i : rows) x.push_back(truth.at(byTime[cal.time[i]], std::string(axes[a]) + "_sr2_nt"));
-        ref[a] = bandPassed(x, fs, 0.1, fs / 2);  // the presets' f_cut and f_max
+        for (std::size_t i : rows) {
+          x.push_back(truth.at(byTime[cal.time[i]], std::string(axes[a]) + "_sr2_nt"));
+          ref[2][a].push_back(truth.at(byTime[cal.time[i]], std::string(axes[a]) + "_sr2_nodc_nt"));
+        }
+        ref[0][a] = bandPassed(x, fs, 0.1, fs / 2);  // the presets' f_cut and f_max
+        ref[1][a] = bandPassed(x, fs, 0.1, fs / 2, fPass);
       }
       const std::int64_t t0 = truth.time.front();
-      auto stats = [&](double from, double to, double& rms, double& worst, double& waveOnlyRms, double& flagged) {
-        double sum = 0.0, sumWave = 0.0;
+      struct Stats {
+        std::array<double, 3> rms{}, cleanRms{};  // per reference; clean: without SPIN_TONE_CHANGING
+        double worst = 0.0, cleanWorstWave = 0.0, flagged = 0.0;
+      };
+      auto stats = [&](double from, double to) {
+        Stats st;
+        std::array<double, 3> sum{}, clean{};
         std::size_t n = 0, f = 0;
-        worst = 0.0;
         for (std::size_t r = 0; r < rows.size(); ++r) {
           const std::size_t i = rows[r];
           const double t = static_cast<double>(cal.time[i] - t0) * 1e-9;
           const auto q = static_cast<staff::core::QualityFlags>(cal.at(i, "quality"));
           if (t < from || t > to || (q & kUnusable)) continue;
-          double e2 = 0.0, w2 = 0.0;
-          for (int a = 0; a < 3; ++a) {
-            const double v = cal.at(i, std::string(axes[a]) + "_nt");
-            e2 += (v - ref[a][r]) * (v - ref[a][r]);
-            const double w = truth.at(byTime[cal.time[i]], std::string(axes[a]) + "_sr2_nodc_nt");
-            w2 += (v - w) * (v - w);
+          const bool changing = (q & staff::core::kSpinToneChanging) != 0;
+          for (int k = 0; k < 3; ++k) {
+            double e2 = 0.0;
+            for (int a = 0; a < 3; ++a) {
+              const double d = cal.at(i, std::string(axes[a]) + "_nt") - ref[k][a][r];
+              e2 += d * d;
+            }
+            sum[k] += e2;
+            if (!changing) clean[k] += e2;
+            if (k == 0) st.worst = std::max(st.worst, std::sqrt(e2));
+            if (k == 2 && !changing) st.cleanWorstWave = std::max(st.cleanWorstWave, std::sqrt(e2));
           }
-          sum += e2;
-          sumWave += w2;
-          worst = std::max(worst, std::sqrt(e2));
-          f += (q & staff::core::kSpinToneChanging) ? 1 : 0;
+          f += changing ? 1 : 0;
           ++n;
         }
-        rms = std::sqrt(sum / static_cast<double>(std::max<std::size_t>(n, 1)));
-        waveOnlyRms = std::sqrt(sumWave / static_cast<double>(std::max<std::size_t>(n, 1)));
-        flagged = static_cast<double>(f) / static_cast<double>(std::max<std::size_t>(n, 1));
+        for (int k = 0; k < 3; ++k) {
+          st.rms[k] = std::sqrt(sum[k] / static_cast<double>(std::max<std::size_t>(n, 1)));
+          st.cleanRms[k] = std::sqrt(clean[k] / static_cast<double>(std::max<std::size_t>(n - f, 1)));
+        }
+        st.flagged = static_cast<double>(f) / static_cast<double>(std::max<std::size_t>(n, 1));
+        return st;
       };
       // Quiet: a window away from the changes and the segment's ends.
-      double quietRms = 0, quietWorst = 0, quietWave = 0, quietFlagged = 0;
-      stats(offset + 30.0, offset + 80.0 - window, quietRms, quietWorst, quietWave, quietFlagged);
-      std::printf("%s %s quiet: error rms %.4f nT, max %.4f nT, flagged %.4f\n", preset.c_str(), hbr ? "HBR" : "NBR",
-                  quietRms, quietWorst, quietFlagged);
-      EXPECT_EQ(quietFlagged, 0.0) << preset;
+      const Stats quiet = stats(offset + 30.0, offset + 80.0 - window);
+      std::printf("%s %s quiet : error rms %.4f nT (brick-wall reference), %.4f nT (staff band edge), %.4f nT "
+                  "(wave-only); flagged %.4f\n",
+                  preset.c_str(), hbr ? "HBR" : "NBR", quiet.rms[0], quiet.rms[1], quiet.rms[2], quiet.flagged);
+      EXPECT_EQ(quiet.flagged, 0.0) << preset;
       for (const Change& c : changes) {
-        double rms = 0, worst = 0, waveRms = 0, flagged = 0;
-        stats(offset + c.atS - window / 2, offset + c.atS + 40.0 + window / 2, rms, worst, waveRms, flagged);
-        std::printf("%s %s %-6s: error rms %.3f nT, max %.3f nT (against the wave-only truth: rms %.3f nT); %.0f%% "
-                    "flagged SPIN_TONE_CHANGING\n",
-                    preset.c_str(), hbr ? "HBR" : "NBR", c.shape, rms, worst, waveRms, 100 * flagged);
-        rmsDuring[preset][std::string(hbr ? "HBR " : "NBR ") + c.shape] = rms;
+        const Stats st = stats(offset + c.atS - window / 2, offset + c.atS + 40.0 + window / 2);
+        std::printf("%s %s %-6s: error rms %.3f nT (max %.3f) brick-wall reference, %.3f nT staff band edge, %.3f nT "
+                    "wave-only; %.0f%% flagged SPIN_TONE_CHANGING; the others: %.3f / %.3f / %.3f nT (max %.3f "
+                    "wave-only)\n",
+                    preset.c_str(), hbr ? "HBR" : "NBR", c.shape, st.rms[0], st.worst, st.rms[1], st.rms[2],
+                    100 * st.flagged, st.cleanRms[0], st.cleanRms[1], st.cleanRms[2], st.cleanWorstWave);
+        rmsDuring[preset][std::string(hbr ? "HBR " : "NBR ") + c.shape] = st.rms[0];
+        // What staff leaves unflagged during a change: within 0.1 % of the change (1 nT rms) of the
+        // reference through its own band edge.
+        if (preset == "staff") {
+          EXPECT_LT(st.cleanRms[1], 1.0) << (hbr ? "HBR " : "NBR ") << c.shape;
+        }
       }
     }
   }
