@@ -372,7 +372,12 @@ std::vector<Attribute> globalAttributes(const ProductInfo& info, const ProductOp
       text("TEXT",
            "Calibrated search-coil magnetic waveform by the continuous (sliding-window) method of "
            "Robert et "
-           "al. 2014, Sect. 6.4; quality flags per sample, spin-plane DC field at " +
+           "al. 2014, Sect. 6.4" +
+               std::string(info.preset == "staff"
+                               ? ", with the staff preset's least-squares kernels, spin-fit window "
+                                 "and spin-tone tracking (STAFF-SC docs/calibration.md 9, 10)"
+                               : "") +
+               "; quality flags per sample, spin-plane DC field at " +
                std::to_string(options.dcCadenceS) + " s cadence. " + kReference),
       text("Generated_by", "STAFF-SC staff calibrate " + info.softwareVersion),
       text("Generation_date", info.creationTime),

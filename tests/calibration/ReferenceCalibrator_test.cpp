@@ -241,7 +241,7 @@ TEST(TruthRecovery, StaffWavesAwayFromTheSpinFrequency) {
           variants.clear();
         }
         for (double beta : betas)
-          variants.push_back({"kaiser " + std::to_string(beta).substr(0, 3), FitWindowKind::kKaiser, 0.0, beta, tracking});
+          variants.push_back({"kaiser " + std::to_string(beta).substr(0, 4), FitWindowKind::kKaiser, 0.0, beta, tracking});
       }
     }
     for (const Variant& v : variants) {
