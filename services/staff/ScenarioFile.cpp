@@ -112,7 +112,8 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
     o.atS = r.at_s();
     o.durationS = r.duration_s();
     o.changeGseNt = vec(r.change_gse_nt());
-    o.shape = r.shape() == v1::SimDcRamp::TANH ? simulation::RampShape::kTanh : simulation::RampShape::kLinear;
+    o.shape = r.shape() == v1::SimDcRamp::TANH ? simulation::RampShape::kTanh
+                                               : simulation::RampShape::kLinear;
     s.dcField.ramps.push_back(o);
   }
 

@@ -14,7 +14,8 @@
 namespace staff::cli {
 namespace {
 
-constexpr const char* kHelp = R"(usage: staff tf-response --config CFG --sc N --rate nbr|hbr [options]
+constexpr const char* kHelp =
+    R"(usage: staff tf-response --config CFG --sc N --rate nbr|hbr [options]
 
 Prints the response G(f) of the calibration kernels of spacecraft N at one rate, computed from
 their taps, against the transfer function's 1/alpha(f): per SCS component the gain error
@@ -33,17 +34,21 @@ white-noise gain sum g^2 beside the caa kernel's for the same tables.
   --points-per-decade N   frequencies in the table (default 10)
 )";
 
-double degrees(double rad) { return rad * 180.0 / std::numbers::pi; }
+double degrees(double rad) {
+  return rad * 180.0 / std::numbers::pi;
+}
 
 }  // namespace
 
 int tfResponseCommand(int argc, char** argv) {
-  Args args(argc, argv, 2, {"help"}, {"config", "sc", "rate", "preset", "f-pass", "points-per-decade"});
+  Args args(argc, argv, 2, {"help"},
+            {"config", "sc", "rate", "preset", "f-pass", "points-per-decade"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
   }
-  const auto cfg = transport::loadDaemonConfig(args.require("config"), args.option("preset").value_or(""));
+  const auto cfg =
+      transport::loadDaemonConfig(args.require("config"), args.option("preset").value_or(""));
   const int sc = static_cast<int>(args.number("sc", 0.0));
   if (sc < 1 || sc > 4) throw UsageError("--sc must be 1..4");
   const std::string rateName = args.require("rate");
@@ -56,19 +61,24 @@ int tfResponseCommand(int argc, char** argv) {
   const auto tables = calibration::TransferFunctionSet::load(cfg.transferFunctions, {sc});
   const calibration::CalibrationParams& p = rate == core::BitRate::kNbr ? cfg.nbr : cfg.hbr;
   const calibration::Calibration cal(p, fs, tables.get(sc, rate));
-  const calibration::Calibration caa(calibration::CalibrationParams::caa(rate), fs, tables.get(sc, rate));
-  const double fPass = args.number("f-pass", p.kernelDesign == calibration::KernelDesign::kLeastSquares
-                                                 ? p.leastSquares.passBandStartHz
-                                                 : calibration::CalibrationParams::staff(rate).leastSquares.passBandStartHz);
+  const calibration::Calibration caa(calibration::CalibrationParams::caa(rate), fs,
+                                     tables.get(sc, rate));
+  const double fPass = args.number(
+      "f-pass", p.kernelDesign == calibration::KernelDesign::kLeastSquares
+                    ? p.leastSquares.passBandStartHz
+                    : calibration::CalibrationParams::staff(rate).leastSquares.passBandStartHz);
   const double fMax = p.fMaxFor(fs);
-  if (!(fPass > p.fCutHz && fPass < fMax)) throw UsageError("--f-pass must be above f_cut and below f_max");
+  if (!(fPass > p.fCutHz && fPass < fMax))
+    throw UsageError("--f-pass must be above f_cut and below f_max");
   const double bandEnd = 0.9 * fMax;
 
-  std::printf("# staff tf-response: spacecraft %d, %s, preset %s, %s kernels, Nkern %d, Nshift %d\n", sc,
-              rateName.c_str(), cfg.preset.c_str(), std::string(calibration::kernelDesignName(p.kernelDesign)).c_str(),
-              p.nkern, p.nshift);
+  std::printf(
+      "# staff tf-response: spacecraft %d, %s, preset %s, %s kernels, Nkern %d, Nshift %d\n", sc,
+      rateName.c_str(), cfg.preset.c_str(),
+      std::string(calibration::kernelDesignName(p.kernelDesign)).c_str(), p.nkern, p.nshift);
   std::printf("# parameters: %s\n", p.describe().c_str());
-  std::printf("# f_cut %g Hz, pass band figures from f_pass %g Hz to 0.9 f_max = %g Hz\n", p.fCutHz, fPass, bandEnd);
+  std::printf("# f_cut %g Hz, pass band figures from f_pass %g Hz to 0.9 f_max = %g Hz\n", p.fCutHz,
+              fPass, bandEnd);
   const char* axes[3] = {"x", "y", "z"};
   std::vector<double> freqs;
   for (int i = 0;; ++i) {
@@ -87,13 +97,15 @@ int tfResponseCommand(int argc, char** argv) {
     const auto fig = calibration::kernelFigures(cal, c, fPass);
     const auto ref = calibration::kernelFigures(caa, c, fPass);
     std::printf(
-        "# %s: pass band worst %.4f %% / %.4f deg; leakage below f_cut %.3f %% of |G(f_pass)|; max |G alpha| "
+        "# %s: pass band worst %.4f %% / %.4f deg; leakage below f_cut %.3f %% of |G(f_pass)|; max "
+        "|G alpha| "
         "f_cut..f_pass %.4f; noise gain %.4g nT^2/V^2 (caa kernel %.4g: x%.3f)\n",
-        axes[c], 100.0 * worstGain, degrees(worstPhase), 100.0 * fig.leakage, fig.transitionGain, fig.noiseGain,
-        ref.noiseGain, fig.noiseGain / ref.noiseGain);
+        axes[c], 100.0 * worstGain, degrees(worstPhase), 100.0 * fig.leakage, fig.transitionGain,
+        fig.noiseGain, ref.noiseGain, fig.noiseGain / ref.noiseGain);
   }
-  std::printf("frequency_hz,x_gain_error_pct,x_phase_error_deg,y_gain_error_pct,y_phase_error_deg,"
-              "z_gain_error_pct,z_phase_error_deg\n");
+  std::printf(
+      "frequency_hz,x_gain_error_pct,x_phase_error_deg,y_gain_error_pct,y_phase_error_deg,"
+      "z_gain_error_pct,z_phase_error_deg\n");
   for (double f : freqs) {
     std::printf("%.6g", f);
     for (int c = 0; c < 3; ++c) {

@@ -17,16 +17,22 @@ struct Command {
 };
 
 constexpr Command kCommands[] = {
-    {"decode", staff::cli::decodeCommand, "decode a raw packet file to CSV (one row per vector sample)"},
-    {"calibrate", staff::cli::calibrateCommand, "calibrate a raw packet file (or volts CSV) to CSV waveforms"},
+    {"decode", staff::cli::decodeCommand,
+     "decode a raw packet file to CSV (one row per vector sample)"},
+    {"calibrate", staff::cli::calibrateCommand,
+     "calibrate a raw packet file (or volts CSV) to CSV waveforms"},
     {"frames", staff::cli::framesCommand, "frame matrices: GEI J2000 -> GSE, SR2 axes in GSE"},
     {"tf-model", staff::cli::tfModelCommand, "write the analytic-model transfer-function tables"},
-    {"tf-response", staff::cli::tfResponseCommand, "a calibration's kernel response against 1/alpha, leakage, noise gain"},
-    {"replay", staff::cli::replayCommand, "push a raw packet file to a daemon at its recorded pace"},
+    {"tf-response", staff::cli::tfResponseCommand,
+     "a calibration's kernel response against 1/alpha, leakage, noise gain"},
+    {"replay", staff::cli::replayCommand,
+     "push a raw packet file to a daemon at its recorded pace"},
     {"record", staff::cli::recordCommand, "record raw packets from ZeroMQ to (rotating) files"},
     {"tap", staff::cli::tapCommand, "print a daemon's published messages, report sequence gaps"},
-    {"sim", staff::cli::simCommand, "simulate a scenario's packet stream (file or live) and its truth"},
-    {"keygen", staff::cli::keygenCommand, "write a ZeroMQ CURVE key pair (NAME.secret 0600, NAME.pub)"},
+    {"sim", staff::cli::simCommand,
+     "simulate a scenario's packet stream (file or live) and its truth"},
+    {"keygen", staff::cli::keygenCommand,
+     "write a ZeroMQ CURVE key pair (NAME.secret 0600, NAME.pub)"},
 };
 
 void usage(std::FILE* out) {

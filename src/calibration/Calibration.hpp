@@ -6,17 +6,18 @@
 #include <memory>
 #include <string>
 
+#include "calibration/CalSample.hpp"
 #include "calibration/KernelDesign.hpp"
 #include "calibration/TransferFunction.hpp"
 #include "calibration/WindowFit.hpp"
-#include "calibration/CalSample.hpp"
 
 namespace staff::calibration {
 
 class Calibration {
  public:
-  // Validates the parameters and checks that each table covers [f_cut, f_max]. The kernels come from
-  // sharedKernels: designed once for every calibration of the same parameters and table values.
+  // Validates the parameters and checks that each table covers [f_cut, f_max]. The kernels come
+  // from sharedKernels: designed once for every calibration of the same parameters and table
+  // values.
   Calibration(const CalibrationParams& params, double sampleRateHz, std::array<TransferFunction, 3> tfs);
 
   const CalibrationParams& params() const { return kernels_->params; }
@@ -41,7 +42,8 @@ class Calibration {
   std::int64_t windowStart(std::int64_t k) const { return k * params().nshift - params().firstKept(); }
 
  private:
-  std::shared_ptr<const KernelSet> kernels_;  // window, fit weight, 1/alpha on the bins, FIR kernels
+  std::shared_ptr<const KernelSet>
+      kernels_;                          // window, fit weight, 1/alpha on the bins, FIR kernels
   std::array<TransferFunction, 3> tfs_;  // per SCS component, for alpha at the spin frequency
 };
 

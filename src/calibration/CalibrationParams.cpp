@@ -11,19 +11,27 @@ std::string_view kernelDesignName(KernelDesign d) {
   return d == KernelDesign::kLeastSquares ? "least_squares" : "windowed_inverse";
 }
 bool parseKernelDesign(std::string_view s, KernelDesign& out) {
-  if (s == "windowed_inverse") out = KernelDesign::kWindowedInverse;
-  else if (s == "least_squares") out = KernelDesign::kLeastSquares;
-  else return false;
+  if (s == "windowed_inverse")
+    out = KernelDesign::kWindowedInverse;
+  else if (s == "least_squares")
+    out = KernelDesign::kLeastSquares;
+  else
+    return false;
   return true;
 }
 
 std::string_view fitWindowKindName(FitWindowKind k) {
   switch (k) {
-    case FitWindowKind::kKernelWindow: return "kernel_window";
-    case FitWindowKind::kGaussian: return "gaussian";
-    case FitWindowKind::kHann: return "hann";
-    case FitWindowKind::kBlackman: return "blackman";
-    case FitWindowKind::kKaiser: return "kaiser";
+    case FitWindowKind::kKernelWindow:
+      return "kernel_window";
+    case FitWindowKind::kGaussian:
+      return "gaussian";
+    case FitWindowKind::kHann:
+      return "hann";
+    case FitWindowKind::kBlackman:
+      return "blackman";
+    case FitWindowKind::kKaiser:
+      return "kaiser";
   }
   return "unknown";
 }
@@ -89,9 +97,11 @@ CalibrationParams CalibrationParams::staff(core::BitRate rate) {
   p.leastSquares.transitionWeight = 1e-3;
   p.leastSquares.gridDensity = 8;
   // The whole window (40.96 s NBR, 9.10 s HBR), measured per rate (docs/calibration.md 9): Blackman
-  // at NBR (every wave from 0.07 Hz of the spin frequency on within 0.1 %), the pedestal-free Kaiser
-  // of beta 6.75 at HBR (0.5 Hz within 0.5 %, from 1 Hz within 0.1 %, at most 0.56 % between).
-  p.fitWindow.kind = rate == core::BitRate::kNbr ? FitWindowKind::kBlackman : FitWindowKind::kKaiser;
+  // at NBR (every wave from 0.07 Hz of the spin frequency on within 0.1 %), the pedestal-free
+  // Kaiser of beta 6.75 at HBR (0.5 Hz within 0.5 %, from 1 Hz within 0.1 %, at most 0.56 %
+  // between).
+  p.fitWindow.kind =
+      rate == core::BitRate::kNbr ? FitWindowKind::kBlackman : FitWindowKind::kKaiser;
   p.fitWindow.kaiserBeta = 6.75;
   p.fitWindow.widthS = 0.0;
   p.toneTracking = ToneTracking::kSlope;
@@ -135,19 +145,24 @@ void CalibrationParams::validate(double fs, const std::string& prefix) const {
     if (!(ls.passBandStartHz > fCutHz && ls.passBandStartHz < fMaxFor(fs)))
       throw core::ConfigError(f + "pass_band_start_hz", "must be above f_cut_hz and below f_max",
                               "use 0.5 (HBR) or 0.2 (NBR), the staff preset's");
-    if (ls.passBandEndHz != 0.0 && !(ls.passBandEndHz > ls.passBandStartHz && ls.passBandEndHz <= fMaxFor(fs)))
-      throw core::ConfigError(f + "pass_band_end_hz", "must be 0 (0.95 x Nyquist) or in (pass_band_start_hz, f_max]",
+    if (ls.passBandEndHz != 0.0 &&
+        !(ls.passBandEndHz > ls.passBandStartHz && ls.passBandEndHz <= fMaxFor(fs)))
+      throw core::ConfigError(f + "pass_band_end_hz",
+                              "must be 0 (0.95 x Nyquist) or in (pass_band_start_hz, f_max]",
                               "use 0");
     if (!(ls.stopBandWeight > 0.0 && ls.stopBandWeight <= 1e6))
-      throw core::ConfigError(f + "stop_band_weight", "must be in (0, 1e6]", "use 10 (the staff preset's)");
+      throw core::ConfigError(f + "stop_band_weight", "must be in (0, 1e6]",
+                              "use 10 (the staff preset's)");
     if (!(ls.transitionWeight > 0.0 && ls.transitionWeight <= 1e3))
-      throw core::ConfigError(f + "transition_weight", "must be in (0, 1000]", "use 0.001 (the staff preset's)");
+      throw core::ConfigError(f + "transition_weight", "must be in (0, 1000]",
+                              "use 0.001 (the staff preset's)");
     if (ls.gridDensity < 2 || ls.gridDensity > 64)
       throw core::ConfigError(f + "grid_density", "must be 2..64 grid points per kernel bin",
                               "use 8 (the staff preset's)");
   }
   if (toneTracking != ToneTracking::kOff && fit != FitModel::kSpinTone)
-    throw core::ConfigError(prefix + ".tone_tracking", "tracks the spin tone, but fit is not SPIN_TONE",
+    throw core::ConfigError(prefix + ".tone_tracking",
+                            "tracks the spin tone, but fit is not SPIN_TONE",
                             "write tone_tracking: OFF, or fit: SPIN_TONE");
   if (!(toneChangeFlagNt >= 0.0 && toneChangeFlagNt <= 1e6) ||
       (toneChangeFlagNt > 0.0 && fit != FitModel::kSpinTone))
@@ -157,25 +172,33 @@ void CalibrationParams::validate(double fs, const std::string& prefix) const {
   if (fitWindow.kind != FitWindowKind::kKernelWindow) {
     const std::string f = prefix + ".fit_window.";
     if (fitWeights == FitWeights::kUniform)
-      throw core::ConfigError(prefix + ".fit_weights", "a fit window is set but fit_weights is UNIFORM",
+      throw core::ConfigError(prefix + ".fit_weights",
+                              "a fit window is set but fit_weights is UNIFORM",
                               "write fit_weights: WINDOW, or fit_window { shape: KERNEL_WINDOW }");
     if (fitWindow.widthS < 0.0 || fitWindow.widthSpinPeriods < 0.0 ||
         (fitWindow.widthSpinPeriods > 0.0 && fitWindow.widthS > 0.0))
-      throw core::ConfigError(f + "width_spin_periods", "set either width_s or width_spin_periods, not below 0",
+      throw core::ConfigError(f + "width_spin_periods",
+                              "set either width_s or width_spin_periods, not below 0",
                               "keep one of the two");
     if (!(fitWindow.nominalSpinPeriodS >= 0.5 && fitWindow.nominalSpinPeriodS <= 60.0))
-      throw core::ConfigError(f + "nominal_spin_period_s", "must be in [0.5, 60] s", "use 4 (Cluster)");
+      throw core::ConfigError(f + "nominal_spin_period_s", "must be in [0.5, 60] s",
+                              "use 4 (Cluster)");
     const double width = fitWindow.widthSeconds(), windowS = nkern / fs;
     if (fitWindow.kind == FitWindowKind::kGaussian && !(width * fs >= 2.0 && width <= 1e4))
-      throw core::ConfigError(f + "width_s", "the gaussian's sigma must be at least 2 samples and at most 1e4 s",
-                              "use a sigma of a few seconds");
-    if (fitWindow.kind == FitWindowKind::kKaiser && !(fitWindow.kaiserBeta >= 0.5 && fitWindow.kaiserBeta <= 50.0))
-      throw core::ConfigError(f + "kaiser_beta", "must be in [0.5, 50]", "use the staff preset's value");
-    if (fitWindow.kind != FitWindowKind::kGaussian && width != 0.0 && !(width * fs >= 8.0 && width <= windowS))
       throw core::ConfigError(f + "width_s",
-                              "a Hann, Blackman or Kaiser fit window's length must be 8 samples to Nkern / fs = " +
-                                  std::to_string(windowS) + " s",
-                              "use 0 (the whole window, the staff preset's)");
+                              "the gaussian's sigma must be at least 2 samples and at most 1e4 s",
+                              "use a sigma of a few seconds");
+    if (fitWindow.kind == FitWindowKind::kKaiser &&
+        !(fitWindow.kaiserBeta >= 0.5 && fitWindow.kaiserBeta <= 50.0))
+      throw core::ConfigError(f + "kaiser_beta", "must be in [0.5, 50]",
+                              "use the staff preset's value");
+    if (fitWindow.kind != FitWindowKind::kGaussian && width != 0.0 &&
+        !(width * fs >= 8.0 && width <= windowS))
+      throw core::ConfigError(
+          f + "width_s",
+          "a Hann, Blackman or Kaiser fit window's length must be 8 samples to Nkern / fs = " +
+              std::to_string(windowS) + " s",
+          "use 0 (the whole window, the staff preset's)");
   }
 }
 
@@ -189,13 +212,14 @@ std::string CalibrationParams::describe() const {
     << ";min_gain=" << minGainVPerNt;
   if (kernelDesign != KernelDesign::kWindowedInverse) {
     s << ";design=" << kernelDesignName(kernelDesign) << ";f_pass=" << leastSquares.passBandStartHz
-      << ";f_pass_end=" << leastSquares.passBandEndHz << ";w_stop=" << leastSquares.stopBandWeight << ";w_trans=" << leastSquares.transitionWeight
-      << ";grid=" << leastSquares.gridDensity;
+      << ";f_pass_end=" << leastSquares.passBandEndHz << ";w_stop=" << leastSquares.stopBandWeight
+      << ";w_trans=" << leastSquares.transitionWeight << ";grid=" << leastSquares.gridDensity;
   }
   if (toneTracking != ToneTracking::kOff) s << ";tracking=slope";
   if (toneChangeFlagNt > 0.0) s << ";tone_flag=" << toneChangeFlagNt;
   if (fitWindow.kind != FitWindowKind::kKernelWindow)
-    s << ";fit_window=" << fitWindowKindName(fitWindow.kind) << ";fit_width_s=" << fitWindow.widthSeconds();
+    s << ";fit_window=" << fitWindowKindName(fitWindow.kind)
+      << ";fit_width_s=" << fitWindow.widthSeconds();
   if (fitWindow.kind == FitWindowKind::kKaiser) s << ";fit_beta=" << fitWindow.kaiserBeta;
   return s.str();
 }

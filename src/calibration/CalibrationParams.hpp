@@ -1,5 +1,6 @@
 // Parameters of the continuous calibration (paper Sect. 6.3-6.4, Table 1) and the presets: `caa`
-// and `themis` (the paper's and SPEDAS's methods), `staff` (designed kernels, docs/calibration.md 9).
+// and `themis` (the paper's and SPEDAS's methods), `staff` (designed kernels, docs/calibration.md
+// 9).
 #pragma once
 
 #include <algorithm>
@@ -52,9 +53,10 @@ struct LeastSquaresDesign {
   }
 };
 
-// The weight of the window-weighted spin fit (FitWeights::kWindow), centred on the window and cut at
-// its ends. Its leakage decides how close to the spin frequency a wave keeps its amplitude (the fit
-// takes part of any wave within a few 1/width of it): docs/calibration.md 9 has the measurements.
+// The weight of the window-weighted spin fit (FitWeights::kWindow), centred on the window and cut
+// at its ends. Its leakage decides how close to the spin frequency a wave keeps its amplitude (the
+// fit takes part of any wave within a few 1/width of it): docs/calibration.md 9 has the
+// measurements.
 enum class FitWindowKind {
   kKernelWindow,  // the calibration window w itself: the paper's coupling (caa, themis)
   kGaussian,      // exp(-((j - (N-1)/2) / (width fs))^2 / 2): width is sigma
@@ -73,7 +75,9 @@ struct FitWindow {
   double nominalSpinPeriodS = 4.0;  // Cluster's 15 rpm (the kernels are fixed: a nominal period)
   double kaiserBeta = 6.0;          // kKaiser only
 
-  double widthSeconds() const { return widthSpinPeriods > 0.0 ? widthSpinPeriods * nominalSpinPeriodS : widthS; }
+  double widthSeconds() const {
+    return widthSpinPeriods > 0.0 ? widthSpinPeriods * nominalSpinPeriodS : widthS;
+  }
 };
 std::string_view fitWindowKindName(FitWindowKind k);
 
@@ -101,11 +105,11 @@ struct CalibrationParams {
   Interpolation interpolation = Interpolation::kLogGainPhase;  // how tables are read
   double minGainVPerNt = 0.0;       // |alpha| below this is raised to it (THEMIS: 1e-6); 0 = off
   KernelDesign kernelDesign = KernelDesign::kWindowedInverse;
-  LeastSquaresDesign leastSquares;  // kernelDesign kLeastSquares only
-  FitWindow fitWindow;              // fitWeights kWindow only
+  LeastSquaresDesign leastSquares;                 // kernelDesign kLeastSquares only
+  FitWindow fitWindow;                             // fitWeights kWindow only
   ToneTracking toneTracking = ToneTracking::kOff;  // fit kSpinTone only
-  // Flag SPIN_TONE_CHANGING where the change of the spin tone (the DC field) across the window makes
-  // the fit's expected waveform error exceed this, nT (SpinToneTracker); 0 = off.
+  // Flag SPIN_TONE_CHANGING where the change of the spin tone (the DC field) across the window
+  // makes the fit's expected waveform error exceed this, nT (SpinToneTracker); 0 = off.
   double toneChangeFlagNt = 0.0;
 
   // CAA (paper Table 1): gaussian window, Nkern 1024 (NBR) / 4096 (HBR), Nshift 2, f_cut 0.1 Hz,
@@ -115,8 +119,9 @@ struct CalibrationParams {
   // (Nshift 1), |alpha| >= 1e-6, tables linear in f and clamped, no spin fit, window mean removed.
   static CalibrationParams themis(core::BitRate rate);
   // The project's recommended calibration: the CAA Nkern, Nshift and f_cut, least-squares kernels
-  // and a spin fit weighted by its own window (Blackman at NBR, Kaiser beta 6.75 at HBR, the whole window) whose
-  // tone is tracked from window to window (chosen by measurement per rate, docs/calibration.md 9, 10).
+  // and a spin fit weighted by its own window (Blackman at NBR, Kaiser beta 6.75 at HBR, the whole
+  // window) whose tone is tracked from window to window (chosen by measurement per rate,
+  // docs/calibration.md 9, 10).
   static CalibrationParams staff(core::BitRate rate);
   // By name ("caa", "themis" or "staff"); throws core::ConfigError for another name.
   static CalibrationParams preset(std::string_view name, core::BitRate rate);

@@ -25,7 +25,8 @@ std::complex<double> effectiveAlpha(const TransferFunction& tf, const Calibratio
 
 namespace {
 
-std::vector<double> fitWeightFor(const CalibrationParams& p, double fs, const std::vector<double>& window) {
+std::vector<double> fitWeightFor(const CalibrationParams& p, double fs,
+                                 const std::vector<double>& window) {
   if (p.fitWindow.kind == FitWindowKind::kKernelWindow) return window;
   const int n = p.nkern;
   const double width = p.fitWindow.widthSeconds() * fs;  // samples
@@ -40,7 +41,9 @@ std::vector<double> fitWeightFor(const CalibrationParams& p, double fs, const st
       const double a = 2.0 * std::numbers::pi * x;
       if (std::abs(x) <= 0.5) {
         switch (p.fitWindow.kind) {
-          case FitWindowKind::kBlackman: v = 0.42 + 0.5 * std::cos(a) + 0.08 * std::cos(2.0 * a); break;
+          case FitWindowKind::kBlackman:
+            v = 0.42 + 0.5 * std::cos(a) + 0.08 * std::cos(2.0 * a);
+            break;
           case FitWindowKind::kKaiser: {
             // Without its pedestal 1 / I0(beta): zero at the ends, so that the side lobes fall as
             // 1 / f^2 far from the spin frequency (a plain Kaiser's fall as 1 / f).
@@ -49,7 +52,9 @@ std::vector<double> fitWeightFor(const CalibrationParams& p, double fs, const st
                 (std::cyl_bessel_i(0.0, beta) - 1.0);
             break;
           }
-          default: v = 0.5 + 0.5 * std::cos(a); break;  // Hann
+          default:
+            v = 0.5 + 0.5 * std::cos(a);
+            break;  // Hann
         }
       }
     }
@@ -111,9 +116,12 @@ struct CacheEntry {
   std::weak_ptr<const KernelSet> kernels;
 };
 
-bool sameNodes(const std::vector<TransferFunctionNode>& a, const std::vector<TransferFunctionNode>& b) {
-  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](const auto& x, const auto& y) {
-           return x.frequencyHz == y.frequencyHz && x.gainVPerNt == y.gainVPerNt && x.phaseDeg == y.phaseDeg;
+bool sameNodes(const std::vector<TransferFunctionNode>& a,
+               const std::vector<TransferFunctionNode>& b) {
+  return a.size() == b.size() &&
+         std::equal(a.begin(), a.end(), b.begin(), [](const auto& x, const auto& y) {
+           return x.frequencyHz == y.frequencyHz && x.gainVPerNt == y.gainVPerNt &&
+                  x.phaseDeg == y.phaseDeg;
          });
 }
 
@@ -138,7 +146,8 @@ std::shared_ptr<const KernelSet> sharedKernels(const CalibrationParams& params, 
   key << params.describe() << ";fs=" << fs << ";tables=" << std::hex << h;
   std::lock_guard<std::mutex> lock(cacheMutex);
   // Forget the designs no calibration holds any more.
-  for (auto it = cache.begin(); it != cache.end();) it = it->second.kernels.expired() ? cache.erase(it) : std::next(it);
+  for (auto it = cache.begin(); it != cache.end();)
+    it = it->second.kernels.expired() ? cache.erase(it) : std::next(it);
   const auto [first, last] = cache.equal_range(key.str());
   for (auto it = first; it != last; ++it) {
     const CacheEntry& e = it->second;

@@ -1,7 +1,8 @@
 // Kernel design (paper Sect. 6.1-6.4): the inverse transfer function on the window's FFT bins and
-// the FIR kernels g^(c) that reproduce "keep position c of the calibrated window" (docs/calibration.md,
-// "FIR equivalence"), or least-squares kernels fitted to 1/alpha (KernelDesign::kLeastSquares,
-// LeastSquaresKernel.hpp; docs/calibration.md 9); and the weight of the window-weighted spin fit.
+// the FIR kernels g^(c) that reproduce "keep position c of the calibrated window"
+// (docs/calibration.md, "FIR equivalence"), or least-squares kernels fitted to 1/alpha
+// (KernelDesign::kLeastSquares, LeastSquaresKernel.hpp; docs/calibration.md 9); and the weight of
+// the window-weighted spin fit.
 #pragma once
 
 #include <array>
@@ -35,7 +36,7 @@ struct ComponentKernel {
 struct KernelSet {
   CalibrationParams params;
   double sampleRateHz = 0.0;
-  std::vector<double> window;     // w_j, length N: the paper's weighting function
+  std::vector<double> window;  // w_j, length N: the paper's weighting function
   // u_j of the window-weighted spin fit, length N: w (params.fitWindow kKernelWindow, the paper's
   // coupling) or the fit window's own gaussian or Blackman (FitWindowKind).
   std::vector<double> fitWeight;

@@ -42,9 +42,11 @@ KernelFigures kernelFigures(const Calibration& cal, int component, double fPassH
   KernelFigures out;
   for (int q = 0; q < cal.params().nshift; ++q) {
     double low = 0.0, transition = 0.0;
-    for (double f = 0.0; f <= fCut + 1e-12; f += step) low = std::max(low, std::abs(kernelResponse(k, component, q, f)));
+    for (double f = 0.0; f <= fCut + 1e-12; f += step)
+      low = std::max(low, std::abs(kernelResponse(k, component, q, f)));
     for (double f = fCut + step; f < fPassHz; f += step)
-      transition = std::max(transition, std::abs(kernelResponse(k, component, q, f) * cal.alpha(component, f)));
+      transition = std::max(transition,
+                            std::abs(kernelResponse(k, component, q, f) * cal.alpha(component, f)));
     const double pass = std::abs(kernelResponse(k, component, q, fPassHz));
     double noise = 0.0;
     for (double v : k.components[component].kernels[q]) noise += v * v;

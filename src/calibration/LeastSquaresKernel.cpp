@@ -12,7 +12,8 @@ namespace staff::calibration {
 
 using cd = std::complex<double>;
 
-bool solveSymmetricToeplitz(const std::vector<double>& column, std::vector<std::vector<double>>& rhs) {
+bool solveSymmetricToeplitz(const std::vector<double>& column,
+                            std::vector<std::vector<double>>& rhs) {
   const std::size_t n = column.size();
   if (n == 0 || !(column[0] > 0.0)) return false;
   // Unit diagonal: T = column[0] (I + R), r[i] = column[i] / column[0].
@@ -76,7 +77,8 @@ struct Grid {
   std::vector<cd> alpha;
 };
 
-Grid makeGrid(const CalibrationParams& p, double fs, const std::function<cd(double)>& alphaAt, double transitionWeight) {
+Grid makeGrid(const CalibrationParams& p, double fs, const std::function<cd(double)>& alphaAt,
+              double transitionWeight) {
   const LeastSquaresDesign& ls = p.leastSquares;
   Grid g;
   g.m = ls.gridDensity * p.nkern;
@@ -102,7 +104,8 @@ Grid makeGrid(const CalibrationParams& p, double fs, const std::function<cd(doub
       g.weight[k] = transitionWeight * std::norm(a);
       g.target[k] = taper / a;
     } else {
-      g.weight[k] = (f <= fEnd ? 1.0 : transitionWeight) * std::norm(a);  // |G alpha - 1|^2: relative
+      g.weight[k] =
+          (f <= fEnd ? 1.0 : transitionWeight) * std::norm(a);  // |G alpha - 1|^2: relative
       g.target[k] = 1.0 / a;
     }
   }
@@ -130,14 +133,17 @@ std::vector<std::vector<double>> designLeastSquaresKernels(const CalibrationPara
     std::vector<double> column(time.data(), time.data() + n);
     for (int k = 0; k < bins; ++k) spec[k] = g.weight[k] * std::conj(g.target[k]);
     fft.inverse(spec.data(), time.data());
-    std::vector<std::vector<double>> taps(static_cast<std::size_t>(p.nshift), std::vector<double>(n));
+    std::vector<std::vector<double>> taps(static_cast<std::size_t>(p.nshift),
+                                          std::vector<double>(n));
     for (int i = 0; i < p.nshift; ++i) {
       const int c = p.firstKept() + i;
-      for (int j = 0; j < n; ++j) taps[i][j] = time[static_cast<std::size_t>(((j - c) % m + m) % m)];
+      for (int j = 0; j < n; ++j)
+        taps[i][j] = time[static_cast<std::size_t>(((j - c) % m + m) % m)];
     }
     if (!solveSymmetricToeplitz(column, taps))
-      throw core::ConfigError(prefix + ".least_squares", "the least-squares system is not positive definite",
-                              "raise stop_band_weight and transition_weight, or use the staff preset's values");
+      throw core::ConfigError(
+          prefix + ".least_squares", "the least-squares system is not positive definite",
+          "raise stop_band_weight and transition_weight, or use the staff preset's values");
     // The transition band's bound |G| <= |1/alpha|, checked at 4 points per grid interval (the
     // grid alone left 1e-4 above 1 between its points on some tables).
     double worst = 0.0;
@@ -145,15 +151,17 @@ std::vector<std::vector<double>> designLeastSquaresKernels(const CalibrationPara
     for (int i = 0; i < p.nshift; ++i) {
       const int c = p.firstKept() + i;
       for (double f = p.fCutHz + step; f < fPass; f += step) {
-        worst = std::max(worst, std::abs(tapResponse(taps[i], c, 2.0 * std::numbers::pi * f / fs) * alphaAt(f)));
+        worst = std::max(
+            worst, std::abs(tapResponse(taps[i], c, 2.0 * std::numbers::pi * f / fs) * alphaAt(f)));
       }
     }
     if (worst <= 1.0) return taps;
     if (attempt == 4)
-      throw core::ConfigError(prefix + ".least_squares.transition_weight",
-                              "the designed kernel amplifies the transition band above 1/alpha (|G alpha| = " +
-                                  std::to_string(worst) + ")",
-                              "raise transition_weight or lower pass_band_start_hz towards f_cut_hz");
+      throw core::ConfigError(
+          prefix + ".least_squares.transition_weight",
+          "the designed kernel amplifies the transition band above 1/alpha (|G alpha| = " +
+              std::to_string(worst) + ")",
+          "raise transition_weight or lower pass_band_start_hz towards f_cut_hz");
     transitionWeight *= 10.0;
   }
 }

@@ -16,7 +16,8 @@ namespace staff::calibration {
 // with first column `column` (T_jl = column[|j - l|]), by Levinson's recursion (Golub and Van
 // Loan, Algorithm 4.7.2): O(n^2) per right-hand side, the Yule-Walker part shared. T must be
 // positive definite; returns false (rhs unspecified) when the recursion finds it is not.
-bool solveSymmetricToeplitz(const std::vector<double>& column, std::vector<std::vector<double>>& rhs);
+bool solveSymmetricToeplitz(const std::vector<double>& column,
+                            std::vector<std::vector<double>>& rhs);
 
 // The kernels g^(c) (length Nkern, one per kept position c = firstKept() + i, i < Nshift) whose
 // response G(f) = sum_j g_j e^{2 pi i f (j - c) / fs} fits 1/alpha as params.leastSquares says
@@ -24,8 +25,9 @@ bool solveSymmetricToeplitz(const std::vector<double>& column, std::vector<std::
 // The transition band's weight is raised tenfold (up to four times) while |G alpha| exceeds 1
 // there; throws core::ConfigError naming `prefix`.least_squares when the design still fails
 // (no positive definite system, or |G| above |1/alpha| in the transition band).
-std::vector<std::vector<double>> designLeastSquaresKernels(const CalibrationParams& params, double sampleRateHz,
-                                                           const std::function<std::complex<double>(double)>& alpha,
-                                                           const std::string& prefix = "calibration");
+std::vector<std::vector<double>> designLeastSquaresKernels(
+    const CalibrationParams& params, double sampleRateHz,
+    const std::function<std::complex<double>(double)>& alpha,
+    const std::string& prefix = "calibration");
 
 }  // namespace staff::calibration

@@ -105,14 +105,15 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
         o.bNt[c] = kept[c][q];
         if (tracking && tw.known) {
           const double phase = seg[static_cast<std::size_t>(i)].fitPhaseRad;
-          o.bNt[c] -= SpinToneTracker::outputTerm(terms[static_cast<std::size_t>(c * p.nshift + q)], std::cos(phase),
-                                                  std::sin(phase));
+          o.bNt[c] -= SpinToneTracker::outputTerm(terms[static_cast<std::size_t>(c * p.nshift + q)],
+                                                  std::cos(phase), std::sin(phase));
         }
       }
       o.toneNt = tone;
       o.fitPhaseRad = seg[static_cast<std::size_t>(i)].fitPhaseRad;
       o.flags = seg[static_cast<std::size_t>(i)].flags | fit.flags | (edge ? core::kEdge : 0u) |
-                (flaggedInWindow ? core::kFlaggedInWindow : 0u) | (tw.changing ? core::kSpinToneChanging : 0u);
+                (flaggedInWindow ? core::kFlaggedInWindow : 0u) |
+                (tw.changing ? core::kSpinToneChanging : 0u);
       out.push_back(o);
     }
   }

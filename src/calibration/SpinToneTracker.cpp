@@ -27,7 +27,8 @@ void SpinToneTracker::reset() {
   lastK_ = -1;
 }
 
-SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& fit, double periodS) {
+SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& fit,
+                                              double periodS) {
   const CalibrationParams& p = cal_.params();
   const double fs = cal_.sampleRateHz();
   if (k != lastK_ + 1) reset();
@@ -36,12 +37,15 @@ SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& f
   const bool periodKnown = std::isfinite(periodS) && periodS > 0.0;
   // L windows = one spin period: the fit's small spin-synchronous terms (the window holds a
   // fractional number of spins) repeat with the period and cancel in the differences.
-  const std::int64_t l = periodKnown ? std::max<std::int64_t>(1, std::llround(periodS * fs / p.nshift)) : 1;
+  const std::int64_t l =
+      periodKnown ? std::max<std::int64_t>(1, std::llround(periodS * fs / p.nshift)) : 1;
   const auto size = static_cast<std::size_t>(2 * l + 1);
   if (ring_.size() < size) {
     ring_.assign(size, Entry{});  // a longer period: the history starts again
   }
-  const auto slot = [this](std::int64_t i) -> Entry& { return ring_[static_cast<std::size_t>(i) % ring_.size()]; };
+  const auto slot = [this](std::int64_t i) -> Entry& {
+    return ring_[static_cast<std::size_t>(i) % ring_.size()];
+  };
   Entry& e = slot(k);
   e.k = k;
   e.fitted = fit.spinFitted && periodKnown;
@@ -68,7 +72,8 @@ SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& f
     // 3 % of a staff calibration.)
     for (int c = 0; c < 3; ++c) {
       double error = 0.5 * moment2_ * std::sqrt(std::norm(w.curvature[c] * invAlpha_[c]));
-      if (p.toneTracking == ToneTracking::kOff) error += std::sqrt(std::norm(delay_[c] * w.slope[c] * invAlpha_[c]));
+      if (p.toneTracking == ToneTracking::kOff)
+        error += std::sqrt(std::norm(delay_[c] * w.slope[c] * invAlpha_[c]));
       worst = std::max(worst, error);
     }
     w.changing = worst > p.toneChangeFlagNt;
@@ -81,9 +86,9 @@ void SpinToneTracker::evaluateAt(double periodIn) {
   if (periodIn == periodIn_) return;  // called per component and sample: the same period mostly
   periodIn_ = periodIn;
   // The period quantised to 1e-6 of itself: the kernel sums are evaluated once per quantum (O(Nkern
-  // Nshift) each) and not at every window, whose spin period from the sun pulses differs in the last
-  // digits (perf: that was 95 % of `staff calibrate` with tracking). A relative 1e-6 in omega moves
-  // the corrections, themselves at most tens of nT, by less than 1e-4 nT.
+  // Nshift) each) and not at every window, whose spin period from the sun pulses differs in the
+  // last digits (perf: that was 95 % of `staff calibrate` with tracking). A relative 1e-6 in omega
+  // moves the corrections, themselves at most tens of nT, by less than 1e-4 nT.
   const double periodS = std::exp(std::round(std::log(periodIn) * 1e6) * 1e-6);
   if (periodS == periodS_) return;
   periodS_ = periodS;
@@ -124,7 +129,6 @@ void SpinToneTracker::evaluateAt(double periodIn) {
   }
 }
 
-
 void SpinToneTracker::outputTerms(const Window& w, double periodS, std::vector<cd>& terms) {
   const int d = cal_.params().nshift;
   terms.assign(static_cast<std::size_t>(3 * d), 0.0);
@@ -134,7 +138,8 @@ void SpinToneTracker::outputTerms(const Window& w, double periodS, std::vector<c
     for (int q = 0; q < d; ++q) {
       const auto i = static_cast<std::size_t>(c * d + q);
       cd term = w.slope[c] * d1_[i];
-      if (w.curvatureWeight > 0.0) term += w.curvatureWeight * 0.5 * w.curvature[c] * (d2_[i] - moment2_ * g_[i]);
+      if (w.curvatureWeight > 0.0)
+        term += w.curvatureWeight * 0.5 * w.curvature[c] * (d2_[i] - moment2_ * g_[i]);
       terms[i] = term;
     }
   }
@@ -150,7 +155,8 @@ std::array<cd, 3> SpinToneTracker::toneNt(const WindowFit& fit, const Window& w,
   const cd i(0.0, 1.0);
   for (int c = 0; c < 3; ++c) {
     cd a(fit.theta[c](1), -fit.theta[c](2));
-    if (w.known) a += i * delay_[c] * w.slope[c] - w.curvatureWeight * 0.5 * moment2_ * w.curvature[c];
+    if (w.known)
+      a += i * delay_[c] * w.slope[c] - w.curvatureWeight * 0.5 * moment2_ * w.curvature[c];
     out[c] = a * invAlpha_[c];
   }
   return out;

@@ -28,10 +28,10 @@ class SpinToneTracker {
   // One window's tracking: the slope of each component's tone (volts per second, complex
   // amplitude A = theta_1 - i theta_2 of theta_1 cos phi + theta_2 sin phi) when it is known.
   struct Window {
-    bool known = false;                      // the window and those 1 and 2 spin periods before it were fitted
+    bool known = false;  // the window and those 1 and 2 spin periods before it were fitted
     std::array<std::complex<double>, 3> slope{};      // dA/dt, V/s
     std::array<std::complex<double>, 3> curvature{};  // d2A/dt2, V/s^2 (of the three points)
-    bool changing = false;                   // the fit's expected waveform error above params.toneChangeFlagNt
+    bool changing = false;  // the fit's expected waveform error above params.toneChangeFlagNt
     // Weight of the curvature terms, 0 .. 1: 0 up to the flag's threshold, 1 from twice it (a
     // continuous blend). The curvature's estimate carries the fit's leakage of waves near the spin
     // frequency several times over, so it is used only where the field changes fast.
@@ -45,33 +45,35 @@ class SpinToneTracker {
   // the kernel's response to the tone's linear part S tau and, weighted, to its quadratic part
   // C/2 (tau^2 - mu2), mu2 = sum u tau^2 / sum u of the fit weight (the constant fit's average of
   // C tau^2 / 2): Re(e^{i phi} T_cq), T_cq = S D1_q + w C/2 (D2_q - mu2 G_q), with
-  // Dm_q = sum_j g^(q)_j tau_j^m e^{i omega (j - c_q) / fs}, tau_j = (j - (N-1)/2) / fs, G_q = D0_q.
-  // outputTerms gives T_cq of one window at [c * Nshift + q] (zeros when the slope is not known);
-  // the term of a sample is then cos(phi) Re T_cq - sin(phi) Im T_cq.
+  // Dm_q = sum_j g^(q)_j tau_j^m e^{i omega (j - c_q) / fs}, tau_j = (j - (N-1)/2) / fs, G_q =
+  // D0_q. outputTerms gives T_cq of one window at [c * Nshift + q] (zeros when the slope is not
+  // known); the term of a sample is then cos(phi) Re T_cq - sin(phi) Im T_cq.
   void outputTerms(const Window& w, double periodS, std::vector<std::complex<double>>& terms);
   static double outputTerm(std::complex<double> term, double cosPhi, double sinPhi) {
     return cosPhi * term.real() - sinPhi * term.imag();
   }
-  // The field's spin tone in nT at the window centre: (A - w mu2 C / 2 + i alpha' S / alpha) / alpha,
-  // with A the fitted tone (Calibration::spinTone gives A / alpha).
+  // The field's spin tone in nT at the window centre: (A - w mu2 C / 2 + i alpha' S / alpha) /
+  // alpha, with A the fitted tone (Calibration::spinTone gives A / alpha).
   std::array<std::complex<double>, 3> toneNt(const WindowFit& fit, const Window& w, double periodS);
 
  private:
   void evaluateAt(double periodS);  // D, alpha and alpha' for one spin period value
 
   const Calibration& cal_;
-  double moment2_ = 0.0;                    // sum u tau^2 / sum u of the fit weight, s^2
+  double moment2_ = 0.0;  // sum u tau^2 / sum u of the fit weight, s^2
   struct Entry {
-    std::int64_t k = -1;                    // window index (-1: empty)
+    std::int64_t k = -1;  // window index (-1: empty)
     bool fitted = false;
     std::array<std::complex<double>, 3> tone{};  // A per component, V
   };
-  std::vector<Entry> ring_;                 // entry of window k at k mod size; 2 L + 1 entries
+  std::vector<Entry> ring_;  // entry of window k at k mod size; 2 L + 1 entries
   std::int64_t lastK_ = -1;
-  double periodS_ = 0.0;                    // the spin period D_, alpha_, dAlpha_ were evaluated at
-  double periodIn_ = 0.0;                   // the unquantised period that gave periodS_
-  std::vector<std::complex<double>> d1_, d2_, g_;  // D1, D2, G per component and position, c * Nshift + q
-  std::array<std::complex<double>, 3> alpha_{}, dAlpha_{};  // alpha and d alpha / d omega at 1 / periodS_
+  double periodS_ = 0.0;   // the spin period D_, alpha_, dAlpha_ were evaluated at
+  double periodIn_ = 0.0;  // the unquantised period that gave periodS_
+  std::vector<std::complex<double>> d1_, d2_,
+      g_;  // D1, D2, G per component and position, c * Nshift + q
+  std::array<std::complex<double>, 3> alpha_{},
+      dAlpha_{};  // alpha and d alpha / d omega at 1 / periodS_
   std::array<std::complex<double>, 3> invAlpha_{}, delay_{};  // 1 / alpha and alpha' / alpha
 };
 

@@ -568,7 +568,8 @@ BlockSequences blockSequences(const std::array<std::vector<double>, 3>& volts, c
 template <class Engine, class Transform, class Corr>
 void forEachBlockCorrelation(const Engine& e, const BlockSequences& s, int nb, int d, bool fitSums, bool interior,
                              Transform&& transform, Corr&& corr) {
-  // Volts: the a correlations with the g kernels; interior, also the moments on b = 1 (fit weight u).
+  // Volts: the a correlations with the g kernels; interior, also the moments on b = 1 (fit weight
+  // u).
   for (int c = 0; c < 3; ++c) {
     const double* v = s.volts[c];
     transform([v](std::size_t i) { return v[i]; });
@@ -820,7 +821,8 @@ void StreamingDeconvolver::emit(std::int64_t k, const WindowValues& wv, bool fin
   SpinToneTracker::Window tracked;
   if (tracker_) tracked = tracker_->push(k, fit, period);
   const bool tracking = p.toneTracking != ToneTracking::kOff;
-  const auto tone = tracking ? tracker_->toneNt(fit, tracked, period) : Calibration::spinTone(fit, alphaAtSpin_);
+  const auto tone =
+      tracking ? tracker_->toneNt(fit, tracked, period) : Calibration::spinTone(fit, alphaAtSpin_);
   const bool toneTerms = tracking && tracked.known;
   if (toneTerms) tracker_->outputTerms(tracked, period, toneTerms_);
   const bool edge = s < 0 || s + n > length_;
@@ -839,7 +841,9 @@ void StreamingDeconvolver::emit(std::int64_t k, const WindowValues& wv, bool fin
       for (int b = 0; b < nb_; ++b) y -= fit.theta[c](b) * wv.p(cq, b);
       // The fit phase's cos and sin as the fit has them (where the phase is unknown no spin fit
       // is made and the terms are zero).
-      if (toneTerms) y -= SpinToneTracker::outputTerm(toneTerms_[static_cast<std::size_t>(cq)], cos_[at(i)], sin_[at(i)]);
+      if (toneTerms)
+        y -= SpinToneTracker::outputTerm(toneTerms_[static_cast<std::size_t>(cq)], cos_[at(i)],
+                                         sin_[at(i)]);
       o.bNt[c] = y;
     }
     o.toneNt = tone;

@@ -65,14 +65,15 @@ struct DeconvolverStatus {
 // Per output sample n (window k = n / Nshift, start s = k Nshift - c0, kept position c = n - s):
 //   y_i(n) = sum_j g_i^(c)_j v_i(s+j) - theta_i(k) . sum_j g_i^(c)_j inseg(s+j) b(s+j)
 //   theta_i(k) = G(k)^-1 q_i(k),  G(k) = sum_j u_j m(s+j) b b^T,  q_i(k) = sum_j u_j m(s+j) v_i b
-// Every sum is a correlation of a per-sample sequence with a fixed kernel (g^(c), the fit weight u, or ones for
-// uniform weights), evaluated once per window: by direct dot products, or for many windows at once by
-// overlap-save FFT with the spectrum folded to evaluate only every Nshift-th lag. Uniform fit weights
-// use sliding sums instead, recomputed exactly every Nkern/Nshift windows so they never drift.
-// State: the last Nkern + one block of input samples (SoA ring of volts, cos/sin of the fit phase,
-// masks, periods, flags) and prefix counts of valid/phased/flagged samples.
-// Latency: Nkern - 1 - (Nkern/2 - Nshift/2) samples behind the newest input (plus one FFT block in
-// kThroughput). Not thread-safe; one per spacecraft stream. Output independent of chunking.
+// Every sum is a correlation of a per-sample sequence with a fixed kernel (g^(c), the fit weight u,
+// or ones for uniform weights), evaluated once per window: by direct dot products, or for many
+// windows at once by overlap-save FFT with the spectrum folded to evaluate only every Nshift-th
+// lag. Uniform fit weights use sliding sums instead, recomputed exactly every Nkern/Nshift windows
+// so they never drift. State: the last Nkern + one block of input samples (SoA ring of volts,
+// cos/sin of the fit phase, masks, periods, flags) and prefix counts of valid/phased/flagged
+// samples. Latency: Nkern - 1 - (Nkern/2 - Nshift/2) samples behind the newest input (plus one FFT
+// block in kThroughput). Not thread-safe; one per spacecraft stream. Output independent of
+// chunking.
 class StreamingDeconvolver {
  public:
   explicit StreamingDeconvolver(std::shared_ptr<const Calibration> calibration,

@@ -22,7 +22,9 @@ enum class OutFrame { kDss, kSr2, kIsr2, kGse, kScs };
 std::optional<OutFrame> parseOutFrame(std::string_view s);  // "dss", "sr2", "isr2", "gse", "scs"
 std::string_view outFrameName(OutFrame f);                  // "DSS", "SR2", "ISR2", "GSE", "SCS"
 // Whether --with-dc adds the spin-plane DC field in this frame (sr2, isr2, gse; not dss, scs).
-inline bool frameTakesDc(OutFrame f) { return f != OutFrame::kDss && f != OutFrame::kScs; }
+inline bool frameTakesDc(OutFrame f) {
+  return f != OutFrame::kDss && f != OutFrame::kScs;
+}
 
 struct ProductOptions {
   OutFrame frame = OutFrame::kDss;

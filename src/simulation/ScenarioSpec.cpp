@@ -25,7 +25,8 @@ double SensorNoiseSpec::amplitudeDensity(double frequencyHz) const {
 }
 
 double RampSpec::fraction(double tS) const {
-  if (shape == RampShape::kTanh) return 0.5 * (1.0 + std::tanh((tS - atS - 0.5 * durationS) / (0.25 * durationS)));
+  if (shape == RampShape::kTanh)
+    return 0.5 * (1.0 + std::tanh((tS - atS - 0.5 * durationS) / (0.25 * durationS)));
   return std::clamp((tS - atS) / durationS, 0.0, 1.0);
 }
 
@@ -110,9 +111,11 @@ void ScenarioSpec::validate() const {
     if (!finite(r.atS) || r.atS < 0.0 || r.atS >= durationS)
       bad(f + ".at_s", "must lie inside the scenario", "write at_s between 0 and duration_s");
     if (!finite(r.durationS) || r.durationS <= 0.0 || r.durationS > durationS)
-      bad(f + ".duration_s", "must be > 0 and at most the scenario's duration", "write duration_s: 40");
+      bad(f + ".duration_s", "must be > 0 and at most the scenario's duration",
+          "write duration_s: 40");
     if (!r.changeGseNt.allFinite() || r.changeGseNt.norm() > 65000.0)
-      bad(f + ".change_gse_nt", "must be finite, |change| <= 65000 nT", "write change_gse_nt { x: 0 y: 800 z: 0 }");
+      bad(f + ".change_gse_nt", "must be finite, |change| <= 65000 nT",
+          "write change_gse_nt { x: 0 y: 800 z: 0 }");
   }
 
   double maxOversampledHz = 0.0;

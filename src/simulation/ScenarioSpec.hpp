@@ -67,7 +67,7 @@ struct DcFieldSpec {
   double rotationRateDegPerS = 0.0;                         // rotation of the vector about the axis
   Eigen::Vector3d rotationAxisGse = Eigen::Vector3d::UnitZ();
   std::optional<ReversalSpec> reversal;
-  std::vector<RampSpec> ramps;                              // added to the rotated level
+  std::vector<RampSpec> ramps;  // added to the rotated level
 };
 
 enum class Polarisation { kLinear, kLeft, kRight };

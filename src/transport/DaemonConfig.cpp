@@ -139,12 +139,23 @@ void applyOverrides(const v1::CalibrationOverrides& o, calibration::CalibrationP
   if (ls.has_grid_density()) p.leastSquares.gridDensity = ls.grid_density();
   const auto& fw = o.fit_window();
   switch (fw.shape()) {
-    case v1::FitWindowConfig::KERNEL_WINDOW: p.fitWindow = FitWindow{}; break;
-    case v1::FitWindowConfig::GAUSSIAN: p.fitWindow.kind = FitWindowKind::kGaussian; break;
-    case v1::FitWindowConfig::BLACKMAN: p.fitWindow.kind = FitWindowKind::kBlackman; break;
-    case v1::FitWindowConfig::HANN: p.fitWindow.kind = FitWindowKind::kHann; break;
-    case v1::FitWindowConfig::KAISER: p.fitWindow.kind = FitWindowKind::kKaiser; break;
-    default: break;
+    case v1::FitWindowConfig::KERNEL_WINDOW:
+      p.fitWindow = FitWindow{};
+      break;
+    case v1::FitWindowConfig::GAUSSIAN:
+      p.fitWindow.kind = FitWindowKind::kGaussian;
+      break;
+    case v1::FitWindowConfig::BLACKMAN:
+      p.fitWindow.kind = FitWindowKind::kBlackman;
+      break;
+    case v1::FitWindowConfig::HANN:
+      p.fitWindow.kind = FitWindowKind::kHann;
+      break;
+    case v1::FitWindowConfig::KAISER:
+      p.fitWindow.kind = FitWindowKind::kKaiser;
+      break;
+    default:
+      break;
   }
   if (fw.has_width_s() || fw.has_width_spin_periods()) {
     p.fitWindow.widthS = fw.has_width_s() ? fw.width_s() : 0.0;
@@ -158,12 +169,15 @@ void applyOverrides(const v1::CalibrationOverrides& o, calibration::CalibrationP
 }
 
 // A width given to the kernel window (which has none): the parameters cannot represent it.
-void checkFitWindow(const v1::CalibrationOverrides& o, const Locator& loc, const std::string& rate) {
+void checkFitWindow(const v1::CalibrationOverrides& o, const Locator& loc,
+                    const std::string& rate) {
   const auto& fw = o.fit_window();
-  if (fw.shape() == v1::FitWindowConfig::KERNEL_WINDOW && (fw.has_width_s() || fw.has_width_spin_periods()))
-    loc.fail({{"calibration", -1}, {rate, -1}, {"fit_window", -1}, {"shape", -1}},
-             "KERNEL_WINDOW takes no width (it is the calibration window)",
-             "remove width_s / width_spin_periods, or write shape: GAUSSIAN, HANN, BLACKMAN or KAISER");
+  if (fw.shape() == v1::FitWindowConfig::KERNEL_WINDOW &&
+      (fw.has_width_s() || fw.has_width_spin_periods()))
+    loc.fail(
+        {{"calibration", -1}, {rate, -1}, {"fit_window", -1}, {"shape", -1}},
+        "KERNEL_WINDOW takes no width (it is the calibration window)",
+        "remove width_s / width_spin_periods, or write shape: GAUSSIAN, HANN, BLACKMAN or KAISER");
 }
 
 void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverrides* o) {
@@ -180,7 +194,8 @@ void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverr
   o->set_fit_weights(p.fitWeights == FitWeights::kWindow ? v1::WINDOW : v1::UNIFORM);
   o->set_interpolation(p.interpolation == Interpolation::kLogGainPhase ? v1::LOG_GAIN_PHASE : v1::LINEAR_COMPLEX);
   o->set_min_gain_v_per_nt(p.minGainVPerNt);
-  o->set_kernel_design(p.kernelDesign == KernelDesign::kLeastSquares ? v1::LEAST_SQUARES : v1::WINDOWED_INVERSE);
+  o->set_kernel_design(p.kernelDesign == KernelDesign::kLeastSquares ? v1::LEAST_SQUARES
+                                                                     : v1::WINDOWED_INVERSE);
   o->set_tone_tracking(p.toneTracking == ToneTracking::kSlope ? v1::SLOPE : v1::TONE_TRACKING_OFF);
   o->set_tone_change_flag_nt(p.toneChangeFlagNt);
   if (p.kernelDesign == KernelDesign::kLeastSquares) {
@@ -193,13 +208,15 @@ void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverr
   }
   auto* fw = o->mutable_fit_window();
   fw->Clear();
-  static const v1::FitWindowConfig::Shape shapes[] = {v1::FitWindowConfig::KERNEL_WINDOW, v1::FitWindowConfig::GAUSSIAN,
-                                                      v1::FitWindowConfig::HANN, v1::FitWindowConfig::BLACKMAN,
-                                                      v1::FitWindowConfig::KAISER};
+  static const v1::FitWindowConfig::Shape shapes[] = {
+      v1::FitWindowConfig::KERNEL_WINDOW, v1::FitWindowConfig::GAUSSIAN, v1::FitWindowConfig::HANN,
+      v1::FitWindowConfig::BLACKMAN, v1::FitWindowConfig::KAISER};
   fw->set_shape(shapes[static_cast<int>(p.fitWindow.kind)]);
   if (p.fitWindow.kind != FitWindowKind::kKernelWindow) {
-    if (p.fitWindow.widthSpinPeriods > 0.0) fw->set_width_spin_periods(p.fitWindow.widthSpinPeriods);
-    else fw->set_width_s(p.fitWindow.widthS);
+    if (p.fitWindow.widthSpinPeriods > 0.0)
+      fw->set_width_spin_periods(p.fitWindow.widthSpinPeriods);
+    else
+      fw->set_width_s(p.fitWindow.widthS);
     fw->set_nominal_spin_period_s(p.fitWindow.nominalSpinPeriodS);
     if (p.fitWindow.kind == FitWindowKind::kKaiser) fw->set_kaiser_beta(p.fitWindow.kaiserBeta);
   }

@@ -120,7 +120,8 @@ BENCHMARK(BM_Streaming)
 
 // issue 15: the presets at the same Nkern, in one run. args: rate, latency (0 low, 1 throughput),
 // preset (0 caa; 1 caa with least-squares kernels: only the taps differ; 2 staff: least-squares
-// kernels, its own fit window and the tone tracking; 3 staff without the tone tracking and its flag).
+// kernels, its own fit window and the tone tracking; 3 staff without the tone tracking and its
+// flag).
 void BM_StreamingPreset(benchmark::State& state) {
   const auto rate = static_cast<core::BitRate>(state.range(0));
   CalibrationParams p = CalibrationParams::caa(rate);

@@ -24,8 +24,8 @@ constexpr double kDeg = 180.0 / std::numbers::pi;
 
 // The second table set: the analytic model with a 3 Hz coil corner, a 0.45 Hz high-pass, a
 // 5th-order low-pass at 9 Hz (NBR) / 160 Hz (HBR) and 0.08 V/nT (the shipped set: 4 Hz, 0.3 Hz,
-// 7th order at 10 / 180 Hz, 0.05 V/nT), each axis 1% apart in corner, written to CSV tables and read
-// back as the daemon would.
+// 7th order at 10 / 180 Hz, 0.05 V/nT), each axis 1% apart in corner, written to CSV tables and
+// read back as the daemon would.
 std::array<TransferFunction, 3> otherTables(core::BitRate rate) {
   const auto dir = std::filesystem::temp_directory_path() / "staff_kernel_design_tables";
   std::filesystem::create_directories(dir);
@@ -37,16 +37,19 @@ std::array<TransferFunction, 3> otherTables(core::BitRate rate) {
     m.preampHighPassHz = 0.45;
     m.lowPassOrder = 5;
     m.lowPassHz = rate == core::BitRate::kNbr ? 9.0 : 160.0;
-    const auto path = (dir / ("other_" + std::string(core::bitRateName(rate)) + "_" + std::to_string(a) + ".csv")).string();
-    modelTable(m, modelFrequencies(m, 0.01, 300.0), path).save(path, {"second table set of KernelDesign_test"});
+    const auto path =
+        (dir / ("other_" + std::string(core::bitRateName(rate)) + "_" + std::to_string(a) + ".csv"))
+            .string();
+    modelTable(m, modelFrequencies(m, 0.01, 300.0), path)
+        .save(path, {"second table set of KernelDesign_test"});
     out[a] = TransferFunction::load(path);
   }
   return out;
 }
 
 struct Band {
-  double lo, hi;     // the 0.1 % / 0.1 deg band
-  double edge;       // the 0.5 % / 0.5 deg frequency
+  double lo, hi;  // the 0.1 % / 0.1 deg band
+  double edge;    // the 0.5 % / 0.5 deg frequency
 };
 
 Band bandOf(core::BitRate rate) {
@@ -54,7 +57,8 @@ Band bandOf(core::BitRate rate) {
 }
 
 struct Figures {
-  double bandGain = 0, bandPhaseDeg = 0, edgeGain = 0, edgePhaseDeg = 0, leakage = 0, transition = 0, noise = 0;
+  double bandGain = 0, bandPhaseDeg = 0, edgeGain = 0, edgePhaseDeg = 0, leakage = 0,
+         transition = 0, noise = 0;
 };
 
 // Worst over the three components and the Nshift kept positions, on 400 points per decade.
@@ -70,7 +74,8 @@ Figures measure(const Calibration& cal, core::BitRate rate) {
     const ResponseError e = responseError(cal, c, b.edge);
     out.edgeGain = std::max(out.edgeGain, std::abs(e.gain));
     out.edgePhaseDeg = std::max(out.edgePhaseDeg, std::abs(e.phaseRad) * kDeg);
-    const KernelFigures k = kernelFigures(cal, c, CalibrationParams::staff(rate).leastSquares.passBandStartHz);
+    const KernelFigures k =
+        kernelFigures(cal, c, CalibrationParams::staff(rate).leastSquares.passBandStartHz);
     out.leakage = std::max(out.leakage, k.leakage);
     out.transition = std::max(out.transition, k.transitionGain);
     out.noise = std::max(out.noise, k.noiseGain);
@@ -79,14 +84,17 @@ Figures measure(const Calibration& cal, core::BitRate rate) {
 }
 
 void print(const char* what, core::BitRate rate, const Figures& f) {
-  std::printf("%s %s: band %.4f%% / %.4f deg, edge %.3f%% / %.3f deg, leakage %.3f%%, transition max |G alpha| %.4f, "
-              "noise gain %.4g\n",
-              what, std::string(core::bitRateName(rate)).c_str(), 100 * f.bandGain, f.bandPhaseDeg, 100 * f.edgeGain,
-              f.edgePhaseDeg, 100 * f.leakage, f.transition, f.noise);
+  std::printf(
+      "%s %s: band %.4f%% / %.4f deg, edge %.3f%% / %.3f deg, leakage %.3f%%, transition max |G "
+      "alpha| %.4f, "
+      "noise gain %.4g\n",
+      what, std::string(core::bitRateName(rate)).c_str(), 100 * f.bandGain, f.bandPhaseDeg,
+      100 * f.edgeGain, f.edgePhaseDeg, 100 * f.leakage, f.transition, f.noise);
 }
 
 std::string tablesCaseName(const ::testing::TestParamInfo<std::tuple<core::BitRate, bool>>& p) {
-  return std::string(core::bitRateName(std::get<0>(p.param))) + (std::get<1>(p.param) ? "_second_tables" : "_model_tables");
+  return std::string(core::bitRateName(std::get<0>(p.param))) +
+         (std::get<1>(p.param) ? "_second_tables" : "_model_tables");
 }
 
 class StaffKernels : public ::testing::TestWithParam<std::tuple<core::BitRate, bool>> {};
@@ -116,22 +124,27 @@ TEST_P(StaffKernels, MeetTheResponseBounds) {
 }
 
 INSTANTIATE_TEST_SUITE_P(RatesAndTables, StaffKernels,
-                         ::testing::Combine(::testing::Values(core::BitRate::kNbr, core::BitRate::kHbr),
+                         ::testing::Combine(::testing::Values(core::BitRate::kNbr,
+                                                              core::BitRate::kHbr),
                                             ::testing::Bool()),
                          tablesCaseName);
 
 // The response computed by KernelResponse equals the kernel applied to a sampled sinusoid.
 TEST(KernelResponse, IsTheKernelAppliedToASinusoid) {
   const auto rate = core::BitRate::kNbr;
-  const auto cal = testing::makeCalibration(CalibrationParams::staff(rate), rate, testing::modelFor(rate));
+  const auto cal =
+      testing::makeCalibration(CalibrationParams::staff(rate), rate, testing::modelFor(rate));
   const auto& k = cal->kernels();
   const int n = cal->params().nkern;
   for (double f : {0.05, 0.7, 3.1, 11.9}) {
     for (int q = 0; q < cal->params().nshift; ++q) {
       const int c = cal->params().firstKept() + q;
-      // Output at position c of the window of x_j = cos(2 pi f (j - c) / fs + 0.3): Re(G e^{0.3 i}).
+      // Output at position c of the window of x_j = cos(2 pi f (j - c) / fs + 0.3): Re(G e^{0.3
+      // i}).
       double y = 0.0;
-      for (int j = 0; j < n; ++j) y += k.components[1].kernels[q][j] * std::cos(2 * std::numbers::pi * f * (j - c) / 25.0 + 0.3);
+      for (int j = 0; j < n; ++j)
+        y += k.components[1].kernels[q][j] *
+             std::cos(2 * std::numbers::pi * f * (j - c) / 25.0 + 0.3);
       const auto g = kernelResponse(k, 1, q, f);
       EXPECT_NEAR(y, (g * std::polar(1.0, 0.3)).real(), 1e-9 * std::abs(g) + 1e-12) << f;
     }
@@ -181,7 +194,8 @@ TEST(KernelDesign, OneDesignPerParametersAndTableValues) {
   const CalibrationParams p = CalibrationParams::staff(rate);
   const std::uint64_t before = kernelDesignsRun();
   const Calibration a(p, 25.0, tables);
-  std::array<TransferFunction, 3> renamed{TransferFunction(tables[0].nodes(), "sc1"), TransferFunction(tables[1].nodes(), "sc1"),
+  std::array<TransferFunction, 3> renamed{TransferFunction(tables[0].nodes(), "sc1"),
+                                          TransferFunction(tables[1].nodes(), "sc1"),
                                           TransferFunction(tables[2].nodes(), "sc1")};
   const Calibration b(p, 25.0, renamed);
   EXPECT_EQ(&a.kernels(), &b.kernels());
@@ -216,7 +230,8 @@ TEST(KernelDesign, FitWeightIsTheWindowOrItsOwnShape) {
       const double expected =
           rate == core::BitRate::kNbr
               ? 0.42 + 0.5 * std::cos(a) + 0.08 * std::cos(2 * a)  // Blackman
-              : (std::cyl_bessel_i(0.0, beta * std::sqrt(1.0 - 4.0 * x * x)) - 1.0) / (std::cyl_bessel_i(0.0, beta) - 1.0);
+              : (std::cyl_bessel_i(0.0, beta * std::sqrt(1.0 - 4.0 * x * x)) - 1.0) /
+                    (std::cyl_bessel_i(0.0, beta) - 1.0);
       EXPECT_NEAR(u[j], expected, 1e-14) << j;
     }
     // Zero at the ends (the Kaiser without its pedestal too): half a sample from 0.
@@ -225,13 +240,15 @@ TEST(KernelDesign, FitWeightIsTheWindowOrItsOwnShape) {
     h.fitWindow.kind = FitWindowKind::kHann;
     const auto hann = testing::makeCalibration(h, rate, model);
     for (int j : {0, n / 4, n / 2, n - 1})
-      EXPECT_NEAR(hann->kernels().fitWeight[j], 0.5 + 0.5 * std::cos(2 * std::numbers::pi * (j - (n - 1) / 2.0) / n), 1e-15);
+      EXPECT_NEAR(hann->kernels().fitWeight[j],
+                  0.5 + 0.5 * std::cos(2 * std::numbers::pi * (j - (n - 1) / 2.0) / n), 1e-15);
     CalibrationParams g = CalibrationParams::staff(rate);
     g.fitWindow.kind = FitWindowKind::kGaussian;
     g.fitWindow.widthS = 2.5;
     const auto gauss = testing::makeCalibration(g, rate, model);
     for (int j : {0, n / 4, n / 2, n - 1})
-      EXPECT_NEAR(gauss->kernels().fitWeight[j], std::exp(-0.5 * std::pow((j - (n - 1) / 2.0) / (2.5 * fs), 2)), 1e-15);
+      EXPECT_NEAR(gauss->kernels().fitWeight[j],
+                  std::exp(-0.5 * std::pow((j - (n - 1) / 2.0) / (2.5 * fs), 2)), 1e-15);
     // A shorter Blackman is zero outside its length.
     g.fitWindow.kind = FitWindowKind::kBlackman;
     g.fitWindow.widthS = 0.5 * n / fs;
@@ -296,8 +313,10 @@ TEST(KernelDesign, InvalidDesignParametersAreRejected) {
 // The paper's presets keep their calibration id text (the kernel design and fit window are only
 // described when they differ from the paper's).
 TEST(KernelDesign, PaperPresetsDescribeAsBefore) {
-  EXPECT_EQ(CalibrationParams::caa(core::BitRate::kHbr).describe().find("design"), std::string::npos);
-  EXPECT_EQ(CalibrationParams::themis(core::BitRate::kNbr).describe().find("fit_window"), std::string::npos);
+  EXPECT_EQ(CalibrationParams::caa(core::BitRate::kHbr).describe().find("design"),
+            std::string::npos);
+  EXPECT_EQ(CalibrationParams::themis(core::BitRate::kNbr).describe().find("fit_window"),
+            std::string::npos);
   const std::string s = CalibrationParams::staff(core::BitRate::kHbr).describe();
   EXPECT_NE(s.find("design=least_squares"), std::string::npos) << s;
   EXPECT_NE(s.find("fit_window=kaiser"), std::string::npos) << s;

@@ -176,7 +176,8 @@ WaveError worstInBand(const std::shared_ptr<const Calibration>& cal, core::BitRa
       const double fc = c == 1 ? f : 1.013 * f, phase = c == 1 ? 0.6 + k : 0.1 + k;
       const auto [a, ph] = sinusoid(out, c, fc, fs);
       worst.amplitude = std::max(worst.amplitude, std::abs(a / 2.0 - 1.0));
-      worst.phaseDeg = std::max(worst.phaseDeg, std::abs(std::remainder(ph - phase, 2 * std::numbers::pi)) * kDeg);
+      worst.phaseDeg = std::max(worst.phaseDeg,
+                                std::abs(std::remainder(ph - phase, 2 * std::numbers::pi)) * kDeg);
     }
   }
   return worst;
@@ -196,7 +197,9 @@ WaveError errorAt(const std::shared_ptr<const Calibration>& cal, core::BitRate r
   for (int c : {0, 1}) {
     const auto [a, ph] = sinusoid(out, c, f, static_cast<double>(core::sampleRateHz(rate)));
     worst.amplitude = std::max(worst.amplitude, std::abs(a / 2.0 - 1.0));
-    worst.phaseDeg = std::max(worst.phaseDeg, std::abs(std::remainder(ph - (c == 0 ? 0.3 : 1.1), 2 * std::numbers::pi)) * kDeg);
+    worst.phaseDeg =
+        std::max(worst.phaseDeg,
+                 std::abs(std::remainder(ph - (c == 0 ? 0.3 : 1.1), 2 * std::numbers::pi)) * kDeg);
   }
   return worst;
 }
@@ -206,11 +209,13 @@ TEST(TruthRecovery, StaffWavesAwayFromTheSpinFrequency) {
   const bool sweep = sweepEnv != nullptr;
   for (auto rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
     const bool hbr = rate == core::BitRate::kHbr;
-    if (sweep && std::string(sweepEnv) != "1" && std::string(sweepEnv) != (hbr ? "hbr" : "nbr")) continue;
-    // Bands from 2 / T of the spin frequency (0.25 Hz) outwards, T the window (9.1 s HBR, 41 s NBR):
-    // nearer, no fit of the window's length can tell the wave from the spin tone.
-    const std::vector<Band> bands = hbr ? std::vector<Band>{{0.5, 0.75}, {0.75, 1.0}, {1.0, 3.0}, {3.0, 30.0}, {30.0, 200.0}}
-                                        : std::vector<Band>{{0.2, 0.2}, {0.3, 0.5}, {0.5, 1.0}, {1.0, 10.0}};
+    if (sweep && std::string(sweepEnv) != "1" && std::string(sweepEnv) != (hbr ? "hbr" : "nbr"))
+      continue;
+    // Bands from 2 / T of the spin frequency (0.25 Hz) outwards, T the window (9.1 s HBR, 41 s
+    // NBR): nearer, no fit of the window's length can tell the wave from the spin tone.
+    const std::vector<Band> bands =
+        hbr ? std::vector<Band>{{0.5, 0.75}, {0.75, 1.0}, {1.0, 3.0}, {3.0, 30.0}, {30.0, 200.0}}
+            : std::vector<Band>{{0.2, 0.2}, {0.3, 0.5}, {0.5, 1.0}, {1.0, 10.0}};
     struct Variant {
       std::string name;
       FitWindowKind kind;
@@ -219,19 +224,23 @@ TEST(TruthRecovery, StaffWavesAwayFromTheSpinFrequency) {
       ToneTracking tracking;
     };
     const FitWindow preset = CalibrationParams::staff(rate).fitWindow;
-    std::vector<Variant> variants{{"staff default", preset.kind, preset.widthS, preset.kaiserBeta, ToneTracking::kSlope}};
+    std::vector<Variant> variants{
+        {"staff default", preset.kind, preset.widthS, preset.kaiserBeta, ToneTracking::kSlope}};
     if (sweep) {
       variants.clear();
       for (auto tracking : {ToneTracking::kSlope, ToneTracking::kOff}) {
-        if (tracking == ToneTracking::kOff && std::getenv("STAFF_FIT_WINDOW_SWEEP_OFF") == nullptr) continue;
+        if (tracking == ToneTracking::kOff && std::getenv("STAFF_FIT_WINDOW_SWEEP_OFF") == nullptr)
+          continue;
         variants.push_back({"kernel window", FitWindowKind::kKernelWindow, 0.0, 0.0, tracking});
         for (double sigma : {2.5}) {
-          variants.push_back({"gaussian " + std::to_string(sigma).substr(0, 3) + " s", FitWindowKind::kGaussian, sigma, 0.0, tracking});
+          variants.push_back({"gaussian " + std::to_string(sigma).substr(0, 3) + " s",
+                              FitWindowKind::kGaussian, sigma, 0.0, tracking});
         }
         variants.push_back({"hann", FitWindowKind::kHann, 0.0, 0.0, tracking});
         variants.push_back({"blackman", FitWindowKind::kBlackman, 0.0, 0.0, tracking});
         std::vector<double> betas{5.5, 6.0, 6.5, 7.0, 7.5, 8.0};
-        if (const char* b = std::getenv("STAFF_FIT_WINDOW_SWEEP_BETAS")) {  // "6.75,7.25": these only
+        if (const char* b =
+                std::getenv("STAFF_FIT_WINDOW_SWEEP_BETAS")) {  // "6.75,7.25": these only
           betas.clear();
           for (const char* s = b; *s;) {
             char* end = nullptr;
@@ -241,7 +250,8 @@ TEST(TruthRecovery, StaffWavesAwayFromTheSpinFrequency) {
           variants.clear();
         }
         for (double beta : betas)
-          variants.push_back({"kaiser " + std::to_string(beta).substr(0, 4), FitWindowKind::kKaiser, 0.0, beta, tracking});
+          variants.push_back({"kaiser " + std::to_string(beta).substr(0, 4), FitWindowKind::kKaiser,
+                              0.0, beta, tracking});
       }
     }
     for (const Variant& v : variants) {
@@ -251,7 +261,8 @@ TEST(TruthRecovery, StaffWavesAwayFromTheSpinFrequency) {
       p.fitWindow.kaiserBeta = v.beta;
       p.toneTracking = v.tracking;
       const auto cal = makeCalibration(p, rate, modelFor(rate));
-      std::printf("%s %-15s tracking %-5s:", hbr ? "HBR" : "NBR", v.name.c_str(), v.tracking == ToneTracking::kSlope ? "slope" : "off");
+      std::printf("%s %-15s tracking %-5s:", hbr ? "HBR" : "NBR", v.name.c_str(),
+                  v.tracking == ToneTracking::kSlope ? "slope" : "off");
       for (const Band& b : bands) {
         const WaveError e = worstInBand(cal, rate, b);
         std::printf("  %g-%g Hz %.3f%% %.3f deg", b.lo, b.hi, 100 * e.amplitude, e.phaseDeg);
@@ -259,27 +270,32 @@ TEST(TruthRecovery, StaffWavesAwayFromTheSpinFrequency) {
           EXPECT_LE(e.amplitude, 1e-3) << b.lo << "-" << b.hi << " Hz";
           EXPECT_LE(e.phaseDeg, 0.1) << b.lo << "-" << b.hi << " Hz";
         }
-        if (!sweep && hbr && b.lo < 1.0) {  // between the pass band's start and 1 Hz: measured 0.56 %
+        if (!sweep && hbr &&
+            b.lo < 1.0) {  // between the pass band's start and 1 Hz: measured 0.56 %
           EXPECT_LE(e.amplitude, 6e-3) << b.lo << "-" << b.hi << " Hz";
           EXPECT_LE(e.phaseDeg, 0.5) << b.lo << "-" << b.hi << " Hz";
         }
       }
       std::printf("\n");
       if (!sweep) {
-        // The acceptance's point at HBR (0.5 Hz: 0.5 %, 0.5 deg), and at NBR the nearest wave to the
-        // spin frequency the Blackman fit separates to 0.1 % (0.07 Hz from it).
+        // The acceptance's point at HBR (0.5 Hz: 0.5 %, 0.5 deg), and at NBR the nearest wave to
+        // the spin frequency the Blackman fit separates to 0.1 % (0.07 Hz from it).
         const double f = hbr ? 0.5 : 0.32;
         const WaveError e = errorAt(cal, rate, f);
-        std::printf("%s %g Hz: %.3f%% %.3f deg\n", hbr ? "HBR" : "NBR", f, 100 * e.amplitude, e.phaseDeg);
+        std::printf("%s %g Hz: %.3f%% %.3f deg\n", hbr ? "HBR" : "NBR", f, 100 * e.amplitude,
+                    e.phaseDeg);
         EXPECT_LE(e.amplitude, hbr ? 5e-3 : 1e-3);
         EXPECT_LE(e.phaseDeg, hbr ? 0.5 : 0.1);
         continue;
       }
       // Single waves at a distance d from the spin frequency (2 / T: 0.049 Hz NBR, 0.22 Hz HBR).
       std::printf("%s %-15s near the spin:", hbr ? "HBR" : "NBR", v.name.c_str());
-      const std::vector<double> offsets = hbr ? std::vector<double>{0.25, 0.3, 0.35, 0.4, 0.5, 0.75}
-                                              : std::vector<double>{-0.1, -0.07, -0.06, -0.05, 0.05, 0.055, 0.06, 0.07, 0.08, 0.1, 0.15, 0.25};
-      for (double d : offsets) std::printf("  %+.3f %.3f%%", d, 100 * errorAt(cal, rate, 0.25 + d).amplitude);
+      const std::vector<double> offsets =
+          hbr ? std::vector<double>{0.25, 0.3, 0.35, 0.4, 0.5, 0.75}
+              : std::vector<double>{-0.1, -0.07, -0.06, -0.05, 0.05, 0.055,
+                                    0.06, 0.07,  0.08,  0.1,   0.15, 0.25};
+      for (double d : offsets)
+        std::printf("  %+.3f %.3f%%", d, 100 * errorAt(cal, rate, 0.25 + d).amplitude);
       std::printf("\n");
     }
   }

@@ -1,7 +1,8 @@
 // The streaming deconvolver equals the reference calibrator sample for sample (issue 3 acceptance):
 // every preset (staff: least-squares kernels, which the reference applies by direct convolution,
-// and its own fit window; issue 15), Nshift 1, 2, 4, NBR and HBR, with segment edges, a spin-period change, samples
-// without a spin model and flagged samples; and its output does not depend on chunking.
+// and its own fit window; issue 15), Nshift 1, 2, 4, NBR and HBR, with segment edges, a spin-period
+// change, samples without a spin model and flagged samples; and its output does not depend on
+// chunking.
 #include "calibration/StreamingDeconvolver.hpp"
 
 #include <gtest/gtest.h>
@@ -144,21 +145,20 @@ TEST_P(Equivalence, StreamingEqualsReferenceEverySample) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Presets, Equivalence,
-                         ::testing::Values(Case{"caa", core::BitRate::kNbr, 1}, Case{"caa", core::BitRate::kNbr, 2},
-                                           Case{"caa", core::BitRate::kNbr, 4}, Case{"caa", core::BitRate::kHbr, 1},
-                                           Case{"caa", core::BitRate::kHbr, 2}, Case{"caa", core::BitRate::kHbr, 4},
-                                           Case{"themis", core::BitRate::kNbr, 1},
-                                           Case{"themis", core::BitRate::kNbr, 2},
-                                           Case{"themis", core::BitRate::kNbr, 4},
-                                           Case{"themis", core::BitRate::kHbr, 1},
-                                           Case{"themis", core::BitRate::kHbr, 2},
-                                           Case{"themis", core::BitRate::kHbr, 4},
-                                           // staff: its own kernels and fit weight through the
-                                           // same engine (every Nshift path is covered above)
-                                           Case{"staff", core::BitRate::kNbr, 1}, Case{"staff", core::BitRate::kNbr, 2},
-                                           Case{"staff", core::BitRate::kNbr, 4}, Case{"staff", core::BitRate::kHbr, 2}),
-                         caseName);
+INSTANTIATE_TEST_SUITE_P(
+    Presets, Equivalence,
+    ::testing::Values(
+        Case{"caa", core::BitRate::kNbr, 1}, Case{"caa", core::BitRate::kNbr, 2},
+        Case{"caa", core::BitRate::kNbr, 4}, Case{"caa", core::BitRate::kHbr, 1},
+        Case{"caa", core::BitRate::kHbr, 2}, Case{"caa", core::BitRate::kHbr, 4},
+        Case{"themis", core::BitRate::kNbr, 1}, Case{"themis", core::BitRate::kNbr, 2},
+        Case{"themis", core::BitRate::kNbr, 4}, Case{"themis", core::BitRate::kHbr, 1},
+        Case{"themis", core::BitRate::kHbr, 2}, Case{"themis", core::BitRate::kHbr, 4},
+        // staff: its own kernels and fit weight through the
+        // same engine (every Nshift path is covered above)
+        Case{"staff", core::BitRate::kNbr, 1}, Case{"staff", core::BitRate::kNbr, 2},
+        Case{"staff", core::BitRate::kNbr, 4}, Case{"staff", core::BitRate::kHbr, 2}),
+    caseName);
 
 TEST(StreamingDeconvolver, OutputDoesNotDependOnChunking) {
   const auto model = modelFor(core::BitRate::kNbr);

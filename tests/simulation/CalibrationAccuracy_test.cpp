@@ -33,7 +33,8 @@ constexpr double kDeg = 180.0 / std::numbers::pi;
 const std::string kCli = STAFF_CLI;
 const std::string kSource = STAFF_SOURCE_DIR;
 constexpr staff::core::QualityFlags kUnusable = staff::core::kEdge | staff::core::kNoSpinFit |
-                                                 staff::core::kSpinPhaseExtrapolated | staff::core::kNoSpinModel;
+                                                staff::core::kSpinPhaseExtrapolated |
+                                                staff::core::kNoSpinModel;
 
 // Simulates `scenario` once per test binary run and calibrates it with each preset in `frame`.
 struct Stream {
@@ -48,15 +49,15 @@ Stream simulateAndCalibrate(const std::string& scenario, const std::string& fram
   s.dir = workDir(scenario + "_" + frame);
   s.truth = s.dir / "truth.csv";
   const fs::path dwp = s.dir / "stream.dwp";
-  EXPECT_EQ(run(kCli + " sim " + kSource + "/config/scenarios/" + scenario + ".textproto --out " + dwp.string() +
-                    " --truth " + s.truth.string() + " --quiet",
+  EXPECT_EQ(run(kCli + " sim " + kSource + "/config/scenarios/" + scenario + ".textproto --out " +
+                    dwp.string() + " --truth " + s.truth.string() + " --quiet",
                 s.dir / "sim.err"),
             0);
   for (const std::string& preset : presets) {
     const fs::path out = s.dir / (preset + ".csv");
     const std::string cmd = kCli + " calibrate " + dwp.string() + " --config " + kSource +
-                            "/config/staffd.textproto --preset " + preset + " --frame " + frame + " --out " +
-                            out.string() + " --quiet";
+                            "/config/staffd.textproto --preset " + preset + " --frame " + frame +
+                            " --out " + out.string() + " --quiet";
     EXPECT_EQ(run(cmd, s.dir / "calibrate.err"), 0) << cmd;
     s.calibrated[preset] = out;
   }
@@ -96,9 +97,11 @@ struct Line {
 // The SCS lines of config/scenarios/sinusoid_comb.textproto: axial waves at their frequency on x,
 // spin-plane waves at f -+ 0.25 Hz on y and z.
 std::vector<Line> combLines(bool hbr) {
-  const std::vector<double> axial = hbr ? std::vector<double>{0.5, 1.1, 3.7, 17.3, 61.1, 140.3, 199.7}
-                                        : std::vector<double>{0.2, 0.3, 0.61, 1.3, 3.1, 6.7, 9.7};
-  const std::vector<double> plane = hbr ? std::vector<double>{0.77, 5.3, 93.3, 180.7} : std::vector<double>{0.47, 2.2, 8.3};
+  const std::vector<double> axial =
+      hbr ? std::vector<double>{0.5, 1.1, 3.7, 17.3, 61.1, 140.3, 199.7}
+          : std::vector<double>{0.2, 0.3, 0.61, 1.3, 3.1, 6.7, 9.7};
+  const std::vector<double> plane =
+      hbr ? std::vector<double>{0.77, 5.3, 93.3, 180.7} : std::vector<double>{0.47, 2.2, 8.3};
   std::vector<Line> out;
   for (double f : axial) out.push_back({f, 0});
   for (double f : plane)
@@ -118,14 +121,16 @@ std::vector<double> combFrequencies(bool hbr) {
 }
 
 // Input-referred noise of the simulation on one line of a fit over `seconds`: sensor noise
-// (3e-5 nT/sqrt(Hz), 1/f below 10 Hz, docs/simulation.md 2) and the ADC's quantisation (10 V / 65535
-// uniform, white up to fs/2), as the relative 1-sigma of a line of amplitude `nt`: sqrt(S / T) / A.
-double noiseSigma(double f, double nt, double fs, double seconds, int spacecraft, staff::core::BitRate rate, int axis) {
+// (3e-5 nT/sqrt(Hz), 1/f below 10 Hz, docs/simulation.md 2) and the ADC's quantisation (10 V /
+// 65535 uniform, white up to fs/2), as the relative 1-sigma of a line of amplitude `nt`: sqrt(S /
+// T) / A.
+double noiseSigma(double f, double nt, double fs, double seconds, int spacecraft,
+                  staff::core::BitRate rate, int axis) {
   const double sensor = 3e-5 * std::sqrt(1.0 + (10.0 / f) * (10.0 / f));
   const double lsb = 10.0 / 65535.0;
   const double adcVolts = lsb / std::sqrt(12.0) / std::sqrt(fs / 2.0);
-  const double alpha = std::abs(
-      staff::calibration::instrumentResponse(staff::calibration::InstrumentModelParams::unit(rate, spacecraft, axis), f));
+  const double alpha = std::abs(staff::calibration::instrumentResponse(
+      staff::calibration::InstrumentModelParams::unit(rate, spacecraft, axis), f));
   const double density = std::hypot(sensor, adcVolts / alpha);  // nT / sqrt(Hz), one-sided
   return density / std::sqrt(seconds) / nt;
 }
@@ -133,8 +138,9 @@ double noiseSigma(double f, double nt, double fs, double seconds, int spacecraft
 TEST(EndToEnd, SinusoidsPerSensorAxis) {
   // caa beside staff only on request (each `staff calibrate` spends seconds planning its FFTs).
   const bool withCaa = std::getenv("STAFF_ACCURACY_CAA") != nullptr;
-  const Stream s = simulateAndCalibrate("sinusoid_comb", "scs",
-                                        withCaa ? std::vector<std::string>{"caa", "staff"} : std::vector<std::string>{"staff"});
+  const Stream s = simulateAndCalibrate(
+      "sinusoid_comb", "scs",
+      withCaa ? std::vector<std::string>{"caa", "staff"} : std::vector<std::string>{"staff"});
   const Csv truth(s.truth);
   std::map<std::int64_t, std::size_t> byTime;
   for (std::size_t i = 0; i < truth.rows.size(); ++i) byTime[truth.time[i]] = i;
@@ -156,7 +162,8 @@ TEST(EndToEnd, SinusoidsPerSensorAxis) {
         const auto it = byTime.find(cal.time[i]);
         if (ts < lo || ts > hi || (q & kUnusable) || it == byTime.end()) continue;
         const std::size_t r = it->second;
-        const Eigen::Vector3d sr2(truth.at(r, "bx_sr2_nt"), truth.at(r, "by_sr2_nt"), truth.at(r, "bz_sr2_nt"));
+        const Eigen::Vector3d sr2(truth.at(r, "bx_sr2_nt"), truth.at(r, "by_sr2_nt"),
+                                  truth.at(r, "bz_sr2_nt"));
         const Eigen::Matrix3d toSr2 = chain.scsToSr2(truth.at(r, "spin_phase_deg") / kDeg).matrix();
         const Eigen::Vector3d scs = toSr2.transpose() * sr2;
         t.push_back(ts);
@@ -182,18 +189,20 @@ TEST(EndToEnd, SinusoidsPerSensorAxis) {
       const auto k = static_cast<std::size_t>(std::find(f.begin(), f.end(), l.hz) - f.begin());
       const auto zt = truthLines[{hbr, l.axis}][k];
       const double sigma = noiseSigma(l.hz, std::abs(zt), fs, span[hbr], 2, rate, l.axis);
-      std::printf("%s %7.2f Hz SCS %c (%.2f Hz from the spin), truth %.3f nT, noise 1-sigma %.4f%%:",
-                  hbr ? "HBR" : "NBR", l.hz, "xyz"[l.axis], std::abs(l.hz - 0.25), std::abs(zt), 100 * sigma);
+      std::printf(
+          "%s %7.2f Hz SCS %c (%.2f Hz from the spin), truth %.3f nT, noise 1-sigma %.4f%%:",
+          hbr ? "HBR" : "NBR", l.hz, "xyz"[l.axis], std::abs(l.hz - 0.25), std::abs(zt),
+          100 * sigma);
       for (const auto& [preset, unused] : s.calibrated) {
         const auto zc = fitted[preset][{hbr, l.axis}][k];
         const double amp = std::abs(zc) / std::abs(zt) - 1.0, ph = std::arg(zc / zt) * kDeg;
         std::printf("  %s %+.4f%% %+.4f deg", preset.c_str(), 100 * amp, ph);
         if (preset != "staff") continue;
-        // The figures of the staff kernel (KernelDesign_test) plus 3 sigma of the simulation's noise,
-        // where the spin fit separates the wave from the spin tone: 0.1 % / 0.1 deg from 0.75 Hz
-        // (HBR: 0.5 Hz from f_spin, 4.5 cycles of the difference in the 9.1 s window) and from
-        // 0.07 Hz of f_spin (NBR: 2.9 cycles in 41 s, the Blackman fit window); 0.5 % / 0.5 deg at
-        // HBR from 0.25 Hz of f_spin (0.5 Hz, the kernel's pass band start). Nearer the spin
+        // The figures of the staff kernel (KernelDesign_test) plus 3 sigma of the simulation's
+        // noise, where the spin fit separates the wave from the spin tone: 0.1 % / 0.1 deg from
+        // 0.75 Hz (HBR: 0.5 Hz from f_spin, 4.5 cycles of the difference in the 9.1 s window) and
+        // from 0.07 Hz of f_spin (NBR: 2.9 cycles in 41 s, the Blackman fit window); 0.5 % / 0.5
+        // deg at HBR from 0.25 Hz of f_spin (0.5 Hz, the kernel's pass band start). Nearer the spin
         // frequency the fit takes part of the wave whatever the kernel (docs/calibration.md 9):
         // printed only.
         const double d = std::abs(l.hz - 0.25);
@@ -201,8 +210,10 @@ TEST(EndToEnd, SinusoidsPerSensorAxis) {
         const bool near = hbr && d >= 0.25 - 1e-9;
         if (!separated && !near) continue;
         const double bound = (separated ? 1e-3 : 5e-3) + 3 * sigma;
-        EXPECT_LE(std::abs(amp), bound) << l.hz << " Hz SCS " << "xyz"[l.axis];
-        EXPECT_LE(std::abs(ph), (separated ? 0.1 : 0.5) + 3 * sigma * kDeg) << l.hz << " Hz SCS " << "xyz"[l.axis];
+        EXPECT_LE(std::abs(amp), bound) << l.hz << " Hz SCS "
+                                        << "xyz"[l.axis];
+        EXPECT_LE(std::abs(ph), (separated ? 0.1 : 0.5) + 3 * sigma * kDeg) << l.hz << " Hz SCS "
+                                                                            << "xyz"[l.axis];
       }
       std::printf("\n");
     }
@@ -214,7 +225,8 @@ TEST(EndToEnd, SinusoidsPerSensorAxis) {
 // where the segment wraps around; a line has nothing above fLo but at its ends). fRamp > fLo: the
 // staff kernel's band edge instead of a brick wall, a raised cosine from 0 at fLo to 1 at fRamp
 // (a brick wall rings: its response to a ramp's corners lasts tens of seconds).
-std::vector<double> bandPassed(const std::vector<double>& x, double fs, double fLo, double fHi, double fRamp = 0.0) {
+std::vector<double> bandPassed(const std::vector<double>& x, double fs, double fLo, double fHi,
+                               double fRamp = 0.0) {
   const int n = static_cast<int>(x.size());
   staff::calibration::RealFft fft(n);
   staff::calibration::AlignedBuffer<double> time(x.size());
@@ -223,8 +235,10 @@ std::vector<double> bandPassed(const std::vector<double>& x, double fs, double f
   fft.forward(time.data(), spec.data());
   for (int k = 0; k <= n / 2; ++k) {
     const double f = k * fs / n;
-    if (f < fLo || f > fHi) spec[k] = 0.0;
-    else if (f < fRamp) spec[k] *= 0.5 - 0.5 * std::cos(std::numbers::pi * (f - fLo) / (fRamp - fLo));
+    if (f < fLo || f > fHi)
+      spec[k] = 0.0;
+    else if (f < fRamp)
+      spec[k] *= 0.5 - 0.5 * std::cos(std::numbers::pi * (f - fLo) / (fRamp - fLo));
   }
   fft.inverse(spec.data(), time.data());
   std::vector<double> out(x.size());
@@ -255,14 +269,16 @@ TEST(FastFieldChanges, AgainstThePhysicalReference) {
   for (const auto& [preset, path] : s.calibrated) {
     const Csv cal(path);
     for (bool hbr : {false, true}) {
-      const double fs = hbr ? 450.0 : 25.0, window = (hbr ? 4096.0 : 1024.0) / fs, offset = hbr ? 360.0 : 0.0;
-      const double fPass = staff::calibration::CalibrationParams::staff(hbr ? staff::core::BitRate::kHbr
-                                                                            : staff::core::BitRate::kNbr)
+      const double fs = hbr ? 450.0 : 25.0, window = (hbr ? 4096.0 : 1024.0) / fs,
+                   offset = hbr ? 360.0 : 0.0;
+      const double fPass = staff::calibration::CalibrationParams::staff(
+                               hbr ? staff::core::BitRate::kHbr : staff::core::BitRate::kNbr)
                                .leastSquares.passBandStartHz;
       std::vector<std::size_t> rows;  // calibrated rows of this segment, in order
       for (std::size_t i = 0; i < cal.rows.size(); ++i) {
         const auto it = byTime.find(cal.time[i]);
-        if (it != byTime.end() && truth.at(it->second, "rate") == (hbr ? 1.0 : 0.0)) rows.push_back(i);
+        if (it != byTime.end() && truth.at(it->second, "rate") == (hbr ? 1.0 : 0.0))
+          rows.push_back(i);
       }
       ASSERT_GT(rows.size(), 1000u);
       // References per axis: 0 brick wall, 1 the staff band edge, 2 the wave-only truth.
@@ -278,7 +294,8 @@ TEST(FastFieldChanges, AgainstThePhysicalReference) {
       }
       const std::int64_t t0 = truth.time.front();
       struct Stats {
-        std::array<double, 3> rms{}, cleanRms{};  // per reference; clean: without SPIN_TONE_CHANGING
+        std::array<double, 3> rms{},
+            cleanRms{};  // per reference; clean: without SPIN_TONE_CHANGING
         double worst = 0.0, cleanWorstWave = 0.0, flagged = 0.0;
       };
       auto stats = [&](double from, double to) {
@@ -307,24 +324,31 @@ TEST(FastFieldChanges, AgainstThePhysicalReference) {
         }
         for (int k = 0; k < 3; ++k) {
           st.rms[k] = std::sqrt(sum[k] / static_cast<double>(std::max<std::size_t>(n, 1)));
-          st.cleanRms[k] = std::sqrt(clean[k] / static_cast<double>(std::max<std::size_t>(n - f, 1)));
+          st.cleanRms[k] =
+              std::sqrt(clean[k] / static_cast<double>(std::max<std::size_t>(n - f, 1)));
         }
         st.flagged = static_cast<double>(f) / static_cast<double>(std::max<std::size_t>(n, 1));
         return st;
       };
       // Quiet: a window away from the changes and the segment's ends.
       const Stats quiet = stats(offset + 30.0, offset + 80.0 - window);
-      std::printf("%s %s quiet : error rms %.4f nT (brick-wall reference), %.4f nT (staff band edge), %.4f nT "
-                  "(wave-only); flagged %.4f\n",
-                  preset.c_str(), hbr ? "HBR" : "NBR", quiet.rms[0], quiet.rms[1], quiet.rms[2], quiet.flagged);
+      std::printf(
+          "%s %s quiet : error rms %.4f nT (brick-wall reference), %.4f nT (staff band edge), %.4f "
+          "nT "
+          "(wave-only); flagged %.4f\n",
+          preset.c_str(), hbr ? "HBR" : "NBR", quiet.rms[0], quiet.rms[1], quiet.rms[2],
+          quiet.flagged);
       EXPECT_EQ(quiet.flagged, 0.0) << preset;
       for (const Change& c : changes) {
         const Stats st = stats(offset + c.atS - window / 2, offset + c.atS + 40.0 + window / 2);
-        std::printf("%s %s %-6s: error rms %.3f nT (max %.3f) brick-wall reference, %.3f nT staff band edge, %.3f nT "
-                    "wave-only; %.0f%% flagged SPIN_TONE_CHANGING; the others: %.3f / %.3f / %.3f nT (max %.3f "
-                    "wave-only)\n",
-                    preset.c_str(), hbr ? "HBR" : "NBR", c.shape, st.rms[0], st.worst, st.rms[1], st.rms[2],
-                    100 * st.flagged, st.cleanRms[0], st.cleanRms[1], st.cleanRms[2], st.cleanWorstWave);
+        std::printf(
+            "%s %s %-6s: error rms %.3f nT (max %.3f) brick-wall reference, %.3f nT staff band "
+            "edge, %.3f nT "
+            "wave-only; %.0f%% flagged SPIN_TONE_CHANGING; the others: %.3f / %.3f / %.3f nT (max "
+            "%.3f "
+            "wave-only)\n",
+            preset.c_str(), hbr ? "HBR" : "NBR", c.shape, st.rms[0], st.worst, st.rms[1], st.rms[2],
+            100 * st.flagged, st.cleanRms[0], st.cleanRms[1], st.cleanRms[2], st.cleanWorstWave);
         rmsDuring[preset][std::string(hbr ? "HBR " : "NBR ") + c.shape] = st.rms[0];
         // What staff leaves unflagged during a change: within 0.1 % of the change (1 nT rms) of the
         // reference through its own band edge.
@@ -334,7 +358,8 @@ TEST(FastFieldChanges, AgainstThePhysicalReference) {
       }
     }
   }
-  for (const auto& [what, caaRms] : rmsDuring["caa"]) EXPECT_LT(rmsDuring["staff"][what], caaRms) << what;
+  for (const auto& [what, caaRms] : rmsDuring["caa"])
+    EXPECT_LT(rmsDuring["staff"][what], caaRms) << what;
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 // directories, command lines, CSV files read by column name, least-squares sinusoids.
 #pragma once
 
+#include <sys/wait.h>
+
 #include <Eigen/Dense>
 #include <complex>
 #include <cstdint>
@@ -14,8 +16,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <sys/wait.h>
 
 namespace staff::testing {
 
@@ -76,7 +76,8 @@ struct Csv {
 };
 
 // Least-squares A cos(2 pi f t + p) on the given rows: returns A e^{ip}.
-inline std::complex<double> sinusoid(const std::vector<double>& t, const std::vector<double>& v, double f) {
+inline std::complex<double> sinusoid(const std::vector<double>& t, const std::vector<double>& v,
+                                     double f) {
   Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
   Eigen::Vector2d b = Eigen::Vector2d::Zero();
   for (std::size_t i = 0; i < t.size(); ++i) {

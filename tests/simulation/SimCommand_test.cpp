@@ -15,10 +15,10 @@
 #include <string>
 #include <vector>
 
+#include "CliTestSupport.hpp"
 #include "core/QualityFlags.hpp"
 #include "telemetry/PacketDecoder.hpp"
 #include "telemetry/RawFileReader.hpp"
-#include "CliTestSupport.hpp"
 
 namespace {
 

@@ -23,19 +23,22 @@ const std::string kSource = STAFF_SOURCE_DIR;
 
 std::string configWith(const TempDir& dir, const std::string& calibration) {
   const std::string path = dir.file("staffd.textproto");
-  std::ofstream(path) << "transfer_functions { directory: \"" << kSource << "/config/transfer-functions\" }\n"
+  std::ofstream(path) << "transfer_functions { directory: \"" << kSource
+                      << "/config/transfer-functions\" }\n"
                       << "spacecraft { id: 2 }\n"
-                      << "calibration {\n" << calibration << "\n}\n";
+                      << "calibration {\n"
+                      << calibration << "\n}\n";
   return path;
 }
 
 TEST(CalibrationConfig, StaffPresetAndOverridesLoadAndRoundTrip) {
   TempDir dir;
-  const auto cfg = loadDaemonConfig(configWith(dir,
-                                               "preset: \"staff\"\n"
-                                               "nbr { least_squares { stop_band_weight: 20 } }\n"
-                                               "hbr { fit_window { shape: GAUSSIAN width_spin_periods: 0.5 } "
-                                               "tone_tracking: TONE_TRACKING_OFF }"));
+  const auto cfg =
+      loadDaemonConfig(configWith(dir,
+                                  "preset: \"staff\"\n"
+                                  "nbr { least_squares { stop_band_weight: 20 } }\n"
+                                  "hbr { fit_window { shape: GAUSSIAN width_spin_periods: 0.5 } "
+                                  "tone_tracking: TONE_TRACKING_OFF }"));
   EXPECT_EQ(cfg.preset, "staff");
   EXPECT_EQ(cfg.nbr.kernelDesign, calibration::KernelDesign::kLeastSquares);
   EXPECT_EQ(cfg.nbr.leastSquares.stopBandWeight, 20.0);
@@ -52,9 +55,10 @@ TEST(CalibrationConfig, StaffPresetAndOverridesLoadAndRoundTrip) {
   EXPECT_EQ(cfg2.nbr.describe(), cfg.nbr.describe());
   EXPECT_EQ(cfg2.hbr.describe(), cfg.hbr.describe());
   // The Kaiser fit window and its beta, parsed and written back.
-  const auto kaiser = loadDaemonConfig(configWith(dir,
-                                                  "preset: \"staff\"\n"
-                                                  "nbr { fit_window { shape: KAISER kaiser_beta: 8.5 } }"));
+  const auto kaiser =
+      loadDaemonConfig(configWith(dir,
+                                  "preset: \"staff\"\n"
+                                  "nbr { fit_window { shape: KAISER kaiser_beta: 8.5 } }"));
   EXPECT_EQ(kaiser.nbr.fitWindow.kind, calibration::FitWindowKind::kKaiser);
   EXPECT_EQ(kaiser.nbr.fitWindow.kaiserBeta, 8.5);
   EXPECT_EQ(kaiser.hbr.fitWindow.kind, calibration::FitWindowKind::kKaiser);
@@ -67,7 +71,8 @@ TEST(CalibrationConfig, StaffPresetAndOverridesLoadAndRoundTrip) {
   EXPECT_EQ(caa.hbr.kernelDesign, calibration::KernelDesign::kWindowedInverse);
   EXPECT_EQ(caa.hbr.fitWindow.kind, calibration::FitWindowKind::kKernelWindow);
   EXPECT_EQ(caa.hbr.toneTracking, calibration::ToneTracking::kOff);
-  EXPECT_EQ(caa.hbr.describe(), calibration::CalibrationParams::caa(core::BitRate::kHbr).describe());
+  EXPECT_EQ(caa.hbr.describe(),
+            calibration::CalibrationParams::caa(core::BitRate::kHbr).describe());
 }
 
 TEST(CalibrationConfig, BadDesignAndFitWindowValuesNameTheirLine) {
@@ -79,7 +84,8 @@ TEST(CalibrationConfig, BadDesignAndFitWindowValuesNameTheirLine) {
   };
   const Case cases[] = {
       {"preset: \"staff\"\nhbr { least_squares { pass_band_start_hz: 0.05 } }", "least_squares", 5},
-      {"preset: \"staff\"\nnbr { fit_window { shape: KERNEL_WINDOW width_s: 3 } }", "fit_window", 5},
+      {"preset: \"staff\"\nnbr { fit_window { shape: KERNEL_WINDOW width_s: 3 } }", "fit_window",
+       5},
       {"preset: \"staff\"\nnbr { fit_window { shape: HANN width_s: 100 } }", "fit_window", 5},
       {"preset: \"staff\"\nhbr { fit_window { kaiser_beta: 80 } }", "fit_window", 5},
       {"preset: \"caa\"\nhbr { tone_tracking: SLOPE fit: MEAN }", "tone_tracking", 5},
@@ -103,9 +109,10 @@ TEST(CalibrationConfig, BadDesignAndFitWindowValuesNameTheirLine) {
 TEST(StaffTfResponse, PrintsTheResponseAndFigures) {
   TempDir dir;
   for (const char* preset : {"staff", "caa"}) {
-    const std::string out = dir.file(std::string(preset) + ".out"), err = dir.file(std::string(preset) + ".err");
-    ChildProcess p({kStaff, "tf-response", "--config", kSource + "/config/staffd.textproto", "--sc", "2", "--rate", "hbr",
-                    "--preset", preset},
+    const std::string out = dir.file(std::string(preset) + ".out"),
+                      err = dir.file(std::string(preset) + ".err");
+    ChildProcess p({kStaff, "tf-response", "--config", kSource + "/config/staffd.textproto", "--sc",
+                    "2", "--rate", "hbr", "--preset", preset},
                    out, err);
     ASSERT_EQ(p.wait(60s), 0) << test::readFile(err);
     const std::string text = test::readFile(out);
@@ -158,8 +165,8 @@ TEST(StaffCalibrate, ScsFrameIsTheSensorAxes) {
   std::map<std::string, std::vector<std::array<double, 3>>> rows;
   for (const char* frame : {"scs", "dss"}) {
     const std::string out = dir.file(std::string(frame) + ".csv");
-    ChildProcess p({kStaff, "calibrate", csv, "--volts-csv", "--rate-hz", "25", "--tables", prefix, "--frame", frame,
-                    "--preset", "staff", "--out", out},
+    ChildProcess p({kStaff, "calibrate", csv, "--volts-csv", "--rate-hz", "25", "--tables", prefix,
+                    "--frame", frame, "--preset", "staff", "--out", out},
                    dir.file("c.out"), dir.file("c.err"));
     ASSERT_EQ(p.wait(60s), 0) << test::readFile(dir.file("c.err"));
     std::istringstream in(test::readFile(out));
