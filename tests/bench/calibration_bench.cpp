@@ -60,19 +60,13 @@ void BM_Reference(benchmark::State& state) {
 }
 BENCHMARK(BM_Reference)->Args({1, 2})->Args({1, 1})->Args({0, 2})->Args({0, 1})->Unit(benchmark::kMillisecond);
 
-// One deconvolver over 2^19 samples fed in 450-sample packets (one second of HBR per call, as the
-// pipeline feeds it), then flushed.
-void runStreaming(benchmark::State& state, core::BitRate rate, int nshift, DeconvolverLatency latency, int nkern,
-                  int fftSizeFactor, FftEffort effort) {
-  const Setup s = makeSetup(rate, nshift, nkern, 1 << 19);
-  DeconvolverOptions o;
-  o.latency = latency;
-  if (fftSizeFactor > 0) o.fftSizeFactor = fftSizeFactor;
-  o.effort = effort;
+// One deconvolver over the setup's samples fed in packets of `packet` samples, then flushed: the
+// timed loop, throughput per input sample.
+void timeDeconvolver(benchmark::State& state, const Setup& s, const DeconvolverOptions& o,
+                     std::size_t packet) {
   StreamingDeconvolver d(s.cal, o);
   std::vector<CalOutputSample> out;
   out.reserve(s.in.size());
-  const std::size_t packet = 450;
   for (auto _ : state) {
     out.clear();
     for (std::size_t i = 0; i < s.in.size(); i += packet)
@@ -84,6 +78,18 @@ void runStreaming(benchmark::State& state, core::BitRate rate, int nshift, Decon
   state.counters["ns_per_sample"] = benchmark::Counter(
       static_cast<double>(state.iterations() * static_cast<std::int64_t>(s.in.size())),
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+// One deconvolver over 2^19 samples fed in 450-sample packets (one second of HBR per call, as the
+// pipeline feeds it), then flushed.
+void runStreaming(benchmark::State& state, core::BitRate rate, int nshift, DeconvolverLatency latency, int nkern,
+                  int fftSizeFactor, FftEffort effort) {
+  const Setup s = makeSetup(rate, nshift, nkern, 1 << 19);
+  DeconvolverOptions o;
+  o.latency = latency;
+  if (fftSizeFactor > 0) o.fftSizeFactor = fftSizeFactor;
+  o.effort = effort;
+  timeDeconvolver(state, s, o, 450);
 }
 
 // args: rate, nshift, latency (0 low, 1 throughput), nkern (0 = preset), FFT size factor (0:
@@ -138,21 +144,7 @@ void BM_StreamingPreset(benchmark::State& state) {
   const Setup s = makeSetup(rate, 2, 0, 1 << 19, p);
   DeconvolverOptions o;
   o.latency = state.range(1) ? DeconvolverLatency::kThroughput : DeconvolverLatency::kLow;
-  StreamingDeconvolver d(s.cal, o);
-  std::vector<CalOutputSample> out;
-  out.reserve(s.in.size());
-  const std::size_t packet = rate == core::BitRate::kHbr ? 450 : 25;
-  for (auto _ : state) {
-    out.clear();
-    for (std::size_t i = 0; i < s.in.size(); i += packet)
-      d.process(std::span(s.in).subspan(i, std::min(packet, s.in.size() - i)), out);
-    d.flush(out);
-    benchmark::DoNotOptimize(out.data());
-  }
-  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.in.size()));
-  state.counters["ns_per_sample"] = benchmark::Counter(
-      static_cast<double>(state.iterations() * static_cast<std::int64_t>(s.in.size())),
-      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  timeDeconvolver(state, s, o, rate == core::BitRate::kHbr ? 450 : 25);
 }
 BENCHMARK(BM_StreamingPreset)
     ->Args({1, 1, 0})
