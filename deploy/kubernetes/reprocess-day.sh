@@ -102,8 +102,9 @@ echo "reprocess-day: index $index: $day SC$sc $frame from $(basename "$input")" 
 extra=()
 [[ "$spectra" == 1 && "$format" != csv ]] && extra+=(--spectra)
 [[ "$format" != csv ]] && extra+=(--deflate "$deflate")
+# --allow-cut-ends: the neighbours' byte ranges begin and end inside packets by construction.
 # Relative paths inside the work directory: the file's history attribute is the same on a rerun.
-summary="$(cd "$work" && "$staff" calibrate input.dwp --config "$config" --sc "$sc" --frame "$frame" --quiet \
+summary="$(cd "$work" && "$staff" calibrate input.dwp --config "$config" --sc "$sc" --frame "$frame" --quiet --allow-cut-ends \
   --from "$keep_from" --until "$keep_until" --input-name "$(basename "$input") (with up to $overlap octets of each neighbouring day)" \
   "${extra[@]}" --out "day.$format" 2>&1 >/dev/null)" || { echo "$summary" >&2; die "staff calibrate failed for $day SC$sc"; }
 mv -f "$work/day.$format" "$output.tmp"

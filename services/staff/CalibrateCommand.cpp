@@ -23,9 +23,10 @@
 #include "products/ProductSink.hpp"
 #include "staff/BuildInfo.hpp"
 #include "staff/Commands.hpp"
+#include "staff/TelemetryOptions.hpp"
 #include "telemetry/RawFileReader.hpp"
 #include "telemetry/TelemetryFrontEnd.hpp"
-#include "transport/DaemonConfig.hpp"
+#include "config/DaemonConfig.hpp"
 
 namespace staff::cli {
 namespace {
@@ -67,6 +68,11 @@ one per input sample (quality: bit set of docs/calibration.md).
                           ~/.cache/staff/fftw-wisdom); the default ESTIMATE plans need none
   --sc N                  spacecraft to calibrate when the file holds several
   --quiet                 no progress on stderr
+  --max-skipped-fraction F  a raw packet file with more octets belonging to no packet than this
+                          fraction is wrong input (default 0.1). A file with no valid packet,
+                          or one that ends inside a packet, exits 1 too, saying what it holds
+  --allow-cut-ends        FILE is a byte range of a longer recording: a packet cut at its start
+                          or end is skipped, not an error
 
 A summary JSON object goes to stderr at the end. Files are written under a temporary name and
 renamed when complete. SOURCE_DATE_EPOCH (seconds), when set, is the creation time written into
@@ -320,13 +326,17 @@ int calibratePackets(int argc, char** argv, const Args& args, const std::string&
   const Wisdom wisdom(args.option("wisdom") ? calibration::resolveWisdomPath(*args.option("wisdom"))
                                             : cfg.fftWisdomFile);
   const auto options = productOptions(args, &cfg.output);
+  const telemetry::RawInputPolicy policy = rawInputPolicyFromArgs(args);
+  if (!rawInputPathUsable("calibrate", file)) return 1;
   std::ifstream in(file, std::ios::binary);
   if (!in) {
     std::fprintf(stderr, "staff calibrate: cannot open %s\n", file.c_str());
     return 1;
   }
-  const auto size = std::filesystem::file_size(file);
-  telemetry::RawFileReader reader(in);
+  std::error_code sizeError;
+  auto size = std::filesystem::file_size(file, sizeError);
+  if (sizeError) size = 0;  // a FIFO or a device: no progress fraction
+  telemetry::RawFileReader reader(in, telemetry::RawInputPolicy::kSniffBytes);
   telemetry::TelemetryFrontEnd frontEnd(cfg.apidMap, cfg.tracker);
   std::optional<int> sc;
   if (auto s = args.option("sc")) sc = std::stoi(*s);
@@ -424,7 +434,9 @@ int calibratePackets(int argc, char** argv, const Args& args, const std::string&
   summary.add("other_spacecraft_items_ignored", otherSpacecraft)
       .add("skipped_bytes", reader.stats().skippedBytes);
   std::fprintf(stderr, "%s\n", summary.str().c_str());
-  return !reader.inputError() ? 0 : 1;
+  const std::uint64_t valid = c.accepted[0] + c.accepted[1] + c.accepted[2];
+  const bool input = rawInputAcceptable("calibrate", file, reader, valid, policy);
+  return input && !reader.inputError() ? 0 : 1;
 }
 
 // --volts-csv: t_s,x_v,y_v,z_v rows.
@@ -549,10 +561,11 @@ int calibrateCommand(int argc, char** argv) {
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
   Args args(
-      argc, argv, 2, {"help", "with-dc", "volts-csv", "quiet", "spectra", "header-comments"},
+      argc, argv, 2, {"help", "with-dc", "volts-csv", "quiet", "spectra", "header-comments", "allow-cut-ends"},
       {"config",  "preset",        "frame",           "dc-out", "out",    "sc",        "rate-hz",
        "tables",  "spin-period-s", "spin-phase0-deg", "nkern",  "nshift", "f-cut-hz",  "format",
-       "deflate", "from",          "until",           "time",   "wisdom", "input-name"});
+       "deflate", "from",          "until",           "time",   "wisdom", "input-name",
+       "max-skipped-fraction"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;

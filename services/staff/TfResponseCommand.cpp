@@ -9,7 +9,7 @@
 #include "calibration/TransferFunctionSet.hpp"
 #include "common/Args.hpp"
 #include "staff/Commands.hpp"
-#include "transport/DaemonConfig.hpp"
+#include "config/DaemonConfig.hpp"
 
 namespace staff::cli {
 namespace {

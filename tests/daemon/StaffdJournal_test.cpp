@@ -13,7 +13,7 @@
 
 #include "StaffdClients.hpp"
 #include "pipeline/AnalyticStream.hpp"
-#include "transport/TransportTestSupport.hpp"
+#include "support/TestSupport.hpp"
 
 namespace staff {
 namespace {
@@ -280,6 +280,16 @@ TEST(StaffdJournal, BadJournalSettingsNameTheLine) {
   const std::string err = transport::test::readFile(dir.file("b.err"));
   EXPECT_NE(err.find("bad.textproto:5:"), std::string::npos) << err;
   EXPECT_NE(err.find("retain_segments"), std::string::npos) << err;
+
+  std::ofstream(dir.file("wait.textproto")) << "spacecraft { id: 1 }\n"
+                                            << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR
+                                            << "/config/transfer-functions\" }\n"
+                                            << "journal {\n  directory: \"j\"\n  resume_wait_s: -1\n}\n";
+  ChildProcess wait({kStaffd, "--check-config", dir.file("wait.textproto")}, dir.file("w.out"),
+                    dir.file("w.err"));
+  EXPECT_EQ(wait.wait(30s), 2);
+  const std::string werr = transport::test::readFile(dir.file("w.err"));
+  EXPECT_NE(werr.find("journal.resume_wait_s"), std::string::npos) << werr;
 }
 
 }  // namespace
