@@ -14,7 +14,7 @@ target_link_libraries(staff_cli_shared PUBLIC staff_cli_common staff::telemetry 
 # staff: the batch commands (no ZeroMQ, no prometheus-cpp: tests/architecture checks it); it execs
 # staff-net for the others.
 add_executable(staff staff/main.cpp staff/DecodeCommand.cpp staff/TablesCommand.cpp staff/FramesCommand.cpp
-  staff/CalibrateCommand.cpp)
+  staff/CalibrateCommand.cpp staff/TfResponseCommand.cpp)
 target_include_directories(staff PRIVATE ${PROJECT_SOURCE_DIR}/services)
 target_link_libraries(staff PRIVATE staff_cli_shared staff::telemetry staff::calibration staff::frames
   staff::pipeline staff::config staff::products staff_warnings)

@@ -43,8 +43,9 @@ one per input sample (quality: bit set of docs/calibration.md).
 
   --config CFG            daemon configuration (config/staffd.textproto): APIDs, tables,
                           calibration parameters, frames, fft.wisdom_file
-  --preset caa|themis     calibration preset (overrides the configuration's)
-  --frame dss|sr2|isr2|gse  output frame (default dss)
+  --preset caa|themis|staff  calibration preset (overrides the configuration's)
+  --frame scs|dss|sr2|isr2|gse  output frame (default dss); scs: the sensor axes x, y, z as the
+                          transfer functions are (no permutation to DSS: THEMIS/SPEDAS use)
   --with-dc               add the spin-plane DC field back (paper step 5; sr2, isr2, gse)
   --out OUT               output file (default stdout, CSV); the format follows the extension
                           (.nc: netCDF-4, .cdf: CDF, anything else: CSV) unless --format says
@@ -80,7 +81,8 @@ product files (reproducible reruns).
 Volts input (--volts-csv): FILE is a CSV t_s,x_v,y_v,z_v in SCS sampled at --rate-hz, with
 transfer functions PREFIX_x.csv, PREFIX_y.csv, PREFIX_z.csv. The spin fit and despin need
 --spin-period-s and --spin-phase0-deg (phase of SRS X at t = 0); without them the fit is off
-and only --frame dss is possible. --nkern, --nshift, --f-cut-hz override the preset.
+and only --frame dss or scs is possible. --nkern, --nshift, --f-cut-hz override the preset
+(default caa).
 )";
 
 enum class Format { kCsv, kNetcdf, kCdf };
@@ -114,7 +116,7 @@ products::ProductOptions productOptions(const Args& args, const transport::Outpu
   products::ProductOptions o;
   const auto frame = products::parseOutFrame(args.option("frame").value_or("dss"));
   if (!frame)
-    throw UsageError("--frame must be dss, sr2, isr2 or gse, got '" +
+    throw UsageError("--frame must be scs, dss, sr2, isr2 or gse, got '" +
                      args.option("frame").value_or("") + "'");
   o.frame = *frame;
   o.withDc = args.flag("with-dc");
@@ -447,8 +449,8 @@ int calibrateVolts(int argc, char** argv, const Args& args, const std::string& f
   const bool spin = args.option("spin-period-s").has_value();
   if (spin != args.option("spin-phase0-deg").has_value())
     throw UsageError("--spin-period-s and --spin-phase0-deg go together");
-  if (!spin && options.frame != products::OutFrame::kDss)
-    throw UsageError("--frame other than dss needs --spin-period-s and --spin-phase0-deg");
+  if (!spin && products::frameTakesDc(options.frame))  // sr2, isr2, gse need the spin phase
+    throw UsageError("--frame other than dss or scs needs --spin-period-s and --spin-phase0-deg");
   if (args.option("wisdom"))
     throw UsageError("--wisdom applies to packet files with fft { effort: MEASURE } in the "
                      "configuration; --volts-csv plans with FFTW_ESTIMATE");
@@ -459,7 +461,11 @@ int calibrateVolts(int argc, char** argv, const Args& args, const std::string& f
   if (auto v = args.option("nkern")) p.nkern = std::stoi(*v);
   if (auto v = args.option("nshift")) p.nshift = std::stoi(*v);
   if (auto v = args.option("f-cut-hz")) p.fCutHz = std::stod(*v);
-  if (!spin && p.fit == calibration::FitModel::kSpinTone) p.fit = calibration::FitModel::kMean;
+  if (!spin && p.fit == calibration::FitModel::kSpinTone) {  // no spin tone to fit, nor to track
+    p.fit = calibration::FitModel::kMean;
+    p.toneTracking = calibration::ToneTracking::kOff;
+    p.toneChangeFlagNt = 0.0;
+  }
   std::array<calibration::TransferFunction, 3> tfs{calibration::TransferFunction::load(prefix + "_x.csv"),
                                                    calibration::TransferFunction::load(prefix + "_y.csv"),
                                                    calibration::TransferFunction::load(prefix + "_z.csv")};

@@ -23,6 +23,8 @@ constexpr Command kCommands[] = {
      "calibrate a raw packet file (or volts CSV) to CSV waveforms"},
     {"frames", staff::cli::framesCommand, "frame matrices: GEI J2000 -> GSE, SR2 axes in GSE"},
     {"tf-model", staff::cli::tfModelCommand, "write the analytic-model transfer-function tables"},
+    {"tf-response", staff::cli::tfResponseCommand,
+     "a calibration's kernel response against 1/alpha, leakage, noise gain"},
     {"replay", inStaffNet, "push a raw packet file to a daemon at its recorded pace"},
     {"record", inStaffNet, "record raw packets from ZeroMQ to (rotating) files"},
     {"tap", inStaffNet, "print a daemon's published messages, report sequence gaps"},

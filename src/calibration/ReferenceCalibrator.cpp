@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "calibration/Fft.hpp"
+#include "calibration/SpinToneTracker.hpp"
 #include "calibration/WindowFit.hpp"
 
 namespace staff::calibration {
@@ -25,6 +26,10 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
       sn(static_cast<std::size_t>(n));
   std::vector<char> inSeg(static_cast<std::size_t>(n)), valid(static_cast<std::size_t>(n));
 
+  SpinToneTracker tracker(cal_);
+  const bool tracking = p.toneTracking != ToneTracking::kOff;
+  const bool tracked = tracking || p.toneChangeFlagNt > 0.0;
+  std::vector<std::complex<double>> terms;  // the tracker's output terms of window k
   for (std::int64_t k = 0; k * p.nshift < len; ++k) {
     const std::int64_t s = cal_.windowStart(k);
     bool flaggedInWindow = false;
@@ -45,7 +50,7 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
       }
       if (bad) continue;
       valid[j] = 1;
-      const double u = p.fitWeights == FitWeights::kWindow ? ks.window[j] : 1.0;
+      const double u = p.fitWeights == FitWeights::kWindow ? ks.fitWeight[j] : 1.0;
       const Eigen::Vector3d b(1.0, cs[j], sn[j]);
       sums.gram += u * b * b.transpose();
       for (int c = 0; c < 3; ++c) sums.moments[c] += u * in.volts[c] * b;
@@ -55,7 +60,11 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
     const std::int64_t centre = std::clamp<std::int64_t>(s + n / 2, 0, len - 1);
     const double period = seg[static_cast<std::size_t>(centre)].spinPeriodS;
     const WindowFit fit = solveWindowFit(sums, p.fit, period, cal_.sampleRateHz());
-    const auto tone = cal_.spinTone(fit, period);
+    // The tone's slope from the windows one and two spin periods before (beyond the paper).
+    SpinToneTracker::Window tw;
+    if (tracked) tw = tracker.push(k, fit, period);
+    const auto tone = tracking ? tracker.toneNt(fit, tw, period) : cal_.spinTone(fit, period);
+    if (tracking) tracker.outputTerms(tw, period, terms);
 
     std::array<std::vector<double>, 3> kept;
     for (int c = 0; c < 3; ++c) {
@@ -66,13 +75,24 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
           const Eigen::Vector3d b(1.0, cs[j], sn[j]);
           r = seg[static_cast<std::size_t>(i)].volts[c] - fit.theta[c].dot(b);
         }
-        buf[j] = ks.window[j] * r;
+        buf[j] = r;
       }
+      kept[c].resize(static_cast<std::size_t>(p.nshift));
+      if (p.kernelDesign == KernelDesign::kLeastSquares) {
+        // Designed kernels by direct convolution: y(s + c) = sum_j g^(c)_j r_j.
+        for (int q = 0; q < p.nshift; ++q) {
+          const auto& g = ks.components[c].kernels[q];
+          double y = 0.0;
+          for (int j = 0; j < n; ++j) y += g[j] * buf[j];
+          kept[c][q] = y;
+        }
+        continue;
+      }
+      for (int j = 0; j < n; ++j) buf[j] *= ks.window[j];
       fft.forward(buf.data(), spec.data());
       const auto& h = ks.components[c].inverseResponse;
       for (int b = 0; b <= n / 2; ++b) spec[b] *= h[b];
       fft.inverse(spec.data(), buf.data());
-      kept[c].resize(static_cast<std::size_t>(p.nshift));
       for (int q = 0; q < p.nshift; ++q) kept[c][q] = buf[p.firstKept() + q] / n;
     }
     const bool edge = s < 0 || s + n > len;
@@ -81,11 +101,19 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
       if (i >= len) break;
       CalOutputSample o;
       o.index = i;
-      for (int c = 0; c < 3; ++c) o.bNt[c] = kept[c][q];
+      for (int c = 0; c < 3; ++c) {
+        o.bNt[c] = kept[c][q];
+        if (tracking && tw.known) {
+          const double phase = seg[static_cast<std::size_t>(i)].fitPhaseRad;
+          o.bNt[c] -= SpinToneTracker::outputTerm(terms[static_cast<std::size_t>(c * p.nshift + q)],
+                                                  std::cos(phase), std::sin(phase));
+        }
+      }
       o.toneNt = tone;
       o.fitPhaseRad = seg[static_cast<std::size_t>(i)].fitPhaseRad;
       o.flags = seg[static_cast<std::size_t>(i)].flags | fit.flags | (edge ? core::kEdge : 0u) |
-                (flaggedInWindow ? core::kFlaggedInWindow : 0u);
+                (flaggedInWindow ? core::kFlaggedInWindow : 0u) |
+                (tw.changing ? core::kSpinToneChanging : 0u);
       out.push_back(o);
     }
   }

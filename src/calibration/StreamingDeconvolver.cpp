@@ -70,9 +70,9 @@ struct StreamingDeconvolver::FftEngine {
   RealFft full;
   RealFft folded;
   std::vector<AlignedBuffer<cd>> gSpec;  // conj FFT of g_c^(q), zero padded to m, index c * D + q
-  AlignedBuffer<cd> wSpec;               // conj FFT of w
+  AlignedBuffer<cd> wSpec;               // conj FFT of the fit weight u (KernelSet::fitWeight)
   std::vector<double> gSum;              // sum_j g_c^(q)_j (correlation with a constant 1)
-  double wSum = 0.0;                     // sum_j w_j
+  double wSum = 0.0;                     // sum_j u_j
   AlignedBuffer<double> time;            // one sequence in the time domain, m
   std::vector<AlignedBuffer<cd>> seq;    // spectrum of the sequence being correlated (one slot)
   AlignedBuffer<cd> fold;                // folded product spectrum, md/2 + 1
@@ -214,8 +214,10 @@ std::unique_ptr<StreamingDeconvolver::FftEngine> StreamingDeconvolver::makeEngin
       for (double v : g) e->gSum[c * d + q] += v;
     }
   }
-  e->kernelSpectrum(cut(ks.window), e->wSpec);
-  for (double v : ks.window) e->wSum += v;
+  // The fit's weight u (the window w, or the fit window's own gaussian): the moments and Gram
+  // entries are correlations with it.
+  e->kernelSpectrum(cut(ks.fitWeight), e->wSpec);
+  for (double v : ks.fitWeight) e->wSum += v;
   e->seq.emplace_back(static_cast<std::size_t>(e->m / 2 + 1));
   return e;
 }
@@ -243,6 +245,8 @@ StreamingDeconvolver::StreamingDeconvolver(std::shared_ptr<const Calibration> ca
   } else {
     blockWindows_ = std::max(1, n / d);
   }
+  if (p.toneTracking != ToneTracking::kOff || p.toneChangeFlagNt > 0.0)
+    tracker_ = std::make_unique<SpinToneTracker>(*calibration_);
   values_ = std::make_unique<WindowValues>();
   values_->d = d;
   values_->v.assign(static_cast<std::size_t>(blockRows(d)), 0.0);
@@ -346,6 +350,7 @@ void StreamingDeconvolver::reset() {
   badPrefix_.assign(1, 0);
   slideK_ = kNoSlide;
   preparedValid_ = false;
+  if (tracker_) tracker_->reset();
 }
 
 std::int64_t StreamingDeconvolver::countIn(const std::vector<std::int64_t>& prefix, std::int64_t a,
@@ -485,7 +490,7 @@ void StreamingDeconvolver::computeDirect(std::int64_t k, WindowValues& wv) const
       }
     }
     if (nb_ > 0 && valid_[i] != 0.0) {
-      const double u = windowWeights ? ks.window[j] : 1.0;
+      const double u = windowWeights ? ks.fitWeight[j] : 1.0;
       const Eigen::Vector3d b(1.0, cs, sn);
       if (nb_ == 3) {
         wv.sums.gram += u * b * b.transpose();
@@ -563,7 +568,8 @@ BlockSequences blockSequences(const std::array<std::vector<double>, 3>& volts, c
 template <class Engine, class Transform, class Corr>
 void forEachBlockCorrelation(const Engine& e, const BlockSequences& s, int nb, int d, bool fitSums, bool interior,
                              Transform&& transform, Corr&& corr) {
-  // Volts: the a correlations with the g kernels; interior, also the moments on b = 1 (w kernel).
+  // Volts: the a correlations with the g kernels; interior, also the moments on b = 1 (fit weight
+  // u).
   for (int c = 0; c < 3; ++c) {
     const double* v = s.volts[c];
     transform([v](std::size_t i) { return v[i]; });
@@ -812,9 +818,18 @@ void StreamingDeconvolver::emit(std::int64_t k, const WindowValues& wv, bool fin
     for (int c = 0; c < 3; ++c) alphaAtSpin_[c] = calibration_->alpha(c, 1.0 / period);
     alphaPeriod_ = period;
   }
-  const auto tone = Calibration::spinTone(fit, alphaAtSpin_);
+  SpinToneTracker::Window tracked;
+  if (tracker_) tracked = tracker_->push(k, fit, period);
+  const bool tracking = p.toneTracking != ToneTracking::kOff;
+  const auto tone =
+      tracking ? tracker_->toneNt(fit, tracked, period) : Calibration::spinTone(fit, alphaAtSpin_);
+  const bool toneTerms = tracking && tracked.known;
+  if (toneTerms) tracker_->outputTerms(tracked, period, toneTerms_);
   const bool edge = s < 0 || s + n > length_;
   const bool flagged = countIn(badPrefix_, s, s + n) > 0;
+  const core::QualityFlags windowFlags = fit.flags | (edge ? core::kEdge : 0u) |
+                                         (flagged ? core::kFlaggedInWindow : 0u) |
+                                         (tracked.changing ? core::kSpinToneChanging : 0u);
   for (int q = 0; q < d; ++q) {
     const std::int64_t i = k * d + q;
     if (i >= length_) break;
@@ -824,11 +839,16 @@ void StreamingDeconvolver::emit(std::int64_t k, const WindowValues& wv, bool fin
       const int cq = c * d + q;
       double y = wv.a(cq);
       for (int b = 0; b < nb_; ++b) y -= fit.theta[c](b) * wv.p(cq, b);
+      // The fit phase's cos and sin as the fit has them (where the phase is unknown no spin fit
+      // is made and the terms are zero).
+      if (toneTerms)
+        y -= SpinToneTracker::outputTerm(toneTerms_[static_cast<std::size_t>(cq)], cos_[at(i)],
+                                         sin_[at(i)]);
       o.bNt[c] = y;
     }
     o.toneNt = tone;
     o.fitPhaseRad = phase_[at(i)];
-    o.flags = flags_[at(i)] | fit.flags | (edge ? core::kEdge : 0u) | (flagged ? core::kFlaggedInWindow : 0u);
+    o.flags = flags_[at(i)] | windowFlags;
   }
 }
 

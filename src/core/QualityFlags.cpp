@@ -7,7 +7,7 @@
 namespace staff::core {
 
 std::span<const QualityFlagName> qualityFlagTable() {
-  static constexpr std::array<QualityFlagName, 16> kNames{{
+  static constexpr std::array<QualityFlagName, 17> kNames{{
       {kSlewLimited, "slew_limited"},
       {kAdcSaturated, "adc_saturated"},
       {kEdge, "edge"},
@@ -24,6 +24,7 @@ std::span<const QualityFlagName> qualityFlagTable() {
       {kAdcSaturatedZ, "adc_saturated_z"},
       {kNoSpinModel, "no_spin_model"},
       {kGseHighPassEdge, "gse_high_pass_edge"},
+      {kSpinToneChanging, "spin_tone_changing"},
   }};
   return kNames;
 }

@@ -136,6 +136,7 @@ std::optional<OutFrame> parseOutFrame(std::string_view s) {
   if (s == "sr2") return OutFrame::kSr2;
   if (s == "isr2") return OutFrame::kIsr2;
   if (s == "gse") return OutFrame::kGse;
+  if (s == "scs") return OutFrame::kScs;
   return std::nullopt;
 }
 
@@ -149,6 +150,8 @@ std::string_view outFrameName(OutFrame f) {
       return "ISR2";
     case OutFrame::kGse:
       return "GSE";
+    case OutFrame::kScs:
+      return "SCS";
   }
   return "?";
 }
@@ -187,7 +190,7 @@ ProductVariables productVariables(const ProductOptions& options) {
   v.timeTt2000 =
       add({"time_tt2000", ValueType::kTt2000, "time", {}, timeAttributes("sample time", true, "")});
   {
-    const bool dc = options.withDc && options.frame != OutFrame::kDss;
+    const bool dc = options.withDc && frameTakesDc(options.frame);
     auto a = realAttributes(
         "magnetic field in " + frame + (dc ? " with the spin-plane DC field" : ""), "nT",
         "B " + frame,
@@ -369,14 +372,19 @@ std::vector<Attribute> globalAttributes(const ProductInfo& info, const ProductOp
       text("TEXT",
            "Calibrated search-coil magnetic waveform by the continuous (sliding-window) method of "
            "Robert et "
-           "al. 2014, Sect. 6.4; quality flags per sample, spin-plane DC field at " +
+           "al. 2014, Sect. 6.4" +
+               std::string(info.preset == "staff"
+                               ? ", with the staff preset's least-squares kernels, spin-fit window "
+                                 "and spin-tone tracking (STAFF-SC docs/calibration.md 9, 10)"
+                               : "") +
+               "; quality flags per sample, spin-plane DC field at " +
                std::to_string(options.dcCadenceS) + " s cadence. " + kReference),
       text("Generated_by", "STAFF-SC staff calibrate " + info.softwareVersion),
       text("Generation_date", info.creationTime),
       // The run.
       text("spacecraft", sc),
       text("frame", frame),
-      text("dc_included", options.withDc && options.frame != OutFrame::kDss ? "true" : "false"),
+      text("dc_included", options.withDc && frameTakesDc(options.frame) ? "true" : "false"),
       text("calibration_preset", info.preset.empty() ? " " : info.preset),
   };
   std::string rates;

@@ -17,9 +17,14 @@
 namespace staff::products {
 
 // The frame of the `b` variable (and of the CSV columns).
-enum class OutFrame { kDss, kSr2, kIsr2, kGse };
-std::optional<OutFrame> parseOutFrame(std::string_view s);  // "dss", "sr2", "isr2", "gse"
-std::string_view outFrameName(OutFrame f);                  // "DSS", "SR2", "ISR2", "GSE"
+// kScs: the sensor axes x, y, z of the transfer functions (no permutation to DSS; THEMIS/SPEDAS).
+enum class OutFrame { kDss, kSr2, kIsr2, kGse, kScs };
+std::optional<OutFrame> parseOutFrame(std::string_view s);  // "dss", "sr2", "isr2", "gse", "scs"
+std::string_view outFrameName(OutFrame f);                  // "DSS", "SR2", "ISR2", "GSE", "SCS"
+// Whether --with-dc adds the spin-plane DC field in this frame (sr2, isr2, gse; not dss, scs).
+inline bool frameTakesDc(OutFrame f) {
+  return f != OutFrame::kDss && f != OutFrame::kScs;
+}
 
 struct ProductOptions {
   OutFrame frame = OutFrame::kDss;

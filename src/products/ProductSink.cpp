@@ -242,6 +242,9 @@ void ProductSink::sample(const pipeline::CalibratedSample& s) {
     case OutFrame::kGse:
       b = dc ? Eigen::Vector3d(s.bGse.v + s.dcGse.v) : s.bGse.v;
       break;
+    case OutFrame::kScs:
+      b = s.bScs.v;
+      break;
   }
   samples_.unixNs.push_back(utc_.unixNs(s.time));
   samples_.tt2000.push_back(s.time);

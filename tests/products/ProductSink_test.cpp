@@ -4,11 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
 
+#include "core/QualityFlags.hpp"
 #include "frames/FrameChain.hpp"
+#include "products/ProductSchema.hpp"
 
 namespace staff::products {
 namespace {
@@ -24,6 +27,7 @@ pipeline::PipelineOutput samples(core::Tt2000Ns t0, int n, std::uint64_t firstIn
     s.rate = core::BitRate::kHbr;
     s.segment = 1;
     const double x = 0.001 * k;
+    s.bScs = core::Vec3<core::frame::Scs>(3 * x, x, 2 * x);
     s.bDss = core::Vec3<core::frame::Dss>(x, 2 * x, 3 * x);
     s.bSr2 = core::Vec3<core::frame::Sr2>(std::sin(x), std::cos(x), -x);
     s.dcSr2 = core::Vec3<core::frame::Sr2>(10.0, -5.0, 0.0);
@@ -62,7 +66,8 @@ const core::Tt2000Ns kT0 = *core::parseUtcIso("2016-12-31T23:59:58Z");
 
 TEST(ProductSink, FramesAndDcAddedBack) {
   const auto po = samples(kT0, 10);
-  for (auto frame : {OutFrame::kDss, OutFrame::kSr2, OutFrame::kIsr2, OutFrame::kGse}) {
+  for (auto frame :
+       {OutFrame::kDss, OutFrame::kSr2, OutFrame::kIsr2, OutFrame::kGse, OutFrame::kScs}) {
     for (bool dc : {false, true}) {
       ProductOptions o;
       o.frame = frame;
@@ -87,6 +92,9 @@ TEST(ProductSink, FramesAndDcAddedBack) {
           break;
         case OutFrame::kGse:
           want = s.bGse.v + (dc ? s.dcGse.v : Eigen::Vector3d::Zero());
+          break;
+        case OutFrame::kScs:
+          want = s.bScs.v;
           break;
       }
       EXPECT_EQ(r.s.b[9], want.x());
@@ -201,6 +209,33 @@ TEST(CsvBackend, TimeColumnsAndHeaderComments) {
                                       po);
   EXPECT_EQ(commented.substr(0, commented.find("tt2000_ns")),
             "# frame: SR2\n# nkern: 4096\n# line: a b\n");
+}
+
+// The quality variables' CF flag_masks / flag_meanings name every bit, the newest included.
+TEST(ProductSchema, QualityFlagAttributesNameEveryBit) {
+  ProductOptions o;
+  const ProductVariables v = productVariables(o);
+  for (std::size_t var : {v.quality, v.dcQuality}) {
+    ASSERT_NE(var, ProductVariables::kNone);
+    const auto& attrs = v.specs[var].attributes;
+    auto find = [&](const std::string& name) -> const AttrValue& {
+      for (const Attribute& a : attrs)
+        if (a.name == name) return a.value;
+      ADD_FAILURE() << name;
+      static const AttrValue none;
+      return none;
+    };
+    const AttrValue& masks = find("flag_masks");
+    const std::string meanings = find("flag_meanings").text;
+    ASSERT_EQ(masks.uints.size(), core::qualityFlagTable().size());
+    std::uint32_t all = 0;
+    for (std::uint32_t m : masks.uints) all |= m;
+    EXPECT_EQ(all, 0x1FFFFu);  // bits 0 (slew_limited) to 16 (spin_tone_changing)
+    EXPECT_EQ(masks.uints.back(), core::kSpinToneChanging);
+    EXPECT_EQ(meanings.substr(meanings.rfind(' ') + 1), "spin_tone_changing");
+    EXPECT_EQ(std::count(meanings.begin(), meanings.end(), ' ') + 1,
+              static_cast<std::ptrdiff_t>(masks.uints.size()));
+  }
 }
 
 }  // namespace
