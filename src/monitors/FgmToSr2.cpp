@@ -48,4 +48,11 @@ FgmSr2 fgmToSr2(const FgmVector& v, const FrameInputs& frames) {
   return out;
 }
 
+std::optional<core::Vec3<core::frame::Sr2>> sunDirectionSr2(const frames::AttitudeHistory& attitude,
+                                                            core::Tt2000Ns t) {
+  const auto toGse = attitude.sr2ToGse(t);
+  if (!toGse) return std::nullopt;
+  return toGse->inverse() * core::Vec3<core::frame::Gse>(1.0, 0.0, 0.0);
+}
+
 }  // namespace staff::monitors

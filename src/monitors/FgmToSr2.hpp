@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 
 #include "core/QualityFlags.hpp"
 #include "core/Vec3.hpp"
@@ -45,5 +46,10 @@ struct FgmSr2 {
 // 0) in SR2, for any phi: the spin phase is not needed. Otherwise phi comes from
 // SpinPhaseModel::evaluate(t).
 FgmSr2 fgmToSr2(const FgmVector& v, const FrameInputs& frames);
+
+// The spacecraft-Sun direction in SR2 at t (GSE +X: the Earth-Sun line, parallax neglected), the
+// azimuth reference of SvdPolarisation (paper Fig. 16); nullopt without an attitude.
+std::optional<core::Vec3<core::frame::Sr2>> sunDirectionSr2(const frames::AttitudeHistory& attitude,
+                                                            core::Tt2000Ns t);
 
 }  // namespace staff::monitors

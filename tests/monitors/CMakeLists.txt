@@ -13,3 +13,20 @@ staff_add_test(monitors_stream_tests
 # The sensitivity table's generator: `staff_make_sensitivity_table config/sensitivity/staff-sc-sensitivity.csv`.
 add_executable(staff_make_sensitivity_table make_sensitivity_table.cpp)
 target_link_libraries(staff_make_sensitivity_table PRIVATE staff::monitors staff_warnings)
+
+# Independent Python references (Debian's /usr/bin/python3 with numpy): the SVD analysis written from
+# Santolik et al. (2003) against SvdPolarisation on 600 spectral matrices, and the quicklook's
+# sensitivity reading against SensitivityCurve's (tests/monitors/check_monitors_reference.py).
+add_executable(staff_monitors_reference monitors_reference.cpp)
+target_link_libraries(staff_monitors_reference PRIVATE staff::monitors staff_warnings)
+find_program(STAFF_DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(STAFF_DEBIAN_PYTHON3)
+  add_test(NAME monitors_python_reference
+           COMMAND ${STAFF_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_monitors_reference.py
+                   --tool $<TARGET_FILE:staff_monitors_reference> --workdir ${CMAKE_CURRENT_BINARY_DIR}/reference
+                   --source-dir ${PROJECT_SOURCE_DIR})
+else()
+  add_test(NAME monitors_python_reference
+           COMMAND sh -c "echo 'SKIP: /usr/bin/python3 not found (Debian python3-numpy brings it)'; exit 77")
+endif()
+set_tests_properties(monitors_python_reference PROPERTIES LABELS monitors SKIP_RETURN_CODE 77 TIMEOUT 120)

@@ -202,6 +202,14 @@ TEST(FgmToSr2, SpinPlaneOfThePipelinesChain) {
   EXPECT_NEAR((q.spinPlane.v - d * dss).norm(), 0.0, 1e-12);
   EXPECT_GT(std::abs(q.spinPlane.z()), 0.1);  // the tilted spin plane is not SR2 X-Y
 
+  // The Sun in SR2: in the X-Z plane on the +X side (ICD 9), unit.
+  const auto sun = sunDirectionSr2(paper.attitude, kT0);
+  ASSERT_TRUE(sun.has_value());
+  EXPECT_NEAR(sun->y(), 0.0, 1e-12);
+  EXPECT_GT(sun->x(), 0.0);
+  EXPECT_NEAR(sun->norm(), 1.0, 1e-12);
+  EXPECT_FALSE(sunDirectionSr2(frames::AttitudeHistory{}, kT0).has_value());
+
   // No attitude; no spin model on the general path; NaN.
   frames::AttitudeHistory none;
   frames::SpinPhaseModel noSpin({}, 0.0);
