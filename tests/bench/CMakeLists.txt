@@ -15,3 +15,7 @@ add_executable(staff_bench_pipeline pipeline_bench.cpp)
 target_link_libraries(staff_bench_pipeline PRIVATE staff::pipeline staff::transport benchmark::benchmark staff_warnings)
 target_include_directories(staff_bench_pipeline PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(staff_bench_pipeline PRIVATE STAFF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The science monitors (src/monitors), per sample / bin / vector / spectrum (docs/science-monitors.md).
+add_executable(staff_bench_monitors monitors_bench.cpp)
+target_link_libraries(staff_bench_monitors PRIVATE staff::monitors benchmark::benchmark staff_warnings)
+target_compile_definitions(staff_bench_monitors PRIVATE STAFF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
