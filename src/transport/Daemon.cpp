@@ -1,10 +1,10 @@
 // staffd composition.
 #include "transport/Daemon.hpp"
 
-#include "transport/Log.hpp"
+#include <malloc.h>
+#include <unistd.h>
 
 #include <chrono>
-#include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -13,14 +13,19 @@
 #include <random>
 #include <variant>
 
+#include "calibration/Fft.hpp"
 #include "calibration/TransferFunctionSet.hpp"
 #include "pipeline/SpacecraftPipeline.hpp"
 #include "staff/v1/messages.pb.h"
+#include "telemetry/PacketDecoder.hpp"
+#include "telemetry/RawFileReader.hpp"
 #include "telemetry/TelemetryFrontEnd.hpp"
 #include "transport/BoundedQueue.hpp"
-#include "telemetry/RawFileReader.hpp"
+#include "telemetry/RawInputCheck.hpp"
+#include "transport/DaemonCalibrations.hpp"
 #include "transport/FileReplaySource.hpp"
 #include "transport/InputJournal.hpp"
+#include "transport/Log.hpp"
 #include "transport/MessageBuilder.hpp"
 #include "transport/Metrics.hpp"
 #include "transport/Publisher.hpp"
@@ -37,11 +42,7 @@ double unixNowS() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-std::string hex64(std::uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016" PRIx64, v);
-  return buf;
-}
+using calibration::hex64;
 
 std::string randomRunId() {
   std::random_device rd;
@@ -49,15 +50,55 @@ std::string randomRunId() {
   return hex64(v);
 }
 
-// Where a raw packet comes from: the live input, the journal being re-run at a restart, or a
-// journal marker of a front-end hold-timeout flush (no bytes).
-enum class Origin : std::uint8_t { kLive, kJournal, kFlushMarker };
+// Where a raw packet comes from: the live input, the journal being re-run at a restart, a
+// journal marker of a front-end hold-timeout flush (no bytes), a packet the input thread
+// rejected itself (no bytes: only the verdict travels, see Daemon::Impl::inputLoop), or the end
+// of the journal re-run (no bytes).
+enum class Origin : std::uint8_t { kLive, kJournal, kFlushMarker, kRejected, kJournalEnd };
 
 struct RawPacket {
   std::vector<std::uint8_t> bytes;
   SteadyClock::time_point arrival;
   Origin origin = Origin::kLive;
+  telemetry::RejectReason reason = telemetry::RejectReason::kCrc;  // kRejected: why
+  std::uint16_t apid = 0;                                          // kRejected: when readable
 };
+
+// What a queued item costs against the octet bounds (queues.ingest_bytes, bytes_per_spacecraft):
+// the octets it holds plus its bookkeeping (the item itself and its slot in the queue's deque).
+constexpr std::size_t kQueueItemOverhead = 128;
+std::size_t rawPacketBytes(std::size_t packetOctets) {
+  return packetOctets + kQueueItemOverhead;
+}
+// A decoded science packet of n vector samples: 3 x 16-bit counts and a 32-bit flag word each.
+std::size_t scienceItemBytes(std::size_t n) {
+  return n * (3 * sizeof(std::uint16_t) + sizeof(core::QualityFlags)) +
+         sizeof(telemetry::TrackedScience) + kQueueItemOverhead;
+}
+// The octets a raw packet of this APID map entry occupies once decoded, from its n field (ICD 4:
+// octets 17-18 of a science packet), before decoding it.
+std::size_t decodedBytesEstimate(std::span<const std::uint8_t> p, telemetry::PacketKind kind) {
+  if (kind == telemetry::PacketKind::kScience && p.size() >= 19)
+    return scienceItemBytes(static_cast<std::size_t>((p[17] << 8) | p[18]));
+  return kQueueItemOverhead + sizeof(telemetry::FrontEndItem);
+}
+// The APID of a packet whose primary header is there, else 0 (a drop's or rejection's sc label).
+std::uint16_t apidOf(std::span<const std::uint8_t> p) {
+  return p.size() >= telemetry::kPrimaryHeaderSize ? telemetry::parsePrimaryHeader(p.data()).apid
+                                                   : 0;
+}
+
+// Memory back to the system after a burst (docs/operations.md, "Memory"): glibc keeps freed
+// memory in its arenas; once the queues held at least this much and are down to a quarter of it,
+// the status thread calls malloc_trim.
+constexpr std::size_t kTrimAfterQueueBytes = 4u << 20;
+
+double residentBytes() {
+  std::ifstream statm("/proc/self/statm");
+  double pages = 0, resident = 0;
+  if (!(statm >> pages >> resident)) return 0.0;
+  return resident * static_cast<double>(::sysconf(_SC_PAGESIZE));
+}
 
 // A rejected packet's reason, for the spacecraft's event topic (coalesced: at most one a second).
 struct RejectionNotice {
@@ -66,11 +107,22 @@ struct RejectionNotice {
   std::uint64_t count = 0;
 };
 
+// Every item of the journal re-run is in a worker's queue before this one: the re-run must have
+// reproduced at least the messages the checkpoint says were published.
+struct JournalEnd {};
+
 struct WorkItem {
-  std::variant<telemetry::FrontEndItem, RejectionNotice> what;
+  std::variant<telemetry::FrontEndItem, RejectionNotice, JournalEnd> what;
   SteadyClock::time_point arrival;
   bool fromJournal = false;  // released while re-running the journal (restart re-prime)
 };
+
+std::size_t workItemBytes(const WorkItem& w) {
+  if (const auto* fe = std::get_if<telemetry::FrontEndItem>(&w.what))
+    if (const auto* t = std::get_if<telemetry::TrackedScience>(fe))
+      return scienceItemBytes(t->packet.n);
+  return kQueueItemOverhead + sizeof(WorkItem);
+}
 
 // header.sequence of a message already serialised, replaced (re-prime: the scratch numbering of
 // the replayed output is replaced by the run's own, docs/journal.md).
@@ -103,6 +155,8 @@ constexpr std::size_t kOutputChunkSamples = 2048;
 // than a burst of the spacecraft's packets of one second (p99 under 4 ms with four spacecraft on two
 // cores, docs/performance.md), far shorter than the one-second packets of the simulated streams.
 constexpr auto kIdlePrepareDelay = std::chrono::milliseconds(20);
+// --replay: a progress line (packets, skipped octets) at most this often.
+constexpr auto kReplayProgressEvery = std::chrono::seconds(2);
 
 int itemSpacecraft(const telemetry::FrontEndItem& item) {
   return std::visit(
@@ -115,7 +169,8 @@ int itemSpacecraft(const telemetry::FrontEndItem& item) {
 
 // Per-spacecraft counters shared between the decode thread, the worker and the status thread.
 struct ScCounters {
-  std::atomic<std::uint64_t> decoded{0}, published{0}, segments{0}, missing{0}, queueDropped{0};
+  std::atomic<std::uint64_t> decoded{0}, published{0}, segments{0}, missing{0}, queueDropped{0},
+      timeSteps{0};
   std::atomic<double> spinPeriod{std::nan("")}, bPerp{std::nan("")};
   std::atomic<std::int64_t> lastPacketTt2000{0};
   std::atomic<int> rate{-1};
@@ -140,14 +195,22 @@ struct Daemon::Impl {
   std::unique_ptr<InputJournal> journal;        // live mode with journal.directory only
   std::map<int, std::uint64_t> reprimeUntil;    // restart: deterministic messages already published
   bool recovering = false;                      // this start continues a run from the journal
+  std::string newRunReason;                     // journal, new run: why (the RUN_START event)
+  std::atomic<bool> journalFailureReported{false};
+  FileReplaySource* replaySource = nullptr;     // --replay: the source (owned by `sources`)
+  std::mutex failureMu;                         // guards failureText
+  std::string failureText;                      // why run() returns 1
 
-  BoundedQueue<RawPacket> raw{65536};
+  BoundedQueue<RawPacket> raw{65536};                           // octet bound: queues.ingest_bytes
   std::map<int, std::unique_ptr<BoundedQueue<WorkItem>>> work;  // per configured spacecraft
   std::map<int, std::unique_ptr<ScCounters>> counters;
 
   std::atomic<bool> stopping{false};
   std::atomic<bool> inputDone{false};
+  std::atomic<bool> pipelinesReady{false};  // every worker has prepared its pipeline (run())
   std::atomic<std::uint64_t> rawDropped{0}, unconfigured{0};
+  std::size_t trimPeakBytes =
+      0;  // status thread: the queues' largest total since the last malloc_trim
   std::mutex frontEndMu;                      // guards frontEndSnapshot
   telemetry::FrontEndCounters frontEndSnapshot;
   SteadyClock::time_point started = SteadyClock::now();
@@ -169,6 +232,22 @@ struct Daemon::Impl {
     return publishAs(std::move(m.topic), std::move(m.payload), tag);
   }
 
+  void setFailure(const std::string& why) {
+    std::lock_guard lock(failureMu);
+    if (failureText.empty()) failureText = why;
+  }
+
+  // The sticky journal write failure, reported once: the log, the metric and /healthz.
+  void checkJournal() {
+    if (!journal || !journal->failed() || journalFailureReported.exchange(true)) return;
+    const std::string why = journal->failure();
+    metrics->journalWriteFailed(why);
+    log->log(LogLevel::kError, "journal_write_failed",
+             {{"run_id", runId}, {"error", why},
+              {"detail", "nothing more is journalled: after a crash or kill the next start is a new run; /healthz "
+                         "reports unhealthy"}});
+  }
+
   // Restart: the journal's packets, in order, with the recorded hold-timeout flushes, into the raw
   // queue ahead of any live packet (the live sources start afterwards; ZeroMQ holds their input).
   void rerunJournal() {
@@ -181,60 +260,141 @@ struct Daemon::Impl {
       std::span<const std::uint8_t> p;
       std::uint64_t offset = 0;
       while (!stopping.load() && reader.next(p, offset)) {
-        raw.push(RawPacket{std::vector<std::uint8_t>(p.begin(), p.end()), SteadyClock::now(), Origin::kJournal});
+        raw.push(RawPacket{std::vector<std::uint8_t>(p.begin(), p.end()), SteadyClock::now(),
+                           Origin::kJournal},
+                 rawPacketBytes(p.size()));
         ++packets;
         for (; nextFlush < rec.flushAfter.size() && rec.flushAfter[nextFlush] <= packets; ++nextFlush)
-          raw.push(RawPacket{{}, SteadyClock::now(), Origin::kFlushMarker});
+          raw.push(RawPacket{{}, SteadyClock::now(), Origin::kFlushMarker}, rawPacketBytes(0));
       }
     }
+    raw.push(RawPacket{{}, SteadyClock::now(), Origin::kJournalEnd});
     log->log(LogLevel::kInfo, "journal_rerun",
              {{"run_id", runId}, {"packets", std::to_string(packets)}, {"segments", std::to_string(rec.segments.size())}});
   }
 
+  // The spacecraft a packet's APID maps to, 0 when it is not mapped (for a drop's sc label).
+  int spacecraftOf(std::uint16_t apid) const {
+    const auto e = opt.config.apidMap.find(apid);
+    return e ? e->spacecraft : 0;
+  }
+
+  void countIngestDrop(std::span<const std::uint8_t> packet) {
+    const auto n = rawDropped.fetch_add(1) + 1;
+    metrics->packetDropped(DropReason::kIngestQueueFull, spacecraftOf(apidOf(packet)));
+    std::uint64_t suppressed = 0;
+    if (log->rateLimit("ingest_queue_full", kWarnEvery, suppressed))
+      log->log(LogLevel::kWarning, "ingest_queue_full",
+               {{"dropped_total", std::to_string(n)},
+                {"suppressed", std::to_string(suppressed)},
+                {"detail",
+                 "decode thread behind: packet dropped (staff_packets_dropped_total, status "
+                 "rejected_by_reason)"}});
+  }
+
+  // One thread per source. The packet is looked at where the source received it (no copy): a
+  // message whose framing is wrong (checkFraming: length, header, length field, CRC) is not copied
+  // at all, only its verdict is queued for the decode thread to count; a packet that would not fit
+  // into the ingest queue's octet bound is dropped, counted, before it is copied. So a flood of
+  // malformed or excess input costs the CRC of each message and no memory (issue 19).
   void inputLoop(PacketSource* src) {
-    std::vector<std::uint8_t> packet;
+    std::span<const std::uint8_t> packet;
     while (!stopping.load()) {
-      if (!src->next(packet, 200)) {
+      if (!src->nextView(packet, 200)) {
         if (src->done()) break;
         continue;
       }
-      RawPacket p{packet, SteadyClock::now()};
+      const auto arrival = SteadyClock::now();
+      const auto framing = telemetry::checkFraming(packet);
+      const std::size_t cost = rawPacketBytes(framing ? 0 : packet.size());
       if (replay) {
-        if (!raw.push(std::move(p))) break;
-      } else if (!raw.tryPush(std::move(p))) {
-        const auto n = rawDropped.fetch_add(1) + 1;
-        std::uint64_t suppressed = 0;
-        if (log->rateLimit("ingest_queue_full", kWarnEvery, suppressed))
-          log->log(LogLevel::kWarning, "ingest_queue_full",
-                   {{"dropped_total", std::to_string(n)}, {"suppressed", std::to_string(suppressed)},
-                    {"detail", "decode thread behind: packet dropped (counted in status rejected_by_reason)"}});
+        if (!raw.waitForRoom(cost)) break;
+      } else if (!raw.hasRoomFor(cost)) {
+        countIngestDrop(packet);
+        continue;
+      }
+      RawPacket p;
+      p.arrival = arrival;
+      if (framing) {
+        p.origin = Origin::kRejected;
+        p.reason = *framing;
+        p.apid = apidOf(packet);
+      } else {
+        p.bytes.assign(packet.begin(), packet.end());
+      }
+      if (replay) {
+        if (!raw.push(std::move(p), cost)) break;
+      } else if (!raw.tryPush(std::move(p),
+                              cost)) {  // another input thread took the room meanwhile
+        countIngestDrop(packet);
       }
     }
   }
 
+  // Live, a packet's room in its spacecraft's queue is decided before it is decoded (admit()), so
+  // that a packet dropped for lack of room never reaches the tracker: the tracker sees the gap and
+  // reports it with its missing samples, and every sample index stays accounted for. What the
+  // front end releases is then queued whatever the bound (forcePush): at most the packets the
+  // re-ordering window held beyond it. Replay and the journal re-run wait for room instead.
   void route(int sc, WorkItem item) {
     auto it = work.find(sc);
     if (it == work.end()) {
       const auto n = unconfigured.fetch_add(1) + 1;
+      metrics->packetDropped(DropReason::kUnconfiguredSpacecraft, sc);
       std::uint64_t suppressed = 0;
       if (log->rateLimit("unconfigured." + std::to_string(sc), kWarnEvery, suppressed))
         log->log(LogLevel::kWarning, "unconfigured_spacecraft",
-                 {{"sc", std::to_string(sc)}, {"items_total", std::to_string(n)}, {"suppressed", std::to_string(suppressed)},
-                  {"detail", "a valid packet of a spacecraft not in the configuration: ignored"}});
+                 {{"sc", std::to_string(sc)},
+                  {"items_total", std::to_string(n)},
+                  {"suppressed", std::to_string(suppressed)},
+                  {"detail",
+                   "a valid packet of a spacecraft not in the configuration: ignored "
+                   "(staff_packets_dropped_total)"}});
       return;
     }
-    if (replay) {
-      it->second->push(std::move(item));
-    } else if (!it->second->tryPush(std::move(item))) {
-      const auto n = counters[sc]->queueDropped.fetch_add(1) + 1;
-      std::uint64_t suppressed = 0;
-      if (log->rateLimit("pipeline_queue_full." + std::to_string(sc), kWarnEvery, suppressed))
-        log->log(LogLevel::kWarning, "pipeline_queue_full",
-                 {{"sc", std::to_string(sc)}, {"dropped_total", std::to_string(n)},
-                  {"suppressed", std::to_string(suppressed)},
-                  {"detail", "calibration behind: packet dropped (status rejected_by_reason pipeline_queue_full)"}});
-    }
+    const std::size_t cost = workItemBytes(item);
+    if (replay || item.fromJournal || !pipelinesReady.load())
+      it->second->push(std::move(item), cost);
+    else
+      it->second->forcePush(std::move(item), cost);
     metrics->queueDepth(sc, static_cast<double>(it->second->size()));
+  }
+
+  // Writes the FFTW wisdom file when something new was planned (calibration::exportWisdomFile).
+  void saveWisdom() {
+    const auto r = calibration::exportWisdomFile(opt.config.fftWisdomFile);
+    if (r.written || r.failed)
+      log->log(r.failed ? LogLevel::kWarning : LogLevel::kInfo, "fftw_wisdom",
+               {{"detail", r.message}});
+  }
+
+  // Live: whether a packet of a configured spacecraft fits into that spacecraft's queue; if not it
+  // is dropped here, before decoding, and counted (pipeline_queue_full).
+  bool admit(const RawPacket& p, const telemetry::ApidMap& map) {
+    if (replay || p.origin != Origin::kLive) return true;
+    const auto entry = map.find(apidOf(p.bytes));
+    if (!entry) return true;  // the decoder rejects it (apid)
+    auto it = work.find(entry->spacecraft);
+    if (it == work.end()) return true;  // valid or not, it goes no further than the front end
+    const std::size_t cost = decodedBytesEstimate(p.bytes, entry->kind);
+    if (it->second->hasRoomFor(cost)) return true;
+    if (!pipelinesReady.load()) {  // still preparing: wait for it rather than drop (see run())
+      it->second->waitForRoom(cost);
+      return true;
+    }
+    const int sc = entry->spacecraft;
+    const auto n = counters[sc]->queueDropped.fetch_add(1) + 1;
+    metrics->packetDropped(DropReason::kPipelineQueueFull, sc);
+    std::uint64_t suppressed = 0;
+    if (log->rateLimit("pipeline_queue_full." + std::to_string(sc), kWarnEvery, suppressed))
+      log->log(LogLevel::kWarning, "pipeline_queue_full",
+               {{"sc", std::to_string(sc)},
+                {"dropped_total", std::to_string(n)},
+                {"suppressed", std::to_string(suppressed)},
+                {"detail",
+                 "calibration behind: packet dropped before decoding (a gap follows; "
+                 "staff_packets_dropped_total)"}});
+    return false;
   }
 
   void decodeLoop() {
@@ -264,6 +424,22 @@ struct Daemon::Impl {
       }
       items.clear();
     };
+    // The verdicts of a front-end call: the offered packet's (when `o` is set: accepted, rejected,
+    // or held and decided later) and those on packets it held before (fe.resolved()), and the
+    // time steps it confirmed (ICD 8 v1.2).
+    auto settle = [&](const telemetry::PacketOutcome* o) {
+      if (o && o->accepted)
+        packetAccepted(*o);
+      else if (o && !o->held)
+        packetRejected(fe, *o, fromJournal, lastNotice);
+      for (const auto& r : fe.resolved()) {
+        if (r.accepted)
+          packetAccepted(r);
+        else
+          packetRejected(fe, r, fromJournal, lastNotice);
+      }
+      for (const auto& step : fe.timeSteps()) timeStep(step);
+    };
     for (;;) {
       auto p = raw.pop(std::chrono::milliseconds(100));
       if (!p) {
@@ -273,57 +449,45 @@ struct Daemon::Impl {
           // Journalled, so that a re-run releases the same items at the same point.
           if (journal) journal->markFlush(journaled);
           fromJournal = false;
+          settle(nullptr);
           deliver(SteadyClock::now());
         }
         continue;
       }
       lastPacket = p->arrival;
-      fromJournal = p->origin != Origin::kLive;
+      fromJournal = p->origin == Origin::kJournal || p->origin == Origin::kFlushMarker;
       if (p->origin == Origin::kFlushMarker) {
         fe.flush(items);
+        settle(nullptr);
         deliver(p->arrival);
         continue;
       }
-      const telemetry::PacketOutcome o = fe.push(p->bytes, items);
-      if (o.accepted) {
-        // Only accepted packets change pipeline state, and only they re-read as the same packets
-        // (a garbage message would not): the journal holds exactly those, before their items go
-        // to the workers, so anything published derives from journalled input.
+      if (p->origin == Origin::kJournalEnd) {
+        for (const auto& [sc, q] : work) route(sc, WorkItem{JournalEnd{}, p->arrival, true});
+        continue;
+      }
+      if (!admit(*p, fe.apidMap())) continue;
+      telemetry::PacketOutcome o;
+      if (p->origin == Origin::kRejected) {
+        fe.countRejected(p->reason);
+        o.reason = p->reason;
+        o.apid = p->apid;
+      } else {
+        o = fe.push(p->bytes, items);
+      }
+      if (o.taken) {
+        // Only packets the front end takes (released, or held: a re-ordering wait or a time
+        // candidate, ICD 8 v1.2) change its state or the pipelines', and only they re-read as the
+        // same packets (a garbage message would not): the journal holds exactly those, before
+        // their items go to the workers, so that anything published derives from journalled input
+        // and a re-run decides every held packet as this run did.
         ++journaled;
         if (journal && p->origin == Origin::kLive && !journal->append(p->bytes)) {
-          std::uint64_t suppressed = 0;
-          if (log->rateLimit("journal_write_failed", kWarnEvery, suppressed))
-            log->log(LogLevel::kError, "journal_write_failed",
-                     {{"errors_total", std::to_string(journal->writeErrors())}, {"suppressed", std::to_string(suppressed)},
-                      {"detail", "the input journal cannot be written (disk full?): a crash now loses the run"}});
-        }
-        metrics->packetReceived(o.spacecraft, o.kind);
-        metrics->lastPacketTimestamp(o.spacecraft, unixNowS());
-      } else {
-        metrics->packetRejected(o.reason);
-        // Attribute the rejection to a spacecraft when its APID is known, for the event topic.
-        int sc = o.spacecraft;
-        if (sc == 0) {
-          if (auto e = fe.apidMap().find(o.apid)) sc = e->spacecraft;
-        }
-        const std::string reasonName(telemetry::rejectReasonName(o.reason));
-        std::uint64_t suppressed = 0;
-        if (log->rateLimit("rejected." + reasonName, kWarnEvery, suppressed)) {
-          char apid[8];
-          std::snprintf(apid, sizeof apid, "0x%03X", static_cast<unsigned>(o.apid));
-          log->log(LogLevel::kWarning, "packet_rejected",
-                   {{"reason", reasonName}, {"apid", apid}, {"sc", std::to_string(sc)},
-                    {"total", std::to_string(fe.counters().rejected[static_cast<std::size_t>(o.reason)])},
-                    {"suppressed", std::to_string(suppressed)}});
-        }
-        const auto key = std::make_pair(sc, static_cast<int>(o.reason));
-        const auto now = SteadyClock::now();
-        if (sc != 0 && !fromJournal && (lastNotice.count(key) == 0 || now - lastNotice[key] >= std::chrono::seconds(1))) {
-          lastNotice[key] = now;
-          const auto count = fe.counters().rejected[static_cast<std::size_t>(o.reason)];
-          route(sc, WorkItem{RejectionNotice{std::string(telemetry::rejectReasonName(o.reason)), o.apid, count}, now});
+          metrics->journalPacketsNotWritten(1);
+          checkJournal();
         }
       }
+      settle(&o);
       deliver(p->arrival);
       {
         std::lock_guard lock(frontEndMu);
@@ -331,12 +495,75 @@ struct Daemon::Impl {
       }
     }
     fe.flush(items);
+    settle(nullptr);
     deliver(SteadyClock::now());
     {
       std::lock_guard lock(frontEndMu);
       frontEndSnapshot = fe.counters();
     }
     for (auto& [sc, q] : work) q->close();
+  }
+
+  void packetAccepted(const telemetry::PacketOutcome& o) {
+    metrics->packetReceived(o.spacecraft, o.kind);
+    metrics->lastPacketTimestamp(o.spacecraft, unixNowS());
+  }
+
+  void timeStep(const telemetry::TimeStepEvent& step) {
+    metrics->timeStep(step.spacecraft, step.kind);
+    if (auto c = counters.find(step.spacecraft); c != counters.end())
+      c->second->timeSteps.fetch_add(1);
+    const std::string kind(telemetry::packetKindName(step.kind));
+    std::uint64_t suppressed = 0;
+    if (log->rateLimit("time_step." + std::to_string(step.spacecraft) + "." + kind, kWarnEvery,
+                       suppressed)) {
+      char apid[8];
+      std::snprintf(apid, sizeof apid, "0x%03X", static_cast<unsigned>(step.apid));
+      log->log(LogLevel::kWarning, "time_step",
+               {{"sc", std::to_string(step.spacecraft)},
+                {"kind", kind},
+                {"apid", apid},
+                {"suppressed", std::to_string(suppressed)},
+                {"detail",
+                 "the stream's time base changed, confirmed by the packets that followed (ICD 8 "
+                 "v1.2)"}});
+    }
+  }
+
+  // A rejected packet: counted, logged (rate-limited) and reported on the spacecraft's event topic
+  // (coalesced: at most one event a second per spacecraft and reason).
+  void packetRejected(const telemetry::TelemetryFrontEnd& fe, const telemetry::PacketOutcome& o,
+                      bool fromJournal,
+                      std::map<std::pair<int, int>, SteadyClock::time_point>& lastNotice) {
+    metrics->packetRejected(o.reason);
+    // Attribute the rejection to a spacecraft when its APID is known, for the event topic.
+    int sc = o.spacecraft;
+    if (sc == 0) {
+      if (auto e = fe.apidMap().find(o.apid)) sc = e->spacecraft;
+    }
+    const std::string reasonName(telemetry::rejectReasonName(o.reason));
+    std::uint64_t suppressed = 0;
+    if (log->rateLimit("rejected." + reasonName, kWarnEvery, suppressed)) {
+      char apid[8];
+      std::snprintf(apid, sizeof apid, "0x%03X", static_cast<unsigned>(o.apid));
+      log->log(
+          LogLevel::kWarning, "packet_rejected",
+          {{"reason", reasonName},
+           {"apid", apid},
+           {"sc", std::to_string(sc)},
+           {"total", std::to_string(fe.counters().rejected[static_cast<std::size_t>(o.reason)])},
+           {"suppressed", std::to_string(suppressed)}});
+    }
+    const auto key = std::make_pair(sc, static_cast<int>(o.reason));
+    const auto now = SteadyClock::now();
+    if (sc != 0 && !fromJournal &&
+        (lastNotice.count(key) == 0 || now - lastNotice[key] >= std::chrono::seconds(1))) {
+      lastNotice[key] = now;
+      const auto count = fe.counters().rejected[static_cast<std::size_t>(o.reason)];
+      route(sc, WorkItem{RejectionNotice{std::string(telemetry::rejectReasonName(o.reason)), o.apid,
+                                         count},
+                         now});
+    }
   }
 
   void workerLoop(int sc, const pipeline::PipelineConfig& pcIn) {
@@ -359,12 +586,18 @@ struct Daemon::Impl {
     std::uint64_t skipUntil = reprimeUntil.count(sc) ? reprimeUntil.at(sc) : 0;
     std::uint64_t suppressed = 0;
     bool priming = skipUntil > 0;
+    bool abandoned = false;      // the re-run came up short: this worker publishes nothing more
     MessageBuilder builder(sc, opt.config.output, ctx, priming ? scratch : sequencer);
     ScCounters& cnt = *counters.at(sc);
     BoundedQueue<WorkItem>& q = *work.at(sc);
     pipeline::PipelineOutput po;
     std::vector<OutgoingMessage> msgs;
     auto publishAll = [&](SteadyClock::time_point arrival) {
+      if (abandoned) {
+        msgs.clear();
+        po.clear();
+        return;
+      }
       for (const auto& e : po.events) logEvent(sc, e);
       for (const auto& e : po.events) {
         if (e.kind == pipeline::EventKind::kSegmentStart) {
@@ -425,6 +658,9 @@ struct Daemon::Impl {
     // leaves about half the work for the packet's arrival (docs/performance.md, "Latency").
     bool idlePrepare = false;
     std::uint64_t preparedCounted = 0;
+    // A new run with a journal: RUN_START says why it is new, ahead of the run's first data (a
+    // subscriber connected by then receives it).
+    bool runStartPending = journal && !recovering;
     for (;;) {
       auto item = q.pop(idlePrepare ? kIdlePrepareDelay : std::chrono::milliseconds(200));
       metrics->queueDepth(sc, static_cast<double>(q.size()));
@@ -437,13 +673,25 @@ struct Daemon::Impl {
         continue;
       }
       idlePrepare = !replay;
-      if (priming && !item->fromJournal && position < skipUntil) {
-        // The re-run produced less than was published (input the journal lacks): continue live,
-        // without suppressing what comes next.
-        log->log(LogLevel::kWarning, "journal_reprime_short",
-                 {{"sc", std::to_string(sc)}, {"reached", std::to_string(position)}, {"published", std::to_string(skipUntil)},
-                  {"detail", "the journal re-run produced less than was published; continuing live"}});
-        skipUntil = position;
+      if (std::holds_alternative<JournalEnd>(item->what)) {
+        if (priming && position < skipUntil) {
+          // The verified journal re-ran to fewer messages than were published: a setting that
+          // shapes messages changed undetected. Continuing would publish indices twice under this
+          // run id, so this spacecraft publishes nothing more, the checkpoint is marked, and the
+          // daemon stops (exit 1); the next start is a new run.
+          abandoned = true;
+          const std::string why = "sc" + std::to_string(sc) + ": the journal re-run produced " + std::to_string(position) +
+                                  " of the " + std::to_string(skipUntil) + " messages already published";
+          log->log(LogLevel::kError, "journal_reprime_short",
+                   {{"sc", std::to_string(sc)}, {"reached", std::to_string(position)}, {"published", std::to_string(skipUntil)},
+                    {"detail", "the run cannot be continued exactly: stopping; the next start is a new run"}});
+          if (journal) journal->abandon(why);
+          setFailure(why + " (docs/journal.md): restart to begin a new run");
+          stopping.store(true);
+          for (auto& src : sources) src->stop();
+          statusCv.notify_all();
+        }
+        continue;
       }
       // Live: while packets wait behind this one (a burst, a catch-up after a stall), windows are
       // deferred to full FFT blocks, about 30 times cheaper per sample at CAA HBR than the
@@ -452,6 +700,10 @@ struct Daemon::Impl {
       // the waveform block boundaries do: with a journal, whose restart re-prime counts the messages
       // already published (docs/journal.md), the pipeline stays in kLow so that they are repeatable.
       arrival = item->arrival;
+      if (runStartPending) {
+        builder.runStart(newRunReason, msgs);
+        runStartPending = false;
+      }
       if (!replay && !journal) {
         pipe.setLatency(q.size() > 0 ? calibration::DeconvolverLatency::kThroughput
                                      : calibration::DeconvolverLatency::kLow,
@@ -460,7 +712,7 @@ struct Daemon::Impl {
       if (const auto* fe = std::get_if<telemetry::FrontEndItem>(&item->what)) {
         pipe.push(*fe, po);
         builder.add(po, !replay, msgs);
-      } else {
+      } else if (std::holds_alternative<RejectionNotice>(item->what)) {
         builder.add(po, !replay, msgs);
         const auto& r = std::get<RejectionNotice>(item->what);
         builder.rejection(r.reason, r.apid, r.count, msgs);
@@ -518,7 +770,9 @@ struct Daemon::Impl {
       std::lock_guard lock(frontEndMu);
       fc = frontEndSnapshot;
     }
-    s.set_packets_received(fc.packets + rawDropped.load());
+    std::uint64_t pipelineDropped = 0;  // dropped before decoding, so not among fc.packets
+    for (const auto& [sc, c] : counters) pipelineDropped += c->queueDropped.load();
+    s.set_messages_offered(fc.packets + rawDropped.load() + pipelineDropped);
     s.set_packets_rejected(fc.rejectedTotal());
     for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
       (*s.mutable_rejected_by_reason())[std::string(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)))] = fc.rejected[r];
@@ -540,6 +794,7 @@ struct Daemon::Impl {
       x->set_b_perp_nt(c->bPerp.load());
       x->set_last_packet_tt2000_ns(c->lastPacketTt2000.load());
       x->set_queue_depth(work.at(sc)->size());
+      x->set_time_steps(c->timeSteps.load());
     }
     for (const auto& [topic, n] : publisher->droppedByTopic()) (*s.mutable_publish_dropped_by_topic())[topic] = n;
     s.set_input_done(inputDone.load());
@@ -553,10 +808,12 @@ struct Daemon::Impl {
     while (!stopping.load() && !inputDone.load()) {
       statusCv.wait_for(lock, interval);
       if (stopping.load() || inputDone.load()) break;
+      checkJournal();
       std::string payload;
       const v1::Status s = status();
       s.SerializeToString(&payload);
       publishAs(std::string(kStatusTopic), std::move(payload), PublishTag{true, 0, 0, s.header().sequence()});
+      watchMemory();
       for (const auto& [topic, n] : publisher->droppedByTopic()) {
         auto& seen = dropsLogged[topic];
         if (n > seen) {
@@ -569,6 +826,35 @@ struct Daemon::Impl {
     }
   }
   std::map<std::string, std::uint64_t> dropsLogged;  // status thread only
+
+  // Status thread, every status interval: the queues' octets and the resident set to the metrics;
+  // after a burst (the queues held kTrimAfterQueueBytes or more and hold a quarter of that or less
+  // now) the freed memory goes back to the system. glibc keeps what a thread freed in that
+  // thread's arena and returns only the top of a heap by itself: after a 6 s flood of valid HBR
+  // packets RSS was 72 MiB without this, 49 MiB with it (peak 102-115 MiB, baseline 29 MiB; one
+  // run each, docs/reliability.md "Adversarial test").
+  void watchMemory() {
+    std::size_t now = raw.bytes(), peak = raw.takePeakBytes();
+    metrics->queueBytes("ingest", 0, static_cast<double>(raw.bytes()));
+    for (auto& [sc, q] : work) {
+      const std::size_t b = q->bytes();
+      now += b;
+      peak += q->takePeakBytes();
+      metrics->queueBytes("pipeline", sc, static_cast<double>(b));
+    }
+    const std::size_t pub = publisher->queueBytes();
+    now += pub;
+    peak += pub;
+    metrics->queueBytes("publish", 0, static_cast<double>(pub));
+    trimPeakBytes = std::max(trimPeakBytes, peak);
+    if (trimPeakBytes >= kTrimAfterQueueBytes && now <= trimPeakBytes / 4) {
+#ifdef __GLIBC__
+      ::malloc_trim(0);
+#endif
+      trimPeakBytes = 0;
+    }
+    metrics->residentMemory(residentBytes());
+  }
 };
 
 Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
@@ -580,33 +866,28 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   // decoded packets queued (docs/performance.md, "Memory"). A few FFT blocks of read-ahead suffice.
   if (d.replay) d.raw.setCapacity(kReplayRawQueuePackets);
   const DaemonConfig& cfg = d.opt.config;
-  const auto ids = cfg.spacecraftIds();
-  const auto tables = calibration::TransferFunctionSet::load(cfg.transferFunctions, ids);
-  std::uint64_t combined = tables.fingerprint();
+  d.raw.setByteCapacity(static_cast<std::size_t>(cfg.ingestQueueBytes));
+  // The same loading and checks as staffd --check-config (DaemonCalibrations.hpp).
+  DaemonCalibrations cals = loadDaemonCalibrations(cfg);
+  d.calibrations = std::move(cals.bySpacecraft);
+  d.calibrationIds = std::move(cals.ids);
   for (const auto& pc : cfg.spacecraft) {
     const int sc = pc.spacecraft;
-    pipeline::RateCalibrations r;
-    r.nbr = std::make_shared<const calibration::Calibration>(cfg.nbr, 25.0, tables.get(sc, core::BitRate::kNbr));
-    r.hbr = std::make_shared<const calibration::Calibration>(cfg.hbr, 450.0, tables.get(sc, core::BitRate::kHbr));
-    d.calibrations[sc] = r;
-    auto id = [&](const calibration::CalibrationParams& p, core::BitRate rate) {
-      std::uint64_t h = tables.fingerprint();
-      const std::string text = p.describe() + ";sc=" + std::to_string(sc) + ";rate=" + std::string(core::bitRateName(rate));
-      return hex64(calibration::fnv1a(text.data(), text.size(), h));
-    };
-    d.calibrationIds[sc] = {id(cfg.nbr, core::BitRate::kNbr), id(cfg.hbr, core::BitRate::kHbr)};
-    const std::string both = cfg.nbr.describe() + cfg.hbr.describe();
-    combined = calibration::fnv1a(both.data(), both.size(), combined);
     const auto liveBound = static_cast<std::size_t>(cfg.queuePacketsPerSpacecraft);
     d.work[sc] = std::make_unique<BoundedQueue<WorkItem>>(
-        d.replay ? std::min(kReplayWorkQueueItems, liveBound) : liveBound);
+        d.replay ? std::min(kReplayWorkQueueItems, liveBound) : liveBound,
+        static_cast<std::size_t>(cfg.queueBytesPerSpacecraft));
     d.counters[sc] = std::make_unique<ScCounters>();
   }
-  d.calibrationId = hex64(combined);
+  d.calibrationId = cals.combinedId;
   MetricsConfig mc = cfg.metrics;
   mc.version = d.opt.version;
   mc.calibrationId = d.calibrationId;
   d.log = std::make_unique<Logger>(cfg.logLevel, cfg.logJson);
+  // FFTW wisdom before any deconvolver is planned (the workers plan; docs/performance.md).
+  const auto wisdom = calibration::importWisdomFile(cfg.fftWisdomFile);
+  d.log->log(wisdom.warning() ? LogLevel::kWarning : LogLevel::kInfo, "fftw_wisdom",
+             {{"detail", wisdom.message}});
   d.metrics = std::make_unique<Metrics>(mc);
   PublisherConfig pubConfig = cfg.publisher;
   // Replay is lossless for its subscribers too: a full subscriber slows the replay down (up to
@@ -625,28 +906,61 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   if (!d.replay && cfg.journal.enabled()) {
     d.journal = std::make_unique<InputJournal>(cfg.journal);
     const JournalRecovery& rec = d.journal->recovery();
+    const std::string shaping = pipelineId(cfg);
     if (rec.recover && rec.calibrationId != d.calibrationId) {
+      d.newRunReason = "run " + rec.runId + " used calibration " + rec.calibrationId + ", this configuration " +
+                       d.calibrationId + ": a re-run would not reproduce what was published";
       d.log->log(LogLevel::kWarning, "journal_new_run",
-                 {{"run_id", d.runId}, {"previous_run", rec.runId},
-                  {"reason", "run " + rec.runId + " used calibration " + rec.calibrationId + ", this configuration " +
-                                 d.calibrationId + ": a re-run would not reproduce what was published"}});
+                 {{"run_id", d.runId}, {"previous_run", rec.runId}, {"reason", d.newRunReason}});
+    } else if (rec.recover && rec.pipelineId != shaping) {
+      d.newRunReason = "run " + rec.runId + " used other message settings (apid_map, tracker, spacecraft, " +
+                       "output cadences: " + rec.pipelineId + ", now " + shaping + "): a re-run would not " +
+                       "reproduce the messages published";
+      d.log->log(LogLevel::kWarning, "journal_new_run",
+                 {{"run_id", d.runId}, {"previous_run", rec.runId}, {"reason", d.newRunReason}});
     } else if (rec.recover) {
       // The same run continues: same run_id, sequences and sample indices go on (docs/journal.md).
       d.runId = rec.runId;
       d.recovering = true;
       for (const auto& [topic, next] : rec.sequences) d.sequencer.restore(topic, next);
       d.reprimeUntil = rec.positions;
-      d.log->log(LogLevel::kWarning, "journal_continue",
-                 {{"run_id", d.runId}, {"segments", std::to_string(rec.segments.size())},
-                  {"detail", "continuing run after an unclean stop: re-priming from the journal"}});
-    } else if (!rec.reason.empty()) {
-      d.log->log(LogLevel::kInfo, "journal_new_run", {{"run_id", d.runId}, {"reason", rec.reason}});
+      Logger::Fields f{{"run_id", d.runId}, {"segments", std::to_string(rec.segments.size())},
+                       {"packets", std::to_string(rec.end.packets)},
+                       {"checkpointed_packets", std::to_string(rec.checkpointed.packets)},
+                       {"detail", "continuing run after an unclean stop: the journal holds what the checkpoint needs; "
+                                  "re-priming from it"}};
+      if (rec.truncatedTailBytes > 0)
+        f.emplace_back("torn_tail_octets_cut", std::to_string(rec.truncatedTailBytes));
+      d.log->log(LogLevel::kWarning, "journal_continue", f);
+    } else {
+      // A damaged or missing journal is a warning (what was published may now be published again,
+      // under the new run id); a clean stop or a first start is not.
+      d.newRunReason = rec.reason.empty() ? "no journal yet in " + cfg.journal.directory : rec.reason;
+      const bool benign = rec.reason.empty() || rec.reason.ends_with("ended cleanly");
+      d.log->log(benign ? LogLevel::kInfo : LogLevel::kWarning, "journal_new_run",
+                 {{"run_id", d.runId}, {"previous_run", rec.runId}, {"reason", d.newRunReason}});
     }
-    d.journal->start(d.runId, d.calibrationId);
+    d.journal->start(d.runId, d.calibrationId, shaping);
     d.publisher->setSentObserver(d.journal.get());
   }
   if (d.replay) {
-    d.sources.push_back(std::make_unique<FileReplaySource>(*d.opt.replayFile, d.opt.replay));
+    // Progress goes to the log as the file is read, skipped octets included (an endless input that
+    // holds no packet shows as skipped_bytes growing; docs/operations.md).
+    ReplayOptions ro = d.opt.replay;
+    ro.progressInterval = kReplayProgressEvery;
+    Logger* log = d.log.get();
+    auto src = std::make_unique<FileReplaySource>(*d.opt.replayFile, ro, [log](const ReplayProgress& p) {
+      Logger::Fields f{{"packets", std::to_string(p.packets)}, {"skipped_bytes", std::to_string(p.skippedBytes)}};
+      if (p.fileSize > 0) {
+        char pct[16];
+        std::snprintf(pct, sizeof pct, "%.1f", 100.0 * p.fraction());
+        f.emplace_back("percent", pct);
+      }
+      f.emplace_back("finished", p.finished ? "1" : "0");
+      log->log(p.skippedBytes > 0 ? LogLevel::kWarning : LogLevel::kInfo, "replay_progress", f);
+    });
+    d.replaySource = src.get();
+    d.sources.push_back(std::move(src));
     d.inputEndpoints.push_back("file:" + *d.opt.replayFile);
   } else {
     for (const auto& in : cfg.inputs) {
@@ -675,9 +989,31 @@ int Daemon::run() {
   d.decodeThread = std::thread([&d] { d.decodeLoop(); });
   for (const auto& pc : d.opt.config.spacecraft) d.workers.emplace_back([&d, pc] { d.workerLoop(pc.spacecraft, pc); });
   d.statusThread = std::thread([&d] { d.statusLoop(); });
+  auto startInputs = [&d] {
+    for (auto& src : d.sources) d.inputThreads.emplace_back([&d, p = src.get()] { d.inputLoop(p); });
+  };
+  // Without a journal to re-run first, the inputs start at once: what arrives while the pipelines
+  // are prepared (FFTW planning: seconds, more on a loaded machine) waits in the daemon's own
+  // bounded queues (the decode thread waits for room until then) instead of in ZeroMQ's per-sender
+  // pipes, which hold only receive_high_water_mark messages (issue 19).
+  // With a journal (a deployment that restarts after a crash), nothing is published for
+  // journal.resume_wait_s after the output is bound: the subscribers of the previous run reconnect
+  // (ZeroMQ retries every 100 ms) before the re-run publishes what the crash withheld, or a
+  // sender's backlog comes in.
+  const bool resumeWait = d.journal && d.opt.config.journal.resumeWaitS > 0.0;
+  if (!d.recovering && !resumeWait) startInputs();
+  const auto bound = SteadyClock::now();
   prepared.wait();
+  d.saveWisdom();  // live: every deconvolver is planned now
+  d.pipelinesReady.store(true);
+  if (resumeWait) {
+    const auto until = bound + std::chrono::duration_cast<SteadyClock::duration>(
+                                   std::chrono::duration<double>(d.opt.config.journal.resumeWaitS));
+    while (!d.stopping.load() && SteadyClock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
   if (d.recovering) d.rerunJournal();
-  for (auto& src : d.sources) d.inputThreads.emplace_back([&d, p = src.get()] { d.inputLoop(p); });
+  if (d.recovering || resumeWait) startInputs();
   d.metrics->setReady(true);
   {
     std::string inputs;
@@ -693,6 +1029,7 @@ int Daemon::run() {
   d.decodeThread.join();
   for (auto& t : d.workers) t.join();
   d.workers.clear();
+  d.saveWisdom();  // replay plans at the first packet of each rate
   d.inputDone.store(true);
   d.statusCv.notify_all();
   d.statusThread.join();
@@ -703,11 +1040,32 @@ int Daemon::run() {
   d.publishAs(std::string(kStatusTopic), std::move(payload), PublishTag{});
   d.metrics->setReady(false);
   d.publisher->close();
-  if (d.journal) d.journal->closeClean();
+  if (d.journal) {
+    d.checkJournal();
+    d.journal->closeClean();
+  }
+  if (d.replaySource) {
+    // Wrong input is an error (issue 14 item 5): a file with no valid packet, cut mid-packet or
+    // mostly garbage exits 1 saying what it looks like, after what it held was published.
+    telemetry::RawInputReport r = d.replaySource->inputReport();
+    r.validPackets = 0;
+    for (const auto a : d.frontEndSnapshot.accepted) r.validPackets += a;
+    if (d.replaySource->inputError()) r.end = telemetry::RawInputEnd::kInterrupted;
+    if (auto problem = telemetry::rawInputProblem(r, d.opt.inputPolicy)) {
+      d.setFailure(*d.opt.replayFile + ": " + *problem);
+      d.log->log(LogLevel::kError, "replay_input_rejected",
+                 {{"file", *d.opt.replayFile}, {"problem", *problem},
+                  {"bytes_read", std::to_string(r.stats.bytesRead)}, {"skipped_bytes", std::to_string(r.stats.skippedBytes)}});
+    } else if (d.replaySource->inputError()) {
+      d.setFailure(*d.opt.replayFile + ": read error after " + std::to_string(r.stats.bytesRead) + " octets");
+    }
+  }
   {
-    Logger::Fields f{{"run_id", d.runId}, {"uptime_s", std::to_string(last.uptime_s())},
-                     {"packets_received", std::to_string(last.packets_received())},
+    Logger::Fields f{{"run_id", d.runId},
+                     {"uptime_s", std::to_string(last.uptime_s())},
+                     {"messages_offered", std::to_string(last.messages_offered())},
                      {"packets_rejected", std::to_string(last.packets_rejected())}};
+    if (d.replaySource) f.emplace_back("skipped_bytes", std::to_string(d.replaySource->readStats().skippedBytes));
     for (const auto& x : last.spacecraft()) {
       const std::string p = "sc" + std::to_string(x.spacecraft()) + "_";
       f.emplace_back(p + "samples_decoded", std::to_string(x.samples_decoded()));
@@ -716,8 +1074,11 @@ int Daemon::run() {
     }
     d.log->log(LogLevel::kInfo, "stop", f);
   }
-  return 0;
+  std::lock_guard lock(d.failureMu);
+  return d.failureText.empty() ? 0 : 1;
 }
+
+const std::string& Daemon::failure() const { return impl_->failureText; }
 
 void Daemon::stop() {
   Impl& d = *impl_;

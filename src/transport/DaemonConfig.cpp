@@ -1,20 +1,20 @@
 // Daemon configuration loading.
 #include "transport/DaemonConfig.hpp"
 
-#include "transport/TextFormatLocation.hpp"
-
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
 #include <algorithm>
-#include <map>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <numbers>
 #include <sstream>
 
+#include "calibration/Fft.hpp"
 #include "core/Error.hpp"
+#include "transport/TextFormatLocation.hpp"
 
 namespace staff::transport {
 namespace {
@@ -177,6 +177,7 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
     e->set_bind(z.binds());
     e->set_connect(!z.binds());
     e->set_max_message_bytes(static_cast<std::uint64_t>(z.maxMessageBytes));
+    e->set_receive_high_water_mark(z.receiveHighWaterMark);
   }
 
   if (in.apid_map_size() == 0) {
@@ -205,6 +206,8 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   if (tr.has_reorder_window_packets()) c.tracker.reorderWindowPackets = tr.reorder_window_packets();
   if (tr.has_time_tolerance_ns()) c.tracker.timeToleranceNs = tr.time_tolerance_ns();
   if (tr.has_duplicate_history()) c.tracker.duplicateHistory = tr.duplicate_history();
+  if (tr.has_time_step_confirm_packets())
+    c.tracker.timeStepConfirmPackets = tr.time_step_confirm_packets();
   if (tr.has_reorder_timeout_s()) c.reorderTimeoutS = tr.reorder_timeout_s();
   loc.within({{"tracker", -1}}, [&] { c.tracker.validate(); });
   if (!(c.reorderTimeoutS > 0.0 && c.reorderTimeoutS <= 600.0))
@@ -213,6 +216,7 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   et->set_reorder_window_packets(c.tracker.reorderWindowPackets);
   et->set_time_tolerance_ns(c.tracker.timeToleranceNs);
   et->set_duplicate_history(c.tracker.duplicateHistory);
+  et->set_time_step_confirm_packets(c.tracker.timeStepConfirmPackets);
   et->set_reorder_timeout_s(c.reorderTimeoutS);
 
   const auto& tf = in.transfer_functions();
@@ -326,6 +330,9 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   eo->set_publish_gse(c.output.publishGse);
   eo->set_send_high_water_mark(c.publisher.sendHighWaterMark);
   eo->set_queue_messages(static_cast<std::int32_t>(c.publisher.queueCapacity));
+  eo->set_queue_bytes(c.publisher.queueBytes);
+  eo->set_retained_resend_interval_s(
+      static_cast<double>(c.publisher.retainedResendInterval.count()) / 1000.0);
   eo->set_linger_s(static_cast<double>(c.publisher.linger.count()) / 1000.0);
   eo->set_status_interval_s(c.output.statusIntervalS);
   if (o.has_curve()) *eo->mutable_curve() = o.curve();
@@ -349,6 +356,21 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   if (c.queuePacketsPerSpacecraft < 16 || c.queuePacketsPerSpacecraft > 1'000'000)
     loc.fail({{"queues", -1}, {"packets_per_spacecraft", -1}}, "must be 16..1000000", "use 4096 (the default)");
   eff.mutable_queues()->set_packets_per_spacecraft(c.queuePacketsPerSpacecraft);
+  // Octet bounds: at least one largest packet (an empty queue takes any one item anyway), at most
+  // 16 GiB (a typing error, not a plan: the defaults keep staffd under 256 MiB,
+  // docs/operations.md).
+  constexpr std::uint64_t kMinQueueBytes = 65536, kMaxQueueBytes = 16ull << 30;
+  if (in.queues().has_bytes_per_spacecraft())
+    c.queueBytesPerSpacecraft = in.queues().bytes_per_spacecraft();
+  if (c.queueBytesPerSpacecraft < kMinQueueBytes || c.queueBytesPerSpacecraft > kMaxQueueBytes)
+    loc.fail({{"queues", -1}, {"bytes_per_spacecraft", -1}}, "must be 65536..17179869184 octets",
+             "use 8388608 (8 MiB, the default)");
+  if (in.queues().has_ingest_bytes()) c.ingestQueueBytes = in.queues().ingest_bytes();
+  if (c.ingestQueueBytes < kMinQueueBytes || c.ingestQueueBytes > kMaxQueueBytes)
+    loc.fail({{"queues", -1}, {"ingest_bytes", -1}}, "must be 65536..17179869184 octets",
+             "use 16777216 (16 MiB, the default)");
+  eff.mutable_queues()->set_bytes_per_spacecraft(c.queueBytesPerSpacecraft);
+  eff.mutable_queues()->set_ingest_bytes(c.ingestQueueBytes);
 
   if (in.has_journal()) {
     v1::JournalConfig j = in.journal();
@@ -364,7 +386,20 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
                     : c.journal.fsync == JournalFsync::kNever ? v1::JournalConfig::NEVER
                                                               : v1::JournalConfig::INTERVAL);
       ej->set_fsync_interval_s(c.journal.fsyncIntervalS);
+      ej->set_resume_wait_s(c.journal.resumeWaitS);
     }
+  }
+
+  {
+    std::string w = in.fft().wisdom_file();
+    if (!w.empty() && w != "off" && !std::filesystem::path(w).is_absolute())
+      w = (std::filesystem::path(baseDir) / w).lexically_normal().string();
+    const bool measure = in.fft().effort() == v1::FftConfig::MEASURE;
+    c.fftWisdomFile = measure ? calibration::resolveWisdomPath(w) : std::string();
+    eff.mutable_fft()->set_effort(measure ? v1::FftConfig::MEASURE : v1::FftConfig::ESTIMATE);
+    eff.mutable_fft()->set_wisdom_file(c.fftWisdomFile.empty() ? "off" : c.fftWisdomFile);
+    for (auto& p : c.spacecraft)
+      p.deconvolver.effort = measure ? calibration::FftEffort::kMeasure : calibration::FftEffort::kEstimate;
   }
 
   for (auto& p : c.spacecraft) p.gseHighPassHz = c.gseHighPassHz;
@@ -411,6 +446,15 @@ std::vector<int> DaemonConfig::spacecraftIds() const {
 }
 
 DaemonConfig loadDaemonConfig(const std::string& path, const std::string& presetOverride) {
+  // A directory or a device reads as an empty file: staffd would start on the defaults.
+  std::error_code ec;
+  const auto kind = std::filesystem::status(path, ec).type();
+  if (kind == std::filesystem::file_type::directory)
+    throw ConfigFileError(path, 0, 0, "--config: is a directory, not a configuration file",
+                          "give the text-format configuration file, e.g. config/staffd.textproto");
+  if (kind == std::filesystem::file_type::character || kind == std::filesystem::file_type::block)
+    throw ConfigFileError(path, 0, 0, "--config: is a device (such as /dev/null), not a configuration file",
+                          "give the text-format configuration file, e.g. config/staffd.textproto");
   std::ifstream in(path);
   if (!in) throw ConfigFileError(path, 0, 0, "cannot read the configuration file", "check the path given to --config");
   std::stringstream ss;
