@@ -24,3 +24,5 @@ target_link_libraries(staffd PRIVATE staff_cli_common staff::transport staff_war
 target_compile_definitions(staffd PRIVATE STAFF_VERSION="${PROJECT_VERSION}")
 target_sources(staff PRIVATE staff/SimCommand.cpp staff/ScenarioFile.cpp)
 target_link_libraries(staff PRIVATE staff::simulation)
+target_sources(staff PRIVATE staff/MonitorsCommand.cpp)
+target_link_libraries(staff PRIVATE staff::monitor_stage)

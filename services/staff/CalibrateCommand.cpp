@@ -432,7 +432,7 @@ int calibratePackets(int argc, char** argv, const Args& args, const std::string&
   summary.add("other_spacecraft_items_ignored", otherSpacecraft)
       .add("skipped_bytes", reader.stats().skippedBytes);
   std::fprintf(stderr, "%s\n", summary.str().c_str());
-  const std::uint64_t valid = c.accepted[0] + c.accepted[1] + c.accepted[2];
+  const std::uint64_t valid = c.accepted[0] + c.accepted[1] + c.accepted[2] + c.accepted[3];
   const bool input = rawInputAcceptable("calibrate", file, reader, valid, policy);
   return input && !reader.inputError() ? 0 : 1;
 }

@@ -12,5 +12,6 @@ int tapCommand(int argc, char** argv);
 int calibrateCommand(int argc, char** argv);
 int simCommand(int argc, char** argv);
 int keygenCommand(int argc, char** argv);
+int monitorsCommand(int argc, char** argv);
 
 }  // namespace staff::cli

@@ -1,6 +1,7 @@
 // staff decode FILE: raw packet file -> CSV of vector samples on stdout, JSON summary on stderr.
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <variant>
 
 #include "common/Args.hpp"
@@ -16,19 +17,20 @@ namespace {
 
 constexpr const char* kHelp =
     R"(usage: staff decode FILE [--apid APID=SC:KIND ...] [--reorder-window N] [--time-step-confirm N]
-                    [--max-skipped-fraction F] [--allow-cut-ends]
+                    [--max-skipped-fraction F] [--allow-cut-ends] [--fgm-csv PATH]
 
 Decodes a raw packet file (ICD 1: concatenated CCSDS packets) and writes one CSV row per vector
 sample on stdout:
   apid,seq_count,sc,rate,compression,segment,tt2000_ns,x_count,y_count,z_count,flags
 rate and compression are the ICD codes (rate 0 = NBR, 1 = HBR; compression 0, 1, 2); segment
 numbers start at 1 per APID; flags is the decimal quality bit set (docs/icd.md). A JSON summary
-line goes to stderr. Exit status 0 when the file was read, even with rejected packets; 1 when it
+line goes to stderr (FGM vector packets, ICD 10, are counted there: accepted.fgm, fgm_vectors,
+fgm_invalid_vectors). Exit status 0 when the file was read, even with rejected packets; 1 when it
 is not a raw packet file (no valid packet, "no CCSDS packet found in the first 64 KiB; this looks
 like CSV text ..."), ends inside a packet, or more than F of its octets are garbage.
 
   --apid APID=SC:KIND   map an APID (decimal or 0x hex) to spacecraft 1-4 and kind
-                        science|sun_pulse|attitude; repeatable; replaces the default map
+                        science|sun_pulse|attitude|fgm; repeatable; replaces the default map
                         (APID = 0x100 * SC + kind code)
   --reorder-window N    science packets held for re-ordering (default 8)
   --time-step-confirm N a packet whose time does not follow on changes its stream's time base
@@ -38,13 +40,17 @@ like CSV text ..."), ends inside a packet, or more than F of its octets are garb
                         wrong input (default 0.1; 1 accepts any)
   --allow-cut-ends      FILE is a byte range of a longer recording: a packet cut at its start or
                         end is skipped, not an error
+  --fgm-csv PATH        also write one CSV row per FGM vector (ICD 10) to PATH:
+                          apid,seq_count,sc,period_us,tt2000_ns,bx_nt,by_nt,bz_nt,valid
+                        B in GSE, nT, the binary32 values exactly; valid 0 for a vector FGM
+                        flagged invalid (a NaN component)
 )";
 
 }  // namespace
 
 int decodeCommand(int argc, char** argv) {
   Args args(argc, argv, 2, {"help", "allow-cut-ends"},
-            {"apid", "reorder-window", "time-step-confirm", "max-skipped-fraction"});
+            {"apid", "reorder-window", "time-step-confirm", "max-skipped-fraction", "fgm-csv"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
@@ -62,9 +68,36 @@ int decodeCommand(int argc, char** argv) {
   telemetry::RawFileReader reader(in, telemetry::RawInputPolicy::kSniffBytes);
   CsvWriter csv(stdout);
   csv.raw("apid,seq_count,sc,rate,compression,segment,tt2000_ns,x_count,y_count,z_count,flags\n");
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> fgmFile(nullptr, &std::fclose);
+  std::unique_ptr<CsvWriter> fgmCsv;
+  if (const auto fgmPath = args.option("fgm-csv")) {
+    fgmFile.reset(std::fopen(fgmPath->c_str(), "w"));
+    if (!fgmFile) {
+      std::fprintf(stderr, "staff decode: cannot write %s\n", fgmPath->c_str());
+      return 1;
+    }
+    fgmCsv = std::make_unique<CsvWriter>(fgmFile.get());
+    fgmCsv->raw("apid,seq_count,sc,period_us,tt2000_ns,bx_nt,by_nt,bz_nt,valid\n");
+  }
   std::vector<telemetry::FrontEndItem> items;
+  auto emitFgm = [&](const telemetry::FgmPacket& p) {
+    for (int k = 0; k < p.n; ++k) {
+      const auto& b = p.b[static_cast<std::size_t>(k)];
+      fgmCsv->field(static_cast<unsigned>(p.header.apid))
+          .field(static_cast<unsigned>(p.header.sequenceCount))
+          .field(static_cast<unsigned>(p.spacecraft))
+          .field(static_cast<std::uint64_t>(p.periodUs))
+          .field(p.vectorTime(k))
+          .field(static_cast<double>(b[0]))
+          .field(static_cast<double>(b[1]))
+          .field(static_cast<double>(b[2]))
+          .field(telemetry::FgmPacket::valid(b) ? 1 : 0);
+      fgmCsv->endRow();
+    }
+  };
   auto emit = [&](const std::vector<telemetry::FrontEndItem>& released) {
     for (const auto& item : released) {
+      if (const auto* f = std::get_if<telemetry::FgmPacket>(&item); f && fgmCsv) emitFgm(*f);
       const auto* t = std::get_if<telemetry::TrackedScience>(&item);
       if (!t) continue;
       const auto& p = t->packet;
@@ -95,7 +128,8 @@ int decodeCommand(int argc, char** argv) {
   items.clear();
   frontEnd.flush(items);
   emit(items);
-  const bool outputOk = csv.flush();
+  const bool outputOk =
+      csv.flush() && (!fgmCsv || (fgmCsv->flush() && std::fflush(fgmFile.get()) == 0));
 
   const auto& c = frontEnd.counters();
   const auto& rs = reader.stats();
@@ -103,7 +137,10 @@ int decodeCommand(int argc, char** argv) {
   for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
     rejected.add(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)), c.rejected[r]);
   JsonObject accepted;
-  accepted.add("science", c.accepted[0]).add("sun_pulse", c.accepted[1]).add("attitude", c.accepted[2]);
+  accepted.add("science", c.accepted[0])
+      .add("sun_pulse", c.accepted[1])
+      .add("attitude", c.accepted[2])
+      .add("fgm", c.accepted[3]);
   JsonObject summary;
   summary.add("file", path)
       .add("bytes", rs.bytesRead)
@@ -116,8 +153,10 @@ int decodeCommand(int argc, char** argv) {
       .add("segments", c.segments)
       .add("gaps", c.gaps)
       .add("missing_samples", c.missingSamples)
-      .add("time_steps", c.timeSteps[0] + c.timeSteps[1] + c.timeSteps[2])
+      .add("time_steps", c.timeSteps[0] + c.timeSteps[1] + c.timeSteps[2] + c.timeSteps[3])
       .add("samples", c.samples)
+      .add("fgm_vectors", c.fgmVectors)
+      .add("fgm_invalid_vectors", c.fgmInvalidVectors)
       .add("skipped_bytes", rs.skippedBytes)
       .add("resyncs", rs.resyncs)
       .add("truncated_tail_bytes", rs.truncatedTailBytes)
@@ -131,7 +170,7 @@ int decodeCommand(int argc, char** argv) {
     std::fprintf(stderr, "staff decode: could not write the CSV output\n");
     return 1;
   }
-  const std::uint64_t valid = c.accepted[0] + c.accepted[1] + c.accepted[2];
+  const std::uint64_t valid = c.accepted[0] + c.accepted[1] + c.accepted[2] + c.accepted[3];
   return rawInputAcceptable("decode", path, reader, valid, policy) ? 0 : 1;
 }
 

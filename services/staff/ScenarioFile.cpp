@@ -2,11 +2,10 @@
 // file and line of any value that cannot be used (like transport/DaemonConfig.cpp).
 #include "staff/ScenarioFile.hpp"
 
-#include "transport/TextFormatLocation.hpp"
-
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <utility>
@@ -15,6 +14,7 @@
 #include "core/Error.hpp"
 #include "staff/v1/scenario.pb.h"
 #include "transport/DaemonConfig.hpp"
+#include "transport/TextFormatLocation.hpp"
 
 namespace staff::cli {
 namespace {
@@ -156,6 +156,22 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
   if (ins.has_oversampling()) s.instrument.oversampling = static_cast<int>(ins.oversampling());
   if (ins.has_oversampling() && ins.oversampling() == 0)
     throw core::ConfigError("instrument.oversampling", "must be 1..64", "leave it out for the default");
+
+  if (in.has_fgm()) {
+    const auto& f = in.fgm();
+    s.fgm.enabled = true;
+    if (f.has_period_us()) s.fgm.periodUs = f.period_us();
+    if (f.has_period_us() && f.period_us() == 0)
+      throw core::ConfigError("fgm.period_us", "must be 1..4000000 (ICD 10: > 0)",
+                              "leave it out for 44643 (22.4 Hz)");
+    s.fgm.vectorsPerPacket =
+        static_cast<int>(std::min<std::uint32_t>(f.vectors_per_packet(), 1u << 30));
+    s.fgm.noiseRmsNt = vec(f.noise_rms_nt());
+    s.fgm.offsetNt = vec(f.offset_nt());
+    s.fgm.gainError = vec(f.gain_error());
+    s.fgm.timingErrorS = vec(f.timing_error_s());
+    s.fgm.spinPhaseErrorDeg = f.spin_phase_error_deg();
+  }
   return s;
 }
 

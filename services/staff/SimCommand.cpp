@@ -2,6 +2,7 @@
 // or live to a daemon at real-time pace times X. Wiring only: the model is staff_simulation.
 #include <zmq.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,9 +14,9 @@
 #include "common/CsvWriter.hpp"
 #include "common/Json.hpp"
 #include "common/SignalStop.hpp"
-#include "staff/PushSocket.hpp"
 #include "simulation/StreamSimulator.hpp"
 #include "staff/Commands.hpp"
+#include "staff/PushSocket.hpp"
 #include "staff/ScenarioFile.hpp"
 #include "transport/DaemonConfig.hpp"
 #include "transport/ReplayOptions.hpp"
@@ -144,7 +145,7 @@ int simCommand(int argc, char** argv) {
   const auto wall0 = Clock::now();
   auto lastProgress = wall0;
   transport::ReplayPacer pacer(speed);
-  std::uint64_t written[4] = {0, 0, 0, 0};  // by PacketKind value
+  std::array<std::uint64_t, 1 + telemetry::kPacketKindCount> written{};  // by PacketKind value
   std::uint64_t bytes = 0;
   bool ok = true;
   simulation::SimBatch batch;
@@ -162,7 +163,7 @@ int simCommand(int argc, char** argv) {
         }
         if (!sendPacket(push->socket, p.bytes)) break;
       }
-      ++written[static_cast<int>(p.kind) & 3];
+      ++written[static_cast<std::size_t>(p.kind)];
       bytes += p.bytes.size();
     }
     if (truth)
@@ -171,9 +172,10 @@ int simCommand(int argc, char** argv) {
     const auto now = Clock::now();
     if (!args.flag("quiet") && now - lastProgress >= std::chrono::seconds(1)) {
       lastProgress = now;
-      std::fprintf(stderr, "staff sim: %5.1f%%  %llu samples  %llu packets\n", 100.0 * sim.fraction(),
-                   static_cast<unsigned long long>(sim.counters().samples),
-                   static_cast<unsigned long long>(written[1] + written[2] + written[3]));
+      std::fprintf(
+          stderr, "staff sim: %5.1f%%  %llu samples  %llu packets\n", 100.0 * sim.fraction(),
+          static_cast<unsigned long long>(sim.counters().samples),
+          static_cast<unsigned long long>(written[1] + written[2] + written[3] + written[4]));
     }
   }
   if (truth) ok = truth->flush() && ok;
@@ -181,7 +183,10 @@ int simCommand(int argc, char** argv) {
   const double seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
   const auto& c = sim.counters();
   JsonObject packets;
-  packets.add("science", written[1]).add("sun_pulse", written[2]).add("attitude", written[3]);
+  packets.add("science", written[1])
+      .add("sun_pulse", written[2])
+      .add("attitude", written[3])
+      .add("fgm", written[4]);
   JsonObject dropped;
   dropped.add("science_lost", c.sciencePacketsLost)
       .add("attitude_lost", c.attitudePacketsLost)

@@ -23,7 +23,11 @@ telemetry::ApidMap apidMapFromArgs(const Args& args) {
     if (kind == "science") k = telemetry::PacketKind::kScience;
     else if (kind == "sun_pulse") k = telemetry::PacketKind::kSunPulse;
     else if (kind == "attitude") k = telemetry::PacketKind::kAttitude;
-    else throw UsageError("--apid kind must be science, sun_pulse or attitude, got '" + kind + "'");
+    else if (kind == "fgm")
+      k = telemetry::PacketKind::kFgm;
+    else
+      throw UsageError("--apid kind must be science, sun_pulse, attitude or fgm, got '" + kind +
+                       "'");
     if (apid < 0 || apid > 2047) throw UsageError("--apid APID must be 0..2047, got '" + s + "'");
     map.set(static_cast<std::uint16_t>(apid), telemetry::ApidEntry{static_cast<std::uint8_t>(sc), k});
   }

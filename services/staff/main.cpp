@@ -24,6 +24,8 @@ constexpr Command kCommands[] = {
     {"replay", staff::cli::replayCommand, "push a raw packet file to a daemon at its recorded pace"},
     {"record", staff::cli::recordCommand, "record raw packets from ZeroMQ to (rotating) files"},
     {"tap", staff::cli::tapCommand, "print a daemon's published messages, report sequence gaps"},
+    {"monitors", staff::cli::monitorsCommand,
+     "science monitors (STAFF-FGM cross-calibration, polarisation) on a raw packet file"},
     {"sim", staff::cli::simCommand, "simulate a scenario's packet stream (file or live) and its truth"},
     {"keygen", staff::cli::keygenCommand, "write a ZeroMQ CURVE key pair (NAME.secret 0600, NAME.pub)"},
 };

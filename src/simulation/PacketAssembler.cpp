@@ -1,4 +1,4 @@
-// Science, sun-pulse and attitude packets of the simulated stream.
+// Science, sun-pulse, attitude and FGM packets of the simulated stream.
 #include "simulation/PacketAssembler.hpp"
 
 #include <algorithm>
@@ -100,6 +100,21 @@ SimPacket PacketAssembler::attitude(core::Tt2000Ns validFrom, double raDeg, doub
   p.bytes = telemetry::encodeAttitudePacket(apid(PacketKind::kAttitude), sequence_[2], validFrom, spacecraft_, raDeg, decDeg);
   sequence_[2] = static_cast<std::uint16_t>((sequence_[2] + 1) % telemetry::kSequenceModulus);
   p.lost = loss_.bernoulli(spec_.packetLossProbability);
+  return p;
+}
+
+SimPacket PacketAssembler::fgm(core::Tt2000Ns firstVector, std::uint32_t periodUs,
+                               std::span<const std::array<float, 3>> b) {
+  const auto a = apids_.apidFor(spacecraft_, PacketKind::kFgm);
+  if (!a)
+    throw core::ConfigError(
+        "apids", "no APID for spacecraft " + std::to_string(spacecraft_) + " fgm packets",
+        "map the FGM kind (ICD 10) of the simulated spacecraft in the daemon configuration");
+  SimPacket p;
+  p.kind = PacketKind::kFgm;
+  p.emitTime = firstVector + static_cast<core::Tt2000Ns>(b.size() - 1) * periodUs * 1000;
+  p.bytes = telemetry::encodeFgmPacket(*a, sequence_[3], firstVector, spacecraft_, periodUs, b);
+  sequence_[3] = static_cast<std::uint16_t>((sequence_[3] + 1) % telemetry::kSequenceModulus);
   return p;
 }
 

@@ -1,9 +1,10 @@
 // PacketAssembler: ADC counts into science packets through the on-board delta encoder, and the
-// sun-pulse and attitude packets, with per-APID sequence counts and losses in transit.
+// sun-pulse, attitude and FGM packets, with per-APID sequence counts and losses in transit.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "simulation/RandomStream.hpp"
@@ -42,6 +43,10 @@ class PacketAssembler {
 
   SimPacket sunPulse(core::Tt2000Ns time, std::uint32_t periodUs, bool dropped);
   SimPacket attitude(core::Tt2000Ns validFrom, double raDeg, double decDeg);
+  // An FGM vector packet (ICD 10), emitted at its last vector's time; never lost. Throws
+  // core::ConfigError when the APID map has no FGM APID for the spacecraft.
+  SimPacket fgm(core::Tt2000Ns firstVector, std::uint32_t periodUs,
+                std::span<const std::array<float, 3>> b);
 
  private:
   bool emit(std::vector<SimPacket>& out);
@@ -51,7 +56,7 @@ class PacketAssembler {
   std::uint8_t spacecraft_ = 1;
   telemetry::ApidMap apids_;           // APID per kind for this spacecraft
   RandomStream loss_;                  // packet losses in transit
-  std::array<std::uint16_t, 3> sequence_{};  // next count per kind (science, sun, attitude)
+  std::array<std::uint16_t, 4> sequence_{};  // next count per kind (science, sun, attitude, FGM)
   core::BitRate rate_ = core::BitRate::kNbr;
   core::SampleClock clock_;            // the segment's sample clock
   std::int64_t nextIndex_ = 0;         // segment index of the next sample

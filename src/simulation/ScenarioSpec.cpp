@@ -153,6 +153,36 @@ void ScenarioSpec::validate() const {
 
   if (instrument.oversampling < 0 || instrument.oversampling > 64)
     bad("instrument.oversampling", "must be 1..64 (0 = the default)", "write oversampling: 8");
+
+  if (fgm.enabled) {
+    if (fgm.periodUs < 1 || fgm.periodUs > 4'000'000)
+      bad("fgm.period_us", "must be 1..4000000 microseconds (ICD 10: > 0; 4 s is spin resolution)",
+          "write period_us: 44643 (22.4 Hz)");
+    if (fgm.vectorsPerPacket < 0 || fgm.vectorsPerPacket > telemetry::kMaxFgmVectorsPerPacket)
+      bad("fgm.vectors_per_packet", "must be 1..2048 (ICD 10; 0 = about one second)",
+          "write vectors_per_packet: 0");
+    if (!fgm.noiseRmsNt.allFinite() || (fgm.noiseRmsNt.array() < 0.0).any())
+      bad("fgm.noise_rms_nt", "must be finite and >= 0 per axis",
+          "write noise_rms_nt { x: 0.01 y: 0.01 z: 0.01 }");
+    if (!fgm.offsetNt.allFinite() || (fgm.offsetNt.array().abs() > 1e4).any())
+      bad("fgm.offset_nt", "must be finite, at most 1e4 nT per axis",
+          "write offset_nt { x: 0 y: 0 z: 0 }");
+    if (!fgm.gainError.allFinite() || (fgm.gainError.array() <= -1.0).any() ||
+        (fgm.gainError.array() > 10.0).any())
+      bad("fgm.gain_error", "must be above -1 and at most 10 per axis (relative)",
+          "write gain_error { x: 0.015 y: 0.015 z: 0.015 }");
+    if (!fgm.timingErrorS.allFinite() || (fgm.timingErrorS.array().abs() > 1.0).any())
+      bad("fgm.timing_error_s", "must be finite, at most 1 s per axis",
+          "write timing_error_s { x: 0 y: 0 z: 0 }");
+    if (!finite(fgm.spinPhaseErrorDeg) || std::abs(fgm.spinPhaseErrorDeg) > 180.0)
+      bad("fgm.spin_phase_error_deg", "must be -180..180", "write spin_phase_error_deg: 2");
+  }
+}
+
+int FgmSpec::vectorsPerPacketValue() const {
+  if (vectorsPerPacket > 0) return vectorsPerPacket;
+  const long n = std::lround(1e6 / static_cast<double>(std::max<std::uint32_t>(periodUs, 1)));
+  return static_cast<int>(std::clamp<long>(n, 1, telemetry::kMaxFgmVectorsPerPacket));
 }
 
 }  // namespace staff::simulation

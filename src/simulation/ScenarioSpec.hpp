@@ -113,6 +113,20 @@ struct InstrumentSpec {
   int oversamplingAt(core::BitRate rate) const;
 };
 
+// The FGM vector stream (ICD 10) made from the field (scenario.proto SimFgm): the component c of
+// vector k is (1 + gainError_c) (Rs B(t_k + timingErrorS_c))_c + offsetNt_c + noiseRmsNt_c N(0, 1).
+struct FgmSpec {
+  bool enabled = false;            // scenario has an fgm section
+  std::uint32_t periodUs = 44643;  // 22.4 Hz
+  int vectorsPerPacket = 0;        // 0 = round(1 s / period), at least 1
+  Eigen::Vector3d noiseRmsNt = Eigen::Vector3d::Zero();
+  Eigen::Vector3d offsetNt = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gainError = Eigen::Vector3d::Zero();
+  Eigen::Vector3d timingErrorS = Eigen::Vector3d::Zero();
+  double spinPhaseErrorDeg = 0.0;
+  int vectorsPerPacketValue() const;
+};
+
 struct ScenarioSpec {
   std::string name;
   std::string description;
@@ -130,6 +144,7 @@ struct ScenarioSpec {
   SensorNoiseSpec sensorNoise;
   TelemetrySpec telemetry;
   InstrumentSpec instrument;
+  FgmSpec fgm;  // FGM vector packets (ICD 10), when enabled
 
   // Throws core::ConfigError whose field is the scenario.proto path of the value
   // ("spin.period_s", "waves[1].frequency_hz") with the fix.

@@ -17,7 +17,7 @@ namespace staff::simulation {
 struct SimPacket {
   core::Tt2000Ns emitTime = 0;  // when it leaves the spacecraft: a science packet when its last
                                 // sample is taken, a sun pulse at the pulse, an attitude at its
-                                // valid-from time
+                                // valid-from time, an FGM packet when its last vector is taken
   telemetry::PacketKind kind = telemetry::PacketKind::kScience;
   bool lost = false;  // not delivered: lost in transit (the sequence count was used), or a sun
                       // pulse that was dropped on board (no packet; the spin turned all the same)
@@ -65,6 +65,8 @@ struct SimCounters {
   std::uint64_t sunPulsesDropped = 0;    // of those, no packet
   std::uint64_t attitudePackets = 0;     // produced (delivered + lost)
   std::uint64_t attitudePacketsLost = 0;
+  std::uint64_t fgmPackets = 0;  // FGM vector packets (ICD 10), never lost
+  std::uint64_t fgmVectors = 0;
   std::uint64_t clippedSamples = 0;      // a component outside the ADC range
   std::uint64_t slewLimitedSamples = 0;  // a component's delta at a limit
   std::uint64_t segments = 0;            // rate segments begun

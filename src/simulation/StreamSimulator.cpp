@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <numbers>
 
 #include "calibration/InstrumentModel.hpp"
 #include "core/Error.hpp"
@@ -76,6 +78,18 @@ StreamSimulator::StreamSimulator(const ScenarioSpec& spec, const StreamGeometry&
     }
   }
   nextAttitudeTime_ = start_;
+  if (spec.fgm.enabled) {
+    if (!geometry.apids.apidFor(static_cast<std::uint8_t>(spec.spacecraft),
+                                telemetry::PacketKind::kFgm))
+      throw core::ConfigError(
+          "fgm",
+          "no FGM APID for spacecraft " + std::to_string(spec.spacecraft) + " in the APID map",
+          "map the FGM kind (ICD 10) in the daemon configuration's apid_map, or leave fgm out");
+    const core::Tt2000Ns period = static_cast<core::Tt2000Ns>(spec.fgm.periodUs) * 1000;
+    fgmVectors_ = (end_ - start_ + period - 1) / period;
+    fgmNoiseKey_ = RandomStream::mix(spec.seed ^ RandomStream::hash("fgm_noise"));
+    fgmBuf_.reserve(static_cast<std::size_t>(spec.fgm.vectorsPerPacketValue()));
+  }
 }
 
 StreamSimulator::~StreamSimulator() = default;
@@ -135,7 +149,8 @@ bool StreamSimulator::next(SimBatch& out) {
   if (finished_) return false;
   if (segmentIndex_ == segments_.size()) {
     pulses_.ensureThrough(end_);
-    emitDue(end_ - 1, out);
+    emitDue(std::numeric_limits<core::Tt2000Ns>::max(),
+            out);  // FGM vectors too, whatever their CUC rounding
     finished_ = true;
     return true;
   }
@@ -259,8 +274,79 @@ std::optional<core::Tt2000Ns> StreamSimulator::nextAttitudeAfter(core::Tt2000Ns 
   return next;
 }
 
+StreamSimulator::FgmPacketPlan StreamSimulator::fgmPlan() const {
+  const std::int64_t perPacket = spec_.fgm.vectorsPerPacketValue();
+  const core::Tt2000Ns period = static_cast<core::Tt2000Ns>(spec_.fgm.periodUs) * 1000;
+  FgmPacketPlan p;
+  p.firstIndex = nextFgm_ * perPacket;
+  p.n = static_cast<int>(std::min<std::int64_t>(perPacket, fgmVectors_ - p.firstIndex));
+  p.first = onCucTick(start_ + p.firstIndex * period);
+  p.emit = p.first + (p.n - 1) * period;
+  return p;
+}
+
+SimPacket StreamSimulator::makeFgm(const FgmPacketPlan& plan) {
+  const FgmSpec& f = spec_.fgm;
+  const double band = 0.45e6 / static_cast<double>(f.periodUs);
+  const bool oneTime =
+      f.timingErrorS.x() == f.timingErrorS.y() && f.timingErrorS.y() == f.timingErrorS.z();
+  const double c = std::cos(f.spinPhaseErrorDeg * std::numbers::pi / 180.0),
+               s = std::sin(f.spinPhaseErrorDeg * std::numbers::pi / 180.0);
+  Eigen::Matrix3d rz;
+  rz << c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0;
+  auto field = [&](double tS) {
+    Eigen::Vector3d b =
+        field_.dcGse(tS) + field_.wavesGse(tS, band) + field_.turbulenceGse(tS, band);
+    if (f.spinPhaseErrorDeg != 0.0) {
+      const Eigen::Matrix3d r = attitude_.sr2ToGse(start_ + secondsToNs(tS))->matrix();
+      b = r * rz * r.transpose() * b;
+    }
+    return b;
+  };
+  fgmBuf_.clear();
+  for (int i = 0; i < plan.n; ++i) {
+    const core::Tt2000Ns t = plan.first + static_cast<core::Tt2000Ns>(i) * f.periodUs * 1000;
+    const double tS = static_cast<double>(t - start_) * 1e-9;
+    const std::int64_t k = plan.firstIndex + i;
+    std::array<float, 3> v{};
+    const Eigen::Vector3d same = oneTime ? field(tS + f.timingErrorS.x()) : Eigen::Vector3d::Zero();
+    for (int a = 0; a < 3; ++a) {
+      const Eigen::Vector3d b = oneTime ? same : field(tS + f.timingErrorS(a));
+      double x = (1.0 + f.gainError(a)) * b(a) + f.offsetNt(a);
+      if (f.noiseRmsNt(a) > 0.0)
+        x += f.noiseRmsNt(a) * RandomStream::normalAt(fgmNoiseKey_ + static_cast<std::uint64_t>(a),
+                                                      static_cast<std::uint64_t>(k));
+      v[static_cast<std::size_t>(a)] = static_cast<float>(x);
+    }
+    fgmBuf_.push_back(v);
+  }
+  ++nextFgm_;
+  ++counters_.fgmPackets;
+  counters_.fgmVectors += static_cast<std::uint64_t>(plan.n);
+  return assembler_.fgm(plan.first, f.periodUs, fgmBuf_);
+}
+
 void StreamSimulator::emitDue(core::Tt2000Ns upTo, SimBatch& out) {
   for (;;) {
+    if (nextFgm_ * spec_.fgm.vectorsPerPacketValue() < fgmVectors_) {
+      // FGM packets go first when they are due before the next pulse and attitude (same time:
+      // first).
+      const FgmPacketPlan plan = fgmPlan();
+      const auto& stored = pulses_.pulses();
+      const std::int64_t idx = stored.empty() ? -1 : nextPulse_ - stored.front().number;
+      const bool pulseEarlier = idx >= 0 && idx < static_cast<std::int64_t>(stored.size()) &&
+                                stored[static_cast<std::size_t>(idx)].time < plan.emit &&
+                                stored[static_cast<std::size_t>(idx)].time <= upTo &&
+                                stored[static_cast<std::size_t>(idx)].time < end_;
+      const bool attitudeEarlier =
+          haveAttitude_ && nextAttitudeTime_ < plan.emit && nextAttitudeTime_ <= upTo;
+      if (plan.emit <= upTo && !pulseEarlier && !attitudeEarlier) {
+        SimPacket p = makeFgm(plan);
+        lastEmit_ = std::max(lastEmit_, p.emitTime);
+        out.packets.push_back(std::move(p));
+        continue;
+      }
+    }
     const SunPulse* pulse = nullptr;
     const auto& stored = pulses_.pulses();
     if (!stored.empty()) {

@@ -25,7 +25,8 @@ namespace staff::simulation {
 // e^-30 ~ 1e-13 of the peak, below the rounding of the FFT itself.
 inline constexpr double kTailTimeConstants = 30.0;
 
-// Steps per block, at the oversampled rate F = M fs of the current rate segment (docs/simulation.md):
+// Steps per block, at the oversampled rate F = M fs of the current rate segment
+// (docs/simulation.md):
 //  1. t_j = segment start + j / F (exact rational clock); B_GSE(t_j) from FieldModel.
 //  2. B_SR2 = R(t_j)^T B_GSE, R = AttitudeHistory::sr2ToGse(t_j) (the pipeline's own class, fed the
 //     attitudes the packets carry, ICD 9 GSE construction).
@@ -36,8 +37,12 @@ inline constexpr double kTailTimeConstants = 30.0;
 //     pole), plus input-referred sensor noise shaped the same way.
 //  5. Every M-th oversampled output is an ADC sample: 16-bit counts, clipped; PacketAssembler cuts
 //     packets (on-board delta encoder), decides losses.
-//  6. Before a science packet (emitted when its last sample is taken) go the sun-pulse and
-//     attitude packets due by then.
+//  6. Before a science packet (emitted when its last sample is taken) go the sun-pulse,
+//     attitude and FGM packets due by then (an FGM packet is emitted at its last vector's time).
+//  FGM (scenario fgm, ICD 10): vectors at the FGM clock, packet j's first vector at
+//  start + j n period rounded to the CUC tick (the time its packet carries) and the others
+//  period after each other (as the decoder dates them); each the field of FieldModel below
+//  0.45 x the FGM rate (DC, waves, turbulence) with the planted errors of FgmSpec, in float.
 // Rate switches start a new segment (new clock at the switch time, new filter); the filter's
 // state across a switch is not modelled (the new segment starts as if its filter had always been
 // in). Segment starts and the scenario start are on CUC ticks, so whole-second packets carry
@@ -88,6 +93,14 @@ class StreamSimulator {
   void emitDue(core::Tt2000Ns upTo, SimBatch& out);
   // The next attitude packet time after t (repeats and changes), none at or past the end.
   std::optional<core::Tt2000Ns> nextAttitudeAfter(core::Tt2000Ns t) const;
+  // FGM packet nextFgm_: its first vector's time, vector count and emission time.
+  struct FgmPacketPlan {
+    core::Tt2000Ns first = 0, emit = 0;
+    int n = 0;
+    std::int64_t firstIndex = 0;  // index of its first vector in the scenario
+  };
+  FgmPacketPlan fgmPlan() const;
+  SimPacket makeFgm(const FgmPacketPlan& plan);
 
   ScenarioSpec spec_;
   StreamGeometry geometry_;
@@ -122,6 +135,10 @@ class StreamSimulator {
   core::Tt2000Ns nextAttitudeTime_ = 0;  // next attitude packet
   bool haveAttitude_ = true;             // nextAttitudeTime_ is inside the scenario
   core::Tt2000Ns lastEmit_ = 0;          // latest emission time so far
+  std::int64_t fgmVectors_ = 0;          // FGM vectors in the scenario (0: no FGM)
+  std::int64_t nextFgm_ = 0;             // number of the next FGM packet
+  std::uint64_t fgmNoiseKey_ = 0;        // counter-based FGM noise key
+  std::vector<std::array<float, 3>> fgmBuf_;  // the vectors of the FGM packet being made
   std::uint64_t totalSamples_ = 0;
   bool finished_ = false;
   SimCounters counters_;

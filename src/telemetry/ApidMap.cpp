@@ -10,7 +10,8 @@ namespace staff::telemetry {
 ApidMap ApidMap::defaults() {
   ApidMap m;
   for (std::uint8_t sc = 1; sc <= 4; ++sc) {
-    for (PacketKind k : {PacketKind::kScience, PacketKind::kSunPulse, PacketKind::kAttitude}) {
+    for (PacketKind k :
+         {PacketKind::kScience, PacketKind::kSunPulse, PacketKind::kAttitude, PacketKind::kFgm}) {
       m.set(static_cast<std::uint16_t>(0x100 * sc + static_cast<int>(k)), ApidEntry{sc, k});
     }
   }

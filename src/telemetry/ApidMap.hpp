@@ -19,7 +19,8 @@ class ApidMap {
   ApidMap() = default;
 
   // The project's default assignment (docs/icd.md): APID = 0x100 * spacecraft + kind, so
-  // 0x101 = SC1 science, 0x102 = SC1 sun pulse, 0x103 = SC1 attitude, ... 0x403 = SC4 attitude.
+  // 0x101 = SC1 science, 0x102 = SC1 sun pulse, 0x103 = SC1 attitude, 0x104 = SC1 FGM (ICD 10),
+  // ... 0x404 = SC4 FGM.
   static ApidMap defaults();
 
   // Adds or replaces an entry; throws core::ConfigError for an APID above 2047, a spacecraft outside

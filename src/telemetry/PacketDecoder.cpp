@@ -1,4 +1,4 @@
-// Packet decoder (ICD 2-8). Checks run in a fixed order so each rejection has one reason:
+// Packet decoder (ICD 2-8, 10). Checks run in a fixed order so each rejection has one reason:
 // length/header -> length field -> CRC -> APID -> kind -> spacecraft -> kind-specific fields.
 #include "telemetry/PacketDecoder.hpp"
 
@@ -80,6 +80,10 @@ double readBeDouble(const std::uint8_t* p) {
   return std::bit_cast<double>(u);
 }
 
+float readBeFloat(const std::uint8_t* p) {
+  return std::bit_cast<float>(readBe32(p));
+}
+
 }  // namespace
 
 PrimaryHeader parsePrimaryHeader(const std::uint8_t* p) {
@@ -125,6 +129,7 @@ DecodeStatus decodeScienceBlocks(std::span<const std::uint8_t> blocks, Compressi
 PacketDecoder::PacketDecoder(ApidMap map) : map_(std::move(map)) {
   for (auto& v : science_.counts) v.reserve(kMaxSamplesPerPacket);
   science_.flags.reserve(kMaxSamplesPerPacket);
+  fgm_.b.reserve(kMaxFgmVectorsPerPacket);
 }
 
 std::optional<RejectReason> checkFraming(std::span<const std::uint8_t> bytes) {
@@ -200,6 +205,29 @@ DecodeStatus PacketDecoder::decode(std::span<const std::uint8_t> bytes) {
       science_.shift = shift;
       science_.n = static_cast<std::uint16_t>(n);
       return st;
+    }
+    case PacketKind::kFgm: {
+      if (bytes.size() < kFgmFixedSize) return reject(RejectReason::kLength);
+      const std::uint32_t period = readBe32(d + 8);
+      const int n = readBe16(d + 12);
+      if (period == 0) return reject(RejectReason::kField);
+      if (n < 1 || n > kMaxFgmVectorsPerPacket) return reject(RejectReason::kCountRange);
+      if (crcAt - kPrimaryHeaderSize - 14 != 12 * static_cast<std::size_t>(n))
+        return reject(RejectReason::kBlockLength);
+      fgm_.header = h;
+      fgm_.cuc = cuc;
+      fgm_.time = core::cucToTt2000(cuc);
+      fgm_.spacecraft = sc;
+      fgm_.periodUs = period;
+      fgm_.n = static_cast<std::uint16_t>(n);
+      fgm_.b.resize(static_cast<std::size_t>(n));
+      fgm_.invalidVectors = 0;
+      const std::uint8_t* v = d + 14;
+      for (auto& x : fgm_.b) {
+        for (int c = 0; c < 3; ++c, v += 4) x[static_cast<std::size_t>(c)] = readBeFloat(v);
+        if (!FgmPacket::valid(x)) ++fgm_.invalidVectors;
+      }
+      return DecodeStatus{true, PacketKind::kFgm, RejectReason::kCrc, false};
     }
   }
   return reject(RejectReason::kKind);

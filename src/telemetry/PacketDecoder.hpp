@@ -1,4 +1,5 @@
-// Packet decoder: bytes of one CCSDS packet to a science, sun-pulse or attitude packet (ICD 2-8).
+// Packet decoder: bytes of one CCSDS packet to a science, sun-pulse, attitude or FGM vector packet
+// (ICD 2-8, 10).
 #pragma once
 
 #include <cstdint>
@@ -47,6 +48,7 @@ class PacketDecoder {
   const SciencePacket& science() const { return science_; }
   const SunPulsePacket& sunPulse() const { return sunPulse_; }
   const AttitudePacket& attitude() const { return attitude_; }
+  const FgmPacket& fgm() const { return fgm_; }
   const ApidMap& apidMap() const { return map_; }
 
  private:
@@ -54,6 +56,7 @@ class PacketDecoder {
   SciencePacket science_;     // last decoded science packet (vectors keep their capacity)
   SunPulsePacket sunPulse_;   // last decoded sun pulse
   AttitudePacket attitude_;   // last decoded attitude
+  FgmPacket fgm_;             // last decoded FGM vector packet (vectors keep their capacity)
 };
 
 }  // namespace staff::telemetry

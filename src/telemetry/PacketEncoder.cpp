@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <stdexcept>
 
 #include "core/Error.hpp"
 #include "telemetry/Crc16.hpp"
@@ -150,6 +151,27 @@ std::vector<std::uint8_t> encodeAttitudePacket(std::uint16_t apid, std::uint16_t
   out.push_back(spacecraft);
   putBeDouble(out, raDeg);
   putBeDouble(out, decDeg);
+  finishPacket(out);
+  return out;
+}
+
+std::vector<std::uint8_t> encodeFgmPacket(std::uint16_t apid, std::uint16_t sequenceCount,
+                                          core::Tt2000Ns firstVector, std::uint8_t spacecraft,
+                                          std::uint32_t periodUs,
+                                          std::span<const std::array<float, 3>> b) {
+  if (b.empty() || b.size() > static_cast<std::size_t>(kMaxFgmVectorsPerPacket))
+    throw std::invalid_argument("encodeFgmPacket: 1..2048 vectors (ICD 10)");
+  if (periodUs == 0)
+    throw std::invalid_argument("encodeFgmPacket: the sample period must be > 0 (ICD 10)");
+  std::vector<std::uint8_t> out;
+  out.reserve(kFgmFixedSize + 12 * b.size());
+  beginPacket(out, apid, sequenceCount, firstVector);
+  out.push_back(static_cast<std::uint8_t>(PacketKind::kFgm));
+  out.push_back(spacecraft);
+  putBe32(out, periodUs);
+  putBe16(out, static_cast<std::uint32_t>(b.size()));
+  for (const auto& v : b)
+    for (float c : v) putBe32(out, std::bit_cast<std::uint32_t>(c));
   finishPacket(out);
   return out;
 }

@@ -1,5 +1,5 @@
-// Packet encoder: the on-board semantics of ICD 4 (delta rounding, clamping, reconstruction tracking)
-// and packet assembly for all three kinds. Used by the simulator and the tests.
+// Packet encoder: the on-board semantics of ICD 4 (delta rounding, clamping, reconstruction
+// tracking) and packet assembly for all four kinds. Used by the simulator and the tests.
 #pragma once
 
 #include <array>
@@ -50,6 +50,14 @@ std::vector<std::uint8_t> encodeSunPulsePacket(std::uint16_t apid, std::uint16_t
 std::vector<std::uint8_t> encodeAttitudePacket(std::uint16_t apid, std::uint16_t sequenceCount,
                                                core::Tt2000Ns validFrom, std::uint8_t spacecraft,
                                                double raDeg, double decDeg);
+
+// FGM vector packet (ICD 10): 1..2048 vectors (GSE, nT), `periodUs` > 0 between them, the first
+// at `firstVector` (rounded to the nearest CUC tick on the wire). Throws std::invalid_argument
+// outside those ranges.
+std::vector<std::uint8_t> encodeFgmPacket(std::uint16_t apid, std::uint16_t sequenceCount,
+                                          core::Tt2000Ns firstVector, std::uint8_t spacecraft,
+                                          std::uint32_t periodUs,
+                                          std::span<const std::array<float, 3>> b);
 
 // Writes the primary header, the secondary header (CUC of `time`) into `out` (reserved by the caller)
 // and, once the body is appended, `finishPacket` fills in the length and the CRC.

@@ -1,4 +1,4 @@
-// Packet kinds, fields and rejection reasons of the DWP telemetry ICD (ICD 2-6, 8).
+// Packet kinds, fields and rejection reasons of the DWP telemetry ICD (ICD 2-6, 8, 10).
 #pragma once
 
 #include <array>
@@ -29,8 +29,12 @@ inline constexpr std::size_t kSunPulsePacketSize = kPrimaryHeaderSize + kSeconda
 inline constexpr std::size_t kAttitudePacketSize = kPrimaryHeaderSize + kSecondaryHeaderSize + 1 + 1 + 8 + 8 + kCrcSize;
 // Science packet: headers, kind, sc, rate, compression, shift, n (2), blocks, CRC.
 inline constexpr std::size_t kScienceFixedSize = kPrimaryHeaderSize + kSecondaryHeaderSize + 7 + kCrcSize;
+// FGM vector packet (ICD 10): headers, kind, sc, sample period (4), n (2), 12 n octets, CRC.
+inline constexpr std::size_t kFgmFixedSize = kPrimaryHeaderSize + kSecondaryHeaderSize + 8 + kCrcSize;
+inline constexpr int kMaxFgmVectorsPerPacket = 2048;
 
-enum class PacketKind : std::uint8_t { kScience = 0x01, kSunPulse = 0x02, kAttitude = 0x03 };
+enum class PacketKind : std::uint8_t { kScience = 0x01, kSunPulse = 0x02, kAttitude = 0x03, kFgm = 0x04 };
+inline constexpr std::size_t kPacketKindCount = 4;  // codes 1..4
 std::string_view packetKindName(PacketKind k);
 
 enum class Compression : std::uint8_t { kDelta12 = 0, kCoarseDelta12 = 1, kRaw16 = 2 };
@@ -42,13 +46,14 @@ enum class RejectReason : std::uint8_t {
   kKind,           // packet kind octet unknown, or not the kind the APID is configured for
   kSpacecraft,     // spacecraft octet not 1..4, or not the spacecraft the APID is configured for
   kApid,           // APID not in the configured map
-  kCountRange,     // science n outside 1..4096
-  kBlockLength,    // science component blocks do not fill the packet as n says
+  kCountRange,     // science n outside 1..4096, FGM n outside 1..2048
+  kBlockLength,    // science component blocks, FGM vectors do not fill the packet as n says
   kDecodedRange,   // a decoded count left 0..65535
   kDuplicate,      // same APID, sequence count and time as a packet already taken
   kLate,           // count and time behind the stream's position, beyond the reorder window
   kHeader,         // primary header fixed fields wrong: version, type, secondary flag, sequence flags
-  kField,          // a field value outside the ICD: rate, compression, shift, attitude angles
+  kField,          // a field value outside the ICD: rate, compression, shift, attitude angles,
+                   // a sun-pulse spin period or an FGM sample period of 0
   kTimeOutlier,    // ICD 8 v1.2: time did not follow on, and the packets after did not confirm it
 };
 inline constexpr std::size_t kRejectReasonCount = 13;
@@ -98,6 +103,25 @@ struct AttitudePacket {
   std::uint8_t spacecraft = 0;
   double raDeg = 0.0;    // right ascension, GEI J2000
   double decDeg = 0.0;   // declination, GEI J2000
+};
+
+// FGM vector packet (ICD 10): the fluxgate's calibrated field in GSE as its own ground chain
+// delivers it. The components are kept as sent (binary32), so that the decode is bit-exact.
+struct FgmPacket {
+  PrimaryHeader header;
+  core::CucTime cuc;
+  core::Tt2000Ns time = 0;         // the first vector's time
+  std::uint8_t spacecraft = 0;
+  std::uint32_t periodUs = 0;      // microseconds between vectors, > 0
+  std::uint16_t n = 0;             // vectors, 1..2048
+  std::vector<std::array<float, 3>> b;  // per vector Bx, By, Bz in GSE, nT; n of them
+  // Vectors with a component that is not finite: NaN marks a vector FGM flagged invalid (ICD 10);
+  // an infinity, which the ICD does not define, is taken the same way. Such a vector is not used.
+  std::uint16_t invalidVectors = 0;
+
+  // Time of vector k: the first vector's time plus k sample periods.
+  core::Tt2000Ns vectorTime(int k) const { return time + static_cast<core::Tt2000Ns>(k) * periodUs * 1000; }
+  static bool valid(const std::array<float, 3>& v);
 };
 
 // Big-endian field access (ICD: all multi-octet fields are big-endian).

@@ -363,14 +363,26 @@ void AuxStreamTracker::reset() {
 AuxStreamTracker::Key AuxStreamTracker::keyOf(const AuxPacket& p) {
   if (const auto* s = std::get_if<SunPulsePacket>(&p))
     return {s->header.sequenceCount, s->time, s->spinPeriodUs};
+  if (const auto* f = std::get_if<FgmPacket>(&p))
+    return {f->header.sequenceCount, f->time, f->periodUs,
+            static_cast<core::Tt2000Ns>(f->n) * f->periodUs * 1000};
   const auto& a = std::get<AttitudePacket>(p);
-  return {a.header.sequenceCount, a.time, 0};
+  return {a.header.sequenceCount, a.time, 0, 0};
 }
 
 bool AuxStreamTracker::fits(const Key& from, const Key& p) const {
   const core::Tt2000Ns gap = p.time - from.time;
   if (gap <= 0) return false;
   if (kind_ == AuxKind::kAttitude) return true;  // valid-from times: no cadence, only order
+  if (kind_ == AuxKind::kFgm) {
+    const std::int64_t d = countsAhead(from.seq, p.seq);
+    const std::int64_t late = gap - from.lengthNs;  // against the end of `from`
+    const std::int64_t tol = config_.timeToleranceNs;
+    if (d < 1 || d > kSequenceModulus / 2) return false;
+    if (p.periodUs != from.periodUs)
+      return late >= -tol && late <= (d - 1) * kMaxFgmPacketNs + d * tol;
+    return std::llabs(late - (d - 1) * from.lengthNs) <= d * tol;
+  }
   if (gap > kMaxPulseGapNs) return false;
   // A whole number of spins by the reported periods, as the spin model judges (docs/frames.md).
   const double lo = 1e-6 * std::min(from.periodUs, p.periodUs),

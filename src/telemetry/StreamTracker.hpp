@@ -151,13 +151,17 @@ class ScienceStreamTracker {
   TrackerEvents events_;
 };
 
-enum class AuxKind : std::uint8_t { kSunPulse, kAttitude };
-using AuxPacket = std::variant<SunPulsePacket, AttitudePacket>;
+enum class AuxKind : std::uint8_t { kSunPulse, kAttitude, kFgm };
+using AuxPacket = std::variant<SunPulsePacket, AttitudePacket, FgmPacket>;
 
-// Sun-pulse and attitude streams: no re-ordering; duplicates dropped; the time/count rule of ICD 8
-// v1.2 as for science. A sun pulse fits the position when its time is a whole number of spins
+// Sun-pulse, attitude and FGM streams: no re-ordering; duplicates dropped; the time/count rule of
+// ICD 8 v1.2 as for science. A sun pulse fits the position when its time is a whole number of spins
 // after the last pulse released (the reported periods, within a fiftieth of a spin) and at most
-// kMaxPulseGapNs later; an attitude packet fits when it is later. A packet neither fitting nor a
+// kMaxPulseGapNs later; an attitude packet fits when it is later; an FGM packet (ICD 10) fits as a
+// science packet does: its count follows on and its time is the last one's plus n sample periods
+// (within timeToleranceNs), or its count jumps by d and its time is where d - 1 skipped packets as
+// long as the last one would have put it (each within the tolerance; with another sample period,
+// anywhere up to d - 1 packets of kMaxFgmPacketNs). FGM packets have no segments (ICD 10). A packet neither fitting nor a
 // straggler is a candidate, held with the packets that follow on from it (count + 1, fitting it)
 // until timeStepConfirmPackets of them have come (released: a time step) or a packet fitting the
 // position comes (rejected as time outliers). Not thread-safe.
@@ -169,6 +173,8 @@ class AuxStreamTracker {
   // Allowance, in spins, for a pulse time against the reported periods (7.2 degrees: far more than
   // sun-sensor jitter, which the spin model judges to 0.1 degree; a random time passes 1 in 25).
   static constexpr double kPulseToleranceTurns = 0.02;
+  // Longest FGM packet: 2048 vectors at 4 s (spin resolution, the slowest FGM product ICD 10 names).
+  static constexpr core::Tt2000Ns kMaxFgmPacketNs = 2048LL * 4'000'000'000;
 
   explicit AuxStreamTracker(AuxKind kind, const TrackerConfig& config = {});
   TrackResult push(const AuxPacket& p, std::vector<AuxPacket>& released);
@@ -183,7 +189,8 @@ class AuxStreamTracker {
   struct Key {
     std::uint16_t seq = 0;
     core::Tt2000Ns time = 0;
-    std::uint32_t periodUs = 0;  // sun pulses: the reported spin period
+    std::uint32_t periodUs = 0;  // sun pulses: the reported spin period; FGM: the sample period
+    core::Tt2000Ns lengthNs = 0;  // FGM: n sample periods
   };
   static Key keyOf(const AuxPacket& p);
   bool fits(const Key& from, const Key& p) const;  // p continues from `from` (any count ahead)

@@ -1,6 +1,8 @@
 // Telemetry front end.
 #include "telemetry/TelemetryFrontEnd.hpp"
 
+#include <type_traits>
+
 namespace staff::telemetry {
 
 std::uint64_t FrontEndCounters::rejectedTotal() const {
@@ -98,6 +100,10 @@ void TelemetryFrontEnd::releaseAux(std::uint16_t apid, PacketKind kind,
     std::visit(
         [&](const auto& x) {
           keys_.emplace_back(x.header.sequenceCount, x.time);
+          if constexpr (std::is_same_v<std::decay_t<decltype(x)>, FgmPacket>) {
+            counters_.fgmVectors += x.n;
+            counters_.fgmInvalidVectors += x.invalidVectors;
+          }
           out.emplace_back(x);
         },
         a);
@@ -135,9 +141,14 @@ PacketOutcome TelemetryFrontEnd::push(std::span<const std::uint8_t> bytes, std::
       break;
     }
     case PacketKind::kSunPulse:
-    case PacketKind::kAttitude: {
-      const bool pulse = st.kind == PacketKind::kSunPulse;
-      const AuxPacket p = pulse ? AuxPacket(decoder_.sunPulse()) : AuxPacket(decoder_.attitude());
+    case PacketKind::kAttitude:
+    case PacketKind::kFgm: {
+      const AuxKind kind = st.kind == PacketKind::kSunPulse   ? AuxKind::kSunPulse
+                           : st.kind == PacketKind::kAttitude ? AuxKind::kAttitude
+                                                              : AuxKind::kFgm;
+      const AuxPacket p = kind == AuxKind::kSunPulse   ? AuxPacket(decoder_.sunPulse())
+                          : kind == AuxKind::kAttitude ? AuxPacket(decoder_.attitude())
+                                                       : AuxPacket(decoder_.fgm());
       std::visit(
           [&](const auto& x) {
             o.spacecraft = x.spacecraft;
@@ -145,8 +156,7 @@ PacketOutcome TelemetryFrontEnd::push(std::span<const std::uint8_t> bytes, std::
             o.time = x.time;
           },
           p);
-      auto [it, _] =
-          aux_.try_emplace(o.apid, pulse ? AuxKind::kSunPulse : AuxKind::kAttitude, trackerConfig_);
+      auto [it, _] = aux_.try_emplace(o.apid, kind, trackerConfig_);
       releasedAux_.clear();
       r = it->second.push(p, releasedAux_);
       if (r == TrackResult::kTaken)

@@ -15,15 +15,17 @@
 
 namespace staff::telemetry {
 
-using FrontEndItem = std::variant<TrackedScience, SunPulsePacket, AttitudePacket>;
+using FrontEndItem = std::variant<TrackedScience, SunPulsePacket, AttitudePacket, FgmPacket>;
 
 struct FrontEndCounters {
   std::uint64_t packets = 0;                                   // packets offered
-  std::array<std::uint64_t, 3> accepted{};                     // by kind: science, sun pulse, attitude
+  std::array<std::uint64_t, kPacketKindCount> accepted{};      // by kind: science, sun pulse, attitude, FGM
   std::array<std::uint64_t, kRejectReasonCount> rejected{};    // by reason
-  std::array<std::uint64_t, 3> timeSteps{};  // confirmed time steps, by kind (ICD 8 v1.2)
+  std::array<std::uint64_t, kPacketKindCount> timeSteps{};  // confirmed time steps, by kind (ICD 8 v1.2)
   std::uint64_t nonzeroPadding = 0;     // accepted packets whose pad bits were not zero (ICD 4)
   std::uint64_t samples = 0;            // vector samples released
+  std::uint64_t fgmVectors = 0;         // FGM vectors released (ICD 10)
+  std::uint64_t fgmInvalidVectors = 0;  // of those, flagged invalid (a NaN component): not to be used
   std::uint64_t segments = 0;
   std::uint64_t gaps = 0;
   std::uint64_t missingSamples = 0;
@@ -96,7 +98,7 @@ class TelemetryFrontEnd {
   PacketDecoder decoder_;
   TrackerConfig trackerConfig_;
   std::map<std::uint16_t, ScienceStreamTracker> science_;  // per science APID
-  std::map<std::uint16_t, AuxStreamTracker> aux_;          // per sun-pulse / attitude APID
+  std::map<std::uint16_t, AuxStreamTracker> aux_;          // per sun-pulse / attitude / FGM APID
   std::vector<TrackedScience> released_;                   // scratch, reused
   std::vector<AuxPacket> releasedAux_;                     // scratch, reused
   std::vector<std::pair<std::uint16_t, core::Tt2000Ns>> keys_;  // scratch: (count, time) released

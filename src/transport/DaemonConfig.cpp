@@ -193,7 +193,8 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
     for (int i = 0; i < in.apid_map_size(); ++i) {
       const auto& a = in.apid_map(i);
       if (a.kind() == v1::PACKET_KIND_UNSPECIFIED)
-        loc.fail({{"apid_map", i}, {"kind", -1}}, "kind is missing", "write kind: SCIENCE, SUN_PULSE or ATTITUDE");
+        loc.fail({{"apid_map", i}, {"kind", -1}}, "kind is missing",
+                 "write kind: SCIENCE, SUN_PULSE, ATTITUDE or FGM");
       loc.within({{"apid_map", i}}, [&] {
         c.apidMap.set(static_cast<std::uint16_t>(std::min<std::uint32_t>(a.apid(), 65535)),
                       telemetry::ApidEntry{static_cast<std::uint8_t>(std::min<std::uint32_t>(a.spacecraft(), 255)),

@@ -19,9 +19,9 @@
 namespace staff::transport {
 namespace {
 
-constexpr telemetry::PacketKind kKinds[] = {telemetry::PacketKind::kScience,
-                                            telemetry::PacketKind::kSunPulse,
-                                            telemetry::PacketKind::kAttitude};
+constexpr telemetry::PacketKind kKinds[] = {
+    telemetry::PacketKind::kScience, telemetry::PacketKind::kSunPulse,
+    telemetry::PacketKind::kAttitude, telemetry::PacketKind::kFgm};
 constexpr std::string_view kPublishedFrames[] = {"sr2", "gse"};
 constexpr std::string_view kDropReasonNames[] = {"ingest_queue_full", "pipeline_queue_full",
                                                  "unconfigured_spacecraft"};

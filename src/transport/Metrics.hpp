@@ -146,7 +146,8 @@ class Metrics {
   using CounterCache = std::array<std::atomic<prometheus::Counter*>, kMaxSpacecraft + 1>;
   using GaugeCache = std::array<std::atomic<prometheus::Gauge*>, kMaxSpacecraft + 1>;
   using ScKindCache =
-      std::array<std::array<std::atomic<prometheus::Counter*>, 3>, kMaxSpacecraft + 1>;
+      std::array<std::array<std::atomic<prometheus::Counter*>, telemetry::kPacketKindCount>,
+                 kMaxSpacecraft + 1>;
 
   static prometheus::Counter& bySc(CounterFamily& family, CounterCache& cache, int sc);
   static prometheus::Gauge& bySc(GaugeFamily& family, GaugeCache& cache, int sc);

@@ -9,6 +9,10 @@ staff_add_test(monitors_tests
 staff_add_test(monitors_stream_tests
   SOURCES MonitorStreams_test.cpp
   DEPS staff::monitors staff::pipeline staff::simulation staff::transport LABELS monitors)
+# The chain end to end with the simulator's own FGM packets (ICD 10) and MonitorStage.
+staff_add_test(monitor_stage_tests
+  SOURCES MonitorStage_test.cpp
+  DEPS staff::monitor_stage staff::simulation LABELS monitors)
 
 # The sensitivity table's generator: `staff_make_sensitivity_table config/sensitivity/staff-sc-sensitivity.csv`.
 add_executable(staff_make_sensitivity_table make_sensitivity_table.cpp)

@@ -246,6 +246,61 @@ TEST(SimCommand, ScenarioErrorsNameFileLineAndFix) {
   EXPECT_NE(err.find("bad.textproto:2:"), std::string::npos) << err;
 }
 
+// The shipped cross-calibration scenario: `staff sim` writes FGM packets (ICD 10), `staff decode`
+// lists their vectors (--fgm-csv), and `staff monitors` recovers the planted FGM gain (1.5 %) and
+// spin-phase (2 deg) errors from the file.
+TEST(SimCommand, FgmPacketsThroughDecodeAndMonitors) {
+  const fs::path d = workDir("fgm");
+  const fs::path dwp = d / "xcal.dwp";
+  std::string err;
+  ASSERT_EQ(run(kCli + " sim " + kSource + "/config/scenarios/xcal_fgm_planted.textproto --out " +
+                    dwp.string() + " --quiet",
+                d / "sim.err", &err),
+            0)
+      << err;
+  EXPECT_NE(err.find("\"fgm\":"), std::string::npos) << err;
+  ASSERT_EQ(run(kCli + " decode " + dwp.string() + " --fgm-csv " + (d / "fgm.csv").string() +
+                    " > " + (d / "science.csv").string(),
+                d / "decode.err", &err),
+            0)
+      << err;
+  // 900 s at 44643 us: 20160 vectors in 917 packets of 22 (the last shorter), none rejected.
+  EXPECT_NE(err.find("\"fgm\":917"), std::string::npos) << err;
+  EXPECT_NE(err.find("\"fgm_vectors\":20160"), std::string::npos) << err;
+  EXPECT_NE(err.find("\"rejected_total\":0"), std::string::npos) << err;
+  const Csv fgm(d / "fgm.csv");
+  ASSERT_EQ(fgm.rows.size(), 20160u);
+  for (std::size_t i = 1; i < fgm.rows.size(); ++i)
+    ASSERT_NEAR(fgm.at(i, "tt2000_ns") - fgm.at(i - 1, "tt2000_ns"), 44'643'000.0, 16'000.0) << i;
+  const double b = std::hypot(fgm.at(0, "bx_nt"), fgm.at(0, "by_nt"), fgm.at(0, "bz_nt"));
+  EXPECT_NEAR(b, 1.015 * std::sqrt(45.0 * 45 + 40 * 40 + 20 * 20), 2.6);  // B0 + waves (2.5 nT)
+  EXPECT_EQ(fgm.at(0, "valid"), 1.0);
+
+  const fs::path summary = d / "monitors.json";
+  ASSERT_EQ(run(kCli + " monitors " + dwp.string() + " --config " + kSource +
+                    "/config/staffd.textproto --dc-csv " + (d / "dc.csv").string() + " > " +
+                    summary.string(),
+                d / "monitors.err", &err),
+            0)
+      << err;
+  std::ifstream in(summary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string json = ss.str();
+  auto number = [&](const std::string& after, const std::string& key) {
+    const auto at = json.find("\"" + key + "\":", json.find(after));
+    EXPECT_NE(at, std::string::npos) << key << " in " << json;
+    return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
+  };
+  std::printf("%s\n", json.c_str());
+  EXPECT_EQ(number("", "fgm_vectors"), 20160.0);
+  EXPECT_GT(number("\"window_0\"", "ratio_count"), 800.0);
+  EXPECT_NEAR(number("\"window_0\"", "ratio_mean") * 1.015, 1.0, 1e-3);
+  EXPECT_NEAR(number("\"window_0\"", "phase_mean_deg"), -2.0, 0.1);
+  const Csv dc(d / "dc.csv");
+  EXPECT_GT(dc.rows.size(), 850u);
+}
+
 // Live: the packets pushed to a PULL socket are the file's packets, in the same order.
 TEST(SimCommand, LiveOutputIsTheFileStream) {
   const fs::path d = workDir("live");

@@ -340,6 +340,86 @@ TEST(FieldModel, CircularWavesTurnInTheirSenseAboutB0) {
   }
 }
 
+// FGM vectors (ICD 10) from the truth: through the encoder, the ground's front end (every packet
+// accepted, no gap, no time step) and the decoder, each vector is the simulated field at its time
+// (the STAFF truth, same instants at 25 Hz) with the planted errors: gain, offset, a rotation about
+// the spin axis, a timing error (one sample on x), noise of the rms given.
+TEST(StreamSimulator, FgmVectorsCarryTheFieldAndThePlantedErrors) {
+  for (const bool planted : {false, true}) {
+    ScenarioSpec s = busyScenario();
+    s.turbulence.fMaxHz = 10.0;  // inside the FGM band (0.45 x 25 Hz) as in STAFF's
+    s.fgm.enabled = true;
+    s.fgm.periodUs = 40'000;
+    if (planted) {
+      s.fgm.gainError = {0.015, -0.01, 0.02};
+      s.fgm.offsetNt = {1.0, -2.0, 0.5};
+      s.fgm.spinPhaseErrorDeg = 2.0;
+      s.fgm.timingErrorS = {0.04, 0.0, 0.0};
+      s.fgm.noiseRmsNt = {0.01, 0.02, 0.0};
+    }
+    const SimRun r = runAll(s);
+    EXPECT_EQ(r.counters.fgmVectors, 150u * 25);
+    EXPECT_EQ(r.counters.fgmPackets, 150u);
+    std::map<core::Tt2000Ns, const TruthSample*> truth;
+    for (const TruthSample& t : r.truth) truth[t.time] = &t;
+    frames::AttitudeHistory att;
+    att.add(s.start - 86400 * core::kNsPerSecond, 95.0, -61.0);
+    att.add(s.start + 70 * core::kNsPerSecond, 97.0, -60.0);
+    const double e = 2.0 * std::numbers::pi / 180.0;
+    Eigen::Matrix3d rz;
+    rz << std::cos(e), -std::sin(e), 0.0, std::sin(e), std::cos(e), 0.0, 0.0, 0.0, 1.0;
+
+    telemetry::TelemetryFrontEnd fe(telemetry::ApidMap::defaults());
+    std::vector<telemetry::FrontEndItem> items;
+    for (const SimPacket& p : r.packets)
+      if (!p.lost) fe.push(p.bytes, items);
+    fe.flush(items);
+    EXPECT_EQ(fe.counters().rejectedTotal(), 0u);
+    EXPECT_EQ(fe.counters().accepted[3], 150u);
+    EXPECT_EQ(fe.counters().timeSteps[3], 0u);
+    EXPECT_EQ(fe.counters().fgmVectors, 150u * 25);
+    std::array<double, 3> sum{}, sum2{};
+    int compared = 0;
+    for (const auto& it : items) {
+      const auto* f = std::get_if<telemetry::FgmPacket>(&it);
+      if (!f) continue;
+      EXPECT_EQ(f->spacecraft, 3);
+      EXPECT_EQ(f->periodUs, 40'000u);
+      for (int k = 0; k < f->n; ++k) {
+        const core::Tt2000Ns t = f->vectorTime(k);
+        for (int a = 0; a < 3; ++a) {
+          const core::Tt2000Ns at = t + (a == 0 && planted ? 40'000'000 : 0);
+          const auto found = truth.find(at);
+          if (found == truth.end()) continue;
+          Eigen::Vector3d b = found->second->bGse.v;
+          double expect = b(a);
+          if (planted) {
+            const Eigen::Matrix3d m = att.sr2ToGse(at)->matrix();
+            b = m * rz * m.transpose() * b;
+            expect = (1.0 + s.fgm.gainError(a)) * b(a) + s.fgm.offsetNt(a);
+          }
+          const double d =
+              static_cast<double>(f->b[static_cast<std::size_t>(k)][static_cast<std::size_t>(a)]) -
+              expect;
+          if (!planted) {
+            EXPECT_NEAR(d, 0.0, 1e-5) << t << " " << a;  // binary32 of ~50 nT
+          }
+          sum[a] += d;
+          sum2[a] += d * d;
+          if (a == 0) ++compared;
+        }
+      }
+    }
+    ASSERT_GT(compared, 3700);
+    for (int a = 0; a < 3; ++a) {
+      const double mean = sum[a] / compared, rms = std::sqrt(sum2[a] / compared - mean * mean);
+      const double want = planted ? s.fgm.noiseRmsNt(a) : 0.0;
+      EXPECT_NEAR(mean, 0.0, 4.0 * want / std::sqrt(compared) + 1e-5) << a;
+      EXPECT_NEAR(rms, want, 0.05 * want + 1e-5) << a;
+    }
+  }
+}
+
 TEST(ScenarioSpec, InvalidValuesNameTheFieldAndTheFix) {
   auto expectField = [](const ScenarioSpec& s, const std::string& field) {
     try {
@@ -373,6 +453,30 @@ TEST(ScenarioSpec, InvalidValuesNameTheFieldAndTheFix) {
   b.telemetry.compression = telemetry::Compression::kCoarseDelta12;
   b.telemetry.coarseShift = 5;
   expectField(b, "telemetry.coarse_shift");
+  b = s;
+  b.fgm.enabled = true;
+  b.fgm.periodUs = 0;
+  expectField(b, "fgm.period_us");
+  b = s;
+  b.fgm.enabled = true;
+  b.fgm.vectorsPerPacket = 2049;
+  expectField(b, "fgm.vectors_per_packet");
+  b = s;
+  b.fgm.enabled = true;
+  b.fgm.gainError = {0.0, -1.0, 0.0};
+  expectField(b, "fgm.gain_error");
+  b = s;
+  b.fgm.enabled = true;
+  b.fgm.timingErrorS = {0.0, 0.0, 2.0};
+  expectField(b, "fgm.timing_error_s");
+  b = s;
+  b.fgm.enabled = true;
+  b.fgm.noiseRmsNt = {-0.1, 0.0, 0.0};
+  expectField(b, "fgm.noise_rms_nt");
+  b = s;
+  b.fgm.enabled = false;
+  b.fgm.periodUs = 0;  // no fgm section: not looked at
+  EXPECT_NO_THROW(b.validate());
 }
 
 }  // namespace

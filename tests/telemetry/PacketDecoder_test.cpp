@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <random>
+#include <stdexcept>
 
 #include "telemetry/Crc16.hpp"
 #include "telemetry/Golden.hpp"
@@ -154,6 +156,76 @@ TEST(PacketDecoder, EncoderReproducesGoldenBytes) {
   EXPECT_EQ(encodeSciencePacket(h, {x, y, z}), golden::kGoldenDelta12);
   EXPECT_EQ(encodeSunPulsePacket(0x102, 77, 2'434'000'000, 1, 4'000'000), golden::kGoldenSunPulse);
   EXPECT_EQ(encodeAttitudePacket(0x103, 9, 3'184'000'000, 1, 123.5, -45.25), golden::kGoldenAttitude);
+}
+
+// ICD 10: the FGM vector packet of tests/data/make_golden.py, bit for bit. The expected bits are
+// struct's binary32 of the generator's values (make_golden.py --fgm-bits).
+TEST(PacketDecoder, GoldenFgm) {
+  PacketDecoder d(ApidMap::defaults());
+  const DecodeStatus st = d.decode(golden::kGoldenFgm);
+  ASSERT_TRUE(st.ok) << rejectReasonName(st.reason);
+  EXPECT_EQ(st.kind, PacketKind::kFgm);
+  const FgmPacket& f = d.fgm();
+  EXPECT_EQ(f.header.apid, 0x304);
+  EXPECT_EQ(f.header.sequenceCount, 42);
+  EXPECT_EQ(f.time, 4'309'000'000);  // 1325419172.125 s TAI
+  EXPECT_EQ(f.spacecraft, 3);
+  EXPECT_EQ(f.periodUs, 44643u);
+  ASSERT_EQ(f.n, 3);
+  ASSERT_EQ(f.b.size(), 3u);
+  const std::uint32_t bits[3][3] = {{0x3FC00000, 0xC0100000, 0x46EA6000},
+                                    {0x7FC00000, 0x00000000, 0x80000000},
+                                    {0x000116C2, 0x42F6E979, 0xFF7FFFFF}};
+  for (int k = 0; k < 3; ++k)
+    for (int c = 0; c < 3; ++c)
+      EXPECT_EQ(std::bit_cast<std::uint32_t>(f.b[k][c]), bits[k][c]) << k << " " << c;
+  EXPECT_EQ(f.b[0][2], 30000.0f);
+  EXPECT_EQ(f.invalidVectors, 1);  // the NaN one
+  EXPECT_FALSE(FgmPacket::valid(f.b[1]));
+  EXPECT_TRUE(FgmPacket::valid(f.b[2]));
+  EXPECT_EQ(f.vectorTime(2), 4'309'000'000 + 2 * 44'643'000);
+  // The encoder writes the same octets.
+  EXPECT_EQ(encodeFgmPacket(0x304, 42, 4'309'000'000, 3, 44643, f.b), golden::kGoldenFgm);
+}
+
+// ICD 10 corrupt packets (section 8): each rejected whole with one reason.
+TEST(PacketDecoderRejects, Fgm) {
+  PacketDecoder d(ApidMap::defaults());
+  auto reason = [&](const std::vector<std::uint8_t>& p) {
+    const DecodeStatus st = d.decode(p);
+    EXPECT_FALSE(st.ok);
+    return st.reason;
+  };
+  EXPECT_EQ(reason(golden::kGoldenFgmPeriod0), RejectReason::kField);
+  EXPECT_EQ(reason(golden::kGoldenFgmN0), RejectReason::kCountRange);
+  EXPECT_EQ(reason(golden::kGoldenFgmN2049), RejectReason::kCountRange);
+  EXPECT_EQ(reason(golden::kGoldenFgmShort), RejectReason::kBlockLength);
+  EXPECT_EQ(reason(golden::kGoldenFgmSc5), RejectReason::kSpacecraft);
+  // One octet more than 12 n: the vectors do not fill the packet as n says.
+  auto longer = golden::kGoldenFgm;
+  longer.insert(longer.end() - 2, 0x00);
+  longer[5] = static_cast<std::uint8_t>(longer[5] + 1);
+  EXPECT_EQ(reason(withCrc(longer)), RejectReason::kBlockLength);
+  // Shorter than the fixed fields: a length error.
+  const std::vector<std::uint8_t> stub(golden::kGoldenFgm.begin(), golden::kGoldenFgm.begin() + 18);
+  auto cut = stub;
+  cut.push_back(0);
+  cut.push_back(0);
+  cut[4] = 0;
+  cut[5] = static_cast<std::uint8_t>(cut.size() - 7);
+  EXPECT_EQ(reason(withCrc(cut)), RejectReason::kLength);
+  // An FGM packet on a science APID, and a science packet on the FGM APID: the kind.
+  auto onScience = golden::kGoldenFgm;
+  onScience[1] = 0x01;  // APID 0x301
+  EXPECT_EQ(reason(withCrc(onScience)), RejectReason::kKind);
+  // Damaged in transit: the CRC.
+  auto flipped = golden::kGoldenFgm;
+  flipped[30] ^= 0x10;
+  EXPECT_EQ(reason(flipped), RejectReason::kCrc);
+  EXPECT_THROW(encodeFgmPacket(0x304, 0, 0, 3, 0, std::vector<std::array<float, 3>>(1)),
+               std::invalid_argument);
+  EXPECT_THROW(encodeFgmPacket(0x304, 0, 0, 3, 1, std::vector<std::array<float, 3>>(2049)),
+               std::invalid_argument);
 }
 
 // ---- One test per rejection reason (ICD 8) ----

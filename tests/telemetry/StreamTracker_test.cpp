@@ -587,5 +587,53 @@ TEST(AuxStreamTracker, SunPulseClockStepIsConfirmed) {
   EXPECT_EQ(t.held(), 0u);
 }
 
+// FGM packets (ICD 10) of n vectors at 44643 us: each follows on at the last one's time plus
+// n periods (ICD 8 v1.2 as for science).
+FgmPacket fgmPacket(int seq, core::Tt2000Ns t, int n = 22, std::uint32_t periodUs = 44643) {
+  FgmPacket p;
+  p.header.sequenceCount = static_cast<std::uint16_t>(seq % kSequenceModulus);
+  p.time = t;
+  p.periodUs = periodUs;
+  p.n = static_cast<std::uint16_t>(n);
+  p.b.assign(static_cast<std::size_t>(n), {1.0f, 2.0f, 3.0f});
+  p.spacecraft = 1;
+  return p;
+}
+constexpr core::Tt2000Ns kFgmPacketNs = 22LL * 44'643'000;
+
+TEST(AuxStreamTracker, FgmFollowsOnLossesFitOutliersAreRejected) {
+  AuxStreamTracker t(AuxKind::kFgm);
+  std::vector<AuxPacket> out;
+  // Follows on (CUC rounding: within the 100 us tolerance), then two packets lost (count + 3,
+  // time where they would have put it), then a packet of another length and period.
+  EXPECT_EQ(t.push(fgmPacket(0, 0), out), TrackResult::kTaken);
+  EXPECT_EQ(t.push(fgmPacket(1, kFgmPacketNs + 15'000), out), TrackResult::kTaken);
+  EXPECT_EQ(t.push(fgmPacket(4, 4 * kFgmPacketNs), out), TrackResult::kTaken);
+  EXPECT_EQ(t.push(fgmPacket(5, 5 * kFgmPacketNs, 4, 4'000'000), out), TrackResult::kTaken);
+  EXPECT_EQ(t.push(fgmPacket(6, 5 * kFgmPacketNs + 16'000'000'000, 4, 4'000'000), out),
+            TrackResult::kTaken);
+  EXPECT_EQ(out.size(), 5u);
+  EXPECT_EQ(t.held(), 0u);
+  // A packet 1 ms off is a candidate; the next ones follow on from the old base: a time outlier.
+  core::Tt2000Ns next = 5 * kFgmPacketNs + 32'000'000'000;
+  t.push(fgmPacket(7, next + 1'000'000, 4, 4'000'000), out);
+  EXPECT_EQ(t.held(), 1u);
+  t.push(fgmPacket(8, next + 16'000'000'000, 4, 4'000'000), out);
+  EXPECT_EQ(t.held(), 0u);
+  EXPECT_EQ(t.stats().timeOutliers, 1u);
+  EXPECT_EQ(out.size(), 6u);
+  // A duplicate and a packet behind the position.
+  EXPECT_EQ(t.push(fgmPacket(8, next + 16'000'000'000, 4, 4'000'000), out),
+            TrackResult::kDuplicate);
+  EXPECT_EQ(t.push(fgmPacket(2, 2 * kFgmPacketNs), out), TrackResult::kLate);
+  // A clock step confirmed by the two packets after it.
+  const core::Tt2000Ns stepped = next - 3 * kHourNs;
+  for (int i = 0; i < 3; ++i)
+    t.push(fgmPacket(9 + i, stepped + i * 16'000'000'000, 4, 4'000'000), out);
+  EXPECT_EQ(t.stats().timeSteps, 1u);
+  EXPECT_EQ(out.size(), 9u);
+  EXPECT_EQ(std::get<FgmPacket>(out.back()).time, stepped + 2 * 16'000'000'000);
+}
+
 }  // namespace
 }  // namespace staff::telemetry

@@ -37,6 +37,39 @@ TEST(TelemetryFrontEnd, CountsEveryPacket) {
   EXPECT_TRUE(std::holds_alternative<AttitudePacket>(out[2]));
 }
 
+// FGM vector packets (ICD 10) are accepted on their own APID, counted by kind, their vectors and
+// invalid vectors counted; the corrupt ones rejected by reason; science is not affected.
+TEST(TelemetryFrontEnd, FgmPacketsAreTrackedAndCounted) {
+  TelemetryFrontEnd fe(ApidMap::defaults());
+  std::vector<FrontEndItem> out;
+  fe.push(golden::kGoldenDelta12, out);
+  fe.push(golden::kGoldenFgm, out);
+  fe.push(golden::kGoldenFgm, out);  // duplicate
+  fe.push(golden::kGoldenFgmPeriod0, out);
+  fe.push(golden::kGoldenFgmShort, out);
+  // The next FGM packet: count + 1, three periods later (CUC-rounded on the wire).
+  const std::vector<std::array<float, 3>> b(4, {1.0f, -1.0f, 0.5f});
+  fe.push(encodeFgmPacket(0x304, 43, 4'309'000'000 + 3 * 44'643'000, 3, 44643, b), out);
+  fe.flush(out);
+  const auto& c = fe.counters();
+  EXPECT_EQ(c.packets, 6u);
+  EXPECT_EQ(c.accepted[0], 1u);
+  EXPECT_EQ(c.accepted[3], 2u);
+  EXPECT_EQ(c.rejected[static_cast<std::size_t>(RejectReason::kDuplicate)], 1u);
+  EXPECT_EQ(c.rejected[static_cast<std::size_t>(RejectReason::kField)], 1u);
+  EXPECT_EQ(c.rejected[static_cast<std::size_t>(RejectReason::kBlockLength)], 1u);
+  EXPECT_EQ(c.rejectedTotal() + c.accepted[0] + c.accepted[3], c.packets);
+  EXPECT_EQ(c.fgmVectors, 7u);
+  EXPECT_EQ(c.fgmInvalidVectors, 1u);
+  EXPECT_EQ(c.timeSteps[3], 0u);
+  EXPECT_EQ(c.samples, 4u);
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_TRUE(std::holds_alternative<TrackedScience>(out[0]));
+  ASSERT_TRUE(std::holds_alternative<FgmPacket>(out[1]));
+  EXPECT_EQ(std::get<FgmPacket>(out[1]).n, 3);
+  EXPECT_EQ(std::get<FgmPacket>(out[2]).header.sequenceCount, 43);
+}
+
 TEST(TelemetryFrontEnd, StreamsPerApidAreIndependent) {
   TelemetryFrontEnd fe(ApidMap::defaults());
   std::vector<FrontEndItem> out;

@@ -1,0 +1,261 @@
+// staff monitors FILE --config CFG: the science monitors (MonitorStage: STAFF-FGM
+// cross-calibration, SVD polarisation) on a raw packet file that carries FGM vector packets (ICD
+// 10) with the science, through the same front end and spacecraft pipeline as `staff calibrate`.
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <variant>
+
+#include "calibration/TransferFunctionSet.hpp"
+#include "common/Args.hpp"
+#include "common/CsvWriter.hpp"
+#include "common/Json.hpp"
+#include "monitors/MonitorStage.hpp"
+#include "pipeline/SpacecraftPipeline.hpp"
+#include "staff/Commands.hpp"
+#include "staff/TelemetryOptions.hpp"
+#include "telemetry/RawFileReader.hpp"
+#include "transport/DaemonConfig.hpp"
+
+namespace staff::cli {
+namespace {
+
+constexpr const char* kHelp =
+    R"(usage: staff monitors FILE --config CFG [--sc N] [--dc-csv PATH] [--bands-csv PATH]
+                      [--waves-csv PATH] [--max-skipped-fraction F] [--allow-cut-ends]
+
+Runs the science monitors (docs/science-monitors.md) on a raw packet file with STAFF science and
+FGM vector packets (ICD 10, e.g. from `staff sim` with an fgm section): the spin-plane DC field
+against FGM (paper 9.3.1) with its running statistics (1 h and 24 h), the waveform comparison in
+the 1 Hz and 6 Hz bands (paper 9.3.3-9.3.4), and the SVD polarisation per time-frequency cell
+(Santolik et al. 2003; B0 from FGM). The JSON summary (statistics, counts by verdict) goes to stdout.
+
+  --config CFG       daemon configuration: APIDs (FGM kind FGM), tables, frame chain, calibration
+  --sc N             spacecraft to monitor (default: the first item's)
+  --dc-csv PATH      one row per STAFF DC estimate compared:
+                       tt2000_ns,verdict,fgm_vectors,staff_bperp_nt,fgm_bperp_nt,ratio,
+                       staff_phase_deg,fgm_phase_deg,phase_difference_deg
+  --bands-csv PATH   one row per waveform interval and band:
+                       start_tt2000_ns,end_tt2000_ns,band,verdict,bins,amplitude_ratio,phase_deg,
+                       coherence,staff_psd_nt2_per_hz,fgm_psd_nt2_per_hz
+  --waves-csv PATH   one row per analysed frequency bin of each cell (trace above the threshold):
+                       start_tt2000_ns,end_tt2000_ns,frequency_hz,psd_trace_nt2_per_hz,planarity,
+                       ellipticity,sense,theta_kb_deg,phi_deg
+)";
+
+using FilePtr = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
+
+struct CsvFile {
+  FilePtr file{nullptr, &std::fclose};
+  std::unique_ptr<CsvWriter> csv;
+  CsvFile(const std::optional<std::string>& path, const char* header) {
+    if (!path) return;
+    file.reset(std::fopen(path->c_str(), "w"));
+    if (!file) throw std::runtime_error("cannot write " + *path);
+    csv = std::make_unique<CsvWriter>(file.get());
+    csv->raw(header);
+  }
+  bool close() { return !csv || (csv->flush() && std::fflush(file.get()) == 0); }
+};
+
+JsonObject statistics(const monitors::XcalStatistics& s) {
+  JsonObject o;
+  o.add("window_s", s.windowS)
+      .add("ratio_mean", s.ratio.mean)
+      .add("ratio_sigma", s.ratio.sigma)
+      .add("ratio_count", s.ratio.count)
+      .add("phase_mean_deg", s.phaseDeg.mean)
+      .add("phase_sigma_deg", s.phaseDeg.sigma);
+  return o;
+}
+
+}  // namespace
+
+int monitorsCommand(int argc, char** argv) {
+  Args args(argc, argv, 2, {"help", "allow-cut-ends"},
+            {"config", "sc", "dc-csv", "bands-csv", "waves-csv", "max-skipped-fraction"});
+  if (args.flag("help")) {
+    std::fputs(kHelp, stdout);
+    return 0;
+  }
+  if (args.positionals().size() != 1) throw UsageError("give exactly one FILE");
+  const std::string file = args.positionals()[0];
+  const auto cfg = transport::loadDaemonConfig(args.require("config"), "");
+  const telemetry::RawInputPolicy policy = rawInputPolicyFromArgs(args);
+  if (!rawInputPathUsable("monitors", file)) return 1;
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    std::fprintf(stderr, "staff monitors: cannot open %s\n", file.c_str());
+    return 1;
+  }
+  CsvFile dcCsv(args.option("dc-csv"),
+                "tt2000_ns,verdict,fgm_vectors,staff_bperp_nt,fgm_bperp_nt,ratio,staff_phase_deg,"
+                "fgm_phase_deg,phase_difference_deg\n");
+  CsvFile bandsCsv(args.option("bands-csv"),
+                   "start_tt2000_ns,end_tt2000_ns,band,verdict,bins,amplitude_ratio,phase_deg,"
+                   "coherence,staff_psd_nt2_per_hz,fgm_psd_nt2_per_hz\n");
+  CsvFile wavesCsv(args.option("waves-csv"),
+                   "start_tt2000_ns,end_tt2000_ns,frequency_hz,psd_trace_nt2_per_hz,planarity,"
+                   "ellipticity,sense,theta_kb_deg,phi_deg\n");
+
+  telemetry::RawFileReader reader(in, telemetry::RawInputPolicy::kSniffBytes);
+  telemetry::TelemetryFrontEnd frontEnd(cfg.apidMap, cfg.tracker);
+  std::optional<int> sc;
+  if (auto s = args.option("sc")) sc = std::stoi(*s);
+  const auto tables =
+      calibration::TransferFunctionSet::load(cfg.transferFunctions, cfg.spacecraftIds());
+  std::unique_ptr<pipeline::SpacecraftPipeline> pipe;
+  const monitors::MonitorStageConfig monitorConfig;
+  monitors::MonitorStage stage(monitorConfig);
+  auto open = [&](int id) {
+    const pipeline::PipelineConfig* pc = nullptr;
+    for (const auto& p : cfg.spacecraft)
+      if (p.spacecraft == id) pc = &p;
+    if (!pc)
+      throw std::runtime_error("spacecraft " + std::to_string(id) + " is not in " + cfg.path);
+    pipeline::RateCalibrations r;
+    r.nbr = std::make_shared<const calibration::Calibration>(cfg.nbr, 25.0,
+                                                             tables.get(id, core::BitRate::kNbr));
+    r.hbr = std::make_shared<const calibration::Calibration>(cfg.hbr, 450.0,
+                                                             tables.get(id, core::BitRate::kHbr));
+    pipe = std::make_unique<pipeline::SpacecraftPipeline>(*pc, r);
+  };
+  if (sc) open(*sc);
+
+  monitors::MonitorStageOutput mo;
+  auto write = [&] {
+    if (dcCsv.csv)
+      for (const auto& d : mo.dc) {
+        dcCsv.csv->field(d.time)
+            .field(monitors::dcVerdictName(d.verdict))
+            .field(d.fgmVectors)
+            .field(d.staffBPerpNt)
+            .field(d.fgmBPerpNt)
+            .field(d.ratio)
+            .field(d.staffPhaseDeg)
+            .field(d.fgmPhaseDeg)
+            .field(d.phaseDifferenceDeg);
+        dcCsv.csv->endRow();
+      }
+    if (bandsCsv.csv)
+      for (const auto& b : mo.bands) {
+        bandsCsv.csv->field(b.intervalStart)
+            .field(b.intervalEnd)
+            .field(b.band)
+            .field(monitors::bandVerdictName(b.verdict))
+            .field(b.binsWithSignal)
+            .field(b.amplitudeRatio)
+            .field(b.phaseDeg)
+            .field(b.coherence)
+            .field(b.staffPsdNt2PerHz)
+            .field(b.fgmPsdNt2PerHz);
+        bandsCsv.csv->endRow();
+      }
+    if (wavesCsv.csv)
+      for (const auto& c : mo.cells)
+        for (const auto& p : c.bins) {
+          if (!p.analysed) continue;
+          wavesCsv.csv->field(c.start)
+              .field(c.end)
+              .field(p.frequencyHz)
+              .field(p.psdTraceNt2PerHz)
+              .field(p.planarity)
+              .field(p.ellipticity)
+              .field(monitors::polarisationSenseName(p.sense))
+              .field(p.thetaKbDeg)
+              .field(p.phiDeg);
+          wavesCsv.csv->endRow();
+        }
+    mo.clear();
+  };
+  std::vector<telemetry::FrontEndItem> items;
+  pipeline::PipelineOutput po;
+  std::uint64_t otherSpacecraft = 0;
+  auto feed = [&] {
+    for (const auto& item : items) {
+      const int itemSc = std::visit(
+          [](const auto& x) -> int {
+            if constexpr (std::is_same_v<std::decay_t<decltype(x)>, telemetry::TrackedScience>)
+              return x.packet.spacecraft;
+            else
+              return x.spacecraft;
+          },
+          item);
+      if (!sc) {
+        sc = itemSc;
+        open(itemSc);
+      }
+      if (itemSc != *sc) {
+        ++otherSpacecraft;
+        continue;
+      }
+      stage.push(item, *pipe);
+      pipe->push(item, po);
+      stage.process(po, *pipe, mo);
+      po.clear();
+      write();
+    }
+    items.clear();
+  };
+  std::span<const std::uint8_t> packet;
+  std::uint64_t offset = 0;
+  while (reader.next(packet, offset)) {
+    frontEnd.push(packet, items);
+    feed();
+  }
+  frontEnd.flush(items);
+  feed();
+  if (pipe) {
+    pipe->flush(po);
+    stage.process(po, *pipe, mo);
+  }
+  stage.flush(mo);
+  write();
+  const bool outputOk = dcCsv.close() && bandsCsv.close() && wavesCsv.close();
+
+  const auto& x = stage.xcal();
+  JsonObject verdicts;
+  for (std::size_t v = 0; v < monitors::kDcVerdictCount; ++v)
+    verdicts.add(monitors::dcVerdictName(static_cast<monitors::DcVerdict>(v)),
+                 x.verdictCount(static_cast<monitors::DcVerdict>(v)));
+  JsonObject dc;
+  for (std::size_t w = 0; w < x.windows(); ++w)
+    dc.add("window_" + std::to_string(w), statistics(x.dcStatistics(w)));
+  JsonObject bands;
+  for (std::size_t b = 0; b < monitorConfig.xcal.waveform.bands.size(); ++b)
+    for (std::size_t w = 0; w < x.windows(); ++w)
+      bands.add("band_" + std::to_string(b) + "_window_" + std::to_string(w),
+                statistics(x.bandStatistics(b, w)));
+  const auto& c = frontEnd.counters();
+  const auto& m = stage.counts();
+  const auto& pol = stage.polarisation().totals();
+  JsonObject summary;
+  summary.add("file", file)
+      .add("spacecraft", sc.value_or(0))
+      .add("packets", c.packets)
+      .add("rejected", c.rejectedTotal())
+      .add("fgm_packets", m.fgmPackets)
+      .add("fgm_vectors", m.fgmVectors)
+      .add("fgm_invalid_vectors", c.fgmInvalidVectors)
+      .add("dc_verdicts", verdicts)
+      .add("dc_statistics", dc)
+      .add("band_statistics", bands)
+      .add("polarisation_bins_analysed", static_cast<std::uint64_t>(pol.analysed))
+      .add("polarisation_bins_below_threshold", static_cast<std::uint64_t>(pol.belowThreshold))
+      .add("cells_invalid", m.cellsInvalid)
+      .add("cells_without_b0", m.cellsWithoutB0)
+      .add("samples_other_rate", m.samplesOtherRate)
+      .add("other_spacecraft_items_ignored", otherSpacecraft);
+  std::printf("%s\n", summary.str().c_str());
+  if (!outputOk) {
+    std::fprintf(stderr, "staff monitors: could not write a CSV output\n");
+    return 1;
+  }
+  const std::uint64_t valid = c.accepted[0] + c.accepted[1] + c.accepted[2] + c.accepted[3];
+  const bool input = rawInputAcceptable("monitors", file, reader, valid, policy);
+  return input && !reader.inputError() ? 0 : 1;
+}
+
+}  // namespace staff::cli

@@ -1,0 +1,158 @@
+// MonitorStage: the monitors on one spacecraft's pipeline (docs/science-monitors.md, "Batch").
+#include "monitors/MonitorStage.hpp"
+
+#include <cmath>
+#include <variant>
+
+#include "core/Error.hpp"
+
+namespace staff::monitors {
+
+void MonitorStageConfig::validate(const std::string& prefix) const {
+  xcal.validate(prefix + ".xcal");
+  spectral.validate(prefix + ".spectral_matrix");
+  polarisation.validate(prefix + ".polarisation");
+  if (fgmB0Capacity < 16)
+    throw core::ConfigError(prefix + ".fgm_b0_capacity", "must be at least 16 vectors",
+                            "leave it at 8192 (6 min at 22.4 Hz)");
+}
+
+MonitorStage::MonitorStage(const MonitorStageConfig& config)
+    : config_((config.validate(), config)),
+      xcal_(config.xcal),
+      spectral_(config.spectral),
+      svd_(config.polarisation),
+      cadenceNs_(static_cast<std::int64_t>(std::llround(config.xcal.cadenceS * 1e9))),
+      dcOut_(config.xcal.pendingCapacity),
+      bandOut_(64),
+      b0Ring_(config.fgmB0Capacity) {
+  fgm_.reserve(telemetry::kMaxFgmVectorsPerPacket);
+}
+
+void MonitorStage::push(const telemetry::FrontEndItem& item,
+                        const pipeline::SpacecraftPipeline& p) {
+  if (const auto* a = std::get_if<telemetry::AttitudePacket>(&item)) {
+    attitude_.add(a->time, a->raDeg, a->decDeg);
+    return;
+  }
+  const auto* f = std::get_if<telemetry::FgmPacket>(&item);
+  if (!f) return;
+  ++counts_.fgmPackets;
+  counts_.fgmVectors += f->n;
+  fgm_.clear();
+  const FrameInputs fr = frames(p);
+  for (int k = 0; k < f->n; ++k) {
+    const auto& b = f->b[static_cast<std::size_t>(k)];
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const bool ok = telemetry::FgmPacket::valid(b);
+    FgmVector v{f->vectorTime(k),
+                core::Vec3<core::frame::Gse>(ok ? b[0] : nan, ok ? b[1] : nan, ok ? b[2] : nan)};
+    fgm_.push_back(v);
+    const FgmSr2 s = fgmToSr2(v, fr);
+    if (s.verdict != FgmVerdict::kOk) continue;
+    if (b0Size_ == b0Ring_.size()) {
+      b0Head_ = (b0Head_ + 1) % b0Ring_.size();
+      --b0Size_;
+      ++counts_.b0Overflow;
+    }
+    b0Ring_[(b0Head_ + b0Size_) % b0Ring_.size()] = {v.time, s.b.v};
+    ++b0Size_;
+  }
+  xcal_.addFgm(fgm_, 1e-6 * f->periodUs, fr);
+}
+
+void MonitorStage::takeXcal(std::size_t written, MonitorStageOutput& result) {
+  result.dc.insert(result.dc.end(), dcOut_.begin(),
+                   dcOut_.begin() + static_cast<std::ptrdiff_t>(written));
+  for (std::size_t n; (n = xcal_.takeBands(bandOut_)) > 0;)
+    result.bands.insert(result.bands.end(), bandOut_.begin(),
+                        bandOut_.begin() + static_cast<std::ptrdiff_t>(n));
+}
+
+void MonitorStage::cell(const SpectralMatrix::Cell& c, MonitorStageOutput& result) {
+  if (!c.valid) {
+    ++counts_.cellsInvalid;
+    return;
+  }
+  // B0: the mean of the FGM vectors (SR2) inside the cell; older vectors are not needed again.
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int n = 0;
+  while (b0Size_ > 0 && b0Ring_[b0Head_].first < c.start) {
+    b0Head_ = (b0Head_ + 1) % b0Ring_.size();
+    --b0Size_;
+  }
+  for (std::size_t i = 0; i < b0Size_; ++i) {
+    const auto& [t, b] = b0Ring_[(b0Head_ + i) % b0Ring_.size()];
+    if (t >= c.end) break;
+    sum += b;
+    ++n;
+  }
+  PolarisationCell out;
+  out.start = c.start;
+  out.end = c.end;
+  out.binHz = c.binHz;
+  out.haveB0 = n > 0;
+  if (n > 0)
+    out.b0Sr2 = sum / n;
+  else
+    ++counts_.cellsWithoutB0;
+  PolarisationGeometry g;
+  if (n > 0) g.b0 = core::Vec3<core::frame::Sr2>(out.b0Sr2);
+  g.sun = sunDirectionSr2(attitude_, (c.start + c.end) / 2);
+  out.bins.resize(c.matrices.size());
+  svd_.process(c.matrices, c.binHz, g, out.bins);
+  result.cells.push_back(std::move(out));
+}
+
+void MonitorStage::process(const pipeline::PipelineOutput& out,
+                           const pipeline::SpacecraftPipeline& p, MonitorStageOutput& result) {
+  dc_.clear();
+  wf_.clear();
+  const double fs = config_.spectral.sampleRateHz;
+  double wfRate = 0.0;
+  auto flushWaveform = [&] {
+    if (wf_.empty()) return;
+    xcal_.addStaffWaveform(wf_, wfRate);
+    if (wfRate == fs) {
+      std::span<const Sr2Sample> rest(wf_);
+      while (!rest.empty()) {
+        const auto r = spectral_.process(rest);
+        rest = rest.subspan(r.consumed);
+        if (r.cellReady) cell(spectral_.cell(), result);
+      }
+    }
+    wf_.clear();
+  };
+  for (const pipeline::CalibratedSample& s : out.samples) {
+    const double rate = static_cast<double>(core::sampleRateHz(s.rate));
+    if (rate != wfRate) {
+      flushWaveform();
+      wfRate = rate;
+    }
+    if (rate != fs) ++counts_.samplesOtherRate;
+    wf_.push_back({s.time, s.bSr2, s.flags});
+    // The dc topic's pick: the first sample at or after each multiple of the cadence.
+    if (!haveDc_) {
+      nextDc_ = s.time - (s.time % cadenceNs_ + cadenceNs_) % cadenceNs_;
+      haveDc_ = true;
+    }
+    if (s.time >= nextDc_) {
+      nextDc_ += cadenceNs_ * ((s.time - nextDc_) / cadenceNs_ + 1);
+      if (std::isfinite(s.dcSr2.x()))
+        dc_.push_back({s.time, s.dcSr2.x(), s.dcSr2.y(), s.spinPeriodS, s.flags});
+    }
+  }
+  flushWaveform();
+  (void)p;
+  takeXcal(xcal_.process(dc_, dcOut_).written, result);
+}
+
+void MonitorStage::flush(MonitorStageOutput& result) {
+  for (;;) {
+    const auto r = xcal_.flush(dcOut_);
+    takeXcal(r.written, result);
+    if (r.pending == 0 || r.written == 0) break;
+  }
+}
+
+}  // namespace staff::monitors

@@ -1,0 +1,180 @@
+// The whole chain on `staff sim` streams whose FGM packets (ICD 10) the simulator itself makes from
+// its truth with planted errors: forward model -> packets -> telemetry front end -> spacecraft
+// pipeline -> MonitorStage (issue 18 item 2). The 1 h cross-calibration statistics recover a
+// planted FGM gain error of 1.5 % and spin-phase error of 2 deg, find none when none is planted,
+// and the SVD polarisation of a right-hand wave with B0 from the FGM packets is right.
+#include "monitors/MonitorStage.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "pipeline/PipelineTestSupport.hpp"
+#include "simulation/StreamSimulator.hpp"
+
+namespace staff::monitors {
+namespace {
+
+struct StageRun {
+  MonitorStageOutput out;
+  MonitorStageCounts counts;
+  XcalStatistics hour;
+  telemetry::FrontEndCounters frontEnd;
+  std::uint64_t selected = 0;
+};
+
+StageRun runStage(const simulation::ScenarioSpec& spec, const MonitorStageConfig& cfg = {}) {
+  simulation::StreamSimulator sim(spec);
+  telemetry::TelemetryFrontEnd fe(telemetry::ApidMap::defaults());
+  pipeline::PipelineConfig pc;
+  pc.spacecraft = spec.spacecraft;
+  pipeline::SpacecraftPipeline p(pc, pipeline::testing::calibrationsFor(spec.spacecraft));
+  MonitorStage stage(cfg);
+  StageRun run;
+  pipeline::PipelineOutput po;
+  std::vector<telemetry::FrontEndItem> items;
+  auto feed = [&] {
+    for (const auto& it : items) {
+      stage.push(it, p);
+      p.push(it, po);
+    }
+    items.clear();
+    stage.process(po, p, run.out);
+    po.clear();
+  };
+  simulation::SimBatch batch;
+  while (sim.next(batch)) {
+    for (const simulation::SimPacket& pk : batch.packets)
+      if (!pk.lost) {
+        fe.push(pk.bytes, items);
+        feed();
+      }
+    batch.clear();
+  }
+  fe.flush(items);
+  feed();
+  p.flush(po);
+  stage.process(po, p, run.out);
+  stage.flush(run.out);
+  run.counts = stage.counts();
+  run.hour = stage.xcal().dcStatistics(0);
+  run.frontEnd = fe.counters();
+  run.selected = stage.xcal().verdictCount(DcVerdict::kSelected);
+  return run;
+}
+
+// The cross-calibration scenario of MonitorStreams_test (B_perp 40-80 nT turning through every
+// phase in the hour, waves at 1 and 6 Hz for the bands), with the simulator's FGM at 22.4 Hz.
+simulation::ScenarioSpec xcalScenario(double durationS) {
+  simulation::ScenarioSpec s;
+  s.spacecraft = 2;
+  s.durationS = durationS;
+  s.start = *core::parseUtcIso("2001-02-24T21:00:00Z");
+  s.seed = 24;
+  s.attitude.raDeg = 35.0;
+  s.attitude.decDeg = 62.0;
+  s.dcField.levelGseNt = {45.0, -40.0, 20.0};
+  s.dcField.rotationRateDegPerS = 0.03;
+  s.dcField.rotationAxisGse = {0.2, 0.4, 1.0};
+  simulation::WaveSpec w1;
+  w1.frequencyHz = 1.0;
+  w1.amplitudeNt = 2.0;
+  w1.thetaKbDeg = 60.0;
+  w1.oscillationAngleDeg = 30.0;
+  s.waves.push_back(w1);
+  simulation::WaveSpec w6 = w1;
+  w6.frequencyHz = 6.0;
+  w6.amplitudeNt = 0.5;
+  w6.phiDeg = 120.0;
+  s.waves.push_back(w6);
+  s.fgm.enabled = true;
+  s.fgm.noiseRmsNt = {0.01, 0.01, 0.01};
+  return s;
+}
+
+// Hours of the runs: 1 by default; STAFF_XCAL_HOURS sets more.
+double hours() {
+  const char* v = std::getenv("STAFF_XCAL_HOURS");
+  const double h = v ? std::atof(v) : 1.0;
+  return h > 0.0 ? h : 1.0;
+}
+
+void print(const char* name, const StageRun& r) {
+  std::printf(
+      "%s: %zu DC comparisons, %llu selected; 1 h ratio %.6f sigma %.2e n %llu, phase %+.4f deg "
+      "sigma %.4f; %zu band comparisons; FGM %llu packets %llu vectors\n",
+      name, r.out.dc.size(), static_cast<unsigned long long>(r.selected), r.hour.ratio.mean,
+      r.hour.ratio.sigma, static_cast<unsigned long long>(r.hour.ratio.count), r.hour.phaseDeg.mean,
+      r.hour.phaseDeg.sigma, r.out.bands.size(),
+      static_cast<unsigned long long>(r.counts.fgmPackets),
+      static_cast<unsigned long long>(r.counts.fgmVectors));
+}
+
+// Issue 18: "a planted 1.5 % gain error and 2 deg phase error between FGM and STAFF are recovered
+// by the 1 h statistics within 0.1 % and 0.1 deg". FGM reads 1.015 x the field turned by +2 deg
+// about the spin axis: STAFF / FGM = 1 / 1.015, STAFF - FGM = -2 deg.
+TEST(MonitorStage, SimulatedFgmGainAndPhaseErrorAreRecovered) {
+  auto spec = xcalScenario(hours() * 3600.0);
+  spec.fgm.gainError = {0.015, 0.015, 0.015};
+  spec.fgm.spinPhaseErrorDeg = 2.0;
+  const StageRun r = runStage(spec);
+  print("planted", r);
+  EXPECT_EQ(r.frontEnd.rejectedTotal(), 0u);
+  EXPECT_EQ(r.counts.fgmVectors, r.frontEnd.fgmVectors);
+  ASSERT_GT(r.hour.ratio.count, 3300u);
+  EXPECT_NEAR(r.hour.ratio.mean * 1.015, 1.0, 1e-3);
+  EXPECT_NEAR(r.hour.phaseDeg.mean, -2.0, 0.1);
+  EXPECT_GT(r.out.bands.size(), 100u);
+}
+
+TEST(MonitorStage, SimulatedFgmWithoutErrorGivesRatioOne) {
+  const StageRun r = runStage(xcalScenario(hours() * 3600.0));
+  print("none", r);
+  ASSERT_GT(r.hour.ratio.count, 3300u);
+  EXPECT_NEAR(r.hour.ratio.mean, 1.0, 5e-4);
+  EXPECT_NEAR(r.hour.phaseDeg.mean, 0.0, 0.05);
+}
+
+// A right-hand circularly polarised 2 Hz wave at theta_kB = 30 deg, B0 from the FGM packets.
+TEST(MonitorStage, PolarisationWithB0FromTheFgmPackets) {
+  simulation::ScenarioSpec s;
+  s.spacecraft = 3;
+  s.durationS = 240.0;
+  s.start = *core::parseUtcIso("2007-03-26T07:20:00Z");
+  s.seed = 8;
+  s.attitude.raDeg = 80.0;
+  s.attitude.decDeg = -60.0;
+  s.dcField.levelGseNt = {30.0, 25.0, -40.0};
+  simulation::WaveSpec w;
+  w.frequencyHz = 2.0;
+  w.amplitudeNt = 0.3;
+  w.polarisation = simulation::Polarisation::kRight;
+  w.thetaKbDeg = 30.0;
+  w.phiDeg = 40.0;
+  s.waves.push_back(w);
+  s.fgm.enabled = true;
+  const StageRun r = runStage(s);
+  ASSERT_GE(r.out.cells.size(), 3u);
+  for (const PolarisationCell& c : r.out.cells) {
+    ASSERT_TRUE(c.haveB0);
+    std::size_t k = static_cast<std::size_t>(std::lround(2.0 / c.binHz));
+    for (std::size_t j : {k - 1, k + 1})
+      if (c.bins[j].psdTraceNt2PerHz > c.bins[k].psdTraceNt2PerHz) k = j;
+    const WaveParameters& p = c.bins[k];
+    std::printf("cell %lld: %.3f Hz ellipticity %+.4f %s planarity %.4f theta %.2f phi %.2f\n",
+                static_cast<long long>(c.start), p.frequencyHz, p.ellipticity,
+                polarisationSenseName(p.sense), p.planarity, p.thetaKbDeg, p.phiDeg);
+    ASSERT_TRUE(p.analysed);
+    EXPECT_GE(p.ellipticity, 0.95);
+    EXPECT_EQ(p.sense, PolarisationSense::kRight);
+    EXPECT_NEAR(p.thetaKbDeg, 30.0, 2.0);
+    EXPECT_GE(p.planarity, 0.9);
+    EXPECT_NEAR(std::remainder(p.phiDeg - 40.0, 360.0), 0.0, 2.0);
+  }
+  EXPECT_EQ(r.counts.cellsWithoutB0, 0u);
+}
+
+}  // namespace
+}  // namespace staff::monitors
