@@ -40,9 +40,11 @@ void checkAgainstReference(PacketDecoder& decoder, std::span<const std::uint8_t>
         crc16CcittFalse(bytes.first(bytes.size() - 2)) == readBe16(&bytes[bytes.size() - 2]),
         "accepted packet has a good CRC");
   }
+  // An FGM packet (ICD 10) can be block_length too: only science packets reach the blocks.
   const bool scienceBlocksReached =
       st.ok ? st.kind == PacketKind::kScience
-            : (st.reason == RejectReason::kBlockLength || st.reason == RejectReason::kDecodedRange);
+            : ((st.reason == RejectReason::kBlockLength || st.reason == RejectReason::kDecodedRange) &&
+               bytes[kPrimaryHeaderSize + 6] == static_cast<std::uint8_t>(PacketKind::kScience));
   if (!scienceBlocksReached) return;
   const std::uint8_t* d = bytes.data() + kPrimaryHeaderSize;
   const auto c = static_cast<Compression>(d[9]);
@@ -125,7 +127,8 @@ void checkFrontEnd(const std::vector<std::span<const std::uint8_t>>& packets) {
   settle();
   STAFF_ASSERT(resolved == held, "every held packet is decided exactly once");
   const FrontEndCounters& c = fe.counters();
-  const std::uint64_t accepted = c.accepted[0] + c.accepted[1] + c.accepted[2];
+  std::uint64_t accepted = 0;
+  for (const std::uint64_t a : c.accepted) accepted += a;
   STAFF_ASSERT(c.packets == packets.size(), "every packet offered is counted");
   STAFF_ASSERT(accepted + c.rejectedTotal() == c.packets, "accepted + rejected == offered");
   STAFF_ASSERT(fe.held() == 0, "flush releases every held packet");

@@ -67,8 +67,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   STAFF_ASSERT(s.crcChecks <= 5 * static_cast<std::uint64_t>(size) + 4, "framing work is linear");
   const FrontEndCounters& c = fe.counters();
   STAFF_ASSERT(c.packets == candidates, "every candidate reaches the front end");
-  STAFF_ASSERT(c.accepted[0] + c.accepted[1] + c.accepted[2] + c.rejectedTotal() == c.packets,
-               "accepted + rejected == offered");
+  std::uint64_t accepted = 0;
+  for (const std::uint64_t a : c.accepted) accepted += a;
+  STAFF_ASSERT(accepted + c.rejectedTotal() == c.packets, "accepted + rejected == offered");
   STAFF_ASSERT(c.rejected[static_cast<std::size_t>(RejectReason::kHeader)] == 0,
                "the reader returns no candidate with a bad fixed header");
   return 0;

@@ -42,7 +42,7 @@ TEST(Metrics, EveryRejectionReasonAndSpacecraftStartsAtZero) {
   }
   for (int sc = 1; sc <= 4; ++sc) {
     const std::string s = std::to_string(sc);
-    for (const char* kind : {"science", "sun_pulse", "attitude"})
+    for (const char* kind : {"science", "sun_pulse", "attitude", "fgm"})
       EXPECT_EQ(sampleValue(text, "staff_packets_received_total{kind=\"" + std::string(kind) + "\",sc=\"" + s + "\"}"), 0.0)
           << sc << kind;
     EXPECT_EQ(sampleValue(text, "staff_samples_decoded_total{sc=\"" + s + "\"}"), 0.0);
