@@ -4,6 +4,7 @@ add_subdirectory(telemetry)
 add_subdirectory(frames)
 add_subdirectory(calibration)
 add_subdirectory(pipeline)
+add_subdirectory(monitors)
 add_subdirectory(simulation)
 add_subdirectory(products)
 # The service libraries, in this order (each uses only those before it; tests/architecture):

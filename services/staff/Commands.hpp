@@ -17,5 +17,6 @@ int calibrateCommand(int argc, char** argv);
 int simCommand(int argc, char** argv, SimLiveOutputFactory live);
 int simLiveCommand(int argc, char** argv);  // staff-net: simCommand with the PUSH output
 int keygenCommand(int argc, char** argv);
+int monitorsCommand(int argc, char** argv);
 
 }  // namespace staff::cli

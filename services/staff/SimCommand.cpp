@@ -1,6 +1,7 @@
 // staff sim SCENARIO: the simulated stream of a scenario to a raw packet file (and a truth CSV),
 // or live to a daemon at real-time pace times X (the live output is staff-net's: SimLive.cpp).
 // Wiring only: the model is staff_simulation.
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -149,7 +150,7 @@ int simCommand(int argc, char** argv, SimLiveOutputFactory live) {
   using Clock = std::chrono::steady_clock;
   const auto wall0 = Clock::now();
   auto lastProgress = wall0;
-  std::uint64_t written[4] = {0, 0, 0, 0};  // by PacketKind value
+  std::array<std::uint64_t, 1 + telemetry::kPacketKindCount> written{};  // by PacketKind value
   std::uint64_t bytes = 0;
   bool ok = true;
   simulation::SimBatch batch;
@@ -157,7 +158,7 @@ int simCommand(int argc, char** argv, SimLiveOutputFactory live) {
     for (const simulation::SimPacket& p : batch.packets) {
       if (p.lost) continue;
       if (!output->put(p)) break;
-      ++written[static_cast<int>(p.kind) & 3];
+      ++written[static_cast<std::size_t>(p.kind)];
       bytes += p.bytes.size();
     }
     if (truth)
@@ -166,9 +167,10 @@ int simCommand(int argc, char** argv, SimLiveOutputFactory live) {
     const auto now = Clock::now();
     if (!args.flag("quiet") && now - lastProgress >= std::chrono::seconds(1)) {
       lastProgress = now;
-      std::fprintf(stderr, "staff sim: %5.1f%%  %llu samples  %llu packets\n", 100.0 * sim.fraction(),
-                   static_cast<unsigned long long>(sim.counters().samples),
-                   static_cast<unsigned long long>(written[1] + written[2] + written[3]));
+      std::fprintf(
+          stderr, "staff sim: %5.1f%%  %llu samples  %llu packets\n", 100.0 * sim.fraction(),
+          static_cast<unsigned long long>(sim.counters().samples),
+          static_cast<unsigned long long>(written[1] + written[2] + written[3] + written[4]));
     }
   }
   if (truth) ok = truth->flush() && ok;
@@ -176,7 +178,10 @@ int simCommand(int argc, char** argv, SimLiveOutputFactory live) {
   const double seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
   const auto& c = sim.counters();
   JsonObject packets;
-  packets.add("science", written[1]).add("sun_pulse", written[2]).add("attitude", written[3]);
+  packets.add("science", written[1])
+      .add("sun_pulse", written[2])
+      .add("attitude", written[3])
+      .add("fgm", written[4]);
   JsonObject dropped;
   dropped.add("science_lost", c.sciencePacketsLost)
       .add("attitude_lost", c.attitudePacketsLost)

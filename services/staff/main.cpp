@@ -28,6 +28,8 @@ constexpr Command kCommands[] = {
     {"replay", inStaffNet, "push a raw packet file to a daemon at its recorded pace"},
     {"record", inStaffNet, "record raw packets from ZeroMQ to (rotating) files"},
     {"tap", inStaffNet, "print a daemon's published messages, report sequence gaps"},
+    {"monitors", staff::cli::monitorsCommand,
+     "science monitors (STAFF-FGM cross-calibration, polarisation) on a raw packet file"},
     {"sim", simFileOrLive, "simulate a scenario's packet stream (file or live) and its truth"},
     {"keygen", inStaffNet, "write a ZeroMQ CURVE key pair (NAME.secret 0600, NAME.pub)"},
 };

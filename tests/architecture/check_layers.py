@@ -22,8 +22,8 @@ LAYERS = [
     ["staff_core"],
     ["staff_telemetry"],
     ["staff_calibration", "staff_frames"],
-    ["staff_pipeline"],
-    ["staff_simulation", "staff_products"],
+    ["staff_pipeline", "staff_monitors"],
+    ["staff_simulation", "staff_products", "staff_monitor_stage"],
     ["staff_proto"],
     ["staff_config"],
     ["staff_ops"],
@@ -32,10 +32,10 @@ LAYERS = [
     ["staff_daemon"],
 ]
 NUMERICS = ["staff_core", "staff_telemetry", "staff_calibration", "staff_frames", "staff_pipeline",
-            "staff_simulation", "staff_products"]
+            "staff_simulation", "staff_products", "staff_monitors", "staff_monitor_stage"]
 NO_NETWORK = ["staff"]
 # Targets that are not libraries of src/: executables, services/ wiring, test and build helpers.
-OUTSIDE_LAYERS = re.compile(r"staff|staffd|staff-net|staff_warnings|staff_cli_\w+|staff_test_support|staff_bench_\w+")
+OUTSIDE_LAYERS = re.compile(r"staff|staffd|staff-net|staff_warnings|staff_cli_\w+|staff_test_support|staff_bench_\w+|staff_make_sensitivity_table|staff_monitors_reference")
 NETWORK = re.compile(r"zmq|prometheus|civetweb", re.I)
 PROTOBUF = re.compile(r"protobuf|staff_proto", re.I)
 

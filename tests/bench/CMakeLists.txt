@@ -19,3 +19,7 @@ target_compile_definitions(staff_bench_pipeline PRIVATE STAFF_SOURCE_DIR="${PROJ
 add_executable(transport_bench transport_bench.cpp)
 target_link_libraries(transport_bench PRIVATE staff::net staff::journal staff::daemon staff_test_support cppzmq
                       benchmark::benchmark staff_warnings)
+# The science monitors (src/monitors), per sample / bin / vector / spectrum (docs/science-monitors.md).
+add_executable(staff_bench_monitors monitors_bench.cpp)
+target_link_libraries(staff_bench_monitors PRIVATE staff::monitors benchmark::benchmark staff_warnings)
+target_compile_definitions(staff_bench_monitors PRIVATE STAFF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
