@@ -58,6 +58,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(ERFA REQUIRED IMPORTED_TARGET erfa)
 pkg_check_modules(NETCDF REQUIRED IMPORTED_TARGET netcdf)  # product files (src/products)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)  # sd_notify of staffd (src/ops)
 find_package(ZLIB REQUIRED)                                # GZIP of CDF product files
 find_package(cppzmq REQUIRED)                              # ZeroMQ (its target libzmq) for staff_net
 find_package(Protobuf REQUIRED)

@@ -24,6 +24,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   prometheus python3-zmq python3-protobuf python3-numpy python3-matplotlib python3-yaml
   libnetcdf-dev libjcdf-java default-jdk-headless python3-xarray python3-netcdf4
+  libsystemd-dev
 )
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

@@ -29,6 +29,7 @@
 #include "ops/Log.hpp"
 #include "daemon/MessageBuilder.hpp"
 #include "ops/Metrics.hpp"
+#include "ops/SystemdNotify.hpp"
 #include "net/Publisher.hpp"
 #include "daemon/TopicSequencer.hpp"
 #include "config/Topics.hpp"
@@ -222,6 +223,38 @@ struct Daemon::Impl {
   std::mutex statusMu;
   std::condition_variable statusCv;
   std::latch* workersPrepared = nullptr;  // run()'s: counted down by each worker once its pipeline is built
+  SystemdNotifier notifier;                 // Type=notify: READY, STOPPING, WATCHDOG, STATUS
+  std::atomic<bool> stoppingNotified{false};
+
+  // systemd's STATUS= line (`systemctl status staffd`): packets accepted and rejected, then each
+  // spacecraft's rate and samples decoded and published.
+  std::string statusLine() {
+    telemetry::FrontEndCounters fc;
+    {
+      std::lock_guard lock(frontEndMu);
+      fc = frontEndSnapshot;
+    }
+    std::uint64_t accepted = 0;
+    for (const auto a : fc.accepted) accepted += a;
+    std::string line = std::string(replay ? "replay" : "live") + ": " + std::to_string(accepted) +
+                       " packets, " + std::to_string(fc.rejectedTotal()) + " rejected";
+    for (const auto& [sc, c] : counters) {
+      line += "; sc" + std::to_string(sc) + " ";
+      const int rate = c->rate.load();
+      if (rate < 0) {
+        line += "no data";
+        continue;
+      }
+      line += std::string(static_cast<core::BitRate>(rate) == core::BitRate::kHbr ? "HBR" : "NBR") + " " +
+              std::to_string(c->decoded.load()) + " decoded " + std::to_string(c->published.load()) +
+              " published";
+    }
+    return line;
+  }
+  // STOPPING=1, once: at stop() or at the end of a replay's input, whichever comes first.
+  void notifyStopping() {
+    if (!stoppingNotified.exchange(true)) notifier.stopping("stopping: flushing pipelines, publishing");
+  }
 
   // Replay waits for room in the publisher's queue (lossless, its queues are short:
   // kReplayQueueMessages); live never waits. Data and status messages alike.
@@ -841,17 +874,31 @@ struct Daemon::Impl {
   }
 
   void statusLoop() {
-    const auto interval = std::chrono::duration<double>(opt.config.output.statusIntervalS);
+    const auto interval = std::chrono::duration_cast<SteadyClock::duration>(
+        std::chrono::duration<double>(opt.config.output.statusIntervalS));
+    // systemd's watchdog (WatchdogSec=): WATCHDOG=1 every half period from this loop, between the
+    // status messages when the period is shorter than output.status_interval_s.
+    const auto ping = std::chrono::duration_cast<SteadyClock::duration>(notifier.watchdogInterval());
+    auto nextStatus = SteadyClock::now() + interval;
+    auto nextPing = ping.count() > 0 ? SteadyClock::now() : SteadyClock::time_point::max();
     std::unique_lock lock(statusMu);
     while (!stopping.load() && !inputDone.load()) {
-      statusCv.wait_for(lock, interval);
+      statusCv.wait_until(lock, std::min(nextStatus, nextPing));
       if (stopping.load() || inputDone.load()) break;
+      const auto now = SteadyClock::now();
+      if (now >= nextPing) {
+        notifier.watchdog();
+        nextPing = now + ping;
+      }
+      if (now < nextStatus) continue;
+      nextStatus = now + interval;
       checkJournal();
       checkPublisher();
       std::string payload;
       const v1::Status s = status();
       s.SerializeToString(&payload);
       publishAs(std::string(kStatusTopic), std::move(payload), PublishTag{true, 0, 0, s.header().sequence()});
+      notifier.status(statusLine());
       watchMemory();
       for (const auto& [topic, n] : publisher->droppedByTopic()) {
         auto& seen = dropsLogged[topic];
@@ -1071,6 +1118,8 @@ int Daemon::run() {
   if (d.recovering) d.rerunJournal();
   if (d.recovering || resumeWait) startInputs();
   d.metrics->setReady(true);
+  if (!d.stoppingNotified.load() && !d.notifier.ready(d.statusLine()))  // not after a stop
+    d.log->log(LogLevel::kWarning, "sd_notify", {{"detail", "READY=1 not delivered: " + d.notifier.error()}});
   {
     std::string inputs;
     for (const auto& e : d.inputEndpoints) inputs += (inputs.empty() ? "" : ",") + e;
@@ -1081,6 +1130,7 @@ int Daemon::run() {
   }
   for (auto& t : d.inputThreads) t.join();
   d.inputThreads.clear();
+  d.notifyStopping();  // the end of a replay's input (a stop() has sent it already)
   d.raw.close();
   d.decodeThread.join();
   for (auto& t : d.workers) t.join();
@@ -1140,6 +1190,7 @@ const std::string& Daemon::failure() const { return impl_->failureText; }
 void Daemon::stop() {
   Impl& d = *impl_;
   d.stopping.store(true);
+  d.notifyStopping();
   for (auto& s : d.sources) s->stop();
   d.statusCv.notify_all();
 }

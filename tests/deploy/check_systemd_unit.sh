@@ -30,7 +30,7 @@ if [ "$rc" -ne 0 ] || [ -n "$out" ]; then
 else
   echo "ok   systemd-analyze verify: no finding"
 fi
-for key in 'User=staff' 'NoNewPrivileges=yes' 'ProtectSystem=strict' 'ProtectHome=yes' 'PrivateTmp=yes' \
+for key in 'Type=notify' 'WatchdogSec=' 'User=staff' 'NoNewPrivileges=yes' 'ProtectSystem=strict' 'ProtectHome=yes' 'PrivateTmp=yes' \
   'PrivateDevices=yes' 'RestrictAddressFamilies=AF_INET AF_INET6 AF_UNIX' 'CapabilityBoundingSet=' \
   'SystemCallFilter=@system-service' 'ReadWritePaths=/var/lib/staff' 'MemoryMax=' 'Restart=on-failure' \
   'RestartSec='; do
@@ -41,10 +41,6 @@ for key in 'User=staff' 'NoNewPrivileges=yes' 'ProtectSystem=strict' 'ProtectHom
     fail=1
   fi
 done
-if grep -q '^WatchdogSec=' "$unit"; then
-  echo "FAIL WatchdogSec= set, but staffd does not call sd_notify(WATCHDOG=1)"
-  fail=1
-fi
 if systemd-analyze security --help 2>/dev/null | grep -q -- '--offline'; then
   score="$(cd "$tmp" && systemd-analyze security --offline=yes "$tmp/staffd.service" 2>&1 | sed -n 's/.*Overall exposure level for staffd.service: \([0-9.]*\).*/\1/p')"
   if (cd "$tmp" && systemd-analyze security --offline=yes --threshold=20 "$tmp/staffd.service" >/dev/null 2>&1); then
