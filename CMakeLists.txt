@@ -19,6 +19,18 @@ set(STAFF_FUZZ_SANITIZERS "address,undefined" CACHE STRING "Sanitizers of a STAF
 option(STAFF_BENCH "Build the Google Benchmark programs (deploy/bench.sh turns it on)" OFF)
 option(STAFF_TESTS "Build the tests" ON)
 
+# Install layout (cmake --install, docs/deployment.md): GNUInstallDirs under CMAKE_INSTALL_PREFIX,
+# and the configuration in /etc/staff for the system prefixes /usr and /usr/local (FHS: host
+# configuration in /etc; the systemd unit reads it there), PREFIX/etc/staff for any other prefix.
+include(GNUInstallDirs)
+if(NOT DEFINED STAFF_INSTALL_CONFDIR)
+  if(CMAKE_INSTALL_PREFIX STREQUAL "/usr" OR CMAKE_INSTALL_PREFIX STREQUAL "/usr/local")
+    set(STAFF_INSTALL_CONFDIR /etc/staff)
+  else()
+    set(STAFF_INSTALL_CONFDIR ${CMAKE_INSTALL_PREFIX}/etc/staff)
+  endif()
+endif()
+
 find_program(STAFF_CCACHE ccache)
 if(STAFF_CCACHE)
   set(CMAKE_C_COMPILER_LAUNCHER ${STAFF_CCACHE})

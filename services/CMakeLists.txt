@@ -1,7 +1,19 @@
 # Executables and wiring only: argument parsing, configuration, files, sockets, signals.
+# The version and git commit that product files and --version name (staff/BuildInfo.hpp, rewritten
+# when it changes).
+set(_build_info ${PROJECT_BINARY_DIR}/generated/staff/BuildInfo.hpp)
+add_custom_target(staff_build_info
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${_build_info} -DVERSION=${PROJECT_VERSION}
+          -P ${PROJECT_SOURCE_DIR}/cmake/WriteBuildInfo.cmake
+  BYPRODUCTS ${_build_info} COMMENT "" VERBATIM)
 add_library(staff_cli_common STATIC common/Args.cpp common/Json.cpp common/SignalStop.cpp common/ExecSibling.cpp
-  staff/Dispatch.cpp)
-target_include_directories(staff_cli_common PUBLIC ${PROJECT_SOURCE_DIR}/services)
+  common/BuildVersion.cpp common/DefaultConfig.cpp staff/Dispatch.cpp)
+target_include_directories(staff_cli_common PUBLIC ${PROJECT_SOURCE_DIR}/services ${PROJECT_BINARY_DIR}/generated)
+add_dependencies(staff_cli_common staff_build_info)
+# The default --config (common/DefaultConfig.cpp): the installed one, or the source tree's for an
+# executable run from this build directory.
+set_source_files_properties(common/DefaultConfig.cpp PROPERTIES COMPILE_DEFINITIONS
+  "STAFF_BUILD_DIR=\"${PROJECT_BINARY_DIR}\";STAFF_SOURCE_CONFIG=\"${PROJECT_SOURCE_DIR}/config/staffd.textproto\";STAFF_INSTALLED_CONFIG=\"${STAFF_INSTALL_CONFDIR}/staffd.textproto\"")
 target_link_libraries(staff_cli_common PUBLIC staff::core PRIVATE staff_warnings)
 
 # What both halves of the staff tool use: the telemetry options, `staff sim` (its file output; the
@@ -18,14 +30,7 @@ add_executable(staff staff/main.cpp staff/DecodeCommand.cpp staff/TablesCommand.
 target_include_directories(staff PRIVATE ${PROJECT_SOURCE_DIR}/services)
 target_link_libraries(staff PRIVATE staff_cli_shared staff::telemetry staff::calibration staff::frames
   staff::pipeline staff::config staff::products staff_warnings)
-# The version and git commit that product files name (staff/BuildInfo.hpp, rewritten when it changes).
-set(_build_info ${PROJECT_BINARY_DIR}/generated/staff/BuildInfo.hpp)
-add_custom_target(staff_build_info
-  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${_build_info} -DVERSION=${PROJECT_VERSION}
-          -P ${PROJECT_SOURCE_DIR}/cmake/WriteBuildInfo.cmake
-  BYPRODUCTS ${_build_info} COMMENT "" VERBATIM)
-add_dependencies(staff staff_build_info)
-target_include_directories(staff PRIVATE ${PROJECT_BINARY_DIR}/generated)
+add_dependencies(staff staff_build_info)  # staff/BuildInfo.hpp (CalibrateCommand.cpp)
 
 # staff-net: the staff commands that need ZeroMQ (replay, record, tap, keygen, sim --to), run by
 # staff; built whenever staff is.
@@ -37,4 +42,3 @@ add_dependencies(staff staff-net)
 
 add_executable(staffd staffd/main.cpp)
 target_link_libraries(staffd PRIVATE staff_cli_common staff::daemon staff_warnings)
-target_compile_definitions(staffd PRIVATE STAFF_VERSION="${PROJECT_VERSION}")

@@ -27,11 +27,12 @@
 #include "telemetry/RawFileReader.hpp"
 #include "telemetry/TelemetryFrontEnd.hpp"
 #include "config/DaemonConfig.hpp"
+#include "common/DefaultConfig.hpp"
 
 namespace staff::cli {
 namespace {
 
-constexpr const char* kHelp = R"(usage: staff calibrate FILE --config CFG [options]
+constexpr const char* kHelp = R"(usage: staff calibrate FILE [--config CFG] [options]
        staff calibrate FILE --volts-csv --rate-hz FS --tables PREFIX [options]
 
 Calibrates a raw packet file (ICD 1) through the same pipeline as staffd, in batch mode (full FFT
@@ -41,8 +42,10 @@ the metadata that describes them: docs/products.md), or CSV rows
   tt2000_ns,bx_nt,by_nt,bz_nt,quality
 one per input sample (quality: bit set of docs/calibration.md).
 
-  --config CFG            daemon configuration (config/staffd.textproto): APIDs, tables,
-                          calibration parameters, frames, fft.wisdom_file
+  --config CFG            daemon configuration: APIDs, tables, calibration parameters, frames,
+                          fft.wisdom_file; default staffd's (/etc/staff/staffd.textproto when
+                          installed, the source tree's config/staffd.textproto when run from the
+                          build directory)
   --preset caa|themis     calibration preset (overrides the configuration's)
   --frame dss|sr2|isr2|gse  output frame (default dss)
   --with-dc               add the spin-plane DC field back (paper step 5; sr2, isr2, gse)
@@ -315,7 +318,8 @@ void addSummary(JsonObject& summary, const Product& product, const Wisdom& wisdo
 }
 
 int calibratePackets(int argc, char** argv, const Args& args, const std::string& file) {
-  const auto cfg = transport::loadDaemonConfig(args.require("config"), args.option("preset").value_or(""));
+  const auto cfg = transport::loadDaemonConfig(args.option("config").value_or(defaultConfigPath()),
+                                               args.option("preset").value_or(""));
   const bool measure = !cfg.spacecraft.empty() &&
                        cfg.spacecraft.front().deconvolver.effort == calibration::FftEffort::kMeasure;
   if (args.option("wisdom") && !measure)

@@ -6,6 +6,8 @@
 #include <thread>
 
 #include "common/Args.hpp"
+#include "common/BuildVersion.hpp"
+#include "common/DefaultConfig.hpp"
 #include "common/SignalStop.hpp"
 #include "core/Error.hpp"
 #include "net/CurveKeys.hpp"
@@ -25,8 +27,9 @@ message), calibrated SR2/GSE waveforms, spin-plane DC field, spectra, events and
 (one ZeroMQ XPUB socket, messages [topic][protobuf]), Prometheus metrics on /metrics with
 /healthz and /readyz.
 
-  --config FILE         configuration (text-format proto/staff/v1/config.proto);
-                        default config/staffd.textproto
+  --config FILE         configuration (text-format proto/staff/v1/config.proto); default
+                        /etc/staff/staffd.textproto when installed, the source tree's
+                        config/staffd.textproto when run from the build directory
   --check-config FILE   validate FILE as a start would (tables loaded, kernels designed, journal
                         directory writable), print the effective configuration; exit 0 valid,
                         2 invalid (the message names the field), 1 another error
@@ -42,8 +45,13 @@ message), calibrated SR2/GSE waveforms, spin-plane DC field, spectra, events and
   --insecure-input      with --input: no CURVE on it even when the inputs have it (logged)
   --output ENDPOINT     override output.endpoint (tcp://127.0.0.1:0 style ports: use '*')
   --metrics HOST:PORT   override metrics.address (port 0: ephemeral)
+  --no-metrics          no HTTP endpoint (/metrics, /healthz, /readyz)
+                        With --replay, output.endpoint and metrics.address that neither the
+                        configuration file nor the command line sets take free loopback ports
+                        (printed), so that a replay runs beside a live daemon.
   --preset caa|themis   override calibration.preset
-  --version             print the version
+  --version             print the version and the git commit
+  -h, --help            this help
 
 SIGINT/SIGTERM: stop ingest, flush every pipeline (edge outputs), publish, exit 0 (a replay
 stopped before its file held a packet: 1).
@@ -54,7 +62,11 @@ stopped before its file held a packet: 1).
 int main(int argc, char** argv) {
   using namespace staff;
   try {
-    cli::Args args(argc, argv, 1, {"help", "version", "insecure-input"},
+    if (argc > 1 && std::string(argv[1]) == "-h") {
+      std::fputs(kHelp, stdout);
+      return 0;
+    }
+    cli::Args args(argc, argv, 1, {"help", "version", "insecure-input", "no-metrics"},
                    {"config", "check-config", "replay", "speed", "start", "stop", "input", "output",
                     "metrics", "preset", "max-skipped-fraction"});
     if (args.flag("help")) {
@@ -62,7 +74,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (args.flag("version")) {
-      std::printf("staffd %s\n", STAFF_VERSION);
+      std::printf("%s\n", cli::versionLine("staffd").c_str());
       return 0;
     }
     if (!args.positionals().empty()) throw cli::UsageError("unexpected argument '" + args.positionals()[0] + "'");
@@ -76,8 +88,9 @@ int main(int argc, char** argv) {
       return 0;
     }
     transport::DaemonOptions opt;
-    opt.version = STAFF_VERSION;
-    opt.config = transport::loadDaemonConfig(args.option("config").value_or("config/staffd.textproto"),
+    opt.version = cli::versionWithCommit();
+    const auto configPath = args.option("config");
+    opt.config = transport::loadDaemonConfig(configPath ? *configPath : cli::defaultConfigPath(),
                                              args.option("preset").value_or(""));
     if (auto in = args.option("input")) {
       transport::ZmqSourceConfig z;
@@ -105,8 +118,19 @@ int main(int argc, char** argv) {
     } else if (args.flag("insecure-input")) {
       throw cli::UsageError("--insecure-input only goes with --input");
     }
+    // A replay beside a live daemon: the ports nobody configured are free ones, said below.
+    const bool replayMode = args.option("replay").has_value();
+    const bool freeOutput = replayMode && !args.option("output") && !opt.config.outputEndpointSet;
+    const bool freeMetrics =
+        replayMode && !args.option("metrics") && !opt.config.metricsAddressSet && !args.flag("no-metrics");
+    if (freeOutput) opt.config.publisher.endpoint = "tcp://127.0.0.1:*";
+    if (freeMetrics) opt.config.metrics.address = "127.0.0.1:0";
     if (auto out = args.option("output")) opt.config.publisher.endpoint = *out;
     if (auto m = args.option("metrics")) opt.config.metrics.address = *m;
+    if (args.flag("no-metrics")) {
+      if (args.option("metrics")) throw cli::UsageError("--no-metrics and --metrics exclude each other");
+      opt.config.metrics.http = transport::HttpEndpoint::kNone;
+    }
     if (auto replay = args.option("replay")) {
       opt.replayFile = *replay;
       opt.replay.speed = transport::parseReplaySpeed(args.option("speed").value_or("max"));
@@ -131,10 +155,17 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "staffd: output: CURVE, server public key %s, %zu allowed client keys\n",
                    transport::z85(transport::curvePublicKey(out.secretKey, "output.curve")).c_str(),
                    out.allowed.size());
+    const bool metricsOff = opt.config.metrics.http == transport::HttpEndpoint::kNone;
     transport::Daemon daemon(std::move(opt));
     cli::installStopSignals();
-    std::fprintf(stderr, "staffd: run %s, publishing on %s, metrics on port %u, inputs:", daemon.runId().c_str(),
-                 daemon.outputEndpoint().c_str(), static_cast<unsigned>(daemon.metricsPort()));
+    if (freeOutput || freeMetrics)
+      std::fprintf(stderr, "staffd: replay: %s%s%s not configured: on free loopback port%s (below), beside any live daemon\n",
+                   freeOutput ? "output.endpoint" : "", freeOutput && freeMetrics ? " and " : "",
+                   freeMetrics ? "metrics.address" : "", freeOutput && freeMetrics ? "s" : "");
+    const std::string metricsWhere =
+        metricsOff ? std::string("metrics off") : "metrics on port " + std::to_string(daemon.metricsPort());
+    std::fprintf(stderr, "staffd: run %s, publishing on %s, %s, inputs:", daemon.runId().c_str(),
+                 daemon.outputEndpoint().c_str(), metricsWhere.c_str());
     for (const auto& e : daemon.inputEndpoints()) std::fprintf(stderr, " %s", e.c_str());
     std::fprintf(stderr, "\n");
     int status = 0;

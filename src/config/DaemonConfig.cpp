@@ -303,6 +303,7 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   v1::OutputConfig o = in.output();
   if (o.has_curve()) resolveCurvePaths(o.mutable_curve(), baseDir);
   loc.within({{"output", -1}}, [&] { c.publisher = PublisherConfig::fromProto(o); });
+  c.outputEndpointSet = !o.endpoint().empty();
   if (o.has_block_seconds()) c.output.blockSeconds = o.block_seconds();
   if (!(c.output.blockSeconds >= 0.02 && c.output.blockSeconds <= 10.0))
     loc.fail({{"output", -1}, {"block_seconds", -1}}, "must be 0.02..10 (and messages stay below 64 KiB)",
@@ -338,6 +339,7 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   if (o.has_curve()) *eo->mutable_curve() = o.curve();
 
   loc.within({{"metrics", -1}}, [&] { c.metrics = MetricsConfig::fromProto(in.metrics()); });
+  c.metricsAddressSet = !in.metrics().address().empty();
   if (c.metrics.address.find(':') == std::string::npos)
     loc.fail({{"metrics", -1}, {"address", -1}}, "'" + c.metrics.address + "' is not HOST:PORT", "use 127.0.0.1:9464");
   eff.mutable_metrics()->set_address(c.metrics.address);

@@ -58,6 +58,10 @@ struct DaemonConfig {
   OutputSpec output;
   PublisherConfig publisher;
   MetricsConfig metrics;
+  // Whether the file set output.endpoint and metrics.address (else they hold the defaults):
+  // staffd --replay picks free ports for those left out (docs/operations.md).
+  bool outputEndpointSet = false;
+  bool metricsAddressSet = false;
   LogLevel logLevel = LogLevel::kInfo;
   bool logJson = false;
   int queuePacketsPerSpacecraft = 4096;

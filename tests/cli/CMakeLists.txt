@@ -1,5 +1,6 @@
-# The staff subcommands as processes (files, sockets on loopback): services/staff.
-staff_add_test(cli_tests SOURCES Commands_test.cpp
+# The staff subcommands as processes (files, sockets on loopback): services/staff; the versions,
+# help forms and defaults of staff and staffd (Versions_test.cpp).
+staff_add_test(cli_tests SOURCES Commands_test.cpp Versions_test.cpp
   DEPS staff::net staff::journal staff_test_support cppzmq LABELS cli)
-target_compile_definitions(cli_tests PRIVATE STAFF_CLI="$<TARGET_FILE:staff>")
-add_dependencies(cli_tests staff)
+target_compile_definitions(cli_tests PRIVATE STAFF_CLI="$<TARGET_FILE:staff>" STAFFD_BIN="$<TARGET_FILE:staffd>")
+add_dependencies(cli_tests staff staffd)
