@@ -110,3 +110,6 @@ endif()
 if(STAFF_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+if(NOT STAFF_FUZZ)
+  include(cmake/Install.cmake)  # cmake --install: docs/deployment.md, "Install"
+endif()

@@ -83,3 +83,11 @@ if(STAFF_DEBIAN_PYTHON3 AND TARGET staffd)
 else()
   staff_skip_test(demo "/usr/bin/python3 or the staffd target missing")
 endif()
+
+# cmake --install into a DESTDIR: FHS places, the installed unit's paths, systemd-analyze verify
+# --root on it, the installed programs and Python modules (check_install.sh). Needs the whole build.
+if(TARGET staffd)
+  add_test(NAME deploy_install COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_install.sh ${PROJECT_BINARY_DIR}
+                                       ${STAFF_INSTALL_CONFDIR})
+  set_tests_properties(deploy_install PROPERTIES LABELS deploy TIMEOUT 120)
+endif()
