@@ -15,7 +15,10 @@ It is invisible when the Markdown is rendered. The fence's info string says how 
 The blocks of one document run in document order, in one sandbox directory that holds a symlink
 to every top-level entry of the repository and `build` -> the build directory, so that the
 paths printed in the documents (build/services/staff, config/staffd.textproto, ...) work wherever
-the build directory is. Each block must exit 0 within its timeout (default 120 s).
+the build directory is; files a block writes relative to its directory (`run/...`, ipc:// sockets
+there) stay in the sandbox. Each block must exit 0 within its timeout (default 120 s). Each runs
+in its own process group: what it left running in the background (a daemon after a failed step)
+is sent SIGTERM, then SIGKILL, when it ends.
 
 usage: run_doc_blocks.py --source SRC --build BUILD [--only NAME]... DOC.md [DOC.md ...]
 exit 0 when every block run passed; prints "N passed, N failed".
@@ -25,9 +28,11 @@ import argparse
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
+import time
 
 MARK = re.compile(r"^<!--\s*runnable:\s*(?P<name>[A-Za-z0-9_.-]+)(?P<opts>(\s+[a-z_]+=\S+)*)\s*-->\s*$")
 FENCE = re.compile(r"^(?P<fence>```+|~~~+)\s*(?P<info>[A-Za-z0-9_+-]*)")
@@ -69,6 +74,28 @@ def sandbox(source, build):
     return d
 
 
+def run_block(cmd, cwd, timeout):
+    """(output, exit status or None on timeout) of the block's shell; then its process group (what
+    it left in the background) is ended. Output goes through a file, so that a background program
+    holding it open does not keep the block from ending."""
+    with tempfile.TemporaryFile(mode="w+") as log:
+        p = subprocess.Popen(cmd, cwd=cwd, stdout=log, stderr=subprocess.STDOUT, text=True,
+                             start_new_session=True)
+        try:
+            status = p.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            status = None
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            try:
+                os.killpg(p.pid, sig)
+            except ProcessLookupError:
+                break
+            time.sleep(0.5)
+        p.wait()
+        log.seek(0)
+        return log.read(), status
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--source", required=True)
@@ -103,15 +130,10 @@ def main():
                     continue
                 timeout = float(opts.get("timeout", 120))
                 print(f"== {doc}:{line} {name}", flush=True)
-                try:
-                    r = subprocess.run(cmd, cwd=root, timeout=timeout, stdout=subprocess.PIPE,
-                                       stderr=subprocess.STDOUT, text=True)
-                    sys.stdout.write(r.stdout)
-                    ok = r.returncode == 0
-                    why = f"exit {r.returncode}"
-                except subprocess.TimeoutExpired as e:
-                    sys.stdout.write((e.stdout or b"").decode() if isinstance(e.stdout, bytes) else (e.stdout or ""))
-                    ok, why = False, f"no end within {timeout:g} s"
+                out, status = run_block(cmd, root, timeout)
+                sys.stdout.write(out or "")
+                ok = status == 0
+                why = f"exit {status}" if status is not None else f"no end within {timeout:g} s"
                 print(f"{'ok  ' if ok else 'FAIL'} {doc}:{line} {name}" + ("" if ok else f": {why}"), flush=True)
                 passed += ok
                 failed += not ok
