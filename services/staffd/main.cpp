@@ -121,14 +121,15 @@ int main(int argc, char** argv) {
     // A replay beside a live daemon: the ports nobody configured are free ones, said below.
     const bool replayMode = args.option("replay").has_value();
     const bool freeOutput = replayMode && !args.option("output") && !opt.config.outputEndpointSet;
-    const bool freeMetrics =
-        replayMode && !args.option("metrics") && !opt.config.metricsAddressSet && !args.flag("no-metrics");
+    const bool freeMetrics = replayMode && !args.option("metrics") &&
+                             !opt.config.metricsAddressSet && !args.flag("no-metrics");
     if (freeOutput) opt.config.publisher.endpoint = "tcp://127.0.0.1:*";
     if (freeMetrics) opt.config.metrics.address = "127.0.0.1:0";
     if (auto out = args.option("output")) opt.config.publisher.endpoint = *out;
     if (auto m = args.option("metrics")) opt.config.metrics.address = *m;
     if (args.flag("no-metrics")) {
-      if (args.option("metrics")) throw cli::UsageError("--no-metrics and --metrics exclude each other");
+      if (args.option("metrics"))
+        throw cli::UsageError("--no-metrics and --metrics exclude each other");
       opt.config.metrics.http = transport::HttpEndpoint::kNone;
     }
     if (auto replay = args.option("replay")) {
@@ -159,11 +160,14 @@ int main(int argc, char** argv) {
     transport::Daemon daemon(std::move(opt));
     cli::installStopSignals();
     if (freeOutput || freeMetrics)
-      std::fprintf(stderr, "staffd: replay: %s%s%s not configured: on free loopback port%s (below), beside any live daemon\n",
+      std::fprintf(stderr,
+                   "staffd: replay: %s%s%s not configured: on free loopback port%s (below), beside "
+                   "any live daemon\n",
                    freeOutput ? "output.endpoint" : "", freeOutput && freeMetrics ? " and " : "",
                    freeMetrics ? "metrics.address" : "", freeOutput && freeMetrics ? "s" : "");
     const std::string metricsWhere =
-        metricsOff ? std::string("metrics off") : "metrics on port " + std::to_string(daemon.metricsPort());
+        metricsOff ? std::string("metrics off")
+                   : "metrics on port " + std::to_string(daemon.metricsPort());
     std::fprintf(stderr, "staffd: run %s, publishing on %s, %s, inputs:", daemon.runId().c_str(),
                  daemon.outputEndpoint().c_str(), metricsWhere.c_str());
     for (const auto& e : daemon.inputEndpoints()) std::fprintf(stderr, " %s", e.c_str());

@@ -223,7 +223,7 @@ struct Daemon::Impl {
   std::mutex statusMu;
   std::condition_variable statusCv;
   std::latch* workersPrepared = nullptr;  // run()'s: counted down by each worker once its pipeline is built
-  SystemdNotifier notifier;                 // Type=notify: READY, STOPPING, WATCHDOG, STATUS
+  SystemdNotifier notifier;               // Type=notify: READY, STOPPING, WATCHDOG, STATUS
   std::atomic<bool> stoppingNotified{false};
 
   // systemd's STATUS= line (`systemctl status staffd`): packets accepted and rejected, then each
@@ -245,15 +245,16 @@ struct Daemon::Impl {
         line += "no data";
         continue;
       }
-      line += std::string(static_cast<core::BitRate>(rate) == core::BitRate::kHbr ? "HBR" : "NBR") + " " +
-              std::to_string(c->decoded.load()) + " decoded " + std::to_string(c->published.load()) +
-              " published";
+      line += std::string(static_cast<core::BitRate>(rate) == core::BitRate::kHbr ? "HBR" : "NBR") +
+              " " + std::to_string(c->decoded.load()) + " decoded " +
+              std::to_string(c->published.load()) + " published";
     }
     return line;
   }
   // STOPPING=1, once: at stop() or at the end of a replay's input, whichever comes first.
   void notifyStopping() {
-    if (!stoppingNotified.exchange(true)) notifier.stopping("stopping: flushing pipelines, publishing");
+    if (!stoppingNotified.exchange(true))
+      notifier.stopping("stopping: flushing pipelines, publishing");
   }
 
   // Replay waits for room in the publisher's queue (lossless, its queues are short:
@@ -878,7 +879,8 @@ struct Daemon::Impl {
         std::chrono::duration<double>(opt.config.output.statusIntervalS));
     // systemd's watchdog (WatchdogSec=): WATCHDOG=1 every half period from this loop, between the
     // status messages when the period is shorter than output.status_interval_s.
-    const auto ping = std::chrono::duration_cast<SteadyClock::duration>(notifier.watchdogInterval());
+    const auto ping =
+        std::chrono::duration_cast<SteadyClock::duration>(notifier.watchdogInterval());
     auto nextStatus = SteadyClock::now() + interval;
     auto nextPing = ping.count() > 0 ? SteadyClock::now() : SteadyClock::time_point::max();
     std::unique_lock lock(statusMu);
@@ -1119,7 +1121,8 @@ int Daemon::run() {
   if (d.recovering || resumeWait) startInputs();
   d.metrics->setReady(true);
   if (!d.stoppingNotified.load() && !d.notifier.ready(d.statusLine()))  // not after a stop
-    d.log->log(LogLevel::kWarning, "sd_notify", {{"detail", "READY=1 not delivered: " + d.notifier.error()}});
+    d.log->log(LogLevel::kWarning, "sd_notify",
+               {{"detail", "READY=1 not delivered: " + d.notifier.error()}});
   {
     std::string inputs;
     for (const auto& e : d.inputEndpoints) inputs += (inputs.empty() ? "" : ",") + e;

@@ -25,7 +25,7 @@ struct ProcRun {
 
 // Runs argv to its end in `cwd` (the test's own directory when empty).
 ProcRun run(const TempDir& dir, const std::string& name, const std::vector<std::string>& argv,
-        const std::string& cwd = "") {
+            const std::string& cwd = "") {
   ProcRun r;
   const auto here = std::filesystem::current_path();
   if (!cwd.empty()) std::filesystem::current_path(cwd);
@@ -80,7 +80,7 @@ TEST(DefaultConfig, BuildTreeExecutablesReadTheSourceConfigFromAnyDirectory) {
   EXPECT_EQ(d.status, 0) << d.err;
   EXPECT_NE(d.err.find("metrics off"), std::string::npos) << d.err;
   const ProcRun c = run(dir, "c", {STAFF_CLI, "calibrate", "s.dwp", "--out", "s.csv", "--quiet"},
-                    dir.path().string());
+                        dir.path().string());
   EXPECT_EQ(c.status, 0) << c.err;
   EXPECT_GT(test::readFile(dir.file("s.csv")).size(), 1000u);
 }
