@@ -19,7 +19,7 @@ RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTAFF_WERR
 FROM debian:12-slim AS runtime
 # Runtime libraries of staffd, staff and staff-net (tests/deploy/check_container.py keeps this
 # list complete), and curl for the HEALTHCHECK.
-ARG RUNTIME_PACKAGES="libzmq5 libprotobuf32 libfftw3-double3 liberfa1 libprometheus-cpp-core1.0 libnetcdf19 curl"
+ARG RUNTIME_PACKAGES="libzmq5 libprotobuf32 libfftw3-double3 liberfa1 libprometheus-cpp-core1.0 libnetcdf19 libsystemd0 curl"
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends ${RUNTIME_PACKAGES} \
  && rm -rf /var/lib/apt/lists/*
