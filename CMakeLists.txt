@@ -19,6 +19,18 @@ set(STAFF_FUZZ_SANITIZERS "address,undefined" CACHE STRING "Sanitizers of a STAF
 option(STAFF_BENCH "Build the Google Benchmark programs (deploy/bench.sh turns it on)" OFF)
 option(STAFF_TESTS "Build the tests" ON)
 
+# Install layout (cmake --install, docs/deployment.md): GNUInstallDirs under CMAKE_INSTALL_PREFIX,
+# and the configuration in /etc/staff for the system prefixes /usr and /usr/local (FHS: host
+# configuration in /etc; the systemd unit reads it there), PREFIX/etc/staff for any other prefix.
+include(GNUInstallDirs)
+if(NOT DEFINED STAFF_INSTALL_CONFDIR)
+  if(CMAKE_INSTALL_PREFIX STREQUAL "/usr" OR CMAKE_INSTALL_PREFIX STREQUAL "/usr/local")
+    set(STAFF_INSTALL_CONFDIR /etc/staff)
+  else()
+    set(STAFF_INSTALL_CONFDIR ${CMAKE_INSTALL_PREFIX}/etc/staff)
+  endif()
+endif()
+
 find_program(STAFF_CCACHE ccache)
 if(STAFF_CCACHE)
   set(CMAKE_C_COMPILER_LAUNCHER ${STAFF_CCACHE})
@@ -58,6 +70,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(ERFA REQUIRED IMPORTED_TARGET erfa)
 pkg_check_modules(NETCDF REQUIRED IMPORTED_TARGET netcdf)  # product files (src/products)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)  # sd_notify of staffd (src/ops)
 find_package(ZLIB REQUIRED)                                # GZIP of CDF product files
 find_package(cppzmq REQUIRED)                              # ZeroMQ (its target libzmq) for staff_net
 find_package(Protobuf REQUIRED)
@@ -96,4 +109,7 @@ if(STAFF_BENCH)
 endif()
 if(STAFF_FUZZ)
   add_subdirectory(tests/fuzz)
+endif()
+if(NOT STAFF_FUZZ)
+  include(cmake/Install.cmake)  # cmake --install: docs/deployment.md, "Install"
 endif()
