@@ -237,6 +237,7 @@ TEST(Publisher, SlowSubscriberDoesNotStallAFastOneAndWhatItMissesIsCountedAsALow
   Publisher pub(c, &metrics);
 
   zmq::context_t ctx;
+  zmq::context_t fastCtx;
   zmq::socket_t slow(ctx, zmq::socket_type::sub);
   slow.set(zmq::sockopt::linger, 0);
   slow.set(zmq::sockopt::rcvhwm, 1);
@@ -248,9 +249,10 @@ TEST(Publisher, SlowSubscriberDoesNotStallAFastOneAndWhatItMissesIsCountedAsALow
   std::atomic<bool> fastInOrder{true};
   std::atomic<bool> fastReady{false};
   std::thread fastThread([&] {
-    // Unlimited receive queue: "fast" must mean fast even on a loaded machine (the reader thread
-    // may be descheduled for a while; its I/O thread keeps draining the socket).
-    auto fast = subscriber(ctx, pub.endpoint(), "", 0);
+    // Unlimited receive queue and a context of its own: "fast" must mean fast even on a loaded
+    // machine (the reader thread may be descheduled for a while; its own I/O thread keeps draining
+    // the socket, never waiting behind the slow subscriber's).
+    auto fast = subscriber(fastCtx, pub.endpoint(), "", 0);
     fastReady = true;
     int expected = 0;
     while (expected < kMessages) {
@@ -268,7 +270,9 @@ TEST(Publisher, SlowSubscriberDoesNotStallAFastOneAndWhatItMissesIsCountedAsALow
     char head[16];
     std::snprintf(head, sizeof head, "%08d", i);
     ASSERT_TRUE(pub.publish("staff.sc1.wf.sr2", std::string(head) + filler));
-    if (i % 50 == 49) std::this_thread::sleep_for(1ms);  // a steady stream, not one burst
+    // A steady stream, not one burst: at most ~20 MB/s, which a loaded 2-core machine's loopback
+    // and one I/O thread sustain (at 50 messages per ms the fast subscriber lost messages there).
+    if (i % 10 == 9) std::this_thread::sleep_for(1ms);
   }
   fastThread.join();
   EXPECT_EQ(fastReceived.load(), kMessages);  // the fast subscriber got everything, in order
