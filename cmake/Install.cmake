@@ -4,6 +4,7 @@
 #   bin/staffd, bin/staff, bin/staff-net, bin/staff-quicklook        the programs
 #   CONFDIR/staffd.textproto, CONFDIR/transfer-functions/           configuration and (model) tables
 #   share/staff/scenarios/                                           staff sim scenarios
+#   share/staff/sensitivity/                                         the instrument's sensitivity curve
 #   share/staff/python/                                              quicklook, CDF reader, staff/v1/*_pb2.py
 #   share/doc/staff/                                                 README.md and docs/
 #   lib/systemd/system/staffd.service                                the unit (systemd looks in
@@ -18,6 +19,8 @@ install(TARGETS staffd staff staff-net RUNTIME DESTINATION ${CMAKE_INSTALL_BINDI
 install(FILES config/staffd.textproto DESTINATION ${STAFF_INSTALL_CONFDIR})
 install(DIRECTORY config/transfer-functions DESTINATION ${STAFF_INSTALL_CONFDIR})
 install(DIRECTORY config/scenarios DESTINATION ${STAFF_INSTALL_DATADIR})
+# The sensitivity curve of the quicklook's and the monitors' noise floor (docs/science-monitors.md).
+install(DIRECTORY config/sensitivity DESTINATION ${STAFF_INSTALL_DATADIR})
 
 file(GLOB _staff_docs ${PROJECT_SOURCE_DIR}/docs/*.md ${PROJECT_SOURCE_DIR}/docs/*.png)
 install(FILES README.md ${_staff_docs} DESTINATION ${STAFF_INSTALL_DOCDIR})

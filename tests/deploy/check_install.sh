@@ -35,6 +35,7 @@ for f in "$confdir/staffd.textproto" "$confdir/transfer-functions/sc1_nbr_x.csv"
   "$prefix/share/doc/staff/quickstart.md" "$prefix/lib/systemd/system/staffd.service" \
   "$prefix/share/staff/python/staff_quicklook.py" "$prefix/share/staff/python/staffql/render.py" \
   "$prefix/share/staff/python/staff_cdf.py" "$prefix/share/staff/python/staff/v1/messages_pb2.py" \
+  "$prefix/share/staff/sensitivity/staff-sc-sensitivity.csv" \
   "$prefix/share/staff/deploy/prometheus/alerts.yml" "$prefix/share/staff/deploy/grafana/staffd-dashboard.json"; do
   if [ -f "$root$f" ]; then ok "$f"; else bad "missing: $f"; fi
 done

@@ -27,8 +27,12 @@ import os
 
 import numpy as np
 
-_DEFAULT_TABLE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "config",
-                              "sensitivity", "staff-sc-sensitivity.csv")
+_HERE = os.path.dirname(os.path.abspath(__file__))
+# The source tree's config/sensitivity, else the installed share/staff/sensitivity (cmake --install
+# puts this package in share/staff/python/staffql); STAFF_SENSITIVITY_TABLE overrides both.
+_CANDIDATES = [os.path.join(_HERE, "..", "..", "..", "config", "sensitivity", "staff-sc-sensitivity.csv"),
+               os.path.join(_HERE, "..", "..", "sensitivity", "staff-sc-sensitivity.csv")]
+_DEFAULT_TABLE = next((c for c in _CANDIDATES if os.path.exists(c)), _CANDIDATES[0])
 TABLE_PATH = os.path.normpath(os.environ.get("STAFF_SENSITIVITY_TABLE", _DEFAULT_TABLE))
 HEADER = "frequency_hz,sensor_nt2_per_hz,nbr_nt2_per_hz,hbr_nt2_per_hz"
 
