@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -212,12 +213,25 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   loc.within({{"tracker", -1}}, [&] { c.tracker.validate(); });
   if (!(c.reorderTimeoutS > 0.0 && c.reorderTimeoutS <= 600.0))
     loc.fail({{"tracker", -1}, {"reorder_timeout_s", -1}}, "must be in (0, 600]", "use 2 (seconds)");
+  // Default: the hold timeout and 3 s more (5 s with reorder_timeout_s 2: five one-second
+  // packets; docs/operations.md, "End of a pass").
+  c.idleFlushS = tr.has_idle_flush_s() ? tr.idle_flush_s() : c.reorderTimeoutS + kIdleFlushAfterHoldS;
+  // Longer than the hold timeout: a segment is never ended while the re-ordering wait could still
+  // complete it (the held packets are released first, at reorder_timeout_s).
+  if (!(c.idleFlushS == 0.0 || (c.idleFlushS > c.reorderTimeoutS && c.idleFlushS <= 86400.0))) {
+    char limit[32];
+    std::snprintf(limit, sizeof limit, "%g", c.reorderTimeoutS);
+    loc.fail({{"tracker", -1}, {"idle_flush_s", -1}},
+             std::string("must be 0 (never) or more than tracker.reorder_timeout_s (") + limit + ") and at most 86400",
+             "use 5 (seconds), a few packet intervals");
+  }
   auto* et = eff.mutable_tracker();
   et->set_reorder_window_packets(c.tracker.reorderWindowPackets);
   et->set_time_tolerance_ns(c.tracker.timeToleranceNs);
   et->set_duplicate_history(c.tracker.duplicateHistory);
   et->set_time_step_confirm_packets(c.tracker.timeStepConfirmPackets);
   et->set_reorder_timeout_s(c.reorderTimeoutS);
+  et->set_idle_flush_s(c.idleFlushS);
 
   const auto& tf = in.transfer_functions();
   std::string dir = tf.directory().empty() ? "transfer-functions" : tf.directory();

@@ -43,12 +43,18 @@ struct OutputSpec {
 
 enum class LogLevel { kDebug, kInfo, kWarning, kError };
 
+// tracker.idle_flush_s when not given: this much after the hold timeout (tracker.reorder_timeout_s).
+inline constexpr double kIdleFlushAfterHoldS = 3.0;
+
 struct DaemonConfig {
   std::string path;                               // the file read
   std::vector<ZmqSourceConfig> inputs;
   telemetry::ApidMap apidMap;
   telemetry::TrackerConfig tracker;
   double reorderTimeoutS = 2.0;
+  // Live: a spacecraft's science input silent this long ends its segment (0: never). Default
+  // reorderTimeoutS + kIdleFlushAfterHoldS.
+  double idleFlushS = 5.0;
   calibration::TransferFunctionConfig transferFunctions;
   std::string preset = "caa";
   calibration::CalibrationParams nbr;             // preset + overrides

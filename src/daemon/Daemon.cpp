@@ -52,7 +52,7 @@ std::string randomRunId() {
 }
 
 // Where a raw packet comes from: the live input, the journal being re-run at a restart, a
-// journal marker of a front-end hold-timeout flush (no bytes), a packet the input thread
+// journal marker of a front-end hold-timeout or idle flush (no bytes), a packet the input thread
 // rejected itself (no bytes: only the verdict travels, see Daemon::Impl::inputLoop), or the end
 // of the journal re-run (no bytes).
 enum class Origin : std::uint8_t { kLive, kJournal, kFlushMarker, kRejected, kJournalEnd };
@@ -63,6 +63,7 @@ struct RawPacket {
   Origin origin = Origin::kLive;
   telemetry::RejectReason reason = telemetry::RejectReason::kCrc;  // kRejected: why
   std::uint16_t apid = 0;                                          // kRejected: when readable
+  int idleSpacecraft = 0;  // kFlushMarker: 0 a hold-timeout flush, else this spacecraft's idle flush
 };
 
 // What a queued item costs against the octet bounds (queues.ingest_bytes, bytes_per_spacecraft):
@@ -112,8 +113,12 @@ struct RejectionNotice {
 // reproduced at least the messages the checkpoint says were published.
 struct JournalEnd {};
 
+// Live: the spacecraft's science input was silent for tracker.idle_flush_s; its segment ends here
+// (after the items its front end released on the idle flush).
+struct IdleFlush {};
+
 struct WorkItem {
-  std::variant<telemetry::FrontEndItem, RejectionNotice, JournalEnd> what;
+  std::variant<telemetry::FrontEndItem, RejectionNotice, JournalEnd, IdleFlush> what;
   SteadyClock::time_point arrival;
   bool fromJournal = false;  // released while re-running the journal (restart re-prime)
 };
@@ -287,7 +292,7 @@ struct Daemon::Impl {
                          "reports unhealthy"}});
   }
 
-  // Restart: the journal's packets, in order, with the recorded hold-timeout flushes, into the raw
+  // Restart: the journal's packets, in order, with the recorded hold-timeout and idle flushes, into the raw
   // queue ahead of any live packet (the live sources start afterwards; ZeroMQ holds their input).
   void rerunJournal() {
     const JournalRecovery& rec = journal->recovery();
@@ -303,8 +308,11 @@ struct Daemon::Impl {
                            Origin::kJournal},
                  rawPacketBytes(p.size()));
         ++packets;
-        for (; nextFlush < rec.flushAfter.size() && rec.flushAfter[nextFlush] <= packets; ++nextFlush)
-          raw.push(RawPacket{{}, SteadyClock::now(), Origin::kFlushMarker}, rawPacketBytes(0));
+        for (; nextFlush < rec.flushAfter.size() && rec.flushAfter[nextFlush] <= packets; ++nextFlush) {
+          RawPacket mark{{}, SteadyClock::now(), Origin::kFlushMarker};
+          mark.idleSpacecraft = rec.flushSpacecraft.at(nextFlush);
+          raw.push(std::move(mark), rawPacketBytes(0));
+        }
       }
     }
     raw.push(RawPacket{{}, SteadyClock::now(), Origin::kJournalEnd});
@@ -479,6 +487,38 @@ struct Daemon::Impl {
       }
       for (const auto& step : fe.timeSteps()) timeStep(step);
     };
+    // End of a pass (tracker.idle_flush_s, live only): a spacecraft whose science input has been
+    // silent that long has its segment ended as at a gap. Silence is measured on the input's
+    // clock: the arrival of the packet being decoded, or now when none waits, so a decode thread
+    // that was held up (FFTW planning at the start) does not see silence where there was none.
+    // While the journal re-runs, only its recorded idle flushes apply.
+    const bool idleFlushOn = !replay && opt.config.idleFlushS > 0.0;
+    const auto idleAfter = std::chrono::duration_cast<SteadyClock::duration>(
+        std::chrono::duration<double>(opt.config.idleFlushS));
+    bool rerunning = recovering;
+    std::map<int, SteadyClock::time_point> lastScience;  // configured sc -> last science taken
+    for (const auto& [sc, q] : work) lastScience[sc] = SteadyClock::now();
+    auto endIdleSegment = [&](int sc, SteadyClock::time_point at) {
+      if (fe.endSegments(sc, items) == 0) return;
+      // Journalled before the items go on, so that a re-run ends the segment at the same point.
+      if (!fromJournal && journal) journal->markFlush(journaled, sc);
+      settle(nullptr);
+      deliver(at);
+      route(sc, WorkItem{IdleFlush{}, at, fromJournal});
+      metrics->idleFlush(sc);
+      log->log(LogLevel::kInfo, "idle_flush",
+               {{"sc", std::to_string(sc)}, {"journal", fromJournal ? "1" : "0"},
+                {"detail", "no science input for tracker.idle_flush_s: the segment is ended and published "
+                           "(the next packet starts a new one)"}});
+    };
+    auto checkIdle = [&](SteadyClock::time_point inputClock) {
+      if (!idleFlushOn || rerunning) return;
+      for (auto& [sc, last] : lastScience) {
+        if (inputClock - last < idleAfter || !fe.segmentOpen(sc)) continue;
+        fromJournal = false;
+        endIdleSegment(sc, inputClock);
+      }
+    };
     for (;;) {
       auto p = raw.pop(std::chrono::milliseconds(100));
       if (!p) {
@@ -491,11 +531,16 @@ struct Daemon::Impl {
           settle(nullptr);
           deliver(SteadyClock::now());
         }
+        checkIdle(SteadyClock::now());
         continue;
       }
       lastPacket = p->arrival;
       fromJournal = p->origin == Origin::kJournal || p->origin == Origin::kFlushMarker;
       if (p->origin == Origin::kFlushMarker) {
+        if (p->idleSpacecraft > 0) {
+          endIdleSegment(p->idleSpacecraft, p->arrival);
+          continue;
+        }
         fe.flush(items);
         settle(nullptr);
         deliver(p->arrival);
@@ -503,8 +548,11 @@ struct Daemon::Impl {
       }
       if (p->origin == Origin::kJournalEnd) {
         for (const auto& [sc, q] : work) route(sc, WorkItem{JournalEnd{}, p->arrival, true});
+        rerunning = false;
+        for (auto& [sc, last] : lastScience) last = SteadyClock::now();
         continue;
       }
+      checkIdle(p->arrival);
       if (!admit(*p, fe.apidMap())) continue;
       telemetry::PacketOutcome o;
       if (p->origin == Origin::kRejected) {
@@ -513,6 +561,8 @@ struct Daemon::Impl {
         o.apid = p->apid;
       } else {
         o = fe.push(p->bytes, items);
+        if (o.taken && o.kind == telemetry::PacketKind::kScience)
+          if (auto it = lastScience.find(o.spacecraft); it != lastScience.end()) it->second = p->arrival;
       }
       if (o.taken) {
         // Only packets the front end takes (released, or held: a re-ordering wait or a time
@@ -750,6 +800,9 @@ struct Daemon::Impl {
       if (const auto* fe = std::get_if<telemetry::FrontEndItem>(&item->what)) {
         pipe.push(*fe, po);
         builder.add(po, !replay, msgs);
+      } else if (std::holds_alternative<IdleFlush>(item->what)) {
+        pipe.closeSegment(po);  // the last samples with EDGE, SEGMENT_END: as at a gap
+        builder.add(po, true, msgs);
       } else if (std::holds_alternative<RejectionNotice>(item->what)) {
         builder.add(po, !replay, msgs);
         const auto& r = std::get<RejectionNotice>(item->what);

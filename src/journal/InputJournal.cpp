@@ -277,8 +277,19 @@ InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
       recovery_.truncatedTailBytes = s.size - s.validEnd;  // a torn last write
     }
   }
+  // One mark a line: "N" (a hold-timeout flush) or "N idle S" (spacecraft S's idle flush), after
+  // N journalled packets. Only whole lines count (a torn last write is not a mark).
   std::ifstream fl(dir / flushesName(run));
-  for (std::uint64_t n = 0; fl >> n;) recovery_.flushAfter.push_back(n);
+  for (std::string markLine; std::getline(fl, markLine) && !fl.eof();) {
+    std::istringstream ms(markLine);
+    std::uint64_t n = 0;
+    std::string kind;
+    int sc = 0;
+    if (!(ms >> n)) break;
+    if (ms >> kind && !(kind == "idle" && ms >> sc && sc > 0)) break;
+    recovery_.flushAfter.push_back(n);
+    recovery_.flushSpacecraft.push_back(sc);
+  }
   if (recovery_.flushAfter.size() < need.flushes) {
     recovery_.reason = prefix + "the flush marks file " + flushesName(run) + " holds " +
                        std::to_string(recovery_.flushAfter.size()) + " of the " +
@@ -501,11 +512,14 @@ bool InputJournal::append(std::span<const std::uint8_t> packet) {
   return true;
 }
 
-void InputJournal::markFlush(std::uint64_t packets) {
+void InputJournal::markFlush(std::uint64_t packets, int idleSpacecraft) {
   if (failed_.load()) return;
   std::ofstream out(fs::path(config_.directory) / flushesName(runId_), std::ios::app);
   errno = 0;
-  out << packets << "\n";
+  if (idleSpacecraft > 0)
+    out << packets << " idle " << idleSpacecraft << "\n";
+  else
+    out << packets << "\n";
   out.flush();
   if (!out) {
     fail("cannot write the flush marks file " + flushesName(runId_), errno);

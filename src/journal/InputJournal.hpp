@@ -32,7 +32,7 @@ struct JournalPosition {
   int segment = 0;                 // the open segment (1, 2, ...); 0: nothing journalled yet
   std::uint64_t segmentBytes = 0;  // octets of it written
   std::uint64_t packets = 0;       // packets journalled in all, across segments 1..segment
-  std::uint64_t flushes = 0;       // hold-timeout flush marks written
+  std::uint64_t flushes = 0;       // flush marks written (hold timeout and idle)
   std::uint64_t hash = 0xcbf29ce484222325ULL;  // FNV-1a 64 (from its offset basis) of every octet
                                                // of segments 1..segment-1 and the first
                                                // segmentBytes of `segment`, in order
@@ -47,7 +47,9 @@ struct JournalRecovery {
   std::string calibrationId;              // the run's (a re-run with other tables would differ)
   std::string pipelineId;                 // the run's message-shaping settings (Daemon: pipelineId)
   std::vector<std::string> segments;      // its segment files, in order: every packet re-runs
-  std::vector<std::uint64_t> flushAfter;  // front-end hold-timeout flushes: after this many packets
+  std::vector<std::uint64_t> flushAfter;  // front-end flushes (hold timeout, idle): after this many packets
+  std::vector<int> flushSpacecraft;       // per flushAfter: 0 a hold-timeout flush, else the spacecraft
+                                          // whose segment an idle flush (tracker.idle_flush_s) ended
   std::map<int, std::uint64_t> positions;          // spacecraft -> deterministic messages published
   std::map<std::string, std::uint64_t> sequences;  // topic -> next header.sequence
   JournalPosition checkpointed;                    // what the checkpoint needs (verified present)
@@ -84,8 +86,9 @@ class InputJournal final : public SentObserver {
              const std::string& pipelineId);
   // Appends one accepted packet; false when it was not journalled (the sticky failure).
   bool append(std::span<const std::uint8_t> packet);
-  // The front end released held packets on its hold timeout after `packets` journaled packets.
-  void markFlush(std::uint64_t packets);
+  // The front end released held packets on its hold timeout after `packets` journaled packets
+  // (idleSpacecraft 0), or ended spacecraft idleSpacecraft's segment on its idle flush.
+  void markFlush(std::uint64_t packets, int idleSpacecraft = 0);
   // Everything was published and the publisher closed: the run ends clean (no re-prime next time).
   void closeClean();
   // The run must not be continued after this process (a re-run that came up short): the same as a

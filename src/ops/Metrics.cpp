@@ -79,6 +79,11 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                    .Name("staff_prepared_blocks_total")
                    .Help("Live deconvolver blocks computed from the part prepared while the input was idle")
                    .Register(reg);
+  idleFlushes_ = &prometheus::BuildCounter()
+                      .Name("staff_idle_flushes_total")
+                      .Help("Live segments ended because the spacecraft's science input was silent for "
+                            "tracker.idle_flush_s (the end of a pass)")
+                      .Register(reg);
   timeSteps_ = &prometheus::BuildCounter()
                     .Name("staff_time_steps_total")
                     .Help(
@@ -171,6 +176,7 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
     segmentsBySc_[sc] = &segments_->Add({{"sc", s}});
     missingBySc_[sc] = &missing_->Add({{"sc", s}});
     preparedBySc_[sc] = &prepared_->Add({{"sc", s}});
+    idleFlushesBySc_[sc] = &idleFlushes_->Add({{"sc", s}});
     queueDepthBySc_[sc] = &queueDepth_->Add({{"sc", s}});
     for (auto f : kPublishedFrames) published(sc, f);
   }
@@ -273,6 +279,7 @@ void Metrics::samplesPublished(int sc, std::string_view frame, std::uint64_t n) 
 }
 void Metrics::segmentStarted(int sc) { bySc(*segments_, segmentsBySc_, sc).Increment(); }
 void Metrics::missingSamples(int sc, std::uint64_t n) { bySc(*missing_, missingBySc_, sc).Increment(asDouble(n)); }
+void Metrics::idleFlush(int sc) { bySc(*idleFlushes_, idleFlushesBySc_, sc).Increment(); }
 void Metrics::preparedBlocks(int sc, std::uint64_t n) { bySc(*prepared_, preparedBySc_, sc).Increment(asDouble(n)); }
 void Metrics::publishDropped(std::string_view topic, std::uint64_t n) { byTopic(topic).Increment(asDouble(n)); }
 

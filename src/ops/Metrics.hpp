@@ -72,6 +72,9 @@ class Metrics {
   // staff_prepared_blocks_total{sc}: live deconvolver blocks computed from the part prepared in
   // idle time (StreamingDeconvolver::prepareNextBlock), the cheap path of a real-time packet.
   void preparedBlocks(int sc, std::uint64_t n);
+  // staff_idle_flushes_total{sc}: a live segment ended because the spacecraft's science input was
+  // silent for tracker.idle_flush_s (the end of a pass; docs/operations.md).
+  void idleFlush(int sc);
   // staff_publish_dropped_total{topic}: messages missed by at least one subscriber, or not sent.
   void publishDropped(std::string_view topic, std::uint64_t n);
   // staff_connections_refused_total{socket="input"|"output"}: peers the CURVE ZAP handler refused.
@@ -153,6 +156,7 @@ class Metrics {
   CounterFamily* segments_;                         // staff_segments_total
   CounterFamily* missing_;                          // staff_missing_samples_total
   CounterFamily* prepared_;                         // staff_prepared_blocks_total
+  CounterFamily* idleFlushes_;                      // staff_idle_flushes_total
   CounterFamily* dropped_;                          // staff_publish_dropped_total
   CounterFamily* timeSteps_;                        // staff_time_steps_total
   CounterFamily* refusedFamily_;                    // staff_connections_refused_total
@@ -175,6 +179,7 @@ class Metrics {
   ScKindCache receivedBySc_, timeStepsBySc_;  // [sc][kind - 1], index 0 unused
   std::array<prometheus::Counter*, telemetry::kRejectReasonCount> rejectedByReason_;  // fixed
   CounterCache decodedBySc_, segmentsBySc_, missingBySc_, preparedBySc_;  // [sc], index 0 unused
+  CounterCache idleFlushesBySc_;                                          // [sc], index 0 unused
   GaugeCache queueDepthBySc_, spinPeriodBySc_, bPerpBySc_, lastPacketBySc_;
   prometheus::Histogram* latency_;                          // the one latency histogram
 

@@ -116,7 +116,8 @@ void SpacecraftPipeline::addSunPulse(core::Tt2000Ns t, double periodS, PipelineO
 }
 
 void SpacecraftPipeline::endSegment(PipelineOutput& out) {
-  if (!rate_) return;
+  if (!rate_ || !segmentOpen_) return;
+  segmentOpen_ = false;
   fixFrameStates(static_cast<std::int64_t>(segmentSamples_));
   cal_.clear();
   out_ = &out;
@@ -145,6 +146,7 @@ void SpacecraftPipeline::beginSegment(core::BitRate rate, std::uint32_t segment,
   const std::optional<core::BitRate> previous = rate_;
   endSegment(out);
   rate_ = rate;
+  segmentOpen_ = true;
   segment_ = segment;
   segmentFirstIndex_ = samplesIn_;
   segmentSamples_ = 0;
@@ -182,7 +184,7 @@ void SpacecraftPipeline::onScience(const telemetry::TrackedScience& t, PipelineO
     spin_.forgetPulses();
     spinModelStarted_ = false;
   }
-  STAFF_ASSERT(rate_ && *rate_ == p.rate, "a science packet inside a segment of its rate");
+  STAFF_ASSERT(rate_ && *rate_ == p.rate && segmentOpen_, "a science packet inside an open segment of its rate");
   in_.resize(p.n);
   for (int k = 0; k < p.n; ++k) {
     for (int c = 0; c < 3; ++c) in_[k].volts[c] = telemetry::countsToVolts(p.counts[c][k]);
@@ -197,7 +199,7 @@ void SpacecraftPipeline::pushVolts(core::BitRate key, bool startSegment, const c
   STAFF_ASSERT(volts.size() == flags.size(), "a flag per sample");
   STAFF_ASSERT(static_cast<double>(clock.rateHz()) == calibrations_.get(key)->sampleRateHz(),
                "the clock runs at the calibration's sample rate");
-  if (startSegment || !rate_ || *rate_ != key) beginSegment(key, segment_ + 1, std::nullopt, clock.t0(), out);
+  if (startSegment || !rate_ || *rate_ != key || !segmentOpen_) beginSegment(key, segment_ + 1, std::nullopt, clock.t0(), out);
   const std::int64_t first = static_cast<std::int64_t>(segmentSamples_);
   in_.resize(volts.size());
   for (std::size_t k = 0; k < volts.size(); ++k) {
@@ -260,14 +262,16 @@ void SpacecraftPipeline::connectSink(calibration::StreamingDeconvolver& d) {
   });
 }
 
-bool SpacecraftPipeline::prepareNextBlock() { return rate_ && deconvolver(*rate_).prepareNextBlock(); }
+bool SpacecraftPipeline::prepareNextBlock() {
+  return rate_ && segmentOpen_ && deconvolver(*rate_).prepareNextBlock();
+}
 
 void SpacecraftPipeline::setLatency(calibration::DeconvolverLatency latency, PipelineOutput& out) {
   if (config_.deconvolver.latency == latency) return;
   config_.deconvolver.latency = latency;
   for (auto* d : {nbr_.get(), hbr_.get()})
     if (d) d->setLatency(latency);
-  if (latency == calibration::DeconvolverLatency::kLow && rate_) {
+  if (latency == calibration::DeconvolverLatency::kLow && rate_ && segmentOpen_) {
     cal_.clear();
     out_ = &out;
     deconvolver(*rate_).process({}, cal_);
@@ -280,6 +284,8 @@ void SpacecraftPipeline::flush(PipelineOutput& out) {
   endSegment(out);
   rate_.reset();
 }
+
+void SpacecraftPipeline::closeSegment(PipelineOutput& out) { endSegment(out); }
 
 void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& cal, PipelineOutput& out) {
   const Eigen::Matrix3d scsToDss = chain_.scsToDss().matrix();

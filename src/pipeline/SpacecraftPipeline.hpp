@@ -58,6 +58,11 @@ class SpacecraftPipeline {
   void push(const telemetry::FrontEndItem& item, PipelineOutput& out);
   // End of input: the current segment's remaining samples.
   void flush(PipelineOutput& out);
+  // The input went silent (staffd's tracker.idle_flush_s): the current segment ends as at a gap
+  // (its last samples flagged EDGE, SEGMENT_END) and the next science packet must open a new one
+  // (the tracker's endSegment). Unlike flush(), the rate is remembered, so a resumption at the
+  // other rate is still a MODE_CHANGE. No-op without an open segment.
+  void closeSegment(PipelineOutput& out);
   // Hands the output on in pieces: whenever `out` holds `chunkSamples` samples, sink(out) is called
   // and must consume and clear it (the daemon maps and publishes it). Without it, one CAA HBR FFT
   // block (12 290 samples, 3.7 MiB of CalibratedSample) is held at once per spacecraft.
@@ -137,6 +142,7 @@ class SpacecraftPipeline {
   frames::AttitudeHistory attitude_;
   std::unique_ptr<calibration::StreamingDeconvolver> nbr_, hbr_;  // created on first use
   std::optional<core::BitRate> rate_;      // rate of the current segment
+  bool segmentOpen_ = false;               // the segment of rate_ takes samples (not closed)
   std::uint32_t segment_ = 0;              // current segment number (0: none yet)
   std::uint64_t segmentFirstIndex_ = 0;    // sampleIndex of the current segment's first sample
   std::uint64_t segmentSamples_ = 0;       // samples taken in the current segment

@@ -91,6 +91,8 @@ const char* segmentStartReasonName(SegmentStartReason r) {
       return "time_jump";
     case SegmentStartReason::kRateChange:
       return "rate_change";
+    case SegmentStartReason::kAfterIdle:
+      return "after_idle_flush";
   }
   return "unknown";
 }
@@ -107,6 +109,7 @@ void ScienceStreamTracker::reset() {
   history_.clear();
   stats_ = {};
   events_ = {};
+  segmentEnded_ = false;
 }
 
 std::uint16_t ScienceStreamTracker::ahead(std::uint16_t seq) const {
@@ -281,6 +284,11 @@ void ScienceStreamTracker::flush(std::vector<TrackedScience>& out) {
   drain(true, out);
 }
 
+void ScienceStreamTracker::endSegment(std::vector<TrackedScience>& out) {
+  flush(out);
+  if (last_) segmentEnded_ = true;
+}
+
 void ScienceStreamTracker::release(SciencePacket&& p, bool timeStep,
                                    std::vector<TrackedScience>& out) {
   TrackedScience t;
@@ -314,12 +322,19 @@ void ScienceStreamTracker::release(SciencePacket&& p, bool timeStep,
         s.missingSamples = std::llround(static_cast<double>(gapNs) * 1e-9 * fs);
       }
       start = s;
+    } else if (segmentEnded_) {
+      // Counts and time follow on, but the daemon ended the segment when the stream went silent.
+      start = SegmentStart{
+          SegmentStartReason::kAfterIdle, 0, gapNs, 0, std::nullopt, last_->rate, false};
     }
   }
+  segmentEnded_ = false;
   if (start) {
     start->segment = last_ ? last_->segment + 1 : 1;
     ++stats_.segments;
-    if (start->reason != SegmentStartReason::kFirst) ++stats_.gaps;
+    if (start->reason != SegmentStartReason::kFirst &&
+        start->reason != SegmentStartReason::kAfterIdle)
+      ++stats_.gaps;
     if (start->missingSamples)
       stats_.missingSamples += static_cast<std::uint64_t>(*start->missingSamples);
   }

@@ -36,6 +36,7 @@ enum class SegmentStartReason : std::uint8_t {
   kSequenceJump,  // sequence count did not follow on (packets lost)
   kTimeJump,      // count followed on but the time did not (a confirmed time step)
   kRateChange,    // NBR <-> HBR
+  kAfterIdle,     // the first packet after an idle flush (endSegment) that otherwise follows on
 };
 const char* segmentStartReasonName(SegmentStartReason r);
 
@@ -83,7 +84,7 @@ struct TrackerStats {
   std::uint64_t timeSteps = 0;     // candidates confirmed: the time base changed
   std::uint64_t reordered = 0;     // packets released after a later one had arrived
   std::uint64_t segments = 0;
-  std::uint64_t gaps = 0;            // segment starts other than the first
+  std::uint64_t gaps = 0;            // segment starts but the first and those after an idle flush
   std::uint64_t missingSamples = 0;  // sum of computable missingSamples
 };
 
@@ -106,6 +107,13 @@ class ScienceStreamTracker {
   // time outlier (one packet, or fewer than timeStepConfirmPackets + 1, never decides the time
   // base), then every packet held for re-ordering is released.
   void flush(std::vector<TrackedScience>& released);
+  // The stream went silent (the daemon's tracker.idle_flush_s): flush(), then the segment is
+  // over, so the next packet released opens a new one (reason kAfterIdle when nothing else, a
+  // jump or a rate change, starts it). The position is kept: a count or time jump at the resumption
+  // is still reported with its missing samples. No-op on a stream with nothing released yet.
+  void endSegment(std::vector<TrackedScience>& released);
+  // A packet has been released since the start or the last endSegment().
+  bool segmentOpen() const { return last_.has_value() && !segmentEnded_; }
   void reset();
 
   std::size_t held() const { return pending_.size() + chain_.size(); }
@@ -143,6 +151,7 @@ class ScienceStreamTracker {
 
   TrackerConfig config_;
   std::optional<Last> last_;            // the last released packet, if any
+  bool segmentEnded_ = false;           // endSegment() since the last release
   Position pos_;                        // valid when last_ is set
   std::vector<SciencePacket> pending_;  // held for re-ordering (fit the position), unordered
   std::vector<SciencePacket> chain_;    // a time candidate and the packets following on from it

@@ -21,13 +21,17 @@ std::size_t TelemetryFrontEnd::held() const {
   return n;
 }
 
-void TelemetryFrontEnd::account(const std::vector<TrackedScience>& released, std::vector<FrontEndItem>& out) {
+void TelemetryFrontEnd::account(const std::vector<TrackedScience>& released,
+                                std::vector<FrontEndItem>& out) {
   for (const TrackedScience& t : released) {
     counters_.samples += t.packet.n;
     if (t.start) {
       ++counters_.segments;
-      if (t.start->reason != SegmentStartReason::kFirst) ++counters_.gaps;
-      if (t.start->missingSamples) counters_.missingSamples += static_cast<std::uint64_t>(*t.start->missingSamples);
+      if (t.start->reason != SegmentStartReason::kFirst &&
+          t.start->reason != SegmentStartReason::kAfterIdle)
+        ++counters_.gaps;
+      if (t.start->missingSamples)
+        counters_.missingSamples += static_cast<std::uint64_t>(*t.start->missingSamples);
     }
     out.emplace_back(t);
   }
@@ -105,7 +109,8 @@ void TelemetryFrontEnd::releaseAux(std::uint16_t apid, PacketKind kind,
   settle(apid, kind, keys_, tracker.events(), pushed, seq, time);
 }
 
-PacketOutcome TelemetryFrontEnd::push(std::span<const std::uint8_t> bytes, std::vector<FrontEndItem>& out) {
+PacketOutcome TelemetryFrontEnd::push(std::span<const std::uint8_t> bytes,
+                                      std::vector<FrontEndItem>& out) {
   resolved_.clear();
   timeSteps_.clear();
   ++counters_.packets;
@@ -180,6 +185,30 @@ void TelemetryFrontEnd::flush(std::vector<FrontEndItem>& out) {
     const auto entry = decoder_.apidMap().find(apid);
     releaseAux(apid, entry ? entry->kind : PacketKind::kSunPulse, t, out, nullptr, 0, 0);
   }
+}
+
+int TelemetryFrontEnd::endSegments(int spacecraft, std::vector<FrontEndItem>& out) {
+  resolved_.clear();
+  timeSteps_.clear();
+  int ended = 0;
+  for (auto& [apid, t] : science_) {
+    const auto entry = decoder_.apidMap().find(apid);
+    if (!entry || entry->spacecraft != spacecraft) continue;
+    released_.clear();
+    const bool open = t.segmentOpen() || t.held() > 0;
+    t.endSegment(released_);
+    releaseScience(apid, out, nullptr, 0, 0);
+    ended += open ? 1 : 0;
+  }
+  return ended;
+}
+
+bool TelemetryFrontEnd::segmentOpen(int spacecraft) const {
+  for (const auto& [apid, t] : science_) {
+    const auto entry = decoder_.apidMap().find(apid);
+    if (entry && entry->spacecraft == spacecraft && (t.segmentOpen() || t.held() > 0)) return true;
+  }
+  return false;
 }
 
 }  // namespace staff::telemetry

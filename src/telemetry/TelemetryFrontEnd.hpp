@@ -70,6 +70,13 @@ class TelemetryFrontEnd {
   // Decides every held packet (end of input, or the daemon's hold timeout): unconfirmed time
   // candidates are rejected as time outliers, packets held for re-ordering are released.
   void flush(std::vector<FrontEndItem>& out);
+  // The spacecraft's science input went silent (staffd's tracker.idle_flush_s): each of its
+  // science streams releases what it holds (as flush() does) and ends its segment, so that the next
+  // packet opens a new one (ScienceStreamTracker::endSegment). Returns the streams whose open
+  // segment was ended (0: none was open). Sun-pulse and attitude streams are left alone.
+  int endSegments(int spacecraft, std::vector<FrontEndItem>& out);
+  // Whether any science stream of the spacecraft has an open segment.
+  bool segmentOpen(int spacecraft) const;
 
   // The verdicts the last push() or flush() reached on packets that earlier calls had held.
   const std::vector<PacketOutcome>& resolved() const { return resolved_; }

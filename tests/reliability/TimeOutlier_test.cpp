@@ -302,7 +302,7 @@ TEST(TimeOutlier, ARestartFromTheJournalDecidesAHeldCandidateAlike) {
   const std::string cfg = writeAttackConfig(
       dir, 2, in, out,
       "journal { directory: \"journal\" segment_bytes: 4096 retain_segments: 1000 }\n"
-      "tracker { reorder_timeout_s: 30 }\n");
+      "tracker { reorder_timeout_s: 30 idle_flush_s: 600 }\n");  // the kill: tail pending
   // The cut: SC1 up to and including the packet 1 h ahead; SC2 up to its second packet 3 h back.
   auto cutOf = [](const Attack& a, int lastScience) {
     std::size_t cut = 0;

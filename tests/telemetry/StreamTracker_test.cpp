@@ -182,6 +182,41 @@ TEST(StreamTracker, FlushReleasesHeldPackets) {
   EXPECT_EQ(out[1].start->missingPackets, 4);
 }
 
+// The daemon's idle flush (tracker.idle_flush_s): held packets are released, the segment is over,
+// and the next packet opens a new one even though counts and time follow on.
+TEST(StreamTracker, EndSegmentReleasesHeldPacketsAndTheNextPacketOpensASegment) {
+  ScienceStreamTracker t;
+  std::vector<TrackedScience> out;
+  EXPECT_FALSE(t.segmentOpen());
+  t.endSegment(out);  // nothing released yet: nothing to end
+  EXPECT_TRUE(out.empty());
+  t.push(clean(0), out);
+  t.push(clean(2), out);  // held: count 1 missing
+  EXPECT_TRUE(t.segmentOpen());
+  t.endSegment(out);
+  EXPECT_FALSE(t.segmentOpen());
+  EXPECT_EQ(counts(out), (std::vector<int>{0, 2}));
+  t.push(clean(3), out);  // follows on from 2
+  ASSERT_EQ(out.size(), 3u);
+  ASSERT_TRUE(out[2].start.has_value());
+  EXPECT_EQ(out[2].start->reason, SegmentStartReason::kAfterIdle);
+  EXPECT_EQ(out[2].start->missingSamples, 0);
+  EXPECT_EQ(out[2].segment, 3u);
+  EXPECT_EQ(out[2].firstIndexInSegment, 0);
+  EXPECT_STREQ(segmentStartReasonName(SegmentStartReason::kAfterIdle), "after_idle_flush");
+  EXPECT_TRUE(t.segmentOpen());
+  t.push(clean(4), out);  // the new segment goes on
+  EXPECT_FALSE(out[3].start.has_value());
+  EXPECT_EQ(t.stats().gaps, 1u);  // the jump at count 2 only: the idle resumption is not a gap
+  // The next pass: counts and time jump; still a sequence jump with its missing samples.
+  t.endSegment(out);
+  t.push(clean(10), out);  // held: the counts 5..9 may still come
+  t.flush(out);            // the hold timeout
+  ASSERT_EQ(out.size(), 5u);
+  EXPECT_EQ(out[4].start->reason, SegmentStartReason::kSequenceJump);
+  EXPECT_EQ(out[4].start->missingSamples, 125);
+}
+
 TEST(StreamTracker, InvalidConfigRejected) {
   TrackerConfig cfg;
   cfg.timeToleranceNs = 0;
