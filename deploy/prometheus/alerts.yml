@@ -1,7 +1,8 @@
 # Alerting rules for staffd (Prometheus 2.x rule file; referenced from prometheus.yml rule_files).
-# Metric names are the ones src/ops/Metrics.cpp exports (issue 5); docs/operations-deploy.md
-# explains each alert, its threshold and what to do. Tested by tests/deploy (promtool check rules,
-# promtool test rules with deploy/prometheus/alerts_test.yml).
+# Metric names are the ones src/ops/Metrics.cpp exports (docs/operations.md, "Health, metrics and
+# logs"); each alert's runbook_url is its section of docs/operations.md ("Alerts"): what it means
+# and what to do. Tested by tests/deploy (promtool check rules, promtool test rules with
+# deploy/prometheus/alerts_test.yml, check_alerts.py: every runbook_url names a real section).
 #
 # Labels: severity "page" (someone acts now: data are being lost or nothing is processed) or
 # "ticket" (look within the working day). Every alert keeps job and instance, and sc / topic /
@@ -16,6 +17,7 @@ groups:
         labels:
           severity: page
         annotations:
+          runbook_url: "docs/operations.md#staffdtargetdown"
           summary: "staffd {{ $labels.instance }} cannot be scraped"
           description: >-
             Prometheus has failed to scrape {{ $labels.instance }} for 2 minutes. Check
@@ -29,27 +31,40 @@ groups:
         labels:
           severity: page
         annotations:
+          runbook_url: "docs/operations.md#staffdtargetmissing"
           summary: "no staffd scrape target"
           description: "Prometheus has no target for job staffd: check the scrape configuration or the pod annotations."
 
   - name: staffd-input
     rules:
       - alert: StaffInputStale
-        # No new packet time for 10 minutes. staff_last_packet_timestamp_seconds holds the packet's
-        # own (CUC) time, not the arrival time, so `time() - value` would be meaningless in replay
-        # and mixes in the downlink latency; an unchanged value means no packet was accepted.
-        # The series exists only once a spacecraft has sent a packet.
-        # `and up == 1`: while the target is down StaffdTargetDown says so, not this alert.
-        expr: changes(staff_last_packet_timestamp_seconds[10m]) == 0 and on (job, instance) up == 1
+        # No packet of a configured spacecraft accepted for 10 minutes.
+        # staff_last_packet_timestamp_seconds is the wall-clock (Unix) time at which staffd accepted
+        # the spacecraft's last packet (arrival, not the packet's CUC time), so `time() - value` is
+        # the silence. The series exists from the start for every configured spacecraft, NaN until
+        # its first packet (`x != x` selects NaN): a spacecraft silent since a restart fires once the
+        # process has run 10 minutes. `and up == 1`: while the target is down StaffdTargetDown says so.
+        expr: |
+          (
+            (time() - staff_last_packet_timestamp_seconds > 600)
+            or
+            (
+              (staff_last_packet_timestamp_seconds != staff_last_packet_timestamp_seconds)
+              and on (job, instance) (time() - process_start_time_seconds > 600)
+            )
+          )
+          and on (job, instance) up == 1
         for: 1m
         labels:
           severity: page
         annotations:
+          runbook_url: "docs/operations.md#staffinputstale"
           summary: "SC{{ $labels.sc }}: no packet accepted for 10 minutes on {{ $labels.instance }}"
           description: >-
-            The last packet time of spacecraft {{ $labels.sc }} has not changed for 10 minutes.
-            Outside a planned pass gap: check the front end feeding the input endpoint and
-            staff_packets_rejected_total (packets may arrive but be rejected).
+            No packet of spacecraft {{ $labels.sc }} was accepted for 10 minutes (or none since staffd
+            started 10 minutes ago). Outside a planned pass gap: check the front end feeding the input
+            endpoint, staff_input_peers and staff_packets_rejected_total (packets may arrive but be
+            rejected).
 
       - alert: StaffHighRejectionRate
         # More than 1% of the packets arriving are rejected, per reason (CRC, length, APID ...).
@@ -66,6 +81,7 @@ groups:
         labels:
           severity: ticket
         annotations:
+          runbook_url: "docs/operations.md#staffhighrejectionrate"
           summary: "{{ $labels.instance }}: {{ $value | humanizePercentage }} of packets rejected ({{ $labels.reason }})"
           description: >-
             Packets are rejected for reason {{ $labels.reason }} (ICD 8). crc or length: a corrupting
@@ -87,6 +103,7 @@ groups:
         labels:
           severity: ticket
         annotations:
+          runbook_url: "docs/operations.md#staffmissingsamples"
           summary: "SC{{ $labels.sc }}: {{ $value | humanizePercentage }} of samples missing on {{ $labels.instance }}"
           description: >-
             The science stream of spacecraft {{ $labels.sc }} has gaps (staff_missing_samples_total).
@@ -101,6 +118,7 @@ groups:
         labels:
           severity: page
         annotations:
+          runbook_url: "docs/operations.md#staffpacketsdropped"
           summary: "SC{{ $labels.sc }}: {{ $value | humanize }} packets dropped ({{ $labels.reason }}) on {{ $labels.instance }}"
           description: >-
             staffd dropped packets because it could not keep up ({{ $labels.reason }}; sc 0: an APID
@@ -115,6 +133,7 @@ groups:
         labels:
           severity: ticket
         annotations:
+          runbook_url: "docs/operations.md#staffunconfiguredspacecraft"
           summary: "SC{{ $labels.sc }}: valid packets ignored on {{ $labels.instance }} (spacecraft not configured)"
           description: >-
             {{ $value | humanize }} valid packets of spacecraft {{ $labels.sc }} in 15 minutes, which the
@@ -128,6 +147,7 @@ groups:
         labels:
           severity: ticket
         annotations:
+          runbook_url: "docs/operations.md#staffinputdisconnects"
           summary: "{{ $labels.instance }}: {{ $value | humanize }} input disconnects in 10 minutes"
           description: >-
             Senders connect and are lost again. A sender of oversized messages (above
@@ -144,6 +164,7 @@ groups:
         labels:
           severity: ticket
         annotations:
+          runbook_url: "docs/operations.md#staffmemoryhigh"
           summary: "{{ $labels.instance }}: staffd resident memory {{ $value | humanize1024 }}B"
           description: >-
             Above the 200 MiB margin below the documented bound of 256 MiB. Check staff_queue_bytes
@@ -159,6 +180,7 @@ groups:
         labels:
           severity: ticket
         annotations:
+          runbook_url: "docs/operations.md#staffpublishdrops"
           summary: "{{ $labels.instance }}: messages dropped on {{ $labels.topic }}"
           description: >-
             At least {{ $value | humanize }} messages of {{ $labels.topic }} were missed by a slow
@@ -178,6 +200,7 @@ groups:
         labels:
           severity: page
         annotations:
+          runbook_url: "docs/operations.md#staffprocessinglatencyhigh"
           summary: "{{ $labels.instance }}: processing latency p99 {{ $value | humanizeDuration }}"
           description: >-
             The pipelines fall behind the input. Check staff_queue_depth per spacecraft, CPU
@@ -193,6 +216,7 @@ groups:
         labels:
           severity: page
         annotations:
+          runbook_url: "docs/operations.md#staffqueuebacklog"
           summary: "SC{{ $labels.sc }}: {{ $value }} packets queued on {{ $labels.instance }}"
           description: "The pipeline of spacecraft {{ $labels.sc }} falls behind its input; see StaffProcessingLatencyHigh."
 
@@ -207,6 +231,7 @@ groups:
         labels:
           severity: page
         annotations:
+          runbook_url: "docs/operations.md#staffjournalwritefailed"
           summary: "{{ $labels.instance }}: the input journal cannot be written"
           description: >-
             staffd could not write its input journal (the journal_write_failed log line has the

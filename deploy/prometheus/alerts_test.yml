@@ -23,6 +23,7 @@ tests:
         exp_alerts:
           - exp_labels: {severity: page, job: staffd, instance: "ops1:9464"}
             exp_annotations:
+              runbook_url: "docs/operations.md#staffdtargetdown"
               summary: "staffd ops1:9464 cannot be scraped"
               description: "Prometheus has failed to scrape ops1:9464 for 2 minutes. Check `systemctl status staffd` (or the pod), `journalctl -u staffd`, and that /healthz answers on the metrics address."
       - eval_time: 5m
@@ -43,19 +44,22 @@ tests:
         exp_alerts:
           - exp_labels: {severity: page, job: staffd}
             exp_annotations:
+              runbook_url: "docs/operations.md#staffdtargetmissing"
               summary: "no staffd scrape target"
               description: "Prometheus has no target for job staffd: check the scrape configuration or the pod annotations."
 
-  # SC1's last packet time stops changing at minute 5; SC2 keeps moving. Only SC1 is stale, and
-  # only once 10 minutes have passed without a change (plus the 1 m "for").
+  # SC1's last packet (wall-clock arrival time; the test's clock starts at 0) is at 300 s; SC2 keeps
+  # receiving. Only SC1 is stale, once 10 minutes have passed since (plus the 1 m "for").
   - interval: 1m
     input_series:
       - series: 'up{job="staffd", instance="ops1:9464"}'
         values: '1x30'
+      - series: 'process_start_time_seconds{job="staffd", instance="ops1:9464"}'
+        values: '0x30'
       - series: 'staff_last_packet_timestamp_seconds{job="staffd", instance="ops1:9464", sc="1"}'
-        values: '996840000+60x5 996840300x25'
+        values: '0+60x5 300x25'
       - series: 'staff_last_packet_timestamp_seconds{job="staffd", instance="ops1:9464", sc="2"}'
-        values: '996840000+60x30'
+        values: '0+60x30'
     alert_rule_test:
       - eval_time: 12m
         alertname: StaffInputStale
@@ -65,8 +69,34 @@ tests:
         exp_alerts:
           - exp_labels: {severity: page, job: staffd, instance: "ops1:9464", sc: "1"}
             exp_annotations:
+              runbook_url: "docs/operations.md#staffinputstale"
               summary: "SC1: no packet accepted for 10 minutes on ops1:9464"
-              description: "The last packet time of spacecraft 1 has not changed for 10 minutes. Outside a planned pass gap: check the front end feeding the input endpoint and staff_packets_rejected_total (packets may arrive but be rejected)."
+              description: "No packet of spacecraft 1 was accepted for 10 minutes (or none since staffd started 10 minutes ago). Outside a planned pass gap: check the front end feeding the input endpoint, staff_input_peers and staff_packets_rejected_total (packets may arrive but be rejected)."
+
+  # SC3 is configured but has sent nothing since staffd started at 0 (its series is NaN from the
+  # start): quiet while the process is younger than 10 minutes, then it fires; SC1 receives.
+  - interval: 1m
+    input_series:
+      - series: 'up{job="staffd", instance="ops1:9464"}'
+        values: '1x20'
+      - series: 'process_start_time_seconds{job="staffd", instance="ops1:9464"}'
+        values: '0x20'
+      - series: 'staff_last_packet_timestamp_seconds{job="staffd", instance="ops1:9464", sc="3"}'
+        values: 'NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN'
+      - series: 'staff_last_packet_timestamp_seconds{job="staffd", instance="ops1:9464", sc="1"}'
+        values: '0+60x20'
+    alert_rule_test:
+      - eval_time: 9m
+        alertname: StaffInputStale
+        exp_alerts: []
+      - eval_time: 13m
+        alertname: StaffInputStale
+        exp_alerts:
+          - exp_labels: {severity: page, job: staffd, instance: "ops1:9464", sc: "3"}
+            exp_annotations:
+              runbook_url: "docs/operations.md#staffinputstale"
+              summary: "SC3: no packet accepted for 10 minutes on ops1:9464"
+              description: "No packet of spacecraft 3 was accepted for 10 minutes (or none since staffd started 10 minutes ago). Outside a planned pass gap: check the front end feeding the input endpoint, staff_input_peers and staff_packets_rejected_total (packets may arrive but be rejected)."
 
   # While the target is down, StaffInputStale stays quiet (StaffdTargetDown speaks).
   - interval: 1m
@@ -98,6 +128,7 @@ tests:
         exp_alerts:
           - exp_labels: {severity: ticket, job: staffd, instance: "ops1:9464", reason: crc}
             exp_annotations:
+              runbook_url: "docs/operations.md#staffhighrejectionrate"
               summary: "ops1:9464: 1.958% of packets rejected (crc)"
               description: "Packets are rejected for reason crc (ICD 8). crc or length: a corrupting link; apid: the APID map in the configuration does not match the stream; duplicate: the front end repeats packets."
 
@@ -122,6 +153,7 @@ tests:
         exp_alerts:
           - exp_labels: {severity: ticket, job: staffd, instance: "ops1:9464", sc: "3"}
             exp_annotations:
+              runbook_url: "docs/operations.md#staffmissingsamples"
               summary: "SC3: 1.961% of samples missing on ops1:9464"
               description: "The science stream of spacecraft 3 has gaps (staff_missing_samples_total). The GAP events on staff.sc3.event give times and sizes (`staff tap`)."
 
@@ -141,6 +173,7 @@ tests:
         exp_alerts:
           - exp_labels: {severity: ticket, job: staffd, instance: "ops1:9464", topic: staff.sc1.wf.sr2}
             exp_annotations:
+              runbook_url: "docs/operations.md#staffpublishdrops"
               summary: "ops1:9464: messages dropped on staff.sc1.wf.sr2"
               description: "At least 5 messages of staff.sc1.wf.sr2 were missed by a slow subscriber in 5 minutes. Find it with the subscribers' own sequence-gap reports (`staff tap` prints them); raise output.send_high_water_mark only if it is bursty."
       - eval_time: 10m
@@ -175,6 +208,7 @@ tests:
         exp_alerts:
           - exp_labels: {severity: page, job: staffd, instance: "ops1:9464"}
             exp_annotations:
+              runbook_url: "docs/operations.md#staffprocessinglatencyhigh"
               summary: "ops1:9464: processing latency p99 2.485s"
               description: "The pipelines fall behind the input. Check staff_queue_depth per spacecraft, CPU (two cores for four spacecraft at HBR), and whether a replay runs at --speed max on the same host."
 
@@ -194,6 +228,7 @@ tests:
         exp_alerts:
           - exp_labels: {severity: page, job: staffd, instance: "ops1:9464", sc: "2"}
             exp_annotations:
+              runbook_url: "docs/operations.md#staffqueuebacklog"
               summary: "SC2: 3500 packets queued on ops1:9464"
               description: "The pipeline of spacecraft 2 falls behind its input; see StaffProcessingLatencyHigh."
 
@@ -216,6 +251,7 @@ tests:
         exp_alerts:
           - exp_labels: {severity: page, job: staffd, instance: "ops1:9464", reason: pipeline_queue_full, sc: "3"}
             exp_annotations:
+              runbook_url: "docs/operations.md#staffpacketsdropped"
               summary: "SC3: 40 packets dropped (pipeline_queue_full) on ops1:9464"
               description: "staffd dropped packets because it could not keep up (pipeline_queue_full; sc 0: an APID not in the map). A flood or a burst beyond the calibration's speed: check the senders, CPU, staff_queue_bytes and staff_processing_latency_seconds."
       - eval_time: 10m
@@ -239,6 +275,7 @@ tests:
         exp_alerts:
           - exp_labels: {severity: ticket, job: staffd, instance: "ops1:9464", sc: "2"}
             exp_annotations:
+              runbook_url: "docs/operations.md#staffunconfiguredspacecraft"
               summary: "SC2: valid packets ignored on ops1:9464 (spacecraft not configured)"
               description: "150 valid packets of spacecraft 2 in 15 minutes, which the configuration does not calibrate. Add `spacecraft { id: 2 }` or find the sender."
 
@@ -259,6 +296,7 @@ tests:
         exp_alerts:
           - exp_labels: {severity: ticket, job: staffd, instance: "ops1:9464"}
             exp_annotations:
+              runbook_url: "docs/operations.md#staffinputdisconnects"
               summary: "ops1:9464: 30 input disconnects in 10 minutes"
               description: "Senders connect and are lost again. A sender of oversized messages (above inputs.max_message_bytes, the largest ICD packet) is cut by ZeroMQ at each one: check the front end, then the network."
 
@@ -278,6 +316,7 @@ tests:
         exp_alerts:
           - exp_labels: {severity: ticket, job: staffd, instance: "ops1:9464"}
             exp_annotations:
+              runbook_url: "docs/operations.md#staffmemoryhigh"
               summary: "ops1:9464: staffd resident memory 230MiB"
               description: "Above the 200 MiB margin below the documented bound of 256 MiB. Check staff_queue_bytes (a flood fills the queues up to their bounds) and whether queues.* or output.* were raised."
 
@@ -297,5 +336,6 @@ tests:
         exp_alerts:
           - exp_labels: {severity: page, job: staffd, instance: "ops1:9464"}
             exp_annotations:
+              runbook_url: "docs/operations.md#staffjournalwritefailed"
               summary: "ops1:9464: the input journal cannot be written"
               description: "staffd could not write its input journal (the journal_write_failed log line has the errno). Nothing more is journalled: a crash or restart begins a new run. Free space in journal.directory (journal.retain_segments x journal.segment_bytes) and restart."

@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace staff::v1 {
 class MetricsConfig;
@@ -17,6 +18,9 @@ struct MetricsConfig {
   HttpEndpoint http = HttpEndpoint::kServe;  // kNone: registry only (tests, metrics.disabled)
   std::string version;        // staff_build_info{version}; empty: the build's version
   std::string calibrationId;  // staff_build_info{calibration_id}
+  // The configured spacecraft: their gauges (spin period, B_perp, last packet time, receiving)
+  // exist from the start, NaN (0 for receiving) until known. Empty: spacecraft 1..4.
+  std::vector<int> spacecraft;
 
   // From the Protobuf configuration (staffd.metrics); empty address means the default.
   static MetricsConfig fromProto(const v1::MetricsConfig& proto);

@@ -506,6 +506,7 @@ struct Daemon::Impl {
       deliver(at);
       route(sc, WorkItem{IdleFlush{}, at, fromJournal});
       metrics->idleFlush(sc);
+      metrics->spacecraftReceiving(sc, false);
       log->log(LogLevel::kInfo, "idle_flush",
                {{"sc", std::to_string(sc)}, {"journal", fromJournal ? "1" : "0"},
                 {"detail", "no science input for tracker.idle_flush_s: the segment is ended and published "
@@ -562,7 +563,10 @@ struct Daemon::Impl {
       } else {
         o = fe.push(p->bytes, items);
         if (o.taken && o.kind == telemetry::PacketKind::kScience)
-          if (auto it = lastScience.find(o.spacecraft); it != lastScience.end()) it->second = p->arrival;
+          if (auto it = lastScience.find(o.spacecraft); it != lastScience.end()) {
+            it->second = p->arrival;
+            if (p->origin == Origin::kLive) metrics->spacecraftReceiving(o.spacecraft, true);
+          }
       }
       if (o.taken) {
         // Only packets the front end takes (released, or held: a re-ordering wait or a time
@@ -624,12 +628,12 @@ struct Daemon::Impl {
   void packetRejected(const telemetry::TelemetryFrontEnd& fe, const telemetry::PacketOutcome& o,
                       bool fromJournal,
                       std::map<std::pair<int, int>, SteadyClock::time_point>& lastNotice) {
-    metrics->packetRejected(o.reason);
-    // Attribute the rejection to a spacecraft when its APID is known, for the event topic.
+    // Attribute the rejection to a spacecraft when its APID is known (metric, event topic).
     int sc = o.spacecraft;
     if (sc == 0) {
       if (auto e = fe.apidMap().find(o.apid)) sc = e->spacecraft;
     }
+    metrics->packetRejected(o.reason, sc);
     const std::string reasonName(telemetry::rejectReasonName(o.reason));
     std::uint64_t suppressed = 0;
     if (log->rateLimit("rejected." + reasonName, kWarnEvery, suppressed)) {
@@ -976,12 +980,17 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   MetricsConfig mc = cfg.metrics;
   mc.version = d.opt.version;
   mc.calibrationId = d.calibrationId;
+  for (const auto& pc : cfg.spacecraft) mc.spacecraft.push_back(pc.spacecraft);
   d.log = std::make_unique<Logger>(cfg.logLevel, cfg.logJson);
   // FFTW wisdom before any deconvolver is planned (the workers plan; docs/performance.md).
   const auto wisdom = calibration::importWisdomFile(cfg.fftWisdomFile);
   d.log->log(wisdom.warning() ? LogLevel::kWarning : LogLevel::kInfo, "fftw_wisdom",
              {{"detail", wisdom.message}});
   d.metrics = std::make_unique<Metrics>(mc);
+  for (const auto& [sc, ids] : d.calibrationIds) {
+    d.metrics->calibrationInfo(sc, "nbr", ids.first);
+    d.metrics->calibrationInfo(sc, "hbr", ids.second);
+  }
   PublisherConfig pubConfig = cfg.publisher;
   // Replay is lossless for its subscribers too: a full subscriber slows the replay down (up to
   // output.replay_subscriber_wait_s per message) instead of missing data. Live never waits.

@@ -23,6 +23,7 @@ std::atomic<std::uint64_t> gMonitorId{0};  // makes each monitor's inproc endpoi
 
 struct ZmqPacketSource::Impl {
   Metrics* metrics = nullptr;  // optional: connections and disconnects
+  std::string endpoint;        // staff_input_peers{input}
   zmq::context_t ctx{1};
   std::unique_ptr<ZapHandler> zap;  // CURVE only; destroyed after the sockets, before the context
   zmq::socket_t socket;
@@ -44,11 +45,11 @@ struct ZmqPacketSource::Impl {
         case ZMQ_EVENT_ACCEPTED:
         case ZMQ_EVENT_CONNECTED:
           connections.fetch_add(1, std::memory_order_relaxed);
-          if (metrics) metrics->inputConnected();
+          if (metrics) metrics->inputConnected(endpoint);
           break;
         case ZMQ_EVENT_DISCONNECTED:
           disconnects.fetch_add(1, std::memory_order_relaxed);
-          if (metrics) metrics->inputDisconnected();
+          if (metrics) metrics->inputDisconnected(endpoint);
           break;
         case ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL:
         case ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL:
@@ -153,6 +154,8 @@ ZmqPacketSource::ZmqPacketSource(const ZmqSourceConfig& config, Metrics* metrics
     throw std::runtime_error("cannot " + std::string(bind ? "bind " : "connect ") + config.endpoint + ": " + e.what());
   }
   endpoint_ = s.get(zmq::sockopt::last_endpoint);
+  impl_->endpoint = endpoint_;
+  if (metrics) metrics->inputPeersKnown(endpoint_);
 }
 
 ZmqPacketSource::~ZmqPacketSource() {

@@ -7,6 +7,14 @@
 #include <prometheus/histogram.h>
 #include <prometheus/registry.h>
 #include <prometheus/text_serializer.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <sstream>
 
 #include "staff/v1/config.pb.h"
 #include "ops/HttpServer.hpp"
@@ -79,11 +87,13 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                    .Name("staff_prepared_blocks_total")
                    .Help("Live deconvolver blocks computed from the part prepared while the input was idle")
                    .Register(reg);
-  idleFlushes_ = &prometheus::BuildCounter()
-                      .Name("staff_idle_flushes_total")
-                      .Help("Live segments ended because the spacecraft's science input was silent for "
-                            "tracker.idle_flush_s (the end of a pass)")
-                      .Register(reg);
+  idleFlushes_ =
+      &prometheus::BuildCounter()
+           .Name("staff_idle_flushes_total")
+           .Help(
+               "Live segments ended because the spacecraft's science input was silent for "
+               "tracker.idle_flush_s (the end of a pass)")
+           .Register(reg);
   timeSteps_ = &prometheus::BuildCounter()
                     .Name("staff_time_steps_total")
                     .Help(
@@ -141,10 +151,59 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                      .Name("staff_spin_period_seconds")
                      .Help("Spin period from the sun pulses")
                      .Register(reg);
+  // Base unit tesla (Prometheus convention); not "staff_dc_b_perp_*": promtool's lint reads the
+  // name token "b" as an abbreviated unit (bytes) and fails the exposition.
   bPerp_ = &prometheus::BuildGauge()
-                .Name("staff_dc_b_perp_nanotesla")
-                .Help("Spin-plane DC field magnitude B_perp")
+                .Name("staff_dc_spin_plane_field_tesla")
+                .Help("Spin-plane DC field magnitude B_perp (tesla; the messages carry nT)")
                 .Register(reg);
+  receiving_ = &prometheus::BuildGauge()
+                    .Name("staff_spacecraft_receiving")
+                    .Help(
+                        "1 while the spacecraft's science input is live (first packet until an "
+                        "idle flush), else 0")
+                    .Register(reg);
+  calibrationInfo_ = &prometheus::BuildGauge()
+                          .Name("staff_calibration_info")
+                          .Help(
+                              "Constant 1, labelled with the calibration id the messages of each "
+                              "spacecraft and rate carry")
+                          .Register(reg);
+  readyGauge_ =
+      &prometheus::BuildGauge()
+           .Name("staff_ready")
+           .Help("1 while /readyz answers 200 (sockets bound, pipelines prepared), else 0")
+           .Register(reg)
+           .Add({});
+  inputPeers_ = &prometheus::BuildGauge()
+                     .Name("staff_input_peers")
+                     .Help("Peers connected to each ZeroMQ input now (socket monitor)")
+                     .Register(reg);
+  processStart_ = &prometheus::BuildGauge()
+                       .Name("process_start_time_seconds")
+                       .Help("Start time of the process since the Unix epoch in seconds")
+                       .Register(reg)
+                       .Add({});
+  processOpenFds_ = &prometheus::BuildGauge()
+                         .Name("process_open_fds")
+                         .Help("Number of open file descriptors")
+                         .Register(reg)
+                         .Add({});
+  processMaxFds_ = &prometheus::BuildGauge()
+                        .Name("process_max_fds")
+                        .Help("Maximum number of open file descriptors (RLIMIT_NOFILE soft limit)")
+                        .Register(reg)
+                        .Add({});
+  processVirtual_ = &prometheus::BuildGauge()
+                         .Name("process_virtual_memory_bytes")
+                         .Help("Virtual memory size in bytes")
+                         .Register(reg)
+                         .Add({});
+  processCpu_ = &prometheus::BuildCounter()
+                     .Name("process_cpu_seconds_total")
+                     .Help("Total user and system CPU time spent in seconds")
+                     .Register(reg)
+                     .Add({});
   lastPacket_ = &prometheus::BuildGauge()
                      .Name("staff_last_packet_timestamp_seconds")
                      .Help("Wall-clock time (Unix seconds) at which the last packet of the spacecraft was accepted")
@@ -180,6 +239,17 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
     queueDepthBySc_[sc] = &queueDepth_->Add({{"sc", s}});
     for (auto f : kPublishedFrames) published(sc, f);
   }
+  // The gauges of the configured spacecraft, unknown (NaN) until set; receiving 0.
+  std::vector<int> configured = config.spacecraft;
+  if (configured.empty())
+    for (int sc = 1; sc <= kMaxSpacecraft; ++sc) configured.push_back(sc);
+  for (const int sc : configured) {
+    const double unknown = std::numeric_limits<double>::quiet_NaN();
+    bySc(*spinPeriod_, spinPeriodBySc_, sc).Set(unknown);
+    bySc(*bPerp_, bPerpBySc_, sc).Set(unknown);
+    bySc(*lastPacket_, lastPacketBySc_, sc).Set(unknown);
+    bySc(*receiving_, receivingBySc_, sc).Set(0.0);
+  }
   // Every reason for spacecraft 1..4, and sc 0 (APID not mapped) for the one reason that can have
   // it.
   for (std::size_t r = 0; r < kDropReasonCount; ++r)
@@ -189,9 +259,12 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
             {{"reason", std::string(kDropReasonNames[r])}, {"sc", std::to_string(sc)}});
   queueBytes("ingest", 0, 0.0);
   queueBytes("publish", 0, 0.0);
-  for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
-    rejectedByReason_[r] = &rejected_->Add(
-        {{"reason", std::string(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)))}});
+  for (int sc = 0; sc <= kMaxSpacecraft; ++sc)
+    for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
+      rejectedByScReason_[static_cast<std::size_t>(sc)][r] = &rejected_->Add(
+          {{"reason",
+            std::string(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)))},
+           {"sc", std::to_string(sc)}});
   for (const auto& topic : standardTopics(kMaxSpacecraft)) byTopic(topic);
   latency_ = &latencyFamily_->Add({}, latencyBuckets());
   version_ = config.version.empty() ? std::string(STAFF_VERSION) : config.version;
@@ -269,8 +342,21 @@ void Metrics::timeStep(int sc, telemetry::PacketKind kind) {
   byScKind(*timeSteps_, timeStepsBySc_, sc, kind).Increment();
 }
 
-void Metrics::packetRejected(telemetry::RejectReason reason) {
-  rejectedByReason_[static_cast<std::size_t>(reason)]->Increment();
+void Metrics::packetRejected(telemetry::RejectReason reason, int sc) {
+  const auto r = static_cast<std::size_t>(reason);
+  if (sc >= 0 && sc <= kMaxSpacecraft) {
+    rejectedByScReason_[static_cast<std::size_t>(sc)][r]->Increment();
+    return;
+  }
+  const std::string name(telemetry::rejectReasonName(reason));
+  const std::string key = name + "/" + std::to_string(sc);
+  std::lock_guard lock(labelMutex_);
+  auto it = rejectedOther_.find(key);
+  if (it == rejectedOther_.end())
+    it =
+        rejectedOther_.emplace(key, &rejected_->Add({{"reason", name}, {"sc", std::to_string(sc)}}))
+            .first;
+  it->second->Increment();
 }
 
 void Metrics::samplesDecoded(int sc, std::uint64_t n) { bySc(*decoded_, decodedBySc_, sc).Increment(asDouble(n)); }
@@ -279,7 +365,9 @@ void Metrics::samplesPublished(int sc, std::string_view frame, std::uint64_t n) 
 }
 void Metrics::segmentStarted(int sc) { bySc(*segments_, segmentsBySc_, sc).Increment(); }
 void Metrics::missingSamples(int sc, std::uint64_t n) { bySc(*missing_, missingBySc_, sc).Increment(asDouble(n)); }
-void Metrics::idleFlush(int sc) { bySc(*idleFlushes_, idleFlushesBySc_, sc).Increment(); }
+void Metrics::idleFlush(int sc) {
+  bySc(*idleFlushes_, idleFlushesBySc_, sc).Increment();
+}
 void Metrics::preparedBlocks(int sc, std::uint64_t n) { bySc(*prepared_, preparedBySc_, sc).Increment(asDouble(n)); }
 void Metrics::publishDropped(std::string_view topic, std::uint64_t n) { byTopic(topic).Increment(asDouble(n)); }
 
@@ -305,11 +393,27 @@ void Metrics::packetDropped(DropReason reason, int sc) {
   dropped(reason, sc).Increment();
 }
 
-void Metrics::inputConnected() {
-  inputConnections_->Increment();
+prometheus::Gauge& Metrics::inputPeers(std::string_view input) {
+  std::lock_guard lock(labelMutex_);
+  auto it = inputPeersByInput_.find(input);
+  if (it == inputPeersByInput_.end())
+    it = inputPeersByInput_
+             .emplace(std::string(input), &inputPeers_->Add({{"input", std::string(input)}}))
+             .first;
+  return *it->second;
 }
-void Metrics::inputDisconnected() {
+
+void Metrics::inputPeersKnown(std::string_view input) {
+  inputPeers(input);
+}
+
+void Metrics::inputConnected(std::string_view input) {
+  inputConnections_->Increment();
+  if (!input.empty()) inputPeers(input).Increment();
+}
+void Metrics::inputDisconnected(std::string_view input) {
   inputDisconnects_->Increment();
+  if (!input.empty()) inputPeers(input).Decrement();
 }
 
 void Metrics::queueBytes(std::string_view queue, int sc, double bytes) {
@@ -335,7 +439,20 @@ void Metrics::residentMemory(double bytes) {
 void Metrics::queueDepth(int sc, double depth) { bySc(*queueDepth_, queueDepthBySc_, sc).Set(depth); }
 void Metrics::processingLatency(double seconds) { latency_->Observe(seconds); }
 void Metrics::spinPeriod(int sc, double seconds) { bySc(*spinPeriod_, spinPeriodBySc_, sc).Set(seconds); }
-void Metrics::dcBPerp(int sc, double nanotesla) { bySc(*bPerp_, bPerpBySc_, sc).Set(nanotesla); }
+void Metrics::dcBPerp(int sc, double nanotesla) {
+  bySc(*bPerp_, bPerpBySc_, sc).Set(nanotesla * 1e-9);
+}
+void Metrics::spacecraftReceiving(int sc, bool receiving) {
+  bySc(*receiving_, receivingBySc_, sc).Set(receiving ? 1.0 : 0.0);
+}
+void Metrics::calibrationInfo(int sc, std::string_view rate, const std::string& calibrationId) {
+  std::lock_guard lock(labelMutex_);
+  calibrationInfo_
+      ->Add({{"sc", std::to_string(sc)},
+             {"rate", std::string(rate)},
+             {"calibration_id", calibrationId}})
+      .Set(1.0);
+}
 void Metrics::lastPacketTimestamp(int sc, double unixSeconds) {
   bySc(*lastPacket_, lastPacketBySc_, sc).Set(unixSeconds);
 }
@@ -347,7 +464,10 @@ void Metrics::setCalibrationId(const std::string& calibrationId) {
   buildInfoSeries_->Set(1.0);
 }
 
-void Metrics::setReady(bool ready) { ready_.store(ready, std::memory_order_relaxed); }
+void Metrics::setReady(bool ready) {
+  ready_.store(ready, std::memory_order_relaxed);
+  readyGauge_->Set(ready ? 1.0 : 0.0);
+}
 
 void Metrics::journalWriteFailed(const std::string& reason) {
   journalFailed_->Set(1.0);
@@ -368,7 +488,55 @@ void Metrics::setUnhealthy(const std::string& reason) {
 
 void Metrics::journalPacketsNotWritten(std::uint64_t n) { journalNotWritten_->Increment(asDouble(n)); }
 
-std::string Metrics::scrape() const { return prometheus::TextSerializer().Serialize(registry_->Collect()); }
+// The process_* series from /proc (Linux; the names and meanings of the Prometheus client
+// libraries' process collector). A field that cannot be read leaves its series as it was.
+void Metrics::refreshProcess() const {
+  std::lock_guard lock(processMutex_);
+  const double ticks = static_cast<double>(::sysconf(_SC_CLK_TCK));
+  const double page = static_cast<double>(::sysconf(_SC_PAGESIZE));
+  std::ifstream statFile("/proc/self/stat");
+  std::string stat((std::istreambuf_iterator<char>(statFile)), std::istreambuf_iterator<char>());
+  // Fields after the command (which may hold spaces) in ")": state is field 3.
+  const auto close = stat.rfind(')');
+  if (close != std::string::npos && ticks > 0) {
+    std::istringstream f(stat.substr(close + 2));
+    std::vector<std::string> v;
+    for (std::string x; f >> x;) v.push_back(x);
+    // v[0] is field 3: utime 14, stime 15, starttime 22, vsize 23, rss 24.
+    if (v.size() >= 22) {
+      const double cpu = (std::stod(v[11]) + std::stod(v[12])) / ticks;
+      if (cpu > processCpuCounted_) {
+        processCpu_->Increment(cpu - processCpuCounted_);
+        processCpuCounted_ = cpu;
+      }
+      processVirtual_->Set(std::stod(v[20]));
+      residentMemory_->Set(std::stod(v[21]) * page);
+      std::ifstream procStat("/proc/stat");
+      for (std::string key; procStat >> key;) {
+        if (key == "btime") {
+          double boot = 0;
+          if (procStat >> boot) processStart_->Set(boot + std::stod(v[19]) / ticks);
+          break;
+        }
+        procStat.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+      }
+    }
+  }
+  std::error_code ec;
+  std::size_t fds = 0;
+  for (auto it = std::filesystem::directory_iterator("/proc/self/fd", ec);
+       !ec && it != std::filesystem::directory_iterator(); it.increment(ec))
+    ++fds;
+  if (!ec) processOpenFds_->Set(static_cast<double>(fds));
+  rlimit lim{};
+  if (::getrlimit(RLIMIT_NOFILE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY)
+    processMaxFds_->Set(static_cast<double>(lim.rlim_cur));
+}
+
+std::string Metrics::scrape() const {
+  refreshProcess();
+  return prometheus::TextSerializer().Serialize(registry_->Collect());
+}
 
 std::uint16_t Metrics::boundPort() const { return http_ ? http_->port() : 0; }
 

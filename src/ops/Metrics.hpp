@@ -37,14 +37,17 @@ enum class DropReason : std::uint8_t {
 inline constexpr std::size_t kDropReasonCount = 3;
 std::string_view dropReasonName(DropReason r);
 
-
 // Stores a prometheus-cpp registry with every metric of issue 5, pointer caches to the time series
 // of spacecraft 1..4 (created at construction so a scrape shows zeros, not absences), a readiness
 // flag, and, unless disabled, an HttpServer. Series for other label values (a spacecraft outside
 // 1..4, a topic not known in advance) are created on first use.
 // Thread-safety: every method may be called from any thread concurrently. Counter and gauge updates
 // are lock-free atomics on the hot paths; string-labelled series (topics, frames) take a mutex.
-// The gauges spin period, B_perp and last packet time appear only once set (no value = unknown).
+// The gauges spin period, B_perp, last packet time and receiving exist from the start for every
+// configured spacecraft (MetricsConfig::spacecraft), NaN (receiving 0) until known, so that an
+// alert sees a spacecraft that stayed silent since a restart. The process_* series (start time,
+// CPU, resident and virtual memory, open and maximum file descriptors) are read from /proc at each
+// scrape.
 class Metrics {
  public:
   static constexpr int kMaxSpacecraft = 4;
@@ -56,8 +59,10 @@ class Metrics {
 
   // staff_packets_received_total{sc,kind}: an accepted packet (kind science|sun_pulse|attitude).
   void packetReceived(int sc, telemetry::PacketKind kind);
-  // staff_packets_rejected_total{reason}, reason as telemetry::rejectReasonName.
-  void packetRejected(telemetry::RejectReason reason);
+  // staff_packets_rejected_total{reason,sc}, reason as telemetry::rejectReasonName, sc from the
+  // packet or its APID when known, 0 when not (a header that cannot be read, an APID not mapped).
+  // Series for every reason and sc 0..4 exist from the start.
+  void packetRejected(telemetry::RejectReason reason, int sc = 0);
   // staff_time_steps_total{sc,kind}: a confirmed change of a stream's time base (ICD 8 v1.2: a
   // candidate and tracker.time_step_confirm_packets packets following on from it).
   void timeStep(int sc, telemetry::PacketKind kind);
@@ -89,8 +94,11 @@ class Metrics {
   // staff_input_connections_total, staff_input_disconnects_total: peers of the ZeroMQ inputs
   // connected and lost (socket monitor). ZeroMQ cuts a peer that sends a message larger than
   // max_message_bytes: that shows up only here.
-  void inputConnected();
-  void inputDisconnected();
+  // staff_input_peers{input}: peers connected to that input now (the same socket monitor).
+  void inputConnected(std::string_view input = {});
+  void inputDisconnected(std::string_view input = {});
+  // Makes staff_input_peers{input} exist (0) before the first peer.
+  void inputPeersKnown(std::string_view input);
   // staff_queue_bytes{queue="ingest"|"publish"} and {queue="pipeline",sc}: octets held in the
   // daemon's bounded queues (docs/operations.md, "Memory").
   void queueBytes(std::string_view queue, int sc, double bytes);
@@ -103,13 +111,19 @@ class Metrics {
   void processingLatency(double seconds);
   // staff_spin_period_seconds{sc}
   void spinPeriod(int sc, double seconds);
-  // staff_dc_b_perp_nanotesla{sc}
+  // staff_dc_spin_plane_field_tesla{sc} (the base unit: the value given in nT is exported x 1e-9)
   void dcBPerp(int sc, double nanotesla);
+  // staff_spacecraft_receiving{sc}: 1 while the spacecraft's science input is live (from its first
+  // accepted science packet until an idle flush, tracker.idle_flush_s), 0 before and after.
+  void spacecraftReceiving(int sc, bool receiving);
+  // staff_calibration_info{sc,rate,calibration_id} = 1: the calibration id that the messages of
+  // that spacecraft and rate ("nbr", "hbr") carry in their header.
+  void calibrationInfo(int sc, std::string_view rate, const std::string& calibrationId);
   // staff_last_packet_timestamp_seconds{sc}: wall-clock Unix time (UTC seconds) of the last accepted packet.
   void lastPacketTimestamp(int sc, double unixSeconds);
   // staff_build_info{version,calibration_id} = 1; a new calibration id replaces the old series.
   void setCalibrationId(const std::string& calibrationId);
-  // /readyz answers 200 once true, 503 while false (the start state).
+  // /readyz answers 200 once true, 503 while false (the start state); staff_ready is 1 or 0.
   void setReady(bool ready);
   bool ready() const { return ready_.load(std::memory_order_relaxed); }
   // The input journal cannot be written any more (sticky): staff_journal_write_failed = 1 and
@@ -166,18 +180,39 @@ class Metrics {
   prometheus::Counter* inputConnections_;           // staff_input_connections_total
   prometheus::Counter* inputDisconnects_;           // staff_input_disconnects_total
   GaugeFamily* queueBytes_;                         // staff_queue_bytes
+  GaugeFamily* inputPeers_;                         // staff_input_peers
+  GaugeFamily* receiving_;                          // staff_spacecraft_receiving
+  GaugeFamily* calibrationInfo_;                    // staff_calibration_info
+  prometheus::Gauge* readyGauge_;                   // staff_ready
+  // process_* (refreshed from /proc at each scrape, under processMutex_)
+  prometheus::Gauge* processStart_;
+  prometheus::Gauge* processOpenFds_;
+  prometheus::Gauge* processMaxFds_;
+  prometheus::Gauge* processVirtual_;
+  prometheus::Counter* processCpu_;
+  mutable std::mutex processMutex_;
+  mutable double processCpuCounted_ = 0.0;  // CPU seconds already added to processCpu_
+  void refreshProcess() const;
+  prometheus::Gauge& inputPeers(std::string_view input);
+  std::map<std::string, prometheus::Gauge*, std::less<>>
+      inputPeersByInput_;  // guarded by labelMutex_
+  GaugeCache receivingBySc_{};
   prometheus::Gauge* residentMemory_;               // process_resident_memory_bytes
   GaugeFamily* queueDepth_;                         // staff_queue_depth
   prometheus::Family<prometheus::Histogram>* latencyFamily_;  // staff_processing_latency_seconds
   GaugeFamily* spinPeriod_;                         // staff_spin_period_seconds
-  GaugeFamily* bPerp_;                              // staff_dc_b_perp_nanotesla
+  GaugeFamily* bPerp_;                              // staff_dc_spin_plane_field_tesla
   GaugeFamily* lastPacket_;                         // staff_last_packet_timestamp_seconds
   GaugeFamily* buildInfo_;                          // staff_build_info
   prometheus::Gauge* journalFailed_;                // staff_journal_write_failed
   prometheus::Counter* journalNotWritten_;          // staff_journal_packets_not_written_total
 
   ScKindCache receivedBySc_, timeStepsBySc_;  // [sc][kind - 1], index 0 unused
-  std::array<prometheus::Counter*, telemetry::kRejectReasonCount> rejectedByReason_;  // fixed
+  // [sc 0..4][reason], fixed; other sc on first use (rejectedOther_, under labelMutex_)
+  std::array<std::array<prometheus::Counter*, telemetry::kRejectReasonCount>, kMaxSpacecraft + 1>
+      rejectedByScReason_{};
+  std::map<std::string, prometheus::Counter*, std::less<>> rejectedOther_;  // "reason/sc"
+
   CounterCache decodedBySc_, segmentsBySc_, missingBySc_, preparedBySc_;  // [sc], index 0 unused
   CounterCache idleFlushesBySc_;                                          // [sc], index 0 unused
   GaugeCache queueDepthBySc_, spinPeriodBySc_, bPerpBySc_, lastPacketBySc_;

@@ -353,7 +353,9 @@ TEST(Staffd, RealPrometheusScrapesTheDaemonCounters) {
   EXPECT_TRUE(waitValue("staff_packets_received_total{sc=\"1\",kind=\"science\"}", std::to_string(science)))
       << value("staff_packets_received_total{sc=\"1\",kind=\"science\"}");
   EXPECT_TRUE(waitValue("staff_packets_received_total{sc=\"1\",kind=\"sun_pulse\"}", std::to_string(pulses)));
-  EXPECT_TRUE(waitValue("staff_packets_rejected_total{reason=\"crc\"}", "3")) << value("staff_packets_rejected_total{reason=\"crc\"}");
+  // The damaged packets' APID is readable: they count for spacecraft 1.
+  EXPECT_TRUE(waitValue("staff_packets_rejected_total{reason=\"crc\",sc=\"1\"}", "3"))
+      << value("staff_packets_rejected_total{reason=\"crc\",sc=\"1\"}");
   // Segments and missing samples as the telemetry front end counts them on the same packets (a
   // damaged science packet is one more sequence jump).
   telemetry::TelemetryFrontEnd reference(telemetry::ApidMap::defaults());

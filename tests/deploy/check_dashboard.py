@@ -9,6 +9,8 @@ against the metrics staffd exports.
   rules) is one that src/ops/Metrics.cpp registers (parsed from its BuildCounter /
   BuildGauge / BuildHistogram calls; histograms only with _bucket, _sum or _count) or Prometheus's
   own `up`; and every exported metric appears in the dashboard.
+- Every alert has a runbook_url naming a section (heading anchor) of docs/operations.md, and nothing
+  links the missing docs/operations-deploy.md.
 - With promtool, every dashboard expression (Grafana variables substituted) parses as PromQL: they
   are written into a temporary rule file as recording rules and `promtool check rules` runs on it.
 
@@ -68,6 +70,17 @@ def metric_names(expr):
             continue
         names.add(word)
     return names
+
+
+def operations_anchors():
+    """The GitHub anchors of docs/operations.md's headings (lower case, spaces to '-', other
+    punctuation dropped)."""
+    anchors = set()
+    for line in open(os.path.join(SRC, "docs", "operations.md")):
+        m = re.match(r"#+ (.*)", line)
+        if m:
+            anchors.add(re.sub(r"[^a-z0-9 _-]", "", m.group(1).strip().lower()).replace(" ", "-"))
+    return anchors
 
 
 def walk_panels(panels):
@@ -179,6 +192,7 @@ def main():
         yaml = None
     if yaml:
         doc = yaml.safe_load(open(ALERTS))
+        anchors = operations_anchors()
         rules = [r for g in doc.get("groups", []) for r in g.get("rules", [])]
         c.check(len(rules) >= 6, f"{len(rules)} alert rules")
         for r in rules:
@@ -187,6 +201,12 @@ def main():
             c.check(names and not unknown, f"alert {r.get('alert')}: metrics {sorted(names)}"
                     + (f" UNKNOWN {unknown}" if unknown else ""))
             c.check(r.get("labels", {}).get("severity") in ("page", "ticket"), f"alert {r.get('alert')}: severity")
+            url = r.get("annotations", {}).get("runbook_url", "")
+            doc_path, _, anchor = url.partition("#")
+            c.check(doc_path == "docs/operations.md" and anchor in anchors,
+                    f"alert {r.get('alert')}: runbook_url {url!r} is a section of docs/operations.md")
+        c.check("operations-deploy" not in open(ALERTS).read() + open(DASHBOARD).read(),
+                "no link to the missing docs/operations-deploy.md")
 
     # The name reader itself: a wrong name must be caught.
     probe = metric_names('sum by (sc) (rate(staff_packets_recieved_total{sc=~"$sc"}[$__rate_interval])) / 2')

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <regex>
 #include <thread>
 
@@ -38,7 +39,11 @@ TEST(Metrics, EveryRejectionReasonAndSpacecraftStartsAtZero) {
   const std::string text = m.scrape();
   for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r) {
     const std::string reason(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)));
-    EXPECT_EQ(sampleValue(text, "staff_packets_rejected_total{reason=\"" + reason + "\"}"), 0.0) << reason;
+    for (int sc = 0; sc <= 4; ++sc)
+      EXPECT_EQ(sampleValue(text, "staff_packets_rejected_total{reason=\"" + reason + "\",sc=\"" +
+                                      std::to_string(sc) + "\"}"),
+                0.0)
+          << reason << sc;
   }
   for (int sc = 1; sc <= 4; ++sc) {
     const std::string s = std::to_string(sc);
@@ -55,8 +60,25 @@ TEST(Metrics, EveryRejectionReasonAndSpacecraftStartsAtZero) {
   }
   EXPECT_EQ(sampleValue(text, "staff_publish_dropped_total{topic=\"staff.status\"}"), 0.0);
   EXPECT_EQ(sampleValue(text, "staff_build_info{calibration_id=\"abc123\",version=\"1.2.3\"}"), 1.0);
-  // Unknown until set: no series rather than a misleading 0.
-  EXPECT_EQ(text.find("staff_spin_period_seconds{"), std::string::npos);
+  // Unknown until set: NaN for every configured spacecraft (1..4 when none is given), so that an
+  // alert sees a spacecraft silent since the start; receiving 0; not ready yet.
+  for (int sc = 1; sc <= 4; ++sc) {
+    const std::string s = std::to_string(sc);
+    for (const char* name : {"staff_spin_period_seconds", "staff_dc_spin_plane_field_tesla",
+                             "staff_last_packet_timestamp_seconds"}) {
+      const auto v = sampleValue(text, std::string(name) + "{sc=\"" + s + "\"}");
+      ASSERT_TRUE(v.has_value()) << name << sc;
+      EXPECT_TRUE(std::isnan(*v)) << name << sc;
+    }
+    EXPECT_EQ(sampleValue(text, "staff_spacecraft_receiving{sc=\"" + s + "\"}"), 0.0);
+  }
+  EXPECT_EQ(sampleValue(text, "staff_ready"), 0.0);
+  EXPECT_GT(sampleValue(text, "process_start_time_seconds").value_or(0), 1.6e9);
+  EXPECT_GT(sampleValue(text, "process_open_fds").value_or(0), 2.0);
+  EXPECT_GT(sampleValue(text, "process_max_fds").value_or(0), 2.0);
+  EXPECT_GT(sampleValue(text, "process_virtual_memory_bytes").value_or(0), 1e6);
+  EXPECT_GT(sampleValue(text, "process_resident_memory_bytes").value_or(0), 1e5);
+  EXPECT_TRUE(sampleValue(text, "process_cpu_seconds_total").has_value());
   EXPECT_EQ(sampleValue(text, "staff_processing_latency_seconds_count"), 0.0);
 }
 
@@ -66,7 +88,15 @@ TEST(Metrics, ValuesAppearUnderTheFixedNames) {
   m.packetReceived(2, telemetry::PacketKind::kAttitude);
   m.packetRejected(telemetry::RejectReason::kCrc);
   m.packetRejected(telemetry::RejectReason::kCrc);
-  m.packetRejected(telemetry::RejectReason::kDuplicate);
+  m.packetRejected(telemetry::RejectReason::kDuplicate, 2);
+  m.packetRejected(telemetry::RejectReason::kCrc, 9);  // outside 1..4: created on first use
+  m.spacecraftReceiving(2, true);
+  m.calibrationInfo(2, "hbr", "c0ffee");
+  m.inputPeersKnown("tcp://127.0.0.1:5555");
+  m.inputConnected("tcp://127.0.0.1:5555");
+  m.inputConnected("tcp://127.0.0.1:5555");
+  m.inputDisconnected("tcp://127.0.0.1:5555");
+  m.setReady(true);
   m.samplesDecoded(2, 175);
   m.samplesPublished(2, "sr2", 150);
   m.samplesPublished(2, "gse", 100);
@@ -86,8 +116,16 @@ TEST(Metrics, ValuesAppearUnderTheFixedNames) {
   EXPECT_EQ(sampleValue(t, "staff_packets_received_total{kind=\"science\",sc=\"2\"}"), 7.0);
   EXPECT_EQ(sampleValue(t, "staff_packets_received_total{kind=\"attitude\",sc=\"2\"}"), 1.0);
   EXPECT_EQ(sampleValue(t, "staff_packets_received_total{kind=\"sun_pulse\",sc=\"7\"}"), 1.0);
-  EXPECT_EQ(sampleValue(t, "staff_packets_rejected_total{reason=\"crc\"}"), 2.0);
-  EXPECT_EQ(sampleValue(t, "staff_packets_rejected_total{reason=\"duplicate\"}"), 1.0);
+  EXPECT_EQ(sampleValue(t, "staff_packets_rejected_total{reason=\"crc\",sc=\"0\"}"), 2.0);
+  EXPECT_EQ(sampleValue(t, "staff_packets_rejected_total{reason=\"crc\",sc=\"9\"}"), 1.0);
+  EXPECT_EQ(sampleValue(t, "staff_packets_rejected_total{reason=\"duplicate\",sc=\"2\"}"), 1.0);
+  EXPECT_EQ(sampleValue(t, "staff_spacecraft_receiving{sc=\"2\"}"), 1.0);
+  EXPECT_EQ(
+      sampleValue(t, "staff_calibration_info{calibration_id=\"c0ffee\",rate=\"hbr\",sc=\"2\"}"),
+      1.0);
+  EXPECT_EQ(sampleValue(t, "staff_input_peers{input=\"tcp://127.0.0.1:5555\"}"), 1.0);
+  EXPECT_EQ(sampleValue(t, "staff_input_connections_total"), 2.0);
+  EXPECT_EQ(sampleValue(t, "staff_ready"), 1.0);
   EXPECT_EQ(sampleValue(t, "staff_samples_decoded_total{sc=\"2\"}"), 175.0);
   EXPECT_EQ(sampleValue(t, "staff_samples_published_total{frame=\"sr2\",sc=\"2\"}"), 150.0);
   EXPECT_EQ(sampleValue(t, "staff_samples_published_total{frame=\"gse\",sc=\"2\"}"), 100.0);
@@ -97,7 +135,8 @@ TEST(Metrics, ValuesAppearUnderTheFixedNames) {
   EXPECT_EQ(sampleValue(t, "staff_publish_dropped_total{topic=\"custom.topic\"}"), 1.0);
   EXPECT_EQ(sampleValue(t, "staff_queue_depth{sc=\"2\"}"), 17.0);
   EXPECT_EQ(sampleValue(t, "staff_spin_period_seconds{sc=\"2\"}"), 4.02);
-  EXPECT_EQ(sampleValue(t, "staff_dc_b_perp_nanotesla{sc=\"2\"}"), 31.5);
+  EXPECT_DOUBLE_EQ(sampleValue(t, "staff_dc_spin_plane_field_tesla{sc=\"2\"}").value_or(0),
+                   31.5e-9);  // base unit
   EXPECT_EQ(sampleValue(t, "staff_last_packet_timestamp_seconds{sc=\"2\"}"), 1.7e9);
   EXPECT_EQ(sampleValue(t, "staff_processing_latency_seconds_count"), 2.0);
   EXPECT_EQ(sampleValue(t, "staff_processing_latency_seconds_bucket{le=\"0.0001\"}"), 0.0);
@@ -145,7 +184,7 @@ TEST(Metrics, HttpEndpoints) {
   m.packetRejected(telemetry::RejectReason::kApid);
   auto r = httpGet(m.boundPort(), "/metrics");
   EXPECT_EQ(r.status, 200);
-  EXPECT_EQ(sampleValue(r.body, "staff_packets_rejected_total{reason=\"apid\"}"), 1.0);
+  EXPECT_EQ(sampleValue(r.body, "staff_packets_rejected_total{reason=\"apid\",sc=\"0\"}"), 1.0);
   EXPECT_EQ(httpGet(m.boundPort(), "/healthz").status, 200);
   EXPECT_EQ(httpGet(m.boundPort(), "/healthz").body, "ok\n");
   EXPECT_EQ(httpGet(m.boundPort(), "/readyz").status, 503);

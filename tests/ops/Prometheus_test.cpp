@@ -77,8 +77,9 @@ TEST(Prometheus, RealServerScrapesTheCountersWeSet) {
   };
   EXPECT_TRUE(waitForValue("up{job=\"staffd\"}", "1")) << queryValue(port, "up");
   EXPECT_TRUE(waitForValue("staff_packets_received_total{job=\"staffd\",sc=\"3\",kind=\"science\"}", "7"));
-  EXPECT_TRUE(waitForValue("staff_packets_rejected_total{reason=\"crc\"}", "4"));
-  EXPECT_TRUE(waitForValue("staff_packets_rejected_total{reason=\"duplicate\"}", "0"));  // pre-created zero
+  EXPECT_TRUE(waitForValue("sum(staff_packets_rejected_total{reason=\"crc\"})", "4"));
+  EXPECT_TRUE(waitForValue("sum(staff_packets_rejected_total{reason=\"duplicate\"})",
+                           "0"));  // pre-created zero
   EXPECT_TRUE(waitForValue("staff_missing_samples_total{sc=\"3\"}", "250"));
   EXPECT_TRUE(waitForValue("staff_build_info{calibration_id=\"cafe01\",service=\"staff-sc\"}", "1"));
   // Later scrapes follow the counters.
