@@ -2,16 +2,17 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <optional>
 #include <string>
 #include <thread>
 
 #include "common/Args.hpp"
 #include "common/SignalStop.hpp"
-#include "core/Error.hpp"
-#include "net/CurveKeys.hpp"
-#include "daemon/Daemon.hpp"
 #include "config/DaemonCalibrations.hpp"
 #include "config/DaemonConfig.hpp"
+#include "core/Error.hpp"
+#include "daemon/Daemon.hpp"
+#include "net/CurveKeys.hpp"
 #include "ops/Log.hpp"
 
 namespace {
@@ -51,6 +52,21 @@ stopped before its file held a packet: 1).
 
 }  // namespace
 
+// With logging.json, staffd's own lines (start, signal, stop, CURVE keys, errors after the
+// configuration was read) are JSON lines like the daemon's log, so that stderr holds only JSON
+// (issue 16 item 7); without it they are the plain `staffd: ...` lines.
+namespace {
+std::optional<staff::transport::Logger> jsonLog;
+
+void say(staff::transport::LogLevel level, const std::string& event, const std::string& plain,
+         const staff::transport::Logger::Fields& fields) {
+  if (jsonLog)
+    jsonLog->log(level, event, fields);
+  else
+    std::fprintf(stderr, "staffd: %s\n", plain.c_str());
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace staff;
   try {
@@ -79,6 +95,7 @@ int main(int argc, char** argv) {
     opt.version = STAFF_VERSION;
     opt.config = transport::loadDaemonConfig(args.option("config").value_or("config/staffd.textproto"),
                                              args.option("preset").value_or(""));
+    if (opt.config.logJson) jsonLog.emplace(opt.config.logLevel, true);
     if (auto in = args.option("input")) {
       transport::ZmqSourceConfig z;
       z.endpoint = *in;
@@ -122,28 +139,46 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < opt.config.inputs.size(); ++i) {
       const auto& in = opt.config.inputs[i];
       if (in.curve.enabled) {
-        const auto pub = transport::curvePublicKey(in.curve.secretKey, "inputs[" + std::to_string(i) + "].curve");
-        std::fprintf(stderr, "staffd: input %s: CURVE, server public key %s, %zu allowed client keys\n",
-                     in.endpoint.c_str(), transport::z85(pub).c_str(), in.curve.allowed.size());
+        const auto pub = transport::z85(transport::curvePublicKey(
+            in.curve.secretKey, "inputs[" + std::to_string(i) + "].curve"));
+        say(transport::LogLevel::kInfo, "curve_input",
+            "input " + in.endpoint + ": CURVE, server public key " + pub + ", " +
+                std::to_string(in.curve.allowed.size()) + " allowed client keys",
+            {{"endpoint", in.endpoint},
+             {"server_public_key", pub},
+             {"allowed_client_keys", in.curve.allowed.size()}});
       }
     }
-    if (const auto& out = opt.config.publisher.curve; out.enabled)
-      std::fprintf(stderr, "staffd: output: CURVE, server public key %s, %zu allowed client keys\n",
-                   transport::z85(transport::curvePublicKey(out.secretKey, "output.curve")).c_str(),
-                   out.allowed.size());
+    if (const auto& out = opt.config.publisher.curve; out.enabled) {
+      const auto pub = transport::z85(transport::curvePublicKey(out.secretKey, "output.curve"));
+      say(transport::LogLevel::kInfo, "curve_output",
+          "output: CURVE, server public key " + pub + ", " + std::to_string(out.allowed.size()) +
+              " allowed client keys",
+          {{"server_public_key", pub}, {"allowed_client_keys", out.allowed.size()}});
+    }
     transport::Daemon daemon(std::move(opt));
     cli::installStopSignals();
-    std::fprintf(stderr, "staffd: run %s, publishing on %s, metrics on port %u, inputs:", daemon.runId().c_str(),
-                 daemon.outputEndpoint().c_str(), static_cast<unsigned>(daemon.metricsPort()));
-    for (const auto& e : daemon.inputEndpoints()) std::fprintf(stderr, " %s", e.c_str());
-    std::fprintf(stderr, "\n");
+    {
+      std::string inputs;
+      for (const auto& e : daemon.inputEndpoints()) inputs += (inputs.empty() ? "" : " ") + e;
+      say(transport::LogLevel::kInfo, "bound",
+          "run " + daemon.runId() + ", publishing on " + daemon.outputEndpoint() +
+              ", metrics on port " + std::to_string(daemon.metricsPort()) + ", inputs: " + inputs,
+          {{"run_id", daemon.runId()},
+           {"output", daemon.outputEndpoint()},
+           {"metrics_port", daemon.metricsPort()},
+           {"inputs", inputs}});
+    }
     int status = 0;
     std::thread runner([&] { status = daemon.run(); });
     std::atomic<bool> finished{false};
     std::thread watcher([&] {
       while (!finished.load()) {
         if (cli::stopRequested()) {
-          std::fprintf(stderr, "staffd: signal %d: stopping ingest, flushing pipelines\n", cli::stopSignal());
+          say(transport::LogLevel::kInfo, "signal",
+              "signal " + std::to_string(cli::stopSignal()) +
+                  ": stopping ingest, flushing pipelines",
+              {{"signal", cli::stopSignal()}, {"detail", "stopping ingest, flushing pipelines"}});
           daemon.stop();
           break;
         }
@@ -154,10 +189,11 @@ int main(int argc, char** argv) {
     finished.store(true);
     watcher.join();
     if (status != 0) {
-      std::fprintf(stderr, "staffd: %s\n", daemon.failure().c_str());
+      say(transport::LogLevel::kError, "failed", daemon.failure(),
+          {{"error", daemon.failure()}, {"exit", status}});
       return status;
     }
-    std::fprintf(stderr, "staffd: stopped cleanly\n");
+    say(transport::LogLevel::kInfo, "stopped", "stopped cleanly", {{"detail", "stopped cleanly"}});
     return status;
   } catch (const cli::UsageError& e) {
     std::fprintf(stderr, "staffd: %s (see staffd --help)\n", e.what());
@@ -169,7 +205,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "staffd: configuration error: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "staffd: %s\n", e.what());
+    say(transport::LogLevel::kError, "failed", e.what(), {{"error", e.what()}, {"exit", 1}});
     return 1;
   }
 }

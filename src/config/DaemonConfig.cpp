@@ -215,14 +215,16 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
     loc.fail({{"tracker", -1}, {"reorder_timeout_s", -1}}, "must be in (0, 600]", "use 2 (seconds)");
   // Default: the hold timeout and 3 s more (5 s with reorder_timeout_s 2: five one-second
   // packets; docs/operations.md, "End of a pass").
-  c.idleFlushS = tr.has_idle_flush_s() ? tr.idle_flush_s() : c.reorderTimeoutS + kIdleFlushAfterHoldS;
+  c.idleFlushS =
+      tr.has_idle_flush_s() ? tr.idle_flush_s() : c.reorderTimeoutS + kIdleFlushAfterHoldS;
   // Longer than the hold timeout: a segment is never ended while the re-ordering wait could still
   // complete it (the held packets are released first, at reorder_timeout_s).
   if (!(c.idleFlushS == 0.0 || (c.idleFlushS > c.reorderTimeoutS && c.idleFlushS <= 86400.0))) {
     char limit[32];
     std::snprintf(limit, sizeof limit, "%g", c.reorderTimeoutS);
     loc.fail({{"tracker", -1}, {"idle_flush_s", -1}},
-             std::string("must be 0 (never) or more than tracker.reorder_timeout_s (") + limit + ") and at most 86400",
+             std::string("must be 0 (never) or more than tracker.reorder_timeout_s (") + limit +
+                 ") and at most 86400",
              "use 5 (seconds), a few packet intervals");
   }
   auto* et = eff.mutable_tracker();

@@ -43,7 +43,8 @@ struct OutputSpec {
 
 enum class LogLevel { kDebug, kInfo, kWarning, kError };
 
-// tracker.idle_flush_s when not given: this much after the hold timeout (tracker.reorder_timeout_s).
+// tracker.idle_flush_s when not given: this much after the hold timeout
+// (tracker.reorder_timeout_s).
 inline constexpr double kIdleFlushAfterHoldS = 3.0;
 
 struct DaemonConfig {

@@ -63,7 +63,8 @@ struct RawPacket {
   Origin origin = Origin::kLive;
   telemetry::RejectReason reason = telemetry::RejectReason::kCrc;  // kRejected: why
   std::uint16_t apid = 0;                                          // kRejected: when readable
-  int idleSpacecraft = 0;  // kFlushMarker: 0 a hold-timeout flush, else this spacecraft's idle flush
+  int idleSpacecraft =
+      0;  // kFlushMarker: 0 a hold-timeout flush, else this spacecraft's idle flush
 };
 
 // What a queued item costs against the octet bounds (queues.ingest_bytes, bytes_per_spacecraft):
@@ -260,7 +261,9 @@ struct Daemon::Impl {
     try {
       const std::string name = sc > 0 ? std::string(thread) + " sc" + std::to_string(sc) : std::string(thread);
       log->log(LogLevel::kError, "thread_failed",
-               {{"thread", thread}, {"sc", std::to_string(sc)}, {"error", what},
+               {{"thread", thread},
+                {"sc", sc},
+                {"error", what},
                 {"detail", "the daemon stops (exit 1) after publishing what it holds"}});
       setFailure(name + " failed: " + what);
       stopping.store(true);
@@ -292,8 +295,9 @@ struct Daemon::Impl {
                          "reports unhealthy"}});
   }
 
-  // Restart: the journal's packets, in order, with the recorded hold-timeout and idle flushes, into the raw
-  // queue ahead of any live packet (the live sources start afterwards; ZeroMQ holds their input).
+  // Restart: the journal's packets, in order, with the recorded hold-timeout and idle flushes, into
+  // the raw queue ahead of any live packet (the live sources start afterwards; ZeroMQ holds their
+  // input).
   void rerunJournal() {
     const JournalRecovery& rec = journal->recovery();
     std::size_t nextFlush = 0;
@@ -308,7 +312,8 @@ struct Daemon::Impl {
                            Origin::kJournal},
                  rawPacketBytes(p.size()));
         ++packets;
-        for (; nextFlush < rec.flushAfter.size() && rec.flushAfter[nextFlush] <= packets; ++nextFlush) {
+        for (; nextFlush < rec.flushAfter.size() && rec.flushAfter[nextFlush] <= packets;
+             ++nextFlush) {
           RawPacket mark{{}, SteadyClock::now(), Origin::kFlushMarker};
           mark.idleSpacecraft = rec.flushSpacecraft.at(nextFlush);
           raw.push(std::move(mark), rawPacketBytes(0));
@@ -317,7 +322,7 @@ struct Daemon::Impl {
     }
     raw.push(RawPacket{{}, SteadyClock::now(), Origin::kJournalEnd});
     log->log(LogLevel::kInfo, "journal_rerun",
-             {{"run_id", runId}, {"packets", std::to_string(packets)}, {"segments", std::to_string(rec.segments.size())}});
+             {{"run_id", runId}, {"packets", packets}, {"segments", rec.segments.size()}});
   }
 
   // The spacecraft a packet's APID maps to, 0 when it is not mapped (for a drop's sc label).
@@ -332,8 +337,8 @@ struct Daemon::Impl {
     std::uint64_t suppressed = 0;
     if (log->rateLimit("ingest_queue_full", kWarnEvery, suppressed))
       log->log(LogLevel::kWarning, "ingest_queue_full",
-               {{"dropped_total", std::to_string(n)},
-                {"suppressed", std::to_string(suppressed)},
+               {{"dropped_total", n},
+                {"suppressed", suppressed},
                 {"detail",
                  "decode thread behind: packet dropped (staff_packets_dropped_total, status "
                  "rejected_by_reason)"}});
@@ -391,9 +396,9 @@ struct Daemon::Impl {
       std::uint64_t suppressed = 0;
       if (log->rateLimit("unconfigured." + std::to_string(sc), kWarnEvery, suppressed))
         log->log(LogLevel::kWarning, "unconfigured_spacecraft",
-                 {{"sc", std::to_string(sc)},
-                  {"items_total", std::to_string(n)},
-                  {"suppressed", std::to_string(suppressed)},
+                 {{"sc", sc},
+                  {"items_total", n},
+                  {"suppressed", suppressed},
                   {"detail",
                    "a valid packet of a spacecraft not in the configuration: ignored "
                    "(staff_packets_dropped_total)"}});
@@ -435,9 +440,9 @@ struct Daemon::Impl {
     std::uint64_t suppressed = 0;
     if (log->rateLimit("pipeline_queue_full." + std::to_string(sc), kWarnEvery, suppressed))
       log->log(LogLevel::kWarning, "pipeline_queue_full",
-               {{"sc", std::to_string(sc)},
-                {"dropped_total", std::to_string(n)},
-                {"suppressed", std::to_string(suppressed)},
+               {{"sc", sc},
+                {"dropped_total", n},
+                {"suppressed", suppressed},
                 {"detail",
                  "calibration behind: packet dropped before decoding (a gap follows; "
                  "staff_packets_dropped_total)"}});
@@ -508,9 +513,11 @@ struct Daemon::Impl {
       metrics->idleFlush(sc);
       metrics->spacecraftReceiving(sc, false);
       log->log(LogLevel::kInfo, "idle_flush",
-               {{"sc", std::to_string(sc)}, {"journal", fromJournal ? "1" : "0"},
-                {"detail", "no science input for tracker.idle_flush_s: the segment is ended and published "
-                           "(the next packet starts a new one)"}});
+               {{"sc", sc},
+                {"journal", fromJournal ? "1" : "0"},
+                {"detail",
+                 "no science input for tracker.idle_flush_s: the segment is ended and published "
+                 "(the next packet starts a new one)"}});
     };
     auto checkIdle = [&](SteadyClock::time_point inputClock) {
       if (!idleFlushOn || rerunning) return;
@@ -613,10 +620,10 @@ struct Daemon::Impl {
       char apid[8];
       std::snprintf(apid, sizeof apid, "0x%03X", static_cast<unsigned>(step.apid));
       log->log(LogLevel::kWarning, "time_step",
-               {{"sc", std::to_string(step.spacecraft)},
+               {{"sc", step.spacecraft},
                 {"kind", kind},
                 {"apid", apid},
-                {"suppressed", std::to_string(suppressed)},
+                {"suppressed", suppressed},
                 {"detail",
                  "the stream's time base changed, confirmed by the packets that followed (ICD 8 "
                  "v1.2)"}});
@@ -639,13 +646,12 @@ struct Daemon::Impl {
     if (log->rateLimit("rejected." + reasonName, kWarnEvery, suppressed)) {
       char apid[8];
       std::snprintf(apid, sizeof apid, "0x%03X", static_cast<unsigned>(o.apid));
-      log->log(
-          LogLevel::kWarning, "packet_rejected",
-          {{"reason", reasonName},
-           {"apid", apid},
-           {"sc", std::to_string(sc)},
-           {"total", std::to_string(fe.counters().rejected[static_cast<std::size_t>(o.reason)])},
-           {"suppressed", std::to_string(suppressed)}});
+      log->log(LogLevel::kWarning, "packet_rejected",
+               {{"reason", reasonName},
+                {"apid", apid},
+                {"sc", sc},
+                {"total", fe.counters().rejected[static_cast<std::size_t>(o.reason)]},
+                {"suppressed", suppressed}});
     }
     const auto key = std::make_pair(sc, static_cast<int>(o.reason));
     const auto now = SteadyClock::now();
@@ -721,9 +727,11 @@ struct Daemon::Impl {
       if (priming && position >= skipUntil) {
         priming = false;
         builder.setSequencer(sequencer);
-        log->log(LogLevel::kInfo, "journal_reprimed",
-                 {{"sc", std::to_string(sc)}, {"suppressed", std::to_string(suppressed)},
-                  {"detail", "re-primed from the journal; messages already published were suppressed"}});
+        log->log(
+            LogLevel::kInfo, "journal_reprimed",
+            {{"sc", sc},
+             {"suppressed", suppressed},
+             {"detail", "re-primed from the journal; messages already published were suppressed"}});
       }
       if (std::isfinite(builder.lastSpinPeriodS())) {
         cnt.spinPeriod.store(builder.lastSpinPeriodS());
@@ -774,9 +782,13 @@ struct Daemon::Impl {
           abandoned = true;
           const std::string why = "sc" + std::to_string(sc) + ": the journal re-run produced " + std::to_string(position) +
                                   " of the " + std::to_string(skipUntil) + " messages already published";
-          log->log(LogLevel::kError, "journal_reprime_short",
-                   {{"sc", std::to_string(sc)}, {"reached", std::to_string(position)}, {"published", std::to_string(skipUntil)},
-                    {"detail", "the run cannot be continued exactly: stopping; the next start is a new run"}});
+          log->log(
+              LogLevel::kError, "journal_reprime_short",
+              {{"sc", sc},
+               {"reached", position},
+               {"published", skipUntil},
+               {"detail",
+                "the run cannot be continued exactly: stopping; the next start is a new run"}});
           if (journal) journal->abandon(why);
           setFailure(why + " (docs/journal.md): restart to begin a new run");
           stopping.store(true);
@@ -828,24 +840,37 @@ struct Daemon::Impl {
   // Segment starts with a cause other than the first packet, mode changes, attitude updates and
   // sun-pulse verdicts: what an operator wants in the journal (the event topic has them all).
   void logEvent(int sc, const pipeline::PipelineEvent& e) {
-    const std::string scs = std::to_string(sc);
     switch (e.kind) {
       case pipeline::EventKind::kSegmentStart: {
-        Logger::Fields f{{"sc", scs}, {"segment", std::to_string(e.segment)}, {"reason", e.reason},
-                         {"rate", std::string(core::bitRateName(e.rate))}, {"first_sample_index", std::to_string(e.firstSampleIndex)}};
-        if (e.start && e.start->missingSamples) f.emplace_back("missing_samples", std::to_string(*e.start->missingSamples));
-        log->log(e.reason == "first" ? LogLevel::kInfo : LogLevel::kWarning, "segment_start", f);
+        Logger::Fields f{{"sc", sc},
+                         {"segment", e.segment},
+                         {"reason", e.reason},
+                         {"rate", std::string(core::bitRateName(e.rate))},
+                         {"first_sample_index", e.firstSampleIndex}};
+        if (e.start && e.start->missingSamples)
+          f.emplace_back("missing_samples", *e.start->missingSamples);
+        // Expected starts are info: the first, one after an idle flush (a new pass or a resumed
+        // feed), a rate change that continues the timeline (a planned NBR/HBR switch). A gap, a
+        // jump or a rate change with samples missing is a warning.
+        const bool planned =
+            e.reason == "first" || e.reason == "after_idle_flush" ||
+            (e.reason == "rate_change" && e.start && e.start->missingSamples.value_or(1) == 0);
+        log->log(planned ? LogLevel::kInfo : LogLevel::kWarning, "segment_start", f);
         break;
       }
       case pipeline::EventKind::kModeChange:
-        log->log(LogLevel::kInfo, "mode_change", {{"sc", scs}, {"from", std::string(core::bitRateName(e.previousRate))},
-                                                  {"to", std::string(core::bitRateName(e.rate))}});
+        log->log(LogLevel::kInfo, "mode_change",
+                 {{"sc", sc},
+                  {"from", std::string(core::bitRateName(e.previousRate))},
+                  {"to", std::string(core::bitRateName(e.rate))}});
         break;
       case pipeline::EventKind::kSegmentEnd:
-        log->log(LogLevel::kDebug, "segment_end", {{"sc", scs}, {"segment", std::to_string(e.segment)}, {"samples", std::to_string(e.samples)}});
+        log->log(LogLevel::kDebug, "segment_end",
+                 {{"sc", sc}, {"segment", e.segment}, {"samples", e.samples}});
         break;
       default:
-        log->log(LogLevel::kDebug, "pipeline_event", {{"sc", scs}, {"kind", std::to_string(static_cast<int>(e.kind))}, {"reason", e.reason}});
+        log->log(LogLevel::kDebug, "pipeline_event",
+                 {{"sc", sc}, {"kind", static_cast<int>(e.kind)}, {"reason", e.reason}});
         break;
     }
   }
@@ -914,7 +939,9 @@ struct Daemon::Impl {
         auto& seen = dropsLogged[topic];
         if (n > seen) {
           log->log(LogLevel::kWarning, "publish_dropped",
-                   {{"topic", topic}, {"new", std::to_string(n - seen)}, {"total", std::to_string(n)},
+                   {{"topic", topic},
+                    {"new", n - seen},
+                    {"total", n},
                     {"detail", "a subscriber's queue was full (a lower bound, docs/topics.md)"}});
           seen = n;
         }
@@ -1026,13 +1053,16 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
       d.recovering = true;
       for (const auto& [topic, next] : rec.sequences) d.sequencer.restore(topic, next);
       d.reprimeUntil = rec.positions;
-      Logger::Fields f{{"run_id", d.runId}, {"segments", std::to_string(rec.segments.size())},
-                       {"packets", std::to_string(rec.end.packets)},
-                       {"checkpointed_packets", std::to_string(rec.checkpointed.packets)},
-                       {"detail", "continuing run after an unclean stop: the journal holds what the checkpoint needs; "
-                                  "re-priming from it"}};
+      Logger::Fields f{
+          {"run_id", d.runId},
+          {"segments", rec.segments.size()},
+          {"packets", rec.end.packets},
+          {"checkpointed_packets", rec.checkpointed.packets},
+          {"detail",
+           "continuing run after an unclean stop: the journal holds what the checkpoint needs; "
+           "re-priming from it"}};
       if (rec.truncatedTailBytes > 0)
-        f.emplace_back("torn_tail_octets_cut", std::to_string(rec.truncatedTailBytes));
+        f.emplace_back("torn_tail_octets_cut", rec.truncatedTailBytes);
       d.log->log(LogLevel::kWarning, "journal_continue", f);
     } else {
       // A damaged or missing journal is a warning (what was published may now be published again,
@@ -1051,16 +1081,17 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
     ReplayOptions ro = d.opt.replay;
     ro.progressInterval = kReplayProgressEvery;
     Logger* log = d.log.get();
-    auto src = std::make_unique<FileReplaySource>(*d.opt.replayFile, ro, [log](const ReplayProgress& p) {
-      Logger::Fields f{{"packets", std::to_string(p.packets)}, {"skipped_bytes", std::to_string(p.skippedBytes)}};
-      if (p.fileSize > 0) {
-        char pct[16];
-        std::snprintf(pct, sizeof pct, "%.1f", 100.0 * p.fraction());
-        f.emplace_back("percent", pct);
-      }
-      f.emplace_back("finished", p.finished ? "1" : "0");
-      log->log(p.skippedBytes > 0 ? LogLevel::kWarning : LogLevel::kInfo, "replay_progress", f);
-    });
+    auto src =
+        std::make_unique<FileReplaySource>(*d.opt.replayFile, ro, [log](const ReplayProgress& p) {
+          Logger::Fields f{{"packets", p.packets}, {"skipped_bytes", p.skippedBytes}};
+          if (p.fileSize > 0) {
+            char pct[16];
+            std::snprintf(pct, sizeof pct, "%.1f", 100.0 * p.fraction());
+            f.emplace_back("percent", pct);
+          }
+          f.emplace_back("finished", p.finished ? "1" : "0");
+          log->log(p.skippedBytes > 0 ? LogLevel::kWarning : LogLevel::kInfo, "replay_progress", f);
+        });
     d.replaySource = src.get();
     d.sources.push_back(std::move(src));
     d.inputEndpoints.push_back("file:" + *d.opt.replayFile);
@@ -1136,10 +1167,14 @@ int Daemon::run() {
   {
     std::string inputs;
     for (const auto& e : d.inputEndpoints) inputs += (inputs.empty() ? "" : ",") + e;
-    d.log->log(LogLevel::kInfo, "start", {{"run_id", d.runId}, {"mode", d.replay ? "replay" : "live"},
-                                          {"version", d.opt.version}, {"calibration_id", d.calibrationId},
-                                          {"inputs", inputs}, {"output", d.publisher->endpoint()},
-                                          {"metrics_port", std::to_string(d.metrics->boundPort())}});
+    d.log->log(LogLevel::kInfo, "start",
+               {{"run_id", d.runId},
+                {"mode", d.replay ? "replay" : "live"},
+                {"version", d.opt.version},
+                {"calibration_id", d.calibrationId},
+                {"inputs", inputs},
+                {"output", d.publisher->endpoint()},
+                {"metrics_port", d.metrics->boundPort()}});
   }
   for (auto& t : d.inputThreads) t.join();
   d.inputThreads.clear();
@@ -1173,23 +1208,25 @@ int Daemon::run() {
     if (auto problem = telemetry::rawInputProblem(r, d.opt.inputPolicy)) {
       d.setFailure(*d.opt.replayFile + ": " + *problem);
       d.log->log(LogLevel::kError, "replay_input_rejected",
-                 {{"file", *d.opt.replayFile}, {"problem", *problem},
-                  {"bytes_read", std::to_string(r.stats.bytesRead)}, {"skipped_bytes", std::to_string(r.stats.skippedBytes)}});
+                 {{"file", *d.opt.replayFile},
+                  {"problem", *problem},
+                  {"bytes_read", r.stats.bytesRead},
+                  {"skipped_bytes", r.stats.skippedBytes}});
     } else if (d.replaySource->inputError()) {
       d.setFailure(*d.opt.replayFile + ": read error after " + std::to_string(r.stats.bytesRead) + " octets");
     }
   }
   {
     Logger::Fields f{{"run_id", d.runId},
-                     {"uptime_s", std::to_string(last.uptime_s())},
-                     {"messages_offered", std::to_string(last.messages_offered())},
-                     {"packets_rejected", std::to_string(last.packets_rejected())}};
-    if (d.replaySource) f.emplace_back("skipped_bytes", std::to_string(d.replaySource->readStats().skippedBytes));
+                     {"uptime_s", last.uptime_s()},
+                     {"messages_offered", last.messages_offered()},
+                     {"packets_rejected", last.packets_rejected()}};
+    if (d.replaySource) f.emplace_back("skipped_bytes", d.replaySource->readStats().skippedBytes);
     for (const auto& x : last.spacecraft()) {
       const std::string p = "sc" + std::to_string(x.spacecraft()) + "_";
-      f.emplace_back(p + "samples_decoded", std::to_string(x.samples_decoded()));
-      f.emplace_back(p + "samples_published", std::to_string(x.samples_published()));
-      f.emplace_back(p + "missing_samples", std::to_string(x.missing_samples()));
+      f.emplace_back(p + "samples_decoded", x.samples_decoded());
+      f.emplace_back(p + "samples_published", x.samples_published());
+      f.emplace_back(p + "missing_samples", x.missing_samples());
     }
     d.log->log(LogLevel::kInfo, "stop", f);
   }

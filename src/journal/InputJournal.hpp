@@ -47,9 +47,10 @@ struct JournalRecovery {
   std::string calibrationId;              // the run's (a re-run with other tables would differ)
   std::string pipelineId;                 // the run's message-shaping settings (Daemon: pipelineId)
   std::vector<std::string> segments;      // its segment files, in order: every packet re-runs
-  std::vector<std::uint64_t> flushAfter;  // front-end flushes (hold timeout, idle): after this many packets
-  std::vector<int> flushSpacecraft;       // per flushAfter: 0 a hold-timeout flush, else the spacecraft
-                                          // whose segment an idle flush (tracker.idle_flush_s) ended
+  std::vector<std::uint64_t>
+      flushAfter;  // front-end flushes (hold timeout, idle): after this many packets
+  std::vector<int> flushSpacecraft;  // per flushAfter: 0 a hold-timeout flush, else the spacecraft
+                                     // whose segment an idle flush (tracker.idle_flush_s) ended
   std::map<int, std::uint64_t> positions;          // spacecraft -> deterministic messages published
   std::map<std::string, std::uint64_t> sequences;  // topic -> next header.sequence
   JournalPosition checkpointed;                    // what the checkpoint needs (verified present)

@@ -1,5 +1,7 @@
 #include "ops/Log.hpp"
 
+#include <charconv>
+#include <cmath>
 #include <ctime>
 
 #include "core/JsonString.hpp"
@@ -31,6 +33,17 @@ std::string textValue(const std::string& v) {
 
 }  // namespace
 
+LogValue::LogValue(double v) {
+  if (!std::isfinite(v)) {
+    text = std::isnan(v) ? "NaN" : (v > 0 ? "+Inf" : "-Inf");  // JSON has no such numbers
+    return;
+  }
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip form
+  text.assign(buf, r.ptr);
+  number = true;
+}
+
 const char* logLevelName(LogLevel level) {
   switch (level) {
     case LogLevel::kDebug: return "debug";
@@ -52,12 +65,15 @@ std::string Logger::format(LogLevel level, const std::string& event, const Field
       line += ',';
       jsonString(line, k);
       line += ':';
-      jsonString(line, v);
+      if (v.number)
+        line += v.text;
+      else
+        jsonString(line, v.text);
     }
     line += '}';
   } else {
     line = utcNow() + " " + logLevelName(level) + " " + event;
-    for (const auto& [k, v] : fields) line += " " + k + "=" + textValue(v);
+    for (const auto& [k, v] : fields) line += " " + k + "=" + textValue(v.text);
   }
   return line;
 }

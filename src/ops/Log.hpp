@@ -5,6 +5,7 @@
 #pragma once
 
 #include <chrono>
+#include <concepts>
 #include <cstdint>
 #include <cstdio>
 #include <map>
@@ -17,9 +18,22 @@
 
 namespace staff::transport {
 
+// A field's value: text, or a number (written unquoted in JSON, so that a log collector gets a
+// number, not a string). Built implicitly from strings and from integers and floating-point values.
+struct LogValue {
+  std::string text;
+  bool number = false;
+  LogValue(std::string s) : text(std::move(s)) {}  // NOLINT: implicit by design
+  LogValue(const char* s) : text(s) {}             // NOLINT
+  template <class T>
+  requires(std::integral<T> && !std::same_as<T, bool> && !std::same_as<T, char>) LogValue(T v)
+      : text(std::to_string(v)), number(true) {}  // NOLINT
+  LogValue(double v);                             // NOLINT: finite: a number, else text
+};
+
 class Logger {
  public:
-  using Fields = std::vector<std::pair<std::string, std::string>>;
+  using Fields = std::vector<std::pair<std::string, LogValue>>;
 
   explicit Logger(LogLevel minLevel = LogLevel::kInfo, bool json = false, std::FILE* out = stderr);
 

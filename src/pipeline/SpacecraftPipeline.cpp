@@ -184,7 +184,8 @@ void SpacecraftPipeline::onScience(const telemetry::TrackedScience& t, PipelineO
     spin_.forgetPulses();
     spinModelStarted_ = false;
   }
-  STAFF_ASSERT(rate_ && *rate_ == p.rate && segmentOpen_, "a science packet inside an open segment of its rate");
+  STAFF_ASSERT(rate_ && *rate_ == p.rate && segmentOpen_,
+               "a science packet inside an open segment of its rate");
   in_.resize(p.n);
   for (int k = 0; k < p.n; ++k) {
     for (int c = 0; c < 3; ++c) in_[k].volts[c] = telemetry::countsToVolts(p.counts[c][k]);
@@ -199,7 +200,8 @@ void SpacecraftPipeline::pushVolts(core::BitRate key, bool startSegment, const c
   STAFF_ASSERT(volts.size() == flags.size(), "a flag per sample");
   STAFF_ASSERT(static_cast<double>(clock.rateHz()) == calibrations_.get(key)->sampleRateHz(),
                "the clock runs at the calibration's sample rate");
-  if (startSegment || !rate_ || *rate_ != key || !segmentOpen_) beginSegment(key, segment_ + 1, std::nullopt, clock.t0(), out);
+  if (startSegment || !rate_ || *rate_ != key || !segmentOpen_)
+    beginSegment(key, segment_ + 1, std::nullopt, clock.t0(), out);
   const std::int64_t first = static_cast<std::int64_t>(segmentSamples_);
   in_.resize(volts.size());
   for (std::size_t k = 0; k < volts.size(); ++k) {
@@ -285,7 +287,9 @@ void SpacecraftPipeline::flush(PipelineOutput& out) {
   rate_.reset();
 }
 
-void SpacecraftPipeline::closeSegment(PipelineOutput& out) { endSegment(out); }
+void SpacecraftPipeline::closeSegment(PipelineOutput& out) {
+  endSegment(out);
+}
 
 void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& cal, PipelineOutput& out) {
   const Eigen::Matrix3d scsToDss = chain_.scsToDss().matrix();

@@ -89,11 +89,13 @@ std::optional<v1::Status> lastStatus(test::CollectingSub& sub) {
 // Everything decoded so far is published and the subscriber has all of it: `samples` in all.
 // `publishedHere`: what this process published (after a restart, the re-run's first part was
 // published before it and is suppressed).
-bool allOut(test::CollectingSub& sub, std::uint64_t samples, std::optional<std::uint64_t> publishedHere = {}) {
+bool allOut(test::CollectingSub& sub, std::uint64_t samples,
+            std::optional<std::uint64_t> publishedHere = {}) {
   const auto st = lastStatus(sub);
   if (!st || st->spacecraft_size() != 1) return false;
   const auto& x = st->spacecraft(0);
-  if (x.samples_decoded() != samples || x.samples_published() != publishedHere.value_or(samples)) return false;
+  if (x.samples_decoded() != samples || x.samples_published() != publishedHere.value_or(samples))
+    return false;
   std::uint64_t got = 0;
   for (const auto& p : sub.payloads("staff.sc1.wf.sr2")) {
     v1::WaveformBlock b;
@@ -205,7 +207,8 @@ TEST(StaffdIdleFlush, ARestartAfterAnIdleFlushContinuesTheRunWithEveryIndexOnce)
       [&] { return s.log("b").find("re-primed from the journal") != std::string::npos; }, 60s))
       << s.log("b");
   s.push(stream, cut, stream.packets.size());
-  ASSERT_TRUE(waitFor([&] { return allOut(sub, stream.samples, stream.samples - firstPart); }, 60s)) << s.log("b");
+  ASSERT_TRUE(waitFor([&] { return allOut(sub, stream.samples, stream.samples - firstPart); }, 60s))
+      << s.log("b");
   std::this_thread::sleep_for(300ms);
   b->signal(SIGTERM);
   ASSERT_EQ(b->wait(30s), 0) << s.log("b");
@@ -224,8 +227,7 @@ TEST(StaffdIdleFlush, ARestartAfterAnIdleFlushContinuesTheRunWithEveryIndexOnce)
 
 TEST(StaffdIdleFlush, AnIdleFlushNotLongerThanTheReorderTimeoutIsRefused) {
   Rig s("", "reorder_timeout_s: 1 idle_flush_s: 1");
-  ChildProcess c({kStaffd, "--check-config", s.config}, s.dir.file("c.out"),
-                 s.dir.file("c.err"));
+  ChildProcess c({kStaffd, "--check-config", s.config}, s.dir.file("c.out"), s.dir.file("c.err"));
   EXPECT_NE(c.wait(60s), 0);
   const std::string err = transport::test::readFile(s.dir.file("c.err"));
   EXPECT_NE(err.find("idle_flush_s"), std::string::npos) << err;

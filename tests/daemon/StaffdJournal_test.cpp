@@ -44,16 +44,18 @@ struct JournalRig {
   std::string config = dir.file("staffd.textproto");
   std::string journal = dir.file("journal");
   JournalRig() {
-    std::ofstream(config) << "inputs { endpoint: \"" << in << "\" kind: PULL }\n"
-                          << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR << "/config/transfer-functions\" }\n"
-                          << "spacecraft { id: 1 }\n"
-                          << "output { endpoint: \"" << out << "\" status_interval_s: 0.2 }\n"
-                          << "metrics { address: \"127.0.0.1:0\" }\n"
-                          // The kill comes while the kernel's tail is pending: no end-of-pass flush
-                          // in the meantime (tests/daemon/StaffdIdleFlush_test.cpp tests that).
-                          << "tracker { idle_flush_s: 600 }\n"
-                          // Small segments: the journal rotates several times during the test.
-                          << "journal { directory: \"journal\" segment_bytes: 4096 retain_segments: 1000 }\n";
+    std::ofstream(config)
+        << "inputs { endpoint: \"" << in << "\" kind: PULL }\n"
+        << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR
+        << "/config/transfer-functions\" }\n"
+        << "spacecraft { id: 1 }\n"
+        << "output { endpoint: \"" << out << "\" status_interval_s: 0.2 }\n"
+        << "metrics { address: \"127.0.0.1:0\" }\n"
+        // The kill comes while the kernel's tail is pending: no end-of-pass flush
+        // in the meantime (tests/daemon/StaffdIdleFlush_test.cpp tests that).
+        << "tracker { idle_flush_s: 600 }\n"
+        // Small segments: the journal rotates several times during the test.
+        << "journal { directory: \"journal\" segment_bytes: 4096 retain_segments: 1000 }\n";
   }
   std::unique_ptr<ChildProcess> start(const std::string& name) {
     return std::make_unique<ChildProcess>(std::vector<std::string>{kStaffd, "--config", config}, dir.file(name + ".out"),

@@ -1,4 +1,4 @@
-// Metrics by convention (issue 16 item 6), on a live staffd: `promtool
+// Metrics and logs by convention (issue 16 items 6 and 7). Metrics, on a live staffd: `promtool
 // check metrics` finds nothing in /metrics; the per-spacecraft gauges of every configured
 // spacecraft exist from the start (NaN until known), staff_spacecraft_receiving, staff_ready,
 // staff_input_peers, staff_calibration_info per spacecraft and rate, rejections by spacecraft,
@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -110,6 +111,59 @@ TEST(StaffdMetrics, LiveExpositionPassesPromtoolAndShowsEveryConfiguredSpacecraf
   EXPECT_EQ(transport::test::readFile(dir.file("lint.out")) +
                 transport::test::readFile(dir.file("lint.err")),
             "");
+}
+
+// Logs (issue 16 item 7): with logging.json, stderr holds only JSON objects, one a line (staffd's
+// own start, signal and stop lines too), numbers as numbers, and a planned NBR/HBR switch is info.
+TEST(StaffdLogs, JsonModeWritesOnlyJsonLinesWithNumbersAndPlannedModeChangesAtInfo) {
+  TempDir dir;
+  const std::string in = dir.ipc("in"), out = dir.ipc("out"), config = dir.file("staffd.textproto");
+  std::ofstream(config) << "inputs { endpoint: \"" << in << "\" kind: PULL }\n"
+                        << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR
+                        << "/config/transfer-functions\" }\n"
+                        << "spacecraft { id: 1 }\n"
+                        << "output { endpoint: \"" << out << "\" status_interval_s: 0.2 }\n"
+                        << "metrics { address: \"127.0.0.1:0\" }\n"
+                        << "logging { json: true }\n";
+  ChildProcess d({kStaffd, "--config", config}, dir.file("d.out"), dir.file("d.err"));
+  test::CollectingSub sub(out);
+  ASSERT_TRUE(waitFor([&] { return sub.count("staff.status") > 0; }, 60s))
+      << transport::test::readFile(dir.file("d.err"));
+  pipeline::testing::StreamSpec spec;
+  spec.segments = {{core::BitRate::kNbr, 10.0, 0.0}, {core::BitRate::kHbr, 3.0, 0.0}};
+  const auto stream =
+      pipeline::testing::makeStream(spec, frames::FrameChain{frames::FrameChainConfig{}});
+  {
+    test::PushClient push(in);
+    for (const auto& p : stream.packets) push.send(p);
+  }
+  ASSERT_TRUE(waitFor(
+      [&] {
+        return transport::test::readFile(dir.file("d.err")).find("mode_change") !=
+               std::string::npos;
+      },
+      60s))
+      << transport::test::readFile(dir.file("d.err"));
+  d.signal(SIGTERM);
+  ASSERT_EQ(d.wait(30s), 0);
+  const std::string err = transport::test::readFile(dir.file("d.err"));
+  std::istringstream lines(err);
+  int n = 0;
+  for (std::string line; std::getline(lines, line); ++n) {
+    ASSERT_FALSE(line.empty());
+    EXPECT_EQ(line.front(), '{') << line;
+    EXPECT_EQ(line.back(), '}') << line;
+  }
+  EXPECT_GT(n, 5);
+  for (const char* event : {"\"event\":\"bound\"", "\"event\":\"signal\"", "\"event\":\"stopped\""})
+    EXPECT_NE(err.find(event), std::string::npos) << event << "\n" << err;
+  EXPECT_NE(err.find("\"level\":\"info\",\"event\":\"segment_start\",\"sc\":1,\"segment\":2,"
+                     "\"reason\":\"rate_change\""),
+            std::string::npos)
+      << err;
+  EXPECT_NE(err.find("\"sc1_samples_decoded\":" + std::to_string(stream.samples)),
+            std::string::npos)
+      << err;
 }
 
 }  // namespace

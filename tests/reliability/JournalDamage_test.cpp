@@ -38,7 +38,8 @@ struct JournalRig {
                           << "calibration { nbr { nkern: 256 } hbr { nkern: " << kHbrNkern
                           << " } }\n"
                           << "output { endpoint: \"" << out << "\" status_interval_s: 0.2 }\n"
-                          << "metrics { address: \"127.0.0.1:" << metricsPort << "\" }\n"
+                          << "metrics { address: \"127.0.0.1:" << metricsPort
+                          << "\" }\n"
                           // Kills come while the kernel's tail is pending: no end-of-pass flush.
                           << "tracker { idle_flush_s: 600 }\n"
                           << "journal { directory: \"journal\" segment_bytes: " << segmentBytes
