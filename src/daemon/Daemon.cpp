@@ -53,7 +53,7 @@ std::string randomRunId() {
 }
 
 // Where a raw packet comes from: the live input, the journal being re-run at a restart, a
-// journal marker of a front-end hold-timeout flush (no bytes), a packet the input thread
+// journal marker of a front-end hold-timeout or idle flush (no bytes), a packet the input thread
 // rejected itself (no bytes: only the verdict travels, see Daemon::Impl::inputLoop), or the end
 // of the journal re-run (no bytes).
 enum class Origin : std::uint8_t { kLive, kJournal, kFlushMarker, kRejected, kJournalEnd };
@@ -64,6 +64,8 @@ struct RawPacket {
   Origin origin = Origin::kLive;
   telemetry::RejectReason reason = telemetry::RejectReason::kCrc;  // kRejected: why
   std::uint16_t apid = 0;                                          // kRejected: when readable
+  int idleSpacecraft =
+      0;  // kFlushMarker: 0 a hold-timeout flush, else this spacecraft's idle flush
 };
 
 // What a queued item costs against the octet bounds (queues.ingest_bytes, bytes_per_spacecraft):
@@ -113,8 +115,12 @@ struct RejectionNotice {
 // reproduced at least the messages the checkpoint says were published.
 struct JournalEnd {};
 
+// Live: the spacecraft's science input was silent for tracker.idle_flush_s; its segment ends here
+// (after the items its front end released on the idle flush).
+struct IdleFlush {};
+
 struct WorkItem {
-  std::variant<telemetry::FrontEndItem, RejectionNotice, JournalEnd> what;
+  std::variant<telemetry::FrontEndItem, RejectionNotice, JournalEnd, IdleFlush> what;
   SteadyClock::time_point arrival;
   bool fromJournal = false;  // released while re-running the journal (restart re-prime)
 };
@@ -289,7 +295,9 @@ struct Daemon::Impl {
     try {
       const std::string name = sc > 0 ? std::string(thread) + " sc" + std::to_string(sc) : std::string(thread);
       log->log(LogLevel::kError, "thread_failed",
-               {{"thread", thread}, {"sc", std::to_string(sc)}, {"error", what},
+               {{"thread", thread},
+                {"sc", sc},
+                {"error", what},
                 {"detail", "the daemon stops (exit 1) after publishing what it holds"}});
       setFailure(name + " failed: " + what);
       stopping.store(true);
@@ -321,8 +329,9 @@ struct Daemon::Impl {
                          "reports unhealthy"}});
   }
 
-  // Restart: the journal's packets, in order, with the recorded hold-timeout flushes, into the raw
-  // queue ahead of any live packet (the live sources start afterwards; ZeroMQ holds their input).
+  // Restart: the journal's packets, in order, with the recorded hold-timeout and idle flushes, into
+  // the raw queue ahead of any live packet (the live sources start afterwards; ZeroMQ holds their
+  // input).
   void rerunJournal() {
     const JournalRecovery& rec = journal->recovery();
     std::size_t nextFlush = 0;
@@ -337,13 +346,17 @@ struct Daemon::Impl {
                            Origin::kJournal},
                  rawPacketBytes(p.size()));
         ++packets;
-        for (; nextFlush < rec.flushAfter.size() && rec.flushAfter[nextFlush] <= packets; ++nextFlush)
-          raw.push(RawPacket{{}, SteadyClock::now(), Origin::kFlushMarker}, rawPacketBytes(0));
+        for (; nextFlush < rec.flushAfter.size() && rec.flushAfter[nextFlush] <= packets;
+             ++nextFlush) {
+          RawPacket mark{{}, SteadyClock::now(), Origin::kFlushMarker};
+          mark.idleSpacecraft = rec.flushSpacecraft.at(nextFlush);
+          raw.push(std::move(mark), rawPacketBytes(0));
+        }
       }
     }
     raw.push(RawPacket{{}, SteadyClock::now(), Origin::kJournalEnd});
     log->log(LogLevel::kInfo, "journal_rerun",
-             {{"run_id", runId}, {"packets", std::to_string(packets)}, {"segments", std::to_string(rec.segments.size())}});
+             {{"run_id", runId}, {"packets", packets}, {"segments", rec.segments.size()}});
   }
 
   // The spacecraft a packet's APID maps to, 0 when it is not mapped (for a drop's sc label).
@@ -358,8 +371,8 @@ struct Daemon::Impl {
     std::uint64_t suppressed = 0;
     if (log->rateLimit("ingest_queue_full", kWarnEvery, suppressed))
       log->log(LogLevel::kWarning, "ingest_queue_full",
-               {{"dropped_total", std::to_string(n)},
-                {"suppressed", std::to_string(suppressed)},
+               {{"dropped_total", n},
+                {"suppressed", suppressed},
                 {"detail",
                  "decode thread behind: packet dropped (staff_packets_dropped_total, status "
                  "rejected_by_reason)"}});
@@ -417,9 +430,9 @@ struct Daemon::Impl {
       std::uint64_t suppressed = 0;
       if (log->rateLimit("unconfigured." + std::to_string(sc), kWarnEvery, suppressed))
         log->log(LogLevel::kWarning, "unconfigured_spacecraft",
-                 {{"sc", std::to_string(sc)},
-                  {"items_total", std::to_string(n)},
-                  {"suppressed", std::to_string(suppressed)},
+                 {{"sc", sc},
+                  {"items_total", n},
+                  {"suppressed", suppressed},
                   {"detail",
                    "a valid packet of a spacecraft not in the configuration: ignored "
                    "(staff_packets_dropped_total)"}});
@@ -461,9 +474,9 @@ struct Daemon::Impl {
     std::uint64_t suppressed = 0;
     if (log->rateLimit("pipeline_queue_full." + std::to_string(sc), kWarnEvery, suppressed))
       log->log(LogLevel::kWarning, "pipeline_queue_full",
-               {{"sc", std::to_string(sc)},
-                {"dropped_total", std::to_string(n)},
-                {"suppressed", std::to_string(suppressed)},
+               {{"sc", sc},
+                {"dropped_total", n},
+                {"suppressed", suppressed},
                 {"detail",
                  "calibration behind: packet dropped before decoding (a gap follows; "
                  "staff_packets_dropped_total)"}});
@@ -513,6 +526,41 @@ struct Daemon::Impl {
       }
       for (const auto& step : fe.timeSteps()) timeStep(step);
     };
+    // End of a pass (tracker.idle_flush_s, live only): a spacecraft whose science input has been
+    // silent that long has its segment ended as at a gap. Silence is measured on the input's
+    // clock: the arrival of the packet being decoded, or now when none waits, so a decode thread
+    // that was held up (FFTW planning at the start) does not see silence where there was none.
+    // While the journal re-runs, only its recorded idle flushes apply.
+    const bool idleFlushOn = !replay && opt.config.idleFlushS > 0.0;
+    const auto idleAfter = std::chrono::duration_cast<SteadyClock::duration>(
+        std::chrono::duration<double>(opt.config.idleFlushS));
+    bool rerunning = recovering;
+    std::map<int, SteadyClock::time_point> lastScience;  // configured sc -> last science taken
+    for (const auto& [sc, q] : work) lastScience[sc] = SteadyClock::now();
+    auto endIdleSegment = [&](int sc, SteadyClock::time_point at) {
+      if (fe.endSegments(sc, items) == 0) return;
+      // Journalled before the items go on, so that a re-run ends the segment at the same point.
+      if (!fromJournal && journal) journal->markFlush(journaled, sc);
+      settle(nullptr);
+      deliver(at);
+      route(sc, WorkItem{IdleFlush{}, at, fromJournal});
+      metrics->idleFlush(sc);
+      metrics->spacecraftReceiving(sc, false);
+      log->log(LogLevel::kInfo, "idle_flush",
+               {{"sc", sc},
+                {"journal", fromJournal ? "1" : "0"},
+                {"detail",
+                 "no science input for tracker.idle_flush_s: the segment is ended and published "
+                 "(the next packet starts a new one)"}});
+    };
+    auto checkIdle = [&](SteadyClock::time_point inputClock) {
+      if (!idleFlushOn || rerunning) return;
+      for (auto& [sc, last] : lastScience) {
+        if (inputClock - last < idleAfter || !fe.segmentOpen(sc)) continue;
+        fromJournal = false;
+        endIdleSegment(sc, inputClock);
+      }
+    };
     for (;;) {
       auto p = raw.pop(std::chrono::milliseconds(100));
       if (!p) {
@@ -525,11 +573,16 @@ struct Daemon::Impl {
           settle(nullptr);
           deliver(SteadyClock::now());
         }
+        checkIdle(SteadyClock::now());
         continue;
       }
       lastPacket = p->arrival;
       fromJournal = p->origin == Origin::kJournal || p->origin == Origin::kFlushMarker;
       if (p->origin == Origin::kFlushMarker) {
+        if (p->idleSpacecraft > 0) {
+          endIdleSegment(p->idleSpacecraft, p->arrival);
+          continue;
+        }
         fe.flush(items);
         settle(nullptr);
         deliver(p->arrival);
@@ -537,8 +590,11 @@ struct Daemon::Impl {
       }
       if (p->origin == Origin::kJournalEnd) {
         for (const auto& [sc, q] : work) route(sc, WorkItem{JournalEnd{}, p->arrival, true});
+        rerunning = false;
+        for (auto& [sc, last] : lastScience) last = SteadyClock::now();
         continue;
       }
+      checkIdle(p->arrival);
       if (!admit(*p, fe.apidMap())) continue;
       telemetry::PacketOutcome o;
       if (p->origin == Origin::kRejected) {
@@ -547,6 +603,11 @@ struct Daemon::Impl {
         o.apid = p->apid;
       } else {
         o = fe.push(p->bytes, items);
+        if (o.taken && o.kind == telemetry::PacketKind::kScience)
+          if (auto it = lastScience.find(o.spacecraft); it != lastScience.end()) {
+            it->second = p->arrival;
+            if (p->origin == Origin::kLive) metrics->spacecraftReceiving(o.spacecraft, true);
+          }
       }
       if (o.taken) {
         // Only packets the front end takes (released, or held: a re-ordering wait or a time
@@ -593,10 +654,10 @@ struct Daemon::Impl {
       char apid[8];
       std::snprintf(apid, sizeof apid, "0x%03X", static_cast<unsigned>(step.apid));
       log->log(LogLevel::kWarning, "time_step",
-               {{"sc", std::to_string(step.spacecraft)},
+               {{"sc", step.spacecraft},
                 {"kind", kind},
                 {"apid", apid},
-                {"suppressed", std::to_string(suppressed)},
+                {"suppressed", suppressed},
                 {"detail",
                  "the stream's time base changed, confirmed by the packets that followed (ICD 8 "
                  "v1.2)"}});
@@ -608,24 +669,23 @@ struct Daemon::Impl {
   void packetRejected(const telemetry::TelemetryFrontEnd& fe, const telemetry::PacketOutcome& o,
                       bool fromJournal,
                       std::map<std::pair<int, int>, SteadyClock::time_point>& lastNotice) {
-    metrics->packetRejected(o.reason);
-    // Attribute the rejection to a spacecraft when its APID is known, for the event topic.
+    // Attribute the rejection to a spacecraft when its APID is known (metric, event topic).
     int sc = o.spacecraft;
     if (sc == 0) {
       if (auto e = fe.apidMap().find(o.apid)) sc = e->spacecraft;
     }
+    metrics->packetRejected(o.reason, sc);
     const std::string reasonName(telemetry::rejectReasonName(o.reason));
     std::uint64_t suppressed = 0;
     if (log->rateLimit("rejected." + reasonName, kWarnEvery, suppressed)) {
       char apid[8];
       std::snprintf(apid, sizeof apid, "0x%03X", static_cast<unsigned>(o.apid));
-      log->log(
-          LogLevel::kWarning, "packet_rejected",
-          {{"reason", reasonName},
-           {"apid", apid},
-           {"sc", std::to_string(sc)},
-           {"total", std::to_string(fe.counters().rejected[static_cast<std::size_t>(o.reason)])},
-           {"suppressed", std::to_string(suppressed)}});
+      log->log(LogLevel::kWarning, "packet_rejected",
+               {{"reason", reasonName},
+                {"apid", apid},
+                {"sc", sc},
+                {"total", fe.counters().rejected[static_cast<std::size_t>(o.reason)]},
+                {"suppressed", suppressed}});
     }
     const auto key = std::make_pair(sc, static_cast<int>(o.reason));
     const auto now = SteadyClock::now();
@@ -701,9 +761,11 @@ struct Daemon::Impl {
       if (priming && position >= skipUntil) {
         priming = false;
         builder.setSequencer(sequencer);
-        log->log(LogLevel::kInfo, "journal_reprimed",
-                 {{"sc", std::to_string(sc)}, {"suppressed", std::to_string(suppressed)},
-                  {"detail", "re-primed from the journal; messages already published were suppressed"}});
+        log->log(
+            LogLevel::kInfo, "journal_reprimed",
+            {{"sc", sc},
+             {"suppressed", suppressed},
+             {"detail", "re-primed from the journal; messages already published were suppressed"}});
       }
       if (std::isfinite(builder.lastSpinPeriodS())) {
         cnt.spinPeriod.store(builder.lastSpinPeriodS());
@@ -754,9 +816,13 @@ struct Daemon::Impl {
           abandoned = true;
           const std::string why = "sc" + std::to_string(sc) + ": the journal re-run produced " + std::to_string(position) +
                                   " of the " + std::to_string(skipUntil) + " messages already published";
-          log->log(LogLevel::kError, "journal_reprime_short",
-                   {{"sc", std::to_string(sc)}, {"reached", std::to_string(position)}, {"published", std::to_string(skipUntil)},
-                    {"detail", "the run cannot be continued exactly: stopping; the next start is a new run"}});
+          log->log(
+              LogLevel::kError, "journal_reprime_short",
+              {{"sc", sc},
+               {"reached", position},
+               {"published", skipUntil},
+               {"detail",
+                "the run cannot be continued exactly: stopping; the next start is a new run"}});
           if (journal) journal->abandon(why);
           setFailure(why + " (docs/journal.md): restart to begin a new run");
           stopping.store(true);
@@ -784,6 +850,9 @@ struct Daemon::Impl {
       if (const auto* fe = std::get_if<telemetry::FrontEndItem>(&item->what)) {
         pipe.push(*fe, po);
         builder.add(po, !replay, msgs);
+      } else if (std::holds_alternative<IdleFlush>(item->what)) {
+        pipe.closeSegment(po);  // the last samples with EDGE, SEGMENT_END: as at a gap
+        builder.add(po, true, msgs);
       } else if (std::holds_alternative<RejectionNotice>(item->what)) {
         builder.add(po, !replay, msgs);
         const auto& r = std::get<RejectionNotice>(item->what);
@@ -805,24 +874,37 @@ struct Daemon::Impl {
   // Segment starts with a cause other than the first packet, mode changes, attitude updates and
   // sun-pulse verdicts: what an operator wants in the journal (the event topic has them all).
   void logEvent(int sc, const pipeline::PipelineEvent& e) {
-    const std::string scs = std::to_string(sc);
     switch (e.kind) {
       case pipeline::EventKind::kSegmentStart: {
-        Logger::Fields f{{"sc", scs}, {"segment", std::to_string(e.segment)}, {"reason", e.reason},
-                         {"rate", std::string(core::bitRateName(e.rate))}, {"first_sample_index", std::to_string(e.firstSampleIndex)}};
-        if (e.start && e.start->missingSamples) f.emplace_back("missing_samples", std::to_string(*e.start->missingSamples));
-        log->log(e.reason == "first" ? LogLevel::kInfo : LogLevel::kWarning, "segment_start", f);
+        Logger::Fields f{{"sc", sc},
+                         {"segment", e.segment},
+                         {"reason", e.reason},
+                         {"rate", std::string(core::bitRateName(e.rate))},
+                         {"first_sample_index", e.firstSampleIndex}};
+        if (e.start && e.start->missingSamples)
+          f.emplace_back("missing_samples", *e.start->missingSamples);
+        // Expected starts are info: the first, one after an idle flush (a new pass or a resumed
+        // feed), a rate change that continues the timeline (a planned NBR/HBR switch). A gap, a
+        // jump or a rate change with samples missing is a warning.
+        const bool planned =
+            e.reason == "first" || e.reason == "after_idle_flush" ||
+            (e.reason == "rate_change" && e.start && e.start->missingSamples.value_or(1) == 0);
+        log->log(planned ? LogLevel::kInfo : LogLevel::kWarning, "segment_start", f);
         break;
       }
       case pipeline::EventKind::kModeChange:
-        log->log(LogLevel::kInfo, "mode_change", {{"sc", scs}, {"from", std::string(core::bitRateName(e.previousRate))},
-                                                  {"to", std::string(core::bitRateName(e.rate))}});
+        log->log(LogLevel::kInfo, "mode_change",
+                 {{"sc", sc},
+                  {"from", std::string(core::bitRateName(e.previousRate))},
+                  {"to", std::string(core::bitRateName(e.rate))}});
         break;
       case pipeline::EventKind::kSegmentEnd:
-        log->log(LogLevel::kDebug, "segment_end", {{"sc", scs}, {"segment", std::to_string(e.segment)}, {"samples", std::to_string(e.samples)}});
+        log->log(LogLevel::kDebug, "segment_end",
+                 {{"sc", sc}, {"segment", e.segment}, {"samples", e.samples}});
         break;
       default:
-        log->log(LogLevel::kDebug, "pipeline_event", {{"sc", scs}, {"kind", std::to_string(static_cast<int>(e.kind))}, {"reason", e.reason}});
+        log->log(LogLevel::kDebug, "pipeline_event",
+                 {{"sc", sc}, {"kind", static_cast<int>(e.kind)}, {"reason", e.reason}});
         break;
     }
   }
@@ -906,7 +988,9 @@ struct Daemon::Impl {
         auto& seen = dropsLogged[topic];
         if (n > seen) {
           log->log(LogLevel::kWarning, "publish_dropped",
-                   {{"topic", topic}, {"new", std::to_string(n - seen)}, {"total", std::to_string(n)},
+                   {{"topic", topic},
+                    {"new", n - seen},
+                    {"total", n},
                     {"detail", "a subscriber's queue was full (a lower bound, docs/topics.md)"}});
           seen = n;
         }
@@ -972,12 +1056,17 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   MetricsConfig mc = cfg.metrics;
   mc.version = d.opt.version;
   mc.calibrationId = d.calibrationId;
+  for (const auto& pc : cfg.spacecraft) mc.spacecraft.push_back(pc.spacecraft);
   d.log = std::make_unique<Logger>(cfg.logLevel, cfg.logJson);
   // FFTW wisdom before any deconvolver is planned (the workers plan; docs/performance.md).
   const auto wisdom = calibration::importWisdomFile(cfg.fftWisdomFile);
   d.log->log(wisdom.warning() ? LogLevel::kWarning : LogLevel::kInfo, "fftw_wisdom",
              {{"detail", wisdom.message}});
   d.metrics = std::make_unique<Metrics>(mc);
+  for (const auto& [sc, ids] : d.calibrationIds) {
+    d.metrics->calibrationInfo(sc, "nbr", ids.first);
+    d.metrics->calibrationInfo(sc, "hbr", ids.second);
+  }
   PublisherConfig pubConfig = cfg.publisher;
   // Replay is lossless for its subscribers too: a full subscriber slows the replay down (up to
   // output.replay_subscriber_wait_s per message) instead of missing data. Live never waits.
@@ -1013,13 +1102,16 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
       d.recovering = true;
       for (const auto& [topic, next] : rec.sequences) d.sequencer.restore(topic, next);
       d.reprimeUntil = rec.positions;
-      Logger::Fields f{{"run_id", d.runId}, {"segments", std::to_string(rec.segments.size())},
-                       {"packets", std::to_string(rec.end.packets)},
-                       {"checkpointed_packets", std::to_string(rec.checkpointed.packets)},
-                       {"detail", "continuing run after an unclean stop: the journal holds what the checkpoint needs; "
-                                  "re-priming from it"}};
+      Logger::Fields f{
+          {"run_id", d.runId},
+          {"segments", rec.segments.size()},
+          {"packets", rec.end.packets},
+          {"checkpointed_packets", rec.checkpointed.packets},
+          {"detail",
+           "continuing run after an unclean stop: the journal holds what the checkpoint needs; "
+           "re-priming from it"}};
       if (rec.truncatedTailBytes > 0)
-        f.emplace_back("torn_tail_octets_cut", std::to_string(rec.truncatedTailBytes));
+        f.emplace_back("torn_tail_octets_cut", rec.truncatedTailBytes);
       d.log->log(LogLevel::kWarning, "journal_continue", f);
     } else {
       // A damaged or missing journal is a warning (what was published may now be published again,
@@ -1038,16 +1130,17 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
     ReplayOptions ro = d.opt.replay;
     ro.progressInterval = kReplayProgressEvery;
     Logger* log = d.log.get();
-    auto src = std::make_unique<FileReplaySource>(*d.opt.replayFile, ro, [log](const ReplayProgress& p) {
-      Logger::Fields f{{"packets", std::to_string(p.packets)}, {"skipped_bytes", std::to_string(p.skippedBytes)}};
-      if (p.fileSize > 0) {
-        char pct[16];
-        std::snprintf(pct, sizeof pct, "%.1f", 100.0 * p.fraction());
-        f.emplace_back("percent", pct);
-      }
-      f.emplace_back("finished", p.finished ? "1" : "0");
-      log->log(p.skippedBytes > 0 ? LogLevel::kWarning : LogLevel::kInfo, "replay_progress", f);
-    });
+    auto src =
+        std::make_unique<FileReplaySource>(*d.opt.replayFile, ro, [log](const ReplayProgress& p) {
+          Logger::Fields f{{"packets", p.packets}, {"skipped_bytes", p.skippedBytes}};
+          if (p.fileSize > 0) {
+            char pct[16];
+            std::snprintf(pct, sizeof pct, "%.1f", 100.0 * p.fraction());
+            f.emplace_back("percent", pct);
+          }
+          f.emplace_back("finished", p.finished ? "1" : "0");
+          log->log(p.skippedBytes > 0 ? LogLevel::kWarning : LogLevel::kInfo, "replay_progress", f);
+        });
     d.replaySource = src.get();
     d.sources.push_back(std::move(src));
     d.inputEndpoints.push_back("file:" + *d.opt.replayFile);
@@ -1126,10 +1219,14 @@ int Daemon::run() {
   {
     std::string inputs;
     for (const auto& e : d.inputEndpoints) inputs += (inputs.empty() ? "" : ",") + e;
-    d.log->log(LogLevel::kInfo, "start", {{"run_id", d.runId}, {"mode", d.replay ? "replay" : "live"},
-                                          {"version", d.opt.version}, {"calibration_id", d.calibrationId},
-                                          {"inputs", inputs}, {"output", d.publisher->endpoint()},
-                                          {"metrics_port", std::to_string(d.metrics->boundPort())}});
+    d.log->log(LogLevel::kInfo, "start",
+               {{"run_id", d.runId},
+                {"mode", d.replay ? "replay" : "live"},
+                {"version", d.opt.version},
+                {"calibration_id", d.calibrationId},
+                {"inputs", inputs},
+                {"output", d.publisher->endpoint()},
+                {"metrics_port", d.metrics->boundPort()}});
   }
   for (auto& t : d.inputThreads) t.join();
   d.inputThreads.clear();
@@ -1164,23 +1261,25 @@ int Daemon::run() {
     if (auto problem = telemetry::rawInputProblem(r, d.opt.inputPolicy)) {
       d.setFailure(*d.opt.replayFile + ": " + *problem);
       d.log->log(LogLevel::kError, "replay_input_rejected",
-                 {{"file", *d.opt.replayFile}, {"problem", *problem},
-                  {"bytes_read", std::to_string(r.stats.bytesRead)}, {"skipped_bytes", std::to_string(r.stats.skippedBytes)}});
+                 {{"file", *d.opt.replayFile},
+                  {"problem", *problem},
+                  {"bytes_read", r.stats.bytesRead},
+                  {"skipped_bytes", r.stats.skippedBytes}});
     } else if (d.replaySource->inputError()) {
       d.setFailure(*d.opt.replayFile + ": read error after " + std::to_string(r.stats.bytesRead) + " octets");
     }
   }
   {
     Logger::Fields f{{"run_id", d.runId},
-                     {"uptime_s", std::to_string(last.uptime_s())},
-                     {"messages_offered", std::to_string(last.messages_offered())},
-                     {"packets_rejected", std::to_string(last.packets_rejected())}};
-    if (d.replaySource) f.emplace_back("skipped_bytes", std::to_string(d.replaySource->readStats().skippedBytes));
+                     {"uptime_s", last.uptime_s()},
+                     {"messages_offered", last.messages_offered()},
+                     {"packets_rejected", last.packets_rejected()}};
+    if (d.replaySource) f.emplace_back("skipped_bytes", d.replaySource->readStats().skippedBytes);
     for (const auto& x : last.spacecraft()) {
       const std::string p = "sc" + std::to_string(x.spacecraft()) + "_";
-      f.emplace_back(p + "samples_decoded", std::to_string(x.samples_decoded()));
-      f.emplace_back(p + "samples_published", std::to_string(x.samples_published()));
-      f.emplace_back(p + "missing_samples", std::to_string(x.missing_samples()));
+      f.emplace_back(p + "samples_decoded", x.samples_decoded());
+      f.emplace_back(p + "samples_published", x.samples_published());
+      f.emplace_back(p + "missing_samples", x.missing_samples());
     }
     d.log->log(LogLevel::kInfo, "stop", f);
   }
