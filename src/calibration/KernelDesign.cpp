@@ -2,9 +2,14 @@
 #include "calibration/KernelDesign.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <numbers>
 #include <sstream>
 
@@ -12,6 +17,8 @@
 #include "calibration/LeastSquaresKernel.hpp"
 #include "calibration/TransferFunctionSet.hpp"
 #include "core/Error.hpp"
+
+#include <unistd.h>
 
 namespace staff::calibration {
 
@@ -65,8 +72,13 @@ std::vector<double> fitWeightFor(const CalibrationParams& p, double fs,
 
 }  // namespace
 
-KernelSet designKernels(const CalibrationParams& params, double fs,
-                        const std::array<const TransferFunction*, 3>& tfs) {
+namespace {
+
+using ComponentTaps = std::array<std::vector<std::vector<double>>, 3>;
+
+// designKernels; the least-squares taps taken from `taps` when given (the disk cache).
+KernelSet designWith(const CalibrationParams& params, double fs, const std::array<const TransferFunction*, 3>& tfs,
+                     ComponentTaps* taps) {
   params.validate(fs);
   KernelSet k;
   k.params = params;
@@ -91,8 +103,8 @@ KernelSet designKernels(const CalibrationParams& params, double fs,
     ck.inverseResponse[0] = ck.inverseResponse[0].real();
     if (params.kernelDesign == KernelDesign::kLeastSquares) {
       const TransferFunction& tf = *tfs[comp];
-      ck.kernels = designLeastSquaresKernels(
-          params, fs, [&](double f) { return effectiveAlpha(tf, params, f); });
+      ck.kernels = taps ? std::move((*taps)[comp])
+                        : designLeastSquaresKernels(params, fs, [&](double f) { return effectiveAlpha(tf, params, f); });
       continue;
     }
     for (int b = 0; b <= n / 2; ++b) spec[b] = ck.inverseResponse[b];
@@ -107,6 +119,13 @@ KernelSet designKernels(const CalibrationParams& params, double fs,
     }
   }
   return k;
+}
+
+}  // namespace
+
+KernelSet designKernels(const CalibrationParams& params, double fs,
+                        const std::array<const TransferFunction*, 3>& tfs) {
+  return designWith(params, fs, tfs, nullptr);
 }
 
 namespace {
@@ -128,8 +147,128 @@ bool sameNodes(const std::vector<TransferFunctionNode>& a,
 std::mutex cacheMutex;
 std::multimap<std::string, CacheEntry> cache;  // guarded by cacheMutex
 std::uint64_t designs = 0;                     // guarded by cacheMutex
+KernelCacheSettings diskSettings;              // guarded by cacheMutex
+KernelCacheCounts diskCounts;                  // guarded by cacheMutex
+
+constexpr char kDiskMagic[8] = {'S', 'T', 'A', 'F', 'F', 'L', 'S', 'K'};
+
+std::filesystem::path diskPath(const std::string& key) {
+  return std::filesystem::path(diskSettings.directory) / ("ls-" + hex64(fnv1a(key.data(), key.size())));
+}
+
+void diskWarn(const std::string& message) {
+  ++diskCounts.ignored;
+  if (diskSettings.warn) diskSettings.warn(message);
+}
+
+// File: magic, key length (u64) and key, then per component the number of kernels and their
+// length (u64 each) and the taps (doubles, this machine's byte order), then FNV-1a of everything
+// before it. Only a file of exactly this key and shape is used.
+std::optional<ComponentTaps> readDiskKernels(const std::string& key, int nshift,
+                                                                               int nkern) {
+  const std::filesystem::path path = diskPath(key);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;  // not designed here before
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t taps = static_cast<std::size_t>(nshift) * static_cast<std::size_t>(nkern);
+  const std::size_t expected = sizeof kDiskMagic + 8 + key.size() + 3 * (16 + taps * sizeof(double)) + 8;
+  auto ignored = [&](const char* why) {
+    diskWarn("kernel cache: " + path.string() + " " + why + ": ignored, the kernels are designed again and the file replaced");
+    return std::nullopt;
+  };
+  if (bytes.size() != expected || std::memcmp(bytes.data(), kDiskMagic, sizeof kDiskMagic) != 0)
+    return ignored("is not a kernel file of this key (size or magic)");
+  std::uint64_t sum = 0;
+  std::memcpy(&sum, bytes.data() + bytes.size() - 8, 8);
+  if (sum != fnv1a(bytes.data(), bytes.size() - 8)) return ignored("is damaged (checksum)");
+  std::size_t at = sizeof kDiskMagic;
+  auto u64 = [&] {
+    std::uint64_t v = 0;
+    std::memcpy(&v, bytes.data() + at, 8);
+    at += 8;
+    return v;
+  };
+  if (u64() != key.size() || bytes.compare(at, key.size(), key) != 0) return ignored("holds another design");
+  at += key.size();
+  ComponentTaps out;
+  for (auto& comp : out) {
+    if (u64() != static_cast<std::uint64_t>(nshift) || u64() != static_cast<std::uint64_t>(nkern))
+      return ignored("holds kernels of another shape");
+    comp.assign(static_cast<std::size_t>(nshift), std::vector<double>(static_cast<std::size_t>(nkern)));
+    for (auto& g : comp) {
+      std::memcpy(g.data(), bytes.data() + at, g.size() * sizeof(double));
+      at += g.size() * sizeof(double);
+    }
+  }
+  ++diskCounts.loaded;
+  return out;
+}
+
+void writeDiskKernels(const std::string& key, const KernelSet& k) {
+  std::string bytes(kDiskMagic, sizeof kDiskMagic);
+  auto u64 = [&](std::uint64_t v) { bytes.append(reinterpret_cast<const char*>(&v), 8); };
+  u64(key.size());
+  bytes += key;
+  for (const ComponentKernel& c : k.components) {
+    u64(c.kernels.size());
+    u64(c.kernels.empty() ? 0 : c.kernels.front().size());
+    for (const auto& g : c.kernels) bytes.append(reinterpret_cast<const char*>(g.data()), g.size() * sizeof(double));
+  }
+  u64(fnv1a(bytes.data(), bytes.size()));
+  const std::filesystem::path path = diskPath(key);
+  std::error_code ec;
+  std::filesystem::create_directories(path.parent_path(), ec);
+  const std::filesystem::path tmp = path.string() + ".tmp" + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    if (!out.flush()) {
+      out.close();
+      std::filesystem::remove(tmp, ec);
+      if (diskSettings.warn) diskSettings.warn("kernel cache: cannot write " + tmp.string() + ": not kept");
+      return;
+    }
+  }
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    if (diskSettings.warn) diskSettings.warn("kernel cache: cannot write " + path.string() + ": not kept");
+    return;
+  }
+  ++diskCounts.written;
+}
+
+// designKernels, with the least-squares taps from the disk cache when it holds them.
+KernelSet designOrLoad(const CalibrationParams& params, double fs, const std::array<const TransferFunction*, 3>& tfs,
+                       const std::string& key) {
+  if (diskSettings.directory.empty() || params.kernelDesign != KernelDesign::kLeastSquares)
+    return designKernels(params, fs, tfs);
+  const std::string diskKey = key + ";revision=" + std::to_string(kKernelCacheRevision);
+  if (auto taps = readDiskKernels(diskKey, params.nshift, params.nkern)) return designWith(params, fs, tfs, &*taps);
+  KernelSet k = designKernels(params, fs, tfs);
+  writeDiskKernels(diskKey, k);
+  return k;
+}
 
 }  // namespace
+
+void setKernelCache(KernelCacheSettings settings) {
+  std::lock_guard<std::mutex> lock(cacheMutex);
+  diskSettings = std::move(settings);
+}
+
+std::string defaultKernelCacheDirectory() {
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg)
+    return (std::filesystem::path(xdg) / "staff" / "kernels").string();
+  if (const char* home = std::getenv("HOME"); home && *home)
+    return (std::filesystem::path(home) / ".cache" / "staff" / "kernels").string();
+  return {};
+}
+
+KernelCacheCounts kernelCacheCounts() {
+  std::lock_guard<std::mutex> lock(cacheMutex);
+  return diskCounts;
+}
 
 std::shared_ptr<const KernelSet> sharedKernels(const CalibrationParams& params, double fs,
                                                const std::array<const TransferFunction*, 3>& tfs) {
@@ -157,7 +296,7 @@ std::shared_ptr<const KernelSet> sharedKernels(const CalibrationParams& params, 
     }
   }
   // Designed under the lock: a second calibration of the same tables waits and shares it.
-  auto k = std::make_shared<const KernelSet>(designKernels(params, fs, tfs));
+  auto k = std::make_shared<const KernelSet>(designOrLoad(params, fs, tfs, key.str()));
   ++designs;
   cache.emplace(key.str(), CacheEntry{{tfs[0]->nodes(), tfs[1]->nodes(), tfs[2]->nodes()}, k});
   return k;

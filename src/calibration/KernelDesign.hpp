@@ -7,7 +7,10 @@
 
 #include <array>
 #include <complex>
+#include <cstdint>
+#include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "calibration/CalibrationParams.hpp"
@@ -54,5 +57,27 @@ std::shared_ptr<const KernelSet> sharedKernels(const CalibrationParams& params, 
                                                const std::array<const TransferFunction*, 3>& tfs);
 // Designs run by sharedKernels since the process started (for tests and the daemon's log).
 std::uint64_t kernelDesignsRun();
+
+// Least-squares designs kept on disk across runs (the FFTW wisdom's directory: the
+// staff/kernels/ directory of $XDG_CACHE_HOME or ~/.cache), so that a second start designs
+// nothing: sharedKernels reads <directory>/ls-<hash> before designing, and writes it (a temporary
+// file renamed over it) after. A file holds the full key (the describe() of the parameters, the
+// rate, the tables' values hash, kKernelCacheRevision) and a checksum of the taps: a file of
+// another key, truncated or damaged, is ignored with a warning and replaced. Off (empty directory)
+// unless set: the commands and staffd set it at start, tests choose their own.
+struct KernelCacheSettings {
+  std::string directory;                          // empty: no disk cache
+  std::function<void(const std::string&)> warn;   // one line per ignored file (null: silent)
+};
+void setKernelCache(KernelCacheSettings settings);
+// $XDG_CACHE_HOME/staff/kernels, else $HOME/.cache/staff/kernels; empty when neither is set.
+std::string defaultKernelCacheDirectory();
+// Bump when designLeastSquaresKernels changes its taps for the same inputs: older files are
+// then ignored (as another key).
+inline constexpr int kKernelCacheRevision = 1;
+struct KernelCacheCounts {
+  std::uint64_t loaded = 0, written = 0, ignored = 0;
+};
+KernelCacheCounts kernelCacheCounts();
 
 }  // namespace staff::calibration

@@ -197,6 +197,21 @@ double SampleClock::secondsFrom(Tt2000Ns ref, std::int64_t k) const {
   return (static_cast<double>(ns) + static_cast<double>(frac) / static_cast<double>(rateHz_)) * 1e-9;
 }
 
+SampleCursor::SampleCursor(const SampleClock& clock, std::int64_t k0)
+    : t0_(clock.t0()),
+      rateHz_(clock.rateHz()),
+      rate_(static_cast<double>(clock.rateHz())),
+      k_(k0),
+      stepWhole_(kNsPerSecond / clock.rateHz()),
+      stepFrac_(kNsPerSecond % clock.rateHz()) {
+  STAFF_ASSERT(k0 >= 0 && k0 < 9'000'000'000LL, "a cursor from a sample index in [0, 9e9)");
+  const i128 num = static_cast<i128>(k0) * kNsPerSecond;
+  whole_ = static_cast<std::int64_t>(num / rateHz_);
+  frac_ = static_cast<std::int64_t>(num - static_cast<i128>(whole_) * rateHz_);
+  // divRound for num >= 0: (num + rate / 2) / rate = whole + (frac + rate / 2 >= rate).
+  roundUpFrom_ = rateHz_ - rateHz_ / 2;
+}
+
 std::int64_t SampleClock::nearestIndex(Tt2000Ns t) const {
   return static_cast<std::int64_t>(divRound((static_cast<i128>(t) - t0_) * rateHz_, kNsPerSecond));
 }

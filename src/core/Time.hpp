@@ -88,4 +88,39 @@ class SampleClock {
   std::int64_t rateHz_ = 1;  // samples per second, > 0
 };
 
+// Walks samples k0, k0 + 1, ... of a SampleClock with integer steps instead of a 128-bit division
+// per sample: timeNs() and secondsFrom() return the same bits as SampleClock::timeNs(k) and
+// SampleClock::secondsFrom(ref, k) of the current k (tests/core: SampleCursor.*). For
+// 0 <= k0 and k below 9e9 (sample indices within a packet or segment; asserted).
+class SampleCursor {
+ public:
+  SampleCursor() = default;
+  SampleCursor(const SampleClock& clock, std::int64_t k0);
+
+  std::int64_t index() const { return k_; }
+  Tt2000Ns timeNs() const { return t0_ + whole_ + (frac_ >= roundUpFrom_ ? 1 : 0); }
+  double secondsFrom(Tt2000Ns ref) const {
+    return (static_cast<double>(t0_ - ref + whole_) + static_cast<double>(frac_) / rate_) * 1e-9;
+  }
+  void next() {
+    ++k_;
+    whole_ += stepWhole_;
+    frac_ += stepFrac_;
+    if (frac_ >= rateHz_) {
+      frac_ -= rateHz_;
+      ++whole_;
+    }
+  }
+
+ private:
+  Tt2000Ns t0_ = 0;
+  std::int64_t rateHz_ = 1;
+  double rate_ = 1.0;
+  std::int64_t k_ = 0;
+  std::int64_t whole_ = 0;  // floor(k 1e9 / rate)
+  std::int64_t frac_ = 0;   // k 1e9 - whole * rate, in [0, rate)
+  std::int64_t stepWhole_ = 0, stepFrac_ = 0;  // 1e9 / rate, 1e9 % rate
+  std::int64_t roundUpFrom_ = 0;  // frac from which the nearest nanosecond is whole + 1
+};
+
 }  // namespace staff::core

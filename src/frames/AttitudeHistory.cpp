@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "core/Error.hpp"
@@ -68,6 +69,15 @@ std::optional<core::Vec3<core::frame::GeiJ2000>> AttitudeHistory::spinAxisGeiJ20
   // The last entry valid from t or earlier.
   auto it = std::upper_bound(entries_.begin(), entries_.end(), t,
                              [](core::Tt2000Ns v, const Entry& x) { return v < x.validFrom; });
+  if (it == entries_.begin()) return std::nullopt;
+  return std::prev(it)->axis;
+}
+
+std::optional<core::Vec3<core::frame::GeiJ2000>> AttitudeHistory::spinAxisGeiJ2000(
+    core::Tt2000Ns t, core::Tt2000Ns& until) const {
+  auto it = std::upper_bound(entries_.begin(), entries_.end(), t,
+                             [](core::Tt2000Ns v, const Entry& x) { return v < x.validFrom; });
+  until = it == entries_.end() ? std::numeric_limits<core::Tt2000Ns>::max() : it->validFrom;
   if (it == entries_.begin()) return std::nullopt;
   return std::prev(it)->axis;
 }

@@ -279,8 +279,7 @@ SpinPhase SpinPhaseModel::evaluateAt(core::Tt2000Ns t, const SecondsFrom& second
     // Inside a bridged interval: exactly 2 pi * turns from one pulse to the next (ICD 9).
     const Pulse& a = *(after - 1);
     const double intervalS = static_cast<double>(after->t - a.t) * kNsToS;
-    const double turns = secondsFrom(a.t) / intervalS * static_cast<double>(after->turns);
-    out.phiRad = phaseFromTurns(phi0Rad_, turns);
+    out.phiRad = phaseFromTurns(phi0Rad_, secondsFrom(a.t) / intervalS * static_cast<double>(after->turns));
     out.periodS = intervalS / static_cast<double>(after->turns);
   } else {
     // Before the first pulse, after the last, or between segments: extrapolate from the nearest
@@ -308,6 +307,37 @@ SpinPhase SpinPhaseModel::evaluate(core::Tt2000Ns t) const {
 SpinPhase SpinPhaseModel::evaluate(const core::SampleClock& clock, std::int64_t k) const {
   return evaluateAt(clock.timeNs(k),
                     [&clock, k](core::Tt2000Ns ref) { return clock.secondsFrom(ref, k); });
+}
+
+void SpinPhaseModel::evaluate(const core::SampleClock& clock, std::int64_t k0, std::span<SpinPhase> out) const {
+  core::SampleCursor cur(clock, k0);
+  const auto secondsFrom = [&cur](core::Tt2000Ns ref) { return cur.secondsFrom(ref); };
+  std::size_t j = 0;
+  while (j < out.size()) {
+    // One sample the general way (it finds the interval and leaves it in hint_) ...
+    out[j++] = evaluateAt(cur.timeNs(), secondsFrom);
+    cur.next();
+    const std::size_t i = hint_;
+    if (i == 0 || i >= pulses_.size() || pulses_[i].turns == 0) continue;  // not bridged
+    // ... then the rest of its bridged interval [a, b) with the same arithmetic as evaluateAt.
+    const Pulse& a = pulses_[i - 1];
+    const Pulse& b = pulses_[i];
+    const double intervalS = static_cast<double>(b.t - a.t) * kNsToS;
+    const double turnsPerInterval = static_cast<double>(b.turns);
+    const double periodS = intervalS / turnsPerInterval;
+    const auto firstWindow =
+        std::lower_bound(flagged_.begin(), flagged_.end(), a.t - maxHalfWidthNs_,
+                         [](const FlagWindow& w, core::Tt2000Ns v) { return w.center < v; });
+    const bool mayBeSuspect = firstWindow != flagged_.end() && firstWindow->center <= b.t + maxHalfWidthNs_;
+    for (; j < out.size(); ++j, cur.next()) {
+      const core::Tt2000Ns t = cur.timeNs();
+      if (t >= b.t) break;
+      SpinPhase& o = out[j];
+      o.phiRad = phaseFromTurns(phi0Rad_, cur.secondsFrom(a.t) / intervalS * turnsPerInterval);
+      o.periodS = periodS;
+      o.flags = mayBeSuspect && suspect(t) ? core::kSpinPhaseSuspect : core::QualityFlags{0};
+    }
+  }
 }
 
 }  // namespace staff::frames

@@ -6,6 +6,7 @@
 #include <deque>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "core/QualityFlags.hpp"
@@ -102,6 +103,11 @@ class SpinPhaseModel {
   // The phase at sample k of a uniform clock, from the exact rational sample time: use this one
   // for sample streams, so that no rounding of sample times to nanoseconds enters the phase.
   SpinPhase evaluate(const core::SampleClock& clock, std::int64_t k) const;
+  // out[j] = evaluate(clock, k0 + j) for every j, bit for bit, at a fraction of the cost: the
+  // interval holding a sample is searched once per run of samples inside it, the sample times
+  // advance by integer steps (core::SampleCursor), the suspect windows are looked at only when
+  // one overlaps the interval. k0 >= 0.
+  void evaluate(const core::SampleClock& clock, std::int64_t k0, std::span<SpinPhase> out) const;
 
   // Forgets every pulse and count.
   void reset();

@@ -7,6 +7,12 @@
 #include "telemetry/Packets.hpp"
 
 namespace staff::pipeline {
+namespace {
+
+// The longest run of samples whose SR2 -> GSE is interpolated (sr2ToGseAt).
+constexpr core::Tt2000Ns kGseRunNs = 60 * core::kNsPerSecond;
+
+}  // namespace
 
 const char* eventKindName(EventKind k) {
   switch (k) {
@@ -210,10 +216,12 @@ void SpacecraftPipeline::pushVolts(core::BitRate key, bool startSegment, const c
 void SpacecraftPipeline::ingest(const core::SampleClock& clock, std::int64_t firstIndexInSegment, PipelineOutput& out) {
   const int n = static_cast<int>(in_.size());
   spans_.push_back(Span{firstIndexInSegment, n, clock, samplesIn_});
+  phases_.resize(in_.size());
+  spin_.evaluate(clock, 0, phases_);
   for (int k = 0; k < n; ++k) {
     calibration::CalInputSample& s = in_[k];
     // The fit phase: the spin model as known now (any constant offset is absorbed by the fit).
-    const frames::SpinPhase ph = spin_.evaluate(clock, k);
+    const frames::SpinPhase& ph = phases_[k];
     s.fitPhaseRad = (ph.flags & core::kNoSpinModel) ? calibration::kUnknown : ph.phiRad;
     s.spinPeriodS = (ph.flags & core::kNoSpinModel) ? calibration::kUnknown : ph.periodS;
   }
@@ -233,10 +241,20 @@ void SpacecraftPipeline::fixFrameStates(std::int64_t segmentEnd) {
   for (const Span& sp : spans_) {
     const std::int64_t from = std::max(fixedEnd_, sp.segmentIndex0);
     const std::int64_t to = std::min(segmentEnd, sp.segmentIndex0 + sp.n);
-    for (std::int64_t i = from; i < to; ++i) {
-      const std::int64_t k = i - sp.segmentIndex0;
-      if (frameStates_.empty()) frameBase_ = i;
-      frameStates_.push_back(FrameState{spin_.evaluate(sp.clock, k), attitude_.spinAxisGeiJ2000(sp.clock.timeNs(k))});
+    if (from < to) {
+      // Per run of samples: the spin phase of the whole run in one call, the attitude looked up
+      // again only when the next one comes into force (the same values as per sample).
+      phases_.resize(static_cast<std::size_t>(to - from));
+      spin_.evaluate(sp.clock, from - sp.segmentIndex0, phases_);
+      core::SampleCursor cur(sp.clock, from - sp.segmentIndex0);
+      std::optional<core::Vec3<core::frame::GeiJ2000>> axis;
+      core::Tt2000Ns until = 0;
+      if (frameStates_.empty()) frameBase_ = from;
+      for (std::int64_t i = from; i < to; ++i, cur.next()) {
+        const core::Tt2000Ns t = cur.timeNs();
+        if (i == from || t >= until) axis = attitude_.spinAxisGeiJ2000(t, until);
+        frameStates_.push_back(FrameState{phases_[static_cast<std::size_t>(i - from)], axis});
+      }
     }
     fixedEnd_ = std::max(fixedEnd_, to);
   }
@@ -283,14 +301,22 @@ void SpacecraftPipeline::flush(PipelineOutput& out) {
 
 void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& cal, PipelineOutput& out) {
   const Eigen::Matrix3d scsToDss = chain_.scsToDss().matrix();
+  core::SampleCursor cur;  // the time of consecutive outputs of one packet by integer steps
+  const Span* curSpan = nullptr;
   for (const calibration::CalOutputSample& o : cal) {
     while (!spans_.empty() && o.index >= spans_.front().segmentIndex0 + spans_.front().n) spans_.pop_front();
     STAFF_ASSERT(!spans_.empty() && o.index >= spans_.front().segmentIndex0, "an output of a known packet");
     const Span& sp = spans_.front();
     const std::int64_t k = o.index - sp.segmentIndex0;
+    if (curSpan == &sp && cur.index() + 1 == k) {
+      cur.next();
+    } else {
+      cur = core::SampleCursor(sp.clock, k);
+      curSpan = &sp;
+    }
     CalibratedSample s;
     s.sampleIndex = sp.sampleIndex0 + static_cast<std::uint64_t>(k);
-    s.time = sp.clock.timeNs(k);
+    s.time = cur.timeNs();
     s.rate = *rate_;
     s.segment = segment_;
     s.bScs = core::Vec3<core::frame::Scs>(o.bNt[0], o.bNt[1], o.bNt[2]);
@@ -383,14 +409,34 @@ void SpacecraftPipeline::drainHighPass(PipelineOutput& out) {
   while (!highPassPending_.empty()) releaseHighPassed(highPass_->push(last), true, out);
 }
 
+std::optional<Eigen::Matrix3d> SpacecraftPipeline::sr2ToGseAt(
+    core::Tt2000Ns t, const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis) {
+  if (!axis) return std::nullopt;
+  GseRun& r = gseRun_;
+  if (r.valid && t >= r.from && t <= r.to && r.axis == axis->v) return r.atFrom + static_cast<double>(t - r.from) * r.perNs;
+  r.valid = false;
+  const auto a = attitude_.sr2ToGse(t, axis);
+  const core::Tt2000Ns spacing = attitude_.gseNodeSpacingNs();
+  if (!a || spacing == 0) return a ? std::optional<Eigen::Matrix3d>(a->matrix()) : std::nullopt;  // 0: exact
+  // SR2 -> GSE turns with GSE, about 1 deg a day: across kGseRunNs the straight line between the
+  // exact ends departs from it by (2e-7 rad/s x 60 s)^2 / 8 ~ 2e-11 rad (docs/frames.md 4). The
+  // run ends at the next node, where the GEI -> GSE interpolation has its kink.
+  const core::Tt2000Ns nextNode = (t >= 0 ? t / spacing + 1 : -((-t - 1) / spacing)) * spacing;
+  const core::Tt2000Ns to = std::min(t + kGseRunNs, nextNode);
+  const auto b = attitude_.sr2ToGse(to, axis);
+  if (!b || to <= t) return a->matrix();  // near the Sun line at the end: exact per sample
+  r = GseRun{true, axis->v, t, to, a->matrix(), (b->matrix() - a->matrix()) / static_cast<double>(to - t)};
+  return r.atFrom;
+}
+
 void SpacecraftPipeline::finishGse(CalibratedSample& s, const Eigen::Vector3d& sr2ForGse,
                                    const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis) {
   const double nan = kNaN;
-  const auto toGse = attitude_.sr2ToGse(s.time, axis);
+  const auto toGse = sr2ToGseAt(s.time, axis);
   if (!toGse) s.flags |= core::kAttitudeMissing;
   if (toGse && (s.flags & core::kNoSpinModel) == 0) {
-    s.bGse = *toGse * core::Vec3<core::frame::Sr2>(sr2ForGse);
-    s.dcGse = *toGse * s.dcSr2;
+    s.bGse = core::Vec3<core::frame::Gse>(*toGse * sr2ForGse);
+    s.dcGse = core::Vec3<core::frame::Gse>(*toGse * s.dcSr2.v);
   } else {
     s.bGse = core::Vec3<core::frame::Gse>(nan, nan, nan);
     s.dcGse = s.bGse;

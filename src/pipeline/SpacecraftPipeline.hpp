@@ -126,6 +126,10 @@ class SpacecraftPipeline {
   void drainHighPass(PipelineOutput& out);
   void finishGse(CalibratedSample& s, const Eigen::Vector3d& sr2ForGse,
                  const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis);
+  // SR2 -> GSE at t for the sample's spin axis: AttitudeHistory::sr2ToGse, exact at the ends of
+  // runs of at most kGseRunNs inside one GEI -> GSE node interval, linear between (docs/frames.md).
+  std::optional<Eigen::Matrix3d> sr2ToGseAt(core::Tt2000Ns t,
+                                            const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis);
   void output(CalibratedSample&& s, PipelineOutput& out);  // append, count, hand a full chunk to sink_
   calibration::StreamingDeconvolver& deconvolver(core::BitRate r);
   void connectSink(calibration::StreamingDeconvolver& d);
@@ -153,6 +157,15 @@ class SpacecraftPipeline {
   std::deque<CalibratedSample> highPassPending_;  // waiting for their high-pass window
   std::deque<std::optional<core::Vec3<core::frame::GeiJ2000>>> highPassAxes_;  // their spin axes
   std::vector<calibration::CalInputSample> in_;    // scratch
+  std::vector<frames::SpinPhase> phases_;          // scratch
+  struct GseRun {  // sr2ToGseAt: the run of times whose SR2 -> GSE is interpolated
+    bool valid = false;
+    Eigen::Vector3d axis;         // GEI J2000 spin axis of the run
+    core::Tt2000Ns from = 0, to = 0;
+    Eigen::Matrix3d atFrom;       // exact at `from`
+    Eigen::Matrix3d perNs;        // (exact at `to` - atFrom) / (to - from)
+  };
+  GseRun gseRun_;
   std::vector<calibration::CalOutputSample> cal_;  // scratch
   std::size_t chunkSamples_ = 0;                   // setOutputChunk: 0 = no sink
   PipelineOutput* out_ = nullptr;                  // where the deconvolver sink emits (during a call)

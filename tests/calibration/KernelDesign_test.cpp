@@ -10,11 +10,17 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <unistd.h>
+#include <vector>
 #include <random>
 
 #include "calibration/CalibrationFixture.hpp"
 #include "calibration/KernelResponse.hpp"
 #include "calibration/LeastSquaresKernel.hpp"
+#include "calibration/TransferFunctionSet.hpp"
 #include "core/Error.hpp"
 
 namespace staff::calibration {
@@ -210,6 +216,65 @@ TEST(KernelDesign, OneDesignPerParametersAndTableValues) {
   const Calibration d(q, 25.0, renamed);
   EXPECT_NE(&a.kernels(), &d.kernels());
   EXPECT_EQ(kernelDesignsRun(), before + 3);
+}
+
+// The disk cache (issue 14: a second start designs nothing): a second process (the in-memory cache
+// emptied by dropping every calibration) loads the taps bit for bit instead of designing; a file
+// damaged, truncated or of another key is ignored with a warning and replaced; off by default.
+TEST(KernelDesign, DiskCacheLoadsTheSameTapsAndIgnoresBadFiles) {
+  const auto rate = core::BitRate::kNbr;
+  const auto tables = testing::modelTables(testing::modelFor(rate));
+  CalibrationParams p = CalibrationParams::staff(rate);
+  p.leastSquares.stopBandWeight = 17.0;  // a design no other test holds in memory
+  const auto dir = std::filesystem::temp_directory_path() / ("staff_kernel_cache_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::vector<std::string> warnings;
+  setKernelCache({dir.string(), [&](const std::string& m) { warnings.push_back(m); }});
+  std::vector<std::vector<double>> reference;
+  auto design = [&] {  // one "process": a calibration built and dropped
+    const Calibration c(p, 25.0, tables);
+    return c.kernels().components[1].kernels;
+  };
+  const std::uint64_t designed = kernelDesignsRun();
+  const KernelCacheCounts c0 = kernelCacheCounts();
+  reference = design();
+  ASSERT_EQ(kernelCacheCounts().written, c0.written + 1);
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) files.push_back(e.path());
+  ASSERT_EQ(files.size(), 1u);
+  EXPECT_EQ(design(), reference);  // loaded: bit for bit
+  EXPECT_EQ(kernelCacheCounts().loaded, c0.loaded + 1);
+  EXPECT_TRUE(warnings.empty());
+  // Damaged: one tap byte flipped; truncated; another key (a renamed file of another design).
+  auto damage = [&](auto&& how) {
+    std::string bytes;
+    {
+      std::ifstream in(files[0], std::ios::binary);
+      bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    how(bytes);
+    std::ofstream(files[0], std::ios::binary | std::ios::trunc) << bytes;
+    const std::size_t w = warnings.size();
+    EXPECT_EQ(design(), reference);  // designed again
+    EXPECT_EQ(warnings.size(), w + 1);
+    EXPECT_EQ(design(), reference);  // and the replaced file loads
+    EXPECT_EQ(warnings.size(), w + 1);
+  };
+  damage([](std::string& b) { b[b.size() / 2] ^= 0x10; });
+  damage([](std::string& b) { b.resize(b.size() - 9); });
+  damage([](std::string& b) {  // another key with a valid checksum
+    b[20] ^= 0x01;
+    b.resize(b.size() - 8);
+    const std::uint64_t sum = fnv1a(b.data(), b.size());
+    b.append(reinterpret_cast<const char*>(&sum), 8);
+  });
+  for (const auto& w : warnings) EXPECT_NE(w.find("ignored"), std::string::npos) << w;
+  EXPECT_EQ(kernelDesignsRun(), designed + 8);  // every Calibration above designed or loaded
+  EXPECT_EQ(kernelCacheCounts().ignored, c0.ignored + 3);
+  setKernelCache({});
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(design(), reference);  // off: designed, no file written
+  EXPECT_FALSE(std::filesystem::exists(dir));
 }
 
 // The fit weight: the kernel's window (caa), the staff preset's Blackman (NBR) or pedestal-free

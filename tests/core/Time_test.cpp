@@ -71,6 +71,23 @@ TEST(Time, SampleClockIsExactRational) {
   EXPECT_EQ(hbr.nearestIndex(1000 + 20'000'000), 9);
 }
 
+TEST(Time, SampleCursorGivesTheClocksBits) {
+  // Every rate of the ICD and odd ones, from sample 0 and from later starts, against a reference
+  // far before and after t0: the same nanoseconds and the same double seconds as SampleClock.
+  for (const std::int64_t rate : {1LL, 7LL, 25LL, 450LL, 999LL, 1'000'000'007LL}) {
+    const SampleClock clock(*parseUtcIso("2016-12-31T23:59:58Z") + 123'456'789, rate);
+    for (const std::int64_t k0 : {0LL, 1LL, 449LL, 1'234'567LL}) {
+      SampleCursor cur(clock, k0);
+      for (std::int64_t k = k0; k < k0 + 2000; ++k, cur.next()) {
+        ASSERT_EQ(cur.index(), k);
+        ASSERT_EQ(cur.timeNs(), clock.timeNs(k)) << rate << " " << k;
+        for (const Tt2000Ns ref : {clock.t0(), clock.t0() - 86'400 * kNsPerSecond, clock.timeNs(k) + 3})
+          ASSERT_EQ(cur.secondsFrom(ref), clock.secondsFrom(ref, k)) << rate << " " << k;
+      }
+    }
+  }
+}
+
 TEST(Time, JulianDateSplitKeepsPrecision) {
   const auto jd = tt2000ToJulianDateTt(86400LL * 1'000'000'000 * 365 + 43'200'000'000'000);
   EXPECT_DOUBLE_EQ(jd.jd1, 2451545.0 + 365.0);

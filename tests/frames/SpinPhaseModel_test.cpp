@@ -412,6 +412,50 @@ TEST(SpinPhaseModel, ALongGapStartsANewSegment) {
   EXPECT_EQ(m.evaluate(at(110.0)).flags, 0u);
 }
 
+// Bit-equal doubles, NaN equal to NaN (the phase of kNoSpinModel samples).
+bool sameBits(double a, double b) {
+  return (std::isnan(a) && std::isnan(b)) || a == b;
+}
+
+TEST(SpinPhaseModel, BlockEvaluationGivesTheBitsOfPerSampleEvaluation) {
+  // Bridged gaps, a ramp, flagged pulses with their suspect windows, a segment break after a long
+  // gap with extrapolation and no-model stretches, samples before the first pulse: the phases of
+  // runs of samples (of random lengths, as packets and deconvolver blocks cut them) are those of
+  // evaluate(clock, k), bit for bit, flags included.
+  Scenario s = makeScenario();
+  SpinPhaseModelConfig c;
+  c.maxBridgeS = 100.0;
+  c.maxExtrapolationS = 20.0;
+  SpinPhaseModel m(c, 0.3);
+  for (const Pulse& p : s.stream) m.addPulse(p.t + 5 * kSecond, p.periodS);
+  const core::Tt2000Ns end = s.stream.back().t + 5 * kSecond;
+  for (int k = 0; k < 40; ++k) m.addPulse(end + (300 + 4 * k) * kSecond, 4.0);  // 300 s later
+  const core::SampleClock clock(kBase + 123'456'789, 25);
+  const std::int64_t last = clock.nearestIndex(end + 500 * kSecond);
+  std::mt19937_64 rng(7);
+  std::uniform_int_distribution<std::int64_t> length(1, 3000);
+  std::vector<SpinPhase> block;
+  std::int64_t suspect = 0, extrapolated = 0, none = 0;
+  for (std::int64_t k0 = 0; k0 < last;) {
+    block.assign(static_cast<std::size_t>(length(rng)), SpinPhase{});
+    m.evaluate(clock, k0, block);
+    for (std::size_t j = 0; j < block.size(); ++j) {
+      const SpinPhase one = m.evaluate(clock, k0 + static_cast<std::int64_t>(j));
+      ASSERT_TRUE(sameBits(block[j].phiRad, one.phiRad)) << k0 + static_cast<std::int64_t>(j);
+      ASSERT_TRUE(sameBits(block[j].periodS, one.periodS)) << k0 + static_cast<std::int64_t>(j);
+      ASSERT_EQ(block[j].flags, one.flags) << k0 + static_cast<std::int64_t>(j);
+      suspect += (one.flags & core::kSpinPhaseSuspect) != 0;
+      extrapolated += (one.flags & core::kSpinPhaseExtrapolated) != 0;
+      none += (one.flags & core::kNoSpinModel) != 0;
+    }
+    k0 += static_cast<std::int64_t>(block.size());
+  }
+  // Every kind of sample was met.
+  EXPECT_GT(suspect, 100);
+  EXPECT_GT(extrapolated, 100);
+  EXPECT_GT(none, 100);
+}
+
 TEST(SpinPhaseModel, ToleranceIsAPhaseAngle) {
   // 0.1 deg of phase: 1.11 ms at a 4 s spin, 5.6 ms at a 20 s spin.
   for (double period : {4.0, 20.0}) {

@@ -44,6 +44,45 @@ std::pair<double, double> fitSinusoid(const std::vector<CalibratedSample>& s, co
   return {std::hypot(c(0), c(1)), std::atan2(c(1), c(0))};
 }
 
+// GSE by runs (SR2 -> GSE exact at the ends of runs of up to 60 s inside a node interval, linear
+// between): within 1e-10 rad (5.7e-9 deg) of the exact per-sample rotation, over 20 minutes of
+// NBR (every 60 s node boundary crossed), the DC field and the waveform alike; with the node
+// spacing 0 (exact at every query) bit for bit.
+TEST(SpacecraftPipeline, GseByRunsStaysWithinABoundOfTheExactRotation) {
+  for (const double spacingS : {60.0, 0.0}) {
+    PipelineConfig pc;
+    pc.spacecraft = 2;
+    pc.attitude.gseNodeSpacingS = spacingS;
+    StreamSpec spec;
+    spec.spacecraft = 2;
+    spec.segments = {{core::BitRate::kNbr, 1200.0, 0.0}};
+    spec.tones = {{Eigen::Vector3cd(std::complex<double>(2.0, 0.0), std::complex<double>(0.0, 1.0),
+                                    std::complex<double>(0.5, 0.5)),
+                   6.0},
+                  {Eigen::Vector3cd(30.0, -12.0, 8.0), 0.0}};
+    const PipelineRun run = runPipeline(spec, pc);
+    frames::AttitudeHistory exact(pc.attitude);
+    exact.add(spec.t0 + std::llround(spec.attitudeAtS * 1e9), spec.raDeg, spec.decDeg);
+    double worst = 0.0;
+    std::size_t compared = 0;
+    for (const CalibratedSample& x : run.out.samples) {
+      const auto m = exact.sr2ToGse(x.time);
+      ASSERT_EQ(m.has_value(), (x.flags & core::kAttitudeMissing) == 0);
+      if (!m || !std::isfinite(x.bGse.x())) continue;
+      const Eigen::Vector3d b = m->matrix() * x.bSr2.v;
+      if (spacingS == 0.0) {
+        ASSERT_EQ(x.bGse.v, b) << x.sampleIndex;
+      }
+      worst = std::max(worst, (x.bGse.v - b).norm() / x.bSr2.v.norm());
+      if (std::isfinite(x.dcSr2.x()))
+        worst = std::max(worst, (x.dcGse.v - m->matrix() * x.dcSr2.v).norm() / x.dcSr2.v.norm());
+      ++compared;
+    }
+    EXPECT_GT(compared, 25'000u);
+    EXPECT_LT(worst, 1e-10) << spacingS;
+  }
+}
+
 TEST(SpacecraftPipeline, WaveKnownInGseIsRecoveredInGse) {
   PipelineConfig pc;
   pc.spacecraft = 2;
