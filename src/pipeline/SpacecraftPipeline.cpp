@@ -351,8 +351,11 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
       s.bSr2 = core::Vec3<core::frame::Sr2>(nan, nan, nan);
       s.dcSr2 = core::Vec3<core::frame::Sr2>(nan, nan, nan);
     }
-    // Misalignment (paper 5.5, docs/calibration.md): spin-tone amplitudes in DSS.
-    if (!std::isnan(o.toneNt[0].real())) {
+    // Misalignment (paper 5.5, docs/calibration.md): spin-tone amplitudes in DSS. The tone is
+    // one per deconvolver window (Nshift outputs): theta is computed again only when it changes.
+    if (!std::isnan(o.toneNt[0].real()) && o.toneNt == thetaTone_) {
+      s.thetaRad = thetaRad_;
+    } else if (!std::isnan(o.toneNt[0].real())) {
       Eigen::Vector3d re, im;
       for (int c = 0; c < 3; ++c) {
         re(c) = o.toneNt[c].real();
@@ -362,6 +365,8 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
       const double ax = std::hypot(ar.x(), ai.x()), ay = std::hypot(ar.y(), ai.y()), az = std::hypot(ar.z(), ai.z());
       const double plane = std::sqrt(0.5 * (ax * ax + ay * ay));
       s.thetaRad = plane > 0.0 ? std::asin(std::min(1.0, az / plane)) : nan;
+      thetaTone_ = o.toneNt;
+      thetaRad_ = s.thetaRad;
     }
     toGse(std::move(s), fs.axis, out);
   }

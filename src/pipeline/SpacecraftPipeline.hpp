@@ -2,7 +2,10 @@
 // samples in SCS, DSS, SR2 and GSE, spin-plane DC field and events out.
 #pragma once
 
+#include <array>
+#include <complex>
 #include <deque>
+#include <limits>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -166,6 +169,10 @@ class SpacecraftPipeline {
     Eigen::Matrix3d perNs;        // (exact at `to` - atFrom) / (to - from)
   };
   GseRun gseRun_;
+  static constexpr double kNoTone = std::numeric_limits<double>::quiet_NaN();
+  std::array<std::complex<double>, 3> thetaTone_{{{kNoTone, kNoTone}, {kNoTone, kNoTone}, {kNoTone, kNoTone}}};
+  // emit: thetaRad_ is theta of thetaTone_ (a pure function of the tone; NaN matches nothing)
+  double thetaRad_ = 0.0;
   std::vector<calibration::CalOutputSample> cal_;  // scratch
   std::size_t chunkSamples_ = 0;                   // setOutputChunk: 0 = no sink
   PipelineOutput* out_ = nullptr;                  // where the deconvolver sink emits (during a call)

@@ -6,7 +6,7 @@ file write), pinned to one core, warm wisdom unless said; the cold first run (no
 and the streaming deconvolver alone (BM_Streaming, Google Benchmark, same core) in the same run
 for the ratio; medians of CPU (user + system) and wall time. A timed program, not a test (docs/performance.md, "Batch products").
 
-usage: batch_products.py BUILD_DIR [--runs N] [--cpu C] [--levels 0,1,4] [--work DIR]
+usage: batch_products.py BUILD_DIR [--runs N] [--cpu C] [--levels 0,1,4] [--work DIR] [--preset caa|themis|staff]
 """
 
 import argparse
@@ -43,6 +43,7 @@ def main():
     ap.add_argument("--cpu", default="0")
     ap.add_argument("--levels", default="0,1,4,9")
     ap.add_argument("--work", default=None)
+    ap.add_argument("--preset", default=None, help="staff calibrate --preset (default: the configuration's)")
     a = ap.parse_args()
     staff = os.path.join(a.build, "services", "staff")
     work = a.work or tempfile.mkdtemp(prefix="staff-batch-")
@@ -59,7 +60,9 @@ def main():
     config = os.path.join(SRC, "config", "staffd.textproto")
 
     def cmd(out, *extra):
-        return pin + [staff, "calibrate", dwp, "--config", config, "--frame", "sr2", "--quiet", "--out", out, *extra]
+        preset = ["--preset", a.preset] if a.preset else []
+        return pin + [staff, "calibrate", dwp, "--config", config, *preset, "--frame", "sr2", "--quiet", "--out", out,
+                      *extra]
 
     # Cold: no wisdom file (FFTW measures every plan), then the file exists.
     cold_env = dict(os.environ, XDG_CACHE_HOME=os.path.join(work, "cold-cache"))
