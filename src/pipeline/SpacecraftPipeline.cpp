@@ -418,20 +418,29 @@ std::optional<Eigen::Matrix3d> SpacecraftPipeline::sr2ToGseAt(
     core::Tt2000Ns t, const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis) {
   if (!axis) return std::nullopt;
   GseRun& r = gseRun_;
-  if (r.valid && t >= r.from && t <= r.to && r.axis == axis->v) return r.atFrom + static_cast<double>(t - r.from) * r.perNs;
+  if (r.valid && t >= r.from && t < r.to && r.axis == axis->v) return r.atFrom + static_cast<double>(t - r.from) * r.perNs;
   r.valid = false;
-  const auto a = attitude_.sr2ToGse(t, axis);
   const core::Tt2000Ns spacing = attitude_.gseNodeSpacingNs();
-  if (!a || spacing == 0) return a ? std::optional<Eigen::Matrix3d>(a->matrix()) : std::nullopt;  // 0: exact
-  // SR2 -> GSE turns with GSE, about 1 deg a day: across kGseRunNs the straight line between the
-  // exact ends departs from it by (2e-7 rad/s x 60 s)^2 / 8 ~ 2e-11 rad (docs/frames.md 4). The
-  // run ends at the next node, where the GEI -> GSE interpolation has its kink.
-  const core::Tt2000Ns nextNode = (t >= 0 ? t / spacing + 1 : -((-t - 1) / spacing)) * spacing;
-  const core::Tt2000Ns to = std::min(t + kGseRunNs, nextNode);
+  if (spacing == 0) {  // exact at every query
+    const auto m = attitude_.sr2ToGse(t, axis);
+    return m ? std::optional<Eigen::Matrix3d>(m->matrix()) : std::nullopt;
+  }
+  // SR2 -> GSE turns with GSE, about 1 deg a day: across a run of at most kGseRunNs the straight
+  // line between the exact ends departs from it by (2e-7 rad/s x 60 s)^2 / 8 ~ 2e-11 rad
+  // (docs/frames.md 2). The runs are a fixed grid that divides the node spacing (the GEI -> GSE
+  // interpolation has its kinks at nodes), so that a sample's GSE does not depend on where the
+  // processing started (a day file and the whole span agree bit for bit).
+  const core::Tt2000Ns step = spacing / ((spacing + kGseRunNs - 1) / kGseRunNs);
+  const core::Tt2000Ns from = (t >= 0 ? t / step : -((-t + step - 1) / step)) * step;
+  const core::Tt2000Ns to = from + step;
+  const auto a = attitude_.sr2ToGse(from, axis);
   const auto b = attitude_.sr2ToGse(to, axis);
-  if (!b || to <= t) return a->matrix();  // near the Sun line at the end: exact per sample
-  r = GseRun{true, axis->v, t, to, a->matrix(), (b->matrix() - a->matrix()) / static_cast<double>(to - t)};
-  return r.atFrom;
+  if (!a || !b) {  // near the Earth-Sun line at an end of the run: exact per sample
+    const auto m = attitude_.sr2ToGse(t, axis);
+    return m ? std::optional<Eigen::Matrix3d>(m->matrix()) : std::nullopt;
+  }
+  r = GseRun{true, axis->v, from, to, a->matrix(), (b->matrix() - a->matrix()) / static_cast<double>(to - from)};
+  return r.atFrom + static_cast<double>(t - r.from) * r.perNs;
 }
 
 void SpacecraftPipeline::finishGse(CalibratedSample& s, const Eigen::Vector3d& sr2ForGse,

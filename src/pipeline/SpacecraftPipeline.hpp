@@ -129,8 +129,8 @@ class SpacecraftPipeline {
   void drainHighPass(PipelineOutput& out);
   void finishGse(CalibratedSample& s, const Eigen::Vector3d& sr2ForGse,
                  const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis);
-  // SR2 -> GSE at t for the sample's spin axis: AttitudeHistory::sr2ToGse, exact at the ends of
-  // runs of at most kGseRunNs inside one GEI -> GSE node interval, linear between (docs/frames.md).
+  // SR2 -> GSE at t for the sample's spin axis: AttitudeHistory::sr2ToGse, exact on a fixed grid
+  // of at most kGseRunNs that divides the GEI -> GSE node spacing, linear between (docs/frames.md).
   std::optional<Eigen::Matrix3d> sr2ToGseAt(core::Tt2000Ns t,
                                             const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis);
   void output(CalibratedSample&& s, PipelineOutput& out);  // append, count, hand a full chunk to sink_
