@@ -562,9 +562,10 @@ int calibrateCommand(int argc, char** argv) {
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
   // Least-squares kernel designs kept beside the FFTW wisdom: a second run designs nothing.
-  calibration::setKernelCache({calibration::defaultKernelCacheDirectory(), [](const std::string& m) {
-                                 std::fprintf(stderr, "staff calibrate: warning: %s\n", m.c_str());
-                               }});
+  calibration::setKernelCache(
+      {calibration::defaultKernelCacheDirectory(), [](const std::string& m) {
+         std::fprintf(stderr, "staff calibrate: warning: %s\n", m.c_str());
+       }});
   Args args(
       argc, argv, 2, {"help", "with-dc", "volts-csv", "quiet", "spectra", "header-comments", "allow-cut-ends"},
       {"config",  "preset",        "frame",           "dc-out", "out",    "sc",        "rate-hz",

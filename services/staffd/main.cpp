@@ -68,9 +68,10 @@ int main(int argc, char** argv) {
     }
     if (!args.positionals().empty()) throw cli::UsageError("unexpected argument '" + args.positionals()[0] + "'");
     // Least-squares kernel designs kept beside the FFTW wisdom: a second start designs nothing.
-    calibration::setKernelCache({calibration::defaultKernelCacheDirectory(), [](const std::string& m) {
-                                   std::fprintf(stderr, "staffd: warning: %s\n", m.c_str());
-                                 }});
+    calibration::setKernelCache(
+        {calibration::defaultKernelCacheDirectory(), [](const std::string& m) {
+           std::fprintf(stderr, "staffd: warning: %s\n", m.c_str());
+         }});
     if (auto check = args.option("check-config")) {
       // The start's own checks: the file, every section, the journal directory (loadDaemonConfig),
       // then every table and kernel (loadDaemonCalibrations), as the daemon's constructor does.

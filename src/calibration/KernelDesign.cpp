@@ -1,6 +1,8 @@
 // Kernel design.
 #include "calibration/KernelDesign.hpp"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -9,16 +11,14 @@
 #include <iterator>
 #include <map>
 #include <mutex>
-#include <optional>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 #include "calibration/Fft.hpp"
 #include "calibration/LeastSquaresKernel.hpp"
 #include "calibration/TransferFunctionSet.hpp"
 #include "core/Error.hpp"
-
-#include <unistd.h>
 
 namespace staff::calibration {
 
@@ -77,8 +77,8 @@ namespace {
 using ComponentTaps = std::array<std::vector<std::vector<double>>, 3>;
 
 // designKernels; the least-squares taps taken from `taps` when given (the disk cache).
-KernelSet designWith(const CalibrationParams& params, double fs, const std::array<const TransferFunction*, 3>& tfs,
-                     ComponentTaps* taps) {
+KernelSet designWith(const CalibrationParams& params, double fs,
+                     const std::array<const TransferFunction*, 3>& tfs, ComponentTaps* taps) {
   params.validate(fs);
   KernelSet k;
   k.params = params;
@@ -104,7 +104,8 @@ KernelSet designWith(const CalibrationParams& params, double fs, const std::arra
     if (params.kernelDesign == KernelDesign::kLeastSquares) {
       const TransferFunction& tf = *tfs[comp];
       ck.kernels = taps ? std::move((*taps)[comp])
-                        : designLeastSquaresKernels(params, fs, [&](double f) { return effectiveAlpha(tf, params, f); });
+                        : designLeastSquaresKernels(
+                              params, fs, [&](double f) { return effectiveAlpha(tf, params, f); });
       continue;
     }
     for (int b = 0; b <= n / 2; ++b) spec[b] = ck.inverseResponse[b];
@@ -153,7 +154,8 @@ KernelCacheCounts diskCounts;                  // guarded by cacheMutex
 constexpr char kDiskMagic[8] = {'S', 'T', 'A', 'F', 'F', 'L', 'S', 'K'};
 
 std::filesystem::path diskPath(const std::string& key) {
-  return std::filesystem::path(diskSettings.directory) / ("ls-" + hex64(fnv1a(key.data(), key.size())));
+  return std::filesystem::path(diskSettings.directory) /
+         ("ls-" + hex64(fnv1a(key.data(), key.size())));
 }
 
 void diskWarn(const std::string& message) {
@@ -164,16 +166,17 @@ void diskWarn(const std::string& message) {
 // File: magic, key length (u64) and key, then per component the number of kernels and their
 // length (u64 each) and the taps (doubles, this machine's byte order), then FNV-1a of everything
 // before it. Only a file of exactly this key and shape is used.
-std::optional<ComponentTaps> readDiskKernels(const std::string& key, int nshift,
-                                                                               int nkern) {
+std::optional<ComponentTaps> readDiskKernels(const std::string& key, int nshift, int nkern) {
   const std::filesystem::path path = diskPath(key);
   std::ifstream in(path, std::ios::binary);
   if (!in) return std::nullopt;  // not designed here before
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const std::size_t taps = static_cast<std::size_t>(nshift) * static_cast<std::size_t>(nkern);
-  const std::size_t expected = sizeof kDiskMagic + 8 + key.size() + 3 * (16 + taps * sizeof(double)) + 8;
+  const std::size_t expected =
+      sizeof kDiskMagic + 8 + key.size() + 3 * (16 + taps * sizeof(double)) + 8;
   auto ignored = [&](const char* why) {
-    diskWarn("kernel cache: " + path.string() + " " + why + ": ignored, the kernels are designed again and the file replaced");
+    diskWarn("kernel cache: " + path.string() + " " + why +
+             ": ignored, the kernels are designed again and the file replaced");
     return std::nullopt;
   };
   if (bytes.size() != expected || std::memcmp(bytes.data(), kDiskMagic, sizeof kDiskMagic) != 0)
@@ -188,13 +191,15 @@ std::optional<ComponentTaps> readDiskKernels(const std::string& key, int nshift,
     at += 8;
     return v;
   };
-  if (u64() != key.size() || bytes.compare(at, key.size(), key) != 0) return ignored("holds another design");
+  if (u64() != key.size() || bytes.compare(at, key.size(), key) != 0)
+    return ignored("holds another design");
   at += key.size();
   ComponentTaps out;
   for (auto& comp : out) {
     if (u64() != static_cast<std::uint64_t>(nshift) || u64() != static_cast<std::uint64_t>(nkern))
       return ignored("holds kernels of another shape");
-    comp.assign(static_cast<std::size_t>(nshift), std::vector<double>(static_cast<std::size_t>(nkern)));
+    comp.assign(static_cast<std::size_t>(nshift),
+                std::vector<double>(static_cast<std::size_t>(nkern)));
     for (auto& g : comp) {
       std::memcpy(g.data(), bytes.data() + at, g.size() * sizeof(double));
       at += g.size() * sizeof(double);
@@ -212,7 +217,8 @@ void writeDiskKernels(const std::string& key, const KernelSet& k) {
   for (const ComponentKernel& c : k.components) {
     u64(c.kernels.size());
     u64(c.kernels.empty() ? 0 : c.kernels.front().size());
-    for (const auto& g : c.kernels) bytes.append(reinterpret_cast<const char*>(g.data()), g.size() * sizeof(double));
+    for (const auto& g : c.kernels)
+      bytes.append(reinterpret_cast<const char*>(g.data()), g.size() * sizeof(double));
   }
   u64(fnv1a(bytes.data(), bytes.size()));
   const std::filesystem::path path = diskPath(key);
@@ -225,26 +231,29 @@ void writeDiskKernels(const std::string& key, const KernelSet& k) {
     if (!out.flush()) {
       out.close();
       std::filesystem::remove(tmp, ec);
-      if (diskSettings.warn) diskSettings.warn("kernel cache: cannot write " + tmp.string() + ": not kept");
+      if (diskSettings.warn)
+        diskSettings.warn("kernel cache: cannot write " + tmp.string() + ": not kept");
       return;
     }
   }
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::filesystem::remove(tmp, ec);
-    if (diskSettings.warn) diskSettings.warn("kernel cache: cannot write " + path.string() + ": not kept");
+    if (diskSettings.warn)
+      diskSettings.warn("kernel cache: cannot write " + path.string() + ": not kept");
     return;
   }
   ++diskCounts.written;
 }
 
 // designKernels, with the least-squares taps from the disk cache when it holds them.
-KernelSet designOrLoad(const CalibrationParams& params, double fs, const std::array<const TransferFunction*, 3>& tfs,
-                       const std::string& key) {
+KernelSet designOrLoad(const CalibrationParams& params, double fs,
+                       const std::array<const TransferFunction*, 3>& tfs, const std::string& key) {
   if (diskSettings.directory.empty() || params.kernelDesign != KernelDesign::kLeastSquares)
     return designKernels(params, fs, tfs);
   const std::string diskKey = key + ";revision=" + std::to_string(kKernelCacheRevision);
-  if (auto taps = readDiskKernels(diskKey, params.nshift, params.nkern)) return designWith(params, fs, tfs, &*taps);
+  if (auto taps = readDiskKernels(diskKey, params.nshift, params.nkern))
+    return designWith(params, fs, tfs, &*taps);
   KernelSet k = designKernels(params, fs, tfs);
   writeDiskKernels(diskKey, k);
   return k;

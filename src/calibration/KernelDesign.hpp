@@ -66,8 +66,8 @@ std::uint64_t kernelDesignsRun();
 // another key, truncated or damaged, is ignored with a warning and replaced. Off (empty directory)
 // unless set: the commands and staffd set it at start, tests choose their own.
 struct KernelCacheSettings {
-  std::string directory;                          // empty: no disk cache
-  std::function<void(const std::string&)> warn;   // one line per ignored file (null: silent)
+  std::string directory;                         // empty: no disk cache
+  std::function<void(const std::string&)> warn;  // one line per ignored file (null: silent)
 };
 void setKernelCache(KernelCacheSettings settings);
 // $XDG_CACHE_HOME/staff/kernels, else $HOME/.cache/staff/kernels; empty when neither is set.

@@ -117,8 +117,8 @@ class SampleCursor {
   std::int64_t rateHz_ = 1;
   double rate_ = 1.0;
   std::int64_t k_ = 0;
-  std::int64_t whole_ = 0;  // floor(k 1e9 / rate)
-  std::int64_t frac_ = 0;   // k 1e9 - whole * rate, in [0, rate)
+  std::int64_t whole_ = 0;                     // floor(k 1e9 / rate)
+  std::int64_t frac_ = 0;                      // k 1e9 - whole * rate, in [0, rate)
   std::int64_t stepWhole_ = 0, stepFrac_ = 0;  // 1e9 / rate, 1e9 % rate
   std::int64_t roundUpFrom_ = 0;  // frac from which the nearest nanosecond is whole + 1
 };

@@ -46,7 +46,7 @@ class AttitudeHistory {
   // The same, and the time until which it stays in force (the next attitude's valid-from time, or
   // the largest time): for runs of samples in time order, one look-up per attitude.
   std::optional<core::Vec3<core::frame::GeiJ2000>> spinAxisGeiJ2000(core::Tt2000Ns t,
-                                                                     core::Tt2000Ns& until) const;
+                                                                    core::Tt2000Ns& until) const;
   // The same in GSE of date t (GeiToGse, through GeiToGseInterpolator).
   std::optional<core::Vec3<core::frame::Gse>> spinAxisGse(core::Tt2000Ns t) const;
   // SR2 -> GSE at t (ICD 9, Sr2ToGse); nullopt when the attitude is not known, or when the spin

@@ -279,7 +279,8 @@ SpinPhase SpinPhaseModel::evaluateAt(core::Tt2000Ns t, const SecondsFrom& second
     // Inside a bridged interval: exactly 2 pi * turns from one pulse to the next (ICD 9).
     const Pulse& a = *(after - 1);
     const double intervalS = static_cast<double>(after->t - a.t) * kNsToS;
-    out.phiRad = phaseFromTurns(phi0Rad_, secondsFrom(a.t) / intervalS * static_cast<double>(after->turns));
+    out.phiRad =
+        phaseFromTurns(phi0Rad_, secondsFrom(a.t) / intervalS * static_cast<double>(after->turns));
     out.periodS = intervalS / static_cast<double>(after->turns);
   } else {
     // Before the first pulse, after the last, or between segments: extrapolate from the nearest
@@ -309,7 +310,8 @@ SpinPhase SpinPhaseModel::evaluate(const core::SampleClock& clock, std::int64_t 
                     [&clock, k](core::Tt2000Ns ref) { return clock.secondsFrom(ref, k); });
 }
 
-void SpinPhaseModel::evaluate(const core::SampleClock& clock, std::int64_t k0, std::span<SpinPhase> out) const {
+void SpinPhaseModel::evaluate(const core::SampleClock& clock, std::int64_t k0,
+                              std::span<SpinPhase> out) const {
   core::SampleCursor cur(clock, k0);
   const auto secondsFrom = [&cur](core::Tt2000Ns ref) { return cur.secondsFrom(ref); };
   std::size_t j = 0;
@@ -328,7 +330,8 @@ void SpinPhaseModel::evaluate(const core::SampleClock& clock, std::int64_t k0, s
     const auto firstWindow =
         std::lower_bound(flagged_.begin(), flagged_.end(), a.t - maxHalfWidthNs_,
                          [](const FlagWindow& w, core::Tt2000Ns v) { return w.center < v; });
-    const bool mayBeSuspect = firstWindow != flagged_.end() && firstWindow->center <= b.t + maxHalfWidthNs_;
+    const bool mayBeSuspect =
+        firstWindow != flagged_.end() && firstWindow->center <= b.t + maxHalfWidthNs_;
     for (; j < out.size(); ++j, cur.next()) {
       const core::Tt2000Ns t = cur.timeNs();
       if (t >= b.t) break;

@@ -418,7 +418,8 @@ std::optional<Eigen::Matrix3d> SpacecraftPipeline::sr2ToGseAt(
     core::Tt2000Ns t, const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis) {
   if (!axis) return std::nullopt;
   GseRun& r = gseRun_;
-  if (r.valid && t >= r.from && t < r.to && r.axis == axis->v) return r.atFrom + static_cast<double>(t - r.from) * r.perNs;
+  if (r.valid && t >= r.from && t < r.to && r.axis == axis->v)
+    return r.atFrom + static_cast<double>(t - r.from) * r.perNs;
   r.valid = false;
   const core::Tt2000Ns spacing = attitude_.gseNodeSpacingNs();
   if (spacing == 0) {  // exact at every query
@@ -439,7 +440,8 @@ std::optional<Eigen::Matrix3d> SpacecraftPipeline::sr2ToGseAt(
     const auto m = attitude_.sr2ToGse(t, axis);
     return m ? std::optional<Eigen::Matrix3d>(m->matrix()) : std::nullopt;
   }
-  r = GseRun{true, axis->v, from, to, a->matrix(), (b->matrix() - a->matrix()) / static_cast<double>(to - from)};
+  r = GseRun{true, axis->v,     from,
+             to,   a->matrix(), (b->matrix() - a->matrix()) / static_cast<double>(to - from)};
   return r.atFrom + static_cast<double>(t - r.from) * r.perNs;
 }
 

@@ -5,8 +5,8 @@
 #include <array>
 #include <complex>
 #include <deque>
-#include <limits>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
@@ -131,8 +131,8 @@ class SpacecraftPipeline {
                  const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis);
   // SR2 -> GSE at t for the sample's spin axis: AttitudeHistory::sr2ToGse, exact on a fixed grid
   // of at most kGseRunNs that divides the GEI -> GSE node spacing, linear between (docs/frames.md).
-  std::optional<Eigen::Matrix3d> sr2ToGseAt(core::Tt2000Ns t,
-                                            const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis);
+  std::optional<Eigen::Matrix3d> sr2ToGseAt(
+      core::Tt2000Ns t, const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis);
   void output(CalibratedSample&& s, PipelineOutput& out);  // append, count, hand a full chunk to sink_
   calibration::StreamingDeconvolver& deconvolver(core::BitRate r);
   void connectSink(calibration::StreamingDeconvolver& d);
@@ -163,14 +163,15 @@ class SpacecraftPipeline {
   std::vector<frames::SpinPhase> phases_;          // scratch
   struct GseRun {  // sr2ToGseAt: the run of times whose SR2 -> GSE is interpolated
     bool valid = false;
-    Eigen::Vector3d axis;         // GEI J2000 spin axis of the run
+    Eigen::Vector3d axis;  // GEI J2000 spin axis of the run
     core::Tt2000Ns from = 0, to = 0;
-    Eigen::Matrix3d atFrom;       // exact at `from`
-    Eigen::Matrix3d perNs;        // (exact at `to` - atFrom) / (to - from)
+    Eigen::Matrix3d atFrom;  // exact at `from`
+    Eigen::Matrix3d perNs;   // (exact at `to` - atFrom) / (to - from)
   };
   GseRun gseRun_;
   static constexpr double kNoTone = std::numeric_limits<double>::quiet_NaN();
-  std::array<std::complex<double>, 3> thetaTone_{{{kNoTone, kNoTone}, {kNoTone, kNoTone}, {kNoTone, kNoTone}}};
+  std::array<std::complex<double>, 3> thetaTone_{
+      {{kNoTone, kNoTone}, {kNoTone, kNoTone}, {kNoTone, kNoTone}}};
   // emit: thetaRad_ is theta of thetaTone_ (a pure function of the tone; NaN matches nothing)
   double thetaRad_ = 0.0;
   std::vector<calibration::CalOutputSample> cal_;  // scratch

@@ -5,6 +5,7 @@
 #include "calibration/KernelDesign.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <Eigen/Dense>
 #include <cmath>
@@ -12,10 +13,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <string>
-#include <unistd.h>
-#include <vector>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "calibration/CalibrationFixture.hpp"
 #include "calibration/KernelResponse.hpp"
@@ -226,7 +226,8 @@ TEST(KernelDesign, DiskCacheLoadsTheSameTapsAndIgnoresBadFiles) {
   const auto tables = testing::modelTables(testing::modelFor(rate));
   CalibrationParams p = CalibrationParams::staff(rate);
   p.leastSquares.stopBandWeight = 17.0;  // a design no other test holds in memory
-  const auto dir = std::filesystem::temp_directory_path() / ("staff_kernel_cache_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("staff_kernel_cache_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::vector<std::string> warnings;
   setKernelCache({dir.string(), [&](const std::string& m) { warnings.push_back(m); }});

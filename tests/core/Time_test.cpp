@@ -81,7 +81,8 @@ TEST(Time, SampleCursorGivesTheClocksBits) {
       for (std::int64_t k = k0; k < k0 + 2000; ++k, cur.next()) {
         ASSERT_EQ(cur.index(), k);
         ASSERT_EQ(cur.timeNs(), clock.timeNs(k)) << rate << " " << k;
-        for (const Tt2000Ns ref : {clock.t0(), clock.t0() - 86'400 * kNsPerSecond, clock.timeNs(k) + 3})
+        for (const Tt2000Ns ref :
+             {clock.t0(), clock.t0() - 86'400 * kNsPerSecond, clock.timeNs(k) + 3})
           ASSERT_EQ(cur.secondsFrom(ref), clock.secondsFrom(ref, k)) << rate << " " << k;
       }
     }
