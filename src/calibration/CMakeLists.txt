@@ -2,7 +2,8 @@
 # deconvolver. No I/O beyond reading/writing transfer-function tables; no sockets.
 staff_add_library(calibration
   SOURCES CalibrationParams.cpp Calibration.cpp Fft.cpp InstrumentModel.cpp KernelDesign.cpp
-          KernelResponse.cpp LeastSquaresKernel.cpp ReferenceCalibrator.cpp SpinToneTracker.cpp StreamingDeconvolver.cpp TransferFunction.cpp TransferFunctionSet.cpp
+          KernelResponse.cpp LeastSquaresKernel.cpp ReferenceCalibrator.cpp SpinToneTracker.cpp StreamingDeconvolver.cpp SampleHistory.cpp
+          OverlapSaveCorrelator.cpp BlockCorrelator.cpp WindowEmitter.cpp WindowValues.cpp DeconvolverOptions.cpp TransferFunction.cpp TransferFunctionSet.cpp
           WelchPsd.cpp Window.cpp WindowFit.cpp
   PUBLIC_DEPS staff::core
   PRIVATE_DEPS PkgConfig::FFTW3)

@@ -35,6 +35,7 @@ void PipelineConfig::validate() const {
   chain.validate();
   spin.validate();
   attitude.validate();
+  deconvolver.validate();
   if (gseHighPassHz < 0.0 || gseHighPassHz >= 0.25 * static_cast<double>(core::sampleRateHz(core::BitRate::kNbr)))
     throw core::ConfigError("calibration.gse_high_pass_hz", "must be 0 (off) or in (0, fs/4 of NBR = 6.25 Hz)",
                             "use 0.6 (paper 5.7) or 0");
@@ -69,7 +70,6 @@ calibration::StreamingDeconvolver& SpacecraftPipeline::deconvolver(core::BitRate
   auto& d = r == core::BitRate::kNbr ? nbr_ : hbr_;
   if (!d) {
     d = std::make_unique<calibration::StreamingDeconvolver>(calibrations_.get(r), config_.deconvolver);
-    if (sink_) connectSink(*d);
   }
   return *d;
 }
@@ -119,9 +119,7 @@ void SpacecraftPipeline::endSegment(PipelineOutput& out) {
   if (!rate_) return;
   fixFrameStates(static_cast<std::int64_t>(segmentSamples_));
   cal_.clear();
-  out_ = &out;
-  deconvolver(*rate_).flush(cal_);
-  out_ = nullptr;
+  deconvolver(*rate_).flush(deconvolverOutput(out));
   emit(cal_, out);
   drainHighPass(out);
   PipelineEvent e;
@@ -222,9 +220,7 @@ void SpacecraftPipeline::ingest(const core::SampleClock& clock, std::int64_t fir
   calibration::StreamingDeconvolver& d = deconvolver(*rate_);
   fixFrameStates(d.completeSamples(d.samplesInSegment() + n));
   cal_.clear();
-  out_ = &out;
-  d.process(in_, cal_);
-  out_ = nullptr;
+  d.process(in_, deconvolverOutput(out));
   emit(cal_, out);
 }
 
@@ -247,17 +243,15 @@ void SpacecraftPipeline::setOutputChunk(std::size_t chunkSamples, std::function<
   STAFF_ASSERT(chunkSamples > 0 && sink, "a chunk size and a sink");
   chunkSamples_ = chunkSamples;
   sink_ = std::move(sink);
-  for (auto* d : {nbr_.get(), hbr_.get()})
-    if (d) connectSink(*d);
 }
 
-void SpacecraftPipeline::connectSink(calibration::StreamingDeconvolver& d) {
+calibration::DeconvolverOutput SpacecraftPipeline::deconvolverOutput(PipelineOutput& out) {
+  if (!sink_) return {cal_};
   // Pieces of a deconvolver block go through emit() (and on to sink_) as they come.
-  d.setOutputSink(chunkSamples_, [this](std::vector<calibration::CalOutputSample>& cal) {
-    STAFF_ASSERT(out_ != nullptr, "a deconvolver output inside a pipeline call");
-    emit(cal, *out_);
-    cal.clear();
-  });
+  return {cal_, chunkSamples_, [this, &out](std::vector<calibration::CalOutputSample>& cal) {
+            emit(cal, out);
+            cal.clear();
+          }};
 }
 
 bool SpacecraftPipeline::prepareNextBlock() { return rate_ && deconvolver(*rate_).prepareNextBlock(); }
@@ -269,9 +263,7 @@ void SpacecraftPipeline::setLatency(calibration::DeconvolverLatency latency, Pip
     if (d) d->setLatency(latency);
   if (latency == calibration::DeconvolverLatency::kLow && rate_) {
     cal_.clear();
-    out_ = &out;
-    deconvolver(*rate_).process({}, cal_);
-    out_ = nullptr;
+    deconvolver(*rate_).process({}, deconvolverOutput(out));
     emit(cal_, out);
   }
 }

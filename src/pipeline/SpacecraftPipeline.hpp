@@ -128,7 +128,8 @@ class SpacecraftPipeline {
                  const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis);
   void output(CalibratedSample&& s, PipelineOutput& out);  // append, count, hand a full chunk to sink_
   calibration::StreamingDeconvolver& deconvolver(core::BitRate r);
-  void connectSink(calibration::StreamingDeconvolver& d);
+  // The deconvolver output of one call: into cal_, full chunks on through emit() to `out`.
+  calibration::DeconvolverOutput deconvolverOutput(PipelineOutput& out);
 
   PipelineConfig config_;
   RateCalibrations calibrations_;
@@ -155,7 +156,6 @@ class SpacecraftPipeline {
   std::vector<calibration::CalInputSample> in_;    // scratch
   std::vector<calibration::CalOutputSample> cal_;  // scratch
   std::size_t chunkSamples_ = 0;                   // setOutputChunk: 0 = no sink
-  PipelineOutput* out_ = nullptr;                  // where the deconvolver sink emits (during a call)
   std::function<void(PipelineOutput&)> sink_;      // setOutputChunk
 };
 

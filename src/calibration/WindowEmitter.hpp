@@ -1,0 +1,52 @@
+// The streaming deconvolver's window fit and output: from one window's sums to its Nshift samples.
+#pragma once
+
+#include <array>
+#include <complex>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "calibration/CalSample.hpp"
+#include "calibration/SpinToneTracker.hpp"
+#include "calibration/WindowValues.hpp"
+
+namespace staff::calibration {
+
+class Calibration;
+class SampleHistory;
+
+// Window k's fit (paper Sect. 6.3.2 step 3, solveWindowFit on the window's sums) and its output
+// samples n = k Nshift + q (paper Sect. 6.4: the kept positions of the sliding window):
+//   y_c(n) = a(c Nshift + q) - theta_c . p(c Nshift + q, .)  [- the tracked tone's slope term]
+// with the spin tone (Calibration::spinTone, or the SpinToneTracker's when tone tracking is on)
+// and the flags: the input sample's, the fit's, kEdge (window past a segment end),
+// kFlaggedInWindow (a bad input sample in the window) and kSpinToneChanging. Holds alpha at the
+// last spin period (recomputed when the period changes) and the tracker's window history (null
+// when neither tone tracking nor the tone-change flag is on). Windows in increasing k within a
+// segment; reset() between segments. Not thread-safe.
+class WindowEmitter {
+ public:
+  explicit WindowEmitter(const Calibration& calibration);
+  ~WindowEmitter();
+  WindowEmitter(const WindowEmitter&) = delete;
+  WindowEmitter& operator=(const WindowEmitter&) = delete;
+
+  void reset();  // a new segment
+  // Appends window k's output samples (those before history.length()) to `out`.
+  void emit(std::int64_t k, const WindowValues& wv, const SampleHistory& history,
+            std::vector<CalOutputSample>& out);
+
+ private:
+  const Calibration& calibration_;
+  int nb_ = 0;                     // fit basis size: 3 spin tone, 1 mean, 0 none
+  double alphaPeriod_ = kUnknown;  // spin period alphaAtSpin_ was evaluated at
+  std::array<std::complex<double>, 3> alphaAtSpin_{};  // alpha(c, 1/alphaPeriod_) per component
+  // The spin tone's slope from window to window (params.toneTracking, toneChangeFlagNtPerS); null
+  // when neither is on (caa, themis).
+  std::unique_ptr<SpinToneTracker> tracker_;
+  std::vector<std::complex<double>>
+      toneTerms_;  // the tracker's output terms of the window emitted, 3 Nshift
+};
+
+}  // namespace staff::calibration
