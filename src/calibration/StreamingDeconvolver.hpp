@@ -36,7 +36,8 @@ struct WindowValues;
 // prunes the history. Latency: Nkern - 1 - (Nkern/2 - Nshift/2) samples behind the newest input
 // (plus one FFT block in kThroughput). Not thread-safe; one per spacecraft stream. kThroughput
 // output is bit-identical whatever the chunking; kLow output depends on the chunking only through
-// the direct/FFT choice and block sizes (rounding, about 1e-13 of the rms).
+// the direct/FFT choice and block sizes (FFT rounding: a few 1e-14 of the rms on the test streams,
+// docs/calibration.md 4).
 class StreamingDeconvolver {
  public:
   // Throws core::ConfigError when options.validate() does.

@@ -39,7 +39,7 @@ constexpr int blockRows(int d) {
 // Distance in doubles between two rows of an FFT block: at least `windows`, and 8 (one 64-byte
 // line) past a multiple of 512 doubles (4 KiB). A window's gather reads one value of every row;
 // rows a multiple of 4 KiB apart (plus a few octets, as 513 or 6145 windows gave) fall in one L1
-// set and evicted each other at every window (perf: 85 % of loadWindow on that load).
+// set and evicted each other at every window (perf: 85 % of the gather on that load).
 constexpr std::size_t rowStride(int windows) {
   const std::size_t w = static_cast<std::size_t>(windows);
   return w <= 8 ? 8 : (w - 8 + 511) / 512 * 512 + 8;
