@@ -174,8 +174,8 @@ BlockSequences blockSequences(const SampleHistory& h) {
 // before the next: one m/2+1 spectrum per engine instead of 21 (2.6 MiB less per CAA HBR
 // deconvolver). interior: every sample the block reads is in the segment, valid and phased; then
 // the masked sequences equal the plain ones and the correlations with a constant 1 are kernel sums
-// (filled in by load). About 80 lines: one list of every sequence and kernel pair, kept together so
-// that the three block kinds cannot disagree on the order (which fixes the output bits).
+// (filled in by load). One list of every sequence and kernel pair, shared by the three block kinds
+// so that they cannot disagree on the order (which fixes the output bits).
 template <class Engine, class Transform, class Corr>
 void forEachBlockCorrelation(const Engine& e, const BlockSequences& s, int nb, int d, bool fitSums,
                              bool interior, Transform&& transform, Corr&& corr) {

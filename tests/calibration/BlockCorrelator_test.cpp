@@ -43,7 +43,8 @@ Setup setup(core::BitRate rate, int nshift, std::vector<int> flagged) {
 // ||x||_2 <= sqrt(span) max|x| over the block (volts, or 1 for cos, sin and the mask) and ||k||_2
 // the largest kernel norm (g or the fit weight u); 8 covers the transforms, the fold and the sum
 // of two parts in a prepared block.
-double tolerance(const Calibration& cal, const std::vector<CalInputSample>& in, int m, std::int64_t span) {
+double tolerance(const Calibration& cal, const std::vector<CalInputSample>& in, int m,
+                 std::int64_t span) {
   double kmax = 0.0;
   auto norm = [](const std::vector<double>& k) {
     double s = 0.0;
@@ -57,11 +58,13 @@ double tolerance(const Calibration& cal, const std::vector<CalInputSample>& in, 
   for (const auto& s : in)
     for (double v : s.volts) xmax = std::max(xmax, std::abs(v));
   const double eps = std::numeric_limits<double>::epsilon();
-  return 8.0 * eps * std::log2(static_cast<double>(m)) * std::sqrt(static_cast<double>(span)) * xmax * kmax;
+  return 8.0 * eps * std::log2(static_cast<double>(m)) * std::sqrt(static_cast<double>(span)) *
+         xmax * kmax;
 }
 
-void expectWindowsEqualDirect(const BlockCorrelator& b, const Calibration& cal, const SampleHistory& h, int nb,
-                              std::int64_t k0, int count, double tol, const std::string& what) {
+void expectWindowsEqualDirect(const BlockCorrelator& b, const Calibration& cal,
+                              const SampleHistory& h, int nb, std::int64_t k0, int count,
+                              double tol, const std::string& what) {
   WindowValues fast(cal.params().nshift), ref(cal.params().nshift);
   const int d = cal.params().nshift;
   for (int w = 0; w < count; ++w) {
@@ -71,9 +74,11 @@ void expectWindowsEqualDirect(const BlockCorrelator& b, const Calibration& cal, 
       ASSERT_NEAR(fast.v[static_cast<std::size_t>(r)], ref.v[static_cast<std::size_t>(r)], tol)
           << what << " window " << k0 + w << " row " << r;
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) ASSERT_NEAR(fast.sums.gram(i, j), ref.sums.gram(i, j), tol) << what;
+      for (int j = 0; j < 3; ++j)
+        ASSERT_NEAR(fast.sums.gram(i, j), ref.sums.gram(i, j), tol) << what;
     for (int c = 0; c < 3; ++c)
-      for (int j = 0; j < 3; ++j) ASSERT_NEAR(fast.sums.moments[c](j), ref.sums.moments[c](j), tol) << what;
+      for (int j = 0; j < 3; ++j)
+        ASSERT_NEAR(fast.sums.moments[c](j), ref.sums.moments[c](j), tol) << what;
     ASSERT_EQ(fast.sums.validCount, ref.sums.validCount) << what;
     ASSERT_EQ(fast.sums.phaseCount, ref.sums.phaseCount) << what;
   }
@@ -89,7 +94,8 @@ TEST(BlockCorrelator, FullAndSmallBlocksEqualDirectWindows) {
     DeconvolverOptions o;
     BlockCorrelator b(cal, o, s.nb, true);
     const std::string what = "nshift " + std::to_string(nshift);
-    const double tol = tolerance(cal, s.in, b.fftSize(), static_cast<std::int64_t>(b.blockWindows()) * nshift + n);
+    const double tol =
+        tolerance(cal, s.in, b.fftSize(), static_cast<std::int64_t>(b.blockWindows()) * nshift + n);
     // A full block from the segment start (edge windows), one over the flagged samples, an interior
     // small block (a live packet's) and a block reaching past the received samples.
     b.compute(h, 0, b.blockWindows());
@@ -115,15 +121,18 @@ TEST(BlockCorrelator, PreparedBlocksEqualDirectWindows) {
     BlockCorrelator b(cal, DeconvolverOptions{}, s.nb, true);
     ASSERT_TRUE(b.hasPreparedEngines());
     const std::string what = "nshift " + std::to_string(nshift);
-    const double tol = tolerance(cal, s.in, b.fftSize(), static_cast<std::int64_t>(b.blockWindows()) * d + n);
+    const double tol =
+        tolerance(cal, s.in, b.fftSize(), static_cast<std::int64_t>(b.blockWindows()) * d + n);
     SampleHistory h;
     std::size_t received = 0;
     std::uint64_t prepared = 0;
-    for (std::size_t packet : {std::size_t{2 * static_cast<std::size_t>(n)}, std::size_t{450}, std::size_t{300},
-                               std::size_t{451}, std::size_t{449}, std::size_t{200}}) {
+    for (std::size_t packet :
+         {std::size_t{2 * static_cast<std::size_t>(n)}, std::size_t{450}, std::size_t{300},
+          std::size_t{451}, std::size_t{449}, std::size_t{200}}) {
       // The first incomplete window after `received` samples (what a kLow deconvolver left).
       const std::int64_t length = h.length();
-      const std::int64_t k0 = length - n + p.firstKept() < 0 ? 0 : (length - n + p.firstKept()) / d + 1;
+      const std::int64_t k0 =
+          length - n + p.firstKept() < 0 ? 0 : (length - n + p.firstKept()) / d + 1;
       const bool ready = b.prepare(h, k0);
       h.append(std::span(s.in).subspan(received, packet));
       received += packet;
@@ -132,7 +141,8 @@ TEST(BlockCorrelator, PreparedBlocksEqualDirectWindows) {
       if (!ready || count <= 0) continue;
       ASSERT_TRUE(b.computePrepared(h, k0, count)) << what << " after " << received;
       ++prepared;
-      expectWindowsEqualDirect(b, cal, h, s.nb, k0, count, tol, what + " prepared after " + std::to_string(received));
+      expectWindowsEqualDirect(b, cal, h, s.nb, k0, count, tol,
+                               what + " prepared after " + std::to_string(received));
       ASSERT_FALSE(b.computePrepared(h, k0, count)) << "a prepared part is used once";
     }
     EXPECT_EQ(b.preparedBlocks(), prepared) << what;

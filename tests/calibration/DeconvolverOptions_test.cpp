@@ -52,7 +52,8 @@ TEST(DeconvolverOptions, ValidateNamesTheBadField) {
 
 TEST(DeconvolverOptions, TheDeconvolverRejectsBadOptionsWithAConfigError) {
   const auto rate = core::BitRate::kNbr;
-  const auto cal = testing::makeCalibration(CalibrationParams::caa(rate), rate, testing::modelFor(rate));
+  const auto cal =
+      testing::makeCalibration(CalibrationParams::caa(rate), rate, testing::modelFor(rate));
   DeconvolverOptions o;
   o.fftSizeFactor = 32;
   EXPECT_THROW(StreamingDeconvolver(cal, o), core::ConfigError);
@@ -76,7 +77,8 @@ TEST(DeconvolverOutput, HandsOnFullChunksBitIdentically) {
   constexpr std::size_t kChunk = 1000;
   const auto handOn = [&](std::vector<CalOutputSample>& v) {
     EXPECT_GE(v.size(), kChunk);
-    EXPECT_LT(v.size(), kChunk + static_cast<std::size_t>(p.nshift));  // one window past the chunk at most
+    EXPECT_LT(v.size(),
+              kChunk + static_cast<std::size_t>(p.nshift));  // one window past the chunk at most
     got.insert(got.end(), v.begin(), v.end());
     v.clear();
     ++handOns;

@@ -48,8 +48,10 @@ TEST(OverlapSaveCorrelator, EqualsDirectCorrelationAtEveryDecimatedLag) {
     for (int t = 0; t < count; ++t) {
       long double ref = 0;
       for (int j = 0; j < sz.taps; ++j)
-        ref += static_cast<long double>(k[static_cast<std::size_t>(j)]) * x[static_cast<std::size_t>(t * sz.d + j)];
-      worst = std::max(worst, std::abs(got[static_cast<std::size_t>(t)] - static_cast<double>(ref)));
+        ref += static_cast<long double>(k[static_cast<std::size_t>(j)]) *
+               x[static_cast<std::size_t>(t * sz.d + j)];
+      worst =
+          std::max(worst, std::abs(got[static_cast<std::size_t>(t)] - static_cast<double>(ref)));
       typical = std::max(typical, std::abs(static_cast<double>(ref)));
     }
     EXPECT_LE(worst, tol) << "m " << sz.m << " d " << sz.d;
@@ -59,7 +61,8 @@ TEST(OverlapSaveCorrelator, EqualsDirectCorrelationAtEveryDecimatedLag) {
     std::vector<double> sub(static_cast<std::size_t>(part));
     c.correlate(c.spectrum(), ks, first, part, sub.data());
     for (int t = 0; t < part; ++t)
-      ASSERT_EQ(sub[static_cast<std::size_t>(t)], got[static_cast<std::size_t>(first + t)]) << "m " << sz.m;
+      ASSERT_EQ(sub[static_cast<std::size_t>(t)], got[static_cast<std::size_t>(first + t)])
+          << "m " << sz.m;
   }
 }
 

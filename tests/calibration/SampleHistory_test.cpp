@@ -27,7 +27,8 @@ std::vector<CalInputSample> randomSamples(std::size_t n, unsigned seed) {
 struct Counts {
   std::int64_t valid = 0, phased = 0, bad = 0;
 };
-Counts bruteCounts(const std::vector<CalInputSample>& v, std::int64_t length, std::int64_t a, std::int64_t b) {
+Counts bruteCounts(const std::vector<CalInputSample>& v, std::int64_t length, std::int64_t a,
+                   std::int64_t b) {
   Counts c;
   for (std::int64_t i = std::max<std::int64_t>(a, 0); i < std::min(b, length); ++i) {
     const auto& s = v[static_cast<std::size_t>(i)];
@@ -56,7 +57,8 @@ TEST(SampleHistory, ValuesAndCountsSurviveChunkedAppendsAndDrops) {
       for (std::int64_t s = h.base(); s < h.length(); s += 37) {
         const auto& ref = in[static_cast<std::size_t>(s)];
         const std::size_t x = h.at(s);
-        for (int c = 0; c < 3; ++c) ASSERT_EQ(h.volts(c)[x], ref.volts[static_cast<std::size_t>(c)]);
+        for (int c = 0; c < 3; ++c)
+          ASSERT_EQ(h.volts(c)[x], ref.volts[static_cast<std::size_t>(c)]);
         ASSERT_EQ(h.flags()[x], ref.flags);
         ASSERT_EQ(h.valid()[x], (ref.flags & core::kBadInputMask) ? 0.0 : 1.0);
         if (std::isfinite(ref.fitPhaseRad)) {

@@ -39,7 +39,8 @@ TEST(WindowEmitter, OutputsTheFittedWindowWithItsFlags) {
     const std::size_t before = out.size();
     e.emit(k, wv, h, out);
     const std::int64_t s0 = cal->windowStart(k);
-    const std::size_t expected = static_cast<std::size_t>(std::min<std::int64_t>(d, h.length() - k * d));
+    const std::size_t expected =
+        static_cast<std::size_t>(std::min<std::int64_t>(d, h.length() - k * d));
     ASSERT_EQ(out.size() - before, expected) << "window " << k;
     const double period = h.period()[h.at(std::clamp<std::int64_t>(s0 + n / 2, 0, h.length() - 1))];
     const WindowFit fit = solveWindowFit(wv.sums, p.fit, period, cal->sampleRateHz());
