@@ -5,9 +5,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 
 #include "support/TestSupport.hpp"
 
@@ -39,18 +39,52 @@ ProcRun run(const TempDir& dir, const std::string& name, const std::vector<std::
   return r;
 }
 
-const std::regex kVersion(
-    R"(^(staff|staffd) \d+\.\d+\.\d+ \(git ([0-9a-f]{12}(-dirty)?|unknown)\)\n$)");
+// "staff|staffd X.Y.Z (git <12 hex>[-dirty]|unknown)\n", checked by hand: std::regex trips GCC 12's
+// -Wmaybe-uninitialized inside <regex> in the ASan build (-Werror).
+bool digitsThen(const std::string& s, std::size_t& i, char end) {
+  const std::size_t start = i;
+  while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i]))) ++i;
+  return i > start && i < s.size() && s[i++] == end;
+}
+
+bool isVersionLine(const std::string& s) {
+  std::size_t i = 0;
+  if (s.starts_with("staffd "))
+    i = 7;
+  else if (s.starts_with("staff "))
+    i = 6;
+  else
+    return false;
+  if (!digitsThen(s, i, '.') || !digitsThen(s, i, '.') || !digitsThen(s, i, ' ')) return false;
+  std::string rest = s.substr(i);
+  if (rest == "(git unknown)\n") return true;
+  if (!rest.starts_with("(git ") || rest.size() < 5 + 12 + 2) return false;
+  for (std::size_t k = 5; k < 17; ++k)
+    if (!std::isxdigit(static_cast<unsigned char>(rest[k])) ||
+        std::isupper(static_cast<unsigned char>(rest[k])))
+      return false;
+  rest = rest.substr(17);
+  return rest == ")\n" || rest == "-dirty)\n";
+}
+
+// The decimal number right after `key` in s, or "" when key is absent or not followed by digits.
+std::string numberAfter(const std::string& s, const std::string& key) {
+  const auto at = s.find(key);
+  if (at == std::string::npos) return "";
+  std::size_t i = at + key.size(), j = i;
+  while (j < s.size() && std::isdigit(static_cast<unsigned char>(s[j]))) ++j;
+  return s.substr(i, j - i);
+}
 
 TEST(Versions, StaffAndStaffdPrintTheVersionAndTheCommit) {
   TempDir dir;
   const ProcRun s = run(dir, "s", {STAFF_CLI, "--version"});
   EXPECT_EQ(s.status, 0) << s.err;
-  EXPECT_TRUE(std::regex_match(s.out, kVersion)) << s.out;
+  EXPECT_TRUE(isVersionLine(s.out)) << s.out;
   EXPECT_TRUE(s.out.starts_with("staff ")) << s.out;
   const ProcRun d = run(dir, "d", {STAFFD_BIN, "--version"});
   EXPECT_EQ(d.status, 0) << d.err;
-  EXPECT_TRUE(std::regex_match(d.out, kVersion)) << d.out;
+  EXPECT_TRUE(isVersionLine(d.out)) << d.out;
   EXPECT_TRUE(d.out.starts_with("staffd ")) << d.out;
 }
 
@@ -96,13 +130,13 @@ TEST(ReplayPorts, UnconfiguredOutputAndMetricsTakeFreePortsConfiguredOnesAreKept
                        "free loopback ports"),
             std::string::npos)
       << a.err;
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(
-      a.err, m, std::regex(R"(publishing on tcp://127\.0\.0\.1:(\d+), metrics on port (\d+))")))
-      << a.err;
-  EXPECT_NE(m[1].str(), "5556");
-  EXPECT_NE(m[2].str(), "9464");
-  EXPECT_NE(m[2].str(), "0");
+  const std::string outPort = numberAfter(a.err, "publishing on tcp://127.0.0.1:");
+  const std::string metricsPort = numberAfter(a.err, ", metrics on port ");
+  ASSERT_FALSE(outPort.empty()) << a.err;
+  ASSERT_FALSE(metricsPort.empty()) << a.err;
+  EXPECT_NE(outPort, "5556");
+  EXPECT_NE(metricsPort, "9464");
+  EXPECT_NE(metricsPort, "0");
 
   const std::string cfg = dir.file("out.textproto");
   std::ofstream(cfg) << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR
