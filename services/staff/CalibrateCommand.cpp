@@ -441,6 +441,12 @@ int calibratePackets(int argc, char** argv, const Args& args, const std::string&
   std::fprintf(stderr, "%s\n", summary.str().c_str());
   const std::uint64_t valid = c.accepted[0] + c.accepted[1] + c.accepted[2] + c.accepted[3];
   const bool input = rawInputAcceptable("calibrate", file, reader, valid, policy);
+  if (!input) {
+    // Refused input leaves no product behind that could pass for a calibration of it.
+    for (const char* name : {"out", "dc-out"})
+      if (auto path = args.option(name); path && std::filesystem::remove(*path))
+        std::fprintf(stderr, "staff calibrate: %s removed (refused input)\n", path->c_str());
+  }
   return input && !reader.inputError() ? 0 : 1;
 }
 
