@@ -187,7 +187,30 @@ class CdfFile final : public ArchiveFile {
 
   void close(const std::vector<Attribute>& moreGlobals) override {
     for (const Attribute& a : moreGlobals) globals_.push_back(a);
-    // Per variable: CPR, the VXR chain, then the zVDRs (linked) after all of them.
+    writeIndexes();
+    const std::int64_t zvdrHead = writeVariableDescriptors();
+    const std::vector<Attr> attrs = collectAttributes();
+    const std::int64_t adrHead = writeAttributes(attrs);
+    writeFileDescriptors(zvdrHead, adrHead, attrs.size());
+    std::FILE* f = file_.release();
+    if (std::fclose(f) != 0) fail("close");
+  }
+
+ private:
+  // Attributes: the global ones first, then each variable attribute name once (CDF attribute
+  // names are one namespace), its entries one per variable that has it.
+  struct Entry {
+    std::int32_t num = 0;  // gEntry number, or the zVariable number
+    const AttrValue* value = nullptr;
+  };
+  struct Attr {
+    std::string name;
+    std::int32_t scope = kGlobalScope;
+    std::vector<Entry> entries;
+  };
+
+  // Per variable: CPR, the VXR chain, then the zVDRs (linked) after all of them.
+  void writeIndexes() {
     for (Var& v : vars_) {
       if (v.compressed) {
         v.cpr = end_;
@@ -211,6 +234,10 @@ class CdfFile final : public ArchiveFile {
         write(f.bytes());
       }
     }
+  }
+
+  // The zVDRs, linked; returns the offset of the first (0 without variables).
+  std::int64_t writeVariableDescriptors() {
     const std::int64_t zvdrHead = vars_.empty() ? 0 : end_;
     for (std::size_t k = 0; k < vars_.size(); ++k) {
       const Var& v = vars_[k];
@@ -240,17 +267,10 @@ class CdfFile final : public ArchiveFile {
       for (std::size_t d = 0; d < v.dims.size(); ++d) f.i32(-1);  // DimVarys: VARY
       write(f.bytes());
     }
-    // Attributes: the global ones first, then each variable attribute name once (CDF attribute
-    // names are one namespace), its entries one per variable that has it.
-    struct Entry {
-      std::int32_t num = 0;  // gEntry number, or the zVariable number
-      const AttrValue* value = nullptr;
-    };
-    struct Attr {
-      std::string name;
-      std::int32_t scope = kGlobalScope;
-      std::vector<Entry> entries;
-    };
+    return zvdrHead;
+  }
+
+  std::vector<Attr> collectAttributes() const {
     std::vector<Attr> attrs;
     std::map<std::string, std::size_t> byName;
     for (const Attribute& a : globals_) {
@@ -271,6 +291,11 @@ class CdfFile final : public ArchiveFile {
         attrs[it->second].entries.push_back({static_cast<std::int32_t>(k), &a.value});
       }
     }
+    return attrs;
+  }
+
+  // The ADRs, each followed by its AEDRs; returns the offset of the first ADR.
+  std::int64_t writeAttributes(const std::vector<Attr>& attrs) {
     const std::int64_t adrHead = attrs.empty() ? 0 : end_;
     for (std::size_t i = 0; i < attrs.size(); ++i) {
       const Attr& a = attrs[i];
@@ -317,7 +342,11 @@ class CdfFile final : public ArchiveFile {
         write(e.bytes());
       }
     }
-    // The descriptors at the start of the file.
+    return adrHead;
+  }
+
+  // The CDR and GDR at the start of the file, now that every offset is known.
+  void writeFileDescriptors(std::int64_t zvdrHead, std::int64_t adrHead, std::size_t nAttrs) {
     Fields cdr = Fields::record(kCdrSize, kCdr);
     std::string copyright =
         "Common Data Format (CDF)\nwritten by STAFF-SC staff_products from the CDF Internal "
@@ -340,7 +369,7 @@ class CdfFile final : public ArchiveFile {
         .i64(adrHead)
         .i64(end_)
         .i32(0)  // NrVars
-        .i32(static_cast<std::int32_t>(attrs.size()))
+        .i32(static_cast<std::int32_t>(nAttrs))
         .i32(-1)  // rMaxRec
         .i32(0)   // rNumDims
         .i32(static_cast<std::int32_t>(vars_.size()))
@@ -355,11 +384,8 @@ class CdfFile final : public ArchiveFile {
     if (std::fwrite(cdr.bytes().data(), 1, cdr.bytes().size(), file_.get()) != cdr.bytes().size() ||
         std::fwrite(gdr.bytes().data(), 1, gdr.bytes().size(), file_.get()) != gdr.bytes().size())
       fail("write");
-    std::FILE* f = file_.release();
-    if (std::fclose(f) != 0) fail("close");
   }
 
- private:
   struct IndexEntry {
     std::int32_t first = 0, last = 0;  // record numbers
     std::int64_t offset = 0;           // of the VVR or CVVR

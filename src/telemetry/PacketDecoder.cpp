@@ -147,90 +147,101 @@ std::optional<RejectReason> checkFraming(std::span<const std::uint8_t> bytes) {
 DecodeStatus PacketDecoder::decode(std::span<const std::uint8_t> bytes) {
   if (const auto framing = checkFraming(bytes)) return reject(*framing);
   const PrimaryHeader h = parsePrimaryHeader(bytes.data());
-  const std::size_t crcAt = bytes.size() - kCrcSize;
-
   const auto entry = map_.find(h.apid);
   if (!entry) return reject(RejectReason::kApid);
   const std::uint8_t* d = bytes.data() + kPrimaryHeaderSize;  // packet data field
-  const core::CucTime cuc = readCuc(d);
   const std::uint8_t kindOctet = d[6];
   const std::uint8_t sc = d[7];
   if (kindOctet != static_cast<std::uint8_t>(entry->kind)) return reject(RejectReason::kKind);
   if (sc < 1 || sc > 4 || sc != entry->spacecraft) return reject(RejectReason::kSpacecraft);
-
+  const Common common{h, readCuc(d), sc};
   switch (entry->kind) {
-    case PacketKind::kSunPulse: {
-      if (bytes.size() != kSunPulsePacketSize) return reject(RejectReason::kLength);
-      sunPulse_.header = h;
-      sunPulse_.cuc = cuc;
-      sunPulse_.time = core::cucToTt2000(cuc);
-      sunPulse_.spacecraft = sc;
-      sunPulse_.spinPeriodUs = readBe32(d + 8);
-      if (sunPulse_.spinPeriodUs == 0) return reject(RejectReason::kField);
-      return DecodeStatus{true, PacketKind::kSunPulse, RejectReason::kCrc, false};
-    }
-    case PacketKind::kAttitude: {
-      if (bytes.size() != kAttitudePacketSize) return reject(RejectReason::kLength);
-      const double ra = readBeDouble(d + 8);
-      const double dec = readBeDouble(d + 16);
-      if (!std::isfinite(ra) || !std::isfinite(dec) || dec < -90.0 || dec > 90.0)
-        return reject(RejectReason::kField);
-      attitude_.header = h;
-      attitude_.cuc = cuc;
-      attitude_.time = core::cucToTt2000(cuc);
-      attitude_.spacecraft = sc;
-      attitude_.raDeg = ra;
-      attitude_.decDeg = dec;
-      return DecodeStatus{true, PacketKind::kAttitude, RejectReason::kCrc, false};
-    }
-    case PacketKind::kScience: {
-      if (bytes.size() < kScienceFixedSize) return reject(RejectReason::kLength);
-      const std::uint8_t rate = d[8];
-      const std::uint8_t comp = d[9];
-      const std::uint8_t shift = d[10];
-      const int n = readBe16(d + 11);
-      if (rate > 1 || comp > 2) return reject(RejectReason::kField);
-      if (comp == 1 ? (shift < 1 || shift > 4) : shift != 0) return reject(RejectReason::kField);
-      if (n < 1 || n > kMaxSamplesPerPacket) return reject(RejectReason::kCountRange);
-      const auto c = static_cast<Compression>(comp);
-      const std::span<const std::uint8_t> blocks(d + 13, crcAt - kPrimaryHeaderSize - 13);
-      DecodeStatus st = decodeScienceBlocks(blocks, c, shift, n, science_);
-      if (!st.ok) return st;
-      science_.header = h;
-      science_.cuc = cuc;
-      science_.t0 = core::cucToTt2000(cuc);
-      science_.spacecraft = sc;
-      science_.rate = static_cast<BitRate>(rate);
-      science_.compression = c;
-      science_.shift = shift;
-      science_.n = static_cast<std::uint16_t>(n);
-      return st;
-    }
-    case PacketKind::kFgm: {
-      if (bytes.size() < kFgmFixedSize) return reject(RejectReason::kLength);
-      const std::uint32_t period = readBe32(d + 8);
-      const int n = readBe16(d + 12);
-      if (period == 0) return reject(RejectReason::kField);
-      if (n < 1 || n > kMaxFgmVectorsPerPacket) return reject(RejectReason::kCountRange);
-      if (crcAt - kPrimaryHeaderSize - 14 != 12 * static_cast<std::size_t>(n))
-        return reject(RejectReason::kBlockLength);
-      fgm_.header = h;
-      fgm_.cuc = cuc;
-      fgm_.time = core::cucToTt2000(cuc);
-      fgm_.spacecraft = sc;
-      fgm_.periodUs = period;
-      fgm_.n = static_cast<std::uint16_t>(n);
-      fgm_.b.resize(static_cast<std::size_t>(n));
-      fgm_.invalidVectors = 0;
-      const std::uint8_t* v = d + 14;
-      for (auto& x : fgm_.b) {
-        for (int c = 0; c < 3; ++c, v += 4) x[static_cast<std::size_t>(c)] = readBeFloat(v);
-        if (!FgmPacket::valid(x)) ++fgm_.invalidVectors;
-      }
-      return DecodeStatus{true, PacketKind::kFgm, RejectReason::kCrc, false};
-    }
+    case PacketKind::kSunPulse: return decodeSunPulse(bytes, common);
+    case PacketKind::kAttitude: return decodeAttitude(bytes, common);
+    case PacketKind::kScience: return decodeScience(bytes, common);
+    case PacketKind::kFgm: return decodeFgm(bytes, common);
   }
   return reject(RejectReason::kKind);
+}
+
+DecodeStatus PacketDecoder::decodeSunPulse(std::span<const std::uint8_t> bytes, const Common& c) {
+  if (bytes.size() != kSunPulsePacketSize) return reject(RejectReason::kLength);
+  const std::uint8_t* d = bytes.data() + kPrimaryHeaderSize;
+  sunPulse_.header = c.header;
+  sunPulse_.cuc = c.cuc;
+  sunPulse_.time = core::cucToTt2000(c.cuc);
+  sunPulse_.spacecraft = c.spacecraft;
+  sunPulse_.spinPeriodUs = readBe32(d + 8);
+  if (sunPulse_.spinPeriodUs == 0) return reject(RejectReason::kField);
+  return DecodeStatus{true, PacketKind::kSunPulse, RejectReason::kCrc, false};
+}
+
+DecodeStatus PacketDecoder::decodeAttitude(std::span<const std::uint8_t> bytes, const Common& c) {
+  if (bytes.size() != kAttitudePacketSize) return reject(RejectReason::kLength);
+  const std::uint8_t* d = bytes.data() + kPrimaryHeaderSize;
+  const double ra = readBeDouble(d + 8);
+  const double dec = readBeDouble(d + 16);
+  if (!std::isfinite(ra) || !std::isfinite(dec) || dec < -90.0 || dec > 90.0)
+    return reject(RejectReason::kField);
+  attitude_.header = c.header;
+  attitude_.cuc = c.cuc;
+  attitude_.time = core::cucToTt2000(c.cuc);
+  attitude_.spacecraft = c.spacecraft;
+  attitude_.raDeg = ra;
+  attitude_.decDeg = dec;
+  return DecodeStatus{true, PacketKind::kAttitude, RejectReason::kCrc, false};
+}
+
+DecodeStatus PacketDecoder::decodeScience(std::span<const std::uint8_t> bytes, const Common& c) {
+  if (bytes.size() < kScienceFixedSize) return reject(RejectReason::kLength);
+  const std::uint8_t* d = bytes.data() + kPrimaryHeaderSize;
+  const std::size_t crcAt = bytes.size() - kCrcSize;
+  const std::uint8_t rate = d[8];
+  const std::uint8_t comp = d[9];
+  const std::uint8_t shift = d[10];
+  const int n = readBe16(d + 11);
+  if (rate > 1 || comp > 2) return reject(RejectReason::kField);
+  if (comp == 1 ? (shift < 1 || shift > 4) : shift != 0) return reject(RejectReason::kField);
+  if (n < 1 || n > kMaxSamplesPerPacket) return reject(RejectReason::kCountRange);
+  const auto compression = static_cast<Compression>(comp);
+  const std::span<const std::uint8_t> blocks(d + 13, crcAt - kPrimaryHeaderSize - 13);
+  DecodeStatus st = decodeScienceBlocks(blocks, compression, shift, n, science_);
+  if (!st.ok) return st;
+  science_.header = c.header;
+  science_.cuc = c.cuc;
+  science_.t0 = core::cucToTt2000(c.cuc);
+  science_.spacecraft = c.spacecraft;
+  science_.rate = static_cast<BitRate>(rate);
+  science_.compression = compression;
+  science_.shift = shift;
+  science_.n = static_cast<std::uint16_t>(n);
+  return st;
+}
+
+DecodeStatus PacketDecoder::decodeFgm(std::span<const std::uint8_t> bytes, const Common& c) {
+  if (bytes.size() < kFgmFixedSize) return reject(RejectReason::kLength);
+  const std::uint8_t* d = bytes.data() + kPrimaryHeaderSize;
+  const std::size_t crcAt = bytes.size() - kCrcSize;
+  const std::uint32_t period = readBe32(d + 8);
+  const int n = readBe16(d + 12);
+  if (period == 0) return reject(RejectReason::kField);
+  if (n < 1 || n > kMaxFgmVectorsPerPacket) return reject(RejectReason::kCountRange);
+  if (crcAt - kPrimaryHeaderSize - 14 != 12 * static_cast<std::size_t>(n))
+    return reject(RejectReason::kBlockLength);
+  fgm_.header = c.header;
+  fgm_.cuc = c.cuc;
+  fgm_.time = core::cucToTt2000(c.cuc);
+  fgm_.spacecraft = c.spacecraft;
+  fgm_.periodUs = period;
+  fgm_.n = static_cast<std::uint16_t>(n);
+  fgm_.b.resize(static_cast<std::size_t>(n));
+  fgm_.invalidVectors = 0;
+  const std::uint8_t* v = d + 14;
+  for (auto& x : fgm_.b) {
+    for (int axis = 0; axis < 3; ++axis, v += 4) x[static_cast<std::size_t>(axis)] = readBeFloat(v);
+    if (!FgmPacket::valid(x)) ++fgm_.invalidVectors;
+  }
+  return DecodeStatus{true, PacketKind::kFgm, RejectReason::kCrc, false};
 }
 
 }  // namespace staff::telemetry

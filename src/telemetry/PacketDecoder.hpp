@@ -52,6 +52,18 @@ class PacketDecoder {
   const ApidMap& apidMap() const { return map_; }
 
  private:
+  // One per packet kind, called by decode() once framing, APID, kind octet and spacecraft are
+  // checked: `d` is the packet data field, `crcAt` the offset of the CRC in the packet.
+  struct Common {
+    PrimaryHeader header;
+    core::CucTime cuc;
+    std::uint8_t spacecraft;
+  };
+  DecodeStatus decodeSunPulse(std::span<const std::uint8_t> bytes, const Common& c);
+  DecodeStatus decodeAttitude(std::span<const std::uint8_t> bytes, const Common& c);
+  DecodeStatus decodeScience(std::span<const std::uint8_t> bytes, const Common& c);
+  DecodeStatus decodeFgm(std::span<const std::uint8_t> bytes, const Common& c);
+
   ApidMap map_;               // APID -> spacecraft and kind
   SciencePacket science_;     // last decoded science packet (vectors keep their capacity)
   SunPulsePacket sunPulse_;   // last decoded sun pulse
