@@ -175,14 +175,7 @@ int monitorsCommand(int argc, char** argv) {
   std::uint64_t otherSpacecraft = 0;
   auto feed = [&] {
     for (const auto& item : items) {
-      const int itemSc = std::visit(
-          [](const auto& x) -> int {
-            if constexpr (std::is_same_v<std::decay_t<decltype(x)>, telemetry::TrackedScience>)
-              return x.packet.spacecraft;
-            else
-              return x.spacecraft;
-          },
-          item);
+      const int itemSc = telemetry::itemSpacecraft(item);
       if (!sc) {
         sc = itemSc;
         open(itemSc);

@@ -1,6 +1,9 @@
-# staff_daemon: staffd's composition: ingest, decode, the spacecraft workers with their Protobuf
-# mapping (MessageBuilder), the status reporter, over the libraries below.
+# staff_daemon: staffd's composition: the run mode (live or replay policy), the ingest stage
+# (input threads, decode thread), the spacecraft workers with their Protobuf mapping
+# (MessageBuilder) and restart re-prime, the status reporter, over the libraries below.
 staff_add_library(daemon
-  SOURCES Daemon.cpp MessageBuilder.cpp TopicSequencer.cpp
+  SOURCES Daemon.cpp DaemonContext.cpp DaemonQueues.cpp IngestStage.cpp JournalReprime.cpp
+          LiveMode.cpp MessageBuilder.cpp ReplayMode.cpp SpacecraftWorker.cpp StatusReporter.cpp
+          TopicSequencer.cpp
   PUBLIC_DEPS staff::core staff::telemetry staff::calibration staff::pipeline staff::proto staff::config
               staff::ops staff::net staff::journal Threads::Threads)

@@ -29,6 +29,9 @@ struct DaemonOptions {
   std::function<void(int sc)> beforeWorkItem;
 };
 
+// Parts (src/daemon): RunMode (LiveMode / ReplayMode: every live/replay difference), IngestStage
+// (input and decode threads), SpacecraftWorker (one per spacecraft), StatusReporter, sharing a
+// DaemonContext.
 // Threads (docs/architecture.md):
 //   one input thread per packet source  -> raw queue (bounded)
 //   the decode thread: TelemetryFrontEnd, reorder timeout, routing -> a queue per spacecraft (bounded)

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <map>
 #include <span>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -16,6 +17,18 @@
 namespace staff::telemetry {
 
 using FrontEndItem = std::variant<TrackedScience, SunPulsePacket, AttitudePacket, FgmPacket>;
+
+// The spacecraft a front-end item belongs to.
+inline int itemSpacecraft(const FrontEndItem& item) {
+  return std::visit(
+      [](const auto& x) -> int {
+        if constexpr (std::is_same_v<std::decay_t<decltype(x)>, TrackedScience>)
+          return x.packet.spacecraft;
+        else
+          return x.spacecraft;
+      },
+      item);
+}
 
 struct FrontEndCounters {
   std::uint64_t packets = 0;                                   // packets offered

@@ -1,5 +1,5 @@
-// The live daemon's work per science packet, as one staffd worker does it (src/daemon/Daemon.cpp
-// workerLoop): SpacecraftPipeline::push of a one-second HBR packet in the kLow latency (every
+// The live daemon's work per science packet, as one staffd worker does it (src/daemon/
+// SpacecraftWorker.cpp): SpacecraftPipeline::push of a one-second HBR packet in kLow latency (every
 // complete window at once), and in the messages variants the Protobuf mapping by MessageBuilder with
 // the live block cut. This is the processing part of the daemon's latency metric (docs/performance.md,
 // "Latency"); queueing and the ZeroMQ send come on top.

@@ -1,4 +1,4 @@
-// libFuzzer target for the whole ingest path as staffd wires it (src/daemon/Daemon.cpp): bytes ->
+// libFuzzer target for the whole ingest path as staffd wires it (src/daemon/IngestStage.cpp): bytes ->
 // packets (RawFileReader framing as in --replay, or one packet per length field as live ZeroMQ
 // messages) -> TelemetryFrontEnd -> one SpacecraftPipeline per spacecraft -> calibrated samples.
 // Checked: no crash or sanitizer report; per spacecraft, every sample the front end released comes
