@@ -46,6 +46,77 @@ like CSV text ..."), ends inside a packet, or more than F of its octets are garb
                         flagged invalid (a NaN component)
 )";
 
+// One CSV row per FGM vector (--fgm-csv).
+void writeFgmRows(CsvWriter& csv, const telemetry::FgmPacket& p) {
+  for (int k = 0; k < p.n; ++k) {
+    const auto& b = p.b[static_cast<std::size_t>(k)];
+    csv.field(static_cast<unsigned>(p.header.apid))
+        .field(static_cast<unsigned>(p.header.sequenceCount))
+        .field(static_cast<unsigned>(p.spacecraft))
+        .field(static_cast<std::uint64_t>(p.periodUs))
+        .field(p.vectorTime(k))
+        .field(static_cast<double>(b[0]))
+        .field(static_cast<double>(b[1]))
+        .field(static_cast<double>(b[2]))
+        .field(telemetry::FgmPacket::valid(b) ? 1 : 0);
+    csv.endRow();
+  }
+}
+
+// One CSV row per science sample, in counts, with the segment the tracker gave it.
+void writeScienceRows(CsvWriter& csv, const telemetry::TrackedScience& t) {
+  const auto& p = t.packet;
+  const core::SampleClock clock(p.t0, core::sampleRateHz(p.rate));
+  for (int k = 0; k < p.n; ++k) {
+    csv.field(static_cast<unsigned>(p.header.apid))
+        .field(static_cast<unsigned>(p.header.sequenceCount))
+        .field(static_cast<unsigned>(p.spacecraft))
+        .field(static_cast<unsigned>(p.rate))
+        .field(static_cast<unsigned>(p.compression))
+        .field(static_cast<std::uint64_t>(t.segment))
+        .field(clock.timeNs(k))
+        .field(static_cast<unsigned>(p.counts[0][k]))
+        .field(static_cast<unsigned>(p.counts[1][k]))
+        .field(static_cast<unsigned>(p.counts[2][k]))
+        .field(static_cast<std::uint64_t>(p.flags[k]));
+    csv.endRow();
+  }
+}
+
+// The JSON summary on stderr: what was read, accepted and rejected, per reason.
+JsonObject decodeSummary(const std::string& path, const telemetry::FrontEndCounters& c,
+                         const telemetry::RawReadStats& rs) {
+  JsonObject rejected;
+  for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
+    rejected.add(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)), c.rejected[r]);
+  JsonObject accepted;
+  accepted.add("science", c.accepted[0])
+      .add("sun_pulse", c.accepted[1])
+      .add("attitude", c.accepted[2])
+      .add("fgm", c.accepted[3]);
+  JsonObject summary;
+  summary.add("file", path)
+      .add("bytes", rs.bytesRead)
+      .add("packets", c.packets)
+      .add("accepted", accepted)
+      .add("rejected", rejected)
+      .add("rejected_total", c.rejectedTotal())
+      .add("duplicates", c.rejected[static_cast<std::size_t>(telemetry::RejectReason::kDuplicate)])
+      .add("reordered", c.reordered)
+      .add("segments", c.segments)
+      .add("gaps", c.gaps)
+      .add("missing_samples", c.missingSamples)
+      .add("time_steps", c.timeSteps[0] + c.timeSteps[1] + c.timeSteps[2] + c.timeSteps[3])
+      .add("samples", c.samples)
+      .add("fgm_vectors", c.fgmVectors)
+      .add("fgm_invalid_vectors", c.fgmInvalidVectors)
+      .add("skipped_bytes", rs.skippedBytes)
+      .add("resyncs", rs.resyncs)
+      .add("truncated_tail_bytes", rs.truncatedTailBytes)
+      .add("nonzero_padding", c.nonzeroPadding);
+  return summary;
+}
+
 }  // namespace
 
 int decodeCommand(int argc, char** argv) {
@@ -80,42 +151,11 @@ int decodeCommand(int argc, char** argv) {
     fgmCsv->raw("apid,seq_count,sc,period_us,tt2000_ns,bx_nt,by_nt,bz_nt,valid\n");
   }
   std::vector<telemetry::FrontEndItem> items;
-  auto emitFgm = [&](const telemetry::FgmPacket& p) {
-    for (int k = 0; k < p.n; ++k) {
-      const auto& b = p.b[static_cast<std::size_t>(k)];
-      fgmCsv->field(static_cast<unsigned>(p.header.apid))
-          .field(static_cast<unsigned>(p.header.sequenceCount))
-          .field(static_cast<unsigned>(p.spacecraft))
-          .field(static_cast<std::uint64_t>(p.periodUs))
-          .field(p.vectorTime(k))
-          .field(static_cast<double>(b[0]))
-          .field(static_cast<double>(b[1]))
-          .field(static_cast<double>(b[2]))
-          .field(telemetry::FgmPacket::valid(b) ? 1 : 0);
-      fgmCsv->endRow();
-    }
-  };
   auto emit = [&](const std::vector<telemetry::FrontEndItem>& released) {
     for (const auto& item : released) {
-      if (const auto* f = std::get_if<telemetry::FgmPacket>(&item); f && fgmCsv) emitFgm(*f);
-      const auto* t = std::get_if<telemetry::TrackedScience>(&item);
-      if (!t) continue;
-      const auto& p = t->packet;
-      const core::SampleClock clock(p.t0, core::sampleRateHz(p.rate));
-      for (int k = 0; k < p.n; ++k) {
-        csv.field(static_cast<unsigned>(p.header.apid))
-            .field(static_cast<unsigned>(p.header.sequenceCount))
-            .field(static_cast<unsigned>(p.spacecraft))
-            .field(static_cast<unsigned>(p.rate))
-            .field(static_cast<unsigned>(p.compression))
-            .field(static_cast<std::uint64_t>(t->segment))
-            .field(clock.timeNs(k))
-            .field(static_cast<unsigned>(p.counts[0][k]))
-            .field(static_cast<unsigned>(p.counts[1][k]))
-            .field(static_cast<unsigned>(p.counts[2][k]))
-            .field(static_cast<std::uint64_t>(p.flags[k]));
-        csv.endRow();
-      }
+      if (const auto* f = std::get_if<telemetry::FgmPacket>(&item); f && fgmCsv)
+        writeFgmRows(*fgmCsv, *f);
+      if (const auto* t = std::get_if<telemetry::TrackedScience>(&item)) writeScienceRows(csv, *t);
     }
   };
   std::span<const std::uint8_t> packet;
@@ -132,35 +172,7 @@ int decodeCommand(int argc, char** argv) {
       csv.flush() && (!fgmCsv || (fgmCsv->flush() && std::fflush(fgmFile.get()) == 0));
 
   const auto& c = frontEnd.counters();
-  const auto& rs = reader.stats();
-  JsonObject rejected;
-  for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
-    rejected.add(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)), c.rejected[r]);
-  JsonObject accepted;
-  accepted.add("science", c.accepted[0])
-      .add("sun_pulse", c.accepted[1])
-      .add("attitude", c.accepted[2])
-      .add("fgm", c.accepted[3]);
-  JsonObject summary;
-  summary.add("file", path)
-      .add("bytes", rs.bytesRead)
-      .add("packets", c.packets)
-      .add("accepted", accepted)
-      .add("rejected", rejected)
-      .add("rejected_total", c.rejectedTotal())
-      .add("duplicates", c.rejected[static_cast<std::size_t>(telemetry::RejectReason::kDuplicate)])
-      .add("reordered", c.reordered)
-      .add("segments", c.segments)
-      .add("gaps", c.gaps)
-      .add("missing_samples", c.missingSamples)
-      .add("time_steps", c.timeSteps[0] + c.timeSteps[1] + c.timeSteps[2] + c.timeSteps[3])
-      .add("samples", c.samples)
-      .add("fgm_vectors", c.fgmVectors)
-      .add("fgm_invalid_vectors", c.fgmInvalidVectors)
-      .add("skipped_bytes", rs.skippedBytes)
-      .add("resyncs", rs.resyncs)
-      .add("truncated_tail_bytes", rs.truncatedTailBytes)
-      .add("nonzero_padding", c.nonzeroPadding);
+  const JsonObject summary = decodeSummary(path, c, reader.stats());
   std::fprintf(stderr, "%s\n", summary.str().c_str());
   if (reader.inputError()) {
     std::fprintf(stderr, "staff decode: read error on %s\n", path.c_str());

@@ -42,16 +42,8 @@ std::string fileName(const std::string& base, int index) {
   return index == 0 ? base : base + "." + std::to_string(index);
 }
 
-}  // namespace
-
-int recordCommand(int argc, char** argv) {
-  Args args(argc, argv, 2, {"help", "sub", "bind", "connect", "force"},
-            {"from", "out", "rotate-mb", "subscribe", "count"});
-  if (args.flag("help")) {
-    std::fputs(kHelp, stdout);
-    return 0;
-  }
-  if (!args.positionals().empty()) throw UsageError("unexpected argument '" + args.positionals()[0] + "'");
+// --from, --sub, --bind/--connect and --subscribe as the packet source's configuration.
+transport::ZmqSourceConfig sourceConfigFromArgs(const Args& args) {
   transport::ZmqSourceConfig config;
   config.endpoint = args.require("from");
   config.kind = args.flag("sub") ? transport::SocketKind::kSub : transport::SocketKind::kPull;
@@ -62,6 +54,40 @@ int recordCommand(int argc, char** argv) {
     if (!args.flag("sub")) throw UsageError("--subscribe needs --sub");
     config.subscribe = *p;
   }
+  return config;
+}
+
+// The JSON summary on stderr at the end of a recording.
+JsonObject recordSummary(const std::string& endpoint, const std::string& base, int fileIndex,
+                         std::uint64_t packets, std::uint64_t totalBytes,
+                         const transport::ZmqSourceStats& s) {
+  JsonObject summary;
+  summary.add("from", endpoint)
+      .add("first_file", base)
+      .add("last_file", fileName(base, fileIndex))
+      .add("files", fileIndex + 1)
+      .add("packets", packets)
+      .add("bytes", totalBytes)
+      .add("messages", s.messages)
+      .add("multipart_messages", s.multipartMessages)
+      .add("empty_messages", s.emptyPackets)
+      .add("connections", s.connections)
+      .add("disconnects", s.disconnects)
+      .add("stopped_by_signal", stopRequested());
+  return summary;
+}
+
+}  // namespace
+
+int recordCommand(int argc, char** argv) {
+  Args args(argc, argv, 2, {"help", "sub", "bind", "connect", "force"},
+            {"from", "out", "rotate-mb", "subscribe", "count"});
+  if (args.flag("help")) {
+    std::fputs(kHelp, stdout);
+    return 0;
+  }
+  if (!args.positionals().empty()) throw UsageError("unexpected argument '" + args.positionals()[0] + "'");
+  const transport::ZmqSourceConfig config = sourceConfigFromArgs(args);
   const std::string base = args.require("out");
   const double rotateMb = args.number("rotate-mb", 0.0);
   if (!(rotateMb >= 0.0) || !std::isfinite(rotateMb)) throw UsageError("--rotate-mb needs a size in MiB > 0");
@@ -120,20 +146,8 @@ int recordCommand(int argc, char** argv) {
   }
   if (writer && !writer->flush()) status = 1;
   writer.reset();
-  const auto s = source.stats();
-  JsonObject summary;
-  summary.add("from", source.endpoint())
-      .add("first_file", base)
-      .add("last_file", fileName(base, fileIndex))
-      .add("files", fileIndex + 1)
-      .add("packets", packets)
-      .add("bytes", totalBytes)
-      .add("messages", s.messages)
-      .add("multipart_messages", s.multipartMessages)
-      .add("empty_messages", s.emptyPackets)
-      .add("connections", s.connections)
-      .add("disconnects", s.disconnects)
-      .add("stopped_by_signal", stopRequested());
+  const JsonObject summary =
+      recordSummary(source.endpoint(), base, fileIndex, packets, totalBytes, source.stats());
   std::fprintf(stderr, "%s\n", summary.str().c_str());
   return status;
 }
