@@ -18,7 +18,7 @@ set -euo pipefail
 # Later issues add theirs to this list (and to that page).
 PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev clang-format
   libeigen3-dev libfftw3-dev liberfa-dev
   libzmq3-dev cppzmq-dev libprotobuf-dev protobuf-compiler prometheus-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -100,6 +100,77 @@ class HandshakeMonitor {
   int handshakes_ = 0;
 };
 
+// --speed, --start, --stop, --loop and --max-gap, validated.
+transport::ReplayOptions replayOptionsFromArgs(const Args& args) {
+  transport::ReplayOptions options;
+  if (auto s = args.option("speed")) options.speed = transport::parseReplaySpeed(*s);
+  if (auto s = args.option("start")) options.start = transport::parseTimeBound(*s, "--start");
+  if (auto s = args.option("stop")) options.stop = transport::parseTimeBound(*s, "--stop");
+  options.loop = args.flag("loop") ? transport::LoopMode::kLoop : transport::LoopMode::kOnce;
+  options.maxGapS = args.number("max-gap", 0.0);
+  options.validate();
+  return options;
+}
+
+// The progress lines on stderr (the source calls it at most once a second), unless --quiet.
+struct ProgressPrinter {
+  bool quiet;
+  std::chrono::steady_clock::time_point lastTime;
+  std::uint64_t lastPackets = 0;
+
+  void operator()(const transport::ReplayProgress& p) {
+    if (quiet || p.finished) return;
+    const auto now = std::chrono::steady_clock::now();
+    const double dt = std::chrono::duration<double>(now - lastTime).count();
+    const double rate = dt > 0 ? static_cast<double>(p.packets - lastPackets) / dt : 0.0;
+    lastTime = now;
+    lastPackets = p.packets;
+    std::fprintf(stderr,
+                 "staff replay: %5.1f%% %llu packets %.1f packets/s %llu octets skipped%s\n",
+                 100.0 * p.fraction(), static_cast<unsigned long long>(p.packets), rate,
+                 static_cast<unsigned long long>(p.skippedBytes),
+                 p.loops ? (" loop " + std::to_string(p.loops)).c_str() : "");
+  }
+};
+
+// The JSON summary on stderr at the end (without "delivered", which the caller adds).
+JsonObject replaySummary(const std::string& path, const std::string& endpoint, std::uint64_t sent,
+                         std::uint64_t bytes, double seconds,
+                         const transport::ReplayOptions& options,
+                         const transport::FileReplaySource& source) {
+  const auto p = source.progress();
+  const auto rs = source.readStats();
+  JsonObject summary;
+  summary.add("file", path)
+      .add("to", endpoint)
+      .add("packets", sent)
+      .add("bytes", bytes)
+      .add("out_of_bounds", p.outOfBounds)
+      .add("loops", p.loops)
+      .add("skipped_bytes", rs.skippedBytes)
+      .add("resyncs", rs.resyncs)
+      .add("truncated_tail_bytes", rs.truncatedTailBytes)
+      .add("seconds", seconds)
+      .add("packets_per_second", seconds > 0 ? static_cast<double>(sent) / seconds : 0.0)
+      .add("interrupted", stopRequested());
+  if (std::isfinite(options.speed)) summary.add("speed", options.speed);
+  else summary.add("speed", "max");
+  return summary;
+}
+
+// Connects (or with --bind binds) the PUSH socket, with the linger for unsent packets at close.
+bool attachPush(PushSocket& push, const std::string& endpoint, bool bind, int lingerMs) {
+  zmq_setsockopt(push.socket, ZMQ_LINGER, &lingerMs, sizeof lingerMs);
+  const int rc = bind ? zmq_bind(push.socket, endpoint.c_str())
+                      : zmq_connect(push.socket, endpoint.c_str());
+  if (rc != 0) {
+    std::fprintf(stderr, "staff replay: cannot %s %s: %s\n", bind ? "bind" : "connect",
+                 endpoint.c_str(), zmq_strerror(zmq_errno()));
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 int replayCommand(int argc, char** argv) {
@@ -112,47 +183,21 @@ int replayCommand(int argc, char** argv) {
   if (args.positionals().size() != 1) throw UsageError("give exactly one FILE");
   const std::string path = args.positionals()[0];
   const std::string endpoint = args.require("to");
-  transport::ReplayOptions options;
-  if (auto s = args.option("speed")) options.speed = transport::parseReplaySpeed(*s);
-  if (auto s = args.option("start")) options.start = transport::parseTimeBound(*s, "--start");
-  if (auto s = args.option("stop")) options.stop = transport::parseTimeBound(*s, "--stop");
-  options.loop = args.flag("loop") ? transport::LoopMode::kLoop : transport::LoopMode::kOnce;
-  options.maxGapS = args.number("max-gap", 0.0);
+  const transport::ReplayOptions options = replayOptionsFromArgs(args);
   const double lingerS = args.number("linger", 10.0);
   if (!(lingerS >= 0.0) || !std::isfinite(lingerS)) throw UsageError("--linger needs seconds >= 0");
-  options.validate();
   const telemetry::RawInputPolicy policy = rawInputPolicyFromArgs(args);
 
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  auto lastTime = t0;
-  std::uint64_t lastPackets = 0;
-  const bool quiet = args.flag("quiet");
-  auto onProgress = [&](const transport::ReplayProgress& p) {
-    if (quiet || p.finished) return;
-    const auto now = Clock::now();
-    const double dt = std::chrono::duration<double>(now - lastTime).count();
-    const double rate = dt > 0 ? static_cast<double>(p.packets - lastPackets) / dt : 0.0;
-    lastTime = now;
-    lastPackets = p.packets;
-    std::fprintf(stderr,
-                 "staff replay: %5.1f%% %llu packets %.1f packets/s %llu octets skipped%s\n",
-                 100.0 * p.fraction(), static_cast<unsigned long long>(p.packets), rate,
-                 static_cast<unsigned long long>(p.skippedBytes),
-                 p.loops ? (" loop " + std::to_string(p.loops)).c_str() : "");
-  };
+  ProgressPrinter printer{args.flag("quiet"), t0};
+  auto onProgress = [&printer](const transport::ReplayProgress& p) { printer(p); };
   transport::FileReplaySource source(path, options, onProgress);
 
   PushSocket push;
   HandshakeMonitor monitor(push.context.handle(), push.socket);
   const int linger = static_cast<int>(std::llround(lingerS * 1000.0));
-  zmq_setsockopt(push.socket, ZMQ_LINGER, &linger, sizeof linger);
-  const int rc = args.flag("bind") ? zmq_bind(push.socket, endpoint.c_str()) : zmq_connect(push.socket, endpoint.c_str());
-  if (rc != 0) {
-    std::fprintf(stderr, "staff replay: cannot %s %s: %s\n", args.flag("bind") ? "bind" : "connect",
-                 endpoint.c_str(), zmq_strerror(zmq_errno()));
-    return 1;
-  }
+  if (!attachPush(push, endpoint, args.flag("bind"), linger)) return 1;
   installStopSignals();
   // A read that waits (a FIFO without data) or skips (an endless input with no packet) is ended
   // by the source's own stop, which the signal flag cannot reach: this thread passes it on.
@@ -177,23 +222,7 @@ int replayCommand(int argc, char** argv) {
   finished.store(true);
   stopper.join();
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-  const auto p = source.progress();
-  const auto rs = source.readStats();
-  JsonObject summary;
-  summary.add("file", path)
-      .add("to", endpoint)
-      .add("packets", sent)
-      .add("bytes", bytes)
-      .add("out_of_bounds", p.outOfBounds)
-      .add("loops", p.loops)
-      .add("skipped_bytes", rs.skippedBytes)
-      .add("resyncs", rs.resyncs)
-      .add("truncated_tail_bytes", rs.truncatedTailBytes)
-      .add("seconds", seconds)
-      .add("packets_per_second", seconds > 0 ? static_cast<double>(sent) / seconds : 0.0)
-      .add("interrupted", stopRequested());
-  if (std::isfinite(options.speed)) summary.add("speed", options.speed);
-  else summary.add("speed", "max");
+  JsonObject summary = replaySummary(path, endpoint, sent, bytes, seconds, options, source);
   // Delivered at all? A receiver that completed a connection took the packets (PUSH tells no more);
   // none within the linger means every packet sent is dropped at the end.
   const bool delivered = sent == 0 || monitor.accepted(stopRequested() ? 0 : linger);
