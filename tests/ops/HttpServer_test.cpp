@@ -93,7 +93,10 @@ TEST(HttpServer, BadAddressesAreConfigErrorsAndABusyPortARuntimeError) {
 
 TEST(HttpServer, IdleTricklingAndOversizedRequestsAreCutWhileOthersAreServed) {
   HttpServerLimits limits;
-  limits.requestTimeout = 300ms;
+  // The timeout is long against the probe's bound below, so that a probe made to wait for the
+  // timeout (a server with a thread per connection) fails even on a loaded machine, where the
+  // probe once took more than 250 ms with a 300 ms timeout (ctest -j2 at load 16).
+  limits.requestTimeout = 1500ms;
   limits.maxRequestBytes = 1024;
   HttpServer http("127.0.0.1:0", routes(), limits);
   std::vector<int> idle;
@@ -103,10 +106,10 @@ TEST(HttpServer, IdleTricklingAndOversizedRequestsAreCutWhileOthersAreServed) {
   // While they are open, a probe is answered at once (the server has no thread per connection).
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_EQ(test::httpGet(http.port(), "/healthz", 1000).status, 200);
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 250ms);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 1000ms);
   // Then the request timeout closes every one of them, the trickler included.
-  for (int s : idle) EXPECT_TRUE(closedByServer(s, 2000));
-  EXPECT_TRUE(closedByServer(trickle, 2000));
+  for (int s : idle) EXPECT_TRUE(closedByServer(s, 4000));
+  EXPECT_TRUE(closedByServer(trickle, 4000));
   for (int s : idle) ::close(s);
   ::close(trickle);
   EXPECT_GE(http.connectionsCut(), 51u);
