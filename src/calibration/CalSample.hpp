@@ -29,12 +29,24 @@ struct CalOutputSample {
   // fit phase: the spin-frame DC field along each SCS axis is Re(C e^{i phi}) (NaN when not fitted).
   std::array<std::complex<double>, 3> toneNt{};
   double fitPhaseRad = kUnknown;            // the input fit phase of this sample
+  // cos and sin of fitPhaseRad as the fit used them (std::cos, std::sin; NaN where the phase is
+  // unknown or infinite): e^{i phi} without a sincos per sample in the pipeline.
+  double fitCos = kUnknown, fitSin = kUnknown;
   core::QualityFlags flags = 0;
 
-  // The spinning-frame DC field along each SCS axis at this sample (nT): Re(C_i e^{i phi}).
+  // Sets fitPhaseRad and its cos and sin (cs, sn: std::cos and std::sin of phi, given by the caller
+  // that has them already; ignored when phi is not finite, whose cos and sin are NaN).
+  void setFitPhase(double phi, double cs, double sn) {
+    fitPhaseRad = phi;
+    const bool known = std::isfinite(phi);
+    fitCos = known ? cs : kUnknown;
+    fitSin = known ? sn : kUnknown;
+  }
+  // The spinning-frame DC field along each SCS axis at this sample (nT): Re(C_i e^{i phi}), with
+  // e^{i phi} = (fitCos, fitSin), the value std::polar(1, phi) gives.
   std::array<double, 3> dcScsNt() const {
     std::array<double, 3> out{};
-    const std::complex<double> e = std::polar(1.0, fitPhaseRad);
+    const std::complex<double> e(fitCos, fitSin);
     for (int i = 0; i < 3; ++i) out[i] = (toneNt[i] * e).real();
     return out;
   }

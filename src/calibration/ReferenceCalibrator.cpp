@@ -114,7 +114,8 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
         }
       }
       o.toneNt = tone;
-      o.fitPhaseRad = seg[static_cast<std::size_t>(i)].fitPhaseRad;
+      const double phi = seg[static_cast<std::size_t>(i)].fitPhaseRad;
+      o.setFitPhase(phi, std::cos(phi), std::sin(phi));
       o.flags = seg[static_cast<std::size_t>(i)].flags | fit.flags | (edge ? core::kEdge : 0u) |
                 (flaggedInWindow ? core::kFlaggedInWindow : 0u) |
                 (tw.changing ? core::kSpinToneChanging : 0u);

@@ -14,12 +14,17 @@ SpinToneTracker::SpinToneTracker(const Calibration& calibration) : cal_(calibrat
   const int n = cal_.params().nkern;
   const double fs = cal_.sampleRateHz();
   double sum = 0.0, second = 0.0;
+  tau_.resize(static_cast<std::size_t>(n));
+  tau2_.resize(static_cast<std::size_t>(n));
   for (int j = 0; j < n; ++j) {
     const double tau = (j - (n - 1) / 2.0) / fs;
+    tau_[static_cast<std::size_t>(j)] = tau;
+    tau2_[static_cast<std::size_t>(j)] = tau * tau;
     sum += u[static_cast<std::size_t>(j)];
     second += u[static_cast<std::size_t>(j)] * tau * tau;
   }
   moment2_ = second / sum;
+  cache_.reserve(kCachedPeriods);  // never reallocated: current_ points into it
 }
 
 void SpinToneTracker::reset() {
@@ -31,28 +36,40 @@ SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& f
                                               double periodS) {
   const CalibrationParams& p = cal_.params();
   const double fs = cal_.sampleRateHz();
-  if (k != lastK_ + 1) reset();
-  lastK_ = k;
+  const bool next = k == lastK_ + 1;
+  if (!next) reset();
   Window w;
   const bool periodKnown = std::isfinite(periodS) && periodS > 0.0;
   // L windows = one spin period: the fit's small spin-synchronous terms (the window holds a
   // fractional number of spins) repeat with the period and cancel in the differences.
-  const std::int64_t l =
-      periodKnown ? std::max<std::int64_t>(1, std::llround(periodS * fs / p.nshift)) : 1;
+  if (periodKnown && !(periodS == lPeriod_)) {
+    l_ = std::max<std::int64_t>(1, std::llround(periodS * fs / p.nshift));
+    lPeriod_ = periodS;
+  }
+  const std::int64_t l = periodKnown ? l_ : 1;
   const auto size = static_cast<std::size_t>(2 * l + 1);
+  bool moved = !next || lastK_ < 0;
   if (ring_.size() < size) {
     ring_.assign(size, Entry{});  // a longer period: the history starts again
+    moved = true;
   }
-  const auto slot = [this](std::int64_t i) -> Entry& {
-    return ring_[static_cast<std::size_t>(i) % ring_.size()];
-  };
-  Entry& e = slot(k);
+  // Ring positions without a division per window: k mod size follows k by one.
+  const std::size_t m = ring_.size();
+  const std::size_t slot =
+      moved ? static_cast<std::size_t>(k) % m : (lastSlot_ + 1 == m ? 0 : lastSlot_ + 1);
+  lastK_ = k;
+  lastSlot_ = slot;
+  Entry& e = ring_[slot];
   e.k = k;
   e.fitted = fit.spinFitted && periodKnown;
   for (int c = 0; c < 3; ++c) e.tone[c] = cd(fit.theta[c](1), -fit.theta[c](2));
   if (!e.fitted || k < 2 * l) return w;
-  const Entry& e1 = slot(k - l);
-  const Entry& e2 = slot(k - 2 * l);
+  const auto back = [slot, m](std::int64_t by) {  // (k - by) mod m, 0 < by < m
+    const auto b = static_cast<std::size_t>(by);
+    return slot >= b ? slot - b : slot + m - b;
+  };
+  const Entry& e1 = ring_[back(l)];
+  const Entry& e2 = ring_[back(2 * l)];
   if (e1.k != k - l || e2.k != k - 2 * l || !e1.fitted || !e2.fitted) return w;
   // The slope at window k from three points one period apart (exact for a quadratic envelope).
   const double span = 2.0 * static_cast<double>(l * p.nshift) / fs;
@@ -66,15 +83,23 @@ SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& f
     // The error the window fit leaves in the waveform, in nT: the curvature of the tone times half
     // the fit weight's second moment (the fit's average is not the centre's value), and without
     // tracking its slope times the instrument's complex delay alpha'/alpha.
-    evaluateAt(periodS);
+    const Responses& r = evaluateAt(periodS, false);
     double worst = 0.0;
     // (|z| as sqrt(norm z): hypot's care for overflow is not needed at these magnitudes and cost
     // 3 % of a staff calibration.)
-    for (int c = 0; c < 3; ++c) {
-      double error = 0.5 * moment2_ * std::sqrt(std::norm(w.curvature[c] * invAlpha_[c]));
-      if (p.toneTracking == ToneTracking::kOff)
-        error += std::sqrt(std::norm(delay_[c] * w.slope[c] * invAlpha_[c]));
-      worst = std::max(worst, error);
+    if (p.toneTracking == ToneTracking::kOff) {
+      for (int c = 0; c < 3; ++c) {
+        double error = 0.5 * moment2_ * std::sqrt(std::norm(w.curvature[c] * r.invAlpha[c]));
+        error += std::sqrt(std::norm(r.delay[c] * w.slope[c] * r.invAlpha[c]));
+        worst = std::max(worst, error);
+      }
+    } else {
+      // The largest of (0.5 mu2) sqrt(n_c) is (0.5 mu2) sqrt(max n_c): both roundings are
+      // monotonic, so one square root gives the same value as three.
+      double largest = 0.0;
+      for (int c = 0; c < 3; ++c)
+        largest = std::max(largest, std::norm(w.curvature[c] * r.invAlpha[c]));
+      worst = 0.5 * moment2_ * std::sqrt(largest);
     }
     w.changing = worst > p.toneChangeFlagNt;
     w.curvatureWeight = std::clamp(worst / p.toneChangeFlagNt - 1.0, 0.0, 1.0);
@@ -82,64 +107,103 @@ SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& f
   return w;
 }
 
-void SpinToneTracker::evaluateAt(double periodIn) {
-  if (periodIn == periodIn_) return;  // called per component and sample: the same period mostly
-  periodIn_ = periodIn;
-  // The period quantised to 1e-6 of itself: the kernel sums are evaluated once per quantum (O(Nkern
-  // Nshift) each) and not at every window, whose spin period from the sun pulses differs in the
-  // last digits (perf: that was 95 % of `staff calibrate` with tracking). A relative 1e-6 in omega
-  // moves the corrections, themselves at most tens of nT, by less than 1e-4 nT.
-  const double periodS = std::exp(std::round(std::log(periodIn) * 1e6) * 1e-6);
-  if (periodS == periodS_) return;
-  periodS_ = periodS;
+const SpinToneTracker::Responses& SpinToneTracker::evaluateAt(double periodIn, bool curvature) {
+  if (!(current_ && periodIn == periodIn_)) {
+    periodIn_ = periodIn;
+    // The period quantised to 1e-6 of itself: the kernel sums are evaluated once per quantum
+    // (O(Nkern Nshift) each) and not at every window, whose spin period from the sun pulses
+    // differs in the last digits (perf: that was 95 % of `staff calibrate` with tracking). A
+    // relative 1e-6 in omega moves the corrections, themselves at most tens of nT, by less than
+    // 1e-4 nT.
+    const double periodS = std::exp(std::round(std::log(periodIn) * 1e6) * 1e-6);
+    current_ = nullptr;
+    for (Responses& r : cache_)
+      if (r.periodS == periodS) current_ = &r;
+    if (!current_) {
+      if (cache_.size() < kCachedPeriods) {
+        current_ = &cache_.emplace_back();
+      } else {
+        current_ = &*std::min_element(
+            cache_.begin(), cache_.end(),
+            [](const Responses& a, const Responses& b) { return a.used < b.used; });
+      }
+      Responses& r = *current_;
+      r.periodS = periodS;
+      r.curvature = false;
+      kernelSums(r, false);
+      const double f = 1.0 / periodS;
+      for (int c = 0; c < 3; ++c) {
+        // alpha' = d alpha / d omega by a central difference over +-1 % of the spin frequency.
+        const double h = 0.01 * f;
+        const cd alpha = cal_.alpha(c, f);
+        const cd dAlpha =
+            (cal_.alpha(c, f + h) - cal_.alpha(c, f - h)) / (2.0 * std::numbers::pi * 2.0 * h);
+        r.invAlpha[c] = 1.0 / alpha;  // the windows multiply (a complex division is ~10x a product)
+        r.delay[c] = dAlpha * r.invAlpha[c];
+        r.iDelay[c] = cd(0.0, 1.0) * r.delay[c];
+      }
+    }
+  }
+  current_->used = ++uses_;
+  if (curvature && !current_->curvature) {
+    kernelSums(*current_, true);
+    current_->curvature = true;
+  }
+  return *current_;
+}
+
+void SpinToneTracker::kernelSums(Responses& r, bool curvature) const {
   const CalibrationParams& p = cal_.params();
   const KernelSet& ks = cal_.kernels();
   const double fs = cal_.sampleRateHz();
   const int n = p.nkern, d = p.nshift;
-  const double f = 1.0 / periodS, omega = 2.0 * std::numbers::pi * f;
-  d1_.assign(static_cast<std::size_t>(3 * d), 0.0);
-  d2_.assign(static_cast<std::size_t>(3 * d), 0.0);
-  g_.assign(static_cast<std::size_t>(3 * d), 0.0);
+  const double omega = 2.0 * std::numbers::pi * (1.0 / r.periodS);
+  auto& first = curvature ? r.g : r.d1;
+  first.assign(static_cast<std::size_t>(3 * d), 0.0);
+  if (curvature) r.d2.assign(static_cast<std::size_t>(3 * d), 0.0);
+  const cd step = std::polar(1.0, omega / fs);
   for (int c = 0; c < 3; ++c) {
     for (int q = 0; q < d; ++q) {
-      const std::vector<double>& g = ks.components[c].kernels[q];
+      const double* g = ks.components[c].kernels[q].data();
       const int pos = p.firstKept() + q;
       cd s0 = 0.0, s1 = 0.0, s2 = 0.0, z;
-      const cd step = std::polar(1.0, omega / fs);
       for (int j = 0; j < n; ++j) {
         if (j % 256 == 0) z = std::polar(1.0, omega * (j - pos) / fs);  // phasor re-anchored
-        const double tau = (j - (n - 1) / 2.0) / fs;
         const cd gz = g[j] * z;
-        s0 += gz;
-        s1 += tau * gz;
-        s2 += tau * tau * gz;
+        if (curvature) {
+          s0 += gz;
+          s2 += tau2_[static_cast<std::size_t>(j)] * gz;
+        } else {
+          s1 += tau_[static_cast<std::size_t>(j)] * gz;
+        }
         z *= step;
       }
       const auto i = static_cast<std::size_t>(c * d + q);
-      g_[i] = s0;
-      d1_[i] = s1;
-      d2_[i] = s2;
+      if (curvature) {
+        r.g[i] = s0;
+        r.d2[i] = s2;
+      } else {
+        r.d1[i] = s1;
+      }
     }
-    // alpha' = d alpha / d omega by a central difference over +-1 % of the spin frequency.
-    const double h = 0.01 * f;
-    alpha_[c] = cal_.alpha(c, f);
-    dAlpha_[c] = (cal_.alpha(c, f + h) - cal_.alpha(c, f - h)) / (2.0 * std::numbers::pi * 2.0 * h);
-    invAlpha_[c] = 1.0 / alpha_[c];  // the windows multiply (a complex division is ~10x a product)
-    delay_[c] = dAlpha_[c] * invAlpha_[c];
   }
 }
 
 void SpinToneTracker::outputTerms(const Window& w, double periodS, std::vector<cd>& terms) {
   const int d = cal_.params().nshift;
-  terms.assign(static_cast<std::size_t>(3 * d), 0.0);
-  if (!w.known) return;
-  evaluateAt(periodS);
+  terms.resize(static_cast<std::size_t>(3 * d));
+  if (!w.known) {
+    std::fill(terms.begin(), terms.end(), cd(0.0));
+    return;
+  }
+  const bool curvature = w.curvatureWeight > 0.0;
+  const Responses& r = evaluateAt(periodS, curvature);
   for (int c = 0; c < 3; ++c) {
     for (int q = 0; q < d; ++q) {
       const auto i = static_cast<std::size_t>(c * d + q);
-      cd term = w.slope[c] * d1_[i];
-      if (w.curvatureWeight > 0.0)
-        term += w.curvatureWeight * 0.5 * w.curvature[c] * (d2_[i] - moment2_ * g_[i]);
+      cd term = w.slope[c] * r.d1[i];
+      if (curvature)
+        term += w.curvatureWeight * 0.5 * w.curvature[c] * (r.d2[i] - moment2_ * r.g[i]);
       terms[i] = term;
     }
   }
@@ -151,13 +215,12 @@ std::array<cd, 3> SpinToneTracker::toneNt(const WindowFit& fit, const Window& w,
     out.fill(cd(kUnknown, kUnknown));
     return out;
   }
-  evaluateAt(periodS);
-  const cd i(0.0, 1.0);
+  const Responses& r = evaluateAt(periodS, false);
   for (int c = 0; c < 3; ++c) {
     cd a(fit.theta[c](1), -fit.theta[c](2));
     if (w.known)
-      a += i * delay_[c] * w.slope[c] - w.curvatureWeight * 0.5 * moment2_ * w.curvature[c];
-    out[c] = a * invAlpha_[c];
+      a += r.iDelay[c] * w.slope[c] - w.curvatureWeight * 0.5 * moment2_ * w.curvature[c];
+    out[c] = a * r.invAlpha[c];
   }
   return out;
 }

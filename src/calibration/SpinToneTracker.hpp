@@ -57,24 +57,43 @@ class SpinToneTracker {
   std::array<std::complex<double>, 3> toneNt(const WindowFit& fit, const Window& w, double periodS);
 
  private:
-  void evaluateAt(double periodS);  // D, alpha and alpha' for one spin period value
+  // What the corrections need at one (quantised) spin period: the kernels' responses D1 (always),
+  // D2 and G (only once a window's curvature weight is positive: computed on first use), and
+  // alpha, alpha'/alpha, i alpha'/alpha at the spin frequency.
+  struct Responses {
+    double periodS = 0.0;                         // the quantised period (0: unused slot)
+    std::vector<std::complex<double>> d1, d2, g;  // per component and position, c * Nshift + q
+    bool curvature = false;                       // d2 and g computed
+    std::array<std::complex<double>, 3> invAlpha{}, delay{},
+        iDelay{};            // 1/alpha, alpha'/alpha, i x it
+    std::uint64_t used = 0;  // last use (least recently used is replaced)
+  };
+  // The responses at a window's spin period; `curvature`: D2 and G are needed too.
+  const Responses& evaluateAt(double periodS, bool curvature);
+  // Kernel sums D_m of one component and position (m = 1, or m = 0 and 2 together), the same
+  // phasor recurrence (re-anchored every 256 taps) for each.
+  void kernelSums(Responses& r, bool curvature) const;
 
   const Calibration& cal_;
-  double moment2_ = 0.0;  // sum u tau^2 / sum u of the fit weight, s^2
+  double moment2_ = 0.0;            // sum u tau^2 / sum u of the fit weight, s^2
+  std::vector<double> tau_, tau2_;  // tau_j = (j - (N-1)/2) / fs and tau_j^2, N entries
   struct Entry {
     std::int64_t k = -1;  // window index (-1: empty)
     bool fitted = false;
     std::array<std::complex<double>, 3> tone{};  // A per component, V
   };
-  std::vector<Entry> ring_;  // entry of window k at k mod size; 2 L + 1 entries
+  std::vector<Entry> ring_;  // entry of window k at k mod size; at least 2 L + 1 entries
   std::int64_t lastK_ = -1;
-  double periodS_ = 0.0;   // the spin period D_, alpha_, dAlpha_ were evaluated at
-  double periodIn_ = 0.0;  // the unquantised period that gave periodS_
-  std::vector<std::complex<double>> d1_, d2_,
-      g_;  // D1, D2, G per component and position, c * Nshift + q
-  std::array<std::complex<double>, 3> alpha_{},
-      dAlpha_{};  // alpha and d alpha / d omega at 1 / periodS_
-  std::array<std::complex<double>, 3> invAlpha_{}, delay_{};  // 1 / alpha and alpha' / alpha
+  std::size_t lastSlot_ = 0;  // ring position of window lastK_ (k mod ring_.size())
+  double lPeriod_ = 0.0;      // the period that gave l_ (0: none yet)
+  std::int64_t l_ = 1;        // windows per spin period at lPeriod_
+  // Responses of the last few quantised periods (a spin period wanders between a few quanta: the
+  // kernel sums, O(Nkern Nshift), were 8 % of a staff calibration when made at each change).
+  static constexpr std::size_t kCachedPeriods = 8;
+  std::vector<Responses> cache_;  // at most kCachedPeriods
+  std::uint64_t uses_ = 0;        // use counter for the replacement
+  double periodIn_ = 0.0;         // the unquantised period of the last lookup
+  Responses* current_ = nullptr;  // its responses (in cache_)
 };
 
 }  // namespace staff::calibration

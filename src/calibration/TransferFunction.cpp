@@ -2,11 +2,14 @@
 #include "calibration/TransferFunction.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <numbers>
 #include <set>
 #include <sstream>
+#include <string_view>
+#include <system_error>
 
 #include "core/Error.hpp"
 
@@ -22,10 +25,21 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
-bool parseDouble(const std::string& s, double& out) {
-  std::istringstream is(s);
-  is >> out;
-  return !is.fail() && is.eof() && std::isfinite(out);
+// A whole field as one finite decimal number (an optional leading '+', as an istream takes it):
+// std::from_chars, correctly rounded as strtod is (istream's >> was 4 % of a staff calibration's
+// instructions for the 24 tables).
+bool parseDouble(std::string_view s, double& out) {
+  if (s.size() > 1 && s[0] == '+' && s[1] != '-' && s[1] != '+') s.remove_prefix(1);
+  const char* end = s.data() + s.size();
+  const auto r = std::from_chars(s.data(), end, out);
+  return r.ec == std::errc() && r.ptr == end && std::isfinite(out);
+}
+
+std::string_view trimView(std::string_view s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string_view::npos) return {};
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
 }
 
 cd fromGainPhase(double gain, double phaseDeg) {
@@ -87,12 +101,19 @@ TransferFunction TransferFunction::load(const std::string& path) {
       header = true;
       continue;
     }
-    std::stringstream ss(t);
-    std::string a, b, c, extra;
+    // Three comma-separated fields (a trailing comma allowed, as getline's split took it).
+    std::string_view rest(t), field[3];
+    bool ok = true;
+    for (int i = 0; i < 3 && ok; ++i) {
+      const auto comma = rest.find(',');
+      ok = i == 2 || comma != std::string_view::npos;
+      field[i] = rest.substr(0, comma);
+      rest = comma == std::string_view::npos ? std::string_view() : rest.substr(comma + 1);
+    }
     TransferFunctionNode n;
-    if (!std::getline(ss, a, ',') || !std::getline(ss, b, ',') || !std::getline(ss, c, ',') ||
-        std::getline(ss, extra, ',') || !parseDouble(trim(a), n.frequencyHz) ||
-        !parseDouble(trim(b), n.gainVPerNt) || !parseDouble(trim(c), n.phaseDeg))
+    if (!ok || !rest.empty() || !parseDouble(trimView(field[0]), n.frequencyHz) ||
+        !parseDouble(trimView(field[1]), n.gainVPerNt) ||
+        !parseDouble(trimView(field[2]), n.phaseDeg))
       throw core::ConfigError(path + ":" + std::to_string(lineNo), "cannot read '" + t + "'",
                               "write three numbers: frequency_hz,gain_v_per_nt,phase_deg");
     nodes.push_back(n);

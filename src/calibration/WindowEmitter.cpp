@@ -60,7 +60,13 @@ void WindowEmitter::emit(std::int64_t k, const WindowValues& wv, const SampleHis
     for (int c = 0; c < 3; ++c) {
       const int cq = c * d + q;
       double y = wv.a(cq);
-      for (int b = 0; b < nb_; ++b) y -= fit.theta[c](b) * wv.p(cq, b);
+      if (nb_ == 3) {  // the spin-tone basis written out (the loop over nb_ was 4 % of the run)
+        y -= fit.theta[c](0) * wv.p(cq, 0);
+        y -= fit.theta[c](1) * wv.p(cq, 1);
+        y -= fit.theta[c](2) * wv.p(cq, 2);
+      } else {
+        for (int b = 0; b < nb_; ++b) y -= fit.theta[c](b) * wv.p(cq, b);
+      }
       // The fit phase's cos and sin as the fit has them (where the phase is unknown no spin fit
       // is made and the terms are zero).
       if (toneTerms)
@@ -69,7 +75,7 @@ void WindowEmitter::emit(std::int64_t k, const WindowValues& wv, const SampleHis
       o.bNt[c] = y;
     }
     o.toneNt = tone;
-    o.fitPhaseRad = phase[x];
+    o.setFitPhase(phase[x], cosines[x], sines[x]);
     o.flags = flags[x] | windowFlags;
   }
 }

@@ -5,6 +5,12 @@
 #include <cstring>
 #include <memory>
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <cpuid.h>
+#include <immintrin.h>
+#define STAFF_SHA256_X86 1
+#endif
+
 namespace staff::core {
 namespace {
 
@@ -22,12 +28,83 @@ constexpr std::uint32_t rotr(std::uint32_t x, int n) {
   return (x >> n) | (x << (32 - n));
 }
 
+#ifdef STAFF_SHA256_X86
+bool detectShaExtensions() {
+  unsigned a = 0, b = 0, c = 0, d = 0;
+  if (!__get_cpuid(1, &a, &b, &c, &d)) return false;
+  const bool ssse3 = (c & (1u << 9)) != 0, sse41 = (c & (1u << 19)) != 0;
+  if (!__get_cpuid_count(7, 0, &a, &b, &c, &d)) return false;
+  return ssse3 && sse41 && (b & (1u << 29)) != 0;  // CPUID.(7,0):EBX.SHA
+}
+
+// The 64 rounds of `count` blocks with the SHA-NI instructions (Intel, "New Instructions
+// Supporting the Secure Hash Algorithm on Intel Architecture Processors", 2013): the state as
+// ABEF / CDGH halves, 4 message words per vector, W_i of rounds 4i..4i+3 from sha256msg1/msg2.
+__attribute__((target("sha,sse4.1,ssse3"))) void shaNiBlocks(std::uint32_t* h,
+                                                             const std::uint8_t* p,
+                                                             std::size_t count) {
+  const __m128i byteSwap = _mm_set_epi64x(0x0c0d0e0f08090a0bULL, 0x0405060700010203ULL);
+  __m128i tmp = _mm_loadu_si128(reinterpret_cast<const __m128i*>(h));         // DCBA
+  __m128i state1 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(h + 4));  // HGFE
+  tmp = _mm_shuffle_epi32(tmp, 0xB1);                                         // CDAB
+  state1 = _mm_shuffle_epi32(state1, 0x1B);                                   // EFGH
+  __m128i state0 = _mm_alignr_epi8(tmp, state1, 8);                           // ABEF
+  state1 = _mm_blend_epi16(state1, tmp, 0xF0);                                // CDGH
+  for (; count > 0; --count, p += 64) {
+    const __m128i abef = state0, cdgh = state1;
+    __m128i w[16];
+    for (int i = 0; i < 4; ++i)
+      w[i] =
+          _mm_shuffle_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * i)), byteSwap);
+    for (int i = 4; i < 16; ++i)
+      w[i] = _mm_sha256msg2_epu32(_mm_add_epi32(_mm_sha256msg1_epu32(w[i - 4], w[i - 3]),
+                                                _mm_alignr_epi8(w[i - 1], w[i - 2], 4)),
+                                  w[i - 1]);
+    for (int i = 0; i < 16; ++i) {
+      __m128i msg =
+          _mm_add_epi32(w[i], _mm_loadu_si128(reinterpret_cast<const __m128i*>(kK.data() + 4 * i)));
+      state1 = _mm_sha256rnds2_epu32(state1, state0, msg);
+      msg = _mm_shuffle_epi32(msg, 0x0E);
+      state0 = _mm_sha256rnds2_epu32(state0, state1, msg);
+    }
+    state0 = _mm_add_epi32(state0, abef);
+    state1 = _mm_add_epi32(state1, cdgh);
+  }
+  tmp = _mm_shuffle_epi32(state0, 0x1B);        // FEBA
+  state1 = _mm_shuffle_epi32(state1, 0xB1);     // DCHG
+  state0 = _mm_blend_epi16(tmp, state1, 0xF0);  // DCBA
+  state1 = _mm_alignr_epi8(state1, tmp, 8);     // HGFE
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(h), state0);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(h + 4), state1);
+}
+#endif
+
 }  // namespace
 
-Sha256::Sha256()
+bool Sha256::hasShaExtensions() {
+#ifdef STAFF_SHA256_X86
+  static const bool has = detectShaExtensions();
+  return has;
+#else
+  return false;
+#endif
+}
+
+Sha256::Sha256(Rounds rounds)
     : h_{0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a,
          0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19},
-      buf_{} {}
+      buf_{},
+      shaNi_(rounds == Rounds::kFastest && hasShaExtensions()) {}
+
+void Sha256::blocks(const std::uint8_t* p, std::size_t count) {
+#ifdef STAFF_SHA256_X86
+  if (shaNi_) {
+    shaNiBlocks(h_.data(), p, count);
+    return;
+  }
+#endif
+  for (; count > 0; --count, p += 64) block(p);
+}
 
 void Sha256::block(const std::uint8_t* p) {
   std::array<std::uint32_t, 64> w{};
@@ -75,10 +152,12 @@ void Sha256::update(const void* data, std::size_t n) {
     p += take;
     n -= take;
     if (fill_ < buf_.size()) return;
-    block(buf_.data());
+    blocks(buf_.data(), 1);
     fill_ = 0;
   }
-  for (; n >= 64; n -= 64, p += 64) block(p);
+  blocks(p, n / 64);
+  p += n / 64 * 64;
+  n %= 64;
   std::memcpy(buf_.data(), p, n);
   fill_ = n;
 }

@@ -320,6 +320,29 @@ void SpinPhaseModel::evaluate(const core::SampleClock& clock, std::int64_t k0,
     out[j++] = evaluateAt(cur.timeNs(), secondsFrom);
     cur.next();
     const std::size_t i = hint_;
+    if (i > 0 && i == pulses_.size()) {
+      // ... or the rest of the extrapolation after the last pulse (the newest samples of a live
+      // or batch stream), with the same arithmetic as evaluateAt's extrapolation branch.
+      const Pulse& last = pulses_[i - 1];
+      const double periodS = periodEndingAt(i - 1);
+      const auto firstWindow =
+          std::lower_bound(flagged_.begin(), flagged_.end(), last.t - maxHalfWidthNs_,
+                           [](const FlagWindow& w, core::Tt2000Ns v) { return w.center < v; });
+      const bool mayBeSuspect = firstWindow != flagged_.end();
+      for (; j < out.size(); ++j, cur.next()) {
+        const core::Tt2000Ns t = cur.timeNs();
+        if (std::abs(t - last.t) > maxExtrapolationNs_) {
+          out[j] = noModel();
+          continue;
+        }
+        SpinPhase& o = out[j];
+        o.periodS = periodS;
+        o.phiRad = phaseFromTurns(phi0Rad_, cur.secondsFrom(last.t) / periodS);
+        o.flags = core::kSpinPhaseExtrapolated |
+                  (mayBeSuspect && suspect(t) ? core::kSpinPhaseSuspect : core::QualityFlags{0});
+      }
+      continue;
+    }
     if (i == 0 || i >= pulses_.size() || pulses_[i].turns == 0) continue;  // not bridged
     // ... then the rest of its bridged interval [a, b) with the same arithmetic as evaluateAt.
     const Pulse& a = pulses_[i - 1];

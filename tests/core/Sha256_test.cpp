@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <random>
 #include <string>
@@ -31,6 +32,32 @@ TEST(Sha256, SplitUpdatesGiveTheSameDigest) {
       h.update(std::string_view(data).substr(i, step));
     EXPECT_EQ(h.hex(), whole) << "step " << step;
   }
+}
+
+TEST(Sha256, ShaExtensionsGiveThePortableDigest) {
+  // kFastest takes the SHA-NI instructions where the processor has them: every length from 0 to
+  // 300 octets (0 to 4 blocks and every padding case) and a long message, in split updates too.
+  if (!Sha256::hasShaExtensions()) GTEST_LOG_(INFO) << "no SHA extensions here: portable twice";
+  std::mt19937 rng(11);
+  std::string data(70'000, '\0');
+  for (char& c : data) c = static_cast<char>(rng());
+  auto digest = [&](std::size_t n, Sha256::Rounds r, std::size_t step) {
+    Sha256 h(r);
+    for (std::size_t i = 0; i < n; i += step)
+      h.update(std::string_view(data).substr(i, std::min(step, n - i)));
+    return h.hex();
+  };
+  for (std::size_t n = 0; n <= 300; ++n)
+    ASSERT_EQ(digest(n, Sha256::Rounds::kFastest, 300), digest(n, Sha256::Rounds::kPortable, 300))
+        << "length " << n;
+  for (std::size_t step : {7u, 64u, 4096u, 70'000u})
+    EXPECT_EQ(digest(data.size(), Sha256::Rounds::kFastest, step),
+              digest(data.size(), Sha256::Rounds::kPortable, data.size()))
+        << "step " << step;
+  // The portable rounds on their own still give FIPS 180-2 B.1.
+  Sha256 portable(Sha256::Rounds::kPortable);
+  portable.update("abc");
+  EXPECT_EQ(portable.hex(), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
 }
 
 TEST(Sha256, FileDigestEqualsStringDigest) {

@@ -456,6 +456,46 @@ TEST(SpinPhaseModel, BlockEvaluationGivesTheBitsOfPerSampleEvaluation) {
   EXPECT_GT(none, 100);
 }
 
+TEST(SpinPhaseModel, BlockExtrapolationAfterTheLastPulseGivesThePerSampleBits) {
+  // The newest samples of a stream lie after the last pulse (evaluate(clock, k0, out) takes them
+  // as one run): with and without a flagged pulse whose suspect window reaches past the last
+  // accepted one, up to and beyond maxExtrapolationS, every run start and length.
+  for (const bool flagged : {false, true}) {
+    SpinPhaseModelConfig c;
+    c.maxExtrapolationS = 6.0;
+    SpinPhaseModel m(c, 0.3);
+    const core::Tt2000Ns t0 = 1'000 * kSecond;
+    for (int k = 0; k < 5; ++k) m.addPulse(t0 + k * 4'000'123'457LL, 4.000123457);
+    if (flagged) {  // 1.3 s after the last accepted pulse, disagreeing with the model
+      ASSERT_EQ(m.addPulse(t0 + 4 * 4'000'123'457LL + 1'300'000'000LL, 4.0),
+                PulseVerdict::kFlagged);
+    }
+    const core::SampleClock clock(t0 + 3 * 4'000'000'000LL + 7'777, 450);
+    std::int64_t suspect = 0, none = 0;
+    for (int length : {1, 7, 450, 4096}) {
+      std::vector<SpinPhase> block;
+      for (std::int64_t k0 = 0; k0 < 6'000; k0 += length) {
+        block.assign(static_cast<std::size_t>(length), SpinPhase{});
+        m.evaluate(clock, k0, block);
+        for (std::size_t j = 0; j < block.size(); ++j) {
+          const SpinPhase one = m.evaluate(clock, k0 + static_cast<std::int64_t>(j));
+          ASSERT_TRUE(sameBits(block[j].phiRad, one.phiRad)) << k0 + static_cast<std::int64_t>(j);
+          ASSERT_TRUE(sameBits(block[j].periodS, one.periodS));
+          ASSERT_EQ(block[j].flags, one.flags) << k0 + static_cast<std::int64_t>(j);
+          suspect += (one.flags & core::kSpinPhaseSuspect) != 0;
+          none += (one.flags & core::kNoSpinModel) != 0;
+        }
+      }
+    }
+    EXPECT_GT(none, 100);  // past maxExtrapolationS
+    if (flagged) {
+      EXPECT_GT(suspect, 100);
+    } else {
+      EXPECT_EQ(suspect, 0);
+    }
+  }
+}
+
 TEST(SpinPhaseModel, ToleranceIsAPhaseAngle) {
   // 0.1 deg of phase: 1.11 ms at a 4 s spin, 5.6 ms at a 20 s spin.
   for (double period : {4.0, 20.0}) {
