@@ -143,6 +143,13 @@ std::string formatUtcIso(Tt2000Ns t, int decimals) {
 }
 
 void UtcConverter::load(Tt2000Ns t) {
+  // Within the cached second: the offset without a 128-bit division (per sample of a product).
+  if (valid_ && t >= secondStart_ &&
+      static_cast<std::uint64_t>(t) - static_cast<std::uint64_t>(secondStart_) <
+          static_cast<std::uint64_t>(kNsPerSecond)) {
+    nsInSecond_ = t - secondStart_;
+    return;
+  }
   const i128 taiNs = static_cast<i128>(t) + kTaiSince1958AtTt2000EpochNs;
   const auto sec = static_cast<std::int64_t>(divFloor(taiNs, kNsPerSecond));
   nsInSecond_ = static_cast<std::int64_t>(taiNs - static_cast<i128>(sec) * kNsPerSecond);
@@ -164,6 +171,8 @@ void UtcConverter::load(Tt2000Ns t) {
   leap_ = s == 60;
   unixSecond_ = (daysFrom1958(y, mo, d) - 4383) * 86400 + h * 3600 + mi * 60 + (leap_ ? 59 : s);
   taiSecond_ = sec;
+  secondStart_ = static_cast<Tt2000Ns>(static_cast<i128>(sec) * kNsPerSecond -
+                                       kTaiSince1958AtTt2000EpochNs);
   valid_ = true;
 }
 

@@ -59,6 +59,7 @@ class UtcConverter {
   void load(Tt2000Ns t);  // makes the cache the TAI second of t; nsInSecond_ its offset in it
 
   std::int64_t taiSecond_ = 0;   // the cached TAI second (seconds since 1958-01-01 TAI)
+  Tt2000Ns secondStart_ = 0;     // its first nanosecond in TT2000
   bool valid_ = false;           // taiSecond_ holds a conversion
   std::int64_t unixSecond_ = 0;  // its POSIX second (23:59:59 for a leap second)
   bool leap_ = false;            // it is 23:59:60

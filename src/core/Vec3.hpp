@@ -19,6 +19,16 @@ struct GeiJ2000 { static constexpr const char* kName = "GEI_J2000"; };  // mean 
 struct GeiMod { static constexpr const char* kName = "GEI_MOD"; };      // mean equator/equinox of date
 }  // namespace frame
 
+// m v with the association of Eigen's Matrix3d * Vector3d on x86-64 and its other 2-double packet
+// targets: rows 0 and 1 as one packet, (m(r,0) v0 + m(r,1) v1) + m(r,2) v2, and row 2 by its
+// reduction, (m(2,1) v1 + m(2,2) v2) + m(2,0) v0. The same bits, written out so that it inlines:
+// Eigen's product was an out-of-line call, 4 % of a staff calibration (tests/core, Vec3.Mul3*).
+inline Eigen::Vector3d mul3(const Eigen::Matrix3d& m, const Eigen::Vector3d& v) {
+  return Eigen::Vector3d(m(0, 0) * v(0) + m(0, 1) * v(1) + m(0, 2) * v(2),
+                         m(1, 0) * v(0) + m(1, 1) * v(1) + m(1, 2) * v(2),
+                         m(2, 1) * v(1) + m(2, 2) * v(2) + m(2, 0) * v(0));
+}
+
 template <class Frame>
 struct Vec3 {
   Eigen::Vector3d v = Eigen::Vector3d::Zero();  // components in Frame
@@ -49,7 +59,7 @@ class Transform {
 
   const Eigen::Matrix3d& matrix() const { return m_; }
 
-  Vec3<To> operator*(const Vec3<From>& a) const { return Vec3<To>(m_ * a.v); }
+  Vec3<To> operator*(const Vec3<From>& a) const { return Vec3<To>(mul3(m_, a.v)); }
 
   template <class Mid>
   Transform<To, Mid> operator*(const Transform<From, Mid>& inner) const {

@@ -342,7 +342,7 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
       // Spin-plane DC field: the spin tone on DSS X and Y, despun (ICD 9, paper 9.3.1).
       if (!std::isnan(o.toneNt[0].real())) {
         const auto dc = o.dcScsNt();
-        Eigen::Vector3d dss = scsToDss * Eigen::Vector3d(dc[0], dc[1], dc[2]);
+        Eigen::Vector3d dss = core::mul3(scsToDss, Eigen::Vector3d(dc[0], dc[1], dc[2]));
         dss.z() = 0.0;
         const auto sr2 = dssToSr2 * core::Vec3<core::frame::Dss>(dss);
         s.dcSr2 = core::Vec3<core::frame::Sr2>(sr2.x(), sr2.y(), 0.0);
@@ -363,7 +363,7 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
         re(c) = o.toneNt[c].real();
         im(c) = o.toneNt[c].imag();
       }
-      const Eigen::Vector3d ar = scsToDss * re, ai = scsToDss * im;
+      const Eigen::Vector3d ar = core::mul3(scsToDss, re), ai = core::mul3(scsToDss, im);
       const double ax = std::hypot(ar.x(), ai.x()), ay = std::hypot(ar.y(), ai.y()), az = std::hypot(ar.z(), ai.z());
       const double plane = std::sqrt(0.5 * (ax * ax + ay * ay));
       s.thetaRad = plane > 0.0 ? std::asin(std::min(1.0, az / plane)) : nan;
@@ -453,8 +453,8 @@ void SpacecraftPipeline::finishGse(CalibratedSample& s, const Eigen::Vector3d& s
   const auto toGse = sr2ToGseAt(s.time, axis);
   if (!toGse) s.flags |= core::kAttitudeMissing;
   if (toGse && (s.flags & core::kNoSpinModel) == 0) {
-    s.bGse = core::Vec3<core::frame::Gse>(*toGse * sr2ForGse);
-    s.dcGse = core::Vec3<core::frame::Gse>(*toGse * s.dcSr2.v);
+    s.bGse = core::Vec3<core::frame::Gse>(core::mul3(*toGse, sr2ForGse));
+    s.dcGse = core::Vec3<core::frame::Gse>(core::mul3(*toGse, s.dcSr2.v));
   } else {
     s.bGse = core::Vec3<core::frame::Gse>(nan, nan, nan);
     s.dcGse = s.bGse;

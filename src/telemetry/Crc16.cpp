@@ -1,4 +1,5 @@
-// CRC-16/CCITT-FALSE, table driven (slicing by two bytes would gain little at packet sizes).
+// CRC-16/CCITT-FALSE, table driven: eight octets per step (slicing by 8), the running CRCs one
+// octet at a time.
 #include "telemetry/Crc16.hpp"
 
 #include <array>
@@ -19,6 +20,18 @@ constexpr std::array<std::uint16_t, 256> makeTable() {
   return t;
 }
 constexpr auto kTable = makeTable();
+
+// kSlices[k][b]: the CRC register contribution of octet b followed by k zero octets (k = 0 .. 7),
+// so that eight octets fold into the register with eight independent look-ups.
+constexpr std::array<std::array<std::uint16_t, 256>, 8> makeSlices() {
+  std::array<std::array<std::uint16_t, 256>, 8> t{};
+  t[0] = kTable;
+  for (std::size_t k = 1; k < 8; ++k)
+    for (unsigned i = 0; i < 256; ++i)
+      t[k][i] = static_cast<std::uint16_t>((t[k - 1][i] << 8) ^ kTable[t[k - 1][i] >> 8]);
+  return t;
+}
+constexpr auto kSlices = makeSlices();
 
 // a * b mod the generator x^16 + x^12 + x^5 + 1 (polynomials over GF(2), 16-bit residues).
 constexpr std::uint16_t mulMod(std::uint16_t a, std::uint16_t b) {
@@ -42,7 +55,18 @@ constexpr auto kPow = makePowers();
 }  // namespace
 
 std::uint16_t crc16CcittFalse(std::span<const std::uint8_t> data, std::uint16_t crc) {
-  for (const std::uint8_t byte : data) {
+  // The register (16 bits) overlaps the first two octets of each group of eight; the other six
+  // enter only through their own look-ups (the CRC is linear). 2.5 % of a staff calibration
+  // octet by octet.
+  const std::uint8_t* p = data.data();
+  std::size_t n = data.size();
+  for (; n >= 8; n -= 8, p += 8) {
+    crc = static_cast<std::uint16_t>(
+        kSlices[7][((crc >> 8) ^ p[0]) & 0xFF] ^ kSlices[6][(crc ^ p[1]) & 0xFF] ^
+        kSlices[5][p[2]] ^ kSlices[4][p[3]] ^ kSlices[3][p[4]] ^ kSlices[2][p[5]] ^
+        kSlices[1][p[6]] ^ kSlices[0][p[7]]);
+  }
+  for (const std::uint8_t byte : std::span<const std::uint8_t>(p, n)) {
     crc = static_cast<std::uint16_t>((crc << 8) ^ kTable[((crc >> 8) ^ byte) & 0xFF]);
   }
   return crc;

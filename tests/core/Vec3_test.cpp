@@ -3,7 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstring>
 #include <numbers>
+#include <random>
 
 namespace staff::core {
 namespace {
@@ -18,6 +21,25 @@ TEST(Vec3, RotationZIsActiveAndProper) {
   EXPECT_NEAR(v.x(), 0.0, 1e-15);
   EXPECT_NEAR(v.y(), 1.0, 1e-15);  // active: X rotates towards +Y
   EXPECT_TRUE(r.isProperRotation());
+}
+
+TEST(Vec3, Mul3GivesTheBitsOfEigensProduct) {
+  // mul3 writes out Eigen's association; where the association matters (values of mixed signs
+  // and magnitudes 1e-3 .. 1e3, where the sums round differently in another order) the bits are
+  // those of m * v. A different Eigen, or vectorisation, that changed the order fails here.
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), e(-3.0, 3.0);
+  int differentOrderWouldDiffer = 0;
+  for (int i = 0; i < 200'000; ++i) {
+    Eigen::Matrix3d m;
+    Eigen::Vector3d v;
+    for (int k = 0; k < 9; ++k) m(k) = u(rng) * std::pow(10.0, e(rng));
+    for (int k = 0; k < 3; ++k) v(k) = u(rng) * std::pow(10.0, e(rng));
+    const Eigen::Vector3d a = m * v, b = mul3(m, v);
+    ASSERT_EQ(std::memcmp(a.data(), b.data(), sizeof(double) * 3), 0) << "case " << i;
+    differentOrderWouldDiffer += (m(2, 0) * v(0) + m(2, 1) * v(1) + m(2, 2) * v(2)) != a(2);
+  }
+  EXPECT_GT(differentOrderWouldDiffer, 1000);  // the cases test the order, not only the products
 }
 
 TEST(Vec3, ComposeAndInverse) {

@@ -406,6 +406,13 @@ TEST(Crc16, TableDrivenEqualsBitwiseReference) {  // ICD 7
     const std::span<const std::uint8_t> s(data.data(), len);
     EXPECT_EQ(crc16CcittFalse(s), reference::crc16Bitwise(s)) << len;
   }
+  // Eight octets per step: every length and start offset around the group size, any start value.
+  for (std::size_t start = 0; start < 9; ++start)
+    for (std::size_t len = 0; len <= 40; ++len) {
+      const std::span<const std::uint8_t> s(data.data() + start, len);
+      ASSERT_EQ(crc16CcittFalse(s), reference::crc16Bitwise(s)) << start << " " << len;
+      ASSERT_EQ(crc16CcittFalse(s, 0x1D0F), reference::crc16Bitwise(s, 0x1D0F)) << start;
+    }
   // Continuing from a previous value equals one pass over the whole.
   const std::span<const std::uint8_t> all(data);
   EXPECT_EQ(crc16CcittFalse(all.subspan(1234), crc16CcittFalse(all.first(1234))),
