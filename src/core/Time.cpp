@@ -171,8 +171,8 @@ void UtcConverter::load(Tt2000Ns t) {
   leap_ = s == 60;
   unixSecond_ = (daysFrom1958(y, mo, d) - 4383) * 86400 + h * 3600 + mi * 60 + (leap_ ? 59 : s);
   taiSecond_ = sec;
-  secondStart_ = static_cast<Tt2000Ns>(static_cast<i128>(sec) * kNsPerSecond -
-                                       kTaiSince1958AtTt2000EpochNs);
+  secondStart_ =
+      static_cast<Tt2000Ns>(static_cast<i128>(sec) * kNsPerSecond - kTaiSince1958AtTt2000EpochNs);
   valid_ = true;
 }
 

@@ -61,10 +61,10 @@ std::uint16_t crc16CcittFalse(std::span<const std::uint8_t> data, std::uint16_t 
   const std::uint8_t* p = data.data();
   std::size_t n = data.size();
   for (; n >= 8; n -= 8, p += 8) {
-    crc = static_cast<std::uint16_t>(
-        kSlices[7][((crc >> 8) ^ p[0]) & 0xFF] ^ kSlices[6][(crc ^ p[1]) & 0xFF] ^
-        kSlices[5][p[2]] ^ kSlices[4][p[3]] ^ kSlices[3][p[4]] ^ kSlices[2][p[5]] ^
-        kSlices[1][p[6]] ^ kSlices[0][p[7]]);
+    crc = static_cast<std::uint16_t>(kSlices[7][((crc >> 8) ^ p[0]) & 0xFF] ^
+                                     kSlices[6][(crc ^ p[1]) & 0xFF] ^ kSlices[5][p[2]] ^
+                                     kSlices[4][p[3]] ^ kSlices[3][p[4]] ^ kSlices[2][p[5]] ^
+                                     kSlices[1][p[6]] ^ kSlices[0][p[7]]);
   }
   for (const std::uint8_t byte : std::span<const std::uint8_t>(p, n)) {
     crc = static_cast<std::uint16_t>((crc << 8) ^ kTable[((crc >> 8) ^ byte) & 0xFF]);
