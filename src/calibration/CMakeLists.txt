@@ -3,7 +3,7 @@
 staff_add_library(calibration
   SOURCES CalibrationParams.cpp Calibration.cpp Fft.cpp InstrumentModel.cpp KernelDesign.cpp
           KernelResponse.cpp LeastSquaresKernel.cpp ReferenceCalibrator.cpp SpinToneTracker.cpp StreamingDeconvolver.cpp SampleHistory.cpp
-          OverlapSaveCorrelator.cpp BlockCorrelator.cpp WindowEmitter.cpp WindowValues.cpp DeconvolverOptions.cpp TransferFunction.cpp TransferFunctionSet.cpp
+          OverlapSaveCorrelator.cpp BlockCorrelator.cpp WindowEmitter.cpp WindowValues.cpp SpanFit.cpp DeconvolverOptions.cpp TransferFunction.cpp TransferFunctionSet.cpp
           WelchPsd.cpp Window.cpp WindowFit.cpp
   PUBLIC_DEPS staff::core
   PRIVATE_DEPS PkgConfig::FFTW3)

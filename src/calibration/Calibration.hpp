@@ -34,8 +34,11 @@ class Calibration {
   // The same with alpha at the spin frequency already evaluated (alphaAtSpin[c] = alpha(c, 1/T)).
   static std::array<std::complex<double>, 3> spinTone(const WindowFit& fit,
                                                       const std::array<std::complex<double>, 3>& alphaAtSpin);
-  // Delay of an output behind the newest input sample whose window it needs: Nkern - 1 - firstKept.
-  int latencySamples() const { return params().nkern - 1 - params().firstKept(); }
+  // Delay of an output behind the newest input sample whose window it needs: Nkern - 1 - firstKept,
+  // plus the fit span's delay (KernelSet::fitSpanDelay() windows of Nshift samples).
+  int latencySamples() const {
+    return params().nkern - 1 - params().firstKept() + kernels_->fitSpanDelay() * params().nshift;
+  }
   // Index of the window that keeps sample n, and the sample's position c in it.
   std::int64_t windowOf(std::int64_t n) const { return n / params().nshift; }
   // Start (segment index) of window k: k Nshift - firstKept (negative at a segment start).

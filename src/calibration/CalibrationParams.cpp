@@ -1,6 +1,8 @@
 // Calibration parameters and presets.
 #include "calibration/CalibrationParams.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include "core/Error.hpp"
@@ -104,9 +106,26 @@ CalibrationParams CalibrationParams::staff(core::BitRate rate) {
       rate == core::BitRate::kNbr ? FitWindowKind::kBlackman : FitWindowKind::kKaiser;
   p.fitWindow.kaiserBeta = 6.75;
   p.fitWindow.widthS = 0.0;
+  // NBR: the fit over an 80 s Kaiser span of windows (121 s in all): every wave from 0.033 Hz of
+  // the spin frequency on within 0.1 % of the fit's leakage, at 40 s more latency (docs/calibration.md
+  // 9). HBR: the window alone (its waves start at 0.5 Hz, 0.25 Hz from the spin).
+  if (rate == core::BitRate::kNbr) {
+    p.fitSpan.spanS = 80.0;
+    p.fitSpan.stepS = 2.0;
+    p.fitSpan.kaiserBeta = 7.0;
+  }
   p.toneTracking = ToneTracking::kSlope;
   p.toneChangeFlagNt = 0.5;
   return p;
+}
+
+int FitSpan::stepWindows(double fs, int nshift) const {
+  return std::max(1, static_cast<int>(std::lround(stepS * fs / nshift)));
+}
+
+int FitSpan::halfTaps(double fs, int nshift) const {
+  if (!enabled()) return 0;
+  return std::max(1, static_cast<int>(std::lround(spanS * fs / (2.0 * stepWindows(fs, nshift) * nshift))));
 }
 
 CalibrationParams CalibrationParams::preset(std::string_view name, core::BitRate rate) {
@@ -202,6 +221,24 @@ void CalibrationParams::validate(double fs, const std::string& prefix) const {
               std::to_string(windowS) + " s",
           "use 0 (the whole window, the staff preset's)");
   }
+  if (fitSpan.spanS != 0.0) {
+    const std::string f = prefix + ".fit_span.";
+    if (!(fitSpan.spanS > 0.0 && fitSpan.spanS <= 3600.0))
+      throw core::ConfigError(f + "span_s", "must be 0 (the kernel window only) or in (0, 3600] s",
+                              "use 80 (the staff preset's at NBR) or 0");
+    if (fit != FitModel::kSpinTone || fitWeights != FitWeights::kWindow)
+      throw core::ConfigError(f + "span_s", "a fit span needs fit SPIN_TONE with fit_weights WINDOW",
+                              "write span_s: 0, or fit: SPIN_TONE and fit_weights: WINDOW");
+    // The comb's step must be short beside the window: the comb's spectrum repeats every 1 / step,
+    // and only the fit window's own leakage stops the waves there.
+    if (!(fitSpan.stepS > 0.0 && fitSpan.stepS * fs <= nkern / 8.0))
+      throw core::ConfigError(f + "step_s",
+                              "must be in (0, Nkern / (8 fs)] = (0, " + std::to_string(nkern / (8.0 * fs)) +
+                                  "] s",
+                              "use 2 (the staff preset's at NBR)");
+    if (!(fitSpan.kaiserBeta >= 0.0 && fitSpan.kaiserBeta <= 50.0))
+      throw core::ConfigError(f + "kaiser_beta", "must be in [0, 50]", "use 7 (the staff preset's)");
+  }
 }
 
 std::string CalibrationParams::describe() const {
@@ -223,6 +260,9 @@ std::string CalibrationParams::describe() const {
     s << ";fit_window=" << fitWindowKindName(fitWindow.kind)
       << ";fit_width_s=" << fitWindow.widthSeconds();
   if (fitWindow.kind == FitWindowKind::kKaiser) s << ";fit_beta=" << fitWindow.kaiserBeta;
+  if (fitSpan.enabled())
+    s << ";fit_span_s=" << fitSpan.spanS << ";fit_span_step_s=" << fitSpan.stepS
+      << ";fit_span_beta=" << fitSpan.kaiserBeta;
   return s.str();
 }
 

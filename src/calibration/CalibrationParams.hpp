@@ -81,6 +81,24 @@ struct FitWindow {
 };
 std::string_view fitWindowKindName(FitWindowKind k);
 
+// The spin fit's span beyond the kernel window (docs/calibration.md 9): the fit sums of window k
+// are sum_m c_m x (the sums of window k + m S), m = -M..M, with S = round(stepS fs / Nshift)
+// windows, M = round(spanS fs / (2 S Nshift)) and c_m = I0(beta sqrt(1 - (m / (M + 1))^2)) (a
+// Kaiser comb). The fit's effective weight is the fit window u convolved with that comb, about
+// Nkern + spanS fs samples long: its leakage, not the kernel window's length, then decides how near
+// the spin frequency a wave is told from the tone. Outputs wait for window k + M S: M S Nshift
+// samples (about spanS / 2) of latency more. spanS 0: the kernel window only (caa, themis, staff
+// HBR).
+struct FitSpan {
+  double spanS = 0.0;
+  double stepS = 2.0;
+  double kaiserBeta = 7.0;
+
+  bool enabled() const { return spanS > 0.0; }
+  int stepWindows(double sampleRateHz, int nshift) const;  // S
+  int halfTaps(double sampleRateHz, int nshift) const;     // M (0 when off)
+};
+
 // Whether the spin tone's change from window to window is followed (SpinToneTracker.hpp).
 enum class ToneTracking {
   kOff,    // the paper: the tone is constant over each window
@@ -107,6 +125,7 @@ struct CalibrationParams {
   KernelDesign kernelDesign = KernelDesign::kWindowedInverse;
   LeastSquaresDesign leastSquares;                 // kernelDesign kLeastSquares only
   FitWindow fitWindow;                             // fitWeights kWindow only
+  FitSpan fitSpan;                                 // fit kSpinTone with fitWeights kWindow only
   ToneTracking toneTracking = ToneTracking::kOff;  // fit kSpinTone only
   // Flag SPIN_TONE_CHANGING where the change of the spin tone (the DC field) across the window
   // makes the fit's expected waveform error exceed this, nT (SpinToneTracker); 0 = off.
@@ -120,8 +139,8 @@ struct CalibrationParams {
   static CalibrationParams themis(core::BitRate rate);
   // The project's recommended calibration: the CAA Nkern, Nshift and f_cut, least-squares kernels
   // and a spin fit weighted by its own window (Blackman at NBR, Kaiser beta 6.75 at HBR, the whole
-  // window) whose tone is tracked from window to window (chosen by measurement per rate,
-  // docs/calibration.md 9, 10).
+  // window; at NBR over an 80 s Kaiser span of windows, FitSpan) whose tone is tracked from window
+  // to window (chosen by measurement per rate, docs/calibration.md 9, 10).
   static CalibrationParams staff(core::BitRate rate);
   // By name ("caa", "themis" or "staff"); throws core::ConfigError for another name.
   static CalibrationParams preset(std::string_view name, core::BitRate rate);

@@ -70,6 +70,34 @@ std::vector<double> fitWeightFor(const CalibrationParams& p, double fs,
   return u;
 }
 
+// The span's Kaiser comb and the effective weight's second moment (KernelSet::fitMoment2).
+void setFitSpan(const CalibrationParams& p, double fs, KernelSet& k) {
+  const int n = p.nkern;
+  double sum = 0.0, second = 0.0;  // of u alone, in the order SpinToneTracker summed it
+  for (int j = 0; j < n; ++j) {
+    const double tau = (j - (n - 1) / 2.0) / fs;
+    sum += k.fitWeight[static_cast<std::size_t>(j)];
+    second += k.fitWeight[static_cast<std::size_t>(j)] * tau * tau;
+  }
+  k.fitMoment2 = second / sum;
+  const int m = p.fitSpan.halfTaps(fs, p.nshift);
+  if (m == 0) return;
+  k.fitSpanStep = p.fitSpan.stepWindows(fs, p.nshift);
+  const double beta = p.fitSpan.kaiserBeta;
+  double total = 0.0, spread = 0.0;
+  for (int i = -m; i <= m; ++i) {
+    const double x = static_cast<double>(i) / (m + 1);
+    const double c = std::cyl_bessel_i(0.0, beta * std::sqrt(1.0 - x * x));
+    k.fitSpanTaps.push_back(c);
+    total += c;
+    const double shift = static_cast<double>(i) * k.fitSpanStep * p.nshift / fs;  // s
+    spread += c * shift * shift;
+  }
+  for (double& c : k.fitSpanTaps) c /= total;
+  // u is symmetric about the window centre and the comb about m = 0: the cross terms vanish.
+  k.fitMoment2 += spread / total;
+}
+
 }  // namespace
 
 namespace {
@@ -86,6 +114,7 @@ KernelSet designWith(const CalibrationParams& params, double fs,
   const int n = params.nkern;
   k.window = makeWindow(params.window, n);
   k.fitWeight = fitWeightFor(params, fs, k.window);
+  setFitSpan(params, fs, k);
   const double fMax = params.fMaxFor(fs);
   RealFft fft(n);
   AlignedBuffer<std::complex<double>> spec(static_cast<std::size_t>(n / 2 + 1));

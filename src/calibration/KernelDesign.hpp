@@ -43,6 +43,18 @@ struct KernelSet {
   // u_j of the window-weighted spin fit, length N: w (params.fitWindow kKernelWindow, the paper's
   // coupling) or the fit window's own gaussian or Blackman (FitWindowKind).
   std::vector<double> fitWeight;
+  // The fit span (params.fitSpan, docs/calibration.md 9): the comb c_m, m = -M..M (normalised to a
+  // sum of 1; empty without a span) that combines the fit sums of windows k + m fitSpanStep into
+  // window k's.
+  std::vector<double> fitSpanTaps;
+  int fitSpanStep = 1;  // S, windows
+  // Windows an output waits for beyond its own: M S (0 without a span).
+  int fitSpanDelay() const {
+    return fitSpanTaps.empty() ? 0 : static_cast<int>(fitSpanTaps.size() / 2) * fitSpanStep;
+  }
+  // sum u_eff tau^2 / sum u_eff of the fit's effective weight (u, or u convolved with the span's
+  // comb), tau in seconds from the window centre (SpinToneTracker).
+  double fitMoment2 = 0.0;
   std::array<ComponentKernel, 3> components;
 };
 

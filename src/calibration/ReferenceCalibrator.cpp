@@ -34,7 +34,29 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
   const bool tracking = p.toneTracking != ToneTracking::kOff;
   const bool tracked = tracking || p.toneChangeFlagNt > 0.0;
   std::vector<std::complex<double>> terms;  // the tracker's output terms of window k
-  for (std::int64_t k = 0; k * p.nshift < len; ++k) {
+  // The fit span (beyond the paper): window k is fitted on sum_m c_m x the fit sums of windows
+  // k + m S of the segment, computed first for every window.
+  const std::int64_t windows = (len + p.nshift - 1) / p.nshift;
+  const int delay = ks.fitSpanDelay();
+  std::vector<WindowSums> own(delay > 0 ? static_cast<std::size_t>(windows) : 0);
+  for (std::int64_t k = 0; delay > 0 && k < windows; ++k) {
+    const std::int64_t s = cal_.windowStart(k);
+    WindowSums& sums = own[static_cast<std::size_t>(k)];
+    for (int j = 0; j < n; ++j) {
+      const std::int64_t i = s + j;
+      if (i < 0 || i >= len) continue;
+      const CalInputSample& in = seg[static_cast<std::size_t>(i)];
+      if ((in.flags & core::kBadInputMask) != 0) continue;
+      const bool hasPhase = std::isfinite(in.fitPhaseRad);
+      const Eigen::Vector3d b(1.0, hasPhase ? std::cos(in.fitPhaseRad) : 0.0,
+                              hasPhase ? std::sin(in.fitPhaseRad) : 0.0);
+      sums.gram += ks.fitWeight[j] * b * b.transpose();
+      for (int c = 0; c < 3; ++c) sums.moments[c] += ks.fitWeight[j] * in.volts[c] * b;
+      ++sums.validCount;
+      if (hasPhase) ++sums.phaseCount;
+    }
+  }
+  for (std::int64_t k = 0; k < windows; ++k) {
     const std::int64_t s = cal_.windowStart(k);
     bool flaggedInWindow = false;
     WindowSums sums;
@@ -63,7 +85,24 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
     }
     const std::int64_t centre = std::clamp<std::int64_t>(s + n / 2, 0, len - 1);
     const double period = seg[static_cast<std::size_t>(centre)].spinPeriodS;
-    const WindowFit fit = solveWindowFit(sums, p.fit, period, cal_.sampleRateHz());
+    WindowFit fit = solveWindowFit(sums, p.fit, period, cal_.sampleRateHz());
+    if (delay > 0) {
+      WindowSums span;
+      const auto m = static_cast<std::int64_t>(ks.fitSpanTaps.size() / 2);
+      for (std::int64_t i = -m; i <= m; ++i) {
+        const std::int64_t w = k + i * ks.fitSpanStep;
+        if (w < 0 || w >= windows) continue;
+        const double c = ks.fitSpanTaps[static_cast<std::size_t>(i + m)];
+        span.gram += c * own[static_cast<std::size_t>(w)].gram;
+        for (int comp = 0; comp < 3; ++comp)
+          span.moments[comp] += c * own[static_cast<std::size_t>(w)].moments[comp];
+        span.validCount += own[static_cast<std::size_t>(w)].validCount;
+        span.phaseCount += own[static_cast<std::size_t>(w)].phaseCount;
+      }
+      // The window's own fit where the span's combination cannot be fitted.
+      if (const WindowFit f = solveWindowFit(span, p.fit, period, cal_.sampleRateHz()); f.spinFitted)
+        fit = f;
+    }
     // The tone's slope from the windows one and two spin periods before (beyond the paper).
     SpinToneTracker::Window tw;
     if (tracked) tw = tracker.push(k, fit, period);
@@ -99,7 +138,10 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
       fft.inverse(spec.data(), buf.data());
       for (int q = 0; q < p.nshift; ++q) kept[c][q] = buf[p.firstKept() + q] / n;
     }
-    const bool edge = s < 0 || s + n > len;
+    // With a fit span, also where the span (windows k -+ delay) leaves the segment.
+    const bool edge = s < 0 || s + n > len ||
+                      (delay > 0 && (cal_.windowStart(k - delay) < 0 ||
+                                     cal_.windowStart(k + delay) + n > len));
     for (int q = 0; q < p.nshift; ++q) {
       const std::int64_t i = k * p.nshift + q;
       if (i >= len) break;

@@ -14,7 +14,8 @@ namespace staff::calibration {
 //   1. volts (given); samples outside the segment are zero;
 //   2. least-squares fit of [1, cos phi, sin phi] (or the mean) over the window's valid samples,
 //      weighted by the fit weight u (w, the fit window's gaussian, or uniform), subtracted from the
-//      samples in the segment;
+//      samples in the segment; with a fit span, on sum_m c_m x the fit sums of the windows k + m S
+//      in the segment (the window's own where that cannot be fitted);
 //   3. windowed-inverse kernels (the paper): multiplied by w, FFT, divided by alpha(f_n) for
 //      f_cut <= |f_n| <= f_max and zeroed elsewhere (Nyquist bin made real), inverse FFT; the real
 //      part at the Nshift central points is kept. Least-squares kernels: the Nshift central points

@@ -10,20 +10,15 @@ namespace staff::calibration {
 using cd = std::complex<double>;
 
 SpinToneTracker::SpinToneTracker(const Calibration& calibration) : cal_(calibration) {
-  const std::vector<double>& u = cal_.kernels().fitWeight;
-  const int n = cal_.params().nkern;
-  const double fs = cal_.sampleRateHz();
-  double sum = 0.0, second = 0.0;
-  for (int j = 0; j < n; ++j) {
-    const double tau = (j - (n - 1) / 2.0) / fs;
-    sum += u[static_cast<std::size_t>(j)];
-    second += u[static_cast<std::size_t>(j)] * tau * tau;
-  }
-  moment2_ = second / sum;
+  // The fit weight's, with its span when it has one (KernelDesign).
+  moment2_ = cal_.kernels().fitMoment2;
 }
 
 void SpinToneTracker::reset() {
-  for (Entry& e : ring_) e = Entry{};
+  // Emptied, not only cleared: the ring's size follows the segment's first spin period, so that a
+  // segment's output does not depend on the periods of the segments before it (a ring sized by an
+  // earlier, longer period kept the history across a period change that a fresh one restarts).
+  ring_.clear();
   lastK_ = -1;
 }
 

@@ -54,8 +54,9 @@ void StreamingDeconvolver::reserveHistory() {
   // The largest history between prunes: the threshold, the kept part (Nkern plus at most a block
   // of pending windows: the FFT size) and the newest packet (at most 4096 samples, ICD 4).
   // Reserved once so that growth never doubles a vector past it.
-  const std::int64_t span = blocks_ ? blocks_->fftSize() + calibration_->params().nshift
-                                    : 2 * calibration_->params().nkern;
+  const std::int64_t span = (blocks_ ? blocks_->fftSize() + calibration_->params().nshift
+                                     : 2 * calibration_->params().nkern) +
+                           static_cast<std::int64_t>(emitter_->delay()) * calibration_->params().nshift;
   history_.reserve(static_cast<std::size_t>(pruneThreshold() + span + 4096));
 }
 
@@ -80,10 +81,15 @@ std::int64_t StreamingDeconvolver::completeWindows(bool final) const {
   return num < 0 ? 0 : num / p.nshift + 1;
 }
 
+std::int64_t StreamingDeconvolver::pending() const {
+  return history_.length() -
+         (nextWindow_ - emitter_->held()) * calibration_->params().nshift;
+}
+
 std::int64_t StreamingDeconvolver::completeSamples(std::int64_t length) const {
   const CalibrationParams& p = calibration_->params();
   const std::int64_t num = length - p.nkern + p.firstKept();
-  const std::int64_t windows = num < 0 ? 0 : num / p.nshift + 1;
+  const std::int64_t windows = std::max<std::int64_t>(0, (num < 0 ? 0 : num / p.nshift + 1) - emitter_->delay());
   return std::min(length, windows * p.nshift);
 }
 
@@ -142,14 +148,22 @@ void StreamingDeconvolver::run(bool final, DeconvolverOutput& out, DeconvolverSt
       ++nextWindow_;
     }
   }
+  // A fit span holds its last windows until the segment ends (WindowEmitter).
+  while (final && emitter_->finishOne(history_, samples)) {
+    if (const std::size_t handed = out.handOnIfFull(); handed > 0) {
+      st.produced += handed - before;
+      before = 0;
+    }
+  }
   st.produced += samples.size() - before;
   prune();
 }
 
 void StreamingDeconvolver::prune() {
-  // Keep from one window before the next window's start (the sliding sums subtract it).
+  // Keep from one window before the next window's start (the sliding sums subtract it), and with a
+  // fit span from the oldest window the emitter holds.
   const std::int64_t keep = std::max<std::int64_t>(
-      0, calibration_->windowStart(nextWindow_) - calibration_->params().nshift);
+      0, calibration_->windowStart(nextWindow_ - emitter_->held()) - calibration_->params().nshift);
   history_.dropBefore(keep, pruneThreshold());
 }
 

@@ -34,7 +34,7 @@ struct WindowValues;
 // This class chooses direct or FFT per call (kAuto: a cost-model crossover), keeps the sliding sums
 // of uniform fit weights (recomputed exactly every Nkern/Nshift windows so they never drift), and
 // prunes the history. Latency: Nkern - 1 - (Nkern/2 - Nshift/2) samples behind the newest input
-// (plus one FFT block in kThroughput). Not thread-safe; one per spacecraft stream. kThroughput
+// (plus one FFT block in kThroughput, plus the fit span's delay x Nshift, KernelSet::fitSpanDelay). Not thread-safe; one per spacecraft stream. kThroughput
 // output is bit-identical whatever the chunking; kLow output depends on the chunking only through
 // the direct/FFT choice and block sizes (FFT rounding: a few 1e-14 of the rms on the test streams,
 // docs/calibration.md 4).
@@ -71,9 +71,7 @@ class StreamingDeconvolver {
   std::uint64_t preparedBlocks() const;
 
   // Samples received in this segment whose output has not been produced yet.
-  std::int64_t pending() const {
-    return history_.length() - nextWindow_ * calibration_->params().nshift;
-  }
+  std::int64_t pending() const;
   std::int64_t samplesInSegment() const { return history_.length(); }
   // Samples of a segment of `length` samples whose windows are complete, so that a kLow
   // deconvolver has output them (a pure function of the parameters: what happens in kThroughput

@@ -5,6 +5,7 @@
 
 #include "calibration/Calibration.hpp"
 #include "calibration/SampleHistory.hpp"
+#include "calibration/SpanFit.hpp"
 
 namespace staff::calibration {
 
@@ -13,23 +14,57 @@ WindowEmitter::WindowEmitter(const Calibration& calibration) : calibration_(cali
   nb_ = p.fit == FitModel::kSpinTone ? 3 : (p.fit == FitModel::kMean ? 1 : 0);
   if (p.toneTracking != ToneTracking::kOff || p.toneChangeFlagNt > 0.0)
     tracker_ = std::make_unique<SpinToneTracker>(calibration_);
+  if (!calibration_.kernels().fitSpanTaps.empty()) {
+    span_ = std::make_unique<SpanFit>(calibration_.kernels());
+    delay_ = span_->delay();
+  }
 }
 
 WindowEmitter::~WindowEmitter() = default;
 
 void WindowEmitter::reset() {
   if (tracker_) tracker_->reset();
+  if (span_) span_->reset();
+  nextOut_ = 0;
 }
 
 void WindowEmitter::emit(std::int64_t k, const WindowValues& wv, const SampleHistory& h,
                          std::vector<CalOutputSample>& out) {
+  if (!span_) {
+    emitWindow(k, wv, wv.sums, h, out);
+    return;
+  }
+  span_->push(k, wv);
+  if (k - delay_ < 0) return;
+  nextOut_ = k - delay_ + 1;
+  emitWindow(k - delay_, span_->values(k - delay_), span_->combined(k - delay_, k), h, out);
+}
+
+int WindowEmitter::held() const {
+  return span_ ? static_cast<int>(span_->newest() + 1 - nextOut_) : 0;
+}
+
+bool WindowEmitter::finishOne(const SampleHistory& h, std::vector<CalOutputSample>& out) {
+  if (held() <= 0) return false;
+  const std::int64_t k = nextOut_++, last = span_->newest();
+  emitWindow(k, span_->values(k), span_->combined(k, last), h, out);
+  return true;
+}
+
+void WindowEmitter::emitWindow(std::int64_t k, const WindowValues& wv, const WindowSums& fitSums,
+                               const SampleHistory& h,
+                               std::vector<CalOutputSample>& out) {
   const CalibrationParams& p = calibration_.params();
   const int n = p.nkern, d = p.nshift;
   const std::int64_t length = h.length();
   const std::int64_t s = calibration_.windowStart(k);
   const std::int64_t centre = std::clamp<std::int64_t>(s + n / 2, 0, length - 1);
   const double period = h.period()[h.at(centre)];
-  const WindowFit fit = solveWindowFit(wv.sums, p.fit, period, calibration_.sampleRateHz());
+  WindowFit fit = solveWindowFit(fitSums, p.fit, period, calibration_.sampleRateHz());
+  // The span's combination not fitted (a window in it without fit phases, or too few samples):
+  // the window's own fit, as without a span.
+  if (span_ && !fit.spinFitted)
+    fit = solveWindowFit(wv.sums, p.fit, period, calibration_.sampleRateHz());
   if (fit.spinFitted &&
       !(period == alphaPeriod_)) {  // alpha at the spin frequency, per period value
     for (int c = 0; c < 3; ++c) alphaAtSpin_[c] = calibration_.alpha(c, 1.0 / period);
@@ -42,7 +77,10 @@ void WindowEmitter::emit(std::int64_t k, const WindowValues& wv, const SampleHis
       tracking ? tracker_->toneNt(fit, tracked, period) : Calibration::spinTone(fit, alphaAtSpin_);
   const bool toneTerms = tracking && tracked.known;
   if (toneTerms) tracker_->outputTerms(tracked, period, toneTerms_);
-  const bool edge = s < 0 || s + n > length;
+  // With a span, also where it leaves the segment: windows k -+ delay().
+  const bool edge = s < 0 || s + n > length ||
+                    (span_ && (calibration_.windowStart(k - delay_) < 0 ||
+                               calibration_.windowStart(k + delay_) + n > length));
   const bool flagged = h.badIn(s, s + n) > 0;
   const core::QualityFlags windowFlags = fit.flags | (edge ? core::kEdge : 0u) |
                                          (flagged ? core::kFlaggedInWindow : 0u) |

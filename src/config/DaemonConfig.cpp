@@ -167,6 +167,9 @@ void applyOverrides(const v1::CalibrationOverrides& o, calibration::CalibrationP
   if (o.tone_tracking() == v1::TONE_TRACKING_OFF) p.toneTracking = ToneTracking::kOff;
   if (o.tone_tracking() == v1::SLOPE) p.toneTracking = ToneTracking::kSlope;
   if (o.has_tone_change_flag_nt()) p.toneChangeFlagNt = o.tone_change_flag_nt();
+  if (o.fit_span().has_span_s()) p.fitSpan.spanS = o.fit_span().span_s();
+  if (o.fit_span().has_step_s()) p.fitSpan.stepS = o.fit_span().step_s();
+  if (o.fit_span().has_kaiser_beta()) p.fitSpan.kaiserBeta = o.fit_span().kaiser_beta();
 }
 
 // A width given to the kernel window (which has none): the parameters cannot represent it.
@@ -220,6 +223,14 @@ void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverr
       fw->set_width_s(p.fitWindow.widthS);
     fw->set_nominal_spin_period_s(p.fitWindow.nominalSpinPeriodS);
     if (p.fitWindow.kind == FitWindowKind::kKaiser) fw->set_kaiser_beta(p.fitWindow.kaiserBeta);
+  }
+  // span_s always (0 too), so that the effective configuration read again gives these parameters
+  // whatever the preset's span.
+  auto* span = o->mutable_fit_span();
+  span->set_span_s(p.fitSpan.spanS);
+  if (p.fitSpan.enabled()) {
+    span->set_step_s(p.fitSpan.stepS);
+    span->set_kaiser_beta(p.fitSpan.kaiserBeta);
   }
 }
 

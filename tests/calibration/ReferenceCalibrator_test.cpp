@@ -301,6 +301,69 @@ TEST(TruthRecovery, StaffWavesAwayFromTheSpinFrequency) {
   }
 }
 
+// issue 15: the staff preset on single waves near the spin frequency (Cluster's 4 s spin, 0.25 Hz;
+// 100 nT spin tone; the wave on SCS x and y): NBR 0.2, 0.22, 0.28 and 0.3 Hz (0.05 and 0.03 Hz from
+// it) and, at HBR, whose band starts at 0.5 Hz, the lines nearest it there (0.5, 0.52, 0.55 Hz:
+// 0.25-0.3 Hz from it). Bounds: 0.5 % / 0.5 deg below 0.3 Hz (NBR) and 1 Hz (HBR), 0.1 % / 0.1
+// deg from there. At NBR the fit span (80 s Kaiser comb, 121 s of effective fit weight) separates
+// the wave from the tone; without it (the 41 s window alone) the fit took 8 % of the 0.2 and
+// 0.3 Hz waves and 48 % of 0.22 Hz. STAFF_FIT_SPAN_SWEEP=1 prints the measurement that chose the
+// span (waves at 0.25 Hz + d for spans, steps and betas; STAFF_FIT_SPAN_SWEEP_SPANS=60,80 for
+// chosen spans).
+TEST(TruthRecovery, StaffWavesNearTheSpinFrequency) {
+  if (const char* sweep = std::getenv("STAFF_FIT_SPAN_SWEEP")) {
+    (void)sweep;
+    std::vector<double> spans{0.0, 60.0, 70.0, 80.0, 100.0};
+    if (const char* e = std::getenv("STAFF_FIT_SPAN_SWEEP_SPANS")) {
+      spans.clear();
+      for (const char* q = e; *q;) {
+        char* end = nullptr;
+        spans.push_back(std::strtod(q, &end));
+        q = *end == ',' ? end + 1 : end;
+      }
+    }
+    const auto rate = core::BitRate::kNbr;
+    for (double span : spans) {
+      for (double beta : span == 0.0 ? std::vector<double>{0.0} : std::vector<double>{6.0, 7.0, 8.0}) {
+        CalibrationParams p = CalibrationParams::staff(rate);
+        p.fitSpan.spanS = span;
+        p.fitSpan.kaiserBeta = beta;
+        const auto cal = makeCalibration(p, rate, modelFor(rate));
+        std::printf("NBR span %5.1f s beta %.1f (latency %.1f s):", span, beta,
+                    cal->latencySamples() / 25.0);
+        for (double d : {-0.06, -0.05, -0.04, -0.035, -0.03, -0.025, -0.02, 0.02, 0.025, 0.03, 0.035,
+                         0.04, 0.05, 0.06, 0.08, 0.1, 0.25, 0.5}) {
+          const WaveError e = errorAt(cal, rate, 0.25 + d);
+          std::printf("  %+.3f %.3f%% %.3f deg", d, 100 * e.amplitude, e.phaseDeg);
+        }
+        std::printf("\n");
+      }
+    }
+    return;
+  }
+  struct Point {
+    core::BitRate rate;
+    double hz, amplitude, phaseDeg;  // bounds
+  };
+  const Point points[] = {
+      {core::BitRate::kNbr, 0.20, 5e-3, 0.5}, {core::BitRate::kNbr, 0.22, 5e-3, 0.5},
+      {core::BitRate::kNbr, 0.28, 5e-3, 0.5}, {core::BitRate::kNbr, 0.30, 1e-3, 0.1},
+      {core::BitRate::kHbr, 0.50, 5e-3, 0.5}, {core::BitRate::kHbr, 0.52, 5e-3, 0.5},
+      {core::BitRate::kHbr, 0.55, 5e-3, 0.5}};
+  for (auto rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
+    const auto cal = makeCalibration(CalibrationParams::staff(rate), rate, modelFor(rate));
+    for (const Point& pt : points) {
+      if (pt.rate != rate) continue;
+      const WaveError e = errorAt(cal, rate, pt.hz);
+      std::printf("%s %.2f Hz (%.2f Hz from the spin): %.3f%% %.3f deg\n",
+                  rate == core::BitRate::kHbr ? "HBR" : "NBR", pt.hz, std::abs(pt.hz - 0.25),
+                  100 * e.amplitude, e.phaseDeg);
+      EXPECT_LE(e.amplitude, pt.amplitude) << pt.hz << " Hz";
+      EXPECT_LE(e.phaseDeg, pt.phaseDeg) << pt.hz << " Hz";
+    }
+  }
+}
+
 TEST(ReferenceCalibrator, EveryInputSampleHasAnOutput) {
   const auto model = modelFor(core::BitRate::kNbr);
   const auto cal = makeCalibration(CalibrationParams::caa(core::BitRate::kNbr), core::BitRate::kNbr, model);

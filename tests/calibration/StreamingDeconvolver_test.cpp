@@ -186,6 +186,59 @@ void expectBitIdentical(const std::vector<CalOutputSample>& a, const std::vector
   }
 }
 
+// The staff preset's NBR fit span (issue 15: window k fitted on a Kaiser comb of the windows 40 s
+// around it, output 500 windows later) on a segment long enough to hold whole spans between its
+// edges, the samples without a spin model at its start (windows whose span reaches them fall back
+// to their own fit), a flagged burst and a spin-period change: streaming equals the reference
+// every sample, for every method, latency and chunking, and kThroughput is bit-identical whatever
+// the chunking, a second segment on the same instance included.
+TEST(StreamingDeconvolver, StaffFitSpanEqualsReference) {
+  const auto rate = core::BitRate::kNbr;
+  for (int nshift : {1, 2}) {
+    CalibrationParams p = CalibrationParams::staff(rate);
+    p.nshift = nshift;
+    const auto model = modelFor(rate);
+    const auto cal = makeCalibration(p, rate, model);
+    ASSERT_GT(cal->kernels().fitSpanDelay(), 0);
+    SignalSpec spec = richSignal(rate, p.nkern);
+    spec.samples = 8 * p.nkern + 517;
+    spec.periodChangeAt = spec.samples / 2;
+    const auto in = makeSignal(spec, model);
+    const auto ref = ReferenceCalibrator(*cal).calibrate(in);
+    ASSERT_EQ(ref.size(), in.size());
+    std::size_t interior = 0, spinFitted = 0;
+    for (const auto& o : ref) {
+      interior += (o.flags & core::kEdge) == 0 ? 1 : 0;
+      spinFitted += (o.flags & core::kNoSpinFit) == 0 ? 1 : 0;
+    }
+    EXPECT_GT(interior, 4000u);  // whole spans
+    EXPECT_GT(spinFitted, in.size() - 2 * static_cast<std::size_t>(p.nkern));
+    const double tol = 1e-9 * rms(ref);
+    const std::string what = "nshift " + std::to_string(nshift);
+    for (auto method : {DeconvolverMethod::kDirect, DeconvolverMethod::kFft, DeconvolverMethod::kAuto}) {
+      DeconvolverOptions o;
+      o.method = method;
+      StreamingDeconvolver d(cal, o);
+      expectEqual(ref, runStreaming(d, in, 1000), tol,
+                  what + " method " + std::to_string(static_cast<int>(method)));
+    }
+    DeconvolverOptions fft;
+    fft.method = DeconvolverMethod::kFft;
+    StreamingDeconvolver live(cal, fft);
+    expectEqual(ref, runPrepared(live, in, {25, 128, 7}), tol, what + " prepared");
+    DeconvolverOptions thr;
+    thr.latency = DeconvolverLatency::kThroughput;
+    StreamingDeconvolver whole(cal, thr);
+    const auto first = runStreaming(whole, in, in.size());
+    expectEqual(ref, first, tol, what + " throughput");
+    for (std::size_t chunk : {std::size_t{1}, std::size_t{333}}) {
+      StreamingDeconvolver d(cal, thr);
+      expectBitIdentical(first, runStreaming(d, in, chunk), what + " chunk " + std::to_string(chunk));
+    }
+    expectBitIdentical(first, runStreaming(whole, in, 450), what + " second segment");
+  }
+}
+
 // Deterministic numerics (issue 17): in kThroughput (replay, `staff calibrate`) every FFT block
 // starts at a multiple of the block length from the segment start and the direct/FFT choice and the
 // FFTW plans are functions of the configuration, so chunk sizes 1, 7, 1000 and the whole input, and

@@ -101,7 +101,7 @@ std::vector<Line> combLines(bool hbr) {
       hbr ? std::vector<double>{0.5, 1.1, 3.7, 17.3, 61.1, 140.3, 199.7}
           : std::vector<double>{0.2, 0.3, 0.61, 1.3, 3.1, 6.7, 9.7};
   const std::vector<double> plane =
-      hbr ? std::vector<double>{0.77, 5.3, 93.3, 180.7} : std::vector<double>{0.47, 2.2, 8.3};
+      hbr ? std::vector<double>{0.77, 5.3, 93.3, 180.7} : std::vector<double>{0.47, 0.53, 2.2, 8.3};
   std::vector<Line> out;
   for (double f : axial) out.push_back({f, 0});
   for (double f : plane)
@@ -199,15 +199,14 @@ TEST(EndToEnd, SinusoidsPerSensorAxis) {
         std::printf("  %s %+.4f%% %+.4f deg", preset.c_str(), 100 * amp, ph);
         if (preset != "staff") continue;
         // The figures of the staff kernel (KernelDesign_test) plus 3 sigma of the simulation's
-        // noise, where the spin fit separates the wave from the spin tone: 0.1 % / 0.1 deg from
-        // 0.75 Hz (HBR: 0.5 Hz from f_spin, 4.5 cycles of the difference in the 9.1 s window) and
-        // from 0.07 Hz of f_spin (NBR: 2.9 cycles in 41 s, the Blackman fit window); 0.5 % / 0.5
-        // deg at HBR from 0.25 Hz of f_spin (0.5 Hz, the kernel's pass band start). Nearer the spin
-        // frequency the fit takes part of the wave whatever the kernel (docs/calibration.md 9):
-        // printed only.
-        const double d = std::abs(l.hz - 0.25);
-        const bool separated = hbr ? l.hz >= 0.75 : d >= 0.07 - 1e-9;
-        const bool near = hbr && d >= 0.25 - 1e-9;
+        // noise: 0.1 % / 0.1 deg from 0.75 Hz at HBR (0.5 Hz from f_spin, 4.5 cycles of the
+        // difference in the 9.1 s window) and from 0.3 Hz at NBR, 0.5 % / 0.5 deg at HBR 0.5-0.52
+        // Hz (the kernel's pass band start, 0.25 Hz from f_spin) and at NBR 0.2-0.28 Hz, where the
+        // nearest lines are 0.03 Hz from f_spin: the NBR fit span (an 80 s Kaiser comb of windows,
+        // 121 s in all) tells them from the spin tone to its leakage, below 0.1 % from 0.033 Hz
+        // of f_spin on (docs/calibration.md 9).
+        const bool separated = hbr ? l.hz >= 0.75 : l.hz >= 0.3 - 1e-9;
+        const bool near = hbr ? std::abs(l.hz - 0.25) >= 0.25 - 1e-9 : l.hz >= 0.2 - 1e-9;
         if (!separated && !near) continue;
         const double bound = (separated ? 1e-3 : 5e-3) + 3 * sigma;
         EXPECT_LE(std::abs(amp), bound) << l.hz << " Hz SCS "
