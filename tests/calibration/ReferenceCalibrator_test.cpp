@@ -185,12 +185,13 @@ WaveError worstInBand(const std::shared_ptr<const Calibration>& cal, core::BitRa
 
 // Worst amplitude and phase error of one wave at f on SCS x and on y (the spin-plane and the axial
 // sensor, each fitted on its own).
-WaveError errorAt(const std::shared_ptr<const Calibration>& cal, core::BitRate rate, double f) {
+WaveError errorAt(const std::shared_ptr<const Calibration>& cal, core::BitRate rate, double f,
+                  double bPerpNt = 100.0) {
   SignalSpec s;
   s.rate = rate;
   s.samples = 8 * cal->params().nkern;
   s.spinPeriodS = 4.0;
-  s.bPerpNt = 100.0;
+  s.bPerpNt = bPerpNt;
   s.waves = {{0, f, 2.0, 0.3}, {1, f, 2.0, 1.1}};
   const auto out = calibrate(cal, makeSignal(s, modelFor(rate)));
   WaveError worst{0.0, 0.0};
@@ -323,6 +324,37 @@ TEST(TruthRecovery, StaffWavesNearTheSpinFrequency) {
       }
     }
     const auto rate = core::BitRate::kNbr;
+    const std::vector<double> offsets{-0.06, -0.05, -0.04, -0.035, -0.03, -0.025,
+                                      -0.02, 0.02,  0.025, 0.03,   0.035, 0.04,
+                                      0.05,  0.06,  0.08,  0.1,    0.25,  0.5};
+    // Which part: the kernel alone (no fit, no spin tone in the signal), the fit window alone (no
+    // span, no tracking), with the tracking (the staff preset before the span), and the span
+    // without the tracking.
+    struct Part {
+      const char* name;
+      FitModel fit;
+      double span;
+      ToneTracking tracking;
+      double bPerpNt;
+    };
+    for (const Part& part :
+         {Part{"kernel alone, no tone", FitModel::kNone, 0.0, ToneTracking::kOff, 0.0},
+          Part{"window fit, no tracking", FitModel::kSpinTone, 0.0, ToneTracking::kOff, 100.0},
+          Part{"window fit, tracking", FitModel::kSpinTone, 0.0, ToneTracking::kSlope, 100.0},
+          Part{"span 80 s, no tracking", FitModel::kSpinTone, 80.0, ToneTracking::kOff, 100.0}}) {
+      CalibrationParams p = CalibrationParams::staff(rate);
+      p.fit = part.fit;
+      p.fitSpan.spanS = part.span;
+      p.toneTracking = part.tracking;
+      if (part.tracking == ToneTracking::kOff) p.toneChangeFlagNt = 0.0;
+      const auto cal = makeCalibration(p, rate, modelFor(rate));
+      std::printf("NBR %-24s:", part.name);
+      for (double d : offsets) {
+        const WaveError e = errorAt(cal, rate, 0.25 + d, part.bPerpNt);
+        std::printf("  %+.3f %.3f%% %.3f deg", d, 100 * e.amplitude, e.phaseDeg);
+      }
+      std::printf("\n");
+    }
     for (double span : spans) {
       for (double beta : span == 0.0 ? std::vector<double>{0.0} : std::vector<double>{6.0, 7.0, 8.0}) {
         CalibrationParams p = CalibrationParams::staff(rate);
@@ -331,8 +363,7 @@ TEST(TruthRecovery, StaffWavesNearTheSpinFrequency) {
         const auto cal = makeCalibration(p, rate, modelFor(rate));
         std::printf("NBR span %5.1f s beta %.1f (latency %.1f s):", span, beta,
                     cal->latencySamples() / 25.0);
-        for (double d : {-0.06, -0.05, -0.04, -0.035, -0.03, -0.025, -0.02, 0.02, 0.025, 0.03, 0.035,
-                         0.04, 0.05, 0.06, 0.08, 0.1, 0.25, 0.5}) {
+        for (double d : offsets) {
           const WaveError e = errorAt(cal, rate, 0.25 + d);
           std::printf("  %+.3f %.3f%% %.3f deg", d, 100 * e.amplitude, e.phaseDeg);
         }
