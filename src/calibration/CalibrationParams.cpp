@@ -113,6 +113,11 @@ CalibrationParams CalibrationParams::staff(core::BitRate rate) {
     p.fitSpan.spanS = 80.0;
     p.fitSpan.stepS = 2.0;
     p.fitSpan.kaiserBeta = 7.0;
+    // Where the span's tone and the window's own differ by more than 2 nT the field changed
+    // within the span: the window's own fit and tracking (docs/calibration.md 10), as before the
+    // span. Near-spin waves of up to 4 nT at 0.03 Hz from it stay below (their leak into the own
+    // fit is 45 %).
+    p.fitSpan.changeNt = 2.0;
   }
   p.toneTracking = ToneTracking::kSlope;
   p.toneChangeFlagNt = 0.5;
@@ -236,6 +241,9 @@ void CalibrationParams::validate(double fs, const std::string& prefix) const {
                               "must be in (0, Nkern / (8 fs)] = (0, " + std::to_string(nkern / (8.0 * fs)) +
                                   "] s",
                               "use 2 (the staff preset's at NBR)");
+    if (!(fitSpan.changeNt >= 0.0 && fitSpan.changeNt <= 1e6))
+      throw core::ConfigError(f + "change_nt", "must be 0 (off) or in (0, 1e6] nT",
+                              "use the staff preset's value");
     if (!(fitSpan.kaiserBeta >= 0.0 && fitSpan.kaiserBeta <= 50.0))
       throw core::ConfigError(f + "kaiser_beta", "must be in [0, 50]", "use 7 (the staff preset's)");
   }
@@ -262,7 +270,7 @@ std::string CalibrationParams::describe() const {
   if (fitWindow.kind == FitWindowKind::kKaiser) s << ";fit_beta=" << fitWindow.kaiserBeta;
   if (fitSpan.enabled())
     s << ";fit_span_s=" << fitSpan.spanS << ";fit_span_step_s=" << fitSpan.stepS
-      << ";fit_span_beta=" << fitSpan.kaiserBeta;
+      << ";fit_span_beta=" << fitSpan.kaiserBeta << ";fit_span_change=" << fitSpan.changeNt;
   return s.str();
 }
 

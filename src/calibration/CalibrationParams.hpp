@@ -93,6 +93,10 @@ struct FitSpan {
   double spanS = 0.0;
   double stepS = 2.0;
   double kaiserBeta = 7.0;
+  // Where the span's fitted tone and the window's own differ by more than this (nT at the spin
+  // frequency: the field changed within the span), the fit is blended towards the window's own
+  // (fully from twice this) and the samples flagged SPIN_TONE_CHANGING; 0: off (SpanFit.hpp).
+  double changeNt = 0.0;
 
   bool enabled() const { return spanS > 0.0; }
   int stepWindows(double sampleRateHz, int nshift) const;  // S

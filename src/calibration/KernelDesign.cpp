@@ -80,6 +80,7 @@ void setFitSpan(const CalibrationParams& p, double fs, KernelSet& k) {
     second += k.fitWeight[static_cast<std::size_t>(j)] * tau * tau;
   }
   k.fitMoment2 = second / sum;
+  k.windowFitMoment2 = k.fitMoment2;
   const int m = p.fitSpan.halfTaps(fs, p.nshift);
   if (m == 0) return;
   k.fitSpanStep = p.fitSpan.stepWindows(fs, p.nshift);

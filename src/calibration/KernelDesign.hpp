@@ -55,6 +55,7 @@ struct KernelSet {
   // sum u_eff tau^2 / sum u_eff of the fit's effective weight (u, or u convolved with the span's
   // comb), tau in seconds from the window centre (SpinToneTracker).
   double fitMoment2 = 0.0;
+  double windowFitMoment2 = 0.0;  // the same of u alone (the windows' own fits)
   std::array<ComponentKernel, 3> components;
 };
 

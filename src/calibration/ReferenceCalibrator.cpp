@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "calibration/Fft.hpp"
+#include "calibration/SpanFit.hpp"
 #include "calibration/SpinToneTracker.hpp"
 #include "calibration/WindowFit.hpp"
 
@@ -34,6 +35,8 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
   const bool tracking = p.toneTracking != ToneTracking::kOff;
   const bool tracked = tracking || p.toneChangeFlagNt > 0.0;
   std::vector<std::complex<double>> terms;  // the tracker's output terms of window k
+  SpinToneTracker ownTracker(cal_, true);   // with a fit span: of the windows' own fits
+  std::vector<std::complex<double>> ownTerms;
   // The fit span (beyond the paper): window k is fitted on sum_m c_m x the fit sums of windows
   // k + m S of the segment, computed first for every window.
   const std::int64_t windows = (len + p.nshift - 1) / p.nshift;
@@ -86,6 +89,10 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
     const std::int64_t centre = std::clamp<std::int64_t>(s + n / 2, 0, len - 1);
     const double period = seg[static_cast<std::size_t>(centre)].spinPeriodS;
     WindowFit fit = solveWindowFit(sums, p.fit, period, cal_.sampleRateHz());
+    // With a span: its fit, and the weight of the window's own (ownFitWeight), each with its own
+    // tracking; the outputs, tone and tracking terms weighted so.
+    WindowFit spanFit;
+    double ownWeight = 0.0;
     if (delay > 0) {
       WindowSums span;
       const auto m = static_cast<std::int64_t>(ks.fitSpanTaps.size() / 2);
@@ -99,15 +106,35 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
         span.validCount += own[static_cast<std::size_t>(w)].validCount;
         span.phaseCount += own[static_cast<std::size_t>(w)].phaseCount;
       }
-      // The window's own fit where the span's combination cannot be fitted.
-      if (const WindowFit f = solveWindowFit(span, p.fit, period, cal_.sampleRateHz()); f.spinFitted)
-        fit = f;
+      spanFit = solveWindowFit(span, p.fit, period, cal_.sampleRateHz());
+      std::array<std::complex<double>, 3> alphaAtSpin{1.0, 1.0, 1.0};
+      if (std::isfinite(period) && period > 0.0)
+        for (int c = 0; c < 3; ++c) alphaAtSpin[c] = cal_.alpha(c, 1.0 / period);
+      ownWeight = ownFitWeight(spanFit, fit, p.fitSpan.changeNt, alphaAtSpin);
     }
+    const WindowFit& primary = delay > 0 ? spanFit : fit;
+    const bool spanChanging = delay > 0 && spanFit.spinFitted && ownWeight > 0.0;
     // The tone's slope from the windows one and two spin periods before (beyond the paper).
-    SpinToneTracker::Window tw;
-    if (tracked) tw = tracker.push(k, fit, period);
-    const auto tone = tracking ? tracker.toneNt(fit, tw, period) : cal_.spinTone(fit, period);
+    SpinToneTracker::Window tw, ownTw;
+    if (tracked) tw = tracker.push(k, primary, period);
+    if (tracked && delay > 0) ownTw = ownTracker.push(k, fit, period);
+    auto tone = tracking ? tracker.toneNt(primary, tw, period) : cal_.spinTone(primary, period);
     if (tracking) tracker.outputTerms(tw, period, terms);
+    bool termsKnown = tracking && tw.known;
+    if (ownWeight > 0.0) {
+      const auto ownTone =
+          tracking ? ownTracker.toneNt(fit, ownTw, period) : cal_.spinTone(fit, period);
+      for (int c = 0; c < 3; ++c)
+        tone[c] =
+            ownWeight >= 1.0 ? ownTone[c] : (1.0 - ownWeight) * tone[c] + ownWeight * ownTone[c];
+      if (tracking) {
+        ownTracker.outputTerms(ownTw, period, ownTerms);
+        for (std::size_t i = 0; i < terms.size(); ++i)
+          terms[i] = (1.0 - ownWeight) * terms[i] + (ownTw.known ? ownWeight * ownTerms[i] : 0.0);
+        termsKnown = tw.known || ownTw.known;
+      }
+    }
+    if (delay > 0) fit = blendFits(spanFit, fit, ownWeight);
 
     std::array<std::vector<double>, 3> kept;
     for (int c = 0; c < 3; ++c) {
@@ -149,7 +176,7 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
       o.index = i;
       for (int c = 0; c < 3; ++c) {
         o.bNt[c] = kept[c][q];
-        if (tracking && tw.known) {
+        if (termsKnown) {
           const double phase = seg[static_cast<std::size_t>(i)].fitPhaseRad;
           o.bNt[c] -= SpinToneTracker::outputTerm(terms[static_cast<std::size_t>(c * p.nshift + q)],
                                                   std::cos(phase), std::sin(phase));
@@ -159,7 +186,7 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
       o.fitPhaseRad = seg[static_cast<std::size_t>(i)].fitPhaseRad;
       o.flags = seg[static_cast<std::size_t>(i)].flags | fit.flags | (edge ? core::kEdge : 0u) |
                 (flaggedInWindow ? core::kFlaggedInWindow : 0u) |
-                (tw.changing ? core::kSpinToneChanging : 0u);
+                (tw.changing || spanChanging ? core::kSpinToneChanging : 0u);
       out.push_back(o);
     }
   }

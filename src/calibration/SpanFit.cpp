@@ -1,6 +1,9 @@
 // The spin fit over a span of windows.
 #include "calibration/SpanFit.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "calibration/KernelDesign.hpp"
 #include "core/Error.hpp"
 
@@ -33,6 +36,27 @@ WindowSums SpanFit::combined(std::int64_t k, std::int64_t last) const {
     out.validCount += s.validCount;
     out.phaseCount += s.phaseCount;
   }
+  return out;
+}
+
+double ownFitWeight(const WindowFit& span, const WindowFit& own, double changeNt,
+                    const std::array<std::complex<double>, 3>& alphaAtSpin) {
+  if (!span.spinFitted) return 1.0;
+  if (!(changeNt > 0.0) || !own.spinFitted) return 0.0;
+  double worst = 0.0;
+  for (int c = 0; c < 3; ++c) {
+    const std::complex<double> d(span.theta[c](1) - own.theta[c](1),
+                                 own.theta[c](2) - span.theta[c](2));  // A = theta_1 - i theta_2
+    worst = std::max(worst, std::abs(d) / std::abs(alphaAtSpin[c]));
+  }
+  return std::clamp(worst / changeNt - 1.0, 0.0, 1.0);
+}
+
+WindowFit blendFits(const WindowFit& a, const WindowFit& b, double w) {
+  if (w <= 0.0) return a;
+  if (w >= 1.0) return b;
+  WindowFit out = w > 0.5 ? b : a;
+  for (int c = 0; c < 3; ++c) out.theta[c] = (1.0 - w) * a.theta[c] + w * b.theta[c];
   return out;
 }
 

@@ -3,6 +3,8 @@
 // longer than the kernel window without a longer correlation.
 #pragma once
 
+#include <array>
+#include <complex>
 #include <cstdint>
 #include <vector>
 
@@ -42,5 +44,15 @@ class SpanFit {
   std::vector<WindowValues> ring_;   // window k at k mod (2 M S + 1)
   std::int64_t newest_ = -1;
 };
+
+// With a span, the weight of the window's own fit against the span's (both calibrators): 1 where
+// the span's is not a spin fit; where the two fitted tones differ by more than changeNt (nT at the
+// spin frequency, the worst component: the field changed within the span, whose weight is 121 s
+// long at NBR) from 0 there to 1 at twice changeNt; else 0. changeNt 0: no blend. The outputs,
+// tone and tracking are then those of each fit weighted so (WindowEmitter).
+double ownFitWeight(const WindowFit& span, const WindowFit& own, double changeNt,
+                    const std::array<std::complex<double>, 3>& alphaAtSpin);
+// (1 - w) a + w b of the fitted coefficients; the flags of the one that weighs more (a at 0.5).
+WindowFit blendFits(const WindowFit& a, const WindowFit& b, double w);
 
 }  // namespace staff::calibration

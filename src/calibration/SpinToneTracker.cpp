@@ -9,9 +9,10 @@ namespace staff::calibration {
 
 using cd = std::complex<double>;
 
-SpinToneTracker::SpinToneTracker(const Calibration& calibration) : cal_(calibration) {
+SpinToneTracker::SpinToneTracker(const Calibration& calibration, bool windowFits)
+    : cal_(calibration) {
   // The fit weight's, with its span when it has one (KernelDesign).
-  moment2_ = cal_.kernels().fitMoment2;
+  moment2_ = windowFits ? cal_.kernels().windowFitMoment2 : cal_.kernels().fitMoment2;
 }
 
 void SpinToneTracker::reset() {

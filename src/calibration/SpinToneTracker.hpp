@@ -23,7 +23,8 @@ namespace staff::calibration {
 // value, the kernels' responses to a linearly growing tone. Not thread-safe.
 class SpinToneTracker {
  public:
-  explicit SpinToneTracker(const Calibration& calibration);
+  // windowFits: the fits tracked are the windows' own, not a fit span's (KernelSet::fitMoment2).
+  explicit SpinToneTracker(const Calibration& calibration, bool windowFits = false);
 
   // One window's tracking: the slope of each component's tone (volts per second, complex
   // amplitude A = theta_1 - i theta_2 of theta_1 cos phi + theta_2 sin phi) when it is known.

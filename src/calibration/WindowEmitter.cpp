@@ -17,6 +17,7 @@ WindowEmitter::WindowEmitter(const Calibration& calibration) : calibration_(cali
   if (!calibration_.kernels().fitSpanTaps.empty()) {
     span_ = std::make_unique<SpanFit>(calibration_.kernels());
     delay_ = span_->delay();
+    if (tracker_) ownTracker_ = std::make_unique<SpinToneTracker>(calibration_, true);
   }
 }
 
@@ -24,6 +25,7 @@ WindowEmitter::~WindowEmitter() = default;
 
 void WindowEmitter::reset() {
   if (tracker_) tracker_->reset();
+  if (ownTracker_) ownTracker_->reset();
   if (span_) span_->reset();
   nextOut_ = 0;
 }
@@ -61,30 +63,56 @@ void WindowEmitter::emitWindow(std::int64_t k, const WindowValues& wv, const Win
   const std::int64_t centre = std::clamp<std::int64_t>(s + n / 2, 0, length - 1);
   const double period = h.period()[h.at(centre)];
   WindowFit fit = solveWindowFit(fitSums, p.fit, period, calibration_.sampleRateHz());
-  // The span's combination not fitted (a window in it without fit phases, or too few samples):
-  // the window's own fit, as without a span.
-  if (span_ && !fit.spinFitted)
-    fit = solveWindowFit(wv.sums, p.fit, period, calibration_.sampleRateHz());
+  // With a span: the window's own fit too, weighted by ownWeight (ownFitWeight: where the span's
+  // cannot be fitted, or where the field changed within the span), with its own tracking.
+  double ownWeight = 0.0;
+  WindowFit own;
+  if (span_) {
+    own = solveWindowFit(wv.sums, p.fit, period, calibration_.sampleRateHz());
+    if ((fit.spinFitted || own.spinFitted) && !(period == alphaPeriod_)) {
+      for (int c = 0; c < 3; ++c) alphaAtSpin_[c] = calibration_.alpha(c, 1.0 / period);
+      alphaPeriod_ = period;
+    }
+    ownWeight = ownFitWeight(fit, own, p.fitSpan.changeNt, alphaAtSpin_);
+  }
+  const bool spanChanging = fit.spinFitted && ownWeight > 0.0;
   if (fit.spinFitted &&
       !(period == alphaPeriod_)) {  // alpha at the spin frequency, per period value
     for (int c = 0; c < 3; ++c) alphaAtSpin_[c] = calibration_.alpha(c, 1.0 / period);
     alphaPeriod_ = period;
   }
-  SpinToneTracker::Window tracked;
+  SpinToneTracker::Window tracked, ownTracked;
   if (tracker_) tracked = tracker_->push(k, fit, period);
+  if (ownTracker_) ownTracked = ownTracker_->push(k, own, period);
   const bool tracking = p.toneTracking != ToneTracking::kOff;
-  const auto tone =
+  auto tone =
       tracking ? tracker_->toneNt(fit, tracked, period) : Calibration::spinTone(fit, alphaAtSpin_);
-  const bool toneTerms = tracking && tracked.known;
+  bool toneTerms = tracking && tracked.known;
   if (toneTerms) tracker_->outputTerms(tracked, period, toneTerms_);
+  if (ownWeight > 0.0) {
+    const auto ownTone = tracking ? ownTracker_->toneNt(own, ownTracked, period)
+                                  : Calibration::spinTone(own, alphaAtSpin_);
+    for (int c = 0; c < 3; ++c)
+      tone[c] =
+          ownWeight >= 1.0 ? ownTone[c] : (1.0 - ownWeight) * tone[c] + ownWeight * ownTone[c];
+    if (tracking) {
+      if (!toneTerms) toneTerms_.assign(static_cast<std::size_t>(3 * d), 0.0);
+      if (ownTracked.known) ownTracker_->outputTerms(ownTracked, period, ownTerms_);
+      for (std::size_t i = 0; i < toneTerms_.size(); ++i)
+        toneTerms_[i] =
+            (1.0 - ownWeight) * toneTerms_[i] + (ownTracked.known ? ownWeight * ownTerms_[i] : 0.0);
+      toneTerms = tracked.known || ownTracked.known;
+    }
+    fit = blendFits(fit, own, ownWeight);
+  }
   // With a span, also where it leaves the segment: windows k -+ delay().
   const bool edge = s < 0 || s + n > length ||
                     (span_ && (calibration_.windowStart(k - delay_) < 0 ||
                                calibration_.windowStart(k + delay_) + n > length));
   const bool flagged = h.badIn(s, s + n) > 0;
-  const core::QualityFlags windowFlags = fit.flags | (edge ? core::kEdge : 0u) |
-                                         (flagged ? core::kFlaggedInWindow : 0u) |
-                                         (tracked.changing ? core::kSpinToneChanging : 0u);
+  const core::QualityFlags windowFlags =
+      fit.flags | (edge ? core::kEdge : 0u) | (flagged ? core::kFlaggedInWindow : 0u) |
+      (tracked.changing || spanChanging ? core::kSpinToneChanging : 0u);
   const auto& cosines = h.cosines();
   const auto& sines = h.sines();
   const auto& phase = h.phase();

@@ -61,6 +61,9 @@ class WindowEmitter {
   std::vector<std::complex<double>>
       toneTerms_;  // the tracker's output terms of the window emitted, 3 Nshift
   std::unique_ptr<SpanFit> span_;  // the fit span's windows (null without one)
+  // With a span and its change threshold: the tracking of the windows' own fits, and its terms.
+  std::unique_ptr<SpinToneTracker> ownTracker_;
+  std::vector<std::complex<double>> ownTerms_;
   int delay_ = 0;                  // span_->delay()
   std::int64_t nextOut_ = 0;       // with a span: the next window to output
 };

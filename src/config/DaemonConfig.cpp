@@ -170,6 +170,7 @@ void applyOverrides(const v1::CalibrationOverrides& o, calibration::CalibrationP
   if (o.fit_span().has_span_s()) p.fitSpan.spanS = o.fit_span().span_s();
   if (o.fit_span().has_step_s()) p.fitSpan.stepS = o.fit_span().step_s();
   if (o.fit_span().has_kaiser_beta()) p.fitSpan.kaiserBeta = o.fit_span().kaiser_beta();
+  if (o.fit_span().has_change_nt()) p.fitSpan.changeNt = o.fit_span().change_nt();
 }
 
 // A width given to the kernel window (which has none): the parameters cannot represent it.
@@ -231,6 +232,7 @@ void fillOverrides(const calibration::CalibrationParams& p, v1::CalibrationOverr
   if (p.fitSpan.enabled()) {
     span->set_step_s(p.fitSpan.stepS);
     span->set_kaiser_beta(p.fitSpan.kaiserBeta);
+    span->set_change_nt(p.fitSpan.changeNt);
   }
 }
 

@@ -194,9 +194,18 @@ void expectBitIdentical(const std::vector<CalOutputSample>& a, const std::vector
 // the chunking, a second segment on the same instance included.
 TEST(StreamingDeconvolver, StaffFitSpanEqualsReference) {
   const auto rate = core::BitRate::kNbr;
-  for (int nshift : {1, 2}) {
+  // The preset's change threshold, and one so low that the blend towards the window's own fit
+  // (spanWindowFit) happens nearly everywhere.
+  struct Variant {
+    int nshift;
+    double changeNt;
+  };
+  const double presetChange = CalibrationParams::staff(rate).fitSpan.changeNt;
+  for (const Variant v : {Variant{1, presetChange}, Variant{2, presetChange}, Variant{2, 1e-3}}) {
+    const int nshift = v.nshift;
     CalibrationParams p = CalibrationParams::staff(rate);
     p.nshift = nshift;
+    p.fitSpan.changeNt = v.changeNt;
     const auto model = modelFor(rate);
     const auto cal = makeCalibration(p, rate, model);
     ASSERT_GT(cal->kernels().fitSpanDelay(), 0);
@@ -214,7 +223,13 @@ TEST(StreamingDeconvolver, StaffFitSpanEqualsReference) {
     EXPECT_GT(interior, 4000u);  // whole spans
     EXPECT_GT(spinFitted, in.size() - 2 * static_cast<std::size_t>(p.nkern));
     const double tol = 1e-9 * rms(ref);
-    const std::string what = "nshift " + std::to_string(nshift);
+    const std::string what =
+        "nshift " + std::to_string(nshift) + " change_nt " + std::to_string(v.changeNt);
+    std::size_t changing = 0;
+    for (const auto& o : ref) changing += (o.flags & core::kSpinToneChanging) != 0 ? 1 : 0;
+    if (v.changeNt > 0.0 && v.changeNt < 0.01) {
+      EXPECT_GT(changing, in.size() / 4) << what;
+    }
     for (auto method : {DeconvolverMethod::kDirect, DeconvolverMethod::kFft, DeconvolverMethod::kAuto}) {
       DeconvolverOptions o;
       o.method = method;
