@@ -163,3 +163,34 @@ TEST(SpanFit, TheEmitterHoldsTheSpansDelay) {
 
 }  // namespace
 }  // namespace staff::calibration
+
+namespace staff::calibration {
+namespace {
+
+// The weight of the window's own fit: 1 where the span's is not a spin fit, 0 up to change_nt of
+// tone difference (nT: volts over |alpha| at the spin frequency, the worst component), then
+// linear to 1 at twice it; the blend of the coefficients and whose flags.
+TEST(SpanFit, OwnFitWeightFollowsTheToneDifference) {
+  WindowFit span, own;
+  span.spinFitted = own.spinFitted = true;
+  const std::array<std::complex<double>, 3> alpha{std::complex<double>(0.0, 0.02), 0.02, 0.02};
+  EXPECT_EQ(ownFitWeight(span, own, 2.0, alpha), 0.0);
+  own.theta[1] = Eigen::Vector3d(0.0, 0.03, 0.04);  // 0.05 V = 2.5 nT on component 1
+  EXPECT_NEAR(ownFitWeight(span, own, 2.0, alpha), 0.25, 1e-12);
+  EXPECT_EQ(ownFitWeight(span, own, 0.0, alpha), 0.0);  // off
+  EXPECT_EQ(ownFitWeight(span, own, 1.0, alpha), 1.0);  // from twice the threshold
+  own.theta[1] *= 0.1;
+  EXPECT_EQ(ownFitWeight(span, own, 2.0, alpha), 0.0);  // 0.25 nT: below
+  WindowFit noSpin;
+  noSpin.flags = core::kNoSpinFit;
+  EXPECT_EQ(ownFitWeight(noSpin, own, 2.0, alpha), 1.0);
+  own.flags = core::kNoSpinFit;
+  const WindowFit mid = blendFits(span, own, 0.5);
+  EXPECT_NEAR(mid.theta[1](1), 0.0015, 1e-15);
+  EXPECT_EQ(mid.flags, span.flags);
+  EXPECT_EQ(blendFits(span, own, 0.75).flags, core::kNoSpinFit);
+  EXPECT_EQ(blendFits(span, own, 0.0).theta[1], span.theta[1]);
+}
+
+}  // namespace
+}  // namespace staff::calibration

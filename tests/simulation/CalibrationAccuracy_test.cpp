@@ -296,6 +296,7 @@ TEST(FastFieldChanges, AgainstThePhysicalReference) {
         std::array<double, 3> rms{},
             cleanRms{};  // per reference; clean: without SPIN_TONE_CHANGING
         double worst = 0.0, cleanWorstWave = 0.0, flagged = 0.0;
+        std::size_t samples = 0;
       };
       auto stats = [&](double from, double to) {
         Stats st;
@@ -327,11 +328,17 @@ TEST(FastFieldChanges, AgainstThePhysicalReference) {
               std::sqrt(clean[k] / static_cast<double>(std::max<std::size_t>(n - f, 1)));
         }
         st.flagged = static_cast<double>(f) / static_cast<double>(std::max<std::size_t>(n, 1));
+        st.samples = n;
         return st;
       };
-      // Quiet: a window away from the changes and the segment's ends.
+      // Quiet: a window away from the changes and the segment's ends. None with the staff NBR fit
+      // span: its EDGE reaches 60.4 s into the segment, its weight 60.5 s before the first change.
       const Stats quiet = stats(offset + 30.0, offset + 80.0 - window);
-      std::printf(
+      if (quiet.samples == 0)
+        std::printf("%s %s quiet : no usable samples before the first change\n", preset.c_str(),
+                    hbr ? "HBR" : "NBR");
+      else
+        std::printf(
           "%s %s quiet : error rms %.4f nT (brick-wall reference), %.4f nT (staff band edge), %.4f "
           "nT "
           "(wave-only); flagged %.4f\n",
