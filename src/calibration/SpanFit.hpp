@@ -42,6 +42,11 @@ class SpanFit {
   int step_ = 1;                     // S
   int delay_ = 0;                    // M S
   std::vector<WindowValues> ring_;   // window k at k mod (2 M S + 1)
+  // The fit sums of the same windows, kSums doubles each (the Gram's 9 entries, the 3 x 3 moments,
+  // the two counts), contiguous: combined() is then one multiply-add loop per window combined
+  // (perf: it was 15 % of a staff NBR calibration through Eigen's 3 x 3 products).
+  static constexpr std::size_t kSums = 20;
+  std::vector<double> flat_;
   std::int64_t newest_ = -1;
 };
 

@@ -110,11 +110,11 @@ TEST(SpanFit, SecondMomentIsTheEffectiveWeights) {
                                         ? std::vector<double>()
                                         : effectiveWeight(*cal, k, k + d, length);
       double sum = 0.0, second = 0.0;
-      const double centre = static_cast<double>(cal->windowStart(k)) + (n - 1) / 2.0;
+      const double centre = static_cast<double>(cal->windowStart(k)) + static_cast<double>(n - 1) / 2.0;
       for (std::int64_t i = 0; i < (u.empty() ? n : length); ++i) {
         const double w = u.empty() ? ks.fitWeight[static_cast<std::size_t>(i)]
                                    : u[static_cast<std::size_t>(i)];
-        const double tau = (static_cast<double>(i) - (u.empty() ? (n - 1) / 2.0 : centre)) / fs;
+        const double tau = (static_cast<double>(i) - (u.empty() ? static_cast<double>(n - 1) / 2.0 : centre)) / fs;
         sum += w;
         second += w * tau * tau;
       }
