@@ -374,6 +374,24 @@ TEST(KernelDesign, InvalidDesignParametersAreRejected) {
   k.fitWindow.kaiserBeta = 0.1;
   expectField(k, "calibration.hbr.fit_window.kaiser_beta");
   EXPECT_DOUBLE_EQ(p.fitWindow.widthSeconds(), 2.5);
+  // The fit span (issue 15, cal3): its fields, and that it needs a window-weighted spin fit.
+  CalibrationParams q = base;
+  q.fitSpan.spanS = -1.0;
+  expectField(q, "calibration.hbr.fit_span.span_s");
+  q.fitSpan.spanS = 20.0;
+  q.fitSpan.stepS = 1.2;  // above Nkern / (8 fs) = 1.14 s at HBR
+  expectField(q, "calibration.hbr.fit_span.step_s");
+  q.fitSpan.stepS = 0.5;
+  EXPECT_NO_THROW(q.validate(450.0));
+  q.fitSpan.kaiserBeta = 60.0;
+  expectField(q, "calibration.hbr.fit_span.kaiser_beta");
+  q.fitSpan.kaiserBeta = 7.0;
+  q.fitSpan.changeNt = -2.0;
+  expectField(q, "calibration.hbr.fit_span.change_nt");
+  q.fitSpan.changeNt = 2.0;
+  q.fitWeights = FitWeights::kUniform;
+  q.fitWindow = FitWindow{};
+  expectField(q, "calibration.hbr.fit_span.span_s");
 }
 
 // The paper's presets keep their calibration id text (the kernel design and fit window are only
