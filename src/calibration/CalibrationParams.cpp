@@ -107,8 +107,9 @@ CalibrationParams CalibrationParams::staff(core::BitRate rate) {
   p.fitWindow.kaiserBeta = 6.75;
   p.fitWindow.widthS = 0.0;
   // NBR: the fit over an 80 s Kaiser span of windows (121 s in all): every wave from 0.033 Hz of
-  // the spin frequency on within 0.1 % of the fit's leakage, at 40 s more latency (docs/calibration.md
-  // 9). HBR: the window alone (its waves start at 0.5 Hz, 0.25 Hz from the spin).
+  // the spin frequency on within 0.1 % of the fit's leakage, at 40 s more latency
+  // (docs/calibration.md 9). HBR: the window alone (its waves start at 0.5 Hz, 0.25 Hz from the
+  // spin).
   if (rate == core::BitRate::kNbr) {
     p.fitSpan.spanS = 80.0;
     p.fitSpan.stepS = 2.0;
@@ -130,7 +131,8 @@ int FitSpan::stepWindows(double fs, int nshift) const {
 
 int FitSpan::halfTaps(double fs, int nshift) const {
   if (!enabled()) return 0;
-  return std::max(1, static_cast<int>(std::lround(spanS * fs / (2.0 * stepWindows(fs, nshift) * nshift))));
+  return std::max(
+      1, static_cast<int>(std::lround(spanS * fs / (2.0 * stepWindows(fs, nshift) * nshift))));
 }
 
 CalibrationParams CalibrationParams::preset(std::string_view name, core::BitRate rate) {
@@ -232,20 +234,22 @@ void CalibrationParams::validate(double fs, const std::string& prefix) const {
       throw core::ConfigError(f + "span_s", "must be 0 (the kernel window only) or in (0, 3600] s",
                               "use 80 (the staff preset's at NBR) or 0");
     if (fit != FitModel::kSpinTone || fitWeights != FitWeights::kWindow)
-      throw core::ConfigError(f + "span_s", "a fit span needs fit SPIN_TONE with fit_weights WINDOW",
+      throw core::ConfigError(f + "span_s",
+                              "a fit span needs fit SPIN_TONE with fit_weights WINDOW",
                               "write span_s: 0, or fit: SPIN_TONE and fit_weights: WINDOW");
     // The comb's step must be short beside the window: the comb's spectrum repeats every 1 / step,
     // and only the fit window's own leakage stops the waves there.
     if (!(fitSpan.stepS > 0.0 && fitSpan.stepS * fs <= nkern / 8.0))
-      throw core::ConfigError(f + "step_s",
-                              "must be in (0, Nkern / (8 fs)] = (0, " + std::to_string(nkern / (8.0 * fs)) +
-                                  "] s",
-                              "use 2 (the staff preset's at NBR)");
+      throw core::ConfigError(
+          f + "step_s",
+          "must be in (0, Nkern / (8 fs)] = (0, " + std::to_string(nkern / (8.0 * fs)) + "] s",
+          "use 2 (the staff preset's at NBR)");
     if (!(fitSpan.changeNt >= 0.0 && fitSpan.changeNt <= 1e6))
       throw core::ConfigError(f + "change_nt", "must be 0 (off) or in (0, 1e6] nT",
                               "use the staff preset's value");
     if (!(fitSpan.kaiserBeta >= 0.0 && fitSpan.kaiserBeta <= 50.0))
-      throw core::ConfigError(f + "kaiser_beta", "must be in [0, 50]", "use 7 (the staff preset's)");
+      throw core::ConfigError(f + "kaiser_beta", "must be in [0, 50]",
+                              "use 7 (the staff preset's)");
   }
 }
 

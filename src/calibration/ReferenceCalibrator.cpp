@@ -166,9 +166,9 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
       for (int q = 0; q < p.nshift; ++q) kept[c][q] = buf[p.firstKept() + q] / n;
     }
     // With a fit span, also where the span (windows k -+ delay) leaves the segment.
-    const bool edge = s < 0 || s + n > len ||
-                      (delay > 0 && (cal_.windowStart(k - delay) < 0 ||
-                                     cal_.windowStart(k + delay) + n > len));
+    const bool edge =
+        s < 0 || s + n > len ||
+        (delay > 0 && (cal_.windowStart(k - delay) < 0 || cal_.windowStart(k + delay) + n > len));
     for (int q = 0; q < p.nshift; ++q) {
       const std::int64_t i = k * p.nshift + q;
       if (i >= len) break;

@@ -54,9 +54,10 @@ void StreamingDeconvolver::reserveHistory() {
   // The largest history between prunes: the threshold, the kept part (Nkern plus at most a block
   // of pending windows: the FFT size) and the newest packet (at most 4096 samples, ICD 4).
   // Reserved once so that growth never doubles a vector past it.
-  const std::int64_t span = (blocks_ ? blocks_->fftSize() + calibration_->params().nshift
-                                     : 2 * calibration_->params().nkern) +
-                           static_cast<std::int64_t>(emitter_->delay()) * calibration_->params().nshift;
+  const std::int64_t span =
+      (blocks_ ? blocks_->fftSize() + calibration_->params().nshift
+               : 2 * calibration_->params().nkern) +
+      static_cast<std::int64_t>(emitter_->delay()) * calibration_->params().nshift;
   history_.reserve(static_cast<std::size_t>(pruneThreshold() + span + 4096));
 }
 
@@ -82,14 +83,14 @@ std::int64_t StreamingDeconvolver::completeWindows(bool final) const {
 }
 
 std::int64_t StreamingDeconvolver::pending() const {
-  return history_.length() -
-         (nextWindow_ - emitter_->held()) * calibration_->params().nshift;
+  return history_.length() - (nextWindow_ - emitter_->held()) * calibration_->params().nshift;
 }
 
 std::int64_t StreamingDeconvolver::completeSamples(std::int64_t length) const {
   const CalibrationParams& p = calibration_->params();
   const std::int64_t num = length - p.nkern + p.firstKept();
-  const std::int64_t windows = std::max<std::int64_t>(0, (num < 0 ? 0 : num / p.nshift + 1) - emitter_->delay());
+  const std::int64_t windows =
+      std::max<std::int64_t>(0, (num < 0 ? 0 : num / p.nshift + 1) - emitter_->delay());
   return std::min(length, windows * p.nshift);
 }
 

@@ -34,10 +34,10 @@ struct WindowValues;
 // This class chooses direct or FFT per call (kAuto: a cost-model crossover), keeps the sliding sums
 // of uniform fit weights (recomputed exactly every Nkern/Nshift windows so they never drift), and
 // prunes the history. Latency: Nkern - 1 - (Nkern/2 - Nshift/2) samples behind the newest input
-// (plus one FFT block in kThroughput, plus the fit span's delay x Nshift, KernelSet::fitSpanDelay). Not thread-safe; one per spacecraft stream. kThroughput
-// output is bit-identical whatever the chunking; kLow output depends on the chunking only through
-// the direct/FFT choice and block sizes (FFT rounding: a few 1e-14 of the rms on the test streams,
-// docs/calibration.md 4).
+// (plus one FFT block in kThroughput, plus the fit span's delay x Nshift, KernelSet::fitSpanDelay).
+// Not thread-safe; one per spacecraft stream. kThroughput output is bit-identical whatever the
+// chunking; kLow output depends on the chunking only through the direct/FFT choice and block sizes
+// (FFT rounding: a few 1e-14 of the rms on the test streams, docs/calibration.md 4).
 class StreamingDeconvolver {
  public:
   // Throws core::ConfigError when options.validate() does.

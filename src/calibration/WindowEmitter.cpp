@@ -54,8 +54,7 @@ bool WindowEmitter::finishOne(const SampleHistory& h, std::vector<CalOutputSampl
 }
 
 void WindowEmitter::emitWindow(std::int64_t k, const WindowValues& wv, const WindowSums& fitSums,
-                               const SampleHistory& h,
-                               std::vector<CalOutputSample>& out) {
+                               const SampleHistory& h, std::vector<CalOutputSample>& out) {
   const CalibrationParams& p = calibration_.params();
   const int n = p.nkern, d = p.nshift;
   const std::int64_t length = h.length();

@@ -64,8 +64,8 @@ class WindowEmitter {
   // With a span and its change threshold: the tracking of the windows' own fits, and its terms.
   std::unique_ptr<SpinToneTracker> ownTracker_;
   std::vector<std::complex<double>> ownTerms_;
-  int delay_ = 0;                  // span_->delay()
-  std::int64_t nextOut_ = 0;       // with a span: the next window to output
+  int delay_ = 0;             // span_->delay()
+  std::int64_t nextOut_ = 0;  // with a span: the next window to output
 };
 
 }  // namespace staff::calibration

@@ -356,7 +356,8 @@ TEST(TruthRecovery, StaffWavesNearTheSpinFrequency) {
       std::printf("\n");
     }
     for (double span : spans) {
-      for (double beta : span == 0.0 ? std::vector<double>{0.0} : std::vector<double>{6.0, 7.0, 8.0}) {
+      for (double beta :
+           span == 0.0 ? std::vector<double>{0.0} : std::vector<double>{6.0, 7.0, 8.0}) {
         CalibrationParams p = CalibrationParams::staff(rate);
         p.fitSpan.spanS = span;
         p.fitSpan.kaiserBeta = beta;

@@ -37,7 +37,8 @@ std::vector<double> effectiveWeight(const Calibration& cal, std::int64_t k, std:
     for (int j = 0; j < n; ++j) {
       const std::int64_t x = cal.windowStart(w) + j;
       if (x >= 0 && x < length)
-        u[static_cast<std::size_t>(x)] += ks.fitSpanTaps[static_cast<std::size_t>(i + m)] * ks.fitWeight[j];
+        u[static_cast<std::size_t>(x)] +=
+            ks.fitSpanTaps[static_cast<std::size_t>(i + m)] * ks.fitWeight[j];
     }
   }
   return u;
@@ -99,22 +100,24 @@ TEST(SpanFit, CombinedSumsAreTheEffectiveWeightsSums) {
 TEST(SpanFit, SecondMomentIsTheEffectiveWeights) {
   for (const std::string preset : {"caa", "staff"}) {
     for (auto rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
-      const auto cal = makeCalibration(CalibrationParams::preset(preset, rate), rate, modelFor(rate));
+      const auto cal =
+          makeCalibration(CalibrationParams::preset(preset, rate), rate, modelFor(rate));
       const KernelSet& ks = cal->kernels();
       const double fs = cal->sampleRateHz();
       const std::int64_t d = ks.fitSpanDelay(), n = cal->params().nkern;
       // Window k of a long enough segment, its span whole (window k - d starts at sample 0 or
       // after).
       const std::int64_t k = d + n, length = cal->windowStart(k + d) + n + 1;
-      const std::vector<double> u = ks.fitSpanTaps.empty()
-                                        ? std::vector<double>()
-                                        : effectiveWeight(*cal, k, k + d, length);
+      const std::vector<double> u =
+          ks.fitSpanTaps.empty() ? std::vector<double>() : effectiveWeight(*cal, k, k + d, length);
       double sum = 0.0, second = 0.0;
-      const double centre = static_cast<double>(cal->windowStart(k)) + static_cast<double>(n - 1) / 2.0;
+      const double centre =
+          static_cast<double>(cal->windowStart(k)) + static_cast<double>(n - 1) / 2.0;
       for (std::int64_t i = 0; i < (u.empty() ? n : length); ++i) {
-        const double w = u.empty() ? ks.fitWeight[static_cast<std::size_t>(i)]
-                                   : u[static_cast<std::size_t>(i)];
-        const double tau = (static_cast<double>(i) - (u.empty() ? static_cast<double>(n - 1) / 2.0 : centre)) / fs;
+        const double w =
+            u.empty() ? ks.fitWeight[static_cast<std::size_t>(i)] : u[static_cast<std::size_t>(i)];
+        const double tau =
+            (static_cast<double>(i) - (u.empty() ? static_cast<double>(n - 1) / 2.0 : centre)) / fs;
         sum += w;
         second += w * tau * tau;
       }
@@ -146,7 +149,8 @@ TEST(SpanFit, TheEmitterHoldsTheSpansDelay) {
     directWindowValues(*cal, h, 3, k, wv);
     e.emit(k, wv, h, out);
     // Window k - 500 is output with window k: nothing before window 500.
-    EXPECT_EQ(out.size(), static_cast<std::size_t>(std::max<std::int64_t>(0, k - 499) * p.nshift)) << k;
+    EXPECT_EQ(out.size(), static_cast<std::size_t>(std::max<std::int64_t>(0, k - 499) * p.nshift))
+        << k;
     EXPECT_EQ(e.held(), std::min<std::int64_t>(k + 1, 500));
   }
   while (e.finishOne(h, out)) {
@@ -156,7 +160,8 @@ TEST(SpanFit, TheEmitterHoldsTheSpansDelay) {
     EXPECT_EQ(out[i].index, static_cast<std::int64_t>(i));
     // EDGE where the span (windows k -+ 500) leaves the segment: 1000 + 511 samples at each end.
     const std::int64_t k = static_cast<std::int64_t>(i) / 2;
-    const bool edge = cal->windowStart(k - 500) < 0 || cal->windowStart(k + 500) + p.nkern > s.samples;
+    const bool edge =
+        cal->windowStart(k - 500) < 0 || cal->windowStart(k + 500) + p.nkern > s.samples;
     EXPECT_EQ((out[i].flags & core::kEdge) != 0, edge) << i;
   }
 }

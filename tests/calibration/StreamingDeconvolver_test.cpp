@@ -230,7 +230,8 @@ TEST(StreamingDeconvolver, StaffFitSpanEqualsReference) {
     if (v.changeNt > 0.0 && v.changeNt < 0.01) {
       EXPECT_GT(changing, in.size() / 4) << what;
     }
-    for (auto method : {DeconvolverMethod::kDirect, DeconvolverMethod::kFft, DeconvolverMethod::kAuto}) {
+    for (auto method :
+         {DeconvolverMethod::kDirect, DeconvolverMethod::kFft, DeconvolverMethod::kAuto}) {
       DeconvolverOptions o;
       o.method = method;
       StreamingDeconvolver d(cal, o);
@@ -248,7 +249,8 @@ TEST(StreamingDeconvolver, StaffFitSpanEqualsReference) {
     expectEqual(ref, first, tol, what + " throughput");
     for (std::size_t chunk : {std::size_t{1}, std::size_t{333}}) {
       StreamingDeconvolver d(cal, thr);
-      expectBitIdentical(first, runStreaming(d, in, chunk), what + " chunk " + std::to_string(chunk));
+      expectBitIdentical(first, runStreaming(d, in, chunk),
+                         what + " chunk " + std::to_string(chunk));
     }
     expectBitIdentical(first, runStreaming(whole, in, 450), what + " second segment");
   }

@@ -339,11 +339,12 @@ TEST(FastFieldChanges, AgainstThePhysicalReference) {
                     hbr ? "HBR" : "NBR");
       else
         std::printf(
-          "%s %s quiet : error rms %.4f nT (brick-wall reference), %.4f nT (staff band edge), %.4f "
-          "nT "
-          "(wave-only); flagged %.4f\n",
-          preset.c_str(), hbr ? "HBR" : "NBR", quiet.rms[0], quiet.rms[1], quiet.rms[2],
-          quiet.flagged);
+            "%s %s quiet : error rms %.4f nT (brick-wall reference), %.4f nT (staff band edge), "
+            "%.4f "
+            "nT "
+            "(wave-only); flagged %.4f\n",
+            preset.c_str(), hbr ? "HBR" : "NBR", quiet.rms[0], quiet.rms[1], quiet.rms[2],
+            quiet.flagged);
       EXPECT_EQ(quiet.flagged, 0.0) << preset;
       for (const Change& c : changes) {
         const Stats st = stats(offset + c.atS - window / 2, offset + c.atS + 40.0 + window / 2);
