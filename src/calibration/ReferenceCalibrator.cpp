@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "calibration/Fft.hpp"
+#include "calibration/SpanFit.hpp"
 #include "calibration/SpinToneTracker.hpp"
 #include "calibration/WindowFit.hpp"
 
@@ -34,7 +35,31 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
   const bool tracking = p.toneTracking != ToneTracking::kOff;
   const bool tracked = tracking || p.toneChangeFlagNt > 0.0;
   std::vector<std::complex<double>> terms;  // the tracker's output terms of window k
-  for (std::int64_t k = 0; k * p.nshift < len; ++k) {
+  SpinToneTracker ownTracker(cal_, true);   // with a fit span: of the windows' own fits
+  std::vector<std::complex<double>> ownTerms;
+  // The fit span (beyond the paper): window k is fitted on sum_m c_m x the fit sums of windows
+  // k + m S of the segment, computed first for every window.
+  const std::int64_t windows = (len + p.nshift - 1) / p.nshift;
+  const int delay = ks.fitSpanDelay();
+  std::vector<WindowSums> own(delay > 0 ? static_cast<std::size_t>(windows) : 0);
+  for (std::int64_t k = 0; delay > 0 && k < windows; ++k) {
+    const std::int64_t s = cal_.windowStart(k);
+    WindowSums& sums = own[static_cast<std::size_t>(k)];
+    for (int j = 0; j < n; ++j) {
+      const std::int64_t i = s + j;
+      if (i < 0 || i >= len) continue;
+      const CalInputSample& in = seg[static_cast<std::size_t>(i)];
+      if ((in.flags & core::kBadInputMask) != 0) continue;
+      const bool hasPhase = std::isfinite(in.fitPhaseRad);
+      const Eigen::Vector3d b(1.0, hasPhase ? std::cos(in.fitPhaseRad) : 0.0,
+                              hasPhase ? std::sin(in.fitPhaseRad) : 0.0);
+      sums.gram += ks.fitWeight[j] * b * b.transpose();
+      for (int c = 0; c < 3; ++c) sums.moments[c] += ks.fitWeight[j] * in.volts[c] * b;
+      ++sums.validCount;
+      if (hasPhase) ++sums.phaseCount;
+    }
+  }
+  for (std::int64_t k = 0; k < windows; ++k) {
     const std::int64_t s = cal_.windowStart(k);
     bool flaggedInWindow = false;
     WindowSums sums;
@@ -63,12 +88,53 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
     }
     const std::int64_t centre = std::clamp<std::int64_t>(s + n / 2, 0, len - 1);
     const double period = seg[static_cast<std::size_t>(centre)].spinPeriodS;
-    const WindowFit fit = solveWindowFit(sums, p.fit, period, cal_.sampleRateHz());
+    WindowFit fit = solveWindowFit(sums, p.fit, period, cal_.sampleRateHz());
+    // With a span: its fit, and the weight of the window's own (ownFitWeight), each with its own
+    // tracking; the outputs, tone and tracking terms weighted so.
+    WindowFit spanFit;
+    double ownWeight = 0.0;
+    if (delay > 0) {
+      WindowSums span;
+      const auto m = static_cast<std::int64_t>(ks.fitSpanTaps.size() / 2);
+      for (std::int64_t i = -m; i <= m; ++i) {
+        const std::int64_t w = k + i * ks.fitSpanStep;
+        if (w < 0 || w >= windows) continue;
+        const double c = ks.fitSpanTaps[static_cast<std::size_t>(i + m)];
+        span.gram += c * own[static_cast<std::size_t>(w)].gram;
+        for (int comp = 0; comp < 3; ++comp)
+          span.moments[comp] += c * own[static_cast<std::size_t>(w)].moments[comp];
+        span.validCount += own[static_cast<std::size_t>(w)].validCount;
+        span.phaseCount += own[static_cast<std::size_t>(w)].phaseCount;
+      }
+      spanFit = solveWindowFit(span, p.fit, period, cal_.sampleRateHz());
+      std::array<std::complex<double>, 3> alphaAtSpin{1.0, 1.0, 1.0};
+      if (std::isfinite(period) && period > 0.0)
+        for (int c = 0; c < 3; ++c) alphaAtSpin[c] = cal_.alpha(c, 1.0 / period);
+      ownWeight = ownFitWeight(spanFit, fit, p.fitSpan.changeNt, alphaAtSpin);
+    }
+    const WindowFit& primary = delay > 0 ? spanFit : fit;
+    const bool spanChanging = delay > 0 && spanFit.spinFitted && ownWeight > 0.0;
     // The tone's slope from the windows one and two spin periods before (beyond the paper).
-    SpinToneTracker::Window tw;
-    if (tracked) tw = tracker.push(k, fit, period);
-    const auto tone = tracking ? tracker.toneNt(fit, tw, period) : cal_.spinTone(fit, period);
+    SpinToneTracker::Window tw, ownTw;
+    if (tracked) tw = tracker.push(k, primary, period);
+    if (tracked && delay > 0) ownTw = ownTracker.push(k, fit, period);
+    auto tone = tracking ? tracker.toneNt(primary, tw, period) : cal_.spinTone(primary, period);
     if (tracking) tracker.outputTerms(tw, period, terms);
+    bool termsKnown = tracking && tw.known;
+    if (ownWeight > 0.0) {
+      const auto ownTone =
+          tracking ? ownTracker.toneNt(fit, ownTw, period) : cal_.spinTone(fit, period);
+      for (int c = 0; c < 3; ++c)
+        tone[c] =
+            ownWeight >= 1.0 ? ownTone[c] : (1.0 - ownWeight) * tone[c] + ownWeight * ownTone[c];
+      if (tracking) {
+        ownTracker.outputTerms(ownTw, period, ownTerms);
+        for (std::size_t i = 0; i < terms.size(); ++i)
+          terms[i] = (1.0 - ownWeight) * terms[i] + (ownTw.known ? ownWeight * ownTerms[i] : 0.0);
+        termsKnown = tw.known || ownTw.known;
+      }
+    }
+    if (delay > 0) fit = blendFits(spanFit, fit, ownWeight);
 
     std::array<std::vector<double>, 3> kept;
     for (int c = 0; c < 3; ++c) {
@@ -99,7 +165,10 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
       fft.inverse(spec.data(), buf.data());
       for (int q = 0; q < p.nshift; ++q) kept[c][q] = buf[p.firstKept() + q] / n;
     }
-    const bool edge = s < 0 || s + n > len;
+    // With a fit span, also where the span (windows k -+ delay) leaves the segment.
+    const bool edge =
+        s < 0 || s + n > len ||
+        (delay > 0 && (cal_.windowStart(k - delay) < 0 || cal_.windowStart(k + delay) + n > len));
     for (int q = 0; q < p.nshift; ++q) {
       const std::int64_t i = k * p.nshift + q;
       if (i >= len) break;
@@ -107,7 +176,7 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
       o.index = i;
       for (int c = 0; c < 3; ++c) {
         o.bNt[c] = kept[c][q];
-        if (tracking && tw.known) {
+        if (termsKnown) {
           const double phase = seg[static_cast<std::size_t>(i)].fitPhaseRad;
           o.bNt[c] -= SpinToneTracker::outputTerm(terms[static_cast<std::size_t>(c * p.nshift + q)],
                                                   std::cos(phase), std::sin(phase));
@@ -118,7 +187,7 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalI
       o.setFitPhase(phi, std::cos(phi), std::sin(phi));
       o.flags = seg[static_cast<std::size_t>(i)].flags | fit.flags | (edge ? core::kEdge : 0u) |
                 (flaggedInWindow ? core::kFlaggedInWindow : 0u) |
-                (tw.changing ? core::kSpinToneChanging : 0u);
+                (tw.changing || spanChanging ? core::kSpinToneChanging : 0u);
       out.push_back(o);
     }
   }
