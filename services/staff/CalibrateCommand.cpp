@@ -321,7 +321,9 @@ void addSummary(JsonObject& summary, const Product& product, const Wisdom& wisdo
 }
 
 int calibratePackets(int argc, char** argv, const Args& args, const std::string& file) {
-  const auto cfg = transport::loadDaemonConfig(args.option("config").value_or(defaultConfigPath()),
+  // The default is looked up only without --config (it throws when there is none to find).
+  const auto configArg = args.option("config");
+  const auto cfg = transport::loadDaemonConfig(configArg ? *configArg : defaultConfigPath(),
                                                args.option("preset").value_or(""));
   const bool measure = !cfg.spacecraft.empty() &&
                        cfg.spacecraft.front().deconvolver.effort == calibration::FftEffort::kMeasure;

@@ -99,6 +99,14 @@ if [ ! -e "$confdir/staffd.textproto" ]; then
   else
     bad "installed staffd without --config (exit $rc): $(cat "$tmp/noconf")"
   fi
+  # With --config given, no default is looked for (staff calibrate once evaluated the default first
+  # and refused with "no --config given" although one was).
+  "$root$prefix/bin/staff" calibrate /dev/null --config "$root$confdir/staffd.textproto" --out "$tmp/x.csv" >"$tmp/cal" 2>&1
+  if ! grep -q "no --config given" "$tmp/cal" && grep -q "no CCSDS packet\|empty" "$tmp/cal"; then
+    ok "installed staff calibrate --config: uses it (an empty input refused as such)"
+  else
+    bad "installed staff calibrate --config: $(cat "$tmp/cal")"
+  fi
 else
   echo "note: $confdir/staffd.textproto exists on this machine: the no-configuration message is not checked"
 fi
