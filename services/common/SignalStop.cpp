@@ -15,6 +15,9 @@ static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a
 
 extern "C" void onStopSignal(int sig) { gStopSignal.store(sig, std::memory_order_relaxed); }
 
+std::atomic<int> gReloads{0};  // SIGHUPs not yet taken (lock-free, as gStopSignal)
+extern "C" void onReloadSignal(int) { gReloads.fetch_add(1, std::memory_order_relaxed); }
+
 }  // namespace
 
 void installStopSignals() {
@@ -25,6 +28,16 @@ void installStopSignals() {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 }
+
+void installReloadSignal() {
+  struct sigaction sa {};
+  sa.sa_handler = onReloadSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;  // a reload interrupts nothing
+  sigaction(SIGHUP, &sa, nullptr);
+}
+
+bool takeReloadRequest() { return gReloads.exchange(0, std::memory_order_relaxed) > 0; }
 
 bool stopRequested() { return gStopSignal.load(std::memory_order_relaxed) != 0; }
 int stopSignal() { return gStopSignal.load(std::memory_order_relaxed); }

@@ -10,5 +10,9 @@ void installStopSignals();
 bool stopRequested();
 // The signal that asked to stop (0: none).
 int stopSignal();
+// Installs a handler for SIGHUP (staffd: reload the configuration) that only counts it.
+void installReloadSignal();
+// Whether SIGHUP arrived since the last call (several count as one).
+bool takeReloadRequest();
 
 }  // namespace staff::cli

@@ -57,6 +57,8 @@ message), calibrated SR2/GSE waveforms, spin-plane DC field, spectra, events and
 
 SIGINT/SIGTERM: stop ingest, flush every pipeline (edge outputs), publish, exit 0 (a replay
 stopped before its file held a packet: 1).
+SIGHUP: re-read and validate the configuration and its tables; a changed calibration applies from
+each spacecraft's next segment start; an invalid file is logged and the old one kept.
 )";
 
 }  // namespace
@@ -112,8 +114,12 @@ int main(int argc, char** argv) {
     transport::DaemonOptions opt;
     opt.version = cli::versionWithCommit();
     const auto configPath = args.option("config");
-    opt.config = transport::loadDaemonConfig(configPath ? *configPath : cli::defaultConfigPath(),
-                                             args.option("preset").value_or(""));
+    const std::string configFile = configPath ? *configPath : cli::defaultConfigPath();
+    const std::string preset = args.option("preset").value_or("");
+    opt.config = transport::loadDaemonConfig(configFile, preset);
+    // SIGHUP: the same file with the same --preset (the command line's socket overrides stay: a
+    // reload changes only the calibration, docs/operations.md "Reload").
+    opt.reloadConfig = [configFile, preset] { return transport::loadDaemonConfig(configFile, preset); };
     if (opt.config.logJson) jsonLog.emplace(opt.config.logLevel, true);
     if (auto in = args.option("input")) {
       transport::ZmqSourceConfig z;
@@ -190,6 +196,7 @@ int main(int argc, char** argv) {
     const bool metricsOff = opt.config.metrics.http == transport::HttpEndpoint::kNone;
     transport::Daemon daemon(std::move(opt));
     cli::installStopSignals();
+    cli::installReloadSignal();
     if (freeOutput || freeMetrics) {
       const std::string which = std::string(freeOutput ? "output.endpoint" : "") +
                                 (freeOutput && freeMetrics ? " and " : "") +
@@ -225,6 +232,11 @@ int main(int argc, char** argv) {
               {{"signal", cli::stopSignal()}, {"detail", "stopping ingest, flushing pipelines"}});
           daemon.stop();
           break;
+        }
+        if (cli::takeReloadRequest()) {
+          say(transport::LogLevel::kInfo, "signal", "signal 1 (SIGHUP): reloading the configuration",
+              {{"signal", 1}, {"detail", "reloading the configuration"}});
+          daemon.reload();
         }
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
       }

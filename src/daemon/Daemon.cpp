@@ -5,10 +5,12 @@
 
 #include <chrono>
 #include <latch>
+#include <mutex>
 #include <random>
 #include <thread>
 
 #include "calibration/Fft.hpp"
+#include "daemon/ConfigReload.hpp"
 #include "daemon/IngestStage.hpp"
 #include "daemon/LiveMode.hpp"
 #include "daemon/ReplayMode.hpp"
@@ -41,6 +43,10 @@ struct Daemon::Impl {
   std::vector<std::thread> inputThreads, workerThreads;
   std::thread decodeThread, statusThread;
 
+  std::function<DaemonConfig()> reloadConfig;                  // DaemonOptions::reloadConfig
+  std::mutex reloadMu;                                         // one reload at a time
+  std::map<int, std::pair<std::string, std::string>> offered;  // sc -> ids of the last offer
+
   void openServices(DaemonOptions& opt);
   void openJournal();
   void buildParts();
@@ -49,6 +55,7 @@ struct Daemon::Impl {
   void waitForInput();
   void joinAll();
   int finish();
+  void offerCalibrations(const DaemonCalibrations& cals);
   // Writes the FFTW wisdom file when something new was planned (calibration::exportWisdomFile).
   void saveWisdom() {
     const auto r = calibration::exportWisdomFile(ctx.config.fftWisdomFile);
@@ -65,9 +72,12 @@ void Daemon::Impl::openServices(DaemonOptions& opt) {
   ctx.config = std::move(opt.config);
   ctx.version = std::move(opt.version);
   ctx.beforeWorkItem = std::move(opt.beforeWorkItem);
+  reloadConfig = std::move(opt.reloadConfig);
   ctx.runId = randomRunId();
   const DaemonConfig& cfg = ctx.config;
   ctx.calibrations = loadDaemonCalibrations(cfg);
+  ctx.setCalibrationId(ctx.calibrations.combinedId);
+  offered = ctx.calibrations.ids;
   MetricsConfig mc = cfg.metrics;
   mc.version = ctx.version;
   mc.calibrationId = ctx.calibrations.combinedId;
@@ -232,7 +242,7 @@ int Daemon::run() {
                {{"run_id", ctx.runId},
                 {"mode", std::string(ctx.mode->name())},
                 {"version", ctx.version},
-                {"calibration_id", ctx.calibrations.combinedId},
+                {"calibration_id", ctx.calibrationId()},
                 {"inputs", inputs},
                 {"output", ctx.publisher->endpoint()},
                 {"metrics_port", ctx.metrics->boundPort()}});
@@ -284,6 +294,77 @@ int Daemon::Impl::finish() {
   return ctx.failed() ? 1 : 0;
 }
 
+bool Daemon::reload() {
+  Impl& d = *impl_;
+  DaemonContext& ctx = d.ctx;
+  std::lock_guard lock(d.reloadMu);
+  DaemonConfig next;
+  DaemonCalibrations cals;
+  try {
+    next = d.reloadConfig ? d.reloadConfig() : loadDaemonConfig(ctx.config.path);
+    cals = loadDaemonCalibrations(next);  // every table read and kernel designed, as at start
+  } catch (const std::exception& e) {
+    ctx.metrics->configReload(false);
+    ctx.log->log(LogLevel::kError, "reload_failed",
+                 {{"error", e.what()},
+                  {"detail",
+                   "SIGHUP: the configuration is not valid; staffd keeps running on the "
+                   "configuration it has"}});
+    return false;
+  }
+  ctx.metrics->configReload(true);
+  std::string notLive;
+  for (const auto& s : settingsNotLive(ctx.config, next))
+    notLive += (notLive.empty() ? "" : ", ") + s;
+  if (!notLive.empty())
+    ctx.log->log(LogLevel::kWarning, "reload_not_live",
+                 {{"settings", notLive},
+                  {"detail",
+                   "these settings cannot change while staffd runs: left as they were "
+                   "(restart staffd to apply them)"}});
+  d.offerCalibrations(cals);
+  return true;
+}
+
+// A valid reload's calibrations to the workers whose ids change (from their next segment start).
+void Daemon::Impl::offerCalibrations(const DaemonCalibrations& cals) {
+  std::string changed;
+  for (auto& w : workers) {
+    const int sc = w->spacecraft();
+    const auto ids = cals.ids.find(sc);
+    if (ids == cals.ids.end() || ids->second == offered.at(sc)) continue;  // gone, or the same
+    changed += (changed.empty() ? "sc" : ", sc") + std::to_string(sc) + " nbr " +
+               offered.at(sc).first + " -> " + ids->second.first + " hbr " + offered.at(sc).second +
+               " -> " + ids->second.second;
+    if (ctx.journal) continue;
+    w->offerCalibrations(cals.bySpacecraft.at(sc), ids->second);
+    offered[sc] = ids->second;
+  }
+  if (changed.empty()) {
+    ctx.log->log(LogLevel::kInfo, "reload",
+                 {{"detail", "SIGHUP: valid; the calibration is unchanged"}});
+    return;
+  }
+  if (ctx.journal) {
+    ctx.log->log(LogLevel::kWarning, "reload_not_live",
+                 {{"settings", "transfer_functions, calibration"},
+                  {"changed", changed},
+                  {"detail",
+                   "with journal.directory a restart re-runs the journal and must "
+                   "reproduce what was published: restart staffd to apply the new "
+                   "calibration (the next run is a new run)"}});
+    return;
+  }
+  ctx.setCalibrationId(cals.combinedId);
+  ctx.metrics->setCalibrationId(cals.combinedId);
+  ctx.log->log(LogLevel::kInfo, "reload",
+               {{"changed", changed},
+                {"calibration_id", cals.combinedId},
+                {"detail",
+                 "SIGHUP: the new calibration applies from each spacecraft's next "
+                 "segment start (CALIBRATION_CHANGE event)"}});
+}
+
 const std::string& Daemon::failure() const {
   return impl_->ctx.failure();
 }
@@ -307,7 +388,7 @@ const std::string& Daemon::runId() const {
   return impl_->ctx.runId;
 }
 std::string Daemon::calibrationId() const {
-  return impl_->ctx.calibrations.combinedId;
+  return impl_->ctx.calibrationId();
 }
 
 }  // namespace staff::transport

@@ -27,6 +27,9 @@ struct DaemonOptions {
   // Tests only (fault injection): spacecraft `sc`'s worker calls it before each item of its queue;
   // what it throws stands for what a failing pipeline would throw.
   std::function<void(int sc)> beforeWorkItem;
+  // SIGHUP (reload()): how the configuration is read again (staffd: the --config file with the
+  // same --preset). Unset: loadDaemonConfig(config.path).
+  std::function<DaemonConfig()> reloadConfig;
 };
 
 // Parts (src/daemon): RunMode (LiveMode / ReplayMode: every live/replay difference), IngestStage
@@ -57,6 +60,15 @@ class Daemon {
   const std::string& failure() const;
   // Thread-safe; also safe to call before run().
   void stop();
+  // SIGHUP: re-reads and validates the configuration and its transfer-function tables (as a start
+  // does). Valid: the new calibration of each spacecraft whose calibration id changes applies from
+  // its next segment start (CALIBRATION_CHANGE events, staff_calibration_info follows); settings
+  // that cannot change live are logged (reload_not_live) and left as they were. Invalid: logged
+  // with the file and line (reload_failed), the daemon keeps its configuration. Counted in
+  // staff_config_reloads_total. Thread-safe (one reload at a time); returns whether it was valid.
+  // With journal.directory a changed calibration is not applied (a restart's re-run must
+  // reproduce what was published): restart to apply it.
+  bool reload();
 
   std::string outputEndpoint() const;
   std::vector<std::string> inputEndpoints() const;

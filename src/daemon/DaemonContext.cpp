@@ -50,6 +50,16 @@ void DaemonContext::guarded(const char* thread, int sc,
   }
 }
 
+std::string DaemonContext::calibrationId() const {
+  std::lock_guard lock(calibrationIdMu_);
+  return calibrationId_;
+}
+
+void DaemonContext::setCalibrationId(std::string id) {
+  std::lock_guard lock(calibrationIdMu_);
+  calibrationId_ = std::move(id);
+}
+
 void DaemonContext::checkPublisher() {
   const std::string why = publisher->failure();
   if (why.empty() || publisherFailureReported_.exchange(true)) return;

@@ -84,6 +84,11 @@ class DaemonContext {
   // The sticky journal write failure, reported once: the log, the metric and /healthz.
   void checkJournal();
 
+  // The combined calibration id of the configuration in force (staff_build_info, the status
+  // header): calibrations.combinedId at start, a reload's afterwards. Any thread.
+  std::string calibrationId() const;
+  void setCalibrationId(std::string id);
+
  private:
   std::atomic<bool> stopping_{false};
   mutable std::mutex failureMu_;                  // guards failure_
@@ -91,6 +96,8 @@ class DaemonContext {
   std::vector<std::function<void()>> stopHooks_;  // requestStop() runs them (set before threads)
   std::atomic<bool> publisherFailureReported_{false};  // checkPublisher() logged it
   std::atomic<bool> journalFailureReported_{false};    // checkJournal() logged it
+  mutable std::mutex calibrationIdMu_;                 // guards calibrationId_
+  std::string calibrationId_;                          // set at start, then by a reload
 };
 
 }  // namespace staff::transport

@@ -154,8 +154,17 @@ void MessageBuilder::event(const pipeline::PipelineEvent& e, std::vector<Outgoin
     out.push_back(std::move(m));
   };
   switch (e.kind) {
-    case pipeline::EventKind::kSegmentStart:
+    case pipeline::EventKind::kSegmentStart: {
+      std::optional<std::pair<std::string, std::string>> previousIds;
+      if (nextIds_) {
+        previousIds.emplace(ctx_.calibrationIdNbr, ctx_.calibrationIdHbr);
+        ctx_.calibrationIdNbr = std::move(nextIds_->first);
+        ctx_.calibrationIdHbr = std::move(nextIds_->second);
+        nextIds_.reset();
+        applied_ = previousIds;
+      }
       emit(v1::SEGMENT_START, [&](v1::Event& m) { m.set_previous_rate(toProto(e.previousRate)); });
+      if (previousIds) calibrationChange(e, *previousIds, out);
       // A gap: any segment start but the first and one after an idle flush whose packet follows on
       // (nothing missing), except a rate change that continues the timeline (its first sample
       // within 40 ms, one NBR period, of where the previous rate would have put it).
@@ -172,6 +181,7 @@ void MessageBuilder::event(const pipeline::PipelineEvent& e, std::vector<Outgoin
         });
       }
       break;
+    }
     case pipeline::EventKind::kSegmentEnd:
       emit(v1::SEGMENT_END, [&](v1::Event& m) { m.set_samples(e.samples); });
       break;
@@ -190,6 +200,42 @@ void MessageBuilder::event(const pipeline::PipelineEvent& e, std::vector<Outgoin
     case pipeline::EventKind::kSpinModelStart:
       emit(v1::SPIN_MODEL_START, [](v1::Event&) {});
       break;
+  }
+}
+
+void MessageBuilder::setNextCalibrationIds(std::string nbr, std::string hbr) {
+  nextIds_.emplace(std::move(nbr), std::move(hbr));
+}
+
+std::optional<std::pair<std::string, std::string>> MessageBuilder::takeAppliedCalibration() {
+  return std::exchange(applied_, std::nullopt);
+}
+
+// One CALIBRATION_CHANGE per rate whose id changed, stamped like the segment start it follows.
+void MessageBuilder::calibrationChange(const pipeline::PipelineEvent& e,
+                                       const std::pair<std::string, std::string>& previous,
+                                       std::vector<OutgoingMessage>& out) {
+  for (const auto rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
+    const bool nbr = rate == core::BitRate::kNbr;
+    const std::string& before = nbr ? previous.first : previous.second;
+    const std::string& now = nbr ? ctx_.calibrationIdNbr : ctx_.calibrationIdHbr;
+    if (before == now) continue;
+    v1::Event msg;
+    header(msg.mutable_header(), topicEvent_, e.firstSampleIndex, e.time, rate);
+    msg.set_kind(v1::CALIBRATION_CHANGE);
+    msg.set_tt2000_ns(e.time);
+    msg.set_segment(e.segment);
+    msg.set_reason(std::string(core::bitRateName(rate)));
+    msg.set_previous_calibration_id(before);
+    msg.set_calibration_id(now);
+    msg.set_detail("configuration reloaded (SIGHUP): " + std::string(core::bitRateName(rate)) +
+                   " calibration " + before + " -> " + now + " from segment " +
+                   std::to_string(e.segment));
+    OutgoingMessage m;
+    m.topic = topicEvent_;
+    m.sequence = lastSequence_;
+    msg.SerializeToString(&m.payload);
+    out.push_back(std::move(m));
   }
 }
 

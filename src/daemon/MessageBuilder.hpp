@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pipeline/DcCadence.hpp"
@@ -64,6 +65,14 @@ class MessageBuilder {
   std::optional<core::BitRate> rate() const { return rate_; }
   // Where header.sequence comes from from now on (a re-prime stamps into a scratch one first).
   void setSequencer(TopicSequencer& sequencer) { sequencer_ = &sequencer; }
+  // New calibration ids from the next SEGMENT_START mapped on (the pipeline's setCalibrations at
+  // the same moment): that event carries them, and a CALIBRATION_CHANGE per rate whose id changes
+  // follows it.
+  void setNextCalibrationIds(std::string nbr, std::string hbr);
+  // What changed at the last segment start that applied new ids (once; nullopt otherwise):
+  // (previous NBR, previous HBR) ids.
+  std::optional<std::pair<std::string, std::string>> takeAppliedCalibration();
+  const HeaderContext& context() const { return ctx_; }
 
  private:
   struct Block;
@@ -73,12 +82,17 @@ class MessageBuilder {
   void addSample(Block& b, const pipeline::CalibratedSample& s, const Eigen::Vector3d& v,
                  std::vector<OutgoingMessage>& out);
   void event(const pipeline::PipelineEvent& e, std::vector<OutgoingMessage>& out);
+  void calibrationChange(const pipeline::PipelineEvent& e,
+                         const std::pair<std::string, std::string>& previous,
+                         std::vector<OutgoingMessage>& out);
   void spectra(const pipeline::SpectrumResult& r, std::vector<OutgoingMessage>& out);
   void flushSpectra(std::vector<OutgoingMessage>& out);  // the spectra completed so far as messages
 
   int sc_;
   OutputSpec output_;
   HeaderContext ctx_;
+  std::optional<std::pair<std::string, std::string>> nextIds_;  // (NBR, HBR) from the next start
+  std::optional<std::pair<std::string, std::string>> applied_;  // the ids they replaced
   TopicSequencer* sequencer_;                 // header.sequence source (not owned)
   std::uint64_t lastSequence_ = 0;            // the sequence header() stamped last
   std::string topicSr2_, topicGse_, topicDc_, topicSpectra_, topicEvent_;

@@ -118,8 +118,42 @@ void SpacecraftWorker::run(std::latch& prepared, bool& countedDown) {
   emit(SteadyClock::now());
 }
 
+void SpacecraftWorker::offerCalibrations(pipeline::RateCalibrations calibrations,
+                                         std::pair<std::string, std::string> ids) {
+  std::lock_guard lock(offerMu_);
+  offer_.emplace(Offer{std::move(calibrations), std::move(ids)});
+}
+
+// A reload's offer goes to the pipeline and the builder together: both switch at the next
+// segment start (SpacecraftPipeline::setCalibrations, MessageBuilder::setNextCalibrationIds).
+void SpacecraftWorker::takeOffer() {
+  std::optional<Offer> offer;
+  {
+    std::lock_guard lock(offerMu_);
+    offer.swap(offer_);
+  }
+  if (!offer) return;
+  pipe_->setCalibrations(std::move(offer->calibrations));
+  builder_->setNextCalibrationIds(offer->ids.first, offer->ids.second);
+}
+
+// After a segment start that applied a reload's ids: the metric and the log follow.
+void SpacecraftWorker::noteCalibrationChange() {
+  const auto previous = builder_->takeAppliedCalibration();
+  if (!previous) return;
+  const HeaderContext& now = builder_->context();
+  ctx_.metrics->calibrationInfo(spacecraft(), "nbr", now.calibrationIdNbr);
+  ctx_.metrics->calibrationInfo(spacecraft(), "hbr", now.calibrationIdHbr);
+  ctx_.log->log(LogLevel::kInfo, "calibration_change",
+                {{"sc", spacecraft()},
+                 {"nbr", previous->first + " -> " + now.calibrationIdNbr},
+                 {"hbr", previous->second + " -> " + now.calibrationIdHbr},
+                 {"detail", "the reloaded calibration applies from this segment on"}});
+}
+
 // One item of the queue: through the pipeline and the builder, then published.
 void SpacecraftWorker::process(WorkItem& item) {
+  takeOffer();
   if (std::holds_alternative<JournalEnd>(item.what)) {
     journalEnd();
     return;
@@ -152,6 +186,7 @@ void SpacecraftWorker::process(WorkItem& item) {
     builder_->rejection(r->reason, r->apid, r->count, msgs_);
   }
   emit(item.arrival);
+  noteCalibrationChange();
   if (const std::uint64_t p = pipe_->preparedBlocks(); p > preparedCounted_) {
     ctx_.metrics->preparedBlocks(spacecraft(), p - preparedCounted_);
     preparedCounted_ = p;

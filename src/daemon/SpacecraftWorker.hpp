@@ -6,6 +6,10 @@
 #include <cstdint>
 #include <latch>
 #include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "daemon/DaemonContext.hpp"
@@ -46,7 +50,15 @@ class SpacecraftWorker {
   // room in it (replay).
   void threadMain(std::latch& prepared);
 
+  // A configuration reload's new calibrations and their (NBR, HBR) ids (any thread): taken before
+  // the worker's next item and applied from the spacecraft's next segment start, where the
+  // CALIBRATION_CHANGE events go out and staff_calibration_info follows.
+  void offerCalibrations(pipeline::RateCalibrations calibrations,
+                         std::pair<std::string, std::string> ids);
+
  private:
+  void takeOffer();
+  void noteCalibrationChange();
   void run(std::latch& prepared, bool& countedDown);
   void process(WorkItem& item);
   void journalEnd();
@@ -68,6 +80,12 @@ class SpacecraftWorker {
   bool idlePrepare_ = false;           // live: prepare the next block once the queue stays empty
   std::uint64_t preparedCounted_ = 0;  // pipe_->preparedBlocks() already counted in the metric
   bool runStartPending_ = false;       // a new run with a journal: RUN_START still to be sent
+  struct Offer {
+    pipeline::RateCalibrations calibrations;
+    std::pair<std::string, std::string> ids;  // (NBR, HBR) calibration ids
+  };
+  std::mutex offerMu_;          // guards offer_ (the reloading thread and the worker)
+  std::optional<Offer> offer_;  // offerCalibrations, not yet taken by the worker
 };
 
 }  // namespace staff::transport

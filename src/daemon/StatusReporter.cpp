@@ -86,7 +86,7 @@ v1::Status StatusReporter::status() {
   h->set_mode(ctx_.mode->headerMode());
   h->set_run_id(ctx_.runId);
   h->set_sequence(ctx_.sequencer.next(kStatusTopic));
-  h->set_calibration_id(ctx_.calibrations.combinedId);
+  h->set_calibration_id(ctx_.calibrationId());
   h->set_published_unix_ns(static_cast<std::int64_t>(unixNowS() * 1e9));
   s.set_uptime_s(std::chrono::duration<double>(SteadyClock::now() - ctx_.started).count());
   const telemetry::FrontEndCounters fc = ingest_.frontEndCounters();

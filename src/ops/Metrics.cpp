@@ -163,6 +163,13 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                         "1 while the spacecraft's science input is live (first packet until an "
                         "idle flush), else 0")
                     .Register(reg);
+  reloads_ = &prometheus::BuildCounter()
+                  .Name("staff_config_reloads_total")
+                  .Help("Configuration reloads (SIGHUP) by result: ok, or failed (the daemon kept "
+                        "the configuration it had)")
+                  .Register(reg);
+  reloads_->Add({{"result", "ok"}});
+  reloads_->Add({{"result", "failed"}});
   calibrationInfo_ = &prometheus::BuildGauge()
                           .Name("staff_calibration_info")
                           .Help(
@@ -447,11 +454,14 @@ void Metrics::spacecraftReceiving(int sc, bool receiving) {
 }
 void Metrics::calibrationInfo(int sc, std::string_view rate, const std::string& calibrationId) {
   std::lock_guard lock(labelMutex_);
-  calibrationInfo_
-      ->Add({{"sc", std::to_string(sc)},
-             {"rate", std::string(rate)},
-             {"calibration_id", calibrationId}})
-      .Set(1.0);
+  prometheus::Gauge*& series = calibrationSeries_[{sc, std::string(rate)}];
+  if (series) calibrationInfo_->Remove(series);
+  series = &calibrationInfo_->Add(
+      {{"sc", std::to_string(sc)}, {"rate", std::string(rate)}, {"calibration_id", calibrationId}});
+  series->Set(1.0);
+}
+void Metrics::configReload(bool ok) {
+  reloads_->Add({{"result", ok ? "ok" : "failed"}}).Increment();
 }
 void Metrics::lastPacketTimestamp(int sc, double unixSeconds) {
   bySc(*lastPacket_, lastPacketBySc_, sc).Set(unixSeconds);

@@ -117,8 +117,11 @@ class Metrics {
   // accepted science packet until an idle flush, tracker.idle_flush_s), 0 before and after.
   void spacecraftReceiving(int sc, bool receiving);
   // staff_calibration_info{sc,rate,calibration_id} = 1: the calibration id that the messages of
-  // that spacecraft and rate ("nbr", "hbr") carry in their header.
+  // that spacecraft and rate ("nbr", "hbr") carry in their header; a new id for the same sc and
+  // rate replaces the old series (a SIGHUP reload, applied at a segment start).
   void calibrationInfo(int sc, std::string_view rate, const std::string& calibrationId);
+  // staff_config_reloads_total{result="ok"|"failed"}: SIGHUP reloads of the configuration.
+  void configReload(bool ok);
   // staff_last_packet_timestamp_seconds{sc}: wall-clock Unix time (UTC seconds) of the last accepted packet.
   void lastPacketTimestamp(int sc, double unixSeconds);
   // staff_build_info{version,calibration_id} = 1; a new calibration id replaces the old series.
@@ -184,6 +187,8 @@ class Metrics {
   GaugeFamily* inputPeers_;                         // staff_input_peers
   GaugeFamily* receiving_;                          // staff_spacecraft_receiving
   GaugeFamily* calibrationInfo_;                    // staff_calibration_info
+  std::map<std::pair<int, std::string>, prometheus::Gauge*> calibrationSeries_;  // (sc, rate)
+  CounterFamily* reloads_;                          // staff_config_reloads_total
   prometheus::Gauge* readyGauge_;                   // staff_ready
   // process_* (refreshed from /proc at each scrape, under processMutex_)
   prometheus::Gauge* processStart_;

@@ -80,6 +80,11 @@ calibration::StreamingDeconvolver& SpacecraftPipeline::deconvolver(core::BitRate
   return *d;
 }
 
+void SpacecraftPipeline::setCalibrations(RateCalibrations next) {
+  STAFF_ASSERT(next.nbr && next.hbr, "calibrations for both rates");
+  nextCalibrations_ = std::move(next);
+}
+
 void SpacecraftPipeline::prepare() {
   deconvolver(core::BitRate::kNbr);
   deconvolver(core::BitRate::kHbr);
@@ -149,6 +154,12 @@ void SpacecraftPipeline::beginSegment(core::BitRate rate, std::uint32_t segment,
                                       PipelineOutput& out) {
   const std::optional<core::BitRate> previous = rate_;
   endSegment(out);
+  if (nextCalibrations_) {
+    calibrations_ = std::move(*nextCalibrations_);
+    nextCalibrations_.reset();
+    nbr_.reset();  // rebuilt for the new calibrations on first use
+    hbr_.reset();
+  }
   rate_ = rate;
   segmentOpen_ = true;
   segment_ = segment;

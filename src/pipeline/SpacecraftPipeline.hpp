@@ -70,6 +70,11 @@ class SpacecraftPipeline {
   // and must consume and clear it (the daemon maps and publishes it). Without it, one CAA HBR FFT
   // block (12 290 samples, 3.7 MiB of CalibratedSample) is held at once per spacecraft.
   void setOutputChunk(std::size_t chunkSamples, std::function<void(PipelineOutput&)> sink);
+  // New calibrations from the next segment start on (staffd's SIGHUP reload): the open segment
+  // ends with the calibrations it began with; the deconvolvers are then rebuilt (planned) for the
+  // new ones. A later call before that start replaces the pending ones.
+  void setCalibrations(RateCalibrations next);
+  bool calibrationsPending() const { return nextCalibrations_.has_value(); }
   // Builds both rates' deconvolvers now (FFTW planning, the direct/FFT crossover measurement)
   // instead of at the first packet of each rate: a live daemon does it before it is ready, so that
   // the first packets are not held up by it.
@@ -145,6 +150,7 @@ class SpacecraftPipeline {
 
   PipelineConfig config_;
   RateCalibrations calibrations_;
+  std::optional<RateCalibrations> nextCalibrations_;  // setCalibrations: from the next segment
   frames::FrameChain chain_;
   frames::SpinPhaseModel spin_;
   frames::AttitudeHistory attitude_;
