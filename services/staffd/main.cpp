@@ -119,7 +119,9 @@ int main(int argc, char** argv) {
     opt.config = transport::loadDaemonConfig(configFile, preset);
     // SIGHUP: the same file with the same --preset (the command line's socket overrides stay: a
     // reload changes only the calibration, docs/operations.md "Reload").
-    opt.reloadConfig = [configFile, preset] { return transport::loadDaemonConfig(configFile, preset); };
+    opt.reloadConfig = [configFile, preset] {
+      return transport::loadDaemonConfig(configFile, preset);
+    };
     if (opt.config.logJson) jsonLog.emplace(opt.config.logLevel, true);
     if (auto in = args.option("input")) {
       transport::ZmqSourceConfig z;
@@ -234,7 +236,8 @@ int main(int argc, char** argv) {
           break;
         }
         if (cli::takeReloadRequest()) {
-          say(transport::LogLevel::kInfo, "signal", "signal 1 (SIGHUP): reloading the configuration",
+          say(transport::LogLevel::kInfo, "signal",
+              "signal 1 (SIGHUP): reloading the configuration",
               {{"signal", 1}, {"detail", "reloading the configuration"}});
           daemon.reload();
         }

@@ -3,7 +3,8 @@
 # key files), topic names, the calibration tables a configuration names. Protobuf only: no ZeroMQ,
 # no prometheus-cpp (tests/architecture checks it), so the batch tools can read a configuration.
 staff_add_library(config
-  SOURCES DaemonConfig.cpp CalibrationOverrides.cpp DaemonCalibrations.cpp TextFormatLocation.cpp ReplayOptions.cpp Topics.cpp
+  SOURCES DaemonConfig.cpp CalibrationOverrides.cpp DaemonCalibrations.cpp TextFormatLocation.cpp
+          ReplayOptions.cpp Topics.cpp
           CurveServerConfig.cpp PublisherConfig.cpp ZmqSourceConfig.cpp MetricsConfig.cpp
           JournalConfig.cpp
   PUBLIC_DEPS staff::core staff::telemetry staff::calibration staff::pipeline staff::proto)

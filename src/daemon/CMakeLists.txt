@@ -2,7 +2,8 @@
 # (input threads, decode thread), the spacecraft workers with their Protobuf mapping
 # (MessageBuilder) and restart re-prime, the status reporter, over the libraries below.
 staff_add_library(daemon
-  SOURCES ConfigReload.cpp Daemon.cpp DaemonContext.cpp DaemonQueues.cpp IngestStage.cpp JournalReprime.cpp
+  SOURCES ConfigReload.cpp Daemon.cpp DaemonContext.cpp DaemonQueues.cpp IngestStage.cpp
+          JournalReprime.cpp
           LiveMode.cpp MessageBuilder.cpp ReplayMode.cpp SpacecraftWorker.cpp StatusReporter.cpp
           TopicSequencer.cpp
   PUBLIC_DEPS staff::core staff::telemetry staff::calibration staff::pipeline staff::proto staff::config
