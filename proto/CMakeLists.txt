@@ -1,7 +1,8 @@
 # staff_proto: C++ code generated from proto/staff/v1/*.proto (headers as "staff/v1/messages.pb.h"),
 # and the Python modules (build/python/staff/v1/*_pb2.py) for the quicklook tools.
 # protoc writes paths relative to this directory (the import root), so this file lives in proto/.
-set(STAFF_PROTOS staff/v1/config.proto staff/v1/messages.proto staff/v1/scenario.proto)
+set(STAFF_PROTOS staff/v1/config.proto staff/v1/messages.proto staff/v1/scenario.proto
+                staff/v1/control.proto)
 
 set(STAFF_PROTO_CPP_DIR ${CMAKE_CURRENT_BINARY_DIR}/cpp)
 file(MAKE_DIRECTORY ${STAFF_PROTO_CPP_DIR})

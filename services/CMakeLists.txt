@@ -32,10 +32,10 @@ target_link_libraries(staff PRIVATE staff_cli_shared staff::telemetry staff::cal
   staff::pipeline staff::config staff::products staff_warnings)
 add_dependencies(staff staff_build_info)  # staff/BuildInfo.hpp (CalibrateCommand.cpp)
 
-# staff-net: the staff commands that need ZeroMQ (replay, record, tap, keygen, sim --to), run by
+# staff-net: the staff commands that need ZeroMQ (replay, record, tap, control, keygen, sim --to), run by
 # staff; built whenever staff is.
 add_executable(staff-net staff/NetMain.cpp staff/ReplayCommand.cpp staff/RecordCommand.cpp staff/TapCommand.cpp
-  staff/KeygenCommand.cpp staff/SimLive.cpp)
+  staff/KeygenCommand.cpp staff/SimLive.cpp staff/ControlCommand.cpp)
 target_include_directories(staff-net PRIVATE ${PROJECT_SOURCE_DIR}/services)
 target_link_libraries(staff-net PRIVATE staff_cli_shared staff::net staff::journal cppzmq staff_warnings)
 add_dependencies(staff staff-net)

@@ -17,6 +17,7 @@ int calibrateCommand(int argc, char** argv);
 int simCommand(int argc, char** argv, SimLiveOutputFactory live);
 int simLiveCommand(int argc, char** argv);  // staff-net: simCommand with the PUSH output
 int keygenCommand(int argc, char** argv);
+int controlCommand(int argc, char** argv);  // staff-net
 int monitorsCommand(int argc, char** argv);
 
 }  // namespace staff::cli

@@ -13,6 +13,8 @@ constexpr Command kCommands[] = {
     {"record", staff::cli::recordCommand, "record raw packets from ZeroMQ to (rotating) files"},
     {"tap", staff::cli::tapCommand, "print a daemon's published messages, report sequence gaps"},
     {"sim", staff::cli::simLiveCommand, "simulate a scenario's packet stream live to a daemon"},
+    {"control", staff::cli::controlCommand,
+     "pause, resume, seek, pace a running staffd's replay; where it is (status)"},
     {"keygen", staff::cli::keygenCommand,
      "write a ZeroMQ CURVE key pair (NAME.secret 0600, NAME.pub)"},
 };

@@ -1,6 +1,6 @@
 // staff: command-line tool with git-style subcommands. The batch commands run here; those that
-// need ZeroMQ (replay, record, tap, keygen, sim --to) run in staff-net, installed beside it, so
-// that this executable links no network library (tests/architecture checks it).
+// need ZeroMQ (replay, record, tap, control, keygen, sim --to) run in staff-net, installed beside
+// it, so that this executable links no network library (tests/architecture checks it).
 #include "common/ExecSibling.hpp"
 #include "staff/Commands.hpp"
 #include "staff/Dispatch.hpp"
@@ -31,6 +31,8 @@ constexpr Command kCommands[] = {
     {"monitors", staff::cli::monitorsCommand,
      "science monitors (STAFF-FGM cross-calibration, polarisation) on a raw packet file"},
     {"sim", simFileOrLive, "simulate a scenario's packet stream (file or live) and its truth"},
+    {"control", inStaffNet,
+     "pause, resume, seek, pace a running staffd's replay; where it is (status)"},
     {"keygen", inStaffNet, "write a ZeroMQ CURVE key pair (NAME.secret 0600, NAME.pub)"},
 };
 

@@ -5,5 +5,5 @@
 staff_add_library(config
   SOURCES DaemonConfig.cpp DaemonCalibrations.cpp TextFormatLocation.cpp ReplayOptions.cpp Topics.cpp
           CurveServerConfig.cpp PublisherConfig.cpp ZmqSourceConfig.cpp MetricsConfig.cpp
-          JournalConfig.cpp
+          JournalConfig.cpp ControlConfig.cpp
   PUBLIC_DEPS staff::core staff::telemetry staff::calibration staff::pipeline staff::proto)

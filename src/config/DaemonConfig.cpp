@@ -486,6 +486,19 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
     }
   }
 
+  // The control endpoint (docs/operations.md, "Replay control").
+  if (in.has_control()) {
+    v1::ControlConfig k = in.control();
+    if (k.has_curve()) resolveCurvePaths(k.mutable_curve(), baseDir);
+    loc.within({{"control", -1}}, [&] { c.control = ControlConfig::fromProto(k); });
+    if (c.control.enabled() && c.control.endpoint == c.publisher.endpoint)
+      loc.fail({{"control", -1}, {"endpoint", -1}}, "is output.endpoint too",
+               "give the control socket a port of its own, e.g. \"tcp://127.0.0.1:5557\"");
+    auto* ek = eff.mutable_control();
+    ek->set_endpoint(c.control.endpoint);
+    if (k.has_curve()) *ek->mutable_curve() = k.curve();
+  }
+
   {
     std::string w = in.fft().wisdom_file();
     if (!w.empty() && w != "off" && !std::filesystem::path(w).is_absolute())

@@ -13,6 +13,7 @@
 #include "staff/v1/config.pb.h"
 #include "telemetry/ApidMap.hpp"
 #include "telemetry/StreamTracker.hpp"
+#include "config/ControlConfig.hpp"
 #include "config/JournalConfig.hpp"
 #include "config/MetricsConfig.hpp"
 #include "config/PublisherConfig.hpp"
@@ -75,6 +76,7 @@ struct DaemonConfig {
   std::uint64_t queueBytesPerSpacecraft = 8ull << 20;  // decode -> calibration, decoded octets
   std::uint64_t ingestQueueBytes = 16ull << 20;        // input -> decode, raw octets
   JournalConfig journal;                          // directory empty: no journal
+  ControlConfig control;                          // endpoint empty: no control socket
   // fft.wisdom_file resolved: a path, or empty (off, and always with fft.effort ESTIMATE: wisdom
   // would replace the estimated plans by measured ones).
   std::string fftWisdomFile;

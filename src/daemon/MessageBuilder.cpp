@@ -156,11 +156,13 @@ void MessageBuilder::event(const pipeline::PipelineEvent& e, std::vector<Outgoin
   switch (e.kind) {
     case pipeline::EventKind::kSegmentStart:
       emit(v1::SEGMENT_START, [&](v1::Event& m) { m.set_previous_rate(toProto(e.previousRate)); });
-      // A gap: any segment start but the first and one after an idle flush whose packet follows on
-      // (nothing missing), except a rate change that continues the timeline (its first sample
-      // within 40 ms, one NBR period, of where the previous rate would have put it).
+      // A gap: any segment start but the first, one after an idle flush whose packet follows on
+      // (nothing missing) and one after a replay seek (asked for, nothing lost), except a rate
+      // change that continues the timeline (its first sample within 40 ms, one NBR period, of where
+      // the previous rate would have put it).
       if (e.start && e.start->reason != telemetry::SegmentStartReason::kFirst &&
           e.start->reason != telemetry::SegmentStartReason::kAfterIdle &&
+          e.start->reason != telemetry::SegmentStartReason::kSeek &&
           !(e.start->reason == telemetry::SegmentStartReason::kRateChange &&
             !e.start->missingSamples.value_or(0) &&
             std::abs(e.start->gapNs) < 1'000'000'000LL / core::sampleRateHz(core::BitRate::kNbr))) {

@@ -6,11 +6,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
 #include <streambuf>
 
+#include "journal/ReplayController.hpp"
 #include "telemetry/Crc16.hpp"
 #include "telemetry/PacketDecoder.hpp"
 
@@ -138,8 +140,10 @@ FileReplaySource::FileReplaySource(const std::string& path, const ReplayOptions&
   });
   in_ = std::make_unique<std::istream>(file_.get());
   struct stat st {};
-  if (::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode))
+  if (::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
     progress_.fileSize = static_cast<std::uint64_t>(st.st_size);
+    seekable_ = true;
+  }
   reader_ =
       std::make_unique<telemetry::RawFileReader>(*in_, telemetry::RawInputPolicy::kSniffBytes);
   lastReport_ = ReplayPacer::Clock::now();  // the first progress report after one interval
@@ -152,7 +156,7 @@ bool FileReplaySource::done() const { return finished_.load() || stopFd_.isSigna
 telemetry::RawInputReport FileReplaySource::inputReport() const {
   telemetry::RawInputReport r;
   r.stats = readStats();
-  r.head = reader_->head();
+  r.head = firstHead_.empty() ? reader_->head() : std::span<const std::uint8_t>(firstHead_);
   r.validPackets = validPackets_;
   r.gaveUp = reader_->gaveUp();
   // Complete only when the input was read to its end (or to the reader's give-up), not stopped.
@@ -174,6 +178,11 @@ telemetry::RawReadStats FileReplaySource::readStats() const {
 
 bool FileReplaySource::inBounds(const std::optional<core::Tt2000Ns>& trusted) {
   if (trusted) lastTrusted_ = trusted;
+  if (seekFloor_) {
+    // After a seek: everything before the first packet of the seek's time or later is skipped.
+    if (!trusted || *trusted < *seekFloor_) return false;
+    seekFloor_.reset();
+  }
   if (!lastTrusted_) return !options_.start;
   return (!options_.start || *lastTrusted_ >= *options_.start) && (!options_.stop || *lastTrusted_ < *options_.stop);
 }
@@ -184,8 +193,12 @@ bool FileReplaySource::readAhead() {
   std::uint64_t scanned = 0;
   for (;;) {
     if (reader_->next(packet, offset)) {
+      offset += readerBase_;
       const auto trusted = trustedPacketTime(packet);
-      if (trusted) ++validPackets_;
+      if (trusted) {
+        ++validPackets_;
+        index_.add(offset, *trusted);
+      }
       if (!inBounds(trusted)) {
         progress_.bytesRead = offset + packet.size();
         ++progress_.outOfBounds;
@@ -194,23 +207,21 @@ bool FileReplaySource::readAhead() {
       }
       pending_.assign(packet.begin(), packet.end());
       pendingEnd_ = offset + packet.size();
+      pendingTime_ = trusted;
       pendingDue_ = trusted ? pacer_.due(*trusted, ReplayPacer::Clock::now()) : ReplayPacer::Clock::now();
       ++packetsThisPass_;
       return true;
     }
-    progress_.bytesRead = reader_->stats().bytesRead;
+    progress_.bytesRead = readerBase_ + reader_->stats().bytesRead;
     progress_.skippedBytes = readStats().skippedBytes;
     if (reader_->inputError() || file_->failed()) inputError_ = true;
     if (file_->stopped()) interrupted_ = true;
     // A pass that yielded nothing would loop for ever without output: end instead.
     if (options_.loop != LoopMode::kLoop || packetsThisPass_ == 0 || inputError_ || interrupted_)
       return false;
-    const telemetry::RawReadStats total = readStats();
     in_->clear();
     if (!in_->seekg(0)) return false;  // not seekable (a FIFO): one pass only
-    previousPasses_ = total;
-    reader_ =
-        std::make_unique<telemetry::RawFileReader>(*in_, telemetry::RawInputPolicy::kSniffBytes);
+    newReader(0);
     packetsThisPass_ = 0;
     lastTrusted_.reset();
     pacer_.reset();
@@ -226,35 +237,135 @@ void FileReplaySource::report(bool force) {
   callback_(progress_);
 }
 
-bool FileReplaySource::next(std::vector<std::uint8_t>& packet, int timeoutMs) {
-  if (finished_.load() || stopFd_.isSignalled()) return false;
-  if (!havePending_) {
-    if (!readAhead()) {
-      if (stopFd_.isSignalled()) return false;
-      finished_.store(true);
-      progress_.finished = true;
-      report(true);
-      return false;
+void FileReplaySource::newReader(std::uint64_t offset) {
+  const telemetry::RawReadStats total = readStats();
+  if (firstHead_.empty()) firstHead_.assign(reader_->head().begin(), reader_->head().end());
+  previousPasses_ = total;
+  readerBase_ = offset;
+  reader_ =
+      std::make_unique<telemetry::RawFileReader>(*in_, telemetry::RawInputPolicy::kSniffBytes);
+}
+
+void FileReplaySource::setController(ReplayController* controller) {
+  controller_ = controller;
+  if (!controller_) return;
+  slot_ = controller_->addInput(path_, progress_.fileSize, seekable_, &controlFd_);
+  const auto cmd = controller_->command();
+  seekRequests_ = cmd.seekRequests;
+  speedRequests_ = cmd.speedRequests;
+  if (cmd.speed != options_.speed) pacer_.setSpeed(cmd.speed, ReplayPacer::Clock::now());
+}
+
+void FileReplaySource::reportPosition() {
+  if (!controller_) return;
+  ReplayInputPosition p;
+  p.packetTime = handedTime_;
+  p.byteOffset = progress_.bytesRead;
+  p.packets = progress_.packets;
+  p.finished = progress_.finished;
+  p.indexedUntil = index_.latest();
+  controller_->report(slot_, p);
+}
+
+std::uint64_t FileReplaySource::applySeek(core::Tt2000Ns t) {
+  ++seekEpoch_;
+  pacer_.reset();  // the schedule starts again at the first packet handed on after the seek
+  lastTrusted_.reset();
+  const auto from = seekable_ ? index_.seekOffset(t) : std::nullopt;
+  if (from) {
+    // Back (or forward within what was read): read again from the index's offset.
+    in_->clear();
+    if (in_->seekg(static_cast<std::streamoff>(*from))) {
+      newReader(*from);
+      havePending_ = false;
+      seekFloor_ = t;
+      return *from;
     }
-    havePending_ = true;
   }
+  // Forward past what was read: skip from here to the first packet of time >= t.
+  if (havePending_ && pendingTime_ && *pendingTime_ >= t) {
+    seekFloor_.reset();
+    pendingDue_ = ReplayPacer::Clock::now();
+    return pendingEnd_ - pending_.size();
+  }
+  havePending_ = false;
+  seekFloor_ = t;
+  return progress_.bytesRead;
+}
+
+void FileReplaySource::applyControl() {
+  if (!controller_) return;
+  controlFd_.drain();
+  const ReplayController::Command cmd = controller_->command();
+  const auto now = ReplayPacer::Clock::now();
+  if (cmd.seekRequests != seekRequests_) {
+    seekRequests_ = cmd.seekRequests;
+    const std::uint64_t from = applySeek(cmd.seekTarget);
+    controller_->seekApplied(slot_, seekRequests_, from);
+  }
+  if (cmd.paused && !holding_) {
+    holding_ = true;
+    heldAt_ = pacer_.position(now);
+  } else if (!cmd.paused && holding_) {
+    holding_ = false;
+    pacer_.reanchor(heldAt_, now);
+    if (havePending_) pendingDue_ = pendingTime_ ? pacer_.due(*pendingTime_, now) : now;
+  }
+  if (!holding_ && cmd.speedRequests != speedRequests_) {
+    speedRequests_ = cmd.speedRequests;
+    pacer_.setSpeed(cmd.speed, now);
+    if (havePending_) pendingDue_ = pendingTime_ ? pacer_.due(*pendingTime_, now) : now;
+  }
+}
+
+bool FileReplaySource::next(std::vector<std::uint8_t>& packet, int timeoutMs) {
   using Clock = ReplayPacer::Clock;
   const auto deadline = Clock::now() + std::chrono::milliseconds(timeoutMs < 0 ? 0 : timeoutMs);
+  // Waits for the stop, a control request or `until` (a timeout); false after a stop.
+  auto wait = [&](Clock::time_point until, bool forever) {
+    const auto now = Clock::now();
+    int ms = -1;
+    if (!forever) {
+      auto w = std::chrono::duration_cast<std::chrono::milliseconds>(until - now);
+      if (w < until - now) w += std::chrono::milliseconds(1);  // round up, never early
+      ms = static_cast<int>(std::clamp<std::int64_t>(w.count(), 0, 1 << 30));
+    }
+    pollfd p[2] = {{stopFd_.fd(), POLLIN, 0}, {controlFd_.fd(), POLLIN, 0}};
+    ::poll(p, controller_ ? 2 : 1, ms);
+    return !(p[0].revents & POLLIN);
+  };
   for (;;) {
+    if (finished_.load() || stopFd_.isSignalled()) return false;
+    applyControl();
+    if (holding_) {
+      // Paused: nothing is read or handed on; a request or the stop wakes this up.
+      if (timeoutMs >= 0 && Clock::now() >= deadline) return false;
+      if (!wait(deadline, timeoutMs < 0)) return false;
+      continue;
+    }
+    if (!havePending_) {
+      if (!readAhead()) {
+        if (stopFd_.isSignalled()) return false;
+        finished_.store(true);
+        progress_.finished = true;
+        report(true);
+        reportPosition();
+        return false;
+      }
+      havePending_ = true;
+    }
     const auto now = Clock::now();
     if (pendingDue_ <= now) break;
     if (timeoutMs >= 0 && now >= deadline) return false;  // the packet stays pending
-    auto until = timeoutMs >= 0 ? std::min(pendingDue_, deadline) : pendingDue_;
-    auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(until - now);
-    if (wait < until - now) wait += std::chrono::milliseconds(1);  // round up, never early
-    pollfd p{stopFd_.fd(), POLLIN, 0};
-    if (::poll(&p, 1, static_cast<int>(std::min<std::int64_t>(wait.count(), 1 << 30))) > 0) return false;
+    if (!wait(timeoutMs >= 0 ? std::min(pendingDue_, deadline) : pendingDue_, false)) return false;
   }
   packet.swap(pending_);
   havePending_ = false;
   progress_.bytesRead = pendingEnd_;
+  if (pendingTime_) handedTime_ = pendingTime_;
   ++progress_.packets;
   report(false);
+  reportPosition();
   return true;
 }
 

@@ -11,21 +11,24 @@
 #include <string>
 #include <vector>
 
-#include "telemetry/RawFileReader.hpp"
-#include "telemetry/RawInputCheck.hpp"
-#include "ops/EventFd.hpp"
-#include "net/PacketSource.hpp"
 #include "config/ReplayOptions.hpp"
 #include "journal/ReplayPacer.hpp"
+#include "journal/ReplayTimeIndex.hpp"
+#include "net/PacketSource.hpp"
+#include "ops/EventFd.hpp"
+#include "telemetry/RawFileReader.hpp"
+#include "telemetry/RawInputCheck.hpp"
 
 namespace staff::transport {
+
+class ReplayController;
 
 struct ReplayProgress {
   std::uint64_t bytesRead = 0;        // file offset after the last packet returned (or skipped), this pass
   std::uint64_t fileSize = 0;         // 0 for a FIFO or a device
   std::uint64_t skippedBytes = 0;     // octets that belonged to no packet so far (all passes)
   std::uint64_t packets = 0;          // packets returned so far (all passes)
-  std::uint64_t outOfBounds = 0;      // packets left out by --start/--stop (all passes)
+  std::uint64_t outOfBounds = 0;      // packets left out by --start/--stop or skipped by a seek
   std::uint64_t loops = 0;            // completed passes that started again (LoopMode::kLoop)
   bool finished = false;              // the end of the input: no more packets
 
@@ -51,6 +54,13 @@ std::optional<core::Tt2000Ns> trustedPacketTime(std::span<const std::uint8_t> pa
 // ends there. next() must be called from one thread; stop() and done() from any thread and stop()
 // from a signal handler. The progress callback runs on the thread calling next(): after packets,
 // and while the reader skips octets (with skippedBytes growing), at most once per interval.
+// Under a ReplayController (setController): next() applies its requests before each packet and
+// wakes for them (its own EventFd): a pause holds the schedule where it stands (no packet handed
+// on; resume goes on from there, without a burst), a speed change re-anchors the pacer, and a seek
+// to T goes back (seekable file) to the byte offset the time index gives, or skips forward, then
+// hands on from the first packet whose trusted time is >= T (packets without one are skipped
+// until then), with the pacer re-anchored there; seekEpoch() counts the seeks applied, so that the
+// caller can tell the packets after a seek from those before (a new segment).
 class FileReplaySource final : public PacketSource {
  public:
   // Throws std::runtime_error when the file cannot be opened, core::ConfigError for bad options.
@@ -65,6 +75,13 @@ class FileReplaySource final : public PacketSource {
   bool done() const override;
 
   ReplayProgress progress() const { return progress_; }
+  // Joins `controller` (before the first next(); not owned, outlives this source).
+  void setController(ReplayController* controller);
+  // Seeks applied so far; read on the thread calling next(), after it returned a packet: that
+  // packet is the first after the latest seek when the count changed.
+  std::uint64_t seekEpoch() const { return seekEpoch_; }
+  // The time index built so far (thread calling next()).
+  const ReplayTimeIndex& timeIndex() const { return index_; }
   // Reader statistics summed over every pass.
   telemetry::RawReadStats readStats() const;
   bool inputError() const { return inputError_; }
@@ -76,6 +93,10 @@ class FileReplaySource final : public PacketSource {
   bool readAhead();  // loads the next in-bounds packet into pending_; false at the end
   bool inBounds(const std::optional<core::Tt2000Ns>& trusted);
   void report(bool force);
+  void applyControl();                        // the controller's requests (thread calling next())
+  std::uint64_t applySeek(core::Tt2000Ns t);  // returns the offset reading goes on from
+  void newReader(std::uint64_t offset);       // a RawFileReader from `offset` (stats carried over)
+  void reportPosition();                      // to the controller
 
   class PolledFile;  // the file's descriptor read through poll(2) with stopFd_, as a streambuf
 
@@ -100,6 +121,22 @@ class FileReplaySource final : public PacketSource {
   bool inputError_ = false;
   ReplayProgress progress_;
   ReplayPacer::Clock::time_point lastReport_{};
+  // Replay control (setController):
+  ReplayController* controller_ = nullptr;
+  int slot_ = -1;                              // this input's slot in controller_
+  EventFd controlFd_;                          // signalled by controller_ on a request
+  bool seekable_ = false;                      // a regular file
+  std::uint64_t speedRequests_ = 0;            // controller_'s speed requests applied
+  std::uint64_t seekRequests_ = 0;             // controller_'s seek requests applied
+  std::uint64_t seekEpoch_ = 0;                // seeks applied
+  bool holding_ = false;                       // paused: nothing handed on
+  core::Tt2000Ns heldAt_ = 0;                  // the pacer's position when the pause began
+  std::optional<core::Tt2000Ns> seekFloor_;    // skipping to the first packet of this time or later
+  std::optional<core::Tt2000Ns> pendingTime_;  // pending_'s trusted time
+  std::optional<core::Tt2000Ns> handedTime_;   // trusted time of the last packet handed on
+  std::uint64_t readerBase_ = 0;               // file offset where reader_ started
+  std::vector<std::uint8_t> firstHead_;  // the first reader's head (inputReport), once replaced
+  ReplayTimeIndex index_;                // packet times to offsets, as read
 };
 
 }  // namespace staff::transport

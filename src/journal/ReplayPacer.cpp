@@ -29,4 +29,29 @@ ReplayPacer::Clock::time_point ReplayPacer::due(core::Tt2000Ns t, Clock::time_po
                            std::chrono::nanoseconds(static_cast<std::int64_t>(std::llround(wallNs))));
 }
 
+core::Tt2000Ns ReplayPacer::position(Clock::time_point now) const {
+  if (!anchored_ || !paced_) return latest_;
+  const double elapsedNs = std::chrono::duration<double, std::nano>(now - wallAnchor_).count();
+  if (elapsedNs <= 0.0) return streamAnchor_;
+  const double reached = static_cast<double>(streamAnchor_) + elapsedNs * speed_;
+  if (reached >= static_cast<double>(latest_)) return latest_;
+  return static_cast<core::Tt2000Ns>(std::llround(reached));
+}
+
+void ReplayPacer::setSpeed(double speed, Clock::time_point now) {
+  const core::Tt2000Ns reached = position(now);
+  const bool wasPaced = paced_;
+  paced_ = std::isfinite(speed);
+  speed_ = paced_ ? speed : 1.0;
+  // From the maximum speed the schedule starts again at the next packet (nothing was scheduled).
+  if (!wasPaced) anchored_ = false;
+  if (anchored_) reanchor(reached, now);
+}
+
+void ReplayPacer::reanchor(core::Tt2000Ns t, Clock::time_point now) {
+  if (!anchored_) return;
+  wallAnchor_ = now;
+  streamAnchor_ = t < latest_ ? t : latest_;
+}
+
 }  // namespace staff::transport

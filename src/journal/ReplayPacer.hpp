@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <limits>
 
 #include "core/Time.hpp"
 
@@ -15,7 +16,9 @@ namespace staff::transport {
 // maxGap is shortened to maxGap by moving the stream anchor; a jump backwards by more than
 // kReanchorBackwardNs (a file with an older recording appended, a loop) re-anchors at `now`.
 // Pure function of its inputs (the clock is passed in), so tests need no sleeping.
-// Not thread-safe.
+// Replay control (ReplayController) changes the speed and holds the schedule: both re-anchor at
+// the stream time the schedule had reached, so that the pace changes from there without a burst
+// or a stall. Not thread-safe.
 class ReplayPacer {
  public:
   using Clock = std::chrono::steady_clock;
@@ -28,6 +31,20 @@ class ReplayPacer {
   Clock::time_point due(core::Tt2000Ns t, Clock::time_point now);
   void reset() { anchored_ = false; }
   bool paced() const { return paced_; }
+  double speed() const { return paced_ ? speed_ : kMaxSpeedFactor; }
+
+  // The stream time the schedule has reached at `now`: streamAnchor + (now - wallAnchor) * speed,
+  // at most the latest time seen (a packet is not due before its time is reached). Unanchored or
+  // unpaced: the latest time seen.
+  core::Tt2000Ns position(Clock::time_point now) const;
+  // From `now` on, X times real time (std::numeric_limits<double>::infinity(): as fast as
+  // possible), continuing from position(now).
+  void setSpeed(double speed, Clock::time_point now);
+  // The schedule continues from stream time `t` at `now` (a resume after a pause: t is the
+  // position() at the pause, so the wait of the pause does not turn into a burst).
+  void reanchor(core::Tt2000Ns t, Clock::time_point now);
+
+  static constexpr double kMaxSpeedFactor = std::numeric_limits<double>::infinity();
 
  private:
   double speed_;                      // X times real time (finite)

@@ -301,6 +301,17 @@ void SpacecraftPipeline::closeSegment(PipelineOutput& out) {
   endSegment(out);
 }
 
+void SpacecraftPipeline::seek(PipelineOutput& out) {
+  endSegment(out);
+  // Pulses and attitudes of the old place do not hold at the new one: a sample there before the
+  // new place's first pulse or attitude is flagged (no spin model, attitude missing) rather than
+  // despun or rotated with a model of another time.
+  spin_.forgetPulses();
+  spinModelStarted_ = false;
+  attitude_.reset();
+  gseRun_.valid = false;
+}
+
 void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& cal, PipelineOutput& out) {
   const Eigen::Matrix3d scsToDss = chain_.scsToDss().matrix();
   core::SampleCursor cur;  // the time of consecutive outputs of one packet by integer steps

@@ -66,6 +66,11 @@ class SpacecraftPipeline {
   // (the tracker's endSegment). Unlike flush(), the rate is remembered, so a resumption at the
   // other rate is still a MODE_CHANGE. No-op without an open segment.
   void closeSegment(PipelineOutput& out);
+  // A replay seek (staffd's control socket): the current segment ends as in closeSegment(), and
+  // the spin model and the attitude history start afresh (the next sun pulse and attitude packet
+  // come from another time); the sample index and the segment numbering go on, so that nothing
+  // after the seek is published under an index used before it.
+  void seek(PipelineOutput& out);
   // Hands the output on in pieces: whenever `out` holds `chunkSamples` samples, sink(out) is called
   // and must consume and clear it (the daemon maps and publishes it). Without it, one CAA HBR FFT
   // block (12 290 samples, 3.7 MiB of CalibratedSample) is held at once per spacecraft.

@@ -93,6 +93,8 @@ const char* segmentStartReasonName(SegmentStartReason r) {
       return "rate_change";
     case SegmentStartReason::kAfterIdle:
       return "after_idle_flush";
+    case SegmentStartReason::kSeek:
+      return "seek";
   }
   return "unknown";
 }
@@ -289,13 +291,29 @@ void ScienceStreamTracker::endSegment(std::vector<TrackedScience>& out) {
   if (last_) segmentEnded_ = true;
 }
 
+void ScienceStreamTracker::seek(std::vector<TrackedScience>& out) {
+  flush(out);
+  if (!last_) return;  // nothing released yet: the next packet is the first
+  segmentBase_ = last_->segment;
+  seekPending_ = true;
+  last_.reset();
+  pos_ = {};
+  history_.clear();
+  segmentEnded_ = false;
+}
+
 void ScienceStreamTracker::release(SciencePacket&& p, bool timeStep,
                                    std::vector<TrackedScience>& out) {
   TrackedScience t;
   std::optional<SegmentStart> start;
   if (!last_) {
-    start =
-        SegmentStart{SegmentStartReason::kFirst, 0, 0, std::nullopt, std::nullopt, p.rate, false};
+    start = SegmentStart{seekPending_ ? SegmentStartReason::kSeek : SegmentStartReason::kFirst,
+                         0,
+                         0,
+                         std::nullopt,
+                         std::nullopt,
+                         p.rate,
+                         false};
   } else {
     const std::uint16_t expectedSeq = nextSeq(last_->seq);
     const std::int64_t gapNs = p.t0 - last_->expectedNext;
@@ -329,11 +347,13 @@ void ScienceStreamTracker::release(SciencePacket&& p, bool timeStep,
     }
   }
   segmentEnded_ = false;
+  seekPending_ = false;
   if (start) {
-    start->segment = last_ ? last_->segment + 1 : 1;
+    start->segment = last_ ? last_->segment + 1 : segmentBase_ + 1;
     ++stats_.segments;
     if (start->reason != SegmentStartReason::kFirst &&
-        start->reason != SegmentStartReason::kAfterIdle)
+        start->reason != SegmentStartReason::kAfterIdle &&
+        start->reason != SegmentStartReason::kSeek)
       ++stats_.gaps;
     if (start->missingSamples)
       stats_.missingSamples += static_cast<std::uint64_t>(*start->missingSamples);
@@ -373,6 +393,13 @@ void AuxStreamTracker::reset() {
   history_.clear();
   stats_ = {};
   events_ = {};
+}
+
+void AuxStreamTracker::seek() {
+  flush();
+  last_.reset();
+  chain_.clear();
+  history_.clear();
 }
 
 AuxStreamTracker::Key AuxStreamTracker::keyOf(const AuxPacket& p) {

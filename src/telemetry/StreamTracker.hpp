@@ -37,6 +37,7 @@ enum class SegmentStartReason : std::uint8_t {
   kTimeJump,      // count followed on but the time did not (a confirmed time step)
   kRateChange,    // NBR <-> HBR
   kAfterIdle,     // the first packet after an idle flush (endSegment) that otherwise follows on
+  kSeek,          // the first packet after a replay seek (seek()): the stream starts afresh there
 };
 const char* segmentStartReasonName(SegmentStartReason r);
 
@@ -115,6 +116,10 @@ class ScienceStreamTracker {
   // A packet has been released since the start or the last endSegment().
   bool segmentOpen() const { return last_.has_value() && !segmentEnded_; }
   void reset();
+  // A replay seek (docs/operations.md, "Replay control"): flush(), then the position is forgotten
+  // as at the start, so that the next packet, earlier or later, opens a new segment (reason kSeek,
+  // not a gap) numbered after the last one. Statistics are kept.
+  void seek(std::vector<TrackedScience>& released);
 
   std::size_t held() const { return pending_.size() + chain_.size(); }
   const TrackerStats& stats() const { return stats_; }
@@ -152,6 +157,8 @@ class ScienceStreamTracker {
   TrackerConfig config_;
   std::optional<Last> last_;            // the last released packet, if any
   bool segmentEnded_ = false;           // endSegment() since the last release
+  bool seekPending_ = false;            // seek() since the last release: it opens a kSeek segment
+  std::uint32_t segmentBase_ = 0;       // segments numbered before the last seek()
   Position pos_;                        // valid when last_ is set
   std::vector<SciencePacket> pending_;  // held for re-ordering (fit the position), unordered
   std::vector<SciencePacket> chain_;    // a time candidate and the packets following on from it
@@ -190,6 +197,8 @@ class AuxStreamTracker {
   // End of input or a hold timeout: an unconfirmed candidate is rejected as a time outlier.
   void flush();
   void reset();
+  // A replay seek: flush(), then the position is forgotten as at the start (statistics kept).
+  void seek();
   std::size_t held() const { return chain_.size(); }
   const TrackerStats& stats() const { return stats_; }
   const TrackerEvents& events() const { return events_; }

@@ -30,7 +30,8 @@ void TelemetryFrontEnd::account(const std::vector<TrackedScience>& released,
     if (t.start) {
       ++counters_.segments;
       if (t.start->reason != SegmentStartReason::kFirst &&
-          t.start->reason != SegmentStartReason::kAfterIdle)
+          t.start->reason != SegmentStartReason::kAfterIdle &&
+          t.start->reason != SegmentStartReason::kSeek)
         ++counters_.gaps;
       if (t.start->missingSamples)
         counters_.missingSamples += static_cast<std::uint64_t>(*t.start->missingSamples);
@@ -192,6 +193,22 @@ void TelemetryFrontEnd::flush(std::vector<FrontEndItem>& out) {
   for (auto& [apid, t] : aux_) {
     releasedAux_.clear();
     t.flush();
+    const auto entry = decoder_.apidMap().find(apid);
+    releaseAux(apid, entry ? entry->kind : PacketKind::kSunPulse, t, out, nullptr, 0, 0);
+  }
+}
+
+void TelemetryFrontEnd::seek(std::vector<FrontEndItem>& out) {
+  resolved_.clear();
+  timeSteps_.clear();
+  for (auto& [apid, t] : science_) {
+    released_.clear();
+    t.seek(released_);
+    releaseScience(apid, out, nullptr, 0, 0);
+  }
+  for (auto& [apid, t] : aux_) {
+    releasedAux_.clear();
+    t.seek();
     const auto entry = decoder_.apidMap().find(apid);
     releaseAux(apid, entry ? entry->kind : PacketKind::kSunPulse, t, out, nullptr, 0, 0);
   }

@@ -77,6 +77,11 @@ class TelemetryFrontEnd {
   // packet opens a new one (ScienceStreamTracker::endSegment). Returns the streams whose open
   // segment was ended (0: none was open). Sun-pulse and attitude streams are left alone.
   int endSegments(int spacecraft, std::vector<FrontEndItem>& out);
+  // A replay seek (staffd's control socket): every stream releases what it holds (as flush()
+  // does) and forgets its position, so that the packets of the new place, earlier or later, open
+  // a new segment per science stream (reason kSeek: no gap, numbered on) and the sun-pulse,
+  // attitude and FGM streams start afresh. Counters are kept.
+  void seek(std::vector<FrontEndItem>& out);
   // Whether any science stream of the spacecraft has an open segment.
   bool segmentOpen(int spacecraft) const;
 

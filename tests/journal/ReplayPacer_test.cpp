@@ -87,5 +87,46 @@ TEST(ReplayOptions, ParsingSpeedsAndTimeBounds) {
   EXPECT_THROW(o.validate(), core::ConfigError);
 }
 
+// Replay control: a speed change continues from the stream time the schedule had reached, so the
+// packets after it keep their spacing at the new speed (no burst, no stall).
+TEST(ReplayPacer, ASpeedChangeContinuesFromThePositionReached) {
+  const Clock::time_point start{};
+  ReplayPacer p(1.0);
+  p.due(0, start);
+  EXPECT_EQ(after(p.due(10 * kS, start), start), milliseconds(10000));
+  // At 4 s of wall time, stream time 4 s is reached; from there 10x: 10 s is due 0.6 s later.
+  const auto at = start + milliseconds(4000);
+  EXPECT_EQ(p.position(at), 4 * kS);
+  p.setSpeed(10.0, at);
+  EXPECT_EQ(p.speed(), 10.0);
+  EXPECT_EQ(after(p.due(10 * kS, at), start), milliseconds(4600));
+  EXPECT_EQ(after(p.due(20 * kS, at), start), milliseconds(5600));
+  // Maximum speed: everything at once; back to 1x from the latest time seen.
+  p.setSpeed(ReplayPacer::kMaxSpeedFactor, at);
+  EXPECT_FALSE(p.paced());
+  EXPECT_EQ(p.due(30 * kS, at), at);
+  p.setSpeed(1.0, at);
+  EXPECT_EQ(after(p.due(31 * kS, at), start),
+            milliseconds(4000));  // re-anchored at the next packet
+  EXPECT_EQ(after(p.due(33 * kS, at), start), milliseconds(6000));
+}
+
+// A pause holds the position: the schedule re-anchored there at the resume goes on with the same
+// spacing, the pause's wait not turned into a burst of overdue packets.
+TEST(ReplayPacer, ReanchorAfterAPauseKeepsTheSpacing) {
+  const Clock::time_point start{};
+  ReplayPacer p(2.0);
+  p.due(0, start);
+  p.due(10 * kS, start);                             // pending, due at 5 s
+  const auto pausedAt = start + milliseconds(1000);  // stream time 2 s reached
+  const core::Tt2000Ns held = p.position(pausedAt);
+  EXPECT_EQ(held, 2 * kS);
+  const auto resumedAt = start + milliseconds(61000);  // a minute later
+  p.reanchor(held, resumedAt);
+  EXPECT_EQ(after(p.due(10 * kS, resumedAt), start), milliseconds(65000));  // 8 s of stream at 2x
+  // The position never runs past the latest time seen (a packet is not due before it is read).
+  EXPECT_EQ(p.position(resumedAt + milliseconds(100000)), 10 * kS);
+}
+
 }  // namespace
 }  // namespace staff::transport

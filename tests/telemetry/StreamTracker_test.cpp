@@ -182,6 +182,39 @@ TEST(StreamTracker, FlushReleasesHeldPackets) {
   EXPECT_EQ(out[1].start->missingPackets, 4);
 }
 
+// A replay seek (staffd's control socket): the stream starts afresh, so packets from earlier
+// (already taken: they would be duplicates or late) or from later open a new segment, numbered on,
+// reason kSeek, not counted as a gap; a seek before anything was released changes nothing.
+TEST(StreamTracker, ASeekOpensASegmentAtAnEarlierOrLaterPlace) {
+  ScienceStreamTracker t;
+  std::vector<TrackedScience> out;
+  t.seek(out);
+  t.push(clean(0), out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].start->reason, SegmentStartReason::kFirst);
+  t.push(clean(1), out);
+  t.push(clean(3), out);  // held: count 2 missing
+  t.seek(out);            // releases it (a segment of its own: the jump)
+  EXPECT_EQ(counts(out), (std::vector<int>{0, 1, 3}));
+  t.push(clean(1), out);  // back: the same packet again is no duplicate after a seek
+  ASSERT_EQ(out.size(), 4u);
+  ASSERT_TRUE(out[3].start.has_value());
+  EXPECT_EQ(out[3].start->reason, SegmentStartReason::kSeek);
+  EXPECT_EQ(out[3].segment, 3u);
+  EXPECT_EQ(out[3].firstIndexInSegment, 0);
+  EXPECT_FALSE(out[3].start->missingSamples.has_value());
+  t.push(clean(2), out);  // follows on in the new segment
+  EXPECT_FALSE(out[4].start.has_value());
+  EXPECT_EQ(out[4].segment, 3u);
+  t.seek(out);
+  t.push(clean(100), out);  // forward
+  EXPECT_EQ(out[5].start->reason, SegmentStartReason::kSeek);
+  EXPECT_EQ(out[5].segment, 4u);
+  EXPECT_EQ(t.stats().gaps, 1u);  // the jump at count 3 only
+  EXPECT_EQ(t.stats().duplicates, 0u);
+  EXPECT_STREQ(segmentStartReasonName(SegmentStartReason::kSeek), "seek");
+}
+
 // The daemon's idle flush (tracker.idle_flush_s): held packets are released, the segment is over,
 // and the next packet opens a new one even though counts and time follow on.
 TEST(StreamTracker, EndSegmentReleasesHeldPacketsAndTheNextPacketOpensASegment) {
