@@ -46,6 +46,8 @@ message), calibrated SR2/GSE waveforms, spin-plane DC field, spectra, events and
                         keeps the CURVE settings of the configured inputs
   --insecure-input      with --input: no CURVE on it even when the inputs have it (logged)
   --output ENDPOINT     override output.endpoint (tcp://127.0.0.1:0 style ports: use '*')
+  --control ENDPOINT    override control.endpoint: the socket of `staff control` (replay: pause,
+                        resume, seek, speed, status; live: status)
   --metrics HOST:PORT   override metrics.address (port 0: ephemeral)
   --no-metrics          no HTTP endpoint (/metrics, /healthz, /readyz)
                         With --replay, output.endpoint and metrics.address that neither the
@@ -85,7 +87,7 @@ int main(int argc, char** argv) {
     }
     cli::Args args(argc, argv, 1, {"help", "version", "insecure-input", "no-metrics"},
                    {"config", "check-config", "replay", "speed", "start", "stop", "input", "output",
-                    "metrics", "preset", "max-skipped-fraction"});
+                    "metrics", "preset", "max-skipped-fraction", "control"});
     if (args.flag("help")) {
       std::fputs(kHelp, stdout);
       return 0;
@@ -149,6 +151,10 @@ int main(int argc, char** argv) {
     if (freeOutput) opt.config.publisher.endpoint = "tcp://127.0.0.1:*";
     if (freeMetrics) opt.config.metrics.address = "127.0.0.1:0";
     if (auto out = args.option("output")) opt.config.publisher.endpoint = *out;
+    if (auto c = args.option("control")) {
+      opt.config.control.endpoint = *c;  // keeps control.curve when the file sets it
+      opt.config.control.validate();
+    }
     if (auto m = args.option("metrics")) opt.config.metrics.address = *m;
     if (args.flag("no-metrics")) {
       if (args.option("metrics"))
@@ -205,13 +211,16 @@ int main(int argc, char** argv) {
       const std::string metricsWhere =
           metricsOff ? std::string("metrics off")
                      : "metrics on port " + std::to_string(daemon.metricsPort());
+      const std::string control = daemon.controlEndpoint();
       say(transport::LogLevel::kInfo, "bound",
           "run " + daemon.runId() + ", publishing on " + daemon.outputEndpoint() + ", " +
-              metricsWhere + ", inputs: " + inputs,
+              metricsWhere + ", inputs: " + inputs +
+              (control.empty() ? std::string() : ", control on " + control),
           {{"run_id", daemon.runId()},
            {"output", daemon.outputEndpoint()},
            {"metrics_port", metricsOff ? std::uint16_t{0} : daemon.metricsPort()},
-           {"inputs", inputs}});
+           {"inputs", inputs},
+           {"control", control}});
     }
     int status = 0;
     std::thread runner([&] { status = daemon.run(); });

@@ -34,6 +34,10 @@
 #include "daemon/TopicSequencer.hpp"
 #include "config/Topics.hpp"
 #include "net/ZmqPacketSource.hpp"
+// Replay control (issue 16 item 4): the control socket and the replay's controller.
+#include "daemon/ControlService.hpp"
+#include "journal/ReplayController.hpp"
+#include "net/ControlServer.hpp"
 
 namespace staff::transport {
 namespace {
@@ -56,7 +60,9 @@ std::string randomRunId() {
 // journal marker of a front-end hold-timeout or idle flush (no bytes), a packet the input thread
 // rejected itself (no bytes: only the verdict travels, see Daemon::Impl::inputLoop), or the end
 // of the journal re-run (no bytes).
-enum class Origin : std::uint8_t { kLive, kJournal, kFlushMarker, kRejected, kJournalEnd };
+// kSeek: a replay seek was applied before the next packet (replay control: the front end and the
+// pipelines start a new segment there).
+enum class Origin : std::uint8_t { kLive, kJournal, kFlushMarker, kRejected, kJournalEnd, kSeek };
 
 struct RawPacket {
   std::vector<std::uint8_t> bytes;
@@ -119,8 +125,12 @@ struct JournalEnd {};
 // (after the items its front end released on the idle flush).
 struct IdleFlush {};
 
+// Replay control: a seek; the segment ends here and the spin model and attitude start afresh
+// (SpacecraftPipeline::seek), after the items the front end released at the seek.
+struct Seek {};
+
 struct WorkItem {
-  std::variant<telemetry::FrontEndItem, RejectionNotice, JournalEnd, IdleFlush> what;
+  std::variant<telemetry::FrontEndItem, RejectionNotice, JournalEnd, IdleFlush, Seek> what;
   SteadyClock::time_point arrival;
   bool fromJournal = false;  // released while re-running the journal (restart re-prime)
 };
@@ -206,6 +216,10 @@ struct Daemon::Impl {
   std::string newRunReason;                     // journal, new run: why (the RUN_START event)
   std::atomic<bool> journalFailureReported{false};
   FileReplaySource* replaySource = nullptr;     // --replay: the source (owned by `sources`)
+  // Replay control (issue 16 item 4, docs/operations.md "Replay control"): the replay's
+  // controller (--replay only) and the control socket (control.endpoint only; its own thread).
+  std::unique_ptr<ReplayController> replayControl;
+  std::unique_ptr<ControlServer> controlServer;
   std::mutex failureMu;                         // guards failureText
   std::string failureText;                      // why run() returns 1
 
@@ -385,12 +399,18 @@ struct Daemon::Impl {
   // malformed or excess input costs the CRC of each message and no memory (issue 19).
   void inputLoop(PacketSource* src) {
     std::span<const std::uint8_t> packet;
+    std::uint64_t seeks = 0;  // replay control: the seeks already marked in the raw queue
     while (!stopping.load()) {
       if (!src->nextView(packet, 200)) {
         if (src->done()) break;
         continue;
       }
       const auto arrival = SteadyClock::now();
+      if (src == replaySource && replaySource->seekEpoch() != seeks) {
+        // The packet is the first after a seek: the marker goes ahead of it (replay waits).
+        seeks = replaySource->seekEpoch();
+        if (!raw.push(RawPacket{{}, arrival, Origin::kSeek}, rawPacketBytes(0))) break;
+      }
       const auto framing = telemetry::checkFraming(packet);
       const std::size_t cost = rawPacketBytes(framing ? 0 : packet.size());
       if (replay) {
@@ -586,6 +606,17 @@ struct Daemon::Impl {
         fe.flush(items);
         settle(nullptr);
         deliver(p->arrival);
+        continue;
+      }
+      if (p->origin == Origin::kSeek) {
+        // Replay control: every stream starts afresh; each spacecraft's segment ends here.
+        fromJournal = false;
+        fe.seek(items);
+        settle(nullptr);
+        deliver(p->arrival);
+        for (const auto& [sc, q] : work) route(sc, WorkItem{Seek{}, p->arrival, false});
+        log->log(LogLevel::kInfo, "replay_seek",
+                 {{"detail", "seek applied: each spacecraft starts a new segment (reason seek)"}});
         continue;
       }
       if (p->origin == Origin::kJournalEnd) {
@@ -806,6 +837,18 @@ struct Daemon::Impl {
         continue;
       }
       idlePrepare = !replay;
+      // Replay control: a pause holds the item here, before anything of it is calibrated.
+      struct OutputHold {
+        ReplayController* c;
+        explicit OutputHold(ReplayController* ctl) : c(ctl) {
+          if (c) c->enterOutput();
+        }
+        ~OutputHold() {
+          if (c) c->leaveOutput();
+        }
+        OutputHold(const OutputHold&) = delete;
+        OutputHold& operator=(const OutputHold&) = delete;
+      } hold(replayControl.get());
       if (opt.beforeWorkItem) opt.beforeWorkItem(sc);
       if (std::holds_alternative<JournalEnd>(item->what)) {
         if (priming && position < skipUntil) {
@@ -853,6 +896,9 @@ struct Daemon::Impl {
       } else if (std::holds_alternative<IdleFlush>(item->what)) {
         pipe.closeSegment(po);  // the last samples with EDGE, SEGMENT_END: as at a gap
         builder.add(po, true, msgs);
+      } else if (std::holds_alternative<Seek>(item->what)) {
+        pipe.seek(po);  // replay control: as at a gap, and the spin model and attitude afresh
+        builder.add(po, true, msgs);
       } else if (std::holds_alternative<RejectionNotice>(item->what)) {
         builder.add(po, !replay, msgs);
         const auto& r = std::get<RejectionNotice>(item->what);
@@ -887,7 +933,7 @@ struct Daemon::Impl {
         // feed), a rate change that continues the timeline (a planned NBR/HBR switch). A gap, a
         // jump or a rate change with samples missing is a warning.
         const bool planned =
-            e.reason == "first" || e.reason == "after_idle_flush" ||
+            e.reason == "first" || e.reason == "after_idle_flush" || e.reason == "seek" ||
             (e.reason == "rate_change" && e.start && e.start->missingSamples.value_or(1) == 0);
         log->log(planned ? LogLevel::kInfo : LogLevel::kWarning, "segment_start", f);
         break;
@@ -1142,6 +1188,10 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
           log->log(p.skippedBytes > 0 ? LogLevel::kWarning : LogLevel::kInfo, "replay_progress", f);
         });
     d.replaySource = src.get();
+    // Replay control (issue 16 item 4): pause, resume, seek and speed act on this source.
+    d.replayControl = std::make_unique<ReplayController>(d.opt.replay.speed, d.opt.replay.start,
+                                                         d.opt.replay.stop);
+    src->setController(d.replayControl.get());
     d.sources.push_back(std::move(src));
     d.inputEndpoints.push_back("file:" + *d.opt.replayFile);
   } else {
@@ -1151,11 +1201,23 @@ Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
       d.sources.push_back(std::move(src));
     }
   }
+  // Replay control (issue 16 item 4): the control socket, bound now (a port in use fails the
+  // start); a live daemon answers status only.
+  if (cfg.control.enabled()) {
+    Metrics* metrics = d.metrics.get();
+    d.controlServer = std::make_unique<ControlServer>(
+        cfg.control,
+        [&d](const v1::ControlRequest& req) {
+          return answerControl(req, d.replayControl.get(), d.runId);
+        },
+        [metrics] { metrics->connectionRefused("control"); });
+  }
 }
 
 Daemon::~Daemon() {
   stop();
   Impl& d = *impl_;
+  if (d.controlServer) d.controlServer->stop();
   for (auto& t : d.inputThreads)
     if (t.joinable()) t.join();
   if (d.decodeThread.joinable()) d.decodeThread.join();
@@ -1166,6 +1228,7 @@ Daemon::~Daemon() {
 
 int Daemon::run() {
   Impl& d = *impl_;
+  if (d.controlServer) d.controlServer->start();  // replay control: answers from now on
   std::latch prepared(static_cast<std::ptrdiff_t>(d.opt.config.spacecraft.size()));
   d.workersPrepared = &prepared;
   d.decodeThread = std::thread([&d] {
@@ -1292,12 +1355,16 @@ const std::string& Daemon::failure() const { return impl_->failureText; }
 void Daemon::stop() {
   Impl& d = *impl_;
   d.stopping.store(true);
+  if (d.replayControl) d.replayControl->shutdown();  // a paused replay goes on, to its end
   d.notifyStopping();
   for (auto& s : d.sources) s->stop();
   d.statusCv.notify_all();
 }
 
 std::string Daemon::outputEndpoint() const { return impl_->publisher->endpoint(); }
+std::string Daemon::controlEndpoint() const {
+  return impl_->controlServer ? impl_->controlServer->endpoint() : std::string();
+}
 std::vector<std::string> Daemon::inputEndpoints() const { return impl_->inputEndpoints; }
 std::uint16_t Daemon::metricsPort() const { return impl_->metrics->boundPort(); }
 const std::string& Daemon::runId() const { return impl_->runId; }

@@ -65,7 +65,7 @@ class ReplayController {
 
   // --- control side
   // Holds the replay; waits up to `holdWait` for the workers to finish the item they are in.
-  ReplayControlResult pause(std::chrono::milliseconds holdWait = std::chrono::seconds(5));
+  ReplayControlResult pause(std::chrono::milliseconds holdWait = std::chrono::seconds(2));
   ReplayControlResult resume();
   // Every input goes to the first packet of time >= t (a new segment per spacecraft); waits up to
   // `applyWait` for the readers to apply it.

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
 #include <numbers>
 
 #include "frames/AttitudeHistory.hpp"
@@ -324,6 +325,90 @@ TEST(SpacecraftPipeline, AConfirmedClockStepForgetsThePulsesOfTheOldClock) {
   }
   EXPECT_GT(despun, 15000u);
   EXPECT_EQ(wrong, 0u) << "of " << despun << " samples of the new clock despun";
+}
+
+// A replay seek back (staffd's control socket): the front end and the pipeline start afresh at
+// an earlier place. The old segment ends (SEGMENT_END, every sample out), the new one is segment
+// 2 with reason seek, the sample index goes on (every index once, in order), the spin model starts
+// again from the new place's pulses, and away from the segment edges the samples sought back are
+// the ones the first pass gave for the same times (the same input, the same calibration).
+TEST(SpacecraftPipeline, ASeekBackStartsAFreshSegmentWithTheIndexGoingOn) {
+  StreamSpec spec;
+  spec.segments = {{core::BitRate::kNbr, 120.0, 0.0}};
+  spec.tones = {{Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(-5, 0),
+                                  std::complex<double>(0, 0)),
+                 0.0},
+                {Eigen::Vector3cd(std::complex<double>(1, 0), std::complex<double>(0, 1),
+                                  std::complex<double>(0, 0)),
+                 2.0}};
+  const auto stream = makeStream(spec, frames::FrameChain{frames::FrameChainConfig{}});
+  auto timeOf = [](const std::vector<std::uint8_t>& b) {
+    return core::cucToTt2000(
+        core::CucTime{telemetry::readBe32(b.data() + 6), telemetry::readBe16(b.data() + 10)});
+  };
+  const core::Tt2000Ns back = spec.t0 + 30 * core::kNsPerSecond;
+  std::size_t cut = 0, from = 0;  // feed [0, cut), seek, feed [from, end)
+  while (cut < stream.packets.size() &&
+         timeOf(stream.packets[cut]) < spec.t0 + 90 * core::kNsPerSecond)
+    ++cut;
+  while (timeOf(stream.packets[from]) < back) ++from;
+  telemetry::TelemetryFrontEnd fe(telemetry::ApidMap::defaults());
+  SpacecraftPipeline p(PipelineConfig{}, calibrationsFor(1));
+  PipelineOutput out;
+  std::vector<telemetry::FrontEndItem> items;
+  auto feed = [&](std::size_t a, std::size_t b) {
+    for (std::size_t i = a; i < b; ++i) {
+      items.clear();
+      fe.push(stream.packets[i], items);
+      for (const auto& it : items) p.push(it, out);
+    }
+  };
+  feed(0, cut);
+  items.clear();
+  fe.seek(items);
+  for (const auto& it : items) p.push(it, out);
+  p.seek(out);
+  const std::size_t beforeSeek = out.samples.size();
+  ASSERT_EQ(beforeSeek, p.samplesIn());  // the old segment is all out
+  feed(from, stream.packets.size());
+  items.clear();
+  fe.flush(items);
+  for (const auto& it : items) p.push(it, out);
+  p.flush(out);
+  const auto& s = out.samples;
+  for (std::size_t i = 0; i < s.size(); ++i) ASSERT_EQ(s[i].sampleIndex, i);
+  EXPECT_EQ(beforeSeek, 90u * 25u);  // [0 s, 90 s)
+  EXPECT_EQ(s.size(), 180u * 25u);   // and [30 s, 120 s) again
+  std::vector<const PipelineEvent*> starts;
+  int ends = 0, modelStarts = 0;
+  for (const auto& e : out.events) {
+    if (e.kind == EventKind::kSegmentStart) starts.push_back(&e);
+    ends += e.kind == EventKind::kSegmentEnd;
+    modelStarts += e.kind == EventKind::kSpinModelStart;
+  }
+  ASSERT_EQ(starts.size(), 2u);
+  EXPECT_EQ(starts[1]->segment, 2u);
+  EXPECT_EQ(starts[1]->reason, "seek");
+  EXPECT_EQ(starts[1]->firstSampleIndex, beforeSeek);
+  EXPECT_EQ(ends, 2);
+  EXPECT_EQ(modelStarts, 2);
+  EXPECT_EQ(s[beforeSeek].time, back);
+  // The same times in both passes, away from the edges and with a spin model in both: the same
+  // SR2 field (to rounding: the deconvolver's state is the same kernel over the same samples).
+  std::map<core::Tt2000Ns, const CalibratedSample*> first;
+  for (std::size_t i = 0; i < beforeSeek; ++i) first[s[i].time] = &s[i];
+  std::size_t compared = 0;
+  constexpr std::uint32_t kSkip = core::kEdge | core::kNoSpinModel | core::kNoSpinFit;
+  for (std::size_t i = beforeSeek; i < s.size(); ++i) {
+    const auto it = first.find(s[i].time);
+    if (it == first.end() || (s[i].flags & kSkip) || (it->second->flags & kSkip)) continue;
+    ++compared;
+    for (int c = 0; c < 3; ++c)
+      ASSERT_NEAR(s[i].bSr2.v[c], it->second->bSr2.v[c],
+                  1e-9 * (1.0 + std::abs(it->second->bSr2.v[c])))
+          << "t " << s[i].time;
+  }
+  EXPECT_GT(compared, 500u);
 }
 
 }  // namespace
