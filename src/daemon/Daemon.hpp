@@ -31,16 +31,16 @@ struct DaemonOptions {
 
 // Threads (docs/architecture.md):
 //   one input thread per packet source  -> raw queue (bounded)
-//   the decode thread: TelemetryFrontEnd, reorder timeout, routing -> a queue per spacecraft
-//   (bounded) one worker per spacecraft: SpacecraftPipeline + MessageBuilder -> Publisher (its own
-//   sender thread) the status thread: staff.status every status_interval_s the control thread
-//   (control.endpoint): ControlServer, answering staff control; in a replay its
-//     requests go to the ReplayController, which the input thread applies and the workers' output
-//     hold obeys (docs/operations.md, "Replay control")
+//   the decode thread: TelemetryFrontEnd, reorder timeout, routing -> a queue per spacecraft (bounded)
+//   one worker per spacecraft: SpacecraftPipeline + MessageBuilder -> Publisher (its own sender thread)
+//   the status thread: staff.status every status_interval_s
+//   the control thread (control.endpoint): ControlServer, answering `staff control`; in a replay
+//   its requests go to the ReplayController, applied by the input thread and obeyed by the
+//   workers' output hold (docs/operations.md, "Replay control")
 // Live input never blocks: a full queue drops the packet and counts it (status, log). Replay waits
 // instead, so nothing is dropped. stop() (any thread, or a signal handler through a flag) stops the
-// sources; everything already received is then decoded, calibrated (segments flushed: edge
-// outputs), published, and the publisher closed before run() returns.
+// sources; everything already received is then decoded, calibrated (segments flushed: edge outputs),
+// published, and the publisher closed before run() returns.
 class Daemon {
  public:
   explicit Daemon(DaemonOptions options);  // loads tables, binds every socket; throws on failure
