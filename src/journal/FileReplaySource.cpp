@@ -267,7 +267,8 @@ void FileReplaySource::reportPosition() {
   controller_->report(slot_, p);
 }
 
-std::uint64_t FileReplaySource::applySeek(core::Tt2000Ns t) {
+std::uint64_t FileReplaySource::applySeek(core::Tt2000Ns t, bool& skipping) {
+  skipping = false;
   ++seekEpoch_;
   pacer_.reset();  // the schedule starts again at the first packet handed on after the seek
   lastTrusted_.reset();
@@ -283,6 +284,7 @@ std::uint64_t FileReplaySource::applySeek(core::Tt2000Ns t) {
     }
   }
   // Forward past what was read: skip from here to the first packet of time >= t.
+  skipping = true;
   if (havePending_ && pendingTime_ && *pendingTime_ >= t) {
     seekFloor_.reset();
     pendingDue_ = ReplayPacer::Clock::now();
@@ -300,8 +302,9 @@ void FileReplaySource::applyControl() {
   const auto now = ReplayPacer::Clock::now();
   if (cmd.seekRequests != seekRequests_) {
     seekRequests_ = cmd.seekRequests;
-    const std::uint64_t from = applySeek(cmd.seekTarget);
-    controller_->seekApplied(slot_, seekRequests_, from);
+    bool skipping = false;
+    const std::uint64_t from = applySeek(cmd.seekTarget, skipping);
+    controller_->seekApplied(slot_, seekRequests_, from, skipping);
   }
   if (cmd.paused && !holding_) {
     holding_ = true;

@@ -94,7 +94,8 @@ class FileReplaySource final : public PacketSource {
   bool inBounds(const std::optional<core::Tt2000Ns>& trusted);
   void report(bool force);
   void applyControl();                        // the controller's requests (thread calling next())
-  std::uint64_t applySeek(core::Tt2000Ns t);  // returns the offset reading goes on from
+  // Returns the offset reading goes on from; `skipping`: forward from there (else read again).
+  std::uint64_t applySeek(core::Tt2000Ns t, bool& skipping);
   void newReader(std::uint64_t offset);       // a RawFileReader from `offset` (stats carried over)
   void reportPosition();                      // to the controller
 

@@ -116,7 +116,9 @@ ReplayControlResult ReplayController::seek(core::Tt2000Ns t, std::chrono::millis
               std::string(paused_ ? "paused" : "held by the pipelines' back-pressure") + ")";
   } else {
     for (const auto& s : slots_)
-      detail += " " + s.position.path + " from byte " + std::to_string(s.seekFrom) + ";";
+      detail += " " + s.position.path +
+                (s.seekSkipped ? " skipping forward from byte " : " read again from byte ") +
+                std::to_string(s.seekFrom) + ";";
     detail.pop_back();
   }
   return {true, "", detail};
@@ -162,11 +164,13 @@ ReplayController::Command ReplayController::command() const {
                  seekRequests_,         seekTarget_, shutdown_};
 }
 
-void ReplayController::seekApplied(int slot, std::uint64_t seekRequests, std::uint64_t fromOffset) {
+void ReplayController::seekApplied(int slot, std::uint64_t seekRequests, std::uint64_t fromOffset,
+                                   bool skipping) {
   std::lock_guard lock(mutex_);
   Slot& s = slots_.at(static_cast<std::size_t>(slot));
   s.seeksApplied = seekRequests;
   s.seekFrom = fromOffset;
+  s.seekSkipped = skipping;
   ++s.position.seeks;
   changed_.notify_all();
 }

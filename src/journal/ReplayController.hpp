@@ -89,8 +89,9 @@ class ReplayController {
     bool shutdown = false;
   };
   Command command() const;
-  // The reader applied the seeks up to `seekRequests`, reading on from `fromOffset`.
-  void seekApplied(int slot, std::uint64_t seekRequests, std::uint64_t fromOffset);
+  // The reader applied the seeks up to `seekRequests`, reading on from `fromOffset`: again from
+  // there by the time index (`skipping` false), or skipping forward from there.
+  void seekApplied(int slot, std::uint64_t seekRequests, std::uint64_t fromOffset, bool skipping);
   // The reader's position (after each packet handed on, and at its end): packetTime, byteOffset,
   // packets, finished and indexedUntil are taken; the rest is the slot's (addInput, seekApplied).
   void report(int slot, const ReplayInputPosition& position);
@@ -107,6 +108,7 @@ class ReplayController {
     const EventFd* wake = nullptr;
     std::uint64_t seeksApplied = 0;  // seek requests this reader has applied
     std::uint64_t seekFrom = 0;      // the offset the last applied seek read on from
+    bool seekSkipped = false;        // ... skipping forward (else again by the index)
   };
   const std::optional<core::Tt2000Ns> start_, stop_;  // the replay's bounds
   mutable std::mutex mutex_;                          // guards everything below

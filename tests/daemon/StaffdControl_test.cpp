@@ -133,7 +133,7 @@ TEST(StaffdControl, PauseResumeSeekAndSpeedOfAReplay) {
   const std::size_t beforeSeek = blocks(sub).size();
   r = rig.control_({"seek", "2017-01-01T00:00:30Z"}, "seek1");
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("from byte"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("read again from byte"), std::string::npos) << r.out;
   const std::int64_t target = *core::parseUtcIso("2017-01-01T00:00:30Z");
   ASSERT_LT(target, lastTimeBefore);
   // A seek segment's first block: the first sample at the target, within a packet.
@@ -155,6 +155,7 @@ TEST(StaffdControl, PauseResumeSeekAndSpeedOfAReplay) {
   const std::int64_t ahead = rig.spec.t0 + 200 * kS;
   r = rig.control_({"seek", std::to_string(ahead)}, "seek2");
   ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("skipping forward from byte"), std::string::npos) << r.out;
 
   // speed max: the rest at once, and staffd ends (exit 0).
   r = rig.control_({"speed", "max"}, "speed");

@@ -144,7 +144,7 @@ TEST(ReplayController, SeekFromAnotherThreadReportsTheOffset) {
   done.store(true);
   reader.join();
   ASSERT_TRUE(r.ok) << r.error;
-  EXPECT_NE(r.detail.find("from byte"), std::string::npos) << r.detail;
+  EXPECT_NE(r.detail.find("read again from byte"), std::string::npos) << r.detail;
   ASSERT_FALSE(after.empty());
   EXPECT_EQ(after.front(), f.from(kT0 + 2 * kS).front());
 }
