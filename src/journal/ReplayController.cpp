@@ -138,6 +138,11 @@ ReplayControlStatus ReplayController::status() const {
   return s;
 }
 
+bool ReplayController::paused() const {
+  std::lock_guard lock(mutex_);
+  return paused_ && !shutdown_;
+}
+
 void ReplayController::shutdown() {
   std::lock_guard lock(mutex_);
   shutdown_ = true;

@@ -74,6 +74,7 @@ class ReplayController {
   // X times the recorded rate (> 0); infinity: as fast as possible.
   ReplayControlResult setSpeed(double speed);
   ReplayControlStatus status() const;
+  bool paused() const;
   // The daemon stops: nothing waits any more (paused readers and workers go on, and end).
   void shutdown();
 
