@@ -34,6 +34,19 @@ struct ControlRun {
   std::string out, err;
 };
 
+// `staff control ENDPOINT ARGS...`, its exit status and output (files NAME.out, NAME.err in dir).
+ControlRun staffControl(const TempDir& dir, const std::string& endpoint,
+                        const std::vector<std::string>& args, const std::string& name) {
+  std::vector<std::string> argv{kStaff, "control", endpoint};
+  argv.insert(argv.end(), args.begin(), args.end());
+  ChildProcess c(argv, dir.file(name + ".out"), dir.file(name + ".err"));
+  ControlRun r;
+  r.status = c.wait(30s).value_or(-1);
+  r.out = transport::test::readFile(dir.file(name + ".out"));
+  r.err = transport::test::readFile(dir.file(name + ".err"));
+  return r;
+}
+
 struct Rig {
   TempDir dir;
   std::string out = dir.ipc("out"), control = dir.ipc("ctl");
@@ -55,14 +68,7 @@ struct Rig {
                           << "tracker { reorder_timeout_s: 0.2 idle_flush_s: 0.5 }\n";
   }
   ControlRun control_(const std::vector<std::string>& args, const std::string& name) {
-    std::vector<std::string> argv{kStaff, "control", control};
-    argv.insert(argv.end(), args.begin(), args.end());
-    ChildProcess c(argv, dir.file(name + ".out"), dir.file(name + ".err"));
-    ControlRun r;
-    r.status = c.wait(30s).value_or(-1);
-    r.out = transport::test::readFile(dir.file(name + ".out"));
-    r.err = transport::test::readFile(dir.file(name + ".err"));
-    return r;
+    return staffControl(dir, control, args, name);
   }
 };
 
@@ -211,14 +217,7 @@ TEST(StaffdControl, ALiveDaemonAnswersStatusOnlyAndMalformedRequestsGetAnError) 
   ChildProcess d({kStaffd, "--config", config, "--no-metrics"}, dir.file("d.out"),
                  dir.file("d.err"));
   auto run = [&](const std::vector<std::string>& args, const std::string& name) {
-    std::vector<std::string> argv{kStaff, "control", control};
-    argv.insert(argv.end(), args.begin(), args.end());
-    ChildProcess c(argv, dir.file(name + ".out"), dir.file(name + ".err"));
-    ControlRun r;
-    r.status = c.wait(30s).value_or(-1);
-    r.out = transport::test::readFile(dir.file(name + ".out"));
-    r.err = transport::test::readFile(dir.file(name + ".err"));
-    return r;
+    return staffControl(dir, control, args, name);
   };
   ControlRun r;
   ASSERT_TRUE(waitFor(

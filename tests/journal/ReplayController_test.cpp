@@ -54,6 +54,21 @@ ReplayOptions maxSpeed() {
   return o;
 }
 
+// A file, a controller and the source it controls, at max speed unless told.
+struct Controlled {
+  StreamFile f;
+  ReplayController ctl;
+  FileReplaySource s;
+  explicit Controlled(int seconds, double speed = kMaxSpeed)
+      : f(seconds), ctl(speed), s(f.path, [speed] {
+          ReplayOptions o;
+          o.speed = speed;
+          return o;
+        }()) {
+    s.setController(&ctl);
+  }
+};
+
 Packets take(FileReplaySource& s, std::size_t n) {
   Packets out;
   std::vector<std::uint8_t> p;
@@ -67,10 +82,8 @@ Packets rest(FileReplaySource& s) {
 }
 
 TEST(ReplayController, StatusSaysWhereTheReaderIs) {
-  StreamFile f(20);
-  ReplayController ctl(kMaxSpeed);
-  FileReplaySource s(f.path, maxSpeed());
-  s.setController(&ctl);
+  Controlled c(20);
+  auto& [f, ctl, s] = c;
   take(s, 7);
   const auto st = ctl.status();
   EXPECT_EQ(st.state, ReplayState::kPlaying);
@@ -87,10 +100,8 @@ TEST(ReplayController, StatusSaysWhereTheReaderIs) {
 }
 
 TEST(ReplayController, SeekBackHandsOnEveryPacketFromTheTarget) {
-  StreamFile f(30);
-  ReplayController ctl(kMaxSpeed);
-  FileReplaySource s(f.path, maxSpeed());
-  s.setController(&ctl);
+  Controlled c(30);
+  auto& [f, ctl, s] = c;
   take(s, 25);
   EXPECT_EQ(s.seekEpoch(), 0u);
   const core::Tt2000Ns target = kT0 + 5 * kS + kS / 2;  // between two science packets
@@ -103,20 +114,16 @@ TEST(ReplayController, SeekBackHandsOnEveryPacketFromTheTarget) {
 }
 
 TEST(ReplayController, SeekForwardSkipsToTheTarget) {
-  StreamFile f(40);
-  ReplayController ctl(kMaxSpeed);
-  FileReplaySource s(f.path, maxSpeed());
-  s.setController(&ctl);
+  Controlled c(40);
+  auto& [f, ctl, s] = c;
   take(s, 3);
   const core::Tt2000Ns target = kT0 + 30 * kS;
   ASSERT_TRUE(ctl.seek(target, 0ms).ok);
   EXPECT_EQ(rest(s), f.from(target));
   EXPECT_EQ(s.seekEpoch(), 1u);
   // Two seeks before a read: the later one counts.
-  StreamFile g(20);
-  FileReplaySource s2(g.path, maxSpeed());
-  ReplayController ctl2(kMaxSpeed);
-  s2.setController(&ctl2);
+  Controlled c2(20);
+  auto& [g, ctl2, s2] = c2;
   take(s2, 15);
   ASSERT_TRUE(ctl2.seek(kT0 + 2 * kS, 0ms).ok);
   ASSERT_TRUE(ctl2.seek(kT0 + 9 * kS, 0ms).ok);
@@ -125,12 +132,8 @@ TEST(ReplayController, SeekForwardSkipsToTheTarget) {
 
 // seek() waits for the reader, then says where it went.
 TEST(ReplayController, SeekFromAnotherThreadReportsTheOffset) {
-  StreamFile f(30);
-  ReplayOptions o;
-  o.speed = 5.0;  // paced: the reader waits in next() between packets, woken by the request
-  ReplayController ctl(5.0);
-  FileReplaySource s(f.path, o);
-  s.setController(&ctl);
+  Controlled c(30, 5.0);  // paced: the reader waits in next() between packets, woken by requests
+  auto& [f, ctl, s] = c;
   take(s, 4);
   std::atomic<bool> done{false};
   Packets after;
@@ -139,23 +142,19 @@ TEST(ReplayController, SeekFromAnotherThreadReportsTheOffset) {
     while (!done.load() && after.size() < 3)
       if (s.next(p, 100) && s.seekEpoch() == 1) after.push_back(p);  // those after the seek
   });
-  const auto r = ctl.seek(kT0 + 2 * kS, 2s);
+  const auto r = ctl.seek(kT0 + kS / 2, 2s);  // inside what was read: back by the index
   test::waitFor([&] { return after.size() >= 1; }, 5s);
   done.store(true);
   reader.join();
   ASSERT_TRUE(r.ok) << r.error;
   EXPECT_NE(r.detail.find("read again from byte"), std::string::npos) << r.detail;
   ASSERT_FALSE(after.empty());
-  EXPECT_EQ(after.front(), f.from(kT0 + 2 * kS).front());
+  EXPECT_EQ(after.front(), f.from(kT0 + kS / 2).front());
 }
 
 TEST(ReplayController, PauseHoldsTheReaderAndResumeLosesNothing) {
-  StreamFile f(20);
-  ReplayOptions o;
-  o.speed = 20.0;  // 20 s of stream in about 1 s
-  ReplayController ctl(20.0);
-  FileReplaySource s(f.path, o);
-  s.setController(&ctl);
+  Controlled c(20, 20.0);  // 20 s of stream in about 1 s
+  auto& [f, ctl, s] = c;
   std::atomic<std::size_t> count{0};
   Packets got;
   std::thread reader([&] {
@@ -179,12 +178,8 @@ TEST(ReplayController, PauseHoldsTheReaderAndResumeLosesNothing) {
 }
 
 TEST(ReplayController, ASpeedChangeAppliesToTheWaitingReader) {
-  StreamFile f(600);  // 10 minutes of stream at 1x
-  ReplayOptions o;
-  o.speed = 1.0;
-  ReplayController ctl(1.0);
-  FileReplaySource s(f.path, o);
-  s.setController(&ctl);
+  Controlled c(600, 1.0);  // 10 minutes of stream at 1x
+  auto& [f, ctl, s] = c;
   take(s, 2);
   ASSERT_TRUE(ctl.setSpeed(kMaxSpeed).ok);
   const auto t0 = Clock::now();
@@ -238,10 +233,8 @@ TEST(ReplayController, RefusalsSayWhy) {
   EXPECT_NE(r.error.find("positive"), std::string::npos) << r.error;
   EXPECT_FALSE(bounded.setSpeed(-2.0).ok);
   // An input read to its end: nothing to seek in.
-  StreamFile f(5);
-  ReplayController ctl(kMaxSpeed);
-  FileReplaySource s(f.path, maxSpeed());
-  s.setController(&ctl);
+  Controlled c(5);
+  auto& [f, ctl, s] = c;
   rest(s);
   r = ctl.seek(kT0, 0ms);
   EXPECT_FALSE(r.ok);

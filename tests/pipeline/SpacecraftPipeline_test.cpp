@@ -349,7 +349,7 @@ TEST(SpacecraftPipeline, ASeekBackStartsAFreshSegmentWithTheIndexGoingOn) {
   const core::Tt2000Ns back = spec.t0 + 30 * core::kNsPerSecond;
   std::size_t cut = 0, from = 0;  // feed [0, cut), seek, feed [from, end)
   while (cut < stream.packets.size() &&
-         timeOf(stream.packets[cut]) < spec.t0 + 90 * core::kNsPerSecond)
+         timeOf(stream.packets[cut]) < spec.t0 + 110 * core::kNsPerSecond)
     ++cut;
   while (timeOf(stream.packets[from]) < back) ++from;
   telemetry::TelemetryFrontEnd fe(telemetry::ApidMap::defaults());
@@ -377,8 +377,8 @@ TEST(SpacecraftPipeline, ASeekBackStartsAFreshSegmentWithTheIndexGoingOn) {
   p.flush(out);
   const auto& s = out.samples;
   for (std::size_t i = 0; i < s.size(); ++i) ASSERT_EQ(s[i].sampleIndex, i);
-  EXPECT_EQ(beforeSeek, 90u * 25u);  // [0 s, 90 s)
-  EXPECT_EQ(s.size(), 180u * 25u);   // and [30 s, 120 s) again
+  EXPECT_EQ(beforeSeek, 110u * 25u);  // [0 s, 110 s)
+  EXPECT_EQ(s.size(), 200u * 25u);    // and [30 s, 120 s) again
   std::vector<const PipelineEvent*> starts;
   int ends = 0, modelStarts = 0;
   for (const auto& e : out.events) {
@@ -408,7 +408,9 @@ TEST(SpacecraftPipeline, ASeekBackStartsAFreshSegmentWithTheIndexGoingOn) {
                   1e-9 * (1.0 + std::abs(it->second->bSr2.v[c])))
           << "t " << s[i].time;
   }
-  EXPECT_GT(compared, 500u);
+  // [30 s, 110 s) in both, less Nkern/2 (20 s) of EDGE at the seek's start and the first pass's
+  // end, less the first seconds without a spin model or fit after the seek.
+  EXPECT_GT(compared, 800u);
 }
 
 }  // namespace
