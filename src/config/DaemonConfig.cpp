@@ -492,6 +492,21 @@ void journalSection(const StaffdConfig& in, const std::string& baseDir, const Lo
   ej->set_resume_wait_s(c.journal.resumeWaitS);
 }
 
+// ---- control (no endpoint: none; docs/operations.md, "Replay control")
+void controlSection(const StaffdConfig& in, const std::string& baseDir, const Locator& loc,
+                    DaemonConfig& c, StaffdConfig& eff) {
+  if (!in.has_control()) return;
+  v1::ControlConfig k = in.control();
+  if (k.has_curve()) resolveCurvePaths(k.mutable_curve(), baseDir);
+  loc.within({{"control", -1}}, [&] { c.control = ControlConfig::fromProto(k); });
+  if (c.control.enabled() && c.control.endpoint == c.publisher.endpoint)
+    loc.fail({{"control", -1}, {"endpoint", -1}}, "is output.endpoint too",
+             "give the control socket a port of its own, e.g. \"tcp://127.0.0.1:5557\"");
+  auto* ek = eff.mutable_control();
+  ek->set_endpoint(c.control.endpoint);
+  if (k.has_curve()) *ek->mutable_curve() = k.curve();
+}
+
 // ---- fft: planning effort and wisdom file (after spacecraft: every deconvolver gets it)
 void fftSection(const v1::FftConfig& f, const std::string& baseDir, DaemonConfig& c,
                 StaffdConfig& eff) {
@@ -530,6 +545,7 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   queuesFromProto(in.queues(), loc, c);
   queuesToProto(c, eff.mutable_queues());
   journalSection(in, baseDir, loc, c, eff);
+  controlSection(in, baseDir, loc, c, eff);
   fftSection(in.fft(), baseDir, c, eff);
   for (auto& p : c.spacecraft) p.gseHighPassHz = c.gseHighPassHz;
   c.effective = eff;

@@ -5,6 +5,6 @@ staff_add_library(daemon
   SOURCES ConfigReload.cpp Daemon.cpp DaemonContext.cpp DaemonQueues.cpp IngestStage.cpp
           JournalReprime.cpp
           LiveMode.cpp MessageBuilder.cpp ReplayMode.cpp SpacecraftWorker.cpp StatusReporter.cpp
-          TopicSequencer.cpp
+          TopicSequencer.cpp ControlService.cpp
   PUBLIC_DEPS staff::core staff::telemetry staff::calibration staff::pipeline staff::proto staff::config
               staff::ops staff::net staff::journal Threads::Threads)

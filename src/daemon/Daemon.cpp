@@ -11,11 +11,14 @@
 
 #include "calibration/Fft.hpp"
 #include "daemon/ConfigReload.hpp"
+#include "daemon/ControlService.hpp"
 #include "daemon/IngestStage.hpp"
 #include "daemon/LiveMode.hpp"
 #include "daemon/ReplayMode.hpp"
 #include "daemon/SpacecraftWorker.hpp"
 #include "daemon/StatusReporter.hpp"
+#include "journal/ReplayController.hpp"
+#include "net/ControlServer.hpp"
 
 namespace staff::transport {
 namespace {
@@ -42,6 +45,9 @@ struct Daemon::Impl {
 
   std::vector<std::thread> inputThreads, workerThreads;
   std::thread decodeThread, statusThread;
+  // control.endpoint (docs/operations.md, "Replay control"): its own thread; declared last, so
+  // destroyed (thread joined) first.
+  std::unique_ptr<ControlServer> control;
 
   std::function<DaemonConfig()> reloadConfig;                  // DaemonOptions::reloadConfig
   std::mutex reloadMu;                                         // one reload at a time
@@ -50,6 +56,7 @@ struct Daemon::Impl {
   void openServices(DaemonOptions& opt);
   void openJournal();
   void buildParts();
+  void openControl();
   void startThreads(std::latch& prepared);
   void startInputs();
   void waitForInput();
@@ -167,12 +174,28 @@ void Daemon::Impl::buildParts() {
   ctx.addStopHook([r = reporter.get()] { r->wake(); });
 }
 
+// The control socket, bound now (a port in use fails the start): requests go to the replay's
+// controller; live (no controller) it answers status only. A stop releases a paused replay.
+void Daemon::Impl::openControl() {
+  ReplayController* replay = ctx.mode->replayControl();
+  if (replay) ctx.addStopHook([replay] { replay->shutdown(); });
+  if (!ctx.config.control.enabled()) return;
+  Metrics* metrics = ctx.metrics.get();
+  control = std::make_unique<ControlServer>(
+      ctx.config.control,
+      [this, replay](const v1::ControlRequest& req) {
+        return answerControl(req, replay, ctx.runId);
+      },
+      [metrics] { metrics->connectionRefused("control"); });
+}
+
 Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>()) {
   Impl& d = *impl_;
   d.openServices(options);
   d.openJournal();
   d.buildParts();
   d.ctx.mode->openSources(d.ctx.config, *d.ctx.metrics, *d.ctx.log);
+  d.openControl();
 }
 
 Daemon::~Daemon() {
@@ -218,6 +241,7 @@ int Daemon::run() {
   Impl& d = *impl_;
   DaemonContext& ctx = d.ctx;
   std::latch prepared(static_cast<std::ptrdiff_t>(d.workers.size()));
+  if (d.control) d.control->start();  // replay control: answers from now on
   d.startThreads(prepared);
   const bool recovering = ctx.journalStart.recovering;
   const bool resumeWait = ctx.journal && ctx.config.journal.resumeWaitS > 0.0;
@@ -377,6 +401,9 @@ void Daemon::stop() {
 
 std::string Daemon::outputEndpoint() const {
   return impl_->ctx.publisher->endpoint();
+}
+std::string Daemon::controlEndpoint() const {
+  return impl_->control ? impl_->control->endpoint() : std::string();
 }
 std::vector<std::string> Daemon::inputEndpoints() const {
   return impl_->ctx.mode->inputEndpoints();

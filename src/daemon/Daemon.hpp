@@ -40,6 +40,9 @@ struct DaemonOptions {
 //   the decode thread: TelemetryFrontEnd, reorder timeout, routing -> a queue per spacecraft (bounded)
 //   one worker per spacecraft: SpacecraftPipeline + MessageBuilder -> Publisher (its own sender thread)
 //   the status thread: staff.status every status_interval_s
+//   the control thread (control.endpoint): ControlServer, answering `staff control`; in a replay
+//   its requests go to the ReplayController, applied by the input thread and obeyed by the
+//   workers' output hold (docs/operations.md, "Replay control")
 // Live input never blocks: a full queue drops the packet and counts it (status, log). Replay waits
 // instead, so nothing is dropped. stop() (any thread, or a signal handler through a flag) stops the
 // sources; everything already received is then decoded, calibrated (segments flushed: edge outputs),
@@ -71,6 +74,7 @@ class Daemon {
   bool reload();
 
   std::string outputEndpoint() const;
+  std::string controlEndpoint() const;  // as bound; empty without control.endpoint
   std::vector<std::string> inputEndpoints() const;
   std::uint16_t metricsPort() const;
   const std::string& runId() const;

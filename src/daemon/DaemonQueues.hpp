@@ -22,9 +22,10 @@ using SteadyClock = std::chrono::steady_clock;
 
 // Where a raw packet comes from: the live input, the journal being re-run at a restart, a
 // journal marker of a front-end hold-timeout or idle flush (no bytes), a packet the input thread
-// rejected itself (no bytes: only the verdict travels, see IngestStage::inputLoop), or the end
-// of the journal re-run (no bytes).
-enum class Origin : std::uint8_t { kLive, kJournal, kFlushMarker, kRejected, kJournalEnd };
+// rejected itself (no bytes: only the verdict travels, see IngestStage::inputLoop), the end
+// of the journal re-run (no bytes), or a replay seek applied before the next packet (no bytes:
+// every stream starts a new segment there, docs/operations.md "Replay control").
+enum class Origin : std::uint8_t { kLive, kJournal, kFlushMarker, kRejected, kJournalEnd, kSeek };
 
 struct RawPacket {
   std::vector<std::uint8_t> bytes;
@@ -51,8 +52,12 @@ struct JournalEnd {};
 // (after the items its front end released on the idle flush).
 struct IdleFlush {};
 
+// Replay control: a seek; the segment ends here and the spin model and attitude start afresh
+// (SpacecraftPipeline::seek), after the items the front end released at the seek.
+struct Seek {};
+
 struct WorkItem {
-  std::variant<telemetry::FrontEndItem, RejectionNotice, JournalEnd, IdleFlush> what;
+  std::variant<telemetry::FrontEndItem, RejectionNotice, JournalEnd, IdleFlush, Seek> what;
   SteadyClock::time_point arrival;
   bool fromJournal = false;  // released while re-running the journal (restart re-prime)
 };

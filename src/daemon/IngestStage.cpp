@@ -6,6 +6,7 @@
 #include <fstream>
 #include <string>
 
+#include "journal/ReplayController.hpp"
 #include "telemetry/RawFileReader.hpp"
 
 namespace staff::transport {
@@ -84,12 +85,18 @@ void IngestStage::countIngestDrop(std::span<const std::uint8_t> packet) {
 void IngestStage::inputLoop(PacketSource& src) {
   const bool wait = ctx_.mode->backpressure() == Backpressure::kWait;
   std::span<const std::uint8_t> packet;
+  std::uint64_t seeks = 0;  // replay control: the seeks already marked in the raw queue
   while (!ctx_.stopping()) {
     if (!src.nextView(packet, 200)) {
       if (src.done()) break;
       continue;
     }
     const auto arrival = SteadyClock::now();
+    if (const std::uint64_t n = ctx_.mode->seeksApplied(src); n != seeks) {
+      // The packet is the first after a seek: the marker goes ahead of it (replay waits).
+      seeks = n;
+      if (!raw_.push(RawPacket{{}, arrival, Origin::kSeek}, rawPacketBytes(0))) break;
+    }
     const auto framing = telemetry::checkFraming(packet);
     const std::size_t cost = rawPacketBytes(framing ? 0 : packet.size());
     if (wait) {
@@ -270,6 +277,10 @@ void IngestStage::decodeLoop() {
       continue;
     }
     if (raw_.closedAndEmpty()) break;
+    // A paused replay is not silence: the hold timeout counts from the resume, so that a pause
+    // does not release packets held for re-ordering that the file would have completed.
+    if (const ReplayController* c = ctx_.mode->replayControl(); c && c->paused())
+      lastPacket_ = SteadyClock::now();
     if (fe_.held() > 0 && SteadyClock::now() - lastPacket_ > reorderTimeout) {
       fe_.flush(items_);
       // Journalled, so that a re-run releases the same items at the same point.
@@ -299,6 +310,16 @@ void IngestStage::handle(RawPacket& p) {
     fe_.flush(items_);
     settle(nullptr);
     deliver(p.arrival);
+    return;
+  }
+  if (p.origin == Origin::kSeek) {
+    // Replay control: every stream starts afresh; each spacecraft's segment ends here.
+    fe_.seek(items_);
+    settle(nullptr);
+    deliver(p.arrival);
+    for (const auto& [sc, ch] : channels_) route(sc, WorkItem{Seek{}, p.arrival, false});
+    ctx_.log->log(LogLevel::kInfo, "replay_seek",
+                  {{"detail", "seek applied: each spacecraft starts a new segment (reason seek)"}});
     return;
   }
   if (p.origin == Origin::kJournalEnd) {

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "journal/FileReplaySource.hpp"
+#include "journal/ReplayController.hpp"
 
 namespace staff::transport {
 namespace {
@@ -25,7 +26,14 @@ ReplayMode::ReplayMode(std::string file, ReplayOptions options,
                        telemetry::RawInputPolicy inputPolicy)
     : file_(std::move(file)), options_(std::move(options)), inputPolicy_(inputPolicy) {}
 
-ReplayMode::~ReplayMode() = default;
+// The sources (which hold a pointer to the controller) go before the controller.
+ReplayMode::~ReplayMode() {
+  sources_.clear();
+}
+
+std::uint64_t ReplayMode::seeksApplied(const PacketSource& src) const {
+  return &src == source_ ? source_->seekEpoch() : 0;
+}
 
 void ReplayMode::openSources(const DaemonConfig& config, Metrics& metrics, Logger& log) {
   (void)config;
@@ -46,6 +54,9 @@ void ReplayMode::openSources(const DaemonConfig& config, Metrics& metrics, Logge
     logger->log(p.skippedBytes > 0 ? LogLevel::kWarning : LogLevel::kInfo, "replay_progress", f);
   });
   source_ = src.get();
+  // Replay control (issue 16 item 4): pause, resume, seek and speed act on this source.
+  controller_ = std::make_unique<ReplayController>(options_.speed, options_.start, options_.stop);
+  source_->setController(controller_.get());
   sources_.push_back(std::move(src));
   inputEndpoints_.push_back("file:" + file_);
 }

@@ -1,6 +1,7 @@
 // staffd --replay: one raw packet file, paced by ReplayOptions, lossless (RunMode.hpp).
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include "config/ReplayOptions.hpp"
@@ -10,10 +11,13 @@
 namespace staff::transport {
 
 class FileReplaySource;
+class ReplayController;
 
-// Stores the replay's file source (the only source; owned by RunMode::sources_) and its options.
-// Pacing (speed, start, stop) is the source's: a control of a running replay (pause, resume, seek,
-// speed) is wired here, through source(). See RunMode for thread-safety.
+// Stores the replay's file source (the only source; owned by RunMode::sources_), its options and
+// its ReplayController. Pacing (speed, start, stop) is the source's; a control of the running
+// replay (pause, resume, seek, speed: the control socket) goes to the controller, which the source
+// applies on its reading thread (docs/operations.md, "Replay control"). See RunMode for
+// thread-safety; the controller is thread-safe.
 class ReplayMode final : public RunMode {
  public:
   ReplayMode(std::string file, ReplayOptions options, telemetry::RawInputPolicy inputPolicy);
@@ -25,6 +29,8 @@ class ReplayMode final : public RunMode {
   void openSources(const DaemonConfig& config, Metrics& metrics, Logger& log) override;
   // The source after openSources (else nullptr).
   FileReplaySource* source() const { return source_; }
+  ReplayController* replayControl() const override { return controller_.get(); }
+  std::uint64_t seeksApplied(const PacketSource& src) const override;
 
   Backpressure backpressure() const override { return Backpressure::kWait; }
   // Back-pressure makes deep queues hold only packets read ahead of the workers: with the live
@@ -58,6 +64,8 @@ class ReplayMode final : public RunMode {
   ReplayOptions options_;                  // speed, start, stop
   telemetry::RawInputPolicy inputPolicy_;  // when the file is wrong input
   FileReplaySource* source_ = nullptr;     // in sources_ once opened
+  // Replay control: made by openSources, joined by source_.
+  std::unique_ptr<ReplayController> controller_;
 };
 
 }  // namespace staff::transport

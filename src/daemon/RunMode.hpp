@@ -19,6 +19,7 @@
 namespace staff::transport {
 
 class Metrics;
+class ReplayController;
 
 // What a producer does when the queue ahead is full.
 enum class Backpressure : std::uint8_t {
@@ -52,6 +53,16 @@ class RunMode {
   const std::vector<std::string>& inputEndpoints() const { return inputEndpoints_; }
   void stopSources() {
     for (auto& s : sources_) s->stop();
+  }
+  // Replay control (docs/operations.md, "Replay control"): the controller of pause, resume, seek
+  // and speed (ReplayMode, after openSources), nullptr live. The workers hold their output through
+  // it while paused; the control socket's requests go to it.
+  virtual ReplayController* replayControl() const { return nullptr; }
+  // Seeks applied to `src` so far (its reading thread only): the input thread marks the first
+  // packet after each one, where every stream starts a new segment.
+  virtual std::uint64_t seeksApplied(const PacketSource& src) const {
+    (void)src;
+    return 0;
   }
 
   // --- Queues and output.

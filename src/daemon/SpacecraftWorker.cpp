@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "journal/ReplayController.hpp"
 #include "staff/v1/messages.pb.h"
 
 namespace staff::transport {
@@ -108,6 +109,15 @@ void SpacecraftWorker::run(std::latch& prepared, bool& countedDown) {
       continue;
     }
     idlePrepare_ = mode.prepareWhileIdle();
+    // Replay control: while paused the item waits here, before anything of it is calibrated.
+    ReplayController* hold = mode.replayControl();
+    if (hold) hold->enterOutput();
+    struct Leave {
+      ReplayController* c;
+      ~Leave() {
+        if (c) c->leaveOutput();
+      }
+    } leave{hold};
     if (ctx_.beforeWorkItem) ctx_.beforeWorkItem(sc);
     process(*item);
   }
@@ -180,6 +190,9 @@ void SpacecraftWorker::process(WorkItem& item) {
     builder_->add(po_, cut, msgs_);
   } else if (std::holds_alternative<IdleFlush>(item.what)) {
     pipe_->closeSegment(po_);  // the last samples with EDGE, SEGMENT_END: as at a gap
+    builder_->add(po_, true, msgs_);
+  } else if (std::holds_alternative<Seek>(item.what)) {
+    pipe_->seek(po_);  // replay control: as at a gap, and the spin model and attitude afresh
     builder_->add(po_, true, msgs_);
   } else if (const auto* r = std::get_if<RejectionNotice>(&item.what)) {
     builder_->add(po_, cut, msgs_);
@@ -297,10 +310,10 @@ void SpacecraftWorker::logEvent(const pipeline::PipelineEvent& e) {
       if (e.start && e.start->missingSamples)
         f.emplace_back("missing_samples", *e.start->missingSamples);
       // Expected starts are info: the first, one after an idle flush (a new pass or a resumed
-      // feed), a rate change that continues the timeline (a planned NBR/HBR switch). A gap, a
-      // jump or a rate change with samples missing is a warning.
+      // feed), one after a replay seek (asked for), a rate change that continues the timeline (a
+      // planned NBR/HBR switch). A gap, a jump or a rate change with samples missing is a warning.
       const bool planned =
-          e.reason == "first" || e.reason == "after_idle_flush" ||
+          e.reason == "first" || e.reason == "after_idle_flush" || e.reason == "seek" ||
           (e.reason == "rate_change" && e.start && e.start->missingSamples.value_or(1) == 0);
       log.log(planned ? LogLevel::kInfo : LogLevel::kWarning, "segment_start", f);
       break;
