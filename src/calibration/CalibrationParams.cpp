@@ -147,7 +147,7 @@ double CalibrationParams::fMaxFor(double sampleRateHz) const {
   return fMaxHz > 0.0 ? fMaxHz : sampleRateHz / 2.0;
 }
 
-// About 80 lines: one check per field, each with its own message and fix beside it (the Yamcs
+// About 100 lines: one check per field, each with its own message and fix beside it (the Yamcs
 // `Spec` idea); split, the fields' rules would be spread over helpers that each name one field.
 void CalibrationParams::validate(double fs, const std::string& prefix) const {
   if (nkern < 16 || nkern > (1 << 20))

@@ -13,7 +13,7 @@ namespace staff::calibration {
 
 ReferenceCalibrator::ReferenceCalibrator(const Calibration& calibration) : cal_(calibration) {}
 
-// About 110 lines, on purpose: this is the slow, obviously correct oracle the streaming deconvolver
+// About 175 lines, on purpose: this is the slow, obviously correct oracle the streaming deconvolver
 // is tested against, and it reads as the paper's steps in order (window, spin fit, FFT, 1/alpha or
 // the designed kernels by direct convolution, inverse, keep the centre, flags) on one page; split
 // into helpers it would no longer be checkable against Sect. 6.3.2 and 6.4.1 at a glance.

@@ -53,6 +53,9 @@ bool WindowEmitter::finishOne(const SampleHistory& h, std::vector<CalOutputSampl
   return true;
 }
 
+// About 90 lines: the window's fit, its tone (tracked, and under a span blended with the window's
+// own fit), its flags, then the per-sample loop. It is the hot path and its floating-point order
+// fixes the output bits (the bit-identity tests), so it is kept as one pass in one piece.
 void WindowEmitter::emitWindow(std::int64_t k, const WindowValues& wv, const WindowSums& fitSums,
                                const SampleHistory& h, std::vector<CalOutputSample>& out) {
   const CalibrationParams& p = calibration_.params();

@@ -135,6 +135,9 @@ std::string InputJournal::segmentName(const std::string& runId, int number) {
   return "journal-" + runId + "-" + buf + ".dwp";
 }
 
+// About 165 lines: the recovery decision, one refusal after another in the order they are checked
+// (checkpoint, run state, segments present, each segment's packets and hash, flush marks); each
+// return says in recovery_.reason why the run cannot be continued (docs/journal.md).
 InputJournal::InputJournal(const JournalConfig& config) : config_(config) {
   config_.validate();
   config_.checkDirectory();

@@ -57,6 +57,8 @@ const std::vector<double>& Metrics::latencyBuckets() {
   return buckets;
 }
 
+// Long: one registration per metric family (name, help, labels) and the series made from start;
+// a list, not logic (the metric table in docs/operations.md).
 Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prometheus::Registry>()) {
   auto& reg = *registry_;
   received_ = &prometheus::BuildCounter()

@@ -174,6 +174,8 @@ std::vector<std::pair<std::string, std::string>> describeFields(
   return out;
 }
 
+// Long: the product's variables with their CF and ISTP attributes, declared in file order; a
+// table, not logic (docs/products.md).
 ProductVariables productVariables(const ProductOptions& options) {
   ProductVariables v;
   auto add = [&](VariableSpec s) {

@@ -39,6 +39,8 @@ int InstrumentSpec::oversamplingAt(core::BitRate rate) const {
   return rate == core::BitRate::kNbr ? 8 : 4;
 }
 
+// Long: one check per field of the scenario, each with its message and fix beside it; a list, not
+// logic.
 void ScenarioSpec::validate() const {
   if (spacecraft < 1 || spacecraft > 4) bad("spacecraft", "must be 1..4", "write spacecraft: 1 (or 2, 3, 4)");
   if (!finite(durationS) || durationS <= 0.0 || durationS > 30 * 86400.0)

@@ -6,8 +6,8 @@ Usage: check_function_length.py SOURCE_DIR [--limit 80] [--roots src services]
 A function body is counted from the line of its opening brace to the line of its closing
 brace (namespaces, classes, structs and unions are scopes, not functions; lambdas count in the
 function that holds them). A function over the limit passes when the comment block right above
-its signature says why it is long: a comment line with the word "long" in it, e.g.
-"// Long: one registration per metric, in the order of the exposition."
+its signature says why it is long: a comment line with the word "long", or a length ("About 110
+lines, on purpose: ..."), in it, e.g. "// Long: one registration per metric, in exposition order."
 Exit 1 with the list when one fails. The parser is a brace matcher that skips comments, string
 and character literals and raw strings; it is meant for this code base's style (.clang-format),
 not for every C++ program.
@@ -20,7 +20,7 @@ import sys
 SUFFIXES = {".cpp", ".hpp", ".h", ".cc"}
 SCOPE = re.compile(r"^\s*(?:template\s*<.*>\s*)?(?:namespace\b|extern\s+\"C\"|"
                    r"(?:class|struct|union)\b(?!.*\()|enum\b)")
-REASON = re.compile(r"\blong\b", re.IGNORECASE)
+REASON = re.compile(r"\blong\b|\b\d+ lines\b", re.IGNORECASE)
 
 
 def strip_code(text: str) -> list[str]:
@@ -117,7 +117,7 @@ def main() -> int:
                     failures.append(f"{path.relative_to(top)}:{line}: {length} lines: {text[:80]}")
     if failures:
         print(f"check_function_length: {len(failures)} functions over {args.limit} lines without "
-              f"a comment saying why (a comment line above the signature with the word 'long'):")
+              f"a comment saying why (a comment line above the signature with the word 'long' or 'N lines'):")
         print("\n".join("  " + f for f in failures))
         return 1
     print(f"check_function_length: {count} files, no function over {args.limit} lines without a reason")

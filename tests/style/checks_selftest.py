@@ -31,6 +31,10 @@ class FunctionLength(unittest.TestCase):
         text = ("int g() {\n" + body(70) + "}\n\n// Long: one line per field of the ICD table, in its order.\nint h() {\n"
                 + body(90) + "}\n")
         self.assertEqual(self.lengths(text), [])
+        counted = "// About 95 lines, on purpose: the paper's steps in order.\nint h() {\n" + body(90) + "}\n"
+        self.assertEqual(self.lengths(counted), [])
+        unrelated = "// Computes h.\nint h() {\n" + body(90) + "}\n"
+        self.assertEqual(self.lengths(unrelated), [(2, 91)])
 
     def test_member_functions_in_a_class_body_count_and_lambdas_stay_inside(self):
         text = ("struct S {\n  void m() {\n    auto l = [&] {\n" + body(50) + "    };\n" + body(40) + "  }\n};\n")
