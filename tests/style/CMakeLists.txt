@@ -12,7 +12,7 @@ if(STAFF_STYLE_PYTHON3)
            COMMAND ${STAFF_STYLE_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/checks_selftest.py)
   set_tests_properties(style_function_length style_checks_selftest PROPERTIES LABELS style TIMEOUT 120)
   # style_format (check_format.py on the whole tree) is added with the one commit that formats the
-  # tree (issue 17 item 6): 166 files differ from clang-format's output at this commit.
+  # tree (issue 17 item 6): 165 of 384 files differ from clang-format's output at this commit.
   if(STAFF_CLANG_FORMAT)
     set_property(TEST style_checks_selftest PROPERTY ENVIRONMENT "STAFF_CLANG_FORMAT=${STAFF_CLANG_FORMAT}")
   endif()
