@@ -42,5 +42,5 @@ add_dependencies(staff staff-net)
 
 add_executable(staffd staffd/main.cpp)
 target_link_libraries(staffd PRIVATE staff_cli_common staff::daemon staff_warnings)
-target_sources(staff PRIVATE staff/MonitorsCommand.cpp)
+target_sources(staff PRIVATE staff/MonitorsCommand.cpp staff/MonitorsNetcdf.cpp)
 target_link_libraries(staff PRIVATE staff::monitor_stage)

@@ -237,3 +237,30 @@ groups:
             staffd could not write its input journal (the journal_write_failed log line has the
             errno). Nothing more is journalled: a crash or restart begins a new run. Free space in
             journal.directory (journal.retain_segments x journal.segment_bytes) and restart.
+
+  - name: staffd-science
+    rules:
+      - alert: StaffXcalRatioDrift
+        # The STAFF / FGM spin-plane field ratio (staff_xcal_bperp_ratio, the 1 h running mean of
+        # the selected DC estimates, paper 9.3.2; docs/science-monitors.md) off 1 by more than the
+        # threshold for an hour. The threshold is this rule's 0.01 (1 %: above the paper's ten-year
+        # 0.77 % mean, below a 1.5 % calibration error); change it here, in both places. Only with
+        # at least 600 estimates selected in the window: a mean over a few minutes of selected
+        # data (low B_perp, flags, no FGM) is not a calibration drift. NaN (nothing selected yet)
+        # compares false.
+        expr: |
+          staff_xcal_bperp_ratio{window="1h"}
+          and abs(staff_xcal_bperp_ratio{window="1h"} - 1) > 0.01
+          and on (job, instance, sc, window) staff_xcal_selected_estimates{window="1h"} >= 600
+        for: 1h
+        labels:
+          severity: ticket
+        annotations:
+          runbook_url: "docs/operations.md#staffxcalratiodrift"
+          summary: "SC{{ $labels.sc }}: STAFF/FGM B_perp ratio {{ $value | printf \"%.4f\" }} for an hour on {{ $labels.instance }}"
+          description: >-
+            The 1 h mean of the STAFF / FGM spin-plane DC field ratio of spacecraft
+            {{ $labels.sc }} has been more than 1 % off 1 for an hour. Check the calibration id in
+            use (staff_calibration_info), the FGM input, and the waveform bands
+            (staff_xcal_band_amplitude_ratio): a drift in both points at STAFF's transfer function,
+            in the DC field only at the spin fit or FGM.

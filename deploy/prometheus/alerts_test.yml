@@ -339,3 +339,32 @@ tests:
               runbook_url: "docs/operations.md#staffjournalwritefailed"
               summary: "ops1:9464: the input journal cannot be written"
               description: "staffd could not write its input journal (the journal_write_failed log line has the errno). Nothing more is journalled: a crash or restart begins a new run. Free space in journal.directory (journal.retain_segments x journal.segment_bytes) and restart."
+
+  # SC1 with a planted 1.5 % gain error (1 h ratio 0.985) fires once it has lasted an hour; SC2
+  # clean (1.0002) never does, nor SC3, 0.985 but over only 100 selected estimates.
+  - interval: 1m
+    input_series:
+      - series: 'staff_xcal_bperp_ratio{job="staffd", instance="ops1:9464", sc="1", window="1h"}'
+        values: '0.985x90'
+      - series: 'staff_xcal_selected_estimates{job="staffd", instance="ops1:9464", sc="1", window="1h"}'
+        values: '3500x90'
+      - series: 'staff_xcal_bperp_ratio{job="staffd", instance="ops1:9464", sc="2", window="1h"}'
+        values: '1.0002x90'
+      - series: 'staff_xcal_selected_estimates{job="staffd", instance="ops1:9464", sc="2", window="1h"}'
+        values: '3500x90'
+      - series: 'staff_xcal_bperp_ratio{job="staffd", instance="ops1:9464", sc="3", window="1h"}'
+        values: '0.985x90'
+      - series: 'staff_xcal_selected_estimates{job="staffd", instance="ops1:9464", sc="3", window="1h"}'
+        values: '100x90'
+    alert_rule_test:
+      - eval_time: 50m
+        alertname: StaffXcalRatioDrift
+        exp_alerts: []
+      - eval_time: 65m
+        alertname: StaffXcalRatioDrift
+        exp_alerts:
+          - exp_labels: {severity: ticket, job: staffd, instance: "ops1:9464", sc: "1", window: "1h"}
+            exp_annotations:
+              runbook_url: "docs/operations.md#staffxcalratiodrift"
+              summary: "SC1: STAFF/FGM B_perp ratio 0.9850 for an hour on ops1:9464"
+              description: "The 1 h mean of the STAFF / FGM spin-plane DC field ratio of spacecraft 1 has been more than 1 % off 1 for an hour. Check the calibration id in use (staff_calibration_info), the FGM input, and the waveform bands (staff_xcal_band_amplitude_ratio): a drift in both points at STAFF's transfer function, in the DC field only at the spin fit or FGM."

@@ -1,7 +1,10 @@
 #!/usr/bin/python3
 """staff_quicklook: subscribes to a staffd output endpoint for one spacecraft and writes PNG panels
 (SR2 waveform, B_perp and phase of the spin-plane DC field, dynamic spectrum, averaged PSD with the
-sensitivity curve). docs/quicklook.md describes the panels, the marks and the metadata."""
+sensitivity curve), and with --waves-out the wave-polarisation panels of the paper's Fig. 16
+(dynamic spectrum, ellipticity, theta_kB, phi) from the staff.sc{N}.waves topic, or from a batch
+file of `staff monitors` with --waves-from. docs/quicklook.md describes the panels, the marks and
+the metadata; docs/science-monitors.md the polarisation."""
 
 import argparse
 import os
@@ -18,6 +21,11 @@ Modes:
                                   the spacecraft was received; exit 1 on a usage or setup error)
   (default)                       refresh FILE.png every --refresh seconds until SIGINT/SIGTERM,
                                   then write it a last time and exit 0
+  --waves-out W.png               also write the Fig. 16 panels from staff.sc{N}.waves to W.png
+                                  (whenever FILE.png is written)
+  --waves-from X.nc|X.csv --waves-out W.png
+                                  no subscription: the Fig. 16 panels of a `staff monitors` output
+                                  (--out X.nc, or --waves-csv X.csv), exit 0 (2: no cell in it)
 
 The generated Protobuf modules (staff/v1/messages_pb2.py) are looked up in --python-dir, else in
 $STAFF_PYTHON_DIR, else in build/python of this source tree (the build's staff_proto_python target
@@ -42,6 +50,10 @@ def parse_args(argv):
     p.add_argument("--python-dir", default=None, metavar="DIR",
                    help="directory holding staff/v1/messages_pb2.py (default: $STAFF_PYTHON_DIR or "
                         + DEFAULT_PYTHON_DIR + ")")
+    p.add_argument("--waves-out", default=None, metavar="W.png",
+                   help="also write the wave-polarisation panels (paper Fig. 16) to W.png")
+    p.add_argument("--waves-from", default=None, metavar="FILE",
+                   help="render W.png from a staff monitors output (X.nc or X.csv) and exit")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     a = p.parse_args(argv)
     if a.window <= 0:
@@ -50,7 +62,24 @@ def parse_args(argv):
         p.error("--once must be > 0 seconds")
     if a.refresh <= 0:
         p.error("--refresh must be > 0 seconds")
+    if a.waves_from and not a.waves_out:
+        p.error("--waves-from needs --waves-out W.png")
     return a
+
+
+def waves_from_file(args):
+    """--waves-from: the Fig. 16 panels of a batch file."""
+    sys.path.insert(0, HERE)
+    from staffql import waves
+    if not os.path.isfile(args.waves_from):
+        sys.exit(f"staff_quicklook: {args.waves_from} does not exist")
+    cells = waves.read_batch(args.waves_from)
+    meta = waves.render(cells, args.waves_out, f"STAFF-SC wave polarisation: {os.path.basename(args.waves_from)}",
+                        {"source": args.waves_from})
+    if not args.quiet:
+        print(f"staff_quicklook: wrote {args.waves_out}: {meta['cells']} cells, {meta['bins_analysed']} bins "
+              f"analysed", file=sys.stderr)
+    return 0 if meta["cells"] else 2
 
 
 def import_messages(python_dir):
@@ -87,13 +116,15 @@ class Stop:
 
 def main(argv=None):
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    if args.waves_from:
+        return waves_from_file(args)
     pb = import_messages(args.python_dir)
     try:
         import zmq
     except ImportError as e:
         sys.exit(f"staff_quicklook: Python module zmq missing ({e}): apt-get install python3-zmq")
     sys.path.insert(0, HERE)
-    from staffql import render, stream
+    from staffql import render, stream, waves
 
     out_dir = os.path.dirname(os.path.abspath(args.out))
     if not os.path.isdir(out_dir):
@@ -108,7 +139,15 @@ def main(argv=None):
         prefix + "event": (pb.Event, "on_event"),
         "staff.status": (pb.Status, "on_status"),
     }
+    wave_cells = waves.WaveCells(args.window)
+    if args.waves_out:
+        decoders[prefix + "waves"] = (pb.WavePolarisation, "on_waves")
     monitor = stream.StreamMonitor(sc, args.window)
+
+    def write_waves():
+        if args.waves_out:
+            waves.render(wave_cells, args.waves_out, f"STAFF-SC SC{sc} wave polarisation (staff.sc{sc}.waves)",
+                         context())
     ctx = zmq.Context()
     sub = ctx.socket(zmq.SUB)
     sub.setsockopt(zmq.RCVHWM, 100000)  # rendering pauses the loop for ~1 s: let ZeroMQ queue meanwhile
@@ -164,13 +203,16 @@ def main(argv=None):
                         continue
                     if not monitor.accept_header(topic, msg.header):
                         continue
-                    if handler == "on_event":
+                    if handler == "on_waves":
+                        wave_cells.on_waves(msg)
+                    elif handler == "on_event":
                         monitor.on_event(msg, pb.EventKind.Name(msg.kind) if msg.kind in pb.EventKind.values()
                                          else str(msg.kind))
                     else:
                         getattr(monitor, handler)(msg)
             if deadline is None and time.monotonic() >= next_refresh:
                 meta = render.render(monitor, args.out, context())
+                write_waves()
                 next_refresh = time.monotonic() + args.refresh
                 log(f"wrote {args.out}: {sum(meta['messages_per_topic'].values())} messages, "
                     f"{meta['time_range_utc'][0]} .. {meta['time_range_utc'][1]}")
@@ -188,6 +230,7 @@ def main(argv=None):
               f"endpoint (output.endpoint) and configured for spacecraft {sc}?", file=sys.stderr)
         return 2
     meta = render.render(monitor, args.out, context())
+    write_waves()
     log(f"wrote {args.out}: {meta['panels']} panels, messages {meta['messages_per_topic']}, "
         f"{meta['time_range_utc'][0]} .. {meta['time_range_utc'][1]}")
     return 0

@@ -1,8 +1,10 @@
 // staff monitors FILE --config CFG: the science monitors (MonitorStage: STAFF-FGM
-// cross-calibration, SVD polarisation) on a raw packet file that carries FGM vector packets (ICD
-// 10) with the science, through the same front end and spacecraft pipeline as `staff calibrate`.
+// cross-calibration, SVD polarisation, noise floor) on a raw packet file that carries FGM vector
+// packets (ICD 10) with the science, through the same front end and spacecraft pipeline as `staff
+// calibrate`, with the configuration's monitor settings (staffd.monitors).
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -12,27 +14,34 @@
 #include "common/Args.hpp"
 #include "common/CsvWriter.hpp"
 #include "common/Json.hpp"
+#include "config/DaemonConfig.hpp"
 #include "monitors/MonitorStage.hpp"
 #include "pipeline/SpacecraftPipeline.hpp"
 #include "staff/Commands.hpp"
+#include "staff/MonitorsNetcdf.hpp"
 #include "staff/TelemetryOptions.hpp"
 #include "telemetry/RawFileReader.hpp"
-#include "config/DaemonConfig.hpp"
 
 namespace staff::cli {
 namespace {
 
 constexpr const char* kHelp =
     R"(usage: staff monitors FILE --config CFG [--sc N] [--dc-csv PATH] [--bands-csv PATH]
-                      [--waves-csv PATH] [--max-skipped-fraction F] [--allow-cut-ends]
+                      [--waves-csv PATH] [--noise-csv PATH] [--out X.nc]
+                      [--max-skipped-fraction F] [--allow-cut-ends]
 
 Runs the science monitors (docs/science-monitors.md) on a raw packet file with STAFF science and
 FGM vector packets (ICD 10, e.g. from `staff sim` with an fgm section): the spin-plane DC field
 against FGM (paper 9.3.1) with its running statistics (1 h and 24 h), the waveform comparison in
 the 1 Hz and 6 Hz bands (paper 9.3.3-9.3.4), and the SVD polarisation per time-frequency cell
-(Santolik et al. 2003; B0 from FGM). The JSON summary (statistics, counts by verdict) goes to stdout.
+(Santolik et al. 2003; B0 from FGM), and the noise floor of the SR2 PSD against the sensitivity
+curve (paper Sect. 4: excess per band, narrow lines). The JSON summary (statistics, counts by
+verdict, noise intervals flagged and the lines found) goes to stdout. The monitors' settings are the
+configuration's `monitors` section (docs/science-monitors.md, "Configuration"); a monitor switched
+off there produces nothing here either.
 
-  --config CFG       daemon configuration: APIDs (FGM kind FGM), tables, frame chain, calibration
+  --config CFG       daemon configuration: APIDs (FGM kind FGM), tables, frame chain, calibration,
+                     monitors
   --sc N             spacecraft to monitor (default: the first item's)
   --dc-csv PATH      one row per STAFF DC estimate compared:
                        tt2000_ns,verdict,fgm_vectors,staff_bperp_nt,fgm_bperp_nt,ratio,
@@ -43,6 +52,15 @@ the 1 Hz and 6 Hz bands (paper 9.3.3-9.3.4), and the SVD polarisation per time-f
   --waves-csv PATH   one row per analysed frequency bin of each cell (trace above the threshold):
                        start_tt2000_ns,end_tt2000_ns,frequency_hz,psd_trace_nt2_per_hz,planarity,
                        ellipticity,sense,theta_kb_deg,phi_deg
+  --noise-csv PATH   one row per noise interval and band, and one per spectral line:
+                       start_tt2000_ns,end_tt2000_ns,rate,kind,low_hz,high_hz,ratio_x,ratio_y,
+                       ratio_z,flags,line_frequency_hz,line_peak_ratio
+                     (kind "band": the band's median PSD / curve per component and its flag bits:
+                     excess x y z 1 2 4, increase x y z 8 16 32; kind "line": one line)
+  --out X.nc         every result as a netCDF-4 file (docs/science-monitors.md, "Batch netCDF"):
+                     DC estimates, band comparisons, polarisation cells with every bin's PSD trace
+                     (the quicklook's Fig. 16 panels: staff_quicklook --waves-from X.nc), noise
+                     intervals and lines
 )";
 
 using FilePtr = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
@@ -75,7 +93,8 @@ JsonObject statistics(const monitors::XcalStatistics& s) {
 
 int monitorsCommand(int argc, char** argv) {
   Args args(argc, argv, 2, {"help", "allow-cut-ends"},
-            {"config", "sc", "dc-csv", "bands-csv", "waves-csv", "max-skipped-fraction"});
+            {"config", "sc", "dc-csv", "bands-csv", "waves-csv", "noise-csv", "out",
+             "max-skipped-fraction"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
@@ -99,6 +118,9 @@ int monitorsCommand(int argc, char** argv) {
   CsvFile wavesCsv(args.option("waves-csv"),
                    "start_tt2000_ns,end_tt2000_ns,frequency_hz,psd_trace_nt2_per_hz,planarity,"
                    "ellipticity,sense,theta_kb_deg,phi_deg\n");
+  CsvFile noiseCsv(args.option("noise-csv"),
+                   "start_tt2000_ns,end_tt2000_ns,rate,kind,low_hz,high_hz,ratio_x,ratio_y,ratio_z,"
+                   "flags,line_frequency_hz,line_peak_ratio\n");
 
   telemetry::RawFileReader reader(in, telemetry::RawInputPolicy::kSniffBytes);
   telemetry::TelemetryFrontEnd frontEnd(cfg.apidMap, cfg.tracker);
@@ -107,8 +129,16 @@ int monitorsCommand(int argc, char** argv) {
   const auto tables =
       calibration::TransferFunctionSet::load(cfg.transferFunctions, cfg.spacecraftIds());
   std::unique_ptr<pipeline::SpacecraftPipeline> pipe;
-  const monitors::MonitorStageConfig monitorConfig;
-  monitors::MonitorStage stage(monitorConfig);
+  const monitors::MonitorStageConfig& monitorConfig = cfg.monitors.stage;
+  monitors::MonitorStage stage(monitorConfig, monitorConfig.noiseEnabled
+                                                  ? std::optional(cfg.monitors.curve())
+                                                  : std::nullopt);
+  std::unique_ptr<MonitorsNetcdf> netcdf;
+  if (auto out = args.option("out"))
+    netcdf = std::make_unique<MonitorsNetcdf>(
+        *out, monitorConfig,
+        std::vector<products::Attribute>{{"source", products::AttrValue::str(file)},
+                                         {"configuration", products::AttrValue::str(cfg.path)}});
   auto open = [&](int id) {
     const pipeline::PipelineConfig* pc = nullptr;
     for (const auto& p : cfg.spacecraft)
@@ -125,7 +155,17 @@ int monitorsCommand(int argc, char** argv) {
   if (sc) open(*sc);
 
   monitors::MonitorStageOutput mo;
+  std::map<std::string, std::uint64_t> linesSeen;  // "50.0" Hz -> intervals it was found in
+  auto countLines = [&] {
+    for (const auto& n : mo.noise)
+      for (const auto& l : n.lines) {
+        char f[32];
+        std::snprintf(f, sizeof f, "%.1f", l.frequencyHz);
+        ++linesSeen[f];
+      }
+  };
   auto write = [&] {
+    countLines();
     if (dcCsv.csv)
       for (const auto& d : mo.dc) {
         dcCsv.csv->field(d.time)
@@ -168,6 +208,25 @@ int monitorsCommand(int argc, char** argv) {
               .field(p.phiDeg);
           wavesCsv.csv->endRow();
         }
+    if (noiseCsv.csv)
+      for (const auto& n : mo.noise) {
+        const char* rate = n.rate == core::BitRate::kNbr ? "nbr" : "hbr";
+        for (const auto& b : n.bands) {
+          const auto& lim = n.bandLimits.at(static_cast<std::size_t>(b.band));
+          noiseCsv.csv->field(n.start).field(n.end).field(rate).field("band");
+          noiseCsv.csv->field(lim.lowHz).field(lim.highHz);
+          noiseCsv.csv->field(b.ratio[0]).field(b.ratio[1]).field(b.ratio[2]);
+          noiseCsv.csv->field(static_cast<int>(b.flags)).field("").field("");
+          noiseCsv.csv->endRow();
+        }
+        for (const auto& l : n.lines) {
+          noiseCsv.csv->field(n.start).field(n.end).field(rate).field("line");
+          for (int i = 0; i < 6; ++i) noiseCsv.csv->field("");
+          noiseCsv.csv->field(l.frequencyHz).field(l.peakRatio);
+          noiseCsv.csv->endRow();
+        }
+      }
+    if (netcdf) netcdf->append(mo);
     mo.clear();
   };
   std::vector<telemetry::FrontEndItem> items;
@@ -213,7 +272,8 @@ int monitorsCommand(int argc, char** argv) {
   }
   stage.flush(mo);
   write();
-  const bool outputOk = dcCsv.close() && bandsCsv.close() && wavesCsv.close();
+  const bool outputOk = dcCsv.close() && bandsCsv.close() && wavesCsv.close() && noiseCsv.close();
+  if (netcdf) netcdf->close(stage);
 
   const auto& x = stage.xcal();
   JsonObject verdicts;
@@ -231,6 +291,9 @@ int monitorsCommand(int argc, char** argv) {
   const auto& c = frontEnd.counters();
   const auto& m = stage.counts();
   const auto& pol = stage.polarisation().totals();
+  // The lines found, by frequency rounded to the bin: how often each was seen.
+  JsonObject noiseLines;
+  for (const auto& [f, n] : linesSeen) noiseLines.add(f, n);
   JsonObject summary;
   summary.add("file", file)
       .add("spacecraft", sc.value_or(0))
@@ -247,6 +310,10 @@ int monitorsCommand(int argc, char** argv) {
       .add("cells_invalid", m.cellsInvalid)
       .add("cells_without_b0", m.cellsWithoutB0)
       .add("samples_other_rate", m.samplesOtherRate)
+      .add("noise_intervals", m.noiseIntervals)
+      .add("noise_intervals_flagged", m.noiseFlagged)
+      .add("noise_lines", noiseLines)
+      .add("noise_lines_dropped", m.noiseLinesDropped)
       .add("other_spacecraft_items_ignored", otherSpacecraft);
   std::printf("%s\n", summary.str().c_str());
   if (!outputOk) {

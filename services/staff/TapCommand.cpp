@@ -126,6 +126,9 @@ int tapCommand(int argc, char** argv) {
   v1::Spectrum spectrum;
   v1::Event event;
   v1::Status status;
+  v1::CrossCalibration xcal;
+  v1::WavePolarisation waves;
+  v1::NoiseFloor noise;
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   zmq::message_t frame;
@@ -196,6 +199,34 @@ int tapCommand(int argc, char** argv) {
         detail = buf;
         break;
       }
+      case transport::TopicKind::kXcal: {
+        ok = xcal.ParseFromString(payload);
+        header = &xcal.header();
+        detail =
+            "dc=" + std::to_string(xcal.dc_size()) + " bands=" + std::to_string(xcal.bands_size());
+        if (xcal.dc_statistics_size() > 0) {
+          char buf[120];
+          std::snprintf(buf, sizeof buf, " ratio_mean=%.6f phase_mean_deg=%.3f count=%" PRIu64,
+                        xcal.dc_statistics(0).ratio_mean(), xcal.dc_statistics(0).phase_mean_deg(),
+                        xcal.dc_statistics(0).ratio_count());
+          detail += buf;
+        }
+        break;
+      }
+      case transport::TopicKind::kWaves:
+        ok = waves.ParseFromString(payload);
+        header = &waves.header();
+        detail = "bins=" + std::to_string(waves.psd_trace_nt2_per_hz_size()) +
+                 " analysed=" + std::to_string(waves.bin_size()) +
+                 " b0=" + (waves.have_b0() ? "1" : "0");
+        break;
+      case transport::TopicKind::kNoise:
+        ok = noise.ParseFromString(payload);
+        header = &noise.header();
+        detail = "bands=" + std::to_string(noise.bands_size()) +
+                 " lines=" + std::to_string(noise.lines_size()) +
+                 " flagged=" + (noise.flagged() ? "1" : "0");
+        break;
       case transport::TopicKind::kUnknown: ok = false; break;
     }
     if (!ok || !header) {

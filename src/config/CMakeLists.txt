@@ -5,5 +5,6 @@
 staff_add_library(config
   SOURCES DaemonConfig.cpp DaemonCalibrations.cpp TextFormatLocation.cpp ReplayOptions.cpp Topics.cpp
           CurveServerConfig.cpp PublisherConfig.cpp ZmqSourceConfig.cpp MetricsConfig.cpp
-          JournalConfig.cpp
-  PUBLIC_DEPS staff::core staff::telemetry staff::calibration staff::pipeline staff::proto)
+          JournalConfig.cpp MonitorsConfig.cpp
+  PUBLIC_DEPS staff::core staff::telemetry staff::calibration staff::pipeline staff::monitor_stage
+              staff::proto)

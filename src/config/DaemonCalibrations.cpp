@@ -77,6 +77,8 @@ std::string pipelineId(const DaemonConfig& cfg) {
   so->set_spectra_interval_s(o.spectra_interval_s());
   so->set_spectra_nfft(o.spectra_nfft());
   so->set_publish_gse(o.publish_gse());
+  // The science monitors' settings shape the xcal / waves / noise messages.
+  *shaping.mutable_monitors() = cfg.effective.monitors();
   std::string bytes;
   shaping.SerializeToString(&bytes);  // no map fields: the encoding is deterministic
   return calibration::hex64(calibration::fnv1a(bytes.data(), bytes.size()));

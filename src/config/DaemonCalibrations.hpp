@@ -26,8 +26,8 @@ struct DaemonCalibrations {
 DaemonCalibrations loadDaemonCalibrations(const DaemonConfig& config);
 
 // FNV-1a 64 (hex) of the settings that shape the messages of a run besides the calibration: the
-// APID map, the tracker, the spacecraft frames, the high-pass and the output cadences. A journal
-// restart continues a run only with the same value (docs/journal.md).
+// APID map, the tracker, the spacecraft frames, the high-pass and the output cadences, the science
+// monitors. A journal restart continues a run only with the same value (docs/journal.md).
 std::string pipelineId(const DaemonConfig& config);
 
 }  // namespace staff::transport

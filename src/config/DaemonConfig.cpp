@@ -498,6 +498,15 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
       p.deconvolver.effort = measure ? calibration::FftEffort::kMeasure : calibration::FftEffort::kEstimate;
   }
 
+  loc.within({{"monitors", -1}}, [&] {
+    c.monitors = MonitorsConfig::fromProto(
+        in.monitors(), baseDir, c.output.dcCadenceS,
+        pipeline::SpectraConfig{c.output.spectraIntervalS, c.output.spectraNfftNbr,
+                                c.output.spectraNfftHbr,
+                                pipeline::SpectraTiling::kFromSegmentStart});
+  });
+  c.monitors.toProto(eff.mutable_monitors());
+
   for (auto& p : c.spacecraft) p.gseHighPassHz = c.gseHighPassHz;
   c.effective = eff;
   return c;

@@ -15,6 +15,7 @@
 #include "telemetry/StreamTracker.hpp"
 #include "config/JournalConfig.hpp"
 #include "config/MetricsConfig.hpp"
+#include "config/MonitorsConfig.hpp"
 #include "config/PublisherConfig.hpp"
 #include "config/ZmqSourceConfig.hpp"
 
@@ -78,6 +79,7 @@ struct DaemonConfig {
   // fft.wisdom_file resolved: a path, or empty (off, and always with fft.effort ESTIMATE: wisdom
   // would replace the estimated plans by measured ones).
   std::string fftWisdomFile;
+  MonitorsConfig monitors;                        // the science monitors (docs/science-monitors.md)
   staff::v1::StaffdConfig effective;              // the proto with every default filled in
 
   // The spacecraft ids configured.

@@ -3,7 +3,8 @@
 
 namespace staff::transport {
 namespace {
-constexpr std::string_view kSuffixes[] = {"wf.sr2", "wf.gse", "dc.sr2", "spectra.sr2", "event"};
+constexpr std::string_view kSuffixes[] = {"wf.sr2", "wf.gse", "dc.sr2", "spectra.sr2",
+                                          "event",  "xcal",   "waves",  "noise"};
 }
 
 std::string spacecraftTopic(int spacecraft, std::string_view suffix) {
@@ -34,6 +35,9 @@ TopicKind topicKind(std::string_view topic) {
   if (suffix == "dc.sr2") return TopicKind::kDcSr2;
   if (suffix == "spectra.sr2") return TopicKind::kSpectraSr2;
   if (suffix == "event") return TopicKind::kEvent;
+  if (suffix == "xcal") return TopicKind::kXcal;
+  if (suffix == "waves") return TopicKind::kWaves;
+  if (suffix == "noise") return TopicKind::kNoise;
   return TopicKind::kUnknown;
 }
 

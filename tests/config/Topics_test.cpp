@@ -18,7 +18,10 @@ TEST(Topics, NamesKindsAndSpacecraft) {
   EXPECT_EQ(topicKind("staff.sc1.other"), TopicKind::kUnknown);
   EXPECT_EQ(topicSpacecraft("staff.sc4.event"), 4);
   EXPECT_EQ(topicSpacecraft("staff.status"), 0);
-  EXPECT_EQ(standardTopics().size(), 21u);
+  EXPECT_EQ(standardTopics().size(), 33u);
+  EXPECT_EQ(topicKind("staff.sc2.xcal"), TopicKind::kXcal);
+  EXPECT_EQ(topicKind("staff.sc2.waves"), TopicKind::kWaves);
+  EXPECT_EQ(topicKind("staff.sc2.noise"), TopicKind::kNoise);
   const auto retained = defaultRetainedTopics();
   ASSERT_EQ(retained.size(), 5u);
   EXPECT_EQ(retained[0], "staff.status");

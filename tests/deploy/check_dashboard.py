@@ -30,6 +30,8 @@ SRC = os.path.normpath(os.path.join(HERE, "..", ".."))
 DASHBOARD = os.path.join(SRC, "deploy", "grafana", "staffd-dashboard.json")
 ALERTS = os.path.join(SRC, "deploy", "prometheus", "alerts.yml")
 METRICS_CPP = os.path.join(SRC, "src", "ops", "Metrics.cpp")
+# The science monitors' series, registered in the same registry (docs/science-monitors.md).
+MONITOR_METRICS_CPP = os.path.join(SRC, "src", "daemon", "MonitorMetrics.cpp")
 
 PROMQL_WORDS = {"by", "without", "on", "ignoring", "group_left", "group_right", "bool", "and", "or", "unless",
                 "offset", "inf", "nan", "atan2", "le"}
@@ -37,8 +39,9 @@ GRAFANA_VARS = {"$__rate_interval": "1m", "$__interval": "1m", "$__range": "1h",
 
 
 def exported_metrics():
-    """{name: kind} from Metrics.cpp's prometheus::Build<Kind>().Name("...") calls."""
-    text = open(METRICS_CPP).read()
+    """{name: kind} from Metrics.cpp's (and MonitorMetrics.cpp's) prometheus::Build<Kind>().Name("...")
+    calls."""
+    text = open(METRICS_CPP).read() + open(MONITOR_METRICS_CPP).read()
     found = {m.group(2): m.group(1).lower()
              for m in re.finditer(r'Build(Counter|Gauge|Histogram)\(\)\s*\.Name\("([a-z_:][a-z0-9_:]*)"\)', text)}
     if len(found) < 10:

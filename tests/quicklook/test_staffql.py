@@ -225,5 +225,103 @@ class EnvelopeTest(unittest.TestCase):
         np.testing.assert_array_equal(yo[1::2], np.asarray(ref))
 
 
+def waves_msg(seq, start_s, length_s=10.0, nfft=16, analysed=()):
+    """A staff.sc1.waves message: every bin's trace 1e-4, and the analysed bins given as
+    (bin, ellipticity, sense, theta, phi)."""
+    m = pb.WavePolarisation()
+    header(m, seq, t=int(start_s * 1e9))
+    m.start_tt2000_ns = int(start_s * 1e9)
+    m.end_tt2000_ns = int((start_s + length_s) * 1e9)
+    m.bin_hz = 25.0 / nfft
+    m.nfft = nfft
+    m.have_b0 = True
+    m.psd_trace_nt2_per_hz.extend([1e-4] * (nfft // 2 + 1))
+    for k, e, sense, theta, phi in analysed:
+        m.bin.append(k)
+        m.frequency_hz.append(k * m.bin_hz)
+        m.planarity.append(0.95)
+        m.ellipticity.append(e)
+        m.sense.append(sense)
+        m.k_x_sr2.append(0.0)
+        m.k_y_sr2.append(0.0)
+        m.k_z_sr2.append(1.0)
+        m.theta_kb_deg.append(theta)
+        m.phi_deg.append(phi)
+    return m
+
+
+class WavesTest(unittest.TestCase):
+    """The Fig. 16 panels (staffql/waves.py): cells from the topic and from a batch CSV on one
+    grid, signed ellipticity, gaps as blank columns, the PNG's metadata."""
+
+    def setUp(self):
+        try:
+            from staffql import waves
+        except ImportError as e:
+            self.skipTest(f"matplotlib missing: {e}")
+        self.waves = waves
+
+    def cells(self):
+        w = self.waves.WaveCells()
+        w.on_waves(waves_msg(0, 0.0, analysed=[(2, 0.97, pb.RIGHT_HANDED, 30.0, 45.0),
+                                               (4, 0.90, pb.LEFT_HANDED, 60.0, -90.0)]))
+        w.on_waves(waves_msg(1, 10.0, analysed=[(2, 0.96, pb.RIGHT_HANDED, 31.0, 44.0)]))
+        w.on_waves(waves_msg(2, 40.0, analysed=[(3, 0.02, pb.POLARISATION_SENSE_UNSPECIFIED, 80.0, 10.0)]))
+        return w
+
+    def test_grid_signs_the_ellipticity_and_blanks_the_gap(self):
+        t, f, data = self.cells().grid()
+        self.assertEqual(data["ellipticity"].shape, (9, 4))  # 3 cells and the 20 s gap
+        self.assertEqual(list(t), [0, 10_000_000_000, 20_000_000_000, 40_000_000_000, 50_000_000_000])
+        self.assertAlmostEqual(f[1] - f[0], 25.0 / 16)
+        self.assertEqual(data["ellipticity"][2, 0], 0.97)
+        self.assertEqual(data["ellipticity"][4, 0], -0.90)   # left-handed: negative
+        self.assertEqual(data["theta_kb"][2, 1], 31.0)
+        self.assertTrue(np.isnan(data["ellipticity"][:, 2]).all())  # the gap
+        self.assertTrue(np.isnan(data["psd"][:, 2]).all())
+        self.assertEqual(data["ellipticity"][3, 3], 0.02)
+        self.assertEqual(int(np.isfinite(data["ellipticity"]).sum()), 4)
+
+    def test_window_and_grid_change(self):
+        w = self.waves.WaveCells(window_s=25.0)
+        for i in range(6):
+            w.on_waves(waves_msg(i, 10.0 * i))
+        self.assertEqual([c.start_ns // 1_000_000_000 for c in w.cells], [20, 30, 40, 50])
+        w.on_waves(waves_msg(6, 60.0, nfft=32))
+        self.assertEqual((len(w.cells), w.grid_changes), (1, 1))
+
+    def test_render_writes_the_four_panels_and_their_figures(self):
+        import tempfile
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "waves.png")
+            meta = self.waves.render(self.cells(), path, "test")
+            self.assertEqual(meta["panels"], list(self.waves.PANEL_NAMES))
+            self.assertEqual((meta["cells"], meta["bins_analysed"]), (3, 4))
+            self.assertAlmostEqual(meta["median"]["theta_kb"], 45.5)
+            with open(path, "rb") as f:
+                self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+            empty = self.waves.render(self.waves.WaveCells(), path, "empty")
+            self.assertEqual((empty["cells"], empty["bins_analysed"]), (0, 0))
+
+    def test_batch_csv_gives_the_topic_grid(self):
+        import tempfile
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "waves.csv")
+            with open(path, "w") as f:
+                f.write("start_tt2000_ns,end_tt2000_ns,frequency_hz,psd_trace_nt2_per_hz,planarity,"
+                        "ellipticity,sense,theta_kb_deg,phi_deg\n")
+                f.write(f"0,10000000000,{2 * 25 / 16},1e-4,0.95,0.97,right,30,45\n")
+                f.write(f"0,10000000000,{4 * 25 / 16},1e-4,0.95,0.9,left,60,-90\n")
+                f.write(f"10000000000,20000000000,{2 * 25 / 16},1e-4,0.95,0.96,right,31,44\n")
+                f.write(f"10000000000,20000000000,{3 * 25 / 16},1e-4,0.95,0.02,undetermined,80,10\n")
+            t, f_edges, data = self.waves.read_batch(path).grid()
+            self.assertEqual(list(t), [0, 10_000_000_000, 20_000_000_000])
+            self.assertEqual(data["ellipticity"][2, 0], 0.97)
+            self.assertEqual(data["ellipticity"][4, 0], -0.9)
+            self.assertEqual(data["phi"][2, 1], 44.0)
+            self.assertEqual(data["ellipticity"][3, 1], 0.02)
+            self.assertAlmostEqual(f_edges[1] - f_edges[0], 25.0 / 16)
+
+
 if __name__ == "__main__":
     unittest.main(verbosity=2)

@@ -251,8 +251,15 @@ def render(monitor: StreamMonitor, out_path: str, context: dict) -> dict:
         "staff.time_range_utc": f"{t_lo[0] or ''}/{t_lo[1] or ''}",
         "staff.quicklook": json.dumps(meta, sort_keys=True),
     }
+    save_png(fig, out_path, png_meta)
+    return meta
+
+
+def save_png(fig, out_path: str, png_meta: dict, prefix: str = ".quicklook-"):
+    """Writes the figure to out_path atomically: a temporary file in the same directory, then
+    rename, readable by others."""
     out_dir = os.path.dirname(os.path.abspath(out_path))
-    fd, tmp = tempfile.mkstemp(prefix=".quicklook-", suffix=".png", dir=out_dir)
+    fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=".png", dir=out_dir)
     umask = os.umask(0)
     os.umask(umask)
     os.fchmod(fd, 0o666 & ~umask)  # mkstemp creates 0600; a quicklook is meant to be read by others
@@ -264,7 +271,6 @@ def render(monitor: StreamMonitor, out_path: str, context: dict) -> dict:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
-    return meta
 
 
 def summary_time(monitor: StreamMonitor):

@@ -1,0 +1,45 @@
+// The science monitors of one spacecraft in staffd (issue 18; docs/science-monitors.md): a
+// monitors::MonitorStage fed from the spacecraft worker's own front-end items (attitude, FGM) and
+// pipeline outputs, its results mapped to the xcal / waves / noise topics (MonitorMessages) and the
+// monitor metrics (MonitorMetrics). The worker calls push() with each item before the pipeline
+// takes it, process() with each pipeline output it maps, flush() at the end. Not thread-safe: it
+// lives on the spacecraft's worker thread, like the pipeline and the MessageBuilder.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "config/MonitorsConfig.hpp"
+#include "daemon/MessageBuilder.hpp"
+#include "daemon/MonitorMessages.hpp"
+#include "daemon/MonitorMetrics.hpp"
+#include "monitors/MonitorStage.hpp"
+
+namespace staff::transport {
+
+class SpacecraftMonitors {
+ public:
+  // metrics may be null (no metrics). Throws core::ConfigError when the sensitivity file fails.
+  SpacecraftMonitors(int spacecraft, const MonitorsConfig& config, HeaderContext context,
+                     TopicSequencer& sequencer, MonitorMetrics* metrics);
+
+  bool enabled() const { return enabled_; }
+  void push(const telemetry::FrontEndItem& item, const pipeline::SpacecraftPipeline& pipeline);
+  void process(const pipeline::PipelineOutput& out, const pipeline::SpacecraftPipeline& pipeline,
+               std::vector<OutgoingMessage>& messages);
+  void flush(std::vector<OutgoingMessage>& messages);
+  void setSequencer(TopicSequencer& sequencer) { messages_.setSequencer(sequencer); }
+  const monitors::MonitorStage* stage() const { return stage_.get(); }
+
+ private:
+  void publish(std::vector<OutgoingMessage>& messages);
+
+  int sc_;
+  bool enabled_;
+  std::unique_ptr<monitors::MonitorStage> stage_;  // null when every monitor is off
+  MonitorMessages messages_;
+  MonitorMetrics* metrics_;
+  monitors::MonitorStageOutput result_;  // scratch
+};
+
+}  // namespace staff::transport
