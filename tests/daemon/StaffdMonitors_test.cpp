@@ -54,7 +54,7 @@ double jsonNumber(const std::string& text, const std::string& key, std::size_t f
   return std::stod(text.substr(at + key.size() + 3));
 }
 
-struct Run {
+struct LiveRun {
   std::vector<v1::CrossCalibration> xcal;
   std::vector<v1::WavePolarisation> waves;
   std::vector<v1::NoiseFloor> noise;
@@ -63,9 +63,9 @@ struct Run {
 
 // A live staffd on `config`, the file sent by `staff replay --speed max`; metrics scraped once
 // the monitors' messages have stopped coming; then SIGTERM (the flush publishes the rest).
-Run runLive(const TempDir& dir, const std::string& config, const std::string& in,
+LiveRun runLive(const TempDir& dir, const std::string& config, const std::string& in,
             const std::string& out, const std::string& file) {
-  Run r;
+  LiveRun r;
   ChildProcess d({reliability::kStaffd, "--config", config}, dir.file("d.out"), dir.file("d.err"));
   reliability::Subscriber sub(out);
   std::uint16_t port = 0;
@@ -134,7 +134,7 @@ TEST(StaffdMonitors, PlantedGainErrorAndWavePolarisationOnTheTopicsAndMetrics) {
   const double batchCount = jsonNumber(json, "ratio_count", w0);
   ASSERT_GT(batchCount, 200) << json;
 
-  const Run r = runLive(dir, config, in, out, file);
+  const LiveRun r = runLive(dir, config, in, out, file);
   ASSERT_FALSE(r.xcal.empty()) << transport::test::readFile(dir.file("d.err"));
 
   // Every DC estimate exactly once, in time order, with a verdict; the selected ones' ratio.
@@ -222,7 +222,7 @@ TEST(StaffdMonitors, SwitchedOffPublishesNoMonitorTopicAndRejectsBadSettingsByNa
   ChildProcess sim({kStaff, "sim", dir.file("scenario.textproto"), "--out", file},
                    dir.file("sim.out"), dir.file("sim.err"));
   ASSERT_EQ(sim.wait(120s), 0) << transport::test::readFile(dir.file("sim.err"));
-  const Run r = runLive(dir, config, in, out, file);
+  const LiveRun r = runLive(dir, config, in, out, file);
   EXPECT_TRUE(r.xcal.empty());
   EXPECT_TRUE(r.waves.empty());
   EXPECT_TRUE(r.noise.empty());

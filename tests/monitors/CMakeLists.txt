@@ -34,3 +34,14 @@ else()
            COMMAND sh -c "echo 'SKIP: /usr/bin/python3 not found (Debian python3-numpy brings it)'; exit 77")
 endif()
 set_tests_properties(monitors_python_reference PROPERTIES LABELS monitors SKIP_RETURN_CODE 77 TIMEOUT 120)
+
+# `staff monitors --out X.nc` read back by netCDF4 (the products tests' reader) against its CSV
+# outputs and JSON summary (docs/science-monitors.md, "Batch netCDF").
+if(STAFF_DEBIAN_PYTHON3)
+  add_test(NAME monitors_netcdf
+           COMMAND ${STAFF_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_monitors_netcdf.py $<TARGET_FILE:staff>
+                   ${CMAKE_CURRENT_BINARY_DIR}/netcdf ${PROJECT_SOURCE_DIR}/config/staffd.textproto)
+else()
+  add_test(NAME monitors_netcdf COMMAND sh -c "echo 'SKIP: /usr/bin/python3 not found'; exit 77")
+endif()
+set_tests_properties(monitors_netcdf PROPERTIES LABELS monitors SKIP_RETURN_CODE 77 TIMEOUT 120)

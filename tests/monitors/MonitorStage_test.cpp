@@ -176,5 +176,55 @@ TEST(MonitorStage, PolarisationWithB0FromTheFgmPackets) {
   EXPECT_EQ(r.counts.cellsWithoutB0, 0u);
 }
 
+// The noise monitor in the stage, on HBR streams: a 50 Hz line of 10 pT (power-line
+// interference) is found at 50 Hz in every interval it is on, and nothing in the same stream
+// without it; with every monitor switched off the stage produces nothing at all.
+simulation::ScenarioSpec hbrScenario() {
+  simulation::ScenarioSpec s;
+  s.spacecraft = 1;
+  s.rate = core::BitRate::kHbr;
+  s.durationS = 150.0;
+  s.start = *core::parseUtcIso("2004-05-01T10:00:00Z");
+  s.seed = 3;
+  s.attitude.raDeg = 60.0;
+  s.attitude.decDeg = -55.0;
+  s.dcField.levelGseNt = {20.0, 15.0, -10.0};
+  return s;
+}
+
+TEST(MonitorStage, NoiseMonitorFindsAPlantedFiftyHertzLineAndNothingWithoutIt) {
+  const StageRun clean = runStage(hbrScenario());
+  ASSERT_GE(clean.out.noise.size(), 2u);
+  for (const NoiseResult& n : clean.out.noise) {
+    EXPECT_EQ(n.rate, core::BitRate::kHbr);
+    EXPECT_FALSE(n.anyFlag()) << "clean interval at " << n.start << " flagged";
+  }
+  auto spec = hbrScenario();
+  simulation::WaveSpec line;
+  line.frequencyHz = 50.0;
+  line.amplitudeNt = 0.01;
+  spec.waves.push_back(line);
+  const StageRun r = runStage(spec);
+  ASSERT_EQ(r.out.noise.size(), clean.out.noise.size());
+  for (const NoiseResult& n : r.out.noise) {
+    if (n.segments < 10) continue;  // the last, partial interval
+    bool found = false;
+    for (const SpectralLine& l : n.lines) {
+      std::printf("interval %lld: line at %.3f Hz, %.0f x the median\n",
+                  static_cast<long long>(n.start), l.frequencyHz, l.peakRatio);
+      found = found || std::abs(l.frequencyHz - 50.0) < 0.5;
+    }
+    EXPECT_TRUE(found) << "no 50 Hz line in the interval at " << n.start;
+  }
+  EXPECT_GT(r.counts.noiseLines, 0u);
+  EXPECT_EQ(clean.counts.noiseLines, 0u);
+
+  MonitorStageConfig off;
+  off.xcalEnabled = off.wavesEnabled = off.noiseEnabled = false;
+  const StageRun none = runStage(spec, off);
+  EXPECT_TRUE(none.out.empty());
+  EXPECT_EQ(none.counts.noiseIntervals, 0u);
+}
+
 }  // namespace
 }  // namespace staff::monitors

@@ -286,7 +286,7 @@ class WavesTest(unittest.TestCase):
         w = self.waves.WaveCells(window_s=25.0)
         for i in range(6):
             w.on_waves(waves_msg(i, 10.0 * i))
-        self.assertEqual([c.start_ns // 1_000_000_000 for c in w.cells], [20, 30, 40, 50])
+        self.assertEqual([c.start_ns // 1_000_000_000 for c in w.cells], [30, 40, 50])  # ends >= 60 - 25
         w.on_waves(waves_msg(6, 60.0, nfft=32))
         self.assertEqual((len(w.cells), w.grid_changes), (1, 1))
 

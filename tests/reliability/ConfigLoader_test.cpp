@@ -79,5 +79,63 @@ TEST(ConfigLoader, TheTimeStepConfirmationCountIsCheckedAndTaken) {
       << effectiveConfigText(c);
 }
 
+// The science monitors' section (docs/science-monitors.md, "Configuration"): the defaults are
+// taken and shown in the effective configuration; every bad value names its field (with the line)
+// and the fix; the settings reach the MonitorStage configuration.
+TEST(ConfigLoader, TheMonitorsSectionIsCheckedAndTaken) {
+  test::TempDir dir;
+  const std::string tables = std::string(STAFF_SOURCE_DIR) + "/config/transfer-functions";
+  const std::string path = dir.file("staffd.textproto");
+  const std::string base = "transfer_functions { directory: \"" + tables + "\" }\nspacecraft { id: 1 }\n";
+  std::ofstream(path) << base;
+  const DaemonConfig d = loadDaemonConfig(path);
+  EXPECT_TRUE(d.monitors.stage.xcalEnabled && d.monitors.stage.wavesEnabled &&
+              d.monitors.stage.noiseEnabled);
+  EXPECT_EQ(d.monitors.stage.xcal.windowsS, (std::vector<double>{3600.0, 86400.0}));
+  EXPECT_EQ(d.monitors.stage.xcal.cadenceS, d.output.dcCadenceS);
+  EXPECT_EQ(d.monitors.stage.noiseSpectra.nfftHbr, d.output.spectraNfftHbr);
+  EXPECT_TRUE(d.monitors.sensitivityFile.empty());
+  const std::string text = effectiveConfigText(d);
+  for (const char* s : {"windows_s: 3600", "windows_s: 86400", "min_b_perp_nt: 5", "nfft: 256",
+                        "averages: 8", "min_psd_nt2_per_hz: 1e-06", "interval_s: 60",
+                        "line_threshold: 10"})
+    EXPECT_NE(text.find(s), std::string::npos) << s << "\n" << text;
+
+  std::ofstream(path) << base << "monitors {\n  xcal { windows_s: 600 min_b_perp_nt: 8 }\n"
+                      << "  waves { nfft: 128 averages: 4 min_psd_nt2_per_hz: 1e-5 }\n"
+                      << "  noise { enabled: false sensitivity_file: \"none.csv\" }\n}\n";
+  const DaemonConfig c = loadDaemonConfig(path);
+  EXPECT_EQ(c.monitors.stage.xcal.windowsS, std::vector<double>{600.0});
+  EXPECT_EQ(c.monitors.stage.xcal.minBPerpNt, 8.0);
+  EXPECT_EQ(c.monitors.stage.spectral.nfft, 128);
+  EXPECT_EQ(c.monitors.stage.spectral.averages, 4);
+  EXPECT_EQ(c.monitors.stage.spectral.minAverages, 3);
+  EXPECT_EQ(c.monitors.stage.polarisation.minPsdNt2PerHz, 1e-5);
+  EXPECT_FALSE(c.monitors.stage.noiseEnabled);  // off: its missing file is not read
+
+  struct Bad {
+    const char* section;
+    const char* field;
+  };
+  for (const Bad& b : {Bad{"xcal { min_b_perp_nt: -1 }", "monitors.xcal.min_b_perp_nt"},
+                       Bad{"xcal { windows_s: 0 }", "monitors.xcal.windows_s"},
+                       Bad{"waves { nfft: 7 }", "monitors.waves.nfft"},
+                       Bad{"waves { min_psd_nt2_per_hz: -1 }", "monitors.waves.min_psd_nt2_per_hz"},
+                       Bad{"noise { interval_s: 1 }", "monitors.noise.interval_s"},
+                       Bad{"noise { sensitivity_file: \"missing.csv\" }",
+                           "monitors.noise.sensitivity_file"}}) {
+    std::ofstream(path) << base << "monitors {\n  " << b.section << "\n}\n";
+    try {
+      (void)loadDaemonConfig(path);
+      ADD_FAILURE() << "loaded " << b.section;
+    } catch (const ConfigFileError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(b.field), std::string::npos) << what;
+      EXPECT_NE(what.find("(fix: "), std::string::npos) << what;
+      EXPECT_NE(what.find(":4:"), std::string::npos) << what;  // the line of the field
+    }
+  }
+}
+
 }  // namespace
 }  // namespace staff::transport
