@@ -78,6 +78,8 @@ void Daemon::Impl::openServices(DaemonOptions& opt) {
   ctx.log->log(wisdom.warning() ? LogLevel::kWarning : LogLevel::kInfo, "fftw_wisdom",
                {{"detail", wisdom.message}});
   ctx.metrics = std::make_unique<Metrics>(mc);
+  ctx.monitorMetrics =
+      std::make_unique<MonitorMetrics>(*ctx.metrics, cfg.spacecraftIds(), cfg.monitors.stage);
   for (const auto& [sc, ids] : ctx.calibrations.ids) {
     ctx.metrics->calibrationInfo(sc, "nbr", ids.first);
     ctx.metrics->calibrationInfo(sc, "hbr", ids.second);

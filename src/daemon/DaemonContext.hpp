@@ -13,6 +13,7 @@
 #include "config/DaemonCalibrations.hpp"
 #include "config/DaemonConfig.hpp"
 #include "daemon/DaemonQueues.hpp"
+#include "daemon/MonitorMetrics.hpp"
 #include "daemon/RunMode.hpp"
 #include "daemon/TopicSequencer.hpp"
 #include "journal/InputJournal.hpp"
@@ -43,6 +44,7 @@ class DaemonContext {
   std::unique_ptr<RunMode> mode;
   std::unique_ptr<Logger> log;
   std::unique_ptr<Metrics> metrics;
+  std::unique_ptr<MonitorMetrics> monitorMetrics;  // the science monitors' series (in metrics)
   std::unique_ptr<Publisher> publisher;
   std::unique_ptr<InputJournal> journal;  // live mode with journal.directory only
 

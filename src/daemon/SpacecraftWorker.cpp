@@ -38,6 +38,8 @@ void restamp(OutgoingMessage& m, std::uint64_t sequence) {
     restampAs<v1::Spectrum>(m, sequence);
   else if (m.topic.ends_with(".event"))
     restampAs<v1::Event>(m, sequence);
+  else
+    MonitorMessages::restamp(m, sequence);  // xcal, waves, noise
 }
 
 std::uint64_t reprimeTarget(const DaemonContext& ctx, int sc) {
@@ -79,11 +81,14 @@ void SpacecraftWorker::run(std::latch& prepared, bool& countedDown) {
   HeaderContext header{ctx_.runId, mode.headerMode(), ids.first, ids.second};
   builder_ = std::make_unique<MessageBuilder>(sc, ctx_.config.output, header,
                                               reprime_.priming() ? scratch_ : ctx_.sequencer);
+  monitors_ = std::make_unique<SpacecraftMonitors>(sc, ctx_.config.monitors, header,
+                                                   reprime_.priming() ? scratch_ : ctx_.sequencer,
+                                                   ctx_.monitorMetrics.get());
   // A full FFT block is mapped and published in pieces of kOutputChunkSamples (blocks of the
   // waveform topics stay open across pieces, so the messages are the same).
   arrival_ = SteadyClock::now();
   pipe_->setOutputChunk(kOutputChunkSamples, [this](pipeline::PipelineOutput& out) {
-    builder_->add(out, false, msgs_);
+    map(out, false);
     emit(arrival_);
     out.clear();
   });
@@ -113,8 +118,9 @@ void SpacecraftWorker::run(std::latch& prepared, bool& countedDown) {
   }
   arrival_ = SteadyClock::now();
   pipe_->flush(po_);
-  builder_->add(po_, true, msgs_);
+  map(po_, true);
   builder_->finish(msgs_);
+  monitors_->flush(msgs_);
   emit(SteadyClock::now());
 }
 
@@ -142,13 +148,14 @@ void SpacecraftWorker::process(WorkItem& item) {
                       po_);
   const bool cut = mode.cutBlocksPerItem();
   if (const auto* fe = std::get_if<telemetry::FrontEndItem>(&item.what)) {
+    monitors_->push(*fe, *pipe_);  // attitude and FGM packets, with the frames state before it
     pipe_->push(*fe, po_);
-    builder_->add(po_, cut, msgs_);
+    map(po_, cut);
   } else if (std::holds_alternative<IdleFlush>(item.what)) {
     pipe_->closeSegment(po_);  // the last samples with EDGE, SEGMENT_END: as at a gap
-    builder_->add(po_, true, msgs_);
+    map(po_, true);
   } else if (const auto* r = std::get_if<RejectionNotice>(&item.what)) {
-    builder_->add(po_, cut, msgs_);
+    map(po_, cut);
     builder_->rejection(r->reason, r->apid, r->count, msgs_);
   }
   emit(item.arrival);
@@ -156,6 +163,13 @@ void SpacecraftWorker::process(WorkItem& item) {
     ctx_.metrics->preparedBlocks(spacecraft(), p - preparedCounted_);
     preparedCounted_ = p;
   }
+}
+
+// A pipeline output to messages: the builder's topics, then the science monitors' (same order on
+// a journal re-run: both are functions of the output alone).
+void SpacecraftWorker::map(const pipeline::PipelineOutput& out, bool cutBlocks) {
+  builder_->add(out, cutBlocks, msgs_);
+  monitors_->process(out, *pipe_, msgs_);
 }
 
 // The verified journal re-ran to fewer messages than were published: a setting that shapes
@@ -195,6 +209,7 @@ void SpacecraftWorker::emit(SteadyClock::time_point arrival) {
   po_.clear();
   if (reprime_.caughtUp()) {
     builder_->setSequencer(ctx_.sequencer);
+    monitors_->setSequencer(ctx_.sequencer);
     ctx_.log->log(
         LogLevel::kInfo, "journal_reprimed",
         {{"sc", spacecraft()},

@@ -12,6 +12,7 @@
 #include "daemon/DaemonQueues.hpp"
 #include "daemon/JournalReprime.hpp"
 #include "daemon/MessageBuilder.hpp"
+#include "daemon/SpacecraftMonitors.hpp"
 #include "pipeline/SpacecraftPipeline.hpp"
 
 namespace staff::transport {
@@ -50,6 +51,7 @@ class SpacecraftWorker {
   void run(std::latch& prepared, bool& countedDown);
   void process(WorkItem& item);
   void journalEnd();
+  void map(const pipeline::PipelineOutput& out, bool cutBlocks);
   void emit(SteadyClock::time_point arrival);
   void publishMessages(SteadyClock::time_point arrival);
   void observe();
@@ -62,6 +64,7 @@ class SpacecraftWorker {
   TopicSequencer scratch_;                              // numbering of re-primed output
   JournalReprime reprime_;                              // restart: what was published already
   std::unique_ptr<MessageBuilder> builder_;             // Protobuf mapping of pipe_'s output
+  std::unique_ptr<SpacecraftMonitors> monitors_;        // science monitors on pipe_'s in/output
   pipeline::PipelineOutput po_;                         // the output of the item being processed
   std::vector<OutgoingMessage> msgs_;                   // messages mapped, not yet published
   SteadyClock::time_point arrival_;                     // arrival of the item being processed

@@ -24,7 +24,7 @@ using transport::test::waitFor;
 
 constexpr const char* kStaff = STAFF_CLI;
 
-// Spacecraft 1, NBR, 5 minutes: a slowly turning 60 nT field; a right-hand circular wave at 2 Hz,
+// Spacecraft 1, NBR, 5 minutes: a 64 nT field; a right-hand circular wave at 2 Hz,
 // theta_kB 30 deg; FGM at 22.4 Hz, 1.5 % high on every axis and turned by +2 deg about the spin
 // axis.
 constexpr const char* kScenario = R"(name: "monitors_daemon_test"
@@ -34,11 +34,7 @@ duration_s: 300
 start_utc: "2001-02-24T21:00:00Z"
 seed: 7
 attitude { ra_deg: 35.0 dec_deg: 62.0 packet_interval_s: 60 }
-dc_field {
-  level_gse_nt { x: 45 y: -40 z: 20 }
-  rotation_rate_deg_per_s: 0.03
-  rotation_axis_gse { x: 0.2 y: 0.4 z: 1 }
-}
+dc_field { level_gse_nt { x: 45 y: -40 z: 20 } }
 waves { name: "rh" frequency_hz: 2.0 amplitude_nt: 0.5 polarisation: RIGHT theta_kb_deg: 30 phi_deg: 40 }
 fgm {
   noise_rms_nt { x: 0.01 y: 0.01 z: 0.01 }
@@ -58,13 +54,14 @@ struct LiveRun {
   std::vector<v1::CrossCalibration> xcal;
   std::vector<v1::WavePolarisation> waves;
   std::vector<v1::NoiseFloor> noise;
-  std::string metrics;  // scraped once the xcal messages stopped coming, before the stop
+  std::string metrics;             // scraped once the xcal messages stopped coming, before the stop
+  std::size_t xcalBeforeStop = 0;  // xcal messages received when the metrics were scraped
 };
 
 // A live staffd on `config`, the file sent by `staff replay --speed max`; metrics scraped once
 // the monitors' messages have stopped coming; then SIGTERM (the flush publishes the rest).
 LiveRun runLive(const TempDir& dir, const std::string& config, const std::string& in,
-            const std::string& out, const std::string& file) {
+                const std::string& out, const std::string& file) {
   LiveRun r;
   ChildProcess d({reliability::kStaffd, "--config", config}, dir.file("d.out"), dir.file("d.err"));
   reliability::Subscriber sub(out);
@@ -81,34 +78,32 @@ LiveRun runLive(const TempDir& dir, const std::string& config, const std::string
                       dir.file("r.out"), dir.file("r.err"));
   EXPECT_EQ(replay.wait(120s), 0) << transport::test::readFile(dir.file("r.err"));
   // Everything sent is through once the published counts stay put for a second.
-  std::size_t last = SIZE_MAX;
-  waitFor(
-      [&] {
-        std::this_thread::sleep_for(1s);
-        const std::size_t n = sub.total() - sub.count("staff.status");
-        const bool still = n == last;
-        last = n;
-        return still && n > 0;
-      },
-      60s);
-  r.metrics = transport::test::httpGet(port, "/metrics").body;
-  const auto before = sub.take();
-  auto parse = [&](const auto& all) {
-    for (const auto& [topic, payloads] : all) {
-      if (topic == "staff.sc1.xcal")
-        for (auto& m : test::parseAll<v1::CrossCalibration>(payloads)) r.xcal.push_back(m);
-      if (topic == "staff.sc1.waves")
-        for (auto& m : test::parseAll<v1::WavePolarisation>(payloads)) r.waves.push_back(m);
-      if (topic == "staff.sc1.noise")
-        for (auto& m : test::parseAll<v1::NoiseFloor>(payloads)) r.noise.push_back(m);
-    }
+  auto settle = [&] {
+    std::size_t last = SIZE_MAX;
+    waitFor(
+        [&] {
+          std::this_thread::sleep_for(1s);
+          const std::size_t n = sub.total() - sub.count("staff.status");
+          const bool still = n == last;
+          last = n;
+          return still && n > 0;
+        },
+        60s);
   };
-  parse(before);
-  r.metrics += "\n# xcal messages before the scrape: " + std::to_string(r.xcal.size()) + "\n";
+  settle();
+  r.metrics = transport::test::httpGet(port, "/metrics").body;
+  r.xcalBeforeStop = sub.count("staff.sc1.xcal");
   ::kill(d.pid(), SIGTERM);
   EXPECT_EQ(d.wait(60s), 0) << transport::test::readFile(dir.file("d.err"));
-  EXPECT_TRUE(waitFor([&] { return sub.sawFinalStatus(); }, 30s));
-  parse(sub.take());
+  settle();  // the stop's flush (live: no input_done status to wait for)
+  for (const auto& [topic, payloads] : sub.take()) {
+    if (topic == "staff.sc1.xcal")
+      for (auto& m : test::parseAll<v1::CrossCalibration>(payloads)) r.xcal.push_back(m);
+    if (topic == "staff.sc1.waves")
+      for (auto& m : test::parseAll<v1::WavePolarisation>(payloads)) r.waves.push_back(m);
+    if (topic == "staff.sc1.noise")
+      for (auto& m : test::parseAll<v1::NoiseFloor>(payloads)) r.noise.push_back(m);
+  }
   return r;
 }
 
