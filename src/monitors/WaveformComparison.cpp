@@ -74,6 +74,8 @@ WaveformComparison::WaveformComparison(const WaveformComparisonConfig& config) :
     bandOffset_.push_back(totalBins_);
     totalBins_ += last - first + 1;
   }
+  unitGain_.assign(static_cast<std::size_t>(totalBins_), 1.0);
+  binGain_ = unitGain_;
   initInstrument(staff_);
   initInstrument(fgm_);
   ready_.reserve(config_.bands.size() * static_cast<std::size_t>(config_.maxPendingIntervals + 1));
@@ -98,19 +100,103 @@ void WaveformComparison::reset() {
   initInstrument(staff_);
   initInstrument(fgm_);
   ready_.clear();
+  decimFill_ = decimPhase_ = 0;
+}
+
+void WaveformComparison::designDecimator(double sampleRateHz) {
+  decimRateHz_ = sampleRateHz;
+  decimFill_ = decimPhase_ = decimPos_ = 0;
+  double fMax = 0.0;
+  for (const ComparisonBand& b : config_.bands) fMax = std::max(fMax, b.highHz);
+  decimFactor_ = std::max(1, static_cast<int>(std::floor(sampleRateHz / (4.0 * fMax))));
+  if (decimFactor_ == 1) {
+    binGain_ = unitGain_;
+    return;
+  }
+  // Kaiser window method: 80 dB from rate / D - fMax (the lowest frequency that aliases into a
+  // band), the cutoff halfway from fMax, so at rate / 2D.
+  const double fOut = sampleRateHz / decimFactor_;
+  constexpr double kAttenuationDb = 80.0;
+  const double beta = 0.1102 * (kAttenuationDb - 8.7);
+  const double width = (fOut - 2.0 * fMax) / sampleRateHz;  // >= 2 fMax / rate: fOut >= 4 fMax
+  int length = static_cast<int>(std::ceil((kAttenuationDb - 8.0) / (2.285 * kTwoPi * width))) + 1;
+  length |= 1;
+  const int centre = length / 2;
+  const double fc = 0.5 * fOut / sampleRateHz;  // cycles per sample
+  taps_.assign(static_cast<std::size_t>(length), 0.0);
+  double sum = 0.0;
+  for (int k = 0; k < length; ++k) {
+    const double m = k - centre;
+    const double r = m / centre;
+    const double sinc = m == 0 ? 2.0 * fc : std::sin(kTwoPi * fc * m) / (std::numbers::pi * m);
+    const double win = std::cyl_bessel_i(0.0, beta * std::sqrt(std::max(0.0, 1.0 - r * r))) /
+                       std::cyl_bessel_i(0.0, beta);
+    taps_[static_cast<std::size_t>(k)] = sinc * win;
+    sum += sinc * win;
+  }
+  for (double& h : taps_) h /= sum;  // unit gain at 0 Hz: the mean passes unchanged
+  // The response at each bin (real: symmetric taps, output stamped at the centre tap).
+  for (std::size_t b = 0; b < bandBins_.size(); ++b)
+    for (int n = 0; n < bandBins_[b]; ++n) {
+      const double f = (bandFirstBin_[b] + n) / intervalS_;
+      double h = 0.0;
+      for (int k = 0; k < length; ++k)
+        h +=
+            taps_[static_cast<std::size_t>(k)] * std::cos(kTwoPi * f * (k - centre) / sampleRateHz);
+      binGain_[static_cast<std::size_t>(bandOffset_[b] + n)] = 1.0 / h;
+    }
+  for (auto& h : histX_) h.assign(2 * static_cast<std::size_t>(length), 0.0);
+  histT_.assign(2 * static_cast<std::size_t>(length), 0);
 }
 
 void WaveformComparison::addStaff(std::span<const Sr2Sample> in, double sampleRateHz) {
-  const double dt = 1.0 / sampleRateHz;
-  for (const Sr2Sample& s : in) {
-    const bool valid = (s.flags & config_.staffRejectFlags) == 0 && s.b.v.allFinite();
-    add(staff_, s.time, s.b.v, dt, valid);
+  if (sampleRateHz != decimRateHz_) designDecimator(sampleRateHz);
+  for (const Sr2Sample& s : in) addStaffSample(s, sampleRateHz);
+}
+
+void WaveformComparison::addStaffSample(const Sr2Sample& s, double sampleRateHz) {
+  const bool valid = (s.flags & config_.staffRejectFlags) == 0 && s.b.v.allFinite();
+  if (decimFactor_ == 1 || !valid) {
+    if (!valid) decimFill_ = 0;  // the filter restarts after it
+    add(staff_, s.time, s.b.v, 1.0 / sampleRateHz, valid, unitGain_);
+    return;
   }
+  const double periodNs = 1e9 / sampleRateHz;
+  if (decimFill_ > 0 &&
+      std::abs(static_cast<double>(s.time - decimLastT_) - periodNs) > 0.5 * periodNs)
+    decimFill_ = 0;  // a gap, or time going back: the filter restarts
+  if (decimFill_ == 0) decimPhase_ = 0;
+  decimLastT_ = s.time;
+  const int length = static_cast<int>(taps_.size());
+  for (int c = 0; c < 3; ++c) {
+    std::vector<double>& h = histX_[static_cast<std::size_t>(c)];
+    h[static_cast<std::size_t>(decimPos_)] = h[static_cast<std::size_t>(decimPos_ + length)] =
+        s.b.v[c];
+  }
+  histT_[static_cast<std::size_t>(decimPos_)] =
+      histT_[static_cast<std::size_t>(decimPos_ + length)] = s.time;
+  decimPos_ = decimPos_ + 1 == length ? 0 : decimPos_ + 1;  // now the oldest input's position
+  ++decimPhase_;
+  if (decimFill_ < length) ++decimFill_;
+  if (decimFill_ < length || decimPhase_ < decimFactor_) return;
+  decimPhase_ = 0;
+  const double* x0 = histX_[0].data() + decimPos_;
+  const double* x1 = histX_[1].data() + decimPos_;
+  const double* x2 = histX_[2].data() + decimPos_;
+  double y0 = 0.0, y1 = 0.0, y2 = 0.0;
+  for (int k = 0; k < length; ++k) {
+    const double h = taps_[static_cast<std::size_t>(k)];
+    y0 += h * x0[k];
+    y1 += h * x1[k];
+    y2 += h * x2[k];
+  }
+  add(staff_, histT_[static_cast<std::size_t>(decimPos_ + length / 2)], Eigen::Vector3d(y0, y1, y2),
+      decimFactor_ / sampleRateHz, true, binGain_);
 }
 
 void WaveformComparison::addFgm(core::Tt2000Ns time, const core::Vec3<core::frame::Sr2>& b,
                                 double periodS) {
-  add(fgm_, time, b.v, periodS, b.v.allFinite() && periodS > 0.0);
+  add(fgm_, time, b.v, periodS, b.v.allFinite() && periodS > 0.0, unitGain_);
 }
 
 void WaveformComparison::release(Instrument& in, std::size_t doneIndex) {
@@ -119,7 +205,7 @@ void WaveformComparison::release(Instrument& in, std::size_t doneIndex) {
 }
 
 void WaveformComparison::add(Instrument& in, core::Tt2000Ns t, const Eigen::Vector3d& x, double dtS,
-                             bool valid) {
+                             bool valid, const std::vector<double>& gain) {
   const std::int64_t interval = floorDiv(t, intervalNs_);
   if (in.open >= 0) {
     const std::int64_t current = in.pool[static_cast<std::size_t>(in.open)].interval;
@@ -149,17 +235,26 @@ void WaveformComparison::add(Instrument& in, core::Tt2000Ns t, const Eigen::Vect
   s.sumW += wd;
   s.sumW2 += w * wd;
   for (int c = 0; c < 3; ++c) s.sumWx[c] += wd * x[c];
-  const std::complex<double> step = std::polar(1.0, -kTwoPi * tau / intervalS_);
+  // The rotation by e^{-i 2 pi tau / T} from bin to bin in real arithmetic (std::complex's
+  // multiplication checks for NaN and infinities at each step: several times slower here).
+  const double sr = std::cos(kTwoPi * tau / intervalS_), si = -std::sin(kTwoPi * tau / intervalS_);
+  const double x0 = x[0], x1 = x[1], x2 = x[2];
   for (std::size_t b = 0; b < bandBins_.size(); ++b) {
-    std::complex<double> e = std::polar(wd, -kTwoPi * bandFirstBin_[b] * tau / intervalS_);
+    const double arg = -kTwoPi * bandFirstBin_[b] * tau / intervalS_;
+    double er = wd * std::cos(arg), ei = wd * std::sin(arg);
     const int off = bandOffset_[b];
+    std::complex<double>* se = s.e.data() + off;
+    std::complex<double>* sa = s.a.data() + 3 * static_cast<std::ptrdiff_t>(off);
+    const double* g = gain.data() + off;
     for (int n = 0; n < bandBins_[b]; ++n) {
-      const std::size_t j = static_cast<std::size_t>(off + n);
-      s.e[j] += e;
-      s.a[3 * j] += x[0] * e;
-      s.a[3 * j + 1] += x[1] * e;
-      s.a[3 * j + 2] += x[2] * e;
-      e *= step;
+      const double gr = g[n] * er, gi = g[n] * ei;
+      se[n] += std::complex<double>(gr, gi);
+      sa[3 * n] += std::complex<double>(x0 * gr, x0 * gi);
+      sa[3 * n + 1] += std::complex<double>(x1 * gr, x1 * gi);
+      sa[3 * n + 2] += std::complex<double>(x2 * gr, x2 * gi);
+      const double nr = er * sr - ei * si;
+      ei = er * si + ei * sr;
+      er = nr;
     }
   }
 }

@@ -77,10 +77,20 @@ struct BandComparison {
 // Comparing in SR2 (the despun frame) needs no resampling; the spin-plane DC field's own comparison
 // is CrossCalibration's.
 //
+// Above 4 x the highest band edge (HBR: 450 Hz against 7.5 Hz) STAFF is first low-passed and
+// decimated by D = floor(rate / (4 f_max)) (450 Hz: D = 15, 30 Hz out): a linear-phase Kaiser FIR
+// (cutoff rate / 2D, >= 80 dB above rate / D - f_max, so nothing aliases into a band; 151 taps at
+// 450 Hz), each output stamped with its centre tap's time (no delay) and summed with dt = D / rate,
+// and each bin's sums divided by the filter's response at f_j (so the passband's ripple, < 1e-4,
+// is not in the ratio either). A flagged or non-finite sample, a time step off the rate's period by
+// more than half a period, or a new rate restarts the filter: the interval then misses the
+// filter's length (0.33 s at 450 Hz) more than the invalid samples themselves.
+//
 // Stores per instrument the open interval's sums (bands x bins x 3 complex; 242 bins by default)
 // and up to maxPendingIntervals finished ones waiting for the other instrument (older ones are
 // dropped, counted unmatched), and the comparisons not yet taken (at most bands x
-// (maxPendingIntervals + 1), the oldest dropped and counted); all allocated at construction.
+// (maxPendingIntervals + 1), the oldest dropped and counted); all allocated at construction, the
+// decimation filter at the first STAFF sample of a new rate.
 // Samples of each instrument must come in time order. Not thread-safe.
 class WaveformComparison {
  public:
@@ -121,11 +131,15 @@ class WaveformComparison {
     std::vector<int> free;   // unused pool indices
   };
   void initInstrument(Instrument& in) const;
-  void add(Instrument& in, core::Tt2000Ns t, const Eigen::Vector3d& x, double dtS, bool valid);
+  // gain: per bin, the factor on this sample's terms (binGain_ or unitGain_).
+  void add(Instrument& in, core::Tt2000Ns t, const Eigen::Vector3d& x, double dtS, bool valid,
+           const std::vector<double>& gain);
   void finishOpen(Instrument& in);
   void match();
   void compare(const Sums& staff, const Sums& fgm);
   void release(Instrument& in, std::size_t doneIndex);
+  void designDecimator(double sampleRateHz);
+  void addStaffSample(const Sr2Sample& s, double sampleRateHz);
 
   WaveformComparisonConfig config_;  // validated settings
   std::int64_t intervalNs_ = 0;      // T in ns
@@ -134,6 +148,18 @@ class WaveformComparison {
   std::vector<int> bandBins_;        // per band, number of bins
   std::vector<int> bandOffset_;      // per band, its first bin's position in Sums::e
   int totalBins_ = 0;                // sum of bandBins_
+  // STAFF decimation (see above), designed for decimRateHz_; decimFactor_ 1: none.
+  double decimRateHz_ = 0.0;
+  int decimFactor_ = 1;
+  std::vector<double> taps_;                  // L (odd) taps, sum 1
+  std::vector<double> binGain_;               // per bin: 1 / the filter's response at f_j
+  std::vector<double> unitGain_;              // per bin: 1 (no decimation, FGM)
+  std::array<std::vector<double>, 3> histX_;  // per component, the last L inputs, stored twice
+  std::vector<core::Tt2000Ns> histT_;         // their times, stored twice
+  int decimPos_ = 0;                          // next write position in [0, L)
+  int decimFill_ = 0;                         // inputs since the filter's (re)start, up to L
+  int decimPhase_ = 0;                        // inputs since the last output
+  core::Tt2000Ns decimLastT_ = 0;             // the last input's time
   Instrument staff_, fgm_;
   std::vector<BandComparison> ready_;  // comparisons not yet taken, capacity fixed
   std::uint64_t compared_ = 0, unmatched_ = 0, readyDropped_ = 0;

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -29,6 +30,10 @@ struct Feed {
   double gain = 1.0, timingS = 0.0, amp1 = 2.0, amp6 = 0.5;
   double seconds = 300.0;
   double staffDropFrom = -1.0, staffDropTo = -1.0;  // seconds with no STAFF samples
+  double staffRateHz = 25.0;
+  double staffOnlyHz = 0.0, staffOnlyAmp = 0.0;  // a wave FGM does not see (out of the bands)
+  double flagFrom = -1.0, flagTo = -1.0;         // seconds of STAFF samples flagged kBadInputMask
+  double nanAt = -1.0;                           // one NaN STAFF sample at this second
 };
 
 std::vector<BandComparison> run(const Feed& feed, WaveformComparison& wc) {
@@ -39,14 +44,20 @@ std::vector<BandComparison> run(const Feed& feed, WaveformComparison& wc) {
   core::Tt2000Ns tf = kT0 + 7'000'000;  // FGM's own clock, not aligned to STAFF's
   std::vector<BandComparison> out;
   std::vector<BandComparison> buf(16);
-  for (core::Tt2000Ns ts = kT0; ts < end; ts += 40'000'000) {  // 25 Hz
+  const core::Tt2000Ns step = std::llround(1e9 / feed.staffRateHz);
+  for (core::Tt2000Ns ts = kT0; ts < end; ts += step) {
     const double t = static_cast<double>(ts - kT0) * 1e-9;
     if (!(t >= feed.staffDropFrom && t < feed.staffDropTo)) {
-      const Sr2Sample s{
+      Sr2Sample s{
           ts,
-          core::Vec3<core::frame::Sr2>(field(t, feed.amp1, feed.amp6) + Eigen::Vector3d(0, 0, 3.0)),
+          core::Vec3<core::frame::Sr2>(field(t, feed.amp1, feed.amp6) + Eigen::Vector3d(0, 0, 3.0) +
+                                       Eigen::Vector3d(0.0, 0.0, feed.staffOnlyAmp) *
+                                           std::cos(2 * kPi * feed.staffOnlyHz * t)),
           0};
-      wc.addStaff(std::span(&s, 1), 25.0);
+      if (t >= feed.flagFrom && t < feed.flagTo) s.flags = core::kBadInputMask;
+      if (feed.nanAt >= 0.0 && std::abs(t - feed.nanAt) < 0.5 / feed.staffRateHz)
+        s.b.v[1] = std::numeric_limits<double>::quiet_NaN();
+      wc.addStaff(std::span(&s, 1), feed.staffRateHz);
     }
     for (; tf <= ts; tf += static_cast<core::Tt2000Ns>(kFgmPeriodS * 1e9)) {
       const double u = static_cast<double>(tf - kT0) * 1e-9 - feed.timingS;
@@ -84,6 +95,69 @@ TEST(WaveformComparison, RecoversGainAndTimingPerBand) {
   }
   EXPECT_EQ(wc.intervalsCompared(), 5u);
   EXPECT_EQ(wc.intervalsUnmatched(), 0u);
+}
+
+// At HBR (450 Hz) STAFF is low-passed and decimated to 30 Hz first: the same recovery, with a
+// strong 24 Hz wave in STAFF only (it would fold onto 6 Hz, into the second band, were it not
+// filtered out), a flagged second and a NaN sample (the filter restarts after each: 98 % covered).
+TEST(WaveformComparison, HbrDecimatedRecoversGainAndTimingWithoutAliasing) {
+  WaveformComparison wc({});
+  Feed f;
+  f.gain = 1.015;
+  f.timingS = 0.002;
+  f.staffRateHz = 450.0;
+  f.staffOnlyHz = 24.0;
+  f.staffOnlyAmp = 5.0;
+  f.flagFrom = 100.0;
+  f.flagTo = 101.0;
+  f.nanAt = 150.0;
+  const auto out = run(f, wc);
+  ASSERT_EQ(out.size(), 10u);
+  for (const BandComparison& b : out) {
+    ASSERT_EQ(b.verdict, BandVerdict::kCompared) << bandVerdictName(b.verdict);
+    // The holes of the second and third intervals are missing from STAFF's windowed sums only (a
+    // bias of the method at any rate, 1-2 % here): the clean intervals are held to the figures.
+    const std::int64_t interval = (b.intervalStart - kT0) / 60'000'000'000;
+    if (interval == 1 || interval == 2) continue;
+    const double freq = b.band == 0 ? 1.0 : 6.2;
+    EXPECT_NEAR(b.amplitudeRatio * 1.015, 1.0, 5e-4) << b.band << " " << interval;
+    EXPECT_NEAR(b.phaseDeg, 360.0 * freq * 0.002, 0.03) << b.band << " " << interval;
+    EXPECT_GT(b.coherence, 0.9999);
+  }
+  EXPECT_EQ(wc.intervalsCompared(), 5u);
+}
+
+// The decimated sums keep the PSD normalisation (the filter's response divided out per bin), and
+// a STAFF gap of 6 s at 450 Hz still fails the coverage as at 25 Hz.
+TEST(WaveformComparison, HbrDecimatedPsdAndCoverage) {
+  {
+    WaveformComparisonConfig c;
+    c.minPsdNt2PerHz = 1e-6;
+    WaveformComparison wc(c);
+    Feed f;
+    f.seconds = 120.0;
+    f.staffRateHz = 450.0;
+    const auto out = run(f, wc);
+    ASSERT_GE(out.size(), 2u);
+    for (int band = 0; band < 2; ++band) {
+      const double a = band == 0 ? 2.0 : 0.5;
+      const double power = out[band].staffPsdNt2PerHz * out[band].binsWithSignal / 60.0;
+      EXPECT_NEAR(power / (a * a / 2.0), 1.0, 2e-3) << band;
+    }
+  }
+  {
+    WaveformComparison wc({});
+    Feed f;
+    f.seconds = 180.0;
+    f.staffRateHz = 450.0;
+    f.staffDropFrom = 70.0;
+    f.staffDropTo = 76.0;
+    const auto out = run(f, wc);
+    ASSERT_EQ(out.size(), 6u);
+    EXPECT_EQ(out[0].verdict, BandVerdict::kCompared);
+    EXPECT_EQ(out[2].verdict, BandVerdict::kStaffCoverage);
+    EXPECT_EQ(out[4].verdict, BandVerdict::kCompared);
+  }
 }
 
 // The PSD normalisation: a sinusoid of amplitude a spreads a^2 / 2 over its bins, so the sum of the
