@@ -98,7 +98,7 @@ TEST(WaveformComparison, RecoversGainAndTimingPerBand) {
 }
 
 // At HBR (450 Hz) STAFF is low-passed and decimated to 30 Hz first: the same recovery, with a
-// strong 24 Hz wave in STAFF only (it would fold onto 6 Hz, into the second band, were it not
+// strong 23.8 Hz wave in STAFF only (it would fold onto the 6.2 Hz wave at 30 Hz, were it not
 // filtered out), a flagged second and a NaN sample (the filter restarts after each: 98 % covered).
 TEST(WaveformComparison, HbrDecimatedRecoversGainAndTimingWithoutAliasing) {
   WaveformComparison wc({});
@@ -106,7 +106,7 @@ TEST(WaveformComparison, HbrDecimatedRecoversGainAndTimingWithoutAliasing) {
   f.gain = 1.015;
   f.timingS = 0.002;
   f.staffRateHz = 450.0;
-  f.staffOnlyHz = 24.0;
+  f.staffOnlyHz = 23.8;
   f.staffOnlyAmp = 5.0;
   f.flagFrom = 100.0;
   f.flagTo = 101.0;
