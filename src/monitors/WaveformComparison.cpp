@@ -12,6 +12,17 @@ namespace staff::monitors {
 namespace {
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
+// The modified Bessel function I0 by its power series (x <= 10 here: 30 terms are exact to
+// double precision); std::cyl_bessel_i is many times slower.
+double besselI0(double x) {
+  double term = 1.0, sum = 1.0;
+  for (int k = 1; k < 40; ++k) {
+    term *= (0.5 * x / k) * (0.5 * x / k);
+    sum += term;
+  }
+  return sum;
+}
+
 std::int64_t floorDiv(std::int64_t a, std::int64_t b) {
   const std::int64_t q = a / b;
   return (a % b != 0 && (a < 0) != (b < 0)) ? q - 1 : q;
@@ -129,8 +140,7 @@ void WaveformComparison::designDecimator(double sampleRateHz) {
     const double m = k - centre;
     const double r = m / centre;
     const double sinc = m == 0 ? 2.0 * fc : std::sin(kTwoPi * fc * m) / (std::numbers::pi * m);
-    const double win = std::cyl_bessel_i(0.0, beta * std::sqrt(std::max(0.0, 1.0 - r * r))) /
-                       std::cyl_bessel_i(0.0, beta);
+    const double win = besselI0(beta * std::sqrt(std::max(0.0, 1.0 - r * r))) / besselI0(beta);
     taps_[static_cast<std::size_t>(k)] = sinc * win;
     sum += sinc * win;
   }
