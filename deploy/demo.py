@@ -127,7 +127,9 @@ class Collector:
     def decode(self, topic, payload):
         kind = topic.split(".")[-1] if topic == "staff.status" else ".".join(topic.split(".")[2:])
         cls = {"status": self.pb.Status, "wf.sr2": self.pb.WaveformBlock, "wf.gse": self.pb.WaveformBlock,
-               "dc.sr2": self.pb.DcField, "spectra.sr2": self.pb.Spectrum, "event": self.pb.Event}[kind]
+               "dc.sr2": self.pb.DcField, "spectra.sr2": self.pb.Spectrum, "event": self.pb.Event,
+               "xcal": self.pb.CrossCalibration, "waves": self.pb.WavePolarisation,
+               "noise": self.pb.NoiseFloor}[kind]
         msg = cls()
         msg.ParseFromString(payload)
         return msg

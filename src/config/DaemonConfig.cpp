@@ -507,6 +507,19 @@ void controlSection(const StaffdConfig& in, const std::string& baseDir, const Lo
   if (k.has_curve()) *ek->mutable_curve() = k.curve();
 }
 
+// ---- monitors (after output: the DC cadence and the spectra settings feed the monitors)
+void monitorsSection(const StaffdConfig& in, const std::string& baseDir, const Locator& loc,
+                     DaemonConfig& c, StaffdConfig& eff) {
+  loc.within({{"monitors", -1}}, [&] {
+    c.monitors = MonitorsConfig::fromProto(
+        in.monitors(), baseDir, c.output.dcCadenceS,
+        pipeline::SpectraConfig{c.output.spectraIntervalS, c.output.spectraNfftNbr,
+                                c.output.spectraNfftHbr,
+                                pipeline::SpectraTiling::kFromSegmentStart});
+  });
+  c.monitors.toProto(eff.mutable_monitors());
+}
+
 // ---- fft: planning effort and wisdom file (after spacecraft: every deconvolver gets it)
 void fftSection(const v1::FftConfig& f, const std::string& baseDir, DaemonConfig& c,
                 StaffdConfig& eff) {
@@ -547,6 +560,7 @@ DaemonConfig build(const StaffdConfig& in, const std::string& path, const std::s
   journalSection(in, baseDir, loc, c, eff);
   controlSection(in, baseDir, loc, c, eff);
   fftSection(in.fft(), baseDir, c, eff);
+  monitorsSection(in, baseDir, loc, c, eff);
   for (auto& p : c.spacecraft) p.gseHighPassHz = c.gseHighPassHz;
   c.effective = eff;
   return c;
