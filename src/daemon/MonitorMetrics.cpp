@@ -46,6 +46,8 @@ std::string bandLabel(double lowHz, double highHz) {
   return buf;
 }
 
+// Long: one registration per metric family and its series per configured spacecraft, made from
+// start (NaN until known); a list, not logic (docs/science-monitors.md, metrics).
 MonitorMetrics::MonitorMetrics(Metrics& metrics, const std::vector<int>& spacecraft,
                                const monitors::MonitorStageConfig& config) {
   prometheus::Registry& reg = metrics.registry();

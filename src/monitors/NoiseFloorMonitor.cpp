@@ -179,6 +179,9 @@ double NoiseFloorMonitor::median(std::span<double> v) const {
   return 0.5 * (lo + hi);
 }
 
+// About 125 lines: one interval's verdict in its three steps, in the order of
+// docs/science-monitors.md 4 (bands against the curve and their baseline; lines per component
+// against the running median; the lines merged across components).
 void NoiseFloorMonitor::judge() {
   open_ = false;
   ++judged_;
