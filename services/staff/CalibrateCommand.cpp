@@ -478,6 +478,7 @@ int calibrateVolts(int argc, char** argv, const Args& args, const std::string& f
     p.fit = calibration::FitModel::kMean;
     p.toneTracking = calibration::ToneTracking::kOff;
     p.toneChangeFlagNt = 0.0;
+    p.fitSpan = calibration::FitSpan{};  // the span combines spin fits: none to combine
   }
   std::array<calibration::TransferFunction, 3> tfs{calibration::TransferFunction::load(prefix + "_x.csv"),
                                                    calibration::TransferFunction::load(prefix + "_y.csv"),

@@ -59,7 +59,9 @@ Agreement compare(const Csv& cal, const Csv& truth, const std::map<std::int64_t,
       w[a].push_back(truth.at(it->second, std::string("b") + axes[a] + "_" + frame + "_nodc_nt"));
     }
   }
-  EXPECT_GT(t.size(), cal.rows.size() / 2) << scenario << " " << frame << ": too few usable samples";
+  // A third: the `staff` preset's NBR fit span flags EDGE over 60.4 s at each end of a segment
+  // (docs/calibration.md 9), which is 40 % of these 300 s NBR scenarios (37 % usable measured).
+  EXPECT_GT(t.size(), cal.rows.size() / 3) << scenario << " " << frame << ": too few usable samples";
   Agreement g;
   for (int a = 0; a < 3; ++a) {
     const auto zc = sinusoid(t, c[a], f), zt = sinusoid(t, w[a], f);
@@ -117,7 +119,7 @@ TEST(SimAcceptance, ShippedWaveScenariosAgreeWithTheTruth) {
       mean += e;
       ++n;
     }
-    ASSERT_GT(n, dc.rows.size() / 2);
+    ASSERT_GT(n, dc.rows.size() / 3);  // the EDGE of the NBR fit span, as in compare()
     std::printf("%s B_perp (%.2f nT): worst error %.4f%%, mean %+.4f%%, worst phase %.4f deg over %zu samples\n",
                 sc.name, truth.at(0, "b_perp_nt"), 100.0 * worst, 100.0 * mean / static_cast<double>(n), worstPhase, n);
     EXPECT_LT(worst, 0.002) << sc.name;
@@ -238,7 +240,9 @@ TEST(SimCommand, FgmPacketsThroughDecodeAndMonitors) {
   };
   std::printf("%s\n", json.c_str());
   EXPECT_EQ(number("", "fgm_vectors"), 20160.0);
-  EXPECT_GT(number("\"window_0\"", "ratio_count"), 800.0);
+  // 900 s of 1 s estimates less the EDGE of the `staff` preset's NBR fit span (60.4 s at each end,
+  // docs/calibration.md 9): 779 selected (859 before the span).
+  EXPECT_GT(number("\"window_0\"", "ratio_count"), 700.0);
   EXPECT_NEAR(number("\"window_0\"", "ratio_mean") * 1.015, 1.0, 1e-3);
   EXPECT_NEAR(number("\"window_0\"", "phase_mean_deg"), -2.0, 0.1);
   const Csv dc(d / "dc.csv");
