@@ -6,6 +6,8 @@
 
 namespace staff::transport {
 
+DaemonContext::~DaemonContext() { mode.reset(); }
+
 void DaemonContext::requestStop() {
   stopping_.store(true);
   if (mode) mode->stopSources();

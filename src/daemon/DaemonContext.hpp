@@ -37,6 +37,13 @@ struct JournalStart {
 // (atomics, a mutex) and the once-only reports.
 class DaemonContext {
  public:
+  DaemonContext() = default;
+  // The mode first: its sources' threads (a ZAP handler counts refusals in metrics) end before
+  // the services they use are destroyed (members would go in reverse order: metrics before mode).
+  ~DaemonContext();
+  DaemonContext(const DaemonContext&) = delete;
+  DaemonContext& operator=(const DaemonContext&) = delete;
+
   DaemonConfig config;
   std::string version;                         // staff_build_info, the status message
   std::function<void(int sc)> beforeWorkItem;  // tests only (DaemonOptions::beforeWorkItem)
