@@ -23,6 +23,21 @@ std::int64_t unixNowNs() {
 
 v1::Rate toProto(core::BitRate r) { return r == core::BitRate::kNbr ? v1::NBR : v1::HBR; }
 
+void stampHeader(v1::Header* h, int spacecraft, const HeaderContext& context,
+                 std::uint64_t sequence, core::Tt2000Ns firstTime, core::BitRate rate) {
+  h->set_schema_version(1);
+  h->set_spacecraft(static_cast<std::uint32_t>(spacecraft));
+  h->set_rate(toProto(rate));
+  h->set_mode(context.mode);
+  h->set_run_id(context.runId);
+  h->set_sequence(sequence);
+  h->set_first_sample_tt2000_ns(firstTime);
+  h->set_sample_rate_hz(static_cast<double>(core::sampleRateHz(rate)));
+  h->set_calibration_id(rate == core::BitRate::kNbr ? context.calibrationIdNbr
+                                                    : context.calibrationIdHbr);
+  h->set_published_unix_ns(unixNowNs());
+}
+
 struct MessageBuilder::Block {
   std::string topic;
   std::string frameLabel;
@@ -63,18 +78,9 @@ MessageBuilder::~MessageBuilder() = default;
 
 void MessageBuilder::header(v1::Header* h, const std::string& topic, std::uint64_t firstIndex, core::Tt2000Ns firstTime,
                             core::BitRate rate) {
-  h->set_schema_version(1);
-  h->set_spacecraft(static_cast<std::uint32_t>(sc_));
-  h->set_rate(toProto(rate));
-  h->set_mode(ctx_.mode);
-  h->set_run_id(ctx_.runId);
   lastSequence_ = sequencer_->next(topic);
-  h->set_sequence(lastSequence_);
+  stampHeader(h, sc_, ctx_, lastSequence_, firstTime, rate);
   h->set_first_sample_index(firstIndex);
-  h->set_first_sample_tt2000_ns(firstTime);
-  h->set_sample_rate_hz(static_cast<double>(core::sampleRateHz(rate)));
-  h->set_calibration_id(rate == core::BitRate::kNbr ? ctx_.calibrationIdNbr : ctx_.calibrationIdHbr);
-  h->set_published_unix_ns(unixNowNs());
 }
 
 void MessageBuilder::closeBlock(Block& b, std::vector<OutgoingMessage>& out) {

@@ -39,6 +39,12 @@ struct HeaderContext {
 
 v1::Rate toProto(core::BitRate r);
 
+// The fields every message header carries, the same for every topic: schema, spacecraft, rate,
+// mode, run id, `sequence`, first sample time, sample rate, the rate's calibration id and the
+// publication wall-clock time. The caller sets what is per topic (first_sample_index).
+void stampHeader(v1::Header* h, int spacecraft, const HeaderContext& context,
+                 std::uint64_t sequence, core::Tt2000Ns firstTime, core::BitRate rate);
+
 // Stores: the open waveform blocks (SR2, GSE), the DC cadence and the spectra accumulator (shared
 // with the batch products: pipeline::DcCadence, pipeline::SpectraAccumulator). A block is closed
 // when full (block_seconds, and never above 64 KiB), at a segment end, at a gap in sample indices

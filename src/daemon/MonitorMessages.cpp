@@ -1,19 +1,12 @@
 // Protobuf mapping of the science monitors' results.
 #include "daemon/MonitorMessages.hpp"
 
-#include <chrono>
 #include <cmath>
 
 #include "config/Topics.hpp"
 
 namespace staff::transport {
 namespace {
-
-std::int64_t unixNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 void fill(v1::XcalStatistics* p, const monitors::XcalStatistics& s) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -97,18 +90,8 @@ MonitorMessages::MonitorMessages(int spacecraft, HeaderContext context, TopicSeq
 
 void MonitorMessages::header(v1::Header* h, const std::string& topic, core::Tt2000Ns firstTime,
                              core::BitRate rate) {
-  h->set_schema_version(1);
-  h->set_spacecraft(static_cast<std::uint32_t>(sc_));
-  h->set_rate(toProto(rate));
-  h->set_mode(ctx_.mode);
-  h->set_run_id(ctx_.runId);
   lastSequence_ = sequencer_->next(topic);
-  h->set_sequence(lastSequence_);
-  h->set_first_sample_tt2000_ns(firstTime);
-  h->set_sample_rate_hz(static_cast<double>(core::sampleRateHz(rate)));
-  h->set_calibration_id(rate == core::BitRate::kNbr ? ctx_.calibrationIdNbr
-                                                    : ctx_.calibrationIdHbr);
-  h->set_published_unix_ns(unixNowNs());
+  stampHeader(h, sc_, ctx_, lastSequence_, firstTime, rate);
 }
 
 void MonitorMessages::push(const std::string& topic, const google::protobuf::Message& msg,
