@@ -5,7 +5,8 @@
 
 namespace staff::cli {
 
-Args::Args(int argc, char** argv, int first, std::set<std::string> flags, std::set<std::string> options) {
+Args::Args(int argc, char** argv, int first, std::set<std::string> flags,
+           std::set<std::string> options) {
   for (int i = first; i < argc; ++i) {
     std::string a = argv[i];
     if (a.rfind("--", 0) == 0 && a.size() > 2) {
@@ -58,7 +59,8 @@ double Args::number(const std::string& name, double fallback) const {
   if (!v) return fallback;
   char* end = nullptr;
   const double d = std::strtod(v->c_str(), &end);
-  if (end == v->c_str() || *end != '\0') throw UsageError("--" + name + " needs a number, got '" + *v + "'");
+  if (end == v->c_str() || *end != '\0')
+    throw UsageError("--" + name + " needs a number, got '" + *v + "'");
   return d;
 }
 

@@ -18,7 +18,8 @@ struct UsageError : std::runtime_error {
 class Args {
  public:
   // `flags` take no value, `options` take one (repeatable options keep every value).
-  Args(int argc, char** argv, int first, std::set<std::string> flags, std::set<std::string> options);
+  Args(int argc, char** argv, int first, std::set<std::string> flags,
+       std::set<std::string> options);
 
   const std::vector<std::string>& positionals() const { return positionals_; }
   bool flag(const std::string& name) const { return flags_.count(name) != 0; }

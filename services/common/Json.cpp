@@ -1,15 +1,17 @@
 // JSON summary writer.
 #include "common/Json.hpp"
 
-#include "core/JsonString.hpp"
-
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 
+#include "core/JsonString.hpp"
+
 namespace staff::cli {
 
-std::string jsonEscape(std::string_view s) { return core::jsonQuoted(s); }
+std::string jsonEscape(std::string_view s) {
+  return core::jsonQuoted(s);
+}
 
 void JsonObject::key(std::string_view k) {
   if (!body_.empty()) body_ += ',';

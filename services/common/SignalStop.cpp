@@ -13,10 +13,14 @@ namespace {
 std::atomic<int> gStopSignal{0};
 static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a lock-free atomic");
 
-extern "C" void onStopSignal(int sig) { gStopSignal.store(sig, std::memory_order_relaxed); }
+extern "C" void onStopSignal(int sig) {
+  gStopSignal.store(sig, std::memory_order_relaxed);
+}
 
 std::atomic<int> gReloads{0};  // SIGHUPs not yet taken (lock-free, as gStopSignal)
-extern "C" void onReloadSignal(int) { gReloads.fetch_add(1, std::memory_order_relaxed); }
+extern "C" void onReloadSignal(int) {
+  gReloads.fetch_add(1, std::memory_order_relaxed);
+}
 
 }  // namespace
 
@@ -37,9 +41,15 @@ void installReloadSignal() {
   sigaction(SIGHUP, &sa, nullptr);
 }
 
-bool takeReloadRequest() { return gReloads.exchange(0, std::memory_order_relaxed) > 0; }
+bool takeReloadRequest() {
+  return gReloads.exchange(0, std::memory_order_relaxed) > 0;
+}
 
-bool stopRequested() { return gStopSignal.load(std::memory_order_relaxed) != 0; }
-int stopSignal() { return gStopSignal.load(std::memory_order_relaxed); }
+bool stopRequested() {
+  return gStopSignal.load(std::memory_order_relaxed) != 0;
+}
+int stopSignal() {
+  return gStopSignal.load(std::memory_order_relaxed);
+}
 
 }  // namespace staff::cli

@@ -17,8 +17,10 @@
 #include "calibration/KernelDesign.hpp"
 #include "calibration/TransferFunctionSet.hpp"
 #include "common/Args.hpp"
+#include "common/DefaultConfig.hpp"
 #include "common/Json.hpp"
 #include "common/Progress.hpp"
+#include "config/DaemonConfig.hpp"
 #include "core/Sha256.hpp"
 #include "pipeline/SpacecraftPipeline.hpp"
 #include "products/ProductSink.hpp"
@@ -27,8 +29,6 @@
 #include "staff/TelemetryOptions.hpp"
 #include "telemetry/RawFileReader.hpp"
 #include "telemetry/TelemetryFrontEnd.hpp"
-#include "config/DaemonConfig.hpp"
-#include "common/DefaultConfig.hpp"
 
 namespace staff::cli {
 namespace {
@@ -325,11 +325,12 @@ int calibratePackets(int argc, char** argv, const Args& args, const std::string&
   const auto configArg = args.option("config");
   const auto cfg = transport::loadDaemonConfig(configArg ? *configArg : defaultConfigPath(),
                                                args.option("preset").value_or(""));
-  const bool measure = !cfg.spacecraft.empty() &&
-                       cfg.spacecraft.front().deconvolver.effort == calibration::FftEffort::kMeasure;
+  const bool measure = !cfg.spacecraft.empty() && cfg.spacecraft.front().deconvolver.effort ==
+                                                      calibration::FftEffort::kMeasure;
   if (args.option("wisdom") && !measure)
-    throw UsageError("--wisdom applies with fft { effort: MEASURE } in the configuration (the default "
-                     "ESTIMATE plans use no wisdom: docs/performance.md, \"FFT planning\")");
+    throw UsageError(
+        "--wisdom applies with fft { effort: MEASURE } in the configuration (the default "
+        "ESTIMATE plans use no wisdom: docs/performance.md, \"FFT planning\")");
   const Wisdom wisdom(args.option("wisdom") ? calibration::resolveWisdomPath(*args.option("wisdom"))
                                             : cfg.fftWisdomFile);
   const auto options = productOptions(args, &cfg.output);
@@ -391,10 +392,14 @@ int calibratePackets(int argc, char** argv, const Args& args, const std::string&
   std::uint64_t otherSpacecraft = 0;
   auto feed = [&](const std::vector<telemetry::FrontEndItem>& released) {
     for (const auto& item : released) {
-      const int itemSc = std::visit([](const auto& x) -> int {
-        if constexpr (std::is_same_v<std::decay_t<decltype(x)>, telemetry::TrackedScience>) return x.packet.spacecraft;
-        else return x.spacecraft;
-      }, item);
+      const int itemSc = std::visit(
+          [](const auto& x) -> int {
+            if constexpr (std::is_same_v<std::decay_t<decltype(x)>, telemetry::TrackedScience>)
+              return x.packet.spacecraft;
+            else
+              return x.spacecraft;
+          },
+          item);
       if (!sc) {
         sc = itemSc;
         open(itemSc);
@@ -455,7 +460,8 @@ int calibratePackets(int argc, char** argv, const Args& args, const std::string&
 // --volts-csv: t_s,x_v,y_v,z_v rows.
 int calibrateVolts(int argc, char** argv, const Args& args, const std::string& file) {
   const double rateHz = args.number("rate-hz", 0.0);
-  if (!(rateHz >= 1.0) || std::floor(rateHz) != rateHz) throw UsageError("--rate-hz must be a whole number of Hz >= 1");
+  if (!(rateHz >= 1.0) || std::floor(rateHz) != rateHz)
+    throw UsageError("--rate-hz must be a whole number of Hz >= 1");
   const auto fs = static_cast<std::int64_t>(rateHz);
   const std::string prefix = args.require("tables");
   const auto options = productOptions(args, nullptr);
@@ -465,12 +471,13 @@ int calibrateVolts(int argc, char** argv, const Args& args, const std::string& f
   if (!spin && products::frameTakesDc(options.frame))  // sr2, isr2, gse need the spin phase
     throw UsageError("--frame other than dss or scs needs --spin-period-s and --spin-phase0-deg");
   if (args.option("wisdom"))
-    throw UsageError("--wisdom applies to packet files with fft { effort: MEASURE } in the "
-                     "configuration; --volts-csv plans with FFTW_ESTIMATE");
-  const Wisdom wisdom("");  // off
+    throw UsageError(
+        "--wisdom applies to packet files with fft { effort: MEASURE } in the "
+        "configuration; --volts-csv plans with FFTW_ESTIMATE");
+  const Wisdom wisdom("");                // off
   const auto core = core::BitRate::kNbr;  // calibration key only: the clock runs at --rate-hz
-  calibration::CalibrationParams p =
-      calibration::CalibrationParams::preset(args.option("preset").value_or("caa"), fs >= 450 ? core::BitRate::kHbr : core);
+  calibration::CalibrationParams p = calibration::CalibrationParams::preset(
+      args.option("preset").value_or("caa"), fs >= 450 ? core::BitRate::kHbr : core);
   if (auto v = args.option("nkern")) p.nkern = std::stoi(*v);
   if (auto v = args.option("nshift")) p.nshift = std::stoi(*v);
   if (auto v = args.option("f-cut-hz")) p.fCutHz = std::stod(*v);
@@ -480,9 +487,10 @@ int calibrateVolts(int argc, char** argv, const Args& args, const std::string& f
     p.toneChangeFlagNt = 0.0;
     p.fitSpan = calibration::FitSpan{};  // the span combines spin fits: none to combine
   }
-  std::array<calibration::TransferFunction, 3> tfs{calibration::TransferFunction::load(prefix + "_x.csv"),
-                                                   calibration::TransferFunction::load(prefix + "_y.csv"),
-                                                   calibration::TransferFunction::load(prefix + "_z.csv")};
+  std::array<calibration::TransferFunction, 3> tfs{
+      calibration::TransferFunction::load(prefix + "_x.csv"),
+      calibration::TransferFunction::load(prefix + "_y.csv"),
+      calibration::TransferFunction::load(prefix + "_z.csv")};
   auto cal = std::make_shared<const calibration::Calibration>(p, rateHz, tfs);
   pipeline::PipelineConfig pc;
   pc.deconvolver.latency = calibration::DeconvolverLatency::kThroughput;
@@ -520,7 +528,8 @@ int calibrateVolts(int argc, char** argv, const Args& args, const std::string& f
     if (line.empty() || line[0] == '#' || (lineNo == 1 && line.rfind("t_s", 0) == 0)) continue;
     std::stringstream ss(line);
     std::string a, b, c, d;
-    if (!std::getline(ss, a, ',') || !std::getline(ss, b, ',') || !std::getline(ss, c, ',') || !std::getline(ss, d, ','))
+    if (!std::getline(ss, a, ',') || !std::getline(ss, b, ',') || !std::getline(ss, c, ',') ||
+        !std::getline(ss, d, ','))
       throw std::runtime_error(file + ":" + std::to_string(lineNo) + ": expected t_s,x_v,y_v,z_v");
     times.push_back(std::stod(a));
     volts.push_back({std::stod(b), std::stod(c), std::stod(d)});
@@ -529,12 +538,13 @@ int calibrateVolts(int argc, char** argv, const Args& args, const std::string& f
   if (!times.empty()) {
     const core::Tt2000Ns t0 = static_cast<core::Tt2000Ns>(std::llround(times.front() * 1e9));
     if (spin) {
-      // Sun pulses where phi = 0 (phi0 of the default chain): phi(t) = phase0 + 2 pi (t - t_first) / T.
+      // Sun pulses where phi = 0 (phi0 of the default chain): phi(t) = phase0 + 2 pi (t - t_first)
+      // / T.
       const double period = args.number("spin-period-s", 0.0);
       const double phase0 = args.number("spin-phase0-deg", 0.0) / 360.0;
       if (!(period > 0.0)) throw UsageError("--spin-period-s must be > 0");
       const double span = times.back() - times.front();
-      for (double turn = std::floor(phase0) - 1; ; turn += 1.0) {
+      for (double turn = std::floor(phase0) - 1;; turn += 1.0) {
         const double t = (turn + 1.0 - phase0) * period;  // phase reaches a whole turn
         if (t > span + period) break;
         pipe.addSunPulse(t0 + static_cast<std::int64_t>(std::llround(t * 1e9)), period, po);
@@ -544,10 +554,11 @@ int calibrateVolts(int argc, char** argv, const Args& args, const std::string& f
     std::size_t start = 0;
     const std::vector<core::QualityFlags> noFlags(volts.size(), 0);
     for (std::size_t i = 1; i <= times.size(); ++i) {
-      const bool breakHere = i == times.size() ||
-                             std::abs((times[i] - times[start]) * rateHz - static_cast<double>(i - start)) > 0.25;
+      const bool breakHere = i == times.size() || std::abs((times[i] - times[start]) * rateHz -
+                                                           static_cast<double>(i - start)) > 0.25;
       if (!breakHere) continue;
-      const core::SampleClock clock(static_cast<core::Tt2000Ns>(std::llround(times[start] * 1e9)), fs);
+      const core::SampleClock clock(static_cast<core::Tt2000Ns>(std::llround(times[start] * 1e9)),
+                                    fs);
       pipe.pushVolts(core, true, clock, std::span(volts).subspan(start, i - start),
                      std::span(noFlags).subspan(start, i - start), po);
       product.sink->add(po);
@@ -580,10 +591,28 @@ int calibrateCommand(int argc, char** argv) {
          std::fprintf(stderr, "staff calibrate: warning: %s\n", m.c_str());
        }});
   Args args(
-      argc, argv, 2, {"help", "with-dc", "volts-csv", "quiet", "spectra", "header-comments", "allow-cut-ends"},
-      {"config",  "preset",        "frame",           "dc-out", "out",    "sc",        "rate-hz",
-       "tables",  "spin-period-s", "spin-phase0-deg", "nkern",  "nshift", "f-cut-hz",  "format",
-       "deflate", "from",          "until",           "time",   "wisdom", "input-name",
+      argc, argv, 2,
+      {"help", "with-dc", "volts-csv", "quiet", "spectra", "header-comments", "allow-cut-ends"},
+      {"config",
+       "preset",
+       "frame",
+       "dc-out",
+       "out",
+       "sc",
+       "rate-hz",
+       "tables",
+       "spin-period-s",
+       "spin-phase0-deg",
+       "nkern",
+       "nshift",
+       "f-cut-hz",
+       "format",
+       "deflate",
+       "from",
+       "until",
+       "time",
+       "wisdom",
+       "input-name",
        "max-skipped-fraction"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);

@@ -88,7 +88,8 @@ JsonObject decodeSummary(const std::string& path, const telemetry::FrontEndCount
                          const telemetry::RawReadStats& rs) {
   JsonObject rejected;
   for (std::size_t r = 0; r < telemetry::kRejectReasonCount; ++r)
-    rejected.add(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)), c.rejected[r]);
+    rejected.add(telemetry::rejectReasonName(static_cast<telemetry::RejectReason>(r)),
+                 c.rejected[r]);
   JsonObject accepted;
   accepted.add("science", c.accepted[0])
       .add("sun_pulse", c.accepted[1])

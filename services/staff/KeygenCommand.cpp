@@ -10,8 +10,8 @@
 #include <string>
 
 #include "common/Args.hpp"
-#include "staff/Commands.hpp"
 #include "net/CurveKeys.hpp"
+#include "staff/Commands.hpp"
 
 namespace staff::cli {
 namespace {
@@ -28,9 +28,12 @@ Refuses to overwrite existing files unless --force. Prints the public key on std
 void writeKeyFile(const std::string& path, const std::string& text, mode_t mode, bool force) {
   const int flags = O_WRONLY | O_CREAT | O_CLOEXEC | (force ? O_TRUNC : O_EXCL);
   const int fd = ::open(path.c_str(), flags, mode);
-  if (fd < 0) throw std::runtime_error("cannot create " + path + ": " + std::strerror(errno) + (errno == EEXIST ? " (use --force to replace it)" : ""));
+  if (fd < 0)
+    throw std::runtime_error("cannot create " + path + ": " + std::strerror(errno) +
+                             (errno == EEXIST ? " (use --force to replace it)" : ""));
   // An existing file keeps its old mode under O_TRUNC: set it explicitly.
-  const bool ok = ::fchmod(fd, mode) == 0 && ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size()) &&
+  const bool ok = ::fchmod(fd, mode) == 0 &&
+                  ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size()) &&
                   ::fsync(fd) == 0;
   const int err = errno;
   ::close(fd);
@@ -45,12 +48,15 @@ int keygenCommand(int argc, char** argv) {
     std::fputs(kHelp, stdout);
     return 0;
   }
-  if (!args.positionals().empty()) throw UsageError("unexpected argument '" + args.positionals()[0] + "'");
+  if (!args.positionals().empty())
+    throw UsageError("unexpected argument '" + args.positionals()[0] + "'");
   const std::string name = args.require("out");
   const auto pair = transport::generateCurveKeyPair();
-  writeKeyFile(name + ".secret", "# staff CURVE secret key: keep private (mode 0600)\n" + pair.secretKey + "\n", 0600,
+  writeKeyFile(name + ".secret",
+               "# staff CURVE secret key: keep private (mode 0600)\n" + pair.secretKey + "\n", 0600,
                args.flag("force"));
-  writeKeyFile(name + ".pub", "# staff CURVE public key\n" + pair.publicKey + "\n", 0644, args.flag("force"));
+  writeKeyFile(name + ".pub", "# staff CURVE public key\n" + pair.publicKey + "\n", 0644,
+               args.flag("force"));
   std::printf("%s\n", pair.publicKey.c_str());
   return 0;
 }

@@ -2,12 +2,11 @@
 // not past a stop request: shared by `staff replay` and `staff sim --to`.
 #pragma once
 
-#include <zmq.hpp>
-
 #include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include <zmq.hpp>
 
 #include "common/SignalStop.hpp"
 

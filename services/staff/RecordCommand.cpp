@@ -9,14 +9,15 @@
 #include "common/Args.hpp"
 #include "common/Json.hpp"
 #include "common/SignalStop.hpp"
+#include "net/ZmqPacketSource.hpp"
 #include "staff/Commands.hpp"
 #include "telemetry/RawFileReader.hpp"
-#include "net/ZmqPacketSource.hpp"
 
 namespace staff::cli {
 namespace {
 
-constexpr const char* kHelp = R"(usage: staff record --from ENDPOINT --out FILE [--rotate-mb N] [--sub [--subscribe PREFIX]]
+constexpr const char* kHelp =
+    R"(usage: staff record --from ENDPOINT --out FILE [--rotate-mb N] [--sub [--subscribe PREFIX]]
                     [--bind | --connect] [--count N] [--force]
 
 Writes every packet received on ENDPOINT (one packet per ZeroMQ message, the last frame of a
@@ -47,7 +48,8 @@ transport::ZmqSourceConfig sourceConfigFromArgs(const Args& args) {
   transport::ZmqSourceConfig config;
   config.endpoint = args.require("from");
   config.kind = args.flag("sub") ? transport::SocketKind::kSub : transport::SocketKind::kPull;
-  if (args.flag("bind") && args.flag("connect")) throw UsageError("give --bind or --connect, not both");
+  if (args.flag("bind") && args.flag("connect"))
+    throw UsageError("give --bind or --connect, not both");
   if (args.flag("bind")) config.attach = transport::Attach::kBind;
   if (args.flag("connect")) config.attach = transport::Attach::kConnect;
   if (auto p = args.option("subscribe")) {
@@ -86,14 +88,17 @@ int recordCommand(int argc, char** argv) {
     std::fputs(kHelp, stdout);
     return 0;
   }
-  if (!args.positionals().empty()) throw UsageError("unexpected argument '" + args.positionals()[0] + "'");
+  if (!args.positionals().empty())
+    throw UsageError("unexpected argument '" + args.positionals()[0] + "'");
   const transport::ZmqSourceConfig config = sourceConfigFromArgs(args);
   const std::string base = args.require("out");
   const double rotateMb = args.number("rotate-mb", 0.0);
-  if (!(rotateMb >= 0.0) || !std::isfinite(rotateMb)) throw UsageError("--rotate-mb needs a size in MiB > 0");
+  if (!(rotateMb >= 0.0) || !std::isfinite(rotateMb))
+    throw UsageError("--rotate-mb needs a size in MiB > 0");
   const auto rotateBytes = static_cast<std::uint64_t>(std::llround(rotateMb * 1024.0 * 1024.0));
   const double countArg = args.number("count", 0.0);
-  if (countArg < 0 || countArg != std::floor(countArg)) throw UsageError("--count needs a whole number");
+  if (countArg < 0 || countArg != std::floor(countArg))
+    throw UsageError("--count needs a whole number");
   const auto maxPackets = static_cast<std::uint64_t>(countArg);
   const bool force = args.flag("force");
 
@@ -123,7 +128,8 @@ int recordCommand(int argc, char** argv) {
   int status = 0;
   while (!stopRequested() && (maxPackets == 0 || packets < maxPackets)) {
     if (source.next(packet, 200)) {
-      if (rotateBytes > 0 && writer->bytesWritten() > 0 && writer->bytesWritten() + packet.size() > rotateBytes) {
+      if (rotateBytes > 0 && writer->bytesWritten() > 0 &&
+          writer->bytesWritten() + packet.size() > rotateBytes) {
         writer->flush();
         writer.reset();
         if (!open(++fileIndex)) {
@@ -132,7 +138,8 @@ int recordCommand(int argc, char** argv) {
         }
       }
       if (!writer->write(packet)) {
-        std::fprintf(stderr, "staff record: write to %s failed\n", fileName(base, fileIndex).c_str());
+        std::fprintf(stderr, "staff record: write to %s failed\n",
+                     fileName(base, fileIndex).c_str());
         status = 1;
         break;
       }

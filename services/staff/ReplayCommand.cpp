@@ -1,4 +1,5 @@
-// staff replay FILE --to ENDPOINT: pushes a raw packet file to a daemon at its recorded pace times X.
+// staff replay FILE --to ENDPOINT: pushes a raw packet file to a daemon at its recorded pace times
+// X.
 #include <zmq.h>
 
 #include <atomic>
@@ -11,10 +12,10 @@
 #include "common/Args.hpp"
 #include "common/Json.hpp"
 #include "common/SignalStop.hpp"
+#include "journal/FileReplaySource.hpp"
 #include "staff/Commands.hpp"
 #include "staff/PushSocket.hpp"
 #include "staff/TelemetryOptions.hpp"
-#include "journal/FileReplaySource.hpp"
 
 namespace staff::cli {
 namespace {
@@ -153,16 +154,18 @@ JsonObject replaySummary(const std::string& path, const std::string& endpoint, s
       .add("seconds", seconds)
       .add("packets_per_second", seconds > 0 ? static_cast<double>(sent) / seconds : 0.0)
       .add("interrupted", stopRequested());
-  if (std::isfinite(options.speed)) summary.add("speed", options.speed);
-  else summary.add("speed", "max");
+  if (std::isfinite(options.speed))
+    summary.add("speed", options.speed);
+  else
+    summary.add("speed", "max");
   return summary;
 }
 
 // Connects (or with --bind binds) the PUSH socket, with the linger for unsent packets at close.
 bool attachPush(PushSocket& push, const std::string& endpoint, bool bind, int lingerMs) {
   zmq_setsockopt(push.socket, ZMQ_LINGER, &lingerMs, sizeof lingerMs);
-  const int rc = bind ? zmq_bind(push.socket, endpoint.c_str())
-                      : zmq_connect(push.socket, endpoint.c_str());
+  const int rc =
+      bind ? zmq_bind(push.socket, endpoint.c_str()) : zmq_connect(push.socket, endpoint.c_str());
   if (rc != 0) {
     std::fprintf(stderr, "staff replay: cannot %s %s: %s\n", bind ? "bind" : "connect",
                  endpoint.c_str(), zmq_strerror(zmq_errno()));

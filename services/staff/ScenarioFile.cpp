@@ -2,8 +2,6 @@
 // file and line of any value that cannot be used (like transport/DaemonConfig.cpp).
 #include "staff/ScenarioFile.hpp"
 
-#include "config/TextFormatLocation.hpp"
-
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
@@ -13,9 +11,10 @@
 #include <utility>
 #include <vector>
 
+#include "config/DaemonConfig.hpp"
+#include "config/TextFormatLocation.hpp"
 #include "core/Error.hpp"
 #include "staff/v1/scenario.pb.h"
-#include "config/DaemonConfig.hpp"
 
 namespace staff::cli {
 namespace {
@@ -57,7 +56,9 @@ std::pair<int, int> locate(const pb::TextFormat::ParseInfoTree& tree, const std:
   return transport::textFormatLocation(v1::Scenario::descriptor(), &tree, splitPath(dotted));
 }
 
-Eigen::Vector3d vec(const v1::SimVector3& v) { return {v.x(), v.y(), v.z()}; }
+Eigen::Vector3d vec(const v1::SimVector3& v) {
+  return {v.x(), v.y(), v.z()};
+}
 
 core::BitRate rateOf(v1::Rate r, const std::string& field) {
   if (r == v1::HBR) return core::BitRate::kHbr;
@@ -73,14 +74,16 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
   s.rate = rateOf(in.rate(), "rate");
   for (int i = 0; i < in.rate_changes_size(); ++i) {
     const auto& c = in.rate_changes(i);
-    s.rateChanges.push_back({c.at_s(), rateOf(c.rate(), "rate_changes[" + std::to_string(i) + "].rate")});
+    s.rateChanges.push_back(
+        {c.at_s(), rateOf(c.rate(), "rate_changes[" + std::to_string(i) + "].rate")});
   }
   s.durationS = in.duration_s();
   if (in.start_utc().empty())
     throw core::ConfigError("start_utc", "is missing", "write start_utc: \"2001-09-23T10:00:00Z\"");
   const auto start = core::parseUtcIso(in.start_utc());
   if (!start)
-    throw core::ConfigError("start_utc", "is not a UTC time of 1972-2100", "write start_utc: \"2001-09-23T10:00:00Z\"");
+    throw core::ConfigError("start_utc", "is not a UTC time of 1972-2100",
+                            "write start_utc: \"2001-09-23T10:00:00Z\"");
   s.start = *start;
   s.seed = in.seed();
 
@@ -95,7 +98,8 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
   s.attitude.raDeg = at.ra_deg();
   if (at.has_dec_deg()) s.attitude.decDeg = at.dec_deg();
   if (at.has_packet_interval_s()) s.attitude.packetIntervalS = at.packet_interval_s();
-  for (const auto& c : at.changes()) s.attitude.changes.push_back({c.at_s(), c.ra_deg(), c.dec_deg()});
+  for (const auto& c : at.changes())
+    s.attitude.changes.push_back({c.at_s(), c.ra_deg(), c.dec_deg()});
 
   const auto& dc = in.dc_field();
   s.dcField.levelGseNt = vec(dc.level_gse_nt());
@@ -124,9 +128,15 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
     o.frequencyHz = w.frequency_hz();
     o.amplitudeNt = w.amplitude_nt();
     switch (w.polarisation()) {
-      case v1::SimWave::LEFT: o.polarisation = simulation::Polarisation::kLeft; break;
-      case v1::SimWave::RIGHT: o.polarisation = simulation::Polarisation::kRight; break;
-      default: o.polarisation = simulation::Polarisation::kLinear; break;
+      case v1::SimWave::LEFT:
+        o.polarisation = simulation::Polarisation::kLeft;
+        break;
+      case v1::SimWave::RIGHT:
+        o.polarisation = simulation::Polarisation::kRight;
+        break;
+      default:
+        o.polarisation = simulation::Polarisation::kLinear;
+        break;
     }
     o.thetaKbDeg = w.theta_kb_deg();
     o.phiDeg = w.phi_deg();
@@ -143,7 +153,8 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
   if (tu.has_index()) s.turbulence.index = tu.index();
   if (tu.has_f_min_hz()) s.turbulence.fMinHz = tu.f_min_hz();
   s.turbulence.fMaxHz = tu.f_max_hz();
-  if (tu.has_tones_per_decade()) s.turbulence.tonesPerDecade = static_cast<int>(tu.tones_per_decade());
+  if (tu.has_tones_per_decade())
+    s.turbulence.tonesPerDecade = static_cast<int>(tu.tones_per_decade());
 
   const auto& no = in.sensor_noise();
   if (no.has_scale()) s.sensorNoise.scale = no.scale();
@@ -153,19 +164,27 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
   const auto& te = in.telemetry();
   s.telemetry.packetLossProbability = te.packet_loss_probability();
   switch (te.compression()) {
-    case v1::SimTelemetry::COARSE_DELTA12: s.telemetry.compression = telemetry::Compression::kCoarseDelta12; break;
-    case v1::SimTelemetry::RAW16: s.telemetry.compression = telemetry::Compression::kRaw16; break;
-    default: s.telemetry.compression = telemetry::Compression::kDelta12; break;
+    case v1::SimTelemetry::COARSE_DELTA12:
+      s.telemetry.compression = telemetry::Compression::kCoarseDelta12;
+      break;
+    case v1::SimTelemetry::RAW16:
+      s.telemetry.compression = telemetry::Compression::kRaw16;
+      break;
+    default:
+      s.telemetry.compression = telemetry::Compression::kDelta12;
+      break;
   }
   if (te.coarse_shift() != 0) s.telemetry.coarseShift = static_cast<int>(te.coarse_shift());
   s.telemetry.samplesPerPacket = static_cast<int>(te.samples_per_packet());
 
   const auto& ins = in.instrument();
-  s.instrument.transfer =
-      ins.transfer_function() == v1::SimInstrument::OFF ? simulation::TransferMode::kOff : simulation::TransferMode::kModel;
+  s.instrument.transfer = ins.transfer_function() == v1::SimInstrument::OFF
+                              ? simulation::TransferMode::kOff
+                              : simulation::TransferMode::kModel;
   if (ins.has_oversampling()) s.instrument.oversampling = static_cast<int>(ins.oversampling());
   if (ins.has_oversampling() && ins.oversampling() == 0)
-    throw core::ConfigError("instrument.oversampling", "must be 1..64", "leave it out for the default");
+    throw core::ConfigError("instrument.oversampling", "must be 1..64",
+                            "leave it out for the default");
 
   if (in.has_fgm()) {
     const auto& f = in.fgm();
@@ -189,7 +208,8 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
 
 simulation::ScenarioSpec loadScenario(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw transport::ConfigFileError(path, 0, 0, "cannot read the scenario file", "check the path");
+  if (!in)
+    throw transport::ConfigFileError(path, 0, 0, "cannot read the scenario file", "check the path");
   std::stringstream ss;
   ss << in.rdbuf();
   v1::Scenario proto;
@@ -199,8 +219,9 @@ simulation::ScenarioSpec loadScenario(const std::string& path) {
   pb::TextFormat::ParseInfoTree tree;
   parser.WriteLocationsTo(&tree);
   if (!parser.ParseFromString(ss.str(), &proto))
-    throw transport::ConfigFileError(path, errors.line, errors.column, errors.first.empty() ? "cannot parse" : errors.first,
-                                     "see proto/staff/v1/scenario.proto for the fields, config/scenarios/ for examples");
+    throw transport::ConfigFileError(
+        path, errors.line, errors.column, errors.first.empty() ? "cannot parse" : errors.first,
+        "see proto/staff/v1/scenario.proto for the fields, config/scenarios/ for examples");
   try {
     simulation::ScenarioSpec spec = toSpec(proto);
     spec.validate();

@@ -10,20 +10,21 @@
 
 #include "common/Args.hpp"
 #include "common/CsvWriter.hpp"
+#include "common/ExecSibling.hpp"
 #include "common/Json.hpp"
 #include "common/SignalStop.hpp"
-#include "simulation/StreamSimulator.hpp"
-#include "staff/Commands.hpp"
-#include "staff/SimOutput.hpp"
-#include "staff/ScenarioFile.hpp"
 #include "config/DaemonConfig.hpp"
 #include "config/ReplayOptions.hpp"
-#include "common/ExecSibling.hpp"
+#include "simulation/StreamSimulator.hpp"
+#include "staff/Commands.hpp"
+#include "staff/ScenarioFile.hpp"
+#include "staff/SimOutput.hpp"
 
 namespace staff::cli {
 namespace {
 
-constexpr const char* kHelp = R"(usage: staff sim SCENARIO --out FILE.dwp [--truth TRUTH.csv] [options]
+constexpr const char* kHelp =
+    R"(usage: staff sim SCENARIO --out FILE.dwp [--truth TRUTH.csv] [options]
        staff sim SCENARIO --to ENDPOINT [--speed X|max] [--truth TRUTH.csv] [options]
 
 Simulates the scenario (config/scenarios/*.textproto, schema proto/staff/v1/scenario.proto,
@@ -49,7 +50,6 @@ Progress goes to stderr about once a second and a JSON summary line at the end (
 samples, dropped packets, seconds).
 )";
 
-
 using FilePtr = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
 
 FilePtr openWrite(const std::string& path, const char* mode) {
@@ -60,11 +60,19 @@ FilePtr openWrite(const std::string& path, const char* mode) {
 
 void writeTruth(CsvWriter& csv, const simulation::TruthSample& t) {
   constexpr double kDeg = 180.0 / 3.14159265358979323846;
-  csv.field(t.time).field(static_cast<std::uint64_t>(t.segment)).field(core::bitRateName(t.rate)).field(t.sent ? 1 : 0);
-  const Eigen::Vector3d gse = t.bGse.v, gseNoDc = t.bGse.v - t.dcGse.v, sr2 = t.bSr2.v, sr2NoDc = t.bSr2.v - t.dcSr2.v;
+  csv.field(t.time)
+      .field(static_cast<std::uint64_t>(t.segment))
+      .field(core::bitRateName(t.rate))
+      .field(t.sent ? 1 : 0);
+  const Eigen::Vector3d gse = t.bGse.v, gseNoDc = t.bGse.v - t.dcGse.v, sr2 = t.bSr2.v,
+                        sr2NoDc = t.bSr2.v - t.dcSr2.v;
   for (const Eigen::Vector3d* v : {&gse, &gseNoDc, &sr2, &sr2NoDc})
     for (int c = 0; c < 3; ++c) csv.field((*v)(c));
-  csv.field(t.dcSr2.x()).field(t.dcSr2.y()).field(t.bPerpNt()).field(t.dcPhaseRad() * kDeg).field(t.spinPhaseRad * kDeg);
+  csv.field(t.dcSr2.x())
+      .field(t.dcSr2.y())
+      .field(t.bPerpNt())
+      .field(t.dcPhaseRad() * kDeg)
+      .field(t.spinPhaseRad * kDeg);
   for (double v : t.voltsScs) csv.field(v);
   csv.field(static_cast<std::uint64_t>(t.flags)).field(static_cast<std::uint64_t>(t.clipped));
   csv.endRow();
@@ -97,7 +105,8 @@ int simCommand(int argc, char** argv, SimLiveOutputFactory live) {
   if (args.positionals().size() != 1) throw UsageError("give exactly one SCENARIO file");
   const auto out = args.option("out");
   const auto to = args.option("to");
-  if (out.has_value() == to.has_value()) throw UsageError("give either --out FILE or --to ENDPOINT");
+  if (out.has_value() == to.has_value())
+    throw UsageError("give either --out FILE or --to ENDPOINT");
   const std::string scenarioPath = args.positionals()[0];
   simulation::ScenarioSpec spec = loadScenario(scenarioPath);
   if (auto s = args.option("seed")) {
@@ -119,7 +128,8 @@ int simCommand(int argc, char** argv, SimLiveOutputFactory live) {
         found = true;
       }
     if (!found)
-      throw UsageError("spacecraft " + std::to_string(spec.spacecraft) + " is not configured in " + *cfgPath);
+      throw UsageError("spacecraft " + std::to_string(spec.spacecraft) + " is not configured in " +
+                       *cfgPath);
   }
   double speed = 1.0;
   if (auto s = args.option("speed")) speed = transport::parseReplaySpeed(*s);
@@ -141,8 +151,10 @@ int simCommand(int argc, char** argv, SimLiveOutputFactory live) {
     truthFile = openWrite(*t, "w");
     truth = std::make_unique<CsvWriter>(truthFile.get());
     truth->raw(
-        "tt2000_ns,segment,rate,sent,bx_gse_nt,by_gse_nt,bz_gse_nt,bx_gse_nodc_nt,by_gse_nodc_nt,bz_gse_nodc_nt,"
-        "bx_sr2_nt,by_sr2_nt,bz_sr2_nt,bx_sr2_nodc_nt,by_sr2_nodc_nt,bz_sr2_nodc_nt,dcx_sr2_nt,dcy_sr2_nt,b_perp_nt,"
+        "tt2000_ns,segment,rate,sent,bx_gse_nt,by_gse_nt,bz_gse_nt,bx_gse_nodc_nt,by_gse_nodc_nt,"
+        "bz_gse_nodc_nt,"
+        "bx_sr2_nt,by_sr2_nt,bz_sr2_nt,bx_sr2_nodc_nt,by_sr2_nodc_nt,bz_sr2_nodc_nt,dcx_sr2_nt,dcy_"
+        "sr2_nt,b_perp_nt,"
         "dc_phase_deg,spin_phase_deg,vx_scs,vy_scs,vz_scs,flags,clipped\n");
   }
   installStopSignals();

@@ -1,27 +1,27 @@
 // staff tap ENDPOINT: prints what a daemon publishes and reports sequence and sample-index gaps.
-#include <zmq.hpp>
-
 #include <chrono>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <string>
+#include <zmq.hpp>
 
 #include "common/Args.hpp"
 #include "common/CsvWriter.hpp"
 #include "common/Json.hpp"
 #include "common/SignalStop.hpp"
+#include "config/Topics.hpp"
 #include "core/Time.hpp"
+#include "net/CurveKeys.hpp"
 #include "staff/Commands.hpp"
 #include "staff/v1/messages.pb.h"
-#include "net/CurveKeys.hpp"
-#include "config/Topics.hpp"
 
 namespace staff::cli {
 namespace {
 
-constexpr const char* kHelp = R"(usage: staff tap ENDPOINT [--topic PREFIX ...] [--csv] [--count N] [--seconds S]
+constexpr const char* kHelp =
+    R"(usage: staff tap ENDPOINT [--topic PREFIX ...] [--csv] [--count N] [--seconds S]
 
 Subscribes to a daemon's output (its XPUB endpoint, e.g. tcp://127.0.0.1:5556) and prints one line
 per message on stdout: topic, header fields and size (docs/topics.md).
@@ -48,27 +48,34 @@ struct TopicTrack {
   std::uint64_t lastSequence = 0;
   bool seen = false;
   std::uint64_t messages = 0;
-  std::uint64_t gaps = 0;           // sequence jumps forward by more than one
-  std::uint64_t missing = 0;        // messages those jumps skipped
-  std::uint64_t repeats = 0;        // same sequence as the last one (late-joiner re-send)
-  std::uint64_t backwards = 0;      // sequence lower than the last one in the same run
-  std::uint64_t runChanges = 0;     // run id changed: the daemon restarted
+  std::uint64_t gaps = 0;                  // sequence jumps forward by more than one
+  std::uint64_t missing = 0;               // messages those jumps skipped
+  std::uint64_t repeats = 0;               // same sequence as the last one (late-joiner re-send)
+  std::uint64_t backwards = 0;             // sequence lower than the last one in the same run
+  std::uint64_t runChanges = 0;            // run id changed: the daemon restarted
   std::uint64_t indexDiscontinuities = 0;  // waveform: first_sample_index != previous + n
   std::optional<std::uint64_t> nextIndex;  // waveform: expected next first_sample_index
 };
 
-const char* rateName(v1::Rate r) { return r == v1::NBR ? "NBR" : r == v1::HBR ? "HBR" : "-"; }
-const char* modeName(v1::Mode m) { return m == v1::LIVE ? "LIVE" : m == v1::REPLAY ? "REPLAY" : "-"; }
+const char* rateName(v1::Rate r) {
+  return r == v1::NBR ? "NBR" : r == v1::HBR ? "HBR" : "-";
+}
+const char* modeName(v1::Mode m) {
+  return m == v1::LIVE ? "LIVE" : m == v1::REPLAY ? "REPLAY" : "-";
+}
 
 std::string headerText(const v1::Header& h) {
   char buf[512];
-  std::snprintf(buf, sizeof buf, "seq=%" PRIu64 " sc=%u rate=%s mode=%s run=%s first_sample_index=%" PRIu64 " t0=%s",
-                h.sequence(), h.spacecraft(), rateName(h.rate()), modeName(h.mode()), h.run_id().c_str(),
-                h.first_sample_index(), core::formatUtcIso(h.first_sample_tt2000_ns(), 3).c_str());
+  std::snprintf(buf, sizeof buf,
+                "seq=%" PRIu64 " sc=%u rate=%s mode=%s run=%s first_sample_index=%" PRIu64 " t0=%s",
+                h.sequence(), h.spacecraft(), rateName(h.rate()), modeName(h.mode()),
+                h.run_id().c_str(), h.first_sample_index(),
+                core::formatUtcIso(h.first_sample_tt2000_ns(), 3).c_str());
   return buf;
 }
 
-JsonObject perTopic(const std::map<std::string, TopicTrack>& tracks, std::uint64_t TopicTrack::*field) {
+JsonObject perTopic(const std::map<std::string, TopicTrack>& tracks,
+                    std::uint64_t TopicTrack::*field) {
   JsonObject o;
   for (const auto& [topic, t] : tracks) o.add(topic, t.*field);
   return o;
@@ -77,7 +84,8 @@ JsonObject perTopic(const std::map<std::string, TopicTrack>& tracks, std::uint64
 }  // namespace
 
 int tapCommand(int argc, char** argv) {
-  Args args(argc, argv, 2, {"help", "csv"}, {"topic", "count", "seconds", "curve-server-key", "curve-key"});
+  Args args(argc, argv, 2, {"help", "csv"},
+            {"topic", "count", "seconds", "curve-server-key", "curve-key"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
@@ -85,7 +93,8 @@ int tapCommand(int argc, char** argv) {
   if (args.positionals().size() != 1) throw UsageError("give exactly one ENDPOINT");
   const std::string endpoint = args.positionals()[0];
   const double countArg = args.number("count", 0.0);
-  if (countArg < 0 || countArg != std::floor(countArg)) throw UsageError("--count needs a whole number");
+  if (countArg < 0 || countArg != std::floor(countArg))
+    throw UsageError("--count needs a whole number");
   const auto maxMessages = static_cast<std::uint64_t>(countArg);
   const double seconds = args.number("seconds", 0.0);
   if (!(seconds >= 0.0)) throw UsageError("--seconds needs a positive number");
@@ -134,7 +143,8 @@ int tapCommand(int argc, char** argv) {
   zmq::message_t frame;
   std::vector<std::string> frames;
   while (!stopRequested() && (maxMessages == 0 || total < maxMessages)) {
-    if (seconds > 0 && std::chrono::duration<double>(Clock::now() - start).count() >= seconds) break;
+    if (seconds > 0 && std::chrono::duration<double>(Clock::now() - start).count() >= seconds)
+      break;
     zmq_pollitem_t item{sub.handle(), 0, ZMQ_POLLIN, 0};
     if (zmq_poll(&item, 1, 100) <= 0) continue;  // not zmq::poll: a stop signal's EINTR is no error
     frames.clear();
@@ -147,7 +157,8 @@ int tapCommand(int argc, char** argv) {
     ++total;
     if (frames.size() != 2) {
       ++malformed;
-      std::fprintf(stderr, "staff tap: message of %zu frames (expected [topic][payload])\n", frames.size());
+      std::fprintf(stderr, "staff tap: message of %zu frames (expected [topic][payload])\n",
+                   frames.size());
       continue;
     }
     const std::string& topic = frames[0];
@@ -167,27 +178,32 @@ int tapCommand(int argc, char** argv) {
         header = &wf.header();
         samples = static_cast<std::uint64_t>(wf.bx_nt_size());
         detail = "n=" + std::to_string(samples) + " frame=" + v1::Frame_Name(wf.frame()) +
-                 " dc=" + (wf.dc_included() ? "1" : "0") + " segment=" + std::to_string(wf.segment());
+                 " dc=" + (wf.dc_included() ? "1" : "0") +
+                 " segment=" + std::to_string(wf.segment());
         break;
       case transport::TopicKind::kDcSr2: {
         ok = dc.ParseFromString(payload);
         header = &dc.header();
         char buf[160];
-        std::snprintf(buf, sizeof buf, "b_perp_nt=%.3f phase_deg=%.2f spin_period_s=%.4f quality=%u",
-                      dc.b_perp_nt(), dc.phase_deg(), dc.spin_period_s(), dc.quality());
+        std::snprintf(buf, sizeof buf,
+                      "b_perp_nt=%.3f phase_deg=%.2f spin_period_s=%.4f quality=%u", dc.b_perp_nt(),
+                      dc.phase_deg(), dc.spin_period_s(), dc.quality());
         detail = buf;
         break;
       }
       case transport::TopicKind::kSpectraSr2:
         ok = spectrum.ParseFromString(payload);
         header = &spectrum.header();
-        detail = "bins=" + std::to_string(spectrum.frequency_hz_size()) + " nfft=" + std::to_string(spectrum.nfft());
+        detail = "bins=" + std::to_string(spectrum.frequency_hz_size()) +
+                 " nfft=" + std::to_string(spectrum.nfft());
         break;
       case transport::TopicKind::kEvent:
         ok = event.ParseFromString(payload);
         header = &event.header();
-        detail = "kind=" + v1::EventKind_Name(event.kind()) + (event.reason().empty() ? "" : " reason=" + event.reason());
-        if (event.has_missing_samples()) detail += " missing_samples=" + std::to_string(event.missing_samples());
+        detail = "kind=" + v1::EventKind_Name(event.kind()) +
+                 (event.reason().empty() ? "" : " reason=" + event.reason());
+        if (event.has_missing_samples())
+          detail += " missing_samples=" + std::to_string(event.missing_samples());
         break;
       case transport::TopicKind::kStatus: {
         ok = status.ParseFromString(payload);
@@ -227,7 +243,9 @@ int tapCommand(int argc, char** argv) {
                  " lines=" + std::to_string(noise.lines_size()) +
                  " flagged=" + (noise.flagged() ? "1" : "0");
         break;
-      case transport::TopicKind::kUnknown: ok = false; break;
+      case transport::TopicKind::kUnknown:
+        ok = false;
+        break;
     }
     if (!ok || !header) {
       ++undecodable;
@@ -241,8 +259,8 @@ int tapCommand(int argc, char** argv) {
     if (!track.seen || track.runId != header->run_id()) {
       if (track.seen) {
         ++track.runChanges;
-        std::fprintf(stderr, "staff tap: %s: new run %s (was %s)\n", topic.c_str(), header->run_id().c_str(),
-                     track.runId.c_str());
+        std::fprintf(stderr, "staff tap: %s: new run %s (was %s)\n", topic.c_str(),
+                     header->run_id().c_str(), track.runId.c_str());
       }
       track.seen = true;
       track.runId = header->run_id();
@@ -256,15 +274,17 @@ int tapCommand(int argc, char** argv) {
     } else if (seq > track.lastSequence) {
       ++track.gaps;
       track.missing += seq - track.lastSequence - 1;
-      std::fprintf(stderr, "staff tap: %s: sequence gap %" PRIu64 " -> %" PRIu64 " (%" PRIu64 " missing)\n",
+      std::fprintf(stderr,
+                   "staff tap: %s: sequence gap %" PRIu64 " -> %" PRIu64 " (%" PRIu64 " missing)\n",
                    topic.c_str(), track.lastSequence, seq, seq - track.lastSequence - 1);
       track.lastSequence = seq;
     } else {
       ++track.backwards;
-      std::fprintf(stderr, "staff tap: %s: sequence went back %" PRIu64 " -> %" PRIu64 "\n", topic.c_str(),
-                   track.lastSequence, seq);
+      std::fprintf(stderr, "staff tap: %s: sequence went back %" PRIu64 " -> %" PRIu64 "\n",
+                   topic.c_str(), track.lastSequence, seq);
     }
-    const bool waveform = kind == transport::TopicKind::kWaveformSr2 || kind == transport::TopicKind::kWaveformGse;
+    const bool waveform =
+        kind == transport::TopicKind::kWaveformSr2 || kind == transport::TopicKind::kWaveformGse;
     if (waveform && !repeat) {
       // first_sample_index per (spacecraft, topic): the topic names its spacecraft, and the
       // header must agree, so tracking per topic is tracking per (spacecraft, topic).
@@ -272,7 +292,8 @@ int tapCommand(int argc, char** argv) {
       if (track.nextIndex && index != *track.nextIndex) {
         ++track.indexDiscontinuities;
         std::fprintf(stderr,
-                     "staff tap: %s: sc %u first_sample_index %" PRIu64 ", expected %" PRIu64 " (%+" PRId64 ")\n",
+                     "staff tap: %s: sc %u first_sample_index %" PRIu64 ", expected %" PRIu64
+                     " (%+" PRId64 ")\n",
                      topic.c_str(), header->spacecraft(), index, *track.nextIndex,
                      static_cast<std::int64_t>(index - *track.nextIndex));
       }
@@ -294,8 +315,8 @@ int tapCommand(int argc, char** argv) {
         out.endRow();
       }
     } else {
-      std::printf("%s %s %s bytes=%zu%s\n", topic.c_str(), headerText(*header).c_str(), detail.c_str(),
-                  payload.size(), repeat ? " repeat" : "");
+      std::printf("%s %s %s bytes=%zu%s\n", topic.c_str(), headerText(*header).c_str(),
+                  detail.c_str(), payload.size(), repeat ? " repeat" : "");
       std::fflush(stdout);
     }
   }

@@ -20,16 +20,20 @@ telemetry::ApidMap apidMapFromArgs(const Args& args) {
     const long sc = std::strtol(s.substr(eq + 1, colon - eq - 1).c_str(), nullptr, 10);
     const std::string kind = s.substr(colon + 1);
     telemetry::PacketKind k;
-    if (kind == "science") k = telemetry::PacketKind::kScience;
-    else if (kind == "sun_pulse") k = telemetry::PacketKind::kSunPulse;
-    else if (kind == "attitude") k = telemetry::PacketKind::kAttitude;
+    if (kind == "science")
+      k = telemetry::PacketKind::kScience;
+    else if (kind == "sun_pulse")
+      k = telemetry::PacketKind::kSunPulse;
+    else if (kind == "attitude")
+      k = telemetry::PacketKind::kAttitude;
     else if (kind == "fgm")
       k = telemetry::PacketKind::kFgm;
     else
       throw UsageError("--apid kind must be science, sun_pulse, attitude or fgm, got '" + kind +
                        "'");
     if (apid < 0 || apid > 2047) throw UsageError("--apid APID must be 0..2047, got '" + s + "'");
-    map.set(static_cast<std::uint16_t>(apid), telemetry::ApidEntry{static_cast<std::uint8_t>(sc), k});
+    map.set(static_cast<std::uint16_t>(apid),
+            telemetry::ApidEntry{static_cast<std::uint8_t>(sc), k});
   }
   return map;
 }

@@ -8,8 +8,8 @@
 #include "calibration/KernelResponse.hpp"
 #include "calibration/TransferFunctionSet.hpp"
 #include "common/Args.hpp"
-#include "staff/Commands.hpp"
 #include "config/DaemonConfig.hpp"
+#include "staff/Commands.hpp"
 
 namespace staff::cli {
 namespace {

@@ -98,12 +98,12 @@ int main(int argc, char** argv) {
       std::printf("%s\n", cli::versionLine("staffd").c_str());
       return 0;
     }
-    if (!args.positionals().empty()) throw cli::UsageError("unexpected argument '" + args.positionals()[0] + "'");
+    if (!args.positionals().empty())
+      throw cli::UsageError("unexpected argument '" + args.positionals()[0] + "'");
     // Least-squares kernel designs kept beside the FFTW wisdom: a second start designs nothing.
     calibration::setKernelCache(
-        {calibration::defaultKernelCacheDirectory(), [](const std::string& m) {
-           std::fprintf(stderr, "staffd: warning: %s\n", m.c_str());
-         }});
+        {calibration::defaultKernelCacheDirectory(),
+         [](const std::string& m) { std::fprintf(stderr, "staffd: warning: %s\n", m.c_str()); }});
     if (auto check = args.option("check-config")) {
       // The start's own checks: the file, every section, the journal directory (loadDaemonConfig),
       // then every table and kernel (loadDaemonCalibrations), as the daemon's constructor does.
@@ -172,14 +172,16 @@ int main(int argc, char** argv) {
     if (auto replay = args.option("replay")) {
       opt.replayFile = *replay;
       opt.replay.speed = transport::parseReplaySpeed(args.option("speed").value_or("max"));
-      if (auto s = args.option("start")) opt.replay.start = transport::parseTimeBound(*s, "--start");
+      if (auto s = args.option("start"))
+        opt.replay.start = transport::parseTimeBound(*s, "--start");
       if (auto s = args.option("stop")) opt.replay.stop = transport::parseTimeBound(*s, "--stop");
       opt.replay.validate();
       opt.inputPolicy.maxSkippedFraction =
           args.number("max-skipped-fraction", opt.inputPolicy.maxSkippedFraction);
       opt.inputPolicy.validate();
     } else if (opt.config.inputs.empty()) {
-      throw cli::UsageError("no input: configure inputs { ... }, or give --input ENDPOINT or --replay FILE");
+      throw cli::UsageError(
+          "no input: configure inputs { ... }, or give --input ENDPOINT or --replay FILE");
     }
     for (std::size_t i = 0; i < opt.config.inputs.size(); ++i) {
       const auto& in = opt.config.inputs[i];

@@ -5,7 +5,8 @@
 
 namespace staff::calibration {
 
-Calibration::Calibration(const CalibrationParams& params, double fs, std::array<TransferFunction, 3> tfs)
+Calibration::Calibration(const CalibrationParams& params, double fs,
+                         std::array<TransferFunction, 3> tfs)
     : tfs_(std::move(tfs)) {
   kernels_ = sharedKernels(params, fs, {&tfs_[0], &tfs_[1], &tfs_[2]});
 }
@@ -14,13 +15,14 @@ std::complex<double> Calibration::alpha(int component, double f) const {
   return effectiveAlpha(tfs_[component], params(), f);
 }
 
-std::array<std::complex<double>, 3> Calibration::spinTone(const WindowFit& fit, double periodS) const {
+std::array<std::complex<double>, 3> Calibration::spinTone(const WindowFit& fit,
+                                                          double periodS) const {
   if (!fit.spinFitted) return spinTone(fit, std::array<std::complex<double>, 3>{});
   return spinTone(fit, {alpha(0, 1.0 / periodS), alpha(1, 1.0 / periodS), alpha(2, 1.0 / periodS)});
 }
 
-std::array<std::complex<double>, 3> Calibration::spinTone(const WindowFit& fit,
-                                                          const std::array<std::complex<double>, 3>& alphaAtSpin) {
+std::array<std::complex<double>, 3> Calibration::spinTone(
+    const WindowFit& fit, const std::array<std::complex<double>, 3>& alphaAtSpin) {
   std::array<std::complex<double>, 3> out;
   for (int c = 0; c < 3; ++c) {
     if (!fit.spinFitted) {

@@ -18,7 +18,8 @@ class Calibration {
   // Validates the parameters and checks that each table covers [f_cut, f_max]. The kernels come
   // from sharedKernels: designed once for every calibration of the same parameters and table
   // values.
-  Calibration(const CalibrationParams& params, double sampleRateHz, std::array<TransferFunction, 3> tfs);
+  Calibration(const CalibrationParams& params, double sampleRateHz,
+              std::array<TransferFunction, 3> tfs);
 
   const CalibrationParams& params() const { return kernels_->params; }
   const KernelSet& kernels() const { return *kernels_; }
@@ -32,8 +33,8 @@ class Calibration {
   // NaN when the spin tone was not fitted.
   std::array<std::complex<double>, 3> spinTone(const WindowFit& fit, double periodS) const;
   // The same with alpha at the spin frequency already evaluated (alphaAtSpin[c] = alpha(c, 1/T)).
-  static std::array<std::complex<double>, 3> spinTone(const WindowFit& fit,
-                                                      const std::array<std::complex<double>, 3>& alphaAtSpin);
+  static std::array<std::complex<double>, 3> spinTone(
+      const WindowFit& fit, const std::array<std::complex<double>, 3>& alphaAtSpin);
   // Delay of an output behind the newest input sample whose window it needs: Nkern - 1 - firstKept,
   // plus the fit span's delay (KernelSet::fitSpanDelay() windows of Nshift samples).
   int latencySamples() const {
@@ -42,7 +43,9 @@ class Calibration {
   // Index of the window that keeps sample n, and the sample's position c in it.
   std::int64_t windowOf(std::int64_t n) const { return n / params().nshift; }
   // Start (segment index) of window k: k Nshift - firstKept (negative at a segment start).
-  std::int64_t windowStart(std::int64_t k) const { return k * params().nshift - params().firstKept(); }
+  std::int64_t windowStart(std::int64_t k) const {
+    return k * params().nshift - params().firstKept();
+  }
 
  private:
   std::shared_ptr<const KernelSet>

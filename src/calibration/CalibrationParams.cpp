@@ -40,13 +40,18 @@ std::string_view fitWindowKindName(FitWindowKind k) {
 
 std::string_view fitModelName(FitModel m) {
   switch (m) {
-    case FitModel::kSpinTone: return "spin_tone";
-    case FitModel::kMean: return "mean";
-    case FitModel::kNone: return "none";
+    case FitModel::kSpinTone:
+      return "spin_tone";
+    case FitModel::kMean:
+      return "mean";
+    case FitModel::kNone:
+      return "none";
   }
   return "unknown";
 }
-std::string_view fitWeightsName(FitWeights w) { return w == FitWeights::kWindow ? "window" : "uniform"; }
+std::string_view fitWeightsName(FitWeights w) {
+  return w == FitWeights::kWindow ? "window" : "uniform";
+}
 
 bool parseFitModel(std::string_view s, FitModel& out) {
   for (FitModel m : {FitModel::kSpinTone, FitModel::kMean, FitModel::kNone}) {
@@ -58,9 +63,12 @@ bool parseFitModel(std::string_view s, FitModel& out) {
   return false;
 }
 bool parseFitWeights(std::string_view s, FitWeights& out) {
-  if (s == "window") out = FitWeights::kWindow;
-  else if (s == "uniform") out = FitWeights::kUniform;
-  else return false;
+  if (s == "window")
+    out = FitWeights::kWindow;
+  else if (s == "uniform")
+    out = FitWeights::kUniform;
+  else
+    return false;
   return true;
 }
 
@@ -151,10 +159,12 @@ double CalibrationParams::fMaxFor(double sampleRateHz) const {
 // `Spec` idea); split, the fields' rules would be spread over helpers that each name one field.
 void CalibrationParams::validate(double fs, const std::string& prefix) const {
   if (nkern < 16 || nkern > (1 << 20))
-    throw core::ConfigError(prefix + ".nkern", "must be 16..1048576 (got " + std::to_string(nkern) + ")",
+    throw core::ConfigError(prefix + ".nkern",
+                            "must be 16..1048576 (got " + std::to_string(nkern) + ")",
                             "use 1024 for NBR or 4096 for HBR (paper Table 1)");
   if (nshift < 1 || nshift > nkern / 4)
-    throw core::ConfigError(prefix + ".nshift", "must be 1..Nkern/4 (got " + std::to_string(nshift) + ")",
+    throw core::ConfigError(prefix + ".nshift",
+                            "must be 1..Nkern/4 (got " + std::to_string(nshift) + ")",
                             "use 2 (paper Table 1)");
   window.validate();
   if (!(fCutHz > 0.0) || fCutHz >= fs / 2.0)
@@ -164,9 +174,11 @@ void CalibrationParams::validate(double fs, const std::string& prefix) const {
     throw core::ConfigError(prefix + ".f_max_hz", "must be 0 (Nyquist) or in (f_cut, Nyquist]",
                             "use 0 to keep everything up to Nyquist");
   if (minGainVPerNt < 0.0)
-    throw core::ConfigError(prefix + ".min_gain_v_per_nt", "must be >= 0", "use 0 (off) or 1e-6 (THEMIS)");
+    throw core::ConfigError(prefix + ".min_gain_v_per_nt", "must be >= 0",
+                            "use 0 (off) or 1e-6 (THEMIS)");
   if (fit == FitModel::kSpinTone && nkern < 8)
-    throw core::ConfigError(prefix + ".nkern", "too short for a spin fit", "use at least one spin period");
+    throw core::ConfigError(prefix + ".nkern", "too short for a spin fit",
+                            "use at least one spin period");
   if (kernelDesign == KernelDesign::kLeastSquares) {
     const LeastSquaresDesign& ls = leastSquares;
     const std::string f = prefix + ".least_squares.";
@@ -257,8 +269,9 @@ std::string CalibrationParams::describe() const {
   std::ostringstream s;
   s.precision(17);
   s << "nkern=" << nkern << ";nshift=" << nshift << ";window=" << windowKindName(window.kind)
-    << ";sigma=" << window.gaussianSigmaFraction << ";ramp=" << window.rampFraction << ";f_cut=" << fCutHz
-    << ";f_max=" << fMaxHz << ";fit=" << fitModelName(fit) << ";weights=" << fitWeightsName(fitWeights)
+    << ";sigma=" << window.gaussianSigmaFraction << ";ramp=" << window.rampFraction
+    << ";f_cut=" << fCutHz << ";f_max=" << fMaxHz << ";fit=" << fitModelName(fit)
+    << ";weights=" << fitWeightsName(fitWeights)
     << ";interp=" << (interpolation == Interpolation::kLogGainPhase ? "log" : "linear")
     << ";min_gain=" << minGainVPerNt;
   if (kernelDesign != KernelDesign::kWindowedInverse) {

@@ -117,15 +117,15 @@ bool parseFitModel(std::string_view s, FitModel& out);
 bool parseFitWeights(std::string_view s, FitWeights& out);
 
 struct CalibrationParams {
-  int nkern = 1024;                 // window / kernel length (samples)
-  int nshift = 2;                   // window advance = central points kept per window
-  WindowConfig window;              // weighting function w
-  double fCutHz = 0.1;              // |f| below this is zeroed (1/alpha undefined near 0)
-  double fMaxHz = 0.0;              // |f| above this is zeroed; 0 = Nyquist
+  int nkern = 1024;     // window / kernel length (samples)
+  int nshift = 2;       // window advance = central points kept per window
+  WindowConfig window;  // weighting function w
+  double fCutHz = 0.1;  // |f| below this is zeroed (1/alpha undefined near 0)
+  double fMaxHz = 0.0;  // |f| above this is zeroed; 0 = Nyquist
   FitModel fit = FitModel::kSpinTone;
   FitWeights fitWeights = FitWeights::kWindow;
   Interpolation interpolation = Interpolation::kLogGainPhase;  // how tables are read
-  double minGainVPerNt = 0.0;       // |alpha| below this is raised to it (THEMIS: 1e-6); 0 = off
+  double minGainVPerNt = 0.0;  // |alpha| below this is raised to it (THEMIS: 1e-6); 0 = off
   KernelDesign kernelDesign = KernelDesign::kWindowedInverse;
   LeastSquaresDesign leastSquares;                 // kernelDesign kLeastSquares only
   FitWindow fitWindow;                             // fitWeights kWindow only

@@ -156,7 +156,8 @@ std::string resolveWisdomPath(const std::string& configured) {
 WisdomFileStatus importWisdomFile(const std::string& path) {
   if (path.empty()) {
     WisdomFileStatus st;
-    st.message = "fftw wisdom: off (FFTW_ESTIMATE plans, fft.wisdom_file off, or no cache directory)";
+    st.message =
+        "fftw wisdom: off (FFTW_ESTIMATE plans, fft.wisdom_file off, or no cache directory)";
     return st;
   }
   std::string text;

@@ -71,8 +71,8 @@ std::vector<double> modelFrequencies(const InstrumentModelParams& p, double fMin
   return f;
 }
 
-TransferFunction modelTable(const InstrumentModelParams& p, const std::vector<double>& frequenciesHz,
-                            std::string source) {
+TransferFunction modelTable(const InstrumentModelParams& p,
+                            const std::vector<double>& frequenciesHz, std::string source) {
   std::vector<TransferFunctionNode> nodes;
   for (double f : frequenciesHz) {
     const cd a = instrumentResponse(p, f);

@@ -43,7 +43,7 @@ std::vector<double> modelFrequencies(const InstrumentModelParams& p, double fMin
                                      double tolerance = 2e-4);
 
 // A table of the model at the given frequencies.
-TransferFunction modelTable(const InstrumentModelParams& p, const std::vector<double>& frequenciesHz,
-                            std::string source);
+TransferFunction modelTable(const InstrumentModelParams& p,
+                            const std::vector<double>& frequenciesHz, std::string source);
 
 }  // namespace staff::calibration

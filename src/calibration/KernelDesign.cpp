@@ -22,10 +22,12 @@
 
 namespace staff::calibration {
 
-std::complex<double> effectiveAlpha(const TransferFunction& tf, const CalibrationParams& params, double f) {
+std::complex<double> effectiveAlpha(const TransferFunction& tf, const CalibrationParams& params,
+                                    double f) {
   std::complex<double> a = tf.evaluate(f, params.interpolation);
   if (params.minGainVPerNt > 0.0 && std::abs(a) < params.minGainVPerNt) {
-    a = std::abs(a) > 0.0 ? a * (params.minGainVPerNt / std::abs(a)) : std::complex<double>(params.minGainVPerNt);
+    a = std::abs(a) > 0.0 ? a * (params.minGainVPerNt / std::abs(a))
+                          : std::complex<double>(params.minGainVPerNt);
   }
   return a;
 }
@@ -127,7 +129,8 @@ KernelSet designWith(const CalibrationParams& params, double fs,
     ck.inverseResponse.assign(static_cast<std::size_t>(n / 2 + 1), 0.0);
     for (int b = 0; b <= n / 2; ++b) {
       const double f = b * fs / n;
-      if (f >= params.fCutHz && f <= fMax) ck.inverseResponse[b] = 1.0 / effectiveAlpha(*tfs[comp], params, f);
+      if (f >= params.fCutHz && f <= fMax)
+        ck.inverseResponse[b] = 1.0 / effectiveAlpha(*tfs[comp], params, f);
     }
     if (n % 2 == 0) ck.inverseResponse[n / 2] = ck.inverseResponse[n / 2].real();
     ck.inverseResponse[0] = ck.inverseResponse[0].real();

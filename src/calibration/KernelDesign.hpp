@@ -20,7 +20,8 @@ namespace staff::calibration {
 
 // alpha(f) as the calibration uses it: the table read with params.interpolation, |alpha| raised to
 // params.minGainVPerNt when that is set (phase kept).
-std::complex<double> effectiveAlpha(const TransferFunction& tf, const CalibrationParams& params, double f);
+std::complex<double> effectiveAlpha(const TransferFunction& tf, const CalibrationParams& params,
+                                    double f);
 
 struct ComponentKernel {
   // H_n = 1/alpha(f_n) for f_cut <= f_n <= f_max, else 0; n = 0..N/2, f_n = n fs / N; the Nyquist

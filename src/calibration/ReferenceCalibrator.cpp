@@ -17,7 +17,8 @@ ReferenceCalibrator::ReferenceCalibrator(const Calibration& calibration) : cal_(
 // is tested against, and it reads as the paper's steps in order (window, spin fit, FFT, 1/alpha or
 // the designed kernels by direct convolution, inverse, keep the centre, flags) on one page; split
 // into helpers it would no longer be checkable against Sect. 6.3.2 and 6.4.1 at a glance.
-std::vector<CalOutputSample> ReferenceCalibrator::calibrate(std::span<const CalInputSample> seg) const {
+std::vector<CalOutputSample> ReferenceCalibrator::calibrate(
+    std::span<const CalInputSample> seg) const {
   const CalibrationParams& p = cal_.params();
   const KernelSet& ks = cal_.kernels();
   const int n = p.nkern;

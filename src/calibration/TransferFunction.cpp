@@ -46,7 +46,8 @@ cd fromGainPhase(double gain, double phaseDeg) {
   return std::polar(gain, phaseDeg * std::numbers::pi / 180.0);
 }
 
-std::vector<TransferFunctionNode> nodesFrom(const std::vector<double>& f, const std::vector<cd>& a) {
+std::vector<TransferFunctionNode> nodesFrom(const std::vector<double>& f,
+                                            const std::vector<cd>& a) {
   std::vector<TransferFunctionNode> out;
   out.reserve(f.size());
   for (std::size_t i = 0; i < f.size(); ++i) {
@@ -60,8 +61,9 @@ std::vector<TransferFunctionNode> nodesFrom(const std::vector<double>& f, const 
 TransferFunction::TransferFunction(std::vector<TransferFunctionNode> nodes, std::string source)
     : nodes_(std::move(nodes)), source_(std::move(source)) {
   if (nodes_.size() < 2)
-    throw core::ConfigError(source_, "a transfer function table needs at least two rows",
-                            "give frequency_hz,gain_v_per_nt,phase_deg rows covering f_cut to Nyquist");
+    throw core::ConfigError(
+        source_, "a transfer function table needs at least two rows",
+        "give frequency_hz,gain_v_per_nt,phase_deg rows covering f_cut to Nyquist");
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
     const auto& n = nodes_[i];
     if (!(n.frequencyHz > 0.0) || !(n.gainVPerNt > 0.0) || !std::isfinite(n.phaseDeg))
@@ -70,7 +72,8 @@ TransferFunction::TransferFunction(std::vector<TransferFunctionNode> nodes, std:
                               "correct the row or remove it");
     if (i > 0 && !(n.frequencyHz > nodes_[i - 1].frequencyHz))
       throw core::ConfigError(source_ + " row " + std::to_string(i + 1),
-                              "frequencies must be strictly ascending", "sort the rows by frequency_hz");
+                              "frequencies must be strictly ascending",
+                              "sort the rows by frequency_hz");
   }
   // Unwrap: consecutive phases never differ by more than 180 degrees.
   for (std::size_t i = 1; i < nodes_.size(); ++i) {
@@ -96,7 +99,8 @@ TransferFunction TransferFunction::load(const std::string& path) {
     if (t.empty() || t[0] == '#') continue;
     if (!header) {
       if (t != "frequency_hz,gain_v_per_nt,phase_deg")
-        throw core::ConfigError(path + ":" + std::to_string(lineNo), "unexpected header '" + t + "'",
+        throw core::ConfigError(path + ":" + std::to_string(lineNo),
+                                "unexpected header '" + t + "'",
                                 "the first line must be frequency_hz,gain_v_per_nt,phase_deg");
       header = true;
       continue;
@@ -119,17 +123,21 @@ TransferFunction TransferFunction::load(const std::string& path) {
     nodes.push_back(n);
   }
   if (!header)
-    throw core::ConfigError(path, "no header line", "start the file with frequency_hz,gain_v_per_nt,phase_deg");
+    throw core::ConfigError(path, "no header line",
+                            "start the file with frequency_hz,gain_v_per_nt,phase_deg");
   return TransferFunction(std::move(nodes), path);
 }
 
-void TransferFunction::save(const std::string& path, const std::vector<std::string>& comments) const {
+void TransferFunction::save(const std::string& path,
+                            const std::vector<std::string>& comments) const {
   std::ofstream out(path);
-  if (!out) throw core::ConfigError(path, "cannot write the transfer function file", "check the directory");
+  if (!out)
+    throw core::ConfigError(path, "cannot write the transfer function file", "check the directory");
   for (const auto& c : comments) out << "# " << c << '\n';
   out << "frequency_hz,gain_v_per_nt,phase_deg\n";
   out.precision(17);
-  for (const auto& n : nodes_) out << n.frequencyHz << ',' << n.gainVPerNt << ',' << n.phaseDeg << '\n';
+  for (const auto& n : nodes_)
+    out << n.frequencyHz << ',' << n.gainVPerNt << ',' << n.phaseDeg << '\n';
 }
 
 std::complex<double> TransferFunction::evaluate(double frequencyHz, Interpolation mode) const {
@@ -141,8 +149,9 @@ std::complex<double> TransferFunction::evaluate(double frequencyHz, Interpolatio
   } else if (f >= nodes_.back().frequencyHz) {
     value = fromGainPhase(nodes_.back().gainVPerNt, nodes_.back().phaseDeg);
   } else {
-    auto it = std::upper_bound(nodes_.begin(), nodes_.end(), f,
-                               [](double x, const TransferFunctionNode& n) { return x < n.frequencyHz; });
+    auto it =
+        std::upper_bound(nodes_.begin(), nodes_.end(), f,
+                         [](double x, const TransferFunctionNode& n) { return x < n.frequencyHz; });
     const auto& hi = *it;
     const auto& lo = *(it - 1);
     if (f == lo.frequencyHz) {
@@ -150,12 +159,14 @@ std::complex<double> TransferFunction::evaluate(double frequencyHz, Interpolatio
     } else if (mode == Interpolation::kLogGainPhase) {
       const double t = (std::log10(f) - std::log10(lo.frequencyHz)) /
                        (std::log10(hi.frequencyHz) - std::log10(lo.frequencyHz));
-      const double lnGain = std::log(lo.gainVPerNt) + t * (std::log(hi.gainVPerNt) - std::log(lo.gainVPerNt));
+      const double lnGain =
+          std::log(lo.gainVPerNt) + t * (std::log(hi.gainVPerNt) - std::log(lo.gainVPerNt));
       const double phase = lo.phaseDeg + t * (hi.phaseDeg - lo.phaseDeg);
       value = fromGainPhase(std::exp(lnGain), phase);
     } else {
       const double t = (f - lo.frequencyHz) / (hi.frequencyHz - lo.frequencyHz);
-      value = fromGainPhase(lo.gainVPerNt, lo.phaseDeg) * (1.0 - t) + fromGainPhase(hi.gainVPerNt, hi.phaseDeg) * t;
+      value = fromGainPhase(lo.gainVPerNt, lo.phaseDeg) * (1.0 - t) +
+              fromGainPhase(hi.gainVPerNt, hi.phaseDeg) * t;
     }
   }
   return frequencyHz < 0 ? std::conj(value) : value;
@@ -166,8 +177,8 @@ void TransferFunction::requireCoverage(double fMinHz, double fMaxHz) const {
   const double lo = nodes_.front().frequencyHz, hi = nodes_.back().frequencyHz;
   if (lo > fMinHz * (1 + 1e-9) || hi < fMaxHz * (1 - 1e-9)) {
     std::ostringstream what;
-    what << "table covers " << lo << " to " << hi << " Hz but the calibration needs " << fMinHz << " to "
-         << fMaxHz << " Hz (f_cut to Nyquist)";
+    what << "table covers " << lo << " to " << hi << " Hz but the calibration needs " << fMinHz
+         << " to " << fMaxHz << " Hz (f_cut to Nyquist)";
     throw core::ConfigError(source_, what.str(),
                             "extend the table to the missing range, or raise f_cut / lower f_max");
   }
@@ -223,12 +234,14 @@ TransferFunction smoothAround(const TransferFunction& tf, const std::vector<doub
         last = i;
       }
     }
-    if (first == nodes.size() || first == 0 || last + 1 >= nodes.size()) continue;  // nothing to bridge
+    if (first == nodes.size() || first == 0 || last + 1 >= nodes.size())
+      continue;  // nothing to bridge
     const auto lo = nodes[first - 1], hi = nodes[last + 1];
     for (std::size_t i = first; i <= last; ++i) {
       const double t = (std::log10(nodes[i].frequencyHz) - std::log10(lo.frequencyHz)) /
                        (std::log10(hi.frequencyHz) - std::log10(lo.frequencyHz));
-      nodes[i].gainVPerNt = std::exp(std::log(lo.gainVPerNt) + t * (std::log(hi.gainVPerNt) - std::log(lo.gainVPerNt)));
+      nodes[i].gainVPerNt = std::exp(std::log(lo.gainVPerNt) +
+                                     t * (std::log(hi.gainVPerNt) - std::log(lo.gainVPerNt)));
       nodes[i].phaseDeg = lo.phaseDeg + t * (hi.phaseDeg - lo.phaseDeg);
     }
   }

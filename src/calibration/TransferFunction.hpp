@@ -18,8 +18,8 @@ enum class Interpolation {
 
 struct TransferFunctionNode {
   double frequencyHz = 0.0;
-  double gainVPerNt = 0.0;    // |alpha|, > 0
-  double phaseDeg = 0.0;      // arg alpha, unwrapped (no jumps above 180 deg between nodes)
+  double gainVPerNt = 0.0;  // |alpha|, > 0
+  double phaseDeg = 0.0;    // arg alpha, unwrapped (no jumps above 180 deg between nodes)
 };
 
 // A table of alpha(f) at ascending frequencies. alpha(-f) = conj(alpha(f)).
@@ -36,7 +36,8 @@ class TransferFunction {
   // Writes the same format, with optional comment lines first.
   void save(const std::string& path, const std::vector<std::string>& comments = {}) const;
 
-  std::complex<double> evaluate(double frequencyHz, Interpolation mode = Interpolation::kLogGainPhase) const;
+  std::complex<double> evaluate(double frequencyHz,
+                                Interpolation mode = Interpolation::kLogGainPhase) const;
 
   // Throws core::ConfigError naming the source and the missing range unless the table covers
   // [fMinHz, fMaxHz].

@@ -35,16 +35,19 @@ void TransferFunctionConfig::validate() const {
     throw core::ConfigError("transfer_functions.directory", "is empty",
                             "name the directory holding sc{N}_{nbr|hbr}_{x|y|z}.csv");
   if (!(powerLineHalfWidthHz > 0.0))
-    throw core::ConfigError("transfer_functions.power_line_half_width_hz", "must be > 0", "use 2 (Hz)");
+    throw core::ConfigError("transfer_functions.power_line_half_width_hz", "must be > 0",
+                            "use 2 (Hz)");
   for (double f : powerLineHz) {
     if (!(f > 0.0))
-      throw core::ConfigError("transfer_functions.power_line_hz", "frequencies must be > 0", "e.g. 50 and 150");
+      throw core::ConfigError("transfer_functions.power_line_hz", "frequencies must be > 0",
+                              "e.g. 50 and 150");
   }
 }
 
 std::string tableFileName(int spacecraft, core::BitRate rate, int axis) {
   static constexpr const char* kAxis[3] = {"x", "y", "z"};
-  return "sc" + std::to_string(spacecraft) + "_" + std::string(core::bitRateName(rate)) + "_" + kAxis[axis] + ".csv";
+  return "sc" + std::to_string(spacecraft) + "_" + std::string(core::bitRateName(rate)) + "_" +
+         kAxis[axis] + ".csv";
 }
 
 TransferFunctionSet TransferFunctionSet::load(const TransferFunctionConfig& config,
@@ -52,8 +55,10 @@ TransferFunctionSet TransferFunctionSet::load(const TransferFunctionConfig& conf
   config.validate();
   TransferFunctionSet set;
   auto read = [&](int sc, core::BitRate rate, int axis) {
-    TransferFunction tf = TransferFunction::load(config.directory + "/" + tableFileName(sc, rate, axis));
-    if (!config.powerLineHz.empty()) tf = smoothAround(tf, config.powerLineHz, config.powerLineHalfWidthHz);
+    TransferFunction tf =
+        TransferFunction::load(config.directory + "/" + tableFileName(sc, rate, axis));
+    if (!config.powerLineHz.empty())
+      tf = smoothAround(tf, config.powerLineHz, config.powerLineHalfWidthHz);
     if (config.ftCorr && sc != 1) tf = applyFtCorr(tf, config.ftCorrMode);
     return tf;
   };
@@ -87,11 +92,13 @@ TransferFunctionSet TransferFunctionSet::load(const TransferFunctionConfig& conf
   return set;
 }
 
-const std::array<TransferFunction, 3>& TransferFunctionSet::get(int spacecraft, core::BitRate rate) const {
+const std::array<TransferFunction, 3>& TransferFunctionSet::get(int spacecraft,
+                                                                core::BitRate rate) const {
   auto it = tables_.find({spacecraft, static_cast<int>(rate)});
   if (it == tables_.end())
-    throw core::ConfigError("transfer_functions", "no tables loaded for SC" + std::to_string(spacecraft) + " " +
-                                                      std::string(core::bitRateName(rate)),
+    throw core::ConfigError("transfer_functions",
+                            "no tables loaded for SC" + std::to_string(spacecraft) + " " +
+                                std::string(core::bitRateName(rate)),
                             "add the spacecraft to the configuration");
   return it->second;
 }

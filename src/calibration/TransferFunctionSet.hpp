@@ -35,7 +35,8 @@ class TransferFunctionSet {
  public:
   // Loads the tables of the given spacecraft (both rates), applying the configured corrections.
   // Throws core::ConfigError naming the file for a missing or malformed table.
-  static TransferFunctionSet load(const TransferFunctionConfig& config, const std::vector<int>& spacecraft);
+  static TransferFunctionSet load(const TransferFunctionConfig& config,
+                                  const std::vector<int>& spacecraft);
 
   const std::array<TransferFunction, 3>& get(int spacecraft, core::BitRate rate) const;
   bool has(int spacecraft, core::BitRate rate) const;

@@ -9,7 +9,10 @@
 namespace staff::calibration {
 
 WelchPsd::WelchPsd(int nfft, double sampleRateHz)
-    : nfft_(nfft), fs_(sampleRateHz), fft_(nfft), in_(static_cast<std::size_t>(nfft)),
+    : nfft_(nfft),
+      fs_(sampleRateHz),
+      fft_(nfft),
+      in_(static_cast<std::size_t>(nfft)),
       out_(static_cast<std::size_t>(nfft / 2 + 1)) {
   STAFF_ASSERT(nfft >= 16 && nfft % 2 == 0, "Welch segment length: even, >= 16");
   window_.resize(static_cast<std::size_t>(nfft));

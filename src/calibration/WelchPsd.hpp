@@ -43,11 +43,11 @@ class WelchPsd {
   double windowPower_ = 0.0;                   // sum of w^2
   std::array<std::vector<double>, 3> buffer_;  // the current segment, filled to fill_
   int fill_ = 0;
-  bool bad_ = false;                           // the current segment holds a non-finite sample
-  std::array<std::vector<double>, 3> sum_;     // sum over segments of |X_k|^2, nfft/2 + 1
+  bool bad_ = false;                        // the current segment holds a non-finite sample
+  std::array<std::vector<double>, 3> sum_;  // sum over segments of |X_k|^2, nfft/2 + 1
   int segments_ = 0;
-  AlignedBuffer<double> in_;                   // FFT input
-  AlignedBuffer<std::complex<double>> out_;    // FFT output
+  AlignedBuffer<double> in_;                 // FFT input
+  AlignedBuffer<std::complex<double>> out_;  // FFT output
 };
 
 }  // namespace staff::calibration

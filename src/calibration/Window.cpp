@@ -11,11 +11,16 @@ namespace staff::calibration {
 
 std::string_view windowKindName(WindowKind k) {
   switch (k) {
-    case WindowKind::kGaussian: return "gaussian";
-    case WindowKind::kTrapezoid: return "trapezoid";
-    case WindowKind::kRoundedTrapezoid: return "rounded_trapezoid";
-    case WindowKind::kHann: return "hann";
-    case WindowKind::kHamming: return "hamming";
+    case WindowKind::kGaussian:
+      return "gaussian";
+    case WindowKind::kTrapezoid:
+      return "trapezoid";
+    case WindowKind::kRoundedTrapezoid:
+      return "rounded_trapezoid";
+    case WindowKind::kHann:
+      return "hann";
+    case WindowKind::kHamming:
+      return "hamming";
   }
   return "unknown";
 }

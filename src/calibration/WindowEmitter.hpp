@@ -59,7 +59,7 @@ class WindowEmitter {
   // when neither is on (caa, themis).
   std::unique_ptr<SpinToneTracker> tracker_;
   std::vector<std::complex<double>>
-      toneTerms_;  // the tracker's output terms of the window emitted, 3 Nshift
+      toneTerms_;                  // the tracker's output terms of the window emitted, 3 Nshift
   std::unique_ptr<SpanFit> span_;  // the fit span's windows (null without one)
   // With a span and its change threshold: the tracking of the windows' own fits, and its terms.
   std::unique_ptr<SpinToneTracker> ownTracker_;

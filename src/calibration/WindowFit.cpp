@@ -32,7 +32,8 @@ void meanFit(const WindowSums& s, FitModel model, WindowFit& fit) {
 // condition number 1 / (|G|_1 |G^-1|_1) is not above kMinRcond.
 bool solveSpd3(const Eigen::Matrix3d& g, const std::array<Eigen::Vector3d, 3>& q,
                std::array<Eigen::Vector3d, 3>& theta) {
-  const double a00 = g(0, 0), a10 = g(1, 0), a20 = g(2, 0), a11 = g(1, 1), a21 = g(2, 1), a22 = g(2, 2);
+  const double a00 = g(0, 0), a10 = g(1, 0), a20 = g(2, 0), a11 = g(1, 1), a21 = g(2, 1),
+               a22 = g(2, 2);
   if (!(a00 > 0.0) || !std::isfinite(a00)) return false;
   // Divisions are done once, as the reciprocals i00, i11, i22 of the diagonal of L, and the
   // substitutions multiply by them (perf: the 18 divisions of the substitutions were most of this
@@ -46,7 +47,8 @@ bool solveSpd3(const Eigen::Matrix3d& g, const std::array<Eigen::Vector3d, 3>& q
   const double l22 = std::sqrt(d2), i22 = 1.0 / l22;
   // L^-1 (lower), then G^-1 = L^-T L^-1 for the condition number.
   const double i10 = -l10 * i00 * i11, i21 = -l21 * i11 * i22, i20 = -(l20 * i00 + l21 * i10) * i22;
-  const double b00 = i00 * i00 + i10 * i10 + i20 * i20, b11 = i11 * i11 + i21 * i21, b22 = i22 * i22;
+  const double b00 = i00 * i00 + i10 * i10 + i20 * i20, b11 = i11 * i11 + i21 * i21,
+               b22 = i22 * i22;
   const double b10 = i10 * i11 + i20 * i21, b20 = i20 * i22, b21 = i21 * i22;
   const double normInv = std::max({std::abs(b00) + std::abs(b10) + std::abs(b20),
                                    std::abs(b10) + std::abs(b11) + std::abs(b21),

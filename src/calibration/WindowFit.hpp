@@ -17,8 +17,8 @@ struct WindowSums {
   Eigen::Matrix3d gram = Eigen::Matrix3d::Zero();
   std::array<Eigen::Vector3d, 3> moments{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
                                          Eigen::Vector3d::Zero()};
-  std::int64_t validCount = 0;   // samples with m = 1
-  std::int64_t phaseCount = 0;   // of those, samples with a known fit phase
+  std::int64_t validCount = 0;  // samples with m = 1
+  std::int64_t phaseCount = 0;  // of those, samples with a known fit phase
 };
 
 struct WindowFit {
@@ -38,12 +38,14 @@ struct WindowFit {
 // test uses the exact 1-norm reciprocal condition number from the explicit inverse. Once per
 // window in both calibrators; perf/callgrind showed Eigen's general LDLT + rcond estimate + three
 // solves at about 40 % of the CAA HBR streaming deconvolver (docs/performance.md).
-WindowFit solveWindowFit(const WindowSums& sums, FitModel model, double periodS, double sampleRateHz);
+WindowFit solveWindowFit(const WindowSums& sums, FitModel model, double periodS,
+                         double sampleRateHz);
 
 // The same rules with Eigen's pivoted LDLT and its rcond() estimate: the slow, obviously correct
 // reference of solveWindowFit (tests/calibration/WindowFit_test.cpp, the spin-fit benchmark). The
 // estimate bounds the true reciprocal condition number from above, so a matrix within a small
 // factor of the 1e-10 limit may be accepted here and rejected by solveWindowFit.
-WindowFit solveWindowFitLdlt(const WindowSums& sums, FitModel model, double periodS, double sampleRateHz);
+WindowFit solveWindowFitLdlt(const WindowSums& sums, FitModel model, double periodS,
+                             double sampleRateHz);
 
 }  // namespace staff::calibration

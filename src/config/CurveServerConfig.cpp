@@ -42,12 +42,15 @@ void readKeys(const std::string& path, bool single, std::vector<CurveKey>& out) 
     if (t.empty() || t[0] == '#') continue;
     CurveKey k;
     if (!parseZ85Key(t, k))
-      throw std::runtime_error(path + ":" + std::to_string(n) + ": not a CURVE key (40 Z85 characters, as written by " +
+      throw std::runtime_error(path + ":" + std::to_string(n) +
+                               ": not a CURVE key (40 Z85 characters, as written by " +
                                "`staff keygen`)");
     out.push_back(k);
     if (single) return;
   }
-  if (single) throw std::runtime_error(path + ": no key in the file (write the 40-character Z85 key on one line)");
+  if (single)
+    throw std::runtime_error(path +
+                             ": no key in the file (write the 40-character Z85 key on one line)");
 }
 
 }  // namespace
@@ -109,8 +112,10 @@ std::vector<CurveKey> readAllowList(const std::string& path) {
 
 void checkSecretKeyPermissions(const std::string& path) {
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0) throw std::runtime_error(path + ": cannot stat the secret key file");
-  if (!S_ISREG(st.st_mode)) throw std::runtime_error(path + ": the secret key is not a regular file");
+  if (::stat(path.c_str(), &st) != 0)
+    throw std::runtime_error(path + ": cannot stat the secret key file");
+  if (!S_ISREG(st.st_mode))
+    throw std::runtime_error(path + ": the secret key is not a regular file");
   if ((st.st_mode & 077) != 0) {
     char mode[8];
     std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
@@ -121,10 +126,12 @@ void checkSecretKeyPermissions(const std::string& path) {
 
 void CurveServerConfig::load(const std::string& field) {
   if (secretKeyFile.empty())
-    throw core::ConfigError(field + ".secret_key_file", "is missing",
-                            "give the server's Z85 secret key file (staff keygen --out NAME writes NAME.secret)");
+    throw core::ConfigError(
+        field + ".secret_key_file", "is missing",
+        "give the server's Z85 secret key file (staff keygen --out NAME writes NAME.secret)");
   if (allowedClients.empty())
-    throw core::ConfigError(field + ".allowed_clients", "is missing: CURVE without an allow-list admits anyone",
+    throw core::ConfigError(field + ".allowed_clients",
+                            "is missing: CURVE without an allow-list admits anyone",
                             "give a file or directory of the clients' Z85 public keys (NAME.pub)");
   try {
     checkSecretKeyPermissions(secretKeyFile);
@@ -135,12 +142,14 @@ void CurveServerConfig::load(const std::string& field) {
   try {
     secretKey = readKeyFile(secretKeyFile);
   } catch (const std::exception& e) {
-    throw core::ConfigError(field + ".secret_key_file", e.what(), "write the key with `staff keygen`");
+    throw core::ConfigError(field + ".secret_key_file", e.what(),
+                            "write the key with `staff keygen`");
   }
   try {
     allowed = readAllowList(allowedClients);
   } catch (const std::exception& e) {
-    throw core::ConfigError(field + ".allowed_clients", e.what(), "one Z85 public key a line, '#' for comments");
+    throw core::ConfigError(field + ".allowed_clients", e.what(),
+                            "one Z85 public key a line, '#' for comments");
   }
   if (allowed.empty())
     throw core::ConfigError(

@@ -8,8 +8,8 @@
 #include <string>
 #include <utility>
 
-#include "pipeline/SpacecraftPipeline.hpp"
 #include "config/DaemonConfig.hpp"
+#include "pipeline/SpacecraftPipeline.hpp"
 
 namespace staff::transport {
 

@@ -14,9 +14,9 @@
 #include <sstream>
 
 #include "calibration/Fft.hpp"
-#include "core/Error.hpp"
 #include "config/CalibrationOverrides.hpp"
 #include "config/TextFormatLocation.hpp"
+#include "core/Error.hpp"
 
 namespace staff::transport {
 namespace {
@@ -41,11 +41,12 @@ struct Collector : pb::io::ErrorCollector {
 // Where a (nested) field was written, for error messages.
 class Locator {
  public:
-  Locator(std::string file, const pb::TextFormat::ParseInfoTree* tree) : file_(std::move(file)), tree_(tree) {}
+  Locator(std::string file, const pb::TextFormat::ParseInfoTree* tree)
+      : file_(std::move(file)), tree_(tree) {}
 
   // path: field names from the root, each with an index for repeated fields (-1 otherwise).
-  [[noreturn]] void fail(const std::vector<std::pair<std::string, int>>& path, const std::string& problem,
-                         const std::string& fix) const {
+  [[noreturn]] void fail(const std::vector<std::pair<std::string, int>>& path,
+                         const std::string& problem, const std::string& fix) const {
     const auto [line, column] = textFormatLocation(StaffdConfig::descriptor(), tree_, path);
     throw ConfigFileError(file_, line, column, dotted(path) + ": " + problem, fix);
   }
@@ -65,7 +66,8 @@ class Locator {
         std::stringstream rest(field.substr(prefix.size()));
         for (std::string part; std::getline(rest, part, '.');) path.emplace_back(part, -1);
       } else {
-        path.emplace_back(field.substr(field.rfind('.') == std::string::npos ? 0 : field.rfind('.') + 1), -1);
+        path.emplace_back(
+            field.substr(field.rfind('.') == std::string::npos ? 0 : field.rfind('.') + 1), -1);
       }
       fail(path, e.problem() + " [" + field + "]", e.fix());
     }
@@ -89,11 +91,13 @@ class Locator {
 Eigen::Matrix3d matrixOf(const v1::Matrix3& m, const Eigen::Matrix3d& fallback, const Locator& loc,
                          const std::vector<std::pair<std::string, int>>& path) {
   if (m.m_size() == 0) return fallback;
-  if (m.m_size() != 9) loc.fail(path, "needs 9 values (row-major 3x3), got " + std::to_string(m.m_size()),
-                                "write m: [a, b, c, d, e, f, g, h, i]");
+  if (m.m_size() != 9)
+    loc.fail(path, "needs 9 values (row-major 3x3), got " + std::to_string(m.m_size()),
+             "write m: [a, b, c, d, e, f, g, h, i]");
   Eigen::Matrix3d r;
   for (int i = 0; i < 9; ++i) {
-    if (!std::isfinite(m.m(i))) loc.fail(path, "has a value that is not a finite number", "write finite numbers");
+    if (!std::isfinite(m.m(i)))
+      loc.fail(path, "has a value that is not a finite number", "write finite numbers");
     r(i / 3, i % 3) = m.m(i);
   }
   return r;
@@ -594,8 +598,9 @@ std::string printable(const std::string& s) {
 
 ConfigFileError::ConfigFileError(std::string file, int line, int column, const std::string& problem,
                                  const std::string& fix)
-    : std::runtime_error(printable(file + (line > 0 ? ":" + std::to_string(line) + ":" + std::to_string(column) : "") +
-                                   ": " + problem + " (fix: " + fix + ")")),
+    : std::runtime_error(printable(
+          file + (line > 0 ? ":" + std::to_string(line) + ":" + std::to_string(column) : "") +
+          ": " + problem + " (fix: " + fix + ")")),
       line_(line) {}
 
 std::vector<int> DaemonConfig::spacecraftIds() const {
@@ -612,10 +617,13 @@ DaemonConfig loadDaemonConfig(const std::string& path, const std::string& preset
     throw ConfigFileError(path, 0, 0, "--config: is a directory, not a configuration file",
                           "give the text-format configuration file, e.g. config/staffd.textproto");
   if (kind == std::filesystem::file_type::character || kind == std::filesystem::file_type::block)
-    throw ConfigFileError(path, 0, 0, "--config: is a device (such as /dev/null), not a configuration file",
+    throw ConfigFileError(path, 0, 0,
+                          "--config: is a device (such as /dev/null), not a configuration file",
                           "give the text-format configuration file, e.g. config/staffd.textproto");
   std::ifstream in(path);
-  if (!in) throw ConfigFileError(path, 0, 0, "cannot read the configuration file", "check the path given to --config");
+  if (!in)
+    throw ConfigFileError(path, 0, 0, "cannot read the configuration file",
+                          "check the path given to --config");
   std::stringstream ss;
   ss << in.rdbuf();
   StaffdConfig proto;
@@ -627,8 +635,9 @@ DaemonConfig loadDaemonConfig(const std::string& path, const std::string& preset
   parser.WriteLocationsTo(&tree);
   if (!parser.ParseFromString(ss.str(), &proto)) {
     const std::string msg = errors.errors.empty() ? "cannot parse" : errors.errors.front();
-    throw ConfigFileError(path, errors.firstLine, errors.firstColumn, msg,
-                          "see proto/staff/v1/config.proto for the fields and docs/operations.md for examples");
+    throw ConfigFileError(
+        path, errors.firstLine, errors.firstColumn, msg,
+        "see proto/staff/v1/config.proto for the fields and docs/operations.md for examples");
   }
   const std::string base = std::filesystem::path(path).parent_path().string();
   return build(proto, path, base.empty() ? "." : base, &tree, presetOverride);

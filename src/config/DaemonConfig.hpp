@@ -9,23 +9,24 @@
 
 #include "calibration/CalibrationParams.hpp"
 #include "calibration/TransferFunctionSet.hpp"
-#include "pipeline/SpacecraftPipeline.hpp"
-#include "staff/v1/config.pb.h"
-#include "telemetry/ApidMap.hpp"
-#include "telemetry/StreamTracker.hpp"
 #include "config/ControlConfig.hpp"
 #include "config/JournalConfig.hpp"
 #include "config/MetricsConfig.hpp"
 #include "config/MonitorsConfig.hpp"
 #include "config/PublisherConfig.hpp"
 #include "config/ZmqSourceConfig.hpp"
+#include "pipeline/SpacecraftPipeline.hpp"
+#include "staff/v1/config.pb.h"
+#include "telemetry/ApidMap.hpp"
+#include "telemetry/StreamTracker.hpp"
 
 namespace staff::transport {
 
 // A configuration file that cannot be used: "FILE:LINE:COLUMN: problem (fix: ...)".
 class ConfigFileError : public std::runtime_error {
  public:
-  ConfigFileError(std::string file, int line, int column, const std::string& problem, const std::string& fix);
+  ConfigFileError(std::string file, int line, int column, const std::string& problem,
+                  const std::string& fix);
   int line() const { return line_; }  // 1-based; 0 when unknown
 
  private:
@@ -50,7 +51,7 @@ enum class LogLevel { kDebug, kInfo, kWarning, kError };
 inline constexpr double kIdleFlushAfterHoldS = 3.0;
 
 struct DaemonConfig {
-  std::string path;                               // the file read
+  std::string path;  // the file read
   std::vector<ZmqSourceConfig> inputs;
   telemetry::ApidMap apidMap;
   telemetry::TrackerConfig tracker;
@@ -60,7 +61,7 @@ struct DaemonConfig {
   double idleFlushS = 5.0;
   calibration::TransferFunctionConfig transferFunctions;
   std::string preset = "caa";
-  calibration::CalibrationParams nbr;             // preset + overrides
+  calibration::CalibrationParams nbr;  // preset + overrides
   calibration::CalibrationParams hbr;
   double gseHighPassHz = 0.0;
   std::vector<pipeline::PipelineConfig> spacecraft;
@@ -76,13 +77,13 @@ struct DaemonConfig {
   int queuePacketsPerSpacecraft = 4096;
   std::uint64_t queueBytesPerSpacecraft = 8ull << 20;  // decode -> calibration, decoded octets
   std::uint64_t ingestQueueBytes = 16ull << 20;        // input -> decode, raw octets
-  JournalConfig journal;                          // directory empty: no journal
-  ControlConfig control;                          // endpoint empty: no control socket
+  JournalConfig journal;                               // directory empty: no journal
+  ControlConfig control;                               // endpoint empty: no control socket
   // fft.wisdom_file resolved: a path, or empty (off, and always with fft.effort ESTIMATE: wisdom
   // would replace the estimated plans by measured ones).
   std::string fftWisdomFile;
-  MonitorsConfig monitors;                        // the science monitors (docs/science-monitors.md)
-  staff::v1::StaffdConfig effective;              // the proto with every default filled in
+  MonitorsConfig monitors;            // the science monitors (docs/science-monitors.md)
+  staff::v1::StaffdConfig effective;  // the proto with every default filled in
 
   // The spacecraft ids configured.
   std::vector<int> spacecraftIds() const;

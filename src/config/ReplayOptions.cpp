@@ -11,11 +11,13 @@ namespace staff::transport {
 
 void ReplayOptions::validate() const {
   if (!(speed > 0.0))
-    throw core::ConfigError("--speed", "must be positive", "give a factor such as 1, 10, 0.5, or max");
+    throw core::ConfigError("--speed", "must be positive",
+                            "give a factor such as 1, 10, 0.5, or max");
   if (start && stop && *stop <= *start)
     throw core::ConfigError("--stop", "is not after --start", "give a --stop later than --start");
   if (!(maxGapS >= 0.0) || !std::isfinite(maxGapS))
-    throw core::ConfigError("--max-gap", "must be a non-negative number of seconds", "use 0 to keep gaps");
+    throw core::ConfigError("--max-gap", "must be a non-negative number of seconds",
+                            "use 0 to keep gaps");
   if (progressInterval.count() < 0)
     throw core::ConfigError("progress interval", "must be >= 0", "use 0 for every packet");
 }

@@ -1,4 +1,5 @@
-// Options of a paced file replay (`staff replay`, `staffd --replay`) and their command-line parsing.
+// Options of a paced file replay (`staff replay`, `staffd --replay`) and their command-line
+// parsing.
 #pragma once
 
 #include <chrono>
@@ -16,13 +17,14 @@ enum class LoopMode : std::uint8_t { kOnce, kLoop };
 inline constexpr double kMaxSpeed = std::numeric_limits<double>::infinity();
 
 struct ReplayOptions {
-  double speed = 1.0;                        // X times real time; kMaxSpeed = as fast as possible
-  std::optional<core::Tt2000Ns> start;       // replay packets whose time is >= start
-  std::optional<core::Tt2000Ns> stop;        // ... and < stop
-  LoopMode loop = LoopMode::kOnce;           // kLoop: start again at the end of the file
-  double maxGapS = 0.0;                      // stream-time jumps longer than this are shortened to
-                                             // it (a recording with hours of silence); 0 = keep
-  std::chrono::milliseconds progressInterval{1000};  // progress callback at most this often; 0 = every packet
+  double speed = 1.0;                   // X times real time; kMaxSpeed = as fast as possible
+  std::optional<core::Tt2000Ns> start;  // replay packets whose time is >= start
+  std::optional<core::Tt2000Ns> stop;   // ... and < stop
+  LoopMode loop = LoopMode::kOnce;      // kLoop: start again at the end of the file
+  double maxGapS = 0.0;                 // stream-time jumps longer than this are shortened to
+                                        // it (a recording with hours of silence); 0 = keep
+  std::chrono::milliseconds progressInterval{
+      1000};  // progress callback at most this often; 0 = every packet
 
   void validate() const;  // throws core::ConfigError
 };

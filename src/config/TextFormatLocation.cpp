@@ -6,7 +6,8 @@ namespace staff::transport {
 
 namespace pb = google::protobuf;
 
-std::pair<int, int> textFormatLocation(const pb::Descriptor* root, const pb::TextFormat::ParseInfoTree* tree,
+std::pair<int, int> textFormatLocation(const pb::Descriptor* root,
+                                       const pb::TextFormat::ParseInfoTree* tree,
                                        const std::vector<std::pair<std::string, int>>& path) {
   int line = 0, column = 0;
   const pb::Descriptor* d = root;

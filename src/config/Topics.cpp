@@ -46,7 +46,8 @@ int topicSpacecraft(std::string_view topic) {
   if (!topic.starts_with(prefix)) return 0;
   std::size_t i = prefix.size();
   int sc = 0;
-  while (i < topic.size() && topic[i] >= '0' && topic[i] <= '9' && sc < 1000) sc = sc * 10 + (topic[i++] - '0');
+  while (i < topic.size() && topic[i] >= '0' && topic[i] <= '9' && sc < 1000)
+    sc = sc * 10 + (topic[i++] - '0');
   if (i == prefix.size() || i >= topic.size() || topic[i] != '.') return 0;
   return sc;
 }

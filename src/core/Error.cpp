@@ -7,8 +7,8 @@
 namespace staff::core {
 
 void assertionFailed(const char* expression, const char* file, int line, const char* message) {
-  std::fprintf(stderr, "staff: internal invariant broken: %s (%s) at %s:%d\n", message, expression, file,
-               line);
+  std::fprintf(stderr, "staff: internal invariant broken: %s (%s) at %s:%d\n", message, expression,
+               file, line);
   std::fflush(stderr);
   std::abort();
 }

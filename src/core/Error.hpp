@@ -1,4 +1,5 @@
-// Errors: the single assertion point for broken invariants, and configuration errors that say how to fix them.
+// Errors: the single assertion point for broken invariants, and configuration errors that say how
+// to fix them.
 #pragma once
 
 #include <stdexcept>
@@ -8,7 +9,8 @@ namespace staff::core {
 
 // Reports a broken internal invariant and aborts. Bad input data never comes here: it is a returned
 // value with a reason (see telemetry::RejectReason).
-[[noreturn]] void assertionFailed(const char* expression, const char* file, int line, const char* message);
+[[noreturn]] void assertionFailed(const char* expression, const char* file, int line,
+                                  const char* message);
 
 // A configuration value that cannot be used. `field` names the setting (for example
 // "calibration.hbr.nkern"), `problem` what is wrong with the value and `fix` what to write instead.
@@ -27,7 +29,7 @@ class ConfigError : public std::runtime_error {
 
 }  // namespace staff::core
 
-#define STAFF_ASSERT(cond, msg)                                            \
-  do {                                                                     \
+#define STAFF_ASSERT(cond, msg)                                                  \
+  do {                                                                           \
     if (!(cond)) ::staff::core::assertionFailed(#cond, __FILE__, __LINE__, msg); \
   } while (false)

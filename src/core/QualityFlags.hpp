@@ -16,17 +16,17 @@ enum QualityBit : std::uint32_t {
   kNoSpinFit = 1u << 3,              // calibration: the spin tone could not be fitted in the window
   kSpinPhaseExtrapolated = 1u << 4,  // frames: spin phase extrapolated beyond the last sun pulse
   kAttitudeMissing = 1u << 5,        // frames: no attitude known: no GSE for this sample
-  kSpinPhaseSuspect = 1u << 6,       // frames: a sun pulse near this sample disagreed with the model
-  kFlaggedInWindow = 1u << 7,        // calibration: a slew-limited or saturated input lies in the window
-  kSlewLimitedX = 1u << 8,           // telemetry: per SCS component detail of kSlewLimited
+  kSpinPhaseSuspect = 1u << 6,  // frames: a sun pulse near this sample disagreed with the model
+  kFlaggedInWindow = 1u << 7,   // calibration: a slew-limited or saturated input lies in the window
+  kSlewLimitedX = 1u << 8,      // telemetry: per SCS component detail of kSlewLimited
   kSlewLimitedY = 1u << 9,
   kSlewLimitedZ = 1u << 10,
-  kAdcSaturatedX = 1u << 11,         // telemetry: per SCS component detail of kAdcSaturated
+  kAdcSaturatedX = 1u << 11,  // telemetry: per SCS component detail of kAdcSaturated
   kAdcSaturatedY = 1u << 12,
   kAdcSaturatedZ = 1u << 13,
-  kNoSpinModel = 1u << 14,           // frames: no sun pulse yet: no despin possible (SR2 not published)
-  kGseHighPassEdge = 1u << 15,       // pipeline: the optional GSE high-pass reaches outside the segment
-  kSpinToneChanging = 1u << 16,      // calibration: the spin tone (DC field) changes fast in the window
+  kNoSpinModel = 1u << 14,       // frames: no sun pulse yet: no despin possible (SR2 not published)
+  kGseHighPassEdge = 1u << 15,   // pipeline: the optional GSE high-pass reaches outside the segment
+  kSpinToneChanging = 1u << 16,  // calibration: the spin tone (DC field) changes fast in the window
 };
 
 using QualityFlags = std::uint32_t;

@@ -48,7 +48,8 @@ bool parseInt(std::string_view s, int& out) {
 
 Tt2000Ns cucToTt2000(CucTime cuc) {
   const std::int64_t fineNs = (static_cast<std::int64_t>(cuc.fine) * kNsPerSecond + 32768) / 65536;
-  return static_cast<std::int64_t>(cuc.coarse) * kNsPerSecond + fineNs - kTaiSince1958AtTt2000EpochNs;
+  return static_cast<std::int64_t>(cuc.coarse) * kNsPerSecond + fineNs -
+         kTaiSince1958AtTt2000EpochNs;
 }
 
 std::optional<CucTime> tt2000ToCuc(Tt2000Ns t) {
@@ -76,12 +77,13 @@ JulianDateTt tt2000ToJulianDateTt(Tt2000Ns t) {
 std::optional<Tt2000Ns> parseUtcIso(std::string_view s) {
   if (!s.empty() && (s.back() == 'Z' || s.back() == 'z')) s.remove_suffix(1);
   // YYYY-MM-DDThh:mm:ss[.f...]
-  if (s.size() < 19 || s[4] != '-' || s[7] != '-' || (s[10] != 'T' && s[10] != ' ') || s[13] != ':' ||
-      s[16] != ':')
+  if (s.size() < 19 || s[4] != '-' || s[7] != '-' || (s[10] != 'T' && s[10] != ' ') ||
+      s[13] != ':' || s[16] != ':')
     return std::nullopt;
   int y = 0, mo = 0, d = 0, h = 0, mi = 0, sec = 0;
-  if (!parseInt(s.substr(0, 4), y) || !parseInt(s.substr(5, 2), mo) || !parseInt(s.substr(8, 2), d) ||
-      !parseInt(s.substr(11, 2), h) || !parseInt(s.substr(14, 2), mi) || !parseInt(s.substr(17, 2), sec))
+  if (!parseInt(s.substr(0, 4), y) || !parseInt(s.substr(5, 2), mo) ||
+      !parseInt(s.substr(8, 2), d) || !parseInt(s.substr(11, 2), h) ||
+      !parseInt(s.substr(14, 2), mi) || !parseInt(s.substr(17, 2), sec))
     return std::nullopt;
   std::int64_t fracNs = 0;
   if (s.size() > 19) {
@@ -112,9 +114,10 @@ std::optional<Tt2000Ns> parseUtcIso(std::string_view s) {
   }
   const std::int64_t days = daysFrom1958(y, mo, d);
   const std::int64_t secOfDay = h * 3600 + mi * 60 + sec;
-  const i128 taiNs = (static_cast<i128>(days) * 86400 + secOfDay + static_cast<std::int64_t>(deltaAt)) *
-                         kNsPerSecond +
-                     fracNs;
+  const i128 taiNs =
+      (static_cast<i128>(days) * 86400 + secOfDay + static_cast<std::int64_t>(deltaAt)) *
+          kNsPerSecond +
+      fracNs;
   return static_cast<Tt2000Ns>(taiNs - kTaiSince1958AtTt2000EpochNs);
 }
 
@@ -134,10 +137,11 @@ std::string formatUtcIso(Tt2000Ns t, int decimals) {
   eraD2dtf("UTC", decimals, utc1, utc2, &y, &mo, &d, hmsf.data());
   char buf[64];
   if (decimals == 0) {
-    std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02dZ", y, mo, d, hmsf[0], hmsf[1], hmsf[2]);
+    std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02dZ", y, mo, d, hmsf[0], hmsf[1],
+                  hmsf[2]);
   } else {
-    std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%0*dZ", y, mo, d, hmsf[0], hmsf[1],
-                  hmsf[2], decimals, hmsf[3]);
+    std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%0*dZ", y, mo, d, hmsf[0],
+                  hmsf[1], hmsf[2], decimals, hmsf[3]);
   }
   return buf;
 }
@@ -203,7 +207,8 @@ double SampleClock::secondsFrom(Tt2000Ns ref, std::int64_t k) const {
   const i128 whole = divFloor(num, rateHz_);
   const i128 frac = num - whole * rateHz_;  // 0 <= frac < rate
   const i128 ns = static_cast<i128>(t0_) - ref + whole;
-  return (static_cast<double>(ns) + static_cast<double>(frac) / static_cast<double>(rateHz_)) * 1e-9;
+  return (static_cast<double>(ns) + static_cast<double>(frac) / static_cast<double>(rateHz_)) *
+         1e-9;
 }
 
 SampleCursor::SampleCursor(const SampleClock& clock, std::int64_t k0)

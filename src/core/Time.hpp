@@ -1,4 +1,5 @@
-// Time: TT2000 nanoseconds (the project's sample time), CCSDS CUC time codes, UTC text, sample clocks.
+// Time: TT2000 nanoseconds (the project's sample time), CCSDS CUC time codes, UTC text, sample
+// clocks.
 #pragma once
 
 #include <cstdint>

@@ -7,16 +7,36 @@ namespace staff::core {
 
 // Frame tags (paper Sect. 5, ICD 9). Each carries its short name for messages.
 namespace frame {
-struct Scs { static constexpr const char* kName = "SCS"; };     // sensor axes, packet block order
-struct Oss { static constexpr const char* kName = "OSS"; };     // orthogonal sensor system
-struct Dss { static constexpr const char* kName = "DSS"; };     // data sensor system, Z ~ spin axis
-struct Bbs { static constexpr const char* kName = "BBS"; };     // body build system
-struct Srs { static constexpr const char* kName = "SRS"; };     // spin reference system (spinning)
-struct Sr2 { static constexpr const char* kName = "SR2"; };     // despun, X towards the Sun side
-struct Isr2 { static constexpr const char* kName = "ISR2"; };   // SR2 with Y and Z reversed
-struct Gse { static constexpr const char* kName = "GSE"; };     // geocentric solar ecliptic
-struct GeiJ2000 { static constexpr const char* kName = "GEI_J2000"; };  // mean equator/equinox J2000
-struct GeiMod { static constexpr const char* kName = "GEI_MOD"; };      // mean equator/equinox of date
+struct Scs {
+  static constexpr const char* kName = "SCS";
+};  // sensor axes, packet block order
+struct Oss {
+  static constexpr const char* kName = "OSS";
+};  // orthogonal sensor system
+struct Dss {
+  static constexpr const char* kName = "DSS";
+};  // data sensor system, Z ~ spin axis
+struct Bbs {
+  static constexpr const char* kName = "BBS";
+};  // body build system
+struct Srs {
+  static constexpr const char* kName = "SRS";
+};  // spin reference system (spinning)
+struct Sr2 {
+  static constexpr const char* kName = "SR2";
+};  // despun, X towards the Sun side
+struct Isr2 {
+  static constexpr const char* kName = "ISR2";
+};  // SR2 with Y and Z reversed
+struct Gse {
+  static constexpr const char* kName = "GSE";
+};  // geocentric solar ecliptic
+struct GeiJ2000 {
+  static constexpr const char* kName = "GEI_J2000";
+};  // mean equator/equinox J2000
+struct GeiMod {
+  static constexpr const char* kName = "GEI_MOD";
+};  // mean equator/equinox of date
 }  // namespace frame
 
 // m v with the association of Eigen's Matrix3d * Vector3d on x86-64 and its other 2-double packet

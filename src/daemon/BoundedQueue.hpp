@@ -74,7 +74,8 @@ class BoundedQueue {
     std::optional<T> item;
     {
       std::unique_lock lock(mu_);
-      if (!notEmpty_.wait_for(lock, timeout, [&] { return closed_ || !items_.empty(); })) return std::nullopt;
+      if (!notEmpty_.wait_for(lock, timeout, [&] { return closed_ || !items_.empty(); }))
+        return std::nullopt;
       if (items_.empty()) return std::nullopt;
       item.emplace(std::move(items_.front().first));
       bytes_ -= items_.front().second;

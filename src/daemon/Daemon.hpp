@@ -12,15 +12,16 @@
 #include <thread>
 #include <vector>
 
-#include "telemetry/RawInputCheck.hpp"
 #include "config/DaemonConfig.hpp"
 #include "config/ReplayOptions.hpp"
+#include "telemetry/RawInputCheck.hpp"
 
 namespace staff::transport {
 
 struct DaemonOptions {
   DaemonConfig config;
-  std::optional<std::string> replayFile;  // --replay FILE: mode REPLAY, back-pressure, exit at the end
+  std::optional<std::string>
+      replayFile;  // --replay FILE: mode REPLAY, back-pressure, exit at the end
   ReplayOptions replay;
   telemetry::RawInputPolicy inputPolicy;  // --replay: when its file is wrong input (exit 1)
   std::string version;                    // for staff_build_info and the status message
@@ -37,16 +38,16 @@ struct DaemonOptions {
 // DaemonContext.
 // Threads (docs/architecture.md):
 //   one input thread per packet source  -> raw queue (bounded)
-//   the decode thread: TelemetryFrontEnd, reorder timeout, routing -> a queue per spacecraft (bounded)
-//   one worker per spacecraft: SpacecraftPipeline + MessageBuilder -> Publisher (its own sender thread)
-//   the status thread: staff.status every status_interval_s
-//   the control thread (control.endpoint): ControlServer, answering `staff control`; in a replay
-//   its requests go to the ReplayController, applied by the input thread and obeyed by the
-//   workers' output hold (docs/operations.md, "Replay control")
+//   the decode thread: TelemetryFrontEnd, reorder timeout, routing -> a queue per spacecraft
+//   (bounded) one worker per spacecraft: SpacecraftPipeline + MessageBuilder -> Publisher (its own
+//   sender thread) the status thread: staff.status every status_interval_s the control thread
+//   (control.endpoint): ControlServer, answering `staff control`; in a replay its requests go to
+//   the ReplayController, applied by the input thread and obeyed by the workers' output hold
+//   (docs/operations.md, "Replay control")
 // Live input never blocks: a full queue drops the packet and counts it (status, log). Replay waits
 // instead, so nothing is dropped. stop() (any thread, or a signal handler through a flag) stops the
-// sources; everything already received is then decoded, calibrated (segments flushed: edge outputs),
-// published, and the publisher closed before run() returns.
+// sources; everything already received is then decoded, calibrated (segments flushed: edge
+// outputs), published, and the publisher closed before run() returns.
 class Daemon {
  public:
   explicit Daemon(DaemonOptions options);  // loads tables, binds every socket; throws on failure

@@ -6,7 +6,9 @@
 
 namespace staff::transport {
 
-DaemonContext::~DaemonContext() { mode.reset(); }
+DaemonContext::~DaemonContext() {
+  mode.reset();
+}
 
 void DaemonContext::requestStop() {
   stopping_.store(true);

@@ -16,12 +16,16 @@ constexpr double kDeg = 180.0 / std::numbers::pi;
 constexpr int kMaxBlockSamples = 1600;
 
 std::int64_t unixNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
 }
 
 }  // namespace
 
-v1::Rate toProto(core::BitRate r) { return r == core::BitRate::kNbr ? v1::NBR : v1::HBR; }
+v1::Rate toProto(core::BitRate r) {
+  return r == core::BitRate::kNbr ? v1::NBR : v1::HBR;
+}
 
 void stampHeader(v1::Header* h, int spacecraft, const HeaderContext& context,
                  std::uint64_t sequence, core::Tt2000Ns firstTime, core::BitRate rate) {
@@ -43,7 +47,7 @@ struct MessageBuilder::Block {
   std::string frameLabel;
   v1::Frame frame = v1::SR2;
   v1::WaveformBlock msg;
-  std::uint64_t nextIndex = 0;   // index the next sample must have to continue the block
+  std::uint64_t nextIndex = 0;  // index the next sample must have to continue the block
   core::BitRate rate = core::BitRate::kNbr;
   int capacity = 0;
   bool open = false;
@@ -76,8 +80,8 @@ MessageBuilder::MessageBuilder(int spacecraft, const OutputSpec& output, HeaderC
 
 MessageBuilder::~MessageBuilder() = default;
 
-void MessageBuilder::header(v1::Header* h, const std::string& topic, std::uint64_t firstIndex, core::Tt2000Ns firstTime,
-                            core::BitRate rate) {
+void MessageBuilder::header(v1::Header* h, const std::string& topic, std::uint64_t firstIndex,
+                            core::Tt2000Ns firstTime, core::BitRate rate) {
   lastSequence_ = sequencer_->next(topic);
   stampHeader(h, sc_, ctx_, lastSequence_, firstTime, rate);
   h->set_first_sample_index(firstIndex);
@@ -98,10 +102,10 @@ void MessageBuilder::closeBlock(Block& b, std::vector<OutgoingMessage>& out) {
   b.open = false;
 }
 
-void MessageBuilder::addSample(Block& b, const pipeline::CalibratedSample& s, const Eigen::Vector3d& v,
-                               std::vector<OutgoingMessage>& out) {
-  if (b.open && (s.sampleIndex != b.nextIndex || s.rate != b.rate || b.msg.bx_nt_size() >= b.capacity ||
-                 s.segment != b.msg.segment()))
+void MessageBuilder::addSample(Block& b, const pipeline::CalibratedSample& s,
+                               const Eigen::Vector3d& v, std::vector<OutgoingMessage>& out) {
+  if (b.open && (s.sampleIndex != b.nextIndex || s.rate != b.rate ||
+                 b.msg.bx_nt_size() >= b.capacity || s.segment != b.msg.segment()))
     closeBlock(b, out);
   if (!b.open) {
     b.open = true;
@@ -110,7 +114,8 @@ void MessageBuilder::addSample(Block& b, const pipeline::CalibratedSample& s, co
     b.msg.set_dc_included(false);
     b.msg.set_segment(s.segment);
     const double fs = static_cast<double>(core::sampleRateHz(s.rate));
-    b.capacity = std::clamp(static_cast<int>(std::lround(output_.blockSeconds * fs)), 1, kMaxBlockSamples);
+    b.capacity =
+        std::clamp(static_cast<int>(std::lround(output_.blockSeconds * fs)), 1, kMaxBlockSamples);
   }
   b.msg.add_tt2000_ns(s.time);
   b.msg.add_bx_nt(v.x());
@@ -247,8 +252,8 @@ void MessageBuilder::calibrationChange(const pipeline::PipelineEvent& e,
   }
 }
 
-void MessageBuilder::rejection(const std::string& reason, std::uint32_t apid, std::uint64_t countSoFar,
-                               std::vector<OutgoingMessage>& out) {
+void MessageBuilder::rejection(const std::string& reason, std::uint32_t apid,
+                               std::uint64_t countSoFar, std::vector<OutgoingMessage>& out) {
   v1::Event msg;
   header(msg.mutable_header(), topicEvent_, 0, 0, rate_.value_or(core::BitRate::kNbr));
   msg.set_kind(v1::PACKET_REJECTED);
@@ -277,7 +282,8 @@ void MessageBuilder::runStart(const std::string& reason, std::vector<OutgoingMes
   out.push_back(std::move(m));
 }
 
-void MessageBuilder::add(const pipeline::PipelineOutput& po, bool cutBlocks, std::vector<OutgoingMessage>& out) {
+void MessageBuilder::add(const pipeline::PipelineOutput& po, bool cutBlocks,
+                         std::vector<OutgoingMessage>& out) {
   // Events first when they open a segment (so a subscriber sees SEGMENT_START before its samples);
   // segment ends close the blocks. Events and samples of one output are in time order already, so
   // handle starts/ends around the samples they bracket.
@@ -288,7 +294,8 @@ void MessageBuilder::add(const pipeline::PipelineOutput& po, bool cutBlocks, std
       const pipeline::CalibratedSample& s = samples[si];
       rate_ = s.rate;
       addSample(*sr2_, s, s.bSr2.v, out);
-      if (output_.publishGse && !(s.flags & (core::kAttitudeMissing | core::kNoSpinModel))) addSample(*gse_, s, s.bGse.v, out);
+      if (output_.publishGse && !(s.flags & (core::kAttitudeMissing | core::kNoSpinModel)))
+        addSample(*gse_, s, s.bGse.v, out);
       // DC field at its cadence.
       if (dcCadence_.take(s)) {
         v1::DcField dc;

@@ -1,6 +1,6 @@
 // Protobuf mapping of one spacecraft's pipeline output (docs/topics.md): waveform blocks in SR2 and
-// GSE, the spin-plane DC field at a cadence, Welch spectra, events. No sockets: messages are appended
-// to a vector for the caller to publish.
+// GSE, the spin-plane DC field at a cadence, Welch spectra, events. No sockets: messages are
+// appended to a vector for the caller to publish.
 #pragma once
 
 #include <cstdint>
@@ -10,20 +10,20 @@
 #include <utility>
 #include <vector>
 
+#include "config/DaemonConfig.hpp"
+#include "daemon/TopicSequencer.hpp"
 #include "pipeline/DcCadence.hpp"
 #include "pipeline/PipelineTypes.hpp"
 #include "pipeline/SpectraAccumulator.hpp"
 #include "staff/v1/messages.pb.h"
-#include "config/DaemonConfig.hpp"
-#include "daemon/TopicSequencer.hpp"
 
 namespace staff::transport {
 
 struct OutgoingMessage {
   std::string topic;
-  std::string payload;   // serialised protobuf
-  std::uint64_t samples = 0;  // waveform samples in it (0 for other messages)
-  std::string frame;     // "sr2" / "gse" for waveform blocks (metric label)
+  std::string payload;         // serialised protobuf
+  std::uint64_t samples = 0;   // waveform samples in it (0 for other messages)
+  std::string frame;           // "sr2" / "gse" for waveform blocks (metric label)
   std::uint64_t sequence = 0;  // header.sequence
   bool deterministic = true;   // a function of the input alone (false: PACKET_REJECTED, wall-clock
                                // coalesced; RUN_START)
@@ -53,13 +53,15 @@ void stampHeader(v1::Header* h, int spacecraft, const HeaderContext& context,
 // spacecraft's worker thread; the TopicSequencer is shared and thread-safe.
 class MessageBuilder {
  public:
-  MessageBuilder(int spacecraft, const OutputSpec& output, HeaderContext context, TopicSequencer& sequencer);
+  MessageBuilder(int spacecraft, const OutputSpec& output, HeaderContext context,
+                 TopicSequencer& sequencer);
   ~MessageBuilder();
 
   // Maps one pipeline output. cutBlocks: close the open blocks at the end (live mode).
   void add(const pipeline::PipelineOutput& po, bool cutBlocks, std::vector<OutgoingMessage>& out);
   // A rejected packet attributed to this spacecraft (coalesced by the caller).
-  void rejection(const std::string& reason, std::uint32_t apid, std::uint64_t countSoFar, std::vector<OutgoingMessage>& out);
+  void rejection(const std::string& reason, std::uint32_t apid, std::uint64_t countSoFar,
+                 std::vector<OutgoingMessage>& out);
   // A new run began (journal configured): RUN_START with why it is new (not continued).
   void runStart(const std::string& reason, std::vector<OutgoingMessage>& out);
   // End of input: every open block and the last spectra.
@@ -82,8 +84,8 @@ class MessageBuilder {
 
  private:
   struct Block;
-  void header(v1::Header* h, const std::string& topic, std::uint64_t firstIndex, core::Tt2000Ns firstTime,
-              core::BitRate rate);
+  void header(v1::Header* h, const std::string& topic, std::uint64_t firstIndex,
+              core::Tt2000Ns firstTime, core::BitRate rate);
   void closeBlock(Block& b, std::vector<OutgoingMessage>& out);
   void addSample(Block& b, const pipeline::CalibratedSample& s, const Eigen::Vector3d& v,
                  std::vector<OutgoingMessage>& out);
@@ -99,13 +101,13 @@ class MessageBuilder {
   HeaderContext ctx_;
   std::optional<std::pair<std::string, std::string>> nextIds_;  // (NBR, HBR) from the next start
   std::optional<std::pair<std::string, std::string>> applied_;  // the ids they replaced
-  TopicSequencer* sequencer_;                 // header.sequence source (not owned)
-  std::uint64_t lastSequence_ = 0;            // the sequence header() stamped last
+  TopicSequencer* sequencer_;       // header.sequence source (not owned)
+  std::uint64_t lastSequence_ = 0;  // the sequence header() stamped last
   std::string topicSr2_, topicGse_, topicDc_, topicSpectra_, topicEvent_;
-  std::unique_ptr<Block> sr2_, gse_;          // open waveform blocks
-  std::optional<core::BitRate> rate_;         // rate of the current segment
-  pipeline::DcCadence dcCadence_;             // which samples carry the DC field
-  pipeline::SpectraAccumulator spectra_;      // Welch over the spectra intervals
+  std::unique_ptr<Block> sr2_, gse_;                   // open waveform blocks
+  std::optional<core::BitRate> rate_;                  // rate of the current segment
+  pipeline::DcCadence dcCadence_;                      // which samples carry the DC field
+  pipeline::SpectraAccumulator spectra_;               // Welch over the spectra intervals
   std::vector<pipeline::SpectrumResult> spectraDone_;  // completed, not yet mapped (scratch)
   double lastBPerp_ = pipeline::kNaN;
   double lastSpinPeriod_ = pipeline::kNaN;

@@ -158,12 +158,12 @@ class SpinPhaseModel {
   std::deque<Pulse> pulses_;               // accepted pulses in time order, at most maxPulses
   std::deque<FlagWindow> flagged_;         // flagged pulses in time order, at most maxFlaggedPulses
   std::vector<Pulse> candidates_;  // consecutive flagged pulses agreeing with each other, turns set
-  core::Tt2000Ns maxHalfWidthNs_ = 0;     // widest window in flagged_ (search bound)
+  core::Tt2000Ns maxHalfWidthNs_ = 0;  // widest window in flagged_ (search bound)
   std::vector<Pulse>
-      behind_;  // consecutive pulses behind the last accepted one, agreeing, turns set
-  bool pruned_ = false;                   // pulses were dropped: no model before pulses_.front()
-  double lastResidualS_ = 0.0;            // see lastResidualS()
-  PulseCounts counts_;                    // verdict counters
+      behind_;           // consecutive pulses behind the last accepted one, agreeing, turns set
+  bool pruned_ = false;  // pulses were dropped: no model before pulses_.front()
+  double lastResidualS_ = 0.0;  // see lastResidualS()
+  PulseCounts counts_;          // verdict counters
   // evaluate(): the index of the first pulse after the last time evaluated, a search hint only
   // (checked at each use, so any change of pulses_ leaves it merely stale).
   mutable std::size_t hint_ = 0;

@@ -19,10 +19,12 @@
 namespace staff::transport {
 
 std::optional<core::Tt2000Ns> trustedPacketTime(std::span<const std::uint8_t> packet) {
-  if (packet.size() < telemetry::kPrimaryHeaderSize + telemetry::kSecondaryHeaderSize + telemetry::kCrcSize)
+  if (packet.size() <
+      telemetry::kPrimaryHeaderSize + telemetry::kSecondaryHeaderSize + telemetry::kCrcSize)
     return std::nullopt;
   const auto h = telemetry::parsePrimaryHeader(packet.data());
-  if (!telemetry::primaryHeaderFixedFieldsValid(h) || h.totalLength() != packet.size()) return std::nullopt;
+  if (!telemetry::primaryHeaderFixedFieldsValid(h) || h.totalLength() != packet.size())
+    return std::nullopt;
   const std::size_t body = packet.size() - telemetry::kCrcSize;
   if (telemetry::crc16CcittFalse(packet.first(body)) != telemetry::readBe16(packet.data() + body))
     return std::nullopt;
@@ -151,7 +153,9 @@ FileReplaySource::FileReplaySource(const std::string& path, const ReplayOptions&
 
 FileReplaySource::~FileReplaySource() = default;
 
-bool FileReplaySource::done() const { return finished_.load() || stopFd_.isSignalled(); }
+bool FileReplaySource::done() const {
+  return finished_.load() || stopFd_.isSignalled();
+}
 
 telemetry::RawInputReport FileReplaySource::inputReport() const {
   telemetry::RawInputReport r;
@@ -184,7 +188,8 @@ bool FileReplaySource::inBounds(const std::optional<core::Tt2000Ns>& trusted) {
     seekFloor_.reset();
   }
   if (!lastTrusted_) return !options_.start;
-  return (!options_.start || *lastTrusted_ >= *options_.start) && (!options_.stop || *lastTrusted_ < *options_.stop);
+  return (!options_.start || *lastTrusted_ >= *options_.start) &&
+         (!options_.stop || *lastTrusted_ < *options_.stop);
 }
 
 bool FileReplaySource::readAhead() {
@@ -208,7 +213,8 @@ bool FileReplaySource::readAhead() {
       pending_.assign(packet.begin(), packet.end());
       pendingEnd_ = offset + packet.size();
       pendingTime_ = trusted;
-      pendingDue_ = trusted ? pacer_.due(*trusted, ReplayPacer::Clock::now()) : ReplayPacer::Clock::now();
+      pendingDue_ =
+          trusted ? pacer_.due(*trusted, ReplayPacer::Clock::now()) : ReplayPacer::Clock::now();
       ++packetsThisPass_;
       return true;
     }
@@ -232,7 +238,9 @@ bool FileReplaySource::readAhead() {
 void FileReplaySource::report(bool force) {
   if (!callback_) return;
   const auto now = ReplayPacer::Clock::now();
-  if (!force && options_.progressInterval.count() > 0 && now - lastReport_ < options_.progressInterval) return;
+  if (!force && options_.progressInterval.count() > 0 &&
+      now - lastReport_ < options_.progressInterval)
+    return;
   lastReport_ = now;
   callback_(progress_);
 }

@@ -1,4 +1,5 @@
-// Recorded input: a raw packet file (ICD 1) replayed at X times its own pace, or as fast as possible.
+// Recorded input: a raw packet file (ICD 1) replayed at X times its own pace, or as fast as
+// possible.
 #pragma once
 
 #include <atomic>
@@ -24,13 +25,14 @@ namespace staff::transport {
 class ReplayController;
 
 struct ReplayProgress {
-  std::uint64_t bytesRead = 0;        // file offset after the last packet returned (or skipped), this pass
-  std::uint64_t fileSize = 0;         // 0 for a FIFO or a device
-  std::uint64_t skippedBytes = 0;     // octets that belonged to no packet so far (all passes)
-  std::uint64_t packets = 0;          // packets returned so far (all passes)
-  std::uint64_t outOfBounds = 0;      // packets left out by --start/--stop or skipped by a seek
-  std::uint64_t loops = 0;            // completed passes that started again (LoopMode::kLoop)
-  bool finished = false;              // the end of the input: no more packets
+  std::uint64_t bytesRead =
+      0;                       // file offset after the last packet returned (or skipped), this pass
+  std::uint64_t fileSize = 0;  // 0 for a FIFO or a device
+  std::uint64_t skippedBytes = 0;  // octets that belonged to no packet so far (all passes)
+  std::uint64_t packets = 0;       // packets returned so far (all passes)
+  std::uint64_t outOfBounds = 0;   // packets left out by --start/--stop or skipped by a seek
+  std::uint64_t loops = 0;         // completed passes that started again (LoopMode::kLoop)
+  bool finished = false;           // the end of the input: no more packets
 
   double fraction() const {
     return fileSize == 0 ? 1.0 : static_cast<double>(bytesRead) / static_cast<double>(fileSize);
@@ -93,11 +95,11 @@ class FileReplaySource final : public PacketSource {
   bool readAhead();  // loads the next in-bounds packet into pending_; false at the end
   bool inBounds(const std::optional<core::Tt2000Ns>& trusted);
   void report(bool force);
-  void applyControl();                        // the controller's requests (thread calling next())
+  void applyControl();  // the controller's requests (thread calling next())
   // Returns the offset reading goes on from; `skipping`: forward from there (else read again).
   std::uint64_t applySeek(core::Tt2000Ns t, bool& skipping);
-  void newReader(std::uint64_t offset);       // a RawFileReader from `offset` (stats carried over)
-  void reportPosition();                      // to the controller
+  void newReader(std::uint64_t offset);  // a RawFileReader from `offset` (stats carried over)
+  void reportPosition();                 // to the controller
 
   class PolledFile;  // the file's descriptor read through poll(2) with stopFd_, as a streambuf
 
@@ -105,17 +107,17 @@ class FileReplaySource final : public PacketSource {
   ReplayOptions options_;
   ReplayProgressCallback callback_;
   EventFd stopFd_;
-  std::unique_ptr<PolledFile> file_;                 // the open file
-  std::unique_ptr<std::istream> in_;                 // over file_
-  std::unique_ptr<telemetry::RawFileReader> reader_; // over in_, one per pass
-  telemetry::RawReadStats previousPasses_;           // reader stats of the passes before this one
+  std::unique_ptr<PolledFile> file_;                  // the open file
+  std::unique_ptr<std::istream> in_;                  // over file_
+  std::unique_ptr<telemetry::RawFileReader> reader_;  // over in_, one per pass
+  telemetry::RawReadStats previousPasses_;            // reader stats of the passes before this one
   ReplayPacer pacer_;
-  std::vector<std::uint8_t> pending_;                // the packet read ahead
+  std::vector<std::uint8_t> pending_;  // the packet read ahead
   bool havePending_ = false;
-  std::uint64_t pendingEnd_ = 0;                     // file offset just after pending_
-  ReplayPacer::Clock::time_point pendingDue_{};      // when pending_ is due
-  std::optional<core::Tt2000Ns> lastTrusted_;        // last trusted packet time (for bounds)
-  std::uint64_t packetsThisPass_ = 0;                // in-bounds packets of the current pass
+  std::uint64_t pendingEnd_ = 0;                 // file offset just after pending_
+  ReplayPacer::Clock::time_point pendingDue_{};  // when pending_ is due
+  std::optional<core::Tt2000Ns> lastTrusted_;    // last trusted packet time (for bounds)
+  std::uint64_t packetsThisPass_ = 0;            // in-bounds packets of the current pass
   std::uint64_t validPackets_ = 0;  // packets with an intact header and CRC (all passes)
   bool interrupted_ = false;        // stop() ended the input before its end
   std::atomic<bool> finished_{false};

@@ -41,12 +41,12 @@ struct JournalPosition {
 
 // What the directory says about the last run, read and verified at construction.
 struct JournalRecovery {
-  bool recover = false;                   // the last run ended unclean and its journal is intact
-  std::string runId;                      // that run
-  std::string reason;                     // why a journal that exists is not continued
-  std::string calibrationId;              // the run's (a re-run with other tables would differ)
-  std::string pipelineId;                 // the run's message-shaping settings (Daemon: pipelineId)
-  std::vector<std::string> segments;      // its segment files, in order: every packet re-runs
+  bool recover = false;               // the last run ended unclean and its journal is intact
+  std::string runId;                  // that run
+  std::string reason;                 // why a journal that exists is not continued
+  std::string calibrationId;          // the run's (a re-run with other tables would differ)
+  std::string pipelineId;             // the run's message-shaping settings (Daemon: pipelineId)
+  std::vector<std::string> segments;  // its segment files, in order: every packet re-runs
   std::vector<std::uint64_t>
       flushAfter;  // front-end flushes (hold timeout, idle): after this many packets
   std::vector<int> flushSpacecraft;  // per flushAfter: 0 a hold-timeout flush, else the spacecraft

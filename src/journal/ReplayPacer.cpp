@@ -25,8 +25,8 @@ ReplayPacer::Clock::time_point ReplayPacer::due(core::Tt2000Ns t, Clock::time_po
     latest_ = t;
   }
   const double wallNs = static_cast<double>(latest_ - streamAnchor_) / speed_;
-  return wallAnchor_ + std::chrono::duration_cast<Clock::duration>(
-                           std::chrono::nanoseconds(static_cast<std::int64_t>(std::llround(wallNs))));
+  return wallAnchor_ + std::chrono::duration_cast<Clock::duration>(std::chrono::nanoseconds(
+                           static_cast<std::int64_t>(std::llround(wallNs))));
 }
 
 core::Tt2000Ns ReplayPacer::position(Clock::time_point now) const {

@@ -1,4 +1,5 @@
-// The replay schedule: packet times (their own CUC time) to wall-clock instants at X times real time.
+// The replay schedule: packet times (their own CUC time) to wall-clock instants at X times real
+// time.
 #pragma once
 
 #include <chrono>
@@ -47,13 +48,13 @@ class ReplayPacer {
   static constexpr double kMaxSpeedFactor = std::numeric_limits<double>::infinity();
 
  private:
-  double speed_;                      // X times real time (finite)
-  bool paced_;                        // false for the maximum speed: everything is due at once
-  std::int64_t maxGapNs_;             // 0 = keep gaps
+  double speed_;           // X times real time (finite)
+  bool paced_;             // false for the maximum speed: everything is due at once
+  std::int64_t maxGapNs_;  // 0 = keep gaps
   bool anchored_ = false;
-  Clock::time_point wallAnchor_{};    // wall instant of streamAnchor_
-  core::Tt2000Ns streamAnchor_ = 0;   // stream time released at wallAnchor_
-  core::Tt2000Ns latest_ = 0;         // latest stream time seen since the anchor
+  Clock::time_point wallAnchor_{};   // wall instant of streamAnchor_
+  core::Tt2000Ns streamAnchor_ = 0;  // stream time released at wallAnchor_
+  core::Tt2000Ns latest_ = 0;        // latest stream time seen since the anchor
 };
 
 }  // namespace staff::transport

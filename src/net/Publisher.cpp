@@ -11,12 +11,12 @@
 #include <stdexcept>
 #include <thread>
 
+#include "config/Topics.hpp"
 #include "core/Error.hpp"
-#include "staff/v1/config.pb.h"
+#include "net/ZapHandler.hpp"
 #include "ops/EventFd.hpp"
 #include "ops/Metrics.hpp"
-#include "config/Topics.hpp"
-#include "net/ZapHandler.hpp"
+#include "staff/v1/config.pb.h"
 
 namespace staff::transport {
 namespace {
@@ -41,7 +41,6 @@ void setInt(void* socket, int option, int value) {
 
 }  // namespace
 
-
 TopicCounters PublisherStats::total() const {
   TopicCounters t;
   for (const auto& [topic, c] : byTopic) {
@@ -58,24 +57,25 @@ TopicCounters PublisherStats::total() const {
 struct Publisher::Impl {
   PublisherConfig config;
   Metrics* metrics = nullptr;
-  void* ctx = nullptr;                 // ZeroMQ context (terminated after the thread ends)
-  void* socket = nullptr;              // XPUB; used only by the sender thread once it runs
-  std::unique_ptr<ZapHandler> zap;     // CURVE only: closed before the context is terminated
-  EventFd wake;                        // queue became non-empty, or close requested
+  void* ctx = nullptr;              // ZeroMQ context (terminated after the thread ends)
+  void* socket = nullptr;           // XPUB; used only by the sender thread once it runs
+  std::unique_ptr<ZapHandler> zap;  // CURVE only: closed before the context is terminated
+  EventFd wake;                     // queue became non-empty, or close requested
 
-  mutable std::mutex queueMutex;       // guards queue and closing
-  std::condition_variable room;        // the sender took the queue (publishWaiting waits on it)
-  std::vector<Item> queue;             // bounded by config.queueCapacity and config.queueBytes
-  std::size_t queuedBytes = 0;         // itemBytes() of what is in queue
+  mutable std::mutex queueMutex;  // guards queue and closing
+  std::condition_variable room;   // the sender took the queue (publishWaiting waits on it)
+  std::vector<Item> queue;        // bounded by config.queueCapacity and config.queueBytes
+  std::size_t queuedBytes = 0;    // itemBytes() of what is in queue
   bool closing = false;
 
-  mutable std::mutex statsMutex;       // guards stats and failure
+  mutable std::mutex statsMutex;  // guards stats and failure
   PublisherStats stats;
-  std::string failure;                 // why the sender thread stopped early; empty: it did not
+  std::string failure;                     // why the sender thread stopped early; empty: it did not
   std::atomic<bool> injectFailure{false};  // simulateSocketError(): the next send throws
 
   std::atomic<SentObserver*> observer{nullptr};  // told about sent tagged messages
-  std::map<std::string, std::string> lastValue;  // retained topic -> last payload (sender thread only)
+  std::map<std::string, std::string>
+      lastValue;  // retained topic -> last payload (sender thread only)
   // Sender thread only: when each retained topic was last re-sent, and the topics whose re-send
   // waits for the end of its interval (a subscription came within it).
   std::map<std::string, SteadyClock::time_point> lastResend;
@@ -281,7 +281,8 @@ struct Publisher::Impl {
   }
 };
 
-Publisher::Publisher(const PublisherConfig& config, Metrics* metrics) : impl_(std::make_unique<Impl>()) {
+Publisher::Publisher(const PublisherConfig& config, Metrics* metrics)
+    : impl_(std::make_unique<Impl>()) {
   config.validate();
   auto& i = *impl_;
   i.config = config;
@@ -325,7 +326,9 @@ Publisher::Publisher(const PublisherConfig& config, Metrics* metrics) : impl_(st
   i.thread = std::thread([this] { impl_->run(); });
 }
 
-Publisher::~Publisher() { close(); }
+Publisher::~Publisher() {
+  close();
+}
 
 void Publisher::close() {
   auto& i = *impl_;
@@ -341,7 +344,9 @@ void Publisher::close() {
   i.ctx = nullptr;
 }
 
-void Publisher::setSentObserver(SentObserver* o) { impl_->observer.store(o); }
+void Publisher::setSentObserver(SentObserver* o) {
+  impl_->observer.store(o);
+}
 
 std::string Publisher::failure() const {
   std::lock_guard lock(impl_->statsMutex);

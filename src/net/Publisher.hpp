@@ -24,8 +24,9 @@ class Metrics;
 // Where a message stands in the daemon's output, for the restart checkpoint (docs/journal.md).
 struct PublishTag {
   bool valid = false;
-  int spacecraft = 0;          // 0: not a spacecraft's deterministic output (status, rejections)
-  std::uint64_t position = 0;  // the spacecraft's deterministic messages up to and including this one
+  int spacecraft = 0;  // 0: not a spacecraft's deterministic output (status, rejections)
+  std::uint64_t position =
+      0;  // the spacecraft's deterministic messages up to and including this one
   std::uint64_t sequence = 0;  // header.sequence of the message
 };
 
@@ -39,11 +40,11 @@ class SentObserver {
 };
 
 struct TopicCounters {
-  std::uint64_t queued = 0;          // accepted by publish()
-  std::uint64_t sent = 0;            // handed to ZeroMQ (re-sends not included)
-  std::uint64_t droppedQueueFull = 0;      // publish() found the queue full (or the publisher closed)
-  std::uint64_t droppedSubscriberFull = 0; // sent, but missed by at least one full subscriber
-  std::uint64_t resent = 0;          // last-value re-sends to late joiners
+  std::uint64_t queued = 0;            // accepted by publish()
+  std::uint64_t sent = 0;              // handed to ZeroMQ (re-sends not included)
+  std::uint64_t droppedQueueFull = 0;  // publish() found the queue full (or the publisher closed)
+  std::uint64_t droppedSubscriberFull = 0;  // sent, but missed by at least one full subscriber
+  std::uint64_t resent = 0;                 // last-value re-sends to late joiners
   std::uint64_t resendsCoalesced = 0;  // subscriptions served by a later re-send or a new message
 
   std::uint64_t dropped() const { return droppedQueueFull + droppedSubscriberFull; }
@@ -51,10 +52,10 @@ struct TopicCounters {
 
 struct PublisherStats {
   std::map<std::string, TopicCounters> byTopic;
-  std::uint64_t subscriptions = 0;   // subscribe messages seen (XPUB_VERBOSE: every one)
+  std::uint64_t subscriptions = 0;  // subscribe messages seen (XPUB_VERBOSE: every one)
   std::uint64_t unsubscriptions = 0;
-  std::size_t queueDepth = 0;        // messages waiting for the sender thread now
-  std::uint64_t authDenied = 0;      // CURVE: subscribers the ZAP handler refused
+  std::size_t queueDepth = 0;                // messages waiting for the sender thread now
+  std::uint64_t authDenied = 0;              // CURVE: subscribers the ZAP handler refused
   std::uint64_t subscriberWaitTimeouts = 0;  // replay: waits for a full subscriber that ran out
 
   TopicCounters total() const;

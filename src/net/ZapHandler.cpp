@@ -40,7 +40,8 @@ void applyCurveServer(void* socket, const CurveServerConfig& curve) {
   const char domain[] = "staff";
   if (zmq_setsockopt(socket, ZMQ_ZAP_DOMAIN, domain, sizeof domain - 1) != 0 ||
       zmq_setsockopt(socket, ZMQ_CURVE_SERVER, &one, sizeof one) != 0 ||
-      zmq_setsockopt(socket, ZMQ_CURVE_SECRETKEY, curve.secretKey.data(), curve.secretKey.size()) != 0)
+      zmq_setsockopt(socket, ZMQ_CURVE_SECRETKEY, curve.secretKey.data(), curve.secretKey.size()) !=
+          0)
     throw std::runtime_error(std::string("cannot enable CURVE: ") + zmq_strerror(zmq_errno()));
 }
 
@@ -49,13 +50,15 @@ ZapHandler::ZapHandler(void* zmqContext, std::vector<CurveKey> allowed, std::str
     : allowed_(std::move(allowed)), name_(std::move(name)), onRefused_(std::move(onRefused)) {
   std::sort(allowed_.begin(), allowed_.end());
   socket_ = zmq_socket(zmqContext, ZMQ_REP);
-  if (!socket_) throw std::runtime_error(std::string("zmq_socket (ZAP): ") + zmq_strerror(zmq_errno()));
+  if (!socket_)
+    throw std::runtime_error(std::string("zmq_socket (ZAP): ") + zmq_strerror(zmq_errno()));
   const int linger = 0;
   zmq_setsockopt(socket_, ZMQ_LINGER, &linger, sizeof linger);
   if (zmq_bind(socket_, kZapEndpoint) != 0) {
     const std::string err = zmq_strerror(zmq_errno());
     zmq_close(socket_);
-    throw std::runtime_error(std::string("cannot bind the ZAP handler at ") + kZapEndpoint + ": " + err);
+    throw std::runtime_error(std::string("cannot bind the ZAP handler at ") + kZapEndpoint + ": " +
+                             err);
   }
   thread_ = std::thread([this] { run(); });
 }
@@ -65,7 +68,9 @@ ZapHandler::~ZapHandler() {
   if (thread_.joinable()) thread_.join();
 }
 
-ZapStats ZapHandler::stats() const { return {requests_.load(), accepted_.load(), denied_.load()}; }
+ZapStats ZapHandler::stats() const {
+  return {requests_.load(), accepted_.load(), denied_.load()};
+}
 
 bool ZapHandler::allowed(const void* key, std::size_t size) const {
   if (size != sizeof(CurveKey)) return false;
@@ -119,8 +124,8 @@ void ZapHandler::run() {
           std::memcpy(k.data(), request[6].data.data(), k.size());
           who = " key " + z85(k);
         }
-        std::fprintf(stderr, "staffd: %s: refused a peer from %s%s: %s (%llu refused so far)\n", name_.c_str(),
-                     request[3].data.c_str(), who.c_str(), text.c_str(),
+        std::fprintf(stderr, "staffd: %s: refused a peer from %s%s: %s (%llu refused so far)\n",
+                     name_.c_str(), request[3].data.c_str(), who.c_str(), text.c_str(),
                      static_cast<unsigned long long>(denied_.load() + 1));
       }
     }
@@ -128,7 +133,8 @@ void ZapHandler::run() {
     (admit ? accepted_ : denied_).fetch_add(1);
     if (!admit && onRefused_) onRefused_();
     // Reply: version, request id, status code, status text, user id, metadata.
-    const std::string reply[6] = {"1.0", requestId, admit ? "200" : "400", text, admit ? "curve" : "", ""};
+    const std::string reply[6] = {
+        "1.0", requestId, admit ? "200" : "400", text, admit ? "curve" : "", ""};
     for (int i = 0; i < 6; ++i)
       zmq_send(socket_, reply[i].data(), reply[i].size(), i < 5 ? ZMQ_SNDMORE : 0);
   }

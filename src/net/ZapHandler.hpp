@@ -21,13 +21,13 @@ struct ZapStats {
   std::uint64_t denied = 0;    // anything else: 400
 };
 
-// Stores a REP socket bound to inproc://zeromq.zap.01 in the given context, the allow-list (sorted),
-// a stop EventFd and the thread serving the socket. libzmq sends a ZAP request for every handshake
-// on a socket of that context that has a security mechanism (CURVE server here) or a ZAP domain,
-// and admits the peer only on status 200. Answers: 200 for mechanism "CURVE" with a client key on
-// the list, 400 otherwise (NULL and PLAIN included, so a ZAP domain set on a NULL socket would
-// refuse everyone). Must be created before the socket binds and destroyed before the context is
-// terminated. Thread-safety: stats() from any thread.
+// Stores a REP socket bound to inproc://zeromq.zap.01 in the given context, the allow-list
+// (sorted), a stop EventFd and the thread serving the socket. libzmq sends a ZAP request for every
+// handshake on a socket of that context that has a security mechanism (CURVE server here) or a ZAP
+// domain, and admits the peer only on status 200. Answers: 200 for mechanism "CURVE" with a client
+// key on the list, 400 otherwise (NULL and PLAIN included, so a ZAP domain set on a NULL socket
+// would refuse everyone). Must be created before the socket binds and destroyed before the context
+// is terminated. Thread-safety: stats() from any thread.
 class ZapHandler {
  public:
   // onRefused (may be empty) is called on the handler's thread for each refusal.
@@ -43,11 +43,11 @@ class ZapHandler {
   void run();
   bool allowed(const void* key, std::size_t size) const;
 
-  void* socket_ = nullptr;               // REP at inproc://zeromq.zap.01 (the thread's once started)
-  std::vector<CurveKey> allowed_;        // sorted client public keys
-  std::string name_;                     // socket named in log lines ("output", "inputs[0]")
-  std::function<void()> onRefused_;      // e.g. the Prometheus counter
-  EventFd stop_;                         // raised by the destructor
+  void* socket_ = nullptr;           // REP at inproc://zeromq.zap.01 (the thread's once started)
+  std::vector<CurveKey> allowed_;    // sorted client public keys
+  std::string name_;                 // socket named in log lines ("output", "inputs[0]")
+  std::function<void()> onRefused_;  // e.g. the Prometheus counter
+  EventFd stop_;                     // raised by the destructor
   std::chrono::steady_clock::time_point lastLog_;  // last refusal logged (thread only)
   std::atomic<std::uint64_t> requests_{0}, accepted_{0}, denied_{0};
   std::thread thread_;

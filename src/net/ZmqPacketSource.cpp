@@ -1,17 +1,16 @@
 // ZeroMQ PULL/SUB packet source with the ICD 1 last-frame rule.
 #include "net/ZmqPacketSource.hpp"
 
-#include <zmq.hpp>
-
 #include <chrono>
 #include <cstring>
 #include <stdexcept>
+#include <zmq.hpp>
 
 #include "core/Error.hpp"
-#include "staff/v1/config.pb.h"
+#include "net/ZapHandler.hpp"
 #include "ops/EventFd.hpp"
 #include "ops/Metrics.hpp"
-#include "net/ZapHandler.hpp"
+#include "staff/v1/config.pb.h"
 
 namespace staff::transport {
 namespace {
@@ -20,16 +19,15 @@ std::atomic<std::uint64_t> gMonitorId{0};  // makes each monitor's inproc endpoi
 
 }  // namespace
 
-
 struct ZmqPacketSource::Impl {
   Metrics* metrics = nullptr;  // optional: connections and disconnects
   std::string endpoint;        // staff_input_peers{input}
   zmq::context_t ctx{1};
   std::unique_ptr<ZapHandler> zap;  // CURVE only; destroyed after the sockets, before the context
   zmq::socket_t socket;
-  zmq::socket_t monitor;          // PAIR receiving the socket's monitor events
-  EventFd stopFd;                 // raised by stop()
-  zmq::message_t frame;           // receive buffer, reused
+  zmq::socket_t monitor;  // PAIR receiving the socket's monitor events
+  EventFd stopFd;         // raised by stop()
+  zmq::message_t frame;   // receive buffer, reused
   std::atomic<std::uint64_t> messages{0}, packets{0}, multipart{0}, empty{0};
   std::atomic<std::uint64_t> connections{0}, disconnects{0}, handshakeFailures{0};
   std::atomic<bool> stopped{false};
@@ -53,8 +51,11 @@ struct ZmqPacketSource::Impl {
           break;
         case ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL:
         case ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL:
-        case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH: handshakeFailures.fetch_add(1, std::memory_order_relaxed); break;
-        default: break;
+        case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH:
+          handshakeFailures.fetch_add(1, std::memory_order_relaxed);
+          break;
+        default:
+          break;
       }
     }
   }
@@ -117,11 +118,13 @@ struct ZmqPacketSource::Impl {
   }
 };
 
-ZmqPacketSource::ZmqPacketSource(const ZmqSourceConfig& config, Metrics* metrics) : impl_(std::make_unique<Impl>()) {
+ZmqPacketSource::ZmqPacketSource(const ZmqSourceConfig& config, Metrics* metrics)
+    : impl_(std::make_unique<Impl>()) {
   config.validate();
   impl_->metrics = metrics;
   auto& s = impl_->socket;
-  s = zmq::socket_t(impl_->ctx, config.kind == SocketKind::kSub ? zmq::socket_type::sub : zmq::socket_type::pull);
+  s = zmq::socket_t(
+      impl_->ctx, config.kind == SocketKind::kSub ? zmq::socket_type::sub : zmq::socket_type::pull);
   s.set(zmq::sockopt::linger, 0);
   s.set(zmq::sockopt::maxmsgsize, config.maxMessageBytes);
   s.set(zmq::sockopt::rcvhwm, config.receiveHighWaterMark);
@@ -129,17 +132,19 @@ ZmqPacketSource::ZmqPacketSource(const ZmqSourceConfig& config, Metrics* metrics
   if (config.curve.enabled) {
     // The ZAP handler must be bound before the socket: libzmq admits every CURVE client when there
     // is no handler in the context.
-    impl_->zap = std::make_unique<ZapHandler>(impl_->ctx.handle(), config.curve.allowed, "input " + config.endpoint,
-                                              [metrics] {
+    impl_->zap = std::make_unique<ZapHandler>(impl_->ctx.handle(), config.curve.allowed,
+                                              "input " + config.endpoint, [metrics] {
                                                 if (metrics) metrics->connectionRefused("input");
                                               });
     applyCurveServer(s.handle(), config.curve);
   }
 
-  const std::string monitorEndpoint = "inproc://staff-source-monitor-" + std::to_string(gMonitorId++);
+  const std::string monitorEndpoint =
+      "inproc://staff-source-monitor-" + std::to_string(gMonitorId++);
   if (zmq_socket_monitor(s.handle(), monitorEndpoint.c_str(),
                          ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_CONNECTED | ZMQ_EVENT_DISCONNECTED |
-                             ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                             ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL |
+                             ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
                              ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) != 0)
     throw std::runtime_error(std::string("zmq_socket_monitor: ") + zmq_strerror(zmq_errno()));
   impl_->monitor = zmq::socket_t(impl_->ctx, zmq::socket_type::pair);
@@ -148,10 +153,13 @@ ZmqPacketSource::ZmqPacketSource(const ZmqSourceConfig& config, Metrics* metrics
 
   const bool bind = config.binds();
   try {
-    if (bind) s.bind(config.endpoint);
-    else s.connect(config.endpoint);
+    if (bind)
+      s.bind(config.endpoint);
+    else
+      s.connect(config.endpoint);
   } catch (const zmq::error_t& e) {
-    throw std::runtime_error("cannot " + std::string(bind ? "bind " : "connect ") + config.endpoint + ": " + e.what());
+    throw std::runtime_error("cannot " + std::string(bind ? "bind " : "connect ") +
+                             config.endpoint + ": " + e.what());
   }
   endpoint_ = s.get(zmq::sockopt::last_endpoint);
   impl_->endpoint = endpoint_;
@@ -176,7 +184,9 @@ bool ZmqPacketSource::nextView(std::span<const std::uint8_t>& packet, int timeou
   return true;
 }
 
-void ZmqPacketSource::stop() { impl_->stopFd.signal(); }
+void ZmqPacketSource::stop() {
+  impl_->stopFd.signal();
+}
 
 bool ZmqPacketSource::done() const {
   return impl_->stopped.load(std::memory_order_relaxed) || impl_->stopFd.isSignalled();

@@ -15,21 +15,20 @@ namespace staff::transport {
 
 class Metrics;
 
-
 // What the source saw. ZeroMQ itself drops an oversize frame (> ZMQ_MAXMSGSIZE) by disconnecting
 // the peer, without telling the receiver anything else: such a drop shows up only as a
 // disconnect here. A SUB socket's losses happen at the publisher and are not visible here at all
 // (the telemetry front end sees them as sequence-count gaps).
 struct ZmqSourceStats {
-  std::uint64_t messages = 0;          // ZeroMQ messages received
-  std::uint64_t packets = 0;           // packets returned by next()
-  std::uint64_t multipartMessages = 0; // messages of more than one frame (packet = last frame)
-  std::uint64_t emptyPackets = 0;      // messages whose last frame was empty (next(): dropped;
-                                       // nextView(): yielded, for the daemon's `length` count)
-  std::uint64_t connections = 0;       // peers accepted or connected (socket monitor)
-  std::uint64_t disconnects = 0;       // peers lost, including those cut for an oversize frame
-  std::uint64_t handshakeFailures = 0; // ZMTP handshakes that failed
-  std::uint64_t authDenied = 0;        // CURVE: peers the ZAP handler refused (key not allowed, no CURVE)
+  std::uint64_t messages = 0;           // ZeroMQ messages received
+  std::uint64_t packets = 0;            // packets returned by next()
+  std::uint64_t multipartMessages = 0;  // messages of more than one frame (packet = last frame)
+  std::uint64_t emptyPackets = 0;       // messages whose last frame was empty (next(): dropped;
+                                        // nextView(): yielded, for the daemon's `length` count)
+  std::uint64_t connections = 0;        // peers accepted or connected (socket monitor)
+  std::uint64_t disconnects = 0;        // peers lost, including those cut for an oversize frame
+  std::uint64_t handshakeFailures = 0;  // ZMTP handshakes that failed
+  std::uint64_t authDenied = 0;  // CURVE: peers the ZAP handler refused (key not allowed, no CURVE)
 };
 
 // Stores its own ZeroMQ context, the bound or connected socket, a socket monitor and a stop
@@ -53,7 +52,8 @@ class ZmqPacketSource final : public PacketSource {
   bool done() const override;
 
   ZmqSourceStats stats() const;
-  // The endpoint actually bound or connected (ZMQ_LAST_ENDPOINT: the port chosen for "tcp://...:*").
+  // The endpoint actually bound or connected (ZMQ_LAST_ENDPOINT: the port chosen for
+  // "tcp://...:*").
   const std::string& endpoint() const { return endpoint_; }
 
  private:

@@ -27,7 +27,8 @@ using Clock = std::chrono::steady_clock;
 
 void checkAddress(const std::string& address) {
   const auto colon = address.rfind(':');
-  const std::string fix = "write host:port, e.g. \"127.0.0.1:9464\" or \"[::1]:9464\" (port 0: any free port)";
+  const std::string fix =
+      "write host:port, e.g. \"127.0.0.1:9464\" or \"[::1]:9464\" (port 0: any free port)";
   if (colon == std::string::npos || colon == 0 || colon + 1 == address.size())
     throw core::ConfigError("metrics.address", "'" + address + "' is not host:port", fix);
   const std::string port = address.substr(colon + 1);

@@ -12,16 +12,19 @@ namespace {
 std::string utcNow() {
   const auto now = std::chrono::system_clock::now();
   const std::time_t t = std::chrono::system_clock::to_time_t(now);
-  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
+  const auto ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
   std::tm tm{};
   gmtime_r(&t, &tm);
   char buf[96];
-  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday,
-                tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>(ms));
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
+                tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>(ms));
   return buf;
 }
 
-void jsonString(std::string& out, const std::string& s) { out += core::jsonQuoted(s); }
+void jsonString(std::string& out, const std::string& s) {
+  out += core::jsonQuoted(s);
+}
 
 // Text values with spaces, quotes or '=' are quoted so that the line stays key=value parseable.
 std::string textValue(const std::string& v) {
@@ -46,15 +49,20 @@ LogValue::LogValue(double v) {
 
 const char* logLevelName(LogLevel level) {
   switch (level) {
-    case LogLevel::kDebug: return "debug";
-    case LogLevel::kInfo: return "info";
-    case LogLevel::kWarning: return "warning";
-    case LogLevel::kError: return "error";
+    case LogLevel::kDebug:
+      return "debug";
+    case LogLevel::kInfo:
+      return "info";
+    case LogLevel::kWarning:
+      return "warning";
+    case LogLevel::kError:
+      return "error";
   }
   return "info";
 }
 
-Logger::Logger(LogLevel minLevel, bool json, std::FILE* out) : min_(minLevel), json_(json), out_(out) {}
+Logger::Logger(LogLevel minLevel, bool json, std::FILE* out)
+    : min_(minLevel), json_(json), out_(out) {}
 
 std::string Logger::format(LogLevel level, const std::string& event, const Fields& fields) const {
   std::string line;
@@ -86,7 +94,8 @@ void Logger::log(LogLevel level, const std::string& event, const Fields& fields)
   std::fflush(out_);
 }
 
-bool Logger::rateLimit(const std::string& key, std::chrono::steady_clock::duration interval, std::uint64_t& suppressed) {
+bool Logger::rateLimit(const std::string& key, std::chrono::steady_clock::duration interval,
+                       std::uint64_t& suppressed) {
   const auto now = std::chrono::steady_clock::now();
   std::lock_guard lock(mu_);
   Slot& s = slots_[key];

@@ -44,9 +44,10 @@ class Logger {
   // The line as it would be written (no newline); for tests.
   std::string format(LogLevel level, const std::string& event, const Fields& fields) const;
 
-  // At most one pass per `key` per `interval`; returns true when the caller may log, with the number
-  // of calls suppressed since the last pass in `suppressed`.
-  bool rateLimit(const std::string& key, std::chrono::steady_clock::duration interval, std::uint64_t& suppressed);
+  // At most one pass per `key` per `interval`; returns true when the caller may log, with the
+  // number of calls suppressed since the last pass in `suppressed`.
+  bool rateLimit(const std::string& key, std::chrono::steady_clock::duration interval,
+                 std::uint64_t& suppressed);
 
  private:
   LogLevel min_;

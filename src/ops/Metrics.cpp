@@ -16,9 +16,9 @@
 #include <limits>
 #include <sstream>
 
-#include "staff/v1/config.pb.h"
-#include "ops/HttpServer.hpp"
 #include "config/Topics.hpp"
+#include "ops/HttpServer.hpp"
+#include "staff/v1/config.pb.h"
 
 #ifndef STAFF_VERSION
 #define STAFF_VERSION "unknown"
@@ -34,9 +34,15 @@ constexpr std::string_view kPublishedFrames[] = {"sr2", "gse"};
 constexpr std::string_view kDropReasonNames[] = {"ingest_queue_full", "pipeline_queue_full",
                                                  "unconfigured_spacecraft"};
 
-std::size_t kindIndex(telemetry::PacketKind k) { return static_cast<std::size_t>(k) - 1; }
-bool knownSc(int sc) { return sc >= 1 && sc <= Metrics::kMaxSpacecraft; }
-double asDouble(std::uint64_t n) { return static_cast<double>(n); }
+std::size_t kindIndex(telemetry::PacketKind k) {
+  return static_cast<std::size_t>(k) - 1;
+}
+bool knownSc(int sc) {
+  return sc >= 1 && sc <= Metrics::kMaxSpacecraft;
+}
+double asDouble(std::uint64_t n) {
+  return static_cast<double>(n);
+}
 std::string scFrameKey(int sc, std::string_view frame) {
   return std::to_string(sc) + "/" + std::string(frame);
 }
@@ -49,17 +55,18 @@ std::string_view dropReasonName(DropReason r) {
 
 const std::vector<double>& Metrics::latencyBuckets() {
   // Dense from 1 to 10 ms, where a live packet's processing lies and the 5 ms target of
-  // docs/performance.md is: histogram_quantile interpolates linearly inside a bucket, and one 5-10 ms
-  // bucket turned a true p99 of 6.1 ms into 9.6 ms. Coarse beyond, up to a replay's seconds.
-  static const std::vector<double> buckets{1e-4,   2.5e-4, 5e-4,   1e-3, 1.5e-3, 2e-3,   2.5e-3, 3e-3,
-                                           4e-3,   5e-3,   6e-3,   8e-3, 1e-2,   1.5e-2, 2.5e-2, 5e-2,
-                                           0.1,    0.25,   0.5,    1.0,  2.5,    5.0,    10.0};
+  // docs/performance.md is: histogram_quantile interpolates linearly inside a bucket, and one 5-10
+  // ms bucket turned a true p99 of 6.1 ms into 9.6 ms. Coarse beyond, up to a replay's seconds.
+  static const std::vector<double> buckets{1e-4, 2.5e-4, 5e-4, 1e-3, 1.5e-3, 2e-3,   2.5e-3, 3e-3,
+                                           4e-3, 5e-3,   6e-3, 8e-3, 1e-2,   1.5e-2, 2.5e-2, 5e-2,
+                                           0.1,  0.25,   0.5,  1.0,  2.5,    5.0,    10.0};
   return buckets;
 }
 
 // Long: one registration per metric family (name, help, labels) and the series made from start;
 // a list, not logic (the metric table in docs/operations.md).
-Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prometheus::Registry>()) {
+Metrics::Metrics(const MetricsConfig& config)
+    : registry_(std::make_shared<prometheus::Registry>()) {
   auto& reg = *registry_;
   received_ = &prometheus::BuildCounter()
                    .Name("staff_packets_received_total")
@@ -85,10 +92,11 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                   .Name("staff_missing_samples_total")
                   .Help("Vector samples missing in gaps of the science stream")
                   .Register(reg);
-  prepared_ = &prometheus::BuildCounter()
-                   .Name("staff_prepared_blocks_total")
-                   .Help("Live deconvolver blocks computed from the part prepared while the input was idle")
-                   .Register(reg);
+  prepared_ =
+      &prometheus::BuildCounter()
+           .Name("staff_prepared_blocks_total")
+           .Help("Live deconvolver blocks computed from the part prepared while the input was idle")
+           .Register(reg);
   idleFlushes_ =
       &prometheus::BuildCounter()
            .Name("staff_idle_flushes_total")
@@ -106,10 +114,11 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                   .Name("staff_publish_dropped_total")
                   .Help("Messages missed by at least one subscriber or not sent, by topic")
                   .Register(reg);
-  refusedFamily_ = &prometheus::BuildCounter()
-                        .Name("staff_connections_refused_total")
-                        .Help("Peers refused by CURVE authentication (ZAP: key not allowed), by socket")
-                        .Register(reg);
+  refusedFamily_ =
+      &prometheus::BuildCounter()
+           .Name("staff_connections_refused_total")
+           .Help("Peers refused by CURVE authentication (ZAP: key not allowed), by socket")
+           .Register(reg);
   refusedInput_ = &refusedFamily_->Add({{"socket", "input"}});
   refusedOutput_ = &refusedFamily_->Add({{"socket", "output"}});
   droppedPackets_ = &prometheus::BuildCounter()
@@ -167,8 +176,9 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                     .Register(reg);
   reloads_ = &prometheus::BuildCounter()
                   .Name("staff_config_reloads_total")
-                  .Help("Configuration reloads (SIGHUP) by result: ok, or failed (the daemon kept "
-                        "the configuration it had)")
+                  .Help(
+                      "Configuration reloads (SIGHUP) by result: ok, or failed (the daemon kept "
+                      "the configuration it had)")
                   .Register(reg);
   reloads_->Add({{"result", "ok"}});
   reloads_->Add({{"result", "failed"}});
@@ -215,7 +225,9 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                      .Add({});
   lastPacket_ = &prometheus::BuildGauge()
                      .Name("staff_last_packet_timestamp_seconds")
-                     .Help("Wall-clock time (Unix seconds) at which the last packet of the spacecraft was accepted")
+                     .Help(
+                         "Wall-clock time (Unix seconds) at which the last packet of the "
+                         "spacecraft was accepted")
                      .Register(reg);
   buildInfo_ = &prometheus::BuildGauge()
                     .Name("staff_build_info")
@@ -223,14 +235,17 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
                     .Register(reg);
   journalFailed_ = &prometheus::BuildGauge()
                         .Name("staff_journal_write_failed")
-                        .Help("1 once the input journal could not be written (sticky): a crash now starts a new run")
+                        .Help(
+                            "1 once the input journal could not be written (sticky): a crash now "
+                            "starts a new run")
                         .Register(reg)
                         .Add({});
-  journalNotWritten_ = &prometheus::BuildCounter()
-                            .Name("staff_journal_packets_not_written_total")
-                            .Help("Accepted packets that the input journal did not record after a write failure")
-                            .Register(reg)
-                            .Add({});
+  journalNotWritten_ =
+      &prometheus::BuildCounter()
+           .Name("staff_journal_packets_not_written_total")
+           .Help("Accepted packets that the input journal did not record after a write failure")
+           .Register(reg)
+           .Add({});
 
   for (int sc = 1; sc <= kMaxSpacecraft; ++sc) {
     const std::string s = std::to_string(sc);
@@ -287,7 +302,8 @@ Metrics::Metrics(const MetricsConfig& config) : registry_(std::make_shared<prome
     routes["/healthz"] = [this] {
       if (healthy()) return HttpResponse{200, "text/plain; charset=utf-8", "ok\n"};
       std::lock_guard lock(labelMutex_);
-      return HttpResponse{503, "text/plain; charset=utf-8", "unhealthy: " + unhealthyReason_ + "\n"};
+      return HttpResponse{503, "text/plain; charset=utf-8",
+                          "unhealthy: " + unhealthyReason_ + "\n"};
     };
     routes["/readyz"] = [this] {
       return ready() ? HttpResponse{200, "text/plain; charset=utf-8", "ready\n"}
@@ -320,7 +336,9 @@ prometheus::Counter& Metrics::byTopic(std::string_view topic) {
   std::lock_guard lock(labelMutex_);
   auto it = droppedByTopic_.find(topic);
   if (it == droppedByTopic_.end())
-    it = droppedByTopic_.emplace(std::string(topic), &dropped_->Add({{"topic", std::string(topic)}})).first;
+    it =
+        droppedByTopic_.emplace(std::string(topic), &dropped_->Add({{"topic", std::string(topic)}}))
+            .first;
   return *it->second;
 }
 
@@ -330,7 +348,8 @@ prometheus::Counter& Metrics::published(int sc, std::string_view frame) {
   auto it = publishedByScFrame_.find(key);
   if (it == publishedByScFrame_.end())
     it = publishedByScFrame_
-             .emplace(key, &published_->Add({{"sc", std::to_string(sc)}, {"frame", std::string(frame)}}))
+             .emplace(key,
+                      &published_->Add({{"sc", std::to_string(sc)}, {"frame", std::string(frame)}}))
              .first;
   return *it->second;
 }
@@ -368,17 +387,27 @@ void Metrics::packetRejected(telemetry::RejectReason reason, int sc) {
   it->second->Increment();
 }
 
-void Metrics::samplesDecoded(int sc, std::uint64_t n) { bySc(*decoded_, decodedBySc_, sc).Increment(asDouble(n)); }
+void Metrics::samplesDecoded(int sc, std::uint64_t n) {
+  bySc(*decoded_, decodedBySc_, sc).Increment(asDouble(n));
+}
 void Metrics::samplesPublished(int sc, std::string_view frame, std::uint64_t n) {
   published(sc, frame).Increment(asDouble(n));
 }
-void Metrics::segmentStarted(int sc) { bySc(*segments_, segmentsBySc_, sc).Increment(); }
-void Metrics::missingSamples(int sc, std::uint64_t n) { bySc(*missing_, missingBySc_, sc).Increment(asDouble(n)); }
+void Metrics::segmentStarted(int sc) {
+  bySc(*segments_, segmentsBySc_, sc).Increment();
+}
+void Metrics::missingSamples(int sc, std::uint64_t n) {
+  bySc(*missing_, missingBySc_, sc).Increment(asDouble(n));
+}
 void Metrics::idleFlush(int sc) {
   bySc(*idleFlushes_, idleFlushesBySc_, sc).Increment();
 }
-void Metrics::preparedBlocks(int sc, std::uint64_t n) { bySc(*prepared_, preparedBySc_, sc).Increment(asDouble(n)); }
-void Metrics::publishDropped(std::string_view topic, std::uint64_t n) { byTopic(topic).Increment(asDouble(n)); }
+void Metrics::preparedBlocks(int sc, std::uint64_t n) {
+  bySc(*prepared_, preparedBySc_, sc).Increment(asDouble(n));
+}
+void Metrics::publishDropped(std::string_view topic, std::uint64_t n) {
+  byTopic(topic).Increment(asDouble(n));
+}
 
 void Metrics::connectionRefused(std::string_view socket) {
   (socket == "output" ? refusedOutput_ : refusedInput_)->Increment();
@@ -445,9 +474,15 @@ void Metrics::residentMemory(double bytes) {
   residentMemory_->Set(bytes);
 }
 
-void Metrics::queueDepth(int sc, double depth) { bySc(*queueDepth_, queueDepthBySc_, sc).Set(depth); }
-void Metrics::processingLatency(double seconds) { latency_->Observe(seconds); }
-void Metrics::spinPeriod(int sc, double seconds) { bySc(*spinPeriod_, spinPeriodBySc_, sc).Set(seconds); }
+void Metrics::queueDepth(int sc, double depth) {
+  bySc(*queueDepth_, queueDepthBySc_, sc).Set(depth);
+}
+void Metrics::processingLatency(double seconds) {
+  latency_->Observe(seconds);
+}
+void Metrics::spinPeriod(int sc, double seconds) {
+  bySc(*spinPeriod_, spinPeriodBySc_, sc).Set(seconds);
+}
 void Metrics::dcBPerp(int sc, double nanotesla) {
   bySc(*bPerp_, bPerpBySc_, sc).Set(nanotesla * 1e-9);
 }
@@ -498,7 +533,9 @@ void Metrics::setUnhealthy(const std::string& reason) {
   healthy_.store(false, std::memory_order_relaxed);
 }
 
-void Metrics::journalPacketsNotWritten(std::uint64_t n) { journalNotWritten_->Increment(asDouble(n)); }
+void Metrics::journalPacketsNotWritten(std::uint64_t n) {
+  journalNotWritten_->Increment(asDouble(n));
+}
 
 // The process_* series from /proc (Linux; the names and meanings of the Prometheus client
 // libraries' process collector). A field that cannot be read leaves its series as it was.
@@ -550,6 +587,8 @@ std::string Metrics::scrape() const {
   return prometheus::TextSerializer().Serialize(registry_->Collect());
 }
 
-std::uint16_t Metrics::boundPort() const { return http_ ? http_->port() : 0; }
+std::uint16_t Metrics::boundPort() const {
+  return http_ ? http_->port() : 0;
+}
 
 }  // namespace staff::transport

@@ -122,7 +122,8 @@ class Metrics {
   void calibrationInfo(int sc, std::string_view rate, const std::string& calibrationId);
   // staff_config_reloads_total{result="ok"|"failed"}: SIGHUP reloads of the configuration.
   void configReload(bool ok);
-  // staff_last_packet_timestamp_seconds{sc}: wall-clock Unix time (UTC seconds) of the last accepted packet.
+  // staff_last_packet_timestamp_seconds{sc}: wall-clock Unix time (UTC seconds) of the last
+  // accepted packet.
   void lastPacketTimestamp(int sc, double unixSeconds);
   // staff_build_info{version,calibration_id} = 1; a new calibration id replaces the old series.
   void setCalibrationId(const std::string& calibrationId);
@@ -188,8 +189,8 @@ class Metrics {
   GaugeFamily* receiving_;                          // staff_spacecraft_receiving
   GaugeFamily* calibrationInfo_;                    // staff_calibration_info
   std::map<std::pair<int, std::string>, prometheus::Gauge*> calibrationSeries_;  // (sc, rate)
-  CounterFamily* reloads_;                          // staff_config_reloads_total
-  prometheus::Gauge* readyGauge_;                   // staff_ready
+  CounterFamily* reloads_;         // staff_config_reloads_total
+  prometheus::Gauge* readyGauge_;  // staff_ready
   // process_* (refreshed from /proc at each scrape, under processMutex_)
   prometheus::Gauge* processStart_;
   prometheus::Gauge* processOpenFds_;
@@ -203,15 +204,15 @@ class Metrics {
   std::map<std::string, prometheus::Gauge*, std::less<>>
       inputPeersByInput_;  // guarded by labelMutex_
   GaugeCache receivingBySc_{};
-  prometheus::Gauge* residentMemory_;               // process_resident_memory_bytes
-  GaugeFamily* queueDepth_;                         // staff_queue_depth
+  prometheus::Gauge* residentMemory_;                         // process_resident_memory_bytes
+  GaugeFamily* queueDepth_;                                   // staff_queue_depth
   prometheus::Family<prometheus::Histogram>* latencyFamily_;  // staff_processing_latency_seconds
-  GaugeFamily* spinPeriod_;                         // staff_spin_period_seconds
-  GaugeFamily* bPerp_;                              // staff_dc_spin_plane_field_tesla
-  GaugeFamily* lastPacket_;                         // staff_last_packet_timestamp_seconds
-  GaugeFamily* buildInfo_;                          // staff_build_info
-  prometheus::Gauge* journalFailed_;                // staff_journal_write_failed
-  prometheus::Counter* journalNotWritten_;          // staff_journal_packets_not_written_total
+  GaugeFamily* spinPeriod_;                                   // staff_spin_period_seconds
+  GaugeFamily* bPerp_;                                        // staff_dc_spin_plane_field_tesla
+  GaugeFamily* lastPacket_;                                   // staff_last_packet_timestamp_seconds
+  GaugeFamily* buildInfo_;                                    // staff_build_info
+  prometheus::Gauge* journalFailed_;                          // staff_journal_write_failed
+  prometheus::Counter* journalNotWritten_;  // staff_journal_packets_not_written_total
 
   ScKindCache receivedBySc_, timeStepsBySc_;  // [sc][kind - 1], index 0 unused
   // [sc 0..4][reason], fixed; other sc on first use (rejectedOther_, under labelMutex_)
@@ -222,9 +223,9 @@ class Metrics {
   CounterCache decodedBySc_, segmentsBySc_, missingBySc_, preparedBySc_;  // [sc], index 0 unused
   CounterCache idleFlushesBySc_;                                          // [sc], index 0 unused
   GaugeCache queueDepthBySc_, spinPeriodBySc_, bPerpBySc_, lastPacketBySc_;
-  prometheus::Histogram* latency_;                          // the one latency histogram
+  prometheus::Histogram* latency_;  // the one latency histogram
 
-  mutable std::mutex labelMutex_;                           // guards the two maps and build info
+  mutable std::mutex labelMutex_;  // guards the two maps and build info
   std::map<std::string, prometheus::Counter*, std::less<>> droppedByTopic_;      // topic -> series
   std::map<std::string, prometheus::Counter*, std::less<>> publishedByScFrame_;  // "sc/frame"
   std::map<std::string, prometheus::Counter*, std::less<>>
@@ -232,13 +233,13 @@ class Metrics {
   std::array<std::array<prometheus::Counter*, kMaxSpacecraft + 1>, kDropReasonCount>
       droppedBySc_{};                                                         // fixed
   std::map<std::string, prometheus::Gauge*, std::less<>> queueBytesByQueue_;  // "queue/sc"
-  prometheus::Gauge* buildInfoSeries_ = nullptr;            // current staff_build_info series
-  std::string version_;                                     // its version label
+  prometheus::Gauge* buildInfoSeries_ = nullptr;  // current staff_build_info series
+  std::string version_;                           // its version label
 
-  std::atomic<bool> ready_{false};     // readiness for /readyz
-  std::atomic<bool> healthy_{true};    // liveness for /healthz
-  std::string unhealthyReason_;        // why not (guarded by labelMutex_)
-  std::unique_ptr<HttpServer> http_;   // null when HTTP is disabled
+  std::atomic<bool> ready_{false};    // readiness for /readyz
+  std::atomic<bool> healthy_{true};   // liveness for /healthz
+  std::string unhealthyReason_;       // why not (guarded by labelMutex_)
+  std::unique_ptr<HttpServer> http_;  // null when HTTP is disabled
 };
 
 }  // namespace staff::transport

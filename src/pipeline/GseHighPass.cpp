@@ -10,7 +10,9 @@
 namespace staff::pipeline {
 namespace {
 
-bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
+bool finite(const Eigen::Vector3d& v) {
+  return v.allFinite();
+}
 
 // Boxcar cascade response at f for length m.
 double lowPass(double f, double fs, int m, int stages) {
@@ -59,7 +61,9 @@ LinearPhaseHighPass::LinearPhaseHighPass(double cutoffHz, double sampleRateHz) :
   delayLine_.assign(static_cast<std::size_t>(delay_ + 1), Eigen::Vector3d::Zero());
 }
 
-double LinearPhaseHighPass::response(double f) const { return 1.0 - lowPass(f, fs_, m_, kStages); }
+double LinearPhaseHighPass::response(double f) const {
+  return 1.0 - lowPass(f, fs_, m_, kStages);
+}
 
 void LinearPhaseHighPass::Boxcar::prime(const Eigen::Vector3d& x, int m) {
   const bool isBad = !finite(x);
@@ -90,7 +94,8 @@ Eigen::Vector3d LinearPhaseHighPass::Boxcar::push(const Eigen::Vector3d& x, int 
 
 void LinearPhaseHighPass::prime(const Eigen::Vector3d& x) {
   for (Boxcar& b : stages_) b.prime(x, m_);
-  const Eigen::Vector3d v = finite(x) ? x : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  const Eigen::Vector3d v =
+      finite(x) ? x : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   std::fill(delayLine_.begin(), delayLine_.end(), v);
   delayPos_ = 0;
   primed_ = true;

@@ -3,19 +3,18 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <vector>
 
 namespace staff::pipeline {
 
 // y[n - D] = x[n - D] - (B_M * ... * B_M)(x)[n], K boxcars B_M of odd length M, D = K (M - 1) / 2.
-// The low-pass is symmetric about n - D, so the high-pass has exactly zero phase once the delay D is
-// taken out: H(f) = 1 - (sin(pi f M / fs) / (M sin(pi f / fs)))^K, real. It removes DC exactly; with
-// K = 4 its pass-band ripple is below 0.25% (the fourth power of the boxcar's first side lobe).
-// M is the odd length whose -3 dB frequency is closest to the requested cut-off (cutoffHz() gives
-// the one obtained). O(K) per sample with running sums, refreshed exactly every M samples so
-// rounding never accumulates over months. A non-finite input makes the outputs whose windows hold it
-// NaN, nothing more.
+// The low-pass is symmetric about n - D, so the high-pass has exactly zero phase once the delay D
+// is taken out: H(f) = 1 - (sin(pi f M / fs) / (M sin(pi f / fs)))^K, real. It removes DC exactly;
+// with K = 4 its pass-band ripple is below 0.25% (the fourth power of the boxcar's first side
+// lobe). M is the odd length whose -3 dB frequency is closest to the requested cut-off (cutoffHz()
+// gives the one obtained). O(K) per sample with running sums, refreshed exactly every M samples so
+// rounding never accumulates over months. A non-finite input makes the outputs whose windows hold
+// it NaN, nothing more.
 class LinearPhaseHighPass {
  public:
   static constexpr int kStages = 4;

@@ -16,12 +16,18 @@ constexpr core::Tt2000Ns kGseRunNs = 60 * core::kNsPerSecond;
 
 const char* eventKindName(EventKind k) {
   switch (k) {
-    case EventKind::kSegmentStart: return "segment_start";
-    case EventKind::kSegmentEnd: return "segment_end";
-    case EventKind::kModeChange: return "mode_change";
-    case EventKind::kAttitudeUpdate: return "attitude_update";
-    case EventKind::kSunPulseRejected: return "sun_pulse_rejected";
-    case EventKind::kSpinModelStart: return "spin_model_start";
+    case EventKind::kSegmentStart:
+      return "segment_start";
+    case EventKind::kSegmentEnd:
+      return "segment_end";
+    case EventKind::kModeChange:
+      return "mode_change";
+    case EventKind::kAttitudeUpdate:
+      return "attitude_update";
+    case EventKind::kSunPulseRejected:
+      return "sun_pulse_rejected";
+    case EventKind::kSpinModelStart:
+      return "spin_model_start";
   }
   return "unknown";
 }
@@ -42,8 +48,10 @@ void PipelineConfig::validate() const {
   spin.validate();
   attitude.validate();
   deconvolver.validate();
-  if (gseHighPassHz < 0.0 || gseHighPassHz >= 0.25 * static_cast<double>(core::sampleRateHz(core::BitRate::kNbr)))
-    throw core::ConfigError("calibration.gse_high_pass_hz", "must be 0 (off) or in (0, fs/4 of NBR = 6.25 Hz)",
+  if (gseHighPassHz < 0.0 ||
+      gseHighPassHz >= 0.25 * static_cast<double>(core::sampleRateHz(core::BitRate::kNbr)))
+    throw core::ConfigError("calibration.gse_high_pass_hz",
+                            "must be 0 (off) or in (0, fs/4 of NBR = 6.25 Hz)",
                             "use 0.6 (paper 5.7) or 0");
 }
 
@@ -51,11 +59,16 @@ namespace {
 
 const char* verdictName(frames::PulseVerdict v) {
   switch (v) {
-    case frames::PulseVerdict::kAccepted: return "accepted";
-    case frames::PulseVerdict::kFlagged: return "disagrees_with_model";
-    case frames::PulseVerdict::kNewSegment: return "new_spin_segment";
-    case frames::PulseVerdict::kOutOfOrder: return "out_of_order";
-    case frames::PulseVerdict::kInvalid: return "invalid_period";
+    case frames::PulseVerdict::kAccepted:
+      return "accepted";
+    case frames::PulseVerdict::kFlagged:
+      return "disagrees_with_model";
+    case frames::PulseVerdict::kNewSegment:
+      return "new_spin_segment";
+    case frames::PulseVerdict::kOutOfOrder:
+      return "out_of_order";
+    case frames::PulseVerdict::kInvalid:
+      return "invalid_period";
   }
   return "unknown";
 }
@@ -75,7 +88,8 @@ SpacecraftPipeline::SpacecraftPipeline(const PipelineConfig& config, RateCalibra
 calibration::StreamingDeconvolver& SpacecraftPipeline::deconvolver(core::BitRate r) {
   auto& d = r == core::BitRate::kNbr ? nbr_ : hbr_;
   if (!d) {
-    d = std::make_unique<calibration::StreamingDeconvolver>(calibrations_.get(r), config_.deconvolver);
+    d = std::make_unique<calibration::StreamingDeconvolver>(calibrations_.get(r),
+                                                            config_.deconvolver);
   }
   return *d;
 }
@@ -150,8 +164,8 @@ void SpacecraftPipeline::endSegment(PipelineOutput& out) {
 }
 
 void SpacecraftPipeline::beginSegment(core::BitRate rate, std::uint32_t segment,
-                                      const std::optional<telemetry::SegmentStart>& start, core::Tt2000Ns time,
-                                      PipelineOutput& out) {
+                                      const std::optional<telemetry::SegmentStart>& start,
+                                      core::Tt2000Ns time, PipelineOutput& out) {
   const std::optional<core::BitRate> previous = rate_;
   endSegment(out);
   if (nextCalibrations_) {
@@ -167,7 +181,9 @@ void SpacecraftPipeline::beginSegment(core::BitRate rate, std::uint32_t segment,
   segmentSamples_ = 0;
   if (config_.gseHighPassHz > 0.0) {
     auto& f = rate == core::BitRate::kNbr ? highPassNbr_ : highPassHbr_;
-    if (!f) f = std::make_unique<LinearPhaseHighPass>(config_.gseHighPassHz, static_cast<double>(core::sampleRateHz(rate)));
+    if (!f)
+      f = std::make_unique<LinearPhaseHighPass>(config_.gseHighPassHz,
+                                                static_cast<double>(core::sampleRateHz(rate)));
     highPass_ = f.get();
     highPass_->reset();
     highPassPushed_ = 0;
@@ -209,7 +225,8 @@ void SpacecraftPipeline::onScience(const telemetry::TrackedScience& t, PipelineO
   ingest(core::SampleClock(p.t0, core::sampleRateHz(p.rate)), t.firstIndexInSegment, out);
 }
 
-void SpacecraftPipeline::pushVolts(core::BitRate key, bool startSegment, const core::SampleClock& clock,
+void SpacecraftPipeline::pushVolts(core::BitRate key, bool startSegment,
+                                   const core::SampleClock& clock,
                                    std::span<const std::array<double, 3>> volts,
                                    std::span<const core::QualityFlags> flags, PipelineOutput& out) {
   STAFF_ASSERT(volts.size() == flags.size(), "a flag per sample");
@@ -226,7 +243,8 @@ void SpacecraftPipeline::pushVolts(core::BitRate key, bool startSegment, const c
   ingest(clock, first, out);
 }
 
-void SpacecraftPipeline::ingest(const core::SampleClock& clock, std::int64_t firstIndexInSegment, PipelineOutput& out) {
+void SpacecraftPipeline::ingest(const core::SampleClock& clock, std::int64_t firstIndexInSegment,
+                                PipelineOutput& out) {
   const int n = static_cast<int>(in_.size());
   spans_.push_back(Span{firstIndexInSegment, n, clock, samplesIn_});
   phases_.resize(in_.size());
@@ -272,7 +290,8 @@ void SpacecraftPipeline::fixFrameStates(std::int64_t segmentEnd) {
   STAFF_ASSERT(fixedEnd_ >= segmentEnd, "the samples to fix are in known packets");
 }
 
-void SpacecraftPipeline::setOutputChunk(std::size_t chunkSamples, std::function<void(PipelineOutput&)> sink) {
+void SpacecraftPipeline::setOutputChunk(std::size_t chunkSamples,
+                                        std::function<void(PipelineOutput&)> sink) {
   STAFF_ASSERT(chunkSamples > 0 && sink, "a chunk size and a sink");
   chunkSamples_ = chunkSamples;
   sink_ = std::move(sink);
@@ -323,13 +342,16 @@ void SpacecraftPipeline::seek(PipelineOutput& out) {
   gseRun_.valid = false;
 }
 
-void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& cal, PipelineOutput& out) {
+void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& cal,
+                              PipelineOutput& out) {
   const Eigen::Matrix3d scsToDss = chain_.scsToDss().matrix();
   core::SampleCursor cur;  // the time of consecutive outputs of one packet by integer steps
   const Span* curSpan = nullptr;
   for (const calibration::CalOutputSample& o : cal) {
-    while (!spans_.empty() && o.index >= spans_.front().segmentIndex0 + spans_.front().n) spans_.pop_front();
-    STAFF_ASSERT(!spans_.empty() && o.index >= spans_.front().segmentIndex0, "an output of a known packet");
+    while (!spans_.empty() && o.index >= spans_.front().segmentIndex0 + spans_.front().n)
+      spans_.pop_front();
+    STAFF_ASSERT(!spans_.empty() && o.index >= spans_.front().segmentIndex0,
+                 "an output of a known packet");
     const Span& sp = spans_.front();
     const std::int64_t k = o.index - sp.segmentIndex0;
     if (curSpan == &sp && cur.index() + 1 == k) {
@@ -386,7 +408,8 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
         im(c) = o.toneNt[c].imag();
       }
       const Eigen::Vector3d ar = core::mul3(scsToDss, re), ai = core::mul3(scsToDss, im);
-      const double ax = std::hypot(ar.x(), ai.x()), ay = std::hypot(ar.y(), ai.y()), az = std::hypot(ar.z(), ai.z());
+      const double ax = std::hypot(ar.x(), ai.x()), ay = std::hypot(ar.y(), ai.y()),
+                   az = std::hypot(ar.z(), ai.z());
       const double plane = std::sqrt(0.5 * (ax * ax + ay * ay));
       s.thetaRad = plane > 0.0 ? std::asin(std::min(1.0, az / plane)) : nan;
       thetaTone_ = o.toneNt;
@@ -398,7 +421,8 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
 
 // Step 6: GSE from the attitude (never invented before the first attitude), through the optional
 // high-pass (which delays the samples by its own D: they leave in order, each once).
-void SpacecraftPipeline::toGse(CalibratedSample&& s, const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis,
+void SpacecraftPipeline::toGse(CalibratedSample&& s,
+                               const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis,
                                PipelineOutput& out) {
   if (!highPass_) {
     finishGse(s, s.bSr2.v, axis);
@@ -408,15 +432,18 @@ void SpacecraftPipeline::toGse(CalibratedSample&& s, const std::optional<core::V
   const Eigen::Vector3d y = highPass_->push(s.bSr2.v);
   highPassPending_.push_back(std::move(s));
   highPassAxes_.push_back(axis);
-  if (++highPassPushed_ > static_cast<std::uint64_t>(highPass_->delay())) releaseHighPassed(y, false, out);
+  if (++highPassPushed_ > static_cast<std::uint64_t>(highPass_->delay()))
+    releaseHighPassed(y, false, out);
 }
 
-void SpacecraftPipeline::releaseHighPassed(const Eigen::Vector3d& y, bool rightEdge, PipelineOutput& out) {
+void SpacecraftPipeline::releaseHighPassed(const Eigen::Vector3d& y, bool rightEdge,
+                                           PipelineOutput& out) {
   CalibratedSample c = std::move(highPassPending_.front());
   highPassPending_.pop_front();
   const auto axis = highPassAxes_.front();
   highPassAxes_.pop_front();
-  if (rightEdge || c.sampleIndex - segmentFirstIndex_ < static_cast<std::uint64_t>(highPass_->delay()))
+  if (rightEdge ||
+      c.sampleIndex - segmentFirstIndex_ < static_cast<std::uint64_t>(highPass_->delay()))
     c.flags |= core::kGseHighPassEdge;
   finishGse(c, y, axis);
   output(std::move(c), out);
@@ -434,7 +461,8 @@ void SpacecraftPipeline::output(CalibratedSample&& s, PipelineOutput& out) {
 void SpacecraftPipeline::drainHighPass(PipelineOutput& out) {
   if (!highPass_) return;
   // The right-hand constant extension: the last value repeated until every sample is out.
-  const Eigen::Vector3d last = highPassPending_.empty() ? Eigen::Vector3d::Zero() : highPassPending_.back().bSr2.v;
+  const Eigen::Vector3d last =
+      highPassPending_.empty() ? Eigen::Vector3d::Zero() : highPassPending_.back().bSr2.v;
   while (!highPassPending_.empty()) releaseHighPassed(highPass_->push(last), true, out);
 }
 

@@ -1,5 +1,5 @@
-// One spacecraft's calibration pipeline (composition only, no I/O): tracked telemetry in, calibrated
-// samples in SCS, DSS, SR2 and GSE, spin-plane DC field and events out.
+// One spacecraft's calibration pipeline (composition only, no I/O): tracked telemetry in,
+// calibrated samples in SCS, DSS, SR2 and GSE, spin-plane DC field and events out.
 #pragma once
 
 #include <array>
@@ -46,13 +46,13 @@ struct RateCalibrations {
 };
 
 // Data path per science sample: TM counts -> volts -> (fit phase from the spin model as known now)
-// -> streaming deconvolver -> at output time, the spin phase re-evaluated (the Nkern/2 delay lets the
-// next sun pulse arrive) -> SR2 = FrameChain.scsToSr2(phi) b_SCS, spin-plane DC field despun from the
-// window's spin tone, GSE from the attitude. A segment start (gap, sequence jump, rate change)
-// flushes the deconvolver, so the old segment's last samples come out with EDGE, then the new
-// segment starts with the other rate's calibration if the rate changed.
-// Order: samples come out in sampleIndex order, each exactly once. Latency: the deconvolver's.
-// Not thread-safe: one thread per spacecraft.
+// -> streaming deconvolver -> at output time, the spin phase re-evaluated (the Nkern/2 delay lets
+// the next sun pulse arrive) -> SR2 = FrameChain.scsToSr2(phi) b_SCS, spin-plane DC field despun
+// from the window's spin tone, GSE from the attitude. A segment start (gap, sequence jump, rate
+// change) flushes the deconvolver, so the old segment's last samples come out with EDGE, then the
+// new segment starts with the other rate's calibration if the rate changed. Order: samples come out
+// in sampleIndex order, each exactly once. Latency: the deconvolver's. Not thread-safe: one thread
+// per spacecraft.
 class SpacecraftPipeline {
  public:
   SpacecraftPipeline(const PipelineConfig& config, RateCalibrations calibrations);
@@ -101,8 +101,8 @@ class SpacecraftPipeline {
   // new segment (flushing the current one). `key` selects the calibration (its sample rate must be
   // the clock's).
   void pushVolts(core::BitRate key, bool startSegment, const core::SampleClock& clock,
-                 std::span<const std::array<double, 3>> volts, std::span<const core::QualityFlags> flags,
-                 PipelineOutput& out);
+                 std::span<const std::array<double, 3>> volts,
+                 std::span<const core::QualityFlags> flags, PipelineOutput& out);
   // A sun pulse given directly (synthetic spin models); same handling as a sun-pulse packet.
   void addSunPulse(core::Tt2000Ns t, double periodS, PipelineOutput& out);
 
@@ -127,14 +127,16 @@ class SpacecraftPipeline {
   // deconvolver that outputs later (kThroughput FFT blocks, a live burst) gives the same result, as
   // sun pulses and attitudes that arrive in between are not seen by it (docs/frames.md 3).
   struct FrameState {
-    frames::SpinPhase phase;                                   // despin phase, its period and flags
-    std::optional<core::Vec3<core::frame::GeiJ2000>> axis;     // spin axis in force (nullopt: none)
+    frames::SpinPhase phase;                                // despin phase, its period and flags
+    std::optional<core::Vec3<core::frame::GeiJ2000>> axis;  // spin axis in force (nullopt: none)
   };
   void fixFrameStates(std::int64_t segmentEnd);  // fixes the samples [fixedEnd_, segmentEnd)
   void onScience(const telemetry::TrackedScience& t, PipelineOutput& out);
-  void beginSegment(core::BitRate rate, std::uint32_t segment, const std::optional<telemetry::SegmentStart>& start,
-                    core::Tt2000Ns time, PipelineOutput& out);
-  void ingest(const core::SampleClock& clock, std::int64_t firstIndexInSegment, PipelineOutput& out);
+  void beginSegment(core::BitRate rate, std::uint32_t segment,
+                    const std::optional<telemetry::SegmentStart>& start, core::Tt2000Ns time,
+                    PipelineOutput& out);
+  void ingest(const core::SampleClock& clock, std::int64_t firstIndexInSegment,
+              PipelineOutput& out);
   void endSegment(PipelineOutput& out);
   void stampPosition(PipelineEvent& e) const;
   void emit(const std::vector<calibration::CalOutputSample>& cal, PipelineOutput& out);
@@ -148,7 +150,8 @@ class SpacecraftPipeline {
   // of at most kGseRunNs that divides the GEI -> GSE node spacing, linear between (docs/frames.md).
   std::optional<Eigen::Matrix3d> sr2ToGseAt(
       core::Tt2000Ns t, const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis);
-  void output(CalibratedSample&& s, PipelineOutput& out);  // append, count, hand a full chunk to sink_
+  void output(CalibratedSample&& s,
+              PipelineOutput& out);  // append, count, hand a full chunk to sink_
   calibration::StreamingDeconvolver& deconvolver(core::BitRate r);
   // The deconvolver output of one call: into cal_, full chunks on through emit() to `out`.
   calibration::DeconvolverOutput deconvolverOutput(PipelineOutput& out);
@@ -160,25 +163,25 @@ class SpacecraftPipeline {
   frames::SpinPhaseModel spin_;
   frames::AttitudeHistory attitude_;
   std::unique_ptr<calibration::StreamingDeconvolver> nbr_, hbr_;  // created on first use
-  std::optional<core::BitRate> rate_;      // rate of the current segment
-  bool segmentOpen_ = false;               // the segment of rate_ takes samples (not closed)
-  std::uint32_t segment_ = 0;              // current segment number (0: none yet)
-  std::uint64_t segmentFirstIndex_ = 0;    // sampleIndex of the current segment's first sample
-  std::uint64_t segmentSamples_ = 0;       // samples taken in the current segment
-  std::uint64_t samplesIn_ = 0;            // samples taken since start
-  std::uint64_t samplesOut_ = 0;           // samples output since start
+  std::optional<core::BitRate> rate_;                             // rate of the current segment
+  bool segmentOpen_ = false;             // the segment of rate_ takes samples (not closed)
+  std::uint32_t segment_ = 0;            // current segment number (0: none yet)
+  std::uint64_t segmentFirstIndex_ = 0;  // sampleIndex of the current segment's first sample
+  std::uint64_t segmentSamples_ = 0;     // samples taken in the current segment
+  std::uint64_t samplesIn_ = 0;          // samples taken since start
+  std::uint64_t samplesOut_ = 0;         // samples output since start
   bool spinModelStarted_ = false;
-  std::deque<Span> spans_;                 // packets whose samples are not all output yet
-  std::deque<FrameState> frameStates_;     // fixed, not yet output: segment indices from frameBase_
-  std::int64_t frameBase_ = 0;             // segment index of frameStates_.front()
-  std::int64_t fixedEnd_ = 0;              // samples of the segment whose FrameState is fixed
+  std::deque<Span> spans_;              // packets whose samples are not all output yet
+  std::deque<FrameState> frameStates_;  // fixed, not yet output: segment indices from frameBase_
+  std::int64_t frameBase_ = 0;          // segment index of frameStates_.front()
+  std::int64_t fixedEnd_ = 0;           // samples of the segment whose FrameState is fixed
   std::unique_ptr<LinearPhaseHighPass> highPassNbr_, highPassHbr_;  // when gseHighPassHz > 0
-  LinearPhaseHighPass* highPass_ = nullptr;  // the current segment's
-  std::uint64_t highPassPushed_ = 0;         // samples pushed into it in this segment
+  LinearPhaseHighPass* highPass_ = nullptr;                         // the current segment's
+  std::uint64_t highPassPushed_ = 0;              // samples pushed into it in this segment
   std::deque<CalibratedSample> highPassPending_;  // waiting for their high-pass window
   std::deque<std::optional<core::Vec3<core::frame::GeiJ2000>>> highPassAxes_;  // their spin axes
-  std::vector<calibration::CalInputSample> in_;    // scratch
-  std::vector<frames::SpinPhase> phases_;          // scratch
+  std::vector<calibration::CalInputSample> in_;                                // scratch
+  std::vector<frames::SpinPhase> phases_;                                      // scratch
   struct GseRun {  // sr2ToGseAt: the run of times whose SR2 -> GSE is interpolated
     bool valid = false;
     Eigen::Vector3d axis;  // GEI J2000 spin axis of the run

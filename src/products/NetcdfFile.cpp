@@ -86,7 +86,8 @@ class NetcdfFile final : public ArchiveFile {
     // enlarges a variable's cache to hold one chunk.
     for (const Var& v : vars_)
       if (!v.spec.recordDim.empty())
-        check(nc_set_var_chunk_cache(ncid_, v.id, 0, 0, 0.0f), "set_var_chunk_cache " + v.spec.name);
+        check(nc_set_var_chunk_cache(ncid_, v.id, 0, 0, 0.0f),
+              "set_var_chunk_cache " + v.spec.name);
   }
 
   void append(std::size_t index, const void* values, std::size_t records) override {

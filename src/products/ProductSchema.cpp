@@ -123,8 +123,9 @@ std::vector<Attribute> flagAttributes(const std::string& what, const std::string
     if (!meanings.empty()) meanings += ' ';
     meanings += name;
   }
-  auto a = countAttributes(what, what + ": bit set, bits as in flag_masks / flag_meanings (docs/calibration.md)",
-                           depend0);
+  auto a = countAttributes(
+      what, what + ": bit set, bits as in flag_masks / flag_meanings (docs/calibration.md)",
+      depend0);
   a.insert(a.begin() + 1, {{"flag_masks", AttrValue::u32(masks)}, text("flag_meanings", meanings)});
   return a;
 }

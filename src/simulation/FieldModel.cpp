@@ -32,7 +32,8 @@ FieldModel::FieldModel(const ScenarioSpec& spec, double fMaxHz) : dc_(spec.dcFie
     u.normalize();
     const Eigen::Vector3d v = b0.cross(u);
     const double th = w.thetaKbDeg * kDeg, ph = w.phiDeg * kDeg;
-    const Eigen::Vector3d k = std::cos(th) * b0 + std::sin(th) * (std::cos(ph) * u + std::sin(ph) * v);
+    const Eigen::Vector3d k =
+        std::cos(th) * b0 + std::sin(th) * (std::cos(ph) * u + std::sin(ph) * v);
     Eigen::Vector3d p = b0 - b0.dot(k) * k;
     if (p.norm() < 1e-9) p = u - u.dot(k) * k;
     const Eigen::Vector3d e1 = p.normalized();
@@ -46,12 +47,14 @@ FieldModel::FieldModel(const ScenarioSpec& spec, double fMaxHz) : dc_(spec.dcFie
     if (w.polarisation == Polarisation::kLinear) {
       const Eigen::Vector3d e2 = k.cross(e1);
       const double psi = w.oscillationAngleDeg * kDeg;
-      g.amplitude = (w.amplitudeNt * (std::cos(psi) * e1 + std::sin(psi) * e2)).cast<std::complex<double>>();
+      g.amplitude =
+          (w.amplitudeNt * (std::cos(psi) * e1 + std::sin(psi) * e2)).cast<std::complex<double>>();
     } else {
       const Eigen::Vector3d n = k.dot(b0) < 0.0 ? Eigen::Vector3d(-k) : k;
       const Eigen::Vector3d e2 = n.cross(e1);
       const double s = w.polarisation == Polarisation::kRight ? 1.0 : -1.0;
-      g.amplitude = w.amplitudeNt * (e1.cast<std::complex<double>>() - i * s * e2.cast<std::complex<double>>());
+      g.amplitude = w.amplitudeNt *
+                    (e1.cast<std::complex<double>>() - i * s * e2.cast<std::complex<double>>());
     }
     waves_.push_back(g);
   }
@@ -109,10 +112,12 @@ Eigen::Vector3d FieldModel::wavesGse(double tS, double bandLimitHz) const {
   return b;
 }
 
-void FieldModel::addTurbulence(double t0S, double dtS, double bandLimitHz, std::span<Eigen::Vector3d> out) const {
+void FieldModel::addTurbulence(double t0S, double dtS, double bandLimitHz,
+                               std::span<Eigen::Vector3d> out) const {
   for (const Tone& tone : tones_) {
     if (tone.frequencyHz >= bandLimitHz) continue;
-    std::complex<double> z = std::polar(tone.amplitudeNt, cycleAngle(tone.frequencyHz, t0S) + tone.phaseRad);
+    std::complex<double> z =
+        std::polar(tone.amplitudeNt, cycleAngle(tone.frequencyHz, t0S) + tone.phaseRad);
     const std::complex<double> step = std::polar(1.0, cycleAngle(tone.frequencyHz, dtS));
     for (Eigen::Vector3d& v : out) {
       v(tone.component) += z.real();
@@ -124,7 +129,9 @@ void FieldModel::addTurbulence(double t0S, double dtS, double bandLimitHz, std::
 Eigen::Vector3d FieldModel::turbulenceGse(double tS, double bandLimitHz) const {
   Eigen::Vector3d b = Eigen::Vector3d::Zero();
   for (const Tone& tone : tones_)
-    if (tone.frequencyHz < bandLimitHz) b(tone.component) += tone.amplitudeNt * std::cos(cycleAngle(tone.frequencyHz, tS) + tone.phaseRad);
+    if (tone.frequencyHz < bandLimitHz)
+      b(tone.component) +=
+          tone.amplitudeNt * std::cos(cycleAngle(tone.frequencyHz, tS) + tone.phaseRad);
   return b;
 }
 

@@ -43,7 +43,8 @@ class FieldModel {
   Eigen::Vector3d wavesGse(double tS, double bandLimitHz) const;
   // Adds the turbulence tones below bandLimitHz at t0S + i dtS (i < out.size()) to out, GSE nT
   // (phasor recurrence).
-  void addTurbulence(double t0S, double dtS, double bandLimitHz, std::span<Eigen::Vector3d> out) const;
+  void addTurbulence(double t0S, double dtS, double bandLimitHz,
+                     std::span<Eigen::Vector3d> out) const;
   // The turbulence at one time (slow reference of addTurbulence, for tests).
   Eigen::Vector3d turbulenceGse(double tS, double bandLimitHz) const;
 
@@ -58,18 +59,18 @@ class FieldModel {
 
  private:
   struct Tone {
-    int component = 0;        // GSE axis
+    int component = 0;  // GSE axis
     double frequencyHz = 0.0;
     double amplitudeNt = 0.0;
     double phaseRad = 0.0;
   };
   static double envelope(const WaveGeometry& w, double tS);
 
-  DcFieldSpec dc_;                     // level, rotation, ramps, reversal
-  Eigen::Vector3d axis_;               // unit rotation axis
-  double rateRadPerS_ = 0.0;           // rotation rate
-  std::vector<WaveGeometry> waves_;    // one per scenario wave
-  std::vector<Tone> tones_;            // turbulence tones, all components
+  DcFieldSpec dc_;                   // level, rotation, ramps, reversal
+  Eigen::Vector3d axis_;             // unit rotation axis
+  double rateRadPerS_ = 0.0;         // rotation rate
+  std::vector<WaveGeometry> waves_;  // one per scenario wave
+  std::vector<Tone> tones_;          // turbulence tones, all components
 };
 
 }  // namespace staff::simulation

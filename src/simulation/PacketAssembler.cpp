@@ -17,17 +17,24 @@ std::uint16_t adcCounts(double volts, bool& clipped) {
   return static_cast<std::uint16_t>(std::clamp(std::isnan(c) ? 0.0 : c, 0.0, 65535.0));
 }
 
-PacketAssembler::PacketAssembler(const TelemetrySpec& spec, int spacecraft, const telemetry::ApidMap& apids,
-                                 std::uint64_t seed)
-    : spec_(spec), spacecraft_(static_cast<std::uint8_t>(spacecraft)), apids_(apids), loss_(seed, "packet_loss") {
+PacketAssembler::PacketAssembler(const TelemetrySpec& spec, int spacecraft,
+                                 const telemetry::ApidMap& apids, std::uint64_t seed)
+    : spec_(spec),
+      spacecraft_(static_cast<std::uint8_t>(spacecraft)),
+      apids_(apids),
+      loss_(seed, "packet_loss") {
   for (PacketKind k : {PacketKind::kScience, PacketKind::kSunPulse, PacketKind::kAttitude})
     if (!apids_.apidFor(spacecraft_, k))
-      throw core::ConfigError("apids", "no APID for spacecraft " + std::to_string(spacecraft) + " " +
-                                           std::string(telemetry::packetKindName(k)) + " packets",
-                              "map every packet kind of the simulated spacecraft in the daemon configuration");
+      throw core::ConfigError(
+          "apids",
+          "no APID for spacecraft " + std::to_string(spacecraft) + " " +
+              std::string(telemetry::packetKindName(k)) + " packets",
+          "map every packet kind of the simulated spacecraft in the daemon configuration");
 }
 
-std::uint16_t PacketAssembler::apid(PacketKind kind) const { return *apids_.apidFor(spacecraft_, kind); }
+std::uint16_t PacketAssembler::apid(PacketKind kind) const {
+  return *apids_.apidFor(spacecraft_, kind);
+}
 
 void PacketAssembler::beginSegment(core::BitRate rate, const core::SampleClock& clock) {
   STAFF_ASSERT(counts_[0].empty(), "the previous segment was ended");
@@ -45,7 +52,9 @@ bool PacketAssembler::add(const std::array<std::uint16_t, 3>& counts, std::vecto
   return emit(out);
 }
 
-bool PacketAssembler::endSegment(std::vector<SimPacket>& out) { return counts_[0].empty() ? false : emit(out); }
+bool PacketAssembler::endSegment(std::vector<SimPacket>& out) {
+  return counts_[0].empty() ? false : emit(out);
+}
 
 bool PacketAssembler::emit(std::vector<SimPacket>& out) {
   const auto n = static_cast<std::int64_t>(counts_[0].size());
@@ -58,7 +67,9 @@ bool PacketAssembler::emit(std::vector<SimPacket>& out) {
   h.spacecraft = spacecraft_;
   h.rate = rate_;
   h.compression = spec_.compression;
-  h.shift = spec_.compression == telemetry::Compression::kCoarseDelta12 ? static_cast<std::uint8_t>(spec_.coarseShift) : 0;
+  h.shift = spec_.compression == telemetry::Compression::kCoarseDelta12
+                ? static_cast<std::uint8_t>(spec_.coarseShift)
+                : 0;
   std::array<telemetry::ComponentReconstruction, 3> rec;
   SimPacket p;
   p.kind = PacketKind::kScience;
@@ -67,8 +78,10 @@ bool PacketAssembler::emit(std::vector<SimPacket>& out) {
   p.lost = loss_.bernoulli(spec_.packetLossProbability);
   lastLost_ = p.lost;
   // The decoder's flags (ICD 4): a delta at a limit, a decoded count at a rail.
-  static constexpr std::array<core::QualityFlags, 3> kSlew{core::kSlewLimitedX, core::kSlewLimitedY, core::kSlewLimitedZ};
-  static constexpr std::array<core::QualityFlags, 3> kSat{core::kAdcSaturatedX, core::kAdcSaturatedY, core::kAdcSaturatedZ};
+  static constexpr std::array<core::QualityFlags, 3> kSlew{core::kSlewLimitedX, core::kSlewLimitedY,
+                                                           core::kSlewLimitedZ};
+  static constexpr std::array<core::QualityFlags, 3> kSat{
+      core::kAdcSaturatedX, core::kAdcSaturatedY, core::kAdcSaturatedZ};
   flags_.assign(static_cast<std::size_t>(n), 0);
   for (std::size_t k = 0; k < flags_.size(); ++k) {
     for (int c = 0; c < 3; ++c) {
@@ -88,8 +101,10 @@ SimPacket PacketAssembler::sunPulse(core::Tt2000Ns time, std::uint32_t periodUs,
   p.emitTime = time;
   p.lost = dropped;
   // A dropped pulse was never made on board: it takes no sequence count.
-  p.bytes = telemetry::encodeSunPulsePacket(apid(PacketKind::kSunPulse), sequence_[1], time, spacecraft_, periodUs);
-  if (!dropped) sequence_[1] = static_cast<std::uint16_t>((sequence_[1] + 1) % telemetry::kSequenceModulus);
+  p.bytes = telemetry::encodeSunPulsePacket(apid(PacketKind::kSunPulse), sequence_[1], time,
+                                            spacecraft_, periodUs);
+  if (!dropped)
+    sequence_[1] = static_cast<std::uint16_t>((sequence_[1] + 1) % telemetry::kSequenceModulus);
   return p;
 }
 
@@ -97,7 +112,8 @@ SimPacket PacketAssembler::attitude(core::Tt2000Ns validFrom, double raDeg, doub
   SimPacket p;
   p.kind = PacketKind::kAttitude;
   p.emitTime = validFrom;
-  p.bytes = telemetry::encodeAttitudePacket(apid(PacketKind::kAttitude), sequence_[2], validFrom, spacecraft_, raDeg, decDeg);
+  p.bytes = telemetry::encodeAttitudePacket(apid(PacketKind::kAttitude), sequence_[2], validFrom,
+                                            spacecraft_, raDeg, decDeg);
   sequence_[2] = static_cast<std::uint16_t>((sequence_[2] + 1) % telemetry::kSequenceModulus);
   p.lost = loss_.bernoulli(spec_.packetLossProbability);
   return p;

@@ -27,7 +27,8 @@ std::uint16_t adcCounts(double volts, bool& clipped);
 // kind and the loss random stream. Not thread-safe.
 class PacketAssembler {
  public:
-  PacketAssembler(const TelemetrySpec& spec, int spacecraft, const telemetry::ApidMap& apids, std::uint64_t seed);
+  PacketAssembler(const TelemetrySpec& spec, int spacecraft, const telemetry::ApidMap& apids,
+                  std::uint64_t seed);
 
   // Starts a segment: samples at clock, from index 0.
   void beginSegment(core::BitRate rate, const core::SampleClock& clock);
@@ -52,15 +53,15 @@ class PacketAssembler {
   bool emit(std::vector<SimPacket>& out);
   std::uint16_t apid(telemetry::PacketKind kind) const;
 
-  TelemetrySpec spec_;                 // compression, shift, packet size, loss
+  TelemetrySpec spec_;  // compression, shift, packet size, loss
   std::uint8_t spacecraft_ = 1;
-  telemetry::ApidMap apids_;           // APID per kind for this spacecraft
-  RandomStream loss_;                  // packet losses in transit
+  telemetry::ApidMap apids_;                 // APID per kind for this spacecraft
+  RandomStream loss_;                        // packet losses in transit
   std::array<std::uint16_t, 4> sequence_{};  // next count per kind (science, sun, attitude, FGM)
   core::BitRate rate_ = core::BitRate::kNbr;
-  core::SampleClock clock_;            // the segment's sample clock
-  std::int64_t nextIndex_ = 0;         // segment index of the next sample
-  int perPacket_ = 25;                 // samples per packet at this rate
+  core::SampleClock clock_;                           // the segment's sample clock
+  std::int64_t nextIndex_ = 0;                        // segment index of the next sample
+  int perPacket_ = 25;                                // samples per packet at this rate
   std::array<std::vector<std::uint16_t>, 3> counts_;  // the packet being filled
   std::vector<core::QualityFlags> flags_;             // decoder flags of the last packet
   bool lastLost_ = false;

@@ -9,8 +9,8 @@
 
 namespace staff::simulation {
 
-ResponseFilter::ResponseFilter(double rateHz, int history, int lookahead, int fftLength, const Response& response,
-                               const NoiseDensity& noise)
+ResponseFilter::ResponseFilter(double rateHz, int history, int lookahead, int fftLength,
+                               const Response& response, const NoiseDensity& noise)
     : fft_(fftLength),
       history_(history),
       lookahead_(lookahead),
@@ -19,7 +19,8 @@ ResponseFilter::ResponseFilter(double rateHz, int history, int lookahead, int ff
       spec_(static_cast<std::size_t>(fftLength / 2 + 1)),
       spec2_(static_cast<std::size_t>(fftLength / 2 + 1)) {
   STAFF_ASSERT(fftLength > 0 && (fftLength & (fftLength - 1)) == 0, "FFT length a power of two");
-  STAFF_ASSERT(history >= 0 && lookahead >= 0 && history + lookahead < fftLength, "overlap shorter than a block");
+  STAFF_ASSERT(history >= 0 && lookahead >= 0 && history + lookahead < fftLength,
+               "overlap shorter than a block");
   const int bins = fftLength / 2 + 1;
   const double scale = 1.0 / fftLength;
   for (int c = 0; c < 3; ++c) {
@@ -56,12 +57,13 @@ void ResponseFilter::apply(int component, std::span<const double> in, std::span<
   std::copy(time_.data() + history_, time_.data() + history_ + validPerBlock(), out.begin());
 }
 
-int ResponseFilter::historyFor(const calibration::InstrumentModelParams& p, double rateHz, double tailTimeConstants) {
+int ResponseFilter::historyFor(const calibration::InstrumentModelParams& p, double rateHz,
+                               double tailTimeConstants) {
   const double tauHighPass = 1.0 / (2.0 * std::numbers::pi * p.preampHighPassHz);
   const double tauCoil = 1.0 / (2.0 * std::numbers::pi * p.coilCornerHz);
   // Butterworth: the pole pair nearest the imaginary axis has real part -w sin(pi / 2n).
-  const double tauLowPass =
-      1.0 / (2.0 * std::numbers::pi * p.lowPassHz * std::sin(std::numbers::pi / (2.0 * p.lowPassOrder)));
+  const double tauLowPass = 1.0 / (2.0 * std::numbers::pi * p.lowPassHz *
+                                   std::sin(std::numbers::pi / (2.0 * p.lowPassOrder)));
   const double tau = std::max({tauHighPass, tauCoil, tauLowPass});
   return static_cast<int>(std::ceil(tau * tailTimeConstants * rateHz));
 }

@@ -45,23 +45,25 @@ class ResponseFilter {
 
   // One block of one component: in and white hold L samples (white ignored without noise); out
   // receives the V outputs for input positions history .. history + V - 1.
-  void apply(int component, std::span<const double> in, std::span<const double> white, std::span<double> out);
+  void apply(int component, std::span<const double> in, std::span<const double> white,
+             std::span<double> out);
 
   // Samples of history that contain the impulse response of the model to exp(-tailTimeConstants)
   // of its peak: the slowest pole's time constant (high-pass, coil corner or the Butterworth
   // low-pass's slowest-decaying pole pair) times tailTimeConstants, at rateHz.
-  static int historyFor(const calibration::InstrumentModelParams& p, double rateHz, double tailTimeConstants);
+  static int historyFor(const calibration::InstrumentModelParams& p, double rateHz,
+                        double tailTimeConstants);
 
  private:
-  calibration::RealFft fft_;                               // length L
-  int history_ = 0;                                        // P
-  int lookahead_ = 0;                                      // Q
+  calibration::RealFft fft_;  // length L
+  int history_ = 0;           // P
+  int lookahead_ = 0;         // Q
   bool hasNoise_ = false;
-  std::array<std::vector<std::complex<double>>, 3> h_;     // H at the bins, divided by L
-  std::array<std::vector<std::complex<double>>, 3> g_;     // G at the bins, divided by L
-  calibration::AlignedBuffer<double> time_;                // L reals
-  calibration::AlignedBuffer<std::complex<double>> spec_;  // L/2 + 1 bins
-  calibration::AlignedBuffer<std::complex<double>> spec2_; // L/2 + 1 bins (noise)
+  std::array<std::vector<std::complex<double>>, 3> h_;      // H at the bins, divided by L
+  std::array<std::vector<std::complex<double>>, 3> g_;      // G at the bins, divided by L
+  calibration::AlignedBuffer<double> time_;                 // L reals
+  calibration::AlignedBuffer<std::complex<double>> spec_;   // L/2 + 1 bins
+  calibration::AlignedBuffer<std::complex<double>> spec2_;  // L/2 + 1 bins (noise)
 };
 
 }  // namespace staff::simulation

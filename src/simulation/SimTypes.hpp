@@ -35,21 +35,22 @@ struct TruthSample {
   std::uint32_t segment = 0;  // rate segment, 1-based
   core::Vec3<core::frame::Gse> bGse, dcGse;
   core::Vec3<core::frame::Sr2> bSr2, dcSr2;
-  double spinPhaseRad = 0.0;  // the rotation's phi (ICD 9) at the sample
-  std::array<double, 3> voltsScs{};          // analogue output per SCS axis, before the ADC
-  std::array<std::uint16_t, 3> counts{};     // ADC counts (clipped to 0..65535)
-  core::QualityFlags clipped = 0;            // kAdcSaturatedX/Y/Z: the analogue value was outside the ADC range
-  core::QualityFlags flags = 0;              // what the ground decoder flags (ICD 4): slew-limited and
-                                             // saturated, per component and summary bits
-  bool sent = true;                          // its packet was delivered
+  double spinPhaseRad = 0.0;              // the rotation's phi (ICD 9) at the sample
+  std::array<double, 3> voltsScs{};       // analogue output per SCS axis, before the ADC
+  std::array<std::uint16_t, 3> counts{};  // ADC counts (clipped to 0..65535)
+  core::QualityFlags clipped =
+      0;                         // kAdcSaturatedX/Y/Z: the analogue value was outside the ADC range
+  core::QualityFlags flags = 0;  // what the ground decoder flags (ICD 4): slew-limited and
+                                 // saturated, per component and summary bits
+  bool sent = true;              // its packet was delivered
 
   double bPerpNt() const { return std::hypot(dcSr2.x(), dcSr2.y()); }
   double dcPhaseRad() const { return std::atan2(dcSr2.y(), dcSr2.x()); }
 };
 
 struct SimBatch {
-  std::vector<SimPacket> packets;   // emission order
-  std::vector<TruthSample> truth;   // sample order
+  std::vector<SimPacket> packets;  // emission order
+  std::vector<TruthSample> truth;  // sample order
   void clear() {
     packets.clear();
     truth.clear();
@@ -57,13 +58,13 @@ struct SimBatch {
 };
 
 struct SimCounters {
-  std::uint64_t samples = 0;             // samples taken
-  std::uint64_t samplesLost = 0;         // in science packets lost in transit
-  std::uint64_t sciencePackets = 0;      // produced (delivered + lost)
+  std::uint64_t samples = 0;         // samples taken
+  std::uint64_t samplesLost = 0;     // in science packets lost in transit
+  std::uint64_t sciencePackets = 0;  // produced (delivered + lost)
   std::uint64_t sciencePacketsLost = 0;
-  std::uint64_t sunPulses = 0;           // crossings within the scenario
-  std::uint64_t sunPulsesDropped = 0;    // of those, no packet
-  std::uint64_t attitudePackets = 0;     // produced (delivered + lost)
+  std::uint64_t sunPulses = 0;         // crossings within the scenario
+  std::uint64_t sunPulsesDropped = 0;  // of those, no packet
+  std::uint64_t attitudePackets = 0;   // produced (delivered + lost)
   std::uint64_t attitudePacketsLost = 0;
   std::uint64_t fgmPackets = 0;  // FGM vector packets (ICD 10), never lost
   std::uint64_t fgmVectors = 0;

@@ -19,7 +19,9 @@ core::Tt2000Ns onCucTick(core::Tt2000Ns t) {
   return core::cucToTt2000(*cuc);
 }
 
-core::Tt2000Ns secondsToNs(double s) { return static_cast<core::Tt2000Ns>(std::llround(s * 1e9)); }
+core::Tt2000Ns secondsToNs(double s) {
+  return static_cast<core::Tt2000Ns>(std::llround(s * 1e9));
+}
 
 int nextPowerOfTwo(int n) {
   int p = 1;
@@ -41,18 +43,23 @@ StreamSimulator::StreamSimulator(const ScenarioSpec& spec, const StreamGeometry&
       srsToScs_((chain_.dssToSrs().matrix() * chain_.scsToDss().matrix()).inverse()),
       start_(onCucTick(spec.start)),
       end_(start_ + secondsToNs(spec.durationS)),
-      field_(spec, [&] {
-        double maxRate = static_cast<double>(core::sampleRateHz(spec.rate) * spec.instrument.oversamplingAt(spec.rate));
-        for (const RateChange& c : spec.rateChanges)
-          maxRate = std::max(maxRate, static_cast<double>(core::sampleRateHz(c.rate) * spec.instrument.oversamplingAt(c.rate)));
-        return 0.45 * maxRate;
-      }()),
+      field_(spec,
+             [&] {
+               double maxRate = static_cast<double>(core::sampleRateHz(spec.rate) *
+                                                    spec.instrument.oversamplingAt(spec.rate));
+               for (const RateChange& c : spec.rateChanges)
+                 maxRate =
+                     std::max(maxRate, static_cast<double>(core::sampleRateHz(c.rate) *
+                                                           spec.instrument.oversamplingAt(c.rate)));
+               return 0.45 * maxRate;
+             }()),
       pulses_(spec.spin, start_, spec.seed, chain_.phi0Rad()),
       assembler_(spec.telemetry, spec.spacecraft, geometry.apids, spec.seed),
       noiseKey_(RandomStream::mix(spec.seed ^ RandomStream::hash("sensor_noise"))) {
   // Rate segments, each starting on a CUC tick.
   std::vector<std::pair<core::Tt2000Ns, core::BitRate>> starts{{start_, spec.rate}};
-  for (const RateChange& c : spec.rateChanges) starts.emplace_back(onCucTick(start_ + secondsToNs(c.atS)), c.rate);
+  for (const RateChange& c : spec.rateChanges)
+    starts.emplace_back(onCucTick(start_ + secondsToNs(c.atS)), c.rate);
   for (std::size_t i = 0; i < starts.size(); ++i) {
     const core::Tt2000Ns segEnd = i + 1 < starts.size() ? starts[i + 1].first : end_;
     Segment s;
@@ -72,9 +79,11 @@ StreamSimulator::StreamSimulator(const ScenarioSpec& spec, const StreamGeometry&
     const AttitudeEvent& a = attitudes_[i];
     attitude_.add(i == 0 ? a.time - 86400 * core::kNsPerSecond : a.time, a.raDeg, a.decDeg);
     if (!attitude_.sr2ToGse(a.time)) {
-      const std::string field = i == 0 ? "attitude.dec_deg" : "attitude.changes[" + std::to_string(i - 1) + "].dec_deg";
-      throw core::ConfigError(field, "puts the spin axis within 0.06 deg of the Earth-Sun line: SR2 X is undefined",
-                              "choose a spin axis away from the Sun direction (Cluster: dec about -60 deg)");
+      const std::string field =
+          i == 0 ? "attitude.dec_deg" : "attitude.changes[" + std::to_string(i - 1) + "].dec_deg";
+      throw core::ConfigError(
+          field, "puts the spin axis within 0.06 deg of the Earth-Sun line: SR2 X is undefined",
+          "choose a spin axis away from the Sun direction (Cluster: dec about -60 deg)");
     }
   }
   nextAttitudeTime_ = start_;
@@ -95,10 +104,13 @@ StreamSimulator::StreamSimulator(const ScenarioSpec& spec, const StreamGeometry&
 StreamSimulator::~StreamSimulator() = default;
 
 double StreamSimulator::fraction() const {
-  return totalSamples_ ? static_cast<double>(counters_.samples) / static_cast<double>(totalSamples_) : 1.0;
+  return totalSamples_ ? static_cast<double>(counters_.samples) / static_cast<double>(totalSamples_)
+                       : 1.0;
 }
 
-std::size_t StreamSimulator::retainedItems() const { return pulses_.pulses().size() + pending_.size(); }
+std::size_t StreamSimulator::retainedItems() const {
+  return pulses_.pulses().size() + pending_.size();
+}
 
 void StreamSimulator::openSegment() {
   const Segment& seg = segments_[segmentIndex_];
@@ -112,13 +124,15 @@ void StreamSimulator::openSegment() {
   for (int c = 0; c < 3; ++c) {
     model[c] = calibration::InstrumentModelParams::unit(seg.rate, spec_.spacecraft, c);
     if (spec_.instrument.transfer == TransferMode::kModel)
-      history = std::max(history, ResponseFilter::historyFor(model[c], static_cast<double>(rate), kTailTimeConstants));
+      history = std::max(history, ResponseFilter::historyFor(model[c], static_cast<double>(rate),
+                                                             kTailTimeConstants));
   }
   int lookahead = 16 * oversampling_;
   const int length = nextPowerOfTwo(std::max(8192, 4 * (history + lookahead)));
   const int valid = (length - history - lookahead) / oversampling_ * oversampling_;
   lookahead = length - history - valid;
-  STAFF_ASSERT(static_cast<double>(history + lookahead) / static_cast<double>(rate) * 1e9 < static_cast<double>(kPulseKeepNs),
+  STAFF_ASSERT(static_cast<double>(history + lookahead) / static_cast<double>(rate) * 1e9 <
+                   static_cast<double>(kPulseKeepNs),
                "block overlap shorter than the sun pulses kept");
   ResponseFilter::Response response;
   if (spec_.instrument.transfer == TransferMode::kModel)
@@ -130,7 +144,8 @@ void StreamSimulator::openSegment() {
     const SensorNoiseSpec n = spec_.sensorNoise;
     noise = [n](int, double f) { return n.amplitudeDensity(f); };
   }
-  filter_ = std::make_unique<ResponseFilter>(static_cast<double>(rate), history, lookahead, length, response, noise);
+  filter_ = std::make_unique<ResponseFilter>(static_cast<double>(rate), history, lookahead, length,
+                                             response, noise);
   for (int c = 0; c < 3; ++c) {
     in_[c].assign(static_cast<std::size_t>(length), 0.0);
     white_[c].assign(filter_->hasNoise() ? static_cast<std::size_t>(length) : 0, 0.0);
@@ -162,7 +177,8 @@ bool StreamSimulator::next(SimBatch& out) {
 void StreamSimulator::runBlock(SimBatch& out) {
   const Segment& seg = segments_[segmentIndex_];
   const int m = oversampling_;
-  const int length = filter_->fftLength(), history = filter_->history(), valid = filter_->validPerBlock();
+  const int length = filter_->fftLength(), history = filter_->history(),
+            valid = filter_->validPerBlock();
   const std::int64_t kStart = nextSample_;
   const std::int64_t kCount = std::min<std::int64_t>(valid / m, seg.samples - kStart);
   const std::int64_t jFrom = kStart * m - history;
@@ -174,7 +190,8 @@ void StreamSimulator::runBlock(SimBatch& out) {
     const double t = overClock_.secondsFrom(start_, jFrom + i);
     gse_[i] = field_.dcGse(t) + field_.wavesGse(t, band);
   }
-  field_.addTurbulence(overClock_.secondsFrom(start_, jFrom), 1.0 / static_cast<double>(overClock_.rateHz()), band, gse_);
+  field_.addTurbulence(overClock_.secondsFrom(start_, jFrom),
+                       1.0 / static_cast<double>(overClock_.rateHz()), band, gse_);
   // 2-3. GSE -> SR2 -> SCS.
   const bool noise = filter_->hasNoise();
   for (int i = 0; i < length; ++i) {
@@ -185,12 +202,14 @@ void StreamSimulator::runBlock(SimBatch& out) {
     const double phi = pulses_.phaseAt(overClock_, j, pulseCursor_);
     phi_[i] = phi;
     const double c = std::cos(phi), s = std::sin(phi);
-    const Eigen::Vector3d srs(c * sr2.x() + s * sr2.y(), -s * sr2.x() + c * sr2.y(), sr2.z());  // Rz(-phi)
+    const Eigen::Vector3d srs(c * sr2.x() + s * sr2.y(), -s * sr2.x() + c * sr2.y(),
+                              sr2.z());  // Rz(-phi)
     const Eigen::Vector3d scs = srsToScs_ * srs;
     for (int a = 0; a < 3; ++a) {
       in_[a][i] = scs(a);
       if (noise) {
-        const std::uint64_t key = RandomStream::mix(noiseKey_ + 3 * segmentIndex_ + static_cast<std::uint64_t>(a));
+        const std::uint64_t key =
+            RandomStream::mix(noiseKey_ + 3 * segmentIndex_ + static_cast<std::uint64_t>(a));
         white_[a][i] = RandomStream::normalAt(key, static_cast<std::uint64_t>(j));
       }
     }
@@ -213,7 +232,8 @@ void StreamSimulator::runBlock(SimBatch& out) {
     t.bSr2 = core::Vec3<core::frame::Sr2>(toSr2 * gse_[i]);
     t.dcSr2 = core::Vec3<core::frame::Sr2>(toSr2 * dc);
     t.spinPhaseRad = phi_[i];
-    static constexpr std::array<core::QualityFlags, 3> kClip{core::kAdcSaturatedX, core::kAdcSaturatedY, core::kAdcSaturatedZ};
+    static constexpr std::array<core::QualityFlags, 3> kClip{
+        core::kAdcSaturatedX, core::kAdcSaturatedY, core::kAdcSaturatedZ};
     for (int a = 0; a < 3; ++a) {
       t.voltsScs[a] = out_[a][static_cast<std::size_t>(q * m)];
       bool clipped = false;
@@ -233,7 +253,8 @@ void StreamSimulator::runBlock(SimBatch& out) {
     ++segmentIndex_;
   }
   // Keep the pulses the next block (or the next segment's look-back) and the emission still need.
-  const core::Tt2000Ns keepFrom = std::min(overClock_.timeNs(jFrom + valid), lastEmit_) - kPulseKeepNs;
+  const core::Tt2000Ns keepFrom =
+      std::min(overClock_.timeNs(jFrom + valid), lastEmit_) - kPulseKeepNs;
   const std::size_t released = pulses_.releaseBefore(keepFrom);
   pulseCursor_ -= std::min(pulseCursor_, released);
 }
@@ -352,7 +373,8 @@ void StreamSimulator::emitDue(core::Tt2000Ns upTo, SimBatch& out) {
     if (!stored.empty()) {
       const std::int64_t idx = nextPulse_ - stored.front().number;
       STAFF_ASSERT(idx >= 0, "a pulse released before it was emitted");
-      if (idx < static_cast<std::int64_t>(stored.size())) pulse = &stored[static_cast<std::size_t>(idx)];
+      if (idx < static_cast<std::int64_t>(stored.size()))
+        pulse = &stored[static_cast<std::size_t>(idx)];
     }
     const bool pulseDue = pulse && pulse->time <= upTo && pulse->time < end_;
     const bool attitudeDue = haveAttitude_ && nextAttitudeTime_ <= upTo;

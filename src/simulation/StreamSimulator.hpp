@@ -105,24 +105,24 @@ class StreamSimulator {
   ScenarioSpec spec_;
   StreamGeometry geometry_;
   frames::FrameChain chain_;
-  Eigen::Matrix3d srsToScs_;             // K = (DSS_to_SRS SCS_to_DSS)^-1
-  core::Tt2000Ns start_ = 0, end_ = 0;   // scenario start (on a CUC tick) and end
-  std::vector<Segment> segments_;        // rate segments
-  std::vector<AttitudeEvent> attitudes_; // initial attitude and changes (CUC-rounded times)
-  frames::AttitudeHistory attitude_;     // those, for SR2 <-> GSE
+  Eigen::Matrix3d srsToScs_;              // K = (DSS_to_SRS SCS_to_DSS)^-1
+  core::Tt2000Ns start_ = 0, end_ = 0;    // scenario start (on a CUC tick) and end
+  std::vector<Segment> segments_;         // rate segments
+  std::vector<AttitudeEvent> attitudes_;  // initial attitude and changes (CUC-rounded times)
+  frames::AttitudeHistory attitude_;      // those, for SR2 <-> GSE
   FieldModel field_;
   SunPulseTrain pulses_;
   PacketAssembler assembler_;
-  std::uint64_t noiseKey_ = 0;           // counter-based noise key
+  std::uint64_t noiseKey_ = 0;  // counter-based noise key
 
   // Current segment.
-  std::size_t segmentIndex_ = 0;         // into segments_; == size() when all done
+  std::size_t segmentIndex_ = 0;  // into segments_; == size() when all done
   bool segmentOpen_ = false;
   int oversampling_ = 1;                 // M
   core::SampleClock clock_, overClock_;  // fs and F = M fs, from the segment start
   std::unique_ptr<ResponseFilter> filter_;
-  std::int64_t nextSample_ = 0;          // segment index of the next sample to produce
-  std::size_t pulseCursor_ = 0;          // SunPulseTrain::phaseAt hint
+  std::int64_t nextSample_ = 0;  // segment index of the next sample to produce
+  std::size_t pulseCursor_ = 0;  // SunPulseTrain::phaseAt hint
 
   // Block buffers (L each).
   std::array<std::vector<double>, 3> in_, white_;  // SCS nT, unit white noise
@@ -130,14 +130,14 @@ class StreamSimulator {
   std::vector<Eigen::Vector3d> gse_;               // total field, GSE
   std::vector<double> phi_;                        // spin phase
 
-  std::vector<TruthSample> pending_;     // truth of the packet being filled
-  std::int64_t nextPulse_ = 0;           // number of the next sun pulse to emit
-  core::Tt2000Ns nextAttitudeTime_ = 0;  // next attitude packet
-  bool haveAttitude_ = true;             // nextAttitudeTime_ is inside the scenario
-  core::Tt2000Ns lastEmit_ = 0;          // latest emission time so far
-  std::int64_t fgmVectors_ = 0;          // FGM vectors in the scenario (0: no FGM)
-  std::int64_t nextFgm_ = 0;             // number of the next FGM packet
-  std::uint64_t fgmNoiseKey_ = 0;        // counter-based FGM noise key
+  std::vector<TruthSample> pending_;          // truth of the packet being filled
+  std::int64_t nextPulse_ = 0;                // number of the next sun pulse to emit
+  core::Tt2000Ns nextAttitudeTime_ = 0;       // next attitude packet
+  bool haveAttitude_ = true;                  // nextAttitudeTime_ is inside the scenario
+  core::Tt2000Ns lastEmit_ = 0;               // latest emission time so far
+  std::int64_t fgmVectors_ = 0;               // FGM vectors in the scenario (0: no FGM)
+  std::int64_t nextFgm_ = 0;                  // number of the next FGM packet
+  std::uint64_t fgmNoiseKey_ = 0;             // counter-based FGM noise key
   std::vector<std::array<float, 3>> fgmBuf_;  // the vectors of the FGM packet being made
   std::uint64_t totalSamples_ = 0;
   bool finished_ = false;

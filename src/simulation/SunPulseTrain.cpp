@@ -8,7 +8,8 @@
 
 namespace staff::simulation {
 
-SunPulseTrain::SunPulseTrain(const SpinSpec& spin, core::Tt2000Ns start, std::uint64_t seed, double phi0Rad)
+SunPulseTrain::SunPulseTrain(const SpinSpec& spin, core::Tt2000Ns start, std::uint64_t seed,
+                             double phi0Rad)
     : spin_(spin),
       start_(start),
       phi0Rad_(phi0Rad),
@@ -21,7 +22,8 @@ void SunPulseTrain::generate() {
   const double periodHere = spin_.periodS + d * nextIdealS_;
   double jitter = 0.0;
   if (spin_.jitterRmsS > 0.0) jitter = std::clamp(jitter_.normal(), -4.0, 4.0) * spin_.jitterRmsS;
-  const auto ideal = start_ + static_cast<core::Tt2000Ns>(std::llround((nextIdealS_ + jitter) * 1e9));
+  const auto ideal =
+      start_ + static_cast<core::Tt2000Ns>(std::llround((nextIdealS_ + jitter) * 1e9));
   const auto cuc = core::tt2000ToCuc(ideal);
   STAFF_ASSERT(cuc.has_value(), "sun pulse inside the CUC range (validated scenario)");
   SunPulse p;
@@ -29,7 +31,8 @@ void SunPulseTrain::generate() {
   p.time = core::cucToTt2000(*cuc);
   p.periodUs = static_cast<std::uint32_t>(std::llround(periodHere * 1e6));
   p.sent = !dropout_.bernoulli(spin_.dropoutProbability);
-  STAFF_ASSERT(pulses_.empty() || p.time > pulses_.back().time, "pulses in time order (jitter << period)");
+  STAFF_ASSERT(pulses_.empty() || p.time > pulses_.back().time,
+               "pulses in time order (jitter << period)");
   pulses_.push_back(p);
   const double turn = d == 0.0 ? periodHere : periodHere * std::expm1(d) / d;
   nextIdealS_ += turn;
@@ -39,14 +42,17 @@ void SunPulseTrain::ensureThrough(core::Tt2000Ns t) {
   while (pulses_.size() < 2 || pulses_.back().time <= t) generate();
 }
 
-double SunPulseTrain::phaseAt(const core::SampleClock& clock, std::int64_t j, std::size_t& cursor) const {
+double SunPulseTrain::phaseAt(const core::SampleClock& clock, std::int64_t j,
+                              std::size_t& cursor) const {
   STAFF_ASSERT(pulses_.size() >= 2, "pulses generated before the phase is asked");
   const core::Tt2000Ns t = clock.timeNs(j);
   std::size_t i = std::min(cursor, pulses_.size() - 2);
   while (i > 0 && pulses_[i].time > t) --i;
   while (i + 2 < pulses_.size() && pulses_[i + 1].time <= t) ++i;
-  STAFF_ASSERT(pulses_[i + 1].time > t || i + 2 == pulses_.size(), "ensureThrough() called for this time");
-  STAFF_ASSERT(pulses_[i].time <= t || pulses_[i].number == 0, "pulse needed for this time already released");
+  STAFF_ASSERT(pulses_[i + 1].time > t || i + 2 == pulses_.size(),
+               "ensureThrough() called for this time");
+  STAFF_ASSERT(pulses_[i].time <= t || pulses_[i].number == 0,
+               "pulse needed for this time already released");
   cursor = i;
   // ICD 9: phi = phi0 + 2 pi (t - t_k) / (t_{k+1} - t_k), with the exact rational sample time.
   const double fromPulse = clock.secondsFrom(pulses_[i].time, j);

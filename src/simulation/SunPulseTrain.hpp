@@ -1,5 +1,6 @@
-// SunPulseTrain: the simulated spacecraft's sun pulses (drift, jitter, drop-outs) and the spin phase
-// they define (ICD 9), generated lazily so that a scenario of any length needs constant memory.
+// SunPulseTrain: the simulated spacecraft's sun pulses (drift, jitter, drop-outs) and the spin
+// phase they define (ICD 9), generated lazily so that a scenario of any length needs constant
+// memory.
 #pragma once
 
 #include <cstdint>
@@ -12,10 +13,10 @@
 namespace staff::simulation {
 
 struct SunPulse {
-  std::int64_t number = 0;        // 0 for the first pulse of the scenario
-  core::Tt2000Ns time = 0;        // on a CUC tick: exactly what the packet carries
-  std::uint32_t periodUs = 0;     // reported spin period (the model period at the ideal crossing)
-  bool sent = true;               // false: dropped (no packet), the rotation still happened
+  std::int64_t number = 0;     // 0 for the first pulse of the scenario
+  core::Tt2000Ns time = 0;     // on a CUC tick: exactly what the packet carries
+  std::uint32_t periodUs = 0;  // reported spin period (the model period at the ideal crossing)
+  bool sent = true;            // false: dropped (no packet), the rotation still happened
 };
 
 // Ideal crossings: tau_0 = start + firstPulseS and, with T(t) = T0 + d (t - start), one turn
@@ -50,14 +51,14 @@ class SunPulseTrain {
  private:
   void generate();
 
-  SpinSpec spin_;                 // validated settings
-  core::Tt2000Ns start_ = 0;      // scenario start
-  double phi0Rad_ = 0.0;          // ICD 9 phi0 of the spacecraft's chain
-  RandomStream jitter_;           // pulse time jitter
-  RandomStream dropout_;          // which pulses are dropped
-  double nextIdealS_ = 0.0;       // tau of the next pulse to generate, seconds from start
-  std::int64_t nextNumber_ = 0;   // its number
-  std::deque<SunPulse> pulses_;   // generated, not released; time order
+  SpinSpec spin_;                // validated settings
+  core::Tt2000Ns start_ = 0;     // scenario start
+  double phi0Rad_ = 0.0;         // ICD 9 phi0 of the spacecraft's chain
+  RandomStream jitter_;          // pulse time jitter
+  RandomStream dropout_;         // which pulses are dropped
+  double nextIdealS_ = 0.0;      // tau of the next pulse to generate, seconds from start
+  std::int64_t nextNumber_ = 0;  // its number
+  std::deque<SunPulse> pulses_;  // generated, not released; time order
 };
 
 }  // namespace staff::simulation

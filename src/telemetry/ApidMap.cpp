@@ -20,12 +20,15 @@ ApidMap ApidMap::defaults() {
 
 void ApidMap::set(std::uint16_t apid, ApidEntry entry) {
   const std::string field = "apid_map[" + std::to_string(apid) + "]";
-  if (apid > 2047) throw core::ConfigError(field, "APID above 2047 (11 bits, ICD 2)", "use 0..2047");
+  if (apid > 2047)
+    throw core::ConfigError(field, "APID above 2047 (11 bits, ICD 2)", "use 0..2047");
   if (entry.spacecraft < 1 || entry.spacecraft > 4)
-    throw core::ConfigError(field, "spacecraft " + std::to_string(entry.spacecraft) + " is not 1..4",
+    throw core::ConfigError(field,
+                            "spacecraft " + std::to_string(entry.spacecraft) + " is not 1..4",
                             "give the spacecraft number 1, 2, 3 or 4");
   if (auto other = apidFor(entry.spacecraft, entry.kind); other && *other != apid)
-    throw core::ConfigError(field, "spacecraft and kind already mapped to APID " + std::to_string(*other),
+    throw core::ConfigError(field,
+                            "spacecraft and kind already mapped to APID " + std::to_string(*other),
                             "give each (spacecraft, kind) exactly one APID");
   entries_[apid] = entry;
 }

@@ -23,8 +23,8 @@ class ApidMap {
   // ... 0x404 = SC4 FGM.
   static ApidMap defaults();
 
-  // Adds or replaces an entry; throws core::ConfigError for an APID above 2047, a spacecraft outside
-  // 1..4 or a (spacecraft, kind) pair already given to another APID.
+  // Adds or replaces an entry; throws core::ConfigError for an APID above 2047, a spacecraft
+  // outside 1..4 or a (spacecraft, kind) pair already given to another APID.
   void set(std::uint16_t apid, ApidEntry entry);
   std::optional<ApidEntry> find(std::uint16_t apid) const;
   // The APID configured for a spacecraft and kind, if any.

@@ -18,7 +18,9 @@ constexpr std::array<QualityFlags, 3> kSlewBits{core::kSlewLimitedX, core::kSlew
 constexpr std::array<QualityFlags, 3> kSatBits{core::kAdcSaturatedX, core::kAdcSaturatedY,
                                                core::kAdcSaturatedZ};
 
-DecodeStatus reject(RejectReason r) { return DecodeStatus{false, PacketKind::kScience, r, false}; }
+DecodeStatus reject(RejectReason r) {
+  return DecodeStatus{false, PacketKind::kScience, r, false};
+}
 
 inline QualityFlags saturationFlag(std::int32_t s, QualityFlags bit) {
   return (s == 0 || s == 65535) ? (bit | core::kAdcSaturated) : 0u;
@@ -29,8 +31,9 @@ inline QualityFlags slewFlag(std::int32_t d, QualityFlags bit) {
 
 // One delta-compressed block: first word, then n-1 12-bit two's-complement deltas, two per three
 // octets, MSB first (ICD 4). `p` points at exactly blockSize(c, n) octets.
-bool decodeDeltaBlock(const std::uint8_t* p, int n, int shift, std::uint16_t* out, QualityFlags* flags,
-                      QualityFlags slewBit, QualityFlags satBit, bool& nonzeroPad) {
+bool decodeDeltaBlock(const std::uint8_t* p, int n, int shift, std::uint16_t* out,
+                      QualityFlags* flags, QualityFlags slewBit, QualityFlags satBit,
+                      bool& nonzeroPad) {
   std::int32_t s = readBe16(p);
   p += 2;
   out[0] = static_cast<std::uint16_t>(s);
@@ -38,7 +41,8 @@ bool decodeDeltaBlock(const std::uint8_t* p, int n, int shift, std::uint16_t* ou
   bool inRange = true;
   int k = 1;
   for (; k + 1 < n; k += 2) {
-    const std::uint32_t b = (static_cast<std::uint32_t>(p[0]) << 16) | (static_cast<std::uint32_t>(p[1]) << 8) | p[2];
+    const std::uint32_t b =
+        (static_cast<std::uint32_t>(p[0]) << 16) | (static_cast<std::uint32_t>(p[1]) << 8) | p[2];
     p += 3;
     const std::int32_t d1 = static_cast<std::int32_t>(b << 8) >> 20;
     const std::int32_t d2 = static_cast<std::int32_t>(b << 20) >> 20;
@@ -72,7 +76,9 @@ void decodeRawBlock(const std::uint8_t* p, int n, std::uint16_t* out, QualityFla
   }
 }
 
-core::CucTime readCuc(const std::uint8_t* p) { return core::CucTime{readBe32(p), readBe16(p + 4)}; }
+core::CucTime readCuc(const std::uint8_t* p) {
+  return core::CucTime{readBe32(p), readBe16(p + 4)};
+}
 
 double readBeDouble(const std::uint8_t* p) {
   std::uint64_t u = 0;
@@ -104,8 +110,8 @@ bool primaryHeaderFixedFieldsValid(const PrimaryHeader& h) {
   return h.version == 0 && h.type == 0 && h.secondaryHeader && h.sequenceFlags == 3;
 }
 
-DecodeStatus decodeScienceBlocks(std::span<const std::uint8_t> blocks, Compression c, int shift, int n,
-                                 SciencePacket& out) {
+DecodeStatus decodeScienceBlocks(std::span<const std::uint8_t> blocks, Compression c, int shift,
+                                 int n, SciencePacket& out) {
   const std::size_t bs = blockSize(c, n);
   if (blocks.size() != 3 * bs) return reject(RejectReason::kBlockLength);
   for (auto& v : out.counts) v.resize(static_cast<std::size_t>(n));
@@ -156,10 +162,14 @@ DecodeStatus PacketDecoder::decode(std::span<const std::uint8_t> bytes) {
   if (sc < 1 || sc > 4 || sc != entry->spacecraft) return reject(RejectReason::kSpacecraft);
   const Common common{h, readCuc(d), sc};
   switch (entry->kind) {
-    case PacketKind::kSunPulse: return decodeSunPulse(bytes, common);
-    case PacketKind::kAttitude: return decodeAttitude(bytes, common);
-    case PacketKind::kScience: return decodeScience(bytes, common);
-    case PacketKind::kFgm: return decodeFgm(bytes, common);
+    case PacketKind::kSunPulse:
+      return decodeSunPulse(bytes, common);
+    case PacketKind::kAttitude:
+      return decodeAttitude(bytes, common);
+    case PacketKind::kScience:
+      return decodeScience(bytes, common);
+    case PacketKind::kFgm:
+      return decodeFgm(bytes, common);
   }
   return reject(RejectReason::kKind);
 }

@@ -14,9 +14,9 @@ namespace staff::telemetry {
 // Outcome of decoding one packet: which kind it was, or why it was rejected.
 struct DecodeStatus {
   bool ok = false;
-  PacketKind kind = PacketKind::kScience;     // valid when ok
-  RejectReason reason = RejectReason::kCrc;   // valid when !ok
-  bool nonzeroPadding = false;                // ok, but a half-used last octet had non-zero pad bits
+  PacketKind kind = PacketKind::kScience;    // valid when ok
+  RejectReason reason = RejectReason::kCrc;  // valid when !ok
+  bool nonzeroPadding = false;               // ok, but a half-used last octet had non-zero pad bits
 };
 
 // Parses the primary header from the first 6 octets (caller guarantees them).
@@ -33,8 +33,8 @@ std::optional<RejectReason> checkFraming(std::span<const std::uint8_t> bytes);
 
 // Decodes the component blocks of a science packet. `blocks` holds exactly the three blocks.
 // Returns kDecodedRange when a count leaves 0..65535, else ok. Exposed for the benchmark.
-DecodeStatus decodeScienceBlocks(std::span<const std::uint8_t> blocks, Compression c, int shift, int n,
-                                 SciencePacket& out);
+DecodeStatus decodeScienceBlocks(std::span<const std::uint8_t> blocks, Compression c, int shift,
+                                 int n, SciencePacket& out);
 
 // Stateless apart from its reusable output storage; one decoder per thread.
 class PacketDecoder {
@@ -64,11 +64,11 @@ class PacketDecoder {
   DecodeStatus decodeScience(std::span<const std::uint8_t> bytes, const Common& c);
   DecodeStatus decodeFgm(std::span<const std::uint8_t> bytes, const Common& c);
 
-  ApidMap map_;               // APID -> spacecraft and kind
-  SciencePacket science_;     // last decoded science packet (vectors keep their capacity)
-  SunPulsePacket sunPulse_;   // last decoded sun pulse
-  AttitudePacket attitude_;   // last decoded attitude
-  FgmPacket fgm_;             // last decoded FGM vector packet (vectors keep their capacity)
+  ApidMap map_;              // APID -> spacecraft and kind
+  SciencePacket science_;    // last decoded science packet (vectors keep their capacity)
+  SunPulsePacket sunPulse_;  // last decoded sun pulse
+  AttitudePacket attitude_;  // last decoded attitude
+  FgmPacket fgm_;            // last decoded FGM vector packet (vectors keep their capacity)
 };
 
 }  // namespace staff::telemetry

@@ -47,7 +47,8 @@ void encodeDeltaBlock(std::span<const std::uint16_t> x, int q, std::vector<std::
   bool havePending = false;
   const std::int32_t unit = 1 << q;
   for (std::size_t k = 1; k < x.size(); ++k) {
-    std::int32_t d = std::clamp(roundedQuotient(static_cast<std::int32_t>(x[k]) - r, q), -2048, 2047);
+    std::int32_t d =
+        std::clamp(roundedQuotient(static_cast<std::int32_t>(x[k]) - r, q), -2048, 2047);
     while (r + d * unit > 65535) --d;
     while (r + d * unit < 0) ++d;
     r += d * unit;
@@ -79,7 +80,7 @@ void beginPacket(std::vector<std::uint8_t>& out, std::uint16_t apid, std::uint16
   const auto cuc = core::tt2000ToCuc(time);
   STAFF_ASSERT(cuc.has_value(), "packet time outside the CUC range");
   out.clear();
-  putBe16(out, (1u << 11) | apid);                             // version 0, type 0, secondary header 1
+  putBe16(out, (1u << 11) | apid);  // version 0, type 0, secondary header 1
   putBe16(out, 0xC000u | (sequenceCount % kSequenceModulus));  // unsegmented
   putBe16(out, 0);                                             // length, filled in by finishPacket
   putBe32(out, cuc->coarse);
@@ -95,9 +96,9 @@ void finishPacket(std::vector<std::uint8_t>& out) {
   putBe16(out, crc16CcittFalse(out));
 }
 
-std::vector<std::uint8_t> encodeSciencePacket(const ScienceHeader& h,
-                                              const std::array<std::span<const std::uint16_t>, 3>& x,
-                                              std::array<ComponentReconstruction, 3>* rec) {
+std::vector<std::uint8_t> encodeSciencePacket(
+    const ScienceHeader& h, const std::array<std::span<const std::uint16_t>, 3>& x,
+    std::array<ComponentReconstruction, 3>* rec) {
   const std::size_t n = x[0].size();
   STAFF_ASSERT(n >= 1 && n <= kMaxSamplesPerPacket && x[1].size() == n && x[2].size() == n,
                "science packet needs 1..4096 samples, the same for each component");

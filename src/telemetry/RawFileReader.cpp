@@ -59,13 +59,15 @@ std::size_t RawFileReader::ensure(std::size_t n) {
   while (available() < n && !eof_) {
     const std::size_t room = bufSize_ - end_;
     if (room == 0) break;  // cannot happen: requests never exceed the window (kMaxBuffer)
-    in_.read(reinterpret_cast<char*>(buf_.get() + end_), static_cast<std::streamsize>(std::min(room, kChunk)));
+    in_.read(reinterpret_cast<char*>(buf_.get() + end_),
+             static_cast<std::streamsize>(std::min(room, kChunk)));
     const auto got = static_cast<std::size_t>(in_.gcount());
     if (head_.size() < kHeadBytes) {
       const std::size_t keep = std::min(got, kHeadBytes - head_.size());
       head_.insert(head_.end(), buf_.get() + end_, buf_.get() + end_ + keep);
     }
-    crc16Running(std::span<const std::uint8_t>(buf_.get() + end_, got), crc_[end_], crc_.get() + end_ + 1);
+    crc16Running(std::span<const std::uint8_t>(buf_.get() + end_, got), crc_[end_],
+                 crc_.get() + end_ + 1);
     end_ += got;
     stats_.bytesRead += got;
     if (!in_) {
@@ -91,7 +93,8 @@ bool RawFileReader::crcOk(std::size_t at, std::size_t len) {
   ++stats_.crcChecks;
   const std::size_t a = begin_ + at;
   const std::size_t b = a + len - kCrcSize;
-  const std::uint16_t crc = crc16AfterZeros(static_cast<std::uint16_t>(kCrcInit ^ crc_[a]), b - a) ^ crc_[b];
+  const std::uint16_t crc =
+      crc16AfterZeros(static_cast<std::uint16_t>(kCrcInit ^ crc_[a]), b - a) ^ crc_[b];
   return crc == readBe16(buf_.get() + b);
 }
 
@@ -137,7 +140,9 @@ bool RawFileReader::next(std::span<const std::uint8_t>& packet, std::uint64_t& o
       const std::uint8_t* p = buf_.get() + begin_;
       const std::size_t avail = available();
       std::size_t k = 1;
-      while (k + kPrimaryHeaderSize <= avail && ((p[k] & 0xF8) != 0x08 || (p[k + 2] & 0xC0) != 0xC0)) ++k;
+      while (k + kPrimaryHeaderSize <= avail &&
+             ((p[k] & 0xF8) != 0x08 || (p[k + 2] & 0xC0) != 0xC0))
+        ++k;
       skip(k);
       continue;
     }
@@ -183,7 +188,8 @@ struct RawFileWriter::File {
   std::FILE* f = nullptr;
 };
 
-RawFileWriter::RawFileWriter(const std::string& path, bool append) : file_(std::make_unique<File>()) {
+RawFileWriter::RawFileWriter(const std::string& path, bool append)
+    : file_(std::make_unique<File>()) {
   file_->f = std::fopen(path.c_str(), append ? "ab" : "wb");
 }
 
@@ -191,7 +197,9 @@ RawFileWriter::~RawFileWriter() {
   if (file_->f) std::fclose(file_->f);
 }
 
-bool RawFileWriter::ok() const { return file_->f != nullptr && std::ferror(file_->f) == 0; }
+bool RawFileWriter::ok() const {
+  return file_->f != nullptr && std::ferror(file_->f) == 0;
+}
 
 bool RawFileWriter::write(std::span<const std::uint8_t> packet) {
   if (!file_->f) return false;
@@ -200,9 +208,13 @@ bool RawFileWriter::write(std::span<const std::uint8_t> packet) {
   return n == packet.size();
 }
 
-bool RawFileWriter::flush() { return file_->f && std::fflush(file_->f) == 0; }
+bool RawFileWriter::flush() {
+  return file_->f && std::fflush(file_->f) == 0;
+}
 
-bool RawFileWriter::sync() { return flush() && ::fsync(::fileno(file_->f)) == 0; }
+bool RawFileWriter::sync() {
+  return flush() && ::fsync(::fileno(file_->f)) == 0;
+}
 
 bool RawFileWriter::truncate(std::uint64_t size) {
   if (!file_->f) return false;

@@ -12,24 +12,23 @@
 namespace staff::telemetry {
 
 struct RawReadStats {
-  std::uint64_t bytesRead = 0;       // octets taken from the input
-  std::uint64_t packets = 0;         // candidate packets returned (including CRC failures)
-  std::uint64_t skippedBytes = 0;    // octets that belonged to no packet (garbage, cut packets)
-  std::uint64_t resyncs = 0;         // times the reader lost and regained packet alignment
+  std::uint64_t bytesRead = 0;           // octets taken from the input
+  std::uint64_t packets = 0;             // candidate packets returned (including CRC failures)
+  std::uint64_t skippedBytes = 0;        // octets that belonged to no packet (garbage, cut packets)
+  std::uint64_t resyncs = 0;             // times the reader lost and regained packet alignment
   std::uint64_t truncatedTailBytes = 0;  // octets of an incomplete packet at the end of the input
-  std::uint64_t crcChecks = 0;       // CRCs computed to frame packets (the resynchronisation work)
+  std::uint64_t crcChecks = 0;  // CRCs computed to frame packets (the resynchronisation work)
 };
 
 // Returns one candidate packet at a time. A candidate is a span whose primary header has the fixed
 // ICD 2 values and a plausible length and either (a) whose CRC checks, or (b) whose CRC fails but
-// which is followed by the end of input or by another candidate: then it is a damaged packet and the
-// decoder rejects it for its CRC. Anything else is garbage: the reader advances one octet at a time
-// until a header whose length and CRC check, counting the octets skipped.
-// Framing costs constant time per CRC check (running CRCs over the buffer), so a damaged file
-// costs linear work however long the lengths its garbage claims.
-// Memory: a buffer and a running CRC (2 octets) per buffered octet, 16 KiB to start with, doubled
-// when a request needs more, up to four maximal packets plus two read chunks (about 1.2 MB in
-// all). Not thread-safe.
+// which is followed by the end of input or by another candidate: then it is a damaged packet and
+// the decoder rejects it for its CRC. Anything else is garbage: the reader advances one octet at a
+// time until a header whose length and CRC check, counting the octets skipped. Framing costs
+// constant time per CRC check (running CRCs over the buffer), so a damaged file costs linear work
+// however long the lengths its garbage claims. Memory: a buffer and a running CRC (2 octets) per
+// buffered octet, 16 KiB to start with, doubled when a request needs more, up to four maximal
+// packets plus two read chunks (about 1.2 MB in all). Not thread-safe.
 class RawFileReader {
  public:
   // Octets of the input kept for RawInputCheck's description of what a file holds instead of
@@ -68,15 +67,16 @@ class RawFileReader {
 
   std::istream& in_;
   std::size_t bufSize_;
-  std::unique_ptr<std::uint8_t[]> buf_;   // [begin_, end_) holds unread input
-  std::unique_ptr<std::uint16_t[]> crc_;  // crc_[i]: running CRC of buf_[0, i) from any start (valid
-                                          // for i in [begin_, end_]; Crc16.hpp crc16AfterZeros)
+  std::unique_ptr<std::uint8_t[]> buf_;  // [begin_, end_) holds unread input
+  std::unique_ptr<std::uint16_t[]>
+      crc_;  // crc_[i]: running CRC of buf_[0, i) from any start (valid
+             // for i in [begin_, end_]; Crc16.hpp crc16AfterZeros)
   std::size_t begin_ = 0;
   std::size_t end_ = 0;
-  std::uint64_t offset_ = 0;        // input offset of buf_[begin_]
+  std::uint64_t offset_ = 0;  // input offset of buf_[begin_]
   bool eof_ = false;
   bool inputError_ = false;
-  bool skipping_ = false;           // inside a run of skipped octets
+  bool skipping_ = false;          // inside a run of skipped octets
   std::uint64_t giveUpAfter_ = 0;  // skipped octets before any packet that end the input (0: never)
   bool gaveUp_ = false;            // next() ended the input at that limit
   std::vector<std::uint8_t> head_;  // the first kHeadBytes octets read

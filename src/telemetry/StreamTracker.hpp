@@ -177,10 +177,10 @@ using AuxPacket = std::variant<SunPulsePacket, AttitudePacket, FgmPacket>;
 // science packet does: its count follows on and its time is the last one's plus n sample periods
 // (within timeToleranceNs), or its count jumps by d and its time is where d - 1 skipped packets as
 // long as the last one would have put it (each within the tolerance; with another sample period,
-// anywhere up to d - 1 packets of kMaxFgmPacketNs). FGM packets have no segments (ICD 10). A packet neither fitting nor a
-// straggler is a candidate, held with the packets that follow on from it (count + 1, fitting it)
-// until timeStepConfirmPackets of them have come (released: a time step) or a packet fitting the
-// position comes (rejected as time outliers). Not thread-safe.
+// anywhere up to d - 1 packets of kMaxFgmPacketNs). FGM packets have no segments (ICD 10). A packet
+// neither fitting nor a straggler is a candidate, held with the packets that follow on from it
+// (count + 1, fitting it) until timeStepConfirmPackets of them have come (released: a time step) or
+// a packet fitting the position comes (rejected as time outliers). Not thread-safe.
 class AuxStreamTracker {
  public:
   // Longest sun-pulse gap that still fits without confirmation: the spin model's default bridge
@@ -189,7 +189,8 @@ class AuxStreamTracker {
   // Allowance, in spins, for a pulse time against the reported periods (7.2 degrees: far more than
   // sun-sensor jitter, which the spin model judges to 0.1 degree; a random time passes 1 in 25).
   static constexpr double kPulseToleranceTurns = 0.02;
-  // Longest FGM packet: 2048 vectors at 4 s (spin resolution, the slowest FGM product ICD 10 names).
+  // Longest FGM packet: 2048 vectors at 4 s (spin resolution, the slowest FGM product ICD 10
+  // names).
   static constexpr core::Tt2000Ns kMaxFgmPacketNs = 2048LL * 4'000'000'000;
 
   explicit AuxStreamTracker(AuxKind kind, const TrackerConfig& config = {});
@@ -207,7 +208,7 @@ class AuxStreamTracker {
   struct Key {
     std::uint16_t seq = 0;
     core::Tt2000Ns time = 0;
-    std::uint32_t periodUs = 0;  // sun pulses: the reported spin period; FGM: the sample period
+    std::uint32_t periodUs = 0;   // sun pulses: the reported spin period; FGM: the sample period
     core::Tt2000Ns lengthNs = 0;  // FGM: n sample periods
   };
   static Key keyOf(const AuxPacket& p);

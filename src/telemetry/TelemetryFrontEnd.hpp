@@ -1,5 +1,5 @@
-// Telemetry front end: packet bytes -> decoded, continuity-tracked packets in stream order, with every
-// rejection counted by reason. One per input (it holds a tracker per APID). No I/O.
+// Telemetry front end: packet bytes -> decoded, continuity-tracked packets in stream order, with
+// every rejection counted by reason. One per input (it holds a tracker per APID). No I/O.
 #pragma once
 
 #include <array>
@@ -31,14 +31,17 @@ inline int itemSpacecraft(const FrontEndItem& item) {
 }
 
 struct FrontEndCounters {
-  std::uint64_t packets = 0;                                   // packets offered
-  std::array<std::uint64_t, kPacketKindCount> accepted{};      // by kind: science, sun pulse, attitude, FGM
-  std::array<std::uint64_t, kRejectReasonCount> rejected{};    // by reason
-  std::array<std::uint64_t, kPacketKindCount> timeSteps{};  // confirmed time steps, by kind (ICD 8 v1.2)
-  std::uint64_t nonzeroPadding = 0;     // accepted packets whose pad bits were not zero (ICD 4)
-  std::uint64_t samples = 0;            // vector samples released
-  std::uint64_t fgmVectors = 0;         // FGM vectors released (ICD 10)
-  std::uint64_t fgmInvalidVectors = 0;  // of those, flagged invalid (a NaN component): not to be used
+  std::uint64_t packets = 0;  // packets offered
+  std::array<std::uint64_t, kPacketKindCount>
+      accepted{};  // by kind: science, sun pulse, attitude, FGM
+  std::array<std::uint64_t, kRejectReasonCount> rejected{};  // by reason
+  std::array<std::uint64_t, kPacketKindCount>
+      timeSteps{};                   // confirmed time steps, by kind (ICD 8 v1.2)
+  std::uint64_t nonzeroPadding = 0;  // accepted packets whose pad bits were not zero (ICD 4)
+  std::uint64_t samples = 0;         // vector samples released
+  std::uint64_t fgmVectors = 0;      // FGM vectors released (ICD 10)
+  std::uint64_t fgmInvalidVectors =
+      0;  // of those, flagged invalid (a NaN component): not to be used
   std::uint64_t segments = 0;
   std::uint64_t gaps = 0;
   std::uint64_t missingSamples = 0;
@@ -57,12 +60,12 @@ struct PacketOutcome {
   bool held = false;      // taken, decided by a later call
   bool taken = false;     // the tracker took it (accepted, held, or rejected after it was taken):
                           // the input the stream's state depends on (the daemon journals these)
-  PacketKind kind = PacketKind::kScience;     // when decoded
-  RejectReason reason = RejectReason::kCrc;   // when neither accepted nor held
-  std::uint16_t apid = 0;                     // when the header could be read
-  std::uint8_t spacecraft = 0;                // when decoded
-  std::uint16_t sequenceCount = 0;            // when decoded
-  core::Tt2000Ns time = 0;                    // when decoded: first sample (science), packet time
+  PacketKind kind = PacketKind::kScience;    // when decoded
+  RejectReason reason = RejectReason::kCrc;  // when neither accepted nor held
+  std::uint16_t apid = 0;                    // when the header could be read
+  std::uint8_t spacecraft = 0;               // when decoded
+  std::uint16_t sequenceCount = 0;           // when decoded
+  core::Tt2000Ns time = 0;                   // when decoded: first sample (science), packet time
 };
 
 // A confirmed change of a stream's time base (ICD 8 v1.2: the on-board clock stepped).

@@ -3,15 +3,14 @@
 // Run: build/tests/bench/staff_bench_calibration (deploy/bench.sh runs it with repetitions).
 #include <benchmark/benchmark.h>
 
+#include <chrono>
+#include <cmath>
+#include <numbers>
 
 #include "calibration/CalibrationFixture.hpp"
 #include "calibration/ReferenceCalibrator.hpp"
 #include "calibration/StreamingDeconvolver.hpp"
 #include "calibration/WindowFit.hpp"
-
-#include <chrono>
-#include <cmath>
-#include <numbers>
 
 namespace staff::calibration {
 namespace {
@@ -58,7 +57,12 @@ void BM_Reference(benchmark::State& state) {
       static_cast<double>(state.iterations() * static_cast<std::int64_t>(s.in.size())),
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_Reference)->Args({1, 2})->Args({1, 1})->Args({0, 2})->Args({0, 1})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Reference)
+    ->Args({1, 2})
+    ->Args({1, 1})
+    ->Args({0, 2})
+    ->Args({0, 1})
+    ->Unit(benchmark::kMillisecond);
 
 // One deconvolver over the setup's samples fed in packets of `packet` samples, then flushed: the
 // timed loop, throughput per input sample.
@@ -82,8 +86,8 @@ void timeDeconvolver(benchmark::State& state, const Setup& s, const DeconvolverO
 
 // One deconvolver over 2^19 samples fed in 450-sample packets (one second of HBR per call, as the
 // pipeline feeds it), then flushed.
-void runStreaming(benchmark::State& state, core::BitRate rate, int nshift, DeconvolverLatency latency, int nkern,
-                  int fftSizeFactor, FftEffort effort) {
+void runStreaming(benchmark::State& state, core::BitRate rate, int nshift,
+                  DeconvolverLatency latency, int nkern, int fftSizeFactor, FftEffort effort) {
   const Setup s = makeSetup(rate, nshift, nkern, 1 << 19);
   DeconvolverOptions o;
   o.latency = latency;
@@ -97,7 +101,8 @@ void runStreaming(benchmark::State& state, core::BitRate rate, int nshift, Decon
 void BM_Streaming(benchmark::State& state) {
   runStreaming(state, static_cast<core::BitRate>(state.range(0)), static_cast<int>(state.range(1)),
                state.range(2) ? DeconvolverLatency::kThroughput : DeconvolverLatency::kLow,
-               static_cast<int>(state.range(3)), static_cast<int>(state.range(4)), FftEffort::kEstimate);
+               static_cast<int>(state.range(3)), static_cast<int>(state.range(4)),
+               FftEffort::kEstimate);
 }
 
 // args: rate, latency (0 low, 1 throughput), FFTW planning (0 FFTW_ESTIMATE, the default; 1
@@ -197,13 +202,21 @@ void BM_StreamingLivePrepared(benchmark::State& state) {
     state.SetIterationTime(arrivalS);
   }
   prepared = d.preparedBlocks();
-  const auto samples = static_cast<double>(state.iterations() * static_cast<std::int64_t>(s.in.size()));
+  const auto samples =
+      static_cast<double>(state.iterations() * static_cast<std::int64_t>(s.in.size()));
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.in.size()));
-  state.counters["ns_per_sample"] = benchmark::Counter(samples, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_sample"] =
+      benchmark::Counter(samples, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["prepare_ns_per_sample"] = 1e9 * prepareS / samples;
   state.counters["prepared_blocks"] = static_cast<double>(prepared);
 }
-BENCHMARK(BM_StreamingLivePrepared)->Args({1, 0})->Args({1, 1})->Args({0, 0})->Args({0, 1})->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StreamingLivePrepared)
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Args({0, 0})
+    ->Args({0, 1})
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
 
 // FFT size factor (m ~ factor x Nkern), CAA HBR and NBR, throughput: the block/overlap trade-off
 // (the default is 2).

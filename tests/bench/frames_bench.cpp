@@ -16,9 +16,9 @@
 namespace staff::frames {
 namespace {
 
-constexpr int kSamples = 4500;                  // 10 s of HBR per iteration
+constexpr int kSamples = 4500;                             // 10 s of HBR per iteration
 constexpr core::Tt2000Ns kStart = 54'000'000'000'000'000;  // 2001-09 (TT2000 ns), any date works
-constexpr core::Tt2000Ns kStepNs = 1'000'000'000 / 450;   // HBR sample spacing (rounded)
+constexpr core::Tt2000Ns kStepNs = 1'000'000'000 / 450;    // HBR sample spacing (rounded)
 
 std::vector<core::Vec3<core::frame::Scs>> someVectors() {
   std::vector<core::Vec3<core::frame::Scs>> v;

@@ -1,14 +1,14 @@
 // The live daemon's work per science packet, as one staffd worker does it (src/daemon/
 // SpacecraftWorker.cpp): SpacecraftPipeline::push of a one-second HBR packet in kLow latency (every
-// complete window at once), and in the messages variants the Protobuf mapping by MessageBuilder with
-// the live block cut. This is the processing part of the daemon's latency metric (docs/performance.md,
-// "Latency"); queueing and the ZeroMQ send come on top.
+// complete window at once), and in the messages variants the Protobuf mapping by MessageBuilder
+// with the live block cut. This is the processing part of the daemon's latency metric
+// (docs/performance.md, "Latency"); queueing and the ZeroMQ send come on top.
 //
 // Per iteration: a fresh pipeline (prepare() outside the timing, as staffd does before it is ready)
 // takes a 120 s CAA HBR stream of one spacecraft (tests/pipeline/AnalyticStream.hpp: sun pulses,
-// attitude, 1 s packets); only the packets after the first Nkern samples (and two more) are timed, one by one
-// (manual time), so the figure is the steady state of a live stream. Counters: us per packet
-// (median of the packets of the iteration) and the max over the iteration. The cold variant
+// attitude, 1 s packets); only the packets after the first Nkern samples (and two more) are timed,
+// one by one (manual time), so the figure is the steady state of a live stream. Counters: us per
+// packet (median of the packets of the iteration) and the max over the iteration. The cold variant
 // evicts the caches between packets (what a second of idle does in the daemon).
 // Run: build/tests/bench/staff_bench_pipeline (deploy/bench.sh runs it with repetitions).
 #include <benchmark/benchmark.h>
@@ -17,8 +17,8 @@
 #include <chrono>
 #include <vector>
 
-#include "pipeline/PipelineTestSupport.hpp"
 #include "daemon/MessageBuilder.hpp"
+#include "pipeline/PipelineTestSupport.hpp"
 
 namespace staff::pipeline {
 namespace {
@@ -53,10 +53,11 @@ const LiveStream& liveStream() {
   return s;
 }
 
-// args: messages (0: pipeline only; 1: pipeline + MessageBuilder, GSE and spectra on as configured),
-// cold (1: 16 MiB written between packets, untimed, as the second of idle and the other spacecraft's
-// workers of a real-time daemon leave the caches), prepared (1: SpacecraftPipeline::prepareNextBlock
-// between packets, untimed, as staffd's workers do in their idle time).
+// args: messages (0: pipeline only; 1: pipeline + MessageBuilder, GSE and spectra on as
+// configured), cold (1: 16 MiB written between packets, untimed, as the second of idle and the
+// other spacecraft's workers of a real-time daemon leave the caches), prepared (1:
+// SpacecraftPipeline::prepareNextBlock between packets, untimed, as staffd's workers do in their
+// idle time).
 void BM_LivePacket(benchmark::State& state) {
   const bool messages = state.range(0) != 0;
   const bool cold = state.range(1) != 0;
@@ -74,8 +75,8 @@ void BM_LivePacket(benchmark::State& state) {
     SpacecraftPipeline pipe(pc, cals);
     pipe.prepare();
     transport::TopicSequencer seq;
-    transport::MessageBuilder builder(1, transport::OutputSpec{}, transport::HeaderContext{"bench", v1::LIVE, "00", "11"},
-                                      seq);
+    transport::MessageBuilder builder(1, transport::OutputSpec{},
+                                      transport::HeaderContext{"bench", v1::LIVE, "00", "11"}, seq);
     PipelineOutput po;
     std::vector<transport::OutgoingMessage> msgs;
     us.clear();
@@ -83,7 +84,8 @@ void BM_LivePacket(benchmark::State& state) {
     std::size_t samplesSeen = 0, afterFill = 0;
     for (std::size_t p = 0; p < stream.perPacket.size(); ++p) {
       if (prepared) pipe.prepareNextBlock();
-      for (std::size_t i = 0; i < evict.size(); i += 8) evict[i] += p;  // one write per 64-byte line
+      for (std::size_t i = 0; i < evict.size(); i += 8)
+        evict[i] += p;  // one write per 64-byte line
       benchmark::ClobberMemory();
       const auto t0 = Clock::now();
       for (const auto& it : stream.perPacket[p]) pipe.push(it, po);

@@ -21,8 +21,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <zmq.hpp>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -39,19 +37,22 @@
 #include <string>
 #include <thread>
 #include <vector>
+#include <zmq.hpp>
 
+#include "journal/FileReplaySource.hpp"
 #include "staff/v1/messages.pb.h"
 #include "telemetry/ApidMap.hpp"
 #include "telemetry/PacketDecoder.hpp"
 #include "telemetry/RawFileReader.hpp"
-#include "journal/FileReplaySource.hpp"
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
-double secondsSince(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+double secondsSince(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
 
 struct Stream {
   std::vector<std::vector<std::uint8_t>> packets;  // merged, time order
@@ -146,7 +147,8 @@ std::optional<std::string> httpGet(int port, const std::string& path) {
 }
 
 // Sum of every sample of a metric whose line starts with `name` (labels matched by `labelPart`).
-double metricSum(const std::string& text, const std::string& name, const std::string& labelPart = "") {
+double metricSum(const std::string& text, const std::string& name,
+                 const std::string& labelPart = "") {
   std::istringstream in(text);
   std::string line;
   double sum = 0.0;
@@ -330,13 +332,20 @@ int main(int argc, char** argv) {
       if (i + 1 >= argc) throw std::runtime_error(a + " needs a value");
       return argv[++i];
     };
-    if (a == "--staffd") staffd = val();
-    else if (a == "--config") config = val();
-    else if (a == "--mode") mode = val();
-    else if (a == "--transport") transport = val();
-    else if (a == "--speed") speed = std::stod(val());
-    else if (a == "--seconds") seconds = std::stod(val());
-    else if (a == "--merged") merged = val();
+    if (a == "--staffd")
+      staffd = val();
+    else if (a == "--config")
+      config = val();
+    else if (a == "--mode")
+      mode = val();
+    else if (a == "--transport")
+      transport = val();
+    else if (a == "--speed")
+      speed = std::stod(val());
+    else if (a == "--seconds")
+      seconds = std::stod(val());
+    else if (a == "--merged")
+      merged = val();
     else if (a.rfind("--", 0) == 0) {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
@@ -345,8 +354,9 @@ int main(int argc, char** argv) {
     }
   }
   if (staffd.empty() || config.empty() || files.empty()) {
-    std::fprintf(stderr, "usage: staff_bench_e2e --staffd PATH --config CFG --mode push|pace|replay "
-                         "[--transport ipc|tcp] [--speed X] [--seconds S] [--merged FILE] FILE.dwp...\n");
+    std::fprintf(stderr,
+                 "usage: staff_bench_e2e --staffd PATH --config CFG --mode push|pace|replay "
+                 "[--transport ipc|tcp] [--speed X] [--seconds S] [--merged FILE] FILE.dwp...\n");
     return 2;
   }
   Stream s = loadMerged(files);
@@ -360,11 +370,13 @@ int main(int argc, char** argv) {
     s.scienceSamples = 0;
     for (const auto& p : s.packets) {
       const auto st = dec.decode(p);
-      if (st.ok && st.kind == staff::telemetry::PacketKind::kScience) s.scienceSamples += dec.science().n;
+      if (st.ok && st.kind == staff::telemetry::PacketKind::kScience)
+        s.scienceSamples += dec.science().n;
     }
   }
 
-  const auto dir = std::filesystem::temp_directory_path() / ("staff-e2e-" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("staff-e2e-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   std::string in, out;
   if (transport == "tcp") {
@@ -377,12 +389,18 @@ int main(int argc, char** argv) {
   const int metricsPort = freeTcpPort();
   const std::string log = (dir / "staffd.log").string();
 
-  std::vector<std::string> args{staffd, "--config", config, "--output", out, "--metrics",
+  std::vector<std::string> args{staffd,
+                                "--config",
+                                config,
+                                "--output",
+                                out,
+                                "--metrics",
                                 "127.0.0.1:" + std::to_string(metricsPort)};
   if (mode == "replay") {
     if (merged.empty()) merged = (dir / "merged.dwp").string();
     std::ofstream f(merged, std::ios::binary);
-    for (const auto& p : s.packets) f.write(reinterpret_cast<const char*>(p.data()), static_cast<std::streamsize>(p.size()));
+    for (const auto& p : s.packets)
+      f.write(reinterpret_cast<const char*>(p.data()), static_cast<std::streamsize>(p.size()));
     f.close();
     args.insert(args.end(), {"--replay", merged, "--speed", "max"});
   } else {
@@ -425,7 +443,8 @@ int main(int argc, char** argv) {
     const auto pt0 = s.times.empty() ? 0 : s.times.front();
     for (std::size_t i = 0; i < s.packets.size(); ++i) {
       if (mode == "pace") {
-        const auto due = t0 + std::chrono::nanoseconds(static_cast<std::int64_t>(static_cast<double>(s.times[i] - pt0) / speed));
+        const auto due = t0 + std::chrono::nanoseconds(static_cast<std::int64_t>(
+                                  static_cast<double>(s.times[i] - pt0) / speed));
         std::this_thread::sleep_until(due);
       }
       push.send(zmq::buffer(s.packets[i]), zmq::send_flags::none);
@@ -454,28 +473,35 @@ int main(int argc, char** argv) {
   // the start-up: configuration, kernel design, FFTW planning, the first kernel's fill).
   if (mode == "replay") lastBeforeStopNs = sub.lastWaveformNs.load();
   const double firstToLast =
-      std::chrono::duration<double>(std::chrono::nanoseconds(lastBeforeStopNs - sub.firstWaveformNs.load())).count();
+      std::chrono::duration<double>(
+          std::chrono::nanoseconds(lastBeforeStopNs - sub.firstWaveformNs.load()))
+          .count();
   const Histogram h = latencyHistogram(lastMetrics);
   const double decoded = metricSum(lastMetrics, "staff_samples_decoded_total");
   const double pubDropped = metricSum(lastMetrics, "staff_publish_dropped_total");
-  std::printf("mode=%s transport=%s spacecraft=%d packets=%zu samples_in=%llu push_s=%.3f in_rate=%.0f "
-              "sr2_out=%llu out_s=%.3f out_rate=%.0f steady_out_rate=%.0f sr2_total=%llu gse_messages=%llu messages=%llu "
-              "decoded_metric=%.0f publish_dropped=%.0f lat_count=%.0f lat_mean_ms=%.3f lat_p50_ms=%.3f "
-              "lat_p90_ms=%.3f lat_p99_ms=%.3f hwm_kib=%ld maxrss_kib=%ld user_s=%.2f sys_s=%.2f exit=%d\n",
-              mode.c_str(), mode == "replay" ? "file" : transport.c_str(), s.spacecraft, s.packets.size(),
-              static_cast<unsigned long long>(s.scienceSamples), secondsSince(t0, t1),
-              static_cast<double>(s.scienceSamples) / secondsSince(t0, t1),
-              static_cast<unsigned long long>(sr2BeforeStop), outSeconds,
-              static_cast<double>(sr2BeforeStop) / outSeconds,
-              mode == "replay" ? static_cast<double>(sub.sr2Samples.load()) / firstToLast
-                               : static_cast<double>(sr2BeforeStop) / firstToLast,
-              static_cast<unsigned long long>(sub.sr2Samples.load()),
-              static_cast<unsigned long long>(sub.gseMessages.load()),
-              static_cast<unsigned long long>(sub.messages.load()), decoded, pubDropped, h.count,
-              h.count > 0 ? 1e3 * h.sum / h.count : std::nan(""), 1e3 * h.quantile(0.5), 1e3 * h.quantile(0.9),
-              1e3 * h.quantile(0.99), d.hwmKiB.load(), d.usage.ru_maxrss,
-              static_cast<double>(d.usage.ru_utime.tv_sec) + 1e-6 * static_cast<double>(d.usage.ru_utime.tv_usec),
-              static_cast<double>(d.usage.ru_stime.tv_sec) + 1e-6 * static_cast<double>(d.usage.ru_stime.tv_usec), code);
+  std::printf(
+      "mode=%s transport=%s spacecraft=%d packets=%zu samples_in=%llu push_s=%.3f in_rate=%.0f "
+      "sr2_out=%llu out_s=%.3f out_rate=%.0f steady_out_rate=%.0f sr2_total=%llu gse_messages=%llu "
+      "messages=%llu "
+      "decoded_metric=%.0f publish_dropped=%.0f lat_count=%.0f lat_mean_ms=%.3f lat_p50_ms=%.3f "
+      "lat_p90_ms=%.3f lat_p99_ms=%.3f hwm_kib=%ld maxrss_kib=%ld user_s=%.2f sys_s=%.2f exit=%d\n",
+      mode.c_str(), mode == "replay" ? "file" : transport.c_str(), s.spacecraft, s.packets.size(),
+      static_cast<unsigned long long>(s.scienceSamples), secondsSince(t0, t1),
+      static_cast<double>(s.scienceSamples) / secondsSince(t0, t1),
+      static_cast<unsigned long long>(sr2BeforeStop), outSeconds,
+      static_cast<double>(sr2BeforeStop) / outSeconds,
+      mode == "replay" ? static_cast<double>(sub.sr2Samples.load()) / firstToLast
+                       : static_cast<double>(sr2BeforeStop) / firstToLast,
+      static_cast<unsigned long long>(sub.sr2Samples.load()),
+      static_cast<unsigned long long>(sub.gseMessages.load()),
+      static_cast<unsigned long long>(sub.messages.load()), decoded, pubDropped, h.count,
+      h.count > 0 ? 1e3 * h.sum / h.count : std::nan(""), 1e3 * h.quantile(0.5),
+      1e3 * h.quantile(0.9), 1e3 * h.quantile(0.99), d.hwmKiB.load(), d.usage.ru_maxrss,
+      static_cast<double>(d.usage.ru_utime.tv_sec) +
+          1e-6 * static_cast<double>(d.usage.ru_utime.tv_usec),
+      static_cast<double>(d.usage.ru_stime.tv_sec) +
+          1e-6 * static_cast<double>(d.usage.ru_stime.tv_usec),
+      code);
   std::error_code ec;
   if (code == 0) std::filesystem::remove_all(dir, ec);
   return code == 0 ? 0 : 1;

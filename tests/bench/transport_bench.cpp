@@ -1,13 +1,13 @@
 // Transport benchmarks (real timing, kept out of the tests): publisher throughput to one reading
 // subscriber over loopback tcp, and how closely a paced replay follows its schedule.
 #include <benchmark/benchmark.h>
-#include <zmq.hpp>
 
 #include <thread>
+#include <zmq.hpp>
 
-#include "support/TestSupport.hpp"
 #include "journal/FileReplaySource.hpp"
 #include "net/Publisher.hpp"
+#include "support/TestSupport.hpp"
 
 namespace staff::transport {
 namespace {
@@ -25,7 +25,8 @@ void BM_PublisherThroughput(benchmark::State& state) {
     sub.set(zmq::sockopt::subscribe, "");
     sub.set(zmq::sockopt::rcvhwm, 0);
     sub.connect(pub.endpoint());
-    while (pub.stats().subscriptions == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    while (pub.stats().subscriptions == 0)
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
     const auto t0 = std::chrono::steady_clock::now();
     std::chrono::steady_clock::time_point lastAt = t0;
     int got = 0;
@@ -49,7 +50,11 @@ void BM_PublisherThroughput(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * messages);
   state.SetBytesProcessed(state.iterations() * messages * state.range(0));
 }
-BENCHMARK(BM_PublisherThroughput)->Arg(256)->Arg(8192)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PublisherThroughput)
+    ->Arg(256)
+    ->Arg(8192)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
 
 // Lateness of each packet against its schedule: wall time since the first packet minus
 // (latest packet time so far - first packet time) / speed.
@@ -78,7 +83,8 @@ void BM_ReplayPacingLateness(benchmark::State& state) {
       }
       latest = std::max(*latest, t);
       const double expectedMs = static_cast<double>(*latest - *first) / 1e6 / speed;
-      const double lateMs = std::chrono::duration<double, std::milli>(now - wall0).count() - expectedMs;
+      const double lateMs =
+          std::chrono::duration<double, std::milli>(now - wall0).count() - expectedMs;
       maxLateMs = std::max(maxLateMs, lateMs);
       sumLateMs += lateMs;
       ++n;

@@ -15,9 +15,10 @@ inline std::array<TransferFunction, 3> modelTables(const std::array<InstrumentMo
           modelTable(m[2], modelFrequencies(m[2], 0.01, 300.0), "model z")};
 }
 
-inline std::shared_ptr<const Calibration> makeCalibration(const CalibrationParams& p, core::BitRate rate,
-                                                          const std::array<InstrumentModelParams, 3>& m) {
-  return std::make_shared<const Calibration>(p, static_cast<double>(core::sampleRateHz(rate)), modelTables(m));
+inline std::shared_ptr<const Calibration> makeCalibration(
+    const CalibrationParams& p, core::BitRate rate, const std::array<InstrumentModelParams, 3>& m) {
+  return std::make_shared<const Calibration>(p, static_cast<double>(core::sampleRateHz(rate)),
+                                             modelTables(m));
 }
 
 }  // namespace staff::calibration::testing

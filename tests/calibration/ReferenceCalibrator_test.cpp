@@ -1,6 +1,6 @@
 // Truth recovery (issue 3 acceptance): waves and DC fields passed through the analytic instrument
-// model as a continuous-time filter come back from the calibration within 0.5% / 0.5 deg (waves) and
-// 0.2% / 0.2 deg (spin-plane DC field).
+// model as a continuous-time filter come back from the calibration within 0.5% / 0.5 deg (waves)
+// and 0.2% / 0.2 deg (spin-plane DC field).
 #include "calibration/ReferenceCalibrator.hpp"
 
 #include <gtest/gtest.h>
@@ -34,13 +34,15 @@ std::vector<CalOutputSample> calibrate(const std::shared_ptr<const Calibration>&
 }
 
 // Amplitude and phase of the sinusoid at f in component c over the outputs without EDGE.
-std::pair<double, double> sinusoid(const std::vector<CalOutputSample>& out, int c, double f, double fs) {
+std::pair<double, double> sinusoid(const std::vector<CalOutputSample>& out, int c, double f,
+                                   double fs) {
   Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
   Eigen::Vector2d b = Eigen::Vector2d::Zero();
   for (const auto& o : out) {
     if (o.flags & core::kEdge) continue;
     const double w = 2 * std::numbers::pi * f * static_cast<double>(o.index) / fs;
-    const Eigen::Vector2d basis(std::cos(w), -std::sin(w));  // A cos(wt + p) = A cos p cos - A sin p sin
+    const Eigen::Vector2d basis(std::cos(w),
+                                -std::sin(w));  // A cos(wt + p) = A cos p cos - A sin p sin
     a += basis * basis.transpose();
     b += basis * o.bNt[c];
   }
@@ -77,7 +79,8 @@ TEST(TruthRecovery, WavesNbr) {
       const WaveError e = waveError(core::BitRate::kNbr, f, FitWeights::kWindow, c);
       EXPECT_LT(std::abs(e.amplitude), 0.005) << f << " Hz, component " << c;
       EXPECT_LT(std::abs(e.phaseDeg), 0.5) << f << " Hz, component " << c;
-      std::printf("NBR %4.1f Hz comp %d: amplitude %+.5f%%, phase %+.5f deg\n", f, c, 100 * e.amplitude, e.phaseDeg);
+      std::printf("NBR %4.1f Hz comp %d: amplitude %+.5f%%, phase %+.5f deg\n", f, c,
+                  100 * e.amplitude, e.phaseDeg);
     }
   }
 }
@@ -87,25 +90,26 @@ TEST(TruthRecovery, WavesHbr) {
     const WaveError e = waveError(core::BitRate::kHbr, f, FitWeights::kWindow);
     EXPECT_LT(std::abs(e.amplitude), 0.005) << f << " Hz";
     EXPECT_LT(std::abs(e.phaseDeg), 0.5) << f << " Hz";
-    std::printf("HBR %5.1f Hz: amplitude %+.5f%%, phase %+.5f deg\n", f, 100 * e.amplitude, e.phaseDeg);
+    std::printf("HBR %5.1f Hz: amplitude %+.5f%%, phase %+.5f deg\n", f, 100 * e.amplitude,
+                e.phaseDeg);
   }
 }
 
 TEST(TruthRecovery, UniformFitWeightsLeakWavesIntoTheSpinFit) {
-  // The paper's literal (unweighted) fit, for the record in docs/calibration.md: the weighted fit is
-  // never worse, and better at the low frequencies where the leak is largest.
+  // The paper's literal (unweighted) fit, for the record in docs/calibration.md: the weighted fit
+  // is never worse, and better at the low frequencies where the leak is largest.
   for (double f : {1.0, 2.0, 3.0}) {
     const WaveError u = waveError(core::BitRate::kNbr, f, FitWeights::kUniform);
     const WaveError w = waveError(core::BitRate::kNbr, f, FitWeights::kWindow);
-    std::printf("NBR %3.1f Hz amplitude error: uniform fit %+.4f%%, window-weighted fit %+.4f%%\n", f,
-                100 * u.amplitude, 100 * w.amplitude);
+    std::printf("NBR %3.1f Hz amplitude error: uniform fit %+.4f%%, window-weighted fit %+.4f%%\n",
+                f, 100 * u.amplitude, 100 * w.amplitude);
     EXPECT_LE(std::abs(w.amplitude), std::abs(u.amplitude) + 1e-4);
   }
   for (double f : {10.0, 20.0}) {
     const WaveError u = waveError(core::BitRate::kHbr, f, FitWeights::kUniform);
     const WaveError w = waveError(core::BitRate::kHbr, f, FitWeights::kWindow);
-    std::printf("HBR %4.1f Hz amplitude error: uniform fit %+.4f%%, window-weighted fit %+.4f%%\n", f,
-                100 * u.amplitude, 100 * w.amplitude);
+    std::printf("HBR %4.1f Hz amplitude error: uniform fit %+.4f%%, window-weighted fit %+.4f%%\n",
+                f, 100 * u.amplitude, 100 * w.amplitude);
     EXPECT_LE(std::abs(w.amplitude), std::abs(u.amplitude) + 1e-4);
   }
 }
@@ -135,7 +139,9 @@ TEST(TruthRecovery, SpinPlaneDcField) {
           const double bx = std::cos(psi) * dc[1] - std::sin(psi) * dc[2];
           const double by = std::sin(psi) * dc[1] + std::cos(psi) * dc[2];
           worstMag = std::max(worstMag, std::abs(std::hypot(bx, by) / bPerp - 1.0));
-          worstPhase = std::max(worstPhase, std::abs(std::remainder(std::atan2(by, bx) - angle, 2 * std::numbers::pi)) * kDeg);
+          worstPhase = std::max(
+              worstPhase,
+              std::abs(std::remainder(std::atan2(by, bx) - angle, 2 * std::numbers::pi)) * kDeg);
         }
         EXPECT_LT(worstMag, 0.002) << core::bitRateName(rate) << " " << bPerp << " nT";
         EXPECT_LT(worstPhase, 0.2) << core::bitRateName(rate) << " " << bPerp << " nT";
@@ -398,7 +404,8 @@ TEST(TruthRecovery, StaffWavesNearTheSpinFrequency) {
 
 TEST(ReferenceCalibrator, EveryInputSampleHasAnOutput) {
   const auto model = modelFor(core::BitRate::kNbr);
-  const auto cal = makeCalibration(CalibrationParams::caa(core::BitRate::kNbr), core::BitRate::kNbr, model);
+  const auto cal =
+      makeCalibration(CalibrationParams::caa(core::BitRate::kNbr), core::BitRate::kNbr, model);
   SignalSpec s;
   s.samples = 2049;
   const auto out = ReferenceCalibrator(*cal).calibrate(makeSignal(s, model));

@@ -44,7 +44,8 @@ SignalSpec richSignal(core::BitRate rate, int nkern) {
   s.noPhaseSamples = static_cast<int>(0.3 * nkern);  // no spin model at first
   s.waves = {{0, 0.13 * fs, 0.8, 0.1}, {1, 0.04 * fs, 1.5, 1.0}, {2, 0.31 * fs, 0.3, -0.4}};
   s.noiseVolts = 2e-4;
-  for (int i = 0; i < 40; ++i) s.flagged.push_back(nkern + 37 * i);  // a burst of slew-limited samples
+  for (int i = 0; i < 40; ++i)
+    s.flagged.push_back(nkern + 37 * i);  // a burst of slew-limited samples
   s.flagged.push_back(5);
   s.flagged.push_back(s.samples - 3);
   return s;
@@ -58,15 +59,16 @@ double rms(const std::vector<CalOutputSample>& v) {
 }
 
 // max |a - b| over every sample and component, and identical flags and indices.
-void expectEqual(const std::vector<CalOutputSample>& ref, const std::vector<CalOutputSample>& got, double tol,
-                 const std::string& what) {
+void expectEqual(const std::vector<CalOutputSample>& ref, const std::vector<CalOutputSample>& got,
+                 double tol, const std::string& what) {
   ASSERT_EQ(ref.size(), got.size()) << what;
   double worst = 0.0, worstTone = 0.0;
   std::int64_t worstAt = -1;
   for (std::size_t i = 0; i < ref.size(); ++i) {
     ASSERT_EQ(ref[i].index, got[i].index) << what;
-    ASSERT_EQ(ref[i].flags, got[i].flags) << what << " at " << i << ": " << core::qualityFlagNames(ref[i].flags)
-                                          << " vs " << core::qualityFlagNames(got[i].flags);
+    ASSERT_EQ(ref[i].flags, got[i].flags)
+        << what << " at " << i << ": " << core::qualityFlagNames(ref[i].flags) << " vs "
+        << core::qualityFlagNames(got[i].flags);
     for (int c = 0; c < 3; ++c) {
       const double d = std::abs(ref[i].bNt[c] - got[i].bNt[c]);
       if (d > worst) {
@@ -75,14 +77,16 @@ void expectEqual(const std::vector<CalOutputSample>& ref, const std::vector<CalO
       }
       const auto tr = ref[i].toneNt[c], tg = got[i].toneNt[c];
       ASSERT_EQ(std::isnan(tr.real()), std::isnan(tg.real())) << what << " tone at " << i;
-      if (!std::isnan(tr.real())) worstTone = std::max(worstTone, std::abs(tr - tg) / std::max(1.0, std::abs(tr)));
+      if (!std::isnan(tr.real()))
+        worstTone = std::max(worstTone, std::abs(tr - tg) / std::max(1.0, std::abs(tr)));
     }
   }
   EXPECT_LE(worst, tol) << what << ": worst at sample " << worstAt;
   EXPECT_LE(worstTone, 1e-9) << what;
 }
 
-std::vector<CalOutputSample> runStreaming(StreamingDeconvolver& d, const std::vector<CalInputSample>& in,
+std::vector<CalOutputSample> runStreaming(StreamingDeconvolver& d,
+                                          const std::vector<CalInputSample>& in,
                                           std::size_t chunk) {
   std::vector<CalOutputSample> out;
   for (std::size_t i = 0; i < in.size(); i += chunk) {
@@ -93,9 +97,10 @@ std::vector<CalOutputSample> runStreaming(StreamingDeconvolver& d, const std::ve
   return out;
 }
 
-// As a live daemon worker does it: prepareNextBlock() in the idle time after each packet. Chunk sizes
-// cycle through `chunks`.
-std::vector<CalOutputSample> runPrepared(StreamingDeconvolver& d, const std::vector<CalInputSample>& in,
+// As a live daemon worker does it: prepareNextBlock() in the idle time after each packet. Chunk
+// sizes cycle through `chunks`.
+std::vector<CalOutputSample> runPrepared(StreamingDeconvolver& d,
+                                         const std::vector<CalInputSample>& in,
                                          const std::vector<std::size_t>& chunks) {
   std::vector<CalOutputSample> out;
   std::size_t c = 0;
@@ -122,11 +127,13 @@ TEST_P(Equivalence, StreamingEqualsReferenceEverySample) {
   ASSERT_EQ(ref.size(), in.size());
   // issue 3: max |streaming - reference| <= 1e-9 RMS(reference), every sample, edges included.
   const double tol = 1e-9 * rms(ref);
-  for (auto method : {DeconvolverMethod::kDirect, DeconvolverMethod::kFft, DeconvolverMethod::kAuto}) {
+  for (auto method :
+       {DeconvolverMethod::kDirect, DeconvolverMethod::kFft, DeconvolverMethod::kAuto}) {
     DeconvolverOptions o;
     o.method = method;
     StreamingDeconvolver d(cal, o);
-    expectEqual(ref, runStreaming(d, in, 1000), tol, "method " + std::to_string(static_cast<int>(method)));
+    expectEqual(ref, runStreaming(d, in, 1000), tol,
+                "method " + std::to_string(static_cast<int>(method)));
   }
   DeconvolverOptions thr;
   thr.latency = DeconvolverLatency::kThroughput;
@@ -175,14 +182,16 @@ TEST(StreamingDeconvolver, OutputDoesNotDependOnChunking) {
 }
 
 // Bit for bit, not to a tolerance: the indices, flags, waveform and tone of every output sample.
-void expectBitIdentical(const std::vector<CalOutputSample>& a, const std::vector<CalOutputSample>& b,
-                        const std::string& what) {
+void expectBitIdentical(const std::vector<CalOutputSample>& a,
+                        const std::vector<CalOutputSample>& b, const std::string& what) {
   ASSERT_EQ(a.size(), b.size()) << what;
   for (std::size_t i = 0; i < a.size(); ++i) {
     ASSERT_EQ(a[i].index, b[i].index) << what;
     ASSERT_EQ(a[i].flags, b[i].flags) << what << " at " << i;
-    ASSERT_EQ(std::memcmp(a[i].bNt.data(), b[i].bNt.data(), sizeof a[i].bNt), 0) << what << " waveform at " << i;
-    ASSERT_EQ(std::memcmp(a[i].toneNt.data(), b[i].toneNt.data(), sizeof a[i].toneNt), 0) << what << " tone at " << i;
+    ASSERT_EQ(std::memcmp(a[i].bNt.data(), b[i].bNt.data(), sizeof a[i].bNt), 0)
+        << what << " waveform at " << i;
+    ASSERT_EQ(std::memcmp(a[i].toneNt.data(), b[i].toneNt.data(), sizeof a[i].toneNt), 0)
+        << what << " tone at " << i;
   }
 }
 
@@ -274,7 +283,8 @@ TEST(StreamingDeconvolver, ThroughputOutputIsBitIdenticalWhateverTheChunking) {
       const std::string what = preset + " " + std::string(core::bitRateName(rate));
       for (std::size_t chunk : {std::size_t{1}, std::size_t{7}, std::size_t{1000}, in.size()}) {
         StreamingDeconvolver d(cal, o);
-        expectBitIdentical(ref, runStreaming(d, in, chunk), what + " chunk " + std::to_string(chunk));
+        expectBitIdentical(ref, runStreaming(d, in, chunk),
+                           what + " chunk " + std::to_string(chunk));
       }
       // The same instance again after a flush (a second segment) and after a reset.
       expectBitIdentical(ref, runStreaming(whole, in, 450), what + " second segment");
@@ -292,15 +302,17 @@ TEST(StreamingDeconvolver, DirectFftCrossoverIsAFunctionOfTheConfiguration) {
     EXPECT_EQ(a.directThreshold(), b.directThreshold());
     EXPECT_GE(a.directThreshold(), 2);
     EXPECT_LE(a.directThreshold(), 12);
-    std::printf("CAA %s: FFT from %d windows\n", std::string(core::bitRateName(rate)).c_str(), a.directThreshold());
+    std::printf("CAA %s: FFT from %d windows\n", std::string(core::bitRateName(rate)).c_str(),
+                a.directThreshold());
   }
 }
 
 // The idle-time preparation of live blocks (prepareNextBlock) changes only the FFT rounding: a long
-// CAA HBR stream in packets of varied sizes (some too large for a prepared block, some completing no
-// window), with a flagged sample (the blocks that read it are computed in full) and a spin-period
-// change, gives the plain kLow output, and the reference's (checked at Nshift 2, the CAA value: the
-// reference takes seconds here, and plain kLow equals it at every Nshift in Equivalence).
+// CAA HBR stream in packets of varied sizes (some too large for a prepared block, some completing
+// no window), with a flagged sample (the blocks that read it are computed in full) and a
+// spin-period change, gives the plain kLow output, and the reference's (checked at Nshift 2, the
+// CAA value: the reference takes seconds here, and plain kLow equals it at every Nshift in
+// Equivalence).
 TEST(StreamingDeconvolver, PreparedBlocksEqualFullBlocks) {
   for (int nshift : {1, 2, 4}) {
     CalibrationParams p = CalibrationParams::caa(core::BitRate::kHbr);
@@ -352,10 +364,13 @@ TEST(StreamingDeconvolver, PrepareNextBlockNeedsALiveInteriorState) {
   const auto in = makeSignal(spec, model);
   std::vector<CalOutputSample> out;
   StreamingDeconvolver d(cal);
-  EXPECT_FALSE(d.prepareNextBlock());  // nothing received: the first window starts before the segment
+  EXPECT_FALSE(
+      d.prepareNextBlock());  // nothing received: the first window starts before the segment
   d.process(std::span(in).first(static_cast<std::size_t>(p.nkern) + 200), out);
   EXPECT_FALSE(d.prepareNextBlock());  // the next window reads the flagged sample
-  d.process(std::span(in).subspan(static_cast<std::size_t>(p.nkern) + 200, static_cast<std::size_t>(p.nkern)), out);
+  d.process(std::span(in).subspan(static_cast<std::size_t>(p.nkern) + 200,
+                                  static_cast<std::size_t>(p.nkern)),
+            out);
   EXPECT_TRUE(d.prepareNextBlock());
   EXPECT_TRUE(d.prepareNextBlock());  // already prepared for this state
   DeconvolverOptions thr;
@@ -366,7 +381,9 @@ TEST(StreamingDeconvolver, PrepareNextBlockNeedsALiveInteriorState) {
   DeconvolverOptions off;
   off.preparedBlockFftSizeFactor = 0.0;
   StreamingDeconvolver without(cal, off);
-  without.process(std::span(in).subspan(static_cast<std::size_t>(p.nkern) + 200, static_cast<std::size_t>(p.nkern)), out);
+  without.process(std::span(in).subspan(static_cast<std::size_t>(p.nkern) + 200,
+                                        static_cast<std::size_t>(p.nkern)),
+                  out);
   EXPECT_FALSE(without.prepareNextBlock());
 }
 
@@ -384,7 +401,8 @@ TEST(StreamingDeconvolver, UniformFitWeightsAndOtherWindows) {
       DeconvolverOptions o;
       o.method = method;
       StreamingDeconvolver d(cal, o);
-      expectEqual(ref, runStreaming(d, in, 250), 1e-9 * rms(ref), std::string(windowKindName(kind)));
+      expectEqual(ref, runStreaming(d, in, 250), 1e-9 * rms(ref),
+                  std::string(windowKindName(kind)));
     }
   }
 }

@@ -1,5 +1,5 @@
-// Tests of calibration/TransferFunction and InstrumentModel: interpolation, corrections (paper 3.2),
-// tables, coverage errors.
+// Tests of calibration/TransferFunction and InstrumentModel: interpolation, corrections
+// (paper 3.2), tables, coverage errors.
 #include "calibration/TransferFunction.hpp"
 
 #include <gtest/gtest.h>
@@ -25,7 +25,8 @@ TEST(TransferFunction, ExactAtNodes) {
     const cd m = instrumentResponse(p, n.frequencyHz);
     // Exact up to rounding in polar(): a few ulps times the (unwrapped) phase in radians.
     const double phaseRad = std::abs(n.phaseDeg) * std::numbers::pi / 180.0;
-    EXPECT_LE(std::abs(a - m) / std::abs(m), 4 * std::numeric_limits<double>::epsilon() * (1.0 + phaseRad));
+    EXPECT_LE(std::abs(a - m) / std::abs(m),
+              4 * std::numeric_limits<double>::epsilon() * (1.0 + phaseRad));
   }
 }
 
@@ -47,7 +48,8 @@ TEST(TransferFunction, WithinOnePermilleOfTheModelBetweenNodes) {
 }
 
 TEST(TransferFunction, NegativeFrequencyIsConjugate) {
-  const auto tf = modelTable(InstrumentModelParams::nominal(core::BitRate::kNbr), logFrequencies(0.1, 20, 10), "m");
+  const auto tf = modelTable(InstrumentModelParams::nominal(core::BitRate::kNbr),
+                             logFrequencies(0.1, 20, 10), "m");
   EXPECT_EQ(tf.evaluate(-3.3), std::conj(tf.evaluate(3.3)));
 }
 
@@ -79,19 +81,24 @@ TEST(TransferFunction, FtCorrByHand) {
   const cd den(1.0, 85.0 / 102.0);
   const cd expected = 1.1 * cd(1.0, 1.0) / den;
   // (1 + j)(1 - j 0.8333) / (1 + 0.6944) = (1.8333 + 0.1667 j) / 1.6944
-  EXPECT_NEAR(expected.real(), 1.1 * (1.0 + 85.0 / 102.0) / (1.0 + std::pow(85.0 / 102.0, 2)), 1e-14);
-  EXPECT_NEAR(expected.imag(), 1.1 * (1.0 - 85.0 / 102.0) / (1.0 + std::pow(85.0 / 102.0, 2)), 1e-14);
+  EXPECT_NEAR(expected.real(), 1.1 * (1.0 + 85.0 / 102.0) / (1.0 + std::pow(85.0 / 102.0, 2)),
+              1e-14);
+  EXPECT_NEAR(expected.imag(), 1.1 * (1.0 - 85.0 / 102.0) / (1.0 + std::pow(85.0 / 102.0, 2)),
+              1e-14);
   EXPECT_NEAR(std::abs(ftCorr(85.0) - expected), 0.0, 1e-15);
   const TransferFunction tf({{1.0, 0.5, 10.0}, {85.0, 0.2, -30.0}}, "t");
   const auto corrected = applyFtCorr(tf, FtCorrMode::kMultiply);
   const cd v85 = std::polar(0.2, -30.0 * std::numbers::pi / 180) * expected;
   EXPECT_NEAR(std::abs(corrected.evaluate(85.0) - v85), 0.0, 1e-15);
   const auto divided = applyFtCorr(tf, FtCorrMode::kDivide);
-  EXPECT_NEAR(std::abs(divided.evaluate(85.0) * expected - std::polar(0.2, -30.0 * std::numbers::pi / 180)), 0.0, 1e-15);
+  EXPECT_NEAR(
+      std::abs(divided.evaluate(85.0) * expected - std::polar(0.2, -30.0 * std::numbers::pi / 180)),
+      0.0, 1e-15);
 }
 
 TEST(TransferFunction, Sc1IsTheComplexMeanByHand) {
-  // Three tables with the same nodes: at f = 1 Hz alphas 1, i, -1 -> mean i/3; at 2 Hz 2, 2, 2 -> 2.
+  // Three tables with the same nodes: at f = 1 Hz alphas 1, i, -1 -> mean i/3; at 2 Hz 2, 2, 2
+  // -> 2.
   const TransferFunction a({{1.0, 1.0, 0.0}, {2.0, 2.0, 0.0}}, "a");
   const TransferFunction b({{1.0, 1.0, 90.0}, {2.0, 2.0, 0.0}}, "b");
   const TransferFunction c({{1.0, 1.0, 180.0}, {2.0, 2.0, 0.0}}, "c");
@@ -123,7 +130,8 @@ TEST(TransferFunction, CoverageErrorNamesFileAndRange) {
 
 TEST(TransferFunction, CsvRoundTripAndErrors) {
   const std::string dir = ::testing::TempDir();
-  const auto tf = modelTable(InstrumentModelParams::nominal(core::BitRate::kNbr), logFrequencies(0.05, 20, 5), "m");
+  const auto tf = modelTable(InstrumentModelParams::nominal(core::BitRate::kNbr),
+                             logFrequencies(0.05, 20, 5), "m");
   tf.save(dir + "/tf.csv", {"MODEL TABLE"});
   const auto back = TransferFunction::load(dir + "/tf.csv");
   ASSERT_EQ(back.nodes().size(), tf.nodes().size());
@@ -136,9 +144,14 @@ TEST(TransferFunction, CsvRoundTripAndErrors) {
     return dir + "/bad.csv";
   };
   EXPECT_THROW(TransferFunction::load(write("f,g,p\n1,1,0\n2,1,0\n")), core::ConfigError);
-  EXPECT_THROW(TransferFunction::load(write("frequency_hz,gain_v_per_nt,phase_deg\n1,1,0\n1,1,0\n")), core::ConfigError);
-  EXPECT_THROW(TransferFunction::load(write("frequency_hz,gain_v_per_nt,phase_deg\n1,-1,0\n2,1,0\n")), core::ConfigError);
-  EXPECT_THROW(TransferFunction::load(write("frequency_hz,gain_v_per_nt,phase_deg\n1,1\n2,1,0\n")), core::ConfigError);
+  EXPECT_THROW(
+      TransferFunction::load(write("frequency_hz,gain_v_per_nt,phase_deg\n1,1,0\n1,1,0\n")),
+      core::ConfigError);
+  EXPECT_THROW(
+      TransferFunction::load(write("frequency_hz,gain_v_per_nt,phase_deg\n1,-1,0\n2,1,0\n")),
+      core::ConfigError);
+  EXPECT_THROW(TransferFunction::load(write("frequency_hz,gain_v_per_nt,phase_deg\n1,1\n2,1,0\n")),
+               core::ConfigError);
   EXPECT_THROW(TransferFunction::load(dir + "/does-not-exist.csv"), core::ConfigError);
   try {
     TransferFunction::load(write("frequency_hz,gain_v_per_nt,phase_deg\n1,1,0\n2,x,0\n"));
@@ -151,18 +164,22 @@ TEST(InstrumentModel, ShapeOfThePaper) {
   const auto nbr = InstrumentModelParams::nominal(core::BitRate::kNbr);
   const auto hbr = InstrumentModelParams::nominal(core::BitRate::kHbr);
   // 7th-order low-pass: -42 dB per octave well above the corner.
-  const double drop = 20 * std::log10(std::abs(instrumentResponse(nbr, 80.0)) / std::abs(instrumentResponse(nbr, 40.0)));
+  const double drop = 20 * std::log10(std::abs(instrumentResponse(nbr, 80.0)) /
+                                      std::abs(instrumentResponse(nbr, 40.0)));
   EXPECT_NEAR(drop, -42.1, 0.3);
-  EXPECT_NEAR(std::abs(instrumentResponse(hbr, 180.0)) / std::abs(instrumentResponse(hbr, 60.0)), 1 / std::sqrt(2.0), 0.01);
+  EXPECT_NEAR(std::abs(instrumentResponse(hbr, 180.0)) / std::abs(instrumentResponse(hbr, 60.0)),
+              1 / std::sqrt(2.0), 0.01);
   // First-order high-passes: +40 dB/decade (coil and preamplifier) well below 0.3 Hz.
-  const double rise = 20 * std::log10(std::abs(instrumentResponse(nbr, 0.01)) / std::abs(instrumentResponse(nbr, 0.001)));
+  const double rise = 20 * std::log10(std::abs(instrumentResponse(nbr, 0.01)) /
+                                      std::abs(instrumentResponse(nbr, 0.001)));
   EXPECT_NEAR(rise, 40.0, 0.1);
   // Per-unit spread below 2% (paper 3.3) between any two units over 0.1-180 Hz.
   for (double f : {0.1, 1.0, 10.0, 100.0, 180.0}) {
     double lo = 1e9, hi = 0;
     for (int sc = 1; sc <= 4; ++sc) {
       for (int ax = 0; ax < 3; ++ax) {
-        const double g = std::abs(instrumentResponse(InstrumentModelParams::unit(core::BitRate::kHbr, sc, ax), f));
+        const double g = std::abs(
+            instrumentResponse(InstrumentModelParams::unit(core::BitRate::kHbr, sc, ax), f));
         lo = std::min(lo, g);
         hi = std::max(hi, g);
       }

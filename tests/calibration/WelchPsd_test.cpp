@@ -28,7 +28,8 @@ TEST(WelchPsd, WhiteNoiseLevelIsTwoSigmaSquaredOverFs) {
 TEST(WelchPsd, SinusoidPowerIntegratesToHalfTheSquaredAmplitude) {
   const double fs = 25.0, a = 2.0, f = 3.0;
   WelchPsd w(512, fs);
-  for (int i = 0; i < 512 * 20; ++i) w.add({a * std::sin(2 * std::numbers::pi * f * i / fs), 0.0, 0.0});
+  for (int i = 0; i < 512 * 20; ++i)
+    w.add({a * std::sin(2 * std::numbers::pi * f * i / fs), 0.0, 0.0});
   const auto r = w.take();
   double power = 0;
   for (double p : r.psd[0]) power += p * fs / 512;

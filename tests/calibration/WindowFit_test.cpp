@@ -1,14 +1,14 @@
 // solveWindowFit (written-out 3x3 Cholesky, exact condition number) against its reference
 // solveWindowFitLdlt (Eigen's pivoted LDLT and rcond estimate): same decisions, same solution to
 // rounding, on Gram matrices of real spin-tone windows and on degenerate ones.
+#include "calibration/WindowFit.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <random>
-
-#include "calibration/WindowFit.hpp"
 
 namespace staff::calibration {
 namespace {

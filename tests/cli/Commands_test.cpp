@@ -6,10 +6,10 @@
 #include <csignal>
 #include <filesystem>
 
-#include "support/TestSupport.hpp"
-#include "staff/v1/messages.pb.h"
 #include "journal/FileReplaySource.hpp"
 #include "net/Publisher.hpp"
+#include "staff/v1/messages.pb.h"
+#include "support/TestSupport.hpp"
 
 namespace staff::transport {
 namespace {
@@ -25,8 +25,8 @@ struct ProcessRun {
   std::string out, err;
 };
 
-ProcessRun runToEnd(const TempDir& dir, const std::string& name, const std::vector<std::string>& argv,
-             std::chrono::milliseconds timeout = 30s) {
+ProcessRun runToEnd(const TempDir& dir, const std::string& name,
+                    const std::vector<std::string>& argv, std::chrono::milliseconds timeout = 30s) {
   ProcessRun r;
   {
     ChildProcess p(argv, dir.file(name + ".out"), dir.file(name + ".err"));
@@ -41,7 +41,8 @@ std::string lastLine(const std::string& text) {
   auto end = text.find_last_not_of('\n');
   if (end == std::string::npos) return "";
   auto start = text.rfind('\n', end);
-  return text.substr(start == std::string::npos ? 0 : start + 1, end - (start == std::string::npos ? 0 : start + 1) + 1);
+  return text.substr(start == std::string::npos ? 0 : start + 1,
+                     end - (start == std::string::npos ? 0 : start + 1) + 1);
 }
 
 TEST(StaffReplayRecord, RoundTripOverIpcGivesAnIdenticalFile) {
@@ -53,14 +54,17 @@ TEST(StaffReplayRecord, RoundTripOverIpcGivesAnIdenticalFile) {
   ChildProcess record({kStaff, "record", "--from", endpoint, "--out", output, "--count",
                        std::to_string(packets.size())},
                       dir.file("record.out"), dir.file("record.err"));
-  const ProcessRun replay = runToEnd(dir, "replay", {kStaff, "replay", input, "--to", endpoint, "--speed", "max"});
+  const ProcessRun replay =
+      runToEnd(dir, "replay", {kStaff, "replay", input, "--to", endpoint, "--speed", "max"});
   ASSERT_EQ(replay.status, 0) << replay.err;
-  EXPECT_NE(lastLine(replay.err).find("\"packets\":" + std::to_string(packets.size())), std::string::npos)
+  EXPECT_NE(lastLine(replay.err).find("\"packets\":" + std::to_string(packets.size())),
+            std::string::npos)
       << replay.err;
   ASSERT_EQ(record.wait(20s), 0) << test::readFile(dir.file("record.err"));
   EXPECT_EQ(test::readBytes(output), test::readBytes(input));
-  EXPECT_NE(test::readFile(dir.file("record.err")).find("\"packets\":" + std::to_string(packets.size())),
-            std::string::npos);
+  EXPECT_NE(
+      test::readFile(dir.file("record.err")).find("\"packets\":" + std::to_string(packets.size())),
+      std::string::npos);
 }
 
 TEST(StaffReplayRecord, RoundTripOverTcpWithRotationEndedBySigterm) {
@@ -70,11 +74,14 @@ TEST(StaffReplayRecord, RoundTripOverTcpWithRotationEndedBySigterm) {
   const std::string input = dir.file("in.raw"), output = dir.file("rec.raw");
   test::writeBytes(input, bytes);
   const std::string endpoint = "tcp://127.0.0.1:" + std::to_string(test::freeLoopbackPort());
-  ChildProcess record({kStaff, "record", "--from", endpoint, "--out", output, "--rotate-mb", "0.01"},
-                      dir.file("record.out"), dir.file("record.err"));
-  const ProcessRun replay = runToEnd(dir, "replay", {kStaff, "replay", input, "--to", endpoint, "--speed", "max"});
+  ChildProcess record(
+      {kStaff, "record", "--from", endpoint, "--out", output, "--rotate-mb", "0.01"},
+      dir.file("record.out"), dir.file("record.err"));
+  const ProcessRun replay =
+      runToEnd(dir, "replay", {kStaff, "replay", input, "--to", endpoint, "--speed", "max"});
   ASSERT_EQ(replay.status, 0) << replay.err;
-  // Wait until everything is on disk (flushed at least once a second), then stop it as an operator would.
+  // Wait until everything is on disk (flushed at least once a second), then stop it as an operator
+  // would.
   auto recorded = [&] {
     std::uintmax_t total = 0;
     for (const auto& e : std::filesystem::directory_iterator(dir.path()))
@@ -107,8 +114,8 @@ TEST(StaffRecord, SubscriberModeTakesTheLastFrameOfEachMessage) {
   Publisher pub(c);
   const auto packets = test::makeStream(20);
   const std::string output = dir.file("sub.raw");
-  ChildProcess record({kStaff, "record", "--from", pub.endpoint(), "--sub", "--subscribe", "gs1", "--out", output,
-                       "--count", std::to_string(packets.size())},
+  ChildProcess record({kStaff, "record", "--from", pub.endpoint(), "--sub", "--subscribe", "gs1",
+                       "--out", output, "--count", std::to_string(packets.size())},
                       dir.file("record.out"), dir.file("record.err"));
   ASSERT_TRUE(test::waitFor([&] { return pub.stats().subscriptions >= 1; }, 10s));
   for (const auto& p : packets) {
@@ -135,15 +142,18 @@ TEST(StaffReplay, StartAndStopBoundsOnTheCommandLine) {
     }
   }
   const std::string endpoint = dir.ipc("d");
-  ChildProcess record({kStaff, "record", "--from", endpoint, "--out", output, "--count", std::to_string(count)},
-                      dir.file("record.out"), dir.file("record.err"));
-  const ProcessRun replay =
-      runToEnd(dir, "replay", {kStaff, "replay", input, "--to", endpoint, "--speed", "max", "--start",
-                               std::to_string(t0 + 10 * core::kNsPerSecond), "--stop",
-                               std::to_string(t0 + 20 * core::kNsPerSecond)});
+  ChildProcess record(
+      {kStaff, "record", "--from", endpoint, "--out", output, "--count", std::to_string(count)},
+      dir.file("record.out"), dir.file("record.err"));
+  const ProcessRun replay = runToEnd(dir, "replay",
+                                     {kStaff, "replay", input, "--to", endpoint, "--speed", "max",
+                                      "--start", std::to_string(t0 + 10 * core::kNsPerSecond),
+                                      "--stop", std::to_string(t0 + 20 * core::kNsPerSecond)});
   ASSERT_EQ(replay.status, 0) << replay.err;
-  EXPECT_NE(lastLine(replay.err).find("\"out_of_bounds\":" + std::to_string(packets.size() - count)),
-            std::string::npos) << replay.err;
+  EXPECT_NE(
+      lastLine(replay.err).find("\"out_of_bounds\":" + std::to_string(packets.size() - count)),
+      std::string::npos)
+      << replay.err;
   ASSERT_EQ(record.wait(20s), 0) << test::readFile(dir.file("record.err"));
   EXPECT_EQ(test::readBytes(output), expected);
 }
@@ -151,7 +161,8 @@ TEST(StaffReplay, StartAndStopBoundsOnTheCommandLine) {
 TEST(StaffRecord, RefusesToOverwriteAnExistingFile) {
   TempDir dir;
   test::writeBytes(dir.file("x.raw"), {1, 2, 3});
-  const ProcessRun r = runToEnd(dir, "rec", {kStaff, "record", "--from", dir.ipc("s"), "--out", dir.file("x.raw")});
+  const ProcessRun r =
+      runToEnd(dir, "rec", {kStaff, "record", "--from", dir.ipc("s"), "--out", dir.file("x.raw")});
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("exists"), std::string::npos);
   EXPECT_EQ(test::readBytes(dir.file("x.raw")).size(), 3u);
@@ -160,7 +171,8 @@ TEST(StaffRecord, RefusesToOverwriteAnExistingFile) {
 TEST(StaffReplay, BadArgumentsAreUsageErrors) {
   TempDir dir;
   EXPECT_EQ(runToEnd(dir, "a", {kStaff, "replay", "file.raw"}).status, 2);  // no --to
-  EXPECT_EQ(runToEnd(dir, "b", {kStaff, "replay", "f", "--to", "ipc:///x", "--speed", "fast"}).status, 2);
+  EXPECT_EQ(
+      runToEnd(dir, "b", {kStaff, "replay", "f", "--to", "ipc:///x", "--speed", "fast"}).status, 2);
 }
 
 std::string waveform(std::uint64_t seq, std::uint64_t firstIndex, int n) {
@@ -209,16 +221,21 @@ TEST(StaffTap, ReportsSequenceGapsAndIndexDiscontinuities) {
   ASSERT_EQ(tap.wait(20s), 0);
   const std::string out = test::readFile(dir.file("tap.out"));
   const std::string err = test::readFile(dir.file("tap.err"));
-  EXPECT_NE(out.find("staff.sc2.wf.sr2 seq=5 sc=2 rate=NBR mode=REPLAY run=run-a first_sample_index=35"),
-            std::string::npos) << out;
+  EXPECT_NE(
+      out.find("staff.sc2.wf.sr2 seq=5 sc=2 rate=NBR mode=REPLAY run=run-a first_sample_index=35"),
+      std::string::npos)
+      << out;
   EXPECT_NE(out.find("staff.sc2.event seq=1"), std::string::npos) << out;
   EXPECT_NE(out.find("kind=GAP missing_samples=5"), std::string::npos) << out;
   EXPECT_EQ(out.find("staff.sc1"), std::string::npos);
-  EXPECT_NE(err.find("staff.sc2.wf.sr2: sequence gap 2 -> 5 (2 missing)"), std::string::npos) << err;
+  EXPECT_NE(err.find("staff.sc2.wf.sr2: sequence gap 2 -> 5 (2 missing)"), std::string::npos)
+      << err;
   EXPECT_NE(err.find("first_sample_index 25, expected 20 (+5)"), std::string::npos) << err;
   const std::string summary = lastLine(err);
   EXPECT_NE(summary.find("\"messages\":6"), std::string::npos) << summary;
-  EXPECT_NE(summary.find("\"by_topic\":{\"staff.sc2.event\":2,\"staff.sc2.wf.sr2\":4}"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"by_topic\":{\"staff.sc2.event\":2,\"staff.sc2.wf.sr2\":4}"),
+            std::string::npos)
+      << summary;
   EXPECT_NE(summary.find("\"sequence_gaps\":1"), std::string::npos) << summary;
   EXPECT_NE(summary.find("\"missing_messages\":2"), std::string::npos) << summary;
   EXPECT_NE(summary.find("\"index_discontinuities\":1"), std::string::npos) << summary;
@@ -237,13 +254,16 @@ TEST(StaffTap, CsvPrintsOneRowPerSampleAndARepeatIsNotAGap) {
   pub.publish("staff.sc2.wf.sr2", waveform(8, 103, 2));
   ASSERT_EQ(tap.wait(20s), 0);
   const std::string out = test::readFile(dir.file("tap.out"));
-  EXPECT_EQ(out.rfind("topic,sc,sequence,sample_index,tt2000_ns,bx_nt,by_nt,bz_nt,quality\n", 0), 0u) << out;
+  EXPECT_EQ(out.rfind("topic,sc,sequence,sample_index,tt2000_ns,bx_nt,by_nt,bz_nt,quality\n", 0),
+            0u)
+      << out;
   EXPECT_NE(out.find("staff.sc2.wf.sr2,2,7,101,1,1,-1,0.25,0\n"), std::string::npos) << out;
   EXPECT_NE(out.find("staff.sc2.wf.sr2,2,8,104,1,1,-1,0.25,0\n"), std::string::npos) << out;
   EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1 + 3 + 2);  // the repeat adds no rows
   const std::string summary = lastLine(test::readFile(dir.file("tap.err")));
   EXPECT_NE(summary.find("\"sequence_gaps\":0"), std::string::npos) << summary;
-  EXPECT_NE(summary.find("\"repeats_by_topic\":{\"staff.sc2.wf.sr2\":1}"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"repeats_by_topic\":{\"staff.sc2.wf.sr2\":1}"), std::string::npos)
+      << summary;
   EXPECT_NE(summary.find("\"index_discontinuities\":0"), std::string::npos) << summary;
 }
 

@@ -46,13 +46,14 @@ TEST(Time, CucToTt2000MatchesTheIcdOffset) {
 
 TEST(Time, CucRoundTripIsWithinHalfATick) {
   std::mt19937_64 rng(12345);
-  std::uniform_int_distribution<std::int64_t> dist(-1'000'000'000'000'000'000, 2'000'000'000'000'000'000);
+  std::uniform_int_distribution<std::int64_t> dist(-1'000'000'000'000'000'000,
+                                                   2'000'000'000'000'000'000);
   for (int i = 0; i < 10000; ++i) {
     const Tt2000Ns t = dist(rng);
     const auto cuc = tt2000ToCuc(t);
     ASSERT_TRUE(cuc.has_value());
     EXPECT_LE(std::llabs(cucToTt2000(*cuc) - t), 7630);  // half of 2^-16 s, rounded up
-    EXPECT_EQ(tt2000ToCuc(cucToTt2000(*cuc)), cuc);       // CUC -> TT2000 -> CUC is exact
+    EXPECT_EQ(tt2000ToCuc(cucToTt2000(*cuc)), cuc);      // CUC -> TT2000 -> CUC is exact
   }
   EXPECT_FALSE(tt2000ToCuc(-kTaiSince1958AtTt2000EpochNs - 1).has_value());
 }
@@ -60,14 +61,15 @@ TEST(Time, CucRoundTripIsWithinHalfATick) {
 TEST(Time, SampleClockIsExactRational) {
   const SampleClock hbr(1000, 450);
   EXPECT_EQ(hbr.timeNs(0), 1000);
-  EXPECT_EQ(hbr.timeNs(9), 1000 + 20'000'000);        // 9 samples at 450 Hz = 20 ms exactly
-  EXPECT_EQ(hbr.timeNs(1), 1000 + 2'222'222);         // 2222222.22 rounds down
-  EXPECT_EQ(hbr.timeNs(4), 1000 + 8'888'889);         // 8888888.89 rounds up
+  EXPECT_EQ(hbr.timeNs(9), 1000 + 20'000'000);  // 9 samples at 450 Hz = 20 ms exactly
+  EXPECT_EQ(hbr.timeNs(1), 1000 + 2'222'222);   // 2222222.22 rounds down
+  EXPECT_EQ(hbr.timeNs(4), 1000 + 8'888'889);   // 8888888.89 rounds up
   EXPECT_EQ(hbr.timeNs(-9), 1000 - 20'000'000);
   // 10^12 samples do not overflow and stay exact.
   EXPECT_EQ(hbr.timeNs(450'000'000'000), 1000 + 1'000'000'000'000'000'000);
   EXPECT_DOUBLE_EQ(hbr.secondsFrom(1000, 1), 1.0 / 450.0);
-  EXPECT_NEAR(hbr.secondsFrom(1000 + 1'000'000'000'000'000'000, 450'000'000'001), 1.0 / 450.0, 1e-15);
+  EXPECT_NEAR(hbr.secondsFrom(1000 + 1'000'000'000'000'000'000, 450'000'000'001), 1.0 / 450.0,
+              1e-15);
   EXPECT_EQ(hbr.nearestIndex(1000 + 20'000'000), 9);
 }
 

@@ -83,8 +83,8 @@ class CollectingSub {
       zmq_msg_recv(&topic, sock_, 0);
       zmq_msg_recv(&body, sock_, 0);
       std::lock_guard lock(mu_);
-      byTopic_[std::string(static_cast<char*>(zmq_msg_data(&topic)), zmq_msg_size(&topic))].emplace_back(
-          static_cast<char*>(zmq_msg_data(&body)), zmq_msg_size(&body));
+      byTopic_[std::string(static_cast<char*>(zmq_msg_data(&topic)), zmq_msg_size(&topic))]
+          .emplace_back(static_cast<char*>(zmq_msg_data(&body)), zmq_msg_size(&body));
       zmq_msg_close(&topic);
       zmq_msg_close(&body);
     }
@@ -112,7 +112,9 @@ class PushClient {
   }
   void send(const std::vector<std::uint8_t>& p) { zmq_send(sock_, p.data(), p.size(), 0); }
   // Without blocking (a client whose handshake was refused never gets a peer).
-  void trySend(const std::vector<std::uint8_t>& p) { zmq_send(sock_, p.data(), p.size(), ZMQ_DONTWAIT); }
+  void trySend(const std::vector<std::uint8_t>& p) {
+    zmq_send(sock_, p.data(), p.size(), ZMQ_DONTWAIT);
+  }
 
  private:
   void* ctx_;
@@ -171,7 +173,8 @@ std::vector<M> parseAll(const std::vector<std::string>& payloads) {
   return out;
 }
 
-// Samples in science packets (ICD: kind octet 12 == 1, count at 17..18), as Staffd_test counts them.
+// Samples in science packets (ICD: kind octet 12 == 1, count at 17..18), as Staffd_test counts
+// them.
 inline std::uint64_t scienceSamples(const std::vector<std::uint8_t>& p) {
   return p.size() > 18 && p[12] == 0x01 ? static_cast<std::uint64_t>((p[17] << 8) | p[18]) : 0;
 }

@@ -3,10 +3,9 @@
 // exactly the samples of `staff calibrate`, bit for bit, on a stream with NBR -> HBR (coarse
 // deltas) -> HBR (16-bit words) -> NBR, sun pulses missing and delivered late, and a late attitude.
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
-
-#include <gtest/gtest.h>
 
 #include <cerrno>
 #include <cstring>
@@ -34,8 +33,10 @@ std::vector<std::uint8_t> multiSegmentStream() {
   spec.pulseDelayS = 1.3;  // sun-pulse packets arrive after the science of the same time
   spec.attitudeAtS = 15.0;
   spec.attitudeDelayS = 20.0;
-  spec.tones = {{Eigen::Vector3cd(cd(22, 0), cd(-8, 0), cd(4, 0)), 0.0}, {Eigen::Vector3cd(cd(1, 0), cd(0, 1), cd(0.3, 0)), 2.2}};
-  const auto stream = pipeline::testing::makeStream(spec, frames::FrameChain{frames::FrameChainConfig{}});
+  spec.tones = {{Eigen::Vector3cd(cd(22, 0), cd(-8, 0), cd(4, 0)), 0.0},
+                {Eigen::Vector3cd(cd(1, 0), cd(0, 1), cd(0.3, 0)), 2.2}};
+  const auto stream =
+      pipeline::testing::makeStream(spec, frames::FrameChain{frames::FrameChainConfig{}});
   std::vector<std::uint8_t> bytes;
   for (const auto& p : stream.packets) bytes.insert(bytes.end(), p.begin(), p.end());
   return bytes;
@@ -43,18 +44,20 @@ std::vector<std::uint8_t> multiSegmentStream() {
 
 // The staff.sc1.wf.<frame> samples of `staffd --replay` on `bytes`, fed through a FIFO once the
 // subscriber has the first status (so that it misses nothing).
-std::vector<test::CsvRow> replay(const TempDir& dir, const std::string& cfg, const std::vector<std::uint8_t>& bytes,
-                                 const std::string& frame) {
+std::vector<test::CsvRow> replay(const TempDir& dir, const std::string& cfg,
+                                 const std::vector<std::uint8_t>& bytes, const std::string& frame) {
   const std::string fifo = dir.file("in.fifo");
   EXPECT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   ChildProcess staffd({reliability::kStaffd, "--replay", fifo, "--speed", "max", "--config", cfg},
                       dir.file("staffd.out"), dir.file("staffd.err"));
   reliability::Subscriber sub(dir.ipc("out"));
   int fd = -1;
-  transport::test::waitFor([&] {
-    fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
-    return fd >= 0 || !staffd.running();
-  }, 60s);
+  transport::test::waitFor(
+      [&] {
+        fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+        return fd >= 0 || !staffd.running();
+      },
+      60s);
   std::vector<test::CsvRow> rows;
   if (fd < 0) {
     ADD_FAILURE() << transport::test::readFile(dir.file("staffd.err"));
@@ -77,17 +80,21 @@ std::vector<test::CsvRow> replay(const TempDir& dir, const std::string& cfg, con
   for (const auto& b : test::parseAll<v1::WaveformBlock>(it->second)) {
     EXPECT_EQ(b.header().first_sample_index(), rows.size());
     for (int i = 0; i < b.bx_nt_size(); ++i)
-      rows.push_back(test::CsvRow{b.tt2000_ns(i), {b.bx_nt(i), b.by_nt(i), b.bz_nt(i)}, b.quality(i)});
+      rows.push_back(
+          test::CsvRow{b.tt2000_ns(i), {b.bx_nt(i), b.by_nt(i), b.bz_nt(i)}, b.quality(i)});
   }
   return rows;
 }
 
 // Equal bits, or both NaN (the CSV writes "nan" for every NaN).
-bool sameBits(double a, double b) { return (std::isnan(a) && std::isnan(b)) || std::memcmp(&a, &b, sizeof a) == 0; }
+bool sameBits(double a, double b) {
+  return (std::isnan(a) && std::isnan(b)) || std::memcmp(&a, &b, sizeof a) == 0;
+}
 
 TEST(StaffdDeterminism, ReplayEqualsStaffCalibrateBitForBitAndRunsRepeat) {
   TempDir dir;
-  const std::string cfg = reliability::writeConfig(dir, dir.ipc("unused"), dir.ipc("out"), "send_high_water_mark: 0");
+  const std::string cfg =
+      reliability::writeConfig(dir, dir.ipc("unused"), dir.ipc("out"), "send_high_water_mark: 0");
   const std::string file = dir.file("stream.dwp");
   const auto bytes = multiSegmentStream();
   transport::test::writeBytes(file, bytes);
@@ -96,12 +103,15 @@ TEST(StaffdDeterminism, ReplayEqualsStaffCalibrateBitForBitAndRunsRepeat) {
   std::string first;
   for (int run = 0; run < 2; ++run) {
     const std::string out = dir.file("cal" + std::to_string(run) + ".csv");
-    ChildProcess cal({kStaff, "calibrate", file, "--config", cfg, "--frame", "sr2", "--out", out, "--quiet"},
-                     dir.file("cal.out"), dir.file("cal.err"));
+    ChildProcess cal(
+        {kStaff, "calibrate", file, "--config", cfg, "--frame", "sr2", "--out", out, "--quiet"},
+        dir.file("cal.out"), dir.file("cal.err"));
     ASSERT_EQ(cal.wait(300s), 0) << transport::test::readFile(dir.file("cal.err"));
     const std::string text = transport::test::readFile(out);
-    if (run == 0) first = text;
-    else EXPECT_TRUE(text == first) << "two runs of staff calibrate wrote different files";
+    if (run == 0)
+      first = text;
+    else
+      EXPECT_TRUE(text == first) << "two runs of staff calibrate wrote different files";
   }
   const auto ref = test::readCalibrateCsv(dir.file("cal0.csv"));
   ASSERT_GT(ref.size(), 10000u);
@@ -114,11 +124,13 @@ TEST(StaffdDeterminism, ReplayEqualsStaffCalibrateBitForBitAndRunsRepeat) {
     ASSERT_EQ(got[i].q, ref[i].q) << i << ": " << core::qualityFlagNames(got[i].q) << " vs "
                                   << core::qualityFlagNames(ref[i].q);
     for (int c = 0; c < 3; ++c)
-      ASSERT_TRUE(sameBits(got[i].b[c], ref[i].b[c])) << i << " component " << c << ": " << got[i].b[c] << " vs " << ref[i].b[c];
+      ASSERT_TRUE(sameBits(got[i].b[c], ref[i].b[c]))
+          << i << " component " << c << ": " << got[i].b[c] << " vs " << ref[i].b[c];
     extrapolated += (ref[i].q & core::kSpinPhaseExtrapolated) ? 1 : 0;
   }
   EXPECT_GT(extrapolated, 0u);  // the missing pulses are in the comparison
-  std::printf("%zu SR2 samples bit-identical (%zu with the spin phase extrapolated)\n", ref.size(), extrapolated);
+  std::printf("%zu SR2 samples bit-identical (%zu with the spin phase extrapolated)\n", ref.size(),
+              extrapolated);
 }
 
 }  // namespace

@@ -30,10 +30,13 @@ constexpr const char* kStaff = STAFF_CLI;
 // NBR 50 s, HBR 20 s, NBR 30 s after a 5 s gap, a lost packet, the attitude from 15 s on.
 pipeline::testing::StreamOut journalStream() {
   pipeline::testing::StreamSpec spec;
-  spec.segments = {{core::BitRate::kNbr, 50.0, 0.0}, {core::BitRate::kHbr, 20.0, 0.0}, {core::BitRate::kNbr, 30.0, 5.0}};
+  spec.segments = {{core::BitRate::kNbr, 50.0, 0.0},
+                   {core::BitRate::kHbr, 20.0, 0.0},
+                   {core::BitRate::kNbr, 30.0, 5.0}};
   spec.dropScience = {20};
   spec.attitudeAtS = 15.0;
-  spec.tones = {{Eigen::Vector3cd(cd(25, 0), cd(-10, 0), cd(5, 0)), 0.0}, {Eigen::Vector3cd(cd(1, 0), cd(0, 1), cd(0.2, 0)), 3.0}};
+  spec.tones = {{Eigen::Vector3cd(cd(25, 0), cd(-10, 0), cd(5, 0)), 0.0},
+                {Eigen::Vector3cd(cd(1, 0), cd(0, 1), cd(0.2, 0)), 3.0}};
   const frames::FrameChain chain{frames::FrameChainConfig{}};
   return pipeline::testing::makeStream(spec, chain);
 }
@@ -58,10 +61,12 @@ struct JournalRig {
         << "journal { directory: \"journal\" segment_bytes: 4096 retain_segments: 1000 }\n";
   }
   std::unique_ptr<ChildProcess> start(const std::string& name) {
-    return std::make_unique<ChildProcess>(std::vector<std::string>{kStaffd, "--config", config}, dir.file(name + ".out"),
-                                          dir.file(name + ".err"));
+    return std::make_unique<ChildProcess>(std::vector<std::string>{kStaffd, "--config", config},
+                                          dir.file(name + ".out"), dir.file(name + ".err"));
   }
-  std::string log(const std::string& name) { return transport::test::readFile(dir.file(name + ".err")); }
+  std::string log(const std::string& name) {
+    return transport::test::readFile(dir.file(name + ".err"));
+  }
 };
 
 // The last status message received (nullopt before the first).
@@ -77,7 +82,9 @@ std::uint64_t publishedEnd(test::CollectingSub& sub) {
   std::uint64_t end = 0;
   for (const auto& p : sub.payloads("staff.sc1.wf.sr2")) {
     v1::WaveformBlock b;
-    if (b.ParseFromString(p)) end = std::max(end, b.header().first_sample_index() + static_cast<std::uint64_t>(b.bx_nt_size()));
+    if (b.ParseFromString(p))
+      end = std::max(end,
+                     b.header().first_sample_index() + static_cast<std::uint64_t>(b.bx_nt_size()));
   }
   return end;
 }
@@ -90,7 +97,8 @@ TEST(StaffdJournal, SigkillAndRestartContinueTheRunWithoutDuplicatesOrLoss) {
   ASSERT_TRUE(waitFor([&] { return sub.count("staff.status") > 0; }, 20s)) << s.log("a");
   // The cut: in the middle of the HBR segment (NBR 50 s x 25 + HBR 10 s x 450 samples).
   std::size_t cut = 0;
-  for (std::uint64_t n = 0; cut < stream.packets.size() && n < 1250 + 4500; ++cut) n += test::scienceSamples(stream.packets[cut]);
+  for (std::uint64_t n = 0; cut < stream.packets.size() && n < 1250 + 4500; ++cut)
+    n += test::scienceSamples(stream.packets[cut]);
   std::uint64_t sentSamples = 0;
   {
     test::PushClient push(s.in);
@@ -103,20 +111,26 @@ TEST(StaffdJournal, SigkillAndRestartContinueTheRunWithoutDuplicatesOrLoss) {
   // (Nkern/2 = 2048 samples, caa preset, paper Table 1) published and received by the subscriber.
   // Then SIGKILL: no flush, no clean checkpoint.
   constexpr std::uint64_t kHbrDelay = 2048;
-  ASSERT_TRUE(waitFor([&] {
-    const auto st = lastStatus(sub);
-    return st && st->spacecraft_size() == 1 && st->spacecraft(0).samples_decoded() == sentSamples &&
-           st->spacecraft(0).samples_published() + kHbrDelay == sentSamples &&
-           publishedEnd(sub) == st->spacecraft(0).samples_published();
-  }, 120s)) << s.log("a");
+  ASSERT_TRUE(waitFor(
+      [&] {
+        const auto st = lastStatus(sub);
+        return st && st->spacecraft_size() == 1 &&
+               st->spacecraft(0).samples_decoded() == sentSamples &&
+               st->spacecraft(0).samples_published() + kHbrDelay == sentSamples &&
+               publishedEnd(sub) == st->spacecraft(0).samples_published();
+      },
+      120s))
+      << s.log("a");
   std::this_thread::sleep_for(300ms);  // the checkpoint is renamed right after the batch is sent
   const std::uint64_t beforeKill = publishedEnd(sub);
-  std::printf("journal restart: cut after packet %zu of %zu, %llu of %llu samples sent before SIGKILL\n", cut,
-              stream.packets.size(), static_cast<unsigned long long>(sentSamples),
-              static_cast<unsigned long long>(stream.samples));
+  std::printf(
+      "journal restart: cut after packet %zu of %zu, %llu of %llu samples sent before SIGKILL\n",
+      cut, stream.packets.size(), static_cast<unsigned long long>(sentSamples),
+      static_cast<unsigned long long>(stream.samples));
   a->signal(SIGKILL);
   ASSERT_EQ(a->wait(20s), 128 + SIGKILL);
-  EXPECT_LT(beforeKill, sentSamples);  // the kernel's delay was pending: the restart must produce it
+  EXPECT_LT(beforeKill,
+            sentSamples);  // the kernel's delay was pending: the restart must produce it
   std::string listing;
   int segments = 0;
   for (const auto& e : std::filesystem::directory_iterator(s.journal)) {
@@ -126,15 +140,21 @@ TEST(StaffdJournal, SigkillAndRestartContinueTheRunWithoutDuplicatesOrLoss) {
   ASSERT_GT(segments, 2) << "the journal should have rotated:\n" << listing << s.log("a");
 
   auto b = s.start("b");
-  ASSERT_TRUE(waitFor([&] { return s.log("b").find("re-primed from the journal") != std::string::npos; }, 60s)) << s.log("b");
+  ASSERT_TRUE(waitFor(
+      [&] { return s.log("b").find("re-primed from the journal") != std::string::npos; }, 60s))
+      << s.log("b");
   {
     test::PushClient push(s.in);
     for (std::size_t i = cut; i < stream.packets.size(); ++i) push.send(stream.packets[i]);
   }
-  ASSERT_TRUE(waitFor([&] {
-    const auto st = lastStatus(sub);
-    return st && st->spacecraft_size() == 1 && st->spacecraft(0).samples_decoded() == stream.samples;
-  }, 60s)) << s.log("b");
+  ASSERT_TRUE(waitFor(
+      [&] {
+        const auto st = lastStatus(sub);
+        return st && st->spacecraft_size() == 1 &&
+               st->spacecraft(0).samples_decoded() == stream.samples;
+      },
+      60s))
+      << s.log("b");
   std::this_thread::sleep_for(500ms);
   b->signal(SIGTERM);  // flushes the kernel's last half window
   ASSERT_EQ(b->wait(30s), 0) << s.log("b");
@@ -153,8 +173,10 @@ TEST(StaffdJournal, SigkillAndRestartContinueTheRunWithoutDuplicatesOrLoss) {
       const v1::Header h = test::headerOf(topic, p);
       runIds.insert(h.run_id());
       if (last && h.sequence() == *last) continue;
-      if (last) EXPECT_EQ(h.sequence(), *last + 1) << topic;
-      else EXPECT_EQ(h.sequence(), 0u) << topic;
+      if (last)
+        EXPECT_EQ(h.sequence(), *last + 1) << topic;
+      else
+        EXPECT_EQ(h.sequence(), 0u) << topic;
       last = h.sequence();
       unique[topic].push_back(p);
     }
@@ -164,7 +186,8 @@ TEST(StaffdJournal, SigkillAndRestartContinueTheRunWithoutDuplicatesOrLoss) {
   // The whole stream through staff calibrate: the uninterrupted reference.
   const std::string file = s.dir.file("stream.dwp");
   transport::test::writeBytes(file, transport::test::concatenate(stream.packets));
-  ChildProcess cal({kStaff, "calibrate", file, "--config", s.config, "--frame", "sr2", "--out", s.dir.file("ref.csv"), "--quiet"},
+  ChildProcess cal({kStaff, "calibrate", file, "--config", s.config, "--frame", "sr2", "--out",
+                    s.dir.file("ref.csv"), "--quiet"},
                    s.dir.file("cal.out"), s.dir.file("cal.err"));
   ASSERT_EQ(cal.wait(120s), 0) << transport::test::readFile(s.dir.file("cal.err"));
   const auto ref = test::readCalibrateCsv(s.dir.file("ref.csv"));
@@ -176,24 +199,29 @@ TEST(StaffdJournal, SigkillAndRestartContinueTheRunWithoutDuplicatesOrLoss) {
   for (const auto& p : unique["staff.sc1.wf.sr2"]) {
     v1::WaveformBlock blk;
     ASSERT_TRUE(blk.ParseFromString(p));
-    ASSERT_EQ(blk.header().first_sample_index(), next) << "duplicated or missing samples at " << next;
+    ASSERT_EQ(blk.header().first_sample_index(), next)
+        << "duplicated or missing samples at " << next;
     for (int i = 0; i < blk.bx_nt_size(); ++i) {
       const auto& row = ref.at(next + static_cast<std::uint64_t>(i));
       EXPECT_EQ(blk.tt2000_ns(i), row.t);
       EXPECT_EQ(blk.quality(i), row.q) << next + i;
       const double v[3] = {blk.bx_nt(i), blk.by_nt(i), blk.bz_nt(i)};
       for (int c = 0; c < 3; ++c) {
-        if (std::isnan(row.b[c])) EXPECT_TRUE(std::isnan(v[c]));
-        else worst = std::max(worst, std::abs(v[c] - row.b[c]) / std::max(1.0, std::abs(row.b[c])));
+        if (std::isnan(row.b[c]))
+          EXPECT_TRUE(std::isnan(v[c]));
+        else
+          worst = std::max(worst, std::abs(v[c] - row.b[c]) / std::max(1.0, std::abs(row.b[c])));
       }
     }
     next += static_cast<std::uint64_t>(blk.bx_nt_size());
   }
   EXPECT_EQ(next, stream.samples);
   EXPECT_LE(worst, 1e-9);
-  std::printf("journal restart: %llu SR2 samples before SIGKILL, %llu in all, max relative difference to an "
-              "uninterrupted staff calibrate %.2e\n",
-              static_cast<unsigned long long>(beforeKill), static_cast<unsigned long long>(next), worst);
+  std::printf(
+      "journal restart: %llu SR2 samples before SIGKILL, %llu in all, max relative difference to "
+      "an "
+      "uninterrupted staff calibrate %.2e\n",
+      static_cast<unsigned long long>(beforeKill), static_cast<unsigned long long>(next), worst);
 
   // GSE indices strictly increasing (never twice); the events once each.
   std::uint64_t gseEnd = 0;
@@ -211,7 +239,8 @@ TEST(StaffdJournal, SigkillAndRestartContinueTheRunWithoutDuplicatesOrLoss) {
     kinds[e.kind()]++;
     if (e.kind() == v1::SEGMENT_START) starts.push_back(e.reason());
   }
-  EXPECT_EQ(starts, (std::vector<std::string>{"first", "sequence_jump", "rate_change", "rate_change"}));
+  EXPECT_EQ(starts,
+            (std::vector<std::string>{"first", "sequence_jump", "rate_change", "rate_change"}));
   EXPECT_EQ(kinds[v1::SEGMENT_END], 4);
   EXPECT_EQ(kinds[v1::SPIN_MODEL_START], 1);
   EXPECT_EQ(kinds[v1::ATTITUDE_UPDATE], 1);
@@ -256,40 +285,52 @@ TEST(StaffdJournal, ARunLongerThanTheJournalRestartsAsANewRun) {
   auto a = s.start("a");
   test::CollectingSub sub(s.out);
   ASSERT_TRUE(waitFor([&] { return sub.count("staff.status") > 0; }, 20s)) << s.log("a");
-  const std::string firstRun = test::headerOf("staff.status", sub.payloads("staff.status").front()).run_id();
+  const std::string firstRun =
+      test::headerOf("staff.status", sub.payloads("staff.status").front()).run_id();
   {
     test::PushClient push(s.in);
     for (std::size_t i = 0; i < 90; ++i) push.send(stream.packets[i]);  // into HBR: many segments
   }
-  ASSERT_TRUE(waitFor([&] {
-    return transport::test::readFile(s.journal + "/checkpoint").find("pruned 1") != std::string::npos;
-  }, 30s)) << transport::test::readFile(s.journal + "/checkpoint");
+  ASSERT_TRUE(waitFor(
+      [&] {
+        return transport::test::readFile(s.journal + "/checkpoint").find("pruned 1") !=
+               std::string::npos;
+      },
+      30s))
+      << transport::test::readFile(s.journal + "/checkpoint");
   a->signal(SIGKILL);
   ASSERT_EQ(a->wait(20s), 128 + SIGKILL);
   auto b = s.start("b");
-  ASSERT_TRUE(waitFor([&] {
-    const auto p = sub.payloads("staff.status");
-    return !p.empty() && test::headerOf("staff.status", p.back()).run_id() != firstRun;
-  }, 30s)) << s.log("b");
-  EXPECT_NE(s.log("b").find("lost its first journal segments to retention"), std::string::npos) << s.log("b");
+  ASSERT_TRUE(waitFor(
+      [&] {
+        const auto p = sub.payloads("staff.status");
+        return !p.empty() && test::headerOf("staff.status", p.back()).run_id() != firstRun;
+      },
+      30s))
+      << s.log("b");
+  EXPECT_NE(s.log("b").find("lost its first journal segments to retention"), std::string::npos)
+      << s.log("b");
 }
 
 TEST(StaffdJournal, BadJournalSettingsNameTheLine) {
   TempDir dir;
-  std::ofstream(dir.file("bad.textproto")) << "spacecraft { id: 1 }\n"
-                                           << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR
-                                           << "/config/transfer-functions\" }\n"
-                                           << "journal {\n  directory: \"j\"\n  retain_segments: 0\n}\n";
-  ChildProcess bad({kStaffd, "--check-config", dir.file("bad.textproto")}, dir.file("b.out"), dir.file("b.err"));
+  std::ofstream(dir.file("bad.textproto"))
+      << "spacecraft { id: 1 }\n"
+      << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR
+      << "/config/transfer-functions\" }\n"
+      << "journal {\n  directory: \"j\"\n  retain_segments: 0\n}\n";
+  ChildProcess bad({kStaffd, "--check-config", dir.file("bad.textproto")}, dir.file("b.out"),
+                   dir.file("b.err"));
   EXPECT_EQ(bad.wait(30s), 2);
   const std::string err = transport::test::readFile(dir.file("b.err"));
   EXPECT_NE(err.find("bad.textproto:5:"), std::string::npos) << err;
   EXPECT_NE(err.find("retain_segments"), std::string::npos) << err;
 
-  std::ofstream(dir.file("wait.textproto")) << "spacecraft { id: 1 }\n"
-                                            << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR
-                                            << "/config/transfer-functions\" }\n"
-                                            << "journal {\n  directory: \"j\"\n  resume_wait_s: -1\n}\n";
+  std::ofstream(dir.file("wait.textproto"))
+      << "spacecraft { id: 1 }\n"
+      << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR
+      << "/config/transfer-functions\" }\n"
+      << "journal {\n  directory: \"j\"\n  resume_wait_s: -1\n}\n";
   ChildProcess wait({kStaffd, "--check-config", dir.file("wait.textproto")}, dir.file("w.out"),
                     dir.file("w.err"));
   EXPECT_EQ(wait.wait(30s), 2);
@@ -305,7 +346,8 @@ namespace {
 
 // Not part of ctest (DISABLED_): SIGKILL at arbitrary moments while packets stream in and output
 // is being published, then a restart; reports per trial what the subscriber saw. Run with
-//   build/tests/daemon/daemon_tests --gtest_also_run_disabled_tests --gtest_filter='*KillWhileStreaming*'
+//   build/tests/daemon/daemon_tests --gtest_also_run_disabled_tests
+//   --gtest_filter='*KillWhileStreaming*'
 // The guarantees it illustrates are in docs/journal.md (repeats and losses only around the kill).
 TEST(StaffdJournal, DISABLED_KillWhileStreamingReport) {
   const auto stream = journalStream();
@@ -329,13 +371,16 @@ TEST(StaffdJournal, DISABLED_KillWhileStreamingReport) {
     const std::size_t before = sub.count("staff.sc1.wf.sr2");
     auto b = s.start("b");
     pusher.join();
-    waitFor([&] {
-      const auto p = sub.payloads("staff.status");
-      v1::Status st;
-      return !p.empty() && st.ParseFromString(p.back()) && st.spacecraft_size() == 1 &&
-             st.spacecraft(0).queue_depth() == 0 && st.input_done() == false &&
-             st.spacecraft(0).samples_decoded() + 25 * 3 >= stream.samples;  // allow a lost packet or so
-    }, 60s);
+    waitFor(
+        [&] {
+          const auto p = sub.payloads("staff.status");
+          v1::Status st;
+          return !p.empty() && st.ParseFromString(p.back()) && st.spacecraft_size() == 1 &&
+                 st.spacecraft(0).queue_depth() == 0 && st.input_done() == false &&
+                 st.spacecraft(0).samples_decoded() + 25 * 3 >=
+                     stream.samples;  // allow a lost packet or so
+        },
+        60s);
     std::this_thread::sleep_for(1s);
     b->signal(SIGTERM);
     b->wait(30s);
@@ -351,8 +396,10 @@ TEST(StaffdJournal, DISABLED_KillWhileStreamingReport) {
         continue;
       }
       maxSeq = std::max(maxSeq, blk.header().sequence());
-      if (blk.header().first_sample_index() < end) overlap += end - blk.header().first_sample_index();
-      end = std::max(end, blk.header().first_sample_index() + static_cast<std::uint64_t>(blk.bx_nt_size()));
+      if (blk.header().first_sample_index() < end)
+        overlap += end - blk.header().first_sample_index();
+      end = std::max(
+          end, blk.header().first_sample_index() + static_cast<std::uint64_t>(blk.bx_nt_size()));
       samples += static_cast<std::uint64_t>(blk.bx_nt_size());
     }
     std::int64_t missingInput = 0;
@@ -361,12 +408,15 @@ TEST(StaffdJournal, DISABLED_KillWhileStreamingReport) {
       e.ParseFromString(p);
       if (e.kind() == v1::GAP && e.has_missing_samples()) missingInput += e.missing_samples();
     }
-    std::printf("trial %d: sr2 messages before kill %zu; repeated sequences %llu; missing sequences %llu; samples "
-                "published %llu of %llu sent; index overlap %llu; GAP-reported missing samples %lld (25 by design)\n",
-                trial, before, static_cast<unsigned long long>(repeats),
-                static_cast<unsigned long long>(maxSeq + 1 - seqs.size()), static_cast<unsigned long long>(samples),
-                static_cast<unsigned long long>(stream.samples), static_cast<unsigned long long>(overlap),
-                static_cast<long long>(missingInput));
+    std::printf(
+        "trial %d: sr2 messages before kill %zu; repeated sequences %llu; missing sequences %llu; "
+        "samples "
+        "published %llu of %llu sent; index overlap %llu; GAP-reported missing samples %lld (25 by "
+        "design)\n",
+        trial, before, static_cast<unsigned long long>(repeats),
+        static_cast<unsigned long long>(maxSeq + 1 - seqs.size()),
+        static_cast<unsigned long long>(samples), static_cast<unsigned long long>(stream.samples),
+        static_cast<unsigned long long>(overlap), static_cast<long long>(missingInput));
   }
 }
 

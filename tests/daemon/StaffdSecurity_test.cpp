@@ -29,7 +29,8 @@ struct Keys {
 };
 
 Keys keygen(const TempDir& dir, const std::string& name) {
-  ChildProcess p({kStaff, "keygen", "--out", dir.file(name)}, dir.file(name + ".kg.out"), dir.file(name + ".kg.err"));
+  ChildProcess p({kStaff, "keygen", "--out", dir.file(name)}, dir.file(name + ".kg.out"),
+                 dir.file(name + ".kg.err"));
   EXPECT_EQ(p.wait(30s), 0) << transport::test::readFile(dir.file(name + ".kg.err"));
   Keys k;
   k.pubFile = dir.file(name + ".pub");
@@ -51,15 +52,18 @@ Keys keygen(const TempDir& dir, const std::string& name) {
   return k;
 }
 
-std::string curveConfig(const std::string& in, const std::string& out, const Keys& inServer, const Keys& pushClient,
-                        const Keys& outServer, const Keys& subClient, std::uint16_t metricsPort = 0) {
+std::string curveConfig(const std::string& in, const std::string& out, const Keys& inServer,
+                        const Keys& pushClient, const Keys& outServer, const Keys& subClient,
+                        std::uint16_t metricsPort = 0) {
   std::ostringstream c;
-  c << "inputs { endpoint: \"" << in << "\" kind: PULL curve { secret_key_file: \"" << inServer.secretFile
-    << "\" allowed_clients: \"" << pushClient.pubFile << "\" } }\n"
-    << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR << "/config/transfer-functions\" }\n"
+  c << "inputs { endpoint: \"" << in << "\" kind: PULL curve { secret_key_file: \""
+    << inServer.secretFile << "\" allowed_clients: \"" << pushClient.pubFile << "\" } }\n"
+    << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR
+    << "/config/transfer-functions\" }\n"
     << "spacecraft { id: 1 }\n"
-    << "output {\n  endpoint: \"" << out << "\"\n  status_interval_s: 0.2\n  curve { secret_key_file: \""
-    << outServer.secretFile << "\" allowed_clients: \"" << subClient.pubFile << "\" }\n}\n"
+    << "output {\n  endpoint: \"" << out
+    << "\"\n  status_interval_s: 0.2\n  curve { secret_key_file: \"" << outServer.secretFile
+    << "\" allowed_clients: \"" << subClient.pubFile << "\" }\n}\n"
     << "metrics { address: \"127.0.0.1:" << metricsPort << "\" }\n";
   return c.str();
 }
@@ -67,12 +71,14 @@ std::string curveConfig(const std::string& in, const std::string& out, const Key
 TEST(StaffdSecurity, OnlyAuthorisedClientsPublishAndSubscribe) {
   TempDir dir;
   const Keys inServer = keygen(dir, "in-server"), outServer = keygen(dir, "out-server");
-  const Keys pusher = keygen(dir, "pusher"), subscriber = keygen(dir, "subscriber"), intruder = keygen(dir, "intruder");
+  const Keys pusher = keygen(dir, "pusher"), subscriber = keygen(dir, "subscriber"),
+             intruder = keygen(dir, "intruder");
   const std::string in = "tcp://127.0.0.1:" + std::to_string(transport::test::freeLoopbackPort());
   const std::string out = "tcp://127.0.0.1:" + std::to_string(transport::test::freeLoopbackPort());
   const std::string config = dir.file("staffd.textproto");
   const std::uint16_t metricsPort = transport::test::freeLoopbackPort();
-  std::ofstream(config) << curveConfig(in, out, inServer, pusher, outServer, subscriber, metricsPort);
+  std::ofstream(config) << curveConfig(in, out, inServer, pusher, outServer, subscriber,
+                                       metricsPort);
   ChildProcess d({kStaffd, "--config", config}, dir.file("d.out"), dir.file("d.err"));
   auto log = [&] { return transport::test::readFile(dir.file("d.err")); };
 
@@ -82,18 +88,21 @@ TEST(StaffdSecurity, OnlyAuthorisedClientsPublishAndSubscribe) {
   ASSERT_TRUE(waitFor([&] { return good.count("staff.status") > 0; }, 20s)) << log();
   {
     // staff tap as an authorised client: three status messages.
-    ChildProcess tap({kStaff, "tap", out, "--topic", "staff.status", "--count", "3", "--curve-server-key",
-                      outServer.pubFile, "--curve-key", dir.file("subscriber")},
-                     dir.file("tap.out"), dir.file("tap.err"));
+    ChildProcess tap(
+        {kStaff, "tap", out, "--topic", "staff.status", "--count", "3", "--curve-server-key",
+         outServer.pubFile, "--curve-key", dir.file("subscriber")},
+        dir.file("tap.out"), dir.file("tap.err"));
     ASSERT_EQ(tap.wait(30s), 0) << transport::test::readFile(dir.file("tap.err"));
     const std::string lines = transport::test::readFile(dir.file("tap.out"));
     EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 3) << lines;
   }
-  EXPECT_NE(log().find("output: CURVE, server public key " + outServer.pub), std::string::npos) << log();
+  EXPECT_NE(log().find("output: CURVE, server public key " + outServer.pub), std::string::npos)
+      << log();
 
   // The intruders send a stream ten days later (it would be decoded as new segments if accepted).
   const auto authorised = transport::test::makeStream(30);
-  const auto intruding = transport::test::makeStream(30, 800'000'000'000'000'000LL + 864'000'000'000'000LL);
+  const auto intruding =
+      transport::test::makeStream(30, 800'000'000'000'000'000LL + 864'000'000'000'000LL);
   {
     test::PushClient bad(in, {intruder.pub, intruder.secret, inServer.pub});
     test::PushClient unauthenticated(in);
@@ -105,14 +114,18 @@ TEST(StaffdSecurity, OnlyAuthorisedClientsPublishAndSubscribe) {
     for (const auto& p : authorised) ok.send(p);
     std::uint64_t samples = 0;
     for (const auto& p : authorised) samples += test::scienceSamples(p);
-    ASSERT_TRUE(waitFor([&] {
-      const auto st = good.payloads("staff.status");
-      v1::Status s;
-      return !st.empty() && s.ParseFromString(st.back()) && s.spacecraft_size() == 1 &&
-             s.spacecraft(0).samples_decoded() == samples;
-    }, 60s)) << log();
+    ASSERT_TRUE(waitFor(
+        [&] {
+          const auto st = good.payloads("staff.status");
+          v1::Status s;
+          return !st.empty() && s.ParseFromString(st.back()) && s.spacecraft_size() == 1 &&
+                 s.spacecraft(0).samples_decoded() == samples;
+        },
+        60s))
+        << log();
   }
-  ASSERT_TRUE(waitFor([&] { return log().find("refused a peer") != std::string::npos; }, 20s)) << log();
+  ASSERT_TRUE(waitFor([&] { return log().find("refused a peer") != std::string::npos; }, 20s))
+      << log();
   // The refusals are counted per socket (the wrong-key clients; plain ones fail before ZAP).
   auto refused = [&](const std::string& socket) {
     const std::string body = transport::test::httpGet(metricsPort, "/metrics").body;
@@ -153,12 +166,14 @@ TEST(StaffdSecurity, ReadableSecretKeyIsRefusedAtStart) {
   TempDir dir;
   const Keys server = keygen(dir, "server"), client = keygen(dir, "client");
   const std::string config = dir.file("staffd.textproto");
-  std::ofstream(config) << curveConfig(dir.ipc("in"), dir.ipc("out"), server, client, server, client);
+  std::ofstream(config) << curveConfig(dir.ipc("in"), dir.ipc("out"), server, client, server,
+                                       client);
   {
     ChildProcess ok({kStaffd, "--check-config", config}, dir.file("ok.out"), dir.file("ok.err"));
     ASSERT_EQ(ok.wait(30s), 0) << transport::test::readFile(dir.file("ok.err"));
     const std::string text = transport::test::readFile(dir.file("ok.out"));
-    EXPECT_NE(text.find("secret_key_file: \"" + server.secretFile + "\""), std::string::npos) << text;
+    EXPECT_NE(text.find("secret_key_file: \"" + server.secretFile + "\""), std::string::npos)
+        << text;
     EXPECT_NE(text.find("allowed_clients: \"" + client.pubFile + "\""), std::string::npos) << text;
   }
   ASSERT_EQ(::chmod(server.secretFile.c_str(), 0644), 0);
@@ -166,7 +181,8 @@ TEST(StaffdSecurity, ReadableSecretKeyIsRefusedAtStart) {
     ChildProcess bad({kStaffd, mode, config}, dir.file("bad.out"), dir.file("bad.err"));
     EXPECT_EQ(bad.wait(30s), 2) << mode;
     const std::string err = transport::test::readFile(dir.file("bad.err"));
-    EXPECT_NE(err.find("staffd.textproto:1:"), std::string::npos) << err;  // the input naming the key
+    EXPECT_NE(err.find("staffd.textproto:1:"), std::string::npos)
+        << err;  // the input naming the key
     EXPECT_NE(err.find("mode 0644"), std::string::npos) << err;
     EXPECT_NE(err.find("chmod 600 " + server.secretFile), std::string::npos) << err;
   }

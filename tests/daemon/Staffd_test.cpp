@@ -14,8 +14,8 @@
 #include "StaffdClients.hpp"
 #include "pipeline/AnalyticStream.hpp"
 #include "staff/v1/messages.pb.h"
-#include "telemetry/TelemetryFrontEnd.hpp"
 #include "support/TestSupport.hpp"
+#include "telemetry/TelemetryFrontEnd.hpp"
 
 namespace staff {
 namespace {
@@ -28,10 +28,12 @@ using cd = std::complex<double>;
 constexpr const char* kStaffd = STAFFD_BIN;
 constexpr const char* kStaff = STAFF_CLI;
 
-std::string writeConfig(const TempDir& dir, const std::string& input, const std::string& output, const std::string& metrics) {
+std::string writeConfig(const TempDir& dir, const std::string& input, const std::string& output,
+                        const std::string& metrics) {
   std::ostringstream c;
   c << "inputs { endpoint: \"" << input << "\" kind: PULL }\n"
-    << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR << "/config/transfer-functions\" }\n"
+    << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR
+    << "/config/transfer-functions\" }\n"
     << "calibration { preset: \"caa\" }\n"
     << "spacecraft { id: 1 }\n"
     << "output { endpoint: \"" << output << "\" status_interval_s: 0.2 }\n"
@@ -45,10 +47,13 @@ std::string writeConfig(const TempDir& dir, const std::string& input, const std:
 // first segment, the attitude only from 20 s on, a DC field and a 3 Hz wave.
 pipeline::testing::StreamOut testStream() {
   pipeline::testing::StreamSpec spec;
-  spec.segments = {{core::BitRate::kNbr, 60.0, 0.0}, {core::BitRate::kHbr, 30.0, 0.0}, {core::BitRate::kNbr, 40.0, 7.0}};
+  spec.segments = {{core::BitRate::kNbr, 60.0, 0.0},
+                   {core::BitRate::kHbr, 30.0, 0.0},
+                   {core::BitRate::kNbr, 40.0, 7.0}};
   spec.dropScience = {30};
   spec.attitudeAtS = 20.0;
-  spec.tones = {{Eigen::Vector3cd(cd(25, 0), cd(-10, 0), cd(5, 0)), 0.0}, {Eigen::Vector3cd(cd(1, 0), cd(0, 1), cd(0.2, 0)), 3.0}};
+  spec.tones = {{Eigen::Vector3cd(cd(25, 0), cd(-10, 0), cd(5, 0)), 0.0},
+                {Eigen::Vector3cd(cd(1, 0), cd(0, 1), cd(0.2, 0)), 3.0}};
   const frames::FrameChain chain{frames::FrameChainConfig{}};
   return pipeline::testing::makeStream(spec, chain);
 }
@@ -72,7 +77,9 @@ using Pusher = test::PushClient;
 using test::CsvRow;
 using test::headerOf;
 using test::parseAll;
-inline std::vector<CsvRow> readCsv(const std::string& path) { return test::readCalibrateCsv(path); }
+inline std::vector<CsvRow> readCsv(const std::string& path) {
+  return test::readCalibrateCsv(path);
+}
 
 // Starts staffd and waits for its first status message (the subscription is then in place).
 struct RunningDaemon {
@@ -84,11 +91,13 @@ struct RunningDaemon {
   std::unique_ptr<Subscriber> sub;
 
   explicit RunningDaemon(bool tcp = false) {
-    in = tcp ? "tcp://127.0.0.1:" + std::to_string(transport::test::freeLoopbackPort()) : dir.ipc("in");
-    out = tcp ? "tcp://127.0.0.1:" + std::to_string(transport::test::freeLoopbackPort()) : dir.ipc("out");
+    in = tcp ? "tcp://127.0.0.1:" + std::to_string(transport::test::freeLoopbackPort())
+             : dir.ipc("in");
+    out = tcp ? "tcp://127.0.0.1:" + std::to_string(transport::test::freeLoopbackPort())
+              : dir.ipc("out");
     config = writeConfig(dir, in, out, "127.0.0.1:" + std::to_string(metricsPort));
-    proc = std::make_unique<ChildProcess>(std::vector<std::string>{kStaffd, "--config", config}, dir.file("staffd.out"),
-                                          dir.file("staffd.err"));
+    proc = std::make_unique<ChildProcess>(std::vector<std::string>{kStaffd, "--config", config},
+                                          dir.file("staffd.out"), dir.file("staffd.err"));
     sub = std::make_unique<Subscriber>(out);
     EXPECT_TRUE(transport::test::waitFor([&] { return sub->count("staff.status") > 0; }, 20s))
         << transport::test::readFile(dir.file("staffd.err"));
@@ -117,16 +126,19 @@ void stopAndTake(RunningDaemon& d, Received& r) {
   expectContiguousSequences(r);
 }
 
-// Runs `staff calibrate --frame sr2` on the stream's packets into `ref` and checks the SR2 waveforms
-// of `r` against it: every sample exactly once, indices contiguous from 0, equal to 1e-12 relative.
-void expectSr2EqualsStaffCalibrate(RunningDaemon& d, const Received& r, const pipeline::testing::StreamOut& stream,
+// Runs `staff calibrate --frame sr2` on the stream's packets into `ref` and checks the SR2
+// waveforms of `r` against it: every sample exactly once, indices contiguous from 0, equal to 1e-12
+// relative.
+void expectSr2EqualsStaffCalibrate(RunningDaemon& d, const Received& r,
+                                   const pipeline::testing::StreamOut& stream,
                                    std::vector<CsvRow>& ref) {
   // The same input through staff calibrate.
   const std::string file = d.dir.file("stream.dwp");
   std::vector<std::uint8_t> bytes;
   for (const auto& p : stream.packets) bytes.insert(bytes.end(), p.begin(), p.end());
   transport::test::writeBytes(file, bytes);
-  ChildProcess cal({kStaff, "calibrate", file, "--config", d.config, "--frame", "sr2", "--out", d.dir.file("ref.csv"), "--quiet"},
+  ChildProcess cal({kStaff, "calibrate", file, "--config", d.config, "--frame", "sr2", "--out",
+                    d.dir.file("ref.csv"), "--quiet"},
                    d.dir.file("cal.out"), d.dir.file("cal.err"));
   ASSERT_EQ(cal.wait(120s), 0) << transport::test::readFile(d.dir.file("cal.err"));
   ref = readCsv(d.dir.file("ref.csv"));
@@ -172,7 +184,9 @@ TEST(Staffd, PublishesEverySampleOnceAndEqualsStaffCalibrate) {
   }
   // Everything received but the kernel's last half window is published live; SIGTERM flushes the
   // rest (edge outputs) before exiting 0.
-  ASSERT_TRUE(transport::test::waitFor([&] { return d.sub->count("staff.sc1.wf.sr2") > 200; }, 300s)) << d.log();
+  ASSERT_TRUE(
+      transport::test::waitFor([&] { return d.sub->count("staff.sc1.wf.sr2") > 200; }, 300s))
+      << d.log();
   std::this_thread::sleep_for(1s);
   Received r;
   stopAndTake(d, r);
@@ -185,7 +199,8 @@ TEST(Staffd, PublishesEverySampleOnceAndEqualsStaffCalibrate) {
   // GSE: every sample with an attitude and a spin model, once; none before the attitude.
   const auto gse = parseAll<v1::WaveformBlock>(r.byTopic.at("staff.sc1.wf.gse"));
   std::uint64_t gseCount = 0, expectedGse = 0;
-  for (const auto& row : ref) expectedGse += (row.q & (core::kAttitudeMissing | core::kNoSpinModel)) ? 0 : 1;
+  for (const auto& row : ref)
+    expectedGse += (row.q & (core::kAttitudeMissing | core::kNoSpinModel)) ? 0 : 1;
   std::uint64_t lastIndex = 0;
   bool first = true;
   for (const auto& b : gse) {
@@ -208,7 +223,8 @@ TEST(Staffd, PublishesEverySampleOnceAndEqualsStaffCalibrate) {
     if (e.kind() == v1::SEGMENT_START) startReasons.push_back(e.reason());
     if (e.kind() == v1::GAP && e.has_missing_samples()) missing += e.missing_samples();
   }
-  EXPECT_EQ(startReasons, (std::vector<std::string>{"first", "sequence_jump", "rate_change", "rate_change"}));
+  EXPECT_EQ(startReasons,
+            (std::vector<std::string>{"first", "sequence_jump", "rate_change", "rate_change"}));
   EXPECT_EQ(kinds[v1::SEGMENT_END], 4);
   EXPECT_EQ(kinds[v1::MODE_CHANGE], 2);
   EXPECT_EQ(kinds[v1::ATTITUDE_UPDATE], 1);
@@ -232,12 +248,15 @@ TEST(Staffd, PublishesEverySampleOnceAndEqualsStaffCalibrate) {
 TEST(Staffd, PacedLivePacketsUsePreparedBlocksAndEqualStaffCalibrate) {
   pipeline::testing::StreamSpec spec;
   spec.segments = {{core::BitRate::kHbr, 30.0, 0.0}};
-  spec.tones = {{Eigen::Vector3cd(cd(25, 0), cd(-10, 0), cd(5, 0)), 0.0}, {Eigen::Vector3cd(cd(1, 0), cd(0, 1), cd(0.2, 0)), 3.0}};
-  const auto stream = pipeline::testing::makeStream(spec, frames::FrameChain{frames::FrameChainConfig{}});
+  spec.tones = {{Eigen::Vector3cd(cd(25, 0), cd(-10, 0), cd(5, 0)), 0.0},
+                {Eigen::Vector3cd(cd(1, 0), cd(0, 1), cd(0.2, 0)), 3.0}};
+  const auto stream =
+      pipeline::testing::makeStream(spec, frames::FrameChain{frames::FrameChainConfig{}});
   RunningDaemon d;
-  // Ready: the deconvolvers are built (packets sent before would wait in the input queue and then be
-  // calibrated back to back, in full blocks).
-  ASSERT_TRUE(transport::test::waitFor([&] { return transport::test::httpGet(d.metricsPort, "/readyz").status == 200; }, 60s))
+  // Ready: the deconvolvers are built (packets sent before would wait in the input queue and then
+  // be calibrated back to back, in full blocks).
+  ASSERT_TRUE(transport::test::waitFor(
+      [&] { return transport::test::httpGet(d.metricsPort, "/readyz").status == 200; }, 60s))
       << d.log();
   {
     Pusher push(d.in);
@@ -248,7 +267,8 @@ TEST(Staffd, PacedLivePacketsUsePreparedBlocksAndEqualStaffCalibrate) {
   }
   // Everything but the kernel's last half window is out live, then the prepared-block count.
   ASSERT_TRUE(transport::test::waitFor(
-      [&] { return d.sub->count("staff.sc1.wf.sr2") > 0 && d.sub->count("staff.status") > 0; }, 60s));
+      [&] { return d.sub->count("staff.sc1.wf.sr2") > 0 && d.sub->count("staff.status") > 0; },
+      60s));
   std::this_thread::sleep_for(500ms);
   const std::string metrics = transport::test::httpGet(d.metricsPort, "/metrics").body;
   const std::string name = "staff_prepared_blocks_total{sc=\"1\"} ";
@@ -275,10 +295,12 @@ TEST(Staffd, SigtermMidStreamPublishesEverythingReceived) {
     for (std::size_t i = 0; i < half; ++i) {
       push.send(stream.packets[i]);
       const auto& p = stream.packets[i];
-      if (p.size() > 18 && p[12] == 0x01) sentSamples += static_cast<std::uint64_t>((p[17] << 8) | p[18]);
+      if (p.size() > 18 && p[12] == 0x01)
+        sentSamples += static_cast<std::uint64_t>((p[17] << 8) | p[18]);
     }
   }
-  ASSERT_TRUE(transport::test::waitFor([&] { return d.sub->count("staff.sc1.wf.sr2") > 10; }, 120s)) << d.log();
+  ASSERT_TRUE(transport::test::waitFor([&] { return d.sub->count("staff.sc1.wf.sr2") > 10; }, 120s))
+      << d.log();
   std::this_thread::sleep_for(500ms);
   d.proc->signal(SIGTERM);
   ASSERT_EQ(d.proc->wait(30s), 0) << d.log();
@@ -295,7 +317,8 @@ TEST(Staffd, SigtermMidStreamPublishesEverythingReceived) {
 
 TEST(Staffd, RealPrometheusScrapesTheDaemonCounters) {
   constexpr const char* kPrometheus = "/usr/bin/prometheus";
-  if (!std::filesystem::exists(kPrometheus)) GTEST_SKIP() << "prometheus not installed: no real scrape tested";
+  if (!std::filesystem::exists(kPrometheus))
+    GTEST_SKIP() << "prometheus not installed: no real scrape tested";
   auto stream = testStream();
   // Three damaged packets: rejected for their CRC, counted.
   for (int i : {5, 40, 77}) stream.packets[static_cast<std::size_t>(i)][15] ^= 0x40;
@@ -312,9 +335,11 @@ TEST(Staffd, RealPrometheusScrapesTheDaemonCounters) {
     }
   }
   TempDir pdir;
-  std::string cfg = transport::test::readFile(std::string(STAFF_SOURCE_DIR) + "/deploy/prometheus/prometheus.yml");
+  std::string cfg = transport::test::readFile(std::string(STAFF_SOURCE_DIR) +
+                                              "/deploy/prometheus/prometheus.yml");
   const auto at = cfg.find("\"127.0.0.1:9464\"");
-  ASSERT_NE(at, std::string::npos) << "the shipped config no longer names the target \"127.0.0.1:9464\"";
+  ASSERT_NE(at, std::string::npos)
+      << "the shipped config no longer names the target \"127.0.0.1:9464\"";
   cfg.replace(at, 16, "\"127.0.0.1:" + std::to_string(d.metricsPort) + "\"");
   const auto si = cfg.find("scrape_interval: 5s");
   if (si != std::string::npos) cfg.replace(si, 19, "scrape_interval: 1s");
@@ -333,13 +358,16 @@ TEST(Staffd, RealPrometheusScrapesTheDaemonCounters) {
   }
   std::ofstream(pdir.file("prometheus.yml")) << scrapeOnly;
   const std::uint16_t port = transport::test::freeLoopbackPort();
-  ChildProcess prom({kPrometheus, "--config.file=" + pdir.file("prometheus.yml"), "--storage.tsdb.path=" + pdir.file("tsdb"),
+  ChildProcess prom({kPrometheus, "--config.file=" + pdir.file("prometheus.yml"),
+                     "--storage.tsdb.path=" + pdir.file("tsdb"),
                      "--web.listen-address=127.0.0.1:" + std::to_string(port), "--log.level=warn"},
                     pdir.file("p.out"), pdir.file("p.err"));
-  ASSERT_TRUE(transport::test::waitFor([&] { return transport::test::httpGet(port, "/-/ready", 1000).status == 200; }, 30s))
+  ASSERT_TRUE(transport::test::waitFor(
+      [&] { return transport::test::httpGet(port, "/-/ready", 1000).status == 200; }, 30s))
       << transport::test::readFile(pdir.file("p.err"));
   auto value = [&](const std::string& promql) {
-    const auto res = transport::test::httpGet(port, "/api/v1/query?query=" + transport::test::urlEncode(promql));
+    const auto res =
+        transport::test::httpGet(port, "/api/v1/query?query=" + transport::test::urlEncode(promql));
     const auto v = res.body.find("\"value\":[");
     if (res.status != 200 || v == std::string::npos) return std::string();
     const auto open = res.body.find(",\"", v);
@@ -349,10 +377,13 @@ TEST(Staffd, RealPrometheusScrapesTheDaemonCounters) {
     return transport::test::waitFor([&] { return value(promql) == expected; }, 40s);
   };
   EXPECT_TRUE(waitValue("up{job=\"staffd\"}", "1"))
-      << transport::test::httpGet(port, "/api/v1/targets").body << "\n" << scrapeOnly;
-  EXPECT_TRUE(waitValue("staff_packets_received_total{sc=\"1\",kind=\"science\"}", std::to_string(science)))
+      << transport::test::httpGet(port, "/api/v1/targets").body << "\n"
+      << scrapeOnly;
+  EXPECT_TRUE(
+      waitValue("staff_packets_received_total{sc=\"1\",kind=\"science\"}", std::to_string(science)))
       << value("staff_packets_received_total{sc=\"1\",kind=\"science\"}");
-  EXPECT_TRUE(waitValue("staff_packets_received_total{sc=\"1\",kind=\"sun_pulse\"}", std::to_string(pulses)));
+  EXPECT_TRUE(waitValue("staff_packets_received_total{sc=\"1\",kind=\"sun_pulse\"}",
+                        std::to_string(pulses)));
   // The damaged packets' APID is readable: they count for spacecraft 1.
   EXPECT_TRUE(waitValue("staff_packets_rejected_total{reason=\"crc\",sc=\"1\"}", "3"))
       << value("staff_packets_rejected_total{reason=\"crc\",sc=\"1\"}");
@@ -362,11 +393,14 @@ TEST(Staffd, RealPrometheusScrapesTheDaemonCounters) {
   std::vector<telemetry::FrontEndItem> items;
   for (const auto& p : stream.packets) reference.push(p, items);
   reference.flush(items);
-  EXPECT_TRUE(waitValue("staff_segments_total{sc=\"1\"}", std::to_string(reference.counters().segments)))
+  EXPECT_TRUE(
+      waitValue("staff_segments_total{sc=\"1\"}", std::to_string(reference.counters().segments)))
       << value("staff_segments_total{sc=\"1\"}");
-  EXPECT_TRUE(waitValue("staff_missing_samples_total{sc=\"1\"}", std::to_string(reference.counters().missingSamples)))
+  EXPECT_TRUE(waitValue("staff_missing_samples_total{sc=\"1\"}",
+                        std::to_string(reference.counters().missingSamples)))
       << value("staff_missing_samples_total{sc=\"1\"}");
-  EXPECT_TRUE(waitValue("staff_samples_decoded_total{sc=\"1\"}", std::to_string(reference.counters().samples)));
+  EXPECT_TRUE(waitValue("staff_samples_decoded_total{sc=\"1\"}",
+                        std::to_string(reference.counters().samples)));
   d.proc->signal(SIGTERM);
   EXPECT_EQ(d.proc->wait(30s), 0);
   prom.signal(SIGTERM);
@@ -381,18 +415,25 @@ TEST(Staffd, CheckConfigPrintsTheEffectiveConfigurationAndRejectsBadFiles) {
   const std::string text = transport::test::readFile(dir.file("ok.out"));
   EXPECT_NE(text.find("nkern: 4096"), std::string::npos) << text;  // defaults filled in
   EXPECT_NE(text.find("block_seconds: 0.5"), std::string::npos) << text;
-  const std::string tables = std::string("transfer_functions { directory: \"") + STAFF_SOURCE_DIR + "/config/transfer-functions\" }\n";
-  std::ofstream(dir.file("bad.textproto")) << "spacecraft { id: 1 }\ncalibration {\n  hbr { nshift: 0 }\n}\n" << tables;
-  ChildProcess bad({kStaffd, "--check-config", dir.file("bad.textproto")}, dir.file("bad.out"), dir.file("bad.err"));
+  const std::string tables = std::string("transfer_functions { directory: \"") + STAFF_SOURCE_DIR +
+                             "/config/transfer-functions\" }\n";
+  std::ofstream(dir.file("bad.textproto"))
+      << "spacecraft { id: 1 }\ncalibration {\n  hbr { nshift: 0 }\n}\n"
+      << tables;
+  ChildProcess bad({kStaffd, "--check-config", dir.file("bad.textproto")}, dir.file("bad.out"),
+                   dir.file("bad.err"));
   EXPECT_EQ(bad.wait(30s), 2);
   const std::string err = transport::test::readFile(dir.file("bad.err"));
   EXPECT_NE(err.find("bad.textproto:3:"), std::string::npos) << err;
   EXPECT_NE(err.find("nshift"), std::string::npos) << err;
   EXPECT_NE(err.find("fix:"), std::string::npos) << err;
-  std::ofstream(dir.file("unknown.textproto")) << "spacecraft { id: 1 }\nnot_a_field: 3\n" << tables;
-  ChildProcess unk({kStaffd, "--check-config", dir.file("unknown.textproto")}, dir.file("u.out"), dir.file("u.err"));
+  std::ofstream(dir.file("unknown.textproto")) << "spacecraft { id: 1 }\nnot_a_field: 3\n"
+                                               << tables;
+  ChildProcess unk({kStaffd, "--check-config", dir.file("unknown.textproto")}, dir.file("u.out"),
+                   dir.file("u.err"));
   EXPECT_EQ(unk.wait(30s), 2);
-  EXPECT_NE(transport::test::readFile(dir.file("u.err")).find("unknown.textproto:2:"), std::string::npos)
+  EXPECT_NE(transport::test::readFile(dir.file("u.err")).find("unknown.textproto:2:"),
+            std::string::npos)
       << transport::test::readFile(dir.file("u.err"));
 }
 

@@ -25,7 +25,8 @@ class Layout {
       : root_(fs::path(testing::TempDir()) / ("deploy_configs_" + name)) {
     fs::remove_all(root_);
     fs::create_directories(root_ / "conf.d");
-    fs::create_directory_symlink(kSource / "config" / "transfer-functions", root_ / "transfer-functions");
+    fs::create_directory_symlink(kSource / "config" / "transfer-functions",
+                                 root_ / "transfer-functions");
   }
   ~Layout() { fs::remove_all(root_); }
   // Copies `file` to root/sub/staffd.textproto and returns that path.
@@ -62,14 +63,16 @@ TEST(DeployConfigs, ContainerConfigurationDiffersFromTheDefaultOnlyInAddresses) 
     c->effective.mutable_transfer_functions()->clear_directory();
   }
   EXPECT_EQ(shipped.effective.SerializeAsString(), reference.effective.SerializeAsString())
-      << effectiveConfigText(shipped) << "\nvs\n" << effectiveConfigText(reference);
+      << effectiveConfigText(shipped) << "\nvs\n"
+      << effectiveConfigText(reference);
 }
 
 TEST(DeployConfigs, EachKubernetesStreamEnablesItsOneSpacecraft) {
   for (int sc = 1; sc <= 4; ++sc) {
     SCOPED_TRACE("staffd-sc" + std::to_string(sc));
     Layout etc("k8s_sc" + std::to_string(sc));
-    const auto file = kSource / ("deploy/kubernetes/config/staffd-sc" + std::to_string(sc) + ".textproto");
+    const auto file =
+        kSource / ("deploy/kubernetes/config/staffd-sc" + std::to_string(sc) + ".textproto");
     const auto cfg = loadDaemonConfig(etc.install(file, "conf.d"));
     EXPECT_EQ(cfg.spacecraftIds(), (std::vector<int>{sc}));
     ASSERT_EQ(cfg.inputs.size(), 1u);
@@ -82,7 +85,8 @@ TEST(DeployConfigs, EachKubernetesStreamEnablesItsOneSpacecraft) {
 
 TEST(DeployConfigs, ReprocessingConfigurationLoadsWithTheCaaKernels) {
   Layout etc("k8s_reprocess");
-  const auto cfg = loadDaemonConfig(etc.install(kSource / "deploy/kubernetes/config/staff-reprocess.textproto", "conf.d"));
+  const auto cfg = loadDaemonConfig(
+      etc.install(kSource / "deploy/kubernetes/config/staff-reprocess.textproto", "conf.d"));
   EXPECT_EQ(cfg.spacecraftIds(), (std::vector<int>{1, 2, 3, 4}));
   // reprocess-day.sh's OVERLAP_BYTES (256 KiB) is computed for these kernels: Nkern/2 + Nshift/2
   // plus a 4096-sample packet at 27 octets per sample must fit at both rates.
@@ -95,7 +99,8 @@ TEST(DeployConfigs, ReprocessingConfigurationLoadsWithTheCaaKernels) {
 TEST(DeployConfigs, AWrongFieldIsRejectedWithItsLine) {
   // The loader this test relies on does fail on a bad file (so the passes above mean something).
   Layout etc("bad");
-  const auto path = etc.install(kSource / "deploy/kubernetes/config/staffd-sc1.textproto", "conf.d");
+  const auto path =
+      etc.install(kSource / "deploy/kubernetes/config/staffd-sc1.textproto", "conf.d");
   { std::ofstream(path, std::ios::app) << "\nspacecraft { idd: 2 }\n"; }
   EXPECT_THROW(loadDaemonConfig(path), ConfigFileError);
 }

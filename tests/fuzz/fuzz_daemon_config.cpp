@@ -12,8 +12,8 @@
 #include <fstream>
 #include <string>
 
-#include "core/Error.hpp"
 #include "config/DaemonConfig.hpp"
+#include "core/Error.hpp"
 
 namespace {
 
@@ -22,7 +22,8 @@ const std::string& scratchPath(const char* name) {
   static const std::string dir = std::filesystem::exists("/dev/shm") ? "/dev/shm" : "/tmp";
   static std::string paths[2];
   std::string& p = paths[name[0] == 'a' ? 0 : 1];
-  if (p.empty()) p = dir + "/staff_fuzz_config_" + std::to_string(::getpid()) + "_" + name + ".textproto";
+  if (p.empty())
+    p = dir + "/staff_fuzz_config_" + std::to_string(::getpid()) + "_" + name + ".textproto";
   return p;
 }
 
@@ -42,7 +43,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const staff::transport::DaemonConfig c = staff::transport::loadDaemonConfig(first);
     effective = staff::transport::effectiveConfigText(c);
   } catch (const staff::transport::ConfigFileError& e) {
-    STAFF_ASSERT(std::string(e.what()).find("(fix: ") != std::string::npos, "every error names a fix");
+    STAFF_ASSERT(std::string(e.what()).find("(fix: ") != std::string::npos,
+                 "every error names a fix");
     return 0;
   }
   // Round trip: the effective configuration is a valid configuration with the same effect.
@@ -52,12 +54,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     again = staff::transport::effectiveConfigText(staff::transport::loadDaemonConfig(second));
   } catch (const staff::transport::ConfigFileError& e) {
-    std::fprintf(stderr, "effective configuration does not load again: %s\n--- effective:\n%s\n", e.what(),
-                 effective.c_str());
+    std::fprintf(stderr, "effective configuration does not load again: %s\n--- effective:\n%s\n",
+                 e.what(), effective.c_str());
     std::abort();
   }
   if (again != effective) {
-    std::fprintf(stderr, "effective configuration is not a fixed point\n--- first:\n%s\n--- second:\n%s\n",
+    std::fprintf(stderr,
+                 "effective configuration is not a fixed point\n--- first:\n%s\n--- second:\n%s\n",
                  effective.c_str(), again.c_str());
     std::abort();
   }

@@ -1,5 +1,5 @@
-// libFuzzer target for the whole ingest path as staffd wires it (src/daemon/IngestStage.cpp): bytes ->
-// packets (RawFileReader framing as in --replay, or one packet per length field as live ZeroMQ
+// libFuzzer target for the whole ingest path as staffd wires it (src/daemon/IngestStage.cpp): bytes
+// -> packets (RawFileReader framing as in --replay, or one packet per length field as live ZeroMQ
 // messages) -> TelemetryFrontEnd -> one SpacecraftPipeline per spacecraft -> calibrated samples.
 // Checked: no crash or sanitizer report; per spacecraft, every sample the front end released comes
 // out exactly once, in sampleIndex order; times increase within a segment; only defined quality
@@ -9,7 +9,8 @@
 // replay or the live deconvolver latency; bit 2: prepareNextBlock after every packet, as a live
 // staffd worker does in its idle time), the rest is the byte stream.
 // The kernels are shorter than the CAA preset (64 NBR / 128 HBR instead of 1024 / 4096) so that one
-// input runs in milliseconds; the code paths (direct and FFT windows, edges, segments) are the same.
+// input runs in milliseconds; the code paths (direct and FFT windows, edges, segments) are the
+// same.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -48,8 +49,10 @@ const std::map<int, pipeline::RateCalibrations>& calibrations() {
       auto hbr = calibration::CalibrationParams::caa(core::BitRate::kHbr);
       nbr.nkern = 64;
       hbr.nkern = 128;
-      m[sc].nbr = std::make_shared<const calibration::Calibration>(nbr, 25.0, tables.get(sc, core::BitRate::kNbr));
-      m[sc].hbr = std::make_shared<const calibration::Calibration>(hbr, 450.0, tables.get(sc, core::BitRate::kHbr));
+      m[sc].nbr = std::make_shared<const calibration::Calibration>(
+          nbr, 25.0, tables.get(sc, core::BitRate::kNbr));
+      m[sc].hbr = std::make_shared<const calibration::Calibration>(
+          hbr, 450.0, tables.get(sc, core::BitRate::kHbr));
     }
     return m;
   }();
@@ -74,11 +77,14 @@ void check(Checked& c, const pipeline::PipelineOutput& out) {
   for (const pipeline::CalibratedSample& s : out.samples) {
     STAFF_ASSERT(s.sampleIndex == c.nextIndex, "every sample once, in sampleIndex order");
     STAFF_ASSERT((s.flags & ~kDefinedFlags) == 0, "only defined quality bits");
-    STAFF_ASSERT(s.segment == c.segment ? s.time > c.lastTime || c.nextIndex == 0 : s.segment > c.segment,
-                 "time increases within a segment, segments in order");
+    STAFF_ASSERT(
+        s.segment == c.segment ? s.time > c.lastTime || c.nextIndex == 0 : s.segment > c.segment,
+        "time increases within a segment, segments in order");
     for (int k = 0; k < 3; ++k) {
-      STAFF_ASSERT(std::isfinite(s.bScs.v[k]) && std::isfinite(s.bDss.v[k]), "SCS and DSS always finite");
-      if (!(s.flags & core::kNoSpinModel)) STAFF_ASSERT(std::isfinite(s.bSr2.v[k]), "SR2 finite with a spin model");
+      STAFF_ASSERT(std::isfinite(s.bScs.v[k]) && std::isfinite(s.bDss.v[k]),
+                   "SCS and DSS always finite");
+      if (!(s.flags & core::kNoSpinModel))
+        STAFF_ASSERT(std::isfinite(s.bSr2.v[k]), "SR2 finite with a spin model");
       if (!(s.flags & (core::kNoSpinModel | core::kAttitudeMissing)))
         STAFF_ASSERT(std::isfinite(s.bGse.v[k]), "GSE finite with a spin model and an attitude");
     }
@@ -91,8 +97,10 @@ void check(Checked& c, const pipeline::PipelineOutput& out) {
 int spacecraftOf(const telemetry::FrontEndItem& item) {
   return std::visit(
       [](const auto& x) -> int {
-        if constexpr (std::is_same_v<std::decay_t<decltype(x)>, telemetry::TrackedScience>) return x.packet.spacecraft;
-        else return x.spacecraft;
+        if constexpr (std::is_same_v<std::decay_t<decltype(x)>, telemetry::TrackedScience>)
+          return x.packet.spacecraft;
+        else
+          return x.spacecraft;
       },
       item);
 }
@@ -139,8 +147,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (!c.pipe) {
         pipeline::PipelineConfig pc;
         pc.spacecraft = sc;
-        pc.deconvolver.latency =
-            liveLatency ? calibration::DeconvolverLatency::kLow : calibration::DeconvolverLatency::kThroughput;
+        pc.deconvolver.latency = liveLatency ? calibration::DeconvolverLatency::kLow
+                                             : calibration::DeconvolverLatency::kThroughput;
         pc.deconvolver.effort = calibration::FftEffort::kEstimate;
         pc.deconvolver.directThreshold = 3;  // both the direct and the FFT windows get exercised
         c.pipe = std::make_unique<pipeline::SpacecraftPipeline>(pc, calibrations().at(sc));
@@ -170,6 +178,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     STAFF_ASSERT(c.nextIndex == c.released, "outputs are the released samples, each once");
     released += c.released;
   }
-  STAFF_ASSERT(released == fe.counters().samples, "the pipelines take every sample the front end counts");
+  STAFF_ASSERT(released == fe.counters().samples,
+               "the pipelines take every sample the front end counts");
   return 0;
 }

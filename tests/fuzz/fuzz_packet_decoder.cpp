@@ -43,7 +43,8 @@ void checkAgainstReference(PacketDecoder& decoder, std::span<const std::uint8_t>
   // An FGM packet (ICD 10) can be block_length too: only science packets reach the blocks.
   const bool scienceBlocksReached =
       st.ok ? st.kind == PacketKind::kScience
-            : ((st.reason == RejectReason::kBlockLength || st.reason == RejectReason::kDecodedRange) &&
+            : ((st.reason == RejectReason::kBlockLength ||
+                st.reason == RejectReason::kDecodedRange) &&
                bytes[kPrimaryHeaderSize + 6] == static_cast<std::uint8_t>(PacketKind::kScience));
   if (!scienceBlocksReached) return;
   const std::uint8_t* d = bytes.data() + kPrimaryHeaderSize;

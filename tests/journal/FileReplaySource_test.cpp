@@ -10,8 +10,8 @@
 
 #include <thread>
 
-#include "support/TestSupport.hpp"
 #include "core/Error.hpp"
+#include "support/TestSupport.hpp"
 
 namespace staff::transport {
 namespace {
@@ -66,13 +66,14 @@ TEST(FileReplaySource, MaxSpeedReturnsEveryPacketInFileOrderAndReportsProgress) 
   EXPECT_EQ(reports.back().packets, f.packets.size());
   // Progress follows the packets handed out, not the reader's read-ahead buffer.
   EXPECT_EQ(reports.front().bytesRead, f.packets.front().size());
-  for (std::size_t i = 1; i < reports.size(); ++i) EXPECT_LE(reports[i - 1].bytesRead, reports[i].bytesRead);
+  for (std::size_t i = 1; i < reports.size(); ++i)
+    EXPECT_LE(reports[i - 1].bytesRead, reports[i].bytesRead);
 }
 
 TEST(FileReplaySource, PacesAtXTimesRealTimeLoosely) {
   StreamFile f(9);  // packet times span 8.3 s (the last sun pulse is at 8.3 s)
   ReplayOptions o;
-  o.speed = 10.0;   // about 0.83 s of wall time
+  o.speed = 10.0;  // about 0.83 s of wall time
   FileReplaySource s(f.path, o);
   const auto t0 = Clock::now();
   const auto got = readAll(s);
@@ -108,7 +109,8 @@ TEST(FileReplaySource, DamagedPacketsPassGarbageDoesNot) {
   auto bytes = test::concatenate({packets[0], packets[1]});
   const std::vector<std::uint8_t> garbage{0xde, 0xad, 0xbe, 0xef};
   bytes.insert(bytes.end(), garbage.begin(), garbage.end());
-  for (std::size_t i = 2; i < packets.size(); ++i) bytes.insert(bytes.end(), packets[i].begin(), packets[i].end());
+  for (std::size_t i = 2; i < packets.size(); ++i)
+    bytes.insert(bytes.end(), packets[i].begin(), packets[i].end());
   test::writeBytes(f.path, bytes);
   ReplayOptions o;
   o.speed = kMaxSpeed;

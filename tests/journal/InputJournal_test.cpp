@@ -9,9 +9,9 @@
 #include <fstream>
 #include <random>
 
-#include "support/TestSupport.hpp"
 #include "calibration/TransferFunctionSet.hpp"
 #include "core/Error.hpp"
+#include "support/TestSupport.hpp"
 #include "telemetry/RawFileReader.hpp"
 
 namespace staff::transport {
@@ -84,7 +84,8 @@ TEST(InputJournal, CheckpointKeepsWhatWasSentAndTheCleanFlag) {
     j.sent("staff.status", PublishTag{true, 0, 0, 9});
     j.sent("staff.sc2.event", PublishTag{true, 2, 3, 2});
     j.batchDone();
-    j.sent("staff.sc1.wf.sr2", PublishTag{true, 1, 7, 5});  // not followed by batchDone: not written
+    j.sent("staff.sc1.wf.sr2",
+           PublishTag{true, 1, 7, 5});  // not followed by batchDone: not written
   }
   {
     InputJournal j(smallJournal(dir.file("j")));
@@ -100,7 +101,8 @@ TEST(InputJournal, CheckpointKeepsWhatWasSentAndTheCleanFlag) {
   }
   InputJournal after(smallJournal(dir.file("j")));
   EXPECT_FALSE(after.recovery().recover);
-  EXPECT_NE(after.recovery().reason.find("ended cleanly"), std::string::npos) << after.recovery().reason;
+  EXPECT_NE(after.recovery().reason.find("ended cleanly"), std::string::npos)
+      << after.recovery().reason;
   EXPECT_EQ(after.recovery().positions.at(1), 6u);
 }
 
@@ -145,7 +147,8 @@ TEST(InputJournal, AMissingSegmentStopsTheContinuation) {
   fs::remove(dir.file("j/" + InputJournal::segmentName("run3", 2)));
   InputJournal k(smallJournal(dir.file("j")));
   EXPECT_FALSE(k.recovery().recover);
-  EXPECT_NE(k.recovery().reason.find("segment 2 is missing"), std::string::npos) << k.recovery().reason;
+  EXPECT_NE(k.recovery().reason.find("segment 2 is missing"), std::string::npos)
+      << k.recovery().reason;
 }
 
 TEST(InputJournal, InvalidSettingsAreRejected) {

@@ -34,7 +34,7 @@ TEST(ReplayPacer, InterleavedEarlierPacketsGoAtOnceAndDueNeverDecreases) {
   const Clock::time_point start{};
   ReplayPacer p(2.0);
   p.due(0, start);
-  const auto science = p.due(4 * kS, start);      // a science packet at 4 s
+  const auto science = p.due(4 * kS, start);         // a science packet at 4 s
   const auto pulse = p.due(3 * kS + kS / 2, start);  // a sun pulse inside the previous packet
   EXPECT_EQ(after(science, start), milliseconds(2000));
   EXPECT_EQ(pulse, science);

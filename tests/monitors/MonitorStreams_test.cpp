@@ -10,12 +10,12 @@
 #include <cstdlib>
 #include <numbers>
 
+#include "daemon/MessageBuilder.hpp"
 #include "monitors/CrossCalibration.hpp"
 #include "monitors/NoiseFloorMonitor.hpp"
 #include "monitors/SimulatedStream.hpp"
 #include "monitors/SpectralMatrix.hpp"
 #include "monitors/SvdPolarisation.hpp"
-#include "daemon/MessageBuilder.hpp"
 
 namespace staff::monitors {
 namespace {

@@ -11,13 +11,13 @@
 #include <mutex>
 #include <thread>
 
-#include "support/TestSupport.hpp"
 #include "core/Error.hpp"
-#include "staff/v1/config.pb.h"
 #include "net/CurveKeys.hpp"
 #include "net/Publisher.hpp"
 #include "net/ZapHandler.hpp"
 #include "net/ZmqPacketSource.hpp"
+#include "staff/v1/config.pb.h"
+#include "support/TestSupport.hpp"
 
 namespace staff::transport {
 namespace {
@@ -54,7 +54,8 @@ void applyClient(void* s, const ClientKeys& k) {
 // A SUB client counting what it receives, in its own thread.
 class CountingSub {
  public:
-  CountingSub(const std::string& endpoint, const ClientKeys& keys) : ctx_(zmq_ctx_new()), sock_(zmq_socket(ctx_, ZMQ_SUB)) {
+  CountingSub(const std::string& endpoint, const ClientKeys& keys)
+      : ctx_(zmq_ctx_new()), sock_(zmq_socket(ctx_, ZMQ_SUB)) {
     applyClient(sock_, keys);
     zmq_setsockopt(sock_, ZMQ_SUBSCRIBE, "", 0);
     zmq_connect(sock_, endpoint.c_str());
@@ -88,7 +89,8 @@ class CountingSub {
 
 class Push {
  public:
-  Push(const std::string& endpoint, const ClientKeys& keys) : ctx_(zmq_ctx_new()), sock_(zmq_socket(ctx_, ZMQ_PUSH)) {
+  Push(const std::string& endpoint, const ClientKeys& keys)
+      : ctx_(zmq_ctx_new()), sock_(zmq_socket(ctx_, ZMQ_PUSH)) {
     const int linger = 0;
     zmq_setsockopt(sock_, ZMQ_LINGER, &linger, sizeof linger);
     applyClient(sock_, keys);
@@ -99,7 +101,9 @@ class Push {
     zmq_ctx_term(ctx_);
   }
   // Non-blocking: a PUSH without a completed (authenticated) connection keeps or refuses it.
-  void send(const std::vector<std::uint8_t>& p) { zmq_send(sock_, p.data(), p.size(), ZMQ_DONTWAIT); }
+  void send(const std::vector<std::uint8_t>& p) {
+    zmq_send(sock_, p.data(), p.size(), ZMQ_DONTWAIT);
+  }
 
  private:
   void* ctx_;
@@ -114,7 +118,9 @@ CurveServerConfig serverConfig(const KeyFiles& server, const std::string& allowL
   return c;
 }
 
-TEST(CurveKeys, LibzmqHasCurve) { EXPECT_EQ(zmq_has("curve"), 1); }
+TEST(CurveKeys, LibzmqHasCurve) {
+  EXPECT_EQ(zmq_has("curve"), 1);
+}
 
 TEST(CurveKeys, KeyPairRoundTripsAndThePublicKeyIsDerived) {
   test::TempDir dir;
@@ -157,7 +163,8 @@ TEST(CurveKeys, BadKeysNameTheFileAndLine) {
     ADD_FAILURE() << "bad allow-list accepted";
   } catch (const core::ConfigError& e) {
     EXPECT_EQ(e.field(), "test.curve.allowed_clients");
-    EXPECT_NE(std::string(e.what()).find(dir.file("allowed") + ":3:"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(dir.file("allowed") + ":3:"), std::string::npos)
+        << e.what();
   }
   CurveServerConfig missing;
   missing.secretKeyFile = k.secretPath;
@@ -217,14 +224,18 @@ TEST(CurvePublisher, OnlyAllowedSubscribersReceiveAndTheyReceiveEverything) {
   pc.endpoint = "tcp://127.0.0.1:*";
   pc.curve = serverConfig(server, allowed.publicPath);
   Publisher pub(pc);
-  CountingSub good(pub.endpoint(), {allowed.pair.publicKey, allowed.pair.secretKey, server.pair.publicKey});
-  CountingSub wrongKey(pub.endpoint(), {other.pair.publicKey, other.pair.secretKey, server.pair.publicKey});
+  CountingSub good(pub.endpoint(),
+                   {allowed.pair.publicKey, allowed.pair.secretKey, server.pair.publicKey});
+  CountingSub wrongKey(pub.endpoint(),
+                       {other.pair.publicKey, other.pair.secretKey, server.pair.publicKey});
   CountingSub plain(pub.endpoint(), {});
   // The allowed subscription arrives and the ZAP handler has refused the other key.
-  ASSERT_TRUE(test::waitFor([&] { return pub.stats().subscriptions >= 1 && pub.stats().authDenied >= 1; }, 10s))
+  ASSERT_TRUE(test::waitFor(
+      [&] { return pub.stats().subscriptions >= 1 && pub.stats().authDenied >= 1; }, 10s))
       << pub.stats().subscriptions << " " << pub.stats().authDenied;
   constexpr int kMessages = 500;
-  for (int i = 0; i < kMessages; ++i) ASSERT_TRUE(pub.publish("staff.sc1.wf.sr2", "payload " + std::to_string(i)));
+  for (int i = 0; i < kMessages; ++i)
+    ASSERT_TRUE(pub.publish("staff.sc1.wf.sr2", "payload " + std::to_string(i)));
   ASSERT_TRUE(test::waitFor([&] { return good.messages() == kMessages; }, 10s)) << good.messages();
   pub.close();
   EXPECT_EQ(good.messages(), static_cast<std::uint64_t>(kMessages));
@@ -242,15 +253,20 @@ TEST(CurveSource, PacketsOfUnauthorisedPushersAreNotAccepted) {
   sc.endpoint = "tcp://127.0.0.1:*";
   sc.curve = serverConfig(server, allowed.publicPath);
   ZmqPacketSource source(sc);
-  Push wrongKey(source.endpoint(), {other.pair.publicKey, other.pair.secretKey, server.pair.publicKey});
+  Push wrongKey(source.endpoint(),
+                {other.pair.publicKey, other.pair.secretKey, server.pair.publicKey});
   Push plain(source.endpoint(), {});
-  Push good(source.endpoint(), {allowed.pair.publicKey, allowed.pair.secretKey, server.pair.publicKey});
+  Push good(source.endpoint(),
+            {allowed.pair.publicKey, allowed.pair.secretKey, server.pair.publicKey});
   std::vector<std::uint8_t> packet;
   // The refused handshakes happen while next() polls (the monitor counts them).
-  ASSERT_TRUE(test::waitFor([&] {
-    (void)source.next(packet, 10);
-    return source.stats().authDenied >= 1 && source.stats().handshakeFailures >= 2;
-  }, 10s)) << source.stats().authDenied << " " << source.stats().handshakeFailures;
+  ASSERT_TRUE(test::waitFor(
+      [&] {
+        (void)source.next(packet, 10);
+        return source.stats().authDenied >= 1 && source.stats().handshakeFailures >= 2;
+      },
+      10s))
+      << source.stats().authDenied << " " << source.stats().handshakeFailures;
   for (std::uint8_t i = 0; i < 50; ++i) {
     wrongKey.send({0xBB, i});
     plain.send({0xCC, i});
@@ -258,10 +274,13 @@ TEST(CurveSource, PacketsOfUnauthorisedPushersAreNotAccepted) {
   ASSERT_TRUE(test::waitFor([&] { return source.stats().connections >= 1; }, 10s));
   for (std::uint8_t i = 0; i < 50; ++i) good.send({0xAA, i});
   int fromGood = 0, fromOthers = 0;
-  ASSERT_TRUE(test::waitFor([&] {
-    while (source.next(packet, 10)) (packet[0] == 0xAA ? fromGood : fromOthers)++;
-    return fromGood == 50;
-  }, 10s)) << fromGood;
+  ASSERT_TRUE(test::waitFor(
+      [&] {
+        while (source.next(packet, 10)) (packet[0] == 0xAA ? fromGood : fromOthers)++;
+        return fromGood == 50;
+      },
+      10s))
+      << fromGood;
   while (source.next(packet, 100)) (packet[0] == 0xAA ? fromGood : fromOthers)++;
   EXPECT_EQ(fromGood, 50);
   EXPECT_EQ(fromOthers, 0);

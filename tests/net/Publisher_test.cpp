@@ -5,16 +5,15 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <optional>
+#include <thread>
 #include <zmq.hpp>
 
-#include <atomic>
-#include <thread>
-
-#include "support/TestSupport.hpp"
 #include "core/Error.hpp"
-#include "staff/v1/messages.pb.h"
 #include "ops/Metrics.hpp"
+#include "staff/v1/messages.pb.h"
+#include "support/TestSupport.hpp"
 
 namespace staff::transport {
 namespace {
@@ -41,8 +40,8 @@ std::vector<std::string> receive(zmq::socket_t& s, int timeoutMs) {
   return frames;
 }
 
-zmq::socket_t subscriber(zmq::context_t& ctx, const std::string& endpoint, const std::string& prefix,
-                         std::optional<int> rcvhwm = std::nullopt) {
+zmq::socket_t subscriber(zmq::context_t& ctx, const std::string& endpoint,
+                         const std::string& prefix, std::optional<int> rcvhwm = std::nullopt) {
   zmq::socket_t s(ctx, zmq::socket_type::sub);
   s.set(zmq::sockopt::linger, 0);
   if (rcvhwm) s.set(zmq::sockopt::rcvhwm, *rcvhwm);
@@ -93,7 +92,9 @@ void twoFrameRoundTrip(const std::string& endpoint) {
   EXPECT_EQ(s.total().dropped(), 0u);
 }
 
-TEST(Publisher, TwoFramesTopicThenPayloadOverTcp) { twoFrameRoundTrip("tcp://127.0.0.1:*"); }
+TEST(Publisher, TwoFramesTopicThenPayloadOverTcp) {
+  twoFrameRoundTrip("tcp://127.0.0.1:*");
+}
 
 TEST(Publisher, TwoFramesTopicThenPayloadOverIpc) {
   test::TempDir dir;
@@ -209,7 +210,8 @@ TEST(Publisher, FullQueueDropsAreCountedPerTopicAndNeverBlock) {
   Publisher pub(c, &metrics);
   std::uint64_t accepted = 0, refused = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  for (int i = 0; i < 20000; ++i) (pub.publish("staff.sc1.wf.sr2", std::string(16, 'x')) ? accepted : refused)++;
+  for (int i = 0; i < 20000; ++i)
+    (pub.publish("staff.sc1.wf.sr2", std::string(16, 'x')) ? accepted : refused)++;
   const auto elapsed = std::chrono::steady_clock::now() - t0;
   pub.close();
   EXPECT_FALSE(pub.publish("staff.sc1.wf.sr2", std::string("after close")));
@@ -287,8 +289,9 @@ TEST(Publisher, SlowSubscriberDoesNotStallAFastOneAndWhatItMissesIsCountedAsALow
   while (receive(slow, 500).size() == 2) ++slowReceived;
   const auto s = pub.stats().byTopic.at("staff.sc1.wf.sr2");
   const auto missed = static_cast<std::uint64_t>(kMessages - slowReceived);
-  std::printf("slow subscriber: received %d of %d, missed %llu, counted drops %llu\n", slowReceived, kMessages,
-              static_cast<unsigned long long>(missed), static_cast<unsigned long long>(s.droppedSubscriberFull));
+  std::printf("slow subscriber: received %d of %d, missed %llu, counted drops %llu\n", slowReceived,
+              kMessages, static_cast<unsigned long long>(missed),
+              static_cast<unsigned long long>(s.droppedSubscriberFull));
   EXPECT_LT(slowReceived, kMessages);
   EXPECT_GT(s.droppedSubscriberFull, 0u);
   EXPECT_LE(s.droppedSubscriberFull, missed);

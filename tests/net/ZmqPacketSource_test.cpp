@@ -3,13 +3,13 @@
 #include "net/ZmqPacketSource.hpp"
 
 #include <gtest/gtest.h>
-#include <zmq.hpp>
 
 #include <thread>
+#include <zmq.hpp>
 
-#include "support/TestSupport.hpp"
 #include "core/Error.hpp"
 #include "staff/v1/config.pb.h"
+#include "support/TestSupport.hpp"
 
 namespace staff::transport {
 namespace {
@@ -24,7 +24,8 @@ std::vector<std::uint8_t> bytes(std::size_t n, std::uint8_t seed) {
 
 void sendFrames(zmq::socket_t& s, const std::vector<std::vector<std::uint8_t>>& frames) {
   for (std::size_t i = 0; i < frames.size(); ++i)
-    s.send(zmq::buffer(frames[i]), i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
+    s.send(zmq::buffer(frames[i]),
+           i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
 }
 
 void lastFrameRule(const std::string& endpoint) {
@@ -36,10 +37,10 @@ void lastFrameRule(const std::string& endpoint) {
   push.set(zmq::sockopt::linger, 1000);
   push.connect(source.endpoint());
   const auto a = bytes(100, 1), b = bytes(300, 2), c3 = bytes(50, 3);
-  sendFrames(push, {a});                              // single frame
-  sendFrames(push, {bytes(5, 9), b});                 // [envelope][packet]
-  sendFrames(push, {bytes(5, 9), bytes(7, 8), c3});   // three frames: the last is the packet
-  sendFrames(push, {bytes(5, 9), {}});                // empty last frame: dropped, counted
+  sendFrames(push, {a});                             // single frame
+  sendFrames(push, {bytes(5, 9), b});                // [envelope][packet]
+  sendFrames(push, {bytes(5, 9), bytes(7, 8), c3});  // three frames: the last is the packet
+  sendFrames(push, {bytes(5, 9), {}});               // empty last frame: dropped, counted
   std::vector<std::uint8_t> packet;
   ASSERT_TRUE(source.next(packet, 5000));
   EXPECT_EQ(packet, a);
@@ -84,7 +85,9 @@ TEST(ZmqPacketSource, NextViewYieldsEmptyLastFramesAsPackets) {
   EXPECT_EQ(s.emptyPackets, 2u);
 }
 
-TEST(ZmqPacketSource, PacketIsTheLastFrameOverTcp) { lastFrameRule("tcp://127.0.0.1:*"); }
+TEST(ZmqPacketSource, PacketIsTheLastFrameOverTcp) {
+  lastFrameRule("tcp://127.0.0.1:*");
+}
 
 TEST(ZmqPacketSource, PacketIsTheLastFrameOverIpc) {
   test::TempDir dir;
@@ -110,7 +113,12 @@ TEST(ZmqPacketSource, LargestIcdPacketPassesAndALargerOneIsCutOff) {
   // only trace is the disconnect the socket monitor reports. The PUSH side reconnects by itself.
   sendFrames(push, {bytes(65543, 5)});
   EXPECT_FALSE(source.next(packet, 500));
-  EXPECT_TRUE(test::waitFor([&] { source.next(packet, 50); return source.stats().disconnects >= 1; }, 5s));
+  EXPECT_TRUE(test::waitFor(
+      [&] {
+        source.next(packet, 50);
+        return source.stats().disconnects >= 1;
+      },
+      5s));
   const auto after = bytes(20, 6);
   sendFrames(push, {after});
   bool got = false;

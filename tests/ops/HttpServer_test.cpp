@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "support/TestSupport.hpp"
 #include "core/Error.hpp"
+#include "support/TestSupport.hpp"
 
 namespace staff::transport {
 namespace {

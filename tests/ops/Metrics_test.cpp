@@ -8,8 +8,8 @@
 #include <regex>
 #include <thread>
 
-#include "support/TestSupport.hpp"
 #include "core/Error.hpp"
+#include "support/TestSupport.hpp"
 
 namespace staff::transport {
 namespace {
@@ -48,18 +48,23 @@ TEST(Metrics, EveryRejectionReasonAndSpacecraftStartsAtZero) {
   for (int sc = 1; sc <= 4; ++sc) {
     const std::string s = std::to_string(sc);
     for (const char* kind : {"science", "sun_pulse", "attitude", "fgm"})
-      EXPECT_EQ(sampleValue(text, "staff_packets_received_total{kind=\"" + std::string(kind) + "\",sc=\"" + s + "\"}"), 0.0)
+      EXPECT_EQ(sampleValue(text, "staff_packets_received_total{kind=\"" + std::string(kind) +
+                                      "\",sc=\"" + s + "\"}"),
+                0.0)
           << sc << kind;
     EXPECT_EQ(sampleValue(text, "staff_samples_decoded_total{sc=\"" + s + "\"}"), 0.0);
     EXPECT_EQ(sampleValue(text, "staff_segments_total{sc=\"" + s + "\"}"), 0.0);
     EXPECT_EQ(sampleValue(text, "staff_missing_samples_total{sc=\"" + s + "\"}"), 0.0);
     EXPECT_EQ(sampleValue(text, "staff_prepared_blocks_total{sc=\"" + s + "\"}"), 0.0);
     EXPECT_EQ(sampleValue(text, "staff_queue_depth{sc=\"" + s + "\"}"), 0.0);
-    EXPECT_EQ(sampleValue(text, "staff_samples_published_total{frame=\"sr2\",sc=\"" + s + "\"}"), 0.0);
-    EXPECT_EQ(sampleValue(text, "staff_publish_dropped_total{topic=\"staff.sc" + s + ".wf.sr2\"}"), 0.0);
+    EXPECT_EQ(sampleValue(text, "staff_samples_published_total{frame=\"sr2\",sc=\"" + s + "\"}"),
+              0.0);
+    EXPECT_EQ(sampleValue(text, "staff_publish_dropped_total{topic=\"staff.sc" + s + ".wf.sr2\"}"),
+              0.0);
   }
   EXPECT_EQ(sampleValue(text, "staff_publish_dropped_total{topic=\"staff.status\"}"), 0.0);
-  EXPECT_EQ(sampleValue(text, "staff_build_info{calibration_id=\"abc123\",version=\"1.2.3\"}"), 1.0);
+  EXPECT_EQ(sampleValue(text, "staff_build_info{calibration_id=\"abc123\",version=\"1.2.3\"}"),
+            1.0);
   // Unknown until set: NaN for every configured spacecraft (1..4 when none is given), so that an
   // alert sees a spacecraft silent since the start; receiving 0; not ready yet.
   for (int sc = 1; sc <= 4; ++sc) {
@@ -154,7 +159,8 @@ TEST(Metrics, LatencyBucketsSpanATenthOfAMillisecondToTenSecondsDenseAroundFiveM
   EXPECT_DOUBLE_EQ(b.back(), 10.0);
   EXPECT_TRUE(std::is_sorted(b.begin(), b.end()));
   // At most 2 ms wide up to 10 ms: a p99 near the 5 ms target is read to within a millisecond.
-  for (std::size_t i = 1; i < b.size() && b[i] <= 1e-2; ++i) EXPECT_LE(b[i] - b[i - 1], 2e-3 + 1e-12) << b[i];
+  for (std::size_t i = 1; i < b.size() && b[i] <= 1e-2; ++i)
+    EXPECT_LE(b[i] - b[i - 1], 2e-3 + 1e-12) << b[i];
 }
 
 TEST(Metrics, ConcurrentUpdatesAreAllCounted) {
@@ -173,7 +179,8 @@ TEST(Metrics, ConcurrentUpdatesAreAllCounted) {
   const std::string t = m.scrape();
   EXPECT_EQ(sampleValue(t, "staff_packets_received_total{kind=\"science\",sc=\"1\"}"), 2.0 * kEach);
   EXPECT_EQ(sampleValue(t, "staff_packets_received_total{kind=\"science\",sc=\"2\"}"), 2.0 * kEach);
-  EXPECT_EQ(sampleValue(t, "staff_publish_dropped_total{topic=\"staff.sc1.event\"}"), 1.0 * kThreads * kEach);
+  EXPECT_EQ(sampleValue(t, "staff_publish_dropped_total{topic=\"staff.sc1.event\"}"),
+            1.0 * kThreads * kEach);
 }
 
 TEST(Metrics, HttpEndpoints) {

@@ -10,8 +10,8 @@
 
 #include "frames/AttitudeHistory.hpp"
 #include "pipeline/AnalyticStream.hpp"
-#include "pipeline/SpacecraftPipeline.hpp"
 #include "pipeline/PipelineTestSupport.hpp"
+#include "pipeline/SpacecraftPipeline.hpp"
 
 namespace staff::pipeline {
 namespace {
@@ -43,9 +43,11 @@ TEST(LinearPhaseHighPass, CutoffNearTheRequestAndMinus3dBThere) {
     EXPECT_EQ(hp.delay(), LinearPhaseHighPass::kStages * (hp.boxcarLength() - 1) / 2);
     EXPECT_NEAR(hp.cutoffHz(), 0.6, 0.05) << fs;
     EXPECT_NEAR(hp.response(hp.cutoffHz()), 1.0 / std::numbers::sqrt2, 1e-9);
-    std::printf("fs %.0f Hz: M %d, delay %d samples (%.3f s), -3 dB at %.4f Hz, |H| at 1 Hz %.4f, 2 Hz %.5f, 6 Hz %.6f\n",
-                fs, hp.boxcarLength(), hp.delay(), hp.delay() / fs, hp.cutoffHz(), hp.response(1.0), hp.response(2.0),
-                hp.response(6.0));
+    std::printf(
+        "fs %.0f Hz: M %d, delay %d samples (%.3f s), -3 dB at %.4f Hz, |H| at 1 Hz %.4f, 2 Hz "
+        "%.5f, 6 Hz %.6f\n",
+        fs, hp.boxcarLength(), hp.delay(), hp.delay() / fs, hp.cutoffHz(), hp.response(1.0),
+        hp.response(2.0), hp.response(6.0));
   }
 }
 
@@ -54,7 +56,7 @@ TEST(LinearPhaseHighPass, ZeroPhaseAndTheDocumentedResponse) {
   for (const double f : {0.3, 0.6, 1.0, 2.0, 6.0, 11.0}) {
     LinearPhaseHighPass hp(0.6, fs);
     const std::complex<double> g = measuredGain(hp, f, fs);
-    EXPECT_NEAR(std::abs(g), hp.response(f), 2e-3) << f;          // the leakage of a finite fit
+    EXPECT_NEAR(std::abs(g), hp.response(f), 2e-3) << f;            // the leakage of a finite fit
     EXPECT_NEAR(std::arg(g) * 180 / kPi, 0.0, 0.05) << f << " Hz";  // linear phase, delay removed
   }
   // Pass band: at and above 2 Hz the amplitude stays within 0.25% (side lobes of the boxcar^4).
@@ -80,12 +82,14 @@ TEST(LinearPhaseHighPass, RemovesDcExactlyAndKeepsNanLocal) {
       EXPECT_LE(std::abs(centre - 10 * d), d);
       continue;
     }
-    EXPECT_LT(ys[k].cwiseAbs().maxCoeff(), 1e-9) << k;  // a constant is removed, the primed start included
+    EXPECT_LT(ys[k].cwiseAbs().maxCoeff(), 1e-9)
+        << k;  // a constant is removed, the primed start included
   }
   EXPECT_EQ(nans, 2 * d + 1);
 }
 
-std::vector<CalibratedSample> run(const testing::StreamSpec& spec, const PipelineConfig& pc, std::size_t& expected) {
+std::vector<CalibratedSample> run(const testing::StreamSpec& spec, const PipelineConfig& pc,
+                                  std::size_t& expected) {
   testing::PipelineRun r = testing::runPipeline(spec, pc);
   expected = r.expectedSamples;
   return std::move(r.out.samples);
@@ -97,9 +101,15 @@ TEST(GseHighPassInPipeline, WaveKeptSlowFieldRemovedEverySampleOnce) {
   testing::StreamSpec spec;
   spec.segments = {{core::BitRate::kNbr, 200.0, 0.0}, {core::BitRate::kHbr, 40.0, 0.0}};
   // A 6 Hz wave and a 0.1 Hz field along the spin axis (SR2 Z): the component paper 5.7 is about.
-  spec.tones = {{Eigen::Vector3cd(std::complex<double>(1, 0), std::complex<double>(0, 1), std::complex<double>(0.5, 0)), 6.0},
-                {Eigen::Vector3cd(std::complex<double>(0, 0), std::complex<double>(0, 0), std::complex<double>(3, 0)), 0.1},
-                {Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(-5, 0), std::complex<double>(0, 0)), 0.0}};
+  spec.tones = {{Eigen::Vector3cd(std::complex<double>(1, 0), std::complex<double>(0, 1),
+                                  std::complex<double>(0.5, 0)),
+                 6.0},
+                {Eigen::Vector3cd(std::complex<double>(0, 0), std::complex<double>(0, 0),
+                                  std::complex<double>(3, 0)),
+                 0.1},
+                {Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(-5, 0),
+                                  std::complex<double>(0, 0)),
+                 0.0}};
   std::size_t expected = 0;
   const auto a = run(spec, off, expected);
   const auto b = run(spec, on, expected);
@@ -113,20 +123,23 @@ TEST(GseHighPassInPipeline, WaveKeptSlowFieldRemovedEverySampleOnce) {
     // SR2 and the DC field are untouched; only GSE is filtered.
     for (int c = 0; c < 3; ++c) {
       if (std::isfinite(a[i].bSr2.v(c))) {
-        EXPECT_NEAR(a[i].bSr2.v(c), b[i].bSr2.v(c), 1e-12 * std::max(1.0, std::abs(a[i].bSr2.v(c))));  // FFTW plans may differ
+        EXPECT_NEAR(a[i].bSr2.v(c), b[i].bSr2.v(c),
+                    1e-12 * std::max(1.0, std::abs(a[i].bSr2.v(c))));  // FFTW plans may differ
       }
     }
     EXPECT_EQ(a[i].flags, b[i].flags & ~core::kGseHighPassEdge);
     edges += (b[i].flags & core::kGseHighPassEdge) ? 1 : 0;
   }
   EXPECT_EQ(edges, static_cast<std::size_t>(2 * nbr.delay() + 2 * hbr.delay()));
-  // GSE with and without the filter, through the same rotation; on the NBR segment: the 0.1 Hz Z field is attenuated to |H(0.1)|, the 6 Hz wave kept.
+  // GSE with and without the filter, through the same rotation; on the NBR segment: the 0.1 Hz Z
+  // field is attenuated to |H(0.1)|, the 6 Hz wave kept.
   auto fit = [&](const std::vector<CalibratedSample>& s, double f, int comp, bool sr2FromGse) {
     Eigen::Matrix2d m = Eigen::Matrix2d::Zero();
     Eigen::Vector2d r = Eigen::Vector2d::Zero();
     for (const auto& x : s) {
-      if (x.rate != core::BitRate::kNbr || (x.flags & (core::kEdge | core::kNoSpinFit | core::kNoSpinModel |
-                                                       core::kAttitudeMissing | core::kGseHighPassEdge)))
+      if (x.rate != core::BitRate::kNbr ||
+          (x.flags & (core::kEdge | core::kNoSpinFit | core::kNoSpinModel | core::kAttitudeMissing |
+                      core::kGseHighPassEdge)))
         continue;
       const double v = sr2FromGse ? x.bGse.v(comp) : x.bSr2.v(comp);
       if (!std::isfinite(v)) continue;
@@ -149,8 +162,9 @@ TEST(GseHighPassInPipeline, WaveKeptSlowFieldRemovedEverySampleOnce) {
       EXPECT_LT(std::abs(slowOn) / std::abs(slowOff), 0.05) << comp;
     }
   }
-  std::printf("GSE high-pass 0.6 Hz: worst remaining fraction of the 0.1 Hz field %.4f (|H(0.1)| = %.5f)\n", worstRel,
-              nbr.response(0.1));
+  std::printf(
+      "GSE high-pass 0.6 Hz: worst remaining fraction of the 0.1 Hz field %.4f (|H(0.1)| = %.5f)\n",
+      worstRel, nbr.response(0.1));
   EXPECT_GT(compared, 1000u);
 }
 

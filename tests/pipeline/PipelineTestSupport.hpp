@@ -17,10 +17,12 @@ inline RateCalibrations calibrationsFor(int sc, const std::string& preset = "caa
   cfg.directory = std::string(STAFF_SOURCE_DIR) + "/config/transfer-functions";
   const auto set = calibration::TransferFunctionSet::load(cfg, {sc});
   RateCalibrations r;
-  r.nbr = std::make_shared<const calibration::Calibration>(calibration::CalibrationParams::preset(preset, core::BitRate::kNbr),
-                                                           25.0, set.get(sc, core::BitRate::kNbr));
-  r.hbr = std::make_shared<const calibration::Calibration>(calibration::CalibrationParams::preset(preset, core::BitRate::kHbr),
-                                                           450.0, set.get(sc, core::BitRate::kHbr));
+  r.nbr = std::make_shared<const calibration::Calibration>(
+      calibration::CalibrationParams::preset(preset, core::BitRate::kNbr), 25.0,
+      set.get(sc, core::BitRate::kNbr));
+  r.hbr = std::make_shared<const calibration::Calibration>(
+      calibration::CalibrationParams::preset(preset, core::BitRate::kHbr), 450.0,
+      set.get(sc, core::BitRate::kHbr));
   return r;
 }
 

@@ -1,5 +1,5 @@
-// Tests of pipeline/SpacecraftPipeline: every sample out exactly once, in order, across gaps and rate
-// switches; SR2, GSE and the spin-plane DC field recovered from a stream with a known field
+// Tests of pipeline/SpacecraftPipeline: every sample out exactly once, in order, across gaps and
+// rate switches; SR2, GSE and the spin-plane DC field recovered from a stream with a known field
 // (issue 4 end to end through the real pipeline: a 6 Hz wave known in GSE within 0.5% / 0.5 deg).
 #include "pipeline/SpacecraftPipeline.hpp"
 
@@ -30,7 +30,8 @@ using testing::runPipeline;
 
 // Amplitude/phase of the sinusoid at f (time from t0) in values v over samples where ok.
 template <class Get>
-std::pair<double, double> fitSinusoid(const std::vector<CalibratedSample>& s, core::Tt2000Ns t0, double f, Get get) {
+std::pair<double, double> fitSinusoid(const std::vector<CalibratedSample>& s, core::Tt2000Ns t0,
+                                      double f, Get get) {
   Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
   Eigen::Vector2d b = Eigen::Vector2d::Zero();
   for (const auto& x : s) {
@@ -96,7 +97,8 @@ TEST(SpacecraftPipeline, WaveKnownInGseIsRecoveredInGse) {
   const auto toGse = truthAttitude.sr2ToGse(spec.t0 + 150'000'000'000LL);
   ASSERT_TRUE(toGse.has_value());
   const Eigen::Matrix3d gseToSr2 = toGse->matrix().transpose();
-  const Eigen::Vector3cd waveGse(std::complex<double>(2.0, 0.0), std::complex<double>(0.0, 1.0), std::complex<double>(0.5, 0.5));  // 6 Hz, elliptical
+  const Eigen::Vector3cd waveGse(std::complex<double>(2.0, 0.0), std::complex<double>(0.0, 1.0),
+                                 std::complex<double>(0.5, 0.5));  // 6 Hz, elliptical
   const Eigen::Vector3d dcGse(30.0, -12.0, 8.0);
   spec.tones = {{gseToSr2.cast<std::complex<double>>() * waveGse, 6.0},
                 {(gseToSr2 * dcGse).cast<std::complex<double>>(), 0.0}};
@@ -104,11 +106,15 @@ TEST(SpacecraftPipeline, WaveKnownInGseIsRecoveredInGse) {
   const auto& s = run.out.samples;
   ASSERT_FALSE(s.empty());
   for (int c = 0; c < 3; ++c) {
-    const auto [amp, ph] = fitSinusoid(s, spec.t0, 6.0, [c](const CalibratedSample& x) { return x.bGse.v(c); });
+    const auto [amp, ph] =
+        fitSinusoid(s, spec.t0, 6.0, [c](const CalibratedSample& x) { return x.bGse.v(c); });
     const double trueAmp = std::abs(waveGse(c)), truePh = std::arg(waveGse(c));
-    EXPECT_LT(std::abs(amp / trueAmp - 1.0), 0.005) << "GSE component " << c << " amplitude " << amp;
-    EXPECT_LT(std::abs(std::remainder(ph - truePh, 2 * std::numbers::pi)) * kDeg, 0.5) << "GSE component " << c;
-    std::printf("GSE %c 6 Hz: amplitude error %+.4f%%, phase error %+.4f deg\n", "XYZ"[c], 100 * (amp / trueAmp - 1),
+    EXPECT_LT(std::abs(amp / trueAmp - 1.0), 0.005)
+        << "GSE component " << c << " amplitude " << amp;
+    EXPECT_LT(std::abs(std::remainder(ph - truePh, 2 * std::numbers::pi)) * kDeg, 0.5)
+        << "GSE component " << c;
+    std::printf("GSE %c 6 Hz: amplitude error %+.4f%%, phase error %+.4f deg\n", "XYZ"[c],
+                100 * (amp / trueAmp - 1),
                 std::remainder(ph - truePh, 2 * std::numbers::pi) * kDeg);
   }
   // The spin-plane DC field: SR2 (x, y) of the DC field.
@@ -118,19 +124,29 @@ TEST(SpacecraftPipeline, WaveKnownInGseIsRecoveredInGse) {
   for (const auto& x : s) {
     if (x.flags & (core::kEdge | core::kNoSpinFit | core::kNoSpinModel)) continue;
     worst = std::max(worst, std::abs(x.bPerpNt() / bPerp - 1.0));
-    worstPhase = std::max(worstPhase, std::abs(std::remainder(x.dcPhaseRad() - std::atan2(dcSr2.y(), dcSr2.x()), 2 * std::numbers::pi)));
+    worstPhase = std::max(worstPhase,
+                          std::abs(std::remainder(x.dcPhaseRad() - std::atan2(dcSr2.y(), dcSr2.x()),
+                                                  2 * std::numbers::pi)));
   }
   EXPECT_LT(worst, 0.002);
   EXPECT_LT(worstPhase * kDeg, 0.2);
-  std::printf("B_perp %.3f nT: worst error %.2e, phase %.2e deg\n", bPerp, worst, worstPhase * kDeg);
+  std::printf("B_perp %.3f nT: worst error %.2e, phase %.2e deg\n", bPerp, worst,
+              worstPhase * kDeg);
 }
 
 TEST(SpacecraftPipeline, EverySampleOnceAcrossGapsAndRateSwitches) {
   PipelineConfig pc;
   StreamSpec spec;
-  spec.segments = {{core::BitRate::kNbr, 100.0, 0.0}, {core::BitRate::kHbr, 40.0, 0.0}, {core::BitRate::kNbr, 60.0, 7.0}};
+  spec.segments = {{core::BitRate::kNbr, 100.0, 0.0},
+                   {core::BitRate::kHbr, 40.0, 0.0},
+                   {core::BitRate::kNbr, 60.0, 7.0}};
   spec.dropScience = {50};  // a lost packet inside the first NBR segment
-  spec.tones = {{Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(-5, 0), std::complex<double>(0, 0)), 0.0}, {Eigen::Vector3cd(std::complex<double>(1, 0), std::complex<double>(0, 1), std::complex<double>(0, 0)), 2.0}};
+  spec.tones = {{Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(-5, 0),
+                                  std::complex<double>(0, 0)),
+                 0.0},
+                {Eigen::Vector3cd(std::complex<double>(1, 0), std::complex<double>(0, 1),
+                                  std::complex<double>(0, 0)),
+                 2.0}};
   std::size_t expected = 0;
   const PipelineRun run = runPipeline(spec, pc);
   expected = run.expectedSamples;
@@ -165,20 +181,26 @@ TEST(SpacecraftPipeline, EverySampleOnceAcrossGapsAndRateSwitches) {
 
 // Despin and GSE take the spin model and the attitude as they stood when the sample's window
 // completed, whatever the deconvolver's latency (issue 17): a deconvolver that defers windows to
-// full FFT blocks (replay, staff calibrate) gives the flags, phases and spin axes of one that outputs
-// each window at once (live), even with sun pulses missing (the next pulse comes after the window
-// completes: extrapolated in both), late sun-pulse packets and a late attitude packet; the waveform
-// differs only by the FFT rounding of other block sizes. Before, the deferred output saw later
-// pulses and attitudes: other flags and phases.
+// full FFT blocks (replay, staff calibrate) gives the flags, phases and spin axes of one that
+// outputs each window at once (live), even with sun pulses missing (the next pulse comes after the
+// window completes: extrapolated in both), late sun-pulse packets and a late attitude packet; the
+// waveform differs only by the FFT rounding of other block sizes. Before, the deferred output saw
+// later pulses and attitudes: other flags and phases.
 TEST(SpacecraftPipeline, FrameStatesDoNotDependOnTheDeconvolverLatency) {
   StreamSpec spec;
-  spec.segments = {{core::BitRate::kNbr, 120.0, 0.0}, {core::BitRate::kHbr, 40.0, 0.0}, {core::BitRate::kNbr, 60.0, 3.0}};
+  spec.segments = {{core::BitRate::kNbr, 120.0, 0.0},
+                   {core::BitRate::kHbr, 40.0, 0.0},
+                   {core::BitRate::kNbr, 60.0, 3.0}};
   for (int i = 3; i < 55; i += 4) spec.dropPulses.insert(spec.dropPulses.end(), {i, i + 1});
   spec.pulseDelayS = 1.5;
   spec.attitudeAtS = 30.0;
   spec.attitudeDelayS = 25.0;
-  spec.tones = {{Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(-5, 0), std::complex<double>(3, 0)), 0.0},
-                {Eigen::Vector3cd(std::complex<double>(1, 0), std::complex<double>(0, 1), std::complex<double>(0, 0)), 1.3}};
+  spec.tones = {{Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(-5, 0),
+                                  std::complex<double>(3, 0)),
+                 0.0},
+                {Eigen::Vector3cd(std::complex<double>(1, 0), std::complex<double>(0, 1),
+                                  std::complex<double>(0, 0)),
+                 1.3}};
   const RateCalibrations cals = calibrationsFor(1);
   PipelineConfig low, throughput;
   low.deconvolver.latency = calibration::DeconvolverLatency::kLow;
@@ -196,7 +218,8 @@ TEST(SpacecraftPipeline, FrameStatesDoNotDependOnTheDeconvolverLatency) {
   for (std::size_t i = 0; i < a.out.samples.size(); ++i) {
     const CalibratedSample& x = a.out.samples[i];
     const CalibratedSample& y = b.out.samples[i];
-    ASSERT_EQ(x.flags, y.flags) << i << ": " << core::qualityFlagNames(x.flags) << " vs " << core::qualityFlagNames(y.flags);
+    ASSERT_EQ(x.flags, y.flags) << i << ": " << core::qualityFlagNames(x.flags) << " vs "
+                                << core::qualityFlagNames(y.flags);
     ASSERT_EQ(std::isnan(x.spinPhaseRad), std::isnan(y.spinPhaseRad)) << i;
     if (!std::isnan(x.spinPhaseRad)) {
       ASSERT_EQ(x.spinPhaseRad, y.spinPhaseRad) << i;
@@ -223,7 +246,9 @@ TEST(SpacecraftPipeline, GseIsNotInventedBeforeTheFirstAttitude) {
   StreamSpec spec;
   spec.segments = {{core::BitRate::kNbr, 60.0, 0.0}};
   spec.attitudeAtS = 30.0;
-  spec.tones = {{Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(0, 0), std::complex<double>(0, 0)), 0.0}};
+  spec.tones = {{Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(0, 0),
+                                  std::complex<double>(0, 0)),
+                 0.0}};
   const PipelineRun run = runPipeline(spec, pc);
   std::size_t missing = 0, present = 0;
   for (const auto& x : run.out.samples) {
@@ -245,7 +270,9 @@ TEST(SpacecraftPipeline, SamplesBeforeTheFirstSunPulseHaveNoSr2) {
   StreamSpec spec;
   spec.segments = {{core::BitRate::kNbr, 60.0, 0.0}};
   spec.firstPulseS = 10.1;
-  spec.tones = {{Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(0, 0), std::complex<double>(0, 0)), 0.0}};
+  spec.tones = {{Eigen::Vector3cd(std::complex<double>(20, 0), std::complex<double>(0, 0),
+                                  std::complex<double>(0, 0)),
+                 0.0}};
   const PipelineRun run = runPipeline(spec, pc);
   // The spin model extrapolates backwards from the first pulse once it is known (flagged), and the
   // fit could not use a phase for samples that came before the pulse: NO_SPIN_FIT there.

@@ -16,7 +16,8 @@ namespace {
 TEST(ConfigLoader, AnOverlongTransferFunctionDirectoryIsAConfigurationError) {
   test::TempDir dir;
   const std::string path = dir.file("staffd.textproto");
-  std::ofstream(path) << "transfer_functions { directory: \"" << std::string(300, 'a') << "\" }\nspacecraft { id: 1 }\n";
+  std::ofstream(path) << "transfer_functions { directory: \"" << std::string(300, 'a')
+                      << "\" }\nspacecraft { id: 1 }\n";
   try {
     (void)loadDaemonConfig(path);
     FAIL() << "loaded a configuration whose table directory cannot exist";
@@ -28,9 +29,10 @@ TEST(ConfigLoader, AnOverlongTransferFunctionDirectoryIsAConfigurationError) {
   }
 }
 
-// A NUL octet inside a quoted value (the escape \0): the error quoted the value, so what() (a C string) ended at
-// the NUL and lost the rest of the message, the fix included (found by fuzz_daemon_config after
-// about 7.8 M executions, docs/reliability.md). Control octets are now written as \xNN.
+// A NUL octet inside a quoted value (the escape \0): the error quoted the value, so what() (a C
+// string) ended at the NUL and lost the rest of the message, the fix included (found by
+// fuzz_daemon_config after about 7.8 M executions, docs/reliability.md). Control octets are now
+// written as \xNN.
 TEST(ConfigLoader, AControlOctetInAQuotedValueKeepsTheWholeMessage) {
   test::TempDir dir;
   const std::string path = dir.file("staffd.textproto");
@@ -86,7 +88,8 @@ TEST(ConfigLoader, TheMonitorsSectionIsCheckedAndTaken) {
   test::TempDir dir;
   const std::string tables = std::string(STAFF_SOURCE_DIR) + "/config/transfer-functions";
   const std::string path = dir.file("staffd.textproto");
-  const std::string base = "transfer_functions { directory: \"" + tables + "\" }\nspacecraft { id: 1 }\n";
+  const std::string base =
+      "transfer_functions { directory: \"" + tables + "\" }\nspacecraft { id: 1 }\n";
   std::ofstream(path) << base;
   const DaemonConfig d = loadDaemonConfig(path);
   EXPECT_TRUE(d.monitors.stage.xcalEnabled && d.monitors.stage.wavesEnabled &&
@@ -96,9 +99,9 @@ TEST(ConfigLoader, TheMonitorsSectionIsCheckedAndTaken) {
   EXPECT_EQ(d.monitors.stage.noiseSpectra.nfftHbr, d.output.spectraNfftHbr);
   EXPECT_TRUE(d.monitors.sensitivityFile.empty());
   const std::string text = effectiveConfigText(d);
-  for (const char* s : {"windows_s: 3600", "windows_s: 86400", "min_b_perp_nt: 5", "nfft: 256",
-                        "averages: 8", "min_psd_nt2_per_hz: 1e-06", "interval_s: 60",
-                        "line_threshold: 10"})
+  for (const char* s :
+       {"windows_s: 3600", "windows_s: 86400", "min_b_perp_nt: 5", "nfft: 256", "averages: 8",
+        "min_psd_nt2_per_hz: 1e-06", "interval_s: 60", "line_threshold: 10"})
     EXPECT_NE(text.find(s), std::string::npos) << s << "\n" << text;
 
   std::ofstream(path) << base << "monitors {\n  xcal { windows_s: 600 min_b_perp_nt: 8 }\n"
@@ -117,13 +120,13 @@ TEST(ConfigLoader, TheMonitorsSectionIsCheckedAndTaken) {
     const char* section;
     const char* field;
   };
-  for (const Bad& b : {Bad{"xcal { min_b_perp_nt: -1 }", "monitors.xcal.min_b_perp_nt"},
-                       Bad{"xcal { windows_s: 0 }", "monitors.xcal.windows_s"},
-                       Bad{"waves { nfft: 7 }", "monitors.waves.nfft"},
-                       Bad{"waves { min_psd_nt2_per_hz: -1 }", "monitors.waves.min_psd_nt2_per_hz"},
-                       Bad{"noise { interval_s: 1 }", "monitors.noise.interval_s"},
-                       Bad{"noise { sensitivity_file: \"missing.csv\" }",
-                           "monitors.noise.sensitivity_file"}}) {
+  for (const Bad& b :
+       {Bad{"xcal { min_b_perp_nt: -1 }", "monitors.xcal.min_b_perp_nt"},
+        Bad{"xcal { windows_s: 0 }", "monitors.xcal.windows_s"},
+        Bad{"waves { nfft: 7 }", "monitors.waves.nfft"},
+        Bad{"waves { min_psd_nt2_per_hz: -1 }", "monitors.waves.min_psd_nt2_per_hz"},
+        Bad{"noise { interval_s: 1 }", "monitors.noise.interval_s"},
+        Bad{"noise { sensitivity_file: \"missing.csv\" }", "monitors.noise.sensitivity_file"}}) {
     std::ofstream(path) << base << "monitors {\n  " << b.section << "\n}\n";
     try {
       (void)loadDaemonConfig(path);

@@ -27,9 +27,10 @@ namespace staff::reliability {
 inline constexpr const char* kStaffd = STAFFD_BIN;
 
 struct SubscriberOptions {
-  int receiveHighWaterMark = 0;                 // ZMQ_RCVHWM; 0 = unlimited (lose nothing here)
-  std::chrono::milliseconds perMessageDelay{0};  // a slow reader: sleep this long after each message
-  std::string prefix;                           // subscription prefix ("" = every topic)
+  int receiveHighWaterMark = 0;  // ZMQ_RCVHWM; 0 = unlimited (lose nothing here)
+  std::chrono::milliseconds perMessageDelay{
+      0};              // a slow reader: sleep this long after each message
+  std::string prefix;  // subscription prefix ("" = every topic)
 };
 
 // A SUB socket collecting [topic][payload] messages in a thread until stopped. Stores the ZeroMQ
@@ -38,7 +39,8 @@ class Subscriber {
  public:
   Subscriber(const std::string& endpoint, SubscriberOptions options = {})
       : options_(std::move(options)), ctx_(zmq_ctx_new()), sock_(zmq_socket(ctx_, ZMQ_SUB)) {
-    zmq_setsockopt(sock_, ZMQ_RCVHWM, &options_.receiveHighWaterMark, sizeof options_.receiveHighWaterMark);
+    zmq_setsockopt(sock_, ZMQ_RCVHWM, &options_.receiveHighWaterMark,
+                   sizeof options_.receiveHighWaterMark);
     zmq_setsockopt(sock_, ZMQ_SUBSCRIBE, options_.prefix.data(), options_.prefix.size());
     zmq_connect(sock_, endpoint.c_str());
     thread_ = std::thread([this] { loop(); });
@@ -103,7 +105,8 @@ class Subscriber {
         byTopic_[t].push_back(std::move(b));
         ++total_;
       }
-      if (options_.perMessageDelay.count() > 0) std::this_thread::sleep_for(options_.perMessageDelay);
+      if (options_.perMessageDelay.count() > 0)
+        std::this_thread::sleep_for(options_.perMessageDelay);
     }
   }
   SubscriberOptions options_;
@@ -114,7 +117,7 @@ class Subscriber {
   std::atomic<bool> finalStatus_{false};
   std::mutex mu_;
   std::map<std::string, std::vector<std::string>> byTopic_;  // payloads in arrival order
-  std::size_t total_ = 0;                                     // messages received
+  std::size_t total_ = 0;                                    // messages received
 };
 
 using test::headerOf;
@@ -122,11 +125,12 @@ using test::parseAll;
 
 // A staffd configuration for spacecraft 1 with the shipped tables; `extraOutput` goes into the
 // output section (e.g. "send_high_water_mark: 0").
-inline std::string writeConfig(const transport::test::TempDir& dir, const std::string& input, const std::string& output,
-                               const std::string& extraOutput = "") {
+inline std::string writeConfig(const transport::test::TempDir& dir, const std::string& input,
+                               const std::string& output, const std::string& extraOutput = "") {
   std::ostringstream c;
   c << "inputs { endpoint: \"" << input << "\" kind: PULL }\n"
-    << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR << "/config/transfer-functions\" }\n"
+    << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR
+    << "/config/transfer-functions\" }\n"
     << "calibration { preset: \"caa\" }\n"
     << "spacecraft { id: 1 }\n"
     << "output { endpoint: \"" << output << "\" status_interval_s: 0.2 " << extraOutput << " }\n"
@@ -138,11 +142,14 @@ inline std::string writeConfig(const transport::test::TempDir& dir, const std::s
 
 // The sum of the samples of metric `name` in a Prometheus text exposition, over the series whose
 // line contains `labelFilter` (e.g. "reason=\"crc\"").
-inline double scrapeSum(const std::string& body, const std::string& name, const std::string& labelFilter = "") {
+inline double scrapeSum(const std::string& body, const std::string& name,
+                        const std::string& labelFilter = "") {
   double sum = 0.0;
   std::istringstream lines(body);
   for (std::string l; std::getline(lines, l);) {
-    if (l.rfind(name, 0) != 0 || (l.size() > name.size() && l[name.size()] != '{' && l[name.size()] != ' ')) continue;
+    if (l.rfind(name, 0) != 0 ||
+        (l.size() > name.size() && l[name.size()] != '{' && l[name.size()] != ' '))
+      continue;
     if (!labelFilter.empty() && l.find(labelFilter) == std::string::npos) continue;
     sum += std::stod(l.substr(l.rfind(' ') + 1));
   }

@@ -53,8 +53,8 @@ struct Expected {
   std::vector<std::uint64_t> segmentSamples;     // samples per segment
   std::vector<std::uint64_t> segmentFirst;       // first sample index per segment
   std::vector<core::BitRate> segmentRate;
-  std::vector<core::Tt2000Ns> segmentEndNs;      // time of each segment's last sample
-  std::vector<std::size_t> segmentOfSample;      // by sample index
+  std::vector<core::Tt2000Ns> segmentEndNs;  // time of each segment's last sample
+  std::vector<std::size_t> segmentOfSample;  // by sample index
   std::uint64_t missingSamples = 0;
   core::Tt2000Ns firstAttitudeNs = 0;
   core::Tt2000Ns lastPulseNs = 0;  // the last sun pulse that arrives intact
@@ -115,7 +115,8 @@ Expected expectedOutput(const FaultedStream& f, const StreamPlan& plan) {
     previous = sci;
     previousRate = p.rate;
   }
-  e.firstAttitudeNs = plan.t0 + static_cast<std::int64_t>(std::llround(plan.attitudes.front()[0] * 1e9));
+  e.firstAttitudeNs =
+      plan.t0 + static_cast<std::int64_t>(std::llround(plan.attitudes.front()[0] * 1e9));
   return e;
 }
 
@@ -125,25 +126,30 @@ struct RunResult {
   std::string metrics;  // live: /metrics once every message was counted
 };
 
-// staffd --replay FIFO --speed max: the subscriber sees the first status before any packet is written.
+// staffd --replay FIFO --speed max: the subscriber sees the first status before any packet is
+// written.
 RunResult runReplay(const FaultedStream& f) {
   TempDir dir;
   const std::string fifo = dir.file("in.fifo");
   EXPECT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   const std::string out = dir.ipc("out");
-  const std::string cfg = writeConfig(dir, dir.ipc("unused"), out, "send_high_water_mark: 0 linger_s: 30");
-  ChildProcess staffd({kStaffd, "--replay", fifo, "--speed", "max", "--config", cfg}, dir.file("staffd.out"),
-                      dir.file("staffd.err"));
+  const std::string cfg =
+      writeConfig(dir, dir.ipc("unused"), out, "send_high_water_mark: 0 linger_s: 30");
+  ChildProcess staffd({kStaffd, "--replay", fifo, "--speed", "max", "--config", cfg},
+                      dir.file("staffd.out"), dir.file("staffd.err"));
   Subscriber sub(out);
   RunResult r;
   int fd = -1;
   // The daemon opens the FIFO for reading in its constructor; until then O_NONBLOCK gives ENXIO.
-  transport::test::waitFor([&] {
-    fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
-    return fd >= 0 || !staffd.running();
-  }, 60s);
+  transport::test::waitFor(
+      [&] {
+        fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+        return fd >= 0 || !staffd.running();
+      },
+      60s);
   if (fd < 0) {
-    ADD_FAILURE() << "staffd did not open the replay FIFO\n" << transport::test::readFile(dir.file("staffd.err"));
+    ADD_FAILURE() << "staffd did not open the replay FIFO\n"
+                  << transport::test::readFile(dir.file("staffd.err"));
     return r;
   }
   ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
@@ -170,7 +176,8 @@ RunResult runReplay(const FaultedStream& f) {
 RunResult runLive(const FaultedStream& f) {
   TempDir dir;
   const std::string in = dir.ipc("in"), out = dir.ipc("out");
-  const std::string cfg = writeConfig(dir, in, out, "send_high_water_mark: 0 queue_messages: 1000000 linger_s: 30");
+  const std::string cfg =
+      writeConfig(dir, in, out, "send_high_water_mark: 0 queue_messages: 1000000 linger_s: 30");
   ChildProcess staffd({kStaffd, "--config", cfg}, dir.file("staffd.out"), dir.file("staffd.err"));
   Subscriber sub(out);
   RunResult r;
@@ -184,12 +191,22 @@ RunResult runLive(const FaultedStream& f) {
   void* ctx = zmq_ctx_new();
   void* push = zmq_socket(ctx, ZMQ_PUSH);
   zmq_connect(push, in.c_str());
-  for (const auto& m : f.messages) EXPECT_EQ(zmq_send(push, m.data(), m.size(), 0), static_cast<int>(m.size()));
+  for (const auto& m : f.messages)
+    EXPECT_EQ(zmq_send(push, m.data(), m.size(), 0), static_cast<int>(m.size()));
   const std::uint64_t sent = f.messages.size();
-  EXPECT_TRUE(transport::test::waitFor([&] {
-    v1::Status s;
-    return s.ParseFromString(sub.last("staff.status")) && s.messages_offered() >= sent;
-  }, 300s)) << "the daemon did not count every message sent: " << [&] { v1::Status s; s.ParseFromString(sub.last("staff.status")); return s.DebugString(); }() << transport::test::readFile(dir.file("staffd.err"));
+  EXPECT_TRUE(transport::test::waitFor(
+      [&] {
+        v1::Status s;
+        return s.ParseFromString(sub.last("staff.status")) && s.messages_offered() >= sent;
+      },
+      300s))
+      << "the daemon did not count every message sent: " <<
+      [&] {
+        v1::Status s;
+        s.ParseFromString(sub.last("staff.status"));
+        return s.DebugString();
+      }()
+      << transport::test::readFile(dir.file("staffd.err"));
   const int linger = 0;
   zmq_setsockopt(push, ZMQ_LINGER, &linger, sizeof linger);
   zmq_close(push);
@@ -210,7 +227,8 @@ void expectContiguousSequences(const std::map<std::string, std::vector<std::stri
     std::uint64_t expected = 0;
     for (const auto& p : payloads) {
       const v1::Header h = headerOf(topic, p);
-      if (topic == "staff.status" && h.sequence() + 1 == expected) continue;  // a late-joiner re-send
+      if (topic == "staff.status" && h.sequence() + 1 == expected)
+        continue;  // a late-joiner re-send
       EXPECT_EQ(h.sequence(), expected) << topic << ": a message is missing or repeated";
       expected = h.sequence() + 1;
     }
@@ -220,8 +238,9 @@ void expectContiguousSequences(const std::map<std::string, std::vector<std::stri
 // Every assertion on one run's output; `rejected` holds the expected rejections by reason.
 // `rejected`: the rejections expected, by reason; `unattributed`: reasons whose packets carry no
 // readable APID, so that no spacecraft's event topic can report them (the counters still do).
-void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, const std::map<std::string, std::uint64_t>& rejected,
-              std::uint64_t expectedOffered, const std::set<std::string>& unattributed = {}) {
+void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e,
+              const std::map<std::string, std::uint64_t>& rejected, std::uint64_t expectedOffered,
+              const std::set<std::string>& unattributed = {}) {
   ASSERT_TRUE(r.byTopic.count("staff.sc1.wf.sr2")) << r.log;
   expectContiguousSequences(r.byTopic);
 
@@ -236,15 +255,20 @@ void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, con
     EXPECT_EQ(n, it == rejected.end() ? 0u : it->second) << "rejected_by_reason[" << reason << "]";
     rejectedTotal += n;
   }
-  for (const auto& [reason, n] : rejected) EXPECT_TRUE(last.rejected_by_reason().count(reason)) << reason;
+  for (const auto& [reason, n] : rejected)
+    EXPECT_TRUE(last.rejected_by_reason().count(reason)) << reason;
   if (!r.metrics.empty()) {  // the Prometheus counters say the same
     for (const auto& [reason, n] : last.rejected_by_reason()) {
-      EXPECT_EQ(scrapeSum(r.metrics, "staff_packets_rejected_total", "reason=\"" + reason + "\""), static_cast<double>(n))
+      EXPECT_EQ(scrapeSum(r.metrics, "staff_packets_rejected_total", "reason=\"" + reason + "\""),
+                static_cast<double>(n))
           << "staff_packets_rejected_total{reason=\"" << reason << "\"}";
     }
-    EXPECT_EQ(scrapeSum(r.metrics, "staff_samples_decoded_total"), static_cast<double>(e.samples.size()));
-    EXPECT_EQ(scrapeSum(r.metrics, "staff_missing_samples_total"), static_cast<double>(e.missingSamples));
-    EXPECT_EQ(scrapeSum(r.metrics, "staff_segments_total"), static_cast<double>(e.segmentSamples.size()));
+    EXPECT_EQ(scrapeSum(r.metrics, "staff_samples_decoded_total"),
+              static_cast<double>(e.samples.size()));
+    EXPECT_EQ(scrapeSum(r.metrics, "staff_missing_samples_total"),
+              static_cast<double>(e.missingSamples));
+    EXPECT_EQ(scrapeSum(r.metrics, "staff_segments_total"),
+              static_cast<double>(e.segmentSamples.size()));
   }
   EXPECT_EQ(last.packets_rejected(), rejectedTotal);
   ASSERT_EQ(last.spacecraft_size(), 1);
@@ -259,13 +283,14 @@ void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, con
   const auto sr2 = parseAll<v1::WaveformBlock>(r.byTopic.at("staff.sc1.wf.sr2"));
   std::vector<core::QualityFlags> quality;
   std::vector<std::uint32_t> segmentOf;
-  constexpr core::QualityFlags kInputBits = core::kSlewLimited | core::kAdcSaturated | core::kSlewLimitedX |
-                                            core::kSlewLimitedY | core::kSlewLimitedZ | core::kAdcSaturatedX |
-                                            core::kAdcSaturatedY | core::kAdcSaturatedZ;
+  constexpr core::QualityFlags kInputBits =
+      core::kSlewLimited | core::kAdcSaturated | core::kSlewLimitedX | core::kSlewLimitedY |
+      core::kSlewLimitedZ | core::kAdcSaturatedX | core::kAdcSaturatedY | core::kAdcSaturatedZ;
   std::uint64_t timeMismatches = 0, flagMismatches = 0, extrapolatedBeforeLastPulse = 0;
   constexpr std::int64_t kExtrapolationAtEndNs = 4'300'000'000 + 1'000'000'000;
   for (const auto& b : sr2) {
-    ASSERT_EQ(b.header().first_sample_index(), quality.size()) << "SR2 sample indices must be contiguous";
+    ASSERT_EQ(b.header().first_sample_index(), quality.size())
+        << "SR2 sample indices must be contiguous";
     for (int i = 0; i < b.tt2000_ns_size(); ++i) {
       const std::size_t idx = quality.size();
       ASSERT_LT(idx, e.samples.size()) << "more samples published than were valid";
@@ -274,11 +299,12 @@ void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, con
       if (e.samples[idx].badInput) {
         EXPECT_TRUE(b.quality(i) & core::kFlaggedInWindow) << idx;
       }
-      EXPECT_EQ((b.quality(i) & core::kAttitudeMissing) != 0, b.tt2000_ns(i) < e.firstAttitudeNs) << idx;
+      EXPECT_EQ((b.quality(i) & core::kAttitudeMissing) != 0, b.tt2000_ns(i) < e.firstAttitudeNs)
+          << idx;
       EXPECT_FALSE(b.quality(i) & core::kSpinPhaseSuspect) << idx;
-      // Extrapolated: every sample after the last pulse (and before the first); between them, only samples output before the
-      // next pulse had arrived, which happens at a segment's end (the flush is immediate, a pulse
-      // comes up to one spin plus one packet later).
+      // Extrapolated: every sample after the last pulse (and before the first); between them, only
+      // samples output before the next pulse had arrived, which happens at a segment's end (the
+      // flush is immediate, a pulse comes up to one spin plus one packet later).
       if (b.tt2000_ns(i) > e.lastPulseNs || b.tt2000_ns(i) < e.firstPulseNs) {
         EXPECT_TRUE(b.quality(i) & core::kSpinPhaseExtrapolated) << idx;
       } else if (b.quality(i) & core::kSpinPhaseExtrapolated) {
@@ -287,9 +313,11 @@ void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, con
         const core::Tt2000Ns t = b.tt2000_ns(i);
         const auto next = std::upper_bound(e.pulsesNs.begin(), e.pulsesNs.end(), t);
         const bool nearEnd = e.segmentEndNs[e.segmentOfSample[idx]] - t <= kExtrapolationAtEndNs;
-        const std::int64_t delayNs = b.header().rate() == v1::NBR ? 1024 / 2 * 40'000'000LL : 4096 / 2 * 2'222'222LL;
-        EXPECT_TRUE(nearEnd || *next - t > delayNs) << idx << ": extrapolated although the next pulse came "
-                                                    << static_cast<double>(*next - t) * 1e-9 << " s later";
+        const std::int64_t delayNs =
+            b.header().rate() == v1::NBR ? 1024 / 2 * 40'000'000LL : 4096 / 2 * 2'222'222LL;
+        EXPECT_TRUE(nearEnd || *next - t > delayNs)
+            << idx << ": extrapolated although the next pulse came "
+            << static_cast<double>(*next - t) * 1e-9 << " s later";
         ++extrapolatedBeforeLastPulse;
       }
       quality.push_back(b.quality(i));
@@ -305,19 +333,23 @@ void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, con
   for (const auto& s : e.samples) badInputSamples += s.badInput != 0;
   EXPECT_GT(badInputSamples, 0u);  // the scenario has slew-limited and saturated samples
 
-  // Segments: first and last sample of each carry EDGE; samples a kernel length from both ends do not.
+  // Segments: first and last sample of each carry EDGE; samples a kernel length from both ends do
+  // not.
   for (std::size_t s = 0; s < e.segmentSamples.size() && quality.size() == e.samples.size(); ++s) {
     const std::uint64_t first = e.segmentFirst[s], len = e.segmentSamples[s];
     const std::uint64_t nkern = e.segmentRate[s] == core::BitRate::kNbr ? 1024 : 4096;
     EXPECT_TRUE(quality[first] & core::kEdge) << "segment " << s;
     EXPECT_TRUE(quality[first + len - 1] & core::kEdge) << "segment " << s;
-    for (std::uint64_t i = first + nkern; i + nkern < first + len; ++i) ASSERT_FALSE(quality[i] & core::kEdge) << i;
-    for (std::uint64_t i = first; i < first + len; ++i) ASSERT_EQ(segmentOf[i], segmentOf[first]) << i;
+    for (std::uint64_t i = first + nkern; i + nkern < first + len; ++i)
+      ASSERT_FALSE(quality[i] & core::kEdge) << i;
+    for (std::uint64_t i = first; i < first + len; ++i)
+      ASSERT_EQ(segmentOf[i], segmentOf[first]) << i;
   }
 
   // GSE: exactly the samples with an attitude and a spin model, each once.
   std::uint64_t expectedGse = 0;
-  for (const auto q : quality) expectedGse += (q & (core::kAttitudeMissing | core::kNoSpinModel)) ? 0 : 1;
+  for (const auto q : quality)
+    expectedGse += (q & (core::kAttitudeMissing | core::kNoSpinModel)) ? 0 : 1;
   std::uint64_t gse = 0, nextGse = 0;
   for (const auto& b : parseAll<v1::WaveformBlock>(r.byTopic.at("staff.sc1.wf.gse"))) {
     EXPECT_GE(b.header().first_sample_index(), nextGse);
@@ -344,8 +376,11 @@ void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, con
     if (ev.kind() == v1::SEGMENT_START) starts.push_back(ev.reason());
     if (ev.kind() == v1::SEGMENT_END) ends.push_back(ev.samples());
     if (ev.kind() == v1::GAP) {
-      gaps.push_back({ev.reason(), ev.has_missing_samples() ? std::optional<std::int64_t>(ev.missing_samples()) : std::nullopt,
-                      ev.has_missing_packets() ? std::optional<int>(ev.missing_packets()) : std::nullopt});
+      gaps.push_back(
+          {ev.reason(),
+           ev.has_missing_samples() ? std::optional<std::int64_t>(ev.missing_samples())
+                                    : std::nullopt,
+           ev.has_missing_packets() ? std::optional<int>(ev.missing_packets()) : std::nullopt});
     }
     if (ev.kind() == v1::PACKET_REJECTED) rejectionCounts[ev.reason()].push_back(ev.count());
     if (ev.kind() == v1::ATTITUDE_UPDATE) attitudes.emplace_back(ev.ra_deg(), ev.dec_deg());
@@ -360,9 +395,11 @@ void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, con
   }
   EXPECT_EQ(kinds[v1::MODE_CHANGE], 2);
   EXPECT_EQ(kinds[v1::SPIN_MODEL_START], 1);
-  EXPECT_EQ(kinds[v1::SUN_PULSE_REJECTED], 0);  // the period change and missing pulses fit the model
+  EXPECT_EQ(kinds[v1::SUN_PULSE_REJECTED],
+            0);  // the period change and missing pulses fit the model
   EXPECT_EQ(attitudes, (std::vector<std::pair<double, double>>{{270.0, 66.0}, {268.0, 64.0}}));
-  // Rejection events are coalesced (at most one a second per reason); each carries the running count.
+  // Rejection events are coalesced (at most one a second per reason); each carries the running
+  // count.
   for (const auto& [reason, n] : rejected) {
     if (n == 0 || unattributed.count(reason)) continue;
     ASSERT_TRUE(rejectionCounts.count(reason)) << "no PACKET_REJECTED event for " << reason;
@@ -371,7 +408,8 @@ void checkRun(const RunResult& r, const FaultedStream& f, const Expected& e, con
     EXPECT_TRUE(std::is_sorted(c.begin(), c.end())) << reason;
     EXPECT_LE(c.back(), n) << reason;
   }
-  for (const auto& [reason, c] : rejectionCounts) EXPECT_TRUE(rejected.count(reason)) << "unexpected rejection " << reason;
+  for (const auto& [reason, c] : rejectionCounts)
+    EXPECT_TRUE(rejected.count(reason)) << "unexpected rejection " << reason;
 
   // Spin period: the DC field reports the old period first and the new one last.
   const auto dc = parseAll<v1::DcField>(r.byTopic.at("staff.sc1.dc.sr2"));
@@ -417,27 +455,32 @@ TEST_F(FaultInjection, TheInjectorDidWhatTheRatesSay) {
   std::span<const std::uint8_t> p;
   std::uint64_t offset = 0, candidates = 0;
   while (reader.next(p, offset)) ++candidates;
-  const std::uint64_t offered = f.clean.size() - f.injected.at(Fault::kLost) - f.injected.at(Fault::kTruncated) +
-                                f.injected.at(Fault::kDuplicate);
+  const std::uint64_t offered = f.clean.size() - f.injected.at(Fault::kLost) -
+                                f.injected.at(Fault::kTruncated) + f.injected.at(Fault::kDuplicate);
   EXPECT_EQ(candidates, offered);
   EXPECT_EQ(reader.stats().skippedBytes, f.garbageOctets + f.truncatedOctets);
   EXPECT_EQ(reader.stats().truncatedTailBytes, 0u);
-  std::printf("stream: %zu packets (%zu samples valid), injected: %d crc, %d lost, %d duplicated, %d re-ordered pairs, "
-              "%d cut (%llu octets), %d garbage runs (%llu octets); expected %zu gaps, %llu missing samples\n",
-              f.clean.size(), expected_->samples.size(), f.injected.at(Fault::kCrc), f.injected.at(Fault::kLost),
-              f.injected.at(Fault::kDuplicate), f.injected.at(Fault::kReorderFirst), f.injected.at(Fault::kTruncated),
-              static_cast<unsigned long long>(f.truncatedOctets), FaultRates{}.garbageRuns,
-              static_cast<unsigned long long>(f.garbageOctets), expected_->gaps.size(),
-              static_cast<unsigned long long>(expected_->missingSamples));
+  std::printf(
+      "stream: %zu packets (%zu samples valid), injected: %d crc, %d lost, %d duplicated, %d "
+      "re-ordered pairs, "
+      "%d cut (%llu octets), %d garbage runs (%llu octets); expected %zu gaps, %llu missing "
+      "samples\n",
+      f.clean.size(), expected_->samples.size(), f.injected.at(Fault::kCrc),
+      f.injected.at(Fault::kLost), f.injected.at(Fault::kDuplicate),
+      f.injected.at(Fault::kReorderFirst), f.injected.at(Fault::kTruncated),
+      static_cast<unsigned long long>(f.truncatedOctets), FaultRates{}.garbageRuns,
+      static_cast<unsigned long long>(f.garbageOctets), expected_->gaps.size(),
+      static_cast<unsigned long long>(expected_->missingSamples));
 }
 
 TEST_F(FaultInjection, ReplayOfAFaultedFileReportsExactlyWhatWasInjected) {
   const FaultedStream& f = *stream_;
   const RunResult r = runReplay(f);
-  const std::uint64_t offered = f.clean.size() - f.injected.at(Fault::kLost) - f.injected.at(Fault::kTruncated) +
-                                f.injected.at(Fault::kDuplicate);
+  const std::uint64_t offered = f.clean.size() - f.injected.at(Fault::kLost) -
+                                f.injected.at(Fault::kTruncated) + f.injected.at(Fault::kDuplicate);
   checkRun(r, f, *expected_,
-           {{"crc", f.injected.at(Fault::kCrc)}, {"duplicate", f.injected.at(Fault::kDuplicate)}}, offered);
+           {{"crc", f.injected.at(Fault::kCrc)}, {"duplicate", f.injected.at(Fault::kDuplicate)}},
+           offered);
   EXPECT_NE(r.log.find("stopped cleanly"), std::string::npos) << r.log;
 }
 

@@ -3,9 +3,9 @@
 // from that, per ICD 1 and 8 and the documented reader/tracker rules, what staffd must report.
 //
 // Stream: NBR, then HBR, then NBR again (two mode switches), one science packet per second, sun
-// pulses at a 4.0 s spin that changes to 4.3 s, runs of missing sun pulses, no attitude for the first
-// seconds and then two attitude packets (an attitude change), a few slew-limited and ADC-saturated
-// samples. All timing comes from the packets; nothing depends on wall-clock time.
+// pulses at a 4.0 s spin that changes to 4.3 s, runs of missing sun pulses, no attitude for the
+// first seconds and then two attitude packets (an attitude change), a few slew-limited and
+// ADC-saturated samples. All timing comes from the packets; nothing depends on wall-clock time.
 #pragma once
 
 #include <algorithm>
@@ -32,11 +32,12 @@ enum class PacketType { kScience, kSunPulse, kAttitude };
 struct StreamPacket {
   PacketType type = PacketType::kScience;
   std::vector<std::uint8_t> bytes;
-  double emitS = 0.0;           // emission order key (seconds from the stream start)
-  int science = -1;             // science packets: index in the science stream (= sequence count)
-  int n = 0;                    // science: samples
+  double emitS = 0.0;  // emission order key (seconds from the stream start)
+  int science = -1;    // science packets: index in the science stream (= sequence count)
+  int n = 0;           // science: samples
   core::BitRate rate = core::BitRate::kNbr;
-  std::vector<core::QualityFlags> badInput;  // science: slew/saturation flags the ICD implies, per sample
+  std::vector<core::QualityFlags>
+      badInput;  // science: slew/saturation flags the ICD implies, per sample
 };
 
 struct StreamPlan {
@@ -45,15 +46,18 @@ struct StreamPlan {
     core::BitRate rate;
     int packets;  // one per second
   };
-  std::vector<Segment> segments{{core::BitRate::kNbr, 900}, {core::BitRate::kHbr, 100}, {core::BitRate::kNbr, 700}};
+  std::vector<Segment> segments{
+      {core::BitRate::kNbr, 900}, {core::BitRate::kHbr, 100}, {core::BitRate::kNbr, 700}};
   double firstPulseS = 0.37;
   double spinPeriodS = 4.0;
-  double spinPeriodChangeAtS = 800.0;   // pulses from here on come every newSpinPeriodS
+  double spinPeriodChangeAtS = 800.0;  // pulses from here on come every newSpinPeriodS
   double newSpinPeriodS = 4.3;
   std::vector<std::pair<double, int>> missingPulses{{400.0, 3}, {1200.0, 2}};  // (from, how many)
-  std::vector<std::array<double, 3>> attitudes{{50.0, 270.0, 66.0}, {1300.0, 268.0, 64.0}};  // (valid from, RA, Dec)
-  std::set<int> slewPackets{100, 950, 1500};   // science packets with a step the encoder cannot follow
-  std::set<int> saturatedPackets{300};         // science packets driven into the ADC rail
+  std::vector<std::array<double, 3>> attitudes{{50.0, 270.0, 66.0},
+                                               {1300.0, 268.0, 64.0}};  // (valid from, RA, Dec)
+  std::set<int> slewPackets{100, 950,
+                            1500};      // science packets with a step the encoder cannot follow
+  std::set<int> saturatedPackets{300};  // science packets driven into the ADC rail
 };
 
 inline std::vector<StreamPacket> makeCleanStream(const StreamPlan& plan) {
@@ -82,7 +86,8 @@ inline std::vector<StreamPacket> makeCleanStream(const StreamPlan& plan) {
       h.t0 = pt0;
       h.spacecraft = 1;
       h.rate = seg.rate;
-      h.compression = sci % 7 == 3 ? telemetry::Compression::kRaw16 : telemetry::Compression::kDelta12;
+      h.compression =
+          sci % 7 == 3 ? telemetry::Compression::kRaw16 : telemetry::Compression::kDelta12;
       std::array<telemetry::ComponentReconstruction, 3> rec;
       StreamPacket sp;
       sp.bytes = telemetry::encodeSciencePacket(h, {counts[0], counts[1], counts[2]}, &rec);
@@ -92,13 +97,16 @@ inline std::vector<StreamPacket> makeCleanStream(const StreamPlan& plan) {
       sp.n = fs;
       sp.rate = seg.rate;
       // ICD 4: a delta at a limit is slew-limited; count 0 or 65535 is ADC saturation.
-      static constexpr core::QualityFlags kSlew[3] = {core::kSlewLimitedX, core::kSlewLimitedY, core::kSlewLimitedZ};
-      static constexpr core::QualityFlags kSat[3] = {core::kAdcSaturatedX, core::kAdcSaturatedY, core::kAdcSaturatedZ};
+      static constexpr core::QualityFlags kSlew[3] = {core::kSlewLimitedX, core::kSlewLimitedY,
+                                                      core::kSlewLimitedZ};
+      static constexpr core::QualityFlags kSat[3] = {core::kAdcSaturatedX, core::kAdcSaturatedY,
+                                                     core::kAdcSaturatedZ};
       sp.badInput.assign(static_cast<std::size_t>(fs), 0);
       for (int j = 0; j < fs; ++j) {
         for (int c = 0; c < 3; ++c) {
           const bool uncompressed = h.compression == telemetry::Compression::kRaw16;
-          if (!uncompressed && rec[c].slewLimited[j]) sp.badInput[j] |= core::kSlewLimited | kSlew[c];
+          if (!uncompressed && rec[c].slewLimited[j])
+            sp.badInput[j] |= core::kSlewLimited | kSlew[c];
           const std::uint16_t r = uncompressed ? counts[c][j] : rec[c].counts[j];
           if (r == 0 || r == 65535) sp.badInput[j] |= core::kAdcSaturated | kSat[c];
         }
@@ -121,7 +129,8 @@ inline std::vector<StreamPacket> makeCleanStream(const StreamPlan& plan) {
       StreamPacket sp;
       sp.type = PacketType::kSunPulse;
       const core::Tt2000Ns t = plan.t0 + static_cast<std::int64_t>(std::llround(tp * 1e9));
-      sp.bytes = telemetry::encodeSunPulsePacket(0x102, sunSeq, t, 1, static_cast<std::uint32_t>(std::llround(period * 1e6)));
+      sp.bytes = telemetry::encodeSunPulsePacket(
+          0x102, sunSeq, t, 1, static_cast<std::uint32_t>(std::llround(period * 1e6)));
       sp.emitS = tp;
       out.push_back(std::move(sp));
     }
@@ -137,7 +146,8 @@ inline std::vector<StreamPacket> makeCleanStream(const StreamPlan& plan) {
     sp.emitS = from - 1e-6;
     out.push_back(std::move(sp));
   }
-  std::stable_sort(out.begin(), out.end(), [](const StreamPacket& a, const StreamPacket& b) { return a.emitS < b.emitS; });
+  std::stable_sort(out.begin(), out.end(),
+                   [](const StreamPacket& a, const StreamPacket& b) { return a.emitS < b.emitS; });
   return out;
 }
 
@@ -145,15 +155,15 @@ enum class Fault { kNone, kCrc, kLost, kDuplicate, kReorderFirst, kReorderSecond
 
 struct FaultRates {
   double crc = 0.01, lost = 0.005, duplicate = 0.005, reorder = 0.002;  // of all packets
-  int truncated = 6;      // packets cut short (followed by the next packet)
-  int garbageRuns = 20;   // runs of 1..40 garbage octets between packets
+  int truncated = 6;     // packets cut short (followed by the next packet)
+  int garbageRuns = 20;  // runs of 1..40 garbage octets between packets
 };
 
 // What was done to the clean stream, packet by packet, and the wire images of it.
 struct FaultedStream {
-  std::vector<StreamPacket> clean;     // emission order
-  std::vector<Fault> fault;            // per clean packet
-  std::vector<int> truncatedTo;        // per clean packet: octets kept when kTruncated
+  std::vector<StreamPacket> clean;  // emission order
+  std::vector<Fault> fault;         // per clean packet
+  std::vector<int> truncatedTo;     // per clean packet: octets kept when kTruncated
   std::vector<std::vector<std::uint8_t>> garbageAfter;  // per clean packet: octets written after it
   std::vector<std::vector<std::uint8_t>> messages;      // live: one ZeroMQ message per element
   std::vector<std::uint8_t> file;                       // replay: the raw packet file
@@ -162,7 +172,8 @@ struct FaultedStream {
   int garbageMessagesShort = 0;  // live: garbage messages shorter than a primary header
 };
 
-inline FaultedStream injectFaults(std::vector<StreamPacket> clean, const FaultRates& rates, std::uint64_t seed) {
+inline FaultedStream injectFaults(std::vector<StreamPacket> clean, const FaultRates& rates,
+                                  std::uint64_t seed) {
   FaultedStream f;
   const std::size_t m = clean.size();
   f.fault.assign(m, Fault::kNone);
@@ -181,10 +192,13 @@ inline FaultedStream injectFaults(std::vector<StreamPacket> clean, const FaultRa
     if (p.type == PacketType::kAttitude || i < 6 || i + 12 >= m) protect(i);
     if (p.type == PacketType::kScience) {
       const int s = p.science;
-      const auto rateAt = [&](int k) { return clean[static_cast<std::size_t>(sciencePos[static_cast<std::size_t>(k)])].rate; };
+      const auto rateAt = [&](int k) {
+        return clean[static_cast<std::size_t>(sciencePos[static_cast<std::size_t>(k)])].rate;
+      };
       for (int d = -3; d <= 3; ++d) {
         const int k = s + d;
-        if (k > 0 && k < static_cast<int>(sciencePos.size()) && rateAt(k) != rateAt(k - 1)) protect(i);
+        if (k > 0 && k < static_cast<int>(sciencePos.size()) && rateAt(k) != rateAt(k - 1))
+          protect(i);
       }
       for (const auto& b : p.badInput)
         if (b) protect(i);
@@ -209,8 +223,11 @@ inline FaultedStream injectFaults(std::vector<StreamPacket> clean, const FaultRa
     ADD_FAILURE() << "no place left for a fault";
     return m;
   };
-  const auto count = [&](double rate) { return static_cast<int>(std::lround(rate * static_cast<double>(m))); };
-  for (int k = 0; k < count(rates.reorder); ++k) {  // swap a science packet with the next science packet
+  const auto count = [&](double rate) {
+    return static_cast<int>(std::lround(rate * static_cast<double>(m)));
+  };
+  for (int k = 0; k < count(rates.reorder);
+       ++k) {  // swap a science packet with the next science packet
     const std::size_t i = pick([&](std::size_t c) {
       if (clean[c].type != PacketType::kScience) return false;
       std::size_t d = c + 1;
@@ -235,10 +252,12 @@ inline FaultedStream injectFaults(std::vector<StreamPacket> clean, const FaultRa
     if (i == m) break;
     take(i, i);
     f.fault[i] = Fault::kTruncated;
-    f.truncatedTo[i] = std::uniform_int_distribution<int>(7, static_cast<int>(clean[i].bytes.size()) - 1)(rng);
+    f.truncatedTo[i] =
+        std::uniform_int_distribution<int>(7, static_cast<int>(clean[i].bytes.size()) - 1)(rng);
     ++f.injected[Fault::kTruncated];
   }
-  const std::pair<Fault, double> simple[] = {{Fault::kCrc, rates.crc}, {Fault::kLost, rates.lost}, {Fault::kDuplicate, rates.duplicate}};
+  const std::pair<Fault, double> simple[] = {
+      {Fault::kCrc, rates.crc}, {Fault::kLost, rates.lost}, {Fault::kDuplicate, rates.duplicate}};
   for (const auto& [kind, rate] : simple) {
     for (int k = 0; k < count(rate); ++k) {
       const std::size_t i = pick([&](std::size_t c) { return freeAround(c, c); });
@@ -255,7 +274,8 @@ inline FaultedStream injectFaults(std::vector<StreamPacket> clean, const FaultRa
     take(i, i);
     const int len = std::uniform_int_distribution<int>(1, 40)(rng);
     for (int b = 0; b < len; ++b)
-      f.garbageAfter[i].push_back(static_cast<std::uint8_t>(0x80 | std::uniform_int_distribution<int>(0, 127)(rng)));
+      f.garbageAfter[i].push_back(
+          static_cast<std::uint8_t>(0x80 | std::uniform_int_distribution<int>(0, 127)(rng)));
     f.garbageOctets += static_cast<std::uint64_t>(len);
     if (len < static_cast<int>(telemetry::kPrimaryHeaderSize)) ++f.garbageMessagesShort;
   }
@@ -263,10 +283,12 @@ inline FaultedStream injectFaults(std::vector<StreamPacket> clean, const FaultRa
   for (std::size_t i = 0; i < m; ++i) {
     std::vector<std::uint8_t> bytes = clean[i].bytes;
     switch (f.fault[i]) {
-      case Fault::kLost: continue;
+      case Fault::kLost:
+        continue;
       case Fault::kCrc: {
         // One flipped bit after the primary header (which frames the stream): the CRC fails.
-        const std::size_t at = std::uniform_int_distribution<std::size_t>(telemetry::kPrimaryHeaderSize, bytes.size() - 1)(rng);
+        const std::size_t at = std::uniform_int_distribution<std::size_t>(
+            telemetry::kPrimaryHeaderSize, bytes.size() - 1)(rng);
         bytes[at] ^= static_cast<std::uint8_t>(1u << std::uniform_int_distribution<int>(0, 7)(rng));
         break;
       }
@@ -286,7 +308,8 @@ inline FaultedStream injectFaults(std::vector<StreamPacket> clean, const FaultRa
         bytes = clean[j].bytes;  // ... and the earlier one after it
         break;
       }
-      default: break;
+      default:
+        break;
     }
     f.messages.push_back(bytes);
     if (f.fault[i] == Fault::kDuplicate) f.messages.push_back(bytes);

@@ -32,7 +32,8 @@ TEST(SlowSubscriber, NeverStallsIngestOrAFastSubscriberAndItsLossesAreCounted) {
   const std::string in = dir.ipc("in"), out = dir.ipc("out");
   // A per-subscriber queue of 500 messages: the slow subscriber fills it; the fast one, which reads
   // as fast as it can, never comes near it (the input is paced, so the output has no bursts).
-  const std::string cfg = writeConfig(dir, in, out, "send_high_water_mark: 500 queue_messages: 100000 linger_s: 5");
+  const std::string cfg =
+      writeConfig(dir, in, out, "send_high_water_mark: 500 queue_messages: 100000 linger_s: 5");
   ChildProcess staffd({kStaffd, "--config", cfg}, dir.file("staffd.out"), dir.file("staffd.err"));
   Subscriber fast(out);
   ASSERT_TRUE(transport::test::waitFor([&] { return fast.count("staff.status") > 0; }, 60s))
@@ -41,7 +42,8 @@ TEST(SlowSubscriber, NeverStallsIngestOrAFastSubscriberAndItsLossesAreCounted) {
   slowOptions.receiveHighWaterMark = 1;
   slowOptions.perMessageDelay = 1000ms;
   Subscriber slow(out, slowOptions);
-  ASSERT_TRUE(transport::test::waitFor([&] { return slow.total() > 0; }, 60s));  // connected, subscribed
+  ASSERT_TRUE(
+      transport::test::waitFor([&] { return slow.total() > 0; }, 60s));  // connected, subscribed
   const auto metricsPort = loggedMetricsPort(transport::test::readFile(dir.file("staffd.err")));
   ASSERT_NE(metricsPort, 0) << transport::test::readFile(dir.file("staffd.err"));
 
@@ -61,11 +63,14 @@ TEST(SlowSubscriber, NeverStallsIngestOrAFastSubscriberAndItsLossesAreCounted) {
   // Ingest keeps going while the slow subscriber sits on its full queue: the daemon counts every
   // packet, and the fast subscriber gets every sample decoded so far.
   const std::uint64_t sent = stream.size();
-  ASSERT_TRUE(transport::test::waitFor([&] {
-    v1::Status s;
-    return s.ParseFromString(fast.last("staff.status")) && s.messages_offered() == sent &&
-           s.spacecraft_size() == 1 && s.spacecraft(0).samples_published() + 4096 >= samples;
-  }, 300s)) << "ingest stalled";
+  ASSERT_TRUE(transport::test::waitFor(
+      [&] {
+        v1::Status s;
+        return s.ParseFromString(fast.last("staff.status")) && s.messages_offered() == sent &&
+               s.spacecraft_size() == 1 && s.spacecraft(0).samples_published() + 4096 >= samples;
+      },
+      300s))
+      << "ingest stalled";
   const std::size_t slowDuringRun = slow.total();
   const auto metrics = transport::test::httpGet(metricsPort, "/metrics");
   ASSERT_EQ(metrics.status, 200);
@@ -124,10 +129,12 @@ TEST(SlowSubscriber, NeverStallsIngestOrAFastSubscriberAndItsLossesAreCounted) {
   // Each counted drop is a message some subscriber missed; the fast one missed none, so the count
   // is at most what the slow one missed: a lower bound, as docs/topics.md says.
   EXPECT_LE(statusDropped, slowMissed);
-  std::printf("slow subscriber: received %zu messages (%zu while ingest ran), fast one %zu; slow missed %llu "
-              "messages; staff_publish_dropped_total %.0f during the run, %llu at the end\n",
-              slowTotal, slowDuringRun, fastTotal, static_cast<unsigned long long>(slowMissed), droppedMetric,
-              static_cast<unsigned long long>(statusDropped));
+  std::printf(
+      "slow subscriber: received %zu messages (%zu while ingest ran), fast one %zu; slow missed "
+      "%llu "
+      "messages; staff_publish_dropped_total %.0f during the run, %llu at the end\n",
+      slowTotal, slowDuringRun, fastTotal, static_cast<unsigned long long>(slowMissed),
+      droppedMetric, static_cast<unsigned long long>(statusDropped));
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 // Soak: a sustained max-speed replay through the real staffd (`--replay FIFO --speed max`), fed for
-// STAFF_SOAK_SECONDS (default 90) of wall time with a stream that keeps going (the same packets with
-// ever later times and sequence counts), a subscriber on every topic. VmRSS is sampled from /proc:
-// after the warm-up (queues full, plans made) it must stay flat. Under AddressSanitizer
+// STAFF_SOAK_SECONDS (default 90) of wall time with a stream that keeps going (the same packets
+// with ever later times and sequence counts), a subscriber on every topic. VmRSS is sampled from
+// /proc: after the warm-up (queues full, plans made) it must stay flat. Under AddressSanitizer
 // (deploy/dev.sh stage_asan) the same run ends with LeakSanitizer's exit check: a leak fails it.
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -37,7 +37,8 @@ void shift(std::vector<std::uint8_t>& p, std::int64_t dtNs, int dseq) {
   p[2] = static_cast<std::uint8_t>((w & 0xC000) >> 8 | seq >> 8);
   p[3] = static_cast<std::uint8_t>(seq);
   // CUC: coarse seconds + 2^-16 fine; the shifts used here are whole seconds.
-  std::uint32_t coarse = static_cast<std::uint32_t>(p[6]) << 24 | static_cast<std::uint32_t>(p[7]) << 16 |
+  std::uint32_t coarse = static_cast<std::uint32_t>(p[6]) << 24 |
+                         static_cast<std::uint32_t>(p[7]) << 16 |
                          static_cast<std::uint32_t>(p[8]) << 8 | p[9];
   coarse += static_cast<std::uint32_t>(dtNs / 1'000'000'000);
   for (int i = 0; i < 4; ++i) p[6 + i] = static_cast<std::uint8_t>(coarse >> (24 - 8 * i));
@@ -51,7 +52,8 @@ TEST(Soak, SustainedMaxSpeedReplayKeepsRssFlat) {
   const char* env = std::getenv("STAFF_SOAK_SECONDS");
   const double seconds = env ? std::atof(env) : 90.0;
   ASSERT_GT(seconds, 0.0);
-  // One lap: 200 s NBR, 40 s HBR (both calibrations, mode switches every lap), sun pulses every 4 s.
+  // One lap: 200 s NBR, 40 s HBR (both calibrations, mode switches every lap), sun pulses every 4
+  // s.
   StreamPlan plan;
   plan.segments = {{core::BitRate::kNbr, 200}, {core::BitRate::kHbr, 40}};
   plan.attitudes = {{0.0, 270.0, 66.0}};
@@ -69,20 +71,26 @@ TEST(Soak, SustainedMaxSpeedReplayKeepsRssFlat) {
   const std::string fifo = dir.file("in.fifo");
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   const std::string out = dir.ipc("out");
-  const std::string cfg = writeConfig(dir, dir.ipc("unused"), out, "send_high_water_mark: 0 linger_s: 30");
-  ChildProcess staffd({kStaffd, "--replay", fifo, "--speed", "max", "--config", cfg}, dir.file("staffd.out"),
-                      dir.file("staffd.err"));
-  Subscriber sub(out, SubscriberOptions{0, 0ms, "staff.status"});  // status only: the test's memory stays small
+  const std::string cfg =
+      writeConfig(dir, dir.ipc("unused"), out, "send_high_water_mark: 0 linger_s: 30");
+  ChildProcess staffd({kStaffd, "--replay", fifo, "--speed", "max", "--config", cfg},
+                      dir.file("staffd.out"), dir.file("staffd.err"));
+  Subscriber sub(out, SubscriberOptions{
+                          0, 0ms, "staff.status"});  // status only: the test's memory stays small
   int fd = -1;
-  transport::test::waitFor([&] {
-    fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
-    return fd >= 0 || !staffd.running();
-  }, 60s);
+  transport::test::waitFor(
+      [&] {
+        fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+        return fd >= 0 || !staffd.running();
+      },
+      60s);
   ASSERT_GE(fd, 0) << transport::test::readFile(dir.file("staffd.err"));
   ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
 
   const auto start = std::chrono::steady_clock::now();
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
   std::vector<std::pair<double, std::uint64_t>> rss;  // (s, KiB)
   std::atomic<bool> writing{true};
   std::thread sampler([&] {
@@ -100,7 +108,9 @@ TEST(Soak, SustainedMaxSpeedReplayKeepsRssFlat) {
       if (p.type == PacketType::kAttitude && laps > 0) continue;
       std::vector<std::uint8_t> q = p.bytes;
       const int dseq = static_cast<int>(laps % telemetry::kSequenceModulus) *
-                       (p.type == PacketType::kScience ? sciencePerLap : p.type == PacketType::kSunPulse ? pulsesPerLap : 0);
+                       (p.type == PacketType::kScience    ? sciencePerLap
+                        : p.type == PacketType::kSunPulse ? pulsesPerLap
+                                                          : 0);
       shift(q, static_cast<std::int64_t>(laps) * kLapNs, dseq);
       buf.insert(buf.end(), q.begin(), q.end());
       ++packets;
@@ -121,7 +131,8 @@ TEST(Soak, SustainedMaxSpeedReplayKeepsRssFlat) {
   ::close(fd);
   writing = false;
   sampler.join();
-  ASSERT_TRUE(ok) << "staffd stopped reading\n" << transport::test::readFile(dir.file("staffd.err"));
+  ASSERT_TRUE(ok) << "staffd stopped reading\n"
+                  << transport::test::readFile(dir.file("staffd.err"));
   ASSERT_EQ(staffd.wait(600s), 0) << transport::test::readFile(dir.file("staffd.err"));
   ASSERT_TRUE(transport::test::waitFor([&] { return sub.sawFinalStatus(); }, 60s));
   v1::Status last;
@@ -141,15 +152,19 @@ TEST(Soak, SustainedMaxSpeedReplayKeepsRssFlat) {
   const std::size_t warm = rss.size() / 2;
   std::uint64_t atWarm = rss[warm].second, peak = 0;
   for (std::size_t i = warm; i < rss.size(); ++i) peak = std::max(peak, rss[i].second);
-  std::printf("soak: %.0f s, %llu laps, %llu packets, %llu samples (%.0f samples/s); VmRSS %llu KiB after warm-up, "
-              "peak %llu KiB after it, growth %lld KiB; first %llu KiB, last %llu KiB\n",
-              seconds, static_cast<unsigned long long>(laps), static_cast<unsigned long long>(packets),
-              static_cast<unsigned long long>(samples), static_cast<double>(samples) / seconds,
-              static_cast<unsigned long long>(atWarm), static_cast<unsigned long long>(peak),
-              static_cast<long long>(peak) - static_cast<long long>(atWarm),
-              static_cast<unsigned long long>(rss.front().second), static_cast<unsigned long long>(rss.back().second));
+  std::printf(
+      "soak: %.0f s, %llu laps, %llu packets, %llu samples (%.0f samples/s); VmRSS %llu KiB after "
+      "warm-up, "
+      "peak %llu KiB after it, growth %lld KiB; first %llu KiB, last %llu KiB\n",
+      seconds, static_cast<unsigned long long>(laps), static_cast<unsigned long long>(packets),
+      static_cast<unsigned long long>(samples), static_cast<double>(samples) / seconds,
+      static_cast<unsigned long long>(atWarm), static_cast<unsigned long long>(peak),
+      static_cast<long long>(peak) - static_cast<long long>(atWarm),
+      static_cast<unsigned long long>(rss.front().second),
+      static_cast<unsigned long long>(rss.back().second));
   std::printf("soak: VmRSS KiB at each tenth of the run:");
-  for (int k = 0; k <= 10; ++k) std::printf(" %llu", static_cast<unsigned long long>(rss[(rss.size() - 1) * k / 10].second));
+  for (int k = 0; k <= 10; ++k)
+    std::printf(" %llu", static_cast<unsigned long long>(rss[(rss.size() - 1) * k / 10].second));
   std::printf("\n");
 #ifndef STAFF_ASAN
   // 16 MiB: the allocator's arenas move by a few MiB; the bounded queues are full before the

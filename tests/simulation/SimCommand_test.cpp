@@ -38,13 +38,14 @@ struct Agreement {
 };
 
 // Samples whose calibration the pipeline itself marks as not usable for a wave fit.
-constexpr staff::core::QualityFlags kUnusable = staff::core::kEdge | staff::core::kNoSpinFit |
-                                                 staff::core::kSpinPhaseExtrapolated | staff::core::kNoSpinModel |
-                                                 staff::core::kAttitudeMissing;
+constexpr staff::core::QualityFlags kUnusable =
+    staff::core::kEdge | staff::core::kNoSpinFit | staff::core::kSpinPhaseExtrapolated |
+    staff::core::kNoSpinModel | staff::core::kAttitudeMissing;
 
 // The calibrated frame against the truth without DC at the wave frequency, on the same samples.
-Agreement compare(const Csv& cal, const Csv& truth, const std::map<std::int64_t, std::size_t>& byTime,
-                  const std::string& frame, double f, const std::string& scenario) {
+Agreement compare(const Csv& cal, const Csv& truth,
+                  const std::map<std::int64_t, std::size_t>& byTime, const std::string& frame,
+                  double f, const std::string& scenario) {
   std::vector<double> t;
   std::array<std::vector<double>, 3> c, w;
   const std::int64_t t0 = cal.time.front();
@@ -61,13 +62,14 @@ Agreement compare(const Csv& cal, const Csv& truth, const std::map<std::int64_t,
   }
   // A third: the `staff` preset's NBR fit span flags EDGE over 60.4 s at each end of a segment
   // (docs/calibration.md 9), which is 40 % of these 300 s NBR scenarios (37 % usable measured).
-  EXPECT_GT(t.size(), cal.rows.size() / 3) << scenario << " " << frame << ": too few usable samples";
+  EXPECT_GT(t.size(), cal.rows.size() / 3)
+      << scenario << " " << frame << ": too few usable samples";
   Agreement g;
   for (int a = 0; a < 3; ++a) {
     const auto zc = sinusoid(t, c[a], f), zt = sinusoid(t, w[a], f);
     const double amp = std::abs(zc) / std::abs(zt) - 1.0, ph = std::arg(zc / zt) * kDeg;
-    std::printf("%s %s %s: truth %.4f nT, amplitude error %+.4f%%, phase error %+.4f deg\n", scenario.c_str(),
-                frame.c_str(), axes[a], std::abs(zt), 100.0 * amp, ph);
+    std::printf("%s %s %s: truth %.4f nT, amplitude error %+.4f%%, phase error %+.4f deg\n",
+                scenario.c_str(), frame.c_str(), axes[a], std::abs(zt), 100.0 * amp, ph);
     g.amplitude = std::max(g.amplitude, std::abs(amp));
     g.phaseDeg = std::max(g.phaseDeg, std::abs(ph));
   }
@@ -84,23 +86,28 @@ struct Shipped {
 // The scenarios keep their sensor noise, turbulence, second peaks, packet losses, sun-pulse
 // drop-outs and jitter: the fits over ~250 s average them (docs/simulation.md).
 TEST(SimAcceptance, ShippedWaveScenariosAgreeWithTheTruth) {
-  for (const Shipped& sc : {Shipped{"wave_1hz_low_dc", 1.0}, Shipped{"wave_6hz_with_7p75hz", 6.0}}) {
+  for (const Shipped& sc :
+       {Shipped{"wave_1hz_low_dc", 1.0}, Shipped{"wave_6hz_with_7p75hz", 6.0}}) {
     const fs::path d = workDir(sc.name);
     const std::string scenario = kSource + "/config/scenarios/" + sc.name + ".textproto";
     const std::string config = kSource + "/config/staffd.textproto";
     const fs::path dwp = d / "stream.dwp", truthCsv = d / "truth.csv";
-    ASSERT_EQ(run(kCli + " sim " + scenario + " --out " + dwp.string() + " --truth " + truthCsv.string() + " --quiet",
-                  d / "sim.err"), 0);
+    ASSERT_EQ(run(kCli + " sim " + scenario + " --out " + dwp.string() + " --truth " +
+                      truthCsv.string() + " --quiet",
+                  d / "sim.err"),
+              0);
     for (const char* frame : {"sr2", "gse"}) {
-      std::string cmd = kCli + " calibrate " + dwp.string() + " --config " + config + " --frame " + frame + " --out " +
-                        (d / (std::string(frame) + ".csv")).string() + " --quiet";
+      std::string cmd = kCli + " calibrate " + dwp.string() + " --config " + config + " --frame " +
+                        frame + " --out " + (d / (std::string(frame) + ".csv")).string() +
+                        " --quiet";
       if (std::string(frame) == "sr2") cmd += " --dc-out " + (d / "dc.csv").string();
       ASSERT_EQ(run(cmd, d / "calibrate.err"), 0) << cmd;
     }
     const Csv truth(truthCsv), sr2(d / "sr2.csv"), gse(d / "gse.csv"), dc(d / "dc.csv");
     std::map<std::int64_t, std::size_t> byTime;
     for (std::size_t i = 0; i < truth.rows.size(); ++i) byTime[truth.time[i]] = i;
-    for (const auto& [frame, csv] : {std::pair<std::string, const Csv*>{"sr2", &sr2}, {"gse", &gse}}) {
+    for (const auto& [frame, csv] :
+         {std::pair<std::string, const Csv*>{"sr2", &sr2}, {"gse", &gse}}) {
       const Agreement g = compare(*csv, truth, byTime, frame, sc.waveHz, sc.name);
       EXPECT_LT(g.amplitude, 0.005) << sc.name << " " << frame;
       EXPECT_LT(g.phaseDeg, 0.5) << sc.name << " " << frame;
@@ -113,15 +120,19 @@ TEST(SimAcceptance, ShippedWaveScenariosAgreeWithTheTruth) {
       const auto it = byTime.find(dc.time[i]);
       if ((q & kUnusable) || it == byTime.end() || !std::isfinite(dc.at(i, "b_perp_nt"))) continue;
       const double e = dc.at(i, "b_perp_nt") / truth.at(it->second, "b_perp_nt") - 1.0;
-      const double p = std::remainder(dc.at(i, "phase_deg") - truth.at(it->second, "dc_phase_deg"), 360.0);
+      const double p =
+          std::remainder(dc.at(i, "phase_deg") - truth.at(it->second, "dc_phase_deg"), 360.0);
       worst = std::max(worst, std::abs(e));
       worstPhase = std::max(worstPhase, std::abs(p));
       mean += e;
       ++n;
     }
     ASSERT_GT(n, dc.rows.size() / 3);  // the EDGE of the NBR fit span, as in compare()
-    std::printf("%s B_perp (%.2f nT): worst error %.4f%%, mean %+.4f%%, worst phase %.4f deg over %zu samples\n",
-                sc.name, truth.at(0, "b_perp_nt"), 100.0 * worst, 100.0 * mean / static_cast<double>(n), worstPhase, n);
+    std::printf(
+        "%s B_perp (%.2f nT): worst error %.4f%%, mean %+.4f%%, worst phase %.4f deg over %zu "
+        "samples\n",
+        sc.name, truth.at(0, "b_perp_nt"), 100.0 * worst, 100.0 * mean / static_cast<double>(n),
+        worstPhase, n);
     EXPECT_LT(worst, 0.002) << sc.name;
     EXPECT_LT(worstPhase, 0.2) << sc.name;
   }
@@ -132,9 +143,11 @@ TEST(SimAcceptance, ShippedWaveScenariosAgreeWithTheTruth) {
 TEST(SimMagnetopause, ClippingAndSlewLimitedFlagsWhereExpected) {
   const fs::path d = workDir("magnetopause");
   const fs::path dwp = d / "stream.dwp", truthCsv = d / "truth.csv";
-  ASSERT_EQ(run(kCli + " sim " + kSource + "/config/scenarios/magnetopause_crossing.textproto --out " + dwp.string() +
-                    " --truth " + truthCsv.string() + " --quiet",
-                d / "sim.err"), 0);
+  ASSERT_EQ(
+      run(kCli + " sim " + kSource + "/config/scenarios/magnetopause_crossing.textproto --out " +
+              dwp.string() + " --truth " + truthCsv.string() + " --quiet",
+          d / "sim.err"),
+      0);
   const Csv truth(truthCsv);
   // Decode every science sample of the file; the truth's sent samples come in the same order.
   std::ifstream in(dwp, std::ios::binary);
@@ -171,8 +184,8 @@ TEST(SimMagnetopause, ClippingAndSlewLimitedFlagsWhereExpected) {
     ++k;
   }
   EXPECT_EQ(k, decoded.size());
-  std::printf("magnetopause: %zu slew-limited and %zu clipped samples between %.2f and %.2f s\n", slew, clipped,
-              firstFlag, lastFlag);
+  std::printf("magnetopause: %zu slew-limited and %zu clipped samples between %.2f and %.2f s\n",
+              slew, clipped, firstFlag, lastFlag);
   EXPECT_GE(slew, 3u);
   EXPECT_GE(clipped, 1u);
   EXPECT_EQ(outside, 0u);
@@ -181,14 +194,17 @@ TEST(SimMagnetopause, ClippingAndSlewLimitedFlagsWhereExpected) {
 TEST(SimCommand, ScenarioErrorsNameFileLineAndFix) {
   const fs::path d = workDir("errors");
   const fs::path bad = d / "bad.textproto";
-  std::ofstream(bad) << "spacecraft: 2\nstart_utc: \"2001-01-01T00:00:00Z\"\nduration_s: 60\nspin {\n  period_s: 0.1\n}\n";
+  std::ofstream(bad) << "spacecraft: 2\nstart_utc: \"2001-01-01T00:00:00Z\"\nduration_s: 60\nspin "
+                        "{\n  period_s: 0.1\n}\n";
   std::string err;
-  EXPECT_NE(run(kCli + " sim " + bad.string() + " --out " + (d / "x.dwp").string(), d / "err", &err), 0);
+  EXPECT_NE(
+      run(kCli + " sim " + bad.string() + " --out " + (d / "x.dwp").string(), d / "err", &err), 0);
   EXPECT_NE(err.find("bad.textproto:5:"), std::string::npos) << err;
   EXPECT_NE(err.find("spin.period_s"), std::string::npos) << err;
   EXPECT_NE(err.find("fix:"), std::string::npos) << err;
   std::ofstream(bad) << "spacecraft: 2\nwaves { frequency: 3 }\n";
-  EXPECT_NE(run(kCli + " sim " + bad.string() + " --out " + (d / "x.dwp").string(), d / "err", &err), 0);
+  EXPECT_NE(
+      run(kCli + " sim " + bad.string() + " --out " + (d / "x.dwp").string(), d / "err", &err), 0);
   EXPECT_NE(err.find("bad.textproto:2:"), std::string::npos) << err;
 }
 
@@ -253,7 +269,9 @@ TEST(SimCommand, FgmPacketsThroughDecodeAndMonitors) {
 TEST(SimCommand, LiveOutputIsTheFileStream) {
   const fs::path d = workDir("live");
   const std::string scenario = kSource + "/config/scenarios/quiet_lobe.textproto";
-  ASSERT_EQ(run(kCli + " sim " + scenario + " --out " + (d / "file.dwp").string() + " --quiet", d / "file.err"), 0);
+  ASSERT_EQ(run(kCli + " sim " + scenario + " --out " + (d / "file.dwp").string() + " --quiet",
+                d / "file.err"),
+            0);
   void* ctx = zmq_ctx_new();
   void* pull = zmq_socket(ctx, ZMQ_PULL);
   const int hwm = 100000;
@@ -261,7 +279,10 @@ TEST(SimCommand, LiveOutputIsTheFileStream) {
   const std::string endpoint = "ipc://" + (d / "in.ipc").string();
   ASSERT_EQ(zmq_bind(pull, endpoint.c_str()), 0);
   std::string err;
-  ASSERT_EQ(run(kCli + " sim " + scenario + " --to " + endpoint + " --speed max --quiet", d / "live.err", &err), 0) << err;
+  ASSERT_EQ(run(kCli + " sim " + scenario + " --to " + endpoint + " --speed max --quiet",
+                d / "live.err", &err),
+            0)
+      << err;
   EXPECT_NE(err.find("\"sun_pulse\":"), std::string::npos) << err;
   std::ifstream in(d / "file.dwp", std::ios::binary);
   staff::telemetry::RawFileReader reader(in);

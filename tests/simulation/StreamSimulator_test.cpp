@@ -1,6 +1,7 @@
-// Tests of simulation/StreamSimulator: the forward model is the inverse of the frame chain (transfer
-// function off: identity to 1e-9), packet accounting (kinds, losses, sequence counts modulo 16384,
-// emission order, what the ground decodes), constant memory and incremental output, seeds.
+// Tests of simulation/StreamSimulator: the forward model is the inverse of the frame chain
+// (transfer function off: identity to 1e-9), packet accounting (kinds, losses, sequence counts
+// modulo 16384, emission order, what the ground decodes), constant memory and incremental output,
+// seeds.
 #include "simulation/StreamSimulator.hpp"
 
 #include <gtest/gtest.h>
@@ -76,14 +77,16 @@ ScenarioSpec busyScenario() {
 frames::FrameChainConfig tiltedChain() {
   frames::FrameChainConfig c;
   c.scsToOss << 1.0, 0.003, -0.002, 0.001, 1.0, 0.004, -0.003, 0.002, 1.0;
-  c.bbsToSrs = Eigen::AngleAxisd(0.01, Eigen::Vector3d(1.0, 2.0, 0.5).normalized()).toRotationMatrix() *
-               frames::defaultBbsToSrs();
+  c.bbsToSrs =
+      Eigen::AngleAxisd(0.01, Eigen::Vector3d(1.0, 2.0, 0.5).normalized()).toRotationMatrix() *
+      frames::defaultBbsToSrs();
   c.phi0Rad = 0.7;
   return c;
 }
 
 // With alpha = 1 V/nT the analogue output is B_SCS itself: the ground's frame chain, spin model
-// (fed every pulse, dropped ones too) and attitude history take it back to the truth in SR2 and GSE.
+// (fed every pulse, dropped ones too) and attitude history take it back to the truth in SR2 and
+// GSE.
 TEST(StreamSimulator, TransferFunctionOffIsTheIdentityThroughTheChain) {
   ScenarioSpec s = busyScenario();
   s.instrument.transfer = TransferMode::kOff;
@@ -101,9 +104,11 @@ TEST(StreamSimulator, TransferFunctionOffIsTheIdentityThroughTheChain) {
   for (const SimPacket& p : r.packets) {
     ASSERT_TRUE(decoder.decode(p.bytes).ok);
     if (p.kind == telemetry::PacketKind::kSunPulse) {
-      ASSERT_EQ(spin.addPulse(decoder.sunPulse().time, decoder.sunPulse().spinPeriodUs * 1e-6), frames::PulseVerdict::kAccepted);
+      ASSERT_EQ(spin.addPulse(decoder.sunPulse().time, decoder.sunPulse().spinPeriodUs * 1e-6),
+                frames::PulseVerdict::kAccepted);
     }
-    if (p.kind == telemetry::PacketKind::kAttitude) attitude.add(decoder.attitude().time, decoder.attitude().raDeg, decoder.attitude().decDeg);
+    if (p.kind == telemetry::PacketKind::kAttitude)
+      attitude.add(decoder.attitude().time, decoder.attitude().raDeg, decoder.attitude().decDeg);
   }
   ASSERT_EQ(r.truth.size(), r.counters.samples);
   double worstSr2 = 0.0, worstGse = 0.0, worstPhase = 0.0;
@@ -114,7 +119,8 @@ TEST(StreamSimulator, TransferFunctionOffIsTheIdentityThroughTheChain) {
     // pulse, while the ground extrapolates with the last one (and flags it): not comparable.
     if (ph.flags & core::kSpinPhaseExtrapolated) continue;
     ++compared;
-    worstPhase = std::max(worstPhase, std::abs(std::remainder(ph.phiRad - t.spinPhaseRad, 2 * std::numbers::pi)));
+    worstPhase = std::max(
+        worstPhase, std::abs(std::remainder(ph.phiRad - t.spinPhaseRad, 2 * std::numbers::pi)));
     const core::Vec3<core::frame::Scs> scs(t.voltsScs[0], t.voltsScs[1], t.voltsScs[2]);
     const auto sr2 = chain.scsToSr2(ph.phiRad) * scs;
     const auto gse = *attitude.sr2ToGse(t.time) * sr2;
@@ -123,7 +129,8 @@ TEST(StreamSimulator, TransferFunctionOffIsTheIdentityThroughTheChain) {
     worstGse = std::max(worstGse, (gse.v - t.bGse.v).norm() / scale);
   }
   EXPECT_GT(compared, r.truth.size() * 9 / 10);
-  std::printf("TF off: worst SR2 %.2e, GSE %.2e (relative to |B|), spin phase %.2e rad\n", worstSr2, worstGse, worstPhase);
+  std::printf("TF off: worst SR2 %.2e, GSE %.2e (relative to |B|), spin phase %.2e rad\n", worstSr2,
+              worstGse, worstPhase);
   EXPECT_LT(worstPhase, 1e-11);
   EXPECT_LT(worstSr2, 1e-9);
   EXPECT_LT(worstGse, 1e-9);
@@ -198,7 +205,8 @@ TEST(StreamSimulator, PacketAccountingKindsLossesSequenceCountsAndOrder) {
     items.clear();
     fe.push(p.bytes, items);
     for (const auto& it : items)
-      if (const auto* t = std::get_if<telemetry::TrackedScience>(&it)) decodedSamples += t->packet.n;
+      if (const auto* t = std::get_if<telemetry::TrackedScience>(&it))
+        decodedSamples += t->packet.n;
   }
   items.clear();
   fe.flush(items);
@@ -232,7 +240,8 @@ TEST(StreamSimulator, ScienceTimesFollowTheSampleClockAcrossRateSwitches) {
     EXPECT_EQ(p.emitTime, r.truth[k + sp.n - 1].time);
     EXPECT_EQ(sp.rate, r.truth[k].rate);
     for (int i = 0; i < sp.n; ++i)
-      for (int c = 0; c < 3; ++c) ASSERT_EQ(sp.counts[c][i], r.truth[k + i].counts[c]) << "decode(encode(x)) == x";
+      for (int c = 0; c < 3; ++c)
+        ASSERT_EQ(sp.counts[c][i], r.truth[k + i].counts[c]) << "decode(encode(x)) == x";
     k += sp.n;
   }
   EXPECT_EQ(k, r.truth.size());
@@ -288,7 +297,8 @@ TEST(StreamSimulator, SameSeedSameStreamOtherSeedOtherStream) {
     EXPECT_EQ(a.packets[i].lost, b.packets[i].lost);
   }
   ASSERT_EQ(a.truth.size(), b.truth.size());
-  for (std::size_t i = 0; i < a.truth.size(); ++i) EXPECT_EQ(a.truth[i].voltsScs, b.truth[i].voltsScs);
+  for (std::size_t i = 0; i < a.truth.size(); ++i)
+    EXPECT_EQ(a.truth[i].voltsScs, b.truth[i].voltsScs);
   s.seed = 43;
   const SimRun c = runAll(s);
   std::size_t differ = 0;
@@ -312,15 +322,18 @@ TEST(StreamSimulator, WaveGeometryAndPolarisation) {
   const FieldModel f(s, 90.0);
   const auto& g = f.waves();
   // RIGHT: e1 cos + e2 sin with (e1, e2, b0) right-handed: X then Y (counter-clockwise about +Z).
-  EXPECT_NEAR((g[0].amplitude - Eigen::Vector3cd(2.0, std::complex<double>(0, -2.0), 0.0)).norm(), 0.0, 1e-12);
-  EXPECT_NEAR((g[1].amplitude - Eigen::Vector3cd(2.0, std::complex<double>(0, 2.0), 0.0)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((g[0].amplitude - Eigen::Vector3cd(2.0, std::complex<double>(0, -2.0), 0.0)).norm(),
+              0.0, 1e-12);
+  EXPECT_NEAR((g[1].amplitude - Eigen::Vector3cd(2.0, std::complex<double>(0, 2.0), 0.0)).norm(),
+              0.0, 1e-12);
   EXPECT_NEAR((g[2].amplitude - Eigen::Vector3cd(0.0, 0.0, 2.0)).norm(), 0.0, 1e-12);
 }
 
 // The field vector of a RIGHT wave turns in the electrons' sense about B0 (b x db/dt along +b0),
 // a LEFT one the other way, whatever the direction of B0 and of k.
 TEST(FieldModel, CircularWavesTurnInTheirSenseAboutB0) {
-  for (const Eigen::Vector3d& b0 : {Eigen::Vector3d(3.0, -4.0, 12.0), Eigen::Vector3d(-5.0, 2.0, -1.0)}) {
+  for (const Eigen::Vector3d& b0 :
+       {Eigen::Vector3d(3.0, -4.0, 12.0), Eigen::Vector3d(-5.0, 2.0, -1.0)}) {
     for (double theta : {0.0, 40.0, 140.0}) {
       for (Polarisation pol : {Polarisation::kRight, Polarisation::kLeft}) {
         ScenarioSpec s;

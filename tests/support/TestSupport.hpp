@@ -62,8 +62,8 @@ class ChildProcess {
   int pid() const { return pid_; }
 
  private:
-  int pid_ = -1;                 // the child, -1 once reaped
-  std::optional<int> status_;    // exit status once reaped
+  int pid_ = -1;               // the child, -1 once reaped
+  std::optional<int> status_;  // exit status once reaped
 };
 
 std::string readFile(const std::string& path);
@@ -73,7 +73,8 @@ void writeBytes(const std::string& path, const std::vector<std::uint8_t>& bytes)
 // A well-formed interleaved stream: `seconds` of NBR science packets (25 samples each, one per
 // second) with a sun pulse every 4 s and an attitude packet at the start, all of spacecraft 1,
 // starting at `t0`. Each packet is one vector of octets.
-std::vector<std::vector<std::uint8_t>> makeStream(int seconds, std::int64_t t0 = 800'000'000'000'000'000LL);
+std::vector<std::vector<std::uint8_t>> makeStream(int seconds,
+                                                  std::int64_t t0 = 800'000'000'000'000'000LL);
 std::vector<std::uint8_t> concatenate(const std::vector<std::vector<std::uint8_t>>& packets);
 
 }  // namespace staff::transport::test

@@ -28,7 +28,8 @@ std::vector<std::uint8_t> withCrc(std::vector<std::uint8_t> p) {
 
 TEST(Crc16, CheckValue) {  // ICD 7
   const std::string s = "123456789";
-  EXPECT_EQ(crc16CcittFalse(std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size())), 0x29B1);
+  EXPECT_EQ(crc16CcittFalse(std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size())),
+            0x29B1);
   EXPECT_EQ(crc16CcittFalse({}), 0xFFFF);
 }
 
@@ -47,10 +48,13 @@ TEST(Crc16, SpanFromRunningCrcsEqualsDirectCrc) {
   std::uniform_int_distribution<std::size_t> pos(0, data.size());
   for (int i = 0; i < 2000; ++i) {
     std::size_t a = pos(rng), b = pos(rng);
-    if (i < 20) b = std::min(data.size(), a + static_cast<std::size_t>(i));  // short and empty spans
+    if (i < 20)
+      b = std::min(data.size(), a + static_cast<std::size_t>(i));  // short and empty spans
     if (a > b) std::swap(a, b);
     const auto direct = crc16CcittFalse(std::span(data).subspan(a, b - a));
-    EXPECT_EQ(crc16AfterZeros(static_cast<std::uint16_t>(kCrcInit ^ running[a]), b - a) ^ running[b], direct)
+    EXPECT_EQ(
+        crc16AfterZeros(static_cast<std::uint16_t>(kCrcInit ^ running[a]), b - a) ^ running[b],
+        direct)
         << a << ".." << b;
   }
   EXPECT_EQ(crc16AfterZeros(0xBEEF, 0), 0xBEEF);
@@ -106,10 +110,11 @@ TEST(PacketDecoder, GoldenCoarseDelta) {  // ICD 4 compression 1, q = 2
   EXPECT_EQ(p.compression, Compression::kCoarseDelta12);
   EXPECT_EQ(p.shift, 2);
   EXPECT_EQ(p.n, 3);
-  EXPECT_EQ(p.counts[0], (std::vector<std::uint16_t>{1000, 1012, 996}));    // +3*4, -4*4
+  EXPECT_EQ(p.counts[0], (std::vector<std::uint16_t>{1000, 1012, 996}));  // +3*4, -4*4
   EXPECT_EQ(p.counts[1], (std::vector<std::uint16_t>{2000, 2000, 2000}));
   EXPECT_EQ(p.counts[2], (std::vector<std::uint16_t>{3000, 11188, 2996}));  // +2047*4, -2048*4
-  EXPECT_EQ(p.flags, (std::vector<QualityFlags>{0, kSlewLimited | kSlewLimitedZ, kSlewLimited | kSlewLimitedZ}));
+  EXPECT_EQ(p.flags, (std::vector<QualityFlags>{0, kSlewLimited | kSlewLimitedZ,
+                                                kSlewLimited | kSlewLimitedZ}));
 }
 
 TEST(PacketDecoder, GoldenRaw) {  // ICD 4 compression 2
@@ -124,7 +129,8 @@ TEST(PacketDecoder, GoldenRaw) {  // ICD 4 compression 2
   EXPECT_EQ(p.counts[0], (std::vector<std::uint16_t>{0x0000, 0x1234}));
   EXPECT_EQ(p.counts[1], (std::vector<std::uint16_t>{0xFFFF, 0x8000}));
   EXPECT_EQ(p.counts[2], (std::vector<std::uint16_t>{0x0001, 0xFFFE}));
-  EXPECT_EQ(p.flags, (std::vector<QualityFlags>{kAdcSaturated | kAdcSaturatedX | kAdcSaturatedY, 0}));
+  EXPECT_EQ(p.flags,
+            (std::vector<QualityFlags>{kAdcSaturated | kAdcSaturatedX | kAdcSaturatedY, 0}));
 }
 
 TEST(PacketDecoder, GoldenSunPulseAndAttitude) {  // ICD 5, 6
@@ -155,7 +161,8 @@ TEST(PacketDecoder, EncoderReproducesGoldenBytes) {
   h.spacecraft = 1;
   EXPECT_EQ(encodeSciencePacket(h, {x, y, z}), golden::kGoldenDelta12);
   EXPECT_EQ(encodeSunPulsePacket(0x102, 77, 2'434'000'000, 1, 4'000'000), golden::kGoldenSunPulse);
-  EXPECT_EQ(encodeAttitudePacket(0x103, 9, 3'184'000'000, 1, 123.5, -45.25), golden::kGoldenAttitude);
+  EXPECT_EQ(encodeAttitudePacket(0x103, 9, 3'184'000'000, 1, 123.5, -45.25),
+            golden::kGoldenAttitude);
 }
 
 // ICD 10: the FGM vector packet of tests/data/make_golden.py, bit for bit. The expected bits are
@@ -230,7 +237,8 @@ TEST(PacketDecoderRejects, Fgm) {
 
 // ---- One test per rejection reason (ICD 8) ----
 
-RejectReason rejectionOf(const std::vector<std::uint8_t>& bytes, ApidMap map = ApidMap::defaults()) {
+RejectReason rejectionOf(const std::vector<std::uint8_t>& bytes,
+                         ApidMap map = ApidMap::defaults()) {
   PacketDecoder d(std::move(map));
   const DecodeStatus st = d.decode(bytes);
   EXPECT_FALSE(st.ok);
@@ -245,7 +253,8 @@ TEST(PacketDecoderRejects, Crc) {
 
 TEST(PacketDecoderRejects, Length) {
   auto p = golden::kGoldenDelta12;
-  EXPECT_EQ(rejectionOf(std::vector<std::uint8_t>(p.begin(), p.begin() + 5)), RejectReason::kLength);
+  EXPECT_EQ(rejectionOf(std::vector<std::uint8_t>(p.begin(), p.begin() + 5)),
+            RejectReason::kLength);
   p.push_back(0);  // one octet more than the length field says
   EXPECT_EQ(rejectionOf(p), RejectReason::kLength);
   // A sun pulse whose length field and CRC are consistent but which is one octet too long.

@@ -16,7 +16,9 @@ namespace {
 using namespace core;
 using Signal = std::array<std::vector<std::uint16_t>, 3>;
 
-std::uint16_t clip(double v) { return static_cast<std::uint16_t>(std::clamp(std::lround(v), 0L, 65535L)); }
+std::uint16_t clip(double v) {
+  return static_cast<std::uint16_t>(std::clamp(std::lround(v), 0L, 65535L));
+}
 
 void expectRoundTrip(const Signal& x, Compression c, int q) {
   ScienceHeader h;
@@ -40,12 +42,13 @@ void expectRoundTrip(const Signal& x, Compression c, int q) {
     ASSERT_EQ(p.counts[comp], rec[comp].counts) << "component " << comp;
     for (std::size_t k = 0; k < x[comp].size(); ++k) {
       const bool slew = (p.flags[k] & kSlew[comp]) != 0;
-      ASSERT_EQ(slew, static_cast<bool>(rec[comp].slewLimited[k])) << "component " << comp << " sample " << k;
+      ASSERT_EQ(slew, static_cast<bool>(rec[comp].slewLimited[k]))
+          << "component " << comp << " sample " << k;
       const bool sat = rec[comp].counts[k] == 0 || rec[comp].counts[k] == 65535;
       ASSERT_EQ((p.flags[k] & kSat[comp]) != 0, sat);
       if (c == Compression::kRaw16 || !rec[comp].slewLimited[k]) {
-        // Where the encoder could follow, the reconstruction is exact for unit deltas and within one
-        // coarse unit otherwise (half a unit from rounding, up to a unit next to a rail).
+        // Where the encoder could follow, the reconstruction is exact for unit deltas and within
+        // one coarse unit otherwise (half a unit from rounding, up to a unit next to a rail).
         const int tol = (c == Compression::kCoarseDelta12) ? (1 << q) - 1 : 0;
         ASSERT_LE(std::abs(int(rec[comp].counts[k]) - int(x[comp][k])), tol);
       }
@@ -86,15 +89,19 @@ TEST(PacketEncoder, AdversarialSignals) {
     steps[0].push_back(k % 700 < 350 ? 0 : 65535);  // full-scale steps
     steps[1].push_back(k % 64 < 32 ? 30000 : 34000);
     steps[2].push_back(32768);
-    sine[0].push_back(clip(32767.5 + 32767.5 * std::sin(2 * std::numbers::pi * 3.0 * t)));   // full scale
-    sine[1].push_back(clip(32767.5 + 32767.5 * std::sin(2 * std::numbers::pi * 50.0 * t)));  // slews
-    sine[2].push_back(clip(32767.5 + 40000.0 * std::sin(2 * std::numbers::pi * 0.25 * t)));  // clips
-    ramp[0].push_back(clip(k * 2047.0 + 0.0));                // exactly at the limit, then the rail
-    ramp[1].push_back(clip(65535.0 - k * 2048.0));            // beyond the negative limit
+    sine[0].push_back(
+        clip(32767.5 + 32767.5 * std::sin(2 * std::numbers::pi * 3.0 * t)));  // full scale
+    sine[1].push_back(
+        clip(32767.5 + 32767.5 * std::sin(2 * std::numbers::pi * 50.0 * t)));  // slews
+    sine[2].push_back(
+        clip(32767.5 + 40000.0 * std::sin(2 * std::numbers::pi * 0.25 * t)));  // clips
+    ramp[0].push_back(clip(k * 2047.0 + 0.0));      // exactly at the limit, then the rail
+    ramp[1].push_back(clip(65535.0 - k * 2048.0));  // beyond the negative limit
     ramp[2].push_back(clip(k * 8191.0 * ((k / 8) % 2 ? -1 : 1) + 32768));
     rails[0].push_back(65535);
     rails[1].push_back(0);
-    rails[2].push_back(static_cast<std::uint16_t>(k % 2 ? 65535 : 65533));  // near-rail rounding, q > 0
+    rails[2].push_back(
+        static_cast<std::uint16_t>(k % 2 ? 65535 : 65533));  // near-rail rounding, q > 0
     alternating[0].push_back(static_cast<std::uint16_t>(k % 2 ? 0 : 65535));
     alternating[1].push_back(static_cast<std::uint16_t>(k % 2 ? 2047 : 0));
     alternating[2].push_back(static_cast<std::uint16_t>(k % 2 ? 65535 : 65535 - 2048));
@@ -114,8 +121,10 @@ TEST(PacketEncoder, SlewLimitedSamplesAreWhereTheEncoderCouldNotFollow) {
   ScienceHeader h;
   h.apid = 0x101;
   encodeSciencePacket(h, {s[0], s[1], s[2]}, &rec);
-  EXPECT_EQ(rec[0].counts, (std::vector<std::uint16_t>{1000, 3047, 5094, 7141, 9188, 11000, 11000, 11000}));
-  EXPECT_EQ(rec[0].slewLimited, (std::vector<bool>{false, true, true, true, true, false, false, false}));
+  EXPECT_EQ(rec[0].counts,
+            (std::vector<std::uint16_t>{1000, 3047, 5094, 7141, 9188, 11000, 11000, 11000}));
+  EXPECT_EQ(rec[0].slewLimited,
+            (std::vector<bool>{false, true, true, true, true, false, false, false}));
 }
 
 TEST(PacketEncoder, CoarseRoundingTiesAwayFromZeroAndStaysInRange) {

@@ -30,7 +30,9 @@ std::vector<std::vector<std::uint8_t>> somePackets(int count, int n = 100) {
     h.sequenceCount = static_cast<std::uint16_t>(i);
     h.t0 = i * 4'000'000'000LL;
     out.push_back(encodeSciencePacket(h, {x, y, z}));
-    if (i % 3 == 0) out.push_back(encodeSunPulsePacket(0x102, static_cast<std::uint16_t>(i), h.t0 + 5, 1, 4'000'000));
+    if (i % 3 == 0)
+      out.push_back(
+          encodeSunPulsePacket(0x102, static_cast<std::uint16_t>(i), h.t0 + 5, 1, 4'000'000));
   }
   return out;
 }
@@ -120,8 +122,10 @@ TEST(RawFileReader, TruncatedPacketMidStreamIsSkipped) {
   auto ps = somePackets(6);
   std::string s;
   for (std::size_t i = 0; i < ps.size(); ++i) {
-    if (i == 2) s.append(ps[i].begin(), ps[i].begin() + 50);  // cut short, followed by packet 3
-    else s.append(ps[i].begin(), ps[i].end());
+    if (i == 2)
+      s.append(ps[i].begin(), ps[i].begin() + 50);  // cut short, followed by packet 3
+    else
+      s.append(ps[i].begin(), ps[i].end());
   }
   const ReadBack rb = readAll(s);
   auto expected = ps;
@@ -190,14 +194,21 @@ TEST(RawFileReader, CutHeadersInTheTailCostLinearWork) {
 // Regression (found by profiling fuzz_raw_file_reader): the CRC check of a candidate ran over the
 // whole length its header claimed, at every octet of a garbage run, so garbage dense with
 // plausible headers claiming long packets cost O(garbage x length): here 25 K headers claiming
-// 60 000 octets, each checked with two confirming ones, about 4.5 G CRC octets (9 s of CPU at -O2 before
-// the fix). The CRC of a candidate now costs constant time (running CRCs); the framing is unchanged.
+// 60 000 octets, each checked with two confirming ones, about 4.5 G CRC octets (9 s of CPU at -O2
+// before the fix). The CRC of a candidate now costs constant time (running CRCs); the framing is
+// unchanged.
 TEST(RawFileReader, LongClaimedLengthsInGarbageCostLinearWork) {
   constexpr std::size_t kField = 60000 - kPrimaryHeaderSize - 1;
   // Every 8 octets a header with valid fixed fields claiming 60 000 octets (a multiple of 8, so
   // the header after it is plausible too); no other offset has valid fixed fields.
-  const std::string unit{0x08, 0x00, static_cast<char>(0xC0), 0x00, static_cast<char>(kField >> 8),
-                         static_cast<char>(kField & 0xFF), 0x00, 0x00};
+  const std::string unit{0x08,
+                         0x00,
+                         static_cast<char>(0xC0),
+                         0x00,
+                         static_cast<char>(kField >> 8),
+                         static_cast<char>(kField & 0xFF),
+                         0x00,
+                         0x00};
   std::string garbage;
   for (int i = 0; i < 32768; ++i) garbage += unit;
   // The garbage ends the input (good packets after it would make the headers whose chain of
@@ -220,7 +231,8 @@ TEST(RawFileReader, LongClaimedLengthsInGarbageCostLinearWork) {
 // same candidates at the same offsets with the same counters, however it buffers and checks.
 class FlatReader {
  public:
-  explicit FlatReader(const std::string& s) : d_(reinterpret_cast<const std::uint8_t*>(s.data())), n_(s.size()) {}
+  explicit FlatReader(const std::string& s)
+      : d_(reinterpret_cast<const std::uint8_t*>(s.data())), n_(s.size()) {}
 
   bool next(std::vector<std::uint8_t>& packet, std::uint64_t& offset) {
     for (;;) {
@@ -269,11 +281,13 @@ class FlatReader {
   std::size_t plausible(std::size_t at) const {
     if (at + kPrimaryHeaderSize > n_) return 0;
     const PrimaryHeader h = parsePrimaryHeader(d_ + at);
-    return primaryHeaderFixedFieldsValid(h) && h.totalLength() >= kMinPacketSize ? h.totalLength() : 0;
+    return primaryHeaderFixedFieldsValid(h) && h.totalLength() >= kMinPacketSize ? h.totalLength()
+                                                                                 : 0;
   }
   bool crcOk(std::size_t at, std::size_t len) {
     ++stats.crcChecks;
-    return crc16CcittFalse(std::span(d_ + at, len - kCrcSize)) == readBe16(d_ + at + len - kCrcSize);
+    return crc16CcittFalse(std::span(d_ + at, len - kCrcSize)) ==
+           readBe16(d_ + at + len - kCrcSize);
   }
   bool confirmed(std::size_t at, int depth) {
     const std::size_t len = plausible(at);
@@ -306,8 +320,14 @@ TEST(RawFileReader, FramesExactlyAsTheFlatReference) {
     for (int j = 0; j < parts; ++j) {
       const auto& p = pool[rng() % pool.size()];
       switch (rng() % 6) {
-        case 0: case 1: case 2: s.append(p.begin(), p.end()); break;
-        case 3: for (std::uint64_t k = rng() % 50; k > 0; --k) s += static_cast<char>(rng()); break;
+        case 0:
+        case 1:
+        case 2:
+          s.append(p.begin(), p.end());
+          break;
+        case 3:
+          for (std::uint64_t k = rng() % 50; k > 0; --k) s += static_cast<char>(rng());
+          break;
         case 4: {  // a plausible header claiming a random length
           const auto field = static_cast<std::uint16_t>(rng() % 3 != 0 ? rng() % 2000 : rng());
           s += static_cast<char>(0x08 | (rng() & 7));
@@ -321,7 +341,8 @@ TEST(RawFileReader, FramesExactlyAsTheFlatReference) {
         default: {  // a damaged or cut packet
           auto q = p;
           q[rng() % q.size()] ^= static_cast<std::uint8_t>(1u << (rng() % 8));
-          s.append(q.begin(), q.begin() + static_cast<std::ptrdiff_t>(rng() % 3 != 0 ? q.size() : rng() % q.size()));
+          s.append(q.begin(), q.begin() + static_cast<std::ptrdiff_t>(
+                                              rng() % 3 != 0 ? q.size() : rng() % q.size()));
         }
       }
     }

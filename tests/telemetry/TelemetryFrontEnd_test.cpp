@@ -1,4 +1,5 @@
-// Tests of telemetry/TelemetryFrontEnd: every offered packet is accepted or counted under one reason.
+// Tests of telemetry/TelemetryFrontEnd: every offered packet is accepted or counted under one
+// reason.
 #include "telemetry/TelemetryFrontEnd.hpp"
 
 #include <gtest/gtest.h>
@@ -18,7 +19,7 @@ TEST(TelemetryFrontEnd, CountsEveryPacket) {
   fe.push(golden::kGoldenAttitude, out);
   auto bad = golden::kGoldenRaw;
   bad[20] ^= 1;
-  fe.push(bad, out);  // crc
+  fe.push(bad, out);                                 // crc
   fe.push(std::vector<std::uint8_t>{1, 2, 3}, out);  // length
   fe.flush(out);
   const auto& c = fe.counters();
