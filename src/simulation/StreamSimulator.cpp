@@ -164,8 +164,8 @@ bool StreamSimulator::next(SimBatch& out) {
   if (finished_) return false;
   if (segmentIndex_ == segments_.size()) {
     pulses_.ensureThrough(end_);
-    emitDue(std::numeric_limits<core::Tt2000Ns>::max(),
-            out);  // FGM vectors too, whatever their CUC rounding
+    // Everything still due: FGM vectors too, whatever their CUC rounding.
+    emitDue(std::numeric_limits<core::Tt2000Ns>::max(), out);
     finished_ = true;
     return true;
   }
@@ -218,6 +218,26 @@ void StreamSimulator::runBlock(SimBatch& out) {
   for (int a = 0; a < 3; ++a) filter_->apply(a, in_[a], white_[a], out_[a]);
   // 5. ADC samples, truth, packets.
   std::vector<SimPacket> made;
+  sampleBlock(out, seg, kStart, kCount, history, made);
+  nextSample_ += kCount;
+  ++counters_.blocks;
+  if (nextSample_ == seg.samples) {
+    if (assembler_.endSegment(made)) finishPacket(out, made);
+    segmentOpen_ = false;
+    ++segmentIndex_;
+  }
+  // Keep the pulses the next block (or the next segment's look-back) and the emission still need.
+  const core::Tt2000Ns keepFrom =
+      std::min(overClock_.timeNs(jFrom + valid), lastEmit_) - kPulseKeepNs;
+  const std::size_t released = pulses_.releaseBefore(keepFrom);
+  pulseCursor_ -= std::min(pulseCursor_, released);
+}
+
+// Step 5 of runBlock: the kCount output samples of the block (every oversampling-th filtered
+// sample after the history) as ADC counts and truth, assembled into packets.
+void StreamSimulator::sampleBlock(SimBatch& out, const Segment& seg, std::int64_t kStart,
+                                  std::int64_t kCount, int history, std::vector<SimPacket>& made) {
+  const int m = oversampling_;
   for (std::int64_t q = 0; q < kCount; ++q) {
     const std::int64_t k = kStart + q;
     const std::size_t i = static_cast<std::size_t>(history + q * m);
@@ -245,18 +265,6 @@ void StreamSimulator::runBlock(SimBatch& out) {
     ++counters_.samples;
     if (assembler_.add(t.counts, made)) finishPacket(out, made);
   }
-  nextSample_ += kCount;
-  ++counters_.blocks;
-  if (nextSample_ == seg.samples) {
-    if (assembler_.endSegment(made)) finishPacket(out, made);
-    segmentOpen_ = false;
-    ++segmentIndex_;
-  }
-  // Keep the pulses the next block (or the next segment's look-back) and the emission still need.
-  const core::Tt2000Ns keepFrom =
-      std::min(overClock_.timeNs(jFrom + valid), lastEmit_) - kPulseKeepNs;
-  const std::size_t released = pulses_.releaseBefore(keepFrom);
-  pulseCursor_ -= std::min(pulseCursor_, released);
 }
 
 void StreamSimulator::finishPacket(SimBatch& out, std::vector<SimPacket>& made) {

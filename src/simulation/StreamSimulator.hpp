@@ -86,6 +86,8 @@ class StreamSimulator {
   };
   void openSegment();
   void runBlock(SimBatch& out);
+  void sampleBlock(SimBatch& out, const Segment& seg, std::int64_t kStart, std::int64_t kCount,
+                   int history, std::vector<SimPacket>& made);
   // Emits the science packet just made (after the pulses and attitudes due by its emission time)
   // and releases the truth of its samples.
   void finishPacket(SimBatch& out, std::vector<SimPacket>& made);
