@@ -46,6 +46,12 @@ def main():
     ap.add_argument("--preset", default=None, help="staff calibrate --preset (default: the configuration's)")
     a = ap.parse_args()
     staff = os.path.join(a.build, "services", "staff")
+    bench = os.path.join(a.build, "tests", "bench", "staff_bench_calibration")
+    for program, how in ((staff, "build the project (deploy/dev.sh build)"),
+                         (bench, "configure the build with -DSTAFF_BENCH=ON (off by default; "
+                                 "deploy/bench.sh does it)")):
+        if not os.access(program, os.X_OK):
+            raise SystemExit(f"batch_products: {program} not found: {how}")
     work = a.work or tempfile.mkdtemp(prefix="staff-batch-")
     os.makedirs(work, exist_ok=True)
     dwp = os.path.join(work, "hbr1800_sc1.dwp")
@@ -71,7 +77,6 @@ def main():
         subprocess.run(["rm", "-rf", cold_env["XDG_CACHE_HOME"]])
         colds.append(timed(cmd(os.path.join(work, "cold.nc")), cold_env))
     timed(cmd(os.path.join(work, "warmup.nc")), env)  # writes the wisdom file
-    bench = os.path.join(a.build, "tests", "bench", "staff_bench_calibration")
     r = subprocess.run(pin + [bench, "--benchmark_filter=^BM_Streaming/1/2/1/0/0$", "--benchmark_repetitions=3",
                               "--benchmark_report_aggregates_only=true", "--benchmark_format=json"],
                        capture_output=True, text=True, check=True)
