@@ -36,6 +36,12 @@ void SpacecraftMonitors::process(const pipeline::PipelineOutput& out,
   publish(messages);
 }
 
+void SpacecraftMonitors::seek(std::vector<OutgoingMessage>& messages) {
+  if (!stage_) return;
+  stage_->seek(result_);
+  publish(messages);
+}
+
 void SpacecraftMonitors::flush(std::vector<OutgoingMessage>& messages) {
   if (!stage_) return;
   stage_->flush(result_);

@@ -201,6 +201,7 @@ void SpacecraftWorker::process(WorkItem& item) {
   } else if (std::holds_alternative<Seek>(item.what)) {
     pipe_->seek(po_);  // replay control: as at a gap, and the spin model and attitude afresh
     map(po_, true);
+    monitors_->seek(msgs_);  // what waited, with the data before the jump; then afresh
   } else if (const auto* r = std::get_if<RejectionNotice>(&item.what)) {
     map(po_, cut);
     builder_->rejection(r->reason, r->apid, r->count, msgs_);
@@ -218,6 +219,14 @@ void SpacecraftWorker::process(WorkItem& item) {
 void SpacecraftWorker::map(const pipeline::PipelineOutput& out, bool cutBlocks) {
   builder_->add(out, cutBlocks, msgs_);
   monitors_->process(out, *pipe_, msgs_);
+  if (const std::uint64_t n = monitors_->statisticsRestarts(); n != xcalRestartsLogged_) {
+    xcalRestartsLogged_ = n;
+    ctx_.log->log(LogLevel::kInfo, "xcal_statistics_restart",
+                  {{"sc", spacecraft()},
+                   {"detail",
+                    "a seek back: the cross-calibration statistics start afresh (the estimates "
+                    "sought back must not count twice)"}});
+  }
 }
 
 // The verified journal re-ran to fewer messages than were published: a setting that shapes

@@ -77,6 +77,7 @@ class SpacecraftWorker {
   JournalReprime reprime_;                              // restart: what was published already
   std::unique_ptr<MessageBuilder> builder_;             // Protobuf mapping of pipe_'s output
   std::unique_ptr<SpacecraftMonitors> monitors_;        // science monitors on pipe_'s in/output
+  std::uint64_t xcalRestartsLogged_ = 0;                // monitors_->statisticsRestarts() logged
   pipeline::PipelineOutput po_;                         // the output of the item being processed
   std::vector<OutgoingMessage> msgs_;                   // messages mapped, not yet published
   SteadyClock::time_point arrival_;                     // arrival of the item being processed

@@ -101,6 +101,26 @@ void CrossCalibration::reset() {
   waveform_.reset();
   fgmCounts_ = {};
   verdicts_ = {};
+  dcCountedLatest_ = bandCountedLatest_ = INT64_MIN;
+  dcAfterSeek_ = bandAfterSeek_ = false;
+  statisticsRestarts_ = 0;
+}
+
+void CrossCalibration::seek() {
+  fgmHead_ = fgmSize_ = 0;
+  fgmLatest_ = INT64_MIN;
+  pendingHead_ = pendingSize_ = 0;  // flush() has decided them
+  staffLatest_ = INT64_MIN;
+  lastSpinPeriodS_ = std::numeric_limits<double>::quiet_NaN();
+  waveform_.reset();
+  dcAfterSeek_ = bandAfterSeek_ = true;
+}
+
+void CrossCalibration::restartStatistics(std::vector<WindowedStatistics>& a,
+                                         std::vector<WindowedStatistics>& b) {
+  for (auto* v : {&a, &b})
+    for (WindowedStatistics& s : *v) s.reset();
+  ++statisticsRestarts_;
 }
 
 void CrossCalibration::addFgm(std::span<const FgmVector> in, double periodS,
@@ -208,7 +228,15 @@ DcComparison CrossCalibration::evaluate(const StaffDcEstimate& e) {
 
 void CrossCalibration::emit(const DcComparison& d) {
   ++verdicts_[static_cast<std::size_t>(d.verdict)];
+  if (dcAfterSeek_) {
+    dcAfterSeek_ = false;
+    if (dcCountedLatest_ != INT64_MIN && d.time <= dcCountedLatest_) {
+      restartStatistics(ratio_, phase_);
+      dcCountedLatest_ = INT64_MIN;
+    }
+  }
   if (d.verdict != DcVerdict::kSelected) return;
+  dcCountedLatest_ = std::max(dcCountedLatest_, d.time);
   for (std::size_t w = 0; w < ratio_.size(); ++w) {
     ratio_[w].add(d.time, d.ratio);
     phase_[w].add(d.time, d.phaseDifferenceDeg);
@@ -283,7 +311,15 @@ std::size_t CrossCalibration::takeBands(std::span<BandComparison> out) {
   const std::size_t windows = config_.windowsS.size();
   for (std::size_t i = 0; i < n; ++i) {
     const BandComparison& b = out[i];
+    if (bandAfterSeek_) {
+      bandAfterSeek_ = false;
+      if (bandCountedLatest_ != INT64_MIN && b.intervalStart <= bandCountedLatest_) {
+        restartStatistics(bandRatio_, bandPhase_);
+        bandCountedLatest_ = INT64_MIN;
+      }
+    }
     if (b.verdict != BandVerdict::kCompared) continue;
+    bandCountedLatest_ = std::max(bandCountedLatest_, b.intervalStart);
     for (std::size_t w = 0; w < windows; ++w) {
       const std::size_t k = static_cast<std::size_t>(b.band) * windows + w;
       bandRatio_[k].add(b.intervalStart, b.amplitudeRatio);

@@ -120,6 +120,16 @@ class CrossCalibration {
   // End of the streams: every pending estimate is decided with the FGM held, the waveform
   // intervals are closed.
   DcResult flush(std::span<DcComparison> out);
+  // A replay seek (SpacecraftPipeline::seek; docs/science-monitors.md 6): after flush() has
+  // decided every pending estimate with the FGM from before the jump and the bands have been
+  // taken, the stream state starts afresh (the FGM held, the waveform sums, the spin period), so
+  // that nothing after the jump is compared with FGM from before it. The running statistics stay,
+  // but the first DC estimate (band comparison) decided after the jump that is not later than
+  // the latest one counted restarts the DC (band) statistics: a seek back replays estimates they
+  // already hold, which must not count twice.
+  void seek();
+  // Times the DC and band statistics restarted after a seek back.
+  std::uint64_t statisticsRestarts() const { return statisticsRestarts_; }
 
   std::size_t windows() const { return config_.windowsS.size(); }
   XcalStatistics dcStatistics(std::size_t window) const;
@@ -141,6 +151,7 @@ class CrossCalibration {
   DcComparison evaluate(const StaffDcEstimate& e);
   void emit(const DcComparison& d);
   void prune();
+  void restartStatistics(std::vector<WindowedStatistics>& a, std::vector<WindowedStatistics>& b);
   const FgmEntry& fgmAt(std::size_t i) const { return fgm_[(fgmHead_ + i) % fgm_.size()]; }
 
   CrossCalibrationConfig config_;  // validated settings
@@ -158,6 +169,11 @@ class CrossCalibration {
   WaveformComparison waveform_;
   FgmCounts fgmCounts_;
   std::array<std::uint64_t, kDcVerdictCount> verdicts_{};
+  // Seeks: the latest times in the statistics, and whether the next decision is the first after
+  // a seek (DC estimates and band comparisons apart).
+  core::Tt2000Ns dcCountedLatest_ = INT64_MIN, bandCountedLatest_ = INT64_MIN;
+  bool dcAfterSeek_ = false, bandAfterSeek_ = false;
+  std::uint64_t statisticsRestarts_ = 0;
 };
 
 }  // namespace staff::monitors

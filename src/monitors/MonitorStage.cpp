@@ -248,4 +248,18 @@ void MonitorStage::flush(MonitorStageOutput& result) {
   }
 }
 
+void MonitorStage::seek(MonitorStageOutput& result) {
+  ++counts_.seeks;
+  flush(result);  // the pending estimates with the FGM before the jump, the open intervals closed
+  if (config_.xcalEnabled) xcal_.seek();
+  spectral_.reset();
+  b0Head_ = b0Size_ = 0;
+  attitude_.reset();
+  haveDc_ = false;
+  // The noise intervals: flush() judged the open ones, so one of an earlier time may open next
+  // (the baselines stay: the instrument is the same); the spectra ended with the segment.
+  lastSpinPeriodS_ = std::numeric_limits<double>::quiet_NaN();
+  haveSample_ = false;
+}
+
 }  // namespace staff::monitors

@@ -102,6 +102,7 @@ struct MonitorStageCounts {
   std::uint64_t noiseFlagged = 0;      // of which with a band flagged or a line found
   std::uint64_t noiseLines = 0;        // spectral lines found (kept; beyond maxLines: dropped)
   std::uint64_t noiseLinesDropped = 0;
+  std::uint64_t seeks = 0;  // replay seeks applied (seek())
 };
 
 // Use: for every front-end item, push(item, pipeline) BEFORE or AFTER the pipeline takes it (it
@@ -121,6 +122,12 @@ class MonitorStage {
   void process(const pipeline::PipelineOutput& out, const pipeline::SpacecraftPipeline& pipeline,
                MonitorStageOutput& result);
   void flush(MonitorStageOutput& result);
+  // A replay seek, after the pipeline's seek output went through process(): what waits is
+  // finished with the data before the jump (DC estimates, band and noise intervals; the open
+  // polarisation cell is dropped), then every per-stream state starts afresh as the pipeline's
+  // does (attitude, FGM, B0, the DC pick, the spectra), so that nothing after the jump is mixed
+  // with data from before it. The running statistics: CrossCalibration::seek.
+  void seek(MonitorStageOutput& result);
 
   const CrossCalibration& xcal() const { return xcal_; }
   const SvdPolarisation& polarisation() const { return svd_; }

@@ -249,6 +249,7 @@ void NoiseFloorMonitor::judge() {
   for (int c = 0; c < 3; ++c) {
     const std::vector<double>& p = mean_[c];
     std::vector<double>& bg = background_[c];
+    const std::vector<double>& curve = curveAt_[c];
     for (std::size_t k = 1; k < n; ++k) {
       const std::size_t lo = k > static_cast<std::size_t>(h) ? k - h : 1;
       const std::size_t hi = std::min(n - 1, k + static_cast<std::size_t>(h));
@@ -259,6 +260,8 @@ void NoiseFloorMonitor::judge() {
     for (std::size_t k = kMin; k <= kMax && kMin <= kMax; ++k) {
       if (!(bg[k] > 0.0) || !(p[k] > thr * bg[k]) || p[k] < p[k - 1] || !(p[k] > p[k + 1]))
         continue;
+      // The peak above the curve too; the width (the shape) against the median alone.
+      if (config_.lineAboveCurve && !(p[k] > thr * curve[k])) continue;
       std::size_t a = k, z = k;
       while (a > 1 && p[a - 1] > thr * bg[a - 1]) --a;
       while (z + 1 < n && p[z + 1] > thr * bg[z + 1]) ++z;
@@ -273,6 +276,7 @@ void NoiseFloorMonitor::judge() {
       }
       line.frequencyHz = fsum / wsum;
       line.peakRatio = p[k] / bg[k];
+      line.curveRatio = curve[k] > 0.0 ? p[k] / curve[k] : 0.0;
       line.excessPowerNt2 = wsum * binHz_;
       line.widthBins = width;
       line.components = static_cast<std::uint8_t>(kExcessX << c);

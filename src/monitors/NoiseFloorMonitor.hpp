@@ -37,9 +37,14 @@ struct NoiseFloorConfig {
   bool spinDoppler = true;
   double fCutHz = 0.1;
   // Lines: a bin whose PSD exceeds lineThreshold x the running median over +-lineMedianHalfWidth
-  // bins (per component), a local maximum, with at most maxLineWidthBins contiguous bins above,
-  // between lineMinHz and lineMaxHz (0: 0.95 x Nyquist).
+  // bins (per component) and, with lineAboveCurve, lineThreshold x the sensitivity curve there
+  // too, a local maximum, with at most maxLineWidthBins contiguous bins above, between lineMinHz
+  // and lineMaxHz (0: 0.95 x Nyquist). The curve's part: a peak below it is within the noise the
+  // instrument is specified for, and on a floor below the curve the weak products of strong
+  // natural waves (the 16-bit ADC's quantisation is not dithered by a quiet floor) stand 10x
+  // above their neighbours (docs/science-monitors.md 4); off: against the median alone.
   double lineThreshold = 10.0;
+  bool lineAboveCurve = true;
   int lineMedianHalfWidth = 8;
   int maxLineWidthBins = 3;
   double lineMinHz = 1.0;
@@ -82,6 +87,7 @@ struct NoiseBandResult {
 struct SpectralLine {
   double frequencyHz = 0.0;     // power-weighted centre of its bins above the threshold
   double peakRatio = 0.0;       // peak PSD / running median (the strongest component)
+  double curveRatio = 0.0;      // peak PSD / the sensitivity curve there (0: no curve there)
   double excessPowerNt2 = 0.0;  // sum over its bins of (PSD - median) binHz, strongest component
   int widthBins = 0;
   std::uint8_t components = 0;  // kExcessX/Y/Z bits: where it was seen

@@ -9,9 +9,12 @@
 #include <cmath>
 #include <csignal>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <thread>
 
+#include "StaffdClients.hpp"
+#include "core/Time.hpp"
 #include "reliability/DaemonHarness.hpp"
 
 namespace staff {
@@ -231,6 +234,115 @@ TEST(StaffdMonitors, SwitchedOffPublishesNoMonitorTopicAndRejectsBadSettingsByNa
   EXPECT_NE(transport::test::readFile(dir.file("c.err")).find("monitors.waves.nfft"),
             std::string::npos)
       << transport::test::readFile(dir.file("c.err"));
+}
+
+// Issue 18 (replay seek): the monitors see only the pipeline's output, so at a seek
+// (`staff control seek`, docs/operations.md) they must start afresh with it. A real staffd
+// --replay of a 5 min stream whose field turns by 0.2 deg/s (an estimate compared with FGM from
+// across the jump would be degrees off), sought back by 100 s once the statistics hold estimates
+// past the target: after the seek the DC estimates start again at the target (none left out
+// because the stream went back), every selected one has its own FGM (the planted ratio and phase
+// to the spin fit's precision), the statistics restart (logged) and hold exactly the selected
+// estimates after the seek, each time once: none counted twice.
+TEST(StaffdMonitors, ReplaySeekBackStartsTheMonitorsAfreshWithoutCountingTwice) {
+  TempDir dir;
+  const std::string out = dir.ipc("out"), control = dir.ipc("ctl");
+  const std::string config = dir.file("staffd.textproto");
+  std::ofstream(config) << "transfer_functions { directory: \"" << STAFF_SOURCE_DIR
+                        << "/config/transfer-functions\" }\n"
+                        << "calibration { preset: \"caa\" }\n"
+                        << "spacecraft { id: 1 }\n"
+                        << "output { endpoint: \"" << out
+                        << "\" status_interval_s: 0.2 send_high_water_mark: 0 }\n";
+  std::string scenario = kScenario;
+  const std::string level = "dc_field { level_gse_nt { x: 45 y: -40 z: 20 } }";
+  scenario.replace(scenario.find(level), level.size(),
+                   "dc_field { level_gse_nt { x: 45 y: -40 z: 20 } rotation_rate_deg_per_s: 0.2 "
+                   "rotation_axis_gse { x: 0.2 y: 0.4 z: 1.0 } }");
+  std::ofstream(dir.file("scenario.textproto")) << scenario;
+  const std::string file = dir.file("s.dwp");
+  ChildProcess sim({kStaff, "sim", dir.file("scenario.textproto"), "--out", file},
+                   dir.file("sim.out"), dir.file("sim.err"));
+  ASSERT_EQ(sim.wait(120s), 0) << transport::test::readFile(dir.file("sim.err"));
+  const std::int64_t t0 = *core::parseUtcIso("2001-02-24T21:00:00Z");
+  constexpr std::int64_t kS = core::kNsPerSecond;
+
+  ChildProcess d({reliability::kStaffd, "--replay", file, "--speed", "10", "--config", config,
+                  "--no-metrics", "--control", control},
+                 dir.file("d.out"), dir.file("d.err"));
+  test::CollectingSub sub(out);
+  auto xcal = [&] { return test::parseAll<v1::CrossCalibration>(sub.payloads("staff.sc1.xcal")); };
+  auto latestSelected = [&] {
+    std::int64_t t = INT64_MIN;
+    for (const auto& m : xcal())
+      for (const auto& e : m.dc())
+        if (e.verdict() == v1::XCAL_SELECTED) t = std::max(t, e.tt2000_ns());
+    return t;
+  };
+  // Seek back to 60 s once estimates up to 160 s are counted.
+  ASSERT_TRUE(waitFor([&] { return latestSelected() > t0 + 160 * kS; }, 90s))
+      << transport::test::readFile(dir.file("d.err"));
+  const std::int64_t target = t0 + 60 * kS;
+  auto control_ = [&](const std::vector<std::string>& args, const std::string& name) {
+    std::vector<std::string> argv{kStaff, "control", control};
+    argv.insert(argv.end(), args.begin(), args.end());
+    ChildProcess c(argv, dir.file(name + ".out"), dir.file(name + ".err"));
+    return c.wait(30s).value_or(-1);
+  };
+  ASSERT_EQ(control_({"seek", std::to_string(target)}, "seek"), 0)
+      << transport::test::readFile(dir.file("seek.err"));
+  ASSERT_EQ(control_({"speed", "max"}, "speed"), 0);
+  ASSERT_EQ(d.wait(60s), 0) << transport::test::readFile(dir.file("d.err"));
+  std::this_thread::sleep_for(300ms);
+  sub.stop();
+
+  // The jump: the first estimate earlier than one before it.
+  const auto msgs = xcal();
+  ASSERT_FALSE(msgs.empty());
+  std::vector<v1::XcalDcEstimate> before, after;
+  std::int64_t last = INT64_MIN;
+  std::size_t seekMessage = 0;
+  for (std::size_t i = 0; i < msgs.size(); ++i)
+    for (const auto& e : msgs[i].dc()) {
+      if (after.empty() && e.tt2000_ns() < last) seekMessage = i;
+      (after.empty() && e.tt2000_ns() >= last ? before : after).push_back(e);
+      if (after.empty()) last = e.tt2000_ns();
+    }
+  ASSERT_FALSE(after.empty()) << "no estimate went back in time: the seek was not seen";
+  // After the seek, the estimates start again at the target (once the spin model is back: a DC
+  // field needs it) and go on in time order.
+  EXPECT_GE(after.front().tt2000_ns(), target);
+  EXPECT_LT(after.front().tt2000_ns(), target + 20 * kS);
+  std::set<std::int64_t> times;
+  double sum = 0.0;
+  std::size_t selected = 0;
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    const auto& e = after[i];
+    EXPECT_TRUE(times.insert(e.tt2000_ns()).second) << "estimate at " << e.tt2000_ns() << " twice";
+    if (i > 0) {
+      EXPECT_GT(e.tt2000_ns(), after[i - 1].tt2000_ns());
+    }
+    if (e.verdict() != v1::XCAL_SELECTED) continue;
+    ++selected;
+    sum += e.ratio();
+    // Its own FGM, not FGM from before the jump (100 s of a turning field: degrees).
+    EXPECT_NEAR(e.ratio(), 1.0 / 1.015, 2e-3) << "at " << (e.tt2000_ns() - t0) / kS << " s";
+    EXPECT_NEAR(e.phase_difference_deg(), -2.0, 0.3) << "at " << (e.tt2000_ns() - t0) / kS << " s";
+  }
+  // Nothing left out by going back: about the stream's 300 - 60 s of estimates after the seek.
+  EXPECT_GT(after.size(), 200u);
+  EXPECT_GT(selected, 150u);
+  // The statistics restarted: they hold exactly the selected estimates after the seek.
+  const auto& final = msgs.back().dc_statistics(0);
+  EXPECT_EQ(final.ratio_count(), selected);
+  EXPECT_NEAR(final.ratio_mean(), sum / static_cast<double>(selected), 1e-9);
+  // And the message at the seek still carried the statistics before it (nothing lost before).
+  EXPECT_GT(msgs[seekMessage > 0 ? seekMessage - 1 : 0].dc_statistics(0).ratio_count(), 50u);
+  EXPECT_NE(transport::test::readFile(dir.file("d.err")).find("xcal_statistics_restart"),
+            std::string::npos);
+  std::printf("seek: %zu estimates before, %zu after (%zu selected), final 1 h count %llu\n",
+              before.size(), after.size(), selected,
+              static_cast<unsigned long long>(final.ratio_count()));
 }
 
 }  // namespace

@@ -248,5 +248,55 @@ TEST(CrossCalibration, InvalidConfigurationNamesTheField) {
   EXPECT_EQ(field(CrossCalibrationConfig{}), "accepted");
 }
 
+// A replay seek back (MonitorStage::seek, docs/science-monitors.md 6): the estimates waiting are
+// decided with the FGM before the jump, then the FGM held is forgotten, so an estimate after the
+// jump is compared with FGM after it only (here a field 100 s apart: another phase); the first
+// estimate not later than those counted restarts the statistics, which then hold each estimate
+// after the jump once. A seek forward keeps them.
+TEST(CrossCalibration, SeekBackForgetsTheFgmAndRestartsTheStatistics) {
+  Frames f;
+  CrossCalibration xc({});
+  const Eigen::Vector3d early(30.0, -40.0, 12.0), late(-40.0, 30.0, 12.0);
+  std::vector<DcComparison> out(256);
+  auto run = [&](core::Tt2000Ns from, int n, const Eigen::Vector3d& fgmField, double rotDeg) {
+    xc.addFgm(fgmRun(f, from - 2 * kS, from + (n + 2) * kS, fgmField), kFgmPeriodS, f.inputs());
+    std::vector<StaffDcEstimate> dc;
+    for (int i = 0; i < n; ++i) dc.push_back(staffFrom(from + i * kS, fgmField, 1.0, rotDeg));
+    return xc.process(dc, out).written;
+  };
+  // 100 s of the late field at 100..200 s, one estimate held back (FGM does not cover it yet).
+  ASSERT_EQ(run(kT0 + 100 * kS, 100, late, 1.0), 100u);
+  std::vector<StaffDcEstimate> held{staffFrom(kT0 + 205 * kS, late, 1.0, 1.0)};
+  ASSERT_EQ(xc.process(held, out).written, 0u);
+  EXPECT_EQ(xc.dcStatistics(0).ratio.count, 99u);
+  // The seek: the held estimate decided with the FGM before the jump (it has none at 205 s).
+  const auto fl = xc.flush(out);
+  ASSERT_EQ(fl.written, 1u);
+  EXPECT_EQ(out[0].verdict, DcVerdict::kNoFgm);
+  xc.seek();
+  EXPECT_EQ(xc.statisticsRestarts(), 0u);
+  // Back to 0..50 s with the early field: FGM before the jump (the late field) is not used.
+  const std::size_t n = run(kT0, 50, early, 2.0);
+  ASSERT_EQ(n, 50u);
+  std::size_t selected = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (out[i].verdict != DcVerdict::kSelected) continue;
+    ++selected;
+    EXPECT_NEAR(out[i].phaseDifferenceDeg, 2.0, 1e-9);
+    EXPECT_NEAR(out[i].fgmBPerpNt, 50.0, 1e-9);
+  }
+  EXPECT_EQ(selected, 49u);  // the first: no spin period to compare with (forgotten)
+  EXPECT_EQ(xc.statisticsRestarts(), 1u);
+  const XcalStatistics s = xc.dcStatistics(0);
+  EXPECT_EQ(s.ratio.count, 49u);  // not 99 + 49
+  EXPECT_NEAR(s.phaseDeg.mean, 2.0, 1e-9);
+  // A seek forward (to 400 s) keeps them.
+  xc.flush(out);
+  xc.seek();
+  ASSERT_EQ(run(kT0 + 400 * kS, 20, early, 2.0), 20u);
+  EXPECT_EQ(xc.statisticsRestarts(), 1u);
+  EXPECT_EQ(xc.dcStatistics(0).ratio.count, 49u + 19u);
+}
+
 }  // namespace
 }  // namespace staff::monitors
