@@ -325,8 +325,9 @@ TEST(StaffdMonitors, ReplaySeekBackStartsTheMonitorsAfreshWithoutCountingTwice) 
     if (e.verdict() != v1::XCAL_SELECTED) continue;
     ++selected;
     sum += e.ratio();
-    // Its own FGM, not FGM from before the jump (100 s of a turning field: degrees).
-    EXPECT_NEAR(e.ratio(), 1.0 / 1.015, 2e-3) << "at " << (e.tt2000_ns() - t0) / kS << " s";
+    // Its own FGM, not FGM from before the jump (100 s of this field: 20 deg). The ratio: STAFF's
+    // own DC field is 0.35 % low with the field turning this fast (docs/science-monitors.md 8).
+    EXPECT_NEAR(e.ratio(), 1.0 / 1.015, 1e-2) << "at " << (e.tt2000_ns() - t0) / kS << " s";
     EXPECT_NEAR(e.phase_difference_deg(), -2.0, 0.3) << "at " << (e.tt2000_ns() - t0) / kS << " s";
   }
   // Nothing left out by going back: about the stream's 300 - 60 s of estimates after the seek.

@@ -2,7 +2,9 @@
 // its truth with planted errors: forward model -> packets -> telemetry front end -> spacecraft
 // pipeline -> MonitorStage (issue 18 item 2). The 1 h cross-calibration statistics recover a
 // planted FGM gain error of 1.5 % and spin-phase error of 2 deg, find none when none is planted,
-// and the SVD polarisation of a right-hand wave with B0 from the FGM packets is right.
+// and the SVD polarisation of a right-hand wave with B0 from the FGM packets is right (theta_kB
+// following a turning field as the truth does); the noise monitor finds planted lines and not the
+// waves' quantisation products.
 #include "monitors/MonitorStage.hpp"
 
 #include <gtest/gtest.h>
