@@ -373,6 +373,8 @@ int calibratePackets(int argc, char** argv, const Args& args, const std::string&
     product = std::make_unique<Product>(args, options, info);
     pipeline::PipelineConfig batch = *pc;
     batch.deconvolver.latency = calibration::DeconvolverLatency::kThroughput;  // full FFT blocks
+    batch.gseVectors =
+        options.frame == products::OutFrame::kGse;  // the only product frame using it
     pipeline::RateCalibrations r;
     r.nbr = std::make_shared<const calibration::Calibration>(cfg.nbr, 25.0,
                                                              tables.get(id, core::BitRate::kNbr));

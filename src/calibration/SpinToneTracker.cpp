@@ -9,6 +9,22 @@ namespace staff::calibration {
 
 using cd = std::complex<double>;
 
+namespace {
+// The complex product as GCC's inline expansion computes it, (ac - bd, ad + bc), without its check
+// for a NaN result and the call to libgcc's __muldc3 that follows one (which recovers infinities;
+// the tracker's operands are finite or NaN, whose products are NaN either way): the same bits for
+// every finite product (no FMA contraction on x86-64 without -mfma; SpinToneTracker.
+// ProductGivesTheBitsOfTheComplexOperator checks it). The tracker's 12 to 21 products per window
+// with their checks were 5 % of the staff preset's deconvolver.
+inline cd mul(cd a, cd b) {
+  return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
+}
+}  // namespace
+
+cd SpinToneTracker::product(cd a, cd b) {
+  return mul(a, b);
+}
+
 SpinToneTracker::SpinToneTracker(const Calibration& calibration, bool windowFits)
     : cal_(calibration) {
   const int n = cal_.params().nkern;
@@ -90,8 +106,8 @@ SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& f
     // 3 % of a staff calibration.)
     if (p.toneTracking == ToneTracking::kOff) {
       for (int c = 0; c < 3; ++c) {
-        double error = 0.5 * moment2_ * std::sqrt(std::norm(w.curvature[c] * r.invAlpha[c]));
-        error += std::sqrt(std::norm(r.delay[c] * w.slope[c] * r.invAlpha[c]));
+        double error = 0.5 * moment2_ * std::sqrt(std::norm(mul(w.curvature[c], r.invAlpha[c])));
+        error += std::sqrt(std::norm(mul(mul(r.delay[c], w.slope[c]), r.invAlpha[c])));
         worst = std::max(worst, error);
       }
     } else {
@@ -99,7 +115,7 @@ SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& f
       // monotonic, so one square root gives the same value as three.
       double largest = 0.0;
       for (int c = 0; c < 3; ++c)
-        largest = std::max(largest, std::norm(w.curvature[c] * r.invAlpha[c]));
+        largest = std::max(largest, std::norm(mul(w.curvature[c], r.invAlpha[c])));
       worst = 0.5 * moment2_ * std::sqrt(largest);
     }
     w.changing = worst > p.toneChangeFlagNt;
@@ -108,7 +124,7 @@ SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& f
   return w;
 }
 
-const SpinToneTracker::Responses& SpinToneTracker::evaluateAt(double periodIn, bool curvature) {
+const SpinToneTracker::Responses& SpinToneTracker::lookUp(double periodIn, bool curvature) {
   if (!(current_ && periodIn == periodIn_)) {
     periodIn_ = periodIn;
     // The period quantised to 1e-6 of itself: the kernel sums are evaluated once per quantum
@@ -199,13 +215,21 @@ void SpinToneTracker::outputTerms(const Window& w, double periodS, std::vector<c
   }
   const bool curvature = w.curvatureWeight > 0.0;
   const Responses& r = evaluateAt(periodS, curvature);
+  const cd* d1 = r.d1.data();
+  cd* out = terms.data();
+  if (!curvature) {
+    for (int c = 0; c < 3; ++c) {
+      const cd slope = w.slope[c];
+      for (int q = 0; q < d; ++q) out[c * d + q] = mul(slope, d1[c * d + q]);
+    }
+    return;
+  }
   for (int c = 0; c < 3; ++c) {
     for (int q = 0; q < d; ++q) {
       const auto i = static_cast<std::size_t>(c * d + q);
-      cd term = w.slope[c] * r.d1[i];
-      if (curvature)
-        term += w.curvatureWeight * 0.5 * w.curvature[c] * (r.d2[i] - moment2_ * r.g[i]);
-      terms[i] = term;
+      cd term = mul(w.slope[c], d1[i]);
+      term += mul(w.curvatureWeight * 0.5 * w.curvature[c], r.d2[i] - moment2_ * r.g[i]);
+      out[i] = term;
     }
   }
 }
@@ -220,8 +244,8 @@ std::array<cd, 3> SpinToneTracker::toneNt(const WindowFit& fit, const Window& w,
   for (int c = 0; c < 3; ++c) {
     cd a(fit.theta[c](1), -fit.theta[c](2));
     if (w.known)
-      a += r.iDelay[c] * w.slope[c] - w.curvatureWeight * 0.5 * moment2_ * w.curvature[c];
-    out[c] = a * r.invAlpha[c];
+      a += mul(r.iDelay[c], w.slope[c]) - w.curvatureWeight * 0.5 * moment2_ * w.curvature[c];
+    out[c] = mul(a, r.invAlpha[c]);
   }
   return out;
 }

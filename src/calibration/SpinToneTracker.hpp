@@ -56,6 +56,9 @@ class SpinToneTracker {
   // The field's spin tone in nT at the window centre: (A - w mu2 C / 2 + i alpha' S / alpha) /
   // alpha, with A the fitted tone (Calibration::spinTone gives A / alpha).
   std::array<std::complex<double>, 3> toneNt(const WindowFit& fit, const Window& w, double periodS);
+  // The complex product the tracker uses: a b as the operator computes it for finite operands,
+  // without the operator's NaN check (exposed for its test).
+  static std::complex<double> product(std::complex<double> a, std::complex<double> b);
 
  private:
   // What the corrections need at one (quantised) spin period: the kernels' responses D1 (always),
@@ -69,8 +72,16 @@ class SpinToneTracker {
         iDelay{};            // 1/alpha, alpha'/alpha, i x it
     std::uint64_t used = 0;  // last use (least recently used is replaced)
   };
-  // The responses at a window's spin period; `curvature`: D2 and G are needed too.
-  const Responses& evaluateAt(double periodS, bool curvature);
+  // The responses at a window's spin period; `curvature`: D2 and G are needed too. Inline for the
+  // common case, the period of the last call (three calls per window: push, outputTerms, toneNt).
+  const Responses& evaluateAt(double periodS, bool curvature) {
+    if (current_ && periodS == periodIn_ && (!curvature || current_->curvature)) {
+      current_->used = ++uses_;
+      return *current_;
+    }
+    return lookUp(periodS, curvature);
+  }
+  const Responses& lookUp(double periodS, bool curvature);
   // Kernel sums D_m of one component and position (m = 1, or m = 0 and 2 together), the same
   // phasor recurrence (re-anchored every 256 taps) for each.
   void kernelSums(Responses& r, bool curvature) const;

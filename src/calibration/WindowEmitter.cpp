@@ -69,20 +69,14 @@ void WindowEmitter::emitWindow(std::int64_t k, const WindowValues& wv, const Win
   // cannot be fitted, or where the field changed within the span), with its own tracking.
   double ownWeight = 0.0;
   WindowFit own;
-  if (span_) {
-    own = solveWindowFit(wv.sums, p.fit, period, calibration_.sampleRateHz());
-    if ((fit.spinFitted || own.spinFitted) && !(period == alphaPeriod_)) {
-      for (int c = 0; c < 3; ++c) alphaAtSpin_[c] = calibration_.alpha(c, 1.0 / period);
-      alphaPeriod_ = period;
-    }
-    ownWeight = ownFitWeight(fit, own, p.fitSpan.changeNt, alphaAtSpin_);
-  }
-  const bool spanChanging = fit.spinFitted && ownWeight > 0.0;
-  if (fit.spinFitted &&
-      !(period == alphaPeriod_)) {  // alpha at the spin frequency, per period value
+  if (span_) own = solveWindowFit(wv.sums, p.fit, period, calibration_.sampleRateHz());
+  // alpha at the spin frequency, per period value: for the spin tone and the span's blend.
+  if ((fit.spinFitted || (span_ && own.spinFitted)) && !(period == alphaPeriod_)) {
     for (int c = 0; c < 3; ++c) alphaAtSpin_[c] = calibration_.alpha(c, 1.0 / period);
     alphaPeriod_ = period;
   }
+  if (span_) ownWeight = ownFitWeight(fit, own, p.fitSpan.changeNt, alphaAtSpin_);
+  const bool spanChanging = fit.spinFitted && ownWeight > 0.0;
   SpinToneTracker::Window tracked, ownTracked;
   if (tracker_) tracked = tracker_->push(k, fit, period);
   if (ownTracker_) ownTracked = ownTracker_->push(k, own, period);

@@ -502,7 +502,7 @@ void SpacecraftPipeline::finishGse(CalibratedSample& s, const Eigen::Vector3d& s
   const double nan = kNaN;
   const auto toGse = sr2ToGseAt(s.time, axis);
   if (!toGse) s.flags |= core::kAttitudeMissing;
-  if (toGse && (s.flags & core::kNoSpinModel) == 0) {
+  if (toGse && (s.flags & core::kNoSpinModel) == 0 && config_.gseVectors) {
     s.bGse = core::Vec3<core::frame::Gse>(core::mul3(*toGse, sr2ForGse));
     s.dcGse = core::Vec3<core::frame::Gse>(core::mul3(*toGse, s.dcSr2.v));
   } else {

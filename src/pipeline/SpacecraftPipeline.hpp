@@ -32,6 +32,10 @@ struct PipelineConfig {
   // Optional high-pass of the SR2 waveform before GSE (paper 5.7; docs/frames.md 7): -3 dB
   // frequency in Hz, 0 = off (the default). Delays the output by its own D samples (~1.3 s).
   double gseHighPassHz = 0.0;
+  // Whether the GSE vectors (CalibratedSample::bGse, dcGse) are computed: false leaves them NaN
+  // (kAttitudeMissing is set all the same) for a consumer that reads another frame only, such as
+  // `staff calibrate --frame sr2` (two 3 x 3 products per sample, 2 % of its run).
+  bool gseVectors = true;
 
   void validate() const;  // throws core::ConfigError
 };

@@ -5,6 +5,13 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <cmath>
+#include <complex>
+#include <cstdint>
+#include <limits>
+#include <random>
+
 #include "calibration/CalibrationFixture.hpp"
 #include "calibration/SampleHistory.hpp"
 
@@ -67,6 +74,32 @@ TEST(WindowEmitter, OutputsTheFittedWindowWithItsFlags) {
   }
   EXPECT_GT(edges, 2);
   EXPECT_GT(flaggedWindows, 100);
+}
+
+// SpinToneTracker::product is the complex operator's arithmetic without its NaN check: the same
+// bits for finite operands over a wide range of magnitudes and signs (it fails if an FMA
+// contraction or another association creeps in).
+TEST(SpinToneTracker, ProductGivesTheBitsOfTheComplexOperator) {
+  std::mt19937_64 rng(20261217);
+  std::uniform_real_distribution<double> mantissa(-1.0, 1.0);
+  std::uniform_int_distribution<int> exponent(-60, 60);
+  const auto value = [&] { return std::ldexp(mantissa(rng), exponent(rng)); };
+  int differing = 0;
+  for (int i = 0; i < 200000; ++i) {
+    // Near-cancelling pairs too: where ac and bd are close, any other rounding shows.
+    const std::complex<double> a(value(), value());
+    std::complex<double> b(value(), value());
+    if (i % 4 == 0) b = std::complex<double>(a.imag(), a.real() * (1.0 + 1e-9 * mantissa(rng)));
+    const std::complex<double> want = a * b, got = SpinToneTracker::product(a, b);
+    if (std::bit_cast<std::uint64_t>(want.real()) != std::bit_cast<std::uint64_t>(got.real()) ||
+        std::bit_cast<std::uint64_t>(want.imag()) != std::bit_cast<std::uint64_t>(got.imag()))
+      ++differing;
+  }
+  EXPECT_EQ(differing, 0);
+  // A NaN operand gives a NaN product (the operator's recovery applies to infinities only).
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto p = SpinToneTracker::product({nan, nan}, {1.0, 2.0});
+  EXPECT_TRUE(std::isnan(p.real()) && std::isnan(p.imag()));
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <map>
 #include <numbers>
 
@@ -83,6 +84,42 @@ TEST(SpacecraftPipeline, GseByRunsStaysWithinABoundOfTheExactRotation) {
     EXPECT_GT(compared, 25'000u);
     EXPECT_LT(worst, 1e-10) << spacingS;
   }
+}
+
+// PipelineConfig::gseVectors false (staff calibrate in another frame than GSE): bGse and dcGse
+// stay NaN, and every other field of every sample is bit for bit that of the default run, the
+// kAttitudeMissing flags included (the stream has samples before its first attitude).
+TEST(SpacecraftPipeline, WithoutGseVectorsEverythingElseIsUnchanged) {
+  PipelineConfig pc;
+  pc.spacecraft = 2;
+  StreamSpec spec;
+  spec.spacecraft = 2;
+  spec.segments = {{core::BitRate::kNbr, 200.0, 0.0}};
+  spec.attitudeAtS = 60.0;
+  spec.tones = {{Eigen::Vector3cd(2.0, 1.0, 0.5), 6.0}, {Eigen::Vector3cd(30.0, -12.0, 8.0), 0.0}};
+  const PipelineRun with = runPipeline(spec, pc);
+  pc.gseVectors = false;
+  const PipelineRun without = runPipeline(spec, pc);
+  ASSERT_EQ(with.out.samples.size(), without.out.samples.size());
+  std::size_t gse = 0, missing = 0;
+  const auto same = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return std::memcmp(a.data(), b.data(), sizeof(double) * 3) == 0;
+  };
+  for (std::size_t i = 0; i < with.out.samples.size(); ++i) {
+    const CalibratedSample& a = with.out.samples[i];
+    const CalibratedSample& b = without.out.samples[i];
+    ASSERT_EQ(a.sampleIndex, b.sampleIndex);
+    ASSERT_EQ(a.time, b.time);
+    ASSERT_EQ(a.flags, b.flags) << a.sampleIndex;
+    ASSERT_TRUE(same(a.bSr2.v, b.bSr2.v) && same(a.dcSr2.v, b.dcSr2.v) &&
+                same(a.bDss.v, b.bDss.v) && same(a.bScs.v, b.bScs.v))
+        << a.sampleIndex;
+    ASSERT_TRUE(b.bGse.v.array().isNaN().all() && b.dcGse.v.array().isNaN().all());
+    if (std::isfinite(a.bGse.x())) ++gse;
+    if (a.flags & core::kAttitudeMissing) ++missing;
+  }
+  EXPECT_GT(gse, 2000u);      // the default run had GSE vectors to drop
+  EXPECT_GT(missing, 1000u);  // and samples before the attitude
 }
 
 TEST(SpacecraftPipeline, WaveKnownInGseIsRecoveredInGse) {
