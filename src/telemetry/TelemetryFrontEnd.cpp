@@ -182,36 +182,36 @@ void TelemetryFrontEnd::countRejected(RejectReason reason) {
   ++counters_.rejected[static_cast<std::size_t>(reason)];
 }
 
-void TelemetryFrontEnd::flush(std::vector<FrontEndItem>& out) {
+// flush() and seek(): every science stream, then every aux stream, releases what it holds by the
+// tracker call given, and the releases are counted as push() counts them.
+template <class ScienceRelease, class AuxRelease>
+void TelemetryFrontEnd::releaseEvery(std::vector<FrontEndItem>& out, ScienceRelease science,
+                                     AuxRelease aux) {
   resolved_.clear();
   timeSteps_.clear();
   for (auto& [apid, t] : science_) {
     released_.clear();
-    t.flush(released_);
+    science(t, released_);
     releaseScience(apid, out, nullptr, 0, 0);
   }
   for (auto& [apid, t] : aux_) {
     releasedAux_.clear();
-    t.flush();
+    aux(t);
     const auto entry = decoder_.apidMap().find(apid);
     releaseAux(apid, entry ? entry->kind : PacketKind::kSunPulse, t, out, nullptr, 0, 0);
   }
 }
 
+void TelemetryFrontEnd::flush(std::vector<FrontEndItem>& out) {
+  releaseEvery(
+      out, [](ScienceStreamTracker& t, std::vector<TrackedScience>& r) { t.flush(r); },
+      [](AuxStreamTracker& t) { t.flush(); });
+}
+
 void TelemetryFrontEnd::seek(std::vector<FrontEndItem>& out) {
-  resolved_.clear();
-  timeSteps_.clear();
-  for (auto& [apid, t] : science_) {
-    released_.clear();
-    t.seek(released_);
-    releaseScience(apid, out, nullptr, 0, 0);
-  }
-  for (auto& [apid, t] : aux_) {
-    releasedAux_.clear();
-    t.seek();
-    const auto entry = decoder_.apidMap().find(apid);
-    releaseAux(apid, entry ? entry->kind : PacketKind::kSunPulse, t, out, nullptr, 0, 0);
-  }
+  releaseEvery(
+      out, [](ScienceStreamTracker& t, std::vector<TrackedScience>& r) { t.seek(r); },
+      [](AuxStreamTracker& t) { t.seek(); });
 }
 
 int TelemetryFrontEnd::endSegments(int spacecraft, std::vector<FrontEndItem>& out) {

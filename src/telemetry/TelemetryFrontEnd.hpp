@@ -122,6 +122,10 @@ class TelemetryFrontEnd {
   void releaseAux(std::uint16_t apid, PacketKind kind, const AuxStreamTracker& tracker,
                   std::vector<FrontEndItem>& out, PacketOutcome* pushed, std::uint16_t seq,
                   core::Tt2000Ns time);
+  // flush() and seek(): each stream's tracker releases by `science(tracker, released_)` or
+  // `aux(tracker)`, and what it released is counted (defined in the .cpp, used only there).
+  template <class ScienceRelease, class AuxRelease>
+  void releaseEvery(std::vector<FrontEndItem>& out, ScienceRelease science, AuxRelease aux);
 
   PacketDecoder decoder_;
   TrackerConfig trackerConfig_;
