@@ -320,17 +320,180 @@ void addSummary(JsonObject& summary, const Product& product, const Wisdom& wisdo
       .add("fftw_wisdom_saved", wisdomSaved);
 }
 
-int calibratePackets(int argc, char** argv, const Args& args, const std::string& file) {
-  // The default is looked up only without --config (it throws when there is none to find).
+// The configuration of a packet file's calibration: --config (the default is looked up only
+// without it: it throws when there is none to find) with --preset; --wisdom needs MEASURE plans.
+transport::DaemonConfig packetConfig(const Args& args) {
   const auto configArg = args.option("config");
-  const auto cfg = transport::loadDaemonConfig(configArg ? *configArg : defaultConfigPath(),
-                                               args.option("preset").value_or(""));
+  auto cfg = transport::loadDaemonConfig(configArg ? *configArg : defaultConfigPath(),
+                                         args.option("preset").value_or(""));
   const bool measure = !cfg.spacecraft.empty() && cfg.spacecraft.front().deconvolver.effort ==
                                                       calibration::FftEffort::kMeasure;
   if (args.option("wisdom") && !measure)
     throw UsageError(
         "--wisdom applies with fft { effort: MEASURE } in the configuration (the default "
         "ESTIMATE plans use no wisdom: docs/performance.md, \"FFT planning\")");
+  return cfg;
+}
+
+// A raw packet file through the front end and the spacecraft pipeline into the product, which
+// is opened once the spacecraft is known (its id and calibration go into the file).
+class PacketCalibration {
+ public:
+  PacketCalibration(int argc, char** argv, const Args& args, const transport::DaemonConfig& cfg,
+                    const products::ProductOptions& options, const std::string& file,
+                    std::istream& in);
+  // Reads the file to its end (progress against `size` bytes, 0: unknown), flushes the pipeline
+  // and completes the product.
+  void run(std::uintmax_t size);
+  void progressDone() { progress_->done(product_->summary.samples); }
+  JsonObject summary() const;
+  const Product& product() const { return *product_; }
+  const telemetry::RawFileReader& reader() const { return reader_; }
+  const telemetry::FrontEndCounters& counters() const { return frontEnd_.counters(); }
+  std::uint64_t otherSpacecraft() const { return otherSpacecraft_; }
+
+ private:
+  void open(int id);
+  void feed(const std::vector<telemetry::FrontEndItem>& released);
+
+  const Args& args_;
+  const transport::DaemonConfig& cfg_;
+  const products::ProductOptions& options_;
+  std::string file_;
+  telemetry::RawFileReader reader_;
+  telemetry::TelemetryFrontEnd frontEnd_;
+  std::optional<int> sc_;
+  calibration::TransferFunctionSet tables_;
+  products::ProductInfo info_;
+  std::unique_ptr<pipeline::SpacecraftPipeline> pipe_;
+  std::unique_ptr<Product> product_;
+  std::optional<Progress> progress_;
+  pipeline::PipelineOutput po_;
+  std::uint64_t otherSpacecraft_ = 0;
+};
+
+std::optional<int> spacecraftOption(const Args& args) {
+  if (auto s = args.option("sc")) return std::stoi(*s);
+  return std::nullopt;
+}
+
+PacketCalibration::PacketCalibration(int argc, char** argv, const Args& args,
+                                     const transport::DaemonConfig& cfg,
+                                     const products::ProductOptions& options,
+                                     const std::string& file, std::istream& in)
+    : args_(args),
+      cfg_(cfg),
+      options_(options),
+      file_(file),
+      reader_(in, telemetry::RawInputPolicy::kSniffBytes),
+      frontEnd_(cfg.apidMap, cfg.tracker),
+      sc_(spacecraftOption(args)),
+      // Every configured spacecraft's tables, as staffd loads them: the calibration ids are
+      // staffd's.
+      tables_(calibration::TransferFunctionSet::load(cfg.transferFunctions, cfg.spacecraftIds())),
+      info_(baseInfo(argc, argv, args, file)) {
+  info_.preset = cfg.preset;
+  if (sc_) open(*sc_);
+  progress_.emplace("staff calibrate", !args.flag("quiet"));
+}
+
+void PacketCalibration::open(int id) {
+  const pipeline::PipelineConfig* pc = nullptr;
+  for (const auto& p : cfg_.spacecraft) {
+    if (p.spacecraft == id) pc = &p;
+  }
+  if (!pc) throw std::runtime_error("spacecraft " + std::to_string(id) + " is not in " + cfg_.path);
+  info_.spacecraft = id;
+  for (const auto rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
+    const auto& params = rate == core::BitRate::kNbr ? cfg_.nbr : cfg_.hbr;
+    info_.rates.push_back({std::string(core::bitRateName(rate)), params,
+                           calibration::calibrationId(params, tables_, id, rate),
+                           tableHashes(cfg_.transferFunctions.directory, id, rate)});
+  }
+  product_ = std::make_unique<Product>(args_, options_, info_);
+  pipeline::PipelineConfig batch = *pc;
+  batch.deconvolver.latency = calibration::DeconvolverLatency::kThroughput;  // full FFT blocks
+  pipeline::RateCalibrations r;
+  r.nbr = std::make_shared<const calibration::Calibration>(cfg_.nbr, 25.0,
+                                                           tables_.get(id, core::BitRate::kNbr));
+  r.hbr = std::make_shared<const calibration::Calibration>(cfg_.hbr, 450.0,
+                                                           tables_.get(id, core::BitRate::kHbr));
+  pipe_ = std::make_unique<pipeline::SpacecraftPipeline>(batch, r);
+  // Hand the output on in pieces (one CAA HBR FFT block is 12 290 samples).
+  pipe_->setOutputChunk(4096, [this](pipeline::PipelineOutput& po) {
+    product_->sink->add(po);
+    po.clear();
+  });
+}
+
+void PacketCalibration::feed(const std::vector<telemetry::FrontEndItem>& released) {
+  for (const auto& item : released) {
+    const int itemSc = std::visit(
+        [](const auto& x) -> int {
+          if constexpr (std::is_same_v<std::decay_t<decltype(x)>, telemetry::TrackedScience>)
+            return x.packet.spacecraft;
+          else
+            return x.spacecraft;
+        },
+        item);
+    if (!sc_) {
+      sc_ = itemSc;
+      open(itemSc);
+    }
+    if (itemSc != *sc_) {
+      ++otherSpacecraft_;
+      continue;
+    }
+    po_.clear();
+    pipe_->push(item, po_);
+    product_->sink->add(po_);
+  }
+}
+
+void PacketCalibration::run(std::uintmax_t size) {
+  std::vector<telemetry::FrontEndItem> items;
+  std::span<const std::uint8_t> packet;
+  std::uint64_t offset = 0;
+  while (reader_.next(packet, offset)) {
+    items.clear();
+    frontEnd_.push(packet, items);
+    feed(items);
+    progress_->update(
+        static_cast<double>(offset) / static_cast<double>(std::max<std::uintmax_t>(size, 1)),
+        product_ ? product_->sink->summary().samples : 0);
+  }
+  items.clear();
+  frontEnd_.flush(items);
+  feed(items);
+  if (!product_) open(cfg_.spacecraft.front().spacecraft);  // no science at all: an empty product
+  po_.clear();
+  pipe_->flush(po_);
+  product_->sink->add(po_);
+  product_->finish();
+}
+
+JsonObject PacketCalibration::summary() const {
+  const auto& c = frontEnd_.counters();
+  JsonObject summary;
+  summary.add("file", file_)
+      .add("spacecraft", sc_.value_or(0))
+      .add("packets", c.packets)
+      .add("rejected", c.rejectedTotal())
+      .add("segments", c.segments)
+      .add("missing_samples", c.missingSamples)
+      .add("samples_in", pipe_->samplesIn());
+  return summary;
+}
+
+// Refused input leaves no product behind that could pass for a calibration of it.
+void removeProducts(const Args& args) {
+  for (const char* name : {"out", "dc-out"})
+    if (auto path = args.option(name); path && std::filesystem::remove(*path))
+      std::fprintf(stderr, "staff calibrate: %s removed (refused input)\n", path->c_str());
+}
+
+int calibratePackets(int argc, char** argv, const Args& args, const std::string& file) {
+  const auto cfg = packetConfig(args);
   const Wisdom wisdom(args.option("wisdom") ? calibration::resolveWisdomPath(*args.option("wisdom"))
                                             : cfg.fftWisdomFile);
   const auto options = productOptions(args, &cfg.output);
@@ -344,117 +507,113 @@ int calibratePackets(int argc, char** argv, const Args& args, const std::string&
   std::error_code sizeError;
   auto size = std::filesystem::file_size(file, sizeError);
   if (sizeError) size = 0;  // a FIFO or a device: no progress fraction
-  telemetry::RawFileReader reader(in, telemetry::RawInputPolicy::kSniffBytes);
-  telemetry::TelemetryFrontEnd frontEnd(cfg.apidMap, cfg.tracker);
-  std::optional<int> sc;
-  if (auto s = args.option("sc")) sc = std::stoi(*s);
-  // Every configured spacecraft's tables, as staffd loads them: the calibration ids are staffd's.
-  const auto tables =
-      calibration::TransferFunctionSet::load(cfg.transferFunctions, cfg.spacecraftIds());
-  products::ProductInfo info = baseInfo(argc, argv, args, file);
-  info.preset = cfg.preset;
-  std::unique_ptr<pipeline::SpacecraftPipeline> pipe;
-  std::unique_ptr<Product> product;
-  // The product is opened once the spacecraft is known (its id and calibration go into the file).
-  auto open = [&](int id) {
-    const pipeline::PipelineConfig* pc = nullptr;
-    for (const auto& p : cfg.spacecraft) {
-      if (p.spacecraft == id) pc = &p;
-    }
-    if (!pc)
-      throw std::runtime_error("spacecraft " + std::to_string(id) + " is not in " + cfg.path);
-    info.spacecraft = id;
-    for (const auto rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
-      const auto& params = rate == core::BitRate::kNbr ? cfg.nbr : cfg.hbr;
-      info.rates.push_back({std::string(core::bitRateName(rate)), params,
-                            calibration::calibrationId(params, tables, id, rate),
-                            tableHashes(cfg.transferFunctions.directory, id, rate)});
-    }
-    product = std::make_unique<Product>(args, options, info);
-    pipeline::PipelineConfig batch = *pc;
-    batch.deconvolver.latency = calibration::DeconvolverLatency::kThroughput;  // full FFT blocks
-    pipeline::RateCalibrations r;
-    r.nbr = std::make_shared<const calibration::Calibration>(cfg.nbr, 25.0,
-                                                             tables.get(id, core::BitRate::kNbr));
-    r.hbr = std::make_shared<const calibration::Calibration>(cfg.hbr, 450.0,
-                                                             tables.get(id, core::BitRate::kHbr));
-    pipe = std::make_unique<pipeline::SpacecraftPipeline>(batch, r);
-    // Hand the output on in pieces (one CAA HBR FFT block is 12 290 samples).
-    pipe->setOutputChunk(4096, [&](pipeline::PipelineOutput& po) {
-      product->sink->add(po);
-      po.clear();
-    });
-  };
-  if (sc) open(*sc);
-  Progress progress("staff calibrate", !args.flag("quiet"));
-  std::vector<telemetry::FrontEndItem> items;
-  pipeline::PipelineOutput po;
-  std::uint64_t otherSpacecraft = 0;
-  auto feed = [&](const std::vector<telemetry::FrontEndItem>& released) {
-    for (const auto& item : released) {
-      const int itemSc = std::visit(
-          [](const auto& x) -> int {
-            if constexpr (std::is_same_v<std::decay_t<decltype(x)>, telemetry::TrackedScience>)
-              return x.packet.spacecraft;
-            else
-              return x.spacecraft;
-          },
-          item);
-      if (!sc) {
-        sc = itemSc;
-        open(itemSc);
-      }
-      if (itemSc != *sc) {
-        ++otherSpacecraft;
-        continue;
-      }
-      po.clear();
-      pipe->push(item, po);
-      product->sink->add(po);
-    }
-  };
-  std::span<const std::uint8_t> packet;
-  std::uint64_t offset = 0;
-  while (reader.next(packet, offset)) {
-    items.clear();
-    frontEnd.push(packet, items);
-    feed(items);
-    progress.update(
-        static_cast<double>(offset) / static_cast<double>(std::max<std::uintmax_t>(size, 1)),
-        product ? product->sink->summary().samples : 0);
-  }
-  items.clear();
-  frontEnd.flush(items);
-  feed(items);
-  if (!product) open(cfg.spacecraft.front().spacecraft);  // no science at all: an empty product
-  po.clear();
-  pipe->flush(po);
-  product->sink->add(po);
-  product->finish();
+  PacketCalibration run(argc, argv, args, cfg, options, file, in);
+  run.run(size);
   const bool wisdomSaved = wisdom.save().written;
-  progress.done(product->summary.samples);
-  const auto& c = frontEnd.counters();
-  JsonObject summary;
-  summary.add("file", file)
-      .add("spacecraft", sc.value_or(0))
-      .add("packets", c.packets)
-      .add("rejected", c.rejectedTotal())
-      .add("segments", c.segments)
-      .add("missing_samples", c.missingSamples)
-      .add("samples_in", pipe->samplesIn());
-  addSummary(summary, *product, wisdom, wisdomSaved);
-  summary.add("other_spacecraft_items_ignored", otherSpacecraft)
-      .add("skipped_bytes", reader.stats().skippedBytes);
+  run.progressDone();
+  JsonObject summary = run.summary();
+  addSummary(summary, run.product(), wisdom, wisdomSaved);
+  summary.add("other_spacecraft_items_ignored", run.otherSpacecraft())
+      .add("skipped_bytes", run.reader().stats().skippedBytes);
   std::fprintf(stderr, "%s\n", summary.str().c_str());
+  const auto& c = run.counters();
   const std::uint64_t valid = c.accepted[0] + c.accepted[1] + c.accepted[2] + c.accepted[3];
-  const bool input = rawInputAcceptable("calibrate", file, reader, valid, policy);
-  if (!input) {
-    // Refused input leaves no product behind that could pass for a calibration of it.
-    for (const char* name : {"out", "dc-out"})
-      if (auto path = args.option(name); path && std::filesystem::remove(*path))
-        std::fprintf(stderr, "staff calibrate: %s removed (refused input)\n", path->c_str());
+  const bool input = rawInputAcceptable("calibrate", file, run.reader(), valid, policy);
+  if (!input) removeProducts(args);
+  return input && !run.reader().inputError() ? 0 : 1;
+}
+
+// --volts-csv: the preset (default caa) with --nkern, --nshift, --f-cut-hz; without the spin
+// (`spin` false) no spin tone to fit, nor to track.
+calibration::CalibrationParams voltsParams(const Args& args, std::int64_t fs, bool spin) {
+  const auto core = core::BitRate::kNbr;  // calibration key only: the clock runs at --rate-hz
+  calibration::CalibrationParams p = calibration::CalibrationParams::preset(
+      args.option("preset").value_or("caa"), fs >= 450 ? core::BitRate::kHbr : core);
+  if (auto v = args.option("nkern")) p.nkern = std::stoi(*v);
+  if (auto v = args.option("nshift")) p.nshift = std::stoi(*v);
+  if (auto v = args.option("f-cut-hz")) p.fCutHz = std::stod(*v);
+  if (!spin && p.fit == calibration::FitModel::kSpinTone) {  // no spin tone to fit, nor to track
+    p.fit = calibration::FitModel::kMean;
+    p.toneTracking = calibration::ToneTracking::kOff;
+    p.toneChangeFlagNt = 0.0;
+    p.fitSpan = calibration::FitSpan{};  // the span combines spin fits: none to combine
   }
-  return input && !reader.inputError() ? 0 : 1;
+  return p;
+}
+
+// The product's calibration of --volts-csv: the tables PREFIX_{x,y,z}.csv with their SHA-256, and
+// an id of the parameters, the tables' hashes and the rate.
+products::RateCalibrationInfo voltsCalibrationInfo(const calibration::CalibrationParams& p,
+                                                   const std::string& prefix, std::int64_t fs) {
+  products::RateCalibrationInfo r;
+  r.rate = "volts";
+  r.params = p;
+  std::string tablesSha;
+  for (const char* axis : {"_x.csv", "_y.csv", "_z.csv"}) {
+    const std::string path = prefix + axis;
+    r.tables.emplace_back(std::filesystem::path(path).filename().string(),
+                          core::sha256File(path).value_or("unreadable"));
+    tablesSha += r.tables.back().second;
+  }
+  const std::string text = p.describe() + ";tables=" + tablesSha + ";rate_hz=" + std::to_string(fs);
+  r.calibrationId = calibration::hex64(calibration::fnv1a(text.data(), text.size()));
+  return r;
+}
+
+// The t_s,x_v,y_v,z_v rows (comments, empty lines and a t_s header skipped).
+void readVoltsCsv(std::istream& in, const std::string& file, std::vector<double>& times,
+                  std::vector<std::array<double, 3>>& volts) {
+  std::string line;
+  int lineNo = 0;
+  while (std::getline(in, line)) {
+    ++lineNo;
+    if (line.empty() || line[0] == '#' || (lineNo == 1 && line.rfind("t_s", 0) == 0)) continue;
+    std::stringstream ss(line);
+    std::string a, b, c, d;
+    if (!std::getline(ss, a, ',') || !std::getline(ss, b, ',') || !std::getline(ss, c, ',') ||
+        !std::getline(ss, d, ','))
+      throw std::runtime_error(file + ":" + std::to_string(lineNo) + ": expected t_s,x_v,y_v,z_v");
+    times.push_back(std::stod(a));
+    volts.push_back({std::stod(b), std::stod(c), std::stod(d)});
+  }
+}
+
+// --spin-period-s, --spin-phase0-deg: sun pulses where phi = 0 (phi0 of the default chain):
+// phi(t) = phase0 + 2 pi (t - t_first) / T, over the span of the samples and one period more.
+void addVoltsSunPulses(const Args& args, core::Tt2000Ns t0, double span,
+                       pipeline::SpacecraftPipeline& pipe, pipeline::PipelineOutput& po) {
+  const double period = args.number("spin-period-s", 0.0);
+  const double phase0 = args.number("spin-phase0-deg", 0.0) / 360.0;
+  if (!(period > 0.0)) throw UsageError("--spin-period-s must be > 0");
+  for (double turn = std::floor(phase0) - 1;; turn += 1.0) {
+    const double t = (turn + 1.0 - phase0) * period;  // phase reaches a whole turn
+    if (t > span + period) break;
+    pipe.addSunPulse(t0 + static_cast<std::int64_t>(std::llround(t * 1e9)), period, po);
+  }
+}
+
+// The volts through the pipeline into the product: consecutive runs whose times follow
+// t0 + k / fs (within 1/4 sample) form one segment.
+void pushVoltsSegments(const std::vector<double>& times,
+                       const std::vector<std::array<double, 3>>& volts, double rateHz,
+                       pipeline::SpacecraftPipeline& pipe, pipeline::PipelineOutput& po,
+                       Product& product) {
+  const auto fs = static_cast<std::int64_t>(rateHz);
+  std::size_t start = 0;
+  const std::vector<core::QualityFlags> noFlags(volts.size(), 0);
+  for (std::size_t i = 1; i <= times.size(); ++i) {
+    const bool breakHere = i == times.size() || std::abs((times[i] - times[start]) * rateHz -
+                                                         static_cast<double>(i - start)) > 0.25;
+    if (!breakHere) continue;
+    const core::SampleClock clock(static_cast<core::Tt2000Ns>(std::llround(times[start] * 1e9)),
+                                  fs);
+    // NBR: the calibration key only (both rates hold the same calibration here).
+    pipe.pushVolts(core::BitRate::kNbr, true, clock, std::span(volts).subspan(start, i - start),
+                   std::span(noFlags).subspan(start, i - start), po);
+    product.sink->add(po);
+    po.clear();
+    start = i;
+  }
 }
 
 // --volts-csv: t_s,x_v,y_v,z_v rows.
@@ -474,19 +633,8 @@ int calibrateVolts(int argc, char** argv, const Args& args, const std::string& f
     throw UsageError(
         "--wisdom applies to packet files with fft { effort: MEASURE } in the "
         "configuration; --volts-csv plans with FFTW_ESTIMATE");
-  const Wisdom wisdom("");                // off
-  const auto core = core::BitRate::kNbr;  // calibration key only: the clock runs at --rate-hz
-  calibration::CalibrationParams p = calibration::CalibrationParams::preset(
-      args.option("preset").value_or("caa"), fs >= 450 ? core::BitRate::kHbr : core);
-  if (auto v = args.option("nkern")) p.nkern = std::stoi(*v);
-  if (auto v = args.option("nshift")) p.nshift = std::stoi(*v);
-  if (auto v = args.option("f-cut-hz")) p.fCutHz = std::stod(*v);
-  if (!spin && p.fit == calibration::FitModel::kSpinTone) {  // no spin tone to fit, nor to track
-    p.fit = calibration::FitModel::kMean;
-    p.toneTracking = calibration::ToneTracking::kOff;
-    p.toneChangeFlagNt = 0.0;
-    p.fitSpan = calibration::FitSpan{};  // the span combines spin fits: none to combine
-  }
+  const Wisdom wisdom("");  // off
+  const calibration::CalibrationParams p = voltsParams(args, fs, spin);
   std::array<calibration::TransferFunction, 3> tfs{
       calibration::TransferFunction::load(prefix + "_x.csv"),
       calibration::TransferFunction::load(prefix + "_y.csv"),
@@ -502,69 +650,16 @@ int calibrateVolts(int argc, char** argv, const Args& args, const std::string& f
   }
   products::ProductInfo info = baseInfo(argc, argv, args, file);
   info.preset = args.option("preset").value_or("caa");
-  {
-    products::RateCalibrationInfo r;
-    r.rate = "volts";
-    r.params = p;
-    std::string tablesSha;
-    for (const char* axis : {"_x.csv", "_y.csv", "_z.csv"}) {
-      const std::string path = prefix + axis;
-      r.tables.emplace_back(std::filesystem::path(path).filename().string(),
-                            core::sha256File(path).value_or("unreadable"));
-      tablesSha += r.tables.back().second;
-    }
-    const std::string text =
-        p.describe() + ";tables=" + tablesSha + ";rate_hz=" + std::to_string(fs);
-    r.calibrationId = calibration::hex64(calibration::fnv1a(text.data(), text.size()));
-    info.rates.push_back(std::move(r));
-  }
+  info.rates.push_back(voltsCalibrationInfo(p, prefix, fs));
   Product product(args, options, info);
   std::vector<std::array<double, 3>> volts;
   std::vector<double> times;
-  std::string line;
-  int lineNo = 0;
-  while (std::getline(in, line)) {
-    ++lineNo;
-    if (line.empty() || line[0] == '#' || (lineNo == 1 && line.rfind("t_s", 0) == 0)) continue;
-    std::stringstream ss(line);
-    std::string a, b, c, d;
-    if (!std::getline(ss, a, ',') || !std::getline(ss, b, ',') || !std::getline(ss, c, ',') ||
-        !std::getline(ss, d, ','))
-      throw std::runtime_error(file + ":" + std::to_string(lineNo) + ": expected t_s,x_v,y_v,z_v");
-    times.push_back(std::stod(a));
-    volts.push_back({std::stod(b), std::stod(c), std::stod(d)});
-  }
+  readVoltsCsv(in, file, times, volts);
   pipeline::PipelineOutput po;
   if (!times.empty()) {
     const core::Tt2000Ns t0 = static_cast<core::Tt2000Ns>(std::llround(times.front() * 1e9));
-    if (spin) {
-      // Sun pulses where phi = 0 (phi0 of the default chain): phi(t) = phase0 + 2 pi (t - t_first)
-      // / T.
-      const double period = args.number("spin-period-s", 0.0);
-      const double phase0 = args.number("spin-phase0-deg", 0.0) / 360.0;
-      if (!(period > 0.0)) throw UsageError("--spin-period-s must be > 0");
-      const double span = times.back() - times.front();
-      for (double turn = std::floor(phase0) - 1;; turn += 1.0) {
-        const double t = (turn + 1.0 - phase0) * period;  // phase reaches a whole turn
-        if (t > span + period) break;
-        pipe.addSunPulse(t0 + static_cast<std::int64_t>(std::llround(t * 1e9)), period, po);
-      }
-    }
-    // Consecutive runs whose times follow t0 + k / fs (within 1/4 sample) form one segment.
-    std::size_t start = 0;
-    const std::vector<core::QualityFlags> noFlags(volts.size(), 0);
-    for (std::size_t i = 1; i <= times.size(); ++i) {
-      const bool breakHere = i == times.size() || std::abs((times[i] - times[start]) * rateHz -
-                                                           static_cast<double>(i - start)) > 0.25;
-      if (!breakHere) continue;
-      const core::SampleClock clock(static_cast<core::Tt2000Ns>(std::llround(times[start] * 1e9)),
-                                    fs);
-      pipe.pushVolts(core, true, clock, std::span(volts).subspan(start, i - start),
-                     std::span(noFlags).subspan(start, i - start), po);
-      product.sink->add(po);
-      po.clear();
-      start = i;
-    }
+    if (spin) addVoltsSunPulses(args, t0, times.back() - times.front(), pipe, po);
+    pushVoltsSegments(times, volts, rateHz, pipe, po, product);
   }
   pipe.flush(po);
   product.sink->add(po);

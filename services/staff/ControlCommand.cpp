@@ -91,18 +91,8 @@ void printReply(const v1::ControlReply& r) {
   if (!r.detail().empty()) std::printf("%s\n", r.detail().c_str());
 }
 
-}  // namespace
-
-int controlCommand(int argc, char** argv) {
-  Args args(argc, argv, 2, {"help", "json"}, {"timeout", "curve-server-key", "curve-key"});
-  if (args.flag("help")) {
-    std::fputs(kHelp, stdout);
-    return 0;
-  }
-  const auto& pos = args.positionals();
-  if (pos.size() < 2)
-    throw UsageError("give ENDPOINT and a verb: status, pause, resume, seek T, speed X");
-  const std::string& endpoint = pos[0];
+// The request the positionals ENDPOINT VERB [VALUE] ask for; throws UsageError.
+v1::ControlRequest parseRequest(const std::vector<std::string>& pos) {
   const std::string& verb = pos[1];
   v1::ControlRequest req;
   const std::size_t wantArgs = (verb == "seek" || verb == "speed") ? 3 : 2;
@@ -134,12 +124,11 @@ int controlCommand(int argc, char** argv) {
   } catch (const core::ConfigError& e) {
     throw UsageError(e.what());
   }
-  const double timeoutS = args.number("timeout", 5.0);
-  if (!(timeoutS > 0.0) || !std::isfinite(timeoutS))
-    throw UsageError("--timeout needs a positive number of seconds");
+  return req;
+}
 
-  zmq::context_t ctx;
-  zmq::socket_t sock(ctx, zmq::socket_type::req);
+// Sets up the REQ socket (CURVE when asked) and connects it; throws UsageError.
+void connectRequester(zmq::socket_t& sock, const Args& args, const std::string& endpoint) {
   sock.set(zmq::sockopt::linger, 0);
   const auto serverKey = args.option("curve-server-key");
   const auto clientKey = args.option("curve-key");
@@ -151,6 +140,12 @@ int controlCommand(int argc, char** argv) {
   } catch (const zmq::error_t& e) {
     throw UsageError("cannot connect " + endpoint + ": " + e.what());
   }
+}
+
+// Sends the request and waits for the reply. Returns 0 with `reply` filled, or the exit status
+// after the message on stderr (3: not sent or no reply in time, 1: not a ControlReply).
+int exchange(zmq::socket_t& sock, const v1::ControlRequest& req, const std::string& endpoint,
+             double timeoutS, v1::ControlReply& reply) {
   std::string payload;
   req.SerializeToString(&payload);
   if (!sock.send(zmq::buffer(payload), zmq::send_flags::dontwait)) {
@@ -168,21 +163,49 @@ int controlCommand(int argc, char** argv) {
                  endpoint.c_str(), timeoutS);
     return 3;
   }
-  v1::ControlReply reply;
   if (!reply.ParseFromArray(m.data(), static_cast<int>(m.size()))) {
     std::fprintf(stderr, "staff control: the reply from %s is not a staff.v1.ControlReply\n",
                  endpoint.c_str());
     return 1;
   }
-  if (args.flag("json")) {
-    std::string json;
-    google::protobuf::util::JsonPrintOptions o;
-    o.always_print_primitive_fields = true;
-    (void)google::protobuf::util::MessageToJsonString(reply, &json, o);
-    std::printf("%s\n", json.c_str());
-  } else {
-    printReply(reply);
+  return 0;
+}
+
+void printJson(const v1::ControlReply& reply) {
+  std::string json;
+  google::protobuf::util::JsonPrintOptions o;
+  o.always_print_primitive_fields = true;
+  (void)google::protobuf::util::MessageToJsonString(reply, &json, o);
+  std::printf("%s\n", json.c_str());
+}
+
+}  // namespace
+
+int controlCommand(int argc, char** argv) {
+  Args args(argc, argv, 2, {"help", "json"}, {"timeout", "curve-server-key", "curve-key"});
+  if (args.flag("help")) {
+    std::fputs(kHelp, stdout);
+    return 0;
   }
+  const auto& pos = args.positionals();
+  if (pos.size() < 2)
+    throw UsageError("give ENDPOINT and a verb: status, pause, resume, seek T, speed X");
+  const std::string& endpoint = pos[0];
+  const std::string& verb = pos[1];
+  const v1::ControlRequest req = parseRequest(pos);
+  const double timeoutS = args.number("timeout", 5.0);
+  if (!(timeoutS > 0.0) || !std::isfinite(timeoutS))
+    throw UsageError("--timeout needs a positive number of seconds");
+
+  zmq::context_t ctx;
+  zmq::socket_t sock(ctx, zmq::socket_type::req);
+  connectRequester(sock, args, endpoint);
+  v1::ControlReply reply;
+  if (const int status = exchange(sock, req, endpoint, timeoutS, reply); status != 0) return status;
+  if (args.flag("json"))
+    printJson(reply);
+  else
+    printReply(reply);
   if (!reply.ok()) {
     std::fprintf(stderr, "staff control: %s: %s\n", verb.c_str(), reply.error().c_str());
     return 1;

@@ -66,8 +66,8 @@ core::BitRate rateOf(v1::Rate r, const std::string& field) {
   throw core::ConfigError(field, "unknown rate", "write NBR or HBR");
 }
 
-simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
-  simulation::ScenarioSpec s;
+// name, spacecraft, rates, duration, start and seed.
+void readRun(const v1::Scenario& in, simulation::ScenarioSpec& s) {
   s.name = in.name();
   s.description = in.description();
   s.spacecraft = static_cast<int>(in.spacecraft());
@@ -86,21 +86,30 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
                             "write start_utc: \"2001-09-23T10:00:00Z\"");
   s.start = *start;
   s.seed = in.seed();
+}
 
+// spin: the period, its drift, the first pulse, jitter and dropouts.
+void readSpin(const v1::Scenario& in, simulation::ScenarioSpec& s) {
   const auto& sp = in.spin();
   if (sp.has_period_s()) s.spin.periodS = sp.period_s();
   s.spin.periodDriftSPerS = sp.period_drift_s_per_s();
   if (sp.has_first_pulse_s()) s.spin.firstPulseS = sp.first_pulse_s();
   s.spin.jitterRmsS = sp.jitter_rms_s();
   s.spin.dropoutProbability = sp.dropout_probability();
+}
 
+// attitude: the spin axis and its changes.
+void readAttitude(const v1::Scenario& in, simulation::ScenarioSpec& s) {
   const auto& at = in.attitude();
   s.attitude.raDeg = at.ra_deg();
   if (at.has_dec_deg()) s.attitude.decDeg = at.dec_deg();
   if (at.has_packet_interval_s()) s.attitude.packetIntervalS = at.packet_interval_s();
   for (const auto& c : at.changes())
     s.attitude.changes.push_back({c.at_s(), c.ra_deg(), c.dec_deg()});
+}
 
+// dc_field: the level, rotation, reversal and ramps.
+void readDcField(const v1::Scenario& in, simulation::ScenarioSpec& s) {
   const auto& dc = in.dc_field();
   s.dcField.levelGseNt = vec(dc.level_gse_nt());
   s.dcField.rotationRateDegPerS = dc.rotation_rate_deg_per_s();
@@ -121,7 +130,10 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
                                                : simulation::RampShape::kLinear;
     s.dcField.ramps.push_back(o);
   }
+}
 
+// waves: one WaveSpec each.
+void readWaves(const v1::Scenario& in, simulation::ScenarioSpec& s) {
   for (const auto& w : in.waves()) {
     simulation::WaveSpec o;
     o.name = w.name();
@@ -147,7 +159,10 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
     o.rampS = w.ramp_s();
     s.waves.push_back(o);
   }
+}
 
+// turbulence.
+void readTurbulence(const v1::Scenario& in, simulation::ScenarioSpec& s) {
   const auto& tu = in.turbulence();
   s.turbulence.levelAt1HzNt2PerHz = tu.level_at_1hz_nt2_per_hz();
   if (tu.has_index()) s.turbulence.index = tu.index();
@@ -155,12 +170,18 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
   s.turbulence.fMaxHz = tu.f_max_hz();
   if (tu.has_tones_per_decade())
     s.turbulence.tonesPerDecade = static_cast<int>(tu.tones_per_decade());
+}
 
+// sensor_noise.
+void readSensorNoise(const v1::Scenario& in, simulation::ScenarioSpec& s) {
   const auto& no = in.sensor_noise();
   if (no.has_scale()) s.sensorNoise.scale = no.scale();
   if (no.has_floor_nt_per_sqrt_hz()) s.sensorNoise.floorNtPerSqrtHz = no.floor_nt_per_sqrt_hz();
   if (no.has_knee_hz()) s.sensorNoise.kneeHz = no.knee_hz();
+}
 
+// telemetry: packet loss, compression, packet size.
+void readTelemetry(const v1::Scenario& in, simulation::ScenarioSpec& s) {
   const auto& te = in.telemetry();
   s.telemetry.packetLossProbability = te.packet_loss_probability();
   switch (te.compression()) {
@@ -176,7 +197,10 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
   }
   if (te.coarse_shift() != 0) s.telemetry.coarseShift = static_cast<int>(te.coarse_shift());
   s.telemetry.samplesPerPacket = static_cast<int>(te.samples_per_packet());
+}
 
+// instrument: the transfer function and the oversampling.
+void readInstrument(const v1::Scenario& in, simulation::ScenarioSpec& s) {
   const auto& ins = in.instrument();
   s.instrument.transfer = ins.transfer_function() == v1::SimInstrument::OFF
                               ? simulation::TransferMode::kOff
@@ -185,7 +209,10 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
   if (ins.has_oversampling() && ins.oversampling() == 0)
     throw core::ConfigError("instrument.oversampling", "must be 1..64",
                             "leave it out for the default");
+}
 
+// fgm: the FGM vector packets (ICD 10), when the section is there.
+void readFgm(const v1::Scenario& in, simulation::ScenarioSpec& s) {
   if (in.has_fgm()) {
     const auto& f = in.fgm();
     s.fgm.enabled = true;
@@ -201,6 +228,22 @@ simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
     s.fgm.timingErrorS = vec(f.timing_error_s());
     s.fgm.spinPhaseErrorDeg = f.spin_phase_error_deg();
   }
+}
+
+// The sections one after the other, always in this order: the first unusable value met is the one
+// the error names.
+simulation::ScenarioSpec toSpec(const v1::Scenario& in) {
+  simulation::ScenarioSpec s;
+  readRun(in, s);
+  readSpin(in, s);
+  readAttitude(in, s);
+  readDcField(in, s);
+  readWaves(in, s);
+  readTurbulence(in, s);
+  readSensorNoise(in, s);
+  readTelemetry(in, s);
+  readInstrument(in, s);
+  readFgm(in, s);
   return s;
 }
 

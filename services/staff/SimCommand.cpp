@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "common/Args.hpp"
@@ -93,6 +94,144 @@ class FileOutput final : public SimPacketOutput {
   bool ok_ = true;
 };
 
+// What the command line asks for, with the scenario it names (parseSimOptions).
+struct SimOptions {
+  std::string scenarioPath;
+  std::optional<std::string> out, to;
+  simulation::ScenarioSpec spec;
+  simulation::StreamGeometry geometry;
+  double speed = 1.0;
+  double lingerS = 10.0;
+};
+
+// --config: the APIDs and the spacecraft's frame chain of a daemon configuration.
+simulation::StreamGeometry geometryFromConfig(const std::string& cfgPath, int spacecraft) {
+  simulation::StreamGeometry geometry;
+  const auto cfg = transport::loadDaemonConfig(cfgPath);
+  geometry.apids = cfg.apidMap;
+  bool found = false;
+  for (const auto& p : cfg.spacecraft)
+    if (p.spacecraft == spacecraft) {
+      geometry.chain = p.chain;
+      found = true;
+    }
+  if (!found)
+    throw UsageError("spacecraft " + std::to_string(spacecraft) + " is not configured in " +
+                     cfgPath);
+  return geometry;
+}
+
+SimOptions parseSimOptions(const Args& args) {
+  if (args.positionals().size() != 1) throw UsageError("give exactly one SCENARIO file");
+  SimOptions o;
+  o.out = args.option("out");
+  o.to = args.option("to");
+  if (o.out.has_value() == o.to.has_value())
+    throw UsageError("give either --out FILE or --to ENDPOINT");
+  o.scenarioPath = args.positionals()[0];
+  o.spec = loadScenario(o.scenarioPath);
+  if (auto s = args.option("seed")) {
+    try {
+      o.spec.seed = std::stoull(*s);
+    } catch (const std::exception&) {
+      throw UsageError("--seed needs a non-negative integer");
+    }
+  }
+  if (args.option("noise-scale")) o.spec.sensorNoise.scale = args.number("noise-scale", 1.0);
+  if (auto cfgPath = args.option("config"))
+    o.geometry = geometryFromConfig(*cfgPath, o.spec.spacecraft);
+  if (auto s = args.option("speed")) o.speed = transport::parseReplaySpeed(*s);
+  o.lingerS = args.number("linger", 10.0);
+  if (!(o.lingerS >= 0.0) || !std::isfinite(o.lingerS))
+    throw UsageError("--linger needs seconds >= 0");
+  return o;
+}
+
+// --truth: the truth CSV with its header row, when asked for.
+struct TruthOutput {
+  FilePtr file{nullptr, std::fclose};
+  std::unique_ptr<CsvWriter> csv;
+  explicit TruthOutput(const std::optional<std::string>& path) {
+    if (!path) return;
+    file = openWrite(*path, "w");
+    csv = std::make_unique<CsvWriter>(file.get());
+    csv->raw(
+        "tt2000_ns,segment,rate,sent,bx_gse_nt,by_gse_nt,bz_gse_nt,bx_gse_nodc_nt,by_gse_nodc_nt,"
+        "bz_gse_nodc_nt,"
+        "bx_sr2_nt,by_sr2_nt,bz_sr2_nt,bx_sr2_nodc_nt,by_sr2_nodc_nt,bz_sr2_nodc_nt,dcx_sr2_nt,dcy_"
+        "sr2_nt,b_perp_nt,"
+        "dc_phase_deg,spin_phase_deg,vx_scs,vy_scs,vz_scs,flags,clipped\n");
+  }
+};
+
+// What the run wrote: packets by PacketKind value and bytes.
+struct SimWritten {
+  std::array<std::uint64_t, 1 + telemetry::kPacketKindCount> packets{};
+  std::uint64_t bytes = 0;
+};
+
+// Runs the simulator to its end (or a stop signal, or an output that takes no more), with a
+// progress line on stderr about once a second unless `quiet`.
+SimWritten runSimulation(simulation::StreamSimulator& sim, SimPacketOutput& output,
+                         CsvWriter* truth, bool quiet) {
+  using Clock = std::chrono::steady_clock;
+  auto lastProgress = Clock::now();
+  SimWritten w;
+  simulation::SimBatch batch;
+  while (!stopRequested() && sim.next(batch)) {
+    for (const simulation::SimPacket& p : batch.packets) {
+      if (p.lost) continue;
+      if (!output.put(p)) break;
+      ++w.packets[static_cast<std::size_t>(p.kind)];
+      w.bytes += p.bytes.size();
+    }
+    if (truth)
+      for (const auto& t : batch.truth) writeTruth(*truth, t);
+    batch.clear();
+    const auto now = Clock::now();
+    if (!quiet && now - lastProgress >= std::chrono::seconds(1)) {
+      lastProgress = now;
+      const auto& n = w.packets;
+      std::fprintf(stderr, "staff sim: %5.1f%%  %llu samples  %llu packets\n",
+                   100.0 * sim.fraction(), static_cast<unsigned long long>(sim.counters().samples),
+                   static_cast<unsigned long long>(n[1] + n[2] + n[3] + n[4]));
+    }
+  }
+  return w;
+}
+
+// The JSON summary line of the end (stderr).
+std::string summaryText(const SimOptions& o, const simulation::StreamSimulator& sim,
+                        const SimWritten& w, double seconds) {
+  const auto& c = sim.counters();
+  JsonObject packets;
+  packets.add("science", w.packets[1])
+      .add("sun_pulse", w.packets[2])
+      .add("attitude", w.packets[3])
+      .add("fgm", w.packets[4]);
+  JsonObject dropped;
+  dropped.add("science_lost", c.sciencePacketsLost)
+      .add("attitude_lost", c.attitudePacketsLost)
+      .add("sun_pulses_dropped", c.sunPulsesDropped);
+  JsonObject summary;
+  summary.add("scenario", o.spec.name.empty() ? o.scenarioPath : o.spec.name)
+      .add("spacecraft", o.spec.spacecraft)
+      .add("seed", static_cast<std::uint64_t>(o.spec.seed))
+      .add(o.out ? "out" : "to", o.out ? *o.out : *o.to)
+      .add("packets", packets)
+      .add("dropped", dropped)
+      .add("bytes", w.bytes)
+      .add("samples", c.samples)
+      .add("samples_sent", c.samples - c.samplesLost)
+      .add("clipped_samples", c.clippedSamples)
+      .add("slew_limited_samples", c.slewLimitedSamples)
+      .add("segments", c.segments)
+      .add("scenario_seconds", o.spec.durationS)
+      .add("seconds", seconds)
+      .add("complete", sim.done());
+  return summary.str();
+}
+
 }  // namespace
 
 int simCommand(int argc, char** argv, SimLiveOutputFactory live) {
@@ -102,119 +241,27 @@ int simCommand(int argc, char** argv, SimLiveOutputFactory live) {
     std::fputs(kHelp, stdout);
     return 0;
   }
-  if (args.positionals().size() != 1) throw UsageError("give exactly one SCENARIO file");
-  const auto out = args.option("out");
-  const auto to = args.option("to");
-  if (out.has_value() == to.has_value())
-    throw UsageError("give either --out FILE or --to ENDPOINT");
-  const std::string scenarioPath = args.positionals()[0];
-  simulation::ScenarioSpec spec = loadScenario(scenarioPath);
-  if (auto s = args.option("seed")) {
-    try {
-      spec.seed = std::stoull(*s);
-    } catch (const std::exception&) {
-      throw UsageError("--seed needs a non-negative integer");
-    }
-  }
-  if (args.option("noise-scale")) spec.sensorNoise.scale = args.number("noise-scale", 1.0);
-  simulation::StreamGeometry geometry;
-  if (auto cfgPath = args.option("config")) {
-    const auto cfg = transport::loadDaemonConfig(*cfgPath);
-    geometry.apids = cfg.apidMap;
-    bool found = false;
-    for (const auto& p : cfg.spacecraft)
-      if (p.spacecraft == spec.spacecraft) {
-        geometry.chain = p.chain;
-        found = true;
-      }
-    if (!found)
-      throw UsageError("spacecraft " + std::to_string(spec.spacecraft) + " is not configured in " +
-                       *cfgPath);
-  }
-  double speed = 1.0;
-  if (auto s = args.option("speed")) speed = transport::parseReplaySpeed(*s);
-  const double lingerS = args.number("linger", 10.0);
-  if (!(lingerS >= 0.0) || !std::isfinite(lingerS)) throw UsageError("--linger needs seconds >= 0");
+  const SimOptions o = parseSimOptions(args);
   // The live output needs ZeroMQ, which `staff` does not link: staff-net runs it, same arguments.
-  if (to && live == nullptr) return execSibling("staff-net", argv);
+  if (o.to && live == nullptr) return execSibling("staff-net", argv);
 
-  simulation::StreamSimulator sim(spec, geometry);
-
+  simulation::StreamSimulator sim(o.spec, o.geometry);
   std::unique_ptr<SimPacketOutput> output;
-  if (out)
-    output = std::make_unique<FileOutput>(*out);
+  if (o.out)
+    output = std::make_unique<FileOutput>(*o.out);
   else
-    output = live(SimLiveOptions{*to, args.flag("bind"), speed, lingerS});
-  FilePtr truthFile(nullptr, std::fclose);
-  std::unique_ptr<CsvWriter> truth;
-  if (auto t = args.option("truth")) {
-    truthFile = openWrite(*t, "w");
-    truth = std::make_unique<CsvWriter>(truthFile.get());
-    truth->raw(
-        "tt2000_ns,segment,rate,sent,bx_gse_nt,by_gse_nt,bz_gse_nt,bx_gse_nodc_nt,by_gse_nodc_nt,"
-        "bz_gse_nodc_nt,"
-        "bx_sr2_nt,by_sr2_nt,bz_sr2_nt,bx_sr2_nodc_nt,by_sr2_nodc_nt,bz_sr2_nodc_nt,dcx_sr2_nt,dcy_"
-        "sr2_nt,b_perp_nt,"
-        "dc_phase_deg,spin_phase_deg,vx_scs,vy_scs,vz_scs,flags,clipped\n");
-  }
+    output = live(SimLiveOptions{*o.to, args.flag("bind"), o.speed, o.lingerS});
+  TruthOutput truth(args.option("truth"));
   installStopSignals();
 
-  using Clock = std::chrono::steady_clock;
-  const auto wall0 = Clock::now();
-  auto lastProgress = wall0;
-  std::array<std::uint64_t, 1 + telemetry::kPacketKindCount> written{};  // by PacketKind value
-  std::uint64_t bytes = 0;
+  const auto wall0 = std::chrono::steady_clock::now();
+  const SimWritten written = runSimulation(sim, *output, truth.csv.get(), args.flag("quiet"));
   bool ok = true;
-  simulation::SimBatch batch;
-  while (!stopRequested() && sim.next(batch)) {
-    for (const simulation::SimPacket& p : batch.packets) {
-      if (p.lost) continue;
-      if (!output->put(p)) break;
-      ++written[static_cast<std::size_t>(p.kind)];
-      bytes += p.bytes.size();
-    }
-    if (truth)
-      for (const auto& t : batch.truth) writeTruth(*truth, t);
-    batch.clear();
-    const auto now = Clock::now();
-    if (!args.flag("quiet") && now - lastProgress >= std::chrono::seconds(1)) {
-      lastProgress = now;
-      std::fprintf(
-          stderr, "staff sim: %5.1f%%  %llu samples  %llu packets\n", 100.0 * sim.fraction(),
-          static_cast<unsigned long long>(sim.counters().samples),
-          static_cast<unsigned long long>(written[1] + written[2] + written[3] + written[4]));
-    }
-  }
-  if (truth) ok = truth->flush() && ok;
+  if (truth.csv) ok = truth.csv->flush() && ok;
   ok = output->finish() && ok;
-  const double seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
-  const auto& c = sim.counters();
-  JsonObject packets;
-  packets.add("science", written[1])
-      .add("sun_pulse", written[2])
-      .add("attitude", written[3])
-      .add("fgm", written[4]);
-  JsonObject dropped;
-  dropped.add("science_lost", c.sciencePacketsLost)
-      .add("attitude_lost", c.attitudePacketsLost)
-      .add("sun_pulses_dropped", c.sunPulsesDropped);
-  JsonObject summary;
-  summary.add("scenario", spec.name.empty() ? scenarioPath : spec.name)
-      .add("spacecraft", spec.spacecraft)
-      .add("seed", static_cast<std::uint64_t>(spec.seed))
-      .add(out ? "out" : "to", out ? *out : *to)
-      .add("packets", packets)
-      .add("dropped", dropped)
-      .add("bytes", bytes)
-      .add("samples", c.samples)
-      .add("samples_sent", c.samples - c.samplesLost)
-      .add("clipped_samples", c.clippedSamples)
-      .add("slew_limited_samples", c.slewLimitedSamples)
-      .add("segments", c.segments)
-      .add("scenario_seconds", spec.durationS)
-      .add("seconds", seconds)
-      .add("complete", sim.done());
-  std::fprintf(stderr, "%s\n", summary.str().c_str());
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  std::fprintf(stderr, "%s\n", summaryText(o, sim, written, seconds).c_str());
   if (!ok) {
     std::fprintf(stderr, "staff sim: write error\n");
     return 1;

@@ -81,55 +81,68 @@ JsonObject perTopic(const std::map<std::string, TopicTrack>& tracks,
   return o;
 }
 
-}  // namespace
+// What the command line asks for (parseTapOptions).
+struct TapOptions {
+  std::string endpoint;
+  std::uint64_t maxMessages = 0;  // 0: no limit
+  double seconds = 0.0;           // 0: no limit
+  bool csvMode = false;
+  std::vector<std::string> prefixes;
+  std::optional<std::string> serverKey, clientKey;
+};
 
-int tapCommand(int argc, char** argv) {
-  Args args(argc, argv, 2, {"help", "csv"},
-            {"topic", "count", "seconds", "curve-server-key", "curve-key"});
-  if (args.flag("help")) {
-    std::fputs(kHelp, stdout);
-    return 0;
-  }
+TapOptions parseTapOptions(const Args& args) {
+  TapOptions o;
   if (args.positionals().size() != 1) throw UsageError("give exactly one ENDPOINT");
-  const std::string endpoint = args.positionals()[0];
+  o.endpoint = args.positionals()[0];
   const double countArg = args.number("count", 0.0);
   if (countArg < 0 || countArg != std::floor(countArg))
     throw UsageError("--count needs a whole number");
-  const auto maxMessages = static_cast<std::uint64_t>(countArg);
-  const double seconds = args.number("seconds", 0.0);
-  if (!(seconds >= 0.0)) throw UsageError("--seconds needs a positive number");
-  const bool csvMode = args.flag("csv");
-  auto prefixes = args.all("topic");
-  if (prefixes.empty()) prefixes.push_back("");
-
-  zmq::context_t ctx;
-  zmq::socket_t sub(ctx, zmq::socket_type::sub);
-  sub.set(zmq::sockopt::linger, 0);
-  for (const auto& p : prefixes) sub.set(zmq::sockopt::subscribe, p);
-  const auto serverKey = args.option("curve-server-key");
-  const auto clientKey = args.option("curve-key");
-  if (serverKey.has_value() != clientKey.has_value())
+  o.maxMessages = static_cast<std::uint64_t>(countArg);
+  o.seconds = args.number("seconds", 0.0);
+  if (!(o.seconds >= 0.0)) throw UsageError("--seconds needs a positive number");
+  o.csvMode = args.flag("csv");
+  o.prefixes = args.all("topic");
+  if (o.prefixes.empty()) o.prefixes.push_back("");
+  o.serverKey = args.option("curve-server-key");
+  o.clientKey = args.option("curve-key");
+  if (o.serverKey.has_value() != o.clientKey.has_value())
     throw UsageError("--curve-server-key and --curve-key go together");
-  if (serverKey) {
+  return o;
+}
+
+// Subscribes `sub` to the prefixes (with CURVE when asked) and connects it. Returns 0, or the exit
+// status after the message on stderr (2: a CURVE key problem, 1: cannot connect).
+int connectSubscriber(zmq::socket_t& sub, const TapOptions& o) {
+  sub.set(zmq::sockopt::linger, 0);
+  for (const auto& p : o.prefixes) sub.set(zmq::sockopt::subscribe, p);
+  if (o.serverKey) {
     try {
-      transport::applyCurveClient(sub.handle(), *serverKey, *clientKey);
+      transport::applyCurveClient(sub.handle(), *o.serverKey, *o.clientKey);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "staff tap: %s\n", e.what());
       return 2;
     }
   }
   try {
-    sub.connect(endpoint);
+    sub.connect(o.endpoint);
   } catch (const zmq::error_t& e) {
-    std::fprintf(stderr, "staff tap: cannot connect %s: %s\n", endpoint.c_str(), e.what());
+    std::fprintf(stderr, "staff tap: cannot connect %s: %s\n", o.endpoint.c_str(), e.what());
     return 1;
   }
-  installStopSignals();
+  return 0;
+}
 
-  CsvWriter out(stdout);
-  if (csvMode) out.raw("topic,sc,sequence,sample_index,tt2000_ns,bx_nt,by_nt,bz_nt,quality\n");
-  std::map<std::string, TopicTrack> tracks;
-  std::uint64_t total = 0, malformed = 0, undecodable = 0;
+// One message's payload decoded by its topic kind: the header and the kind's line detail.
+struct Decoded {
+  const v1::Header* header = nullptr;  // null or !ok: undecodable
+  bool ok = true;
+  std::string detail;
+  std::uint64_t samples = 0;  // waveform samples
+};
+
+// The message objects, reused from message to message; wf holds the last waveform decoded.
+struct TapDecoder {
   v1::WaveformBlock wf;
   v1::DcField dc;
   v1::Spectrum spectrum;
@@ -138,192 +151,217 @@ int tapCommand(int argc, char** argv) {
   v1::CrossCalibration xcal;
   v1::WavePolarisation waves;
   v1::NoiseFloor noise;
-  using Clock = std::chrono::steady_clock;
-  const auto start = Clock::now();
-  zmq::message_t frame;
-  std::vector<std::string> frames;
-  while (!stopRequested() && (maxMessages == 0 || total < maxMessages)) {
-    if (seconds > 0 && std::chrono::duration<double>(Clock::now() - start).count() >= seconds)
-      break;
-    zmq_pollitem_t item{sub.handle(), 0, ZMQ_POLLIN, 0};
-    if (zmq_poll(&item, 1, 100) <= 0) continue;  // not zmq::poll: a stop signal's EINTR is no error
-    frames.clear();
-    bool more = true;
-    while (more && sub.recv(frame, zmq::recv_flags::dontwait)) {
-      frames.emplace_back(frame.data<char>(), frame.size());
-      more = frame.more();
-    }
-    if (frames.empty()) continue;
-    ++total;
-    if (frames.size() != 2) {
-      ++malformed;
-      std::fprintf(stderr, "staff tap: message of %zu frames (expected [topic][payload])\n",
-                   frames.size());
-      continue;
-    }
-    const std::string& topic = frames[0];
-    const std::string& payload = frames[1];
-    TopicTrack& track = tracks[topic];
-    ++track.messages;
 
-    const v1::Header* header = nullptr;
-    std::string detail;
-    std::uint64_t samples = 0;
-    const auto kind = transport::topicKind(topic);
-    bool ok = true;
-    switch (kind) {
-      case transport::TopicKind::kWaveformSr2:
-      case transport::TopicKind::kWaveformGse:
-        ok = wf.ParseFromString(payload);
-        header = &wf.header();
-        samples = static_cast<std::uint64_t>(wf.bx_nt_size());
-        detail = "n=" + std::to_string(samples) + " frame=" + v1::Frame_Name(wf.frame()) +
+  Decoded decode(transport::TopicKind kind, const std::string& payload);
+  std::string dcDetail() const;
+  std::string statusDetail() const;
+  std::string xcalDetail() const;
+};
+
+std::string TapDecoder::dcDetail() const {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "b_perp_nt=%.3f phase_deg=%.2f spin_period_s=%.4f quality=%u",
+                dc.b_perp_nt(), dc.phase_deg(), dc.spin_period_s(), dc.quality());
+  return buf;
+}
+
+std::string TapDecoder::statusDetail() const {
+  char buf[160];
+  std::snprintf(buf, sizeof buf,
+                "uptime_s=%.1f messages_offered=%" PRIu64 " packets_rejected=%" PRIu64,
+                status.uptime_s(), status.messages_offered(), status.packets_rejected());
+  return buf;
+}
+
+std::string TapDecoder::xcalDetail() const {
+  std::string detail =
+      "dc=" + std::to_string(xcal.dc_size()) + " bands=" + std::to_string(xcal.bands_size());
+  if (xcal.dc_statistics_size() > 0) {
+    char buf[120];
+    std::snprintf(buf, sizeof buf, " ratio_mean=%.6f phase_mean_deg=%.3f count=%" PRIu64,
+                  xcal.dc_statistics(0).ratio_mean(), xcal.dc_statistics(0).phase_mean_deg(),
+                  xcal.dc_statistics(0).ratio_count());
+    detail += buf;
+  }
+  return detail;
+}
+
+Decoded TapDecoder::decode(transport::TopicKind kind, const std::string& payload) {
+  Decoded d;
+  switch (kind) {
+    case transport::TopicKind::kWaveformSr2:
+    case transport::TopicKind::kWaveformGse:
+      d.ok = wf.ParseFromString(payload);
+      d.header = &wf.header();
+      d.samples = static_cast<std::uint64_t>(wf.bx_nt_size());
+      d.detail = "n=" + std::to_string(d.samples) + " frame=" + v1::Frame_Name(wf.frame()) +
                  " dc=" + (wf.dc_included() ? "1" : "0") +
                  " segment=" + std::to_string(wf.segment());
-        break;
-      case transport::TopicKind::kDcSr2: {
-        ok = dc.ParseFromString(payload);
-        header = &dc.header();
-        char buf[160];
-        std::snprintf(buf, sizeof buf,
-                      "b_perp_nt=%.3f phase_deg=%.2f spin_period_s=%.4f quality=%u", dc.b_perp_nt(),
-                      dc.phase_deg(), dc.spin_period_s(), dc.quality());
-        detail = buf;
-        break;
-      }
-      case transport::TopicKind::kSpectraSr2:
-        ok = spectrum.ParseFromString(payload);
-        header = &spectrum.header();
-        detail = "bins=" + std::to_string(spectrum.frequency_hz_size()) +
+      break;
+    case transport::TopicKind::kDcSr2:
+      d.ok = dc.ParseFromString(payload);
+      d.header = &dc.header();
+      d.detail = dcDetail();
+      break;
+    case transport::TopicKind::kSpectraSr2:
+      d.ok = spectrum.ParseFromString(payload);
+      d.header = &spectrum.header();
+      d.detail = "bins=" + std::to_string(spectrum.frequency_hz_size()) +
                  " nfft=" + std::to_string(spectrum.nfft());
-        break;
-      case transport::TopicKind::kEvent:
-        ok = event.ParseFromString(payload);
-        header = &event.header();
-        detail = "kind=" + v1::EventKind_Name(event.kind()) +
+      break;
+    case transport::TopicKind::kEvent:
+      d.ok = event.ParseFromString(payload);
+      d.header = &event.header();
+      d.detail = "kind=" + v1::EventKind_Name(event.kind()) +
                  (event.reason().empty() ? "" : " reason=" + event.reason());
-        if (event.has_missing_samples())
-          detail += " missing_samples=" + std::to_string(event.missing_samples());
-        break;
-      case transport::TopicKind::kStatus: {
-        ok = status.ParseFromString(payload);
-        header = &status.header();
-        char buf[160];
-        std::snprintf(buf, sizeof buf,
-                      "uptime_s=%.1f messages_offered=%" PRIu64 " packets_rejected=%" PRIu64,
-                      status.uptime_s(), status.messages_offered(), status.packets_rejected());
-        detail = buf;
-        break;
-      }
-      case transport::TopicKind::kXcal: {
-        ok = xcal.ParseFromString(payload);
-        header = &xcal.header();
-        detail =
-            "dc=" + std::to_string(xcal.dc_size()) + " bands=" + std::to_string(xcal.bands_size());
-        if (xcal.dc_statistics_size() > 0) {
-          char buf[120];
-          std::snprintf(buf, sizeof buf, " ratio_mean=%.6f phase_mean_deg=%.3f count=%" PRIu64,
-                        xcal.dc_statistics(0).ratio_mean(), xcal.dc_statistics(0).phase_mean_deg(),
-                        xcal.dc_statistics(0).ratio_count());
-          detail += buf;
-        }
-        break;
-      }
-      case transport::TopicKind::kWaves:
-        ok = waves.ParseFromString(payload);
-        header = &waves.header();
-        detail = "bins=" + std::to_string(waves.psd_trace_nt2_per_hz_size()) +
+      if (event.has_missing_samples())
+        d.detail += " missing_samples=" + std::to_string(event.missing_samples());
+      break;
+    case transport::TopicKind::kStatus:
+      d.ok = status.ParseFromString(payload);
+      d.header = &status.header();
+      d.detail = statusDetail();
+      break;
+    case transport::TopicKind::kXcal:
+      d.ok = xcal.ParseFromString(payload);
+      d.header = &xcal.header();
+      d.detail = xcalDetail();
+      break;
+    case transport::TopicKind::kWaves:
+      d.ok = waves.ParseFromString(payload);
+      d.header = &waves.header();
+      d.detail = "bins=" + std::to_string(waves.psd_trace_nt2_per_hz_size()) +
                  " analysed=" + std::to_string(waves.bin_size()) +
                  " b0=" + (waves.have_b0() ? "1" : "0");
-        break;
-      case transport::TopicKind::kNoise:
-        ok = noise.ParseFromString(payload);
-        header = &noise.header();
-        detail = "bands=" + std::to_string(noise.bands_size()) +
+      break;
+    case transport::TopicKind::kNoise:
+      d.ok = noise.ParseFromString(payload);
+      d.header = &noise.header();
+      d.detail = "bands=" + std::to_string(noise.bands_size()) +
                  " lines=" + std::to_string(noise.lines_size()) +
                  " flagged=" + (noise.flagged() ? "1" : "0");
-        break;
-      case transport::TopicKind::kUnknown:
-        ok = false;
-        break;
-    }
-    if (!ok || !header) {
-      ++undecodable;
-      if (!csvMode) std::printf("%s undecodable bytes=%zu\n", topic.c_str(), payload.size());
-      continue;
-    }
-
-    // Sequence accounting per topic.
-    const std::uint64_t seq = header->sequence();
-    bool repeat = false;
-    if (!track.seen || track.runId != header->run_id()) {
-      if (track.seen) {
-        ++track.runChanges;
-        std::fprintf(stderr, "staff tap: %s: new run %s (was %s)\n", topic.c_str(),
-                     header->run_id().c_str(), track.runId.c_str());
-      }
-      track.seen = true;
-      track.runId = header->run_id();
-      track.nextIndex.reset();
-      track.lastSequence = seq;
-    } else if (seq == track.lastSequence + 1) {
-      track.lastSequence = seq;
-    } else if (seq == track.lastSequence) {
-      ++track.repeats;
-      repeat = true;
-    } else if (seq > track.lastSequence) {
-      ++track.gaps;
-      track.missing += seq - track.lastSequence - 1;
-      std::fprintf(stderr,
-                   "staff tap: %s: sequence gap %" PRIu64 " -> %" PRIu64 " (%" PRIu64 " missing)\n",
-                   topic.c_str(), track.lastSequence, seq, seq - track.lastSequence - 1);
-      track.lastSequence = seq;
-    } else {
-      ++track.backwards;
-      std::fprintf(stderr, "staff tap: %s: sequence went back %" PRIu64 " -> %" PRIu64 "\n",
-                   topic.c_str(), track.lastSequence, seq);
-    }
-    const bool waveform =
-        kind == transport::TopicKind::kWaveformSr2 || kind == transport::TopicKind::kWaveformGse;
-    if (waveform && !repeat) {
-      // first_sample_index per (spacecraft, topic): the topic names its spacecraft, and the
-      // header must agree, so tracking per topic is tracking per (spacecraft, topic).
-      const std::uint64_t index = header->first_sample_index();
-      if (track.nextIndex && index != *track.nextIndex) {
-        ++track.indexDiscontinuities;
-        std::fprintf(stderr,
-                     "staff tap: %s: sc %u first_sample_index %" PRIu64 ", expected %" PRIu64
-                     " (%+" PRId64 ")\n",
-                     topic.c_str(), header->spacecraft(), index, *track.nextIndex,
-                     static_cast<std::int64_t>(index - *track.nextIndex));
-      }
-      track.nextIndex = index + samples;
-    }
-
-    if (csvMode) {
-      if (!waveform || repeat) continue;  // each sample once: a re-send adds no rows
-      for (int i = 0; i < wf.bx_nt_size(); ++i) {
-        out.field(std::string_view(topic))
-            .field(static_cast<unsigned>(header->spacecraft()))
-            .field(seq)
-            .field(header->first_sample_index() + static_cast<std::uint64_t>(i))
-            .field(static_cast<std::int64_t>(i < wf.tt2000_ns_size() ? wf.tt2000_ns(i) : 0))
-            .field(wf.bx_nt(i))
-            .field(i < wf.by_nt_size() ? wf.by_nt(i) : std::nan(""))
-            .field(i < wf.bz_nt_size() ? wf.bz_nt(i) : std::nan(""))
-            .field(static_cast<unsigned>(i < wf.quality_size() ? wf.quality(i) : 0));
-        out.endRow();
-      }
-    } else {
-      std::printf("%s %s %s bytes=%zu%s\n", topic.c_str(), headerText(*header).c_str(),
-                  detail.c_str(), payload.size(), repeat ? " repeat" : "");
-      std::fflush(stdout);
-    }
+      break;
+    case transport::TopicKind::kUnknown:
+      d.ok = false;
+      break;
   }
-  out.flush();
-  sub.close();  // linger 0: nothing waits
-  ctx.close();
+  return d;
+}
 
+// Sequence accounting per topic, reported on stderr as it happens. Returns whether the message
+// repeats the last sequence number (a late-joiner re-send).
+bool accountSequence(TopicTrack& track, const std::string& topic, const v1::Header& header) {
+  const std::uint64_t seq = header.sequence();
+  if (!track.seen || track.runId != header.run_id()) {
+    if (track.seen) {
+      ++track.runChanges;
+      std::fprintf(stderr, "staff tap: %s: new run %s (was %s)\n", topic.c_str(),
+                   header.run_id().c_str(), track.runId.c_str());
+    }
+    track.seen = true;
+    track.runId = header.run_id();
+    track.nextIndex.reset();
+    track.lastSequence = seq;
+  } else if (seq == track.lastSequence + 1) {
+    track.lastSequence = seq;
+  } else if (seq == track.lastSequence) {
+    ++track.repeats;
+    return true;
+  } else if (seq > track.lastSequence) {
+    ++track.gaps;
+    track.missing += seq - track.lastSequence - 1;
+    std::fprintf(stderr,
+                 "staff tap: %s: sequence gap %" PRIu64 " -> %" PRIu64 " (%" PRIu64 " missing)\n",
+                 topic.c_str(), track.lastSequence, seq, seq - track.lastSequence - 1);
+    track.lastSequence = seq;
+  } else {
+    ++track.backwards;
+    std::fprintf(stderr, "staff tap: %s: sequence went back %" PRIu64 " -> %" PRIu64 "\n",
+                 topic.c_str(), track.lastSequence, seq);
+  }
+  return false;
+}
+
+// first_sample_index per (spacecraft, topic): the topic names its spacecraft, and the header must
+// agree, so tracking per topic is tracking per (spacecraft, topic).
+void accountIndex(TopicTrack& track, const std::string& topic, const v1::Header& header,
+                  std::uint64_t samples) {
+  const std::uint64_t index = header.first_sample_index();
+  if (track.nextIndex && index != *track.nextIndex) {
+    ++track.indexDiscontinuities;
+    std::fprintf(stderr,
+                 "staff tap: %s: sc %u first_sample_index %" PRIu64 ", expected %" PRIu64
+                 " (%+" PRId64 ")\n",
+                 topic.c_str(), header.spacecraft(), index, *track.nextIndex,
+                 static_cast<std::int64_t>(index - *track.nextIndex));
+  }
+  track.nextIndex = index + samples;
+}
+
+// --csv: one row per sample of the waveform block.
+void printWaveformRows(CsvWriter& out, const std::string& topic, const v1::WaveformBlock& wf) {
+  const v1::Header& header = wf.header();
+  for (int i = 0; i < wf.bx_nt_size(); ++i) {
+    out.field(std::string_view(topic))
+        .field(static_cast<unsigned>(header.spacecraft()))
+        .field(header.sequence())
+        .field(header.first_sample_index() + static_cast<std::uint64_t>(i))
+        .field(static_cast<std::int64_t>(i < wf.tt2000_ns_size() ? wf.tt2000_ns(i) : 0))
+        .field(wf.bx_nt(i))
+        .field(i < wf.by_nt_size() ? wf.by_nt(i) : std::nan(""))
+        .field(i < wf.bz_nt_size() ? wf.bz_nt(i) : std::nan(""))
+        .field(static_cast<unsigned>(i < wf.quality_size() ? wf.quality(i) : 0));
+    out.endRow();
+  }
+}
+
+// The message counts of a run of the receive loop.
+struct TapTotals {
+  std::uint64_t total = 0, malformed = 0, undecodable = 0;
+};
+
+// Receives the frames of one message (none if nothing arrived within 100 ms).
+void receiveMessage(zmq::socket_t& sub, std::vector<std::string>& frames) {
+  frames.clear();
+  zmq_pollitem_t item{sub.handle(), 0, ZMQ_POLLIN, 0};
+  if (zmq_poll(&item, 1, 100) <= 0) return;  // not zmq::poll: a stop signal's EINTR is no error
+  zmq::message_t frame;
+  bool more = true;
+  while (more && sub.recv(frame, zmq::recv_flags::dontwait)) {
+    frames.emplace_back(frame.data<char>(), frame.size());
+    more = frame.more();
+  }
+}
+
+// One [topic][payload] message: decoded, accounted and printed.
+void handleMessage(const std::string& topic, const std::string& payload, const TapOptions& o,
+                   TapDecoder& decoder, std::map<std::string, TopicTrack>& tracks,
+                   TapTotals& totals, CsvWriter& out) {
+  TopicTrack& track = tracks[topic];
+  ++track.messages;
+  const auto kind = transport::topicKind(topic);
+  const Decoded d = decoder.decode(kind, payload);
+  if (!d.ok || !d.header) {
+    ++totals.undecodable;
+    if (!o.csvMode) std::printf("%s undecodable bytes=%zu\n", topic.c_str(), payload.size());
+    return;
+  }
+  const bool repeat = accountSequence(track, topic, *d.header);
+  const bool waveform =
+      kind == transport::TopicKind::kWaveformSr2 || kind == transport::TopicKind::kWaveformGse;
+  if (waveform && !repeat) accountIndex(track, topic, *d.header, d.samples);
+  if (o.csvMode) {
+    if (waveform && !repeat) printWaveformRows(out, topic, decoder.wf);  // a re-send adds no rows
+  } else {
+    std::printf("%s %s %s bytes=%zu%s\n", topic.c_str(), headerText(*d.header).c_str(),
+                d.detail.c_str(), payload.size(), repeat ? " repeat" : "");
+    std::fflush(stdout);
+  }
+}
+
+// The JSON summary of the end (stderr).
+std::string summaryText(const TapOptions& o, const std::map<std::string, TopicTrack>& tracks,
+                        const TapTotals& totals, double seconds) {
   std::uint64_t gaps = 0, missing = 0, discontinuities = 0;
   for (const auto& [topic, t] : tracks) {
     gaps += t.gaps;
@@ -331,8 +369,8 @@ int tapCommand(int argc, char** argv) {
     discontinuities += t.indexDiscontinuities;
   }
   JsonObject summary;
-  summary.add("endpoint", endpoint)
-      .add("messages", total)
+  summary.add("endpoint", o.endpoint)
+      .add("messages", totals.total)
       .add("by_topic", perTopic(tracks, &TopicTrack::messages))
       .add("sequence_gaps", gaps)
       .add("missing_messages", missing)
@@ -343,10 +381,54 @@ int tapCommand(int argc, char** argv) {
       .add("backwards_by_topic", perTopic(tracks, &TopicTrack::backwards))
       .add("run_changes_by_topic", perTopic(tracks, &TopicTrack::runChanges))
       .add("index_discontinuities_by_topic", perTopic(tracks, &TopicTrack::indexDiscontinuities))
-      .add("malformed", malformed)
-      .add("undecodable", undecodable)
-      .add("seconds", std::chrono::duration<double>(Clock::now() - start).count());
-  std::fprintf(stderr, "%s\n", summary.str().c_str());
+      .add("malformed", totals.malformed)
+      .add("undecodable", totals.undecodable)
+      .add("seconds", seconds);
+  return summary.str();
+}
+
+}  // namespace
+
+int tapCommand(int argc, char** argv) {
+  Args args(argc, argv, 2, {"help", "csv"},
+            {"topic", "count", "seconds", "curve-server-key", "curve-key"});
+  if (args.flag("help")) {
+    std::fputs(kHelp, stdout);
+    return 0;
+  }
+  const TapOptions o = parseTapOptions(args);
+  zmq::context_t ctx;
+  zmq::socket_t sub(ctx, zmq::socket_type::sub);
+  if (const int status = connectSubscriber(sub, o); status != 0) return status;
+  installStopSignals();
+
+  CsvWriter out(stdout);
+  if (o.csvMode) out.raw("topic,sc,sequence,sample_index,tt2000_ns,bx_nt,by_nt,bz_nt,quality\n");
+  std::map<std::string, TopicTrack> tracks;
+  TapTotals totals;
+  TapDecoder decoder;
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  std::vector<std::string> frames;
+  while (!stopRequested() && (o.maxMessages == 0 || totals.total < o.maxMessages)) {
+    if (o.seconds > 0 && std::chrono::duration<double>(Clock::now() - start).count() >= o.seconds)
+      break;
+    receiveMessage(sub, frames);
+    if (frames.empty()) continue;
+    ++totals.total;
+    if (frames.size() != 2) {
+      ++totals.malformed;
+      std::fprintf(stderr, "staff tap: message of %zu frames (expected [topic][payload])\n",
+                   frames.size());
+      continue;
+    }
+    handleMessage(frames[0], frames[1], o, decoder, tracks, totals, out);
+  }
+  out.flush();
+  sub.close();  // linger 0: nothing waits
+  ctx.close();
+  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  std::fprintf(stderr, "%s\n", summaryText(o, tracks, totals, elapsed).c_str());
   return 0;
 }
 

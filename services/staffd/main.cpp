@@ -1,4 +1,5 @@
 // staffd: the STAFF-SC streaming calibration daemon (docs/operations.md). Wiring only.
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <exception>
@@ -80,191 +81,244 @@ void say(staff::transport::LogLevel level, const std::string& event, const std::
 }
 }  // namespace
 
+namespace {
+
+using namespace staff;
+
+// --check-config FILE: the start's own checks: the file, every section, the journal directory
+// (loadDaemonConfig), then every table and kernel (loadDaemonCalibrations), as the daemon's
+// constructor does.
+int checkConfig(const cli::Args& args, const std::string& check) {
+  const auto cfg = transport::loadDaemonConfig(check, args.option("preset").value_or(""));
+  (void)transport::loadDaemonCalibrations(cfg);
+  std::fputs(transport::effectiveConfigText(cfg).c_str(), stdout);
+  std::fprintf(stderr, "staffd: %s is valid\n", check.c_str());
+  return 0;
+}
+
+// --input ENDPOINT replaces the configured inputs by one bound PULL socket.
+void applyInputOverride(const cli::Args& args, transport::DaemonOptions& opt) {
+  if (auto in = args.option("input")) {
+    transport::ZmqSourceConfig z;
+    z.endpoint = *in;
+    z.kind = transport::SocketKind::kPull;
+    z.attach = transport::Attach::kBind;
+    // The override keeps the inputs' security: the CURVE settings of the first configured input
+    // that has them. Dropping it takes --insecure-input, and is logged at WARNING.
+    const transport::ZmqSourceConfig* secured = nullptr;
+    for (const auto& c : opt.config.inputs)
+      if (!secured && c.curve.enabled) secured = &c;
+    if (secured && args.flag("insecure-input")) {
+      transport::Logger(opt.config.logLevel, opt.config.logJson)
+          .log(transport::LogLevel::kWarning, "insecure_input",
+               {{"endpoint", *in},
+                {"configured", secured->endpoint},
+                {"detail",
+                 "--insecure-input: the --input socket accepts any sender, without the "
+                 "configured CURVE"}});
+    } else if (secured) {
+      z.curve = secured->curve;
+    }
+    z.validate("--input");
+    opt.config.inputs = {z};
+  } else if (args.flag("insecure-input")) {
+    throw cli::UsageError("--insecure-input only goes with --input");
+  }
+}
+
+// The replay's ports that nobody configured (taken free on loopback, said once bound).
+struct FreePorts {
+  bool output = false, metrics = false;
+};
+
+// --output, --control, --metrics, --no-metrics; with --replay, the free ports.
+FreePorts applySocketOverrides(const cli::Args& args, transport::DaemonOptions& opt) {
+  // A replay beside a live daemon: the ports nobody configured are free ones, said below.
+  const bool replayMode = args.option("replay").has_value();
+  FreePorts free;
+  free.output = replayMode && !args.option("output") && !opt.config.outputEndpointSet;
+  free.metrics = replayMode && !args.option("metrics") && !opt.config.metricsAddressSet &&
+                 !args.flag("no-metrics");
+  if (free.output) opt.config.publisher.endpoint = "tcp://127.0.0.1:*";
+  if (free.metrics) opt.config.metrics.address = "127.0.0.1:0";
+  if (auto out = args.option("output")) opt.config.publisher.endpoint = *out;
+  if (auto c = args.option("control")) {
+    opt.config.control.endpoint = *c;  // keeps control.curve when the file sets it
+    opt.config.control.validate();
+  }
+  if (auto m = args.option("metrics")) opt.config.metrics.address = *m;
+  if (args.flag("no-metrics")) {
+    if (args.option("metrics"))
+      throw cli::UsageError("--no-metrics and --metrics exclude each other");
+    opt.config.metrics.http = transport::HttpEndpoint::kNone;
+  }
+  return free;
+}
+
+// --replay FILE with --speed, --start, --stop, --max-skipped-fraction; without it, an input.
+void applyReplayOptions(const cli::Args& args, transport::DaemonOptions& opt) {
+  if (auto replay = args.option("replay")) {
+    opt.replayFile = *replay;
+    opt.replay.speed = transport::parseReplaySpeed(args.option("speed").value_or("max"));
+    if (auto s = args.option("start")) opt.replay.start = transport::parseTimeBound(*s, "--start");
+    if (auto s = args.option("stop")) opt.replay.stop = transport::parseTimeBound(*s, "--stop");
+    opt.replay.validate();
+    opt.inputPolicy.maxSkippedFraction =
+        args.number("max-skipped-fraction", opt.inputPolicy.maxSkippedFraction);
+    opt.inputPolicy.validate();
+  } else if (opt.config.inputs.empty()) {
+    throw cli::UsageError(
+        "no input: configure inputs { ... }, or give --input ENDPOINT or --replay FILE");
+  }
+}
+
+// The daemon's options: the configuration file and the command line's overrides.
+transport::DaemonOptions daemonOptions(const cli::Args& args, FreePorts& free) {
+  transport::DaemonOptions opt;
+  opt.version = cli::versionWithCommit();
+  const auto configPath = args.option("config");
+  const std::string configFile = configPath ? *configPath : cli::defaultConfigPath();
+  const std::string preset = args.option("preset").value_or("");
+  opt.config = transport::loadDaemonConfig(configFile, preset);
+  // SIGHUP: the same file with the same --preset (the command line's socket overrides stay: a
+  // reload changes only the calibration, docs/operations.md "Reload").
+  opt.reloadConfig = [configFile, preset] {
+    return transport::loadDaemonConfig(configFile, preset);
+  };
+  if (opt.config.logJson) jsonLog.emplace(opt.config.logLevel, true);
+  applyInputOverride(args, opt);
+  free = applySocketOverrides(args, opt);
+  applyReplayOptions(args, opt);
+  return opt;
+}
+
+// The CURVE server public keys of the inputs and the output, logged at the start.
+void sayCurveKeys(const transport::DaemonConfig& config) {
+  for (std::size_t i = 0; i < config.inputs.size(); ++i) {
+    const auto& in = config.inputs[i];
+    if (in.curve.enabled) {
+      const auto pub = transport::z85(
+          transport::curvePublicKey(in.curve.secretKey, "inputs[" + std::to_string(i) + "].curve"));
+      say(transport::LogLevel::kInfo, "curve_input",
+          "input " + in.endpoint + ": CURVE, server public key " + pub + ", " +
+              std::to_string(in.curve.allowed.size()) + " allowed client keys",
+          {{"endpoint", in.endpoint},
+           {"server_public_key", pub},
+           {"allowed_client_keys", in.curve.allowed.size()}});
+    }
+  }
+  if (const auto& out = config.publisher.curve; out.enabled) {
+    const auto pub = transport::z85(transport::curvePublicKey(out.secretKey, "output.curve"));
+    say(transport::LogLevel::kInfo, "curve_output",
+        "output: CURVE, server public key " + pub + ", " + std::to_string(out.allowed.size()) +
+            " allowed client keys",
+        {{"server_public_key", pub}, {"allowed_client_keys", out.allowed.size()}});
+  }
+}
+
+// The sockets bound (and, for a replay, which of them took free ports).
+void sayBound(transport::Daemon& daemon, const FreePorts& free, bool metricsOff) {
+  if (free.output || free.metrics) {
+    const std::string which = std::string(free.output ? "output.endpoint" : "") +
+                              (free.output && free.metrics ? " and " : "") +
+                              (free.metrics ? "metrics.address" : "");
+    say(transport::LogLevel::kInfo, "replay_free_ports",
+        "replay: " + which + " not configured: on free loopback port" +
+            (free.output && free.metrics ? "s" : "") + " (below), beside any live daemon",
+        {{"not_configured", which}});
+  }
+  std::string inputs;
+  for (const auto& e : daemon.inputEndpoints()) inputs += (inputs.empty() ? "" : " ") + e;
+  const std::string metricsWhere = metricsOff
+                                       ? std::string("metrics off")
+                                       : "metrics on port " + std::to_string(daemon.metricsPort());
+  const std::string control = daemon.controlEndpoint();
+  say(transport::LogLevel::kInfo, "bound",
+      "run " + daemon.runId() + ", publishing on " + daemon.outputEndpoint() + ", " + metricsWhere +
+          ", inputs: " + inputs + (control.empty() ? std::string() : ", control on " + control),
+      {{"run_id", daemon.runId()},
+       {"output", daemon.outputEndpoint()},
+       {"metrics_port", metricsOff ? std::uint16_t{0} : daemon.metricsPort()},
+       {"inputs", inputs},
+       {"control", control}});
+}
+
+// Runs the daemon to its end, with a watcher thread that turns SIGINT/SIGTERM into stop() and
+// SIGHUP into reload(). Returns the daemon's exit status, said on stderr.
+int runDaemon(transport::Daemon& daemon) {
+  int status = 0;
+  std::thread runner([&] { status = daemon.run(); });
+  std::atomic<bool> finished{false};
+  std::thread watcher([&] {
+    while (!finished.load()) {
+      if (cli::stopRequested()) {
+        say(transport::LogLevel::kInfo, "signal",
+            "signal " + std::to_string(cli::stopSignal()) + ": stopping ingest, flushing pipelines",
+            {{"signal", cli::stopSignal()}, {"detail", "stopping ingest, flushing pipelines"}});
+        daemon.stop();
+        break;
+      }
+      if (cli::takeReloadRequest()) {
+        say(transport::LogLevel::kInfo, "signal", "signal 1 (SIGHUP): reloading the configuration",
+            {{"signal", 1}, {"detail", "reloading the configuration"}});
+        daemon.reload();
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  });
+  runner.join();
+  finished.store(true);
+  watcher.join();
+  if (status != 0) {
+    say(transport::LogLevel::kError, "failed", daemon.failure(),
+        {{"error", daemon.failure()}, {"exit", status}});
+    return status;
+  }
+  say(transport::LogLevel::kInfo, "stopped", "stopped cleanly", {{"detail", "stopped cleanly"}});
+  return status;
+}
+
+// Everything but the exceptions' exit statuses (main).
+int staffd(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "-h") {
+    std::fputs(kHelp, stdout);
+    return 0;
+  }
+  cli::Args args(argc, argv, 1, {"help", "version", "insecure-input", "no-metrics"},
+                 {"config", "check-config", "replay", "speed", "start", "stop", "input", "output",
+                  "metrics", "preset", "max-skipped-fraction", "control"});
+  if (args.flag("help")) {
+    std::fputs(kHelp, stdout);
+    return 0;
+  }
+  if (args.flag("version")) {
+    std::printf("%s\n", cli::versionLine("staffd").c_str());
+    return 0;
+  }
+  if (!args.positionals().empty())
+    throw cli::UsageError("unexpected argument '" + args.positionals()[0] + "'");
+  // Least-squares kernel designs kept beside the FFTW wisdom: a second start designs nothing.
+  calibration::setKernelCache(
+      {calibration::defaultKernelCacheDirectory(),
+       [](const std::string& m) { std::fprintf(stderr, "staffd: warning: %s\n", m.c_str()); }});
+  if (auto check = args.option("check-config")) return checkConfig(args, *check);
+  FreePorts free;
+  transport::DaemonOptions opt = daemonOptions(args, free);
+  sayCurveKeys(opt.config);
+  const bool metricsOff = opt.config.metrics.http == transport::HttpEndpoint::kNone;
+  transport::Daemon daemon(std::move(opt));
+  cli::installStopSignals();
+  cli::installReloadSignal();
+  sayBound(daemon, free, metricsOff);
+  return runDaemon(daemon);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace staff;
   try {
-    if (argc > 1 && std::string(argv[1]) == "-h") {
-      std::fputs(kHelp, stdout);
-      return 0;
-    }
-    cli::Args args(argc, argv, 1, {"help", "version", "insecure-input", "no-metrics"},
-                   {"config", "check-config", "replay", "speed", "start", "stop", "input", "output",
-                    "metrics", "preset", "max-skipped-fraction", "control"});
-    if (args.flag("help")) {
-      std::fputs(kHelp, stdout);
-      return 0;
-    }
-    if (args.flag("version")) {
-      std::printf("%s\n", cli::versionLine("staffd").c_str());
-      return 0;
-    }
-    if (!args.positionals().empty())
-      throw cli::UsageError("unexpected argument '" + args.positionals()[0] + "'");
-    // Least-squares kernel designs kept beside the FFTW wisdom: a second start designs nothing.
-    calibration::setKernelCache(
-        {calibration::defaultKernelCacheDirectory(),
-         [](const std::string& m) { std::fprintf(stderr, "staffd: warning: %s\n", m.c_str()); }});
-    if (auto check = args.option("check-config")) {
-      // The start's own checks: the file, every section, the journal directory (loadDaemonConfig),
-      // then every table and kernel (loadDaemonCalibrations), as the daemon's constructor does.
-      const auto cfg = transport::loadDaemonConfig(*check, args.option("preset").value_or(""));
-      (void)transport::loadDaemonCalibrations(cfg);
-      std::fputs(transport::effectiveConfigText(cfg).c_str(), stdout);
-      std::fprintf(stderr, "staffd: %s is valid\n", check->c_str());
-      return 0;
-    }
-    transport::DaemonOptions opt;
-    opt.version = cli::versionWithCommit();
-    const auto configPath = args.option("config");
-    const std::string configFile = configPath ? *configPath : cli::defaultConfigPath();
-    const std::string preset = args.option("preset").value_or("");
-    opt.config = transport::loadDaemonConfig(configFile, preset);
-    // SIGHUP: the same file with the same --preset (the command line's socket overrides stay: a
-    // reload changes only the calibration, docs/operations.md "Reload").
-    opt.reloadConfig = [configFile, preset] {
-      return transport::loadDaemonConfig(configFile, preset);
-    };
-    if (opt.config.logJson) jsonLog.emplace(opt.config.logLevel, true);
-    if (auto in = args.option("input")) {
-      transport::ZmqSourceConfig z;
-      z.endpoint = *in;
-      z.kind = transport::SocketKind::kPull;
-      z.attach = transport::Attach::kBind;
-      // The override keeps the inputs' security: the CURVE settings of the first configured input
-      // that has them. Dropping it takes --insecure-input, and is logged at WARNING.
-      const transport::ZmqSourceConfig* secured = nullptr;
-      for (const auto& c : opt.config.inputs)
-        if (!secured && c.curve.enabled) secured = &c;
-      if (secured && args.flag("insecure-input")) {
-        transport::Logger(opt.config.logLevel, opt.config.logJson)
-            .log(transport::LogLevel::kWarning, "insecure_input",
-                 {{"endpoint", *in},
-                  {"configured", secured->endpoint},
-                  {"detail",
-                   "--insecure-input: the --input socket accepts any sender, without the "
-                   "configured CURVE"}});
-      } else if (secured) {
-        z.curve = secured->curve;
-      }
-      z.validate("--input");
-      opt.config.inputs = {z};
-    } else if (args.flag("insecure-input")) {
-      throw cli::UsageError("--insecure-input only goes with --input");
-    }
-    // A replay beside a live daemon: the ports nobody configured are free ones, said below.
-    const bool replayMode = args.option("replay").has_value();
-    const bool freeOutput = replayMode && !args.option("output") && !opt.config.outputEndpointSet;
-    const bool freeMetrics = replayMode && !args.option("metrics") &&
-                             !opt.config.metricsAddressSet && !args.flag("no-metrics");
-    if (freeOutput) opt.config.publisher.endpoint = "tcp://127.0.0.1:*";
-    if (freeMetrics) opt.config.metrics.address = "127.0.0.1:0";
-    if (auto out = args.option("output")) opt.config.publisher.endpoint = *out;
-    if (auto c = args.option("control")) {
-      opt.config.control.endpoint = *c;  // keeps control.curve when the file sets it
-      opt.config.control.validate();
-    }
-    if (auto m = args.option("metrics")) opt.config.metrics.address = *m;
-    if (args.flag("no-metrics")) {
-      if (args.option("metrics"))
-        throw cli::UsageError("--no-metrics and --metrics exclude each other");
-      opt.config.metrics.http = transport::HttpEndpoint::kNone;
-    }
-    if (auto replay = args.option("replay")) {
-      opt.replayFile = *replay;
-      opt.replay.speed = transport::parseReplaySpeed(args.option("speed").value_or("max"));
-      if (auto s = args.option("start"))
-        opt.replay.start = transport::parseTimeBound(*s, "--start");
-      if (auto s = args.option("stop")) opt.replay.stop = transport::parseTimeBound(*s, "--stop");
-      opt.replay.validate();
-      opt.inputPolicy.maxSkippedFraction =
-          args.number("max-skipped-fraction", opt.inputPolicy.maxSkippedFraction);
-      opt.inputPolicy.validate();
-    } else if (opt.config.inputs.empty()) {
-      throw cli::UsageError(
-          "no input: configure inputs { ... }, or give --input ENDPOINT or --replay FILE");
-    }
-    for (std::size_t i = 0; i < opt.config.inputs.size(); ++i) {
-      const auto& in = opt.config.inputs[i];
-      if (in.curve.enabled) {
-        const auto pub = transport::z85(transport::curvePublicKey(
-            in.curve.secretKey, "inputs[" + std::to_string(i) + "].curve"));
-        say(transport::LogLevel::kInfo, "curve_input",
-            "input " + in.endpoint + ": CURVE, server public key " + pub + ", " +
-                std::to_string(in.curve.allowed.size()) + " allowed client keys",
-            {{"endpoint", in.endpoint},
-             {"server_public_key", pub},
-             {"allowed_client_keys", in.curve.allowed.size()}});
-      }
-    }
-    if (const auto& out = opt.config.publisher.curve; out.enabled) {
-      const auto pub = transport::z85(transport::curvePublicKey(out.secretKey, "output.curve"));
-      say(transport::LogLevel::kInfo, "curve_output",
-          "output: CURVE, server public key " + pub + ", " + std::to_string(out.allowed.size()) +
-              " allowed client keys",
-          {{"server_public_key", pub}, {"allowed_client_keys", out.allowed.size()}});
-    }
-    const bool metricsOff = opt.config.metrics.http == transport::HttpEndpoint::kNone;
-    transport::Daemon daemon(std::move(opt));
-    cli::installStopSignals();
-    cli::installReloadSignal();
-    if (freeOutput || freeMetrics) {
-      const std::string which = std::string(freeOutput ? "output.endpoint" : "") +
-                                (freeOutput && freeMetrics ? " and " : "") +
-                                (freeMetrics ? "metrics.address" : "");
-      say(transport::LogLevel::kInfo, "replay_free_ports",
-          "replay: " + which + " not configured: on free loopback port" +
-              (freeOutput && freeMetrics ? "s" : "") + " (below), beside any live daemon",
-          {{"not_configured", which}});
-    }
-    {
-      std::string inputs;
-      for (const auto& e : daemon.inputEndpoints()) inputs += (inputs.empty() ? "" : " ") + e;
-      const std::string metricsWhere =
-          metricsOff ? std::string("metrics off")
-                     : "metrics on port " + std::to_string(daemon.metricsPort());
-      const std::string control = daemon.controlEndpoint();
-      say(transport::LogLevel::kInfo, "bound",
-          "run " + daemon.runId() + ", publishing on " + daemon.outputEndpoint() + ", " +
-              metricsWhere + ", inputs: " + inputs +
-              (control.empty() ? std::string() : ", control on " + control),
-          {{"run_id", daemon.runId()},
-           {"output", daemon.outputEndpoint()},
-           {"metrics_port", metricsOff ? std::uint16_t{0} : daemon.metricsPort()},
-           {"inputs", inputs},
-           {"control", control}});
-    }
-    int status = 0;
-    std::thread runner([&] { status = daemon.run(); });
-    std::atomic<bool> finished{false};
-    std::thread watcher([&] {
-      while (!finished.load()) {
-        if (cli::stopRequested()) {
-          say(transport::LogLevel::kInfo, "signal",
-              "signal " + std::to_string(cli::stopSignal()) +
-                  ": stopping ingest, flushing pipelines",
-              {{"signal", cli::stopSignal()}, {"detail", "stopping ingest, flushing pipelines"}});
-          daemon.stop();
-          break;
-        }
-        if (cli::takeReloadRequest()) {
-          say(transport::LogLevel::kInfo, "signal",
-              "signal 1 (SIGHUP): reloading the configuration",
-              {{"signal", 1}, {"detail", "reloading the configuration"}});
-          daemon.reload();
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      }
-    });
-    runner.join();
-    finished.store(true);
-    watcher.join();
-    if (status != 0) {
-      say(transport::LogLevel::kError, "failed", daemon.failure(),
-          {{"error", daemon.failure()}, {"exit", status}});
-      return status;
-    }
-    say(transport::LogLevel::kInfo, "stopped", "stopped cleanly", {{"detail", "stopped cleanly"}});
-    return status;
+    return staffd(argc, argv);
   } catch (const cli::UsageError& e) {
     std::fprintf(stderr, "staffd: %s (see staffd --help)\n", e.what());
     return 2;
