@@ -20,6 +20,7 @@
 #include "common/DefaultConfig.hpp"
 #include "common/Json.hpp"
 #include "common/Progress.hpp"
+#include "config/DaemonCalibrations.hpp"
 #include "config/DaemonConfig.hpp"
 #include "core/Sha256.hpp"
 #include "pipeline/SpacecraftPipeline.hpp"
@@ -388,8 +389,8 @@ PacketCalibration::PacketCalibration(int argc, char** argv, const Args& args,
       reader_(in, telemetry::RawInputPolicy::kSniffBytes),
       frontEnd_(cfg.apidMap, cfg.tracker),
       sc_(spacecraftOption(args)),
-      // Every configured spacecraft's tables, as staffd loads them: the calibration ids are
-      // staffd's.
+      // Every configured spacecraft's tables, as staffd loads them (a table of another spacecraft
+      // that staffd would refuse is refused here too); the calibration ids are staffd's.
       tables_(calibration::TransferFunctionSet::load(cfg.transferFunctions, cfg.spacecraftIds())),
       info_(baseInfo(argc, argv, args, file)) {
   info_.preset = cfg.preset;
@@ -407,7 +408,7 @@ void PacketCalibration::open(int id) {
   for (const auto rate : {core::BitRate::kNbr, core::BitRate::kHbr}) {
     const auto& params = rate == core::BitRate::kNbr ? cfg_.nbr : cfg_.hbr;
     info_.rates.push_back({std::string(core::bitRateName(rate)), params,
-                           calibration::calibrationId(params, tables_, id, rate),
+                           transport::rateCalibrationId(params, tables_, id, rate),
                            tableHashes(cfg_.transferFunctions.directory, id, rate)});
   }
   product_ = std::make_unique<Product>(args_, options_, info_);

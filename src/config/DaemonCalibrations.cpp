@@ -50,8 +50,8 @@ DaemonCalibrations loadDaemonCalibrations(const DaemonConfig& cfg) {
       r.hbr = std::make_shared<const calibration::Calibration>(cfg.hbr, kHbrHz,
                                                                tables.get(sc, core::BitRate::kHbr));
       out.bySpacecraft[sc] = r;
-      out.ids[sc] = {calibration::calibrationId(cfg.nbr, tables, sc, core::BitRate::kNbr),
-                     calibration::calibrationId(cfg.hbr, tables, sc, core::BitRate::kHbr)};
+      out.ids[sc] = {rateCalibrationId(cfg.nbr, tables, sc, core::BitRate::kNbr),
+                     rateCalibrationId(cfg.hbr, tables, sc, core::BitRate::kHbr)};
       const std::string both = cfg.nbr.describe() + cfg.hbr.describe();
       combined = calibration::fnv1a(both.data(), both.size(), combined);
     }
@@ -61,6 +61,24 @@ DaemonCalibrations loadDaemonCalibrations(const DaemonConfig& cfg) {
     tableError(cfg, e.field(), e.problem(), e.fix());
   }
   return out;
+}
+
+std::string rateCalibrationId(const calibration::CalibrationParams& params,
+                              const calibration::TransferFunctionSet& tables, int spacecraft,
+                              core::BitRate rate) {
+  const std::string text = params.describe() + ";sc=" + std::to_string(spacecraft) +
+                           ";rate=" + std::string(core::bitRateName(rate));
+  std::uint64_t h = calibration::fnv1a(text.data(), text.size());
+  for (const auto& tf : tables.get(spacecraft, rate)) {
+    const auto& nodes = tf.nodes();
+    const std::uint64_t n = nodes.size();  // the axes' tables are told apart by their lengths
+    h = calibration::fnv1a(&n, sizeof n, h);
+    for (const auto& node : nodes) {
+      for (const double v : {node.frequencyHz, node.gainVPerNt, node.phaseDeg})
+        h = calibration::fnv1a(&v, sizeof v, h);
+    }
+  }
+  return calibration::hex64(h);
 }
 
 std::string pipelineId(const DaemonConfig& cfg) {

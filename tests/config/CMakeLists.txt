@@ -1,5 +1,7 @@
-# staff_config: topic names, Z85 key text (the configuration reads key files without libzmq).
+# staff_config: topic names, Z85 key text (the configuration reads key files without libzmq), the
+# calibration ids (DaemonCalibrations_test.cpp).
 staff_add_test(config_tests SOURCES Topics_test.cpp CurveServerConfig_test.cpp CalibrationOverrides_test.cpp ControlConfig_test.cpp
+  DaemonCalibrations_test.cpp
   DEPS staff::config staff_test_support LABELS config)
 
 # The generated Python modules import (the quicklook's view of the schema), with Debian's python3

@@ -195,7 +195,8 @@ TEST(StaffdReload, AChangedTableAppliesFromTheNextSegmentAndTheSamplesFollowIt) 
   for (std::uint64_t i = 0; i < stream.samples; ++i)
     ASSERT_EQ(r.calibrationId[i], i < firstPart ? oldId : newId) << "sample " << i;
   // CALIBRATION_CHANGE right after the second SEGMENT_START: NBR's from the old id to the new, and
-  // one for HBR too when its id changed with the directory (the id covers the tables it reads).
+  // none for HBR: its id covers only the tables and parameters it calibrates with, and no HBR
+  // table changed.
   int changes = 0, nbrChanges = 0;
   for (std::size_t k = 0; k < r.events.size(); ++k) {
     const v1::Event& e = r.events[k];
@@ -212,7 +213,7 @@ TEST(StaffdReload, AChangedTableAppliesFromTheNextSegmentAndTheSamplesFollowIt) 
     EXPECT_EQ(e.calibration_id(), newId);
   }
   EXPECT_EQ(nbrChanges, 1);
-  EXPECT_LE(changes, 2);
+  EXPECT_EQ(changes, 1);
   EXPECT_EQ(c.events.end(), std::find_if(c.events.begin(), c.events.end(), [](const auto& e) {
               return e.kind() == v1::CALIBRATION_CHANGE;
             }));
