@@ -23,13 +23,6 @@ std::string hex64(std::uint64_t v) {
   return s;
 }
 
-std::string calibrationId(const CalibrationParams& params, const TransferFunctionSet& tables,
-                          int spacecraft, core::BitRate rate) {
-  const std::string text = params.describe() + ";sc=" + std::to_string(spacecraft) +
-                           ";rate=" + std::string(core::bitRateName(rate));
-  return hex64(fnv1a(text.data(), text.size(), tables.fingerprint()));
-}
-
 void TransferFunctionConfig::validate() const {
   if (directory.empty())
     throw core::ConfigError("transfer_functions.directory", "is empty",

@@ -52,10 +52,5 @@ class TransferFunctionSet {
 std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 0xcbf29ce484222325ULL);
 // 16 lower-case hex digits.
 std::string hex64(std::uint64_t v);
-// The calibration id of one spacecraft and rate (staffd's message headers, product files): FNV-1a
-// 64 of the parameters' describe(), the spacecraft and the rate, continuing from the fingerprint of
-// the tables loaded (staffd loads every configured spacecraft's: load the same set to get its ids).
-std::string calibrationId(const CalibrationParams& params, const TransferFunctionSet& tables,
-                          int spacecraft, core::BitRate rate);
 
 }  // namespace staff::calibration
