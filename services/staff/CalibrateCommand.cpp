@@ -373,11 +373,6 @@ class PacketCalibration {
   std::uint64_t otherSpacecraft_ = 0;
 };
 
-std::optional<int> spacecraftOption(const Args& args) {
-  if (auto s = args.option("sc")) return std::stoi(*s);
-  return std::nullopt;
-}
-
 PacketCalibration::PacketCalibration(int argc, char** argv, const Args& args,
                                      const transport::DaemonConfig& cfg,
                                      const products::ProductOptions& options,
@@ -717,6 +712,7 @@ int calibrateCommand(int argc, char** argv) {
   }
   if (args.positionals().size() != 1) throw UsageError("give exactly one FILE");
   const std::string file = args.positionals()[0];
+  spacecraftOption(args);  // a bad --sc is a usage error before anything is read
   return args.flag("volts-csv") ? calibrateVolts(argc, argv, args, file)
                                 : calibratePackets(argc, argv, args, file);
 }

@@ -220,11 +220,6 @@ class MonitorsRun {
   std::uint64_t otherSpacecraft_ = 0;
 };
 
-std::optional<int> spacecraftOption(const Args& args) {
-  if (auto s = args.option("sc")) return std::stoi(*s);
-  return std::nullopt;
-}
-
 MonitorsRun::MonitorsRun(const Args& args, const transport::DaemonConfig& cfg,
                          const std::string& file, std::istream& in)
     : cfg_(cfg),
@@ -373,6 +368,7 @@ int monitorsCommand(int argc, char** argv) {
   }
   if (args.positionals().size() != 1) throw UsageError("give exactly one FILE");
   const std::string file = args.positionals()[0];
+  spacecraftOption(args);  // a bad --sc is a usage error before anything is read
   const auto cfg = transport::loadDaemonConfig(args.require("config"), "");
   const telemetry::RawInputPolicy policy = rawInputPolicyFromArgs(args);
   if (!rawInputPathUsable("monitors", file)) return 1;

@@ -1,10 +1,22 @@
 // Shared telemetry command-line options.
 #include "staff/TelemetryOptions.hpp"
 
+#include <charconv>
 #include <cstdio>
 #include <cstdlib>
 
 namespace staff::cli {
+
+std::optional<int> spacecraftOption(const Args& args) {
+  const auto s = args.option("sc");
+  if (!s) return std::nullopt;
+  int sc = 0;
+  const char* end = s->data() + s->size();
+  const auto [p, ec] = std::from_chars(s->data(), end, sc);
+  if (ec != std::errc() || p != end || sc < 1)
+    throw UsageError("--sc wants a spacecraft number (1, 2, ...), got '" + *s + "'");
+  return sc;
+}
 
 telemetry::ApidMap apidMapFromArgs(const Args& args) {
   const auto specs = args.all("apid");

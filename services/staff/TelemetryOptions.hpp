@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "common/Args.hpp"
@@ -12,6 +13,8 @@
 
 namespace staff::cli {
 
+// --sc N: the one spacecraft to process, or nullopt (every spacecraft of the input).
+std::optional<int> spacecraftOption(const Args& args);
 // --apid APID=SC:KIND (repeatable) or the default map.
 telemetry::ApidMap apidMapFromArgs(const Args& args);
 // --reorder-window N, --time-step-confirm N.

@@ -175,6 +175,23 @@ TEST(StaffReplay, BadArgumentsAreUsageErrors) {
       runToEnd(dir, "b", {kStaff, "replay", "f", "--to", "ipc:///x", "--speed", "fast"}).status, 2);
 }
 
+// --sc takes a spacecraft number and nothing else: a usage error (exit 2) that names the value,
+// before any file is opened (the file here does not exist).
+TEST(StaffCalibrateMonitors, ABadSpacecraftNumberIsAUsageError) {
+  TempDir dir;
+  for (const std::string command : {"calibrate", "monitors"}) {
+    for (const std::string value : {"x", "0", "1x", ""}) {
+      const ProcessRun r =
+          runToEnd(dir, command + value,
+                   {kStaff, command, dir.file("none.dwp"), "--config", "c", "--sc", value});
+      EXPECT_EQ(r.status, 2) << command << " --sc '" << value << "': " << r.err;
+      EXPECT_NE(r.err.find("--sc wants a spacecraft number (1, 2, ...), got '" + value + "'"),
+                std::string::npos)
+          << r.err;
+    }
+  }
+}
+
 std::string waveform(std::uint64_t seq, std::uint64_t firstIndex, int n) {
   v1::WaveformBlock b;
   auto* h = b.mutable_header();
