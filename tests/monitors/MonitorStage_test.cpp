@@ -261,6 +261,21 @@ simulation::ScenarioSpec hbrScenario() {
   return s;
 }
 
+// Every full noise interval of `run` (the last, partial one aside) reports a line within `tolHz`
+// of `hz`; prints each line found (its ratios to the median and to the sensitivity curve).
+void expectLineInEveryFullInterval(const StageRun& run, double hz, double tolHz) {
+  for (const NoiseResult& n : run.out.noise) {
+    if (n.segments < 10) continue;  // the last, partial interval
+    bool found = false;
+    for (const SpectralLine& l : n.lines) {
+      std::printf("interval %lld: line at %.3f Hz, %.0f x the median, %.0f x the curve\n",
+                  static_cast<long long>(n.start), l.frequencyHz, l.peakRatio, l.curveRatio);
+      found = found || std::abs(l.frequencyHz - hz) < tolHz;
+    }
+    EXPECT_TRUE(found) << "no " << hz << " Hz line in the interval at " << n.start;
+  }
+}
+
 TEST(MonitorStage, NoiseMonitorFindsAPlantedFiftyHertzLineAndNothingWithoutIt) {
   const StageRun clean = runStage(hbrScenario());
   ASSERT_GE(clean.out.noise.size(), 2u);
@@ -275,16 +290,7 @@ TEST(MonitorStage, NoiseMonitorFindsAPlantedFiftyHertzLineAndNothingWithoutIt) {
   spec.waves.push_back(line);
   const StageRun r = runStage(spec);
   ASSERT_EQ(r.out.noise.size(), clean.out.noise.size());
-  for (const NoiseResult& n : r.out.noise) {
-    if (n.segments < 10) continue;  // the last, partial interval
-    bool found = false;
-    for (const SpectralLine& l : n.lines) {
-      std::printf("interval %lld: line at %.3f Hz, %.0f x the median\n",
-                  static_cast<long long>(n.start), l.frequencyHz, l.peakRatio);
-      found = found || std::abs(l.frequencyHz - 50.0) < 0.5;
-    }
-    EXPECT_TRUE(found) << "no 50 Hz line in the interval at " << n.start;
-  }
+  expectLineInEveryFullInterval(r, 50.0, 0.5);
   EXPECT_GT(r.counts.noiseLines, 0u);
   EXPECT_EQ(clean.counts.noiseLines, 0u);
 
@@ -328,16 +334,7 @@ TEST(MonitorStage, NoiseLinesNotReportedForTheWavesQuantisationProductsButAPlant
   planted.waves.push_back(line);
   const StageRun p = runStage(planted);
   ASSERT_EQ(p.out.noise.size(), r.out.noise.size());
-  for (const NoiseResult& n : p.out.noise) {
-    if (n.segments < 10) continue;  // the last, partial interval
-    bool found = false;
-    for (const SpectralLine& l : n.lines) {
-      std::printf("interval %lld: line at %.3f Hz, %.0f x the median, %.0f x the curve\n",
-                  static_cast<long long>(n.start), l.frequencyHz, l.peakRatio, l.curveRatio);
-      found = found || std::abs(l.frequencyHz - 8.5) < 0.15;
-    }
-    EXPECT_TRUE(found) << "no 8.5 Hz line in the interval at " << n.start;
-  }
+  expectLineInEveryFullInterval(p, 8.5, 0.15);
 }
 
 }  // namespace
