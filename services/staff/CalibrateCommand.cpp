@@ -425,14 +425,7 @@ void PacketCalibration::open(int id) {
 
 void PacketCalibration::feed(const std::vector<telemetry::FrontEndItem>& released) {
   for (const auto& item : released) {
-    const int itemSc = std::visit(
-        [](const auto& x) -> int {
-          if constexpr (std::is_same_v<std::decay_t<decltype(x)>, telemetry::TrackedScience>)
-            return x.packet.spacecraft;
-          else
-            return x.spacecraft;
-        },
-        item);
+    const int itemSc = telemetry::itemSpacecraft(item);
     if (!sc_) {
       sc_ = itemSc;
       open(itemSc);

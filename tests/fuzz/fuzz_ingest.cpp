@@ -94,17 +94,6 @@ void check(Checked& c, const pipeline::PipelineOutput& out) {
   }
 }
 
-int spacecraftOf(const telemetry::FrontEndItem& item) {
-  return std::visit(
-      [](const auto& x) -> int {
-        if constexpr (std::is_same_v<std::decay_t<decltype(x)>, telemetry::TrackedScience>)
-          return x.packet.spacecraft;
-        else
-          return x.spacecraft;
-      },
-      item);
-}
-
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -141,7 +130,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   pipeline::PipelineOutput out;
   auto deliver = [&] {
     for (const auto& item : items) {
-      const int sc = spacecraftOf(item);
+      const int sc = telemetry::itemSpacecraft(item);
       STAFF_ASSERT(sc >= 1 && sc <= 4, "the front end releases spacecraft 1..4 only");
       Checked& c = scs[sc];
       if (!c.pipe) {
