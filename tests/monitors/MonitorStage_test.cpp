@@ -148,8 +148,9 @@ TEST(MonitorStage, SimulatedFgmWithoutErrorGivesRatioOne) {
   EXPECT_NEAR(s.phaseDeg.mean, 0.0, 0.05);
 }
 
-// A right-hand circularly polarised 2 Hz wave at theta_kB = 30 deg, B0 from the FGM packets.
-TEST(MonitorStage, PolarisationWithB0FromTheFgmPackets) {
+// The polarisation tests' stream: 240 s on spacecraft 3, B0 (30, 25, -40) nT GSE; the waves are
+// the test's own.
+simulation::ScenarioSpec polarisationScenario() {
   simulation::ScenarioSpec s;
   s.spacecraft = 3;
   s.durationS = 240.0;
@@ -158,6 +159,12 @@ TEST(MonitorStage, PolarisationWithB0FromTheFgmPackets) {
   s.attitude.raDeg = 80.0;
   s.attitude.decDeg = -60.0;
   s.dcField.levelGseNt = {30.0, 25.0, -40.0};
+  return s;
+}
+
+// A right-hand circularly polarised 2 Hz wave at theta_kB = 30 deg, B0 from the FGM packets.
+TEST(MonitorStage, PolarisationWithB0FromTheFgmPackets) {
+  simulation::ScenarioSpec s = polarisationScenario();
   simulation::WaveSpec w;
   w.frequencyHz = 2.0;
   w.amplitudeNt = 0.3;
@@ -194,14 +201,7 @@ TEST(MonitorStage, PolarisationWithB0FromTheFgmPackets) {
 // field at the cell's middle within 0.5 deg, while the true angle itself moves away from the 30
 // deg set at the start by several degrees (so the test can tell the two apart).
 TEST(MonitorStage, ThetaKbFollowsTheTurningFieldAsTheTruthDoes) {
-  simulation::ScenarioSpec s;
-  s.spacecraft = 3;
-  s.durationS = 240.0;
-  s.start = *core::parseUtcIso("2007-03-26T07:20:00Z");
-  s.seed = 8;
-  s.attitude.raDeg = 80.0;
-  s.attitude.decDeg = -60.0;
-  s.dcField.levelGseNt = {30.0, 25.0, -40.0};
+  simulation::ScenarioSpec s = polarisationScenario();
   s.dcField.rotationRateDegPerS = 0.1;
   s.dcField.rotationAxisGse = {0.3, -0.5, 0.2};
   simulation::WaveSpec w;
