@@ -1,10 +1,12 @@
 // staff calibrate: a raw packet file (or a CSV of volts) through the same pipeline as staffd, in
 // batch mode (throughput latency, FFTW wisdom), to a netCDF-4, CDF or CSV product (src/products).
 #include <malloc.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -662,6 +664,29 @@ int calibrateVolts(int argc, char** argv, const Args& args, const std::string& f
   return 0;
 }
 
+// Grows the heap once by `bytes` (address space only: nothing is touched) and asks the kernel to
+// back that range with transparent huge pages (madvise MADV_HUGEPAGE; the system's default
+// "madvise" mode honours it, "never" ignores it and nothing else changes). The history, the block
+// rows, the output chunks and HDF5's buffers are all first touched there: a 4 KiB page fault cost
+// about 14 us of CPU on the development VM (docs/performance.md, "Batch products"), a 2 MiB one
+// covers 512 of them at a fraction of that. Best effort: if the heap cannot grow in place (brk),
+// it is left as it is.
+void heapInHugePages(std::size_t bytes) {
+  constexpr std::uintptr_t kHuge = 2u << 20;
+  auto* before = static_cast<char*>(sbrk(0));
+  mallopt(M_TOP_PAD, static_cast<int>(bytes));
+  // More than the top chunk holds: the heap grows by the pad (volatile: GCC removes a malloc
+  // whose block is only freed).
+  void* volatile block = malloc(kHuge);
+  free(block);
+  mallopt(M_TOP_PAD, 128 << 10);  // glibc's default again for any later growth
+  auto* after = static_cast<char*>(sbrk(0));
+  if (before == reinterpret_cast<char*>(-1) || after <= before) return;
+  const auto lo = (reinterpret_cast<std::uintptr_t>(before) + kHuge - 1) & ~(kHuge - 1);
+  const auto hi = reinterpret_cast<std::uintptr_t>(after) & ~(kHuge - 1);
+  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+}
+
 }  // namespace
 
 int calibrateCommand(int argc, char** argv) {
@@ -670,6 +695,7 @@ int calibrateCommand(int argc, char** argv) {
   // faulted (perf: 14 % of a netCDF run in page faults). A batch process may keep its heap.
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  heapInHugePages(std::size_t{128} << 20);
   // Least-squares kernel designs kept beside the FFTW wisdom: a second run designs nothing.
   calibration::setKernelCache(
       {calibration::defaultKernelCacheDirectory(), [](const std::string& m) {

@@ -240,15 +240,20 @@ void AlignedBuffer<T>::Free::operator()(T* p) const {
 template class AlignedBuffer<double>;
 template class AlignedBuffer<std::complex<double>>;
 
-RealFft::RealFft(int n, FftEffort effort) : n_(n) {
+RealFft::RealFft(int n, FftEffort effort, FftDirections directions) : n_(n) {
   STAFF_ASSERT(n >= 2, "FFT size must be at least 2");
   AlignedBuffer<double> r(static_cast<std::size_t>(n));
   AlignedBuffer<std::complex<double>> c(static_cast<std::size_t>(n / 2 + 1));
   const unsigned flags = (effort == FftEffort::kMeasure ? FFTW_MEASURE : FFTW_ESTIMATE);
+  const bool forward = directions != FftDirections::kInverse;
+  const bool inverse = directions != FftDirections::kForward;
   std::lock_guard<std::mutex> lock(plannerMutex());
-  forward_ = fftw_plan_dft_r2c_1d(n, r.data(), reinterpret_cast<fftw_complex*>(c.data()), flags);
-  inverse_ = fftw_plan_dft_c2r_1d(n, reinterpret_cast<fftw_complex*>(c.data()), r.data(), flags);
-  STAFF_ASSERT(forward_ != nullptr && inverse_ != nullptr, "FFTW could not make a plan");
+  if (forward)
+    forward_ = fftw_plan_dft_r2c_1d(n, r.data(), reinterpret_cast<fftw_complex*>(c.data()), flags);
+  if (inverse)
+    inverse_ = fftw_plan_dft_c2r_1d(n, reinterpret_cast<fftw_complex*>(c.data()), r.data(), flags);
+  STAFF_ASSERT((forward_ != nullptr) == forward && (inverse_ != nullptr) == inverse,
+               "FFTW could not make a plan");
 }
 
 RealFft::~RealFft() {
@@ -271,12 +276,14 @@ RealFft& RealFft::operator=(RealFft&& o) noexcept {
 }
 
 void RealFft::forward(const double* in, std::complex<double>* out) const {
+  STAFF_ASSERT(forward_ != nullptr, "a RealFft made with its forward plan");
   // FFTW's new-array interface: buffers must be aligned like the planning ones (AlignedBuffer).
   fftw_execute_dft_r2c(static_cast<fftw_plan>(forward_), const_cast<double*>(in),
                        reinterpret_cast<fftw_complex*>(out));
 }
 
 void RealFft::inverse(std::complex<double>* in, double* out) const {
+  STAFF_ASSERT(inverse_ != nullptr, "a RealFft made with its inverse plan");
   fftw_execute_dft_c2r(static_cast<fftw_plan>(inverse_), reinterpret_cast<fftw_complex*>(in), out);
 }
 

@@ -31,6 +31,9 @@ class AlignedBuffer {
 };
 
 enum class FftEffort { kEstimate, kMeasure };
+// The plans a RealFft makes: both, or the one direction its user executes (each plan costs its
+// planning time at start-up, milliseconds for the block sizes even with FFTW_ESTIMATE).
+enum class FftDirections { kBoth, kForward, kInverse };
 
 // One real transform size n: forward r2c (n reals -> n/2+1 complex) and inverse c2r (unnormalised,
 // so inverse(forward(x)) = n x). The plans work on any AlignedBuffer of the right sizes.
@@ -38,7 +41,9 @@ enum class FftEffort { kEstimate, kMeasure };
 // thread-safe for distinct buffers.
 class RealFft {
  public:
-  explicit RealFft(int n, FftEffort effort = FftEffort::kEstimate);
+  // forward() needs directions kBoth or kForward, inverse() kBoth or kInverse.
+  explicit RealFft(int n, FftEffort effort = FftEffort::kEstimate,
+                   FftDirections directions = FftDirections::kBoth);
   ~RealFft();
   RealFft(const RealFft&) = delete;
   RealFft& operator=(const RealFft&) = delete;

@@ -119,7 +119,11 @@ KernelSet designWith(const CalibrationParams& params, double fs,
   k.fitWeight = fitWeightFor(params, fs, k.window);
   setFitSpan(params, fs, k);
   const double fMax = params.fMaxFor(fs);
-  RealFft fft(n);
+  // The impulse responses' inverse transform (the least-squares design needs none: its plan cost
+  // 1 % of a whole `staff calibrate` for nothing).
+  std::optional<RealFft> fft;
+  if (params.kernelDesign != KernelDesign::kLeastSquares)
+    fft.emplace(n, FftEffort::kEstimate, FftDirections::kInverse);
   AlignedBuffer<std::complex<double>> spec(static_cast<std::size_t>(n / 2 + 1));
   AlignedBuffer<double> real(static_cast<std::size_t>(n));
   for (int comp = 0; comp < 3; ++comp) {
@@ -142,7 +146,7 @@ KernelSet designWith(const CalibrationParams& params, double fs,
       continue;
     }
     for (int b = 0; b <= n / 2; ++b) spec[b] = ck.inverseResponse[b];
-    fft.inverse(spec.data(), real.data());
+    fft->inverse(spec.data(), real.data());
     ck.impulse.resize(static_cast<std::size_t>(n));
     for (int m = 0; m < n; ++m) ck.impulse[m] = real[m] / n;
     for (int i = 0; i < params.nshift; ++i) {

@@ -32,8 +32,8 @@ OverlapSaveCorrelator::OverlapSaveCorrelator(int m, int d, FftEffort effort)
     : m_(m),
       md_(m / d),
       d_(d),
-      full_(m, effort),
-      folded_(m / d, effort),
+      full_(m, effort, FftDirections::kForward),        // kernelSpectrum() and transform()
+      folded_(m / d, effort, FftDirections::kInverse),  // correlate()
       time_(static_cast<std::size_t>(m)),
       spectrum_(static_cast<std::size_t>(m / 2 + 1)),
       fold_(static_cast<std::size_t>(m / d / 2 + 1)),

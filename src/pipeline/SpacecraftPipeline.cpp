@@ -157,7 +157,9 @@ void SpacecraftPipeline::endSegment(PipelineOutput& out) {
   e.time = spans_.empty() ? 0 : spans_.back().clock.timeNs(spans_.back().n - 1);
   out.events.push_back(e);
   STAFF_ASSERT(samplesOut_ == samplesIn_, "a flushed segment leaves no sample behind");
-  STAFF_ASSERT(frameStates_.empty(), "every fixed frame state was used");
+  STAFF_ASSERT(frameHead_ == frameStates_.size(), "every fixed frame state was used");
+  frameStates_.clear();
+  frameHead_ = 0;
   spans_.clear();
   frameBase_ = 0;
   fixedEnd_ = 0;
@@ -278,7 +280,15 @@ void SpacecraftPipeline::fixFrameStates(std::int64_t segmentEnd) {
       core::SampleCursor cur(sp.clock, from - sp.segmentIndex0);
       std::optional<core::Vec3<core::frame::GeiJ2000>> axis;
       core::Tt2000Ns until = 0;
-      if (frameStates_.empty()) frameBase_ = from;
+      if (frameHead_ == frameStates_.size()) {
+        frameStates_.clear();
+        frameHead_ = 0;
+        frameBase_ = from;
+      } else if (frameHead_ > frameStates_.size() / 2) {  // keep the live part at the front
+        frameStates_.erase(frameStates_.begin(),
+                           frameStates_.begin() + static_cast<std::ptrdiff_t>(frameHead_));
+        frameHead_ = 0;
+      }
       for (std::int64_t i = from; i < to; ++i, cur.next()) {
         const core::Tt2000Ns t = cur.timeNs();
         if (i == from || t >= until) axis = attitude_.spinAxisGeiJ2000(t, until);
@@ -360,7 +370,9 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
       cur = core::SampleCursor(sp.clock, k);
       curSpan = &sp;
     }
-    CalibratedSample s;
+    // Made in its place in the output (a copy less), or waiting for the high-pass (toGse).
+    CalibratedSample pending;
+    CalibratedSample& s = highPass_ ? pending : out.samples.emplace_back();
     s.sampleIndex = sp.sampleIndex0 + static_cast<std::uint64_t>(k);
     s.time = cur.timeNs();
     s.rate = *rate_;
@@ -370,9 +382,9 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
     s.flags = o.flags;
     // Step 4: despin with the phase fixed when the sample's window completed, Nkern/2 samples after
     // it arrived (fixFrameStates).
-    STAFF_ASSERT(!frameStates_.empty() && frameBase_ == o.index, "a fixed frame state per output");
-    const FrameState fs = std::move(frameStates_.front());
-    frameStates_.pop_front();
+    STAFF_ASSERT(frameHead_ < frameStates_.size() && frameBase_ == o.index,
+                 "a fixed frame state per output");
+    const FrameState fs = frameStates_[frameHead_++];
     ++frameBase_;
     const frames::SpinPhase& ph = fs.phase;
     s.flags |= ph.flags;
@@ -415,7 +427,10 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
       thetaTone_ = o.toneNt;
       thetaRad_ = s.thetaRad;
     }
-    toGse(std::move(s), fs.axis, out);
+    if (highPass_)
+      toGse(std::move(pending), fs.axis, out);
+    else
+      outputInPlace(fs.axis, out);
   }
 }
 
@@ -451,6 +466,17 @@ void SpacecraftPipeline::releaseHighPassed(const Eigen::Vector3d& y, bool rightE
 
 void SpacecraftPipeline::output(CalibratedSample&& s, PipelineOutput& out) {
   out.samples.push_back(std::move(s));
+  appended(out);
+}
+
+void SpacecraftPipeline::outputInPlace(const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis,
+                                       PipelineOutput& out) {
+  CalibratedSample& s = out.samples.back();
+  finishGse(s, s.bSr2.v, axis);
+  appended(out);
+}
+
+void SpacecraftPipeline::appended(PipelineOutput& out) {
   ++samplesOut_;
   if (sink_ && out.samples.size() >= chunkSamples_) {
     sink_(out);
@@ -497,9 +523,23 @@ std::optional<Eigen::Matrix3d> SpacecraftPipeline::sr2ToGseAt(
   return r.atFrom + static_cast<double>(t - r.from) * r.perNs;
 }
 
+bool SpacecraftPipeline::hasSr2ToGseAt(
+    core::Tt2000Ns t, const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis) {
+  if (!axis) return false;
+  const GseRun& r = gseRun_;
+  if (r.valid && t >= r.from && t < r.to && r.axis == axis->v) return true;  // as sr2ToGseAt
+  return sr2ToGseAt(t, axis).has_value();
+}
+
 void SpacecraftPipeline::finishGse(CalibratedSample& s, const Eigen::Vector3d& sr2ForGse,
                                    const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis) {
   const double nan = kNaN;
+  if (!config_.gseVectors) {  // the flag alone, without the interpolated matrix per sample
+    if (!hasSr2ToGseAt(s.time, axis)) s.flags |= core::kAttitudeMissing;
+    s.bGse = core::Vec3<core::frame::Gse>(nan, nan, nan);
+    s.dcGse = s.bGse;
+    return;
+  }
   const auto toGse = sr2ToGseAt(s.time, axis);
   if (!toGse) s.flags |= core::kAttitudeMissing;
   if (toGse && (s.flags & core::kNoSpinModel) == 0 && config_.gseVectors) {

@@ -11,6 +11,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "calibration/Calibration.hpp"
 #include "calibration/StreamingDeconvolver.hpp"
@@ -154,8 +155,16 @@ class SpacecraftPipeline {
   // of at most kGseRunNs that divides the GEI -> GSE node spacing, linear between (docs/frames.md).
   std::optional<Eigen::Matrix3d> sr2ToGseAt(
       core::Tt2000Ns t, const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis);
+  // sr2ToGseAt(t, axis).has_value(), without the interpolated matrix inside the current run (the
+  // ATTITUDE_MISSING flag of a product that reads no GSE vector: PipelineConfig::gseVectors).
+  bool hasSr2ToGseAt(core::Tt2000Ns t,
+                     const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis);
   void output(CalibratedSample&& s,
-              PipelineOutput& out);  // append, count, hand a full chunk to sink_
+              PipelineOutput& out);    // append, count, hand a full chunk to sink_
+  void appended(PipelineOutput& out);  // the same for a sample made in out.samples.back()
+  // GSE (without the high-pass) for the sample emit made in out.samples.back(), then appended().
+  void outputInPlace(const std::optional<core::Vec3<core::frame::GeiJ2000>>& axis,
+                     PipelineOutput& out);
   calibration::StreamingDeconvolver& deconvolver(core::BitRate r);
   // The deconvolver output of one call: into cal_, full chunks on through emit() to `out`.
   calibration::DeconvolverOutput deconvolverOutput(PipelineOutput& out);
@@ -175,10 +184,14 @@ class SpacecraftPipeline {
   std::uint64_t samplesIn_ = 0;          // samples taken since start
   std::uint64_t samplesOut_ = 0;         // samples output since start
   bool spinModelStarted_ = false;
-  std::deque<Span> spans_;              // packets whose samples are not all output yet
-  std::deque<FrameState> frameStates_;  // fixed, not yet output: segment indices from frameBase_
-  std::int64_t frameBase_ = 0;          // segment index of frameStates_.front()
-  std::int64_t fixedEnd_ = 0;           // samples of the segment whose FrameState is fixed
+  std::deque<Span> spans_;  // packets whose samples are not all output yet
+  // Fixed, not yet output: segment indices from frameBase_, the FIFO's live part from
+  // frameHead_ (one vector, compacted when the head passes its middle: a deque allocated and freed
+  // a node every 8 samples).
+  std::vector<FrameState> frameStates_;
+  std::size_t frameHead_ = 0;
+  std::int64_t frameBase_ = 0;  // segment index of frameStates_[frameHead_]
+  std::int64_t fixedEnd_ = 0;   // samples of the segment whose FrameState is fixed
   std::unique_ptr<LinearPhaseHighPass> highPassNbr_, highPassHbr_;  // when gseHighPassHz > 0
   LinearPhaseHighPass* highPass_ = nullptr;                         // the current segment's
   std::uint64_t highPassPushed_ = 0;              // samples pushed into it in this segment

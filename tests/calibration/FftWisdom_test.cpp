@@ -6,7 +6,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -166,6 +168,35 @@ TEST(FftWisdom, DefaultPathUnderTheCacheDirectory) {
   EXPECT_FALSE(exportWisdomFile("").written);
   if (oldXdg) setenv("XDG_CACHE_HOME", saved.c_str(), 1);
   if (oldHome) setenv("HOME", savedHome.c_str(), 1);
+}
+
+// A RealFft made with one direction (FftDirections, the overlap-save correlator's two sizes) gives
+// the bits of the same direction of a RealFft with both plans: FFTW_ESTIMATE chooses a plan from
+// the problem alone, so the plans not made change nothing in the outputs. The other direction is
+// refused.
+TEST(RealFft, OneDirectionGivesTheBitsOfBothDirectionsPlans) {
+  for (const int n : {1024, 8192, 16384, 2560}) {
+    const RealFft both(n), forward(n, FftEffort::kEstimate, FftDirections::kForward),
+        inverse(n, FftEffort::kEstimate, FftDirections::kInverse);
+    AlignedBuffer<double> x(static_cast<std::size_t>(n)), y1(x.size()), y2(x.size());
+    for (int i = 0; i < n; ++i) x[static_cast<std::size_t>(i)] = std::sin(0.37 * i) + 1e-3 * i;
+    AlignedBuffer<std::complex<double>> s1(static_cast<std::size_t>(n / 2 + 1)), s2(s1.size());
+    both.forward(x.data(), s1.data());
+    forward.forward(x.data(), s2.data());
+    ASSERT_EQ(std::memcmp(s1.data(), s2.data(), s1.size() * sizeof(s1[0])), 0) << n;
+    AlignedBuffer<std::complex<double>> c2(s1.size());
+    std::memcpy(c2.data(), s1.data(), s1.size() * sizeof(s1[0]));
+    both.inverse(s1.data(), y1.data());  // destroys s1
+    inverse.inverse(c2.data(), y2.data());
+    ASSERT_EQ(std::memcmp(y1.data(), y2.data(), y1.size() * sizeof(double)), 0) << n;
+    EXPECT_NEAR(y1[7], n * x[7], 1e-9 * n) << "the round trip is n x";
+  }
+  const RealFft forward(64, FftEffort::kEstimate, FftDirections::kForward);
+  AlignedBuffer<double> r(64);
+  AlignedBuffer<std::complex<double>> c(33);
+  EXPECT_DEATH(forward.inverse(c.data(), r.data()), "inverse plan");
+  const RealFft inverse(64, FftEffort::kEstimate, FftDirections::kInverse);
+  EXPECT_DEATH(inverse.forward(r.data(), c.data()), "forward plan");
 }
 
 }  // namespace
