@@ -207,7 +207,6 @@ std::optional<ComponentTaps> readDiskKernels(const std::string& key, int nshift,
   const std::filesystem::path path = diskPath(key);
   std::ifstream in(path, std::ios::binary);
   if (!in) return std::nullopt;  // not designed here before
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const std::size_t taps = static_cast<std::size_t>(nshift) * static_cast<std::size_t>(nkern);
   const std::size_t expected =
       sizeof kDiskMagic + 8 + key.size() + 3 * (16 + taps * sizeof(double)) + 8;
@@ -216,6 +215,16 @@ std::optional<ComponentTaps> readDiskKernels(const std::string& key, int nshift,
              ": ignored, the kernels are designed again and the file replaced");
     return std::nullopt;
   };
+  // One read of the whole file (an istreambuf_iterator copy cost about 90 instructions per octet:
+  // 23 M for the two rates' 250 kB, 10 % of a short `staff calibrate`).
+  std::error_code sizeError;
+  const std::uintmax_t fileSize = std::filesystem::file_size(path, sizeError);
+  std::string bytes;
+  if (!sizeError && fileSize == expected) {
+    bytes.resize(expected);
+    in.read(bytes.data(), static_cast<std::streamsize>(expected));
+    bytes.resize(static_cast<std::size_t>(in.gcount()));
+  }
   if (bytes.size() != expected || std::memcmp(bytes.data(), kDiskMagic, sizeof kDiskMagic) != 0)
     return ignored("is not a kernel file of this key (size or magic)");
   std::uint64_t sum = 0;
