@@ -666,25 +666,31 @@ int calibrateVolts(int argc, char** argv, const Args& args, const std::string& f
 
 // Grows the heap once by `bytes` (address space only: nothing is touched) and asks the kernel to
 // back that range with transparent huge pages (madvise MADV_HUGEPAGE; the system's default
-// "madvise" mode honours it, "never" ignores it and nothing else changes). The history, the block
-// rows, the output chunks and HDF5's buffers are all first touched there: a 4 KiB page fault cost
-// about 14 us of CPU on the development VM (docs/performance.md, "Batch products"), a 2 MiB one
-// covers 512 of them at a fraction of that. Best effort: if the heap cannot grow in place (brk),
-// it is left as it is.
+// "madvise" mode honours it, "never" ignores it and nothing else changes). The configuration, the
+// tables, the history, the block rows, the output chunks and HDF5's buffers are all first touched
+// there: a 4 KiB page fault cost about 14 us of CPU on the development VM (docs/performance.md,
+// "Batch products"), one 2 MiB fault covers 512 of them at a fraction of that. The heap's free top
+// below the first 2 MiB boundary is taken by a block that is never touched (no memory, only
+// address space), so that the next allocations start in the huge-page range. Best effort: if the
+// heap cannot grow in place (brk), nothing is advised.
+void* volatile heapFiller = nullptr;  // heapInHugePages: the block below the huge-page range
+
 void heapInHugePages(std::size_t bytes) {
   constexpr std::uintptr_t kHuge = 2u << 20;
-  auto* before = static_cast<char*>(sbrk(0));
   mallopt(M_TOP_PAD, static_cast<int>(bytes));
   // More than the top chunk holds: the heap grows by the pad (volatile: GCC removes a malloc
-  // whose block is only freed).
-  void* volatile block = malloc(kHuge);
-  free(block);
+  // whose block is only freed). The block starts where the top chunk did.
+  void* volatile probe = malloc(kHuge);
+  const auto start = reinterpret_cast<std::uintptr_t>(probe);
+  free(probe);
   mallopt(M_TOP_PAD, 128 << 10);  // glibc's default again for any later growth
-  auto* after = static_cast<char*>(sbrk(0));
-  if (before == reinterpret_cast<char*>(-1) || after <= before) return;
-  const auto lo = (reinterpret_cast<std::uintptr_t>(before) + kHuge - 1) & ~(kHuge - 1);
-  const auto hi = reinterpret_cast<std::uintptr_t>(after) & ~(kHuge - 1);
-  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+  const auto end = reinterpret_cast<std::uintptr_t>(sbrk(0));
+  const std::uintptr_t lo = (start + kHuge - 1) & ~(kHuge - 1), hi = end & ~(kHuge - 1);
+  if (probe == nullptr || end == static_cast<std::uintptr_t>(-1) || hi <= lo + kHuge) return;
+  // The untouched filler up to lo, kept for the life of the process (64 octets short of it: the
+  // chunk headers).
+  if (lo - start > 64) heapFiller = malloc(lo - start - 64);
+  madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
 }
 
 }  // namespace
