@@ -677,6 +677,7 @@ void* volatile heapFiller = nullptr;  // heapInHugePages: the block below the hu
 
 void heapInHugePages(std::size_t bytes) {
   constexpr std::uintptr_t kHuge = 2u << 20;
+  const auto breakBefore = reinterpret_cast<std::uintptr_t>(sbrk(0));
   mallopt(M_TOP_PAD, static_cast<int>(bytes));
   // More than the top chunk holds: the heap grows by the pad (volatile: GCC removes a malloc
   // whose block is only freed). The block starts where the top chunk did.
@@ -686,7 +687,11 @@ void heapInHugePages(std::size_t bytes) {
   mallopt(M_TOP_PAD, 128 << 10);  // glibc's default again for any later growth
   const auto end = reinterpret_cast<std::uintptr_t>(sbrk(0));
   const std::uintptr_t lo = (start + kHuge - 1) & ~(kHuge - 1), hi = end & ~(kHuge - 1);
-  if (probe == nullptr || end == static_cast<std::uintptr_t>(-1) || hi <= lo + kHuge) return;
+  // The probe must have come from the brk heap, grown by the pad (not under another allocator,
+  // e.g. a sanitizer's, whose blocks are elsewhere).
+  if (probe == nullptr || end == static_cast<std::uintptr_t>(-1) || start > breakBefore ||
+      end < breakBefore + bytes || hi <= lo + kHuge)
+    return;
   // The untouched filler up to lo, kept for the life of the process (64 octets short of it: the
   // chunk headers).
   if (lo - start > 64) heapFiller = malloc(lo - start - 64);

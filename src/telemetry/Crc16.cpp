@@ -1,5 +1,5 @@
-// CRC-16/CCITT-FALSE, table driven: eight octets per step (slicing by 8), the running CRCs one
-// octet at a time.
+// CRC-16/CCITT-FALSE, table driven: eight octets per step (slicing by 8), the running CRCs four
+// at a time.
 #include "telemetry/Crc16.hpp"
 
 #include <array>
@@ -73,7 +73,22 @@ std::uint16_t crc16CcittFalse(std::span<const std::uint8_t> data, std::uint16_t 
 }
 
 void crc16Running(std::span<const std::uint8_t> data, std::uint16_t crc, std::uint16_t* out) {
-  for (const std::uint8_t byte : data) {
+  // Four octets per step of the register (slicing by 4: one look-up stage on the dependency chain
+  // instead of four); the three CRCs inside the step come from the register at its start by
+  // slicing by 1, 2 and 3, off the chain. The same values as octet by octet (the CRC is linear;
+  // Crc16.RunningCrcsEqualTheOctetLoop). The octet loop was 2.6 % of a `staff calibrate`.
+  const std::uint8_t* p = data.data();
+  std::size_t n = data.size();
+  for (; n >= 4; n -= 4, p += 4, out += 4) {
+    const unsigned i0 = ((crc >> 8) ^ p[0]) & 0xFF, i1 = (crc ^ p[1]) & 0xFF;
+    out[0] = static_cast<std::uint16_t>((crc << 8) ^ kTable[i0]);
+    out[1] = static_cast<std::uint16_t>(kSlices[1][i0] ^ kSlices[0][i1]);
+    out[2] = static_cast<std::uint16_t>(kSlices[2][i0] ^ kSlices[1][i1] ^ kSlices[0][p[2]]);
+    crc = static_cast<std::uint16_t>((kSlices[3][i0] ^ kSlices[2][i1]) ^
+                                     (kSlices[1][p[2]] ^ kSlices[0][p[3]]));
+    out[3] = crc;
+  }
+  for (const std::uint8_t byte : std::span<const std::uint8_t>(p, n)) {
     crc = static_cast<std::uint16_t>((crc << 8) ^ kTable[((crc >> 8) ^ byte) & 0xFF]);
     *out++ = crc;
   }

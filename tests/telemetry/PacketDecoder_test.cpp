@@ -62,6 +62,35 @@ TEST(Crc16, SpanFromRunningCrcsEqualsDirectCrc) {
   EXPECT_EQ(crc16AfterZeros(0xBEEF, zeros.size()), crc16CcittFalse(zeros, 0xBEEF));
 }
 
+// Every running CRC (crc16Running, four octets per step) equals the octet-by-octet register of
+// the definition (ICD 7), for every length 0 .. 70 (the 1-3 octet tails) and a long buffer, from
+// several start values.
+TEST(Crc16, RunningCrcsEqualTheOctetLoop) {
+  std::mt19937 rng(11);
+  std::vector<std::uint8_t> data(5003);
+  for (auto& b : data) b = static_cast<std::uint8_t>(rng());
+  auto bitwise = [](std::uint16_t crc, std::uint8_t byte) {  // MSB first, polynomial 0x1021
+    crc = static_cast<std::uint16_t>(crc ^ (byte << 8));
+    for (int b = 0; b < 8; ++b)
+      crc = static_cast<std::uint16_t>((crc & 0x8000) ? (crc << 1) ^ 0x1021 : (crc << 1));
+    return crc;
+  };
+  for (const std::uint16_t start :
+       {std::uint16_t{0xFFFF}, std::uint16_t{0}, std::uint16_t{0x1234}}) {
+    for (std::size_t len = 0; len <= data.size(); len = len < 70 ? len + 1 : data.size() + 1) {
+      const std::size_t n = std::min(len, data.size());
+      std::vector<std::uint16_t> got(n + 1, 0xABCD);  // one more: nothing written past n
+      crc16Running(std::span(data).first(n), start, got.data());
+      std::uint16_t want = start;
+      for (std::size_t k = 0; k < n; ++k) {
+        want = bitwise(want, data[k]);
+        ASSERT_EQ(got[k], want) << "start " << start << " length " << n << " octet " << k;
+      }
+      ASSERT_EQ(got[n], 0xABCD) << n;
+    }
+  }
+}
+
 TEST(PacketDecoder, GoldenDelta12) {  // ICD 2, 3, 4 compression 0
   const auto& b = golden::kGoldenDelta12;
   const PrimaryHeader h = parsePrimaryHeader(b.data());
