@@ -371,8 +371,8 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
       curSpan = &sp;
     }
     // Made in its place in the output (a copy less), or waiting for the high-pass (toGse).
-    CalibratedSample pending;
-    CalibratedSample& s = highPass_ ? pending : out.samples.emplace_back();
+    CalibratedSample& s =
+        highPass_ ? (highPassScratch_ = CalibratedSample{}) : out.samples.emplace_back();
     s.sampleIndex = sp.sampleIndex0 + static_cast<std::uint64_t>(k);
     s.time = cur.timeNs();
     s.rate = *rate_;
@@ -428,7 +428,7 @@ void SpacecraftPipeline::emit(const std::vector<calibration::CalOutputSample>& c
       thetaRad_ = s.thetaRad;
     }
     if (highPass_)
-      toGse(std::move(pending), fs.axis, out);
+      toGse(std::move(highPassScratch_), fs.axis, out);
     else
       outputInPlace(fs.axis, out);
   }

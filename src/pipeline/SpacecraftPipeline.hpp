@@ -196,6 +196,7 @@ class SpacecraftPipeline {
   LinearPhaseHighPass* highPass_ = nullptr;                         // the current segment's
   std::uint64_t highPassPushed_ = 0;              // samples pushed into it in this segment
   std::deque<CalibratedSample> highPassPending_;  // waiting for their high-pass window
+  CalibratedSample highPassScratch_;              // emit's sample on its way to highPassPending_
   std::deque<std::optional<core::Vec3<core::frame::GeiJ2000>>> highPassAxes_;  // their spin axes
   std::vector<calibration::CalInputSample> in_;                                // scratch
   std::vector<frames::SpinPhase> phases_;                                      // scratch
