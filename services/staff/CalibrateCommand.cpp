@@ -1,10 +1,12 @@
 // staff calibrate: a raw packet file (or a CSV of volts) through the same pipeline as staffd, in
 // batch mode (throughput latency, FFTW wisdom), to a netCDF-4, CDF or CSV product (src/products).
 #include <malloc.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -662,6 +664,40 @@ int calibrateVolts(int argc, char** argv, const Args& args, const std::string& f
   return 0;
 }
 
+// Grows the heap once by `bytes` (address space only: nothing is touched) and asks the kernel to
+// back that range with transparent huge pages (madvise MADV_HUGEPAGE; the system's default
+// "madvise" mode honours it, "never" ignores it and nothing else changes). The configuration, the
+// tables, the history, the block rows, the output chunks and HDF5's buffers are all first touched
+// there: a 4 KiB page fault cost about 14 us of CPU on the development VM (docs/performance.md,
+// "Batch products"), one 2 MiB fault covers 512 of them at a fraction of that. The heap's free top
+// below the first 2 MiB boundary is taken by a block that is never touched (no memory, only
+// address space), so that the next allocations start in the huge-page range. Best effort: if the
+// heap cannot grow in place (brk), nothing is advised.
+void* volatile heapFiller = nullptr;  // heapInHugePages: the block below the huge-page range
+
+void heapInHugePages(std::size_t bytes) {
+  constexpr std::uintptr_t kHuge = 2u << 20;
+  const auto breakBefore = reinterpret_cast<std::uintptr_t>(sbrk(0));
+  mallopt(M_TOP_PAD, static_cast<int>(bytes));
+  // More than the top chunk holds: the heap grows by the pad (volatile: GCC removes a malloc
+  // whose block is only freed). The block starts where the top chunk did.
+  void* volatile probe = malloc(kHuge);
+  const auto start = reinterpret_cast<std::uintptr_t>(probe);
+  free(probe);
+  mallopt(M_TOP_PAD, 128 << 10);  // glibc's default again for any later growth
+  const auto end = reinterpret_cast<std::uintptr_t>(sbrk(0));
+  const std::uintptr_t lo = (start + kHuge - 1) & ~(kHuge - 1), hi = end & ~(kHuge - 1);
+  // The probe must have come from the brk heap, grown by the pad (not under another allocator,
+  // e.g. a sanitizer's, whose blocks are elsewhere).
+  if (probe == nullptr || end == static_cast<std::uintptr_t>(-1) || start > breakBefore ||
+      end < breakBefore + bytes || hi <= lo + kHuge)
+    return;
+  // The untouched filler up to lo, kept for the life of the process (64 octets short of it: the
+  // chunk headers).
+  if (lo - start > 64) heapFiller = malloc(lo - start - 64);
+  madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+}
+
 }  // namespace
 
 int calibrateCommand(int argc, char** argv) {
@@ -670,6 +706,7 @@ int calibrateCommand(int argc, char** argv) {
   // faulted (perf: 14 % of a netCDF run in page faults). A batch process may keep its heap.
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  heapInHugePages(std::size_t{128} << 20);
   // Least-squares kernel designs kept beside the FFTW wisdom: a second run designs nothing.
   calibration::setKernelCache(
       {calibration::defaultKernelCacheDirectory(), [](const std::string& m) {

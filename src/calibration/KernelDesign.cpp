@@ -119,7 +119,11 @@ KernelSet designWith(const CalibrationParams& params, double fs,
   k.fitWeight = fitWeightFor(params, fs, k.window);
   setFitSpan(params, fs, k);
   const double fMax = params.fMaxFor(fs);
-  RealFft fft(n);
+  // The impulse responses' inverse transform (the least-squares design needs none: its plan cost
+  // 1 % of a whole `staff calibrate` for nothing).
+  std::optional<RealFft> fft;
+  if (params.kernelDesign != KernelDesign::kLeastSquares)
+    fft.emplace(n, FftEffort::kEstimate, FftDirections::kInverse);
   AlignedBuffer<std::complex<double>> spec(static_cast<std::size_t>(n / 2 + 1));
   AlignedBuffer<double> real(static_cast<std::size_t>(n));
   for (int comp = 0; comp < 3; ++comp) {
@@ -142,7 +146,7 @@ KernelSet designWith(const CalibrationParams& params, double fs,
       continue;
     }
     for (int b = 0; b <= n / 2; ++b) spec[b] = ck.inverseResponse[b];
-    fft.inverse(spec.data(), real.data());
+    fft->inverse(spec.data(), real.data());
     ck.impulse.resize(static_cast<std::size_t>(n));
     for (int m = 0; m < n; ++m) ck.impulse[m] = real[m] / n;
     for (int i = 0; i < params.nshift; ++i) {
@@ -203,7 +207,6 @@ std::optional<ComponentTaps> readDiskKernels(const std::string& key, int nshift,
   const std::filesystem::path path = diskPath(key);
   std::ifstream in(path, std::ios::binary);
   if (!in) return std::nullopt;  // not designed here before
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const std::size_t taps = static_cast<std::size_t>(nshift) * static_cast<std::size_t>(nkern);
   const std::size_t expected =
       sizeof kDiskMagic + 8 + key.size() + 3 * (16 + taps * sizeof(double)) + 8;
@@ -212,6 +215,16 @@ std::optional<ComponentTaps> readDiskKernels(const std::string& key, int nshift,
              ": ignored, the kernels are designed again and the file replaced");
     return std::nullopt;
   };
+  // One read of the whole file (an istreambuf_iterator copy cost about 90 instructions per octet:
+  // 23 M for the two rates' 250 kB, 10 % of a short `staff calibrate`).
+  std::error_code sizeError;
+  const std::uintmax_t fileSize = std::filesystem::file_size(path, sizeError);
+  std::string bytes;
+  if (!sizeError && fileSize == expected) {
+    bytes.resize(expected);
+    in.read(bytes.data(), static_cast<std::streamsize>(expected));
+    bytes.resize(static_cast<std::size_t>(in.gcount()));
+  }
   if (bytes.size() != expected || std::memcmp(bytes.data(), kDiskMagic, sizeof kDiskMagic) != 0)
     return ignored("is not a kernel file of this key (size or magic)");
   std::uint64_t sum = 0;
