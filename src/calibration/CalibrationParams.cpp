@@ -130,6 +130,7 @@ CalibrationParams CalibrationParams::staff(core::BitRate rate) {
   }
   p.toneTracking = ToneTracking::kSlope;
   p.toneChangeFlagNt = 0.5;
+  p.toneTrackingStride = staffToneTrackingStride(rate);
   return p;
 }
 
@@ -209,6 +210,9 @@ void CalibrationParams::validate(double fs, const std::string& prefix) const {
     throw core::ConfigError(prefix + ".tone_change_flag_nt",
                             "must be 0 (off) or an error in (0, 1e6] nT with fit SPIN_TONE",
                             "use 0, or the staff preset's value");
+  if (toneTrackingStride < 1 || toneTrackingStride > 4096)
+    throw core::ConfigError(prefix + ".tone_tracking_stride", "must be 1..4096 windows",
+                            "use the staff preset's value");
   if (fitWindow.kind != FitWindowKind::kKernelWindow) {
     const std::string f = prefix + ".fit_window.";
     if (fitWeights == FitWeights::kUniform)
@@ -281,6 +285,8 @@ std::string CalibrationParams::describe() const {
   }
   if (toneTracking != ToneTracking::kOff) s << ";tracking=slope";
   if (toneChangeFlagNt > 0.0) s << ";tone_flag=" << toneChangeFlagNt;
+  if ((toneTracking != ToneTracking::kOff || toneChangeFlagNt > 0.0) && toneTrackingStride != 1)
+    s << ";tracking_stride=" << toneTrackingStride;
   if (fitWindow.kind != FitWindowKind::kKernelWindow)
     s << ";fit_window=" << fitWindowKindName(fitWindow.kind)
       << ";fit_width_s=" << fitWindow.widthSeconds();

@@ -103,6 +103,12 @@ struct FitSpan {
   int halfTaps(double sampleRateHz, int nshift) const;     // M (0 when off)
 };
 
+// The staff preset's CalibrationParams::toneTrackingStride per rate, windows (docs/calibration.md
+// 10): HBR 32 (142 ms), NBR 8 (0.64 s).
+inline constexpr int staffToneTrackingStride(core::BitRate rate) {
+  return rate == core::BitRate::kHbr ? 32 : 8;
+}
+
 // Whether the spin tone's change from window to window is followed (SpinToneTracker.hpp).
 enum class ToneTracking {
   kOff,    // the paper: the tone is constant over each window
@@ -134,6 +140,10 @@ struct CalibrationParams {
   // Flag SPIN_TONE_CHANGING where the change of the spin tone (the DC field) across the window
   // makes the fit's expected waveform error exceed this, nT (SpinToneTracker); 0 = off.
   double toneChangeFlagNt = 0.0;
+  // With the tracking or its flag: the tracking is evaluated in full every this many windows, its
+  // flag held and its corrections extrapolated between (SpinToneTracker; docs/calibration.md 10);
+  // 1: at every window.
+  int toneTrackingStride = 1;
 
   // CAA (paper Table 1): gaussian window, Nkern 1024 (NBR) / 4096 (HBR), Nshift 2, f_cut 0.1 Hz,
   // spin-tone fit weighted by the window.

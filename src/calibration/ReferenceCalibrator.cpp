@@ -37,7 +37,6 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(
   const bool tracked = tracking || p.toneChangeFlagNt > 0.0;
   std::vector<std::complex<double>> terms;  // the tracker's output terms of window k
   SpinToneTracker ownTracker(cal_, true);   // with a fit span: of the windows' own fits
-  std::vector<std::complex<double>> ownTerms;
   // The fit span (beyond the paper): window k is fitted on sum_m c_m x the fit sums of windows
   // k + m S of the segment, computed first for every window.
   const std::int64_t windows = (len + p.nshift - 1) / p.nshift;
@@ -115,12 +114,16 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(
     }
     const WindowFit& primary = delay > 0 ? spanFit : fit;
     const bool spanChanging = delay > 0 && spanFit.spinFitted && ownWeight > 0.0;
-    // The tone's slope from the windows one and two spin periods before (beyond the paper).
+    // The tone's slope from the windows one and two spin periods before (beyond the paper),
+    // evaluated every toneTrackingStride windows and extrapolated between (SpinToneTracker).
     SpinToneTracker::Window tw, ownTw;
     if (tracked) tw = tracker.push(k, primary, period);
     if (tracked && delay > 0) ownTw = ownTracker.push(k, fit, period);
     auto tone = tracking ? tracker.toneNt(primary, tw, period) : cal_.spinTone(primary, period);
-    if (tracking) tracker.outputTerms(tw, period, terms);
+    if (tracking) {
+      terms.assign(tracker.terms(), tracker.terms() + 3 * p.nshift);
+      if (!tw.known) std::fill(terms.begin(), terms.end(), 0.0);
+    }
     bool termsKnown = tracking && tw.known;
     if (ownWeight > 0.0) {
       const auto ownTone =
@@ -129,7 +132,7 @@ std::vector<CalOutputSample> ReferenceCalibrator::calibrate(
         tone[c] =
             ownWeight >= 1.0 ? ownTone[c] : (1.0 - ownWeight) * tone[c] + ownWeight * ownTone[c];
       if (tracking) {
-        ownTracker.outputTerms(ownTw, period, ownTerms);
+        const std::complex<double>* ownTerms = ownTracker.terms();
         for (std::size_t i = 0; i < terms.size(); ++i)
           terms[i] = (1.0 - ownWeight) * terms[i] + (ownTw.known ? ownWeight * ownTerms[i] : 0.0);
         termsKnown = tw.known || ownTw.known;

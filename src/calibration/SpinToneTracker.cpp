@@ -8,21 +8,8 @@
 namespace staff::calibration {
 
 using cd = std::complex<double>;
-
-namespace {
-// The complex product as GCC's inline expansion computes it, (ac - bd, ad + bc), without its check
-// for a NaN result and the call to libgcc's __muldc3 that follows one (which recovers infinities;
-// the tracker's operands are finite or NaN, whose products are NaN either way): the same bits for
-// every finite product (no FMA contraction on x86-64 without -mfma; SpinToneTracker.
-// ProductGivesTheBitsOfTheComplexOperator checks it). The tracker's 12 to 21 products per window
-// with their checks were 5 % of the staff preset's deconvolver.
-inline cd mul(cd a, cd b) {
-  return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
-}
-}  // namespace
-
 cd SpinToneTracker::product(cd a, cd b) {
-  return mul(a, b);
+  return multiply(a, b);
 }
 
 SpinToneTracker::SpinToneTracker(const Calibration& calibration, bool windowFits)
@@ -39,6 +26,12 @@ SpinToneTracker::SpinToneTracker(const Calibration& calibration, bool windowFits
   // The fit weight's, with its span when it has one (KernelDesign).
   moment2_ = windowFits ? cal_.kernels().windowFitMoment2 : cal_.kernels().fitMoment2;
   cache_.reserve(kCachedPeriods);  // never reallocated: current_ points into it
+  stride_ = cal_.params().toneTrackingStride;
+  toneAt_ = static_cast<std::size_t>(3 * cal_.params().nshift);
+  const auto terms = toneAt_ + 3;
+  terms_.assign(terms, 0.0);
+  atUpdate_.assign(terms, 0.0);
+  steps_.assign(terms, 0.0);
 }
 
 void SpinToneTracker::reset() {
@@ -47,20 +40,26 @@ void SpinToneTracker::reset() {
   // earlier, longer period kept the history across a period change that a fresh one restarts).
   ring_.clear();
   lastK_ = -1;
+  held_ = Window{};
+  now_ = Window{};
+  extrapolate_ = false;
+  updatedK_ = -1;
+  updatedKnown_ = false;
 }
 
-SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& fit,
-                                              double periodS) {
+const SpinToneTracker::Window& SpinToneTracker::pushUpdate(std::int64_t k, const WindowFit& fit,
+                                                           double periodS) {
   const CalibrationParams& p = cal_.params();
-  const double fs = cal_.sampleRateHz();
   const bool next = k == lastK_ + 1;
   if (!next) reset();
-  Window w;
+  // An update every M windows, and at each window while the last one was not known (so that the
+  // tracking starts at the same window as that of every window; the updates are then M apart).
+  sinceUpdate_ = 0;
   const bool periodKnown = std::isfinite(periodS) && periodS > 0.0;
   // L windows = one spin period: the fit's small spin-synchronous terms (the window holds a
   // fractional number of spins) repeat with the period and cancel in the differences.
   if (periodKnown && !(periodS == lPeriod_)) {
-    l_ = std::max<std::int64_t>(1, std::llround(periodS * fs / p.nshift));
+    l_ = std::max<std::int64_t>(1, std::llround(periodS * cal_.sampleRateHz() / p.nshift));
     lPeriod_ = periodS;
   }
   const std::int64_t l = periodKnown ? l_ : 1;
@@ -79,22 +78,51 @@ SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& f
   Entry& e = ring_[slot];
   e.k = k;
   e.fitted = fit.spinFitted && periodKnown;
-  for (int c = 0; c < 3; ++c) e.tone[c] = cd(fit.theta[c](1), -fit.theta[c](2));
-  if (!e.fitted || k < 2 * l) return w;
+  for (int c = 0; c < 3; ++c) e.conjTone[c] = cd(fit.theta[c](1), fit.theta[c](2));
+  update(k, e, slot, l, periodS);
+  return now_;
+}
+
+// About 85 lines: the tracking of one window as it was made at every window before the stride
+// (slope, curvature, flag, output terms, tone correction) and the steps to the next update, in
+// the floating-point order that fixes the output bits (stride 1 gives the bits of before).
+void SpinToneTracker::update(std::int64_t k, const Entry& e, std::size_t slot, std::int64_t l,
+                             double periodS) {
+  const CalibrationParams& p = cal_.params();
+  const double fs = cal_.sampleRateHz();
+  const std::size_t m = ring_.size();
+  Window w;
+  const auto finish = [&](const Window& result) {
+    // The steps: 1/M of the change since the update before, when both are known.
+    extrapolate_ = stride_ > 1 && result.known && updatedKnown_ && updatedK_ == k - stride_;
+    if (extrapolate_) {
+      const double inv = 1.0 / stride_;
+      for (std::size_t i = 0; i < terms_.size(); ++i) steps_[i] = (terms_[i] - atUpdate_[i]) * inv;
+    }
+    if (stride_ > 1 && result.known) atUpdate_ = terms_;
+    updatedK_ = k;
+    updatedKnown_ = result.known;
+    held_ = result;
+    now_ = result;
+  };
+  if (!e.fitted || k < 2 * l) return finish(w);
   const auto back = [slot, m](std::int64_t by) {  // (k - by) mod m, 0 < by < m
     const auto b = static_cast<std::size_t>(by);
     return slot >= b ? slot - b : slot + m - b;
   };
   const Entry& e1 = ring_[back(l)];
   const Entry& e2 = ring_[back(2 * l)];
-  if (e1.k != k - l || e2.k != k - 2 * l || !e1.fitted || !e2.fitted) return w;
+  if (e1.k != k - l || e2.k != k - 2 * l || !e1.fitted || !e2.fitted) return finish(w);
   // The slope at window k from three points one period apart (exact for a quadratic envelope).
   const double span = 2.0 * static_cast<double>(l * p.nshift) / fs;
   w.known = true;
   const double period = 0.5 * span;
   for (int c = 0; c < 3; ++c) {
-    w.slope[c] = (3.0 * e.tone[c] - 4.0 * e1.tone[c] + e2.tone[c]) / span;
-    w.curvature[c] = (e.tone[c] - 2.0 * e1.tone[c] + e2.tone[c]) / (period * period);
+    // The tones A (conjugates: exact), as they were stored before.
+    const cd a0 = std::conj(e.conjTone[c]), a1 = std::conj(e1.conjTone[c]),
+             a2 = std::conj(e2.conjTone[c]);
+    w.slope[c] = (3.0 * a0 - 4.0 * a1 + a2) / span;
+    w.curvature[c] = (a0 - 2.0 * a1 + a2) / (period * period);
   }
   if (p.toneChangeFlagNt > 0.0) {
     // The error the window fit leaves in the waveform, in nT: the curvature of the tone times half
@@ -106,8 +134,9 @@ SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& f
     // 3 % of a staff calibration.)
     if (p.toneTracking == ToneTracking::kOff) {
       for (int c = 0; c < 3; ++c) {
-        double error = 0.5 * moment2_ * std::sqrt(std::norm(mul(w.curvature[c], r.invAlpha[c])));
-        error += std::sqrt(std::norm(mul(mul(r.delay[c], w.slope[c]), r.invAlpha[c])));
+        double error =
+            0.5 * moment2_ * std::sqrt(std::norm(multiply(w.curvature[c], r.invAlpha[c])));
+        error += std::sqrt(std::norm(multiply(multiply(r.delay[c], w.slope[c]), r.invAlpha[c])));
         worst = std::max(worst, error);
       }
     } else {
@@ -115,13 +144,33 @@ SpinToneTracker::Window SpinToneTracker::push(std::int64_t k, const WindowFit& f
       // monotonic, so one square root gives the same value as three.
       double largest = 0.0;
       for (int c = 0; c < 3; ++c)
-        largest = std::max(largest, std::norm(mul(w.curvature[c], r.invAlpha[c])));
+        largest = std::max(largest, std::norm(multiply(w.curvature[c], r.invAlpha[c])));
       worst = 0.5 * moment2_ * std::sqrt(largest);
     }
     w.changing = worst > p.toneChangeFlagNt;
     w.curvatureWeight = std::clamp(worst / p.toneChangeFlagNt - 1.0, 0.0, 1.0);
   }
-  return w;
+  if (p.toneTracking != ToneTracking::kOff) {
+    // The output terms (see terms()) and the tone in nT (toneNt).
+    const bool curvature = w.curvatureWeight > 0.0;
+    const Responses& r = evaluateAt(periodS, curvature);
+    const int d = p.nshift;
+    const cd* d1 = r.d1.data();
+    cd* out = terms_.data();
+    for (int c = 0; c < 3; ++c) {
+      for (int q = 0; q < d; ++q) {
+        const auto i = static_cast<std::size_t>(c * d + q);
+        cd term = multiply(w.slope[c], d1[i]);
+        if (curvature)
+          term += multiply(w.curvatureWeight * 0.5 * w.curvature[c], r.d2[i] - moment2_ * r.g[i]);
+        out[i] = term;
+      }
+      cd a = std::conj(e.conjTone[c]);
+      a += multiply(r.iDelay[c], w.slope[c]) - w.curvatureWeight * 0.5 * moment2_ * w.curvature[c];
+      out[toneAt_ + static_cast<std::size_t>(c)] = multiply(a, r.invAlpha[c]);
+    }
+  }
+  finish(w);
 }
 
 const SpinToneTracker::Responses& SpinToneTracker::lookUp(double periodIn, bool curvature) {
@@ -204,50 +253,6 @@ void SpinToneTracker::kernelSums(Responses& r, bool curvature) const {
       }
     }
   }
-}
-
-void SpinToneTracker::outputTerms(const Window& w, double periodS, std::vector<cd>& terms) {
-  const int d = cal_.params().nshift;
-  terms.resize(static_cast<std::size_t>(3 * d));
-  if (!w.known) {
-    std::fill(terms.begin(), terms.end(), cd(0.0));
-    return;
-  }
-  const bool curvature = w.curvatureWeight > 0.0;
-  const Responses& r = evaluateAt(periodS, curvature);
-  const cd* d1 = r.d1.data();
-  cd* out = terms.data();
-  if (!curvature) {
-    for (int c = 0; c < 3; ++c) {
-      const cd slope = w.slope[c];
-      for (int q = 0; q < d; ++q) out[c * d + q] = mul(slope, d1[c * d + q]);
-    }
-    return;
-  }
-  for (int c = 0; c < 3; ++c) {
-    for (int q = 0; q < d; ++q) {
-      const auto i = static_cast<std::size_t>(c * d + q);
-      cd term = mul(w.slope[c], d1[i]);
-      term += mul(w.curvatureWeight * 0.5 * w.curvature[c], r.d2[i] - moment2_ * r.g[i]);
-      out[i] = term;
-    }
-  }
-}
-
-std::array<cd, 3> SpinToneTracker::toneNt(const WindowFit& fit, const Window& w, double periodS) {
-  std::array<cd, 3> out;
-  if (!fit.spinFitted) {
-    out.fill(cd(kUnknown, kUnknown));
-    return out;
-  }
-  const Responses& r = evaluateAt(periodS, false);
-  for (int c = 0; c < 3; ++c) {
-    cd a(fit.theta[c](1), -fit.theta[c](2));
-    if (w.known)
-      a += mul(r.iDelay[c], w.slope[c]) - w.curvatureWeight * 0.5 * moment2_ * w.curvature[c];
-    out[c] = mul(a, r.invAlpha[c]);
-  }
-  return out;
 }
 
 }  // namespace staff::calibration

@@ -8,10 +8,16 @@
 // output of the linear part S tau of the tone, and the DC field's envelope term.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <complex>
 #include <cstdint>
 #include <vector>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "calibration/Calibration.hpp"
 #include "calibration/WindowFit.hpp"
@@ -21,6 +27,13 @@ namespace staff::calibration {
 // Used by both calibrators, window by window in order, so that both give the same numbers.
 // State: the complex tones of the last two spin periods of windows (a ring) and, per spin period
 // value, the kernels' responses to a linearly growing tone. Not thread-safe.
+//
+// The tracking is evaluated in full at the update windows only, k = 0 mod M (M =
+// CalibrationParams::toneTrackingStride; docs/calibration.md 10): there the slope, curvature, flag,
+// curvature weight, output terms and tone correction are those of window k. At the M - 1 windows
+// after an update the flag and weight are held, and the output terms and tone correction advance
+// by 1/M of their change between the last two updates (a causal linear extrapolation; held when
+// the update before was not known). M = 1 is the tracking of every window.
 class SpinToneTracker {
  public:
   // windowFits: the fits tracked are the windows' own, not a fit span's (KernelSet::fitMoment2).
@@ -29,8 +42,9 @@ class SpinToneTracker {
   // One window's tracking: the slope of each component's tone (volts per second, complex
   // amplitude A = theta_1 - i theta_2 of theta_1 cos phi + theta_2 sin phi) when it is known.
   struct Window {
-    bool known = false;  // the window and those 1 and 2 spin periods before it were fitted
-    std::array<std::complex<double>, 3> slope{};      // dA/dt, V/s
+    bool known = false;  // the update window and those 1 and 2 spin periods before it were
+                         // fitted, and so is this window
+    std::array<std::complex<double>, 3> slope{};      // dA/dt, V/s (at the last update)
     std::array<std::complex<double>, 3> curvature{};  // d2A/dt2, V/s^2 (of the three points)
     bool changing = false;  // the fit's expected waveform error above params.toneChangeFlagNt
     // Weight of the curvature terms, 0 .. 1: 0 up to the flag's threshold, 1 from twice it (a
@@ -39,7 +53,35 @@ class SpinToneTracker {
     double curvatureWeight = 0.0;
   };
   // Window k, in increasing k (a gap in k or a new segment after reset() restarts the history).
-  Window push(std::int64_t k, const WindowFit& fit, double periodS);
+  // The result stays valid until the next push or reset. Inline: the windows between updates.
+  const Window& push(std::int64_t k, const WindowFit& fit, double periodS) {
+    if (!(k == lastK_ + 1 && held_.known && sinceUpdate_ + 1 < stride_))
+      return pushUpdate(k, fit, periodS);
+    // Between updates: the window's tone into the ring, the flag and weight held, the terms and
+    // correction extrapolated.
+    ++sinceUpdate_;
+    lastK_ = k;
+    lastSlot_ = lastSlot_ + 1 == ring_.size() ? 0 : lastSlot_ + 1;
+    Entry& e = ring_[lastSlot_];
+    e.k = k;
+    e.fitted = fit.spinFitted && std::isfinite(periodS) && periodS > 0.0;
+    for (int c = 0; c < 3; ++c) e.conjTone[c] = {fit.theta[c](1), fit.theta[c](2)};
+    now_.known = e.fitted;
+    if (extrapolate_) {
+      // The terms' doubles (a complex is two) plus their steps: the same sums as t[i] += step[i],
+      // two at a time (the scalar loop was 85 instructions per window).
+      double* t = reinterpret_cast<double*>(terms_.data());
+      const double* step = reinterpret_cast<const double*>(steps_.data());
+      const std::size_t n = 2 * terms_.size();
+#if defined(__SSE2__)
+      for (std::size_t i = 0; i < n; i += 2)
+        _mm_storeu_pd(t + i, _mm_add_pd(_mm_loadu_pd(t + i), _mm_loadu_pd(step + i)));
+#else
+      for (std::size_t i = 0; i < n; ++i) t[i] += step[i];
+#endif
+    }
+    return now_;
+  }
   void reset();
 
   // What the tracked envelope adds to the output of kept position q at fit phase phi (subtract it):
@@ -47,18 +89,47 @@ class SpinToneTracker {
   // C/2 (tau^2 - mu2), mu2 = sum u tau^2 / sum u of the fit weight (the constant fit's average of
   // C tau^2 / 2): Re(e^{i phi} T_cq), T_cq = S D1_q + w C/2 (D2_q - mu2 G_q), with
   // Dm_q = sum_j g^(q)_j tau_j^m e^{i omega (j - c_q) / fs}, tau_j = (j - (N-1)/2) / fs, G_q =
-  // D0_q. outputTerms gives T_cq of one window at [c * Nshift + q] (zeros when the slope is not
-  // known); the term of a sample is then cos(phi) Re T_cq - sin(phi) Im T_cq.
-  void outputTerms(const Window& w, double periodS, std::vector<std::complex<double>>& terms);
+  // D0_q. terms() gives T_cq of the window last pushed at [c * Nshift + q] (at an update window;
+  // extrapolated between, see above; meaningful when its `known`); the term of a sample is then
+  // cos(phi) Re T_cq - sin(phi) Im T_cq.
+  const std::complex<double>* terms() const {
+    return terms_.data();
+  }
   static double outputTerm(std::complex<double> term, double cosPhi, double sinPhi) {
     return cosPhi * term.real() - sinPhi * term.imag();
   }
-  // The field's spin tone in nT at the window centre: (A - w mu2 C / 2 + i alpha' S / alpha) /
-  // alpha, with A the fitted tone (Calibration::spinTone gives A / alpha).
-  std::array<std::complex<double>, 3> toneNt(const WindowFit& fit, const Window& w, double periodS);
+  // The field's spin tone in nT at the window centre of the window last pushed, w its push():
+  // A / alpha with A the fitted tone (Calibration::spinTone) where w is not known, else at an
+  // update window (A + i alpha' S / alpha - w mu2 C / 2) / alpha, extrapolated between updates
+  // as the terms (the fitted tone changes as smoothly from window to window as the corrections).
+  std::array<std::complex<double>, 3> toneNt(const WindowFit& fit, const Window& w,
+                                             double periodS) {
+    std::array<std::complex<double>, 3> out;
+    if (!fit.spinFitted) {
+      out.fill({kUnknown, kUnknown});
+    } else if (w.known) {
+      std::copy_n(terms_.data() + toneAt_, 3, out.data());
+    } else {
+      const Responses& r = evaluateAt(periodS, false);
+      for (int c = 0; c < 3; ++c)
+        out[c] = multiply({fit.theta[c](1), -fit.theta[c](2)}, r.invAlpha[c]);
+    }
+    return out;
+  }
   // The complex product the tracker uses: a b as the operator computes it for finite operands,
   // without the operator's NaN check (exposed for its test).
   static std::complex<double> product(std::complex<double> a, std::complex<double> b);
+
+ private:
+  // The complex product as GCC's inline expansion computes it, (ac - bd, ad + bc), without its
+  // check for a NaN result and the call to libgcc's __muldc3 that follows one (which recovers
+  // infinities; the tracker's operands are finite or NaN, whose products are NaN either way): the
+  // same bits for every finite product (no FMA contraction on x86-64 without -mfma;
+  // SpinToneTracker.ProductGivesTheBitsOfTheComplexOperator checks it). The tracker's 12 to 21
+  // products per window with their checks were 5 % of the staff preset's deconvolver.
+  static std::complex<double> multiply(std::complex<double> a, std::complex<double> b) {
+    return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
+  }
 
  private:
   // What the corrections need at one (quantised) spin period: the kernels' responses D1 (always),
@@ -82,6 +153,7 @@ class SpinToneTracker {
     return lookUp(periodS, curvature);
   }
   const Responses& lookUp(double periodS, bool curvature);
+
   // Kernel sums D_m of one component and position (m = 1, or m = 0 and 2 together), the same
   // phasor recurrence (re-anchored every 256 taps) for each.
   void kernelSums(Responses& r, bool curvature) const;
@@ -92,9 +164,27 @@ class SpinToneTracker {
   struct Entry {
     std::int64_t k = -1;  // window index (-1: empty)
     bool fitted = false;
-    std::array<std::complex<double>, 3> tone{};  // A per component, V
+    // theta_1 + i theta_2 per component, V: the conjugate of the tone A (stored as the fit has
+    // them, without a negation per window)
+    std::array<std::complex<double>, 3> conjTone{};
   };
   std::vector<Entry> ring_;  // entry of window k at k mod size; at least 2 L + 1 entries
+  // An update window k (push's other windows): into the ring, then update().
+  const Window& pushUpdate(std::int64_t k, const WindowFit& fit, double periodS);
+  // The full tracking of update window k (its ring entry e at `slot`): held_, terms_ and their
+  // steps to the windows after it.
+  void update(std::int64_t k, const Entry& e, std::size_t slot, std::int64_t l, double periodS);
+  int stride_ = 1;              // M
+  int sinceUpdate_ = 0;         // windows since the last update
+  Window held_;                 // the last update's
+  Window now_;                  // the window last pushed
+  bool extrapolate_ = false;    // the steps are those between two known updates
+  std::int64_t updatedK_ = -1;  // the last update window (-1: none since the reset)
+  bool updatedKnown_ = false;   // whether it was known
+  // The output terms T_cq at [c Nshift + q] and after them the tone in nT at [3 Nshift + c]
+  // (toneNt); their values at the last known update, and their steps per window.
+  std::vector<std::complex<double>> terms_, atUpdate_, steps_;
+  std::size_t toneAt_ = 0;  // 3 Nshift
   std::int64_t lastK_ = -1;
   std::size_t lastSlot_ = 0;  // ring position of window lastK_ (k mod ring_.size())
   double lPeriod_ = 0.0;      // the period that gave l_ (0: none yet)

@@ -9,6 +9,10 @@
 
 namespace staff::calibration {
 
+namespace {
+const SpinToneTracker::Window kUntracked{};  // the tracking of a window without a tracker
+}  // namespace
+
 WindowEmitter::WindowEmitter(const Calibration& calibration) : calibration_(calibration) {
   const CalibrationParams& p = calibration_.params();
   nb_ = p.fit == FitModel::kSpinTone ? 3 : (p.fit == FitModel::kMean ? 1 : 0);
@@ -77,14 +81,14 @@ void WindowEmitter::emitWindow(std::int64_t k, const WindowValues& wv, const Win
   }
   if (span_) ownWeight = ownFitWeight(fit, own, p.fitSpan.changeNt, alphaAtSpin_);
   const bool spanChanging = fit.spinFitted && ownWeight > 0.0;
-  SpinToneTracker::Window tracked, ownTracked;
-  if (tracker_) tracked = tracker_->push(k, fit, period);
-  if (ownTracker_) ownTracked = ownTracker_->push(k, own, period);
+  const SpinToneTracker::Window& tracked = tracker_ ? tracker_->push(k, fit, period) : kUntracked;
+  const SpinToneTracker::Window& ownTracked =
+      ownTracker_ ? ownTracker_->push(k, own, period) : kUntracked;
   const bool tracking = p.toneTracking != ToneTracking::kOff;
   auto tone =
       tracking ? tracker_->toneNt(fit, tracked, period) : Calibration::spinTone(fit, alphaAtSpin_);
   bool toneTerms = tracking && tracked.known;
-  if (toneTerms) tracker_->outputTerms(tracked, period, toneTerms_);
+  const std::complex<double>* terms = toneTerms ? tracker_->terms() : nullptr;
   if (ownWeight > 0.0) {
     const auto ownTone = tracking ? ownTracker_->toneNt(own, ownTracked, period)
                                   : Calibration::spinTone(own, alphaAtSpin_);
@@ -92,12 +96,13 @@ void WindowEmitter::emitWindow(std::int64_t k, const WindowValues& wv, const Win
       tone[c] =
           ownWeight >= 1.0 ? ownTone[c] : (1.0 - ownWeight) * tone[c] + ownWeight * ownTone[c];
     if (tracking) {
-      if (!toneTerms) toneTerms_.assign(static_cast<std::size_t>(3 * d), 0.0);
-      if (ownTracked.known) ownTracker_->outputTerms(ownTracked, period, ownTerms_);
+      toneTerms_.resize(static_cast<std::size_t>(3 * d));
+      const std::complex<double>* ownTerms = ownTracker_->terms();
       for (std::size_t i = 0; i < toneTerms_.size(); ++i)
-        toneTerms_[i] =
-            (1.0 - ownWeight) * toneTerms_[i] + (ownTracked.known ? ownWeight * ownTerms_[i] : 0.0);
+        toneTerms_[i] = (1.0 - ownWeight) * (terms ? terms[i] : std::complex<double>(0.0)) +
+                        (ownTracked.known ? ownWeight * ownTerms[i] : 0.0);
       toneTerms = tracked.known || ownTracked.known;
+      terms = toneTerms_.data();
     }
     fit = blendFits(fit, own, ownWeight);
   }
@@ -131,9 +136,7 @@ void WindowEmitter::emitWindow(std::int64_t k, const WindowValues& wv, const Win
       }
       // The fit phase's cos and sin as the fit has them (where the phase is unknown no spin fit
       // is made and the terms are zero).
-      if (toneTerms)
-        y -= SpinToneTracker::outputTerm(toneTerms_[static_cast<std::size_t>(cq)], cosines[x],
-                                         sines[x]);
+      if (toneTerms) y -= SpinToneTracker::outputTerm(terms[cq], cosines[x], sines[x]);
       o.bNt[c] = y;
     }
     o.toneNt = tone;

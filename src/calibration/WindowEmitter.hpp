@@ -58,12 +58,11 @@ class WindowEmitter {
   // The spin tone's slope from window to window (params.toneTracking, toneChangeFlagNtPerS); null
   // when neither is on (caa, themis).
   std::unique_ptr<SpinToneTracker> tracker_;
-  std::vector<std::complex<double>>
-      toneTerms_;                  // the tracker's output terms of the window emitted, 3 Nshift
+  // With a span, where the window's own fit weighs: the two trackers' terms blended, 3 Nshift.
+  std::vector<std::complex<double>> toneTerms_;
   std::unique_ptr<SpanFit> span_;  // the fit span's windows (null without one)
-  // With a span and its change threshold: the tracking of the windows' own fits, and its terms.
+  // With a span and its change threshold: the tracking of the windows' own fits.
   std::unique_ptr<SpinToneTracker> ownTracker_;
-  std::vector<std::complex<double>> ownTerms_;
   int delay_ = 0;             // span_->delay()
   std::int64_t nextOut_ = 0;  // with a span: the next window to output
 };

@@ -132,7 +132,9 @@ BENCHMARK(BM_Streaming)
 // issue 15: the presets at the same Nkern, in one run. args: rate, latency (0 low, 1 throughput),
 // preset (0 caa; 1 caa with least-squares kernels: only the taps differ; 2 staff: least-squares
 // kernels, its own fit window and the tone tracking; 3 staff without the tone tracking and its
-// flag; 4 staff without its fit span, as before issue 15's cal3: only NBR has one).
+// flag; 4 staff without its fit span, as before issue 15's cal3: only NBR has one; 5 the same with
+// the tone tracking evaluated at every window, toneTrackingStride 1, the definition before the
+// stride).
 void BM_StreamingPreset(benchmark::State& state) {
   const auto rate = static_cast<core::BitRate>(state.range(0));
   CalibrationParams p = CalibrationParams::caa(rate);
@@ -146,7 +148,8 @@ void BM_StreamingPreset(benchmark::State& state) {
     p.toneTracking = ToneTracking::kOff;
     p.toneChangeFlagNt = 0.0;
   }
-  if (state.range(2) == 4) p.fitSpan = FitSpan{};
+  if (state.range(2) >= 4) p.fitSpan = FitSpan{};
+  if (state.range(2) == 5) p.toneTrackingStride = 1;
   const Setup s = makeSetup(rate, 2, 0, 1 << 19, p);
   DeconvolverOptions o;
   o.latency = state.range(1) ? DeconvolverLatency::kThroughput : DeconvolverLatency::kLow;
@@ -164,6 +167,8 @@ BENCHMARK(BM_StreamingPreset)
     ->Args({0, 1, 1})
     ->Args({0, 1, 2})
     ->Args({0, 1, 4})
+    ->Args({1, 1, 5})
+    ->Args({0, 1, 5})
     ->Args({0, 0, 2})
     ->Args({0, 0, 4})
     ->Unit(benchmark::kMillisecond);
