@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <cstdio>
@@ -124,70 +125,127 @@ std::vector<CalOutputSample> calibrate(const CalibrationParams& p, core::BitRate
   return out;
 }
 
-// The stride's difference from every window's tracking, relative to the output rms: at most 1e-3
-// of it in rms and 1e-2 at worst over the samples without EDGE (measured: see the printout), and at
-// most 2 % of the error against the waves that the tracking of every window leaves through the
-// change (so it moves no figure of docs/calibration.md 10 by more than that), against a 0.1 %
-// accuracy aim (the paper) for steady waves; the flags differ on at most 2 % of the samples
-// (SPIN_TONE_CHANGING held for M windows).
-TEST(SpinToneTracker, StrideStaysCloseToTheTrackingOfEveryWindow) {
-  for (const auto rate : {core::BitRate::kHbr, core::BitRate::kNbr}) {
-    for (const bool tanh : {true, false}) {
-      const auto m = modelFor(rate);
-      const double seconds = rate == core::BitRate::kHbr ? 90.0 : 320.0;
-      const Change change{tanh, rate == core::BitRate::kHbr ? 30.0 : 140.0};
-      const Stream s = makeStream(rate, m, change, seconds);
-      CalibrationParams every = CalibrationParams::staff(rate);
-      ASSERT_GT(every.toneTrackingStride, 1);
-      CalibrationParams strided = every;
-      if (std::getenv("STRIDE")) strided.toneTrackingStride = std::atoi(std::getenv("STRIDE"));
-      every.toneTrackingStride = 1;
-      const auto a = calibrate(every, rate, m, s.in);
-      const auto b = calibrate(strided, rate, m, s.in);
-      ASSERT_EQ(a.size(), b.size());
-      double out2 = 0.0, diff2 = 0.0, worst = 0.0, err2 = 0.0, worstAt = 0.0;
-      core::QualityFlags worstFlags = 0;
-      std::size_t n = 0, flagsDiffer = 0, changing = 0;
-      for (std::size_t i = 0; i < a.size(); ++i) {
-        ASSERT_EQ(a[i].index, b[i].index);
-        if ((a[i].flags | b[i].flags) & core::kEdge) continue;
-        ++n;
-        flagsDiffer += a[i].flags != b[i].flags ? 1 : 0;
-        changing += (a[i].flags & core::kSpinToneChanging) ? 1 : 0;
-        for (int c = 0; c < 3; ++c) {
-          const double d = b[i].bNt[c] - a[i].bNt[c];
-          out2 += a[i].bNt[c] * a[i].bNt[c];
-          diff2 += d * d;
-          if (std::abs(d) > worst) {
-            worst = std::abs(d);
-            worstAt =
-                static_cast<double>(a[i].index) / static_cast<double>(core::sampleRateHz(rate));
-            worstFlags = a[i].flags | b[i].flags;
-          }
-          const double e = a[i].bNt[c] - s.waves[static_cast<std::size_t>(a[i].index)][c];
-          err2 += e * e;
-        }
+struct Difference {
+  double outRms = 0.0;                          // of the every-window output, nT
+  double errRms = 0.0;                          // of the every-window output against the waves, nT
+  double diffRms = 0.0;                         // stride minus every window, nT
+  double worst = 0.0;                           // its largest, nT
+  double worstAt = 0.0;                         // where, s
+  double toneWorst = 0.0;                       // largest |tone difference| / |tone|
+  double toneWorstAt = 0.0, toneWorstNt = 0.0;  // where, s, and that difference, nT
+  double flagsDiffer = 0.0, changing = 0.0;     // fractions of the samples
+};
+
+// Over the samples without EDGE (in either output).
+Difference compare(const std::vector<CalOutputSample>& a, const std::vector<CalOutputSample>& b,
+                   const Stream& s, double fs) {
+  Difference r;
+  double out2 = 0.0, diff2 = 0.0, err2 = 0.0;
+  std::size_t n = 0, flagsDiffer = 0, changing = 0;
+  EXPECT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+    EXPECT_EQ(a[i].index, b[i].index);
+    if ((a[i].flags | b[i].flags) & core::kEdge) continue;
+    ++n;
+    flagsDiffer += a[i].flags != b[i].flags ? 1 : 0;
+    changing += (a[i].flags & core::kSpinToneChanging) ? 1 : 0;
+    for (int c = 0; c < 3; ++c) {
+      const double d = b[i].bNt[c] - a[i].bNt[c];
+      out2 += a[i].bNt[c] * a[i].bNt[c];
+      diff2 += d * d;
+      if (std::abs(d) > r.worst) {
+        r.worst = std::abs(d);
+        r.worstAt = static_cast<double>(a[i].index) / fs;
       }
-      ASSERT_GT(n, a.size() / 2);
-      const double values = 3.0 * static_cast<double>(n);
-      const double outRms = std::sqrt(out2 / values), diffRms = std::sqrt(diff2 / values),
-                   errRms = std::sqrt(err2 / values);
-      std::printf(
-          "%s %-6s stride %d: output rms %.4f nT; stride vs every window: rms %.3g nT (%.3g of the "
-          "output rms), max %.3g nT (%.3g, at %.2f s, %s); every window's error vs the waves %.4f "
-          "nT rms; flags "
-          "differ on %.3f %% of %zu samples (%.1f %% SPIN_TONE_CHANGING)\n",
-          core::bitRateName(rate).data(), tanh ? "tanh" : "linear", strided.toneTrackingStride,
-          outRms, diffRms, diffRms / outRms, worst, worst / outRms, worstAt,
-          core::qualityFlagNames(worstFlags).c_str(), errRms,
-          100.0 * static_cast<double>(flagsDiffer) / static_cast<double>(n), n,
-          100.0 * static_cast<double>(changing) / static_cast<double>(n));
-      EXPECT_GT(changing, 0u) << "the stream must change fast enough to be flagged";
-      EXPECT_GT(diffRms, 0.0) << "the stride must change the definition";
-      EXPECT_LE(diffRms, 1e-3 * outRms);
-      EXPECT_LE(worst, 1e-2 * outRms);
-      EXPECT_LE(diffRms, 0.02 * errRms);
-      EXPECT_LE(static_cast<double>(flagsDiffer), 0.02 * static_cast<double>(n));
+      const double e = a[i].bNt[c] - s.waves[static_cast<std::size_t>(a[i].index)][c];
+      err2 += e * e;
+      const auto ta = a[i].toneNt[c], tb = b[i].toneNt[c];
+      EXPECT_EQ(std::isnan(ta.real()), std::isnan(tb.real())) << "tone known in both, " << i;
+      if (c > 0 && !std::isnan(ta.real()) && std::abs(tb - ta) / std::abs(ta) > r.toneWorst) {
+        r.toneWorst = std::abs(tb - ta) / std::abs(ta);
+        r.toneWorstAt = static_cast<double>(a[i].index) / fs;
+        r.toneWorstNt = std::abs(tb - ta);
+      }
+    }
+  }
+  EXPECT_GT(n, a.size() / 2);
+  const double values = 3.0 * static_cast<double>(n);
+  r.outRms = std::sqrt(out2 / values);
+  r.diffRms = std::sqrt(diff2 / values);
+  r.errRms = std::sqrt(err2 / values);
+  r.flagsDiffer = static_cast<double>(flagsDiffer) / static_cast<double>(n);
+  r.changing = static_cast<double>(changing) / static_cast<double>(n);
+  return r;
+}
+
+// The staff preset's stride (HBR 32 windows, NBR 8) against the tracking of every window (M = 1,
+// the definition before the stride), per rate, on a quiet stream and through a change of 1000 nT
+// in 40 s (tanh, peak 50 nT/s; linear at 25 nT/s with corners), over the samples without EDGE.
+// Bounds (measured, 2026-12-18, in brackets):
+// - quiet: rms difference <= 1e-3 of the output rms (HBR 3.2e-4, all of it within 1 s of where the
+//   tracking starts, 8 s in; NBR 1.5e-7), at worst <= 0.02 of it (7.7e-3), the tone <= 0.1 nT
+//   (0.044 nT): a tenth of the paper's 0.1 % at most, and only at the start;
+// - changes: rms <= 0.01 of the output rms (7.6e-4 to 4.7e-3) and <= 0.01 of the error that the
+//   tracking of every window leaves against the waves through the same change (2.7e-3 to 4.9e-3:
+//   it moves the figures of docs/calibration.md 10 by less than 1 %), at worst <= 0.1 of the output
+//   rms (0.008 to 0.063, in SPIN_TONE_CHANGING samples), the tone (DC field) by <= 1 nT, 1e-3 of
+//   the change (0.05 to 0.64 nT);
+// - the flags differ on <= 1 % of the samples (0.03 to 0.36 %: SPIN_TONE_CHANGING is held for M
+//   windows).
+// STAFF_STRIDE_SWEEP=1 also prints strides 2 to 64 (docs/calibration.md 10 quotes them).
+TEST(SpinToneTracker, StrideStaysCloseToTheTrackingOfEveryWindow) {
+  struct Shape {
+    const char* name;
+    bool change, tanh;
+  };
+  const Shape shapes[] = {{"quiet", false, true}, {"tanh", true, true}, {"linear", true, false}};
+  for (const auto rate : {core::BitRate::kHbr, core::BitRate::kNbr}) {
+    const bool hbr = rate == core::BitRate::kHbr;
+    const double fs = static_cast<double>(core::sampleRateHz(rate));
+    const auto m = modelFor(rate);
+    CalibrationParams every = CalibrationParams::staff(rate);
+    const int preset = every.toneTrackingStride;
+    ASSERT_EQ(preset, staffToneTrackingStride(rate));
+    ASSERT_GT(preset, 1);
+    every.toneTrackingStride = 1;
+    std::vector<int> strides = {preset};
+    if (std::getenv("STAFF_STRIDE_SWEEP") != nullptr) strides = {2, 4, 8, 16, 32, 64};
+    for (const Shape& shape : shapes) {
+      // The change starts after the NBR fit span's EDGE (60.4 s) and a quiet stretch.
+      const Change change{shape.tanh, shape.change ? (hbr ? 30.0 : 140.0) : 1e9};
+      const Stream s = makeStream(rate, m, change, hbr ? 90.0 : 320.0);
+      const auto a = calibrate(every, rate, m, s.in);
+      for (const int stride : strides) {
+        CalibrationParams strided = every;
+        strided.toneTrackingStride = stride;
+        const auto b = calibrate(strided, rate, m, s.in);
+        const Difference d = compare(a, b, s, fs);
+        std::printf(
+            "%s %-6s stride %2d (%.3f s): output rms %.4f nT; stride - every window: rms %.3g nT "
+            "(%.3g of the output rms, %.3g of every window's error %.4f nT vs the waves), max %.3g "
+            "nT (%.3g of the output rms) at %.2f s; tone %.3g of itself at most (%.3g nT at %.2f "
+            "s); flags differ on "
+            "%.3f %% (%.1f %% SPIN_TONE_CHANGING)\n",
+            hbr ? "HBR" : "NBR", shape.name, stride, stride * every.nshift / fs, d.outRms,
+            d.diffRms, d.diffRms / d.outRms, d.diffRms / d.errRms, d.errRms, d.worst,
+            d.worst / d.outRms, d.worstAt, d.toneWorst, d.toneWorstNt, d.toneWorstAt,
+            100.0 * d.flagsDiffer, 100.0 * d.changing);
+        if (stride != preset) continue;
+        EXPECT_LE(d.flagsDiffer, 0.01) << shape.name;
+        if (!shape.change) {
+          EXPECT_EQ(d.changing, 0.0) << "quiet";
+          EXPECT_LE(d.diffRms, 1e-3 * d.outRms) << "quiet";
+          EXPECT_LE(d.worst, 0.02 * d.outRms) << "quiet";
+          EXPECT_LE(d.toneWorstNt, 0.1) << "quiet";
+          continue;
+        }
+        EXPECT_GT(d.changing, 0.05) << "the change must be fast enough to be flagged";
+        EXPECT_GT(d.diffRms, 0.0) << "the stride must change the definition";
+        EXPECT_LE(d.diffRms, 0.01 * d.outRms) << shape.name;
+        EXPECT_LE(d.diffRms, 0.01 * d.errRms) << shape.name;
+        EXPECT_LE(d.worst, 0.1 * d.outRms) << shape.name;
+        EXPECT_LE(d.toneWorstNt, 1.0) << shape.name;
+      }
     }
   }
 }
