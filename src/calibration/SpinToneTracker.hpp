@@ -28,12 +28,15 @@ namespace staff::calibration {
 // State: the complex tones of the last two spin periods of windows (a ring) and, per spin period
 // value, the kernels' responses to a linearly growing tone. Not thread-safe.
 //
-// The tracking is evaluated in full at the update windows only, k = 0 mod M (M =
-// CalibrationParams::toneTrackingStride; docs/calibration.md 10): there the slope, curvature, flag,
-// curvature weight, output terms and tone correction are those of window k. At the M - 1 windows
-// after an update the flag and weight are held, and the output terms and tone correction advance
-// by 1/M of their change between the last two updates (a causal linear extrapolation; held when
-// the update before was not known). M = 1 is the tracking of every window.
+// The tracking is evaluated in full at the update windows only (M =
+// CalibrationParams::toneTrackingStride; docs/calibration.md 10): at every window while the last
+// update was not known, then every M windows. There the slope, curvature, flag, curvature weight,
+// output terms and tone are those of window k. At the M - 1 windows after an update the flag and
+// weight are held, and the output terms and the tone (nT) advance by 1/M of their change between
+// the last two updates (a causal linear extrapolation; held when the update before was not
+// known). M = 1 is the tracking of every window (the definition before the stride, bit for bit).
+// Evaluated at every window the tracking was 15 % of the staff preset's deconvolver; what is left
+// between updates is the ring entry and 3 Nshift + 3 complex additions.
 class SpinToneTracker {
  public:
   // windowFits: the fits tracked are the windows' own, not a fit span's (KernelSet::fitMoment2).
@@ -42,8 +45,9 @@ class SpinToneTracker {
   // One window's tracking: the slope of each component's tone (volts per second, complex
   // amplitude A = theta_1 - i theta_2 of theta_1 cos phi + theta_2 sin phi) when it is known.
   struct Window {
-    bool known = false;  // the update window and those 1 and 2 spin periods before it were
-                         // fitted, and so is this window
+    // The last update window and those 1 and 2 spin periods before it were fitted, and so is
+    // this window.
+    bool known = false;
     std::array<std::complex<double>, 3> slope{};      // dA/dt, V/s (at the last update)
     std::array<std::complex<double>, 3> curvature{};  // d2A/dt2, V/s^2 (of the three points)
     bool changing = false;  // the fit's expected waveform error above params.toneChangeFlagNt

@@ -100,6 +100,9 @@ void forEachScalar(V&& v) {
   v(
       &O::has_tone_change_flag_nt, &O::tone_change_flag_nt, &O::set_tone_change_flag_nt,
       [](auto& p) -> auto& { return p.toneChangeFlagNt; });
+  v(
+      &O::has_tone_tracking_stride, &O::tone_tracking_stride, &O::set_tone_tracking_stride,
+      [](auto& p) -> auto& { return p.toneTrackingStride; });
 }
 
 // least_squares (written only for KernelDesign::kLeastSquares).

@@ -182,8 +182,8 @@ Difference compare(const std::vector<CalOutputSample>& a, const std::vector<CalO
 // the definition before the stride), per rate, on a quiet stream and through a change of 1000 nT
 // in 40 s (tanh, peak 50 nT/s; linear at 25 nT/s with corners), over the samples without EDGE.
 // Bounds (measured, 2026-12-18, in brackets):
-// - quiet: rms difference <= 1e-3 of the output rms (HBR 3.2e-4, all of it within 1 s of where the
-//   tracking starts, 8 s in; NBR 1.5e-7), at worst <= 0.02 of it (7.7e-3), the tone <= 0.1 nT
+// - quiet: rms difference <= 1e-3 of the output rms (HBR 3.2e-4, largest where the tracking
+//   starts, 8.1 s in; NBR 1.5e-7), at worst <= 0.02 of it (7.7e-3), the tone <= 0.1 nT
 //   (0.044 nT): a tenth of the paper's 0.1 % at most, and only at the start;
 // - changes: rms <= 0.01 of the output rms (7.6e-4 to 4.7e-3) and <= 0.01 of the error that the
 //   tracking of every window leaves against the waves through the same change (2.7e-3 to 4.9e-3:

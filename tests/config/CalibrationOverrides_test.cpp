@@ -46,6 +46,7 @@ TEST(CalibrationOverrides, NonDefaultEnumsAndLeastSquaresRoundTrip) {
   p.leastSquares.gridDensity = 5;
   p.leastSquares.stopBandWeight = 3.5;
   p.toneTracking = calibration::ToneTracking::kSlope;
+  p.toneTrackingStride = 5;
   p.fitWindow.kind = calibration::FitWindowKind::kKaiser;
   p.fitWindow.widthSpinPeriods = 2.0;
   p.fitWindow.kaiserBeta = 7.0;
@@ -56,6 +57,7 @@ TEST(CalibrationOverrides, NonDefaultEnumsAndLeastSquaresRoundTrip) {
   EXPECT_EQ(o.window(), v1::HAMMING);
   EXPECT_EQ(o.fit_window().shape(), v1::FitWindowConfig::KAISER);
   EXPECT_EQ(o.least_squares().grid_density(), 5);
+  EXPECT_EQ(o.tone_tracking_stride(), 5);
 }
 
 TEST(CalibrationOverrides, UnsetFieldsKeepThePreset) {
