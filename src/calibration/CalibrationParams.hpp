@@ -104,9 +104,9 @@ struct FitSpan {
 };
 
 // The staff preset's CalibrationParams::toneTrackingStride per rate, windows (docs/calibration.md
-// 10): HBR 32 (142 ms), NBR 8 (0.64 s).
+// 10): HBR 16 (71 ms), NBR 8 (0.64 s).
 inline constexpr int staffToneTrackingStride(core::BitRate rate) {
-  return rate == core::BitRate::kHbr ? 32 : 8;
+  return rate == core::BitRate::kHbr ? 16 : 8;
 }
 
 // Whether the spin tone's change from window to window is followed (SpinToneTracker.hpp).

@@ -178,18 +178,19 @@ Difference compare(const std::vector<CalOutputSample>& a, const std::vector<CalO
   return r;
 }
 
-// The staff preset's stride (HBR 32 windows, NBR 8) against the tracking of every window (M = 1,
+// The staff preset's stride (HBR 16 windows, NBR 8) against the tracking of every window (M = 1,
 // the definition before the stride), per rate, on a quiet stream and through a change of 1000 nT
 // in 40 s (tanh, peak 50 nT/s; linear at 25 nT/s with corners), over the samples without EDGE.
 // Bounds (measured, 2026-12-18, in brackets):
-// - quiet: rms difference <= 1e-3 of the output rms (HBR 3.2e-4, largest where the tracking
-//   starts, 8.1 s in; NBR 1.5e-7), at worst <= 0.02 of it (7.7e-3), the tone <= 0.1 nT
-//   (0.044 nT): a tenth of the paper's 0.1 % at most, and only at the start;
-// - changes: rms <= 0.01 of the output rms (7.6e-4 to 4.7e-3) and <= 0.01 of the error that the
-//   tracking of every window leaves against the waves through the same change (2.7e-3 to 4.9e-3:
+// - quiet: rms difference <= 2.5e-4 of the output rms (HBR 1.1e-4: the waves' leakage into the
+//   spin fit, sampled by the updates; stride 32 gives 3.2e-4 and moves the 1-3 Hz figure of
+//   TruthRecovery.StaffWavesAwayFromTheSpinFrequency from 0.061 % to 0.098 %; NBR 1.5e-7), at
+//   worst <= 0.01 of it (4.1e-3, where the tracking starts), the tone <= 0.1 nT (0.022 nT);
+// - changes: rms <= 0.01 of the output rms (2.0e-4 to 4.7e-3) and <= 0.01 of the error that the
+//   tracking of every window leaves against the waves through the same change (7e-4 to 4.9e-3:
 //   it moves the figures of docs/calibration.md 10 by less than 1 %), at worst <= 0.1 of the output
-//   rms (0.008 to 0.063, in SPIN_TONE_CHANGING samples), the tone (DC field) by <= 1 nT, 1e-3 of
-//   the change (0.05 to 0.64 nT);
+//   rms (0.004 to 0.063, in SPIN_TONE_CHANGING samples), the tone (DC field) by <= 1 nT, 1e-3 of
+//   the change (0.025 to 0.64 nT);
 // - the flags differ on <= 1 % of the samples (0.03 to 0.36 %: SPIN_TONE_CHANGING is held for M
 //   windows).
 // STAFF_STRIDE_SWEEP=1 also prints strides 2 to 64 (docs/calibration.md 10 quotes them).
@@ -234,8 +235,8 @@ TEST(SpinToneTracker, StrideStaysCloseToTheTrackingOfEveryWindow) {
         EXPECT_LE(d.flagsDiffer, 0.01) << shape.name;
         if (!shape.change) {
           EXPECT_EQ(d.changing, 0.0) << "quiet";
-          EXPECT_LE(d.diffRms, 1e-3 * d.outRms) << "quiet";
-          EXPECT_LE(d.worst, 0.02 * d.outRms) << "quiet";
+          EXPECT_LE(d.diffRms, 2.5e-4 * d.outRms) << "quiet";
+          EXPECT_LE(d.worst, 0.01 * d.outRms) << "quiet";
           EXPECT_LE(d.toneWorstNt, 0.1) << "quiet";
           continue;
         }
