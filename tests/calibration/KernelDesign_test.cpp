@@ -347,6 +347,11 @@ TEST(KernelDesign, InvalidDesignParametersAreRejected) {
   p = base;
   p.leastSquares.transitionWeight = -1.0;
   expectField(p, "calibration.hbr.least_squares.transition_weight");
+  for (const int stride : {0, -3, 4097}) {
+    p = base;
+    p.toneTrackingStride = stride;
+    expectField(p, "calibration.hbr.tone_tracking_stride");
+  }
   p = base;
   p.leastSquares.gridDensity = 1;
   expectField(p, "calibration.hbr.least_squares.grid_density");
