@@ -52,9 +52,10 @@ const SpinToneTracker::Window& SpinToneTracker::pushUpdate(std::int64_t k, const
   const CalibrationParams& p = cal_.params();
   const bool next = k == lastK_ + 1;
   if (!next) reset();
-  // An update every M windows, and at each window while the last one was not known (so that the
-  // tracking starts at the same window as that of every window; the updates are then M apart).
-  sinceUpdate_ = 0;
+  // An update at each window while the last one was not known (so that the tracking starts at the
+  // same window as that of every window), then at the windows of the grid (setWindowOrigin), M
+  // apart.
+  gridPhase_ = static_cast<int>(((k % stride_) + stride_ + origin_) % stride_);
   const bool periodKnown = std::isfinite(periodS) && periodS > 0.0;
   // L windows = one spin period: the fit's small spin-synchronous terms (the window holds a
   // fractional number of spins) repeat with the period and cancel in the differences.

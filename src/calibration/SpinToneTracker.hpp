@@ -30,13 +30,14 @@ namespace staff::calibration {
 //
 // The tracking is evaluated in full at the update windows only (M =
 // CalibrationParams::toneTrackingStride; docs/calibration.md 10): at every window while the last
-// update was not known, then every M windows. There the slope, curvature, flag, curvature weight,
-// output terms and tone are those of window k. At the M - 1 windows after an update the flag and
-// weight are held, and the output terms and the tone (nT) advance by 1/M of their change between
-// the last two updates (a causal linear extrapolation; held when the update before was not
-// known). M = 1 is the tracking of every window (the definition before the stride, bit for bit).
-// Evaluated at every window the tracking was 15 % of the staff preset's deconvolver; what is left
-// between updates is the ring entry and 3 Nshift + 3 complex additions.
+// update was not known, then every M windows on a grid anchored in time (setWindowOrigin). There
+// the slope, curvature, flag, curvature weight, output terms and tone are those of window k. At the
+// M - 1 windows after an update the flag and weight are held, and the output terms and the tone
+// (nT) advance by 1/M of their change between the last two updates (a causal linear extrapolation;
+// held when the update before was not known). M = 1 is the tracking of every window (the definition
+// before the stride, bit for bit). Evaluated at every window the tracking was 15 % of the staff
+// preset's deconvolver; what is left between updates is the ring entry and 3 Nshift + 3 complex
+// additions.
 class SpinToneTracker {
  public:
   // windowFits: the fits tracked are the windows' own, not a fit span's (KernelSet::fitMoment2).
@@ -59,11 +60,11 @@ class SpinToneTracker {
   // Window k, in increasing k (a gap in k or a new segment after reset() restarts the history).
   // The result stays valid until the next push or reset. Inline: the windows between updates.
   const Window& push(std::int64_t k, const WindowFit& fit, double periodS) {
-    if (!(k == lastK_ + 1 && held_.known && sinceUpdate_ + 1 < stride_))
+    if (!(k == lastK_ + 1 && held_.known && gridPhase_ + 1 < stride_))
       return pushUpdate(k, fit, periodS);
     // Between updates: the window's tone into the ring, the flag and weight held, the terms and
     // correction extrapolated.
-    ++sinceUpdate_;
+    ++gridPhase_;
     lastK_ = k;
     lastSlot_ = lastSlot_ + 1 == ring_.size() ? 0 : lastSlot_ + 1;
     Entry& e = ring_[lastSlot_];
@@ -87,6 +88,15 @@ class SpinToneTracker {
     return now_;
   }
   void reset();
+  // The updates' grid (kept across reset()): window k of the segment is window w0 + k of a count
+  // anchored in absolute time (the segment's first sample number since J2000 over Nshift), and
+  // the updates after the tracking is known fall on the windows whose count is a multiple of M.
+  // Two runs over the same samples that start at different places (a day file and a run over the
+  // whole span) so update at the same windows and give the same output once two grid updates
+  // have passed. 0 (the default, the reference calibrator's): the grid starts at window 0.
+  void setWindowOrigin(std::int64_t w0) {
+    origin_ = ((w0 % stride_) + stride_) % stride_;
+  }
 
   // What the tracked envelope adds to the output of kept position q at fit phase phi (subtract it):
   // the kernel's response to the tone's linear part S tau and, weighted, to its quadratic part
@@ -178,8 +188,10 @@ class SpinToneTracker {
   // The full tracking of update window k (its ring entry e at `slot`): held_, terms_ and their
   // steps to the windows after it.
   void update(std::int64_t k, const Entry& e, std::size_t slot, std::int64_t l, double periodS);
-  int stride_ = 1;              // M
-  int sinceUpdate_ = 0;         // windows since the last update
+  int stride_ = 1;  // M
+  // (k + origin_) mod M of the window last pushed: 0 at the update windows of the grid.
+  int gridPhase_ = 0;
+  std::int64_t origin_ = 0;     // setWindowOrigin's, mod M
   Window held_;                 // the last update's
   Window now_;                  // the window last pushed
   bool extrapolate_ = false;    // the steps are those between two known updates

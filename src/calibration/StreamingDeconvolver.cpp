@@ -74,6 +74,11 @@ void StreamingDeconvolver::reset() {
   emitter_->reset();
 }
 
+void StreamingDeconvolver::setFirstSampleNumber(std::int64_t n) {
+  const std::int64_t d = calibration_->params().nshift;
+  emitter_->setWindowOrigin(n >= 0 ? n / d : -((-n + d - 1) / d));  // floor(n / Nshift)
+}
+
 std::int64_t StreamingDeconvolver::completeWindows(bool final) const {
   const CalibrationParams& p = calibration_->params();
   const std::int64_t length = history_.length();

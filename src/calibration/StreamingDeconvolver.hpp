@@ -53,6 +53,11 @@ class StreamingDeconvolver {
   DeconvolverStatus flush(DeconvolverOutput out);
   // Forgets the current segment without output.
   void reset();
+  // The segment's first sample as a sample number in absolute time (llround of its time since
+  // J2000 x fs; SpacecraftPipeline gives it when a segment starts): anchors the `staff` preset's
+  // tone-tracking updates (SpinToneTracker::setWindowOrigin), so that a run that starts earlier or
+  // later in the same stream gives the same output. Not called: window 0 is the anchor.
+  void setFirstSampleNumber(std::int64_t n);
   // Changes the latency mode mid-segment (outputs are independent of it up to the direct/FFT
   // rounding): a live daemon with packets queued behind this one defers windows to full FFT blocks
   // (kThroughput) and returns to kLow when its queue is empty. After a change to kLow the next

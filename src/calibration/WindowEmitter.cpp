@@ -34,6 +34,11 @@ void WindowEmitter::reset() {
   nextOut_ = 0;
 }
 
+void WindowEmitter::setWindowOrigin(std::int64_t w0) {
+  if (tracker_) tracker_->setWindowOrigin(w0);
+  if (ownTracker_) ownTracker_->setWindowOrigin(w0);
+}
+
 void WindowEmitter::emit(std::int64_t k, const WindowValues& wv, const SampleHistory& h,
                          std::vector<CalOutputSample>& out) {
   if (!span_) {

@@ -37,6 +37,8 @@ class WindowEmitter {
   WindowEmitter& operator=(const WindowEmitter&) = delete;
 
   void reset();  // a new segment
+  // The tone trackers' update grid for this segment (SpinToneTracker::setWindowOrigin).
+  void setWindowOrigin(std::int64_t w0);
   // Appends window k's output samples (those before history.length()) to `out`; with a fit span,
   // those of window k - delay() instead (none while k < delay()).
   void emit(std::int64_t k, const WindowValues& wv, const SampleHistory& history,

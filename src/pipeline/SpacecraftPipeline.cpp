@@ -261,6 +261,13 @@ void SpacecraftPipeline::ingest(const core::SampleClock& clock, std::int64_t fir
   samplesIn_ += static_cast<std::uint64_t>(n);
   segmentSamples_ += static_cast<std::uint64_t>(n);
   calibration::StreamingDeconvolver& d = deconvolver(*rate_);
+  if (d.samplesInSegment() == 0) {
+    // The segment's first sample as a number since J2000 (the tone tracking's update grid: a run
+    // started elsewhere in the same stream, a day file, updates at the same samples).
+    const auto fs = static_cast<double>(clock.rateHz());
+    const auto t0 = static_cast<double>(clock.t0()) * 1e-9;
+    d.setFirstSampleNumber(std::llround(t0 * fs) - firstIndexInSegment);
+  }
   fixFrameStates(d.completeSamples(d.samplesInSegment() + n));
   cal_.clear();
   d.process(in_, deconvolverOutput(out));
