@@ -14,6 +14,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <numbers>
+#include <span>
+#include <utility>
 #include <vector>
 
 #include "calibration/CalibrationFixture.hpp"
@@ -248,6 +250,69 @@ TEST(SpinToneTracker, StrideStaysCloseToTheTrackingOfEveryWindow) {
         EXPECT_LE(d.toneWorstNt, 1.0) << shape.name;
       }
     }
+  }
+}
+
+// The stride's updates on the grid anchored in time (setFirstSampleNumber): a run that starts S
+// samples later in the same stream (a day file of reprocess-day.sh) gives the samples of a run over
+// the whole stream, once its own EDGE and two updates have passed, up to the FFT's rounding (its
+// blocks start elsewhere); anchored 2 samples off (one window) it differs at the stride's level.
+TEST(SpinToneTracker, StrideUpdatesOnTheTimeGridWhereverTheRunStarts) {
+  for (const auto rate : {core::BitRate::kHbr, core::BitRate::kNbr}) {
+    const bool hbr = rate == core::BitRate::kHbr;
+    const auto m = modelFor(rate);
+    const CalibrationParams p = CalibrationParams::staff(rate);
+    ASSERT_GT(p.toneTrackingStride, 1);
+    const auto cal = makeCalibration(p, rate, m);
+    const Stream s = makeStream(rate, m, Change{true, hbr ? 30.0 : 140.0}, hbr ? 90.0 : 320.0);
+    const std::int64_t n0 = 987654321;  // the whole run's first sample number since J2000
+    // A later start: an even number of samples (Nshift 2: the same windows) that is not a
+    // multiple of the stride's M Nshift samples.
+    const std::int64_t later = 2 * (5 * p.toneTrackingStride + 3) + (hbr ? 4000 : 1000);
+    const auto run = [&](std::int64_t from, std::int64_t number) {
+      StreamingDeconvolver d(cal);
+      d.setFirstSampleNumber(number);
+      std::vector<CalOutputSample> out;
+      d.process(std::span<const CalInputSample>(s.in).subspan(static_cast<std::size_t>(from)), out);
+      d.flush(out);
+      return out;
+    };
+    const auto whole = run(0, n0);
+    ASSERT_EQ(whole.size(), s.in.size());
+    const auto compareLater = [&](std::int64_t number) {
+      const auto part = run(later, number);
+      double rms = 0.0, worst = 0.0;
+      std::size_t compared = 0, flagsDiffer = 0;
+      // From the later run's first samples without EDGE, plus two spin periods (the tracking's
+      // history) and two updates.
+      std::size_t from = 0;
+      while (from < part.size() && (part[from].flags & core::kEdge) != 0) ++from;
+      from += static_cast<std::size_t>(2 * 4.0 * cal->sampleRateHz()) +
+              static_cast<std::size_t>(2 * p.toneTrackingStride * p.nshift);
+      for (std::size_t i = from; i < part.size(); ++i) {
+        const CalOutputSample& a = whole[i + static_cast<std::size_t>(later)];
+        const CalOutputSample& b = part[i];
+        if ((a.flags | b.flags) & core::kEdge) continue;
+        ++compared;
+        flagsDiffer += a.flags != b.flags;
+        for (int c = 0; c < 3; ++c) {
+          rms += a.bNt[c] * a.bNt[c];
+          worst = std::max(worst, std::abs(a.bNt[c] - b.bNt[c]));
+          worst = std::max(worst, std::abs(a.toneNt[c] - b.toneNt[c]));
+        }
+      }
+      EXPECT_GT(compared, part.size() / 2);
+      return std::pair{worst / std::sqrt(rms / (3.0 * static_cast<double>(compared))), flagsDiffer};
+    };
+    const auto [same, sameFlags] = compareLater(n0 + later);
+    EXPECT_LE(same, 1e-10) << (hbr ? "HBR" : "NBR") << ": the same grid";
+    EXPECT_EQ(sameFlags, 0u) << (hbr ? "HBR" : "NBR");
+    const auto [off, offFlags] = compareLater(n0 + later + 2);
+    EXPECT_GT(off, 1e-6) << (hbr ? "HBR" : "NBR") << ": a grid one window off must differ";
+    std::printf(
+        "%s: later start on the same grid: largest difference %.3g of the output rms; one "
+        "window off: %.3g (flags differ on %zu samples)\n",
+        hbr ? "HBR" : "NBR", same, off, offFlags);
   }
 }
 
