@@ -8,10 +8,6 @@
 namespace staff::calibration {
 
 using cd = std::complex<double>;
-cd SpinToneTracker::product(cd a, cd b) {
-  return multiply(a, b);
-}
-
 SpinToneTracker::SpinToneTracker(const Calibration& calibration, bool windowFits)
     : cal_(calibration) {
   const int n = cal_.params().nkern;
@@ -77,9 +73,7 @@ const SpinToneTracker::Window& SpinToneTracker::pushUpdate(std::int64_t k, const
   lastK_ = k;
   lastSlot_ = slot;
   Entry& e = ring_[slot];
-  e.k = k;
-  e.fitted = fit.spinFitted && periodKnown;
-  for (int c = 0; c < 3; ++c) e.conjTone[c] = cd(fit.theta[c](1), fit.theta[c](2));
+  e.set(k, fit, periodKnown);
   update(k, e, slot, l, periodS);
   return now_;
 }
@@ -136,8 +130,8 @@ void SpinToneTracker::update(std::int64_t k, const Entry& e, std::size_t slot, s
     if (p.toneTracking == ToneTracking::kOff) {
       for (int c = 0; c < 3; ++c) {
         double error =
-            0.5 * moment2_ * std::sqrt(std::norm(multiply(w.curvature[c], r.invAlpha[c])));
-        error += std::sqrt(std::norm(multiply(multiply(r.delay[c], w.slope[c]), r.invAlpha[c])));
+            0.5 * moment2_ * std::sqrt(std::norm(product(w.curvature[c], r.invAlpha[c])));
+        error += std::sqrt(std::norm(product(product(r.delay[c], w.slope[c]), r.invAlpha[c])));
         worst = std::max(worst, error);
       }
     } else {
@@ -145,7 +139,7 @@ void SpinToneTracker::update(std::int64_t k, const Entry& e, std::size_t slot, s
       // monotonic, so one square root gives the same value as three.
       double largest = 0.0;
       for (int c = 0; c < 3; ++c)
-        largest = std::max(largest, std::norm(multiply(w.curvature[c], r.invAlpha[c])));
+        largest = std::max(largest, std::norm(product(w.curvature[c], r.invAlpha[c])));
       worst = 0.5 * moment2_ * std::sqrt(largest);
     }
     w.changing = worst > p.toneChangeFlagNt;
@@ -161,14 +155,14 @@ void SpinToneTracker::update(std::int64_t k, const Entry& e, std::size_t slot, s
     for (int c = 0; c < 3; ++c) {
       for (int q = 0; q < d; ++q) {
         const auto i = static_cast<std::size_t>(c * d + q);
-        cd term = multiply(w.slope[c], d1[i]);
+        cd term = product(w.slope[c], d1[i]);
         if (curvature)
-          term += multiply(w.curvatureWeight * 0.5 * w.curvature[c], r.d2[i] - moment2_ * r.g[i]);
+          term += product(w.curvatureWeight * 0.5 * w.curvature[c], r.d2[i] - moment2_ * r.g[i]);
         out[i] = term;
       }
       cd a = std::conj(e.conjTone[c]);
-      a += multiply(r.iDelay[c], w.slope[c]) - w.curvatureWeight * 0.5 * moment2_ * w.curvature[c];
-      out[toneAt_ + static_cast<std::size_t>(c)] = multiply(a, r.invAlpha[c]);
+      a += product(r.iDelay[c], w.slope[c]) - w.curvatureWeight * 0.5 * moment2_ * w.curvature[c];
+      out[toneAt_ + static_cast<std::size_t>(c)] = product(a, r.invAlpha[c]);
     }
   }
   finish(w);

@@ -68,9 +68,7 @@ class SpinToneTracker {
     lastK_ = k;
     lastSlot_ = lastSlot_ + 1 == ring_.size() ? 0 : lastSlot_ + 1;
     Entry& e = ring_[lastSlot_];
-    e.k = k;
-    e.fitted = fit.spinFitted && std::isfinite(periodS) && periodS > 0.0;
-    for (int c = 0; c < 3; ++c) e.conjTone[c] = {fit.theta[c](1), fit.theta[c](2)};
+    e.set(k, fit, std::isfinite(periodS) && periodS > 0.0);
     now_.known = e.fitted;
     if (extrapolate_) {
       // The terms' doubles (a complex is two) plus their steps: the same sums as t[i] += step[i],
@@ -126,22 +124,17 @@ class SpinToneTracker {
     } else {
       const Responses& r = evaluateAt(periodS, false);
       for (int c = 0; c < 3; ++c)
-        out[c] = multiply({fit.theta[c](1), -fit.theta[c](2)}, r.invAlpha[c]);
+        out[c] = product({fit.theta[c](1), -fit.theta[c](2)}, r.invAlpha[c]);
     }
     return out;
   }
-  // The complex product the tracker uses: a b as the operator computes it for finite operands,
-  // without the operator's NaN check (exposed for its test).
-  static std::complex<double> product(std::complex<double> a, std::complex<double> b);
-
- private:
-  // The complex product as GCC's inline expansion computes it, (ac - bd, ad + bc), without its
-  // check for a NaN result and the call to libgcc's __muldc3 that follows one (which recovers
-  // infinities; the tracker's operands are finite or NaN, whose products are NaN either way): the
-  // same bits for every finite product (no FMA contraction on x86-64 without -mfma;
-  // SpinToneTracker.ProductGivesTheBitsOfTheComplexOperator checks it). The tracker's 12 to 21
-  // products per window with their checks were 5 % of the staff preset's deconvolver.
-  static std::complex<double> multiply(std::complex<double> a, std::complex<double> b) {
+  // The complex product the tracker uses, as GCC's inline expansion computes it, (ac - bd, ad +
+  // bc), without its check for a NaN result and the call to libgcc's __muldc3 that follows one
+  // (which recovers infinities; the tracker's operands are finite or NaN, whose products are NaN
+  // either way): the same bits for every finite product (no FMA contraction on x86-64 without
+  // -mfma; SpinToneTracker.ProductGivesTheBitsOfTheComplexOperator checks it). The tracker's 12 to
+  // 21 products per window with their checks were 5 % of the staff preset's deconvolver.
+  static std::complex<double> product(std::complex<double> a, std::complex<double> b) {
     return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
   }
 
@@ -181,6 +174,12 @@ class SpinToneTracker {
     // theta_1 + i theta_2 per component, V: the conjugate of the tone A (stored as the fit has
     // them, without a negation per window)
     std::array<std::complex<double>, 3> conjTone{};
+    // Window k's entry: fitted when its fit is and the spin period is known.
+    void set(std::int64_t window, const WindowFit& fit, bool periodKnown) {
+      k = window;
+      fitted = fit.spinFitted && periodKnown;
+      for (int c = 0; c < 3; ++c) conjTone[c] = {fit.theta[c](1), fit.theta[c](2)};
+    }
   };
   std::vector<Entry> ring_;  // entry of window k at k mod size; at least 2 L + 1 entries
   // An update window k (push's other windows): into the ring, then update().
